@@ -1,0 +1,7 @@
+# Stages, lowest first. A stage links only to the stages above it in this list
+# (see docs/ARCHITECTURE.md).
+add_subdirectory(util)
+add_subdirectory(geometry)
+add_subdirectory(io)
+add_subdirectory(synth)
+add_subdirectory(cli)

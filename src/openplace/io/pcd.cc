@@ -1,0 +1,267 @@
+#include <lzf.h>
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include "openplace/io/byte_stream.h"
+#include "openplace/io/readers.h"
+#include "openplace/io/scalar.h"
+#include "openplace/util/error.h"
+
+namespace openplace {
+namespace {
+using io_internal::ClassifyField;
+using io_internal::DecodeColumn;
+using io_internal::Field;
+using io_internal::ScalarType;
+
+struct PcdField {
+  std::string name;
+  size_t size = 4;
+  char type = 'F';
+  size_t count = 1;
+  ScalarType scalar = ScalarType::kFloat32;
+  size_t offset = 0;  // within a binary record
+};
+
+std::vector<std::string_view> Words(std::string_view line) {
+  std::vector<std::string_view> out;
+  size_t i = 0;
+  while (i < line.size()) {
+    while (i < line.size() && (line[i] == ' ' || line[i] == '\t')) ++i;
+    const size_t s = i;
+    while (i < line.size() && line[i] != ' ' && line[i] != '\t') ++i;
+    if (i > s) out.push_back(line.substr(s, i - s));
+  }
+  return out;
+}
+
+uint64_t ParseCount(ByteStream& in, std::string_view word, const char* what) {
+  const auto v = io_internal::ParseNumber(word);
+  if (!v || *v < 0 || *v != std::floor(*v) || *v > 1e15) {
+    in.Fail(std::string("PCD ") + what + " has an invalid value '" + std::string(word) + "'");
+  }
+  return static_cast<uint64_t>(*v);
+}
+
+std::optional<ScalarType> PcdScalar(char type, size_t size) {
+  if (type == 'F' && size == 4) return ScalarType::kFloat32;
+  if (type == 'F' && size == 8) return ScalarType::kFloat64;
+  if (type == 'I' && size == 1) return ScalarType::kInt8;
+  if (type == 'I' && size == 2) return ScalarType::kInt16;
+  if (type == 'I' && size == 4) return ScalarType::kInt32;
+  if (type == 'U' && size == 1) return ScalarType::kUint8;
+  if (type == 'U' && size == 2) return ScalarType::kUint16;
+  if (type == 'U' && size == 4) return ScalarType::kUint32;
+  return std::nullopt;
+}
+
+Rgb8 UnpackRgb(uint32_t packed) {
+  return {static_cast<uint8_t>((packed >> 16) & 0xff), static_cast<uint8_t>((packed >> 8) & 0xff),
+          static_cast<uint8_t>(packed & 0xff)};
+}
+
+}  // namespace
+
+PointCloud ReadPcd(const std::filesystem::path& path, const ReadOptions& options, ReadReport* report) {
+  ByteStream in(path.string());
+  std::vector<PcdField> fields;
+  uint64_t width = 0, height = 1, points = 0;
+  bool have_points = false;
+  std::string data_kind;
+  std::string_view line;
+  std::vector<size_t> sizes, counts;
+  std::vector<char> types;
+  while (data_kind.empty()) {
+    if (in.consumed_offset() > (1 << 20)) in.Fail("PCD header longer than 1 MiB");
+    if (!in.ReadLine(line)) in.Fail("PCD header has no DATA line");
+    if (line.empty() || line[0] == '#') continue;
+    const auto w = Words(line);
+    if (w.empty()) continue;
+    const std::string_view key = w[0];
+    if (key == "VERSION" || key == "VIEWPOINT") continue;
+    if (key == "FIELDS") {
+      for (size_t i = 1; i < w.size(); ++i) fields.push_back({std::string(w[i])});
+    } else if (key == "SIZE") {
+      for (size_t i = 1; i < w.size(); ++i) sizes.push_back(ParseCount(in, w[i], "SIZE"));
+    } else if (key == "TYPE") {
+      for (size_t i = 1; i < w.size(); ++i) {
+        if (w[i].size() != 1) in.Fail("PCD TYPE has an invalid entry '" + std::string(w[i]) + "'");
+        types.push_back(w[i][0]);
+      }
+    } else if (key == "COUNT") {
+      for (size_t i = 1; i < w.size(); ++i) counts.push_back(ParseCount(in, w[i], "COUNT"));
+    } else if (key == "WIDTH" && w.size() == 2) {
+      width = ParseCount(in, w[1], "WIDTH");
+    } else if (key == "HEIGHT" && w.size() == 2) {
+      height = ParseCount(in, w[1], "HEIGHT");
+    } else if (key == "POINTS" && w.size() == 2) {
+      points = ParseCount(in, w[1], "POINTS");
+      have_points = true;
+    } else if (key == "DATA" && w.size() == 2) {
+      data_kind = std::string(w[1]);
+    } else {
+      in.Fail("unexpected PCD header line '" + std::string(line.substr(0, 80)) + "'");
+    }
+  }
+  if (fields.empty()) in.Fail("PCD header has no FIELDS");
+  if (sizes.size() != fields.size() || types.size() != fields.size()) {
+    in.Fail("PCD header: FIELDS, SIZE and TYPE have different lengths");
+  }
+  if (counts.empty()) counts.assign(fields.size(), 1);
+  if (counts.size() != fields.size()) in.Fail("PCD header: COUNT and FIELDS have different lengths");
+  if (!have_points) {
+    if (height != 0 && width > UINT64_MAX / height) in.Fail("PCD WIDTH x HEIGHT overflows");
+    points = width * height;
+  }
+  size_t stride = 0;
+  for (size_t i = 0; i < fields.size(); ++i) {
+    const auto scalar = PcdScalar(types[i], sizes[i]);
+    if (!scalar) in.Fail("PCD field '" + fields[i].name + "' has an unsupported type/size");
+    if (counts[i] == 0 || counts[i] > 4096) in.Fail("PCD field '" + fields[i].name + "' has an invalid COUNT");
+    fields[i].size = sizes[i];
+    fields[i].type = types[i];
+    fields[i].count = counts[i];
+    fields[i].scalar = *scalar;
+    fields[i].offset = stride;
+    stride += sizes[i] * counts[i];
+  }
+  int ix = -1, iy = -1, iz = -1, irgb = -1, ilabel = -1, iinstance = -1;
+  for (size_t i = 0; i < fields.size(); ++i) {
+    const std::string& n = fields[i].name;
+    const Field f = ClassifyField(n);
+    if (f == Field::kX && ix < 0) ix = static_cast<int>(i);
+    if (f == Field::kY && iy < 0) iy = static_cast<int>(i);
+    if (f == Field::kZ && iz < 0) iz = static_cast<int>(i);
+    if ((n == "rgb" || n == "rgba") && irgb < 0 && fields[i].size == 4) irgb = static_cast<int>(i);
+    if (f == Field::kLabel && ilabel < 0) ilabel = static_cast<int>(i);
+    if ((f == Field::kInstance || n == "object") && iinstance < 0) iinstance = static_cast<int>(i);
+  }
+  if (ix < 0 || iy < 0 || iz < 0) in.Fail("PCD file lacks an x, y or z field");
+  if (report) {
+    report->format = "pcd " + data_kind;
+    for (const PcdField& f : fields) {
+      report->properties.push_back(f.name + " " + io_internal::ScalarName(f.scalar) +
+                                   (f.count > 1 ? " x" + std::to_string(f.count) : ""));
+    }
+    report->vertex_count = points;
+    if (ilabel >= 0) report->label_property = fields[ilabel].name;
+  }
+  if (points > options.max_points) {
+    in.Fail("header declares " + std::to_string(points) + " points, more than the limit of " +
+            std::to_string(options.max_points));
+  }
+  const uint64_t remaining = in.remaining();
+  if (data_kind == "binary" && points > remaining / std::max<size_t>(stride, 1)) {
+    in.Fail("header declares " + std::to_string(points) + " points but only " + std::to_string(remaining) +
+            " bytes of data follow");
+  }
+  if (data_kind == "ascii" && points > (remaining + 1) / (2 * fields.size())) {
+    in.Fail("header declares " + std::to_string(points) + " points but the file is too short");
+  }
+
+  PointCloud cloud;
+  cloud.positions.resize(points);
+  if (irgb >= 0) cloud.colors.resize(points);
+  if (ilabel >= 0) cloud.labels.resize(points);
+  if (iinstance >= 0) cloud.instances.resize(points);
+
+  // Decodes `n` records from an array-of-structures block (binary) or, with
+  // soa = true, from per-field arrays (binary_compressed).
+  auto decode = [&](const char* base, size_t first, size_t n, bool soa) {
+    auto field_base = [&](int i) { return soa ? base + fields[i].offset * points : base; };
+    const size_t rec = soa ? 0 : stride;
+    auto col_stride = [&](int i) { return soa ? fields[i].size * fields[i].count : rec; };
+    auto off = [&](int i) { return soa ? size_t{0} : fields[i].offset; };
+    float* xyz = cloud.positions[first].data();
+    DecodeColumn(field_base(ix), n, col_stride(ix), off(ix), fields[ix].scalar, false, xyz + 0, 3, io_internal::ToFloat{});
+    DecodeColumn(field_base(iy), n, col_stride(iy), off(iy), fields[iy].scalar, false, xyz + 1, 3, io_internal::ToFloat{});
+    DecodeColumn(field_base(iz), n, col_stride(iz), off(iz), fields[iz].scalar, false, xyz + 2, 3, io_internal::ToFloat{});
+    if (irgb >= 0) {
+      const char* p = field_base(irgb) + off(irgb);
+      for (size_t i = 0; i < n; ++i, p += col_stride(irgb)) {
+        uint32_t packed;
+        std::memcpy(&packed, p, 4);
+        cloud.colors[first + i] = UnpackRgb(packed);
+      }
+    }
+    if (ilabel >= 0) {
+      DecodeColumn(field_base(ilabel), n, col_stride(ilabel), off(ilabel), fields[ilabel].scalar, false,
+                   cloud.labels.data() + first, 1, io_internal::ToInt32{});
+    }
+    if (iinstance >= 0) {
+      DecodeColumn(field_base(iinstance), n, col_stride(iinstance), off(iinstance), fields[iinstance].scalar,
+                   false, cloud.instances.data() + first, 1, io_internal::ToInt32{});
+    }
+  };
+
+  if (data_kind == "binary") {
+    const size_t block = std::max<size_t>(1, (size_t{4} << 20) / stride);
+    for (size_t first = 0; first < points; first += block) {
+      const size_t n = std::min<size_t>(block, points - first);
+      if (in.Fill(n * stride) < n * stride) in.Fail("truncated: point data ends early");
+      decode(in.data(), first, n, false);
+      in.Consume(n * stride);
+    }
+  } else if (data_kind == "binary_compressed") {
+    if (in.Fill(8) < 8) in.Fail("truncated: missing compressed block sizes");
+    uint32_t compressed = 0, uncompressed = 0;
+    std::memcpy(&compressed, in.data(), 4);
+    std::memcpy(&uncompressed, in.data() + 4, 4);
+    in.Consume(8);
+    if (static_cast<uint64_t>(uncompressed) != points * stride) {
+      in.Fail("compressed block holds " + std::to_string(uncompressed) + " bytes, expected " +
+              std::to_string(points * stride));
+    }
+    if (compressed > in.remaining()) in.Fail("truncated: compressed block runs past the end of the file");
+    if (points > 0) {
+      in.Fill(compressed);
+      std::vector<char> raw(uncompressed);
+      const unsigned got = lzf_decompress(in.data(), compressed, raw.data(), uncompressed);
+      if (got != uncompressed) in.Fail("corrupt LZF data in the compressed block");
+      decode(raw.data(), 0, points, true);
+      in.Consume(compressed);
+    }
+  } else if (data_kind == "ascii") {
+    for (uint64_t i = 0; i < points; ++i) {
+      for (size_t f = 0; f < fields.size(); ++f) {
+        for (size_t c = 0; c < fields[f].count; ++c) {
+          const std::string_view token = in.NextToken();
+          if (token.empty()) {
+            in.Fail("truncated: ascii data ends after " + std::to_string(i) + " of " + std::to_string(points) +
+                    " points");
+          }
+          if (c != 0) continue;
+          const int fi = static_cast<int>(f);
+          if (fi != ix && fi != iy && fi != iz && fi != irgb && fi != ilabel && fi != iinstance) continue;
+          const auto v = io_internal::ParseNumber(token);
+          if (!v) in.Fail("bad number '" + std::string(token.substr(0, 40)) + "' in point data");
+          if (fi == ix) cloud.positions[i].x() = static_cast<float>(*v);
+          if (fi == iy) cloud.positions[i].y() = static_cast<float>(*v);
+          if (fi == iz) cloud.positions[i].z() = static_cast<float>(*v);
+          if (fi == ilabel) cloud.labels[i] = io_internal::ToInt32{}(*v);
+          if (fi == iinstance) cloud.instances[i] = io_internal::ToInt32{}(*v);
+          if (fi == irgb) {
+            // PCL writes rgb as the float whose bits are 0x00RRGGBB; rgba as an integer.
+            uint32_t packed = 0;
+            if (fields[f].type == 'F') {
+              const float fv = static_cast<float>(*v);
+              std::memcpy(&packed, &fv, 4);
+            } else {
+              packed = static_cast<uint32_t>(*v);
+            }
+            cloud.colors[i] = UnpackRgb(packed);
+          }
+        }
+      }
+    }
+  } else {
+    in.Fail("unknown PCD DATA kind '" + data_kind + "'");
+  }
+  DropNonFiniteAndWarn(cloud, path.string(), report);
+  return cloud;
+}
+
+}  // namespace openplace

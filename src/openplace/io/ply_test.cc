@@ -1,0 +1,271 @@
+#include "openplace/io/ply.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+
+#include "openplace/io/read.h"
+#include "openplace/io/test_util.h"
+#include "openplace/util/error.h"
+#include "openplace/util/random.h"
+
+namespace openplace {
+namespace {
+using testing_util::AppendRaw;
+using testing_util::ExpectFileError;
+using testing_util::ScratchDir;
+using testing_util::WriteBytes;
+
+PointCloud RandomCloud(size_t n, uint64_t seed) {
+  Rng rng(seed);
+  PointCloud cloud;
+  for (size_t i = 0; i < n; ++i) {
+    cloud.positions.emplace_back(rng.Uniform(-50, 50), rng.Uniform(-50, 50), rng.Uniform(0, 10));
+    cloud.colors.push_back({uint8_t(rng.Index(256)), uint8_t(rng.Index(256)), uint8_t(rng.Index(256))});
+    cloud.labels.push_back(static_cast<int32_t>(rng.Index(40)));
+    cloud.instances.push_back(static_cast<int32_t>(rng.Index(1000)) - 1);
+  }
+  return cloud;
+}
+
+void ExpectSameCloud(const PointCloud& a, const PointCloud& b) {
+  ASSERT_EQ(a.size(), b.size());
+  EXPECT_EQ(a.colors, b.colors);
+  EXPECT_EQ(a.labels, b.labels);
+  EXPECT_EQ(a.instances, b.instances);
+  for (size_t i = 0; i < a.size(); ++i) ASSERT_EQ(a.positions[i], b.positions[i]) << i;
+}
+
+TEST(Ply, BinaryAndAsciiWriterRoundTrip) {
+  const auto dir = ScratchDir();
+  // Enough points to span several read blocks of the reader.
+  const PointCloud cloud = RandomCloud(300000, 3);
+  WritePly(dir / "b.ply", cloud);
+  ExpectSameCloud(cloud, ReadPly(dir / "b.ply"));
+  const PointCloud small = RandomCloud(500, 4);
+  WritePly(dir / "a.ply", small, {.binary = false});
+  ExpectSameCloud(small, ReadPly(dir / "a.ply"));
+}
+
+TEST(Ply, PositionsOnlyCloudHasNoAttributes) {
+  const auto dir = ScratchDir();
+  PointCloud cloud;
+  cloud.positions = {{1, 2, 3}, {4, 5, 6}};
+  WritePly(dir / "p.ply", cloud);
+  ReadReport report;
+  const PointCloud back = ReadPly(dir / "p.ply", {}, &report);
+  EXPECT_EQ(back.size(), 2u);
+  EXPECT_FALSE(back.has_colors());
+  EXPECT_FALSE(back.has_labels());
+  EXPECT_EQ(report.format, "ply binary_little_endian");
+}
+
+// A big-endian file with doubles, float colours, an ushort category_id,
+// an unknown property and an extra element before the vertices.
+TEST(Ply, BigEndianMixedTypesAndSkippedElements) {
+  const auto dir = ScratchDir();
+  std::string f =
+      "ply\nformat binary_big_endian 1.0\ncomment test\n"
+      "element camera 1\nproperty list uchar int ids\nproperty float focal\n"
+      "element vertex 2\nproperty double x\nproperty double y\nproperty double z\n"
+      "property float intensity\nproperty float red\nproperty float green\nproperty float blue\n"
+      "property ushort category_id\nproperty int16 instance\nend_header\n";
+  AppendRaw<uint8_t>(f, 2, true);
+  AppendRaw<int32_t>(f, 7, true);
+  AppendRaw<int32_t>(f, 8, true);
+  AppendRaw<float>(f, 35.0f, true);
+  const double xyz[2][3] = {{1.5, -2.25, 3.0}, {1e3, 0.125, -7}};
+  for (int i = 0; i < 2; ++i) {
+    for (double v : xyz[i]) AppendRaw<double>(f, v, true);
+    AppendRaw<float>(f, 0.7f, true);
+    AppendRaw<float>(f, i == 0 ? 1.0f : 0.0f, true);
+    AppendRaw<float>(f, 0.5f, true);
+    AppendRaw<float>(f, 2.0f, true);  // clamps to 255
+    AppendRaw<uint16_t>(f, static_cast<uint16_t>(40000 + i), true);
+    AppendRaw<int16_t>(f, static_cast<int16_t>(-3 + i), true);
+  }
+  WriteBytes(dir / "be.ply", f);
+  ReadReport report;
+  const PointCloud c = ReadPly(dir / "be.ply", {}, &report);
+  ASSERT_EQ(c.size(), 2u);
+  EXPECT_EQ(c.positions[0], Eigen::Vector3f(1.5f, -2.25f, 3.0f));
+  EXPECT_EQ(c.positions[1], Eigen::Vector3f(1000.f, 0.125f, -7.f));
+  EXPECT_EQ(c.colors[0], (Rgb8{255, 128, 255}));
+  EXPECT_EQ(c.colors[1], (Rgb8{0, 128, 255}));
+  EXPECT_EQ(c.labels, (std::vector<int32_t>{40000, 40001}));
+  EXPECT_EQ(c.instances, (std::vector<int32_t>{-3, -2}));
+  EXPECT_EQ(report.label_property, "category_id");
+  EXPECT_EQ(report.format, "ply binary_big_endian");
+}
+
+TEST(Ply, EveryScalarTypeSpellingDecodes) {
+  const auto dir = ScratchDir();
+  const char* names[] = {"char", "uchar", "short", "ushort", "int", "uint", "float", "double",
+                         "int8", "uint8", "int16", "uint16", "int32", "uint32", "float32", "float64"};
+  for (const char* name : names) {
+    const std::string t = name;
+    std::string f = "ply\nformat binary_little_endian 1.0\nelement vertex 1\nproperty " + t + " x\nproperty " +
+                    t + " y\nproperty " + t + " z\nproperty " + t + " semantic\nend_header\n";
+    for (int v : {3, 100, 7, 12}) {
+      if (t == "char" || t == "int8") AppendRaw<int8_t>(f, int8_t(v));
+      else if (t == "uchar" || t == "uint8") AppendRaw<uint8_t>(f, uint8_t(v));
+      else if (t == "short" || t == "int16") AppendRaw<int16_t>(f, int16_t(v));
+      else if (t == "ushort" || t == "uint16") AppendRaw<uint16_t>(f, uint16_t(v));
+      else if (t == "int" || t == "int32") AppendRaw<int32_t>(f, v);
+      else if (t == "uint" || t == "uint32") AppendRaw<uint32_t>(f, uint32_t(v));
+      else if (t == "float" || t == "float32") AppendRaw<float>(f, float(v));
+      else AppendRaw<double>(f, double(v));
+    }
+    WriteBytes(dir / (t + ".ply"), f);
+    const PointCloud c = ReadPly(dir / (t + ".ply"));
+    ASSERT_EQ(c.size(), 1u) << t;
+    EXPECT_EQ(c.positions[0], Eigen::Vector3f(3, 100, 7)) << t;
+    EXPECT_EQ(c.labels[0], 12) << t;
+  }
+}
+
+TEST(Ply, AsciiWithCommentsListsAndUcharColours) {
+  const auto dir = ScratchDir();
+  WriteBytes(dir / "a.ply",
+             "ply\r\nformat ascii 1.0\r\ncomment hi\r\nelement vertex 3\r\nproperty float x\r\nproperty float y\r\n"
+             "property float z\r\nproperty list uchar float extra\r\nproperty uchar red\r\nproperty uchar green\r\n"
+             "property uchar blue\r\nproperty int label\r\nend_header\r\n"
+             "0 0 0 2 9 9 10 20 30 5\r\n1 0 0 0 40 50 60 6\r\n  0 1 0.5e1 1 7 70 80 90 -1\r\n");
+  const PointCloud c = ReadPly(dir / "a.ply");
+  ASSERT_EQ(c.size(), 3u);
+  EXPECT_EQ(c.positions[2], Eigen::Vector3f(0, 1, 5));
+  EXPECT_EQ(c.colors[1], (Rgb8{40, 50, 60}));
+  EXPECT_EQ(c.labels, (std::vector<int32_t>{5, 6, -1}));
+}
+
+std::string SquareMesh(bool binary) {
+  // Unit square in the z = 0 plane as two triangles, face labels 3 and 4
+  // (one quad and a degenerate-safe triangulation check: a quad face).
+  std::string f = std::string("ply\nformat ") + (binary ? "binary_little_endian" : "ascii") +
+                  " 1.0\nelement vertex 4\nproperty float x\nproperty float y\nproperty float z\n"
+                  "property uchar red\nproperty uchar green\nproperty uchar blue\n"
+                  "element face 2\nproperty list uchar int vertex_indices\nproperty int label\nend_header\n";
+  const float v[4][3] = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}};
+  if (!binary) {
+    for (auto& p : v) f += std::to_string(p[0]) + " " + std::to_string(p[1]) + " 0 200 100 0\n";
+    f += "3 0 1 2 3\n3 0 2 3 4\n";
+    return f;
+  }
+  for (auto& p : v) {
+    for (float x : p) AppendRaw<float>(f, x);
+    AppendRaw<uint8_t>(f, 200);
+    AppendRaw<uint8_t>(f, 100);
+    AppendRaw<uint8_t>(f, 0);
+  }
+  for (int t = 0; t < 2; ++t) {
+    AppendRaw<uint8_t>(f, 3);
+    AppendRaw<int32_t>(f, 0);
+    AppendRaw<int32_t>(f, t == 0 ? 1 : 2);
+    AppendRaw<int32_t>(f, t == 0 ? 2 : 3);
+    AppendRaw<int32_t>(f, 3 + t);
+  }
+  return f;
+}
+
+TEST(Ply, MeshIsSampledByAreaWithFaceLabels) {
+  const auto dir = ScratchDir();
+  for (bool binary : {true, false}) {
+    WriteBytes(dir / "m.ply", SquareMesh(binary));
+    ReadOptions options;
+    options.mesh_sample_density_per_m2 = 20000;
+    ReadReport report;
+    const PointCloud c = ReadPly(dir / "m.ply", options, &report);
+    EXPECT_TRUE(report.sampled_from_mesh);
+    EXPECT_EQ(report.face_count, 2u);
+    // floor(A * d + u) per triangle: within one point of the area times density.
+    EXPECT_NEAR(static_cast<double>(c.size()), 20000.0, 2.0);
+    size_t below_diagonal = 0, label3 = 0;
+    for (size_t i = 0; i < c.size(); ++i) {
+      const auto& p = c.positions[i];
+      ASSERT_GE(p.x(), -1e-6f);
+      ASSERT_LE(p.x(), 1 + 1e-6f);
+      ASSERT_GE(p.y(), -1e-6f);
+      ASSERT_LE(p.y(), 1 + 1e-6f);
+      // Triangle (0,1,2) is below the diagonal y = x and carries label 3.
+      const bool below = p.y() < p.x();
+      below_diagonal += below;
+      label3 += c.labels[i] == 3;
+      if (std::abs(p.y() - p.x()) > 1e-4f) EXPECT_EQ(c.labels[i], below ? 3 : 4);
+      EXPECT_EQ(c.colors[i], (Rgb8{200, 100, 0}));
+    }
+    EXPECT_NEAR(static_cast<double>(below_diagonal) / c.size(), 0.5, 0.02);
+    EXPECT_EQ(label3, below_diagonal);
+    // Without sampling, the vertices are the points.
+    options.sample_meshes = false;
+    EXPECT_EQ(ReadPly(dir / "m.ply", options).size(), 4u);
+  }
+}
+
+std::string BinaryHeader(const std::string& count, const std::string& props = "property float x\nproperty float y\nproperty float z\n") {
+  return "ply\nformat binary_little_endian 1.0\nelement vertex " + count + "\n" + props + "end_header\n";
+}
+
+TEST(Ply, LyingOrBrokenHeadersGiveClearErrors) {
+  const auto dir = ScratchDir();
+  auto expect = [&](const std::string& name, const std::string& bytes, const std::string& needle) {
+    WriteBytes(dir / name, bytes);
+    ExpectFileError([&] { ReadPly(dir / name); }, needle);
+    ExpectFileError([&] { ReadPly(dir / name); }, name);  // the message names the file
+  };
+  std::string three_points;
+  for (int i = 0; i < 9; ++i) AppendRaw<float>(three_points, float(i));
+  expect("more.ply", BinaryHeader("1000000") + three_points, "header declares 1000000 vertex");
+  expect("huge.ply", BinaryHeader("999999999999999") + three_points, "header declares");
+  expect("negative.ply", BinaryHeader("-5") + three_points, "invalid count");
+  expect("fraction.ply", BinaryHeader("2.5") + three_points, "invalid count");
+  expect("format.ply", "ply\nformat binary_middle_endian 1.0\nelement vertex 0\nend_header\n", "unknown PLY format");
+  expect("noxyz.ply", BinaryHeader("3", "property float x\nproperty float y\n") + three_points, "lacks an x, y or z");
+  expect("truncated.ply", BinaryHeader("3") + three_points.substr(0, 30), "truncated");
+  expect("noend.ply", "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\n", "no end_header");
+  expect("magic.ply", "PLY?\n", "not a PLY file");
+  expect("empty.ply", "", "not a PLY file");
+  expect("type.ply", BinaryHeader("1", "property float128 x\n"), "unknown property type");
+  expect("ascii_short.ply",
+         "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nend_header\n"
+         "1 2 3\n4 5 6\n7       8\n",
+         "truncated");
+  expect("ascii_bad.ply",
+         "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\nproperty float z\nend_header\n"
+         "1 2 3\n4 five 6\n",
+         "bad number 'five'");
+  std::string face_file =
+      "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+      "element face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 7\n";
+  expect("face.ply", face_file, "refers to vertex 7");
+  ExpectFileError([&] { ReadPly(dir / "does_not_exist.ply"); }, "cannot open");
+}
+
+TEST(Ply, NonFinitePointsAreDroppedAndCounted) {
+  const auto dir = ScratchDir();
+  std::string f = BinaryHeader("4");
+  const float nan = std::nanf(""), inf = INFINITY;
+  const float pts[4][3] = {{1, 2, 3}, {nan, 0, 0}, {0, inf, 0}, {4, 5, 6}};
+  for (auto& p : pts)
+    for (float v : p) AppendRaw<float>(f, v);
+  WriteBytes(dir / "nan.ply", f);
+  ReadReport report;
+  const PointCloud c = ReadPly(dir / "nan.ply", {}, &report);
+  ASSERT_EQ(c.size(), 2u);
+  EXPECT_EQ(report.dropped_nonfinite, 2u);
+  EXPECT_EQ(c.positions[1], Eigen::Vector3f(4, 5, 6));
+}
+
+TEST(Ply, LabelSidecarNamesClasses) {
+  const auto dir = ScratchDir();
+  PointCloud cloud = RandomCloud(10, 1);
+  WritePly(dir / "scan.ply", cloud);
+  WriteClassNames(dir / "scan.labels.json", {{0, "wall"}, {7, "bed"}});
+  const PointCloud c = ReadPointCloud(dir / "scan.ply");
+  EXPECT_EQ(c.class_names.at(7), "bed");
+  testing_util::WriteBytes(dir / "scan.labels.json", "{\"x\": \"bed\"}");
+  ExpectFileError([&] { ReadPointCloud(dir / "scan.ply"); }, "not an integer class id");
+}
+
+}  // namespace
+}  // namespace openplace

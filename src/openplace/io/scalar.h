@@ -1,0 +1,134 @@
+#pragma once
+// Binary scalar types shared by the PLY and PCD readers, and the column
+// decoders they use. Decoding is column-wise with the type switch outside the
+// loop: no per-point virtual call, no per-point string.
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <optional>
+#include <string_view>
+
+namespace openplace::io_internal {
+
+enum class ScalarType : uint8_t { kInt8, kUint8, kInt16, kUint16, kInt32, kUint32, kFloat32, kFloat64 };
+
+inline size_t ScalarSize(ScalarType t) {
+  switch (t) {
+    case ScalarType::kInt8:
+    case ScalarType::kUint8: return 1;
+    case ScalarType::kInt16:
+    case ScalarType::kUint16: return 2;
+    case ScalarType::kInt32:
+    case ScalarType::kUint32:
+    case ScalarType::kFloat32: return 4;
+    case ScalarType::kFloat64: return 8;
+  }
+  return 0;
+}
+
+inline bool IsFloat(ScalarType t) { return t == ScalarType::kFloat32 || t == ScalarType::kFloat64; }
+
+const char* ScalarName(ScalarType t);
+
+// PLY spellings: char uchar short ushort int uint float double and
+// int8 uint8 int16 uint16 int32 uint32 float32 float64.
+std::optional<ScalarType> ParsePlyScalar(std::string_view name);
+
+template <typename T>
+inline T LoadScalar(const char* p, bool swap) {
+  T value;
+  if constexpr (sizeof(T) == 1) {
+    std::memcpy(&value, p, 1);
+  } else {
+    using U = std::conditional_t<sizeof(T) == 2, uint16_t, std::conditional_t<sizeof(T) == 4, uint32_t, uint64_t>>;
+    U bits;
+    std::memcpy(&bits, p, sizeof(U));
+    if (swap) {
+      if constexpr (sizeof(T) == 2) bits = __builtin_bswap16(bits);
+      if constexpr (sizeof(T) == 4) bits = __builtin_bswap32(bits);
+      if constexpr (sizeof(T) == 8) bits = __builtin_bswap64(bits);
+    }
+    std::memcpy(&value, &bits, sizeof(T));
+  }
+  return value;
+}
+
+inline double LoadAsDouble(const char* p, ScalarType t, bool swap) {
+  switch (t) {
+    case ScalarType::kInt8: return LoadScalar<int8_t>(p, swap);
+    case ScalarType::kUint8: return LoadScalar<uint8_t>(p, swap);
+    case ScalarType::kInt16: return LoadScalar<int16_t>(p, swap);
+    case ScalarType::kUint16: return LoadScalar<uint16_t>(p, swap);
+    case ScalarType::kInt32: return LoadScalar<int32_t>(p, swap);
+    case ScalarType::kUint32: return LoadScalar<uint32_t>(p, swap);
+    case ScalarType::kFloat32: return LoadScalar<float>(p, swap);
+    case ScalarType::kFloat64: return LoadScalar<double>(p, swap);
+  }
+  return 0;
+}
+
+// Converters from a decoded source value to the stored attribute.
+struct ToFloat {
+  template <typename T>
+  float operator()(T v) const { return static_cast<float>(v); }
+};
+// Colour channel: integers are 0..255 (wider ints clamp), floats are 0..1.
+struct ToColor {
+  template <typename T>
+  uint8_t operator()(T v) const {
+    if constexpr (std::is_floating_point_v<T>) {
+      if (!(v > 0)) return 0;  // NaN too
+      if (v >= 1) return 255;
+      return static_cast<uint8_t>(std::lround(v * 255.0));
+    } else {
+      if (v <= 0) return 0;
+      if (v >= 255) return 255;
+      return static_cast<uint8_t>(v);
+    }
+  }
+};
+struct ToInt32 {
+  template <typename T>
+  int32_t operator()(T v) const {
+    if constexpr (std::is_floating_point_v<T>) {
+      if (!std::isfinite(v) || v > 2147483647.0 || v < -2147483648.0) return -1;
+      return static_cast<int32_t>(std::lround(v));
+    } else if constexpr (std::is_same_v<T, uint32_t>) {
+      return v > 2147483647u ? -1 : static_cast<int32_t>(v);
+    } else {
+      return static_cast<int32_t>(v);
+    }
+  }
+};
+
+// Decodes `count` records of `stride` bytes starting at `base`, reading the
+// field at `offset` of type `type`, converting with `convert` and writing to
+// out[i * out_stride] (out_stride in units of Out).
+template <typename Out, typename Convert>
+void DecodeColumn(const char* base, size_t count, size_t stride, size_t offset, ScalarType type,
+                  bool swap, Out* out, size_t out_stride, Convert convert) {
+  auto run = [&](auto tag) {
+    using T = decltype(tag);
+    const char* p = base + offset;
+    for (size_t i = 0; i < count; ++i, p += stride) out[i * out_stride] = convert(LoadScalar<T>(p, swap));
+  };
+  switch (type) {
+    case ScalarType::kInt8: run(int8_t{}); break;
+    case ScalarType::kUint8: run(uint8_t{}); break;
+    case ScalarType::kInt16: run(int16_t{}); break;
+    case ScalarType::kUint16: run(uint16_t{}); break;
+    case ScalarType::kInt32: run(int32_t{}); break;
+    case ScalarType::kUint32: run(uint32_t{}); break;
+    case ScalarType::kFloat32: run(float{}); break;
+    case ScalarType::kFloat64: run(double{}); break;
+  }
+}
+
+// Parses a decimal number token (integers and floats, "nan"/"inf" allowed).
+std::optional<double> ParseNumber(std::string_view token);
+
+// Which role a vertex property plays.
+enum class Field { kNone, kX, kY, kZ, kRed, kGreen, kBlue, kLabel, kInstance };
+Field ClassifyField(std::string_view name);
+
+}  // namespace openplace::io_internal
