@@ -1,0 +1,11 @@
+openplace_add_library(openplace_cli_lib
+  SOURCES terminal.cc synth_command.cc info_command.cc demo_command.cc
+  DEPS openplace_synth openplace_io openplace_util CLI11::CLI11)
+add_executable(openplace main.cc)
+target_link_libraries(openplace PRIVATE openplace_cli_lib)
+set_target_properties(openplace PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
+openplace_add_test(cli_test
+  SOURCES cli_test.cc
+  DEPS openplace_cli_lib)
+target_compile_definitions(cli_test PRIVATE OPENPLACE_BINARY="$<TARGET_FILE:openplace>")
+add_dependencies(cli_test openplace)

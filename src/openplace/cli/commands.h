@@ -1,0 +1,45 @@
+#pragma once
+// Each subcommand: a Register function that adds its flags to the CLI11 app
+// and a Run function with plain options that tests can call directly.
+#include <CLI/CLI.hpp>
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <iosfwd>
+#include <optional>
+#include <string>
+
+#include "openplace/cli/terminal.h"
+#include "openplace/synth/synth.h"
+
+namespace openplace::cli {
+
+using Runner = std::function<int()>;
+
+struct SynthCommandOptions {
+  std::filesystem::path out;
+  std::optional<std::filesystem::path> layout;
+  synth::SynthOptions synth;
+  bool preview = false;  // write floor<K>_topdown.png
+};
+int RunSynth(const SynthCommandOptions& options, const GlobalFlags& flags, std::ostream& out);
+Runner RegisterSynth(CLI::App& app, const GlobalFlags& flags);
+
+struct InfoCommandOptions {
+  std::filesystem::path input;
+  bool json = false;
+};
+int RunInfo(const InfoCommandOptions& options, const GlobalFlags& flags, std::ostream& out);
+Runner RegisterInfo(CLI::App& app, const GlobalFlags& flags);
+
+struct DemoCommandOptions {
+  std::filesystem::path out = "openplace-demo";
+  uint64_t seed = 7;
+};
+int RunDemo(const DemoCommandOptions& options, const GlobalFlags& flags, std::ostream& out);
+Runner RegisterDemo(CLI::App& app, const GlobalFlags& flags);
+
+// Summary lines of a synthetic building (rooms by type, objects, points).
+void PrintBuildingSummary(const synth::SynthResult& result, std::ostream& out);
+
+}  // namespace openplace::cli

@@ -1,0 +1,52 @@
+// openplace: understand a building from a scan and go where a person asks.
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <iostream>
+#include <map>
+
+#include "openplace/cli/commands.h"
+#include "openplace/util/error.h"
+#include "openplace/util/version.h"
+
+int main(int argc, char** argv) {
+  using namespace openplace;
+  CLI::App app{"openplace: rooms from building scans, and the rooms that fit what a person asks for"};
+  app.set_version_flag("--version", std::string("openplace ") + kVersion);
+  app.require_subcommand(1);
+  cli::GlobalFlags flags;
+  app.add_flag("-q,--quiet", flags.quiet, "No progress and no informational messages")->configurable(false);
+  app.add_flag("-v,--verbose", flags.verbose, "Debug messages");
+  std::map<CLI::App*, cli::Runner> runners;
+  auto add = [&](CLI::App* sub, cli::Runner runner) {
+    sub->fallthrough();  // --quiet and --verbose work after the subcommand too
+    runners[sub] = std::move(runner);
+  };
+  {
+    CLI::App* sub = app.add_subcommand("synth", "Generate a synthetic building scan with ground truth");
+    add(sub, cli::RegisterSynth(*sub, flags));
+  }
+  {
+    CLI::App* sub = app.add_subcommand("info", "Describe a point-cloud file: points, bounds, properties, labels");
+    add(sub, cli::RegisterInfo(*sub, flags));
+  }
+  {
+    CLI::App* sub = app.add_subcommand("demo", "Run the pipeline on a built-in synthetic building");
+    add(sub, cli::RegisterDemo(*sub, flags));
+  }
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+  cli::InstallLogSink(flags);
+  for (CLI::App* sub : app.get_subcommands()) {
+    try {
+      return runners.at(sub)();
+    } catch (const std::exception& e) {
+      std::fflush(stdout);
+      std::fprintf(stderr, "openplace %s: error: %s\n", sub->get_name().c_str(), e.what());
+      return 1;
+    }
+  }
+  return 1;
+}

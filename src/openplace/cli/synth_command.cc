@@ -1,0 +1,117 @@
+#include <chrono>
+#include <iomanip>
+#include <map>
+#include <ostream>
+
+#include "openplace/cli/commands.h"
+#include "openplace/io/layout.h"
+#include "openplace/io/png.h"
+#include "openplace/synth/topdown.h"
+#include "openplace/util/error.h"
+
+namespace openplace::cli {
+
+void PrintBuildingSummary(const synth::SynthResult& result, std::ostream& out) {
+  const BuildingLayout& t = result.truth;
+  out << "floors: " << t.floors.size() << "\n";
+  for (const FloorInfo& f : t.floors) {
+    std::map<std::string, int> types;
+    int rooms = 0;
+    double area = 0;
+    for (const RoomInfo& r : t.rooms) {
+      if (r.floor != f.index) continue;
+      ++types[r.type];
+      ++rooms;
+      area += Area(r.polygon);
+    }
+    out << "  floor " << f.index << ": z " << std::fixed << std::setprecision(2) << f.z_floor << " to " << f.z_ceiling
+        << " m, " << rooms << " rooms, " << std::setprecision(1) << area << " m^2 (";
+    bool first = true;
+    for (const auto& [type, n] : types) {
+      out << (first ? "" : ", ") << n << " " << type;
+      first = false;
+    }
+    out << ")\n";
+  }
+  int doors = 0, openings = 0;
+  for (const DoorInfo& d : t.doors) (d.open ? openings : doors) += 1;
+  out << "doors: " << doors << ", open-plan openings: " << openings << ", windows: " << t.windows.size()
+      << ", objects: " << t.objects.size() << "\n";
+  out << "points: " << result.cloud.size() << "\n";
+  std::map<int32_t, size_t> histogram;
+  for (int32_t l : result.cloud.labels) ++histogram[l];
+  out << "points by class:";
+  for (const auto& [label, n] : histogram) {
+    const auto it = result.cloud.class_names.find(label);
+    out << " " << (it == result.cloud.class_names.end() ? std::to_string(label) : it->second) << "=" << n;
+  }
+  out << "\n";
+  out.unsetf(std::ios::floatfield);
+}
+
+int RunSynth(const SynthCommandOptions& options, const GlobalFlags& flags, std::ostream& out) {
+  const auto start = std::chrono::steady_clock::now();
+  synth::SynthOptions synth = options.synth;
+  ProgressPrinter progress(flags);
+  synth.sampling.progress = progress.Callback();
+  std::optional<BuildingLayout> layout;
+  if (options.layout) layout = ReadLayout(*options.layout);
+  const synth::SynthResult result = synth::Synthesize(synth, layout ? &*layout : nullptr);
+  progress.Finish();
+  synth::WriteSynthOutput(options.out, result);
+  if (options.preview) {
+    for (const FloorInfo& f : result.truth.floors) {
+      WritePng(options.out / ("floor" + std::to_string(f.index) + "_topdown.png"),
+               synth::RenderTopDown(result.cloud, result.truth, f.index));
+    }
+  }
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  if (!flags.quiet) {
+    PrintBuildingSummary(result, out);
+    out << "wrote " << (options.out / "scan.ply").string() << ", scan.labels.json, truth.json in " << std::fixed
+        << std::setprecision(2) << seconds << " s\n";
+    out.unsetf(std::ios::floatfield);
+  }
+  return 0;
+}
+
+Runner RegisterSynth(CLI::App& app, const GlobalFlags& flags) {
+  auto options = std::make_shared<SynthCommandOptions>();
+  auto sampling = std::make_shared<std::string>("scanner");
+  auto layout = std::make_shared<std::string>();
+  auto points = std::make_shared<uint64_t>(0);
+  auto density = std::make_shared<double>(0);
+  app.add_option("--seed", options->synth.seed, "Random seed; the same seed gives the same files")->default_val(1);
+  app.add_option("--out", options->out, "Output directory")->required();
+  app.add_option("--floors", options->synth.plan.floors, "Number of floors (1-4)")->default_val(1)->check(CLI::Range(1, 4));
+  app.add_option("--rooms-per-floor", options->synth.plan.rooms_per_floor, "Rooms per floor (4-30)")
+      ->default_val(8)
+      ->check(CLI::Range(4, 30));
+  auto* points_opt = app.add_option("--points", *points, "Scale the scan to exactly this many points (1 to 30 million typical)")
+                         ->check(CLI::Range(uint64_t{1}, uint64_t{200'000'000}));
+  auto* density_opt = app.add_option("--density", *density, "Points per square metre of surface")
+                          ->check(CLI::Range(0.1, 1e6));
+  points_opt->excludes(density_opt);
+  app.add_option("--noise-m", options->synth.sampling.noise_m, "Gaussian noise per axis, metres")
+      ->default_val(0.005)
+      ->check(CLI::Range(0.0, 0.2));
+  app.add_option("--outliers", options->synth.sampling.outlier_fraction, "Fraction of outlier points")
+      ->default_val(0.001)
+      ->check(CLI::Range(0.0, 0.1));
+  app.add_option("--sampling", *sampling, "scanner (ray-cast stations, default) or uniform")
+      ->check(CLI::IsMember({"scanner", "uniform"}));
+  app.add_option("--layout", *layout, "Build from this layout JSON instead of a procedural plan")->check(CLI::ExistingFile);
+  app.add_option("--threads", options->synth.sampling.threads, "Worker threads (0: all cores)")->default_val(0);
+  app.add_flag("--no-ceiling", [options](int64_t) { options->synth.ceiling = false; }, "Leave the ceilings out");
+  app.add_flag("--preview", options->preview, "Also write floor<K>_topdown.png pictures");
+  return [options, sampling, layout, points, density, &flags]() {
+    SynthCommandOptions o = *options;
+    o.synth.sampling.mode = *sampling == "uniform" ? synth::SamplingMode::kUniform : synth::SamplingMode::kScanner;
+    if (!layout->empty()) o.layout = *layout;
+    if (*points > 0) o.synth.sampling.target_points = *points;
+    if (*density > 0) o.synth.sampling.density_per_m2 = *density;
+    return RunSynth(o, flags, std::cout);
+  };
+}
+
+}  // namespace openplace::cli

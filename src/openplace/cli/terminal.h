@@ -1,0 +1,36 @@
+#pragma once
+// The CLI's side of logging and progress: the library reports, this decides
+// what reaches the terminal. Progress is drawn on stderr only when stderr is
+// a terminal and --quiet is off; warnings and errors always go to stderr.
+#include <chrono>
+#include <string>
+#include <string_view>
+
+#include "openplace/util/logging.h"
+
+namespace openplace::cli {
+
+struct GlobalFlags {
+  bool quiet = false;
+  bool verbose = false;
+};
+
+// Installs the stderr log sink (info hidden when quiet).
+void InstallLogSink(const GlobalFlags& flags);
+
+class ProgressPrinter {
+ public:
+  explicit ProgressPrinter(const GlobalFlags& flags);
+  ~ProgressPrinter();
+  ProgressCallback Callback();
+  void Finish();
+
+ private:
+  void Update(std::string_view stage, double fraction);
+  bool enabled_;
+  bool drawn_ = false;
+  std::chrono::steady_clock::time_point last_{};
+  std::string last_stage_;
+};
+
+}  // namespace openplace::cli

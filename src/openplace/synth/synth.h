@@ -1,0 +1,44 @@
+#pragma once
+// `openplace synth`: a whole synthetic building, from a procedural plan or a
+// given layout, to a labelled scan and its ground truth.
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+
+#include "openplace/io/layout.h"
+#include "openplace/io/point_cloud.h"
+#include "openplace/synth/floorplan.h"
+#include "openplace/synth/furnish.h"
+#include "openplace/synth/sampling.h"
+#include "openplace/synth/scene.h"
+
+namespace openplace::synth {
+
+struct SynthOptions {
+  uint64_t seed = 1;
+  FloorPlanOptions plan;          // used when no layout is given
+  SamplingOptions sampling;
+  bool ceiling = true;
+  // Wall thicknesses; negative: drawn from the seed (interior 0.1-0.18 m,
+  // exterior 0.2-0.3 m).
+  double interior_wall_thickness_m = -1;
+  double exterior_wall_thickness_m = -1;
+  void Check() const;
+};
+
+struct SynthResult {
+  BuildingLayout truth;  // floors, rooms, doors, windows, objects
+  PointCloud cloud;      // with colours, labels, instances and class names
+  SceneOptions scene_options;
+};
+
+// A procedural building (layout == nullptr) or one built from `layout`
+// (floors filled in when missing, doors added where rooms are unreachable,
+// furniture placed by room type when it has no objects).
+SynthResult Synthesize(const SynthOptions& options, const BuildingLayout* layout = nullptr);
+
+// Writes DIR/scan.ply, DIR/scan.labels.json and DIR/truth.json (each
+// atomically); creates DIR.
+void WriteSynthOutput(const std::filesystem::path& dir, const SynthResult& result);
+
+}  // namespace openplace::synth
