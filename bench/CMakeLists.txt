@@ -1,1 +1,3 @@
-
+add_executable(openplace_io_bench io_bench.cc)
+target_link_libraries(openplace_io_bench PRIVATE openplace_io)
+set_target_properties(openplace_io_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)

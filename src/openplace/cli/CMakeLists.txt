@@ -9,3 +9,11 @@ openplace_add_test(cli_test
   DEPS openplace_cli_lib)
 target_compile_definitions(cli_test PRIVATE OPENPLACE_BINARY="$<TARGET_FILE:openplace>")
 add_dependencies(cli_test openplace)
+if(OPENPLACE_BUILD_TESTS)
+  find_program(SYSTEM_PYTHON3 NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+  if(SYSTEM_PYTHON3)
+    add_test(NAME Open3D.ReadsSynthPly
+             COMMAND ${SYSTEM_PYTHON3} ${PROJECT_SOURCE_DIR}/tests/scripts/open3d_reads_synth.py $<TARGET_FILE:openplace>)
+    set_tests_properties(Open3D.ReadsSynthPly PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)
+  endif()
+endif()

@@ -9,6 +9,7 @@
 #include "openplace/io/readers.h"
 #include "openplace/io/scalar.h"
 #include "openplace/util/error.h"
+#include "openplace/util/memory.h"
 
 namespace openplace {
 namespace {
@@ -163,10 +164,10 @@ PointCloud ReadPcd(const std::filesystem::path& path, const ReadOptions& options
   }
 
   PointCloud cloud;
-  cloud.positions.resize(points);
-  if (irgb >= 0) cloud.colors.resize(points);
-  if (ilabel >= 0) cloud.labels.resize(points);
-  if (iinstance >= 0) cloud.instances.resize(points);
+  ResizeForBulkFill(cloud.positions, points);
+  if (irgb >= 0) ResizeForBulkFill(cloud.colors, points);
+  if (ilabel >= 0) ResizeForBulkFill(cloud.labels, points);
+  if (iinstance >= 0) ResizeForBulkFill(cloud.instances, points);
 
   // Decodes `n` records from an array-of-structures block (binary) or, with
   // soa = true, from per-field arrays (binary_compressed).

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cstring>
 #include <cmath>
 #include <string>
 #include <vector>
@@ -13,6 +14,7 @@
 #include "openplace/util/atomic_file.h"
 #include "openplace/util/error.h"
 #include "openplace/util/logging.h"
+#include "openplace/util/memory.h"
 
 namespace openplace {
 namespace {
@@ -164,10 +166,10 @@ Attributes AttributesOf(const VertexLayout& layout) {
 }
 
 void Allocate(PointCloud& cloud, size_t n, const Attributes& a) {
-  cloud.positions.resize(n);
-  if (a.colors) cloud.colors.resize(n);
-  if (a.labels) cloud.labels.resize(n);
-  if (a.instances) cloud.instances.resize(n);
+  ResizeForBulkFill(cloud.positions, n);
+  if (a.colors) ResizeForBulkFill(cloud.colors, n);
+  if (a.labels) ResizeForBulkFill(cloud.labels, n);
+  if (a.instances) ResizeForBulkFill(cloud.instances, n);
 }
 
 // Binary vertices with fixed-size records: decoded block by block, one column
@@ -181,7 +183,16 @@ void ReadBinaryVerticesFixed(ByteStream& in, const PlyElement& el, const VertexL
     off += ScalarSize(el.properties[i].type);
   }
   const Attributes a = AttributesOf(layout);
-  const size_t block = std::max<size_t>(1, (size_t{4} << 20) / std::max<size_t>(stride, 1));
+  // Blocks of ~256 KiB stay in L2 while the columns are decoded.
+  const size_t block = std::max<size_t>(1, (size_t{256} << 10) / std::max<size_t>(stride, 1));
+  auto type_of = [&](Field f) { return layout[f] < 0 ? ScalarType::kInt8 : el.properties[layout[f]].type; };
+  auto off_of = [&](Field f) { return layout[f] < 0 ? size_t{0} : offsets[layout[f]]; };
+  // The layout nearly every writer uses (little-endian float x y z, uchar
+  // colours) gets one fused pass per record instead of one pass per column.
+  const bool fused = !swap && type_of(Field::kX) == ScalarType::kFloat32 && type_of(Field::kY) == ScalarType::kFloat32 &&
+                     type_of(Field::kZ) == ScalarType::kFloat32 &&
+                     (!a.colors || (type_of(Field::kRed) == ScalarType::kUint8 && type_of(Field::kGreen) == ScalarType::kUint8 &&
+                                    type_of(Field::kBlue) == ScalarType::kUint8));
   for (size_t first = 0; first < el.count; first += block) {
     const size_t n = std::min<size_t>(block, el.count - first);
     if (in.Fill(n * stride) < n * stride) {
@@ -189,15 +200,40 @@ void ReadBinaryVerticesFixed(ByteStream& in, const PlyElement& el, const VertexL
               " of " + std::to_string(el.count) + " vertices");
     }
     const char* base = in.data();
+    if (fused) {
+      const size_t ox = off_of(Field::kX), oy = off_of(Field::kY), oz = off_of(Field::kZ);
+      const size_t orr = off_of(Field::kRed), og = off_of(Field::kGreen), ob = off_of(Field::kBlue);
+      Eigen::Vector3f* pos = cloud.positions.data() + first;
+      const char* p = base;
+      if (a.colors) {
+        Rgb8* rgb = cloud.colors.data() + first;
+        for (size_t i = 0; i < n; ++i, p += stride) {
+          float* q = pos[i].data();
+          std::memcpy(q + 0, p + ox, 4);
+          std::memcpy(q + 1, p + oy, 4);
+          std::memcpy(q + 2, p + oz, 4);
+          rgb[i] = {static_cast<uint8_t>(p[orr]), static_cast<uint8_t>(p[og]), static_cast<uint8_t>(p[ob])};
+        }
+      } else {
+        for (size_t i = 0; i < n; ++i, p += stride) {
+          float* q = pos[i].data();
+          std::memcpy(q + 0, p + ox, 4);
+          std::memcpy(q + 1, p + oy, 4);
+          std::memcpy(q + 2, p + oz, 4);
+        }
+      }
+    }
     auto column = [&](Field f, auto* out, size_t out_stride, auto convert) {
       const int p = layout[f];
       DecodeColumn(base, n, stride, offsets[p], el.properties[p].type, swap, out, out_stride, convert);
     };
     float* xyz = cloud.positions[first].data();
-    column(Field::kX, xyz + 0, 3, io_internal::ToFloat{});
-    column(Field::kY, xyz + 1, 3, io_internal::ToFloat{});
-    column(Field::kZ, xyz + 2, 3, io_internal::ToFloat{});
-    if (a.colors) {
+    if (!fused) {
+      column(Field::kX, xyz + 0, 3, io_internal::ToFloat{});
+      column(Field::kY, xyz + 1, 3, io_internal::ToFloat{});
+      column(Field::kZ, xyz + 2, 3, io_internal::ToFloat{});
+    }
+    if (a.colors && !fused) {
       uint8_t* rgb = &cloud.colors[first].r;
       column(Field::kRed, rgb + 0, 3, io_internal::ToColor{});
       column(Field::kGreen, rgb + 1, 3, io_internal::ToColor{});

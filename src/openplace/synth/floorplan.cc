@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
-#include <queue>
 #include <set>
 #include <string>
 
@@ -74,30 +73,37 @@ std::vector<std::string> DrawRoomTypes(int count, bool ground_floor, Rng& rng) {
   return types;
 }
 
+// A small room (bathroom, closet, laundry) cut out of a corner of a big
+// room's column: at the back (behind the big room) or at the front (on the
+// corridor, the big room wrapping behind it), or across the whole back.
+struct Attached {
+  std::string type;
+  double area = 0;
+  bool front = false;
+  bool full_width = false;  // a strip across the back instead of a corner
+  bool at_high_x = false;
+};
+
 struct Column {
   std::string type;
   double area = 0;
-  // A small room in the back of the column, or none.
-  std::string back_type;
-  double back_area = 0;
-  bool l_shape = false;
-  bool back_at_high_x = false;
+  std::vector<Attached> attached;  // at most one
   double width = 0;
 };
 
-// Rectangle [x0,x1] x [y0,y1] with the corner rectangle of size nx by ny at
-// corner (cx, cy) removed, counter-clockwise.
-Polygon2 NotchedRect(double x0, double y0, double x1, double y1, double cx, double cy, double nx, double ny) {
-  Polygon2 rect = RectPolygon(x0, y0, x1, y1);
+// Replaces the corner vertex (cx, cy) of an axis-aligned polygon by a notch
+// of nx by ny, keeping the vertex order.
+Polygon2 Notch(const Polygon2& poly, double cx, double cy, double nx, double ny) {
   Polygon2 out;
-  for (size_t i = 0; i < 4; ++i) {
-    const Vec2& v = rect[i];
+  const size_t n = poly.size();
+  for (size_t i = 0; i < n; ++i) {
+    const Vec2& v = poly[i];
     if (std::abs(v.x() - cx) > 1e-9 || std::abs(v.y() - cy) > 1e-9) {
       out.push_back(v);
       continue;
     }
-    const Vec2& prev = rect[(i + 3) % 4];
-    const Vec2& next = rect[(i + 1) % 4];
+    const Vec2& prev = poly[(i + n - 1) % n];
+    const Vec2& next = poly[(i + 1) % n];
     const Vec2 to_prev = (prev - v).normalized(), to_next = (next - v).normalized();
     const double lp = std::abs(to_prev.x()) > 0.5 ? nx : ny;
     const double ln = std::abs(to_next.x()) > 0.5 ? nx : ny;
@@ -123,20 +129,26 @@ void LayOutFloor(BuildingLayout& layout, int floor, const std::vector<std::strin
     if (IsSmall(types[i])) smalls.push_back(types[i]);
     else columns.push_back({types[i], DrawArea(types[i], rng)});
   }
-  for (const std::string& s : smalls) {
-    // Attach to a big room without a back room, or stand alone.
-    std::vector<size_t> hosts;
+  for (const std::string& small : smalls) {
+    // Attach to a big room with a free front or back corner, else stand alone.
+    std::vector<std::pair<size_t, bool>> slots;  // (column, front)
     for (size_t c = 0; c < columns.size(); ++c) {
-      if (columns[c].back_type.empty() && columns[c].type != "kitchen" && columns[c].type != "dining room") hosts.push_back(c);
+      if (columns[c].type == "kitchen" || columns[c].type == "dining room") continue;
+      if (!columns[c].attached.empty()) continue;
+      slots.emplace_back(c, false);
+      slots.emplace_back(c, true);
     }
-    if (!hosts.empty() && rng.Bernoulli(0.55)) {
-      Column& host = columns[hosts[rng.Index(hosts.size())]];
-      host.back_type = s;
-      host.back_area = DrawArea(s, rng);
-      host.l_shape = rng.Bernoulli(options.l_shape_probability);
-      host.back_at_high_x = rng.Bernoulli(0.5);
+    if (!slots.empty() && rng.Bernoulli(0.85)) {
+      const auto [c, front] = slots[rng.Index(slots.size())];
+      Attached a;
+      a.type = small;
+      a.area = DrawArea(small, rng);
+      a.front = front;
+      a.full_width = !front && !rng.Bernoulli(options.l_shape_probability);
+      a.at_high_x = rng.Bernoulli(0.5);
+      columns[c].attached.push_back(a);
     } else {
-      columns.push_back({s, DrawArea(s, rng)});
+      columns.push_back({small, DrawArea(small, rng)});
     }
   }
   // Order: shuffled, with an open kitchen-dining pair kept side by side.
@@ -160,8 +172,9 @@ void LayOutFloor(BuildingLayout& layout, int floor, const std::vector<std::strin
   // that balances their widths.
   const double mean_depth = 0.5 * (geo.depth_low + geo.depth_high);
   for (Column& c : columns) {
-    c.width = std::max(c.area + c.back_area, 0.0) / mean_depth;
-    c.width = std::clamp(c.width, IsSmall(c.type) ? 1.5 : 2.6, 7.5);
+    double area = c.area;
+    for (const Attached& a : c.attached) area += a.area;
+    c.width = std::clamp(area / mean_depth, IsSmall(c.type) ? 1.5 : 2.8, 8.0);
   }
   double total = 0;
   for (const Column& c : columns) total += c.width;
@@ -179,7 +192,8 @@ void LayOutFloor(BuildingLayout& layout, int floor, const std::vector<std::strin
   }
   double low_w = 0, high_w = 0;
   for (size_t i = 0; i < columns.size(); ++i) (i < split ? low_w : high_w) += columns[i].width;
-  if (width <= 0) width = std::max(low_w, high_w);
+  // The footprint splits the difference: one side stretches, the other shrinks.
+  if (width <= 0) width = 0.5 * (low_w + high_w);
 
   const double y_low_front = geo.depth_low;
   const double y_high_front = geo.depth_low + (has_corridor ? geo.corridor : 0.0);
@@ -192,8 +206,11 @@ void LayOutFloor(BuildingLayout& layout, int floor, const std::vector<std::strin
   int kitchen_id = 0, dining_id = 0;
   for (int strip = 0; strip < 2; ++strip) {
     const size_t begin = strip == 0 ? 0 : split, end = strip == 0 ? split : columns.size();
-    const double strip_w = strip == 0 ? low_w : high_w;
-    const double scale = strip_w > 0 ? width / strip_w : 1.0;
+    // Only big rooms stretch to fill the footprint: small rooms stay small.
+    double small_w = 0, big_w = 0;
+    for (size_t i = begin; i < end; ++i) (IsSmall(columns[i].type) ? small_w : big_w) += columns[i].width;
+    const bool stretch_all = big_w <= 0 || width - small_w < 0.5 * big_w;
+    const double scale = stretch_all ? width / std::max(small_w + big_w, 1e-9) : (width - small_w) / big_w;
     const double y_front = strip == 0 ? y_low_front : y_high_front;
     const double y_back = strip == 0 ? 0.0 : y_high_back;
     const double depth = std::abs(y_back - y_front);
@@ -201,27 +218,32 @@ void LayOutFloor(BuildingLayout& layout, int floor, const std::vector<std::strin
     double x = 0;
     for (size_t i = begin; i < end; ++i) {
       const Column& c = columns[i];
-      const double x0 = x, x1 = (i + 1 == end) ? width : x + c.width * scale;
+      const double w = (stretch_all || !IsSmall(c.type)) ? c.width * scale : c.width;
+      const double x0 = x, x1 = (i + 1 == end) ? width : x + w;
       x = x1;
       const double cw = x1 - x0;
       const double ylo = std::min(y_front, y_back), yhi = std::max(y_front, y_back);
-      int id = 0;
-      if (c.back_type.empty()) {
-        id = add_room(c.type, RectPolygon(x0, ylo, x1, yhi));
-      } else if (c.l_shape && cw >= 1.5 + 1.8) {
-        const double bw = std::clamp(std::sqrt(c.back_area) * rng.Uniform(0.8, 1.2), 1.5, cw - 1.8);
-        const double bd = std::clamp(c.back_area / bw, 1.4, depth - 2.2);
-        const double cx = c.back_at_high_x ? x1 : x0;
-        id = add_room(c.type, NotchedRect(x0, ylo, x1, yhi, cx, y_back, bw, bd));
-        const double bx0 = c.back_at_high_x ? x1 - bw : x0;
-        add_room(c.back_type, RectPolygon(bx0, std::min(y_back, y_back - dir * bd), bx0 + bw,
-                                          std::max(y_back, y_back - dir * bd)));
-      } else {
-        const double bd = std::clamp(c.back_area / cw, 1.4, depth - 2.2);
-        const double ym = y_back - dir * bd;
-        id = add_room(c.type, RectPolygon(x0, std::min(y_front, ym), x1, std::max(y_front, ym)));
-        add_room(c.back_type, RectPolygon(x0, std::min(ym, y_back), x1, std::max(ym, y_back)));
+      Polygon2 host = RectPolygon(x0, ylo, x1, yhi);
+      for (const Attached& a : c.attached) {
+        const double bw = std::clamp(std::sqrt(a.area) * rng.Uniform(0.8, 1.2), 1.4, std::max(1.4, cw - 2.0));
+        const double bd = std::clamp(a.area / bw, 1.4, depth - 2.2);
+        const double y_edge = a.front ? y_front : y_back;
+        const double inward = a.front ? dir : -dir;  // from that edge into the column
+        if ((!a.full_width || cw > 4.5) && cw >= bw + 2.0) {
+          host = Notch(host, a.at_high_x ? x1 : x0, y_edge, bw, bd);
+          const double bx0 = a.at_high_x ? x1 - bw : x0;
+          add_room(a.type, RectPolygon(bx0, std::min(y_edge, y_edge + inward * bd), bx0 + bw,
+                                       std::max(y_edge, y_edge + inward * bd)));
+        } else {
+          // A strip across the column.
+          const double sd = std::clamp(a.area / cw, 1.2, depth - 2.2);
+          const double y_cut = y_edge + inward * sd;
+          add_room(a.type, RectPolygon(x0, std::min(y_edge, y_cut), x1, std::max(y_edge, y_cut)));
+          const double other = a.front ? y_back : y_front;
+          host = RectPolygon(x0, std::min(y_cut, other), x1, std::max(y_cut, other));
+        }
       }
+      const int id = add_room(c.type, host);
       if (c.type == "kitchen") kitchen_id = id;
       if (c.type == "dining room") dining_id = id;
     }
@@ -252,41 +274,58 @@ void AddConnectingDoors(BuildingLayout& layout, const FloorPlanOptions& options,
       }
       if (Area(r->polygon) > Area(root->polygon)) root = r;
     }
+    // Grow a tree from the root (Prim's algorithm): existing links first,
+    // then the corridor's walls, then the longest shared wall, so that doors
+    // open onto the corridor and sit on real walls rather than on stubs.
     std::map<int, bool> reached;
-    std::queue<const RoomInfo*> queue;
-    queue.push(root);
     reached[root->id] = true;
-    while (!queue.empty()) {
-      const RoomInfo* cur = queue.front();
-      queue.pop();
-      // Existing links first (open plans and given doors), then new doors.
-      for (int pass = 0; pass < 2; ++pass) {
-        for (const RoomInfo* other : rooms) {
-          if (reached[other->id]) continue;
-          const bool has_link = linked.count(std::minmax(cur->id, other->id)) > 0;
-          if ((pass == 0) != has_link) continue;
-          if (pass == 1) {
-            const auto shared = SharedBoundary(cur->polygon, other->polygon);
-            if (shared.empty() || shared.front().Length() < min_shared_m) continue;
-            const Segment2& s = shared.front();
-            const double len = s.Length();
-            const double width = std::min(rng.Uniform(options.door_min_width_m, options.door_max_width_m), len - 0.5);
-            const double margin = width / 2 + 0.25;
-            const double t = len > 2 * margin ? rng.Uniform(margin, len - margin) : len / 2;
-            DoorInfo door;
-            door.floor = floor;
-            door.room_a = cur->id;
-            door.room_b = other->id;
-            door.position = s.a + (s.b - s.a) * (t / len);
-            door.width = width;
-            door.height = options.door_height_m;
-            layout.doors.push_back(door);
-            linked.insert(std::minmax(cur->id, other->id));
+    std::map<std::pair<int, int>, Segment2> shared_wall;
+    for (size_t i = 0; i < rooms.size(); ++i) {
+      for (size_t j = i + 1; j < rooms.size(); ++j) {
+        const auto shared = SharedBoundary(rooms[i]->polygon, rooms[j]->polygon);
+        if (!shared.empty()) shared_wall[{rooms[i]->id, rooms[j]->id}] = shared.front();
+      }
+    }
+    for (;;) {
+      const RoomInfo *best_from = nullptr, *best_to = nullptr;
+      double best_score = -1;
+      for (const RoomInfo* from : rooms) {
+        if (!reached[from->id]) continue;
+        for (const RoomInfo* to : rooms) {
+          if (reached[to->id]) continue;
+          const auto key = std::minmax(from->id, to->id);
+          const bool has_link = linked.count(key) > 0;
+          const auto wall = shared_wall.find({key.first, key.second});
+          const double len = wall == shared_wall.end() ? 0.0 : wall->second.Length();
+          if (!has_link && len < min_shared_m) continue;
+          const double score = (has_link ? 1000.0 : 0.0) + (from->type == "corridor" ? 100.0 : 0.0) + std::min(len, 4.0);
+          if (score > best_score) {
+            best_score = score;
+            best_from = from;
+            best_to = to;
           }
-          reached[other->id] = true;
-          queue.push(other);
         }
       }
+      if (best_to == nullptr) break;
+      const auto key = std::minmax(best_from->id, best_to->id);
+      if (!linked.count(key)) {
+        const Segment2& s = shared_wall.at({key.first, key.second});
+        const double len = s.Length();
+        double width = rng.Uniform(options.door_min_width_m, options.door_max_width_m);
+        if (width > len - 0.5) width = std::max(0.6, len - 0.5);
+        const double margin = width / 2 + 0.25;
+        const double t = len > 2 * margin ? rng.Uniform(margin, len - margin) : len / 2;
+        DoorInfo door;
+        door.floor = floor;
+        door.room_a = best_from->id;
+        door.room_b = best_to->id;
+        door.position = s.a + (s.b - s.a) * (t / len);
+        door.width = width;
+        door.height = options.door_height_m;
+        layout.doors.push_back(door);
+        linked.insert(key);
+      }
+      reached[best_to->id] = true;
     }
     for (const RoomInfo* r : rooms) {
       if (!reached[r->id]) {

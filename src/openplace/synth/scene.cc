@@ -62,7 +62,8 @@ bool Intersect(const Solid& s, const std::vector<Polygon2>& polys, const Eigen::
       return true;
     }
     case Solid::Shape::kCylinder: {
-      const Eigen::Vector3f ol = s.ToLocal(o);
+      // A vertical cylinder is symmetric about its axis: no rotation needed.
+      const Eigen::Vector3f ol = o - s.center;
       const float r = s.half.x(), hz = s.half.z();
       float best = std::numeric_limits<float>::infinity();
       Eigen::Vector3f normal(0, 0, 1);
@@ -90,9 +91,7 @@ bool Intersect(const Solid& s, const std::vector<Polygon2>& polys, const Eigen::
       }
       if (!std::isfinite(best)) return false;
       t_out = best;
-      n_out = normal;  // the cylinder's axis is vertical: local and world xy normals differ only by yaw,
-      n_out.head<2>() = Eigen::Vector2f(s.cos_yaw * normal.x() - s.sin_yaw * normal.y(),
-                                        s.sin_yaw * normal.x() + s.cos_yaw * normal.y());
+      n_out = normal;
       return true;
     }
     case Solid::Shape::kSlab: {

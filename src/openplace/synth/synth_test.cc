@@ -1,1 +1,323 @@
+#include "openplace/synth/synth.h"
 
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <map>
+#include <queue>
+#include <set>
+
+#include "openplace/io/ply.h"
+#include "openplace/io/read.h"
+#include "openplace/synth/catalogue.h"
+#include "openplace/synth/walls.h"
+#include "openplace/util/atomic_file.h"
+#include "openplace/util/error.h"
+
+namespace openplace::synth {
+namespace {
+namespace fs = std::filesystem;
+
+fs::path Scratch() {
+  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+  fs::path dir = fs::temp_directory_path() / "openplace_tests" / (std::string(info->test_suite_name()) + "." + info->name());
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+SynthOptions SmallOptions(uint64_t seed, SamplingMode mode = SamplingMode::kScanner) {
+  SynthOptions o;
+  o.seed = seed;
+  o.plan.floors = 2;
+  o.plan.rooms_per_floor = 9;
+  o.sampling.mode = mode;
+  o.sampling.target_points = 150000;
+  o.sampling.threads = 2;
+  return o;
+}
+
+// Every cell centre of a fine raster over the floor's bounds lies in exactly
+// one room polygon, and the polygons' areas add up to the footprint.
+void ExpectTiling(const BuildingLayout& layout, int floor) {
+  std::vector<const RoomInfo*> rooms;
+  Box2 box{Vec2(1e300, 1e300), Vec2(-1e300, -1e300)};
+  double area = 0;
+  for (const RoomInfo& r : layout.rooms) {
+    if (r.floor != floor) continue;
+    rooms.push_back(&r);
+    const Box2 b = Bounds(r.polygon);
+    box.min = box.min.cwiseMin(b.min);
+    box.max = box.max.cwiseMax(b.max);
+    area += Area(r.polygon);
+    EXPECT_TRUE(IsSimple(r.polygon)) << "room " << r.id;
+    EXPECT_GT(SignedArea(r.polygon), 0) << "room " << r.id << " is not counter-clockwise";
+  }
+  ASSERT_FALSE(rooms.empty());
+  EXPECT_NEAR(area, box.Width() * box.Height(), 1e-6 * area) << "floor " << floor;
+  const double step = 0.07;
+  for (double y = box.min.y() + step / 2; y < box.max.y(); y += step) {
+    for (double x = box.min.x() + step / 2; x < box.max.x(); x += step) {
+      int inside = 0;
+      for (const RoomInfo* r : rooms) inside += PointInPolygon(r->polygon, Vec2(x, y));
+      ASSERT_EQ(inside, 1) << "floor " << floor << " at (" << x << ", " << y << ")";
+    }
+  }
+}
+
+void ExpectReachable(const BuildingLayout& layout, int floor) {
+  std::map<int, std::vector<int>> links;
+  std::vector<int> ids;
+  for (const RoomInfo& r : layout.rooms) {
+    if (r.floor == floor) ids.push_back(r.id);
+  }
+  for (const DoorInfo& d : layout.doors) {
+    if (d.floor != floor || d.room_b == 0) continue;
+    links[d.room_a].push_back(d.room_b);
+    links[d.room_b].push_back(d.room_a);
+    // A door sits on the wall between its two rooms.
+    EXPECT_LT(DistanceToBoundary(layout.FindRoom(d.room_a)->polygon, d.position), 1e-6);
+    EXPECT_LT(DistanceToBoundary(layout.FindRoom(d.room_b)->polygon, d.position), 1e-6);
+    if (!d.open) {
+      EXPECT_GE(d.width, 0.8 - 1e-9);
+      EXPECT_LE(d.width, 1.0 + 1e-9);
+    }
+  }
+  std::set<int> seen = {ids[0]};
+  std::queue<int> queue;
+  queue.push(ids[0]);
+  while (!queue.empty()) {
+    const int cur = queue.front();
+    queue.pop();
+    for (int next : links[cur]) {
+      if (seen.insert(next).second) queue.push(next);
+    }
+  }
+  EXPECT_EQ(seen.size(), ids.size()) << "floor " << floor << ": some rooms cannot be reached through doors";
+}
+
+TEST(FloorPlan, ManySeedsTileReachAndUseTheRoomVocabulary) {
+  const std::set<std::string> vocabulary(RoomTypes().begin(), RoomTypes().end());
+  int l_shaped = 0, open_plans = 0;
+  for (uint64_t seed = 1; seed <= 60; ++seed) {
+    FloorPlanOptions options;
+    options.floors = 1 + static_cast<int>(seed % 4);
+    options.rooms_per_floor = 4 + static_cast<int>((seed * 7) % 27);
+    Rng rng(seed);
+    const BuildingLayout layout = GenerateFloorPlan(options, rng);
+    ASSERT_EQ(static_cast<int>(layout.floors.size()), options.floors);
+    for (const FloorInfo& f : layout.floors) {
+      ExpectTiling(layout, f.index);
+      ExpectReachable(layout, f.index);
+      const double h = f.z_ceiling - f.z_floor;
+      EXPECT_GE(h, 2.4);
+      EXPECT_LE(h, 3.2);
+      int rooms = 0, kitchens = 0;
+      for (const RoomInfo& r : layout.rooms) {
+        if (r.floor != f.index) continue;
+        ++rooms;
+        kitchens += r.type == "kitchen";
+        EXPECT_TRUE(vocabulary.count(r.type)) << r.type;
+        l_shaped += r.polygon.size() > 4;
+        if (r.type == "bathroom" || r.type == "closet") {
+          const Box2 b = Bounds(r.polygon);
+          EXPECT_LT(Area(r.polygon), 12.0) << "seed " << seed << " " << r.type << " " << b.Width() << " x " << b.Height();
+        }
+      }
+      EXPECT_EQ(rooms, options.rooms_per_floor) << "seed " << seed;
+      if (f.index == 0) EXPECT_EQ(kitchens, 1) << "seed " << seed << ": the ground floor is a dwelling";
+    }
+    for (const DoorInfo& d : layout.doors) open_plans += d.open;
+  }
+  EXPECT_GT(l_shaped, 10);
+  EXPECT_GT(open_plans, 5);
+}
+
+TEST(Synth, SameSeedSameBytesDifferentSeedDifferentBytes) {
+  const fs::path dir = Scratch();
+  SynthOptions a = SmallOptions(11);
+  a.sampling.threads = 1;
+  SynthOptions b = SmallOptions(11);
+  b.sampling.threads = 2;  // thread count must not matter
+  WriteSynthOutput(dir / "a", Synthesize(a));
+  WriteSynthOutput(dir / "b", Synthesize(b));
+  WriteSynthOutput(dir / "c", Synthesize(SmallOptions(12)));
+  for (const char* f : {"scan.ply", "truth.json", "scan.labels.json"}) {
+    EXPECT_EQ(ReadFileToString(dir / "a" / f), ReadFileToString(dir / "b" / f)) << f;
+  }
+  EXPECT_NE(ReadFileToString(dir / "a" / "scan.ply"), ReadFileToString(dir / "c" / "scan.ply"));
+  const PointCloud cloud = ReadPointCloud(dir / "a" / "scan.ply");
+  EXPECT_EQ(cloud.size(), 150000u);  // --points is exact
+  EXPECT_EQ(cloud.class_names.at(kClassWall), "wall");
+  EXPECT_EQ(ReadLayout(dir / "a" / "truth.json").rooms.size(), 18u);
+}
+
+// Every point lies within the building, and (noise-free) on a surface of the
+// class it is labelled with.
+void ExpectPointsOnLabelledSurfaces(SamplingMode mode) {
+  SynthOptions options = SmallOptions(5, mode);
+  options.sampling.noise_m = 0;
+  options.sampling.target_points = 60000;
+  const SynthResult result = Synthesize(options);
+  const Scene scene = BuildScene(result.truth, result.scene_options, DeriveSeed(options.seed, 4));
+  // Bounds from the truth alone: polygons grown by a wall, floors to ceilings.
+  Box2 box{Vec2(1e300, 1e300), Vec2(-1e300, -1e300)};
+  for (const RoomInfo& r : result.truth.rooms) {
+    box.min = box.min.cwiseMin(Bounds(r.polygon).min);
+    box.max = box.max.cwiseMax(Bounds(r.polygon).max);
+  }
+  const double grow = result.scene_options.exterior_wall_thickness_m / 2 + 0.06;
+  const double z_lo = result.truth.floors.front().z_floor - 0.16, z_hi = result.truth.floors.back().z_ceiling + 0.16;
+  std::map<int, int> floor_of_z;
+  size_t checked = 0, on_surface = 0, outliers = 0;
+  for (size_t i = 0; i < result.cloud.size(); ++i) {
+    const Eigen::Vector3f& p = result.cloud.positions[i];
+    ASSERT_GE(p.x(), box.min.x() - grow);
+    ASSERT_LE(p.x(), box.max.x() + grow);
+    ASSERT_GE(p.y(), box.min.y() - grow);
+    ASSERT_LE(p.y(), box.max.y() + grow);
+    ASSERT_GE(p.z(), z_lo);
+    ASSERT_LE(p.z(), z_hi);
+    const int32_t label = result.cloud.labels[i];
+    if (label == kClassUnknown) {
+      ++outliers;
+      continue;
+    }
+    if (i % 7 != 0) continue;  // a sample keeps the test fast
+    ++checked;
+    bool found = false;
+    for (const FloorScene& fs : scene.floors) {
+      for (const Solid& s : fs.solids) {
+        if (s.label == label && s.instance == result.cloud.instances[i] && DistanceToSurface(s, fs.slab_polygons, p) < 2e-3f) {
+          found = true;
+          break;
+        }
+      }
+      if (found) break;
+    }
+    on_surface += found;
+  }
+  EXPECT_GT(checked, 5000u);
+  EXPECT_EQ(on_surface, checked);
+  EXPECT_NEAR(static_cast<double>(outliers) / result.cloud.size(), options.sampling.outlier_fraction, 0.001);
+}
+
+TEST(Synth, ScannerPointsLieOnTheSurfaceOfTheirLabel) { ExpectPointsOnLabelledSurfaces(SamplingMode::kScanner); }
+TEST(Synth, UniformPointsLieOnTheSurfaceOfTheirLabel) { ExpectPointsOnLabelledSurfaces(SamplingMode::kUniform); }
+
+TEST(Synth, ScannerSeesOnlyVisibleSurfaces) {
+  // Uniform sampling covers the tops of wardrobes and the floor under beds
+  // alike; a scanner at 1.1-1.7 m sees neither the floor under a bed nor the
+  // top of a 2 m wardrobe.
+  SynthOptions options = SmallOptions(8);
+  options.sampling.noise_m = 0;
+  const SynthResult scan = Synthesize(options);
+  size_t under_bed = 0, floor_points = 0;
+  for (size_t i = 0; i < scan.cloud.size(); ++i) {
+    if (scan.cloud.labels[i] != kClassFloor) continue;
+    ++floor_points;
+    const Eigen::Vector3f& p = scan.cloud.positions[i];
+    for (const ObjectInfo& o : scan.truth.objects) {
+      if (o.category != "bed" || std::abs(p.z() - (o.center.z() - o.size.z() / 2)) > 0.05) continue;
+      const OrientedRect r{Vec2(o.center.x(), o.center.y()), Vec2(o.size.x() / 2 - 0.1, o.size.y() / 2 - 0.1), o.yaw};
+      const Vec2 d = Vec2(p.x(), p.y()) - r.center;
+      const Vec2 u(std::cos(o.yaw), std::sin(o.yaw));
+      if (std::abs(d.dot(u)) < r.half_size.x() && std::abs(d.dot(Vec2(-u.y(), u.x()))) < r.half_size.y()) ++under_bed;
+    }
+  }
+  EXPECT_GT(floor_points, 10000u);
+  EXPECT_EQ(under_bed, 0u);
+}
+
+TEST(Synth, FurnitureStaysInItsRoomAndClearOfDoors) {
+  for (uint64_t seed = 20; seed < 32; ++seed) {
+    FloorPlanOptions plan;
+    plan.rooms_per_floor = 6 + static_cast<int>(seed % 10);
+    Rng rng(seed);
+    BuildingLayout layout = GenerateFloorPlan(plan, rng);
+    FurnishOptions furnish;
+    Rng frng(seed + 100);
+    FurnishRooms(layout, furnish, frng);
+    ASSERT_GT(layout.objects.size(), layout.rooms.size());
+    for (const ObjectInfo& o : layout.objects) {
+      const RoomInfo* room = layout.FindRoom(o.room);
+      ASSERT_NE(room, nullptr);
+      const OrientedRect foot{Vec2(o.center.x(), o.center.y()), Vec2(o.size.x() / 2, o.size.y() / 2), o.yaw};
+      EXPECT_TRUE(RectInsidePolygon(foot, room->polygon)) << o.category << " leaves room " << room->id;
+      for (const DoorInfo& d : layout.doors) {
+        if (d.open || d.floor != room->floor) continue;
+        // The opening itself and half a metre in front of it are free.
+        const OrientedRect gap{d.position, Vec2(d.width / 2, 0.5), 0};
+        OrientedRect aligned = gap;
+        for (size_t k = 0; k < room->polygon.size(); ++k) {
+          const Vec2 a = room->polygon[k], b = room->polygon[(k + 1) % room->polygon.size()];
+          if (DistanceToSegment(a, b, d.position) < 1e-6) aligned.yaw = std::atan2((b - a).y(), (b - a).x());
+        }
+        EXPECT_FALSE(RectsOverlap(foot, aligned)) << o.category << " blocks a door of room " << room->id;
+      }
+    }
+  }
+}
+
+TEST(Synth, LayoutRoundTripRebuildsTheSameRooms) {
+  const fs::path dir = Scratch();
+  SynthOptions options = SmallOptions(9);
+  options.sampling.target_points = 20000;
+  const SynthResult first = Synthesize(options);
+  WriteLayout(dir / "layout.json", first.truth);
+  const BuildingLayout layout = ReadLayout(dir / "layout.json");
+  const SynthResult second = Synthesize(options, &layout);
+  ASSERT_EQ(second.truth.rooms.size(), first.truth.rooms.size());
+  for (size_t i = 0; i < first.truth.rooms.size(); ++i) {
+    EXPECT_EQ(second.truth.rooms[i].type, first.truth.rooms[i].type);
+    EXPECT_NEAR(Area(second.truth.rooms[i].polygon), Area(first.truth.rooms[i].polygon), 1e-2);
+  }
+  EXPECT_EQ(second.truth.doors.size(), first.truth.doors.size());   // no door had to be added
+  EXPECT_EQ(second.truth.objects.size(), first.truth.objects.size());  // objects kept, not re-drawn
+  EXPECT_EQ(second.cloud.size(), 20000u);
+}
+
+TEST(Synth, LayoutWithoutDoorsOrFurnitureGetsBoth) {
+  // Two rooms side by side and one behind: no doors, no objects given.
+  BuildingLayout layout;
+  layout.rooms.push_back({1, 0, "bedroom", {}, RectPolygon(0, 0, 4, 4)});
+  layout.rooms.push_back({2, 0, "kitchen", {}, RectPolygon(4, 0, 8, 4)});
+  layout.rooms.push_back({3, 0, "bathroom", {}, RectPolygon(0, 4, 3, 6)});
+  layout.rooms.push_back({4, 0, "living room", {}, RectPolygon(3, 4, 8, 6)});
+  SynthOptions options = SmallOptions(2);
+  options.sampling.target_points = 30000;
+  const SynthResult result = Synthesize(options, &layout);
+  ASSERT_EQ(result.truth.floors.size(), 1u);
+  ExpectReachable(result.truth, 0);
+  std::set<std::string> categories;
+  for (const ObjectInfo& o : result.truth.objects) categories.insert(o.category);
+  EXPECT_TRUE(categories.count("bed"));
+  EXPECT_TRUE(categories.count("toilet"));
+  EXPECT_TRUE(categories.count("refrigerator"));
+}
+
+TEST(Walls, InteriorPiecesAreSharedExteriorPiecesAreNot) {
+  BuildingLayout layout;
+  layout.rooms.push_back({1, 0, "a", {}, RectPolygon(0, 0, 4, 3)});
+  layout.rooms.push_back({2, 0, "b", {}, RectPolygon(4, 0, 6, 3)});
+  layout.rooms.push_back({3, 0, "c", {}, RectPolygon(0, 3, 6, 5)});  // spans both: its lower edge is cut at x = 4
+  const auto pieces = WallPieces(layout, 0);
+  double interior = 0, exterior = 0;
+  for (const WallPiece& p : pieces) (p.exterior() ? exterior : interior) += p.Length();
+  EXPECT_NEAR(interior, 3 + 4 + 2, 1e-9);   // a|b, a|c, b|c
+  EXPECT_NEAR(exterior, 2 * (6 + 5), 1e-9);  // the outline
+  EXPECT_NEAR(SharedBoundary(layout.rooms[0].polygon, layout.rooms[2].polygon).front().Length(), 4.0, 1e-9);
+}
+
+TEST(Synth, OptionsAreChecked) {
+  SynthOptions options;
+  options.plan.rooms_per_floor = 2;
+  EXPECT_THROW(Synthesize(options), Error);
+  options = SynthOptions();
+  options.sampling.noise_m = -1;
+  EXPECT_THROW(Synthesize(options), Error);
+}
+
+}  // namespace
+}  // namespace openplace::synth
