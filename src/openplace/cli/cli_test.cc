@@ -1,1 +1,105 @@
+// End-to-end tests of the openplace binary: exit codes, messages, outputs.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
 
+#include <unistd.h>
+
+#include <algorithm>
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include "openplace/cli/commands.h"
+#include "openplace/io/layout.h"
+
+namespace openplace::cli {
+namespace {
+namespace fs = std::filesystem;
+
+struct ProcessResult {
+  int code = -1;
+  std::string out, err;
+};
+
+ProcessResult Openplace(const std::string& args) {
+  const fs::path err_file = fs::temp_directory_path() / ("openplace_cli_err_" + std::to_string(::getpid()));
+  const std::string cmd = std::string(OPENPLACE_BINARY) + " " + args + " 2>" + err_file.string() + " </dev/null";
+  ProcessResult run;
+  FILE* pipe = ::popen(cmd.c_str(), "r");
+  std::array<char, 4096> buf;
+  size_t n;
+  while ((n = std::fread(buf.data(), 1, buf.size(), pipe)) > 0) run.out.append(buf.data(), n);
+  const int status = ::pclose(pipe);
+  run.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  std::ifstream in(err_file);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  run.err = ss.str();
+  fs::remove(err_file);
+  return run;
+}
+
+fs::path Scratch() {
+  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+  fs::path dir = fs::temp_directory_path() / "openplace_tests" / (std::string("cli.") + info->name());
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+TEST(Cli, HelpListsTheSubcommands) {
+  const ProcessResult r = Openplace("--help");
+  EXPECT_EQ(r.code, 0);
+  for (const char* sub : {"synth", "info", "demo"}) EXPECT_NE(r.out.find(sub), std::string::npos) << sub;
+  EXPECT_EQ(Openplace("synth --help").code, 0);
+  EXPECT_NE(Openplace("").code, 0);  // a subcommand is required
+}
+
+TEST(Cli, SynthThenInfoRoundTrip) {
+  const fs::path dir = Scratch();
+  const ProcessResult synth = Openplace("synth --seed 2 --points 20000 --rooms-per-floor 6 --out " + (dir / "b").string() + " --quiet");
+  ASSERT_EQ(synth.code, 0) << synth.err;
+  EXPECT_TRUE(synth.out.empty()) << "--quiet prints nothing: " << synth.out;
+  EXPECT_TRUE(synth.err.empty()) << synth.err;
+  for (const char* f : {"scan.ply", "scan.labels.json", "truth.json"}) EXPECT_TRUE(fs::exists(dir / "b" / f)) << f;
+  EXPECT_EQ(ReadLayout(dir / "b" / "truth.json").rooms.size(), 6u);
+  const ProcessResult info = Openplace("info " + (dir / "b" / "scan.ply").string());
+  ASSERT_EQ(info.code, 0) << info.err;
+  EXPECT_NE(info.out.find("points: 20000"), std::string::npos) << info.out;
+  EXPECT_NE(info.out.find("wall"), std::string::npos);
+  // The library entry point gives the same answer without a process.
+  std::ostringstream out;
+  RunInfo({dir / "b" / "scan.ply", true}, GlobalFlags{}, out);
+  EXPECT_NE(out.str().find("\"points\": 20000"), std::string::npos);
+}
+
+TEST(Cli, ErrorsAreOneLineNonZeroAndNameTheFile) {
+  const fs::path dir = Scratch();
+  const ProcessResult missing = Openplace("info " + (dir / "nope.ply").string());
+  EXPECT_EQ(missing.code, 1);
+  EXPECT_NE(missing.err.find("nope.ply"), std::string::npos) << missing.err;
+  EXPECT_EQ(std::count(missing.err.begin(), missing.err.end(), '\n'), 1) << missing.err;
+
+  std::ofstream(dir / "bad.json") << "{\"rooms\": [{\"id\": 1, \"polygon\": [[0, 0], [1, 0]]}]}";
+  const ProcessResult bad = Openplace("synth --layout " + (dir / "bad.json").string() + " --out " + (dir / "o").string());
+  EXPECT_EQ(bad.code, 1);
+  EXPECT_NE(bad.err.find("bad.json"), std::string::npos) << bad.err;
+  EXPECT_NE(bad.err.find("polygon"), std::string::npos) << bad.err;
+  EXPECT_FALSE(fs::exists(dir / "o" / "scan.ply")) << "nothing is written on error";
+
+  EXPECT_NE(Openplace("synth --out x --points 10 --density 5").code, 0);  // mutually exclusive
+  EXPECT_NE(Openplace("synth --out x --floors 9").code, 0);
+}
+
+TEST(Cli, QuietWorksBeforeAndAfterTheSubcommand) {
+  const fs::path dir = Scratch();
+  EXPECT_TRUE(Openplace("--quiet synth --points 5000 --rooms-per-floor 4 --out " + (dir / "a").string()).out.empty());
+  const ProcessResult loud = Openplace("synth --points 5000 --rooms-per-floor 4 --out " + (dir / "b").string());
+  EXPECT_NE(loud.out.find("points: 5000"), std::string::npos) << loud.out;
+}
+
+}  // namespace
+}  // namespace openplace::cli
