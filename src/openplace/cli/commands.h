@@ -10,6 +10,7 @@
 #include <string>
 
 #include "openplace/cli/terminal.h"
+#include "openplace/segment/segment.h"
 #include "openplace/synth/synth.h"
 
 namespace openplace::cli {
@@ -38,6 +39,22 @@ struct DemoCommandOptions {
 };
 int RunDemo(const DemoCommandOptions& options, const GlobalFlags& flags, std::ostream& out);
 Runner RegisterDemo(CLI::App& app, const GlobalFlags& flags);
+
+struct SegmentCommandOptions {
+  std::filesystem::path input;
+  std::filesystem::path out;
+  std::optional<double> resolution_m;  // for PNG/PGM maps without YAML
+  SegmentOptions segment;
+};
+int RunSegment(const SegmentCommandOptions& options, const GlobalFlags& flags, std::ostream& out);
+Runner RegisterSegment(CLI::App& app, const GlobalFlags& flags);
+
+struct EvalSegmentOptions {
+  std::filesystem::path pred, truth;
+  bool json_only = false;
+};
+int RunEvalSegment(const EvalSegmentOptions& options, const GlobalFlags& flags, std::ostream& out);
+Runner RegisterEval(CLI::App& app, const GlobalFlags& flags);
 
 // Summary lines of a synthetic building (rooms by type, objects, points).
 void PrintBuildingSummary(const synth::SynthResult& result, std::ostream& out);

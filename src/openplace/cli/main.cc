@@ -30,6 +30,14 @@ int main(int argc, char** argv) {
     add(sub, cli::RegisterInfo(*sub, flags));
   }
   {
+    CLI::App* sub = app.add_subcommand("segment", "Split a scan or a 2D map into floors and room polygons");
+    add(sub, cli::RegisterSegment(*sub, flags));
+  }
+  {
+    CLI::App* sub = app.add_subcommand("eval", "Evaluate a stage against ground truth");
+    add(sub, cli::RegisterEval(*sub, flags));
+  }
+  {
     CLI::App* sub = app.add_subcommand("demo", "Run the pipeline on a built-in synthetic building");
     add(sub, cli::RegisterDemo(*sub, flags));
   }

@@ -63,7 +63,15 @@ json LayoutToJson(const BuildingLayout& layout) {
   if (!layout.metadata.empty()) out["metadata"] = layout.metadata;
   json floors = json::array();
   for (const FloorInfo& f : layout.floors) {
-    floors.push_back({{"index", f.index}, {"z_floor", Mm(f.z_floor)}, {"z_ceiling", Mm(f.z_ceiling)}});
+    json floor = {{"index", f.index}, {"z_floor", Mm(f.z_floor)}, {"z_ceiling", Mm(f.z_ceiling)}};
+    if (f.grid) {
+      floor["grid"] = {{"origin", json::array({f.grid->origin_x, f.grid->origin_y})},
+                       {"cell_size", f.grid->cell_m},
+                       {"width", f.grid->width},
+                       {"height", f.grid->height}};
+      floor["label_image"] = f.grid->label_image;
+    }
+    floors.push_back(floor);
   }
   out["floors"] = floors;
   json rooms = json::array();
@@ -73,6 +81,11 @@ json LayoutToJson(const BuildingLayout& layout) {
     json polygon = json::array();
     for (const Vec2& p : r.polygon) polygon.push_back(Point2(p));
     room["polygon"] = polygon;
+    if (r.score) {
+      room["area_m2"] = Mm(Area(r.polygon));
+      room["centroid"] = Point2(Centroid(r.polygon));
+      room["score"] = std::round(*r.score * 1e4) / 1e4;
+    }
     rooms.push_back(room);
   }
   out["rooms"] = rooms;
@@ -122,6 +135,23 @@ BuildingLayout LayoutFromJson(const json& j) {
       f.z_floor = Number(Field(floors[i], "z_floor", w), w + ".z_floor");
       f.z_ceiling = Number(Field(floors[i], "z_ceiling", w), w + ".z_ceiling");
       if (f.z_ceiling <= f.z_floor) throw Error(w + ": z_ceiling must be above z_floor");
+      if (floors[i].contains("grid")) {
+        const json& g = floors[i].at("grid");
+        FloorGrid grid;
+        const Vec2 origin = ParsePoint2(Field(g, "origin", w + ".grid"), w + ".grid.origin");
+        grid.origin_x = origin.x();
+        grid.origin_y = origin.y();
+        grid.cell_m = Number(Field(g, "cell_size", w + ".grid"), w + ".grid.cell_size");
+        grid.width = Integer(Field(g, "width", w + ".grid"), w + ".grid.width");
+        grid.height = Integer(Field(g, "height", w + ".grid"), w + ".grid.height");
+        if (grid.cell_m <= 0 || grid.width <= 0 || grid.height <= 0 || int64_t(grid.width) * grid.height > 400'000'000) {
+          throw Error(w + ".grid: invalid size");
+        }
+        if (floors[i].contains("label_image") && floors[i].at("label_image").is_string()) {
+          grid.label_image = floors[i].at("label_image").get<std::string>();
+        }
+        f.grid = grid;
+      }
       layout.floors.push_back(f);
     }
   }
@@ -152,6 +182,7 @@ BuildingLayout LayoutFromJson(const json& j) {
     for (size_t k = 0; k < poly.size(); ++k) r.polygon.push_back(ParsePoint2(poly[k], w + ".polygon[" + std::to_string(k) + "]"));
     if (Area(r.polygon) <= 0) throw Error(w + ".polygon: zero area");
     MakeCounterClockwise(r.polygon);
+    if (rj.contains("score")) r.score = Number(rj.at("score"), w + ".score");
     if (layout.FindRoom(r.id) != nullptr) throw Error(w + ": duplicate room id " + std::to_string(r.id));
     layout.rooms.push_back(std::move(r));
   }

@@ -13,10 +13,19 @@
 
 namespace openplace {
 
+// The raster a segmentation worked on (rooms.json only).
+struct FloorGrid {
+  double origin_x = 0, origin_y = 0;  // world position of the corner of cell (0, 0), the lowest-y row
+  double cell_m = 0.05;
+  int width = 0, height = 0;
+  std::string label_image;  // 16-bit PNG beside rooms.json, first row = highest y
+};
+
 struct FloorInfo {
   int index = 0;
   double z_floor = 0;    // top of the floor slab
   double z_ceiling = 2.7;  // underside of the ceiling
+  std::optional<FloorGrid> grid;
 };
 
 struct RoomInfo {
@@ -25,6 +34,7 @@ struct RoomInfo {
   std::string type;                // primary type, lower case ("kitchen")
   std::vector<std::string> types;  // all types of an open-plan region (optional)
   Polygon2 polygon;                // counter-clockwise, wall centre lines
+  std::optional<double> score;     // detection confidence in [0, 1] (rooms.json only)
 };
 
 struct DoorInfo {

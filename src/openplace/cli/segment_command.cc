@@ -1,0 +1,73 @@
+#include <algorithm>
+#include <chrono>
+#include <iomanip>
+#include <iostream>
+#include <ostream>
+
+#include "openplace/cli/commands.h"
+#include "openplace/io/read.h"
+#include "openplace/util/error.h"
+
+namespace openplace::cli {
+namespace {
+bool IsMapInput(const std::filesystem::path& p) {
+  std::string ext = p.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+  return ext == ".yaml" || ext == ".yml" || ext == ".png" || ext == ".pgm";
+}
+}  // namespace
+
+int RunSegment(const SegmentCommandOptions& options, const GlobalFlags& flags, std::ostream& out) {
+  const auto start = std::chrono::steady_clock::now();
+  SegmentOptions seg_options = options.segment;
+  ProgressPrinter progress(flags);
+  seg_options.progress = progress.Callback();
+  Segmentation seg;
+  if (IsMapInput(options.input)) {
+    const OccupancyMap map = ReadOccupancyMap(options.input, options.resolution_m);
+    seg = SegmentOccupancyMap(map, seg_options);
+  } else {
+    ReadOptions read;
+    const PointCloud cloud = ReadPointCloud(options.input, read);
+    seg = SegmentPointCloud(cloud, seg_options);
+  }
+  progress.Finish();
+  WriteSegmentation(options.out, seg);
+  for (const std::string& note : seg.notes) Log(LogLevel::kInfo, note);
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  if (!flags.quiet) {
+    out << "floors: " << seg.layout.floors.size() << ", rooms: " << seg.layout.rooms.size() << "\n";
+    for (const FloorInfo& f : seg.layout.floors) {
+      int rooms = 0;
+      for (const RoomInfo& r : seg.layout.rooms) rooms += r.floor == f.index;
+      out << "  floor " << f.index << ": z " << std::fixed << std::setprecision(2) << f.z_floor << " to " << f.z_ceiling
+          << " m, " << rooms << " rooms, grid " << f.grid->width << " x " << f.grid->height << " at " << f.grid->cell_m << " m\n";
+    }
+    out << "wrote " << (options.out / "rooms.json").string() << " and pictures in " << std::setprecision(2) << seconds << " s\n";
+    out.unsetf(std::ios::floatfield);
+  }
+  return 0;
+}
+
+Runner RegisterSegment(CLI::App& app, const GlobalFlags& flags) {
+  auto options = std::make_shared<SegmentCommandOptions>();
+  auto resolution = std::make_shared<double>(0);
+  auto no_border = std::make_shared<bool>(false);
+  app.add_option("INPUT", options->input, "Point cloud or mesh (.ply, .pcd, .xyz) or 2D map (.yaml, .png, .pgm)")->required();
+  app.add_option("--out", options->out, "Output directory")->required();
+  app.add_option("--cell-size", options->segment.maps.cell_m, "Grid cell size in metres (point clouds)")->default_val(0.05);
+  app.add_option("--resolution", *resolution, "Metres per pixel of a PNG/PGM map without YAML");
+  app.add_option("--slices", options->segment.maps.slices, "Horizontal slices for the border map")->default_val(24);
+  app.add_option("--gamma", options->segment.maps.gamma, "Eq. 3 weight of the density map")->default_val(0.9);
+  app.add_option("--min-room-area", options->segment.detector.min_room_area_m2, "Smallest room, m^2")->default_val(1.0);
+  app.add_option("--door-width", options->segment.detector.door_max_width_m, "Widest door opening, m")->default_val(1.4);
+  app.add_flag("--no-border", *no_border, "Ablation: ignore the border map (density only)");
+  return [options, resolution, no_border, &flags]() {
+    SegmentCommandOptions o = *options;
+    if (*resolution > 0) o.resolution_m = *resolution;
+    if (*no_border) o.segment.detector.use_border = false;
+    return RunSegment(o, flags, std::cout);
+  };
+}
+
+}  // namespace openplace::cli

@@ -1,0 +1,230 @@
+#include "openplace/segment/maps.h"
+
+#include <algorithm>
+#include <cmath>
+#include <deque>
+#include <limits>
+
+#include "openplace/util/error.h"
+
+namespace openplace {
+
+void MapOptions::Check() const {
+  Require(std::isfinite(cell_m) && cell_m >= 0.005 && cell_m <= 2.0,
+          "cell size must be between 0.005 and 2 m (got " + std::to_string(cell_m) + ")");
+  Require(margin_m >= 0 && margin_m < 100, "grid margin must be in [0, 100) m");
+  Require(slices >= 1 && slices <= 1000, "slice count must be 1 to 1000");
+  Require(delta_b > delta_t && delta_t > 1, "slice thresholds need delta_b > delta_t > 1");
+  Require(border_vote > 0 && border_vote <= 1, "border vote must be in (0, 1]");
+  Require(gamma >= 0 && gamma <= 1, "gamma must be in [0, 1]");
+  Require(density_percentile > 0 && density_percentile <= 1, "density percentile must be in (0, 1]");
+}
+
+Grid<uint8_t> FillHoles(const Grid<uint8_t>& mask) {
+  // Flood the background from the grid's edge; what it cannot reach is a hole.
+  const int w = mask.width(), h = mask.height();
+  Grid<uint8_t> outside(mask.spec, 0);
+  std::deque<int> queue;
+  auto push = [&](int x, int y) {
+    if (x < 0 || y < 0 || x >= w || y >= h || mask.at(x, y) || outside.at(x, y)) return;
+    outside.at(x, y) = 1;
+    queue.push_back(y * w + x);
+  };
+  for (int x = 0; x < w; ++x) {
+    push(x, 0);
+    push(x, h - 1);
+  }
+  for (int y = 0; y < h; ++y) {
+    push(0, y);
+    push(w - 1, y);
+  }
+  while (!queue.empty()) {
+    const int c = queue.front();
+    queue.pop_front();
+    const int x = c % w, y = c / w;
+    push(x + 1, y);
+    push(x - 1, y);
+    push(x, y + 1);
+    push(x, y - 1);
+  }
+  Grid<uint8_t> out(mask.spec, 0);
+  for (size_t i = 0; i < out.size(); ++i) out.data[i] = outside.data[i] ? 0 : 1;
+  return out;
+}
+
+namespace {
+// Separable square (Chebyshev) max filter with running counts: O(cells).
+Grid<uint8_t> SquareFilter(const Grid<uint8_t>& mask, int r, bool dilate) {
+  if (r <= 0) return mask;
+  const int w = mask.width(), h = mask.height();
+  Grid<uint8_t> tmp(mask.spec, 0), out(mask.spec, 0);
+  const uint8_t hit = dilate ? 1 : 0;
+  for (int y = 0; y < h; ++y) {
+    int count = 0;  // cells equal to `hit` in the window
+    for (int x = -r; x < w; ++x) {
+      const int add = x + r, drop = x - r - 1;
+      if (add < w && mask.at(add, y) == hit) ++count;
+      if (drop >= 0 && mask.at(drop, y) == hit) --count;
+      // Outside the grid counts as background.
+      if (x >= 0) {
+        const bool edge = !dilate && (x - r < 0 || x + r >= w);
+        tmp.at(x, y) = dilate ? (count > 0) : (count == 0 && !edge);
+      }
+    }
+  }
+  for (int x = 0; x < w; ++x) {
+    int count = 0;
+    for (int y = -r; y < h; ++y) {
+      const int add = y + r, drop = y - r - 1;
+      if (add < h && tmp.at(x, add) == hit) ++count;
+      if (drop >= 0 && tmp.at(x, drop) == hit) --count;
+      if (y >= 0) {
+        const bool edge = !dilate && (y - r < 0 || y + r >= h);
+        out.at(x, y) = dilate ? (count > 0) : (count == 0 && !edge);
+      }
+    }
+  }
+  return out;
+}
+}  // namespace
+
+Grid<uint8_t> Dilate(const Grid<uint8_t>& mask, int r) { return SquareFilter(mask, r, true); }
+Grid<uint8_t> Erode(const Grid<uint8_t>& mask, int r) { return SquareFilter(mask, r, false); }
+
+FloorMaps ComputeFloorMaps(const PointCloud& cloud, const FloorBand& floor, const MapOptions& options) {
+  options.Check();
+  FloorMaps maps;
+  maps.floor_index = floor.index;
+  // Bounds of the floor's points.
+  double min_x = std::numeric_limits<double>::infinity(), min_y = min_x, max_x = -min_x, max_y = -min_x;
+  size_t n = 0;
+  for (const Eigen::Vector3f& p : cloud.positions) {
+    if (p.z() < floor.z_min || p.z() >= floor.z_max) continue;
+    min_x = std::min<double>(min_x, p.x());
+    max_x = std::max<double>(max_x, p.x());
+    min_y = std::min<double>(min_y, p.y());
+    max_y = std::max<double>(max_y, p.y());
+    ++n;
+  }
+  Require(n > 0, "floor " + std::to_string(floor.index) + " has no points");
+  GridSpec& spec = maps.spec;
+  spec.cell_m = options.cell_m;
+  spec.origin_x = std::floor((min_x - options.margin_m) / options.cell_m) * options.cell_m;
+  spec.origin_y = std::floor((min_y - options.margin_m) / options.cell_m) * options.cell_m;
+  const double w = std::ceil((max_x + options.margin_m - spec.origin_x) / options.cell_m);
+  const double h = std::ceil((max_y + options.margin_m - spec.origin_y) / options.cell_m);
+  if (w > static_cast<double>(options.max_cells_per_side) || h > static_cast<double>(options.max_cells_per_side)) {
+    throw Error("floor " + std::to_string(floor.index) + " needs a grid of " + std::to_string(static_cast<long long>(w)) + " x " +
+                std::to_string(static_cast<long long>(h)) + " cells at " + std::to_string(options.cell_m) +
+                " m, more than " + std::to_string(options.max_cells_per_side) + " per side; use a larger --cell-size");
+  }
+  spec.width = std::max(1, static_cast<int>(w));
+  spec.height = std::max(1, static_cast<int>(h));
+
+  const double height = floor.z_ceiling - floor.z_floor;
+  const double lo = floor.z_floor + options.band_clearance_m;
+  const double hi = std::max(lo + 0.1, floor.z_ceiling - options.band_clearance_m);
+  const int slices = options.slices;
+  const double slice_h = (hi - lo) / slices;
+  Grid<uint32_t> counts(spec, 0);
+  Grid<uint8_t> any(spec, 0);
+  maps.floor_seen = Grid<uint8_t>(spec, 0);
+  // One bit per slice per cell (up to 64 slices packed, more in chunks).
+  const int words = (slices + 63) / 64;
+  std::vector<uint64_t> slice_bits(spec.size() * words, 0);
+  for (const Eigen::Vector3f& p : cloud.positions) {
+    if (p.z() < floor.z_min || p.z() >= floor.z_max) continue;
+    const int x = spec.CellX(p.x()), y = spec.CellY(p.y());
+    if (!spec.Contains(x, y)) continue;
+    const size_t c = static_cast<size_t>(y) * spec.width + x;
+    any.data[c] = 1;
+    if (std::abs(p.z() - floor.z_floor) < options.band_clearance_m) maps.floor_seen.data[c] = 1;
+    if (p.z() < lo || p.z() >= hi) continue;
+    ++counts.data[c];
+    const int k = std::min(slices - 1, static_cast<int>((p.z() - lo) / slice_h));
+    slice_bits[c * words + k / 64] |= uint64_t{1} << (k % 64);
+  }
+  (void)height;
+  // Footprint: everything under the floor's points, small gaps of sparse
+  // sampling closed, enclosed holes filled.
+  const int close_r = std::max(1, static_cast<int>(std::lround(0.15 / options.cell_m)));
+  maps.footprint = FillHoles(Erode(Dilate(any, close_r), close_r));
+  size_t footprint_cells = 0;
+  for (uint8_t v : maps.footprint.data) footprint_cells += v;
+  maps.footprint_area_m2 = static_cast<double>(footprint_cells) * spec.CellArea();
+
+  // G_den: counts normalised by a high percentile of the non-empty cells, so
+  // that a few very dense cells do not flatten the map.
+  std::vector<uint32_t> nonzero;
+  nonzero.reserve(spec.size() / 4);
+  for (uint32_t v : counts.data) {
+    if (v > 0) nonzero.push_back(v);
+  }
+  double scale = 1;
+  if (!nonzero.empty()) {
+    const size_t k = std::min(nonzero.size() - 1, static_cast<size_t>(options.density_percentile * (nonzero.size() - 1)));
+    std::nth_element(nonzero.begin(), nonzero.begin() + static_cast<std::ptrdiff_t>(k), nonzero.end());
+    scale = std::max<uint32_t>(1, nonzero[k]);
+  }
+  maps.density = Grid<float>(spec, 0.0f);
+  for (size_t c = 0; c < spec.size(); ++c) maps.density.data[c] = std::min(1.0f, static_cast<float>(counts.data[c] / scale));
+
+  // A slice's occupancy counts within slice_dilation_cells of a cell: a
+  // scanned wall is two sparse lines of points, and at this tolerance it
+  // covers its thickness in every slice.
+  const int r = options.slice_dilation_cells;
+  std::vector<uint64_t> near_bits = slice_bits;
+  if (r > 0) {
+    std::fill(near_bits.begin(), near_bits.end(), 0);
+    for (int y = 0; y < spec.height; ++y) {
+      for (int x = 0; x < spec.width; ++x) {
+        const size_t c = static_cast<size_t>(y) * spec.width + x;
+        for (int dy = -r; dy <= r; ++dy) {
+          for (int dx = -r; dx <= r; ++dx) {
+            if (!spec.Contains(x + dx, y + dy)) continue;
+            const size_t n = static_cast<size_t>(y + dy) * spec.width + (x + dx);
+            for (int wd = 0; wd < words; ++wd) near_bits[c * words + wd] |= slice_bits[n * words + wd];
+          }
+        }
+      }
+    }
+  }
+  slice_bits.clear();
+  slice_bits.shrink_to_fit();
+  // Eq. (1): S_k, the occupied area of slice k, against S, the footprint area;
+  // slices with S / delta_b < S_k < S / delta_t are kept.
+  std::vector<size_t> occupied(slices, 0);
+  for (size_t c = 0; c < spec.size(); ++c) {
+    for (int k = 0; k < slices; ++k) occupied[k] += (near_bits[c * words + k / 64] >> (k % 64)) & 1;
+  }
+  const double s_total = maps.footprint_area_m2;
+  uint64_t kept_mask[16] = {};
+  for (int k = 0; k < slices; ++k) {
+    const double s_k = static_cast<double>(occupied[k]) * spec.CellArea();
+    maps.slice_area_m2.push_back(s_k);
+    const bool keep = s_k > s_total / options.delta_b && s_k < s_total / options.delta_t;
+    maps.slice_kept.push_back(keep);
+    if (keep) {
+      ++maps.slices_kept;
+      kept_mask[k / 64] |= uint64_t{1} << (k % 64);
+    }
+  }
+  // Eq. (2): a cell is border when occupied in at least border_vote of the kept slices.
+  maps.border = Grid<uint8_t>(spec, 0);
+  if (maps.slices_kept > 0) {
+    const int need = std::max(1, static_cast<int>(std::ceil(options.border_vote * maps.slices_kept - 1e-9)));
+    for (size_t c = 0; c < spec.size(); ++c) {
+      int votes = 0;
+      for (int wd = 0; wd < words; ++wd) votes += __builtin_popcountll(near_bits[c * words + wd] & kept_mask[wd]);
+      maps.border.data[c] = votes >= need;
+    }
+  }
+  // Eq. (3): G_combine = gamma * G_den + (1 - gamma) * G_border.
+  maps.combined = Grid<float>(spec, 0.0f);
+  for (size_t c = 0; c < spec.size(); ++c) {
+    maps.combined.data[c] = static_cast<float>(options.gamma * maps.density.data[c] + (1 - options.gamma) * maps.border.data[c]);
+  }
+  return maps;
+}
+
+}  // namespace openplace

@@ -1,0 +1,51 @@
+#pragma once
+// The paper's "BorderFormer" front end: per floor, a density map, a border
+// map from horizontal slices, and their combination (Eq. 1-3). See
+// docs/SEGMENTATION.md for how the equations are read.
+#include <string>
+#include <vector>
+
+#include "openplace/io/point_cloud.h"
+#include "openplace/segment/floors.h"
+#include "openplace/segment/grid.h"
+
+namespace openplace {
+
+struct MapOptions {
+  double cell_m = 0.05;               // grid cell size
+  double margin_m = 0.5;              // grid border around the floor's points
+  int64_t max_cells_per_side = 20000;  // a larger grid is an error, not an allocation
+  double band_clearance_m = 0.1;      // density and slices skip this much above the floor and below the ceiling
+  double density_percentile = 0.98;   // G_den = min(1, count / this percentile of non-empty cells)
+  int slices = 24;                    // N horizontal slices between floor and ceiling
+  double delta_b = 15.0;              // keep slices with S / delta_b < S_k ...
+  double delta_t = 5.0;               // ... < S / delta_t
+  double border_vote = 0.75;          // a border cell is occupied in at least this share of kept slices
+  int slice_dilation_cells = 1;       // occupancy of a slice counts this many cells around (sparse scans)
+  double gamma = 0.9;                 // Eq. (3): G_combine = gamma * G_den + (1 - gamma) * G_border
+  void Check() const;
+};
+
+struct FloorMaps {
+  int floor_index = 0;
+  GridSpec spec;
+  Grid<float> density;        // G_den in [0, 1]
+  Grid<uint8_t> border;       // G_border in {0, 1}
+  Grid<float> combined;       // G_combine in [0, 1]
+  Grid<uint8_t> footprint;    // 1 inside the floor (any point of the floor above it, holes filled)
+  Grid<uint8_t> floor_seen;   // 1 where floor points were observed
+  int slices_kept = 0;
+  double footprint_area_m2 = 0;
+  std::vector<double> slice_area_m2;  // S_k of every slice
+  std::vector<bool> slice_kept;
+};
+
+// Points of `cloud` with z in the band of `floor` (leveled frame).
+FloorMaps ComputeFloorMaps(const PointCloud& cloud, const FloorBand& floor, const MapOptions& options);
+
+// Helpers shared with the 2D-map path and the detector.
+Grid<uint8_t> FillHoles(const Grid<uint8_t>& mask);  // 1-regions enclosed by 1s become 1
+Grid<uint8_t> Dilate(const Grid<uint8_t>& mask, int radius_cells);
+Grid<uint8_t> Erode(const Grid<uint8_t>& mask, int radius_cells);
+
+}  // namespace openplace

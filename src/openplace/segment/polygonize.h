@@ -1,0 +1,19 @@
+#pragma once
+#include "openplace/geometry/polygon.h"
+#include "openplace/segment/grid.h"
+
+namespace openplace {
+
+// The outer boundary of the largest 4-connected part of region `id`, traced
+// along cell edges, in world coordinates, counter-clockwise, then simplified
+// (Douglas-Peucker with `tolerance_m`; the unsimplified outline is kept when
+// simplification would make it non-simple). Empty when the region is empty.
+Polygon2 TraceRegion(const LabelGrid& labels, int32_t id, double tolerance_m);
+
+// Douglas-Peucker on a closed polygon.
+Polygon2 SimplifyPolygon(const Polygon2& polygon, double tolerance);
+
+// Cells whose centres lie inside the polygon get `value` (even-odd scanline fill).
+void RasterizePolygon(const Polygon2& polygon, int32_t value, LabelGrid& grid);
+
+}  // namespace openplace

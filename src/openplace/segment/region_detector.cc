@@ -1,0 +1,343 @@
+#include "openplace/segment/region_detector.h"
+
+#include <algorithm>
+#include <cmath>
+#include <deque>
+#include <limits>
+#include <numeric>
+#include <unordered_map>
+
+#include "openplace/util/error.h"
+
+namespace openplace {
+
+void GeometricDetectorOptions::Check() const {
+  Require(use_border || use_density, "the detector needs the border map, the density map, or both");
+  Require(wall_density > 0 && wall_density <= 1, "wall density must be in (0, 1]");
+  Require(door_max_width_m > 0.2 && door_max_width_m < 5, "door width must be in (0.2, 5) m");
+  Require(door_contrast_m >= 0, "door contrast must be non-negative");
+  Require(min_room_area_m2 >= 0, "minimum room area must be non-negative");
+  Require(wall_growth_m >= 0 && wall_growth_m < 2, "wall growth must be in [0, 2) m");
+  Require(clutter_max_area_m2 >= 0, "clutter area must be non-negative");
+}
+
+Grid<float> DistanceTransform(const Grid<uint8_t>& mask) {
+  const int w = mask.width(), h = mask.height();
+  const float inf = 1e20f;
+  const float far = 1e10f;  // 'no source yet': finite, so the envelope arithmetic stays exact enough
+  Grid<float> d2(mask.spec, 0.0f);
+  for (size_t i = 0; i < mask.size(); ++i) d2.data[i] = mask.data[i] ? far : 0.0f;
+  std::vector<float> f(std::max(w, h)), out(std::max(w, h)), z(std::max(w, h) + 2);
+  std::vector<int> v(std::max(w, h));
+  // 1D squared distance transform of f[0..n): the lower envelope of the
+  // parabolas (q - p)^2 + f[p].
+  auto pass = [&](int n) {
+    int k = 0;
+    v[0] = 0;
+    z[0] = -inf;
+    z[1] = inf;
+    auto meet = [&](int q, int p) {
+      return ((f[q] + static_cast<float>(q) * q) - (f[p] + static_cast<float>(p) * p)) / (2.0f * static_cast<float>(q - p));
+    };
+    for (int q = 1; q < n; ++q) {
+      float s = meet(q, v[k]);
+      while (k > 0 && s <= z[k]) {
+        --k;
+        s = meet(q, v[k]);
+      }
+      ++k;
+      v[k] = q;
+      z[k] = s;
+      z[k + 1] = inf;
+    }
+    k = 0;
+    for (int q = 0; q < n; ++q) {
+      while (z[k + 1] < static_cast<float>(q)) ++k;
+      const float dq = static_cast<float>(q - v[k]);
+      out[q] = dq * dq + f[v[k]];
+    }
+  };
+  for (int x = 0; x < w; ++x) {
+    for (int y = 0; y < h; ++y) f[y] = d2.at(x, y);
+    pass(h);
+    for (int y = 0; y < h; ++y) d2.at(x, y) = out[y];
+  }
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) f[x] = d2.at(x, y);
+    pass(w);
+    for (int x = 0; x < w; ++x) d2.at(x, y) = out[x];
+  }
+  for (float& value : d2.data) value = std::sqrt(std::min(value, 1e12f));
+  return d2;
+}
+
+int ConnectedComponents(const Grid<uint8_t>& mask, LabelGrid& components) {
+  const int w = mask.width(), h = mask.height();
+  components = LabelGrid(mask.spec, 0);
+  int next = 0;
+  std::vector<int> stack;
+  for (int y0 = 0; y0 < h; ++y0) {
+    for (int x0 = 0; x0 < w; ++x0) {
+      if (!mask.at(x0, y0) || components.at(x0, y0)) continue;
+      ++next;
+      components.at(x0, y0) = next;
+      stack.assign(1, y0 * w + x0);
+      while (!stack.empty()) {
+        const int c = stack.back();
+        stack.pop_back();
+        const int x = c % w, y = c / w;
+        for (int dy = -1; dy <= 1; ++dy) {
+          for (int dx = -1; dx <= 1; ++dx) {
+            const int nx = x + dx, ny = y + dy;
+            if (nx < 0 || ny < 0 || nx >= w || ny >= h || !mask.at(nx, ny) || components.at(nx, ny)) continue;
+            components.at(nx, ny) = next;
+            stack.push_back(ny * w + nx);
+          }
+        }
+      }
+    }
+  }
+  return next;
+}
+
+GeometricRegionDetector::GeometricRegionDetector(GeometricDetectorOptions options) : options_(options) { options_.Check(); }
+
+Grid<uint8_t> GeometricRegionDetector::FreeSpace(const FloorMaps& maps) const {
+  const GridSpec& spec = maps.spec;
+  Grid<uint8_t> wall(spec, 0);
+  for (size_t c = 0; c < spec.size(); ++c) {
+    const bool by_border = options_.use_border && maps.border.data[c];
+    const bool by_density = options_.use_density && maps.density.data[c] >= options_.wall_density;
+    wall.data[c] = maps.footprint.data[c] && (by_border || by_density);
+  }
+  // A scanned wall is two faces with nothing between them: close the gap (and
+  // small holes of sparse sampling) so that free space cannot run inside it.
+  if (options_.wall_closing_m > 0) {
+    const int r = std::max(1, static_cast<int>(std::lround(options_.wall_closing_m / spec.cell_m)));
+    wall = Erode(Dilate(wall, r), r);
+    for (size_t c = 0; c < spec.size(); ++c) wall.data[c] &= maps.footprint.data[c];
+  }
+  // Obstacles that stand free inside the floor and are small are furniture.
+  LabelGrid comp;
+  const int n = ConnectedComponents(wall, comp);
+  std::vector<size_t> area(n + 1, 0);
+  std::vector<bool> touches_outside(n + 1, false);
+  const int w = spec.width, h = spec.height;
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      const int id = comp.at(x, y);
+      if (!id) continue;
+      ++area[id];
+      for (int d = 0; d < 4 && !touches_outside[id]; ++d) {
+        const int nx = x + (d == 0) - (d == 1), ny = y + (d == 2) - (d == 3);
+        if (!spec.Contains(nx, ny) || !maps.footprint.at(nx, ny)) touches_outside[id] = true;
+      }
+    }
+  }
+  // Furniture is compact; a piece of wall between two doors is just as small
+  // but thin. The half-width of a component is its largest distance to free space.
+  const Grid<float> inner = DistanceTransform(wall);
+  std::vector<float> half_width(n + 1, 0.0f);
+  for (size_t c = 0; c < spec.size(); ++c) {
+    if (comp.data[c]) half_width[comp.data[c]] = std::max(half_width[comp.data[c]], inner.data[c]);
+  }
+  const double max_clutter_cells = options_.clutter_max_area_m2 / spec.CellArea();
+  const double speck_cells = 0.05 / spec.CellArea();
+  const float min_half = static_cast<float>(options_.clutter_min_half_width_m / spec.cell_m);
+  Grid<uint8_t> free(spec, 0);
+  for (size_t c = 0; c < spec.size(); ++c) {
+    if (!maps.footprint.data[c]) continue;
+    const int id = comp.data[c];
+    const bool small = id && !touches_outside[id] && static_cast<double>(area[id]) <= max_clutter_cells;
+    const bool clutter = small && (half_width[id] >= min_half || static_cast<double>(area[id]) <= speck_cells);
+    free.data[c] = !id || clutter;
+  }
+  return free;
+}
+
+namespace {
+struct UnionFind {
+  std::vector<int> parent;
+  explicit UnionFind(int n) : parent(n) { std::iota(parent.begin(), parent.end(), 0); }
+  int Find(int a) {
+    while (parent[a] != a) a = parent[a] = parent[parent[a]];
+    return a;
+  }
+};
+}  // namespace
+
+DetectedRegions GeometricRegionDetector::Detect(const FloorMaps& maps) const {
+  const GridSpec& spec = maps.spec;
+  const int w = spec.width, h = spec.height;
+  const double cell = spec.cell_m;
+  DetectedRegions result;
+  const Grid<uint8_t> free = FreeSpace(maps);
+  const Grid<float> dist = DistanceTransform(free);  // in cells
+  // Watershed on -D: cells in order of decreasing distance (counting sort on
+  // quarter-cell steps), each joining the basin of a labelled neighbour.
+  float max_d = 0;
+  for (size_t c = 0; c < spec.size(); ++c) {
+    if (free.data[c]) max_d = std::max(max_d, dist.data[c]);
+  }
+  const int levels = static_cast<int>(max_d * 4) + 2;
+  std::vector<uint32_t> bucket_start(levels + 1, 0);
+  for (size_t c = 0; c < spec.size(); ++c) {
+    if (free.data[c]) ++bucket_start[levels - 1 - static_cast<int>(dist.data[c] * 4)];
+  }
+  for (int i = 0, acc = 0; i <= levels; ++i) {
+    const int count = i < levels ? static_cast<int>(bucket_start[i]) : 0;
+    bucket_start[i] = static_cast<uint32_t>(acc);
+    acc += count;
+  }
+  std::vector<uint32_t> order(bucket_start[levels]);
+  {
+    std::vector<uint32_t> fill(bucket_start.begin(), bucket_start.end() - 1);
+    for (size_t c = 0; c < spec.size(); ++c) {
+      if (free.data[c]) order[fill[levels - 1 - static_cast<int>(dist.data[c] * 4)]++] = static_cast<uint32_t>(c);
+    }
+  }
+  LabelGrid basin(spec, 0);
+  std::vector<float> peak = {0.0f};
+  std::vector<size_t> area = {0};
+  std::unordered_map<uint64_t, float> saddle;  // (a, b) with a < b -> highest meeting distance
+  for (uint32_t c : order) {
+    const int x = static_cast<int>(c % w), y = static_cast<int>(c / w);
+    int best = 0;
+    int seen[8];
+    int nseen = 0;
+    for (int dy = -1; dy <= 1; ++dy) {
+      for (int dx = -1; dx <= 1; ++dx) {
+        if (!dx && !dy) continue;
+        const int nx = x + dx, ny = y + dy;
+        if (nx < 0 || ny < 0 || nx >= w || ny >= h) continue;
+        const int b = basin.at(nx, ny);
+        if (!b) continue;
+        if (!best || peak[b] > peak[best]) best = b;
+        bool dup = false;
+        for (int k = 0; k < nseen; ++k) dup |= seen[k] == b;
+        if (!dup) seen[nseen++] = b;
+      }
+    }
+    if (!best) {
+      best = static_cast<int>(peak.size());
+      peak.push_back(dist.data[c]);
+      area.push_back(0);
+    }
+    basin.data[c] = best;
+    ++area[best];
+    for (int k = 0; k < nseen; ++k) {
+      if (seen[k] == best) continue;
+      const uint64_t key = (static_cast<uint64_t>(std::min(best, seen[k])) << 32) | static_cast<uint32_t>(std::max(best, seen[k]));
+      saddle.emplace(key, dist.data[c]);  // first meeting is the highest
+    }
+  }
+  const int basins = static_cast<int>(peak.size()) - 1;
+  // Merge basins through passages that are not doors, widest passage first.
+  std::vector<std::pair<float, uint64_t>> pairs;
+  pairs.reserve(saddle.size());
+  for (const auto& [key, s] : saddle) pairs.emplace_back(s, key);
+  std::sort(pairs.begin(), pairs.end(), [](const auto& a, const auto& b) { return a.first != b.first ? a.first > b.first : a.second < b.second; });
+  UnionFind uf(basins + 1);
+  std::vector<float> comp_peak = peak;
+  std::vector<double> comp_area(basins + 1);
+  for (int b = 0; b <= basins; ++b) comp_area[b] = static_cast<double>(area[b]) * spec.CellArea();
+  const float door_half = static_cast<float>(options_.door_max_width_m / 2 / cell);
+  const float contrast = static_cast<float>(options_.door_contrast_m / cell);
+  std::vector<std::pair<float, uint64_t>> doors;  // kept separations, for scoring
+  for (const auto& [s, key] : pairs) {
+    const int a = uf.Find(static_cast<int>(key >> 32)), b = uf.Find(static_cast<int>(key & 0xffffffffu));
+    if (a == b) continue;
+    const bool narrow = s < door_half;
+    const bool both_wider = std::min(comp_peak[a], comp_peak[b]) - s >= contrast;
+    const bool both_big = comp_area[a] >= options_.min_room_area_m2 && comp_area[b] >= options_.min_room_area_m2;
+    if (narrow && both_wider && both_big) {
+      doors.emplace_back(s, key);
+      continue;
+    }
+    uf.parent[b] = a;
+    comp_peak[a] = std::max(comp_peak[a], comp_peak[b]);
+    comp_area[a] += comp_area[b];
+  }
+  // Regions: roots with enough area, numbered in scan order of their first cell.
+  std::vector<int> region_of(basins + 1, 0);
+  int regions = 0;
+  LabelGrid labels(spec, 0);
+  for (size_t c = 0; c < spec.size(); ++c) {
+    const int b = basin.data[c];
+    if (!b) continue;
+    const int root = uf.Find(b);
+    if (comp_area[root] < options_.min_room_area_m2) continue;
+    if (!region_of[root]) region_of[root] = ++regions;
+    labels.data[c] = region_of[root];
+  }
+  // Scores: the share of a region's boundary that is wall rather than an
+  // open cut to another region, and its size.
+  std::vector<size_t> wall_edge(regions + 1, 0), cut_edge(regions + 1, 0), cells(regions + 1, 0);
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      const int r = labels.at(x, y);
+      if (!r) continue;
+      ++cells[r];
+      for (int d = 0; d < 4; ++d) {
+        const int nx = x + (d == 0) - (d == 1), ny = y + (d == 2) - (d == 3);
+        const int other = spec.Contains(nx, ny) ? labels.at(nx, ny) : 0;
+        if (other == r) continue;
+        (other ? cut_edge : wall_edge)[r] += 1;
+      }
+    }
+  }
+  result.scores.resize(regions);
+  for (int r = 1; r <= regions; ++r) {
+    const double closed = static_cast<double>(wall_edge[r]) / std::max<size_t>(1, wall_edge[r] + cut_edge[r]);
+    const double size = std::min(1.0, static_cast<double>(cells[r]) * spec.CellArea() / 6.0);
+    result.scores[r - 1] = std::clamp(0.55 * closed + 0.45 * size, 0.0, 1.0);
+  }
+  // Rooms take the walls around them (synthetic truth is wall centre lines).
+  if (options_.grow_into_walls && options_.wall_growth_m > 0) {
+    const int steps = static_cast<int>(std::lround(options_.wall_growth_m / cell));
+    // The outside competes too (label -1, from the cells just outside the
+    // footprint), so exterior walls are split at their middle, like interior
+    // walls between two rooms.
+    std::vector<int> frontier;
+    for (size_t c = 0; c < spec.size(); ++c) {
+      if (labels.data[c]) {
+        frontier.push_back(static_cast<int>(c));
+      } else if (!maps.footprint.data[c]) {
+        const int x = static_cast<int>(c % w), y = static_cast<int>(c / w);
+        bool edge = false;
+        for (int d = 0; d < 4 && !edge; ++d) {
+          const int nx = x + (d == 0) - (d == 1), ny = y + (d == 2) - (d == 3);
+          edge = spec.Contains(nx, ny) && maps.footprint.at(nx, ny);
+        }
+        if (edge) {
+          labels.data[c] = -1;
+          frontier.push_back(static_cast<int>(c));
+        }
+      }
+    }
+    for (int s = 0; s < steps && !frontier.empty(); ++s) {
+      std::vector<int> next;
+      std::vector<std::pair<int, int>> claims;
+      for (int c : frontier) {
+        const int x = c % w, y = c / w;
+        for (int d = 0; d < 4; ++d) {
+          const int nx = x + (d == 0) - (d == 1), ny = y + (d == 2) - (d == 3);
+          if (!spec.Contains(nx, ny) || labels.at(nx, ny) || !maps.footprint.at(nx, ny)) continue;
+          claims.emplace_back(ny * w + nx, labels.data[c]);
+        }
+      }
+      for (const auto& [cell_index, label] : claims) {
+        if (labels.data[cell_index]) continue;  // first claim wins: stable and symmetric enough
+        labels.data[cell_index] = label;
+        next.push_back(cell_index);
+      }
+      frontier = std::move(next);
+    }
+    for (int& v : labels.data) v = std::max(v, 0);
+  }
+  result.labels = std::move(labels);
+  if (regions == 0) result.notes.push_back("no room found on floor " + std::to_string(maps.floor_index));
+  return result;
+}
+
+}  // namespace openplace

@@ -1,0 +1,65 @@
+#pragma once
+// Room regions on a floor's maps. `RegionDetector` is the interface a learned
+// detector (RoomFormer-style, on G_combine) can implement later; the
+// geometric detector below needs no weights.
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "openplace/segment/grid.h"
+#include "openplace/segment/maps.h"
+
+namespace openplace {
+
+struct DetectedRegions {
+  LabelGrid labels;            // 0 = no room, 1..n = region
+  std::vector<double> scores;  // confidence in [0, 1] of region i + 1
+  std::vector<std::string> notes;
+};
+
+class RegionDetector {
+ public:
+  virtual ~RegionDetector() = default;
+  virtual std::string Name() const = 0;
+  virtual DetectedRegions Detect(const FloorMaps& maps) const = 0;
+};
+
+struct GeometricDetectorOptions {
+  bool use_border = true;               // border cells (Eq. 2) are walls
+  bool use_density = true;              // dense cells of G_den are walls
+  double wall_density = 0.2;            // G_den at or above this is a wall
+  double wall_closing_m = 0.15;         // morphological closing of the wall mask (2D maps: 0)
+  double clutter_max_area_m2 = 2.5;     // free-standing compact obstacles up to this size are furniture,
+  double clutter_min_half_width_m = 0.2;  // ... compact meaning at least this half-width (walls are thinner)
+  double door_max_width_m = 1.4;        // a passage narrower than this can be a door ...
+  double door_contrast_m = 0.1;         // ... when both sides are this much wider (half-widths)
+  double min_room_area_m2 = 1.0;        // smaller regions are merged into a neighbour or dropped
+  bool grow_into_walls = true;          // rooms take the wall cells up to wall_growth_m away
+  double wall_growth_m = 0.35;
+  void Check() const;
+};
+
+// Distance transform, watershed from the widest points of the free space,
+// then merging of basins that are not separated by a door-like neck (a
+// passage narrower than a door with wider space on both sides).
+class GeometricRegionDetector : public RegionDetector {
+ public:
+  explicit GeometricRegionDetector(GeometricDetectorOptions options = {});
+  std::string Name() const override { return "geometric"; }
+  DetectedRegions Detect(const FloorMaps& maps) const override;
+  // The free-space mask it segments (walls removed, clutter kept), for pictures.
+  Grid<uint8_t> FreeSpace(const FloorMaps& maps) const;
+
+ private:
+  GeometricDetectorOptions options_;
+};
+
+// Exact Euclidean distance (in cells) from every cell to the nearest cell
+// where mask is 0 (Felzenszwalb & Huttenlocher 2012, two 1D passes).
+Grid<float> DistanceTransform(const Grid<uint8_t>& mask);
+
+// Connected components (8-connected) of cells where mask != 0; returns the
+// component id per cell (0 for background) and the number of components.
+int ConnectedComponents(const Grid<uint8_t>& mask, LabelGrid& components);
+
+}  // namespace openplace

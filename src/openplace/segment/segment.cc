@@ -1,0 +1,271 @@
+#include "openplace/segment/segment.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "openplace/io/png.h"
+#include "openplace/segment/polygonize.h"
+#include "openplace/util/error.h"
+#include "openplace/util/version.h"
+
+namespace openplace {
+
+void SegmentOptions::Check() const {
+  maps.Check();
+  floors.Check();
+  detector.Check();
+  Require(polygon_tolerance_m >= 0 && polygon_tolerance_m < 1, "polygon tolerance must be in [0, 1) m");
+}
+
+namespace {
+
+// Turns a floor's region labels into rooms with global ids.
+void AddFloorRooms(Segmentation& seg, FloorSegmentation& floor, const DetectedRegions& regions, int floor_index,
+                   const SegmentOptions& options, int& next_id) {
+  const int count = static_cast<int>(regions.scores.size());
+  std::vector<int> global(count + 1, 0);
+  for (int r = 1; r <= count; ++r) {
+    Polygon2 polygon = TraceRegion(regions.labels, r, options.polygon_tolerance_m);
+    if (polygon.size() < 3) continue;
+    RoomInfo room;
+    room.id = next_id++;
+    room.floor = floor_index;
+    room.type = "room";
+    room.polygon = std::move(polygon);
+    room.score = regions.scores[r - 1];
+    global[r] = room.id;
+    seg.layout.rooms.push_back(std::move(room));
+  }
+  floor.rooms = LabelGrid(regions.labels.spec, 0);
+  for (size_t c = 0; c < floor.rooms.size(); ++c) floor.rooms.data[c] = global[regions.labels.data[c]];
+  for (const std::string& note : regions.notes) seg.notes.push_back(note);
+}
+
+FloorInfo FloorWithGrid(int index, double z_floor, double z_ceiling, const GridSpec& spec) {
+  FloorInfo f;
+  f.index = index;
+  f.z_floor = z_floor;
+  f.z_ceiling = z_ceiling;
+  FloorGrid g;
+  g.origin_x = spec.origin_x;
+  g.origin_y = spec.origin_y;
+  g.cell_m = spec.cell_m;
+  g.width = spec.width;
+  g.height = spec.height;
+  g.label_image = "floor" + std::to_string(index) + "_rooms.png";
+  f.grid = g;
+  return f;
+}
+
+}  // namespace
+
+Segmentation SegmentPointCloud(const PointCloud& input, const SegmentOptions& options, const RegionDetector* detector) {
+  options.Check();
+  if (input.empty()) throw Error("the point cloud is empty: nothing to segment");
+  GeometricRegionDetector fallback(options.detector);
+  if (detector == nullptr) detector = &fallback;
+  Segmentation seg;
+  ReportProgress(options.progress, "finding floors", 0.0);
+  seg.split = SplitFloors(input, options.floors);
+  seg.notes = seg.split.notes;
+  const PointCloud* cloud = &input;
+  PointCloud leveled;
+  if (seg.split.tilt_deg > 0) {
+    leveled.positions = input.positions;
+    ApplyRotation(leveled, seg.split.leveled_from_input);
+    cloud = &leveled;
+  }
+  int next_id = 1;
+  for (size_t f = 0; f < seg.split.floors.size(); ++f) {
+    const FloorBand& band = seg.split.floors[f];
+    ReportProgress(options.progress, "segmenting floors", static_cast<double>(f) / seg.split.floors.size());
+    FloorSegmentation floor;
+    floor.maps = ComputeFloorMaps(*cloud, band, options.maps);
+    if (floor.maps.slices_kept == 0) {
+      seg.notes.push_back("floor " + std::to_string(band.index) + ": no slice has a wall-like occupied area; the border map is empty");
+    }
+    const DetectedRegions regions = detector->Detect(floor.maps);
+    if (const auto* geo = dynamic_cast<const GeometricRegionDetector*>(detector)) floor.free_space = geo->FreeSpace(floor.maps);
+    seg.layout.floors.push_back(FloorWithGrid(band.index, band.z_floor, band.z_ceiling, floor.maps.spec));
+    AddFloorRooms(seg, floor, regions, band.index, options, next_id);
+    seg.floors.push_back(std::move(floor));
+  }
+  ReportProgress(options.progress, "segmenting floors", 1.0);
+  seg.layout.metadata["generator"] = std::string("openplace segment ") + kVersion;
+  seg.layout.metadata["detector"] = detector->Name();
+  seg.layout.metadata["tilt_deg"] = std::round(seg.split.tilt_deg * 100) / 100;
+  if (seg.layout.rooms.empty()) seg.notes.push_back("no room found");
+  seg.layout.metadata["notes"] = seg.notes;
+  return seg;
+}
+
+FloorMaps OccupancyFloorMaps(const OccupancyMap& map) {
+  FloorMaps maps;
+  GridSpec& spec = maps.spec;
+  spec.origin_x = map.origin_x;
+  spec.origin_y = map.origin_y;
+  spec.cell_m = map.resolution_m;
+  spec.width = map.image.width;
+  spec.height = map.image.height;
+  maps.density = Grid<float>(spec, 0.0f);
+  maps.border = Grid<uint8_t>(spec, 0);
+  maps.combined = Grid<float>(spec, 0.0f);
+  maps.floor_seen = Grid<uint8_t>(spec, 0);
+  Grid<uint8_t> known(spec, 0);
+  size_t free_cells = 0;
+  for (int row = 0; row < map.image.height; ++row) {
+    const int y = spec.height - 1 - row;
+    for (int x = 0; x < spec.width; ++x) {
+      const auto cell = map.Classify(map.image.at(x, row));
+      const bool occupied = cell == OccupancyMap::Cell::kOccupied;
+      maps.density.at(x, y) = occupied ? 1.0f : 0.0f;
+      maps.border.at(x, y) = occupied;
+      maps.combined.at(x, y) = occupied ? 1.0f : 0.0f;
+      maps.floor_seen.at(x, y) = cell == OccupancyMap::Cell::kFree;
+      known.at(x, y) = cell != OccupancyMap::Cell::kUnknown;
+      free_cells += cell == OccupancyMap::Cell::kFree;
+    }
+  }
+  // Rooms may cover free space and obstacles enclosed by it.
+  Grid<uint8_t> inside(spec, 0);
+  for (size_t c = 0; c < spec.size(); ++c) inside.data[c] = maps.floor_seen.data[c] || maps.border.data[c];
+  maps.footprint = inside;
+  maps.footprint_area_m2 = static_cast<double>(free_cells) * spec.CellArea();
+  maps.slices_kept = 1;
+  return maps;
+}
+
+Segmentation SegmentOccupancyMap(const OccupancyMap& map, const SegmentOptions& options, const RegionDetector* detector) {
+  options.Check();
+  Require(map.image.width > 0 && map.image.height > 0, "the map image is empty");
+  Require(static_cast<int64_t>(map.image.width) <= options.maps.max_cells_per_side &&
+              static_cast<int64_t>(map.image.height) <= options.maps.max_cells_per_side,
+          "the map is larger than " + std::to_string(options.maps.max_cells_per_side) + " pixels per side");
+  GeometricDetectorOptions detector_options = options.detector;
+  detector_options.grow_into_walls = false;  // rooms of a 2D map are its free space
+  detector_options.wall_closing_m = 0;       // map walls are solid already
+  GeometricRegionDetector fallback(detector_options);
+  if (detector == nullptr) detector = &fallback;
+  Segmentation seg;
+  seg.from_2d_map = true;
+  FloorSegmentation floor;
+  floor.maps = OccupancyFloorMaps(map);
+  if (floor.maps.footprint_area_m2 <= 0) {
+    seg.notes.push_back("the map has no free space: no room found");
+  }
+  const DetectedRegions regions = detector->Detect(floor.maps);
+  if (const auto* geo = dynamic_cast<const GeometricRegionDetector*>(detector)) floor.free_space = geo->FreeSpace(floor.maps);
+  seg.layout.floors.push_back(FloorWithGrid(0, 0.0, 2.5, floor.maps.spec));
+  int next_id = 1;
+  AddFloorRooms(seg, floor, regions, 0, options, next_id);
+  seg.floors.push_back(std::move(floor));
+  seg.layout.metadata["generator"] = std::string("openplace segment ") + kVersion;
+  seg.layout.metadata["detector"] = detector->Name();
+  seg.layout.metadata["source_map"] = map.image_path.string();
+  if (seg.layout.rooms.empty() && seg.notes.empty()) seg.notes.push_back("no room found");
+  seg.layout.metadata["notes"] = seg.notes;
+  return seg;
+}
+
+Image16 LabelsToImage(const LabelGrid& labels) {
+  Image16 image(labels.width(), labels.height(), 1);
+  for (int y = 0; y < labels.height(); ++y)
+    for (int x = 0; x < labels.width(); ++x)
+      image.at(x, labels.height() - 1 - y) = static_cast<uint16_t>(std::clamp(labels.at(x, y), 0, 65535));
+  return image;
+}
+
+LabelGrid ImageToLabels(const Image16& image, const GridSpec& spec) {
+  Require(image.width == spec.width && image.height == spec.height, "label image size does not match its grid");
+  LabelGrid labels(spec, 0);
+  for (int y = 0; y < spec.height; ++y)
+    for (int x = 0; x < spec.width; ++x) labels.at(x, y) = image.at(x, spec.height - 1 - y);
+  return labels;
+}
+
+namespace {
+
+Image8 GreyImage(const GridSpec& spec, const std::function<double(size_t)>& value) {
+  Image8 image(spec.width, spec.height, 1);
+  for (int y = 0; y < spec.height; ++y)
+    for (int x = 0; x < spec.width; ++x) {
+      const double v = std::clamp(value(static_cast<size_t>(y) * spec.width + x), 0.0, 1.0);
+      image.at(x, spec.height - 1 - y) = static_cast<uint8_t>(std::lround(255 * (1 - v)));  // dark = high
+    }
+  return image;
+}
+
+// A 3x5 bitmap font for room ids.
+const uint16_t kDigits[10] = {0x7B6F, 0x2C97, 0x73E7, 0x73CF, 0x5BC9, 0x79CF, 0x79EF, 0x7249, 0x7BEF, 0x7BCF};
+
+void DrawNumber(Image8& image, int cx, int cy, int number, int scale) {
+  const std::string text = std::to_string(number);
+  const int width = static_cast<int>(text.size()) * 4 * scale - scale;
+  int x0 = cx - width / 2;
+  const int y0 = cy - 5 * scale / 2;
+  for (char ch : text) {
+    const uint16_t bits = kDigits[ch - '0'];
+    for (int r = 0; r < 5; ++r)
+      for (int c = 0; c < 3; ++c) {
+        if (!((bits >> (14 - (r * 3 + c))) & 1)) continue;
+        for (int dy = 0; dy < scale; ++dy)
+          for (int dx = 0; dx < scale; ++dx) {
+            const int x = x0 + c * scale + dx, y = y0 + r * scale + dy;
+            if (x < 0 || y < 0 || x >= image.width || y >= image.height) continue;
+            for (int k = 0; k < 3; ++k) image.at(x, y, k) = 0;
+          }
+      }
+    x0 += 4 * scale;
+  }
+}
+
+Rgb8 RoomColor(int id) {
+  const double hue = std::fmod(id * 137.508, 360.0) / 60.0;
+  const double f = hue - std::floor(hue);
+  const double v[6][3] = {{1, f, 0}, {1 - f, 1, 0}, {0, 1, f}, {0, 1 - f, 1}, {f, 0, 1}, {1, 0, 1 - f}};
+  const auto& c = v[static_cast<int>(hue) % 6];
+  return {static_cast<uint8_t>(90 + 150 * c[0]), static_cast<uint8_t>(90 + 150 * c[1]), static_cast<uint8_t>(90 + 150 * c[2])};
+}
+
+}  // namespace
+
+void WriteSegmentation(const std::filesystem::path& dir, const Segmentation& seg) {
+  std::error_code error;
+  std::filesystem::create_directories(dir, error);
+  if (error) throw FileError(dir.string(), "cannot create directory: " + error.message());
+  for (const FloorSegmentation& floor : seg.floors) {
+    const GridSpec& spec = floor.maps.spec;
+    const std::string stem = "floor" + std::to_string(floor.maps.floor_index);
+    const auto file = [&](const char* suffix) { return dir / (stem + suffix); };
+    WritePng(file("_rooms.png"), LabelsToImage(floor.rooms));
+    WritePng(file("_density.png"), GreyImage(spec, [&](size_t c) { return floor.maps.density.data[c]; }));
+    WritePng(file("_border.png"), GreyImage(spec, [&](size_t c) { return floor.maps.border.data[c]; }));
+    WritePng(file("_combined.png"), GreyImage(spec, [&](size_t c) { return floor.maps.combined.data[c]; }));
+    if (floor.free_space.size() == spec.size()) {
+      WritePng(file("_free.png"), GreyImage(spec, [&](size_t c) { return floor.free_space.data[c] ? 0.0 : 1.0; }));
+    }
+    Image8 overlay(spec.width, spec.height, 3);
+    for (int y = 0; y < spec.height; ++y) {
+      for (int x = 0; x < spec.width; ++x) {
+        const int row = spec.height - 1 - y;
+        const double g = 255 * (1 - std::min(1.0f, floor.maps.combined.at(x, y)));
+        const int id = floor.rooms.at(x, y);
+        const Rgb8 c = id ? RoomColor(id) : Rgb8{255, 255, 255};
+        const double a = id ? 0.55 : 0.0;
+        overlay.at(x, row, 0) = static_cast<uint8_t>(std::lround((1 - a) * g + a * c.r * g / 255));
+        overlay.at(x, row, 1) = static_cast<uint8_t>(std::lround((1 - a) * g + a * c.g * g / 255));
+        overlay.at(x, row, 2) = static_cast<uint8_t>(std::lround((1 - a) * g + a * c.b * g / 255));
+      }
+    }
+    const int scale = std::max(1, static_cast<int>(std::lround(0.12 / spec.cell_m)));
+    for (const RoomInfo& room : seg.layout.rooms) {
+      if (room.floor != floor.maps.floor_index) continue;
+      const Vec2 c = Centroid(room.polygon);
+      DrawNumber(overlay, spec.CellX(c.x()), spec.height - 1 - spec.CellY(c.y()), room.id, scale);
+    }
+    WritePng(file("_overlay.png"), overlay);
+  }
+  WriteLayout(dir / "rooms.json", seg.layout);
+}
+
+}  // namespace openplace

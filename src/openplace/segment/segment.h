@@ -1,0 +1,59 @@
+#pragma once
+// `openplace segment`: rooms from a point cloud (floors, maps, regions,
+// polygons) or from a 2D occupancy map.
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "openplace/io/layout.h"
+#include "openplace/io/occupancy_map.h"
+#include "openplace/io/point_cloud.h"
+#include "openplace/segment/floors.h"
+#include "openplace/segment/maps.h"
+#include "openplace/segment/region_detector.h"
+#include "openplace/util/logging.h"
+
+namespace openplace {
+
+struct SegmentOptions {
+  MapOptions maps;
+  FloorSplitOptions floors;
+  GeometricDetectorOptions detector;
+  double polygon_tolerance_m = 0.05;  // Douglas-Peucker tolerance of room outlines
+  ProgressCallback progress;
+  void Check() const;
+};
+
+struct FloorSegmentation {
+  FloorMaps maps;
+  LabelGrid rooms;          // global room ids, 0 = none
+  Grid<uint8_t> free_space;  // what the detector segmented
+};
+
+struct Segmentation {
+  BuildingLayout layout;  // floors (with grids) and rooms (polygons, scores)
+  std::vector<FloorSegmentation> floors;
+  FloorSplit split;
+  bool from_2d_map = false;
+  std::vector<std::string> notes;  // assumptions and expected outcomes ("no room found")
+};
+
+// The detector defaults to GeometricRegionDetector(options.detector).
+Segmentation SegmentPointCloud(const PointCloud& cloud, const SegmentOptions& options,
+                               const RegionDetector* detector = nullptr);
+Segmentation SegmentOccupancyMap(const OccupancyMap& map, const SegmentOptions& options,
+                                 const RegionDetector* detector = nullptr);
+
+// Maps of a 2D occupancy map, on a grid aligned pixel for pixel with it.
+FloorMaps OccupancyFloorMaps(const OccupancyMap& map);
+
+// rooms.json, floor<K>_rooms.png (16-bit ids), _density.png, _border.png,
+// _combined.png and _overlay.png in `dir` (created). Each file is atomic.
+void WriteSegmentation(const std::filesystem::path& dir, const Segmentation& segmentation);
+
+// Grid <-> image: image row 0 is the grid's highest row.
+Image16 LabelsToImage(const LabelGrid& labels);
+LabelGrid ImageToLabels(const Image16& image, const GridSpec& spec);
+
+}  // namespace openplace
