@@ -1,3 +1,7 @@
 add_executable(openplace_io_bench io_bench.cc)
 target_link_libraries(openplace_io_bench PRIVATE openplace_io)
 set_target_properties(openplace_io_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
+add_executable(openplace_segment_bench segment_bench.cc)
+target_link_libraries(openplace_segment_bench PRIVATE openplace_eval openplace_segment openplace_synth)
+target_compile_definitions(openplace_segment_bench PRIVATE OPENPLACE_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")
+set_target_properties(openplace_segment_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)

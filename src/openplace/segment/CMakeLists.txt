@@ -3,4 +3,4 @@ openplace_add_library(openplace_segment
   DEPS openplace_io openplace_geometry openplace_util)
 openplace_add_test(segment_test
   SOURCES segment_test.cc
-  DEPS openplace_segment openplace_synth)
+  DEPS openplace_segment openplace_synth openplace_eval)

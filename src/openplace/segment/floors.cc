@@ -53,6 +53,20 @@ Eigen::Vector3d DominantHorizontalNormal(const PointCloud& cloud, const FloorSpl
     }
   }
   if (best_inliers < 50) return Eigen::Vector3d(0, 0, 1);
+  // A tilted plane can also join the floor at one end of a long building to
+  // the next storey at the other. Level only when the plane holds clearly
+  // more points than the best horizontal band of the same thickness.
+  {
+    std::vector<double> z(sample_size);
+    for (size_t i = 0; i < sample_size; ++i) z[i] = pts[i].z();
+    std::sort(z.begin(), z.end());
+    size_t band = 0;
+    for (size_t i = 0, j = 0; i < z.size(); ++i) {
+      while (z[i] - z[j] > 0.06) ++j;
+      band = std::max(band, i - j + 1);
+    }
+    if (static_cast<double>(best_inliers) < 1.3 * static_cast<double>(band)) return Eigen::Vector3d(0, 0, 1);
+  }
   // Refine by least squares on the inliers of the best plane.
   const Eigen::Vector3d seed_normal = best_normal;
   double best_offset = 0;
@@ -188,7 +202,7 @@ FloorSplit SplitFloors(const PointCloud& cloud, const FloorSplitOptions& options
     size_t next = peaks.size();
     for (size_t k = ceiling + 1; k < peaks.size(); ++k) {
       if (peaks[k].z - band.z_ceiling > options.max_slab_m) break;
-      if (peaks[k].area >= 0.4 * peaks[ceiling].area) next = k;
+      if (peaks[k].area >= 0.4 * peaks[ceiling].area && (next == peaks.size() || peaks[k].area > peaks[next].area)) next = k;
     }
     if (next == peaks.size()) {
       i = peaks.size();

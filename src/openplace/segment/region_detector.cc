@@ -17,7 +17,7 @@ void GeometricDetectorOptions::Check() const {
   Require(door_max_width_m > 0.2 && door_max_width_m < 5, "door width must be in (0.2, 5) m");
   Require(door_contrast_m >= 0, "door contrast must be non-negative");
   Require(min_room_area_m2 >= 0, "minimum room area must be non-negative");
-  Require(wall_growth_m >= 0 && wall_growth_m < 2, "wall growth must be in [0, 2) m");
+  Require(wall_growth_m >= 0 && wall_growth_m <= 10, "wall growth must be in [0, 10] m");
   Require(clutter_max_area_m2 >= 0, "clutter area must be non-negative");
 }
 
@@ -269,6 +269,49 @@ DetectedRegions GeometricRegionDetector::Detect(const FloorMaps& maps) const {
     if (comp_area[root] < options_.min_room_area_m2) continue;
     if (!region_of[root]) region_of[root] = ++regions;
     labels.data[c] = region_of[root];
+  }
+  // The flood leaks a room's label through its door into the narrow margin
+  // along the next room's walls (those cells are lower than the door). Cut
+  // each region down to its core, the cells wider than its widest door, and
+  // grow the cores back through free space breadth-first, so that every cell
+  // goes to the room it is nearest to without passing a door.
+  {
+    std::vector<float> door_level(regions + 1, -1.0f);
+    for (const auto& [s, key] : doors) {
+      for (int b : {static_cast<int>(key >> 32), static_cast<int>(key & 0xffffffffu)}) {
+        const int r = region_of[uf.Find(b)];
+        if (r) door_level[r] = std::max(door_level[r], s);
+      }
+    }
+    std::vector<int> frontier;
+    LabelGrid grown(spec, 0);
+    for (size_t c = 0; c < spec.size(); ++c) {
+      const int r = labels.data[c];
+      if (r && dist.data[c] > door_level[r] + 0.5f) {
+        grown.data[c] = r;
+        frontier.push_back(static_cast<int>(c));
+      }
+    }
+    while (!frontier.empty()) {
+      std::vector<int> next;
+      for (int c : frontier) {
+        const int x = c % w, y = c / w;
+        for (int dy = -1; dy <= 1; ++dy) {
+          for (int dx = -1; dx <= 1; ++dx) {
+            const int nx = x + dx, ny = y + dy;
+            if (!spec.Contains(nx, ny)) continue;
+            const int n = ny * w + nx;
+            if (grown.data[n] || !labels.data[n]) continue;
+            grown.data[n] = grown.data[c];
+            next.push_back(n);
+          }
+        }
+      }
+      frontier = std::move(next);
+    }
+    for (size_t c = 0; c < spec.size(); ++c) {
+      if (labels.data[c] && grown.data[c]) labels.data[c] = grown.data[c];
+    }
   }
   // Scores: the share of a region's boundary that is wall rather than an
   // open cut to another region, and its size.

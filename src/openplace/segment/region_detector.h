@@ -35,7 +35,7 @@ struct GeometricDetectorOptions {
   double door_contrast_m = 0.1;         // ... when both sides are this much wider (half-widths)
   double min_room_area_m2 = 1.0;        // smaller regions are merged into a neighbour or dropped
   bool grow_into_walls = true;          // rooms take the wall cells up to wall_growth_m away
-  double wall_growth_m = 0.35;
+  double wall_growth_m = 3.0;           // (the outside competes, so exterior walls split at their middle)
   void Check() const;
 };
 

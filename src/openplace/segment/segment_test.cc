@@ -1,1 +1,240 @@
+#include "openplace/segment/segment.h"
 
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include "openplace/eval/segment_metrics.h"
+#include "openplace/io/png.h"
+#include "openplace/segment/polygonize.h"
+#include "openplace/synth/synth.h"
+#include "openplace/util/error.h"
+#include "openplace/util/random.h"
+
+namespace openplace {
+namespace {
+namespace fs = std::filesystem;
+
+fs::path Scratch() {
+  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+  fs::path dir = fs::temp_directory_path() / "openplace_tests" / (std::string(info->test_suite_name()) + "." + info->name());
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+synth::SynthResult Building(uint64_t seed, int floors, int rooms, uint64_t points) {
+  synth::SynthOptions o;
+  o.seed = seed;
+  o.plan.floors = floors;
+  o.plan.rooms_per_floor = rooms;
+  o.plan.open_plan_probability = 0;  // two truth rooms without a wall are not separable by geometry
+  o.sampling.target_points = points;
+  o.sampling.threads = 2;
+  return synth::Synthesize(o);
+}
+
+TEST(DistanceTransform, MatchesBruteForce) {
+  GridSpec spec;
+  spec.width = 23;
+  spec.height = 17;
+  Grid<uint8_t> mask(spec, 1);
+  Rng rng(3);
+  for (auto& v : mask.data) v = rng.Bernoulli(0.93);
+  const Grid<float> d = DistanceTransform(mask);
+  for (int y = 0; y < spec.height; ++y) {
+    for (int x = 0; x < spec.width; ++x) {
+      double best = 1e9;
+      for (int v = 0; v < spec.height; ++v)
+        for (int u = 0; u < spec.width; ++u)
+          if (!mask.at(u, v)) best = std::min(best, std::hypot(u - x, v - y));
+      ASSERT_NEAR(d.at(x, y), mask.at(x, y) ? best : 0.0, 1e-3) << x << "," << y;
+    }
+  }
+}
+
+TEST(Polygonize, TracedLShapeHasTheRegionsAreaAndRasterizesBack) {
+  GridSpec spec;
+  spec.width = 40;
+  spec.height = 30;
+  spec.cell_m = 0.1;
+  spec.origin_x = 2.0;
+  spec.origin_y = -1.0;
+  LabelGrid labels(spec, 0);
+  for (int y = 5; y < 25; ++y)
+    for (int x = 5; x < 35; ++x)
+      if (!(x >= 20 && y >= 15)) labels.at(x, y) = 7;
+  labels.at(36, 2) = 7;  // a stray cell: not part of the largest region
+  const Polygon2 poly = TraceRegion(labels, 7, 0.01);
+  ASSERT_EQ(poly.size(), 6u);
+  EXPECT_TRUE(IsSimple(poly));
+  EXPECT_GT(SignedArea(poly), 0);
+  EXPECT_NEAR(Area(poly), (30 * 20 - 15 * 10) * 0.01, 1e-9);
+  LabelGrid back(spec, 0);
+  RasterizePolygon(poly, 7, back);
+  labels.at(36, 2) = 0;
+  EXPECT_EQ(back.data, labels.data);
+}
+
+TEST(Floors, TwoStoreysAreFoundAtTheirHeights) {
+  const synth::SynthResult b = Building(21, 2, 6, 300000);
+  const FloorSplit split = SplitFloors(b.cloud, FloorSplitOptions{});
+  ASSERT_EQ(split.floors.size(), 2u);
+  for (int f = 0; f < 2; ++f) {
+    EXPECT_NEAR(split.floors[f].z_floor, b.truth.floors[f].z_floor, 0.06);
+    EXPECT_NEAR(split.floors[f].z_ceiling, b.truth.floors[f].z_ceiling, 0.06);
+  }
+  EXPECT_EQ(split.tilt_deg, 0.0);
+}
+
+TEST(Floors, ATiltOfAFewDegreesIsLeveled) {
+  synth::SynthResult b = Building(22, 1, 6, 200000);
+  const Eigen::Matrix3d tilt = Eigen::AngleAxisd(3.0 * M_PI / 180, Eigen::Vector3d(1, 0.3, 0).normalized()).toRotationMatrix();
+  ApplyRotation(b.cloud, tilt);
+  const FloorSplit split = SplitFloors(b.cloud, FloorSplitOptions{});
+  EXPECT_NEAR(split.tilt_deg, 3.0, 0.3);
+  ASSERT_EQ(split.floors.size(), 1u);
+  EXPECT_NEAR(split.floors[0].z_ceiling - split.floors[0].z_floor, b.truth.floors[0].z_ceiling - b.truth.floors[0].z_floor, 0.08);
+}
+
+TEST(Segment, SyntheticBuildingRoomsAreFound) {
+  const synth::SynthResult b = Building(23, 1, 8, 700000);
+  const Segmentation seg = SegmentPointCloud(b.cloud, SegmentOptions{});
+  const LayoutEvaluation e = EvaluateLayouts(seg.layout, b.truth);
+  EXPECT_GE(e.overall.f1_50, 0.8) << "pred " << e.overall.predicted << " truth " << e.overall.truth;
+  EXPECT_GE(e.overall.miou, 0.7);
+  EXPECT_GE(e.overall.ap50, 0.75);
+  // Without the border map (density only) it does worse: Eq. 1-3 matter.
+  SegmentOptions ablation;
+  ablation.detector.use_border = false;
+  const LayoutEvaluation a = EvaluateLayouts(SegmentPointCloud(b.cloud, ablation).layout, b.truth);
+  EXPECT_LT(a.overall.miou, e.overall.miou);
+  for (const RoomInfo& r : seg.layout.rooms) {
+    ASSERT_TRUE(r.score);
+    EXPECT_GE(*r.score, 0.0);
+    EXPECT_LE(*r.score, 1.0);
+    EXPECT_GT(SignedArea(r.polygon), 0.0);
+    EXPECT_TRUE(IsSimple(r.polygon));
+  }
+}
+
+TEST(Segment, OutputFilesAndLabelImageAgreeWithRoomsJson) {
+  const fs::path dir = Scratch();
+  const synth::SynthResult b = Building(24, 1, 5, 200000);
+  const Segmentation seg = SegmentPointCloud(b.cloud, SegmentOptions{});
+  WriteSegmentation(dir, seg);
+  const BuildingLayout back = ReadLayout(dir / "rooms.json");
+  ASSERT_EQ(back.rooms.size(), seg.layout.rooms.size());
+  ASSERT_TRUE(back.floors[0].grid);
+  for (const char* f : {"_rooms.png", "_density.png", "_border.png", "_combined.png", "_overlay.png"}) {
+    EXPECT_TRUE(fs::exists(dir / ("floor0" + std::string(f)))) << f;
+  }
+  const FloorGrid& g = *back.floors[0].grid;
+  const LabelGrid labels = ImageToLabels(ReadPngGray16(dir / g.label_image), GridSpec{g.origin_x, g.origin_y, g.cell_m, g.width, g.height});
+  EXPECT_EQ(labels.data, seg.floors[0].rooms.data);
+}
+
+// A drawn map: a 12 x 6 m box split into three rooms by two walls, each
+// with a 0.9 m door, plus a free-standing table in the middle room.
+Image8 ThreeRoomMap() {
+  const int w = 260, h = 140;  // 0.05 m per pixel, 0.5 m margin
+  Image8 img(w, h, 1, 205);    // unknown outside
+  auto fill = [&](int x0, int y0, int x1, int y1, uint8_t v) {
+    for (int y = y0; y < y1; ++y)
+      for (int x = x0; x < x1; ++x) img.at(x, y) = v;
+  };
+  fill(10, 10, 250, 130, 0);     // walls
+  fill(13, 13, 247, 127, 254);   // free inside
+  fill(90, 13, 93, 127, 0);      // wall at x = 4 m
+  fill(170, 13, 173, 127, 0);    // wall at x = 8 m
+  fill(90, 60, 93, 78, 254);     // 0.9 m door
+  fill(170, 90, 173, 108, 254);  // 0.9 m door
+  fill(120, 60, 140, 75, 0);     // a table
+  return img;
+}
+
+TEST(Segment, OccupancyMapRoomsAreAlignedWithTheMap) {
+  const fs::path dir = Scratch();
+  WritePng(dir / "map.png", ThreeRoomMap());
+  std::ofstream(dir / "map.yaml") << "image: map.png\nresolution: 0.05\norigin: [-1.0, 2.0, 0.0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n";
+  const OccupancyMap map = ReadOccupancyMap(dir / "map.yaml");
+  EXPECT_DOUBLE_EQ(map.origin_x, -1.0);
+  EXPECT_DOUBLE_EQ(map.origin_y, 2.0);
+  const Segmentation seg = SegmentOccupancyMap(map, SegmentOptions{});
+  ASSERT_EQ(seg.layout.rooms.size(), 3u);
+  const LabelGrid& labels = seg.floors[0].rooms;
+  EXPECT_EQ(labels.width(), 260);
+  EXPECT_EQ(labels.height(), 140);
+  // Pixel (50, 40) of the image is in the first room, (210, 40) in the last;
+  // the table pixel belongs to the middle room (clutter, not a wall).
+  const Image16 image = LabelsToImage(labels);
+  EXPECT_NE(image.at(50, 40), 0);
+  EXPECT_NE(image.at(210, 40), 0);
+  EXPECT_NE(image.at(50, 40), image.at(210, 40));
+  EXPECT_EQ(image.at(130, 65), image.at(130, 30));
+  EXPECT_EQ(image.at(11, 11), 0);  // walls are not room in a 2D map
+  // World coordinates: the first room's polygon lies in x [-1 + 0.65, -1 + 4.5].
+  const Box2 box = Bounds(seg.layout.rooms.front().polygon);
+  EXPECT_GT(box.min.x(), -1.0 + 0.6);
+  EXPECT_LT(box.max.x(), -1.0 + 4.7);
+}
+
+TEST(Segment, BadInputGivesErrorsOrEmptyResultsNotCrashes) {
+  const fs::path dir = Scratch();
+  EXPECT_THROW(SegmentPointCloud(PointCloud{}, SegmentOptions{}), Error);
+  SegmentOptions bad;
+  bad.maps.cell_m = 0;
+  PointCloud some;
+  some.positions = {{0, 0, 0}, {1, 1, 1}};
+  EXPECT_THROW(SegmentPointCloud(some, bad), Error);
+  bad.maps.cell_m = -1;
+  EXPECT_THROW(SegmentPointCloud(some, bad), Error);
+  // A 2 km cloud at 5 cm is 40,000 cells per side: refused before allocating.
+  PointCloud huge;
+  huge.positions = {{0, 0, 0}, {2000, 1, 0}, {0, 0, 2.5}, {2000, 1, 2.5}};
+  EXPECT_THROW(SegmentPointCloud(huge, SegmentOptions{}), Error);
+  // One wall: a vertical plane of points. A valid result, no room.
+  PointCloud wall;
+  for (int i = 0; i < 4000; ++i) wall.positions.emplace_back(0.001f * (i % 100) * 50, 0.0f, 0.001f * (i / 100) * 60);
+  const Segmentation w = SegmentPointCloud(wall, SegmentOptions{});
+  EXPECT_TRUE(w.layout.rooms.empty());
+  EXPECT_FALSE(w.notes.empty());
+  // All points on one plane (a floor and nothing else).
+  PointCloud plane;
+  Rng rng(1);
+  for (int i = 0; i < 20000; ++i) plane.positions.emplace_back(rng.Uniform(0, 8), rng.Uniform(0, 5), 0.0f);
+  const Segmentation p = SegmentPointCloud(plane, SegmentOptions{});
+  EXPECT_LE(p.layout.rooms.size(), 1u);
+  EXPECT_FALSE(p.notes.empty());
+  // A 2D map with no free space.
+  OccupancyMap full;
+  full.image = Image8(50, 40, 1, 0);
+  const Segmentation f = SegmentOccupancyMap(full, SegmentOptions{});
+  EXPECT_TRUE(f.layout.rooms.empty());
+  EXPECT_FALSE(f.notes.empty());
+  // A YAML whose image is missing, and one without a resolution.
+  std::ofstream(dir / "a.yaml") << "image: nothere.pgm\nresolution: 0.05\norigin: [0, 0, 0]\n";
+  EXPECT_THROW(ReadOccupancyMap(dir / "a.yaml"), FileError);
+  std::ofstream(dir / "b.yaml") << "image: x.png\norigin: [0, 0, 0]\n";
+  EXPECT_THROW(ReadOccupancyMap(dir / "b.yaml"), FileError);
+  WritePng(dir / "m.png", ThreeRoomMap());
+  EXPECT_THROW(ReadOccupancyMap(dir / "m.png"), FileError);  // no resolution given
+  EXPECT_THROW(ReadOccupancyMap(dir / "m.png", 0.0), FileError);
+}
+
+TEST(Segment, PgmMapsReadLikePng) {
+  const fs::path dir = Scratch();
+  const Image8 img = ThreeRoomMap();
+  std::ofstream out(dir / "m.pgm", std::ios::binary);
+  out << "P5\n# made by a test\n" << img.width << " " << img.height << "\n255\n";
+  out.write(reinterpret_cast<const char*>(img.pixels.data()), static_cast<std::streamsize>(img.pixels.size()));
+  out.close();
+  EXPECT_EQ(ReadPgm(dir / "m.pgm").pixels, img.pixels);
+  EXPECT_EQ(SegmentOccupancyMap(ReadOccupancyMap(dir / "m.pgm", 0.05), SegmentOptions{}).layout.rooms.size(), 3u);
+}
+
+}  // namespace
+}  // namespace openplace
