@@ -189,6 +189,42 @@ FloorMaps ComputeFloorMaps(const PointCloud& cloud, const FloorBand& floor, cons
       }
     }
   }
+  // Lintels: occupied in a slice above door height, empty in every slice at
+  // body height (raw occupancy, so that a door's opening stays open).
+  maps.lintel = Grid<uint8_t>(spec, 0);
+  {
+    uint64_t upper[16] = {}, body[16] = {};
+    bool any_upper = false;
+    for (int k = 0; k < slices; ++k) {
+      const double zc = lo + (k + 0.5) * slice_h - floor.z_floor;
+      if (zc > options.door_top_m) upper[k / 64] |= uint64_t{1} << (k % 64), any_upper = true;
+      if (zc >= options.body_low_m && zc <= options.body_high_m) body[k / 64] |= uint64_t{1} << (k % 64);
+    }
+    if (any_upper) {
+      for (size_t c = 0; c < spec.size(); ++c) {
+        bool up = false, mid = false;
+        for (int wd = 0; wd < words; ++wd) {
+          up |= (slice_bits[c * words + wd] & upper[wd]) != 0;
+          mid |= (slice_bits[c * words + wd] & body[wd]) != 0;
+        }
+        maps.lintel.data[c] = up && !mid;
+      }
+      // A lintel face is a line of cells; stray points above door height
+      // (mixed pixels, noise) are isolated: keep cells with two neighbours.
+      Grid<uint8_t> kept(spec, 0);
+      for (int y = 0; y < spec.height; ++y) {
+        for (int x = 0; x < spec.width; ++x) {
+          if (!maps.lintel.at(x, y)) continue;
+          int n = 0;
+          for (int dy = -1; dy <= 1; ++dy)
+            for (int dx = -1; dx <= 1; ++dx)
+              if ((dx || dy) && spec.Contains(x + dx, y + dy)) n += maps.lintel.at(x + dx, y + dy);
+          kept.at(x, y) = n >= 2;
+        }
+      }
+      maps.lintel = std::move(kept);
+    }
+  }
   slice_bits.clear();
   slice_bits.shrink_to_fit();
   // Eq. (1): S_k, the occupied area of slice k, against S, the footprint area;

@@ -23,6 +23,8 @@ struct MapOptions {
   double border_vote = 0.75;          // a border cell is occupied in at least this share of kept slices
   int slice_dilation_cells = 1;       // occupancy of a slice counts this many cells around (sparse scans)
   double gamma = 0.9;                 // Eq. (3): G_combine = gamma * G_den + (1 - gamma) * G_border
+  double door_top_m = 2.1;            // lintel map: occupied above this height over the floor ...
+  double body_low_m = 0.3, body_high_m = 1.9;  // ... and free between these
   void Check() const;
 };
 
@@ -34,6 +36,9 @@ struct FloorMaps {
   Grid<float> combined;       // G_combine in [0, 1]
   Grid<uint8_t> footprint;    // 1 inside the floor (any point of the floor above it, holes filled)
   Grid<uint8_t> floor_seen;   // 1 where floor points were observed
+  // 1 where there is structure above door height but nothing at body
+  // height: the lintel over a door opening. Empty for 2D maps.
+  Grid<uint8_t> lintel;
   int slices_kept = 0;
   double footprint_area_m2 = 0;
   std::vector<double> slice_area_m2;  // S_k of every slice

@@ -149,7 +149,10 @@ Grid<uint8_t> GeometricRegionDetector::FreeSpace(const FloorMaps& maps) const {
     if (!maps.footprint.data[c]) continue;
     const int id = comp.data[c];
     const bool small = id && !touches_outside[id] && static_cast<double>(area[id]) <= max_clutter_cells;
-    const bool clutter = small && (half_width[id] >= min_half || static_cast<double>(area[id]) <= speck_cells);
+    // Compact: wide (half-width) or short for its width (length = area / width).
+    const double width = 2.0 * std::max(0.5f, half_width[id]);
+    const bool compact = half_width[id] >= min_half || static_cast<double>(area[id]) / width <= options_.clutter_max_elongation * width;
+    const bool clutter = small && (compact || static_cast<double>(area[id]) <= speck_cells);
     free.data[c] = !id || clutter;
   }
   return free;
@@ -199,7 +202,7 @@ DetectedRegions GeometricRegionDetector::Detect(const FloorMaps& maps) const {
   LabelGrid basin(spec, 0);
   std::vector<float> peak = {0.0f};
   std::vector<size_t> area = {0};
-  std::unordered_map<uint64_t, float> saddle;  // (a, b) with a < b -> highest meeting distance
+  std::unordered_map<uint64_t, std::pair<float, uint32_t>> saddle;  // (a, b), a < b -> highest meeting distance and cell
   for (uint32_t c : order) {
     const int x = static_cast<int>(c % w), y = static_cast<int>(c / w);
     int best = 0;
@@ -228,14 +231,27 @@ DetectedRegions GeometricRegionDetector::Detect(const FloorMaps& maps) const {
     for (int k = 0; k < nseen; ++k) {
       if (seen[k] == best) continue;
       const uint64_t key = (static_cast<uint64_t>(std::min(best, seen[k])) << 32) | static_cast<uint32_t>(std::max(best, seen[k]));
-      saddle.emplace(key, dist.data[c]);  // first meeting is the highest
+      saddle.emplace(key, std::make_pair(dist.data[c], c));  // first meeting is the highest
     }
   }
   const int basins = static_cast<int>(peak.size()) - 1;
   // Merge basins through passages that are not doors, widest passage first.
   std::vector<std::pair<float, uint64_t>> pairs;
   pairs.reserve(saddle.size());
-  for (const auto& [key, s] : saddle) pairs.emplace_back(s, key);
+  for (const auto& [key, s] : saddle) pairs.emplace_back(s.first, key);
+  // Lintel evidence around a neck (3D only).
+  const bool lintels = options_.door_needs_lintel && maps.lintel.size() == spec.size() &&
+                       std::any_of(maps.lintel.data.begin(), maps.lintel.data.end(), [](uint8_t v) { return v != 0; });
+  auto lintel_near = [&](uint64_t key, float s) {
+    const uint32_t c = saddle.at(key).second;
+    const int x = static_cast<int>(c % w), y = static_cast<int>(c / w);
+    const int r = static_cast<int>(std::ceil(s)) + 3;
+    int count = 0;
+    for (int dy = -r; dy <= r; ++dy)
+      for (int dx = -r; dx <= r; ++dx)
+        if (spec.Contains(x + dx, y + dy) && maps.lintel.at(x + dx, y + dy)) ++count;
+    return count >= options_.lintel_min_cells;
+  };
   std::sort(pairs.begin(), pairs.end(), [](const auto& a, const auto& b) { return a.first != b.first ? a.first > b.first : a.second < b.second; });
   UnionFind uf(basins + 1);
   std::vector<float> comp_peak = peak;
@@ -250,7 +266,7 @@ DetectedRegions GeometricRegionDetector::Detect(const FloorMaps& maps) const {
     const bool narrow = s < door_half;
     const bool both_wider = std::min(comp_peak[a], comp_peak[b]) - s >= contrast;
     const bool both_big = comp_area[a] >= options_.min_room_area_m2 && comp_area[b] >= options_.min_room_area_m2;
-    if (narrow && both_wider && both_big) {
+    if (narrow && both_wider && both_big && (!lintels || lintel_near(key, s))) {
       doors.emplace_back(s, key);
       continue;
     }

@@ -31,8 +31,11 @@ struct GeometricDetectorOptions {
   double wall_closing_m = 0.15;         // morphological closing of the wall mask (2D maps: 0)
   double clutter_max_area_m2 = 2.5;     // free-standing compact obstacles up to this size are furniture,
   double clutter_min_half_width_m = 0.2;  // ... compact meaning at least this half-width (walls are thinner)
-  double door_max_width_m = 1.4;        // a passage narrower than this can be a door ...
-  double door_contrast_m = 0.1;         // ... when both sides are this much wider (half-widths)
+  double clutter_max_elongation = 2.5;    // ... or no longer than this many times its width (wall stubs are longer)
+  double door_max_width_m = 2.4;        // a passage narrower than this can be a door ...
+  double door_contrast_m = 0.2;         // ... when both sides are this much wider (half-widths)
+  bool door_needs_lintel = false;       // 3D: ... and a lintel spans it (off: measured worse, see docs/SEGMENTATION.md)
+  int lintel_min_cells = 6;             // lintel cells near the neck that confirm a door
   double min_room_area_m2 = 1.0;        // smaller regions are merged into a neighbour or dropped
   bool grow_into_walls = true;          // rooms take the wall cells up to wall_growth_m away
   double wall_growth_m = 3.0;           // (the outside competes, so exterior walls split at their middle)

@@ -111,25 +111,23 @@ FloorMaps OccupancyFloorMaps(const OccupancyMap& map) {
   maps.border = Grid<uint8_t>(spec, 0);
   maps.combined = Grid<float>(spec, 0.0f);
   maps.floor_seen = Grid<uint8_t>(spec, 0);
-  Grid<uint8_t> known(spec, 0);
   size_t free_cells = 0;
   for (int row = 0; row < map.image.height; ++row) {
     const int y = spec.height - 1 - row;
     for (int x = 0; x < spec.width; ++x) {
       const auto cell = map.Classify(map.image.at(x, row));
-      const bool occupied = cell == OccupancyMap::Cell::kOccupied;
+      // Unknown pixels inside a building are obstacles too (furniture drawn in grey).
+      const bool occupied = cell != OccupancyMap::Cell::kFree;
       maps.density.at(x, y) = occupied ? 1.0f : 0.0f;
       maps.border.at(x, y) = occupied;
       maps.combined.at(x, y) = occupied ? 1.0f : 0.0f;
       maps.floor_seen.at(x, y) = cell == OccupancyMap::Cell::kFree;
-      known.at(x, y) = cell != OccupancyMap::Cell::kUnknown;
       free_cells += cell == OccupancyMap::Cell::kFree;
     }
   }
-  // Rooms may cover free space and obstacles enclosed by it.
-  Grid<uint8_t> inside(spec, 0);
-  for (size_t c = 0; c < spec.size(); ++c) inside.data[c] = maps.floor_seen.data[c] || maps.border.data[c];
-  maps.footprint = inside;
+  // Rooms may cover free space and the obstacles it encloses (furniture);
+  // walls connect to the outside and stay out.
+  maps.footprint = FillHoles(maps.floor_seen);
   maps.footprint_area_m2 = static_cast<double>(free_cells) * spec.CellArea();
   maps.slices_kept = 1;
   return maps;
