@@ -41,6 +41,9 @@ test: build
 
 bench: bench-deps build
 	/usr/bin/python3 bench/foundation_bench.py --build $(BUILD_DIR)
+	/usr/bin/python3 bench/segment_speed.py --build $(BUILD_DIR)
+	./$(BUILD_DIR)/bench/openplace_segment_bench synthetic
+	./$(BUILD_DIR)/bench/openplace_segment_bench ipa
 
 clean:
 	rm -rf $(BUILD_DIR)

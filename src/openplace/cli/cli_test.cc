@@ -15,6 +15,8 @@
 #include "openplace/cli/commands.h"
 #include "openplace/io/layout.h"
 
+#include <nlohmann/json.hpp>
+
 namespace openplace::cli {
 namespace {
 namespace fs = std::filesystem;
@@ -92,6 +94,29 @@ TEST(Cli, ErrorsAreOneLineNonZeroAndNameTheFile) {
 
   EXPECT_NE(Openplace("synth --out x --points 10 --density 5").code, 0);  // mutually exclusive
   EXPECT_NE(Openplace("synth --out x --floors 9").code, 0);
+}
+
+TEST(Cli, SegmentThenEvalOnASyntheticBuilding) {
+  const fs::path dir = Scratch();
+  ASSERT_EQ(Openplace("synth --quiet --seed 5 --points 300000 --rooms-per-floor 6 --out " + (dir / "b").string()).code, 0);
+  const ProcessResult seg = Openplace("segment " + (dir / "b" / "scan.ply").string() + " --out " + (dir / "s").string());
+  ASSERT_EQ(seg.code, 0) << seg.err;
+  EXPECT_NE(seg.out.find("rooms:"), std::string::npos);
+  for (const char* f : {"rooms.json", "floor0_rooms.png", "floor0_overlay.png", "floor0_border.png"}) {
+    EXPECT_TRUE(fs::exists(dir / "s" / f)) << f;
+  }
+  const ProcessResult eval = Openplace("eval segment --json --pred " + (dir / "s" / "rooms.json").string() + " --truth " +
+                                       (dir / "b" / "truth.json").string());
+  ASSERT_EQ(eval.code, 0) << eval.err;
+  const auto j = nlohmann::json::parse(eval.out);
+  EXPECT_GE(j["overall"]["miou"].get<double>(), 0.5);
+  EXPECT_EQ(j["overall"]["truth"].get<int>(), 6);
+  // Bad input: a missing file and an absurd cell size are one-line errors.
+  EXPECT_EQ(Openplace("segment " + (dir / "none.ply").string() + " --out " + (dir / "x").string()).code, 1);
+  const ProcessResult cell = Openplace("segment " + (dir / "b" / "scan.ply").string() + " --cell-size 0 --out " + (dir / "y").string());
+  EXPECT_EQ(cell.code, 1);
+  EXPECT_NE(cell.err.find("cell size"), std::string::npos) << cell.err;
+  EXPECT_FALSE(fs::exists(dir / "y" / "rooms.json"));
 }
 
 TEST(Cli, QuietWorksBeforeAndAfterTheSubcommand) {

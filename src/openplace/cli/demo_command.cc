@@ -4,25 +4,47 @@
 #include <ostream>
 
 #include "openplace/cli/commands.h"
+#include "openplace/eval/segment_metrics.h"
 #include "openplace/io/png.h"
+#include "openplace/segment/segment.h"
 #include "openplace/synth/topdown.h"
 
 namespace openplace::cli {
 
-// The main job on the built-in default. Until segmentation, detection and
-// selection exist, this is: generate a synthetic two-floor building, write
-// it with pictures, and summarise it.
+void PrintMetricsRow(std::ostream& out, const std::string& name, const SegmentMetrics& m);
+
+// The main job on the built-in default. Until detection and selection
+// exist, this is: generate a synthetic two-floor building, segment it into
+// rooms, and score the rooms against the ground truth.
 int RunDemo(const DemoCommandOptions& options, const GlobalFlags& flags, std::ostream& out) {
   SynthCommandOptions synth;
   synth.out = options.out;
   synth.synth.seed = options.seed;
   synth.synth.plan.floors = 2;
   synth.synth.plan.rooms_per_floor = 9;
+  synth.synth.sampling.target_points = 1'500'000;
   synth.preview = true;
   out << "openplace demo: a synthetic 2-floor building (seed " << options.seed << ") in " << options.out.string() << "\n";
   GlobalFlags loud = flags;
   loud.quiet = false;  // the demo always prints its summary
-  return RunSynth(synth, loud, out);
+  RunSynth(synth, loud, out);
+
+  const auto start = std::chrono::steady_clock::now();
+  SegmentCommandOptions segment;
+  segment.input = options.out / "scan.ply";
+  segment.out = options.out / "segmentation";
+  out << "\nsegmenting " << segment.input.string() << "\n";
+  RunSegment(segment, loud, out);
+  const LayoutEvaluation eval =
+      EvaluateLayouts(ReadLayout(segment.out / "rooms.json"), ReadLayout(options.out / "truth.json"));
+  out << "\nrooms against the ground truth:\nfloor      pred truth    AP50    P@.5    R@.5   F1@.5    mIoU  area-P  area-R\n";
+  for (const auto& [index, m] : eval.floors) PrintMetricsRow(out, std::to_string(index), m);
+  PrintMetricsRow(out, "overall", eval.overall);
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  out << std::fixed << std::setprecision(2) << "segmented and scored in " << seconds << " s; pictures: "
+      << (segment.out / "floor0_overlay.png").string() << "\n";
+  out.unsetf(std::ios::floatfield);
+  return 0;
 }
 
 Runner RegisterDemo(CLI::App& app, const GlobalFlags& flags) {

@@ -1,0 +1,85 @@
+#!/usr/bin/env python3
+"""Segmentation speed (issue 3), printed as tables.
+
+For 2-floor synthetic scans of 1, 3, 10 and 30 million points: the wall time
+of `openplace segment` from reading the file to writing rooms.json, and its
+peak RSS against the size of the points in memory; Open3D's read_point_cloud
+of the same 10-million-point file, measured in this run, for the ratio.
+
+  /usr/bin/python3 bench/segment_speed.py --build build [--sizes 1,3,10,30]
+"""
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+
+OPEN3D_READ = r"""
+import json, sys, time
+import open3d as o3d
+t0 = time.perf_counter()
+pc = o3d.io.read_point_cloud(sys.argv[1])
+print(json.dumps({"seconds": time.perf_counter() - t0, "points": len(pc.points)}))
+"""
+
+BYTES_PER_POINT = 12 + 3 + 4 + 4  # xyz float, rgb, label, instance
+
+
+def run_measured(cmd):
+    """Runs cmd; returns (wall seconds, peak RSS bytes of the child)."""
+    t0 = time.perf_counter()
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL)
+    _, status, usage = os.wait4(proc.pid, 0)
+    seconds = time.perf_counter() - t0
+    if status != 0:
+        raise SystemExit(f"failed: {' '.join(cmd)}")
+    return seconds, usage.ru_maxrss * 1024
+
+
+def main():
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--build", default="build")
+    parser.add_argument("--sizes", default="1,3,10,30", help="millions of points")
+    parser.add_argument("--workdir", default=None)
+    args = parser.parse_args()
+    openplace = os.path.join(args.build, "openplace")
+    work = args.workdir or tempfile.mkdtemp(prefix="openplace_segspeed_")
+    rows = []
+    ten = None
+    for m in [int(s) for s in args.sizes.split(",")]:
+        n = m * 1_000_000
+        scan_dir = os.path.join(work, f"scan_{m}M")
+        scan = os.path.join(scan_dir, "scan.ply")
+        if not os.path.exists(scan):
+            subprocess.run([openplace, "synth", "--quiet", "--seed", "4", "--floors", "2", "--rooms-per-floor", "12",
+                            "--points", str(n), "--out", scan_dir], check=True)
+        runs = [run_measured([openplace, "segment", "--quiet", scan, "--out", os.path.join(work, f"seg_{m}M")])
+                for _ in range(3)]
+        runs.sort()
+        seconds, rss = runs[1]
+        rows.append((n, seconds, rss))
+        if m == 10:
+            ten = scan
+    print("\n## openplace segment on 2-floor synthetic scans (median of 3 runs, read to rooms.json)")
+    print("| points | seconds | Mpoints/s | peak RSS MB | RSS / points in memory |")
+    print("|---|---|---|---|---|")
+    for n, s, rss in rows:
+        print(f"| {n:,} | {s:.2f} | {n / s / 1e6:.1f} | {rss / 1e6:.0f} | {rss / (n * BYTES_PER_POINT):.2f} |")
+    if len(rows) >= 2:
+        (n0, s0, _), (n1, s1, _) = rows[0], rows[-1]
+        print(f"\ntime per million points: {s0 / (n0 / 1e6):.3f} s at {n0:,}, {s1 / (n1 / 1e6):.3f} s at {n1:,}")
+    if ten:
+        try:
+            peer = json.loads(subprocess.run([sys.executable, "-c", OPEN3D_READ, ten], check=True, capture_output=True,
+                                             text=True).stdout)
+            s10 = [s for n, s, _ in rows if n == 10_000_000][0]
+            print(f"\nOpen3D read_point_cloud of the same 10M-point file: {peer['seconds']:.2f} s; "
+                  f"openplace segment (read + segment + write) / Open3D read = {s10 / peer['seconds']:.2f} (target < 0.5)")
+        except (subprocess.CalledProcessError, json.JSONDecodeError, IndexError) as e:
+            print(f"note: Open3D not measured ({e}); install python3-open3d", file=sys.stderr)
+
+
+if __name__ == "__main__":
+    main()
