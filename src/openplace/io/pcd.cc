@@ -27,17 +27,6 @@ struct PcdField {
   size_t offset = 0;  // within a binary record
 };
 
-std::vector<std::string_view> Words(std::string_view line) {
-  std::vector<std::string_view> out;
-  size_t i = 0;
-  while (i < line.size()) {
-    while (i < line.size() && (line[i] == ' ' || line[i] == '\t')) ++i;
-    const size_t s = i;
-    while (i < line.size() && line[i] != ' ' && line[i] != '\t') ++i;
-    if (i > s) out.push_back(line.substr(s, i - s));
-  }
-  return out;
-}
 
 uint64_t ParseCount(ByteStream& in, std::string_view word, const char* what) {
   const auto v = io_internal::ParseNumber(word);
@@ -79,7 +68,7 @@ PointCloud ReadPcd(const std::filesystem::path& path, const ReadOptions& options
     if (in.consumed_offset() > (1 << 20)) in.Fail("PCD header longer than 1 MiB");
     if (!in.ReadLine(line)) in.Fail("PCD header has no DATA line");
     if (line.empty() || line[0] == '#') continue;
-    const auto w = Words(line);
+    const auto w = io_internal::SplitWords(line);
     if (w.empty()) continue;
     const std::string_view key = w[0];
     if (key == "VERSION" || key == "VIEWPOINT") continue;

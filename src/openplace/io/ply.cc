@@ -24,6 +24,7 @@ using io_internal::Field;
 using io_internal::LoadAsDouble;
 using io_internal::ScalarSize;
 using io_internal::ScalarType;
+using io_internal::SplitWords;
 
 enum class PlyFormat { kAscii, kBinaryLittle, kBinaryBig };
 
@@ -60,17 +61,6 @@ struct PlyHeader {
   std::vector<PlyElement> elements;
 };
 
-std::vector<std::string_view> SplitWords(std::string_view line) {
-  std::vector<std::string_view> words;
-  size_t i = 0;
-  while (i < line.size()) {
-    while (i < line.size() && (line[i] == ' ' || line[i] == '\t')) ++i;
-    const size_t start = i;
-    while (i < line.size() && line[i] != ' ' && line[i] != '\t') ++i;
-    if (i > start) words.push_back(line.substr(start, i - start));
-  }
-  return words;
-}
 
 PlyHeader ParseHeader(ByteStream& in) {
   constexpr size_t kMaxHeaderBytes = 1 << 20;

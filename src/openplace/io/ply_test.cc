@@ -6,7 +6,7 @@
 #include <cstring>
 
 #include "openplace/io/read.h"
-#include "openplace/io/test_util.h"
+#include "openplace/util/test_util.h"
 #include "openplace/util/error.h"
 #include "openplace/util/random.h"
 

@@ -31,6 +31,18 @@ std::optional<ScalarType> ParsePlyScalar(std::string_view n) {
   return std::nullopt;
 }
 
+std::vector<std::string_view> SplitWords(std::string_view line) {
+  std::vector<std::string_view> words;
+  size_t i = 0;
+  while (i < line.size()) {
+    while (i < line.size() && (line[i] == ' ' || line[i] == '\t')) ++i;
+    const size_t start = i;
+    while (i < line.size() && line[i] != ' ' && line[i] != '\t') ++i;
+    if (i > start) words.push_back(line.substr(start, i - start));
+  }
+  return words;
+}
+
 std::optional<double> ParseNumber(std::string_view token) {
   if (token.empty()) return std::nullopt;
   if (token.front() == '+') token.remove_prefix(1);

@@ -7,6 +7,7 @@
 #include <cstring>
 #include <optional>
 #include <string_view>
+#include <vector>
 
 namespace openplace::io_internal {
 
@@ -123,6 +124,9 @@ void DecodeColumn(const char* base, size_t count, size_t stride, size_t offset, 
     case ScalarType::kFloat64: run(double{}); break;
   }
 }
+
+// Splits a header line at spaces and tabs.
+std::vector<std::string_view> SplitWords(std::string_view line);
 
 // Parses a decimal number token (integers and floats, "nan"/"inf" allowed).
 std::optional<double> ParseNumber(std::string_view token);

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include "openplace/util/test_util.h"
+
 #include <algorithm>
 #include <filesystem>
 #include <map>
@@ -19,13 +21,7 @@ namespace openplace::synth {
 namespace {
 namespace fs = std::filesystem;
 
-fs::path Scratch() {
-  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-  fs::path dir = fs::temp_directory_path() / "openplace_tests" / (std::string(info->test_suite_name()) + "." + info->name());
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
+fs::path Scratch() { return testing_util::ScratchDir(); }
 
 SynthOptions SmallOptions(uint64_t seed, SamplingMode mode = SamplingMode::kScanner) {
   SynthOptions o;
