@@ -29,11 +29,11 @@ struct GeometricDetectorOptions {
   bool use_density = true;              // dense cells of G_den are walls
   double wall_density = 0.2;            // G_den at or above this is a wall
   double wall_closing_m = 0.15;         // morphological closing of the wall mask (2D maps: 0)
-  double clutter_max_area_m2 = 2.5;     // free-standing compact obstacles up to this size are furniture,
+  double clutter_max_area_m2 = 1.5;     // free-standing compact obstacles up to this size are furniture,
   double clutter_min_half_width_m = 0.2;  // ... compact meaning at least this half-width (walls are thinner)
   double clutter_max_elongation = 2.5;    // ... or no longer than this many times its width (wall stubs are longer)
   double door_max_width_m = 2.4;        // a passage narrower than this can be a door ...
-  double door_contrast_m = 0.2;         // ... when both sides are this much wider (half-widths)
+  double door_contrast_m = 0.1;         // ... when both sides are this much wider (half-widths)
   bool door_needs_lintel = false;       // 3D: ... and a lintel spans it (off: measured worse, see docs/SEGMENTATION.md)
   int lintel_min_cells = 6;             // lintel cells near the neck that confirm a door
   double min_room_area_m2 = 1.0;        // smaller regions are merged into a neighbour or dropped
