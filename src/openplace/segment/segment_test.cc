@@ -6,6 +6,7 @@
 
 #include <Eigen/Geometry>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 
@@ -97,24 +98,32 @@ TEST(Floors, ATiltOfAFewDegreesIsLeveled) {
 }
 
 TEST(Segment, SyntheticBuildingRoomsAreFound) {
-  const synth::SynthResult b = Building(23, 1, 8, 700000);
-  const Segmentation seg = SegmentPointCloud(b.cloud, SegmentOptions{});
-  const LayoutEvaluation e = EvaluateLayouts(seg.layout, b.truth);
-  EXPECT_GE(e.overall.f1_50, 0.8) << "pred " << e.overall.predicted << " truth " << e.overall.truth;
-  EXPECT_GE(e.overall.miou, 0.7);
-  EXPECT_GE(e.overall.ap50, 0.75);
-  // Without the border map (density only) it does worse: Eq. 1-3 matter.
-  SegmentOptions ablation;
-  ablation.detector.use_border = false;
-  const LayoutEvaluation a = EvaluateLayouts(SegmentPointCloud(b.cloud, ablation).layout, b.truth);
-  EXPECT_LT(a.overall.miou, e.overall.miou);
-  for (const RoomInfo& r : seg.layout.rooms) {
-    ASSERT_TRUE(r.score);
-    EXPECT_GE(*r.score, 0.0);
-    EXPECT_LE(*r.score, 1.0);
-    EXPECT_GT(SignedArea(r.polygon), 0.0);
-    EXPECT_TRUE(IsSimple(r.polygon));
+  // Three small buildings; the means sit below what bench/segment_bench
+  // measures on 30 (AP50 0.85, F1 0.83, mIoU 0.78) so that the test guards
+  // against breakage, not against tuning noise.
+  std::vector<SegmentMetrics> with_border, density_only;
+  for (uint64_t seed : {23, 24, 25}) {
+    const synth::SynthResult b = Building(seed, 1, 8, 600000);
+    const Segmentation seg = SegmentPointCloud(b.cloud, SegmentOptions{});
+    with_border.push_back(EvaluateLayouts(seg.layout, b.truth).overall);
+    SegmentOptions ablation;
+    ablation.detector.use_border = false;
+    density_only.push_back(EvaluateLayouts(SegmentPointCloud(b.cloud, ablation).layout, b.truth).overall);
+    for (const RoomInfo& r : seg.layout.rooms) {
+      ASSERT_TRUE(r.score);
+      EXPECT_GE(*r.score, 0.0);
+      EXPECT_LE(*r.score, 1.0);
+      EXPECT_GT(SignedArea(r.polygon), 0.0);
+      EXPECT_TRUE(IsSimple(r.polygon));
+    }
   }
+  const SegmentMetrics m = MeanMetrics(with_border), a = MeanMetrics(density_only);
+  EXPECT_GE(m.f1_50, 0.7) << "pred " << m.predicted << " truth " << m.truth;
+  EXPECT_GE(m.miou, 0.65);
+  EXPECT_GE(m.ap50, 0.7);
+  // Without the border map (density only) it does worse: Eq. 1-3 matter.
+  EXPECT_LT(a.miou, m.miou);
+  std::printf("3 buildings: AP50 %.3f F1 %.3f mIoU %.3f (density only: mIoU %.3f)\n", m.ap50, m.f1_50, m.miou, a.miou);
 }
 
 TEST(Segment, OutputFilesAndLabelImageAgreeWithRoomsJson) {
