@@ -143,6 +143,55 @@ Grid<uint8_t> GeometricRegionDetector::FreeSpace(const FloorMaps& maps) const {
   }
   const double max_clutter_cells = options_.clutter_max_area_m2 / spec.CellArea();
   const double speck_cells = 0.05 / spec.CellArea();
+  // Furniture drawn as an outline (a hollow rectangle) is thin like a wall
+  // but encloses free space: within the component's bounding box, the free
+  // cells that the box's border cannot reach without crossing it.
+  std::vector<int> bx0(n + 1, w), by0(n + 1, h), bx1(n + 1, -1), by1(n + 1, -1);
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      const int id = comp.at(x, y);
+      if (!id) continue;
+      bx0[id] = std::min(bx0[id], x);
+      by0[id] = std::min(by0[id], y);
+      bx1[id] = std::max(bx1[id], x);
+      by1[id] = std::max(by1[id], y);
+    }
+  }
+  std::vector<bool> encloses(n + 1, false);
+  for (int id = 1; id <= n; ++id) {
+    if (touches_outside[id] || static_cast<double>(area[id]) > max_clutter_cells) continue;
+    const int x0 = bx0[id] - 1, y0 = by0[id] - 1, bw = bx1[id] - bx0[id] + 3, bh = by1[id] - by0[id] + 3;
+    if (static_cast<double>(bw) * bh > 2.0 * max_clutter_cells) continue;
+    std::vector<uint8_t> reached(static_cast<size_t>(bw) * bh, 0);
+    std::vector<int> stack;
+    auto blocked = [&](int lx, int ly) {
+      const int x = x0 + lx, y = y0 + ly;
+      return spec.Contains(x, y) && comp.at(x, y) == id;
+    };
+    for (int lx = 0; lx < bw; ++lx) {
+      for (int ly : {0, bh - 1}) stack.push_back(ly * bw + lx);
+    }
+    for (int ly = 0; ly < bh; ++ly) {
+      for (int lx : {0, bw - 1}) stack.push_back(ly * bw + lx);
+    }
+    while (!stack.empty()) {
+      const int c = stack.back();
+      stack.pop_back();
+      const int lx = c % bw, ly = c / bw;
+      if (reached[c] || blocked(lx, ly)) continue;
+      reached[c] = 1;
+      if (lx > 0) stack.push_back(c - 1);
+      if (lx + 1 < bw) stack.push_back(c + 1);
+      if (ly > 0) stack.push_back(c - bw);
+      if (ly + 1 < bh) stack.push_back(c + bw);
+    }
+    size_t enclosed = 0;
+    for (int ly = 0; ly < bh; ++ly)
+      for (int lx = 0; lx < bw; ++lx) enclosed += !reached[static_cast<size_t>(ly) * bw + lx] && !blocked(lx, ly);
+    // A desk or a table outline: a modest interior that fills most of its box.
+    const double interior = static_cast<double>(bw - 2) * (bh - 2) - static_cast<double>(area[id]);
+    encloses[id] = enclosed >= 4 && static_cast<double>(enclosed) * spec.CellArea() <= 1.0 && enclosed >= 0.5 * interior;
+  }
   const float min_half = static_cast<float>(options_.clutter_min_half_width_m / spec.cell_m);
   Grid<uint8_t> free(spec, 0);
   for (size_t c = 0; c < spec.size(); ++c) {
@@ -152,7 +201,7 @@ Grid<uint8_t> GeometricRegionDetector::FreeSpace(const FloorMaps& maps) const {
     // Compact: wide (half-width) or short for its width (length = area / width).
     const double width = 2.0 * std::max(0.5f, half_width[id]);
     const bool compact = half_width[id] >= min_half || static_cast<double>(area[id]) / width <= options_.clutter_max_elongation * width;
-    const bool clutter = small && (compact || static_cast<double>(area[id]) <= speck_cells);
+    const bool clutter = small && (compact || encloses[id] || static_cast<double>(area[id]) <= speck_cells);
     free.data[c] = !id || clutter;
   }
   return free;
