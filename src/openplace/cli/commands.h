@@ -10,6 +10,7 @@
 #include <string>
 
 #include "openplace/cli/terminal.h"
+#include "openplace/eval/segment_metrics.h"
 #include "openplace/segment/segment.h"
 #include "openplace/synth/synth.h"
 
@@ -54,6 +55,8 @@ struct EvalSegmentOptions {
   bool json_only = false;
 };
 int RunEvalSegment(const EvalSegmentOptions& options, const GlobalFlags& flags, std::ostream& out);
+// One row of the segmentation metrics table.
+void PrintMetricsRow(std::ostream& out, const std::string& name, const SegmentMetrics& m);
 Runner RegisterEval(CLI::App& app, const GlobalFlags& flags);
 
 // Summary lines of a synthetic building (rooms by type, objects, points).

@@ -11,8 +11,6 @@
 
 namespace openplace::cli {
 
-void PrintMetricsRow(std::ostream& out, const std::string& name, const SegmentMetrics& m);
-
 // The main job on the built-in default. Until detection and selection
 // exist, this is: generate a synthetic two-floor building, segment it into
 // rooms, and score the rooms against the ground truth.

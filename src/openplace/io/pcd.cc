@@ -206,6 +206,12 @@ PointCloud ReadPcd(const std::filesystem::path& path, const ReadOptions& options
               std::to_string(points * stride));
     }
     if (compressed > in.remaining()) in.Fail("truncated: compressed block runs past the end of the file");
+    // LZF expands at most ~88x (a 264-byte back-reference costs 3 bytes): a
+    // header that claims more is lying, and is refused before allocating.
+    if (static_cast<uint64_t>(uncompressed) > static_cast<uint64_t>(compressed) * 100 + 64) {
+      in.Fail("compressed block claims " + std::to_string(uncompressed) + " bytes from " + std::to_string(compressed) +
+              ", more than LZF can expand to");
+    }
     if (points > 0) {
       in.Fill(compressed);
       std::vector<char> raw(uncompressed);

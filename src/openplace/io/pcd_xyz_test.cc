@@ -93,6 +93,13 @@ TEST(Pcd, BinaryAsciiAndCompressedAgree) {
   AppendRaw<uint32_t>(lie, static_cast<uint32_t>(soa.size()));
   WriteBytes(dir / "lie.pcd", lie);
   ExpectFileError([&] { ReadPointCloud(dir / "lie.pcd"); }, "runs past the end");
+  // A tiny file claiming a huge decompressed size is refused before allocating.
+  std::string bomb = PcdHeader("binary_compressed", 100000000);
+  AppendRaw<uint32_t>(bomb, 8u);
+  AppendRaw<uint32_t>(bomb, 100000000u * 20u);
+  bomb += std::string(8, '\0');
+  WriteBytes(dir / "bomb.pcd", bomb);
+  ExpectFileError([&] { ReadPointCloud(dir / "bomb.pcd"); }, "more than LZF can expand to");
 }
 
 TEST(Pcd, BadHeadersAreRejected) {
