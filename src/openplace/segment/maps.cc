@@ -225,6 +225,22 @@ FloorMaps ComputeFloorMaps(const PointCloud& cloud, const FloorBand& floor, cons
       maps.lintel = std::move(kept);
     }
   }
+  // Structure just below the ceiling (dilated occupancy, like the border map).
+  maps.near_ceiling = Grid<uint8_t>(spec, 0);
+  {
+    uint64_t top[16] = {};
+    bool any = false;
+    for (int k = 0; k < slices; ++k) {
+      const double zc = lo + (k + 0.5) * slice_h;
+      if (zc > floor.z_ceiling - options.ceiling_band_m) top[k / 64] |= uint64_t{1} << (k % 64), any = true;
+    }
+    if (!any) top[(slices - 1) / 64] |= uint64_t{1} << ((slices - 1) % 64);
+    for (size_t c = 0; c < spec.size(); ++c) {
+      bool hit = false;
+      for (int wd = 0; wd < words; ++wd) hit |= (near_bits[c * words + wd] & top[wd]) != 0;
+      maps.near_ceiling.data[c] = hit;
+    }
+  }
   slice_bits.clear();
   slice_bits.shrink_to_fit();
   // Eq. (1): S_k, the occupied area of slice k, against S, the footprint area;

@@ -25,6 +25,7 @@ struct MapOptions {
   double gamma = 0.9;                 // Eq. (3): G_combine = gamma * G_den + (1 - gamma) * G_border
   double door_top_m = 2.1;            // lintel map: occupied above this height over the floor ...
   double body_low_m = 0.3, body_high_m = 1.9;  // ... and free between these
+  double ceiling_band_m = 0.35;       // near_ceiling map: slices this close below the ceiling
   void Check() const;
 };
 
@@ -39,6 +40,9 @@ struct FloorMaps {
   // 1 where there is structure above door height but nothing at body
   // height: the lintel over a door opening. Empty for 2D maps.
   Grid<uint8_t> lintel;
+  // 1 where something is within ceiling_band_m below the ceiling: walls reach
+  // it, furniture does not. Empty for 2D maps.
+  Grid<uint8_t> near_ceiling;
   int slices_kept = 0;
   double footprint_area_m2 = 0;
   std::vector<double> slice_area_m2;  // S_k of every slice

@@ -110,6 +110,10 @@ Grid<uint8_t> GeometricRegionDetector::FreeSpace(const FloorMaps& maps) const {
     const bool by_density = options_.use_density && maps.density.data[c] >= options_.wall_density;
     wall.data[c] = maps.footprint.data[c] && (by_border || by_density);
   }
+  // Walls run up to the ceiling; wardrobes and shelves stop below it.
+  if (options_.wall_reaches_ceiling && maps.near_ceiling.size() == spec.size()) {
+    for (size_t c = 0; c < spec.size(); ++c) wall.data[c] &= maps.near_ceiling.data[c];
+  }
   // A scanned wall is two faces with nothing between them: close the gap (and
   // small holes of sparse sampling) so that free space cannot run inside it.
   if (options_.wall_closing_m > 0) {

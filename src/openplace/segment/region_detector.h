@@ -28,6 +28,7 @@ struct GeometricDetectorOptions {
   bool use_border = true;               // border cells (Eq. 2) are walls
   bool use_density = true;              // dense cells of G_den are walls
   double wall_density = 0.2;            // G_den at or above this is a wall
+  bool wall_reaches_ceiling = true;     // 3D: a wall cell has structure just below the ceiling
   double wall_closing_m = 0.15;         // morphological closing of the wall mask (2D maps: 0)
   double clutter_max_area_m2 = 1.5;     // free-standing compact obstacles up to this size are furniture,
   double clutter_min_half_width_m = 0.2;  // ... compact meaning at least this half-width (walls are thinner)
