@@ -97,7 +97,6 @@ OccupancyMap ReadOccupancyMap(const fs::path& path, std::optional<double> resolu
     std::istringstream in(text);
     std::string line, image;
     std::optional<double> resolution;
-    bool have_origin = false;
     while (std::getline(in, line)) {
       const size_t hash = line.find('#');
       if (hash != std::string::npos) line = line.substr(0, hash);
@@ -132,10 +131,8 @@ OccupancyMap ReadOccupancyMap(const fs::path& path, std::optional<double> resolu
         map.origin_x = xyz[0];
         map.origin_y = xyz[1];
         map.origin_yaw = xyz[2];
-        have_origin = true;
       }
     }
-    (void)have_origin;
     if (image.empty()) throw FileError(path.string(), "no 'image' entry");
     if (!resolution) throw FileError(path.string(), "no 'resolution' entry");
     map.resolution_m = *resolution;

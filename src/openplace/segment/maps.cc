@@ -121,7 +121,6 @@ FloorMaps ComputeFloorMaps(const PointCloud& cloud, const FloorBand& floor, cons
   spec.width = std::max(1, static_cast<int>(w));
   spec.height = std::max(1, static_cast<int>(h));
 
-  const double height = floor.z_ceiling - floor.z_floor;
   const double lo = floor.z_floor + options.band_clearance_m;
   const double hi = std::max(lo + 0.1, floor.z_ceiling - options.band_clearance_m);
   const int slices = options.slices;
@@ -144,7 +143,6 @@ FloorMaps ComputeFloorMaps(const PointCloud& cloud, const FloorBand& floor, cons
     const int k = std::min(slices - 1, static_cast<int>((p.z() - lo) / slice_h));
     slice_bits[c * words + k / 64] |= uint64_t{1} << (k % 64);
   }
-  (void)height;
   // Footprint: everything under the floor's points, small gaps of sparse
   // sampling closed, enclosed holes filled.
   const int close_r = std::max(1, static_cast<int>(std::lround(0.15 / options.cell_m)));
