@@ -14,6 +14,8 @@
 
 #include "openplace/cli/commands.h"
 #include "openplace/io/layout.h"
+#include "openplace/io/read.h"
+#include "openplace/segment/segment.h"
 
 #include <nlohmann/json.hpp>
 
@@ -111,6 +113,10 @@ TEST(Cli, SegmentThenEvalOnASyntheticBuilding) {
   const auto j = nlohmann::json::parse(eval.out);
   EXPECT_GE(j["overall"]["miou"].get<double>(), 0.5);
   EXPECT_EQ(j["overall"]["truth"].get<int>(), 6);
+  // The command uses the library's defaults: same rooms as SegmentPointCloud with SegmentOptions{}.
+  const Segmentation direct = SegmentPointCloud(ReadPointCloud(dir / "b" / "scan.ply"), SegmentOptions{});
+  EXPECT_EQ(ReadLayout(dir / "s" / "rooms.json").rooms.size(), direct.layout.rooms.size());
+  EXPECT_EQ(j["overall"]["predicted"].get<int>(), static_cast<int>(direct.layout.rooms.size()));
   // Bad input: a missing file and an absurd cell size are one-line errors.
   EXPECT_EQ(Openplace("segment " + (dir / "none.ply").string() + " --out " + (dir / "x").string()).code, 1);
   const ProcessResult cell = Openplace("segment " + (dir / "b" / "scan.ply").string() + " --cell-size 0 --out " + (dir / "y").string());

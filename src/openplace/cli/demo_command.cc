@@ -47,8 +47,8 @@ int RunDemo(const DemoCommandOptions& options, const GlobalFlags& flags, std::os
 
 Runner RegisterDemo(CLI::App& app, const GlobalFlags& flags) {
   auto options = std::make_shared<DemoCommandOptions>();
-  app.add_option("--out", options->out, "Output directory")->default_val("openplace-demo");
-  app.add_option("--seed", options->seed, "Seed of the demo building")->default_val(7);
+  app.add_option("--out", options->out, "Output directory")->capture_default_str();
+  app.add_option("--seed", options->seed, "Seed of the demo building")->capture_default_str();
   return [options, &flags]() { return RunDemo(*options, flags, std::cout); };
 }
 

@@ -55,12 +55,14 @@ Runner RegisterSegment(CLI::App& app, const GlobalFlags& flags) {
   auto no_border = std::make_shared<bool>(false);
   app.add_option("INPUT", options->input, "Point cloud or mesh (.ply, .pcd, .xyz) or 2D map (.yaml, .png, .pgm)")->required();
   app.add_option("--out", options->out, "Output directory")->required();
-  app.add_option("--cell-size", options->segment.maps.cell_m, "Grid cell size in metres (point clouds)")->default_val(0.05);
+  // Defaults are the library's (SegmentOptions), shown in --help, never restated here.
+  app.add_option("--cell-size", options->segment.maps.cell_m, "Grid cell size in metres (point clouds)")->capture_default_str();
   app.add_option("--resolution", *resolution, "Metres per pixel of a PNG/PGM map without YAML");
-  app.add_option("--slices", options->segment.maps.slices, "Horizontal slices for the border map")->default_val(24);
-  app.add_option("--gamma", options->segment.maps.gamma, "Eq. 3 weight of the density map")->default_val(0.9);
-  app.add_option("--min-room-area", options->segment.detector.min_room_area_m2, "Smallest room, m^2")->default_val(1.0);
-  app.add_option("--door-width", options->segment.detector.door_max_width_m, "Widest door opening, m")->default_val(1.4);
+  app.add_option("--slices", options->segment.maps.slices, "Horizontal slices for the border map")->capture_default_str();
+  app.add_option("--gamma", options->segment.maps.gamma, "Eq. 3 weight of the density map")->capture_default_str();
+  app.add_option("--min-room-area", options->segment.detector.min_room_area_m2, "Smallest room, m^2")->capture_default_str();
+  app.add_option("--door-width", options->segment.detector.door_max_width_m,
+                 "Widest neck that separates two rooms, m")->capture_default_str();
   app.add_flag("--no-border", *no_border, "Ablation: ignore the border map (density only)");
   return [options, resolution, no_border, &flags]() {
     SegmentCommandOptions o = *options;
