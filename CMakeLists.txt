@@ -18,7 +18,8 @@ option(OPENPLACE_BUILD_TESTS "Build the unit tests" ON)
 option(OPENPLACE_BUILD_BENCH "Build the benchmarks" ON)
 
 # -Wno-restrict: GCC 12 reports false positives in std::string concatenation (GCC PR 105329).
-add_compile_options(-Wall -Wextra -Wno-unused-parameter -Wno-restrict)
+# -Wno-missing-field-initializers: aggregates are built with their trailing defaults on purpose.
+add_compile_options(-Wall -Wextra -Wno-unused-parameter -Wno-restrict -Wno-missing-field-initializers)
 
 find_package(Threads REQUIRED)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)

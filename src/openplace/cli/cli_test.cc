@@ -14,6 +14,7 @@
 
 #include "openplace/cli/commands.h"
 #include "openplace/io/layout.h"
+#include "openplace/util/test_util.h"
 #include "openplace/io/read.h"
 #include "openplace/segment/segment.h"
 
@@ -46,13 +47,7 @@ ProcessResult Openplace(const std::string& args) {
   return run;
 }
 
-fs::path Scratch() {
-  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-  fs::path dir = fs::temp_directory_path() / "openplace_tests" / (std::string("cli.") + info->name());
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
+fs::path Scratch() { return testing_util::ScratchDir(); }
 
 TEST(Cli, HelpListsTheSubcommands) {
   const ProcessResult r = Openplace("--help");

@@ -191,7 +191,9 @@ TEST(Ply, MeshIsSampledByAreaWithFaceLabels) {
       const bool below = p.y() < p.x();
       below_diagonal += below;
       label3 += c.labels[i] == 3;
-      if (std::abs(p.y() - p.x()) > 1e-4f) EXPECT_EQ(c.labels[i], below ? 3 : 4);
+      if (std::abs(p.y() - p.x()) > 1e-4f) {
+        EXPECT_EQ(c.labels[i], below ? 3 : 4);
+      }
       EXPECT_EQ(c.colors[i], (Rgb8{200, 100, 0}));
     }
     EXPECT_NEAR(static_cast<double>(below_diagonal) / c.size(), 0.5, 0.02);

@@ -2,6 +2,7 @@
 
 #include <png.h>
 
+#include <cmath>
 #include <csetjmp>
 #include <cstdio>
 #include <memory>
@@ -94,7 +95,7 @@ Decoded Decode(const std::filesystem::path& path, bool keep16, uint64_t max_pixe
   if (!png || !info) throw FileError(path.string(), "libpng could not start");
   Decoded out;
   std::vector<png_bytep> rows;
-  bool too_large = false;
+  volatile bool too_large = false;  // read after a longjmp
   if (setjmp(png_jmpbuf(png))) {
     png_destroy_read_struct(&png, &info, nullptr);
     throw FileError(path.string(), "PNG decoding failed: " + state.message);
@@ -136,6 +137,15 @@ Decoded Decode(const std::filesystem::path& path, bool keep16, uint64_t max_pixe
 }
 
 }  // namespace
+
+Rgb8 DistinctColor(int id, int base, int span) {
+  const double h = std::fmod(id * 137.508, 360.0) / 60.0;  // sector 0..6
+  const double f = h - std::floor(h);
+  const double rgb[6][3] = {{1, f, 0}, {1 - f, 1, 0}, {0, 1, f}, {0, 1 - f, 1}, {f, 0, 1}, {1, 0, 1 - f}};
+  const auto& c = rgb[static_cast<int>(h) % 6];
+  auto ch = [&](double v) { return static_cast<uint8_t>(base + span * v); };
+  return {ch(c[0]), ch(c[1]), ch(c[2])};
+}
 
 void WritePng(const std::filesystem::path& path, const Image8& image) {
   Require(image.channels == 1 || image.channels == 3, "PNG writer takes 1 or 3 channels");

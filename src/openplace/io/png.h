@@ -5,6 +5,8 @@
 #include <filesystem>
 #include <vector>
 
+#include "openplace/io/point_cloud.h"
+
 namespace openplace {
 
 template <typename T>
@@ -20,6 +22,10 @@ struct Image {
 };
 using Image8 = Image<uint8_t>;
 using Image16 = Image<uint16_t>;
+
+// A stable colour per id for pictures: hues a golden angle apart, each
+// channel in [base, base + span].
+Rgb8 DistinctColor(int id, int base, int span);
 
 // Writes 1 (grey) or 3 (RGB) channel images atomically; throws FileError.
 void WritePng(const std::filesystem::path& path, const Image8& image);

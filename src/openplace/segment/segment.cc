@@ -217,13 +217,7 @@ void DrawNumber(Image8& image, int cx, int cy, int number, int scale) {
   }
 }
 
-Rgb8 RoomColor(int id) {
-  const double hue = std::fmod(id * 137.508, 360.0) / 60.0;
-  const double f = hue - std::floor(hue);
-  const double v[6][3] = {{1, f, 0}, {1 - f, 1, 0}, {0, 1, f}, {0, 1 - f, 1}, {f, 0, 1}, {1, 0, 1 - f}};
-  const auto& c = v[static_cast<int>(hue) % 6];
-  return {static_cast<uint8_t>(90 + 150 * c[0]), static_cast<uint8_t>(90 + 150 * c[1]), static_cast<uint8_t>(90 + 150 * c[2])};
-}
+Rgb8 RoomColor(int id) { return DistinctColor(id, 90, 150); }
 
 }  // namespace
 

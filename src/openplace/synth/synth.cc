@@ -32,7 +32,7 @@ void CompleteLayout(BuildingLayout& layout, const FloorPlanOptions& plan, Rng& r
     if (layout.FindFloor(f) == nullptr) {
       Require(f >= 0 && f < 64, "layout floor index must be 0 to 63");
       const double z = f * 3.0;
-      layout.floors.push_back({f, z, z + 2.7});
+      layout.floors.push_back({f, z, z + 2.7, {}});
       Log(LogLevel::kInfo, "layout gives no heights for floor ", f, "; using z ", z, " to ", z + 2.7, " m");
     }
   }
@@ -58,7 +58,6 @@ void CompleteLayout(BuildingLayout& layout, const FloorPlanOptions& plan, Rng& r
 
 SynthResult Synthesize(const SynthOptions& options, const BuildingLayout* layout_in) {
   options.Check();
-  Rng rng(options.seed);
   SynthResult result;
   Rng plan_rng(DeriveSeed(options.seed, 1));
   if (layout_in == nullptr) {

@@ -122,7 +122,9 @@ TEST(FloorPlan, ManySeedsTileReachAndUseTheRoomVocabulary) {
         }
       }
       EXPECT_EQ(rooms, options.rooms_per_floor) << "seed " << seed;
-      if (f.index == 0) EXPECT_EQ(kitchens, 1) << "seed " << seed << ": the ground floor is a dwelling";
+      if (f.index == 0) {
+        EXPECT_EQ(kitchens, 1) << "seed " << seed << ": the ground floor is a dwelling";
+      }
     }
     for (const DoorInfo& d : layout.doors) open_plans += d.open;
   }

@@ -19,18 +19,7 @@ Rgb8 ClassColor(int32_t label) {
     case kClassWindow: return {60, 170, 230};
     default: break;
   }
-  // Golden-angle hues for objects.
-  const double h = std::fmod(label * 137.508, 360.0) / 60.0;
-  const double x = 1 - std::abs(std::fmod(h, 2.0) - 1);
-  double r = 0, g = 0, b = 0;
-  if (h < 1) r = 1, g = x;
-  else if (h < 2) r = x, g = 1;
-  else if (h < 3) g = 1, b = x;
-  else if (h < 4) g = x, b = 1;
-  else if (h < 5) r = x, b = 1;
-  else r = 1, b = x;
-  auto ch = [](double v) { return static_cast<uint8_t>(40 + 180 * v); };
-  return {ch(r), ch(g), ch(b)};
+  return DistinctColor(label, 40, 180);  // objects
 }
 
 Image8 RenderTopDown(const PointCloud& cloud, const BuildingLayout& truth, int floor_index, double cell_m) {

@@ -5,18 +5,13 @@
 #include <filesystem>
 
 #include "openplace/util/error.h"
+#include "openplace/util/test_util.h"
 
 namespace openplace {
 namespace {
 namespace fs = std::filesystem;
 
-fs::path TempDir() {
-  fs::path dir = fs::temp_directory_path() /
-                 ("openplace_atomic_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
+fs::path TempDir() { return testing_util::ScratchDir(); }
 
 TEST(AtomicFile, CommitRenamesAndContentRoundTrips) {
   const fs::path dir = TempDir();
