@@ -10,6 +10,9 @@
 #include <string>
 
 #include "openplace/cli/terminal.h"
+#include "openplace/detect/map.h"
+#include "openplace/encode/encoder.h"
+#include "openplace/eval/classify_metrics.h"
 #include "openplace/eval/segment_metrics.h"
 #include "openplace/segment/segment.h"
 #include "openplace/synth/synth.h"
@@ -58,6 +61,39 @@ int RunEvalSegment(const EvalSegmentOptions& options, const GlobalFlags& flags, 
 // One row of the segmentation metrics table.
 void PrintMetricsRow(std::ostream& out, const std::string& name, const SegmentMetrics& m);
 Runner RegisterEval(CLI::App& app, const GlobalFlags& flags);
+
+struct SnapCommandOptions {
+  std::filesystem::path input;
+  std::filesystem::path rooms;  // rooms.json or truth.json
+  std::filesystem::path out;
+  SnapOptions snap;
+};
+int RunSnap(const SnapCommandOptions& options, const GlobalFlags& flags, std::ostream& out);
+Runner RegisterSnap(CLI::App& app, const GlobalFlags& flags);
+
+struct BuildCommandOptions {
+  std::filesystem::path input;
+  std::filesystem::path out;
+  std::optional<std::filesystem::path> rooms;  // skip segmentation, use these rooms
+  EncoderSpec encoder;
+  BuildOptions build;
+};
+int RunBuild(const BuildCommandOptions& options, const GlobalFlags& flags, std::ostream& out);
+Runner RegisterBuild(CLI::App& app, const GlobalFlags& flags);
+
+struct EvalClassifyOptions {
+  std::filesystem::path map;
+  std::filesystem::path truth;
+  std::string types;        // comma-separated list or a file with one type per line; empty = the map's vocabulary
+  std::filesystem::path wordnet_dir;  // for re-typing with another vocabulary
+  double min_iou = 0.5;
+  bool json_only = false;
+};
+// Matched rooms' types against the truth; exposed for the benchmarks.
+ClassifyMetrics EvaluateMapClassification(const BuildingMap& map, const BuildingLayout& truth,
+                                          const std::vector<std::string>& types, const Encoder* encoder,
+                                          double min_iou, int* matched = nullptr);
+int RunEvalClassify(const EvalClassifyOptions& options, const GlobalFlags& flags, std::ostream& out);
 
 // Summary lines of a synthetic building (rooms by type, objects, points).
 void PrintBuildingSummary(const synth::SynthResult& result, std::ostream& out);

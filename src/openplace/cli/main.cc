@@ -34,6 +34,14 @@ int main(int argc, char** argv) {
     add(sub, cli::RegisterSegment(*sub, flags));
   }
   {
+    CLI::App* sub = app.add_subcommand("snap", "Render snapshots of every room from cameras inside it");
+    add(sub, cli::RegisterSnap(*sub, flags));
+  }
+  {
+    CLI::App* sub = app.add_subcommand("build", "Segment, snap and encode a building into a map directory");
+    add(sub, cli::RegisterBuild(*sub, flags));
+  }
+  {
     CLI::App* sub = app.add_subcommand("eval", "Evaluate a stage against ground truth");
     add(sub, cli::RegisterEval(*sub, flags));
   }

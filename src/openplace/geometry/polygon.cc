@@ -218,3 +218,70 @@ Polygon2 RectPolygon(double x0, double y0, double x1, double y1) {
 }
 
 }  // namespace openplace
+
+namespace openplace {
+
+Polygon2 ConvexHull(std::vector<Vec2> points) {
+  std::sort(points.begin(), points.end(), [](const Vec2& a, const Vec2& b) {
+    return a.x() != b.x() ? a.x() < b.x() : a.y() < b.y();
+  });
+  points.erase(std::unique(points.begin(), points.end()), points.end());
+  if (points.size() < 3) return points;
+  const auto cross = [](const Vec2& o, const Vec2& a, const Vec2& b) {
+    return (a.x() - o.x()) * (b.y() - o.y()) - (a.y() - o.y()) * (b.x() - o.x());
+  };
+  Polygon2 hull(2 * points.size());
+  size_t k = 0;
+  for (size_t i = 0; i < points.size(); ++i) {  // lower hull
+    while (k >= 2 && cross(hull[k - 2], hull[k - 1], points[i]) <= 0) --k;
+    hull[k++] = points[i];
+  }
+  for (size_t i = points.size() - 1, lower = k + 1; i-- > 0;) {  // upper hull
+    while (k >= lower && cross(hull[k - 2], hull[k - 1], points[i]) <= 0) --k;
+    hull[k++] = points[i];
+  }
+  hull.resize(k - 1);
+  return hull;
+}
+
+OrientedRect MinAreaRect(const std::vector<Vec2>& points) {
+  OrientedRect best;
+  const Polygon2 hull = ConvexHull(points);
+  if (hull.empty()) return best;
+  if (hull.size() < 3) {
+    const Vec2 a = hull.front(), b = hull.back();
+    best.center = 0.5 * (a + b);
+    best.half_size = {0.5 * (b - a).norm(), 0};
+    best.yaw = (b - a).norm() > 0 ? std::atan2(b.y() - a.y(), b.x() - a.x()) : 0;
+    return best;
+  }
+  // The optimal rectangle has a side on a hull edge (Freeman and Shapira 1975).
+  double best_area = std::numeric_limits<double>::infinity();
+  for (size_t i = 0; i < hull.size(); ++i) {
+    const Vec2 edge = hull[(i + 1) % hull.size()] - hull[i];
+    if (edge.norm() <= 0) continue;
+    const Vec2 u = edge.normalized();
+    const Vec2 v(-u.y(), u.x());
+    double u0 = 1e300, u1 = -1e300, v0 = 1e300, v1 = -1e300;
+    for (const Vec2& p : hull) {
+      u0 = std::min(u0, p.dot(u));
+      u1 = std::max(u1, p.dot(u));
+      v0 = std::min(v0, p.dot(v));
+      v1 = std::max(v1, p.dot(v));
+    }
+    const double area = (u1 - u0) * (v1 - v0);
+    if (area < best_area - 1e-12) {
+      best_area = area;
+      best.center = u * (0.5 * (u0 + u1)) + v * (0.5 * (v0 + v1));
+      best.half_size = {0.5 * (u1 - u0), 0.5 * (v1 - v0)};
+      best.yaw = std::atan2(u.y(), u.x());
+    }
+  }
+  if (best.half_size.x() < best.half_size.y()) {  // long side along the rectangle's x
+    std::swap(best.half_size.x(), best.half_size.y());
+    best.yaw += M_PI / 2;
+  }
+  return best;
+}
+
+}  // namespace openplace

@@ -58,6 +58,12 @@ bool RectInsidePolygon(const OrientedRect& rect, const Polygon2& polygon);
 bool RectsOverlap(const OrientedRect& a, const OrientedRect& b);
 OrientedRect Grown(const OrientedRect& rect, double margin);
 
+// Convex hull (Andrew's monotone chain), counter-clockwise, collinear points dropped.
+Polygon2 ConvexHull(std::vector<Vec2> points);
+// Minimum-area rectangle enclosing the points (rotating calipers over the
+// hull's edges). half_size.x() >= half_size.y(): x is the long side.
+OrientedRect MinAreaRect(const std::vector<Vec2>& points);
+
 // Axis-aligned rectangle polygon, counter-clockwise.
 Polygon2 RectPolygon(double x0, double y0, double x1, double y1);
 

@@ -1,0 +1,357 @@
+#include "openplace/detect/map.h"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+
+#include "openplace/segment/region_detector.h"
+#include "openplace/synth/catalogue.h"
+#include "openplace/util/atomic_file.h"
+#include "openplace/util/error.h"
+#include "openplace/util/version.h"
+
+namespace openplace {
+
+using json = nlohmann::json;
+
+namespace {
+constexpr const char* kMapFormat = "openplace-map";
+constexpr int kMapFormatVersion = 1;
+double Mm(double v) { return std::round(v * 1000.0) / 1000.0; }
+double Micro(double v) { return std::round(v * 1e6) / 1e6; }
+}  // namespace
+
+const MapRoom* BuildingMap::FindRoom(int id) const {
+  for (size_t i = 0; i < layout.rooms.size(); ++i) {
+    if (layout.rooms[i].id == id) return &rooms[i];
+  }
+  return nullptr;
+}
+
+std::vector<std::string> DefaultRoomTypes() { return synth::RoomTypes(); }
+
+void BuildOptions::Check() const {
+  segment.Check();
+  snap.Check();
+  kmeans.Check();
+  Require(goal_clearance_m >= 0 && goal_clearance_m < 5, "build: goal clearance must be in [0, 5) m");
+}
+
+Goal FindGoal(const Polygon2& room, const std::vector<Eigen::Vector3f>& obstacle_points, double z_floor) {
+  Goal goal;
+  goal.position = Centroid(room);
+  if (room.size() < 3) return goal;
+  const Box2 box = Bounds(room);
+  GridSpec spec;
+  spec.cell_m = 0.05;
+  spec.origin_x = box.min.x() - spec.cell_m;
+  spec.origin_y = box.min.y() - spec.cell_m;
+  spec.width = int(std::ceil(box.Width() / spec.cell_m)) + 3;
+  spec.height = int(std::ceil(box.Height() / spec.cell_m)) + 3;
+  if (spec.size() > (size_t(1) << 26)) return goal;  // absurdly large room: keep the centroid
+  Grid<uint8_t> free(spec, 0);
+  for (int y = 0; y < spec.height; ++y) {
+    for (int x = 0; x < spec.width; ++x) free.at(x, y) = PointInPolygon(room, spec.CellCenter(x, y)) ? 1 : 0;
+  }
+  for (const auto& p : obstacle_points) {
+    const double h = p.z() - z_floor;
+    if (h < 0.1 || h > 1.8) continue;
+    const int x = spec.CellX(p.x()), y = spec.CellY(p.y());
+    if (spec.Contains(x, y)) free.at(x, y) = 0;
+  }
+  const Grid<float> distance = DistanceTransform(free);
+  const Vec2 centroid = Centroid(room);
+  double best = -1, best_to_centroid = 1e300;
+  for (int y = 0; y < spec.height; ++y) {
+    for (int x = 0; x < spec.width; ++x) {
+      if (!free.at(x, y)) continue;
+      // Cells are 5 cm: distances within half a cell are ties, broken toward the centroid.
+      const double d = distance.at(x, y) * spec.cell_m;
+      const double to_centroid = (spec.CellCenter(x, y) - centroid).norm();
+      if (d > best + 0.5 * spec.cell_m || (d > best - 0.5 * spec.cell_m && to_centroid < best_to_centroid)) {
+        if (d > best) best = d;
+        best_to_centroid = to_centroid;
+        goal.position = spec.CellCenter(x, y);
+        goal.clearance_m = d;
+      }
+    }
+  }
+  return goal;
+}
+
+BuildingMap BuildMap(const PointCloud& cloud, const std::optional<BuildingLayout>& rooms, const Encoder& encoder,
+                     const BuildOptions& options, const std::optional<std::filesystem::path>& snapshot_dir) {
+  options.Check();
+  BuildingMap map;
+  map.openplace_version = kVersion;
+  map.source = options.source;
+  map.encoder = {encoder.Name(), encoder.Identity(), encoder.Dimension(), encoder.DefaultLogitScale(), encoder.Options()};
+  map.vocabulary = options.vocabulary;
+  if (map.vocabulary.types.empty()) map.vocabulary.types = DefaultRoomTypes();
+  if (map.vocabulary.templates.empty()) map.vocabulary.templates = encoder.DefaultPromptTemplates();
+  map.kmeans = options.kmeans;
+  map.aggregation = options.aggregation;
+  map.center_types = options.center_types;
+  map.views_per_room = options.snap.cameras.views;
+
+  if (rooms) {
+    map.layout = *rooms;
+  } else {
+    SegmentOptions seg_options = options.segment;
+    seg_options.progress = [&](std::string_view stage, double f) { ReportProgress(options.progress, stage, 0.3 * f); };
+    Segmentation seg = SegmentPointCloud(cloud, seg_options);
+    map.layout = std::move(seg.layout);
+    map.notes = std::move(seg.notes);
+  }
+  if (encoder.NeedsLabels() && !cloud.has_labels()) {
+    map.notes.push_back("the cloud has no per-point labels: the " + map.encoder.identity +
+                        " encoder reads labels, so every room's scores are uninformative (uniform)");
+  }
+  const EmbeddingMatrix type_embeddings = EncodeTypes(encoder, map.vocabulary);
+  const double logit_scale = encoder.DefaultLogitScale();
+
+  // Index of each room in the layout, to store results in layout order.
+  std::unordered_map<int, size_t> slot;
+  for (size_t i = 0; i < map.layout.rooms.size(); ++i) slot[map.layout.rooms[i].id] = i;
+  map.rooms.resize(map.layout.rooms.size());
+  std::vector<bool> done(map.layout.rooms.size(), false);
+
+  SnapOptions snap = options.snap;
+  snap.progress = [&](std::string_view, double f) { ReportProgress(options.progress, "snap+encode", (rooms ? 0 : 0.3) + (rooms ? 1.0 : 0.7) * f); };
+  const RoomPointIndex goal_index(cloud, map.layout, 0.0, 0.0);
+  SnapRooms(cloud, map.layout, snap, [&](RoomSnapshots&& snaps) {
+    const size_t i = slot.at(snaps.room_id);
+    MapRoom& room = map.rooms[i];
+    std::vector<const View*> views;
+    for (const View& v : snaps.views) views.push_back(&v);
+    const EmbeddingMatrix embedded = encoder.EncodeViews(views);
+    room.embedding = EmbedRoom(snaps.room_id, snaps.floor, embedded, options.kmeans);
+    RoomInfo& info = map.layout.rooms[i];
+    room.points = snaps.points;
+    room.cameras_moved = snaps.cameras.moved;
+    const FloorInfo* floor = map.layout.FindFloor(info.floor);
+    const Goal goal = FindGoal(info.polygon, goal_index.Gather(info).positions, floor ? floor->z_floor : 0.0);
+    room.goal = goal.position;
+    room.goal_clearance_m = goal.clearance_m;
+    if (goal.clearance_m < options.goal_clearance_m) {
+      map.notes.push_back("room " + std::to_string(info.id) + ": no free spot " + std::to_string(options.goal_clearance_m) +
+                          " m from walls and furniture; its goal keeps " + std::to_string(Mm(goal.clearance_m)) + " m");
+    }
+    if (!room.embedding.informative()) {
+      map.notes.push_back("room " + std::to_string(info.id) +
+                          ": its views show no labelled points, so its scores are uninformative");
+    }
+    if (snapshot_dir && options.write_snapshots) {
+      WriteSnapshots(*snapshot_dir, snaps);
+      for (size_t j = 0; j < snaps.views.size(); ++j) {
+        room.snapshots.push_back("snapshots/room" + std::to_string(info.id) + "_view" + std::to_string(j) + ".png");
+      }
+    }
+    done[i] = true;
+  });
+  // Rooms the snapper skipped (no floor): uninformative, one zero representative.
+  for (size_t i = 0; i < map.rooms.size(); ++i) {
+    if (done[i]) continue;
+    map.rooms[i].embedding.room_id = map.layout.rooms[i].id;
+    map.rooms[i].embedding.floor = map.layout.rooms[i].floor;
+    map.rooms[i].embedding.representatives = EmbeddingMatrix::Zero(1, encoder.Dimension());
+    map.rooms[i].goal = Centroid(map.layout.rooms[i].polygon);
+  }
+  // Typing needs every room (the centring uses the building's mean).
+  std::vector<const RoomEmbedding*> embeddings;
+  for (const MapRoom& room : map.rooms) embeddings.push_back(&room.embedding);
+  const std::vector<RoomTyping> typing =
+      TypeRooms(embeddings, type_embeddings, logit_scale, options.aggregation, options.center_types);
+  for (size_t i = 0; i < map.rooms.size(); ++i) {
+    map.rooms[i].type_probabilities = typing[i].probabilities;
+    map.layout.rooms[i].type = typing[i].label >= 0 ? map.vocabulary.types[size_t(typing[i].label)] : "";
+    map.layout.rooms[i].types.clear();
+  }
+  return map;
+}
+
+BuildingMap BuildMapDirectory(const PointCloud& cloud, const std::optional<BuildingLayout>& rooms,
+                              const Encoder& encoder, const BuildOptions& options, const std::filesystem::path& dir) {
+  namespace fs = std::filesystem;
+  const fs::path target = fs::absolute(dir).lexically_normal();
+  const fs::path parent = target.parent_path();
+  std::error_code error;
+  fs::create_directories(parent, error);
+  if (error) throw FileError(parent.string(), "cannot create directory: " + error.message());
+  const std::string tag = ".tmp-" + std::to_string(::getpid());
+  const fs::path temp = parent / ("." + target.filename().string() + tag);
+  fs::remove_all(temp, error);
+  fs::create_directories(temp / "snapshots", error);
+  if (error) throw FileError(temp.string(), "cannot create directory: " + error.message());
+  try {
+    BuildingMap map = BuildMap(cloud, rooms, encoder, options, temp / "snapshots");
+    WriteMapFiles(temp, map);
+    // Swap into place: an older map is moved aside first, removed last.
+    const fs::path old = parent / ("." + target.filename().string() + ".old" + tag);
+    const bool had_old = fs::exists(target);
+    if (had_old) {
+      fs::rename(target, old, error);
+      if (error) throw FileError(target.string(), "cannot replace the existing map: " + error.message());
+    }
+    fs::rename(temp, target, error);
+    if (error) {
+      if (had_old) fs::rename(old, target);
+      throw FileError(target.string(), "cannot move the new map into place: " + error.message());
+    }
+    if (had_old) fs::remove_all(old, error);
+    return map;
+  } catch (...) {
+    fs::remove_all(temp, error);
+    throw;
+  }
+}
+
+void WriteMapFiles(const std::filesystem::path& dir, const BuildingMap& map) {
+  // embeddings.bin: the representatives of every room, float32 little-endian,
+  // row after row, in room order.
+  std::string bytes;
+  json rooms = json::array();
+  json layout = LayoutToJson(map.layout);
+  size_t row = 0;
+  const int dim = map.encoder.dimension;
+  for (size_t i = 0; i < map.rooms.size(); ++i) {
+    const MapRoom& room = map.rooms[i];
+    const EmbeddingMatrix& reps = room.embedding.representatives;
+    Require(reps.cols() == dim, "map: room " + std::to_string(map.layout.rooms[i].id) + " has embeddings of dimension " +
+                                    std::to_string(reps.cols()) + ", the encoder's is " + std::to_string(dim));
+    static_assert(sizeof(float) == 4);
+    const size_t begin = bytes.size();
+    bytes.resize(begin + size_t(reps.size()) * 4);
+    std::memcpy(bytes.data() + begin, reps.data(), size_t(reps.size()) * 4);  // x86/ARM little-endian hosts
+    json& r = layout["rooms"][i];
+    json probabilities = json::object();
+    for (size_t t = 0; t < map.vocabulary.types.size() && t < room.type_probabilities.size(); ++t) {
+      probabilities[map.vocabulary.types[t]] = Micro(room.type_probabilities[t]);
+    }
+    r["type_probabilities"] = probabilities;
+    r["informative"] = room.embedding.informative();
+    r["goal"] = json::array({Mm(room.goal.x()), Mm(room.goal.y())});
+    r["goal_clearance_m"] = Mm(room.goal_clearance_m);
+    r["views"] = room.embedding.views;
+    r["informative_views"] = room.embedding.informative_views;
+    r["points"] = room.points;
+    r["cameras_moved"] = room.cameras_moved;
+    r["embedding"] = {{"row", row}, {"rows", reps.rows()}};
+    r["snapshots"] = room.snapshots;
+    row += size_t(reps.rows());
+  }
+  json doc = {{"format", kMapFormat},
+              {"format_version", kMapFormatVersion},
+              {"openplace_version", map.openplace_version},
+              {"source", map.source},
+              {"encoder",
+               {{"name", map.encoder.name},
+                {"identity", map.encoder.identity},
+                {"dimension", dim},
+                {"logit_scale", map.encoder.logit_scale},
+                {"options", map.encoder.options}}},
+              {"lookup",
+               {{"views_per_room", map.views_per_room},
+                {"k", map.kmeans.k},
+                {"kmeans_seed", map.kmeans.seed},
+                {"representatives", "k-means centroids, renormalised"},
+                {"aggregation", AggregationName(map.aggregation)},
+                {"center_types", map.center_types}}},
+              {"vocabulary", {{"types", map.vocabulary.types}, {"templates", map.vocabulary.templates}}},
+              {"embeddings", {{"file", "embeddings.bin"}, {"dtype", "float32"}, {"byte_order", "little"}, {"rows", row}, {"dimension", dim}}},
+              {"floors", layout["floors"]},
+              {"rooms", layout["rooms"]},
+              {"notes", map.notes}};
+  if (layout.contains("metadata")) doc["metadata"] = layout["metadata"];
+  AtomicFile file(dir / "embeddings.bin");
+  file.Write(bytes.data(), bytes.size());
+  file.Commit();
+  WriteFileAtomically(dir / "map.json", doc.dump(1) + "\n");
+}
+
+BuildingMap ReadMap(const std::filesystem::path& dir) {
+  const auto json_path = dir / "map.json";
+  if (!std::filesystem::is_directory(dir)) throw FileError(dir.string(), "not a map directory (make one with openplace build)");
+  json doc;
+  try {
+    doc = json::parse(ReadFileToString(json_path, size_t(1) << 28));
+  } catch (const json::exception& e) {
+    throw FileError(json_path.string(), std::string("not valid JSON: ") + e.what());
+  }
+  BuildingMap map;
+  try {
+    if (doc.value("format", "") != kMapFormat) throw Error("not an openplace map (format is not '" + std::string(kMapFormat) + "')");
+    if (doc.value("format_version", 0) > kMapFormatVersion) throw Error("made by a newer openplace (format_version " + std::to_string(doc.value("format_version", 0)) + ")");
+    map.openplace_version = doc.value("openplace_version", "");
+    map.source = doc.value("source", "");
+    const json& enc = doc.at("encoder");
+    map.encoder = {enc.value("name", ""), enc.at("identity").get<std::string>(), enc.at("dimension").get<int>(),
+                   enc.value("logit_scale", 1.0), enc.value("options", json::object())};
+    if (map.encoder.dimension < 1 || map.encoder.dimension > (1 << 20)) throw Error("encoder dimension out of range");
+    const json& lookup = doc.at("lookup");
+    map.views_per_room = lookup.value("views_per_room", 0);
+    map.kmeans.k = lookup.value("k", 3);
+    map.kmeans.seed = lookup.value("kmeans_seed", uint64_t(1));
+    map.aggregation = ParseAggregation(lookup.value("aggregation", "max"));
+    map.center_types = lookup.value("center_types", true);
+    map.vocabulary.types = doc.at("vocabulary").at("types").get<std::vector<std::string>>();
+    map.vocabulary.templates = doc.at("vocabulary").value("templates", std::vector<std::string>{});
+    map.notes = doc.value("notes", std::vector<std::string>{});
+    map.layout = LayoutFromJson({{"floors", doc.at("floors")}, {"rooms", doc.at("rooms")}});
+  } catch (const json::exception& e) {
+    throw FileError(json_path.string(), std::string("bad map: ") + e.what());
+  } catch (const FileError&) {
+    throw;
+  } catch (const Error& e) {
+    throw FileError(json_path.string(), e.what());
+  }
+  const int dim = map.encoder.dimension;
+  const size_t total_rows = doc.at("embeddings").value("rows", size_t(0));
+  const auto bin_path = dir / doc.at("embeddings").value("file", std::string("embeddings.bin"));
+  const std::string bytes = ReadFileToString(bin_path, size_t(1) << 34);
+  if (bytes.size() != total_rows * size_t(dim) * 4) {
+    throw FileError(bin_path.string(), "holds " + std::to_string(bytes.size()) + " bytes, map.json says " +
+                                           std::to_string(total_rows) + " rows of " + std::to_string(dim) + " float32");
+  }
+  map.rooms.resize(map.layout.rooms.size());
+  const json& rooms = doc.at("rooms");
+  for (size_t i = 0; i < map.rooms.size(); ++i) {
+    const json& r = rooms[i];
+    MapRoom& room = map.rooms[i];
+    try {
+      const size_t row = r.at("embedding").at("row").get<size_t>();
+      const size_t count = r.at("embedding").at("rows").get<size_t>();
+      if (row + count > total_rows || count == 0) throw Error("embedding rows out of range");
+      room.embedding.room_id = map.layout.rooms[i].id;
+      room.embedding.floor = map.layout.rooms[i].floor;
+      room.embedding.representatives = EmbeddingMatrix(Eigen::Index(count), dim);
+      std::memcpy(room.embedding.representatives.data(), bytes.data() + row * size_t(dim) * 4, count * size_t(dim) * 4);
+      room.embedding.views = r.value("views", 0);
+      room.embedding.informative_views = r.value("informative_views", 0);
+      const auto& probabilities = r.value("type_probabilities", json::object());
+      for (const auto& type : map.vocabulary.types) room.type_probabilities.push_back(probabilities.value(type, 0.0));
+      const auto goal = r.value("goal", std::vector<double>{});
+      room.goal = goal.size() == 2 ? Vec2(goal[0], goal[1]) : Centroid(map.layout.rooms[i].polygon);
+      room.goal_clearance_m = r.value("goal_clearance_m", 0.0);
+      room.points = r.value("points", size_t(0));
+      room.cameras_moved = r.value("cameras_moved", 0);
+      room.snapshots = r.value("snapshots", std::vector<std::string>{});
+    } catch (const std::exception& e) {
+      throw FileError(json_path.string(), "room " + std::to_string(map.layout.rooms[i].id) + ": " + e.what());
+    }
+  }
+  return map;
+}
+
+std::vector<double> RoomSimilarities(const BuildingMap& map, const Eigen::VectorXf& text) {
+  std::vector<double> similarities(map.rooms.size(), 0);
+  for (size_t i = 0; i < map.rooms.size(); ++i) {
+    similarities[i] = RoomSimilarity(map.rooms[i].embedding, text, map.aggregation);
+  }
+  return similarities;
+}
+
+}  // namespace openplace

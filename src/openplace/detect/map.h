@@ -1,0 +1,99 @@
+#pragma once
+// A building map (`openplace build`): rooms with their representative view
+// embeddings, predicted types and navigation goals, ready for queries. On
+// disk, a map directory holds map.json, embeddings.bin and snapshots/ (see
+// docs/FORMATS.md).
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "openplace/encode/encoder.h"
+#include "openplace/encode/lookup.h"
+#include "openplace/io/layout.h"
+#include "openplace/io/point_cloud.h"
+#include "openplace/segment/segment.h"
+#include "openplace/snap/snap.h"
+#include "openplace/util/logging.h"
+
+namespace openplace {
+
+struct MapRoom {
+  RoomEmbedding embedding;
+  std::vector<double> type_probabilities;  // per map vocabulary type
+  Vec2 goal{0, 0};                         // navigation goal inside the room
+  double goal_clearance_m = 0;             // its distance to the nearest obstacle or outline
+  size_t points = 0;                       // points rendered into its views
+  int cameras_moved = 0;
+  std::vector<std::string> snapshots;      // paths relative to the map directory
+};
+
+struct EncoderRecord {
+  std::string name;        // "lexical"
+  std::string identity;    // Encoder::Identity()
+  int dimension = 0;
+  double logit_scale = 1;  // default temperature of room scores
+  nlohmann::json options = nlohmann::json::object();
+};
+
+struct BuildingMap {
+  BuildingLayout layout;        // floors and rooms; room.type is the predicted label ("" when uninformative)
+  std::vector<MapRoom> rooms;   // parallel to layout.rooms
+  EncoderRecord encoder;
+  RoomTypeVocabulary vocabulary;
+  KMeansOptions kmeans;
+  Aggregation aggregation = Aggregation::kMax;
+  bool center_types = true;
+  int views_per_room = 0;
+  std::string openplace_version;
+  std::string source;           // the input it was built from
+  std::vector<std::string> notes;
+  const MapRoom* FindRoom(int id) const;
+};
+
+struct BuildOptions {
+  SegmentOptions segment;      // used when no rooms are given
+  SnapOptions snap;
+  KMeansOptions kmeans;        // K representative views per room (default 3)
+  Aggregation aggregation = Aggregation::kMax;  // room-to-text similarity over the representatives
+  RoomTypeVocabulary vocabulary;  // empty types: DefaultRoomTypes()
+  bool center_types = true;       // type similarities relative to the building's mean (see TypeRooms)
+  double goal_clearance_m = 0.4;  // wanted distance of a goal from walls and furniture
+  bool write_snapshots = true;    // keep the views as PNGs in snapshots/
+  std::string source;             // what the map is built from (recorded in map.json)
+  ProgressCallback progress;
+  void Check() const;
+};
+
+// The room types of the synthetic generator, which the instruction bank uses.
+std::vector<std::string> DefaultRoomTypes();
+
+// Segments (unless `rooms` is given), snaps and encodes. `snapshot_dir`, when
+// set, receives the PNGs as they are rendered.
+BuildingMap BuildMap(const PointCloud& cloud, const std::optional<BuildingLayout>& rooms, const Encoder& encoder,
+                     const BuildOptions& options, const std::optional<std::filesystem::path>& snapshot_dir = {});
+
+// BuildMap into `dir` atomically: everything goes to a temporary directory
+// beside it, which is renamed onto `dir` (replacing an older map) at the end.
+BuildingMap BuildMapDirectory(const PointCloud& cloud, const std::optional<BuildingLayout>& rooms,
+                              const Encoder& encoder, const BuildOptions& options, const std::filesystem::path& dir);
+
+// map.json + embeddings.bin in an existing directory (each file atomic).
+void WriteMapFiles(const std::filesystem::path& dir, const BuildingMap& map);
+// Throws FileError naming the file and the problem.
+BuildingMap ReadMap(const std::filesystem::path& dir);
+
+// Cosine similarity of every room with a text embedding (0 for rooms whose
+// views told the encoder nothing), in layout order.
+std::vector<double> RoomSimilarities(const BuildingMap& map, const Eigen::VectorXf& text);
+
+// Navigation goal: the free cell inside `room` farthest from obstacles (points
+// between 0.1 m and 1.8 m above the floor) and from the outline.
+struct Goal {
+  Vec2 position{0, 0};
+  double clearance_m = 0;
+};
+Goal FindGoal(const Polygon2& room, const std::vector<Eigen::Vector3f>& obstacle_points, double z_floor);
+
+}  // namespace openplace

@@ -1,0 +1,358 @@
+#include "openplace/encode/lexical_encoder.h"
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <sstream>
+#include <unordered_set>
+
+#include "openplace/util/error.h"
+#include "openplace/util/parallel.h"
+#include "openplace/util/random.h"
+
+namespace openplace {
+namespace {
+
+// Closed-class English words. They carry grammar, not meaning, and several of
+// them are also WordNet lemmas with unwanted senses ("i" = iodine, "am" =
+// americium, "can" = a container), which is why they are dropped before lookup.
+const std::unordered_set<std::string_view>& StopWords() {
+  static const std::unordered_set<std::string_view> words = {
+      "a", "about", "above", "after", "again", "against", "all", "am", "an", "and", "any", "are", "as", "at", "be",
+      "because", "been", "before", "being", "below", "between", "both", "but", "by", "can", "could", "d", "did",
+      "do", "does", "doing", "don", "down", "during", "each", "few", "for", "from", "further", "had", "has", "have",
+      "having", "he", "her", "here", "hers", "herself", "him", "himself", "his", "how", "i", "if", "in", "into",
+      "is", "it", "its", "itself", "just", "ll", "m", "me", "might", "more", "most", "must", "my", "myself", "no",
+      "nor", "not", "now", "o", "of", "off", "on", "once", "only", "or", "other", "our", "ours", "ourselves", "out",
+      "over", "own", "re", "s", "same", "shall", "she", "should", "so", "some", "such", "t", "than", "that", "the",
+      "their", "theirs", "them", "themselves", "then", "there", "these", "they", "this", "those", "through", "to",
+      "too", "under", "until", "up", "us", "ve", "very", "was", "we", "were", "what", "when", "where", "which",
+      "while", "who", "whom", "why", "will", "with", "would", "y", "you", "your", "yours", "yourself",
+      "yourselves", "let", "lets", "please", "somewhere", "something", "anything", "someone", "anyone", "everything",
+      "also", "yet", "be", "ll", "gonna", "wanna", "gotta", "ok", "okay", "oh", "hey", "hi", "bit", "lot", "really",
+      "maybe", "quite", "rather", "even", "still", "ever", "never", "always", "often", "one", "thing", "things"};
+  return words;
+}
+
+constexpr WordPos kAllPos[] = {WordPos::kNoun, WordPos::kVerb, WordPos::kAdj, WordPos::kAdv};
+
+bool IsRelation(const std::string& symbol) {
+  // wndb(5): + derivationally related form, #p part holonym, #m member
+  // holonym, = attribute, & similar to, \ pertainym.
+  return symbol == "+" || symbol == "#p" || symbol == "#m" || symbol == "=" || symbol == "&" || symbol == "\\";
+}
+
+// The definitions of a gloss without its quoted examples.
+std::string Definitions(const std::string& gloss) {
+  std::string out;
+  std::stringstream parts(gloss);
+  std::string part;
+  while (std::getline(parts, part, ';')) {
+    const auto first = part.find_first_not_of(' ');
+    if (first == std::string::npos || part[first] == '"') continue;
+    out += part;
+    out += ' ';
+  }
+  return out;
+}
+
+}  // namespace
+
+std::vector<std::string> Tokenize(const std::string& text) {
+  std::vector<std::string> tokens;
+  std::string current;
+  for (const char raw : text) {
+    const auto c = static_cast<unsigned char>(raw);
+    if (std::isalpha(c)) {
+      current += char(std::tolower(c));
+    } else if (!current.empty()) {
+      tokens.push_back(std::move(current));
+      current.clear();
+    }
+  }
+  if (!current.empty()) tokens.push_back(std::move(current));
+  return tokens;
+}
+
+bool IsStopWord(std::string_view word) { return StopWords().count(word) > 0; }
+
+void LexicalEncoderOptions::Check() const {
+  Require(dimension >= 64 && dimension <= (1 << 20), "lexical encoder: dimension must be in [64, 2^20]");
+  Require(hypernym_depth >= 0 && hypernym_depth <= 12, "lexical encoder: hypernym_depth must be in [0, 12]");
+  Require(gloss_hypernym_depth >= 0 && gloss_hypernym_depth <= 12,
+          "lexical encoder: gloss_hypernym_depth must be in [0, 12]");
+  Require(hypernym_decay >= 0 && hypernym_decay <= 1, "lexical encoder: hypernym_decay must be in [0, 1]");
+  Require(relation_weight >= 0 && gloss_weight >= 0, "lexical encoder: weights must be >= 0");
+  Require(sense_rank_decay > 0 && sense_rank_decay <= 1, "lexical encoder: sense_rank_decay must be in (0, 1]");
+  Require(view_share_exponent > 0 && view_share_exponent <= 4, "lexical encoder: view_share_exponent must be in (0, 4]");
+  Require(logit_scale > 0 && logit_scale <= 1000, "lexical encoder: logit_scale must be in (0, 1000]");
+}
+
+LexicalEncoder::LexicalEncoder(LexicalEncoderOptions options)
+    : LexicalEncoder(WordNet::Open(options.wordnet_dir.empty() ? WordNet::DefaultDirectory() : options.wordnet_dir),
+                     options) {}
+
+LexicalEncoder::LexicalEncoder(std::shared_ptr<const WordNet> wordnet, LexicalEncoderOptions options)
+    : wordnet_(std::move(wordnet)), options_(std::move(options)) {
+  options_.Check();
+  Require(wordnet_ != nullptr, "lexical encoder: no WordNet database");
+}
+
+std::string LexicalEncoder::Identity() const {
+  // The options change the embeddings, so they are part of the identity.
+  uint64_t h = wordnet_->ContentHash();
+  const std::string options = Options().dump();
+  for (const char c : options) h = (h ^ uint8_t(c)) * 0x100000001B3ull;
+  std::ostringstream out;
+  out << "lexical/wordnet-3.0/" << std::hex << h;
+  return out.str();
+}
+
+nlohmann::json LexicalEncoder::Options() const {
+  return {{"dimension", options_.dimension},
+          {"hypernym_depth", options_.hypernym_depth},
+          {"hypernym_decay", options_.hypernym_decay},
+          {"relation_weight", options_.relation_weight},
+          {"gloss_weight", options_.gloss_weight},
+          {"gloss_hypernym_depth", options_.gloss_hypernym_depth},
+          {"sense_rank_decay", options_.sense_rank_decay},
+          {"frequency_weighting", options_.frequency_weighting},
+          {"specificity_weighting", options_.specificity_weighting},
+          {"view_share_exponent", options_.view_share_exponent},
+          {"logit_scale", options_.logit_scale}};
+}
+
+void LexicalEncoder::AddSynset(SynsetId id, double weight, int hypernym_depth, bool expand,
+                               ConceptMap& concepts) const {
+  if (weight <= 1e-6) return;
+  const Synset synset = wordnet_->ReadSynset(id);
+  // Specificity: a concept with many hyponyms ("room", "device") says less
+  // than a leaf ("kitchen", "toilet"), like an inverse document frequency
+  // taken from WordNet's own hierarchy.
+  int hyponyms = 0;
+  for (const auto& ptr : synset.pointers) hyponyms += (ptr.symbol == "~" || ptr.symbol == "~i") ? 1 : 0;
+  const double specificity =
+      options_.specificity_weighting ? 1.0 / (1.0 + std::log(1.0 + double(hyponyms))) : 1.0;
+  concepts[id.Key()] += weight * specificity;
+  if (hypernym_depth == 0 && !expand) return;
+  int relations = 0;
+  for (const auto& ptr : synset.pointers) relations += IsRelation(ptr.symbol) ? 1 : 0;
+  for (const auto& ptr : synset.pointers) {
+    if (hypernym_depth > 0 && (ptr.symbol == "@" || ptr.symbol == "@i")) {
+      AddSynset(ptr.target, weight * options_.hypernym_decay, hypernym_depth - 1, false, concepts);
+    } else if (expand && IsRelation(ptr.symbol)) {
+      AddSynset(ptr.target, weight * options_.relation_weight / std::sqrt(double(relations)), 1, false, concepts);
+    }
+  }
+  if (!expand || options_.gloss_weight <= 0) return;
+  std::vector<std::string> words;
+  for (auto& token : Tokenize(Definitions(synset.gloss))) {
+    if (!IsStopWord(token)) words.push_back(std::move(token));
+  }
+  if (words.empty()) return;
+  const double each = weight * options_.gloss_weight / std::sqrt(double(words.size()));
+  // Definition words count as nouns and verbs only: the definitions' adverbs
+  // and adjectives ("usually", "particular") are how WordNet phrases things,
+  // not what the thing is.
+  for (const auto& word : words) AddWord(word, each, options_.gloss_hypernym_depth, false, concepts, true);
+}
+
+bool LexicalEncoder::AddWord(const std::string& word, double weight, int hypernym_depth, bool expand,
+                             ConceptMap& concepts, bool nouns_and_verbs_only) const {
+  struct PosSenses {
+    std::vector<WordSense> senses;
+    double tag_total = 0;
+  };
+  std::vector<PosSenses> by_pos;
+  double pos_total = 0;
+  for (const WordPos pos : kAllPos) {
+    if (nouns_and_verbs_only && pos != WordPos::kNoun && pos != WordPos::kVerb) continue;
+    PosSenses entry;
+    for (const auto& form : wordnet_->BaseForms(word, pos)) {
+      for (const auto& sense : wordnet_->Senses(form, pos)) {
+        entry.senses.push_back(sense);
+        entry.tag_total += sense.tag_count;
+      }
+    }
+    if (entry.senses.empty()) continue;
+    pos_total += entry.tag_total + 1;
+    by_pos.push_back(std::move(entry));
+  }
+  if (by_pos.empty()) return false;
+  // Each part of speech by how often the word was tagged in it, each sense by
+  // its own tag count and its rank (WordNet orders senses by frequency).
+  for (const auto& entry : by_pos) {
+    const double pos_weight = weight * (entry.tag_total + 1) / pos_total;
+    std::vector<double> prior(entry.senses.size());
+    double prior_total = 0;
+    for (size_t i = 0; i < entry.senses.size(); ++i) {
+      prior[i] = (entry.senses[i].tag_count + 1) * std::pow(options_.sense_rank_decay, double(entry.senses[i].sense_number - 1));
+      prior_total += prior[i];
+    }
+    for (size_t i = 0; i < entry.senses.size(); ++i) {
+      AddSynset(entry.senses[i].synset, pos_weight * prior[i] / prior_total, hypernym_depth, expand, concepts);
+    }
+  }
+  return true;
+}
+
+std::vector<std::string> LexicalEncoder::ContentWords(const std::string& text) const {
+  const std::vector<std::string> tokens = Tokenize(text);
+  const auto known = [&](const std::string& candidate) {
+    for (const WordPos pos : kAllPos) {
+      if (!wordnet_->BaseForms(candidate, pos).empty()) return true;
+    }
+    return false;
+  };
+  std::vector<std::string> words;
+  size_t i = 0;
+  while (i < tokens.size()) {
+    if (IsStopWord(tokens[i])) {
+      ++i;
+      continue;
+    }
+    // Longest collocation first ("washing machine", "living room"); a
+    // two-word compound may also be written as one ("door frame" -> "doorframe").
+    bool matched = false;
+    for (size_t len = std::min<size_t>(3, tokens.size() - i); len >= 2 && !matched; --len) {
+      if (IsStopWord(tokens[i + len - 1])) continue;
+      std::string joined = tokens[i];
+      std::string glued = tokens[i];
+      for (size_t k = 1; k < len; ++k) {
+        joined += "_" + tokens[i + k];
+        glued += tokens[i + k];
+      }
+      for (const std::string& candidate : {joined, glued}) {
+        if ((len == 2 || candidate == joined) && known(candidate)) {
+          words.push_back(candidate);
+          i += len;
+          matched = true;
+          break;
+        }
+      }
+    }
+    if (!matched) words.push_back(tokens[i++]);
+  }
+  return words;
+}
+
+LexicalEncoder::ConceptMap LexicalEncoder::PhraseConcepts(const std::string& text) const {
+  ConceptMap concepts;
+  for (const auto& word : ContentWords(text)) {
+    double weight = 1;
+    if (options_.frequency_weighting) {
+      double tags = 0;
+      for (const WordPos pos : kAllPos) {
+        for (const auto& form : wordnet_->BaseForms(word, pos)) {
+          for (const auto& sense : wordnet_->Senses(form, pos)) tags += sense.tag_count;
+        }
+      }
+      weight = 1.0 / std::log2(2.0 + tags);
+    }
+    AddWord(word, weight, options_.hypernym_depth, true, concepts);
+  }
+  return concepts;
+}
+
+std::shared_ptr<const LexicalEncoder::SparseVector> LexicalEncoder::CachedPhrase(const std::string& text) const {
+  {
+    std::lock_guard<std::mutex> lock(cache_mutex_);
+    if (const auto it = phrase_cache_.find(text); it != phrase_cache_.end()) return it->second;
+  }
+  const ConceptMap concepts = PhraseConcepts(text);
+  std::unordered_map<uint32_t, float> hashed;
+  for (const auto& [key, weight] : concepts) {
+    uint64_t state = key;
+    const uint64_t h = SplitMix64(state);
+    const uint32_t index = uint32_t(h % uint64_t(options_.dimension));
+    hashed[index] += (h >> 63) ? -float(weight) : float(weight);
+  }
+  auto sparse = std::make_shared<SparseVector>(hashed.begin(), hashed.end());
+  std::sort(sparse->begin(), sparse->end());
+  std::lock_guard<std::mutex> lock(cache_mutex_);
+  if (phrase_cache_.size() > 200000) phrase_cache_.clear();  // bound memory for endless streams of new words
+  return phrase_cache_.emplace(text, std::move(sparse)).first->second;
+}
+
+void LexicalEncoder::Accumulate(const SparseVector& sparse, double weight, float* dense) const {
+  for (const auto& [index, value] : sparse) dense[index] += float(weight) * value;
+}
+
+namespace {
+void NormalizeRows(EmbeddingMatrix& m) {
+  for (Eigen::Index r = 0; r < m.rows(); ++r) {
+    const float norm = m.row(r).norm();
+    if (norm > 0) m.row(r) /= norm;
+  }
+}
+}  // namespace
+
+EmbeddingMatrix LexicalEncoder::EncodeTexts(const std::vector<std::string>& texts) const {
+  EmbeddingMatrix out = EmbeddingMatrix::Zero(Eigen::Index(texts.size()), options_.dimension);
+  ParallelFor(texts.size(), texts.size() >= 64 ? DefaultThreadCount() : 1, [&](size_t i) {
+    for (const auto& word : ContentWords(texts[i])) Accumulate(*CachedPhrase(word), 1.0, out.row(Eigen::Index(i)).data());
+  });
+  NormalizeRows(out);
+  return out;
+}
+
+EmbeddingMatrix LexicalEncoder::EncodeViews(const std::vector<const View*>& views) const {
+  EmbeddingMatrix out = EmbeddingMatrix::Zero(Eigen::Index(views.size()), options_.dimension);
+  ParallelFor(views.size(), DefaultThreadCount(), [&](size_t i) {
+    const View& view = *views[i];
+    if (view.labels.empty() || view.class_names == nullptr) return;
+    std::unordered_map<int32_t, size_t> pixels;
+    size_t total = 0;
+    for (const int32_t label : view.labels) {
+      if (label < 0) continue;
+      ++pixels[label];
+      ++total;
+    }
+    if (total == 0) return;
+    for (const auto& [label, count] : pixels) {
+      const auto name = view.class_names->find(label);
+      if (name == view.class_names->end()) continue;
+      const double share = double(count) / double(total);
+      Accumulate(*CachedPhrase(name->second), std::pow(share, options_.view_share_exponent),
+                 out.row(Eigen::Index(i)).data());
+    }
+  });
+  NormalizeRows(out);
+  return out;
+}
+
+std::vector<std::pair<std::string, double>> LexicalEncoder::TopConcepts(const std::string& text, int count) const {
+  const ConceptMap concepts = PhraseConcepts(text);
+  std::vector<std::pair<uint64_t, double>> sorted(concepts.begin(), concepts.end());
+  std::sort(sorted.begin(), sorted.end(), [](const auto& a, const auto& b) {
+    return a.second != b.second ? a.second > b.second : a.first < b.first;
+  });
+  std::vector<std::pair<std::string, double>> out;
+  for (const auto& [key, weight] : sorted) {
+    if (int(out.size()) >= count) break;
+    const SynsetId id{WordPos(key >> 32), uint32_t(key & 0xFFFFFFFFu)};
+    out.emplace_back(wordnet_->ReadSynset(id).words.front() + "." + WordPosChar(id.pos), weight);
+  }
+  return out;
+}
+
+std::vector<std::pair<std::string, double>> LexicalEncoder::SharedConcepts(const std::string& a, const std::string& b,
+                                                                            int count) const {
+  const ConceptMap ca = PhraseConcepts(a), cb = PhraseConcepts(b);
+  std::vector<std::pair<uint64_t, double>> shared;
+  for (const auto& [key, weight] : ca) {
+    if (const auto it = cb.find(key); it != cb.end()) shared.emplace_back(key, weight * it->second);
+  }
+  std::sort(shared.begin(), shared.end(), [](const auto& x, const auto& y) {
+    return x.second != y.second ? x.second > y.second : x.first < y.first;
+  });
+  std::vector<std::pair<std::string, double>> out;
+  for (const auto& [key, weight] : shared) {
+    if (int(out.size()) >= count) break;
+    const SynsetId id{WordPos(key >> 32), uint32_t(key & 0xFFFFFFFFu)};
+    out.emplace_back(wordnet_->ReadSynset(id).words.front() + "." + WordPosChar(id.pos), weight);
+  }
+  return out;
+}
+
+}  // namespace openplace

@@ -1,0 +1,94 @@
+#pragma once
+// The embedded default encoder: texts and labelled views as weighted WordNet
+// concept vectors, with no model weights (see docs/DETECTION.md).
+//
+// A text maps to its content words (lemmatised by WordNet's morphology, multi-
+// word collocations such as "living room" matched first); each word spreads
+// its weight over its senses by their tag counts; each sense adds its synset,
+// its hypernyms (decaying per level), its related synsets (derivationally
+// related forms, part and member holonyms, attributes, similar-to,
+// pertainyms) and the words of its definition. A view maps to the same space
+// through the class names of the labelled points it shows, each weighted by
+// its pixel share. Concepts are hashed with a sign into a fixed number of
+// dimensions (feature hashing keeps inner products unbiased), then the vector
+// is L2-normalised.
+#include <filesystem>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <unordered_map>
+#include <utility>
+#include <vector>
+
+#include "openplace/encode/encoder.h"
+#include "openplace/encode/wordnet.h"
+
+namespace openplace {
+
+struct LexicalEncoderOptions {
+  std::filesystem::path wordnet_dir;  // empty: WordNet::DefaultDirectory()
+  int dimension = 4096;               // hashed concept space
+  int hypernym_depth = 3;             // hypernym levels added above each sense
+  double hypernym_decay = 0.5;        // weight factor per hypernym level
+  double relation_weight = 0.5;       // related synsets, split over their number (1/sqrt n)
+  double gloss_weight = 0.5;          // definition words, split over their number (1/sqrt n)
+  int gloss_hypernym_depth = 2;       // hypernym levels added above a definition word's senses
+  double sense_rank_decay = 0.7;      // sense i's prior is (tag_count + 1) * decay^i
+  bool frequency_weighting = true;    // weight a word by 1 / log2(2 + its tag count): "need" < "toilet"
+  bool specificity_weighting = true;  // weight a concept by 1 / (1 + ln(1 + its hyponym count)): "room" < "kitchen"
+  double view_share_exponent = 1.0;   // a class's weight in a view is (pixel share)^exponent
+  double logit_scale = 40;            // default softmax temperature over rooms
+  void Check() const;
+};
+
+class LexicalEncoder final : public Encoder {
+ public:
+  // Opens WordNet; throws FileError when its files are missing.
+  explicit LexicalEncoder(LexicalEncoderOptions options = {});
+  LexicalEncoder(std::shared_ptr<const WordNet> wordnet, LexicalEncoderOptions options);
+
+  std::string Name() const override { return "lexical"; }
+  std::string Identity() const override;
+  int Dimension() const override { return options_.dimension; }
+  double DefaultLogitScale() const override { return options_.logit_scale; }
+  nlohmann::json Options() const override;
+  bool NeedsLabels() const override { return true; }
+  EmbeddingMatrix EncodeViews(const std::vector<const View*>& views) const override;
+  EmbeddingMatrix EncodeTexts(const std::vector<std::string>& texts) const override;
+
+  // The content words of a text after collocation matching, in order (for
+  // explanations and tests): "I'm in the living room" -> {"living_room"}.
+  std::vector<std::string> ContentWords(const std::string& text) const;
+  // The strongest concepts of a text, best first, as "lemma.pos" strings.
+  std::vector<std::pair<std::string, double>> TopConcepts(const std::string& text, int count) const;
+  // The concepts two texts share, by the product of their weights, best
+  // first: why a view's classes match an instruction.
+  std::vector<std::pair<std::string, double>> SharedConcepts(const std::string& a, const std::string& b,
+                                                              int count) const;
+  const WordNet& wordnet() const { return *wordnet_; }
+
+ private:
+  using SparseVector = std::vector<std::pair<uint32_t, float>>;  // (hashed dimension, value)
+  using ConceptMap = std::unordered_map<uint64_t, double>;        // synset key -> weight
+
+  void AddSynset(SynsetId id, double weight, int hypernym_depth, bool expand, ConceptMap& concepts) const;
+  // Returns false when no part of speech knows the word.
+  bool AddWord(const std::string& word, double weight, int hypernym_depth, bool expand, ConceptMap& concepts,
+               bool nouns_and_verbs_only = false) const;
+  ConceptMap PhraseConcepts(const std::string& text) const;
+  std::shared_ptr<const SparseVector> CachedPhrase(const std::string& text) const;
+  void Accumulate(const SparseVector& sparse, double weight, float* dense) const;
+
+  std::shared_ptr<const WordNet> wordnet_;
+  LexicalEncoderOptions options_;
+  mutable std::mutex cache_mutex_;
+  mutable std::unordered_map<std::string, std::shared_ptr<const SparseVector>> phrase_cache_;
+};
+
+// Lower-cased alphabetic tokens of a text ("I'm" -> "i", "m").
+std::vector<std::string> Tokenize(const std::string& text);
+// English function words (pronouns, articles, prepositions, auxiliaries):
+// grammar, not domain knowledge; every meaning comes from WordNet.
+bool IsStopWord(std::string_view word);
+
+}  // namespace openplace
