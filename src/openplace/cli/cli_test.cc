@@ -16,6 +16,8 @@
 #include "openplace/io/layout.h"
 #include "openplace/util/test_util.h"
 #include "openplace/io/read.h"
+#include "openplace/io/png.h"
+#include "openplace/util/atomic_file.h"
 #include "openplace/segment/segment.h"
 
 #include <nlohmann/json.hpp>
@@ -125,6 +127,52 @@ TEST(Cli, QuietWorksBeforeAndAfterTheSubcommand) {
   EXPECT_TRUE(Openplace("--quiet synth --points 5000 --rooms-per-floor 4 --out " + (dir / "a").string()).out.empty());
   const ProcessResult loud = Openplace("synth --points 5000 --rooms-per-floor 4 --out " + (dir / "b").string());
   EXPECT_NE(loud.out.find("points: 5000"), std::string::npos) << loud.out;
+}
+
+TEST(Cli, SnapBuildAndEvalClassifyOnASyntheticBuilding) {
+  if (!fs::exists("/usr/share/wordnet/data.noun") && !std::getenv("OPENPLACE_WORDNET_DIR")) GTEST_SKIP() << "no WordNet";
+  const fs::path dir = Scratch();
+  ASSERT_EQ(Openplace("synth --quiet --seed 9 --points 300000 --rooms-per-floor 6 --out " + (dir / "b").string()).code, 0);
+  const std::string scan = (dir / "b" / "scan.ply").string(), truth = (dir / "b" / "truth.json").string();
+  const ProcessResult snap =
+      Openplace("snap " + scan + " --rooms " + truth + " --views 3 --width 64 --height 48 --out " + (dir / "snap").string());
+  ASSERT_EQ(snap.code, 0) << snap.err;
+  EXPECT_TRUE(fs::exists(dir / "snap" / "room1_view2.png"));
+  EXPECT_TRUE(fs::exists(dir / "snap" / "room1_view2_labels.png"));
+  EXPECT_TRUE(fs::exists(dir / "snap" / "snapshots.json"));
+  EXPECT_EQ(ReadPngGray16(dir / "snap" / "room1_view0_depth.png").height, 48);
+
+  // Build on segmented rooms (the default), then on the truth rooms.
+  const ProcessResult build = Openplace("build " + scan + " --views 4 --out " + (dir / "map").string());
+  ASSERT_EQ(build.code, 0) << build.err;
+  EXPECT_NE(build.out.find("encoder lexical/wordnet-3.0/"), std::string::npos) << build.out;
+  const auto map = nlohmann::json::parse(ReadFileToString(dir / "map" / "map.json"));
+  EXPECT_EQ(map["format"], "openplace-map");
+  EXPECT_EQ(map["lookup"]["k"], 3);
+  EXPECT_FALSE(map["rooms"].empty());
+  EXPECT_TRUE(fs::exists(dir / "map" / "embeddings.bin"));
+  EXPECT_TRUE(fs::exists(dir / "map" / map["rooms"][0]["snapshots"][0].get<std::string>()));
+
+  ASSERT_EQ(Openplace("build " + scan + " --quiet --views 4 --rooms " + truth + " --out " + (dir / "tmap").string()).code, 0);
+  const ProcessResult eval = Openplace("eval classify --json --map " + (dir / "tmap").string() + " --truth " + truth);
+  ASSERT_EQ(eval.code, 0) << eval.err;
+  const auto j = nlohmann::json::parse(eval.out);
+  EXPECT_EQ(j["matched_rooms"], 6);  // the map's rooms are the truth's
+  EXPECT_EQ(j["confusion"].size(), j["types"].size() + 1);
+  EXPECT_GE(j["accuracy"].get<double>(), 0.0);
+  // Another vocabulary is typed from the stored embeddings.
+  const ProcessResult other = Openplace("eval classify --json --map " + (dir / "tmap").string() + " --truth " + truth +
+                                        " --types bathroom,kitchen,bedroom");
+  ASSERT_EQ(other.code, 0) << other.err;
+  EXPECT_EQ(nlohmann::json::parse(other.out)["types"].size(), 3u);
+  // Errors: not a map, a cloud without labels is fine but says its scores are uninformative.
+  const ProcessResult bad = Openplace("eval classify --map " + (dir / "b").string() + " --truth " + truth);
+  EXPECT_EQ(bad.code, 1);
+  EXPECT_NE(bad.err.find("map.json"), std::string::npos) << bad.err;
+  const ProcessResult enc = Openplace("build " + scan + " --encoder telepathy --out " + (dir / "x").string());
+  EXPECT_EQ(enc.code, 1);
+  EXPECT_NE(enc.err.find("unknown encoder"), std::string::npos) << enc.err;
+  EXPECT_FALSE(fs::exists(dir / "x"));
 }
 
 }  // namespace

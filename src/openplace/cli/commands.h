@@ -89,10 +89,6 @@ struct EvalClassifyOptions {
   double min_iou = 0.5;
   bool json_only = false;
 };
-// Matched rooms' types against the truth; exposed for the benchmarks.
-ClassifyMetrics EvaluateMapClassification(const BuildingMap& map, const BuildingLayout& truth,
-                                          const std::vector<std::string>& types, const Encoder* encoder,
-                                          double min_iou, int* matched = nullptr);
 int RunEvalClassify(const EvalClassifyOptions& options, const GlobalFlags& flags, std::ostream& out);
 
 // Summary lines of a synthetic building (rooms by type, objects, points).

@@ -95,6 +95,7 @@ BuildingMap BuildMap(const PointCloud& cloud, const std::optional<BuildingLayout
   map.kmeans = options.kmeans;
   map.aggregation = options.aggregation;
   map.center_types = options.center_types;
+  map.center_rooms = options.center_rooms;
   map.views_per_room = options.snap.cameras.views;
 
   if (rooms) {
@@ -170,6 +171,7 @@ BuildingMap BuildMap(const PointCloud& cloud, const std::optional<BuildingLayout
     map.layout.rooms[i].type = typing[i].label >= 0 ? map.vocabulary.types[size_t(typing[i].label)] : "";
     map.layout.rooms[i].types.clear();
   }
+  PrepareForQueries(map);
   return map;
 }
 
@@ -259,7 +261,8 @@ void WriteMapFiles(const std::filesystem::path& dir, const BuildingMap& map) {
                 {"kmeans_seed", map.kmeans.seed},
                 {"representatives", "k-means centroids, renormalised"},
                 {"aggregation", AggregationName(map.aggregation)},
-                {"center_types", map.center_types}}},
+                {"center_types", map.center_types},
+                {"center_rooms", map.center_rooms}}},
               {"vocabulary", {{"types", map.vocabulary.types}, {"templates", map.vocabulary.templates}}},
               {"embeddings", {{"file", "embeddings.bin"}, {"dtype", "float32"}, {"byte_order", "little"}, {"rows", row}, {"dimension", dim}}},
               {"floors", layout["floors"]},
@@ -297,6 +300,7 @@ BuildingMap ReadMap(const std::filesystem::path& dir) {
     map.kmeans.seed = lookup.value("kmeans_seed", uint64_t(1));
     map.aggregation = ParseAggregation(lookup.value("aggregation", "max"));
     map.center_types = lookup.value("center_types", true);
+    map.center_rooms = lookup.value("center_rooms", false);
     map.vocabulary.types = doc.at("vocabulary").at("types").get<std::vector<std::string>>();
     map.vocabulary.templates = doc.at("vocabulary").value("templates", std::vector<std::string>{});
     map.notes = doc.value("notes", std::vector<std::string>{});
@@ -343,13 +347,44 @@ BuildingMap ReadMap(const std::filesystem::path& dir) {
       throw FileError(json_path.string(), "room " + std::to_string(map.layout.rooms[i].id) + ": " + e.what());
     }
   }
+  PrepareForQueries(map);
   return map;
+}
+
+void PrepareForQueries(BuildingMap& map) {
+  const int dim = map.encoder.dimension;
+  Eigen::VectorXf mean = Eigen::VectorXf::Zero(dim);
+  int count = 0;
+  for (const MapRoom& room : map.rooms) {
+    if (!room.embedding.informative()) continue;
+    for (Eigen::Index r = 0; r < room.embedding.representatives.rows(); ++r) {
+      mean += room.embedding.representatives.row(r).transpose();
+      ++count;
+    }
+  }
+  // With fewer than 2 informative rooms there is nothing to contrast.
+  const bool center = map.center_rooms && count >= 2 && map.rooms.size() >= 2;
+  if (count > 0) mean /= float(count);
+  for (MapRoom& room : map.rooms) {
+    room.centered = room.embedding.representatives;
+    if (!center || !room.embedding.informative()) continue;
+    for (Eigen::Index r = 0; r < room.centered.rows(); ++r) {
+      room.centered.row(r) -= mean.transpose();
+      const float norm = room.centered.row(r).norm();
+      if (norm > 1e-12f) room.centered.row(r) /= norm;
+    }
+  }
 }
 
 std::vector<double> RoomSimilarities(const BuildingMap& map, const Eigen::VectorXf& text) {
   std::vector<double> similarities(map.rooms.size(), 0);
   for (size_t i = 0; i < map.rooms.size(); ++i) {
-    similarities[i] = RoomSimilarity(map.rooms[i].embedding, text, map.aggregation);
+    const MapRoom& room = map.rooms[i];
+    if (!room.embedding.informative()) continue;
+    const EmbeddingMatrix& reps = room.centered.rows() > 0 ? room.centered : room.embedding.representatives;
+    Require(reps.cols() == text.size(), "lookup: text and room embeddings differ in dimension");
+    const Eigen::VectorXf cos = reps * text;
+    similarities[i] = map.aggregation == Aggregation::kMax ? double(cos.maxCoeff()) : double(cos.mean());
   }
   return similarities;
 }

@@ -27,6 +27,9 @@ struct MapRoom {
   size_t points = 0;                       // points rendered into its views
   int cameras_moved = 0;
   std::vector<std::string> snapshots;      // paths relative to the map directory
+  // Derived, not stored: the representatives minus the building's mean
+  // representative, renormalised (see BuildingMap::center_rooms).
+  EmbeddingMatrix centered;
 };
 
 struct EncoderRecord {
@@ -45,6 +48,10 @@ struct BuildingMap {
   KMeansOptions kmeans;
   Aggregation aggregation = Aggregation::kMax;
   bool center_types = true;
+  // Instruction similarity on representatives minus the building's mean
+  // representative: what all rooms show (walls, floor, ceiling) is removed,
+  // so a room is scored by what sets it apart.
+  bool center_rooms = false;
   int views_per_room = 0;
   std::string openplace_version;
   std::string source;           // the input it was built from
@@ -59,6 +66,7 @@ struct BuildOptions {
   Aggregation aggregation = Aggregation::kMax;  // room-to-text similarity over the representatives
   RoomTypeVocabulary vocabulary;  // empty types: DefaultRoomTypes()
   bool center_types = true;       // type similarities relative to the building's mean (see TypeRooms)
+  bool center_rooms = false;      // instruction similarities on centred representatives (BuildingMap::center_rooms); measured no gain
   double goal_clearance_m = 0.4;  // wanted distance of a goal from walls and furniture
   bool write_snapshots = true;    // keep the views as PNGs in snapshots/
   std::string source;             // what the map is built from (recorded in map.json)
@@ -83,6 +91,9 @@ BuildingMap BuildMapDirectory(const PointCloud& cloud, const std::optional<Build
 void WriteMapFiles(const std::filesystem::path& dir, const BuildingMap& map);
 // Throws FileError naming the file and the problem.
 BuildingMap ReadMap(const std::filesystem::path& dir);
+
+// Fills MapRoom::centered (BuildMap and ReadMap call it).
+void PrepareForQueries(BuildingMap& map);
 
 // Cosine similarity of every room with a text embedding (0 for rooms whose
 // views told the encoder nothing), in layout order.

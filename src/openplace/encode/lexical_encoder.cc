@@ -82,7 +82,9 @@ void LexicalEncoderOptions::Check() const {
   Require(gloss_hypernym_depth >= 0 && gloss_hypernym_depth <= 12,
           "lexical encoder: gloss_hypernym_depth must be in [0, 12]");
   Require(hypernym_decay >= 0 && hypernym_decay <= 1, "lexical encoder: hypernym_decay must be in [0, 1]");
-  Require(relation_weight >= 0 && gloss_weight >= 0, "lexical encoder: weights must be >= 0");
+  Require(relation_weight >= 0 && gloss_weight >= 0 && mention_weight >= 0, "lexical encoder: weights must be >= 0");
+  Require(mention_hypernym_depth >= 0 && mention_hypernym_depth <= 12,
+          "lexical encoder: mention_hypernym_depth must be in [0, 12]");
   Require(sense_rank_decay > 0 && sense_rank_decay <= 1, "lexical encoder: sense_rank_decay must be in (0, 1]");
   Require(view_share_exponent > 0 && view_share_exponent <= 4, "lexical encoder: view_share_exponent must be in (0, 4]");
   Require(logit_scale > 0 && logit_scale <= 1000, "lexical encoder: logit_scale must be in (0, 1000]");
@@ -119,6 +121,8 @@ nlohmann::json LexicalEncoder::Options() const {
           {"frequency_weighting", options_.frequency_weighting},
           {"specificity_weighting", options_.specificity_weighting},
           {"view_share_exponent", options_.view_share_exponent},
+          {"mention_weight", options_.mention_weight},
+          {"mention_hypernym_depth", options_.mention_hypernym_depth},
           {"logit_scale", options_.logit_scale}};
 }
 
@@ -250,6 +254,20 @@ LexicalEncoder::ConceptMap LexicalEncoder::PhraseConcepts(const std::string& tex
       weight = 1.0 / std::log2(2.0 + tags);
     }
     AddWord(word, weight, options_.hypernym_depth, true, concepts);
+    if (options_.mention_weight <= 0) continue;
+    // What WordNet defines in terms of the word: the synsets whose gloss
+    // uses it ("sleep" -> bed, "kitchen" -> stove). Split over their number,
+    // so a word every other gloss uses ("food") spreads thin.
+    std::vector<std::string> forms = wordnet_->BaseForms(word, WordPos::kNoun);
+    for (auto& f : wordnet_->BaseForms(word, WordPos::kVerb)) {
+      if (std::find(forms.begin(), forms.end(), f) == forms.end()) forms.push_back(std::move(f));
+    }
+    for (const auto& form : forms) {
+      const auto& mentions = wordnet_->GlossMentions(form);
+      if (mentions.empty()) continue;
+      const double each = weight * options_.mention_weight / std::sqrt(double(mentions.size()) * double(forms.size()));
+      for (const SynsetId& id : mentions) AddSynset(id, each, options_.mention_hypernym_depth, false, concepts);
+    }
   }
   return concepts;
 }

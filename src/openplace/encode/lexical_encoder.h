@@ -9,7 +9,8 @@
 // related forms, part and member holonyms, attributes, similar-to,
 // pertainyms) and the words of its definition. A view maps to the same space
 // through the class names of the labelled points it shows, each weighted by
-// its pixel share. Concepts are hashed with a sign into a fixed number of
+// its pixel share. Each content word also adds the synsets whose
+// definitions use it (WordNet read backwards: "sleep" reaches the bed). Concepts are hashed with a sign into a fixed number of
 // dimensions (feature hashing keeps inner products unbiased), then the vector
 // is L2-normalised.
 #include <filesystem>
@@ -28,11 +29,13 @@ namespace openplace {
 struct LexicalEncoderOptions {
   std::filesystem::path wordnet_dir;  // empty: WordNet::DefaultDirectory()
   int dimension = 4096;               // hashed concept space
-  int hypernym_depth = 3;             // hypernym levels added above each sense
+  int hypernym_depth = 1;             // hypernym levels added above each sense (3 measured worse for typing)
   double hypernym_decay = 0.5;        // weight factor per hypernym level
   double relation_weight = 0.5;       // related synsets, split over their number (1/sqrt n)
   double gloss_weight = 0.5;          // definition words, split over their number (1/sqrt n)
   int gloss_hypernym_depth = 2;       // hypernym levels added above a definition word's senses
+  double mention_weight = 0;          // synsets whose definition uses the word, split over their number (1/sqrt n); off: measured no gain
+  int mention_hypernym_depth = 1;     // hypernym levels added above those synsets
   double sense_rank_decay = 0.7;      // sense i's prior is (tag_count + 1) * decay^i
   bool frequency_weighting = true;    // weight a word by 1 / log2(2 + its tag count): "need" < "toilet"
   bool specificity_weighting = true;  // weight a concept by 1 / (1 + ln(1 + its hyponym count)): "room" < "kitchen"

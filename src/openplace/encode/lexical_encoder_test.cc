@@ -1,1 +1,124 @@
+#include "openplace/encode/lexical_encoder.h"
+
 #include <gtest/gtest.h>
+
+#include "openplace/encode/encoder.h"
+#include "openplace/util/error.h"
+
+namespace openplace {
+namespace {
+
+// These tests read the installed WordNet 3.0 (Debian's wordnet-base, which
+// `make deps` installs); without it they skip.
+bool HaveWordNet() { return std::filesystem::exists(WordNet::DefaultDirectory() / "data.noun"); }
+
+const LexicalEncoder& Encoder() {
+  static const LexicalEncoder encoder;
+  return encoder;
+}
+
+// A view whose pixels show the given classes in the given proportions.
+View LabelledView(const std::vector<std::pair<std::string, int>>& classes) {
+  auto names = std::make_shared<std::map<int32_t, std::string>>();
+  View view;
+  view.rgb = Image8(10, 10, 3);
+  int id = 0;
+  for (const auto& [name, pixels] : classes) {
+    (*names)[id] = name;
+    for (int k = 0; k < pixels; ++k) view.labels.push_back(id);
+    ++id;
+  }
+  view.labels.resize(100, -1);
+  view.class_names = names;
+  return view;
+}
+
+double Cosine(const EmbeddingMatrix& a, int i, const EmbeddingMatrix& b, int j) { return a.row(i).dot(b.row(j)); }
+
+TEST(LexicalEncoder, FindsCollocationsAndDropsFunctionWords) {
+  if (!HaveWordNet()) GTEST_SKIP() << "no WordNet";
+  EXPECT_EQ(Encoder().ContentWords("I'm in the living room"), std::vector<std::string>{"living_room"});
+  EXPECT_EQ(Encoder().ContentWords("Where is the washing machine?"), std::vector<std::string>{"washing_machine"});
+  EXPECT_EQ(Encoder().ContentWords("a door frame"), std::vector<std::string>{"doorframe"});
+  EXPECT_EQ(Encoder().ContentWords("I need to use the toilet"), (std::vector<std::string>{"need", "use", "toilet"}));
+  EXPECT_TRUE(Encoder().ContentWords("  ... ").empty());
+}
+
+TEST(LexicalEncoder, EmbeddingsAreUnitLengthDeterministicAndBatchIndependent) {
+  if (!HaveWordNet()) GTEST_SKIP() << "no WordNet";
+  const std::vector<std::string> texts = {"I'm feeling hungry", "time to sleep", "the of and", "xyzzy plugh"};
+  const EmbeddingMatrix batch = Encoder().EncodeTexts(texts);
+  ASSERT_EQ(batch.rows(), 4);
+  ASSERT_EQ(batch.cols(), Encoder().Dimension());
+  EXPECT_NEAR(batch.row(0).norm(), 1, 1e-5);
+  EXPECT_NEAR(batch.row(1).norm(), 1, 1e-5);
+  EXPECT_EQ(batch.row(2).norm(), 0);  // nothing WordNet knows: a zero vector, not noise
+  EXPECT_EQ(batch.row(3).norm(), 0);
+  const EmbeddingMatrix single = Encoder().EncodeTexts({texts[1]});
+  EXPECT_LT((single.row(0) - batch.row(1)).norm(), 1e-6);
+  // A fresh encoder gives the same vector (no state leaks into embeddings).
+  const LexicalEncoder other;
+  EXPECT_LT((other.EncodeTexts({texts[0]}).row(0) - batch.row(0)).norm(), 1e-6);
+  EXPECT_EQ(other.Identity(), Encoder().Identity());
+}
+
+TEST(LexicalEncoder, IdentityNamesTheDataAndTheOptions) {
+  if (!HaveWordNet()) GTEST_SKIP() << "no WordNet";
+  EXPECT_EQ(Encoder().Identity().rfind("lexical/wordnet-3.0/", 0), 0u);
+  LexicalEncoderOptions options;
+  options.gloss_weight = 0.25;
+  EXPECT_NE(LexicalEncoder(options).Identity(), Encoder().Identity());
+  options = {};
+  options.dimension = 10;
+  EXPECT_THROW(LexicalEncoder{options}, Error);
+}
+
+TEST(LexicalEncoder, InstructionsMeetTheObjectsTheyNeed) {
+  if (!HaveWordNet()) GTEST_SKIP() << "no WordNet";
+  // Views of three rooms: the same walls and floor, different furniture.
+  const View bath = LabelledView({{"wall", 40}, {"floor", 20}, {"toilet", 15}, {"washbasin", 10}, {"bathtub", 15}});
+  const View bed = LabelledView({{"wall", 40}, {"floor", 20}, {"bed", 25}, {"nightstand", 5}, {"wardrobe", 10}});
+  const View kitchen = LabelledView({{"wall", 40}, {"floor", 20}, {"stove", 10}, {"refrigerator", 15}, {"sink", 5},
+                                     {"counter", 10}});
+  const EmbeddingMatrix views = Encoder().EncodeViews({&bath, &bed, &kitchen});
+  const EmbeddingMatrix texts =
+      Encoder().EncodeTexts({"I need to use the toilet", "time to sleep", "I want to cook dinner"});
+  for (int i = 0; i < 3; ++i) EXPECT_NEAR(views.row(i).norm(), 1, 1e-5);
+  // Each instruction is closest to its room, with the structure shared.
+  for (int t = 0; t < 3; ++t) {
+    for (int r = 0; r < 3; ++r) {
+      if (r != t) EXPECT_GT(Cosine(texts, t, views, t), Cosine(texts, t, views, r)) << "text " << t << " room " << r;
+    }
+  }
+  // The shared concepts explain the match.
+  bool food = false;
+  for (const auto& [name, weight] : Encoder().SharedConcepts("I want to cook dinner", "stove", 10)) {
+    food = food || name.rfind("cook", 0) == 0 || name.rfind("food", 0) == 0;
+  }
+  EXPECT_TRUE(food);
+}
+
+TEST(LexicalEncoder, AViewWithoutLabelsIsAZeroVector) {
+  if (!HaveWordNet()) GTEST_SKIP() << "no WordNet";
+  View unlabelled;
+  unlabelled.rgb = Image8(4, 4, 3);
+  View background = LabelledView({});
+  const EmbeddingMatrix v = Encoder().EncodeViews({&unlabelled, &background});
+  EXPECT_EQ(v.row(0).norm(), 0);
+  EXPECT_EQ(v.row(1).norm(), 0);
+}
+
+TEST(EncoderFactory, BuildsByNameAndRejectsUnknownNames) {
+  if (!HaveWordNet()) GTEST_SKIP() << "no WordNet";
+  EXPECT_EQ(MakeEncoder({"lexical", {}, {}})->Name(), "lexical");
+  try {
+    MakeEncoder({"telepathy", {}, {}});
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("lexical"), std::string::npos);  // lists the known ones
+  }
+  EXPECT_THROW(MakeEncoder({"lexical", {}, "/nonexistent/wordnet"}), FileError);
+}
+
+}  // namespace
+}  // namespace openplace

@@ -189,6 +189,22 @@ std::vector<RoomTyping> TypeRooms(const std::vector<const RoomEmbedding*>& rooms
     }
   }
   const bool centered = center && informative >= 3;
+  // Standardised per type: (s - mean) / std over the building's rooms, so a
+  // type whose similarity varies a lot from room to room (because a class
+  // every room shows, such as the floor, mentions it) does not drown the
+  // others. z-scores get their own temperature.
+  std::vector<double> spread(n, 1);
+  const double standardized_scale = 3.0;
+  if (centered) {
+    for (size_t t = 0; t < n; ++t) {
+      mean[t] /= informative;
+      double var = 0;
+      for (size_t r = 0; r < rooms.size(); ++r) {
+        if (rooms[r]->informative()) var += (similarity[r][t] - mean[t]) * (similarity[r][t] - mean[t]);
+      }
+      spread[t] = std::max(1e-9, std::sqrt(var / informative));
+    }
+  }
   std::vector<RoomTyping> out(rooms.size());
   for (size_t r = 0; r < rooms.size(); ++r) {
     if (!rooms[r]->informative()) {
@@ -196,9 +212,9 @@ std::vector<RoomTyping> TypeRooms(const std::vector<const RoomEmbedding*>& rooms
       continue;
     }
     if (centered) {
-      for (size_t t = 0; t < n; ++t) similarity[r][t] -= mean[t] / informative;
+      for (size_t t = 0; t < n; ++t) similarity[r][t] = (similarity[r][t] - mean[t]) / spread[t];
     }
-    out[r].probabilities = RoomScores(similarity[r], logit_scale);
+    out[r].probabilities = RoomScores(similarity[r], centered ? standardized_scale : logit_scale);
     out[r].label = int(std::max_element(out[r].probabilities.begin(), out[r].probabilities.end()) -
                        out[r].probabilities.begin());
   }

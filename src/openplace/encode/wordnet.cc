@@ -1,6 +1,8 @@
 #include "openplace/encode/wordnet.h"
 
+#include <algorithm>
 #include <array>
+#include <cctype>
 #include <charconv>
 #include <cstdlib>
 #include <cstring>
@@ -75,6 +77,7 @@ struct WordNet::Tables {
   std::unordered_map<std::string, std::vector<int>, StringHash, std::equal_to<>> counts;
   std::array<std::unordered_map<std::string, std::vector<std::string>, StringHash, std::equal_to<>>, kWordPosCount>
       exceptions;
+  std::unordered_map<std::string, std::vector<SynsetId>, StringHash, std::equal_to<>> gloss_mentions;
 };
 
 WordNet::WordNet() : tables_(std::make_unique<Tables>()) {}
@@ -248,6 +251,64 @@ std::vector<std::string> WordNet::BaseForms(std::string_view word, WordPos pos) 
     }
   }
   return forms;
+}
+
+void WordNet::BuildGlossIndex() const {
+  Tables& t = *tables_;
+  // Distinct gloss tokens are few (~60k): their base forms are looked up once.
+  std::unordered_map<std::string, std::vector<std::string>, StringHash, std::equal_to<>> bases;
+  std::string token;
+  for (int p = 0; p < kWordPosCount; ++p) {
+    const std::string_view text = t.data[p].view();
+    size_t pos = 0;
+    while (pos < text.size()) {
+      size_t end = text.find('\n', pos);
+      if (end == std::string_view::npos) end = text.size();
+      const std::string_view line = text.substr(pos, end - pos);
+      const size_t line_start = pos;
+      pos = end + 1;
+      if (line.empty() || line[0] == ' ') continue;
+      const size_t bar = line.find(" | ");
+      if (bar == std::string_view::npos) continue;
+      const SynsetId id{WordPos(p), uint32_t(line_start)};
+      std::string_view gloss = line.substr(bar + 3);
+      // Definitions only: stop at the first quoted example.
+      if (const size_t quote = gloss.find('"'); quote != std::string_view::npos) gloss = gloss.substr(0, quote);
+      std::vector<std::string_view> seen;
+      size_t i = 0;
+      while (i < gloss.size()) {
+        while (i < gloss.size() && !std::isalpha(static_cast<unsigned char>(gloss[i]))) ++i;
+        size_t j = i;
+        token.clear();
+        while (j < gloss.size() && std::isalpha(static_cast<unsigned char>(gloss[j]))) {
+          token += char(std::tolower(static_cast<unsigned char>(gloss[j])));
+          ++j;
+        }
+        i = j;
+        if (token.size() < 3) continue;
+        auto it = bases.find(token);
+        if (it == bases.end()) {
+          std::vector<std::string> forms = BaseForms(token, WordPos::kNoun);
+          for (auto& f : BaseForms(token, WordPos::kVerb)) {
+            if (std::find(forms.begin(), forms.end(), f) == forms.end()) forms.push_back(std::move(f));
+          }
+          it = bases.emplace(token, std::move(forms)).first;
+        }
+        for (const auto& base : it->second) {
+          if (std::find(seen.begin(), seen.end(), std::string_view(base)) != seen.end()) continue;  // once per gloss
+          seen.push_back(base);
+          t.gloss_mentions[base].push_back(id);
+        }
+      }
+    }
+  }
+}
+
+const std::vector<SynsetId>& WordNet::GlossMentions(std::string_view lemma) const {
+  std::call_once(gloss_once_, [this] { BuildGlossIndex(); });
+  static const std::vector<SynsetId> kNone;
+  const auto it = tables_->gloss_mentions.find(lemma);
+  return it == tables_->gloss_mentions.end() ? kNone : it->second;
 }
 
 Synset WordNet::ReadSynset(SynsetId id) const {

@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -67,6 +68,12 @@ class WordNet {
   // not start a synset line.
   Synset ReadSynset(SynsetId id) const;
 
+  // The synsets whose definition (gloss without its quoted examples) uses
+  // the noun or verb `lemma` in any inflection: "kitchen" -> the stove ("a
+  // kitchen appliance used for cooking food"), the kitchenette, ... Built on
+  // first use from all glosses (about 0.2 s), then shared.
+  const std::vector<SynsetId>& GlossMentions(std::string_view lemma) const;
+
   // 64-bit hash of every file the database was read from (identity of the data).
   uint64_t ContentHash() const { return content_hash_; }
   const std::filesystem::path& directory() const { return directory_; }
@@ -75,7 +82,9 @@ class WordNet {
  private:
   WordNet();
   struct Tables;
+  void BuildGlossIndex() const;
   std::unique_ptr<Tables> tables_;
+  mutable std::once_flag gloss_once_;
   std::filesystem::path directory_;
   uint64_t content_hash_ = 0;
 };

@@ -1,1 +1,158 @@
+#include "openplace/encode/wordnet.h"
+
 #include <gtest/gtest.h>
+
+#include <map>
+#include <string>
+
+#include "openplace/util/error.h"
+#include "openplace/util/test_util.h"
+
+namespace openplace {
+namespace {
+namespace fs = std::filesystem;
+
+// A tiny database in WordNet's own file format. Synset offsets are byte
+// offsets, so the data files are assembled line by line and each pointer is
+// patched with its target's offset.
+struct TinySynset {
+  std::string key, pos, lex, words, gloss;
+  std::vector<std::pair<std::string, std::string>> pointers;  // symbol, target key
+};
+
+fs::path WriteTinyWordNet(const fs::path& dir) {
+  const std::vector<TinySynset> synsets = {
+      {"room", "n", "06", "room 0", "an area within a building enclosed by walls", {}},
+      {"kitchen", "n", "06", "kitchen 0", "a room equipped for preparing meals", {{"@", "room"}}},
+      {"stove", "n", "06", "stove 0 kitchen_stove 0", "a kitchen appliance used for cooking food; \"he lit the stove\"", {}},
+      {"mouse", "n", "05", "mouse 0", "a small rodent", {}},
+      {"eat", "v", "34", "eat 0", "take in solid food", {}},
+      {"cook", "v", "36", "cook 0", "prepare a hot meal", {{"+", "stove"}}},
+  };
+  const std::string header = "  1 This software and database is being provided to you, the LICENSEE, by\n";
+  std::map<std::string, uint32_t> offset;
+  std::map<std::string, std::string> data_text = {{"n", header}, {"v", header}};
+  // Two passes: offsets are stable because every pointer field has a fixed width (8 digits).
+  for (int pass = 0; pass < 2; ++pass) {
+    data_text = {{"n", header}, {"v", header}};
+    for (const auto& s : synsets) {
+      std::string& text = data_text[s.pos];
+      offset[s.key] = uint32_t(text.size());
+      char buf[16];
+      std::snprintf(buf, sizeof buf, "%08u", offset[s.key]);
+      const int words = s.words.find("kitchen_stove") != std::string::npos ? 2 : 1;
+      std::string line = std::string(buf) + " " + s.lex + " " + s.pos + " 0" + std::to_string(words) + " " + s.words + " ";
+      std::snprintf(buf, sizeof buf, "%03zu", s.pointers.size());
+      line += buf;
+      for (const auto& [symbol, target] : s.pointers) {
+        std::string tpos;
+        for (const auto& t : synsets) if (t.key == target) tpos = t.pos;
+        std::snprintf(buf, sizeof buf, "%08u", offset.count(target) ? offset[target] : 0u);
+        line += " " + symbol + " " + buf + " " + tpos + " 0000";
+      }
+      if (s.pos == "v") line += " 01 + 02 00";
+      line += " | " + s.gloss + "  \n";
+      text += line;
+    }
+  }
+  fs::create_directories(dir);
+  testing_util::WriteBytes(dir / "data.noun", data_text["n"]);
+  testing_util::WriteBytes(dir / "data.verb", data_text["v"]);
+  testing_util::WriteBytes(dir / "data.adj", header);
+  testing_util::WriteBytes(dir / "data.adv", header);
+  const auto off = [&](const std::string& k) {
+    char buf[16];
+    std::snprintf(buf, sizeof buf, "%08u", offset[k]);
+    return std::string(buf);
+  };
+  testing_util::WriteBytes(dir / "index.noun", header + "kitchen n 1 1 @ 1 1 " + off("kitchen") + "  \n" +
+                                                   "kitchen_stove n 1 0 1 0 " + off("stove") + "  \n" +
+                                                   "mouse n 1 0 1 0 " + off("mouse") + "  \n" +
+                                                   "room n 1 0 1 1 " + off("room") + "  \n" +
+                                                   "stove n 1 0 1 1 " + off("stove") + "  \n");
+  testing_util::WriteBytes(dir / "index.verb", header + "cook v 1 1 + 1 1 " + off("cook") + "  \n" +
+                                                   "eat v 1 0 1 1 " + off("eat") + "  \n");
+  testing_util::WriteBytes(dir / "index.adj", header + "tiny a 1 0 1 0 00000000  \n");
+  testing_util::WriteBytes(dir / "index.adv", header + "fast r 1 0 1 0 00000000  \n");
+  testing_util::WriteBytes(dir / "noun.exc", "mice mouse\n");
+  testing_util::WriteBytes(dir / "verb.exc", "ate eat\n");
+  testing_util::WriteBytes(dir / "cntlist.rev", "kitchen%1:06:00:: 1 12\nstove%1:06:00:: 1 3\n");
+  return dir;
+}
+
+TEST(WordNet, ReadsSensesSynsetsAndPointersOfTheFileFormat) {
+  const auto wn = WordNet::Open(WriteTinyWordNet(testing_util::ScratchDir() / "wn"));
+  EXPECT_EQ(wn->LemmaCount(), 9u);
+  const auto senses = wn->Senses("kitchen", WordPos::kNoun);
+  ASSERT_EQ(senses.size(), 1u);
+  EXPECT_EQ(senses[0].tag_count, 12);
+  EXPECT_EQ(senses[0].sense_number, 1);
+  const Synset kitchen = wn->ReadSynset(senses[0].synset);
+  EXPECT_EQ(kitchen.words, std::vector<std::string>{"kitchen"});
+  EXPECT_EQ(kitchen.gloss, "a room equipped for preparing meals");
+  ASSERT_EQ(kitchen.pointers.size(), 1u);
+  EXPECT_EQ(kitchen.pointers[0].symbol, "@");
+  EXPECT_EQ(wn->ReadSynset(kitchen.pointers[0].target).words.front(), "room");
+  // A verb synset with frames after its pointers still parses.
+  const Synset cook = wn->ReadSynset(wn->Senses("cook", WordPos::kVerb)[0].synset);
+  ASSERT_EQ(cook.pointers.size(), 1u);
+  EXPECT_EQ(cook.pointers[0].target.pos, WordPos::kNoun);
+  EXPECT_EQ(wn->ReadSynset(cook.pointers[0].target).words,
+            (std::vector<std::string>{"stove", "kitchen_stove"}));
+  EXPECT_TRUE(wn->Senses("kitchen", WordPos::kVerb).empty());
+  EXPECT_TRUE(wn->Senses("spaceship", WordPos::kNoun).empty());
+}
+
+TEST(WordNet, MorphologyUsesExceptionsThenTheWordThenTheRules) {
+  const auto wn = WordNet::Open(WriteTinyWordNet(testing_util::ScratchDir() / "wn"));
+  EXPECT_EQ(wn->BaseForms("mice", WordPos::kNoun), std::vector<std::string>{"mouse"});
+  EXPECT_EQ(wn->BaseForms("ate", WordPos::kVerb), std::vector<std::string>{"eat"});
+  EXPECT_EQ(wn->BaseForms("kitchens", WordPos::kNoun), std::vector<std::string>{"kitchen"});
+  EXPECT_EQ(wn->BaseForms("cooking", WordPos::kVerb), std::vector<std::string>{"cook"});
+  EXPECT_EQ(wn->BaseForms("cooked", WordPos::kVerb), std::vector<std::string>{"cook"});
+  EXPECT_EQ(wn->BaseForms("stove", WordPos::kNoun), std::vector<std::string>{"stove"});
+  EXPECT_TRUE(wn->BaseForms("stoves", WordPos::kVerb).empty());
+}
+
+TEST(WordNet, GlossMentionsReadDefinitionsBackwards) {
+  const auto wn = WordNet::Open(WriteTinyWordNet(testing_util::ScratchDir() / "wn"));
+  // "kitchen" is used by the stove's definition (the quoted example does not count).
+  const auto& kitchen = wn->GlossMentions("kitchen");
+  ASSERT_EQ(kitchen.size(), 1u);
+  EXPECT_EQ(wn->ReadSynset(kitchen[0]).words.front(), "stove");
+  // "cooking" in the stove's gloss is the verb "cook"; "food" is no lemma here.
+  EXPECT_EQ(wn->GlossMentions("cook").size(), 1u);
+  EXPECT_TRUE(wn->GlossMentions("food").empty());
+  EXPECT_TRUE(wn->GlossMentions("lit").empty());  // from the example only
+}
+
+TEST(WordNet, BadDatabasesAreFileErrors) {
+  const fs::path dir = WriteTinyWordNet(testing_util::ScratchDir() / "wn");
+  testing_util::ExpectFileError([&] { WordNet::Open(dir / "missing"); }, "not a WordNet directory");
+  const auto wn = WordNet::Open(dir);
+  testing_util::ExpectFileError([&] { wn->ReadSynset({WordPos::kNoun, 5}); }, "does not start with this offset");
+  testing_util::ExpectFileError([&] { wn->ReadSynset({WordPos::kNoun, 99999999}); }, "past the end");
+  fs::remove(dir / "data.verb");
+  testing_util::ExpectFileError([&] { WordNet::Open(dir); }, "data.verb");
+  // The content hash changes when a file changes.
+  const fs::path other = WriteTinyWordNet(testing_util::ScratchDir() / "wn2");
+  const uint64_t before = WordNet::Open(other)->ContentHash();
+  testing_util::WriteBytes(other / "cntlist.rev", "kitchen%1:06:00:: 1 13\n");
+  EXPECT_NE(WordNet::Open(other)->ContentHash(), before);
+}
+
+TEST(WordNet, TheInstalledDatabaseHasWordNet30) {
+  const fs::path dir = WordNet::DefaultDirectory();
+  if (!fs::exists(dir / "data.noun")) GTEST_SKIP() << "no WordNet at " << dir << " (Debian: wordnet-base)";
+  const auto wn = WordNet::Open(dir);
+  EXPECT_GT(wn->LemmaCount(), 140000u);  // WordNet 3.0: 155,287 words
+  const auto bed = wn->Senses("bed", WordPos::kNoun);
+  ASSERT_GE(bed.size(), 2u);
+  EXPECT_GT(bed[0].tag_count, bed[1].tag_count);
+  EXPECT_NE(wn->ReadSynset(bed[0].synset).gloss.find("sleep"), std::string::npos);
+  EXPECT_EQ(wn->BaseForms("bed", WordPos::kVerb), std::vector<std::string>{"bed"});  // not "be"
+  EXPECT_EQ(wn->BaseForms("children", WordPos::kNoun), std::vector<std::string>{"child"});
+}
+
+}  // namespace
+}  // namespace openplace

@@ -154,4 +154,45 @@ ClassifyMetrics EvaluateClassification(const std::vector<std::string>& types, co
   return m;
 }
 
+std::vector<ClassifyItem> MapClassificationItems(const BuildingMap& map, const BuildingLayout& truth,
+                                                 const std::vector<std::string>& types, const Encoder* encoder,
+                                                 double min_iou) {
+  // Probabilities over `types`: the stored ones when the vocabulary is the
+  // map's, else recomputed from the stored embeddings with the encoder.
+  std::vector<std::vector<double>> probabilities(map.rooms.size());
+  if (types == map.vocabulary.types) {
+    for (size_t i = 0; i < map.rooms.size(); ++i) probabilities[i] = map.rooms[i].type_probabilities;
+  } else {
+    Require(encoder != nullptr, "classify: another vocabulary needs the map's encoder");
+    Require(encoder->Identity() == map.encoder.identity,
+            "classify: the map was built with encoder " + map.encoder.identity + ", not " + encoder->Identity());
+    const EmbeddingMatrix type_embeddings = EncodeTypes(*encoder, {types, map.vocabulary.templates});
+    std::vector<const RoomEmbedding*> rooms;
+    for (const MapRoom& room : map.rooms) rooms.push_back(&room.embedding);
+    const auto typing = TypeRooms(rooms, type_embeddings, map.encoder.logit_scale, map.aggregation, map.center_types);
+    for (size_t i = 0; i < map.rooms.size(); ++i) probabilities[i] = typing[i].probabilities;
+  }
+  std::map<int, size_t> pred_index;
+  for (size_t i = 0; i < map.layout.rooms.size(); ++i) pred_index[map.layout.rooms[i].id] = i;
+  std::vector<ClassifyItem> items;
+  const auto matches = MatchRooms(map.layout, truth, min_iou);
+  for (const RoomMatch& m : matches) {
+    const RoomInfo* t = truth.FindRoom(m.truth_id);
+    ClassifyItem item;
+    item.truth_types = t->types.empty() ? std::vector<std::string>{t->type} : t->types;
+    if (item.truth_types.empty() || item.truth_types.front().empty()) continue;
+    item.probabilities = probabilities[pred_index.at(m.pred_id)];
+    items.push_back(std::move(item));
+  }
+  return items;
+}
+
+ClassifyMetrics EvaluateMapClassification(const BuildingMap& map, const BuildingLayout& truth,
+                                          const std::vector<std::string>& types, const Encoder* encoder,
+                                          double min_iou, int* matched) {
+  const std::vector<ClassifyItem> items = MapClassificationItems(map, truth, types, encoder, min_iou);
+  if (matched) *matched = int(items.size());
+  return EvaluateClassification(types, items);
+}
+
 }  // namespace openplace

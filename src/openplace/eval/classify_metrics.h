@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "openplace/detect/map.h"
 #include "openplace/io/layout.h"
 
 namespace openplace {
@@ -46,5 +47,17 @@ struct ClassifyMetrics {
 // A prediction is the most probable type (ties: the first); it is correct
 // when it is any of the room's truth types, and then counts for that type.
 ClassifyMetrics EvaluateClassification(const std::vector<std::string>& types, const std::vector<ClassifyItem>& items);
+
+// A map's rooms matched to the truth and typed over `types`: the stored
+// probabilities when `types` is the map's vocabulary, else recomputed from
+// the stored embeddings with `encoder` (which must have the map's identity).
+// Truth rooms without a type are left out; *matched receives the count.
+ClassifyMetrics EvaluateMapClassification(const BuildingMap& map, const BuildingLayout& truth,
+                                          const std::vector<std::string>& types, const Encoder* encoder,
+                                          double min_iou = 0.5, int* matched = nullptr);
+// The items (matched rooms with their truth types and probabilities).
+std::vector<ClassifyItem> MapClassificationItems(const BuildingMap& map, const BuildingLayout& truth,
+                                                 const std::vector<std::string>& types, const Encoder* encoder,
+                                                 double min_iou = 0.5);
 
 }  // namespace openplace

@@ -69,5 +69,35 @@ TEST(Polygon, RectsOverlapUsesSeparatingAxes) {
   EXPECT_TRUE(RectsOverlap(Grown(a, 0.5), c));
 }
 
+TEST(Polygon, ConvexHullDropsInteriorAndCollinearPoints) {
+  const std::vector<Vec2> points = {{0, 0}, {1, 0}, {2, 0}, {2, 1}, {2, 2}, {1, 1}, {0, 2}, {0.5, 1.5}, {1, 0}};
+  const Polygon2 hull = ConvexHull(points);
+  ASSERT_EQ(hull.size(), 4u);
+  EXPECT_GT(SignedArea(hull), 0);  // counter-clockwise
+  EXPECT_NEAR(Area(hull), 4.0, 1e-12);
+}
+
+TEST(Polygon, MinAreaRectRecoversARotatedRectangle) {
+  // A 4 x 1.5 rectangle rotated by 30 degrees, plus points inside it.
+  const double yaw = M_PI / 6;
+  const Vec2 u(std::cos(yaw), std::sin(yaw)), v(-std::sin(yaw), std::cos(yaw)), c(3, -2);
+  std::vector<Vec2> points;
+  for (const double a : {-2.0, 2.0}) {
+    for (const double b : {-0.75, 0.75}) points.push_back(c + a * u + b * v);
+  }
+  points.push_back(c + 0.3 * u);
+  const OrientedRect r = MinAreaRect(points);
+  EXPECT_NEAR(r.center.x(), 3, 1e-9);
+  EXPECT_NEAR(r.center.y(), -2, 1e-9);
+  EXPECT_NEAR(r.half_size.x(), 2, 1e-9);  // long side first
+  EXPECT_NEAR(r.half_size.y(), 0.75, 1e-9);
+  // The long axis is parallel to u (yaw defined modulo pi).
+  EXPECT_NEAR(std::abs(std::cos(r.yaw) * u.x() + std::sin(r.yaw) * u.y()), 1, 1e-9);
+  // An L-shaped room: the box is its bounding rectangle, not smaller.
+  const Polygon2 l = {{0, 0}, {4, 0}, {4, 1}, {1, 1}, {1, 3}, {0, 3}};
+  const OrientedRect box = MinAreaRect(l);
+  EXPECT_NEAR(4 * box.half_size.x() * box.half_size.y(), 12, 1e-9);
+}
+
 }  // namespace
 }  // namespace openplace

@@ -1,0 +1,21 @@
+#pragma once
+// Instruction banks: JSON Lines, one {"instruction": ..., "room_types": [...]}
+// per line (data/instructions/*.jsonl).
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace openplace {
+
+struct Instruction {
+  std::string text;
+  std::vector<std::string> room_types;  // the room types that satisfy it
+  std::string source;                   // file:line it came from
+};
+
+// A .jsonl file, or every .jsonl file of a directory in name order. Throws
+// FileError naming the file and line of a bad entry (blank lines and lines
+// starting with '#' are skipped).
+std::vector<Instruction> ReadInstructions(const std::filesystem::path& path);
+
+}  // namespace openplace
