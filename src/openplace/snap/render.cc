@@ -4,7 +4,6 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <unordered_map>
 
 #include "openplace/util/error.h"
 
@@ -18,29 +17,60 @@ void RenderOptions::Check() const {
 }
 
 namespace {
-uint64_t VoxelKey(const Eigen::Vector3f& p, float voxel) {
-  const uint64_t x = uint64_t(int64_t(std::floor(p.x() / voxel)) & 0x1FFFFF);
-  const uint64_t y = uint64_t(int64_t(std::floor(p.y() / voxel)) & 0x1FFFFF);
-  const uint64_t z = uint64_t(int64_t(std::floor(p.z() / voxel)) & 0x1FFFFF);
-  return (x << 42) | (y << 21) | z;
-}
+
+constexpr float kVoxel = 0.1f;
+
+// Points per 0.1 m voxel on a dense grid over the points' bounds (a hash map
+// was a third of the snapping time), with the voxel of every point.
+struct VoxelCounts {
+  std::vector<uint32_t> counts;    // per voxel
+  std::vector<uint32_t> voxel_of;  // per point
+  uint32_t median_occupied = 0;
+
+  explicit VoxelCounts(const std::vector<Eigen::Vector3f>& positions) {
+    Eigen::Vector3f lo = positions.front(), hi = positions.front();
+    for (const auto& p : positions) {
+      lo = lo.cwiseMin(p);
+      hi = hi.cwiseMax(p);
+    }
+    const Eigen::Vector3f extent = (hi - lo) / kVoxel;
+    // Clamp the grid: points beyond 1024 voxels (100 m) along an axis share the last layer.
+    const int nx = std::min(1024, int(extent.x()) + 1), ny = std::min(1024, int(extent.y()) + 1),
+              nz = std::min(1024, int(extent.z()) + 1);
+    counts.assign(size_t(nx) * ny * nz, 0);
+    voxel_of.resize(positions.size());
+    for (size_t i = 0; i < positions.size(); ++i) {
+      const Eigen::Vector3f q = (positions[i] - lo) / kVoxel;
+      const int x = std::min(nx - 1, int(q.x())), y = std::min(ny - 1, int(q.y())), z = std::min(nz - 1, int(q.z()));
+      voxel_of[i] = uint32_t((size_t(z) * ny + y) * nx + x);
+      ++counts[voxel_of[i]];
+    }
+    std::vector<uint32_t> occupied;
+    for (const uint32_t c : counts) {
+      if (c > 0) occupied.push_back(c);
+    }
+    std::nth_element(occupied.begin(), occupied.begin() + occupied.size() / 2, occupied.end());
+    median_occupied = occupied[occupied.size() / 2];
+  }
+};
+
 }  // namespace
 
-size_t RemoveSparsePoints(RenderPoints& points, double fraction) {
-  if (points.size() == 0) return 0;
-  constexpr float kVoxel = 0.1f;
-  std::unordered_map<uint64_t, uint32_t> voxels;
-  voxels.reserve(points.size() / 4);
-  std::vector<uint64_t> keys(points.size());
-  for (size_t i = 0; i < points.size(); ++i) ++voxels[keys[i] = VoxelKey(points.positions[i], kVoxel)];
-  std::vector<uint32_t> counts;
-  counts.reserve(voxels.size());
-  for (const auto& [key, count] : voxels) counts.push_back(count);
-  std::nth_element(counts.begin(), counts.begin() + counts.size() / 2, counts.end());
-  const double threshold = std::max(2.0, fraction * counts[counts.size() / 2]);
+static double SpacingFromCount(uint32_t median_occupied) {
+  return std::clamp(kVoxel / std::sqrt(std::max(1.0, double(median_occupied))), 0.002, 0.1);
+}
+
+size_t RemoveSparsePoints(RenderPoints& points, double fraction, double* spacing_m) {
+  if (points.size() == 0) {
+    if (spacing_m) *spacing_m = 0.02;
+    return 0;
+  }
+  const VoxelCounts voxels(points.positions);
+  if (spacing_m) *spacing_m = SpacingFromCount(voxels.median_occupied);
+  const double threshold = std::max(2.0, fraction * voxels.median_occupied);
   size_t kept = 0;
   for (size_t i = 0; i < points.size(); ++i) {
-    if (voxels[keys[i]] < threshold) continue;
+    if (voxels.counts[voxels.voxel_of[i]] < threshold) continue;
     points.positions[kept] = points.positions[i];
     if (!points.colors.empty()) points.colors[kept] = points.colors[i];
     if (!points.labels.empty()) points.labels[kept] = points.labels[i];
@@ -55,25 +85,8 @@ size_t RemoveSparsePoints(RenderPoints& points, double fraction) {
 
 double EstimatePointSpacing(const std::vector<Eigen::Vector3f>& positions) {
   if (positions.empty()) return 0.02;
-  constexpr float kVoxel = 0.1f;
-  std::unordered_map<uint64_t, uint32_t> voxels;
-  voxels.reserve(std::min<size_t>(positions.size(), 1 << 20));
-  // A subsample is enough for a mean count; stride keeps it deterministic.
-  const size_t stride = std::max<size_t>(1, positions.size() / 400000);
-  for (size_t i = 0; i < positions.size(); i += stride) {
-    const auto& p = positions[i];
-    const uint64_t x = uint64_t(int64_t(std::floor(p.x() / kVoxel)) & 0x1FFFFF);
-    const uint64_t y = uint64_t(int64_t(std::floor(p.y() / kVoxel)) & 0x1FFFFF);
-    const uint64_t z = uint64_t(int64_t(std::floor(p.z() / kVoxel)) & 0x1FFFFF);
-    ++voxels[(x << 42) | (y << 21) | z];
-  }
   // Median occupied-voxel count (robust to a few very dense voxels).
-  std::vector<uint32_t> counts;
-  counts.reserve(voxels.size());
-  for (const auto& [key, count] : voxels) counts.push_back(count);
-  std::nth_element(counts.begin(), counts.begin() + counts.size() / 2, counts.end());
-  const double per_voxel = double(counts[counts.size() / 2]) * double(stride);
-  return std::clamp(kVoxel / std::sqrt(std::max(1.0, per_voxel)), 0.002, 0.1);
+  return SpacingFromCount(VoxelCounts(positions).median_occupied);
 }
 
 View RenderView(const RenderPoints& points, const CameraPose& camera, const RenderOptions& options,

@@ -30,7 +30,9 @@ struct RenderOptions {
 // Drops isolated points (scanner outliers, which would otherwise show as
 // big squares near a camera): points in 0.1 m voxels holding fewer than
 // max(2, fraction * median occupied-voxel count) points. Returns the number dropped.
-size_t RemoveSparsePoints(RenderPoints& points, double fraction = 0.03);
+// When `spacing_m` is given it receives EstimatePointSpacing of the input
+// (both come from the same voxel counts).
+size_t RemoveSparsePoints(RenderPoints& points, double fraction = 0.03, double* spacing_m = nullptr);
 
 // Surface point spacing from the occupancy of 0.1 m voxels: a voxel that a
 // surface crosses holds about (0.1 / spacing)^2 points.

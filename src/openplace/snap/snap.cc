@@ -22,9 +22,12 @@ RoomPointIndex::RoomPointIndex(const PointCloud& cloud, const BuildingLayout& la
     : cloud_(cloud), layout_(layout), margin_m_(room_margin_m), z_margin_m_(z_margin_m) {
   Require(cloud.size() < UINT32_MAX, "snap: clouds of more than 4 billion points are not supported");
   floors_.resize(layout.floors.size());
+  std::vector<float> z0(layout.floors.size()), z1(layout.floors.size());
   for (size_t f = 0; f < layout.floors.size(); ++f) {
     const FloorInfo& floor = layout.floors[f];
     FloorBuckets& b = floors_[f];
+    z0[f] = float(floor.z_floor - z_margin_m_);
+    z1[f] = float(floor.z_ceiling + z_margin_m_);
     Box2 box{{1e300, 1e300}, {-1e300, -1e300}};
     for (const auto& room : layout.rooms) {
       if (room.floor != floor.index) continue;
@@ -39,24 +42,38 @@ RoomPointIndex::RoomPointIndex(const PointCloud& cloud, const BuildingLayout& la
     b.width = int(std::ceil((box.Width() + 2 * margin_m_) / b.cell_m)) + 3;
     b.height = int(std::ceil((box.Height() + 2 * margin_m_) / b.cell_m)) + 3;
     Require(size_t(b.width) * b.height < (size_t(1) << 28), "snap: rooms span an unreasonably large area");
-    const float z0 = float(floor.z_floor - z_margin_m_), z1 = float(floor.z_ceiling + z_margin_m_);
-    // Counting sort of the floor's points by cell.
-    std::vector<uint32_t> cell_of(cloud.size(), UINT32_MAX);
     b.start.assign(size_t(b.width) * b.height + 1, 0);
-    for (size_t i = 0; i < cloud.size(); ++i) {
-      const auto& p = cloud.positions[i];
-      if (p.z() < z0 || p.z() > z1) continue;
-      const int x = int(std::floor((p.x() - b.origin_x) / b.cell_m));
-      const int y = int(std::floor((p.y() - b.origin_y) / b.cell_m));
-      if (x < 0 || y < 0 || x >= b.width || y >= b.height) continue;
-      cell_of[i] = uint32_t(y * b.width + x);
-      ++b.start[cell_of[i] + 1];
+  }
+  // One pass over the cloud for all floors: count per cell, then a second
+  // pass scatters indices (counting sort). A point in the overlap of two
+  // floors' z ranges (the slab margin) goes to both.
+  const auto cell_of = [&](size_t f, const Eigen::Vector3f& p) -> int64_t {
+    const FloorBuckets& b = floors_[f];
+    if (b.width == 0 || p.z() < z0[f] || p.z() > z1[f]) return -1;
+    const float inv = float(1.0 / b.cell_m);
+    const float fx = (p.x() - float(b.origin_x)) * inv, fy = (p.y() - float(b.origin_y)) * inv;
+    if (fx < 0 || fy < 0 || fx >= float(b.width) || fy >= float(b.height)) return -1;
+    return int64_t(int(fy)) * b.width + int(fx);
+  };
+  const size_t n = cloud.size();
+  for (size_t i = 0; i < n; ++i) {
+    for (size_t f = 0; f < floors_.size(); ++f) {
+      const int64_t c = cell_of(f, cloud.positions[i]);
+      if (c >= 0) ++floors_[f].start[size_t(c) + 1];
     }
+  }
+  std::vector<std::vector<uint32_t>> fill(floors_.size());
+  for (size_t f = 0; f < floors_.size(); ++f) {
+    FloorBuckets& b = floors_[f];
+    if (b.width == 0) continue;
     for (size_t c = 1; c < b.start.size(); ++c) b.start[c] += b.start[c - 1];
     b.points.resize(b.start.back());
-    std::vector<uint32_t> fill(b.start.begin(), b.start.end() - 1);
-    for (size_t i = 0; i < cloud.size(); ++i) {
-      if (cell_of[i] != UINT32_MAX) b.points[fill[cell_of[i]]++] = uint32_t(i);
+    fill[f].assign(b.start.begin(), b.start.end() - 1);
+  }
+  for (size_t i = 0; i < n; ++i) {
+    for (size_t f = 0; f < floors_.size(); ++f) {
+      const int64_t c = cell_of(f, cloud.positions[i]);
+      if (c >= 0) floors_[f].points[fill[f][size_t(c)]++] = uint32_t(i);
     }
   }
 }
@@ -73,19 +90,29 @@ RenderPoints RoomPointIndex::Gather(const RoomInfo& room) const {
   const int x1 = std::min(b.width - 1, int(std::floor((box.max.x() + margin_m_ - b.origin_x) / b.cell_m)));
   const int y1 = std::min(b.height - 1, int(std::floor((box.max.y() + margin_m_ - b.origin_y) / b.cell_m)));
   const bool colors = cloud_.has_colors(), labels = cloud_.has_labels();
+  // The cells of the grown room: centre inside, or within the margin of the
+  // outline (cells are 0.1 m, so the edge is that precise).
+  std::vector<size_t> cells;
+  size_t total = 0;
   for (int y = y0; y <= y1; ++y) {
     for (int x = x0; x <= x1; ++x) {
-      // A cell is in the grown room when its centre is inside or within the
-      // margin of the outline (cells are 0.1 m, so the edge is that precise).
       const Vec2 centre(b.origin_x + (x + 0.5) * b.cell_m, b.origin_y + (y + 0.5) * b.cell_m);
       if (!PointInPolygon(room.polygon, centre) && DistanceToBoundary(room.polygon, centre) > margin_m_) continue;
       const size_t cell = size_t(y) * b.width + x;
-      for (uint32_t k = b.start[cell]; k < b.start[cell + 1]; ++k) {
-        const uint32_t i = b.points[k];
-        out.positions.push_back(cloud_.positions[i]);
-        if (colors) out.colors.push_back(cloud_.colors[i]);
-        if (labels) out.labels.push_back(cloud_.labels[i]);
-      }
+      cells.push_back(cell);
+      total += b.start[cell + 1] - b.start[cell];
+    }
+  }
+  out.positions.resize(total);
+  if (colors) out.colors.resize(total);
+  if (labels) out.labels.resize(total);
+  size_t k = 0;
+  for (const size_t cell : cells) {
+    for (uint32_t j = b.start[cell]; j < b.start[cell + 1]; ++j, ++k) {
+      const uint32_t i = b.points[j];
+      out.positions[k] = cloud_.positions[i];
+      if (colors) out.colors[k] = cloud_.colors[i];
+      if (labels) out.labels[k] = cloud_.labels[i];
     }
   }
   return out;
@@ -153,7 +180,9 @@ void SnapRooms(const PointCloud& cloud, const BuildingLayout& layout, const Snap
     snaps.room_id = room.id;
     snaps.floor = room.floor;
     RenderPoints points = index.Gather(room);
-    if (options.remove_outliers) RemoveSparsePoints(points);
+    double spacing = options.render.point_spacing_m;
+    if (options.remove_outliers) RemoveSparsePoints(points, 0.03, spacing > 0 ? nullptr : &spacing);
+    if (spacing <= 0) spacing = EstimatePointSpacing(points.positions);
     snaps.points = points.size();
     const double camera_z = 0.5 * (floor->z_floor + floor->z_ceiling);
     const HeightBand band(points, room.polygon, camera_z, options.room_margin_m);
@@ -161,8 +190,7 @@ void SnapRooms(const PointCloud& cloud, const BuildingLayout& layout, const Snap
     snaps.cameras = PlaceCameras(
         room.polygon, floor->z_floor, floor->z_ceiling, [&](const Vec2& p) { return band.Blocked(p, clearance); },
         options.cameras);
-    snaps.point_spacing_m =
-        options.render.point_spacing_m > 0 ? options.render.point_spacing_m : EstimatePointSpacing(points.positions);
+    snaps.point_spacing_m = spacing;
     snaps.views.resize(snaps.cameras.cameras.size());
     ParallelFor(snaps.views.size(), threads, [&](size_t j) {
       snaps.views[j] = RenderView(points, snaps.cameras.cameras[j], options.render, snaps.point_spacing_m);
