@@ -82,7 +82,8 @@ int Quality(int buildings, bool segmented, const fs::path& instructions_path) {
   std::vector<ClassifyItem> items;
   // Instruction top-1: per primary type (the bank file's type), hits / trials.
   std::map<std::string, std::pair<int, int>> top1;
-  std::map<std::string, std::map<std::string, int>> wrong;  // bank file -> wrongly chosen type -> count
+  std::map<std::string, std::map<std::string, int>> wrong;
+  std::map<std::string, double> chance;  // expected top-1 of a random room  // bank file -> wrongly chosen type -> count
   const EmbeddingMatrix texts = [&] {
     std::vector<std::string> t;
     for (const auto& i : bank) t.push_back(i.text);
@@ -119,6 +120,12 @@ int Quality(int buildings, bool segmented, const fs::path& instructions_path) {
       const std::string key = fs::path(ins.source.substr(0, ins.source.rfind(':'))).stem().string();
       top1[key].first += hit;
       top1[key].second += 1;
+      int right = 0;
+      for (const auto& r : map.layout.rooms) {
+        const auto tt = truth_type.find(r.id);
+        right += tt != truth_type.end() && std::find(ins.room_types.begin(), ins.room_types.end(), tt->second) != ins.room_types.end();
+      }
+      chance[key] += double(right) / double(map.layout.rooms.size());
       if (!hit) ++wrong[key][it == truth_type.end() ? "(unmatched)" : it->second];
     }
   }
@@ -140,19 +147,23 @@ int Quality(int buildings, bool segmented, const fs::path& instructions_path) {
     for (const int c : m.confusion[r]) std::printf(" %d |", c);
     std::printf("\n");
   }
-  std::printf("\n### Instructions whose top-scored room is of a right type\n\n| bank file | instructions x buildings | top-1 right | most frequent wrong pick |\n|---|---|---|---|\n");
+  std::printf("\n### Instructions whose top-scored room is of a right type\n\n| bank file | instructions x buildings | top-1 right | random room | most frequent wrong pick |\n|---|---|---|---|---|\n");
   int hits = 0, trials = 0;
+  double chance_total = 0;
   for (const auto& [key, v] : top1) {
     std::string worst = "-";
     int worst_n = 0;
     for (const auto& [t, n] : wrong[key]) {
       if (n > worst_n) worst = t + " (" + std::to_string(n) + ")", worst_n = n;
     }
-    std::printf("| %s | %d | %.3f | %s |\n", key.c_str(), v.second, v.second ? double(v.first) / v.second : 0.0, worst.c_str());
+    std::printf("| %s | %d | %.3f | %.3f | %s |\n", key.c_str(), v.second, v.second ? double(v.first) / v.second : 0.0,
+                v.second ? chance[key] / v.second : 0.0, worst.c_str());
+    chance_total += chance[key];
     hits += v.first;
     trials += v.second;
   }
-  std::printf("| **all** | %d | %.3f | |\n", trials, trials ? double(hits) / trials : 0.0);
+  std::printf("| **all** | %d | %.3f | %.3f | |\n", trials, trials ? double(hits) / trials : 0.0,
+              trials ? chance_total / trials : 0.0);
   return 0;
 }
 
