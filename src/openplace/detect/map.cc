@@ -365,8 +365,10 @@ void PrepareForQueries(BuildingMap& map) {
   // With fewer than 2 informative rooms there is nothing to contrast.
   const bool center = map.center_rooms && count >= 2 && map.rooms.size() >= 2;
   if (count > 0) mean /= float(count);
+  Eigen::Index rows = 0;
   for (MapRoom& room : map.rooms) {
     room.centered = room.embedding.representatives;
+    if (room.embedding.informative()) rows += room.centered.rows();
     if (!center || !room.embedding.informative()) continue;
     for (Eigen::Index r = 0; r < room.centered.rows(); ++r) {
       room.centered.row(r) -= mean.transpose();
@@ -374,17 +376,52 @@ void PrepareForQueries(BuildingMap& map) {
       if (norm > 1e-12f) room.centered.row(r) /= norm;
     }
   }
+  map.query_matrix.resize(rows, dim);
+  map.query_room.clear();
+  Eigen::Index row = 0;
+  for (size_t i = 0; i < map.rooms.size(); ++i) {
+    const MapRoom& room = map.rooms[i];
+    if (!room.embedding.informative()) continue;
+    for (Eigen::Index r = 0; r < room.centered.rows(); ++r, ++row) {
+      map.query_matrix.row(row) = room.centered.row(r);
+      map.query_room.push_back(int(i));
+    }
+  }
 }
 
 std::vector<double> RoomSimilarities(const BuildingMap& map, const Eigen::VectorXf& text) {
   std::vector<double> similarities(map.rooms.size(), 0);
-  for (size_t i = 0; i < map.rooms.size(); ++i) {
-    const MapRoom& room = map.rooms[i];
-    if (!room.embedding.informative()) continue;
-    const EmbeddingMatrix& reps = room.centered.rows() > 0 ? room.centered : room.embedding.representatives;
-    Require(reps.cols() == text.size(), "lookup: text and room embeddings differ in dimension");
-    const Eigen::VectorXf cos = reps * text;
-    similarities[i] = map.aggregation == Aggregation::kMax ? double(cos.maxCoeff()) : double(cos.mean());
+  if (map.query_matrix.rows() == 0) return similarities;  // no informative room
+  Require(map.query_matrix.cols() == text.size(), "lookup: text and room embeddings differ in dimension");
+  // Cosines of every representative. A lexical text embedding has a few
+  // hundred non-zeros out of thousands: summing only their columns is ~10x
+  // faster than the dense product.
+  Eigen::VectorXf cos;
+  size_t nonzero = 0;
+  for (Eigen::Index d = 0; d < text.size(); ++d) nonzero += text[d] != 0;
+  if (nonzero * 4 < size_t(text.size())) {
+    cos = Eigen::VectorXf::Zero(map.query_matrix.rows());
+    for (Eigen::Index d = 0; d < text.size(); ++d) {
+      if (text[d] != 0) cos.noalias() += text[d] * map.query_matrix.col(d);
+    }
+  } else {
+    cos.noalias() = map.query_matrix * text;
+  }
+  std::vector<int> seen(map.rooms.size(), 0);
+  for (Eigen::Index r = 0; r < cos.size(); ++r) {
+    const size_t i = size_t(map.query_room[size_t(r)]);
+    const double c = cos[r];
+    if (map.aggregation == Aggregation::kMax) {
+      similarities[i] = seen[i] ? std::max(similarities[i], c) : c;
+    } else {
+      similarities[i] += c;
+    }
+    ++seen[i];
+  }
+  if (map.aggregation == Aggregation::kMean) {
+    for (size_t i = 0; i < similarities.size(); ++i) {
+      if (seen[i]) similarities[i] /= seen[i];
+    }
   }
   return similarities;
 }

@@ -56,6 +56,11 @@ struct BuildingMap {
   std::string openplace_version;
   std::string source;           // the input it was built from
   std::vector<std::string> notes;
+  // Derived by PrepareForQueries: every representative as a column-major
+  // (representatives x dimension) matrix, so that a sparse text embedding
+  // touches only its non-zero columns, and the room of each row.
+  Eigen::MatrixXf query_matrix;
+  std::vector<int> query_room;
   const MapRoom* FindRoom(int id) const;
 };
 

@@ -1,0 +1,72 @@
+#pragma once
+// Conformal prediction over rooms (the Select stage): Adaptive Conformal
+// Prediction (APS-style cumulative scores), the plain CP baseline and top-1.
+// Equation numbers are the paper's; docs/SELECTION.md has the derivations.
+#include <cstdint>
+#include <limits>
+#include <string>
+#include <vector>
+
+namespace openplace {
+
+enum class ConformalMethod { kAcp, kCp, kTop1 };
+enum class Coverage {
+  kAll,  // the set must hold every true room (default)
+  kAny,  // the set must hold at least one true room
+};
+
+ConformalMethod ParseConformalMethod(const std::string& name);  // "acp" | "cp" | "top1"; throws Error
+std::string ConformalMethodName(ConformalMethod method);
+Coverage ParseCoverage(const std::string& name);  // "all" | "any"; throws Error
+std::string CoverageName(Coverage coverage);
+
+inline constexpr double kInfiniteQuantile = std::numeric_limits<double>::infinity();
+
+// pi: room indices from most to least likely; equal scores keep index order,
+// so ties are broken the same way every time.
+std::vector<int> RankOrder(const std::vector<double>& scores);
+
+// Eq. (5), (7), (10): s(X, Y_pi(k)) = sum_{j<=k} f(X, Y_pi(j)), in rank order.
+std::vector<double> CumulativeScores(const std::vector<double>& scores, const std::vector<int>& order);
+
+// Eq. (6): the non-conformity of a calibration sample: the cumulative score
+// at the rank of its last (kAll) or first (kAny) true room. Randomised APS
+// (`u` in [0, 1]) replaces the cumulative score at that rank k by
+// s_{k-1} + u * f_pi(k). Throws Error when `truth` is empty or out of range.
+double AcpNonconformity(const std::vector<double>& scores, const std::vector<int>& truth, Coverage coverage,
+                        bool randomized = false, double u = 1.0);
+
+// CP baseline: 1 - f(X, y) of the true room, the largest over the true rooms
+// for kAll and the smallest for kAny.
+double CpNonconformity(const std::vector<double>& scores, const std::vector<int>& truth, Coverage coverage);
+
+// Eq. (8), (11): the ceil((n + 1)(1 - alpha))-th smallest calibration score;
+// +infinity (the full set) when that rank exceeds n (including n = 0).
+double ConformalQuantile(std::vector<double> calibration_scores, double alpha);
+// Smallest calibration set for which the quantile is finite at alpha.
+int MinimumCalibrationSize(double alpha);
+
+// Eq. (12): the rooms in order pi up to and including the first one whose
+// cumulative score exceeds q_hat (k = sup{k' : s_k' <= q_hat} + 1, capped at
+// n). Randomised: the rooms y with s_{k(y)-1} + u * f_y <= q_hat (a prefix of
+// pi, possibly empty), which makes the coverage exact rather than
+// conservative. Returned in rank order.
+std::vector<int> AcpSet(const std::vector<double>& scores, double q_hat, bool randomized = false, double u = 1.0);
+// CP: {y : 1 - f(X, y) <= q_hat}, in rank order (may be empty).
+std::vector<int> CpSet(const std::vector<double>& scores, double q_hat);
+// Top-1: the highest-scored room.
+std::vector<int> Top1Set(const std::vector<double>& scores);
+
+// The set of `method` (q_hat ignored for top-1).
+std::vector<int> PredictionSet(ConformalMethod method, const std::vector<double>& scores, double q_hat,
+                               bool randomized = false, double u = 1.0);
+// Non-conformity of `method` (kAcp or kCp).
+double Nonconformity(ConformalMethod method, const std::vector<double>& scores, const std::vector<int>& truth,
+                     Coverage coverage, bool randomized = false, double u = 1.0);
+
+// Whether `set` covers `truth` in the sense of `coverage`.
+bool Covers(const std::vector<int>& set, const std::vector<int>& truth, Coverage coverage);
+// |A n B| / |A u B| (1 when both are empty).
+double SetIoU(const std::vector<int>& a, const std::vector<int>& b);
+
+}  // namespace openplace

@@ -1,0 +1,185 @@
+#include "openplace/select/conformal.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+
+#include "openplace/util/error.h"
+#include "openplace/util/random.h"
+
+namespace openplace {
+namespace {
+
+TEST(Conformal, KnownAnswers) {
+  const std::vector<double> f = {0.2, 0.5, 0.3};  // pi = (1, 2, 0), cumulative 0.5, 0.8, 1.0
+  EXPECT_EQ(RankOrder(f), (std::vector<int>{1, 2, 0}));
+  EXPECT_DOUBLE_EQ(AcpNonconformity(f, {0}, Coverage::kAll), 1.0);
+  EXPECT_DOUBLE_EQ(AcpNonconformity(f, {2}, Coverage::kAll), 0.8);
+  EXPECT_DOUBLE_EQ(AcpNonconformity(f, {1, 2}, Coverage::kAll), 0.8);  // the last true room
+  EXPECT_DOUBLE_EQ(AcpNonconformity(f, {0, 1}, Coverage::kAny), 0.5);  // the first true room
+  EXPECT_NEAR(AcpNonconformity(f, {2}, Coverage::kAll, true, 0.5), 0.5 + 0.5 * 0.3, 1e-12);
+  EXPECT_DOUBLE_EQ(CpNonconformity(f, {0, 1}, Coverage::kAll), 0.8);
+  EXPECT_DOUBLE_EQ(CpNonconformity(f, {0, 1}, Coverage::kAny), 0.5);
+  // Eq. (12).
+  EXPECT_EQ(AcpSet(f, 0.75), (std::vector<int>{1, 2}));  // s_1 = 0.5 <= 0.75 < s_2: keep the crossing room
+  EXPECT_EQ(AcpSet(f, 0.4), (std::vector<int>{1}));
+  EXPECT_EQ(AcpSet(f, 0.8), (std::vector<int>{1, 2, 0}));
+  EXPECT_EQ(AcpSet(f, kInfiniteQuantile).size(), 3u);
+  EXPECT_EQ(AcpSet(f, 0.75, true, 1.0), (std::vector<int>{1}));  // 0.5 <= .75, 0.5 + 0.3 > .75
+  EXPECT_TRUE(AcpSet(f, 0.2, true, 0.9).empty());                // randomised APS may return nothing
+  EXPECT_EQ(CpSet(f, 0.75), (std::vector<int>{1, 2}));           // 1 - f = .8, .5, .7
+  EXPECT_EQ(Top1Set(f), std::vector<int>{1});
+  EXPECT_THROW(AcpNonconformity(f, {}, Coverage::kAll), Error);
+  EXPECT_THROW(AcpNonconformity(f, {3}, Coverage::kAll), Error);
+}
+
+TEST(Conformal, QuantileRankAndTheInfiniteCase) {
+  std::vector<double> s;
+  for (int i = 10; i >= 1; --i) s.push_back(i);
+  EXPECT_DOUBLE_EQ(ConformalQuantile(s, 0.1), 10);  // ceil(11 * 0.9) = 10
+  EXPECT_DOUBLE_EQ(ConformalQuantile(s, 0.2), 9);   // ceil(11 * 0.8) = 9
+  EXPECT_DOUBLE_EQ(ConformalQuantile(s, 0.5), 6);   // ceil(5.5) = 6
+  EXPECT_EQ(ConformalQuantile({1, 2, 3, 4, 5}, 0.1), kInfiniteQuantile);  // rank 6 > 5
+  EXPECT_EQ(ConformalQuantile({}, 0.5), kInfiniteQuantile);
+  EXPECT_EQ(MinimumCalibrationSize(0.1), 9);
+  EXPECT_EQ(MinimumCalibrationSize(0.05), 19);
+  std::vector<double> nine(9, 0.5);
+  EXPECT_TRUE(std::isfinite(ConformalQuantile(nine, 0.1)));
+  EXPECT_FALSE(std::isfinite(ConformalQuantile(std::vector<double>(8, 0.5), 0.1)));
+  EXPECT_THROW(ConformalQuantile(s, 0), Error);
+}
+
+TEST(Conformal, EdgeCases) {
+  // One room: every method returns it.
+  EXPECT_EQ(AcpSet({1.0}, 0.1), std::vector<int>{0});
+  EXPECT_EQ(Top1Set({1.0}), std::vector<int>{0});
+  EXPECT_EQ(CpSet({1.0}, 0.0), std::vector<int>{0});
+  // Equal scores: the order is the index order, every time.
+  const std::vector<double> tie = {0.25, 0.25, 0.25, 0.25};
+  EXPECT_EQ(RankOrder(tie), (std::vector<int>{0, 1, 2, 3}));
+  EXPECT_EQ(AcpSet(tie, 0.3), (std::vector<int>{0, 1}));
+  // An infinite quantile gives the full set for ACP and CP.
+  EXPECT_EQ(AcpSet(tie, kInfiniteQuantile).size(), 4u);
+  EXPECT_EQ(CpSet(tie, kInfiniteQuantile).size(), 4u);
+  EXPECT_TRUE(Covers({0, 2}, {2, 0}, Coverage::kAll));
+  EXPECT_FALSE(Covers({0}, {2, 0}, Coverage::kAll));
+  EXPECT_TRUE(Covers({0}, {2, 0}, Coverage::kAny));
+  EXPECT_DOUBLE_EQ(SetIoU({0, 1, 2}, {1, 3}), 0.25);
+}
+
+// Exchangeable samples from a known model: logits ~ N(0, sigma), scores =
+// softmax(logits), the true rooms drawn from the scores themselves (a
+// calibrated classifier), one or two of them.
+struct Sample {
+  std::vector<double> scores;
+  std::vector<int> truth;
+};
+
+std::vector<Sample> MakeSamples(int count, int rooms, int true_rooms, double sigma, bool uniform, uint64_t seed) {
+  Rng rng(seed);
+  std::vector<Sample> out;
+  for (int s = 0; s < count; ++s) {
+    Sample x;
+    double total = 0;
+    for (int r = 0; r < rooms; ++r) {
+      x.scores.push_back(uniform ? 1.0 : std::exp(rng.Normal(0, sigma)));
+      total += x.scores.back();
+    }
+    for (double& v : x.scores) v /= total;
+    while (int(x.truth.size()) < true_rooms) {
+      double u = rng.Uniform(), acc = 0;
+      int pick = rooms - 1;
+      for (int r = 0; r < rooms; ++r) {
+        acc += x.scores[size_t(r)];
+        if (u < acc) {
+          pick = r;
+          break;
+        }
+      }
+      if (std::find(x.truth.begin(), x.truth.end(), pick) == x.truth.end()) x.truth.push_back(pick);
+    }
+    out.push_back(std::move(x));
+  }
+  return out;
+}
+
+struct SplitStats {
+  double coverage = 0, set_size = 0;
+};
+
+// Mean coverage and set size over `splits` random calibration/test splits.
+SplitStats Evaluate(const std::vector<Sample>& pool, ConformalMethod method, bool randomized, double alpha, int splits,
+                    uint64_t seed) {
+  Rng rng(seed);
+  SplitStats stats;
+  const size_t n_cal = pool.size() / 2;
+  std::vector<size_t> order(pool.size());
+  for (int split = 0; split < splits; ++split) {
+    for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+    for (size_t i = order.size(); i > 1; --i) std::swap(order[i - 1], order[rng.Index(i)]);
+    std::vector<double> cal;
+    for (size_t k = 0; k < n_cal; ++k) {
+      const Sample& s = pool[order[k]];
+      cal.push_back(Nonconformity(method, s.scores, s.truth, Coverage::kAll, randomized, rng.Uniform()));
+    }
+    const double q_hat = ConformalQuantile(cal, alpha);
+    double covered = 0, size = 0;
+    for (size_t k = n_cal; k < pool.size(); ++k) {
+      const Sample& s = pool[order[k]];
+      const auto set = PredictionSet(method, s.scores, q_hat, randomized, rng.Uniform());
+      covered += Covers(set, s.truth, Coverage::kAll);
+      size += double(set.size());
+    }
+    stats.coverage += covered / double(pool.size() - n_cal);
+    stats.set_size += size / double(pool.size() - n_cal);
+  }
+  stats.coverage /= splits;
+  stats.set_size /= splits;
+  return stats;
+}
+
+TEST(ConformalCoverage, HoldsOnExchangeableDataForEveryRoomCountAndAlpha) {
+  const int kSplits = 200;
+  for (const int rooms : {3, 8, 20}) {
+    for (const int true_rooms : {1, 2}) {
+      const std::vector<Sample> pool = MakeSamples(1000, rooms, true_rooms, 1.5, false, 100 + rooms * 7 + true_rooms);
+      const double n_cal = 500;
+      std::vector<double> acp_sizes;
+      for (const double alpha : {0.05, 0.1, 0.3}) {
+        const double lo = 1 - alpha - 0.01, hi = 1 - alpha + 1 / (n_cal + 1) + 0.01;
+        const SplitStats cp = Evaluate(pool, ConformalMethod::kCp, false, alpha, kSplits, 1);
+        const SplitStats racp = Evaluate(pool, ConformalMethod::kAcp, true, alpha, kSplits, 2);
+        const SplitStats acp = Evaluate(pool, ConformalMethod::kAcp, false, alpha, kSplits, 3);
+        EXPECT_GE(cp.coverage, lo) << rooms << " rooms, alpha " << alpha;
+        EXPECT_LE(cp.coverage, hi) << rooms << " rooms, alpha " << alpha;
+        EXPECT_GE(racp.coverage, lo) << rooms << " rooms, alpha " << alpha;
+        EXPECT_LE(racp.coverage, hi) << rooms << " rooms, alpha " << alpha;
+        // Eq. (12) keeps the room that crosses q_hat: conservative.
+        EXPECT_GE(acp.coverage, lo) << rooms << " rooms, alpha " << alpha;
+        std::printf("rooms %2d, true %d, alpha %.2f: coverage CP %.3f, rACP %.3f, ACP %.3f (+%.3f over 1-alpha); "
+                    "set size CP %.2f, rACP %.2f, ACP %.2f\n",
+                    rooms, true_rooms, alpha, cp.coverage, racp.coverage, acp.coverage, acp.coverage - (1 - alpha),
+                    cp.set_size, racp.set_size, acp.set_size);
+        acp_sizes.push_back(acp.set_size);
+      }
+      // Sets shrink as alpha grows.
+      EXPECT_GE(acp_sizes[0], acp_sizes[1]);
+      EXPECT_GE(acp_sizes[1], acp_sizes[2]);
+    }
+  }
+}
+
+TEST(ConformalCoverage, UniformScoresGiveOneMinusAlphaOfTheRooms) {
+  for (const int rooms : {5, 20}) {
+    const std::vector<Sample> pool = MakeSamples(1000, rooms, 1, 0, true, 900 + rooms);
+    for (const double alpha : {0.1, 0.3}) {
+      const SplitStats racp = Evaluate(pool, ConformalMethod::kAcp, true, alpha, 100, 4);
+      EXPECT_NEAR(racp.set_size / rooms, 1 - alpha, 0.05) << rooms << " rooms, alpha " << alpha;
+      EXPECT_NEAR(racp.coverage, 1 - alpha, 0.02);
+    }
+  }
+}
+
+}  // namespace
+}  // namespace openplace
