@@ -19,6 +19,7 @@
 #include "openplace/io/png.h"
 #include "openplace/util/atomic_file.h"
 #include "openplace/segment/segment.h"
+#include "openplace/geometry/polygon.h"
 
 #include <nlohmann/json.hpp>
 
@@ -173,6 +174,121 @@ TEST(Cli, SnapBuildAndEvalClassifyOnASyntheticBuilding) {
   EXPECT_EQ(enc.code, 1);
   EXPECT_NE(enc.err.find("unknown encoder"), std::string::npos) << enc.err;
   EXPECT_FALSE(fs::exists(dir / "x"));
+}
+
+TEST(Cli, ConformalOnScoreFilesKnownAnswer) {
+  const fs::path dir = Scratch();
+  // Ten calibration samples whose true room is the second best: ACP scores 0.9 each.
+  std::string cal;
+  for (int i = 0; i < 10; ++i) cal += "{\"scores\": [0.6, 0.3, 0.1], \"truth\": [1]}\n";
+  testing_util::WriteBytes(dir / "cal.jsonl", cal);
+  testing_util::WriteBytes(dir / "test.jsonl", "{\"scores\": [0.1, 0.2, 0.7], \"truth\": [1]}\n{\"scores\": [0.5, 0.45, 0.05]}\n");
+  const ProcessResult r = Openplace("conformal --calibration-scores " + (dir / "cal.jsonl").string() + " --test-scores " +
+                                    (dir / "test.jsonl").string() + " --alpha 0.2");
+  ASSERT_EQ(r.code, 0) << r.err;
+  std::istringstream lines(r.out);
+  std::string l1, l2, l3;
+  std::getline(lines, l1);
+  std::getline(lines, l2);
+  std::getline(lines, l3);
+  // q_hat = 0.9: keep rooms up to the first whose cumulative score exceeds it.
+  // Cumulative 0.7, 0.9 (not above q_hat), 1.0 (the first above it, kept): all three.
+  EXPECT_EQ(nlohmann::json::parse(l1)["set"], nlohmann::json::array({2, 1, 0}));
+  // Cumulative 0.5, then 0.95 crosses q_hat and is kept: two rooms.
+  EXPECT_EQ(nlohmann::json::parse(l2)["set"], nlohmann::json::array({0, 1}));
+  const auto summary = nlohmann::json::parse(l3)["summary"];
+  EXPECT_DOUBLE_EQ(summary["q_hat"].get<double>(), 0.9);
+  EXPECT_DOUBLE_EQ(summary["coverage"].get<double>(), 1.0);
+  // Too few calibration samples for alpha = 0.05: the full set, said in the summary.
+  const ProcessResult small = Openplace("conformal --calibration-scores " + (dir / "cal.jsonl").string() + " --test-scores " +
+                                        (dir / "test.jsonl").string() + " --alpha 0.05 --method cp");
+  ASSERT_EQ(small.code, 0) << small.err;
+  EXPECT_NE(small.out.find("\"q_hat\":null"), std::string::npos) << small.out;
+  EXPECT_NE(small.out.find("full sets"), std::string::npos);
+  // Bad lines name the file and line.
+  testing_util::WriteBytes(dir / "bad.jsonl", "{\"scores\": [0.6, 0.3, 0.1], \"truth\": [1]}\n{\"scores\": [0.6, 0.6]}\n");
+  const ProcessResult bad = Openplace("conformal --calibration-scores " + (dir / "bad.jsonl").string() + " --test-scores " +
+                                      (dir / "test.jsonl").string());
+  EXPECT_EQ(bad.code, 1);
+  EXPECT_NE(bad.err.find("bad.jsonl:2"), std::string::npos) << bad.err;
+}
+
+TEST(Cli, CalibrateQueryAndEvalSelect) {
+  if (!fs::exists("/usr/share/wordnet/data.noun") && !std::getenv("OPENPLACE_WORDNET_DIR")) GTEST_SKIP() << "no WordNet";
+  const fs::path dir = Scratch();
+  std::string maps, truths;
+  for (int seed : {31, 32, 33}) {
+    const fs::path b = dir / ("b" + std::to_string(seed)), m = dir / ("m" + std::to_string(seed));
+    ASSERT_EQ(Openplace("synth --quiet --seed " + std::to_string(seed) + " --points 250000 --rooms-per-floor 7 --out " + b.string()).code, 0);
+    ASSERT_EQ(Openplace("build --quiet --no-snapshots --views 4 --rooms " + (b / "truth.json").string() + " " +
+                        (b / "scan.ply").string() + " --out " + m.string()).code, 0);
+    maps += " " + m.string();
+    truths += " " + (b / "truth.json").string();
+  }
+  const std::string bank = (fs::path(OPENPLACE_SOURCE_DIR) / "data" / "instructions").string();
+  const fs::path cal = dir / "calibration.json";
+  const ProcessResult c = Openplace("calibrate --maps" + maps + " --truth" + truths + " --instructions " + bank + " --out " + cal.string());
+  ASSERT_EQ(c.code, 0) << c.err;
+  const auto cj = nlohmann::json::parse(ReadFileToString(cal));
+  EXPECT_EQ(cj["method"], "acp");
+  EXPECT_EQ(cj["coverage"], "all");
+  EXPECT_EQ(cj["acp"]["table"].size(), 99u);
+  EXPECT_GT(cj["samples"]["calibration"].get<int>(), 100);
+  EXPECT_GT(cj["samples"]["skipped_no_true_room"].get<int>(), 0);  // some types are missing from small buildings
+  const double alpha_star = cj["alpha_star"].get<double>();
+  EXPECT_GE(alpha_star, 0.01);
+  EXPECT_LE(alpha_star, 0.99);
+
+  const std::string map = (dir / "m31").string();
+  const ProcessResult q = Openplace("query " + map + " \"I need to use the toilet\" --json --alpha 0.2 --calibration " + cal.string());
+  ASSERT_EQ(q.code, 0) << q.err;
+  const auto qj = nlohmann::json::parse(q.out);
+  for (const char* key : {"instruction", "method", "alpha", "q_hat", "rooms", "all_scores"}) EXPECT_TRUE(qj.contains(key)) << key;
+  EXPECT_DOUBLE_EQ(qj["alpha"].get<double>(), 0.2);
+  ASSERT_FALSE(qj["rooms"].empty());
+  double total = 0;
+  for (const auto& r : qj["all_scores"]) total += r["score"].get<double>();
+  EXPECT_NEAR(total, 1, 1e-6);
+  // Rooms come in score order, each with a goal inside its polygon.
+  const BuildingLayout layout = ReadLayout(dir / "m31" / "map.json");
+  double last = 2;
+  for (const auto& r : qj["rooms"]) {
+    EXPECT_LE(r["score"].get<double>(), last);
+    last = r["score"].get<double>();
+    const RoomInfo* info = layout.FindRoom(r["id"].get<int>());
+    ASSERT_NE(info, nullptr);
+    EXPECT_TRUE(PointInPolygon(info->polygon, Vec2(r["goal"][0].get<double>(), r["goal"][1].get<double>())));
+  }
+  // Top-1 is the best-scored room; a larger alpha never gives a larger set.
+  const auto top = nlohmann::json::parse(Openplace("query " + map + " \"I need to use the toilet\" --json --method top1").out);
+  ASSERT_EQ(top["rooms"].size(), 1u);
+  EXPECT_EQ(top["rooms"][0]["id"], qj["rooms"][0]["id"]);
+  const auto wide = nlohmann::json::parse(Openplace("query " + map + " \"I need to use the toilet\" --json --alpha 0.05 --calibration " + cal.string()).out);
+  EXPECT_GE(wide["rooms"].size(), qj["rooms"].size());
+  // The text form says what the guarantee means.
+  const ProcessResult text = Openplace("query " + map + " \"time to sleep\" --alpha 0.3 --calibration " + cal.string());
+  ASSERT_EQ(text.code, 0) << text.err;
+  EXPECT_NE(text.out.find("with probability at least 70%"), std::string::npos) << text.out;
+  // Refusals: an empty instruction, a calibration of another encoder.
+  const ProcessResult empty = Openplace("query " + map + " \"  \" --calibration " + cal.string());
+  EXPECT_EQ(empty.code, 1);
+  EXPECT_NE(empty.err.find("empty"), std::string::npos) << empty.err;
+  auto other = cj;
+  other["encoder"]["identity"] = "clip/vit-b-16/0000";
+  testing_util::WriteBytes(dir / "other.json", other.dump());
+  const ProcessResult wrong = Openplace("query " + map + " \"time to sleep\" --calibration " + (dir / "other.json").string());
+  EXPECT_EQ(wrong.code, 1);
+  EXPECT_NE(wrong.err.find("recalibrate"), std::string::npos) << wrong.err;
+
+  const ProcessResult e = Openplace("eval select --json --maps" + maps + " --truth" + truths + " --instructions " + bank +
+                                    " --calibration " + cal.string() + " --out " + (dir / "sel").string());
+  ASSERT_EQ(e.code, 0) << e.err;
+  const auto ej = nlohmann::json::parse(e.out);
+  EXPECT_TRUE(fs::exists(dir / "sel" / "alpha_sweep.csv"));
+  EXPECT_TRUE(fs::exists(dir / "sel" / "alpha_sweep.png"));
+  EXPECT_DOUBLE_EQ(ej["mean"]["top1"]["set_size"].get<double>(), 1.0);
+  EXPECT_GE(ej["mean_at_alpha_0.1"]["acp"]["set_size"].get<double>(), ej["mean"]["top1"]["set_size"].get<double>());
+  EXPECT_EQ(ej["per_instruction"].size(), 191u);
 }
 
 }  // namespace

@@ -15,6 +15,7 @@
 #include "openplace/eval/classify_metrics.h"
 #include "openplace/eval/segment_metrics.h"
 #include "openplace/segment/segment.h"
+#include "openplace/select/calibration.h"
 #include "openplace/synth/synth.h"
 
 namespace openplace::cli {
@@ -90,6 +91,49 @@ struct EvalClassifyOptions {
   bool json_only = false;
 };
 int RunEvalClassify(const EvalClassifyOptions& options, const GlobalFlags& flags, std::ostream& out);
+
+struct CalibrateCommandOptions {
+  std::vector<std::filesystem::path> maps;
+  std::vector<std::filesystem::path> truth;  // one per map
+  std::filesystem::path instructions;        // .jsonl file or directory
+  std::filesystem::path out;
+  std::filesystem::path wordnet_dir;
+  CalibrationOptions calibration;
+};
+int RunCalibrate(const CalibrateCommandOptions& options, const GlobalFlags& flags, std::ostream& out);
+Runner RegisterCalibrate(CLI::App& app, const GlobalFlags& flags);
+
+struct QueryCommandOptions {
+  std::filesystem::path map;
+  std::string instruction;
+  std::optional<std::filesystem::path> calibration;  // default: the one shipped for the map's encoder
+  std::filesystem::path wordnet_dir;
+  QueryOptions query;
+  bool json = false;
+};
+int RunQuery(const QueryCommandOptions& options, const GlobalFlags& flags, std::ostream& out);
+Runner RegisterQuery(CLI::App& app, const GlobalFlags& flags);
+
+struct ConformalCommandOptions {
+  std::filesystem::path calibration_scores, test_scores;
+  double alpha = 0.1;
+  ConformalMethod method = ConformalMethod::kAcp;
+  Coverage coverage = Coverage::kAll;
+  bool randomized = false;
+  uint64_t seed = 1;
+};
+int RunConformal(const ConformalCommandOptions& options, const GlobalFlags& flags, std::ostream& out);
+Runner RegisterConformal(CLI::App& app, const GlobalFlags& flags);
+
+struct EvalSelectOptions {
+  std::vector<std::filesystem::path> maps, truth;
+  std::filesystem::path instructions, calibration;
+  std::filesystem::path wordnet_dir;
+  std::optional<double> alpha;          // default: the calibration's alpha*
+  std::filesystem::path out;            // CSV and PNG of the alpha sweep (default: beside the calibration)
+  bool json_only = false;
+};
+int RunEvalSelect(const EvalSelectOptions& options, const GlobalFlags& flags, std::ostream& out);
 
 // Summary lines of a synthetic building (rooms by type, objects, points).
 void PrintBuildingSummary(const synth::SynthResult& result, std::ostream& out);

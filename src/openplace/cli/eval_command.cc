@@ -4,7 +4,11 @@
 #include <ostream>
 
 #include "openplace/cli/commands.h"
+#include "openplace/eval/plot.h"
 #include "openplace/eval/segment_metrics.h"
+#include "openplace/util/random.h"
+#include <cmath>
+#include <fstream>
 #include "openplace/io/png.h"
 #include "openplace/segment/segment.h"
 #include "openplace/util/atomic_file.h"
@@ -144,6 +148,171 @@ int RunEvalClassify(const EvalClassifyOptions& options, const GlobalFlags& flags
   return 0;
 }
 
+
+namespace {
+
+struct MethodStats {
+  double rmiou = 0, coverage = 0, set_size = 0;
+};
+
+// Per instruction, RmIoU (Eq. 13: the mean over buildings of |C n C_true| / |C u C_true|),
+// coverage and mean set size; then their means over instructions.
+struct SelectEvaluation {
+  std::vector<MethodStats> per_instruction;
+  std::vector<int> samples;  // buildings with a right room, per instruction
+  MethodStats mean;
+};
+
+SelectEvaluation EvaluateSets(const SampleSet& set, size_t instructions, ConformalMethod method, double q_hat,
+                              Coverage coverage, bool randomized, uint64_t seed) {
+  SelectEvaluation e;
+  e.per_instruction.assign(instructions, {});
+  e.samples.assign(instructions, 0);
+  for (size_t i = 0; i < set.samples.size(); ++i) {
+    const SelectionSample& s = set.samples[i];
+    uint64_t st = DeriveSeed(seed, i);
+    const double u = double(SplitMix64(st) >> 11) * 0x1.0p-53;
+    const auto chosen = PredictionSet(method, s.scores, q_hat, randomized, u);
+    MethodStats& m = e.per_instruction[size_t(s.instruction)];
+    m.rmiou += SetIoU(chosen, s.truth);
+    m.coverage += Covers(chosen, s.truth, coverage) ? 1 : 0;
+    m.set_size += double(chosen.size());
+    ++e.samples[size_t(s.instruction)];
+  }
+  int counted = 0;
+  for (size_t q = 0; q < instructions; ++q) {
+    if (e.samples[q] == 0) continue;
+    MethodStats& m = e.per_instruction[q];
+    m.rmiou /= e.samples[q];
+    m.coverage /= e.samples[q];
+    m.set_size /= e.samples[q];
+    e.mean.rmiou += m.rmiou;
+    e.mean.coverage += m.coverage;
+    e.mean.set_size += m.set_size;
+    ++counted;
+  }
+  if (counted > 0) {
+    e.mean.rmiou /= counted;
+    e.mean.coverage /= counted;
+    e.mean.set_size /= counted;
+  }
+  return e;
+}
+
+nlohmann::ordered_json StatsJson(const MethodStats& m) {
+  return {{"rmiou", m.rmiou}, {"coverage", m.coverage}, {"set_size", m.set_size}};
+}
+
+}  // namespace
+
+int RunEvalSelect(const EvalSelectOptions& options, const GlobalFlags& flags, std::ostream& out) {
+  Require(!options.maps.empty() && options.maps.size() == options.truth.size(),
+          "eval select: give one --truth file per --maps directory");
+  std::vector<BuildingMap> maps;
+  std::vector<BuildingLayout> truths;
+  for (size_t i = 0; i < options.maps.size(); ++i) {
+    maps.push_back(ReadMap(options.maps[i]));
+    if (maps.back().source.empty()) maps.back().source = options.maps[i].string();
+    truths.push_back(ReadLayout(options.truth[i]));
+  }
+  const Calibration calibration = ReadCalibration(options.calibration);
+  const std::unique_ptr<Encoder> encoder = MakeEncoder({maps.front().encoder.name, {}, options.wordnet_dir});
+  if (calibration.encoder.identity != encoder->Identity()) {
+    throw FileError(options.calibration.string(), "made with encoder " + calibration.encoder.identity + ", the maps use " + encoder->Identity());
+  }
+  const std::vector<Instruction> instructions = ReadInstructions(options.instructions);
+  std::vector<const BuildingMap*> ptrs;
+  for (const auto& m : maps) ptrs.push_back(&m);
+  const SampleSet set = BuildSamples(ptrs, truths, instructions, *encoder);
+  const Coverage cov = calibration.options.coverage;
+  const bool rnd = calibration.options.randomized;
+  const double alpha_acp = options.alpha.value_or(calibration.acp.alpha_star);
+  const double alpha_cp = options.alpha.value_or(calibration.cp.alpha_star);
+  const SelectEvaluation acp = EvaluateSets(set, instructions.size(), ConformalMethod::kAcp, calibration.acp.QHat(alpha_acp), cov, rnd, 11);
+  const SelectEvaluation cp = EvaluateSets(set, instructions.size(), ConformalMethod::kCp, calibration.cp.QHat(alpha_cp), cov, rnd, 11);
+  const SelectEvaluation top1 = EvaluateSets(set, instructions.size(), ConformalMethod::kTop1, 0, cov, rnd, 11);
+  const SelectEvaluation acp10 = EvaluateSets(set, instructions.size(), ConformalMethod::kAcp, calibration.acp.QHat(0.1), cov, rnd, 11);
+  const SelectEvaluation cp10 = EvaluateSets(set, instructions.size(), ConformalMethod::kCp, calibration.cp.QHat(0.1), cov, rnd, 11);
+
+  // The alpha sweep (the paper's Fig. 6).
+  const std::filesystem::path dir = options.out.empty() ? std::filesystem::path("eval-select") : options.out;
+  std::filesystem::create_directories(dir);
+  std::ostringstream csv;
+  csv << "alpha,acp_coverage,acp_set_size,acp_rmiou,cp_coverage,cp_set_size,cp_rmiou,top1_coverage,top1_set_size,top1_rmiou\n";
+  PlotSeries acp_cov{"ACP COVERAGE", {30, 90, 200}, false, {}}, cp_cov{"CP COVERAGE", {210, 60, 50}, false, {}};
+  PlotSeries acp_iou{"ACP RMIOU", {30, 90, 200}, true, {}}, cp_iou{"CP RMIOU", {210, 60, 50}, true, {}};
+  PlotSeries top_iou{"TOP-1 RMIOU", {40, 150, 60}, true, {}}, ideal{"1 - ALPHA", {150, 150, 150}, false, {}};
+  for (const AlphaRow& row : calibration.acp.table) {
+    const double a = row.alpha;
+    const SelectEvaluation ea = EvaluateSets(set, instructions.size(), ConformalMethod::kAcp, calibration.acp.QHat(a), cov, rnd, 11);
+    const SelectEvaluation ec = EvaluateSets(set, instructions.size(), ConformalMethod::kCp, calibration.cp.QHat(a), cov, rnd, 11);
+    csv << a << "," << ea.mean.coverage << "," << ea.mean.set_size << "," << ea.mean.rmiou << "," << ec.mean.coverage << ","
+        << ec.mean.set_size << "," << ec.mean.rmiou << "," << top1.mean.coverage << "," << top1.mean.set_size << ","
+        << top1.mean.rmiou << "\n";
+    acp_cov.points.emplace_back(a, ea.mean.coverage);
+    cp_cov.points.emplace_back(a, ec.mean.coverage);
+    acp_iou.points.emplace_back(a, ea.mean.rmiou);
+    cp_iou.points.emplace_back(a, ec.mean.rmiou);
+    top_iou.points.emplace_back(a, top1.mean.rmiou);
+    ideal.points.emplace_back(a, 1 - a);
+  }
+  WriteFileAtomically(dir / "alpha_sweep.csv", csv.str());
+  PlotSpec plot{"COVERAGE AND RMIOU VS ALPHA", "ALPHA", "COVERAGE / RMIOU", {ideal, acp_cov, cp_cov, acp_iou, cp_iou, top_iou}};
+  WritePng(dir / "alpha_sweep.png", RenderLinePlot(plot));
+
+  nlohmann::ordered_json j;
+  j["maps"] = maps.size();
+  j["instructions"] = instructions.size();
+  j["samples"] = set.samples.size();
+  j["skipped_no_true_room"] = set.skipped;
+  j["coverage_mode"] = CoverageName(cov);
+  j["alpha_acp"] = alpha_acp;
+  j["alpha_cp"] = alpha_cp;
+  j["mean"] = {{"acp", StatsJson(acp.mean)}, {"cp", StatsJson(cp.mean)}, {"top1", StatsJson(top1.mean)}};
+  j["mean_at_alpha_0.1"] = {{"acp", StatsJson(acp10.mean)}, {"cp", StatsJson(cp10.mean)}};
+  nlohmann::ordered_json per = nlohmann::ordered_json::array();
+  for (size_t q = 0; q < instructions.size(); ++q) {
+    per.push_back({{"instruction", instructions[q].text},
+                   {"buildings", acp.samples[q]},
+                   {"skipped", set.skipped_per_instruction[q]},
+                   {"acp", StatsJson(acp.per_instruction[q])},
+                   {"cp", StatsJson(cp.per_instruction[q])},
+                   {"top1", StatsJson(top1.per_instruction[q])}});
+  }
+  j["per_instruction"] = per;
+  j["sweep_csv"] = (dir / "alpha_sweep.csv").string();
+  j["sweep_png"] = (dir / "alpha_sweep.png").string();
+  if (options.json_only || flags.quiet) {
+    out << j.dump() << "\n";
+    return 0;
+  }
+  out << std::fixed << std::setprecision(3);
+  out << "instruction                                   n   ACP RmIoU  cov  size |  CP RmIoU  cov  size | top1 RmIoU  cov\n";
+  for (size_t q = 0; q < instructions.size(); ++q) {
+    if (acp.samples[q] == 0) continue;
+    std::string text = instructions[q].text.substr(0, 42);
+    out << std::left << std::setw(44) << text << std::right << std::setw(3) << acp.samples[q] << "  " << std::setw(9)
+        << acp.per_instruction[q].rmiou << std::setw(6) << acp.per_instruction[q].coverage << std::setw(6)
+        << acp.per_instruction[q].set_size << " |" << std::setw(9) << cp.per_instruction[q].rmiou << std::setw(6)
+        << cp.per_instruction[q].coverage << std::setw(6) << cp.per_instruction[q].set_size << " |" << std::setw(10)
+        << top1.per_instruction[q].rmiou << std::setw(6) << top1.per_instruction[q].coverage << "\n";
+  }
+  const auto row = [&](const char* name, double alpha, const MethodStats& m) {
+    out << std::left << std::setw(22) << name << std::right << "alpha " << std::setw(5) << alpha << "  RmIoU " << m.rmiou
+        << "  coverage " << m.coverage << "  set size " << m.set_size << "\n";
+  };
+  out << "\nmean over " << std::count_if(acp.samples.begin(), acp.samples.end(), [](int n) { return n > 0; })
+      << " instructions (" << set.samples.size() << " instruction-building pairs, " << set.skipped << " without a right room skipped)\n";
+  row("ACP at alpha*", alpha_acp, acp.mean);
+  row("CP at alpha*", alpha_cp, cp.mean);
+  row("top-1", 0, top1.mean);
+  row("ACP at 0.1", 0.1, acp10.mean);
+  row("CP at 0.1", 0.1, cp10.mean);
+  out.unsetf(std::ios::floatfield);
+  out << "wrote " << (dir / "alpha_sweep.csv").string() << " and " << (dir / "alpha_sweep.png").string() << "\n";
+  return 0;
+}
+
 Runner RegisterEval(CLI::App& app, const GlobalFlags& flags) {
   app.require_subcommand(1);
   auto options = std::make_shared<EvalSegmentOptions>();
@@ -161,8 +330,25 @@ Runner RegisterEval(CLI::App& app, const GlobalFlags& flags) {
   cls->add_option("--min-iou", classify->min_iou, "IoU for a predicted room to match a truth room")->capture_default_str();
   cls->add_flag("--json", classify->json_only, "Print only the JSON object");
   cls->fallthrough();
-  return [options, classify, cls, &flags]() {
+  auto select = std::make_shared<EvalSelectOptions>();
+  auto select_alpha = std::make_shared<double>(0);
+  CLI::App* sel = app.add_subcommand("select", "Room-set selection: RmIoU, coverage and set size of ACP, CP and top-1");
+  sel->add_option("--maps", select->maps, "Map directories (held out from calibration)")->required()->expected(1, -1);
+  sel->add_option("--truth", select->truth, "truth.json per map, same order")->required()->expected(1, -1);
+  sel->add_option("--instructions", select->instructions, "Instruction bank (.jsonl file or directory)")->required();
+  sel->add_option("--calibration", select->calibration, "calibration.json (openplace calibrate)")->required()->check(CLI::ExistingFile);
+  sel->add_option("--alpha", *select_alpha, "Error rate for ACP and CP (default: each method's alpha*)");
+  sel->add_option("--out", select->out, "Directory for alpha_sweep.csv and alpha_sweep.png (default eval-select)");
+  sel->add_option("--wordnet", select->wordnet_dir, "WordNet directory (lexical encoder)");
+  sel->add_flag("--json", select->json_only, "Print only the JSON object");
+  sel->fallthrough();
+  return [options, classify, cls, select, select_alpha, sel, &flags]() {
     if (cls->parsed()) return RunEvalClassify(*classify, flags, std::cout);
+    if (sel->parsed()) {
+      EvalSelectOptions o = *select;
+      if (*select_alpha != 0) o.alpha = *select_alpha;
+      return RunEvalSelect(o, flags, std::cout);
+    }
     return RunEvalSegment(*options, flags, std::cout);
   };
 }

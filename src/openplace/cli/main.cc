@@ -42,6 +42,18 @@ int main(int argc, char** argv) {
     add(sub, cli::RegisterBuild(*sub, flags));
   }
   {
+    CLI::App* sub = app.add_subcommand("calibrate", "Calibrate conformal room selection on maps with ground truth");
+    add(sub, cli::RegisterCalibrate(*sub, flags));
+  }
+  {
+    CLI::App* sub = app.add_subcommand("query", "The set of rooms that fit an instruction, with a coverage guarantee");
+    add(sub, cli::RegisterQuery(*sub, flags));
+  }
+  {
+    CLI::App* sub = app.add_subcommand("conformal", "ACP / CP / top-1 sets on plain score files (JSONL)");
+    add(sub, cli::RegisterConformal(*sub, flags));
+  }
+  {
     CLI::App* sub = app.add_subcommand("eval", "Evaluate a stage against ground truth");
     add(sub, cli::RegisterEval(*sub, flags));
   }

@@ -1,0 +1,289 @@
+#include <cmath>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "openplace/cli/commands.h"
+#include "openplace/util/atomic_file.h"
+#include "openplace/util/error.h"
+#include "openplace/util/random.h"
+
+namespace openplace::cli {
+
+namespace {
+
+nlohmann::json QHatJson(double q) { return std::isfinite(q) ? nlohmann::json(q) : nlohmann::json(nullptr); }
+
+std::unique_ptr<Encoder> EncoderFor(const BuildingMap& map, const std::filesystem::path& wordnet_dir) {
+  return MakeEncoder({map.encoder.name, {}, wordnet_dir});
+}
+
+}  // namespace
+
+int RunCalibrate(const CalibrateCommandOptions& options, const GlobalFlags& flags, std::ostream& out) {
+  Require(!options.maps.empty(), "calibrate: give at least one --maps directory");
+  Require(options.maps.size() == options.truth.size(), "calibrate: give one --truth file per map (" +
+                                                           std::to_string(options.maps.size()) + " maps, " +
+                                                           std::to_string(options.truth.size()) + " truth files)");
+  options.calibration.Check();
+  std::vector<BuildingMap> maps;
+  std::vector<BuildingLayout> truths;
+  for (size_t i = 0; i < options.maps.size(); ++i) {
+    maps.push_back(ReadMap(options.maps[i]));
+    if (maps.back().source.empty()) maps.back().source = options.maps[i].string();
+    truths.push_back(ReadLayout(options.truth[i]));
+  }
+  const std::vector<Instruction> instructions = ReadInstructions(options.instructions);
+  const std::unique_ptr<Encoder> encoder = EncoderFor(maps.front(), options.wordnet_dir);
+  std::vector<const BuildingMap*> ptrs;
+  for (const auto& m : maps) ptrs.push_back(&m);
+  const SampleSet samples = BuildSamples(ptrs, truths, instructions, *encoder);
+  Require(!samples.samples.empty(), "calibrate: no instruction has a right room in any map (check --truth and room_types)");
+  Calibration calibration = Calibrate(samples, maps.front().encoder, options.calibration);
+  for (const auto& p : options.maps) calibration.sources.push_back(p.string());
+  WriteCalibration(options.out, calibration);
+  if (!flags.quiet) {
+    const MethodCalibration& m = calibration.For(options.calibration.method);
+    const AlphaRow* star = m.Row(m.alpha_star);
+    const AlphaRow* ten = m.Row(0.1);
+    out << "samples: " << calibration.calibration_samples << " calibration, " << calibration.validation_samples
+        << " validation, " << calibration.skipped_samples << " skipped (no right room in the building)\n"
+        << std::fixed << std::setprecision(3) << ConformalMethodName(options.calibration.method)
+        << " alpha* = " << m.alpha_star << " (q_hat " << m.QHat(m.alpha_star) << ", validation coverage "
+        << star->coverage << ", set size " << star->set_size << ", IoU " << star->iou << ")\n"
+        << "at alpha = 0.10: q_hat " << ten->q_hat << ", validation coverage " << ten->coverage << ", set size "
+        << ten->set_size << "\n";
+    out.unsetf(std::ios::floatfield);
+    out << "wrote " << options.out.string() << "\n";
+  }
+  return 0;
+}
+
+Runner RegisterCalibrate(CLI::App& app, const GlobalFlags& flags) {
+  auto options = std::make_shared<CalibrateCommandOptions>();
+  auto method = std::make_shared<std::string>("acp");
+  auto coverage = std::make_shared<std::string>("all");
+  app.add_option("--maps", options->maps, "Map directories (openplace build)")->required()->expected(1, -1);
+  app.add_option("--truth", options->truth, "truth.json per map, in the same order")->required()->expected(1, -1);
+  app.add_option("--instructions", options->instructions, "Instruction bank: a .jsonl file or a directory of them")
+      ->required();
+  app.add_option("--out", options->out, "calibration.json to write")->required();
+  app.add_option("--method", *method, "Default method of the file for queries: acp or cp (both are calibrated)")
+      ->capture_default_str();
+  app.add_option("--coverage", *coverage, "all: every right room in the set; any: at least one")->capture_default_str();
+  app.add_option("--val-fraction", options->calibration.val_fraction, "Share of samples held out to choose alpha*")
+      ->capture_default_str();
+  app.add_option("--seed", options->calibration.seed, "Seed of the split (and of randomised APS)")->capture_default_str();
+  app.add_flag("--randomized", options->calibration.randomized, "Randomised APS scores");
+  app.add_option("--wordnet", options->wordnet_dir, "WordNet directory (lexical encoder)");
+  return [options, method, coverage, &flags]() {
+    CalibrateCommandOptions o = *options;
+    o.calibration.method = ParseConformalMethod(*method);
+    o.calibration.coverage = ParseCoverage(*coverage);
+    return RunCalibrate(o, flags, std::cout);
+  };
+}
+
+int RunQuery(const QueryCommandOptions& options, const GlobalFlags& flags, std::ostream& out) {
+  Require(options.instruction.find_first_not_of(" \t\r\n") != std::string::npos, "query: the instruction is empty");
+  const BuildingMap map = ReadMap(options.map);
+  const std::unique_ptr<Encoder> encoder = EncoderFor(map, options.wordnet_dir);
+  std::optional<Calibration> calibration;
+  std::string calibration_path;
+  if (options.query.method != ConformalMethod::kTop1) {
+    std::optional<std::filesystem::path> path = options.calibration;
+    if (!path) path = ShippedCalibration(map.encoder.name);
+    if (!path) {
+      throw Error("query: no calibration for encoder " + map.encoder.name +
+                  " (give --calibration FILE, made by openplace calibrate, or use --method top1)");
+    }
+    calibration = ReadCalibration(*path);
+    calibration_path = path->string();
+    if (calibration->encoder.identity != encoder->Identity()) {
+      throw FileError(calibration_path, "made with encoder " + calibration->encoder.identity + ", but the map uses " +
+                                            encoder->Identity() + "; recalibrate with openplace calibrate");
+    }
+  }
+  const QueryResult r = Query(map, *encoder, calibration ? &*calibration : nullptr, options.instruction, options.query);
+  const auto point = [](const Vec2& p) { return nlohmann::json::array({std::round(p.x() * 1000) / 1000, std::round(p.y() * 1000) / 1000}); };
+  if (options.json) {
+    nlohmann::ordered_json j;
+    j["instruction"] = r.instruction;
+    j["method"] = ConformalMethodName(r.method);
+    j["alpha"] = r.alpha;
+    j["q_hat"] = QHatJson(r.q_hat);
+    nlohmann::ordered_json rooms = nlohmann::ordered_json::array();
+    for (const auto& room : r.rooms) {
+      rooms.push_back({{"id", room.id}, {"floor", room.floor}, {"type", room.type}, {"score", room.score},
+                       {"centroid", point(room.centroid)}, {"goal", point(room.goal)}});
+    }
+    j["rooms"] = rooms;
+    nlohmann::ordered_json all = nlohmann::ordered_json::array();
+    for (const auto& room : r.all) all.push_back({{"id", room.id}, {"floor", room.floor}, {"score", room.score}});
+    j["all_scores"] = all;
+    j["set_size"] = r.rooms.size();
+    j["calibration"] = calibration_path;
+    j["calibration_samples"] = r.calibration_samples;
+    j["informative"] = r.informative;
+    j["guarantee"] = r.guarantee;
+    out << j.dump() << "\n";
+    return 0;
+  }
+  out << "\"" << r.instruction << "\": " << r.rooms.size() << " of " << r.all.size() << " rooms (" << ConformalMethodName(r.method);
+  if (r.method != ConformalMethod::kTop1) {
+    out << ", alpha " << r.alpha << ", q_hat ";
+    if (std::isfinite(r.q_hat)) out << std::setprecision(4) << r.q_hat; else out << "inf";
+  }
+  out << ")\n";
+  for (const auto& room : r.rooms) {
+    out << "  room " << std::setw(3) << room.id << "  floor " << room.floor << "  " << std::left << std::setw(13)
+        << (room.type.empty() ? "(unknown)" : room.type) << std::right << std::fixed << std::setprecision(3)
+        << "  score " << room.score << std::setprecision(2) << "  centroid (" << room.centroid.x() << ", "
+        << room.centroid.y() << ")  goal (" << room.goal.x() << ", " << room.goal.y() << ")\n";
+    out.unsetf(std::ios::floatfield);
+  }
+  if (!flags.quiet) out << r.guarantee << "\n";
+  return 0;
+}
+
+Runner RegisterQuery(CLI::App& app, const GlobalFlags& flags) {
+  auto options = std::make_shared<QueryCommandOptions>();
+  auto method = std::make_shared<std::string>("acp");
+  auto alpha = std::make_shared<double>(0);
+  auto calibration = std::make_shared<std::string>();
+  app.add_option("MAPDIR", options->map, "Map directory (openplace build)")->required()->check(CLI::ExistingDirectory);
+  app.add_option("INSTRUCTION", options->instruction, "What the person asks, in their words")->required();
+  app.add_option("--method", *method, "acp (adaptive conformal set), cp (plain conformal set) or top1")->capture_default_str();
+  app.add_option("--alpha", *alpha, "Error rate: the set holds the right rooms with probability >= 1 - alpha "
+                                    "(default: the calibration's alpha*)");
+  app.add_option("--calibration", *calibration, "calibration.json (default: the one shipped for the encoder)");
+  app.add_flag("--randomized", options->query.randomized, "Randomised ACP set (exact rather than conservative coverage)");
+  app.add_option("--seed", options->query.seed, "Seed of the randomised set")->capture_default_str();
+  app.add_option("--wordnet", options->wordnet_dir, "WordNet directory (lexical encoder)");
+  app.add_flag("--json", options->json, "Print one JSON object");
+  return [options, method, alpha, calibration, &flags]() {
+    QueryCommandOptions o = *options;
+    o.query.method = ParseConformalMethod(*method);
+    if (*alpha != 0) o.query.alpha = *alpha;
+    if (!calibration->empty()) o.calibration = *calibration;
+    return RunQuery(o, flags, std::cout);
+  };
+}
+
+namespace {
+
+struct ScoreLine {
+  std::vector<double> scores;
+  std::vector<int> truth;
+  bool has_truth = false;
+};
+
+std::vector<ScoreLine> ReadScoreLines(const std::filesystem::path& path, bool need_truth) {
+  const std::string text = ReadFileToString(path, size_t(1) << 31);
+  std::istringstream lines(text);
+  std::string line;
+  std::vector<ScoreLine> out;
+  int number = 0;
+  while (std::getline(lines, line)) {
+    ++number;
+    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+    const std::string where = path.string() + ":" + std::to_string(number);
+    ScoreLine s;
+    try {
+      const auto j = nlohmann::json::parse(line);
+      s.scores = j.at("scores").get<std::vector<double>>();
+      if (j.contains("truth")) {
+        s.truth = j.at("truth").get<std::vector<int>>();
+        s.has_truth = true;
+      }
+    } catch (const nlohmann::json::exception& e) {
+      throw FileError(where, std::string("not a score line {\"scores\": [...], \"truth\": [...]}: ") + e.what());
+    }
+    if (s.scores.empty()) throw FileError(where, "no scores");
+    double total = 0;
+    for (const double v : s.scores) {
+      if (!(v >= 0) || !std::isfinite(v)) throw FileError(where, "scores must be finite and non-negative");
+      total += v;
+    }
+    if (std::abs(total - 1) > 1e-3) throw FileError(where, "scores sum to " + std::to_string(total) + ", not 1 (give softmax scores)");
+    for (const int t : s.truth) {
+      if (t < 0 || size_t(t) >= s.scores.size()) throw FileError(where, "truth index " + std::to_string(t) + " out of range");
+    }
+    if (need_truth && (!s.has_truth || s.truth.empty())) throw FileError(where, "a calibration line needs a non-empty truth");
+    out.push_back(std::move(s));
+  }
+  return out;
+}
+
+}  // namespace
+
+int RunConformal(const ConformalCommandOptions& options, const GlobalFlags& flags, std::ostream& out) {
+  Require(options.alpha > 0 && options.alpha < 1, "conformal: --alpha must be in (0, 1)");
+  std::vector<double> cal_scores;
+  size_t cal_n = 0;
+  if (options.method != ConformalMethod::kTop1) {
+    const auto cal = ReadScoreLines(options.calibration_scores, true);
+    cal_n = cal.size();
+    for (size_t i = 0; i < cal.size(); ++i) {
+      uint64_t st = DeriveSeed(options.seed, i);
+      const double u = double(SplitMix64(st) >> 11) * 0x1.0p-53;
+      cal_scores.push_back(Nonconformity(options.method, cal[i].scores, cal[i].truth, options.coverage, options.randomized, u));
+    }
+  }
+  const double q_hat = options.method == ConformalMethod::kTop1 ? 0 : ConformalQuantile(cal_scores, options.alpha);
+  const auto test = ReadScoreLines(options.test_scores, false);
+  size_t with_truth = 0, covered = 0;
+  double total_size = 0;
+  for (size_t i = 0; i < test.size(); ++i) {
+    uint64_t st = DeriveSeed(options.seed ^ 0x7E57, i);
+    const double u = double(SplitMix64(st) >> 11) * 0x1.0p-53;
+    const auto set = PredictionSet(options.method, test[i].scores, q_hat, options.randomized, u);
+    nlohmann::ordered_json j = {{"index", i}, {"set", set}, {"set_size", set.size()}};
+    if (test[i].has_truth) {
+      const bool c = Covers(set, test[i].truth, options.coverage);
+      j["covered"] = c;
+      ++with_truth;
+      covered += c;
+    }
+    total_size += double(set.size());
+    out << j.dump() << "\n";
+  }
+  nlohmann::ordered_json summary = {{"method", ConformalMethodName(options.method)},
+                                    {"coverage_mode", CoverageName(options.coverage)},
+                                    {"alpha", options.alpha},
+                                    {"q_hat", QHatJson(q_hat)},
+                                    {"calibration_samples", cal_n},
+                                    {"test_samples", test.size()},
+                                    {"mean_set_size", test.empty() ? 0.0 : total_size / double(test.size())}};
+  if (with_truth > 0) summary["coverage"] = double(covered) / double(with_truth);
+  if (!std::isfinite(q_hat)) summary["note"] = "calibration set smaller than " + std::to_string(MinimumCalibrationSize(options.alpha)) + ": full sets";
+  out << nlohmann::ordered_json{{"summary", summary}}.dump() << "\n";
+  return 0;
+}
+
+Runner RegisterConformal(CLI::App& app, const GlobalFlags& flags) {
+  auto options = std::make_shared<ConformalCommandOptions>();
+  auto method = std::make_shared<std::string>("acp");
+  auto coverage = std::make_shared<std::string>("all");
+  app.add_option("--calibration-scores", options->calibration_scores, "JSONL: {\"scores\": [...], \"truth\": [...]} per line")
+      ->check(CLI::ExistingFile);
+  app.add_option("--test-scores", options->test_scores, "JSONL: {\"scores\": [...]} per line, truth optional")
+      ->required()
+      ->check(CLI::ExistingFile);
+  app.add_option("--alpha", options->alpha, "Error rate")->capture_default_str();
+  app.add_option("--method", *method, "acp, cp or top1")->capture_default_str();
+  app.add_option("--coverage", *coverage, "all or any")->capture_default_str();
+  app.add_flag("--randomized", options->randomized, "Randomised APS");
+  app.add_option("--seed", options->seed, "Seed of u in randomised APS")->capture_default_str();
+  return [options, method, coverage, &flags]() {
+    ConformalCommandOptions o = *options;
+    o.method = ParseConformalMethod(*method);
+    o.coverage = ParseCoverage(*coverage);
+    if (o.method != ConformalMethod::kTop1) Require(!o.calibration_scores.empty(), "conformal: --calibration-scores is required for acp and cp");
+    return RunConformal(o, flags, std::cout);
+  };
+}
+
+}  // namespace openplace::cli

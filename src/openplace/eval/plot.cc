@@ -1,0 +1,115 @@
+#include "openplace/eval/plot.h"
+
+#include <algorithm>
+#include <array>
+#include <cctype>
+#include <cmath>
+#include <cstdint>
+#include <map>
+
+namespace openplace {
+namespace {
+
+// 5x7 glyphs, one byte per row, bit 4 = leftmost column.
+const std::map<char, std::array<uint8_t, 7>>& Font() {
+  static const std::map<char, std::array<uint8_t, 7>> font = {
+      {'A', {0x0E, 0x11, 0x11, 0x1F, 0x11, 0x11, 0x11}}, {'B', {0x1E, 0x11, 0x11, 0x1E, 0x11, 0x11, 0x1E}},
+      {'C', {0x0E, 0x11, 0x10, 0x10, 0x10, 0x11, 0x0E}}, {'D', {0x1E, 0x11, 0x11, 0x11, 0x11, 0x11, 0x1E}},
+      {'E', {0x1F, 0x10, 0x10, 0x1E, 0x10, 0x10, 0x1F}}, {'F', {0x1F, 0x10, 0x10, 0x1E, 0x10, 0x10, 0x10}},
+      {'G', {0x0E, 0x11, 0x10, 0x17, 0x11, 0x11, 0x0F}}, {'H', {0x11, 0x11, 0x11, 0x1F, 0x11, 0x11, 0x11}},
+      {'I', {0x0E, 0x04, 0x04, 0x04, 0x04, 0x04, 0x0E}}, {'J', {0x07, 0x02, 0x02, 0x02, 0x02, 0x12, 0x0C}},
+      {'K', {0x11, 0x12, 0x14, 0x18, 0x14, 0x12, 0x11}}, {'L', {0x10, 0x10, 0x10, 0x10, 0x10, 0x10, 0x1F}},
+      {'M', {0x11, 0x1B, 0x15, 0x15, 0x11, 0x11, 0x11}}, {'N', {0x11, 0x11, 0x19, 0x15, 0x13, 0x11, 0x11}},
+      {'O', {0x0E, 0x11, 0x11, 0x11, 0x11, 0x11, 0x0E}}, {'P', {0x1E, 0x11, 0x11, 0x1E, 0x10, 0x10, 0x10}},
+      {'Q', {0x0E, 0x11, 0x11, 0x11, 0x15, 0x12, 0x0D}}, {'R', {0x1E, 0x11, 0x11, 0x1E, 0x14, 0x12, 0x11}},
+      {'S', {0x0F, 0x10, 0x10, 0x0E, 0x01, 0x01, 0x1E}}, {'T', {0x1F, 0x04, 0x04, 0x04, 0x04, 0x04, 0x04}},
+      {'U', {0x11, 0x11, 0x11, 0x11, 0x11, 0x11, 0x0E}}, {'V', {0x11, 0x11, 0x11, 0x11, 0x11, 0x0A, 0x04}},
+      {'W', {0x11, 0x11, 0x11, 0x15, 0x15, 0x15, 0x0A}}, {'X', {0x11, 0x11, 0x0A, 0x04, 0x0A, 0x11, 0x11}},
+      {'Y', {0x11, 0x11, 0x0A, 0x04, 0x04, 0x04, 0x04}}, {'Z', {0x1F, 0x01, 0x02, 0x04, 0x08, 0x10, 0x1F}},
+      {'0', {0x0E, 0x11, 0x13, 0x15, 0x19, 0x11, 0x0E}}, {'1', {0x04, 0x0C, 0x04, 0x04, 0x04, 0x04, 0x0E}},
+      {'2', {0x0E, 0x11, 0x01, 0x02, 0x04, 0x08, 0x1F}}, {'3', {0x1F, 0x02, 0x04, 0x02, 0x01, 0x11, 0x0E}},
+      {'4', {0x02, 0x06, 0x0A, 0x12, 0x1F, 0x02, 0x02}}, {'5', {0x1F, 0x10, 0x1E, 0x01, 0x01, 0x11, 0x0E}},
+      {'6', {0x06, 0x08, 0x10, 0x1E, 0x11, 0x11, 0x0E}}, {'7', {0x1F, 0x01, 0x02, 0x04, 0x08, 0x08, 0x08}},
+      {'8', {0x0E, 0x11, 0x11, 0x0E, 0x11, 0x11, 0x0E}}, {'9', {0x0E, 0x11, 0x11, 0x0F, 0x01, 0x02, 0x0C}},
+      {'-', {0x00, 0x00, 0x00, 0x1F, 0x00, 0x00, 0x00}}, {'.', {0x00, 0x00, 0x00, 0x00, 0x00, 0x0C, 0x0C}},
+      {'*', {0x00, 0x04, 0x15, 0x0E, 0x15, 0x04, 0x00}}, {'=', {0x00, 0x00, 0x1F, 0x00, 0x1F, 0x00, 0x00}},
+      {'(', {0x02, 0x04, 0x08, 0x08, 0x08, 0x04, 0x02}}, {')', {0x08, 0x04, 0x02, 0x02, 0x02, 0x04, 0x08}},
+      {'/', {0x01, 0x01, 0x02, 0x04, 0x08, 0x10, 0x10}}};
+  return font;
+}
+
+void Put(Image8& image, int x, int y, Rgb8 c) {
+  if (x < 0 || y < 0 || x >= image.width || y >= image.height) return;
+  image.at(x, y, 0) = c.r;
+  image.at(x, y, 1) = c.g;
+  image.at(x, y, 2) = c.b;
+}
+
+void Line(Image8& image, double x0, double y0, double x1, double y1, Rgb8 c, int thickness, bool dashed) {
+  const double length = std::hypot(x1 - x0, y1 - y0);
+  const int steps = std::max(1, int(std::ceil(length * 2)));
+  for (int s = 0; s <= steps; ++s) {
+    const double t = double(s) / steps;
+    const double x = x0 + t * (x1 - x0), y = y0 + t * (y1 - y0);
+    if (dashed && (int(x) / 8) % 2 == 1) continue;  // dashes by image column, across segments
+    for (int dy = -thickness / 2; dy <= thickness / 2; ++dy) {
+      for (int dx = -thickness / 2; dx <= thickness / 2; ++dx) Put(image, int(std::lround(x)) + dx, int(std::lround(y)) + dy, c);
+    }
+  }
+}
+
+}  // namespace
+
+void DrawText(Image8& image, int x, int y, const std::string& text, Rgb8 color, int scale) {
+  const auto& font = Font();
+  for (const char raw : text) {
+    const char ch = char(std::toupper(static_cast<unsigned char>(raw)));
+    const auto glyph = font.find(ch);
+    if (glyph != font.end()) {
+      for (int row = 0; row < 7; ++row) {
+        for (int col = 0; col < 5; ++col) {
+          if (!(glyph->second[size_t(row)] & (0x10 >> col))) continue;
+          for (int sy = 0; sy < scale; ++sy) {
+            for (int sx = 0; sx < scale; ++sx) Put(image, x + col * scale + sx, y + row * scale + sy, color);
+          }
+        }
+      }
+    }
+    x += 6 * scale;
+  }
+}
+
+Image8 RenderLinePlot(const PlotSpec& spec) {
+  Image8 image(spec.width, spec.height, 3, 255);
+  const int left = 60, right = spec.width - 190, top = 40, bottom = spec.height - 50;
+  const auto px = [&](double x) { return left + std::clamp(x, 0.0, 1.0) * (right - left); };
+  const auto py = [&](double y) { return bottom - std::clamp(y, 0.0, 1.0) * (bottom - top); };
+  const Rgb8 grid{225, 225, 225}, axis{40, 40, 40};
+  for (int i = 0; i <= 10; ++i) {
+    Line(image, px(i / 10.0), py(0), px(i / 10.0), py(1), grid, 1, false);
+    Line(image, px(0), py(i / 10.0), px(1), py(i / 10.0), grid, 1, false);
+  }
+  Line(image, px(0), py(0), px(1), py(0), axis, 1, false);
+  Line(image, px(0), py(0), px(0), py(1), axis, 1, false);
+  for (int i = 0; i <= 4; ++i) {
+    const std::string tick = i == 0 ? "0" : (i == 4 ? "1" : (i == 2 ? "0.5" : (i == 1 ? "0.25" : "0.75")));
+    DrawText(image, int(px(i / 4.0)) - 8, bottom + 8, tick, axis);
+    DrawText(image, left - 34, int(py(i / 4.0)) - 3, tick, axis);
+  }
+  DrawText(image, (left + right) / 2 - int(spec.x_label.size()) * 6, bottom + 26, spec.x_label, axis, 2);
+  DrawText(image, 8, top - 12, spec.y_label, axis, 1);
+  DrawText(image, left + 100, 6, spec.title, axis, 2);
+  int legend_y = top + 10;
+  for (const PlotSeries& s : spec.series) {
+    for (size_t i = 1; i < s.points.size(); ++i) {
+      Line(image, px(s.points[i - 1].first), py(s.points[i - 1].second), px(s.points[i].first), py(s.points[i].second),
+           s.color, 3, s.dashed);
+    }
+    Line(image, right + 12, legend_y + 3, right + 40, legend_y + 3, s.color, 3, s.dashed);
+    DrawText(image, right + 46, legend_y, s.name, axis);
+    legend_y += 18;
+  }
+  return image;
+}
+
+}  // namespace openplace
