@@ -1,7 +1,10 @@
 #include <chrono>
 #include <iomanip>
 #include <iostream>
+#include <map>
+#include <nlohmann/json.hpp>
 #include <ostream>
+#include <sstream>
 
 #include "openplace/cli/commands.h"
 #include "openplace/eval/segment_metrics.h"
@@ -11,9 +14,10 @@
 
 namespace openplace::cli {
 
-// The main job on the built-in default. Until detection and selection
-// exist, this is: generate a synthetic two-floor building, segment it into
-// rooms, and score the rooms against the ground truth.
+// The main job on the built-in default: generate a synthetic two-floor
+// building, segment it into rooms and score them against the ground truth,
+// build a map (snap + lexical encoder), and ask it three everyday questions
+// with the shipped calibration.
 int RunDemo(const DemoCommandOptions& options, const GlobalFlags& flags, std::ostream& out) {
   SynthCommandOptions synth;
   synth.out = options.out;
@@ -42,6 +46,38 @@ int RunDemo(const DemoCommandOptions& options, const GlobalFlags& flags, std::os
   out << std::fixed << std::setprecision(2) << "segmented and scored in " << seconds << " s; pictures: "
       << (segment.out / "floor0_overlay.png").string() << "\n";
   out.unsetf(std::ios::floatfield);
+
+  BuildCommandOptions build;
+  build.input = segment.input;
+  build.out = options.out / "map";
+  out << "\nbuilding the map " << build.out.string() << " (snapshots, lexical encoder)\n";
+  GlobalFlags quiet = flags;
+  quiet.quiet = true;
+  RunBuild(build, quiet, out);
+  const BuildingMap map = ReadMap(build.out);
+  const BuildingLayout truth = ReadLayout(options.out / "truth.json");
+  const auto truth_types = RoomTruthTypes(map, truth);
+  std::map<int, std::string> truth_of;
+  for (size_t i = 0; i < map.layout.rooms.size(); ++i) {
+    truth_of[map.layout.rooms[i].id] = truth_types[i].empty() ? "?" : truth_types[i].front();
+  }
+  out << map.layout.rooms.size() << " rooms in the map\n";
+  for (const std::string instruction : {"I'm feeling hungry", "I need to use the toilet", "time to sleep"}) {
+    QueryCommandOptions query;
+    query.map = build.out;
+    query.instruction = instruction;
+    std::ostringstream text;
+    RunQuery(query, loud, text);
+    out << "\n" << text.str();
+    // What the chosen rooms really are.
+    query.json = true;
+    std::ostringstream json;
+    RunQuery(query, quiet, json);
+    const auto j = nlohmann::json::parse(json.str());
+    out << "  (truth:";
+    for (const auto& room : j["rooms"]) out << " " << room["id"].get<int>() << "=" << truth_of[room["id"].get<int>()];
+    out << ")\n";
+  }
   return 0;
 }
 

@@ -320,6 +320,10 @@ QueryResult QueryEmbedded(const BuildingMap& map, const Calibration* calibration
     g << "with probability at least " << 100 * (1 - result.alpha) << "% this set holds " << what
       << " that fits the instruction (" << ConformalMethodName(options.method) << ", alpha = " << result.alpha
       << ", calibrated on " << result.calibration_samples << " instruction-building pairs like this one)";
+    if (!options.alpha && result.alpha >= 0.5) {
+      g << "; alpha* = " << result.alpha << " is the error rate whose sets best matched the right rooms on "
+        << "validation data (Eq. 9), so this set is a best guess more than a guarantee: pass --alpha 0.1 for one";
+    }
   }
   if (!result.informative) g << "; note: the encoder could read nothing in the instruction or the map, so the scores are uniform";
   result.guarantee = g.str();

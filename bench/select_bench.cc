@@ -1,0 +1,90 @@
+// Query latency of the Select stage (issue 7), printed as a markdown table:
+// a 100-room building (3 representatives per room, the lexical encoder's 4096
+// dimensions), instructions embedded once beforehand, then scoring, the
+// softmax and the ACP / CP / top-1 set per query.
+//   openplace_select_bench [--rooms N]
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <string>
+
+#include "openplace/encode/lexical_encoder.h"
+#include "openplace/select/calibration.h"
+#include "openplace/util/random.h"
+
+using namespace openplace;
+
+int main(int argc, char** argv) {
+  int rooms = 100;
+  for (int i = 1; i < argc; ++i) {
+    if (std::string(argv[i]) == "--rooms" && i + 1 < argc) rooms = std::atoi(argv[++i]);
+  }
+  const LexicalEncoder encoder;
+  const int dim = encoder.Dimension();
+  // A map whose representatives are embeddings of real labelled "views"
+  // (random mixes of the synthetic catalogue's class names), so their
+  // sparsity is the lexical encoder's.
+  const std::vector<std::string> classes = {"wall", "floor", "ceiling", "bed", "sofa", "toilet", "stove", "desk",
+                                            "chair", "shelf", "washing machine", "refrigerator", "bathtub", "tv"};
+  BuildingMap map;
+  map.encoder = {"lexical", encoder.Identity(), dim, encoder.DefaultLogitScale(), {}};
+  map.layout.floors.push_back({0, 0.0, 2.7, {}});
+  Rng rng(5);
+  for (int r = 0; r < rooms; ++r) {
+    map.layout.rooms.push_back({r + 1, 0, "room", {}, RectPolygon(4.0 * r, 0, 4.0 * r + 4, 4), {}});
+    std::vector<std::string> views;
+    for (int k = 0; k < 3; ++k) {
+      std::string v = "wall floor ceiling";
+      for (int j = 0; j < 3; ++j) v += " " + classes[3 + rng.Index(classes.size() - 3)];
+      views.push_back(v);
+    }
+    MapRoom room;
+    room.embedding.room_id = r + 1;
+    room.embedding.representatives = encoder.EncodeTexts(views);
+    room.embedding.views = room.embedding.informative_views = 3;
+    map.rooms.push_back(room);
+  }
+  PrepareForQueries(map);
+  std::vector<std::string> texts = {"I'm feeling hungry", "I need to use the toilet", "time to sleep",
+                                    "where can I wash my clothes", "let's watch a movie", "I need to print a document"};
+  const EmbeddingMatrix embedded = encoder.EncodeTexts(texts);
+  Calibration calibration;
+  calibration.encoder = map.encoder;
+  calibration.calibration_samples = 1000;
+  for (int i = 0; i < 1000; ++i) calibration.acp.scores.push_back(rng.Uniform());
+  calibration.cp.scores = calibration.acp.scores;
+  calibration.acp.alpha_star = calibration.cp.alpha_star = 0.1;
+  std::printf("| method | rooms | queries/s (excluding text encoding) | us/query |\n|---|---|---|---|\n");
+  for (const ConformalMethod method : {ConformalMethod::kAcp, ConformalMethod::kCp, ConformalMethod::kTop1}) {
+    QueryOptions options;
+    options.method = method;
+    options.alpha = 0.1;
+    size_t n = 0, sink = 0;
+    const auto t0 = std::chrono::steady_clock::now();
+    double seconds = 0;
+    while (seconds < 1.5) {
+      for (Eigen::Index q = 0; q < embedded.rows(); ++q, ++n) {
+        sink += QueryEmbedded(map, &calibration, texts[size_t(q)], embedded.row(q).transpose(), options).rooms.size();
+      }
+      seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    }
+    std::printf("| %s | %d | %.0f | %.1f |\n", ConformalMethodName(method).c_str(), rooms, n / seconds, 1e6 * seconds / n);
+    if (sink == 0) std::printf("(no rooms selected)\n");
+  }
+  // The same with a dense text embedding (as a vision-language model gives).
+  Eigen::VectorXf dense(dim);
+  for (int d = 0; d < dim; ++d) dense[d] = float(rng.Normal());
+  dense.normalize();
+  QueryOptions options;
+  options.alpha = 0.1;
+  size_t n = 0;
+  const auto t0 = std::chrono::steady_clock::now();
+  double seconds = 0;
+  while (seconds < 1.5) {
+    QueryEmbedded(map, &calibration, "dense", dense, options);
+    ++n;
+    seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  }
+  std::printf("| acp, dense text embedding | %d | %.0f | %.1f |\n", rooms, n / seconds, 1e6 * seconds / n);
+  return 0;
+}
