@@ -206,24 +206,14 @@ nlohmann::ordered_json StatsJson(const MethodStats& m) {
 }  // namespace
 
 int RunEvalSelect(const EvalSelectOptions& options, const GlobalFlags& flags, std::ostream& out) {
-  Require(!options.maps.empty() && options.maps.size() == options.truth.size(),
-          "eval select: give one --truth file per --maps directory");
-  std::vector<BuildingMap> maps;
-  std::vector<BuildingLayout> truths;
-  for (size_t i = 0; i < options.maps.size(); ++i) {
-    maps.push_back(ReadMap(options.maps[i]));
-    if (maps.back().source.empty()) maps.back().source = options.maps[i].string();
-    truths.push_back(ReadLayout(options.truth[i]));
-  }
+  const MapsWithTruth data = ReadMapsWithTruth(options.maps, options.truth);
   const Calibration calibration = ReadCalibration(options.calibration);
-  const std::unique_ptr<Encoder> encoder = MakeEncoder({maps.front().encoder.name, {}, options.wordnet_dir});
+  const std::unique_ptr<Encoder> encoder = MakeEncoder({data.maps.front().encoder.name, {}, options.wordnet_dir});
   if (calibration.encoder.identity != encoder->Identity()) {
     throw FileError(options.calibration.string(), "made with encoder " + calibration.encoder.identity + ", the maps use " + encoder->Identity());
   }
   const std::vector<Instruction> instructions = ReadInstructions(options.instructions);
-  std::vector<const BuildingMap*> ptrs;
-  for (const auto& m : maps) ptrs.push_back(&m);
-  const SampleSet set = BuildSamples(ptrs, truths, instructions, *encoder);
+  const SampleSet set = BuildSamples(data.Pointers(), data.truths, instructions, *encoder);
   const Coverage cov = calibration.options.coverage;
   const bool rnd = calibration.options.randomized;
   const double alpha_acp = options.alpha.value_or(calibration.acp.alpha_star);
@@ -261,7 +251,7 @@ int RunEvalSelect(const EvalSelectOptions& options, const GlobalFlags& flags, st
   WritePng(dir / "alpha_sweep.png", RenderLinePlot(plot));
 
   nlohmann::ordered_json j;
-  j["maps"] = maps.size();
+  j["maps"] = data.maps.size();
   j["instructions"] = instructions.size();
   j["samples"] = set.samples.size();
   j["skipped_no_true_room"] = set.skipped;

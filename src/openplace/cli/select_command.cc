@@ -23,25 +23,13 @@ std::unique_ptr<Encoder> EncoderFor(const BuildingMap& map, const std::filesyste
 }  // namespace
 
 int RunCalibrate(const CalibrateCommandOptions& options, const GlobalFlags& flags, std::ostream& out) {
-  Require(!options.maps.empty(), "calibrate: give at least one --maps directory");
-  Require(options.maps.size() == options.truth.size(), "calibrate: give one --truth file per map (" +
-                                                           std::to_string(options.maps.size()) + " maps, " +
-                                                           std::to_string(options.truth.size()) + " truth files)");
   options.calibration.Check();
-  std::vector<BuildingMap> maps;
-  std::vector<BuildingLayout> truths;
-  for (size_t i = 0; i < options.maps.size(); ++i) {
-    maps.push_back(ReadMap(options.maps[i]));
-    if (maps.back().source.empty()) maps.back().source = options.maps[i].string();
-    truths.push_back(ReadLayout(options.truth[i]));
-  }
+  const MapsWithTruth data = ReadMapsWithTruth(options.maps, options.truth);
   const std::vector<Instruction> instructions = ReadInstructions(options.instructions);
-  const std::unique_ptr<Encoder> encoder = EncoderFor(maps.front(), options.wordnet_dir);
-  std::vector<const BuildingMap*> ptrs;
-  for (const auto& m : maps) ptrs.push_back(&m);
-  const SampleSet samples = BuildSamples(ptrs, truths, instructions, *encoder);
+  const std::unique_ptr<Encoder> encoder = EncoderFor(data.maps.front(), options.wordnet_dir);
+  const SampleSet samples = BuildSamples(data.Pointers(), data.truths, instructions, *encoder);
   Require(!samples.samples.empty(), "calibrate: no instruction has a right room in any map (check --truth and room_types)");
-  Calibration calibration = Calibrate(samples, maps.front().encoder, options.calibration);
+  Calibration calibration = Calibrate(samples, data.maps.front().encoder, options.calibration);
   for (const auto& p : options.maps) calibration.sources.push_back(p.string());
   WriteCalibration(options.out, calibration);
   if (!flags.quiet) {

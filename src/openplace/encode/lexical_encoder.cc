@@ -339,12 +339,8 @@ EmbeddingMatrix LexicalEncoder::EncodeViews(const std::vector<const View*>& view
   return out;
 }
 
-std::vector<std::pair<std::string, double>> LexicalEncoder::TopConcepts(const std::string& text, int count) const {
-  const ConceptMap concepts = PhraseConcepts(text);
-  std::vector<std::pair<uint64_t, double>> sorted(concepts.begin(), concepts.end());
-  std::sort(sorted.begin(), sorted.end(), [](const auto& a, const auto& b) {
-    return a.second != b.second ? a.second > b.second : a.first < b.first;
-  });
+std::vector<std::pair<std::string, double>> LexicalEncoder::NamedConcepts(
+    const std::vector<std::pair<uint64_t, double>>& sorted, int count) const {
   std::vector<std::pair<std::string, double>> out;
   for (const auto& [key, weight] : sorted) {
     if (int(out.size()) >= count) break;
@@ -352,6 +348,15 @@ std::vector<std::pair<std::string, double>> LexicalEncoder::TopConcepts(const st
     out.emplace_back(wordnet_->ReadSynset(id).words.front() + "." + WordPosChar(id.pos), weight);
   }
   return out;
+}
+
+std::vector<std::pair<std::string, double>> LexicalEncoder::TopConcepts(const std::string& text, int count) const {
+  const ConceptMap concepts = PhraseConcepts(text);
+  std::vector<std::pair<uint64_t, double>> sorted(concepts.begin(), concepts.end());
+  std::sort(sorted.begin(), sorted.end(), [](const auto& a, const auto& b) {
+    return a.second != b.second ? a.second > b.second : a.first < b.first;
+  });
+  return NamedConcepts(sorted, count);
 }
 
 std::vector<std::pair<std::string, double>> LexicalEncoder::SharedConcepts(const std::string& a, const std::string& b,
@@ -364,13 +369,7 @@ std::vector<std::pair<std::string, double>> LexicalEncoder::SharedConcepts(const
   std::sort(shared.begin(), shared.end(), [](const auto& x, const auto& y) {
     return x.second != y.second ? x.second > y.second : x.first < y.first;
   });
-  std::vector<std::pair<std::string, double>> out;
-  for (const auto& [key, weight] : shared) {
-    if (int(out.size()) >= count) break;
-    const SynsetId id{WordPos(key >> 32), uint32_t(key & 0xFFFFFFFFu)};
-    out.emplace_back(wordnet_->ReadSynset(id).words.front() + "." + WordPosChar(id.pos), weight);
-  }
-  return out;
+  return NamedConcepts(shared, count);
 }
 
 }  // namespace openplace

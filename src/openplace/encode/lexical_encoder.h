@@ -81,6 +81,9 @@ class LexicalEncoder final : public Encoder {
   ConceptMap PhraseConcepts(const std::string& text) const;
   std::shared_ptr<const SparseVector> CachedPhrase(const std::string& text) const;
   void Accumulate(const SparseVector& sparse, double weight, float* dense) const;
+  // "lemma.pos" names of the first `count` (synset key, weight) pairs.
+  std::vector<std::pair<std::string, double>> NamedConcepts(const std::vector<std::pair<uint64_t, double>>& sorted,
+                                                            int count) const;
 
   std::shared_ptr<const WordNet> wordnet_;
   LexicalEncoderOptions options_;

@@ -30,6 +30,18 @@ std::vector<std::string_view> Fields(std::string_view text) {
   return fields;
 }
 
+// Calls fn(line, offset_of_line) for every line of `text` (without the newline).
+template <typename Fn>
+void ForEachLine(std::string_view text, Fn fn) {
+  size_t pos = 0;
+  while (pos < text.size()) {
+    size_t end = text.find('\n', pos);
+    if (end == std::string_view::npos) end = text.size();
+    fn(text.substr(pos, end - pos), pos);
+    pos = end + 1;
+  }
+}
+
 bool ParseInt(std::string_view field, int base, long& value) {
   const auto result = std::from_chars(field.data(), field.data() + field.size(), value, base);
   return result.ec == std::errc() && result.ptr == field.data() + field.size();
@@ -104,60 +116,44 @@ std::shared_ptr<const WordNet> WordNet::Open(const std::filesystem::path& dir) {
     t.data[p] = MappedFile(data_path);
     hash = HashBytes(t.index[p].view(), hash);
     hash = HashBytes(t.data[p].view(), hash);
-    const std::string_view text = t.index[p].view();
-    size_t pos = 0;
-    while (pos < text.size()) {
-      size_t end = text.find('\n', pos);
-      if (end == std::string_view::npos) end = text.size();
-      const std::string_view line = text.substr(pos, end - pos);
-      pos = end + 1;
-      if (line.empty() || line[0] == ' ') continue;  // licence header lines start with two spaces
+    ForEachLine(t.index[p].view(), [&](std::string_view line, size_t) {
+      if (line.empty() || line[0] == ' ') return;  // licence header lines start with two spaces
       const size_t space = line.find(' ');
       if (space == std::string_view::npos || space + 2 > line.size() || line[space + 1] != WordPosChar(WordPos(p))) {
         throw FileError(index_path.string(), "malformed index line '" + std::string(line.substr(0, 60)) + "'");
       }
       t.lines[p].emplace(line.substr(0, space), line);
-    }
+    });
     if (t.lines[p].empty()) throw FileError(index_path.string(), "no index entries");
 
     const auto exc_path = dir / (std::string(kPosNames[p]) + ".exc");
     if (std::filesystem::exists(exc_path)) {
       MappedFile exc(exc_path);
       hash = HashBytes(exc.view(), hash);
-      const std::string_view etext = exc.view();
-      size_t epos = 0;
-      while (epos < etext.size()) {
-        size_t end = etext.find('\n', epos);
-        if (end == std::string_view::npos) end = etext.size();
-        const auto fields = Fields(etext.substr(epos, end - epos));
-        epos = end + 1;
-        if (fields.size() < 2) continue;
+      ForEachLine(exc.view(), [&](std::string_view line, size_t) {
+        const auto fields = Fields(line);
+        if (fields.size() < 2) return;
         auto& bases = t.exceptions[p][std::string(fields[0])];
         for (size_t i = 1; i < fields.size(); ++i) bases.emplace_back(fields[i]);
-      }
+      });
     }
   }
   const auto cnt_path = dir / "cntlist.rev";
   if (std::filesystem::exists(cnt_path)) {
     MappedFile cnt(cnt_path);
     hash = HashBytes(cnt.view(), hash);
-    const std::string_view text = cnt.view();
-    size_t pos = 0;
-    while (pos < text.size()) {
-      size_t end = text.find('\n', pos);
-      if (end == std::string_view::npos) end = text.size();
-      const auto fields = Fields(text.substr(pos, end - pos));
-      pos = end + 1;
+    ForEachLine(cnt.view(), [&](std::string_view line, size_t) {
+      const auto fields = Fields(line);
       // sense_key sense_number tag_cnt, sense_key = lemma%ss_type:lex_filenum:lex_id:head_word:head_id
-      if (fields.size() != 3) continue;
+      if (fields.size() != 3) return;
       const size_t percent = fields[0].find('%');
-      if (percent == std::string_view::npos || percent + 1 >= fields[0].size()) continue;
+      if (percent == std::string_view::npos || percent + 1 >= fields[0].size()) return;
       static constexpr char kSsTypeToPos[] = {'?', 'n', 'v', 'a', 'r', 'a'};
       const int ss_type = fields[0][percent + 1] - '0';
       long sense = 0, count = 0;
       if (ss_type < 1 || ss_type > 5 || !ParseInt(fields[1], 10, sense) || !ParseInt(fields[2], 10, count) ||
           sense < 1 || sense > 1000) {
-        continue;
+        return;
       }
       std::string key(fields[0].substr(0, percent));
       key += '%';
@@ -165,7 +161,7 @@ std::shared_ptr<const WordNet> WordNet::Open(const std::filesystem::path& dir) {
       auto& list = t.counts[key];
       if (list.size() < size_t(sense)) list.resize(size_t(sense), 0);
       list[size_t(sense - 1)] += int(count);
-    }
+    });
   }
   wn->content_hash_ = hash;
   return wn;
@@ -259,17 +255,10 @@ void WordNet::BuildGlossIndex() const {
   std::unordered_map<std::string, std::vector<std::string>, StringHash, std::equal_to<>> bases;
   std::string token;
   for (int p = 0; p < kWordPosCount; ++p) {
-    const std::string_view text = t.data[p].view();
-    size_t pos = 0;
-    while (pos < text.size()) {
-      size_t end = text.find('\n', pos);
-      if (end == std::string_view::npos) end = text.size();
-      const std::string_view line = text.substr(pos, end - pos);
-      const size_t line_start = pos;
-      pos = end + 1;
-      if (line.empty() || line[0] == ' ') continue;
+    ForEachLine(t.data[p].view(), [&](std::string_view line, size_t line_start) {
+      if (line.empty() || line[0] == ' ') return;
       const size_t bar = line.find(" | ");
-      if (bar == std::string_view::npos) continue;
+      if (bar == std::string_view::npos) return;
       const SynsetId id{WordPos(p), uint32_t(line_start)};
       std::string_view gloss = line.substr(bar + 3);
       // Definitions only: stop at the first quoted example.
@@ -300,7 +289,7 @@ void WordNet::BuildGlossIndex() const {
           t.gloss_mentions[base].push_back(id);
         }
       }
-    }
+    });
   }
 }
 

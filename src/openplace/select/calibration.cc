@@ -10,6 +10,7 @@
 
 #include "openplace/encode/lookup.h"
 #include "openplace/eval/classify_metrics.h"
+#include "openplace/io/layout.h"
 #include "openplace/util/atomic_file.h"
 #include "openplace/util/error.h"
 #include "openplace/util/random.h"
@@ -27,6 +28,26 @@ std::vector<std::vector<std::string>> RoomTruthTypes(const BuildingMap& map, con
     types[index.at(m.pred_id)] = t->types.empty() ? std::vector<std::string>{t->type} : t->types;
   }
   return types;
+}
+
+MapsWithTruth ReadMapsWithTruth(const std::vector<std::filesystem::path>& maps,
+                                const std::vector<std::filesystem::path>& truth) {
+  Require(!maps.empty(), "give at least one map directory");
+  Require(maps.size() == truth.size(), "give one truth file per map (" + std::to_string(maps.size()) + " maps, " +
+                                           std::to_string(truth.size()) + " truth files)");
+  MapsWithTruth out;
+  for (size_t i = 0; i < maps.size(); ++i) {
+    out.maps.push_back(ReadMap(maps[i]));
+    if (out.maps.back().source.empty()) out.maps.back().source = maps[i].string();
+    out.truths.push_back(ReadLayout(truth[i]));
+  }
+  return out;
+}
+
+std::vector<const BuildingMap*> MapsWithTruth::Pointers() const {
+  std::vector<const BuildingMap*> ptrs;
+  for (const auto& m : maps) ptrs.push_back(&m);
+  return ptrs;
 }
 
 std::vector<double> RoomScoresForText(const BuildingMap& map, const Eigen::VectorXf& text) {

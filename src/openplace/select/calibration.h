@@ -32,6 +32,16 @@ struct SampleSet {
 // when unmatched, so it is never a right room).
 std::vector<std::vector<std::string>> RoomTruthTypes(const BuildingMap& map, const BuildingLayout& truth);
 
+// Map directories with their truth files (one per map, same order); throws
+// Error on a count mismatch and FileError on a bad file.
+struct MapsWithTruth {
+  std::vector<BuildingMap> maps;
+  std::vector<BuildingLayout> truths;
+  std::vector<const BuildingMap*> Pointers() const;
+};
+MapsWithTruth ReadMapsWithTruth(const std::vector<std::filesystem::path>& maps,
+                                const std::vector<std::filesystem::path>& truth);
+
 // softmax(logit_scale * cosine) over the map's rooms for one text embedding.
 std::vector<double> RoomScoresForText(const BuildingMap& map, const Eigen::VectorXf& text);
 
