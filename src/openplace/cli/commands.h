@@ -135,6 +135,13 @@ struct EvalSelectOptions {
 };
 int RunEvalSelect(const EvalSelectOptions& options, const GlobalFlags& flags, std::ostream& out);
 
+struct ImportCommandOptions {
+  std::string source;  // ipa | r2v | cubicasa
+  std::filesystem::path input, out;
+};
+int RunImport(const ImportCommandOptions& options, const GlobalFlags& flags, std::ostream& out);
+Runner RegisterImport(CLI::App& app, const GlobalFlags& flags);
+
 // Summary lines of a synthetic building (rooms by type, objects, points).
 void PrintBuildingSummary(const synth::SynthResult& result, std::ostream& out);
 

@@ -30,6 +30,10 @@ int main(int argc, char** argv) {
     add(sub, cli::RegisterInfo(*sub, flags));
   }
   {
+    CLI::App* sub = app.add_subcommand("import", "Real floor plans (ipa, R2V, CubiCasa5K) as layouts for synth --layout");
+    add(sub, cli::RegisterImport(*sub, flags));
+  }
+  {
     CLI::App* sub = app.add_subcommand("segment", "Split a scan or a 2D map into floors and room polygons");
     add(sub, cli::RegisterSegment(*sub, flags));
   }

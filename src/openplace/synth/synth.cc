@@ -74,7 +74,11 @@ SynthResult Synthesize(const SynthOptions& options, const BuildingLayout* layout
   scene_options.exterior_wall_thickness_m =
       options.exterior_wall_thickness_m > 0 ? options.exterior_wall_thickness_m : wall_rng.Uniform(0.2, 0.3);
   scene_options.ceiling = options.ceiling;
-  if (!result.truth.objects_given) {
+  // Layouts without objects are furnished by room type; imported plans that
+  // list some fixtures ask for the rooms without any to be furnished too.
+  const bool furnish_missing = result.truth.metadata.is_object() &&
+                               result.truth.metadata.value("furnish", std::string()) == "rooms without objects";
+  if (!result.truth.objects_given || furnish_missing) {
     FurnishOptions furnish;
     furnish.wall_half_thickness_m =
         0.5 * std::max(scene_options.interior_wall_thickness_m, scene_options.exterior_wall_thickness_m);

@@ -1,0 +1,465 @@
+#include "openplace/plans/import.h"
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+#include "openplace/io/png.h"
+#include "openplace/util/atomic_file.h"
+#include "openplace/util/error.h"
+
+namespace openplace {
+namespace fs = std::filesystem;
+
+PlanSource ParsePlanSource(const std::string& name) {
+  if (name == "r2v") return PlanSource::kR2V;
+  if (name == "cubicasa") return PlanSource::kCubiCasa;
+  if (name == "ipa") return PlanSource::kIpa;
+  throw Error("unknown plan source '" + name + "' (r2v, cubicasa or ipa)");
+}
+
+std::string PlanSourceName(PlanSource source) {
+  switch (source) {
+    case PlanSource::kR2V: return "r2v";
+    case PlanSource::kCubiCasa: return "cubicasa";
+    case PlanSource::kIpa: return "ipa";
+  }
+  return "?";
+}
+
+void ImportOptions::Check() const {
+  raster.Check();
+  Require(cell_m > 0.005 && cell_m < 1, "import: cell size must be in (0.005, 1) m");
+  Require(door_width_m > 0.2 && door_width_m < 3, "import: door width must be in (0.2, 3) m");
+  Require(wall_thickness_m > 0.02 && wall_thickness_m < 1, "import: wall thickness must be in (0.02, 1) m");
+}
+
+namespace {
+
+double Median(std::vector<double> v) {
+  if (v.empty()) return 0;
+  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+  return v[v.size() / 2];
+}
+
+// Cells within `half_width` of the segment ab (metres) get `value`.
+void DrawSegment(Grid<uint8_t>& grid, const Vec2& a, const Vec2& b, double half_width, uint8_t value) {
+  const GridSpec& s = grid.spec;
+  const int x0 = std::max(0, s.CellX(std::min(a.x(), b.x()) - half_width) - 1);
+  const int x1 = std::min(s.width - 1, s.CellX(std::max(a.x(), b.x()) + half_width) + 1);
+  const int y0 = std::max(0, s.CellY(std::min(a.y(), b.y()) - half_width) - 1);
+  const int y1 = std::min(s.height - 1, s.CellY(std::max(a.y(), b.y()) + half_width) + 1);
+  for (int y = y0; y <= y1; ++y) {
+    for (int x = x0; x <= x1; ++x) {
+      if (DistanceToSegment(a, b, s.CellCenter(x, y)) <= half_width) grid.at(x, y) = value;
+    }
+  }
+}
+
+// R2V room labels and icons in the layout's vocabulary (docs/PLANS.md).
+std::string R2VRoomType(const std::string& label) {
+  static const std::map<std::string, std::string> types = {
+      {"living_room", "living room"}, {"kitchen", "kitchen"},   {"bedroom", "bedroom"},
+      {"bathroom", "bathroom"},       {"restroom", "bathroom"}, {"washing_room", "laundry room"},
+      {"closet", "closet"},           {"balcony", "balcony"},   {"corridor", "corridor"},
+      {"PS", "pipe space"},           {"stairs", "stairs"}};
+  const auto it = types.find(label);
+  return it == types.end() ? "" : it->second;
+}
+
+struct Fixture {
+  const char* category;
+  double height_m;
+};
+
+const Fixture* R2VFixture(const std::string& icon) {
+  static const std::map<std::string, Fixture> fixtures = {{"cooking_counter", {"counter", 0.9}},
+                                                          {"washing_basin", {"washbasin", 0.85}},
+                                                          {"bathtub", {"bathtub", 0.58}},
+                                                          {"toilet", {"toilet", 0.8}}};
+  const auto it = fixtures.find(icon);
+  return it == fixtures.end() ? nullptr : &it->second;
+}
+
+// A room id at a world point of the final room grid (0 outside).
+int RoomAt(const LabelGrid& rooms, const Vec2& p) {
+  const int x = rooms.spec.CellX(p.x()), y = rooms.spec.CellY(p.y());
+  return rooms.spec.Contains(x, y) ? rooms.at(x, y) : 0;
+}
+
+// Free space -> outside (components touching the border) and room regions.
+void RegionsFromFree(const Grid<uint8_t>& wall, RasterPlan& plan) {
+  Grid<int32_t> key(wall.spec, 0);
+  for (size_t c = 0; c < key.size(); ++c) key.data[c] = wall.data[c] ? 0 : 1;
+  int count = 0;
+  LabelGrid components = ComponentsByKey(key, &count);
+  std::vector<bool> outside(size_t(count) + 1, false);
+  const GridSpec& s = wall.spec;
+  for (int x = 0; x < s.width; ++x) outside[size_t(components.at(x, 0))] = outside[size_t(components.at(x, s.height - 1))] = true;
+  for (int y = 0; y < s.height; ++y) outside[size_t(components.at(0, y))] = outside[size_t(components.at(s.width - 1, y))] = true;
+  for (int32_t& v : components.data) if (v && outside[size_t(v)]) v = 0;
+  plan.regions = std::move(components);
+  plan.wall = wall;
+}
+
+}  // namespace
+
+ImportedPlan ImportR2V(const fs::path& path, const ImportOptions& options) {
+  options.Check();
+  struct Item {
+    double x0, y0, x1, y1;
+    std::string category;
+  };
+  std::vector<Item> items;
+  {
+    const std::string text = ReadFileToString(path, size_t(1) << 26);
+    std::istringstream lines(text);
+    std::string line;
+    int number = 0;
+    while (std::getline(lines, line)) {
+      ++number;
+      if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+      std::istringstream fields(line);
+      Item it;
+      if (!(fields >> it.x0 >> it.y0 >> it.x1 >> it.y1 >> it.category)) {
+        throw FileError(path.string() + ":" + std::to_string(number), "not an R2V line (x_min y_min x_max y_max category ...)");
+      }
+      if (!std::isfinite(it.x0 + it.y0 + it.x1 + it.y1) || std::abs(it.x0) > 1e6 || std::abs(it.y0) > 1e6 ||
+          std::abs(it.x1) > 1e6 || std::abs(it.y1) > 1e6) {
+        throw FileError(path.string() + ":" + std::to_string(number), "coordinates out of range");
+      }
+      items.push_back(it);
+    }
+  }
+  ImportedPlan out;
+  out.name = path.stem().string();
+  std::vector<double> doors, tubs;
+  double min_x = 1e300, min_y = 1e300, max_x = -1e300, max_y = -1e300;
+  int walls = 0;
+  for (const Item& it : items) {
+    if (it.category == "door") doors.push_back(std::hypot(it.x1 - it.x0, it.y1 - it.y0));
+    if (it.category == "bathtub") tubs.push_back(std::max(std::abs(it.x1 - it.x0), std::abs(it.y1 - it.y0)));
+    if (it.category == "wall") {
+      ++walls;
+      min_x = std::min({min_x, it.x0, it.x1});
+      max_x = std::max({max_x, it.x0, it.x1});
+      min_y = std::min({min_y, it.y0, it.y1});
+      max_y = std::max({max_y, it.y0, it.y1});
+    }
+  }
+  if (walls < 3) throw FileError(path.string(), "fewer than 3 wall segments: not a floor plan");
+  // Scale: the median door is door_width_m wide; without doors, a bathtub is 1.4 m long.
+  double m_per_px = 0;
+  std::string method;
+  if (doors.size() >= 2 && Median(doors) > 2) {
+    m_per_px = options.door_width_m / Median(doors);
+    method = "median door (" + std::to_string(doors.size()) + " doors) = " + std::to_string(options.door_width_m) + " m";
+  } else if (!tubs.empty() && Median(tubs) > 2) {
+    m_per_px = 1.4 / Median(tubs);
+    method = "median bathtub length = 1.4 m";
+  } else {
+    m_per_px = 0.02;
+    method = "assumed 0.02 m per pixel (no doors or bathtubs to measure)";
+    out.notes.push_back(out.name + ": " + method);
+  }
+  const auto world = [&](double x, double y) { return Vec2((x - min_x) * m_per_px, (max_y - y) * m_per_px); };
+  const double margin = 1.0;
+  GridSpec spec;
+  spec.cell_m = options.cell_m;
+  spec.origin_x = -margin;
+  spec.origin_y = -margin;
+  spec.width = int(std::ceil(((max_x - min_x) * m_per_px + 2 * margin) / spec.cell_m));
+  spec.height = int(std::ceil(((max_y - min_y) * m_per_px + 2 * margin) / spec.cell_m));
+  if (size_t(spec.width) * spec.height > (size_t(1) << 26)) {
+    throw FileError(path.string(), "plan of " + std::to_string((max_x - min_x) * m_per_px) + " m is too large to rasterise");
+  }
+  Grid<uint8_t> wall(spec, 0);
+  for (const Item& it : items) {
+    if (it.category == "wall") DrawSegment(wall, world(it.x0, it.y0), world(it.x1, it.y1), 0.06, 1);
+  }
+  RasterPlan plan;
+  plan.spec = spec;
+  RegionsFromFree(wall, plan);
+  // Room labels: the region under the label box's centre, else the region
+  // covering most of the box.
+  for (const Item& it : items) {
+    const std::string type = R2VRoomType(it.category);
+    if (type.empty()) continue;
+    const Vec2 a = world(it.x0, it.y0), b = world(it.x1, it.y1);
+    int id = RoomAt(plan.regions, 0.5 * (a + b));
+    if (id == 0) {
+      std::map<int, int> votes;
+      for (int y = spec.CellY(std::min(a.y(), b.y())); y <= spec.CellY(std::max(a.y(), b.y())); ++y) {
+        for (int x = spec.CellX(std::min(a.x(), b.x())); x <= spec.CellX(std::max(a.x(), b.x())); ++x) {
+          if (spec.Contains(x, y) && plan.regions.at(x, y)) ++votes[plan.regions.at(x, y)];
+        }
+      }
+      int best = 0;
+      for (const auto& [rid, n] : votes) if (n > best) best = n, id = rid;
+    }
+    if (id == 0) continue;
+    auto& list = plan.types[id];
+    if (std::find(list.begin(), list.end(), type) == list.end()) list.push_back(type);
+  }
+  RasterPlanResult raster = LayoutFromRaster(plan, options.raster);
+  out.layout = std::move(raster.layout);
+  // Doors: the rooms on either side of each door segment.
+  for (const Item& it : items) {
+    if (it.category != "door") continue;
+    const Vec2 a = world(it.x0, it.y0), b = world(it.x1, it.y1);
+    const double length = (b - a).norm();
+    if (length < 0.3) continue;
+    const Vec2 c = 0.5 * (a + b), n = Vec2(-(b - a).y(), (b - a).x()) / length;
+    const int r1 = RoomAt(raster.rooms, c + 0.3 * n), r2 = RoomAt(raster.rooms, c - 0.3 * n);
+    if (r1 == r2 || (r1 == 0 && r2 == 0)) continue;
+    DoorInfo door;
+    door.floor = 0;
+    door.room_a = r1 ? r1 : r2;
+    door.room_b = r1 ? r2 : 0;
+    door.position = c;
+    door.width = std::clamp(length, 0.6, 2.0);
+    out.layout.doors.push_back(door);
+  }
+  // Fixtures as objects, in the room that holds their centre.
+  int next_object = 1, fixtures = 0;
+  for (const Item& it : items) {
+    const Fixture* f = R2VFixture(it.category);
+    if (f == nullptr) continue;
+    const Vec2 a = world(it.x0, it.y0), b = world(it.x1, it.y1);
+    ObjectInfo o;
+    o.room = RoomAt(raster.rooms, 0.5 * (a + b));
+    if (o.room == 0) continue;
+    o.id = next_object++;
+    o.category = f->category;
+    o.center = {0.5 * (a.x() + b.x()), 0.5 * (a.y() + b.y()), 0.5 * f->height_m};
+    o.size = {std::max(0.2, std::abs(b.x() - a.x())), std::max(0.2, std::abs(b.y() - a.y())), f->height_m};
+    out.layout.objects.push_back(o);
+    ++fixtures;
+  }
+  out.layout.objects_given = true;
+  out.layout.metadata = {{"source", "r2v"},
+                         {"file", path.filename().string()},
+                         {"scale_m_per_px", m_per_px},
+                         {"scale_method", method},
+                         {"walls", walls},
+                         {"doors", out.layout.doors.size()},
+                         {"fixtures", fixtures},
+                         {"dropped_small_regions", raster.dropped_small},
+                         {"merged_enclosed_regions", raster.merged_enclosed},
+                         {"furnish", "rooms without objects"}};
+  if (out.layout.rooms.empty()) throw FileError(path.string(), "no enclosed room found between the walls");
+  return out;
+}
+
+ImportedPlan ImportCubiCasa(const fs::path& path, const ImportOptions& options) {
+  options.Check();
+  const Image8 image = ReadPngIndices(path, 60'000'000);
+  ImportedPlan out;
+  out.name = path.stem().string();
+  // Scale from the typical wall thickness: the most common short run of wall
+  // pixels along rows and columns.
+  std::map<int, int> runs;
+  const auto cls = [&](int x, int y) { return int(image.at(x, y)); };
+  for (int y = 0; y < image.height; y += 2) {
+    int run = 0;
+    for (int x = 0; x <= image.width; ++x) {
+      if (x < image.width && cls(x, y) == 2) {
+        ++run;
+      } else if (run > 0) {
+        if (run >= 2 && run < 60) ++runs[run];
+        run = 0;
+      }
+    }
+  }
+  for (int x = 0; x < image.width; x += 2) {
+    int run = 0;
+    for (int y = 0; y <= image.height; ++y) {
+      if (y < image.height && cls(x, y) == 2) {
+        ++run;
+      } else if (run > 0) {
+        if (run >= 2 && run < 60) ++runs[run];
+        run = 0;
+      }
+    }
+  }
+  int mode = 0, best = 0;
+  for (const auto& [len, n] : runs) if (n > best) best = n, mode = len;
+  if (mode == 0) throw FileError(path.string(), "no wall pixels (class 2): not a CubiCasa room-class raster");
+  const double m_per_px = options.wall_thickness_m / mode;
+  GridSpec spec;
+  spec.cell_m = options.cell_m;
+  spec.origin_x = 0;
+  spec.origin_y = 0;
+  spec.width = int(std::ceil(image.width * m_per_px / spec.cell_m));
+  spec.height = int(std::ceil(image.height * m_per_px / spec.cell_m));
+  if (size_t(spec.width) * spec.height > (size_t(1) << 26)) throw FileError(path.string(), "plan too large to rasterise");
+  // Resample by majority of the pixels in each cell (nearest is enough at these scales: cells are ~3 px).
+  Grid<int32_t> key(spec, 0);
+  Grid<uint8_t> wall(spec, 0);
+  for (int y = 0; y < spec.height; ++y) {
+    for (int x = 0; x < spec.width; ++x) {
+      const Vec2 c = spec.CellCenter(x, y);
+      const int px = std::clamp(int(c.x() / m_per_px), 0, image.width - 1);
+      const int py = std::clamp(image.height - 1 - int(c.y() / m_per_px), 0, image.height - 1);
+      const int v = cls(px, py);
+      if (v == 2 || v == 8) wall.at(x, y) = 1;  // wall, railing
+      else if (v >= 3 && v <= 11) key.at(x, y) = v;  // room classes (1 outdoor and 0 background stay outside)
+    }
+  }
+  static const std::map<int, std::string> kTypes = {{3, "kitchen"},  {4, "living room"}, {5, "bedroom"},
+                                                    {6, "bathroom"}, {7, "corridor"},    {9, "closet"},
+                                                    {10, "garage"},  {11, "room"}};
+  RasterPlan plan;
+  plan.spec = spec;
+  plan.wall = wall;
+  int count = 0;
+  plan.regions = ComponentsByKey(key, &count);
+  for (size_t c = 0; c < key.size(); ++c) {
+    const int id = plan.regions.data[c];
+    if (id && !plan.types.count(id)) {
+      const auto t = kTypes.find(key.data[c]);
+      plan.types[id] = {t == kTypes.end() ? "room" : t->second};
+      if (key.data[c] == 4) plan.types[id].push_back("dining room");  // CubiCasa merges living and dining
+    }
+  }
+  RasterPlanResult raster = LayoutFromRaster(plan, options.raster);
+  out.layout = std::move(raster.layout);
+  out.layout.metadata = {{"source", "cubicasa"},
+                         {"file", path.filename().string()},
+                         {"scale_m_per_px", m_per_px},
+                         {"scale_method", "typical wall thickness (" + std::to_string(mode) + " px) = " +
+                                              std::to_string(options.wall_thickness_m) + " m"},
+                         {"dropped_small_regions", raster.dropped_small},
+                         {"merged_enclosed_regions", raster.merged_enclosed},
+                         {"furnish", "rooms without objects"}};
+  if (out.layout.rooms.empty()) throw FileError(path.string(), "no room regions found");
+  return out;
+}
+
+ImportedPlan ImportIpa(const fs::path& path, const ImportOptions& options) {
+  options.Check();
+  std::string stem = path.stem().string();
+  for (const std::string suffix : {"_gt_segmentation", "_furnitures", "_furniture"}) {
+    if (stem.size() > suffix.size() && stem.substr(stem.size() - suffix.size()) == suffix) {
+      stem = stem.substr(0, stem.size() - suffix.size());
+    }
+  }
+  const fs::path dir = path.parent_path();
+  const fs::path empty = dir / (stem + ".png"), gt = dir / (stem + "_gt_segmentation.png"),
+                 furnished = dir / (stem + "_furnitures.png");
+  for (const auto& p : {empty, gt}) {
+    if (!fs::exists(p)) throw FileError(p.string(), "missing: an ipa building needs <name>.png and <name>_gt_segmentation.png");
+  }
+  const Image8 map = ReadPngGray8(empty), truth = ReadPngGray8(gt);
+  if (map.width != truth.width || map.height != truth.height) {
+    throw FileError(gt.string(), "size differs from " + empty.filename().string());
+  }
+  const double m_per_px = 0.05;
+  GridSpec spec;
+  spec.cell_m = m_per_px;
+  spec.width = map.width;
+  spec.height = map.height;
+  const auto at = [&](const Image8& img, int x, int y) { return img.at(x, img.height - 1 - y); };
+  Grid<int32_t> key(spec, 0);
+  Grid<uint8_t> wall(spec, 0);
+  for (int y = 0; y < spec.height; ++y) {
+    for (int x = 0; x < spec.width; ++x) {
+      if (at(truth, x, y) > 250) key.at(x, y) = 1;
+      else if (at(map, x, y) < 128) wall.at(x, y) = 1;
+    }
+  }
+  RasterPlan plan;
+  plan.spec = spec;
+  plan.wall = wall;
+  plan.regions = ComponentsByKey(key);
+  ImportOptions o = options;
+  RasterPlanResult raster = LayoutFromRaster(plan, o.raster);
+  ImportedPlan out;
+  out.name = stem;
+  out.layout = std::move(raster.layout);
+  // Furniture: occupied in the furnished map, free in the empty one; each
+  // 8-connected blob becomes a low box (0.4 to 1.2 m by its size).
+  int blobs = 0;
+  if (fs::exists(furnished)) {
+    const Image8 fmap = ReadPngGray8(furnished);
+    if (fmap.width == map.width && fmap.height == map.height) {
+      Grid<int32_t> fkey(spec, 0);
+      for (int y = 0; y < spec.height; ++y) {
+        for (int x = 0; x < spec.width; ++x) fkey.at(x, y) = at(fmap, x, y) < 128 && at(map, x, y) >= 128 ? 1 : 0;
+      }
+      int count = 0;
+      const LabelGrid comps = ComponentsByKey(fkey, &count);
+      std::vector<Box2> boxes(size_t(count) + 1, Box2{{1e300, 1e300}, {-1e300, -1e300}});
+      std::vector<int> sizes(size_t(count) + 1, 0);
+      for (int y = 0; y < spec.height; ++y) {
+        for (int x = 0; x < spec.width; ++x) {
+          const int id = comps.at(x, y);
+          if (!id) continue;
+          const Vec2 c = spec.CellCenter(x, y);
+          boxes[size_t(id)].min = boxes[size_t(id)].min.cwiseMin(c);
+          boxes[size_t(id)].max = boxes[size_t(id)].max.cwiseMax(c);
+          ++sizes[size_t(id)];
+        }
+      }
+      for (int id = 1; id <= count; ++id) {
+        if (sizes[size_t(id)] < 4) continue;
+        const Box2& b = boxes[size_t(id)];
+        ObjectInfo obj;
+        obj.room = RoomAt(raster.rooms, 0.5 * (b.min + b.max));
+        if (obj.room == 0) continue;
+        obj.id = ++blobs;
+        obj.category = "cabinet";
+        const double w = b.Width() + m_per_px, d = b.Height() + m_per_px;
+        const double h = std::clamp(0.4 + 0.4 * std::sqrt(w * d), 0.4, 1.2);  // bigger blobs stand taller
+        obj.center = {0.5 * (b.min.x() + b.max.x()), 0.5 * (b.min.y() + b.max.y()), 0.5 * h};
+        obj.size = {w, d, h};
+        out.layout.objects.push_back(obj);
+      }
+    }
+  }
+  out.layout.objects_given = true;
+  out.layout.metadata = {{"source", "ipa"},
+                         {"file", stem},
+                         {"scale_m_per_px", m_per_px},
+                         {"scale_method", "ipa maps are 0.05 m per pixel"},
+                         {"furniture_blobs", blobs},
+                         {"dropped_small_regions", raster.dropped_small},
+                         {"merged_enclosed_regions", raster.merged_enclosed},
+                         {"furnish", "none"}};
+  if (out.layout.rooms.empty()) throw FileError(gt.string(), "no rooms in the ground truth");
+  return out;
+}
+
+ImportedPlan ImportPlan(PlanSource source, const fs::path& path, const ImportOptions& options) {
+  switch (source) {
+    case PlanSource::kR2V: return ImportR2V(path, options);
+    case PlanSource::kCubiCasa: return ImportCubiCasa(path, options);
+    case PlanSource::kIpa: return ImportIpa(path, options);
+  }
+  throw Error("import: unknown source");
+}
+
+std::vector<fs::path> PlanFiles(PlanSource source, const fs::path& folder) {
+  std::vector<fs::path> files;
+  fs::path dir = folder;
+  if (source == PlanSource::kR2V && fs::is_directory(folder / "annotations")) dir = folder / "annotations";
+  if (source == PlanSource::kCubiCasa && fs::is_directory(folder / "annotation")) dir = folder / "annotation";
+  if (!fs::is_directory(dir)) throw FileError(folder.string(), "not a directory");
+  for (const auto& entry : fs::recursive_directory_iterator(dir)) {
+    if (!entry.is_regular_file()) continue;
+    const fs::path& p = entry.path();
+    const std::string name = p.filename().string();
+    if (source == PlanSource::kR2V && p.extension() == ".txt") files.push_back(p);
+    if (source == PlanSource::kCubiCasa && p.extension() == ".png") files.push_back(p);
+    if (source == PlanSource::kIpa && p.extension() == ".png" && name.find("_gt_segmentation") == std::string::npos &&
+        name.find("_furniture") == std::string::npos && fs::exists(p.parent_path() / (p.stem().string() + "_gt_segmentation.png"))) {
+      files.push_back(p);
+    }
+  }
+  std::sort(files.begin(), files.end());
+  return files;
+}
+
+}  // namespace openplace

@@ -1,0 +1,176 @@
+#include "openplace/plans/raster_plan.h"
+
+#include <algorithm>
+#include <cmath>
+#include <deque>
+#include <set>
+
+#include "openplace/segment/polygonize.h"
+#include "openplace/util/error.h"
+
+namespace openplace {
+
+void RasterPlanOptions::Check() const {
+  Require(min_room_area_m2 >= 0, "import: min room area must be >= 0");
+  Require(wall_growth_m >= 0 && wall_growth_m < 5, "import: wall growth must be in [0, 5) m");
+  Require(polygon_tolerance_m >= 0 && polygon_tolerance_m < 1, "import: polygon tolerance must be in [0, 1) m");
+}
+
+LabelGrid ComponentsByKey(const Grid<int32_t>& key, int* count) {
+  LabelGrid out(key.spec, 0);
+  int next = 0;
+  std::vector<std::pair<int, int>> stack;
+  for (int y = 0; y < key.height(); ++y) {
+    for (int x = 0; x < key.width(); ++x) {
+      if (key.at(x, y) == 0 || out.at(x, y) != 0) continue;
+      const int32_t k = key.at(x, y);
+      out.at(x, y) = ++next;
+      stack.assign(1, {x, y});
+      while (!stack.empty()) {
+        const auto [cx, cy] = stack.back();
+        stack.pop_back();
+        const int dx[4] = {1, -1, 0, 0}, dy[4] = {0, 0, 1, -1};
+        for (int d = 0; d < 4; ++d) {
+          const int nx = cx + dx[d], ny = cy + dy[d];
+          if (!key.spec.Contains(nx, ny) || out.at(nx, ny) != 0 || key.at(nx, ny) != k) continue;
+          out.at(nx, ny) = next;
+          stack.emplace_back(nx, ny);
+        }
+      }
+    }
+  }
+  if (count) *count = next;
+  return out;
+}
+
+RasterPlanResult LayoutFromRaster(const RasterPlan& plan, const RasterPlanOptions& options) {
+  options.Check();
+  RasterPlanResult result;
+  const GridSpec& spec = plan.spec;
+  Require(plan.regions.size() == spec.size() && plan.wall.size() == spec.size(), "import: plan rasters differ in size");
+  LabelGrid rooms = plan.regions;
+  Grid<uint8_t> wall = plan.wall;
+  // Areas; small regions become wall (slivers, pillars' insides, drawing noise).
+  std::map<int, size_t> cells;
+  for (const int32_t id : rooms.data) if (id) ++cells[id];
+  const size_t min_cells = size_t(std::ceil(options.min_room_area_m2 / spec.CellArea()));
+  for (size_t c = 0; c < rooms.size(); ++c) {
+    const int32_t id = rooms.data[c];
+    if (id && cells[id] < min_cells) {
+      rooms.data[c] = 0;
+      wall.data[c] = 1;
+    }
+  }
+  for (const auto& [id, n] : cells) result.dropped_small += n < min_cells ? 1 : 0;
+  // Multi-source BFS from the rooms into wall cells, up to wall_growth_m:
+  // every wall cell goes to the nearest room (ties to the first reached, in
+  // scan order, so the result is deterministic).
+  const int max_steps = int(std::ceil(options.wall_growth_m / spec.cell_m));
+  std::vector<int> dist(rooms.size(), -1);
+  std::deque<size_t> queue;
+  for (size_t c = 0; c < rooms.size(); ++c) {
+    if (rooms.data[c]) {
+      dist[c] = 0;
+      queue.push_back(c);
+    }
+  }
+  while (!queue.empty()) {
+    const size_t c = queue.front();
+    queue.pop_front();
+    if (dist[c] >= max_steps) continue;
+    const int x = int(c % size_t(spec.width)), y = int(c / size_t(spec.width));
+    const int dx[4] = {1, -1, 0, 0}, dy[4] = {0, 0, 1, -1};
+    for (int d = 0; d < 4; ++d) {
+      const int nx = x + dx[d], ny = y + dy[d];
+      if (!spec.Contains(nx, ny)) continue;
+      const size_t n = size_t(ny) * spec.width + nx;
+      if (dist[n] >= 0 || !wall.data[n]) continue;
+      dist[n] = dist[c] + 1;
+      rooms.data[n] = rooms.data[c];
+      queue.push_back(n);
+    }
+  }
+  // Break diagonal pinches (two cells of a room that touch only at a corner),
+  // whose outline would touch itself: the cell of the pair with fewer
+  // same-room neighbours is given up.
+  const auto same = [&](int x, int y, int32_t id) { return spec.Contains(x, y) && rooms.at(x, y) == id; };
+  for (bool again = true; again;) {
+    again = false;
+    for (int y = 0; y + 1 < spec.height; ++y) {
+      for (int x = 0; x + 1 < spec.width; ++x) {
+        const int32_t a = rooms.at(x, y), b = rooms.at(x + 1, y), c = rooms.at(x, y + 1), d = rooms.at(x + 1, y + 1);
+        int px = -1, py = -1, qx = -1, qy = -1;
+        if (a && a == d && b != a && c != a) px = x, py = y, qx = x + 1, qy = y + 1;
+        else if (b && b == c && a != b && d != b) px = x + 1, py = y, qx = x, qy = y + 1;
+        if (px < 0) continue;
+        const int32_t id = rooms.at(px, py);
+        const auto degree = [&](int cx, int cy) {
+          return int(same(cx + 1, cy, id)) + same(cx - 1, cy, id) + same(cx, cy + 1, id) + same(cx, cy - 1, id);
+        };
+        if (degree(qx, qy) < degree(px, py)) std::swap(px, qx), std::swap(py, qy);
+        rooms.at(px, py) = 0;
+        again = true;
+      }
+    }
+  }
+  // Trace; a room whose outline encloses another room's cells (a closet
+  // walled in on all sides inside a bedroom) would overlap it: merge the
+  // enclosed room into the one around it.
+  std::map<int, std::vector<std::string>> types = plan.types;
+  std::set<int> ids;
+  for (const int32_t id : rooms.data) if (id) ids.insert(id);
+  bool changed = true;
+  std::map<int, Polygon2> polygons;
+  while (changed) {
+    changed = false;
+    polygons.clear();
+    for (const int id : ids) polygons[id] = TraceRegion(rooms, id, options.polygon_tolerance_m);
+    for (const int outer : ids) {
+      LabelGrid fill(spec, 0);
+      RasterizePolygon(polygons[outer], 1, fill);
+      std::map<int, size_t> inside;
+      for (size_t c = 0; c < fill.size(); ++c) {
+        if (fill.data[c] && rooms.data[c] && rooms.data[c] != outer) ++inside[rooms.data[c]];
+      }
+      std::map<int, size_t> total;
+      for (const int32_t id : rooms.data) if (id) ++total[id];
+      for (const auto& [inner, n] : inside) {
+        if (n * 2 < total[inner]) continue;  // a sliver along a shared boundary, not enclosed
+        for (int32_t& v : rooms.data) if (v == inner) v = outer;
+        for (const auto& t : types[inner]) {
+          auto& list = types[outer];
+          if (std::find(list.begin(), list.end(), t) == list.end()) list.push_back(t);
+        }
+        ids.erase(inner);
+        ++result.merged_enclosed;
+        changed = true;
+        break;
+      }
+      if (changed) break;
+    }
+  }
+  FloorInfo floor;
+  floor.index = 0;
+  result.layout.floors.push_back(floor);
+  int next = 1;
+  std::map<int, int> renumber;
+  for (const int id : ids) {
+    if (polygons[id].size() < 3) continue;
+    RoomInfo room;
+    room.id = next++;
+    renumber[id] = room.id;
+    room.floor = 0;
+    room.polygon = polygons[id];
+    MakeCounterClockwise(room.polygon);
+    const auto& t = types[id];
+    room.types = t;
+    room.type = t.empty() ? "room" : t.front();
+    if (room.types.size() < 2) room.types.clear();
+    result.layout.rooms.push_back(room);
+  }
+  for (int32_t& v : rooms.data) v = v ? (renumber.count(v) ? renumber[v] : 0) : 0;
+  result.rooms = std::move(rooms);
+  return result;
+}
+
+}  // namespace openplace
