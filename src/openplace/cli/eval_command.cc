@@ -99,7 +99,7 @@ std::vector<std::string> ParseTypes(const std::string& spec) {
 
 nlohmann::ordered_json ClassifyJson(const ClassifyMetrics& m, const std::vector<std::string>& types) {
   nlohmann::ordered_json j = {{"rooms", m.rooms}, {"accuracy", m.accuracy}, {"precision", m.precision},
-                              {"recall", m.recall}, {"f1", m.f1}, {"map", m.map}};
+                              {"recall", m.recall}, {"f1", m.f1}, {"mAP", m.map}};
   nlohmann::ordered_json per = nlohmann::ordered_json::array();
   for (const auto& t : m.per_type) {
     per.push_back({{"type", t.type}, {"support", t.support}, {"precision", t.precision}, {"recall", t.recall},

@@ -66,10 +66,14 @@ RasterPlanResult LayoutFromRaster(const RasterPlan& plan, const RasterPlanOption
   // every wall cell goes to the nearest room (ties to the first reached, in
   // scan order, so the result is deterministic).
   const int max_steps = int(std::ceil(options.wall_growth_m / spec.cell_m));
+  // The outside (free cells of no room) competes too, so an exterior wall
+  // splits at its middle like an interior one: rooms end at wall centre lines.
+  constexpr int32_t kOutside = -1;
   std::vector<int> dist(rooms.size(), -1);
   std::deque<size_t> queue;
   for (size_t c = 0; c < rooms.size(); ++c) {
-    if (rooms.data[c]) {
+    if (rooms.data[c] || !wall.data[c]) {
+      if (!rooms.data[c]) rooms.data[c] = kOutside;
       dist[c] = 0;
       queue.push_back(c);
     }
@@ -90,6 +94,7 @@ RasterPlanResult LayoutFromRaster(const RasterPlan& plan, const RasterPlanOption
       queue.push_back(n);
     }
   }
+  for (int32_t& v : rooms.data) if (v == kOutside) v = 0;
   // Break diagonal pinches (two cells of a room that touch only at a corner),
   // whose outline would touch itself: the cell of the pair with fewer
   // same-room neighbours is given up.

@@ -23,7 +23,7 @@ struct RasterPlan {
 struct RasterPlanOptions {
   double min_room_area_m2 = 1.0;   // smaller regions become wall
   double wall_growth_m = 0.4;      // how far a room may grow into wall cells (half the thickest wall)
-  double polygon_tolerance_m = 0.03;
+  double polygon_tolerance_m = 0;  // exact cell outlines (collinear vertices dropped): simplifying could make neighbours overlap
   void Check() const;
 };
 
