@@ -116,7 +116,10 @@ class Runner:
             j = json.loads(run([self.op, "eval", "segment", "--json", "--pred", os.path.join(out, "rooms.json"),
                                 "--truth", truth], timings, "eval segment"))
             seg.append(j["overall"])
-            if scan:
+            vocabulary = {"bedroom", "bathroom", "kitchen", "dining room", "living room", "office", "corridor",
+                          "laundry room", "closet"}
+            typed_truth = scan and any(r.get("type") in vocabulary for r in json.load(open(truth))["rooms"])
+            if typed_truth:
                 mdir = os.path.join(self.workdir, name, plan + "_map")
                 run([self.op, "build", scan, "--rooms", truth, "--no-snapshots", "--quiet", "--out", mdir], timings,
                     "build (snap + encode)")
