@@ -135,12 +135,14 @@ ImportedPlan ImportR2V(const fs::path& path, const ImportOptions& options) {
   }
   ImportedPlan out;
   out.name = path.stem().string();
-  std::vector<double> doors, tubs;
+  std::vector<double> doors, tubs, toilets;
   double min_x = 1e300, min_y = 1e300, max_x = -1e300, max_y = -1e300;
   int walls = 0;
   for (const Item& it : items) {
+    const double long_side = std::max(std::abs(it.x1 - it.x0), std::abs(it.y1 - it.y0));
     if (it.category == "door") doors.push_back(std::hypot(it.x1 - it.x0, it.y1 - it.y0));
-    if (it.category == "bathtub") tubs.push_back(std::max(std::abs(it.x1 - it.x0), std::abs(it.y1 - it.y0)));
+    if (it.category == "bathtub") tubs.push_back(long_side);
+    if (it.category == "toilet") toilets.push_back(long_side);
     if (it.category == "wall") {
       ++walls;
       min_x = std::min({min_x, it.x0, it.x1});
@@ -150,18 +152,37 @@ ImportedPlan ImportR2V(const fs::path& path, const ImportOptions& options) {
     }
   }
   if (walls < 3) throw FileError(path.string(), "fewer than 3 wall segments: not a floor plan");
-  // Scale: the median door is door_width_m wide; without doors, a bathtub is 1.4 m long.
-  double m_per_px = 0;
+  // Scale: the median of the estimates the plan offers. R2V's "door" also
+  // marks wide sliding doors and openings, so doors are measured at their
+  // lower quartile (the hinged doors of toilets and bathrooms, ~0.8 m); a
+  // bathtub is ~1.4 m long and a toilet's box ~0.85 m (sizes checked against
+  // each other over 374 plans that have all three: tub / door-quartile 1.74,
+  // toilet / door-quartile 1.08).
+  std::vector<double> estimates;
   std::string method;
-  if (doors.size() >= 2 && Median(doors) > 2) {
-    m_per_px = options.door_width_m / Median(doors);
-    method = "median door (" + std::to_string(doors.size()) + " doors) = " + std::to_string(options.door_width_m) + " m";
-  } else if (!tubs.empty() && Median(tubs) > 2) {
-    m_per_px = 1.4 / Median(tubs);
-    method = "median bathtub length = 1.4 m";
+  if (doors.size() >= 2) {
+    std::sort(doors.begin(), doors.end());
+    const double quartile = doors[doors.size() / 4];
+    if (quartile > 2) {
+      estimates.push_back(options.door_width_m / quartile);
+      method += "door lower quartile = " + std::to_string(options.door_width_m) + " m; ";
+    }
+  }
+  if (!tubs.empty() && Median(tubs) > 2) {
+    estimates.push_back(1.4 / Median(tubs));
+    method += "bathtub = 1.4 m; ";
+  }
+  if (!toilets.empty() && Median(toilets) > 2) {
+    estimates.push_back(0.85 / Median(toilets));
+    method += "toilet = 0.85 m; ";
+  }
+  double m_per_px = 0;
+  if (!estimates.empty()) {
+    m_per_px = Median(estimates);
+    method = "median of " + std::to_string(estimates.size()) + " estimates (" + method.substr(0, method.size() - 2) + ")";
   } else {
     m_per_px = 0.02;
-    method = "assumed 0.02 m per pixel (no doors or bathtubs to measure)";
+    method = "assumed 0.02 m per pixel (no doors, bathtubs or toilets to measure)";
     out.notes.push_back(out.name + ": " + method);
   }
   const auto world = [&](double x, double y) { return Vec2((x - min_x) * m_per_px, (max_y - y) * m_per_px); };

@@ -19,7 +19,7 @@ std::string PlanSourceName(PlanSource source);
 struct ImportOptions {
   RasterPlanOptions raster;
   double cell_m = 0.05;          // raster cell for R2V and CubiCasa (ipa keeps its 0.05 m pixels)
-  double door_width_m = 0.85;    // R2V scale: the median door is this wide
+  double door_width_m = 0.8;     // R2V scale: the lower-quartile door is this wide (with bathtub and toilet sizes)
   double wall_thickness_m = 0.15;  // CubiCasa scale: the typical wall is this thick
   void Check() const;
 };

@@ -121,15 +121,15 @@ TEST(ImportR2V, RoomsDoorsFixturesAndScale) {
   const fs::path dir = testing_util::ScratchDir();
   testing_util::WriteBytes(dir / "plan.txt", TinyR2V());
   const ImportedPlan plan = ImportR2V(dir / "plan.txt");
-  // Doors are 40 px = 0.85 m: 0.02125 m per pixel, the plan is 8.5 x 4.25 m.
-  EXPECT_NEAR(plan.layout.metadata["scale_m_per_px"].get<double>(), 0.85 / 40, 1e-9);
+  // The lower-quartile door, 40 px, is 0.8 m (no bathtub or toilet to vote): 0.02 m per pixel, 8 x 4 m.
+  EXPECT_NEAR(plan.layout.metadata["scale_m_per_px"].get<double>(), 0.8 / 40, 1e-9);
   ASSERT_EQ(plan.layout.rooms.size(), 2u);
   ExpectSimpleAndDisjoint(plan.layout);
   const RoomInfo* kitchen = nullptr;
   const RoomInfo* bedroom = nullptr;
   for (const auto& r : plan.layout.rooms) (r.type == "kitchen" ? kitchen : bedroom) = &r;
   ASSERT_TRUE(kitchen && bedroom && bedroom->type == "bedroom");
-  EXPECT_NEAR(Area(kitchen->polygon), 4.25 * 4.25, 0.5);
+  EXPECT_NEAR(Area(kitchen->polygon), 4.0 * 4.0, 0.4);
   // Image y grows down, layout y up: the kitchen label (x 80-120 px) is on the left.
   EXPECT_LT(Centroid(kitchen->polygon).x(), Centroid(bedroom->polygon).x());
   // An inner door between the rooms and an exterior door.
@@ -137,7 +137,7 @@ TEST(ImportR2V, RoomsDoorsFixturesAndScale) {
   int inner = 0, exterior = 0;
   for (const auto& d : plan.layout.doors) {
     (d.room_b == 0 ? exterior : inner) += 1;
-    EXPECT_NEAR(d.width, 0.85, 1e-6);
+    EXPECT_NEAR(d.width, 0.8, 1e-6);
   }
   EXPECT_EQ(inner, 1);
   EXPECT_EQ(exterior, 1);
