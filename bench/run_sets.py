@@ -105,7 +105,7 @@ class Runner:
             return
         t_set = time.monotonic()
         plans, timings = self.plans(name)
-        seg, cls = [], []
+        seg, cls, seg_layout = [], [], []
         maps, truths = [], []
         for plan, truth, scan, map2d in plans:
             out = os.path.join(self.workdir, name, plan + "_seg")
@@ -116,6 +116,12 @@ class Runner:
             j = json.loads(run([self.op, "eval", "segment", "--json", "--pred", os.path.join(out, "rooms.json"),
                                 "--truth", truth], timings, "eval segment"))
             seg.append(j["overall"])
+            if map2d:
+                # The same prediction against the imported layout (the truth of ipa3d), for a like-for-like comparison.
+                layout = os.path.join(self.workdir, name, "layouts", plan + ".json")
+                k = json.loads(run([self.op, "eval", "segment", "--json", "--pred", os.path.join(out, "rooms.json"),
+                                    "--truth", layout], timings, "eval segment"))
+                seg_layout.append(k["overall"])
             vocabulary = {"bedroom", "bathroom", "kitchen", "dining room", "living room", "office", "corridor",
                           "laundry room", "closet"}
             typed_truth = scan and any(r.get("type") in vocabulary for r in json.load(open(truth))["rooms"])
@@ -133,6 +139,10 @@ class Runner:
         for key, label in (("ap50", "AP50"), ("miou", "mIoU"), ("f1_50", "room F1@0.5"), ("area_precision", "area P"),
                            ("area_recall", "area R")):
             print(f"| segment | {label} | {mean([m[key] for m in seg]):.3f} |")
+        if seg_layout:
+            for key, label in (("ap50", "AP50"), ("miou", "mIoU")):
+                print(f"| segment, against the imported layouts (ipa3d's truth) | {label} | "
+                      f"{mean([m[key] for m in seg_layout]):.3f} |")
         typed = [c for c in cls if c["rooms"] > 0]
         if typed:
             rooms = sum(c["rooms"] for c in typed)
