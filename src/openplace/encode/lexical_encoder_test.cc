@@ -87,7 +87,9 @@ TEST(LexicalEncoder, InstructionsMeetTheObjectsTheyNeed) {
   // Each instruction is closest to its room, with the structure shared.
   for (int t = 0; t < 3; ++t) {
     for (int r = 0; r < 3; ++r) {
-      if (r != t) EXPECT_GT(Cosine(texts, t, views, t), Cosine(texts, t, views, r)) << "text " << t << " room " << r;
+      if (r != t) {
+        EXPECT_GT(Cosine(texts, t, views, t), Cosine(texts, t, views, r)) << "text " << t << " room " << r;
+      }
     }
   }
   // The shared concepts explain the match.

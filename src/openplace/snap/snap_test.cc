@@ -30,7 +30,9 @@ TEST(Cameras, SitOnTheInscribedEllipseAtMidHeightFacingTheCentre) {
     }
     EXPECT_NEAR(c.position.z(), 1.5, 1e-12);
     const Eigen::Vector3d to_centre = (Eigen::Vector3d(4, 2, 1.5) - c.position).normalized();
-    if (!c.moved) EXPECT_NEAR(c.forward.dot(to_centre), 1, 1e-9);
+    if (!c.moved) {
+      EXPECT_NEAR(c.forward.dot(to_centre), 1, 1e-9);
+    }
     EXPECT_NEAR(c.forward.z(), 0, 1e-12);
   }
   EXPECT_GE(on_ellipse, 8);

@@ -164,7 +164,7 @@ class RoomFurnisher {
       p.info = Draw(spec);
       p.flat = spec.name == "rug";
       if (spec.placement == Placement::kWall) {
-        Vec2 point, u;
+        Vec2 point(0, 0), u(1, 0);
         PointOnWall(rng_.Uniform(0, perimeter_), point, u);
         const Vec2 inward(-u.y(), u.x());  // polygons are counter-clockwise
         const Vec2 c = point + inward * (half_wall + 0.01 + p.info.size.y() / 2);
