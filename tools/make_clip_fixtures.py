@@ -310,8 +310,11 @@ def main():
                 text_layers=2, text_heads=4, proj=16, eps=1e-5, act="quick_gelu", context=16)
     models = {"hf_quickgelu": dict(base, layout="hf", dtype="F32"),
               "hf_gelu_f16_sharded": dict(base, layout="hf", dtype="F16", act="gelu", eps=1e-6, shards=2),
-              "openai": dict(base, layout="openai", dtype="F32", context=24),
-              "longclip": dict(base, layout="openai", dtype="F32", context=248, long=True)}
+              # OpenAI checkpoints do not store the head count: CLIP's code uses width / 64.
+              "openai": dict(base, layout="openai", dtype="F32", context=24, vision_width=64, text_width=64,
+                             vision_heads=1, text_heads=1),
+              "longclip": dict(base, layout="openai", dtype="F32", context=248, long=True, vision_width=64,
+                               text_width=64, vision_heads=1, text_heads=1)}
     for seed, (name, cfg) in enumerate(models.items()):
         folder = os.path.join(args.out, name)
         os.makedirs(folder, exist_ok=True)

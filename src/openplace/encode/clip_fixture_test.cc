@@ -6,9 +6,11 @@
 
 #include <nlohmann/json.hpp>
 
+#include "openplace/encode/clip_model.h"
 #include "openplace/encode/clip_tokenizer.h"
 #include "openplace/encode/safetensors.h"
 #include "openplace/util/atomic_file.h"
+#include "openplace/util/test_util.h"
 
 namespace openplace {
 namespace {
@@ -47,11 +49,51 @@ TEST(ClipFixtures, ModelsLoadWithTheirLayoutsNamesAndShapes) {
   }
   EXPECT_EQ(SafeTensors::Open(kFixtures / "hf_gelu_f16_sharded").Get("logit_scale").dtype, TensorDType::kF16);
   const SafeTensors openai = SafeTensors::Open(kFixtures / "openai" / "model.safetensors");
-  openai.Get("visual.transformer.resblocks.0.attn.in_proj_weight", {96, 32});
-  openai.Get("text_projection", {32, 16});
+  openai.Get("visual.transformer.resblocks.0.attn.in_proj_weight", {192, 64});
+  openai.Get("text_projection", {64, 16});
   const SafeTensors longclip = SafeTensors::Open(kFixtures / "longclip" / "model.safetensors");
-  longclip.Get("positional_embedding", {248, 32});
-  longclip.Get("positional_embedding_res", {248, 32});
+  longclip.Get("positional_embedding", {248, 64});
+  longclip.Get("positional_embedding_res", {248, 64});
+}
+
+// Relative error of a against b: |a - b| / |b|.
+double RelativeError(const Eigen::VectorXf& a, const std::vector<float>& b) {
+  const Eigen::Map<const Eigen::VectorXf> ref(b.data(), long(b.size()));
+  return double((a - ref).norm() / ref.norm());
+}
+
+TEST(ClipFixtures, TowersMatchTheTorchReference) {
+  for (const char* model : {"hf_quickgelu", "hf_gelu_f16_sharded", "openai", "longclip"}) {
+    const nlohmann::json ref = Reference(model);
+    const ClipModel clip = ClipModel::Load(kFixtures / model);
+    EXPECT_EQ(clip.config().context, ref["config"]["context"].get<int>()) << model;
+    EXPECT_NEAR(clip.logit_scale(), ref["logit_scale"].get<double>(), 1e-3 * ref["logit_scale"].get<double>()) << model;
+    for (size_t i = 0; i < ref["token_ids"].size(); ++i) {
+      const Eigen::VectorXf e = clip.EncodeTokens(ref["token_ids"][i].get<std::vector<int32_t>>());
+      EXPECT_LE(RelativeError(e, ref["text_embeds"][i].get<std::vector<float>>()), 1e-4) << model << " text " << i;
+    }
+    for (size_t i = 0; i < ref["pixel_values"].size(); ++i) {
+      const Eigen::VectorXf e = clip.EncodeImage(ref["pixel_values"][i].get<std::vector<float>>());
+      EXPECT_LE(RelativeError(e, ref["image_embeds"][i].get<std::vector<float>>()), 1e-4) << model << " image " << i;
+    }
+  }
+}
+
+TEST(ClipFixtures, LoadingNamesTheFirstMismatch) {
+  const auto dir = testing_util::ScratchDir();
+  // The HF model without its config, and an OpenAI model with one tensor of the wrong shape.
+  std::filesystem::copy(kFixtures / "hf_quickgelu" / "model.safetensors", dir / "model.safetensors");
+  testing_util::ExpectFileError([&] { ClipModel::Load(dir); }, "config.json");
+  const SafeTensors st = SafeTensors::Open(kFixtures / "openai" / "model.safetensors");
+  std::vector<TensorData> tensors;
+  for (const auto& name : st.Names()) {
+    const TensorView& t = st.Get(name);
+    TensorData d{name, t.dtype, t.shape, std::vector<uint8_t>(t.data, t.data + t.bytes)};
+    if (name == "ln_final.weight") d = {name, TensorDType::kF32, {3}, std::vector<uint8_t>(12, 0)};
+    tensors.push_back(std::move(d));
+  }
+  WriteSafeTensors(dir / "bad.safetensors", tensors);
+  testing_util::ExpectFileError([&] { ClipModel::Load(dir / "bad.safetensors"); }, "ln_final.weight has shape [3], expected [64]");
 }
 
 }  // namespace

@@ -1,0 +1,78 @@
+#pragma once
+// CLIP's two towers on the CPU (matrix products through OpenBLAS sgemm):
+// a ViT image tower (patch embedding, class token, positions, pre-norm,
+// pre-norm residual blocks, post-norm on the class token, projection) and a
+// causal text transformer (token and position embeddings, blocks, final norm,
+// pooling at the end token, projection). Loads Hugging Face CLIPModel
+// directories (config.json + safetensors) and OpenAI / Long-CLIP state dicts
+// saved as safetensors (architecture inferred from tensor shapes, heads =
+// width / 64 as in CLIP's code). Every expected tensor is checked by name and
+// shape; float16 weights are converted to float32 once at load.
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+namespace openplace {
+
+struct ClipTowerConfig {
+  int width = 0, layers = 0, heads = 0, mlp = 0;
+  bool quick_gelu = true;  // hidden_act quick_gelu (OpenAI) or gelu
+  double eps = 1e-5;       // layer_norm_eps
+};
+
+struct ClipConfig {
+  ClipTowerConfig vision, text;
+  int image_size = 224, patch = 16, context = 77, vocab = 49408, projection = 512;
+  bool long_clip = false;         // positional_embedding_res for positions from 20 on
+  std::string layout;             // "hf" or "openai"
+};
+
+class ClipModel {
+ public:
+  // A model directory (HF: config.json + model.safetensors or shards) or an
+  // OpenAI-layout .safetensors file / directory. Throws FileError naming the
+  // first missing tensor or shape mismatch.
+  static ClipModel Load(const std::filesystem::path& path);
+
+  // Preprocessed pixels, channel-major [3][image_size][image_size] -> projected embedding.
+  Eigen::VectorXf EncodeImage(const std::vector<float>& pixels) const;
+  // Token ids of length context (start ... end, padding) -> projected embedding,
+  // pooled at the first position holding the largest id (the end token).
+  Eigen::VectorXf EncodeTokens(const std::vector<int32_t>& ids) const;
+
+  const ClipConfig& config() const { return config_; }
+  double logit_scale() const { return logit_scale_; }  // exp of the stored log scale
+
+  struct Linear {
+    std::vector<float> w;  // [out][in], row-major
+    std::vector<float> b;  // [out] or empty
+    int in = 0, out = 0;
+  };
+  struct Norm {
+    std::vector<float> w, b;
+  };
+  struct Block {
+    Norm ln1, ln2;
+    Linear q, k, v, o, fc1, fc2;
+  };
+
+ private:
+  ClipConfig config_;
+  // vision
+  std::vector<float> patch_w_;  // [width][3 * patch * patch]
+  std::vector<float> class_embedding_, vision_positions_;
+  Norm pre_norm_, post_norm_;
+  std::vector<Block> vision_blocks_;
+  Linear vision_projection_;
+  // text
+  std::vector<float> token_embedding_, text_positions_, text_positions_res_;
+  std::vector<Block> text_blocks_;
+  Norm final_norm_;
+  Linear text_projection_;
+  double logit_scale_ = 100;
+};
+
+}  // namespace openplace
