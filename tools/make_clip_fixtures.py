@@ -146,8 +146,8 @@ def preprocess(path, size):
     """CLIP's transform: shortest side to `size` (PIL bicubic, antialiased), centre crop, mean/std."""
     img = Image.open(path).convert("RGB")
     w, h = img.size
-    scale = size / min(w, h)
-    nw, nh = (size, round(h * scale)) if w <= h else (round(w * scale), size)
+    # torchvision.transforms.Resize(size): the shorter side becomes size, the longer int(size * long / short).
+    nw, nh = (size, int(size * h / w)) if w <= h else (int(size * w / h), size)
     img = img.resize((nw, nh), Image.BICUBIC)
     left = int(round((nw - size) / 2.0))
     top = int(round((nh - size) / 2.0))

@@ -7,6 +7,8 @@
 #include <nlohmann/json.hpp>
 
 #include "openplace/encode/clip_model.h"
+#include "openplace/encode/clip_preprocess.h"
+#include "openplace/io/png.h"
 #include "openplace/encode/clip_tokenizer.h"
 #include "openplace/encode/safetensors.h"
 #include "openplace/util/atomic_file.h"
@@ -76,6 +78,22 @@ TEST(ClipFixtures, TowersMatchTheTorchReference) {
       const Eigen::VectorXf e = clip.EncodeImage(ref["pixel_values"][i].get<std::vector<float>>());
       EXPECT_LE(RelativeError(e, ref["image_embeds"][i].get<std::vector<float>>()), 1e-4) << model << " image " << i;
     }
+  }
+}
+
+TEST(ClipFixtures, PreprocessingMatchesPillowAndTorchvision) {
+  const nlohmann::json ref = Reference("hf_quickgelu");
+  const int size = ref["config"]["image_size"].get<int>();
+  for (size_t i = 0; i < ref["images"].size(); ++i) {
+    const fs::path png = kFixtures / "hf_quickgelu" / ref["images"][i].get<std::string>();
+    // The fixtures are RGB PNGs; read them as RGB through the renderer's image type.
+    const Image8 image = ReadPngRgb8(png);
+    const std::vector<float> pixels = ClipPreprocess(image, size);
+    const std::vector<float> expected = ref["pixel_values"][i].get<std::vector<float>>();
+    ASSERT_EQ(pixels.size(), expected.size());
+    double worst = 0;
+    for (size_t k = 0; k < pixels.size(); ++k) worst = std::max(worst, double(std::abs(pixels[k] - expected[k])));
+    EXPECT_LT(worst, 1e-5) << png;  // exact to float rounding: the same 8-bit values as Pillow
   }
 }
 

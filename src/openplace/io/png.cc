@@ -82,7 +82,8 @@ struct Decoded {
   std::vector<uint8_t> bytes;  // grey samples, 1 or 2 bytes each (big-endian)
 };
 
-Decoded Decode(const std::filesystem::path& path, bool keep16, uint64_t max_pixels, bool palette_indices = false) {
+Decoded Decode(const std::filesystem::path& path, bool keep16, uint64_t max_pixels, bool palette_indices = false,
+               bool rgb = false) {
   std::unique_ptr<std::FILE, int (*)(std::FILE*)> file(std::fopen(path.c_str(), "rb"), std::fclose);
   if (!file) throw FileError(path.string(), "cannot open");
   png_byte sig[8] = {};
@@ -120,9 +121,13 @@ Decoded Decode(const std::filesystem::path& path, bool keep16, uint64_t max_pixe
     }
     if (color == PNG_COLOR_TYPE_GRAY && depth < 8) png_set_expand_gray_1_2_4_to_8(png);
     const bool indices = palette_indices && color == PNG_COLOR_TYPE_PALETTE;
+    if (rgb) {
+      if (color == PNG_COLOR_TYPE_GRAY || color == PNG_COLOR_TYPE_GRAY_ALPHA) png_set_gray_to_rgb(png);
+      if (color == PNG_COLOR_TYPE_GRAY && depth < 8) png_set_expand_gray_1_2_4_to_8(png);
+    }
     if (!indices && png_get_valid(png, info, PNG_INFO_tRNS)) png_set_tRNS_to_alpha(png);
     if (!indices && (color & PNG_COLOR_MASK_ALPHA || png_get_valid(png, info, PNG_INFO_tRNS))) png_set_strip_alpha(png);
-    if (!indices && (color == PNG_COLOR_TYPE_RGB || color == PNG_COLOR_TYPE_RGB_ALPHA || color == PNG_COLOR_TYPE_PALETTE)) {
+    if (!indices && !rgb && (color == PNG_COLOR_TYPE_RGB || color == PNG_COLOR_TYPE_RGB_ALPHA || color == PNG_COLOR_TYPE_PALETTE)) {
       png_set_rgb_to_gray_fixed(png, 1, -1, -1);
     }
     if (depth == 16 && !keep16) png_set_strip_16(png);
@@ -169,6 +174,14 @@ void WritePng(const std::filesystem::path& path, const Image16& image) {
 Image8 ReadPngGray8(const std::filesystem::path& path, uint64_t max_pixels) {
   Decoded d = Decode(path, false, max_pixels);
   Image8 image(d.width, d.height, 1);
+  image.pixels = std::move(d.bytes);
+  return image;
+}
+
+Image8 ReadPngRgb8(const std::filesystem::path& path, uint64_t max_pixels) {
+  Decoded d = Decode(path, false, max_pixels, false, true);
+  Image8 image(d.width, d.height, 3);
+  if (d.bytes.size() != image.pixels.size()) throw FileError(path.string(), "could not decode as 8-bit RGB");
   image.pixels = std::move(d.bytes);
   return image;
 }

@@ -34,6 +34,8 @@ void WritePng(const std::filesystem::path& path, const Image16& image);  // 1 ch
 // Reads any PNG as 8-bit grey (colour converted by luminance, alpha dropped;
 // 16-bit reduced to 8). Throws FileError; refuses images over max_pixels.
 Image8 ReadPngGray8(const std::filesystem::path& path, uint64_t max_pixels = 400'000'000);
+// Reads any PNG as 8-bit RGB (grey and palette expanded, alpha dropped, 16-bit reduced).
+Image8 ReadPngRgb8(const std::filesystem::path& path, uint64_t max_pixels = 400'000'000);
 // Reads a palette PNG as its palette indices (class rasters such as
 // CubiCasa's), or an 8-bit grey PNG as it is; refuses colour PNGs.
 Image8 ReadPngIndices(const std::filesystem::path& path, uint64_t max_pixels = 400'000'000);
