@@ -291,5 +291,29 @@ TEST(Cli, CalibrateQueryAndEvalSelect) {
   EXPECT_EQ(ej["per_instruction"].size(), 191u);
 }
 
+TEST(Cli, BuildAndQueryWithTheNativeClipEncoder) {
+  const fs::path dir = Scratch();
+  const std::string model = (fs::path(OPENPLACE_SOURCE_DIR) / "tests" / "data" / "clip" / "hf_quickgelu").string();
+  ASSERT_EQ(Openplace("synth --quiet --seed 4 --points 150000 --rooms-per-floor 5 --out " + (dir / "b").string()).code, 0);
+  const std::string scan = (dir / "b" / "scan.ply").string(), truth = (dir / "b" / "truth.json").string();
+  const ProcessResult build = Openplace("build " + scan + " --quiet --views 3 --no-snapshots --rooms " + truth +
+                                        " --encoder clip --model " + model + " --out " + (dir / "m").string());
+  ASSERT_EQ(build.code, 0) << build.err;
+  const auto map = nlohmann::json::parse(ReadFileToString(dir / "m" / "map.json"));
+  EXPECT_EQ(map["encoder"]["name"], "clip");
+  EXPECT_EQ(map["encoder"]["identity"].get<std::string>().rfind("clip/hf/", 0), 0u);
+  EXPECT_EQ(map["encoder"]["dimension"], 16);
+  const ProcessResult q = Openplace("query " + (dir / "m").string() + " \"I'm feeling hungry\" --method top1 --json");
+  ASSERT_EQ(q.code, 0) << q.err;
+  EXPECT_EQ(nlohmann::json::parse(q.out)["rooms"].size(), 1u);
+  // ACP needs a calibration made with this encoder; the shipped one is for the lexical encoder.
+  const ProcessResult acp = Openplace("query " + (dir / "m").string() + " \"I'm feeling hungry\"");
+  EXPECT_EQ(acp.code, 1);
+  EXPECT_NE(acp.err.find("calibration"), std::string::npos) << acp.err;
+  const ProcessResult missing = Openplace("build " + scan + " --encoder clip --out " + (dir / "x").string());
+  EXPECT_EQ(missing.code, 1);
+  EXPECT_NE(missing.err.find("--model"), std::string::npos) << missing.err;
+}
+
 }  // namespace
 }  // namespace openplace::cli

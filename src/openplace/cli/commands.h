@@ -142,6 +142,10 @@ struct ImportCommandOptions {
 int RunImport(const ImportCommandOptions& options, const GlobalFlags& flags, std::ostream& out);
 Runner RegisterImport(CLI::App& app, const GlobalFlags& flags);
 
+// The encoder a map was built with: its name, and for weight-based encoders
+// the model directory recorded in map.json (encoder.options.model).
+std::unique_ptr<Encoder> EncoderForMap(const BuildingMap& map, const std::filesystem::path& wordnet_dir);
+
 // Summary lines of a synthetic building (rooms by type, objects, points).
 void PrintBuildingSummary(const synth::SynthResult& result, std::ostream& out);
 

@@ -116,7 +116,7 @@ int RunEvalClassify(const EvalClassifyOptions& options, const GlobalFlags& flags
   const BuildingLayout truth = ReadLayout(options.truth);
   const std::vector<std::string> types = options.types.empty() ? map.vocabulary.types : ParseTypes(options.types);
   std::unique_ptr<Encoder> encoder;
-  if (types != map.vocabulary.types) encoder = MakeEncoder({map.encoder.name, {}, options.wordnet_dir});
+  if (types != map.vocabulary.types) encoder = EncoderForMap(map, options.wordnet_dir);
   int matched = 0;
   const ClassifyMetrics m = EvaluateMapClassification(map, truth, types, encoder.get(), options.min_iou, &matched);
   int truth_rooms = 0;
@@ -208,7 +208,7 @@ nlohmann::ordered_json StatsJson(const MethodStats& m) {
 int RunEvalSelect(const EvalSelectOptions& options, const GlobalFlags& flags, std::ostream& out) {
   const MapsWithTruth data = ReadMapsWithTruth(options.maps, options.truth);
   const Calibration calibration = ReadCalibration(options.calibration);
-  const std::unique_ptr<Encoder> encoder = MakeEncoder({data.maps.front().encoder.name, {}, options.wordnet_dir});
+  const std::unique_ptr<Encoder> encoder = EncoderForMap(data.maps.front(), options.wordnet_dir);
   if (calibration.encoder.identity != encoder->Identity()) {
     throw FileError(options.calibration.string(), "made with encoder " + calibration.encoder.identity + ", the maps use " + encoder->Identity());
   }

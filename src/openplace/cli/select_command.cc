@@ -16,17 +16,19 @@ namespace {
 
 nlohmann::json QHatJson(double q) { return std::isfinite(q) ? nlohmann::json(q) : nlohmann::json(nullptr); }
 
-std::unique_ptr<Encoder> EncoderFor(const BuildingMap& map, const std::filesystem::path& wordnet_dir) {
-  return MakeEncoder({map.encoder.name, {}, wordnet_dir});
-}
-
 }  // namespace
+
+std::unique_ptr<Encoder> EncoderForMap(const BuildingMap& map, const std::filesystem::path& wordnet_dir) {
+  EncoderSpec spec{map.encoder.name, {}, wordnet_dir};
+  if (map.encoder.options.is_object()) spec.model = map.encoder.options.value("model", std::string());
+  return MakeEncoder(spec);
+}
 
 int RunCalibrate(const CalibrateCommandOptions& options, const GlobalFlags& flags, std::ostream& out) {
   options.calibration.Check();
   const MapsWithTruth data = ReadMapsWithTruth(options.maps, options.truth);
   const std::vector<Instruction> instructions = ReadInstructions(options.instructions);
-  const std::unique_ptr<Encoder> encoder = EncoderFor(data.maps.front(), options.wordnet_dir);
+  const std::unique_ptr<Encoder> encoder = EncoderForMap(data.maps.front(), options.wordnet_dir);
   const SampleSet samples = BuildSamples(data.Pointers(), data.truths, instructions, *encoder);
   Require(!samples.samples.empty(), "calibrate: no instruction has a right room in any map (check --truth and room_types)");
   Calibration calibration = Calibrate(samples, data.maps.front().encoder, options.calibration);
@@ -77,7 +79,7 @@ Runner RegisterCalibrate(CLI::App& app, const GlobalFlags& flags) {
 int RunQuery(const QueryCommandOptions& options, const GlobalFlags& flags, std::ostream& out) {
   Require(options.instruction.find_first_not_of(" \t\r\n") != std::string::npos, "query: the instruction is empty");
   const BuildingMap map = ReadMap(options.map);
-  const std::unique_ptr<Encoder> encoder = EncoderFor(map, options.wordnet_dir);
+  const std::unique_ptr<Encoder> encoder = EncoderForMap(map, options.wordnet_dir);
   std::optional<Calibration> calibration;
   std::string calibration_path;
   if (options.query.method != ConformalMethod::kTop1) {

@@ -1,17 +1,22 @@
 #include "openplace/encode/encoder.h"
 
+#include "openplace/encode/clip_encoder.h"
 #include "openplace/encode/lexical_encoder.h"
 #include "openplace/util/error.h"
 
 namespace openplace {
 
-std::vector<std::string> EncoderNames() { return {"lexical"}; }
+std::vector<std::string> EncoderNames() { return {"lexical", "clip"}; }
 
 std::unique_ptr<Encoder> MakeEncoder(const EncoderSpec& spec) {
   if (spec.name == "lexical") {
     LexicalEncoderOptions options;
     options.wordnet_dir = spec.wordnet_dir;
     return std::make_unique<LexicalEncoder>(options);
+  }
+  if (spec.name == "clip") {
+    Require(!spec.model.empty(), "the clip encoder needs --model DIR (a CLIP model directory; see README)");
+    return std::make_unique<ClipEncoder>(spec.model);
   }
   std::string known;
   for (const auto& name : EncoderNames()) known += (known.empty() ? "" : ", ") + name;
