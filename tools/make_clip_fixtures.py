@@ -89,14 +89,19 @@ def tiny_bpe(corpus, merges_wanted=120):
 
 
 def tokenize(text, vocab, merges, context):
-    """CLIP's simple_tokenizer on this vocabulary (whitespace clean, lower, pattern, BPE)."""
+    """CLIP's simple_tokenizer on this vocabulary: html unescape, whitespace clean, lower, CLIP's
+    pattern with the `regex` module's Unicode classes (as simple_tokenizer.py does), BPE."""
+    import html
     import re
+    import regex
     b2u = bytes_to_unicode()
     ranks = {m: i for i, m in enumerate(merges)}
+    text = html.unescape(html.unescape(text)).strip()
     text = re.sub(r"\s+", " ", text).strip().lower()
     ids = [vocab["<|startoftext|>"]]
-    pat = r"<\|startoftext\|>|<\|endoftext\|>|'s|'t|'re|'ve|'m|'ll|'d|[^\W\d_]+|\d|[^\s\w]+|_+"
-    for piece in re.findall(pat, text):
+    pat = regex.compile(r"""<\|startoftext\|>|<\|endoftext\|>|'s|'t|'re|'ve|'m|'ll|'d|[\p{L}]+|[\p{N}]|[^\s\p{L}\p{N}]+""",
+                        regex.IGNORECASE)
+    for piece in regex.findall(pat, text):
         word = [b2u[b] for b in piece.encode("utf-8")]
         word[-1] += "</w>"
         while len(word) > 1:
@@ -120,6 +125,23 @@ def tokenize(text, vocab, merges, context):
         ids = ids[:context]
         ids[-1] = vocab["<|endoftext|>"]
     return ids + [0] * (context - len(ids))
+
+
+def tokenizer_strings():
+    """Varied strings for the tokenizer test: punctuation, numbers, contractions, non-ASCII, emoji, long text."""
+    import random
+    rnd = random.Random(11)
+    base = ["I'm feeling hungry", "Where's the bathroom?!", "we'll cook at 7:30pm, won't we?", "don't", "they've", "I'd",
+            "room #2b -- left", "100% sure...", "e-mail: a.b@c.de", "x^2 + y_1 = 3.14159", "tab\tand\nnewline",
+            "   leading and trailing   ", "Tom &amp; Jerry &lt;3", "&#233;t&#xE9;", "Café crème brûlée", "naïve façade",
+            "Straße", "ÉCOLE", "日本語のテキスト", "привет мир", "γειά σου κόσμε", "עברית", "مرحبا", "हिन्दी",
+            "emoji 😀🍕🚽🛏️", "👍🏽 thumbs", "mixed123numbers456", "١٢٣ arabic digits", "Ⅻ roman", "½ cup",
+            "CAPS LOCK ON", "camelCaseWord", "snake_case_word", "kebab-case-word", "'quoted'", "\"double\"",
+            "a" * 300, "the kitchen " * 40, "", "!!!", "...", "'s's's", "<|endoftext|>", "<|startoftext|>hi"]
+    alphabet = list("abcdefghijklmnopqrstuvwxyz   ,.!?'-0123456789") + ["é", "ß", "日", "😀", "ä", "ñ", "ø", "Ω"]
+    while len(base) < 220:
+        base.append("".join(rnd.choice(alphabet) for _ in range(rnd.randint(1, 40))))
+    return base
 
 
 # ---------------------------------------------------------------- images
@@ -356,6 +378,11 @@ def main():
                    "image_embeds": [encode_image(ref, cfg, p).tolist() for p in pixels],
                    "logit_scale": float(ref["logit_scale"].exp()), "config": cfg}
         json.dump(out, open(os.path.join(folder, "reference.json"), "w"))
+        if name == "hf_quickgelu":
+            strings = tokenizer_strings()
+            json.dump({"context": 77, "strings": strings,
+                       "token_ids": [tokenize(t, vocab, merges, 77) for t in strings]},
+                      open(os.path.join(args.out, "tokenizer_reference.json"), "w"), ensure_ascii=False)
         print(f"wrote {folder}")
 
 

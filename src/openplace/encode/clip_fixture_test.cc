@@ -37,6 +37,24 @@ TEST(ClipFixtures, TokenizerMatchesTheReference) {
   }
 }
 
+TEST(ClipFixtures, TokenizerMatchesAnIndependentReferenceOnVariedStrings) {
+  // tools/make_clip_fixtures.py: CLIP's simple_tokenizer logic with Python's `regex` Unicode classes.
+  const auto ref = nlohmann::json::parse(ReadFileToString(kFixtures / "tokenizer_reference.json"));
+  const ClipTokenizer tokenizer(kFixtures / "hf_quickgelu" / "vocab.json", kFixtures / "hf_quickgelu" / "merges.txt");
+  ASSERT_GE(ref["strings"].size(), 200u);
+  int mismatches = 0;
+  for (size_t i = 0; i < ref["strings"].size(); ++i) {
+    const std::string text = ref["strings"][i].get<std::string>();
+    const auto expected = ref["token_ids"][i].get<std::vector<int32_t>>();
+    const auto got = tokenizer.EncodeForModel(text, ref["context"].get<int>());
+    if (got != expected) {
+      ++mismatches;
+      ADD_FAILURE() << "string " << i << ": \"" << text << "\"";
+    }
+  }
+  EXPECT_EQ(mismatches, 0);
+}
+
 TEST(ClipFixtures, ModelsLoadWithTheirLayoutsNamesAndShapes) {
   for (const char* model : {"hf_quickgelu", "hf_gelu_f16_sharded"}) {
     const SafeTensors st = SafeTensors::Open(kFixtures / model);
