@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cmath>
 #include <array>
 #include <cstdio>
 #include <filesystem>
@@ -310,6 +311,27 @@ TEST(Cli, BuildAndQueryWithTheNativeClipEncoder) {
   const ProcessResult acp = Openplace("query " + (dir / "m").string() + " \"I'm feeling hungry\"");
   EXPECT_EQ(acp.code, 1);
   EXPECT_NE(acp.err.find("calibration"), std::string::npos) << acp.err;
+  // embed: the same vectors as the fixture's reference, normalised.
+  const auto ref = nlohmann::json::parse(ReadFileToString(fs::path(model) / "reference.json"));
+  const ProcessResult e = Openplace("embed --encoder clip --model " + model + " --text \"" + ref["texts"][0].get<std::string>() +
+                                    "\" \"time to sleep\"");
+  ASSERT_EQ(e.code, 0) << e.err;
+  const auto ej = nlohmann::json::parse(e.out);
+  EXPECT_EQ(ej["dimension"], 16);
+  ASSERT_EQ(ej["vectors"].size(), 2u);
+  const auto expected = ref["text_embeds"][0].get<std::vector<double>>();
+  double norm = 0, dot = 0;
+  for (size_t i = 0; i < expected.size(); ++i) norm += expected[i] * expected[i];
+  for (size_t i = 0; i < expected.size(); ++i) dot += expected[i] / std::sqrt(norm) * ej["vectors"][0][i].get<double>();
+  EXPECT_NEAR(dot, 1.0, 1e-4);
+  const ProcessResult img = Openplace("embed --encoder clip --model " + model + " --image " + (fs::path(model) / "noise.png").string());
+  ASSERT_EQ(img.code, 0) << img.err;
+  EXPECT_EQ(nlohmann::json::parse(img.out)["vectors"].size(), 1u);
+  const ProcessResult lex = Openplace("embed --text kitchen bedroom");
+  if (fs::exists("/usr/share/wordnet/data.noun")) {
+    ASSERT_EQ(lex.code, 0) << lex.err;
+    EXPECT_EQ(nlohmann::json::parse(lex.out)["encoder"].get<std::string>().rfind("lexical/", 0), 0u);
+  }
   const ProcessResult missing = Openplace("build " + scan + " --encoder clip --out " + (dir / "x").string());
   EXPECT_EQ(missing.code, 1);
   EXPECT_NE(missing.err.find("--model"), std::string::npos) << missing.err;

@@ -142,6 +142,14 @@ struct ImportCommandOptions {
 int RunImport(const ImportCommandOptions& options, const GlobalFlags& flags, std::ostream& out);
 Runner RegisterImport(CLI::App& app, const GlobalFlags& flags);
 
+struct EmbedCommandOptions {
+  EncoderSpec encoder;
+  std::vector<std::string> texts;
+  std::vector<std::filesystem::path> images;
+};
+int RunEmbed(const EmbedCommandOptions& options, const GlobalFlags& flags, std::ostream& out);
+Runner RegisterEmbed(CLI::App& app, const GlobalFlags& flags);
+
 // The encoder a map was built with: its name, and for weight-based encoders
 // the model directory recorded in map.json (encoder.options.model).
 std::unique_ptr<Encoder> EncoderForMap(const BuildingMap& map, const std::filesystem::path& wordnet_dir);

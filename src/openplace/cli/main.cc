@@ -46,6 +46,10 @@ int main(int argc, char** argv) {
     add(sub, cli::RegisterBuild(*sub, flags));
   }
   {
+    CLI::App* sub = app.add_subcommand("embed", "Embed texts or images with an encoder (JSON: identity, dimension, vectors)");
+    add(sub, cli::RegisterEmbed(*sub, flags));
+  }
+  {
     CLI::App* sub = app.add_subcommand("calibrate", "Calibrate conformal room selection on maps with ground truth");
     add(sub, cli::RegisterCalibrate(*sub, flags));
   }
