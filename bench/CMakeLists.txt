@@ -12,3 +12,6 @@ set_target_properties(openplace_detect_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY
 add_executable(openplace_select_bench select_bench.cc)
 target_link_libraries(openplace_select_bench PRIVATE openplace_select)
 set_target_properties(openplace_select_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
+add_executable(openplace_clip_bench clip_bench.cc)
+target_link_libraries(openplace_clip_bench PRIVATE openplace_encode)
+set_target_properties(openplace_clip_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)

@@ -1,0 +1,99 @@
+#!/usr/bin/env python3
+"""Native CLIP against PyTorch, same model, same machine, same threads (issue 6).
+
+    /usr/bin/python3 bench/clip_bench.py [--build build] [--threads 2]
+
+Makes a ViT-B/16-shaped CLIP (real shapes: vision 768 x 12 layers, patch 16, 224 px; text 512 x 12
+layers, context 77, vocabulary 49408; projection 512) with random weights, saves it as a Hugging Face
+directory in a temporary folder, times its image and text towers in PyTorch (the plain-torch reference
+of tools/make_clip_fixtures.py) and in openplace (build/bench/openplace_clip_bench), and prints a table:
+seconds per image / text at batch 1 and 8, the ratio openplace / PyTorch, openplace's GFLOP/s against
+the machine's sgemm peak, and peak memory after loading against the weight file size.
+"""
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+
+import torch
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, os.path.join(ROOT, "tools"))
+import make_clip_fixtures as fx  # noqa: E402
+
+
+def flops(cfg):
+    """Multiply-adds x 2 of one forward pass of each tower (matrix products only)."""
+    def tower(n, d, layers, mlp):
+        return layers * (2 * n * d * 4 * d + 2 * 2 * n * n * d + 2 * 2 * n * d * mlp)
+    n_img = (cfg["image_size"] // cfg["patch"]) ** 2 + 1
+    image = tower(n_img, cfg["vision_width"], cfg["vision_layers"], 4 * cfg["vision_width"]) + \
+        2 * (n_img - 1) * 3 * cfg["patch"] ** 2 * cfg["vision_width"]
+    text = tower(cfg["context"], cfg["text_width"], cfg["text_layers"], 4 * cfg["text_width"])
+    return image, text
+
+
+def best_time(fn, batch, repeats=3):
+    fn()
+    best = float("inf")
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        for _ in range(batch):
+            fn()
+        best = min(best, time.perf_counter() - t0)
+    return best / batch
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--build", default="build")
+    p.add_argument("--threads", type=int, default=os.cpu_count())
+    args = p.parse_args()
+    torch.set_num_threads(args.threads)
+    cfg = dict(vision_width=768, vision_layers=12, vision_heads=12, patch=16, image_size=224, text_width=512,
+               text_layers=12, text_heads=8, proj=512, eps=1e-5, act="quick_gelu", context=77, layout="hf", dtype="F32")
+    vocab_size = 49408
+    with tempfile.TemporaryDirectory() as tmp:
+        m = fx.make_model(1, cfg, vocab_size)
+        fx.write_safetensors(os.path.join(tmp, "model.safetensors"), fx.hf_tensors(m, cfg))
+        json.dump({"projection_dim": cfg["proj"],
+                   "text_config": {"hidden_size": 512, "intermediate_size": 2048, "num_hidden_layers": 12,
+                                   "num_attention_heads": 8, "max_position_embeddings": 77, "vocab_size": vocab_size,
+                                   "hidden_act": "quick_gelu", "layer_norm_eps": 1e-5},
+                   "vision_config": {"hidden_size": 768, "intermediate_size": 3072, "num_hidden_layers": 12,
+                                     "num_attention_heads": 12, "image_size": 224, "patch_size": 16,
+                                     "hidden_act": "quick_gelu", "layer_norm_eps": 1e-5}},
+                  open(os.path.join(tmp, "config.json"), "w"))
+        file_mb = os.path.getsize(os.path.join(tmp, "model.safetensors")) / 2**20
+        pixels = torch.randn(3, 224, 224)
+        ids = [49406] + list(range(100, 111)) + [49407] + [0] * 64
+        with torch.no_grad():
+            t_img1 = best_time(lambda: fx.encode_image(m, cfg, pixels), 1)
+            t_img8 = best_time(lambda: fx.encode_image(m, cfg, pixels), 8)
+            t_txt1 = best_time(lambda: fx.encode_text(m, cfg, ids), 1)
+            t_txt8 = best_time(lambda: fx.encode_text(m, cfg, ids), 8)
+        del m
+        env = dict(os.environ, OPENBLAS_NUM_THREADS=str(args.threads))
+        out = subprocess.run([os.path.join(ROOT, args.build, "bench", "openplace_clip_bench"), tmp], check=True,
+                             capture_output=True, text=True, env=env).stdout
+        ours = json.loads(out)
+    f_img, f_txt = flops(cfg)
+    print(f"\n### Native CLIP vs PyTorch {torch.__version__}, ViT-B/16 shapes, {args.threads} threads\n")
+    print("| tower | batch | PyTorch s/item | openplace s/item | ratio | openplace GFLOP/s | % of sgemm peak |")
+    print("|---|---|---|---|---|---|---|")
+    for name, f, torch_s, ours_s in (("image", f_img, (t_img1, t_img8), ours["image_s"]),
+                                      ("text", f_txt, (t_txt1, t_txt8), ours["text_s"])):
+        for k, batch in enumerate((1, 8)):
+            g = f / ours_s[k] / 1e9
+            print(f"| {name} | {batch} | {torch_s[k]:.4f} | {ours_s[k]:.4f} | {ours_s[k] / torch_s[k]:.2f} | {g:.1f} | "
+                  f"{100 * g / ours['sgemm_gflops']:.0f}% |")
+    print(f"\nsgemm peak (1024^3, OpenBLAS): {ours['sgemm_gflops']:.1f} GFLOP/s; load {ours['load_s']:.2f} s; "
+          f"peak RSS after load {ours['rss_after_load_mb']:.0f} MB = {ours['rss_after_load_mb'] / file_mb:.2f}x the "
+          f"{file_mb:.0f} MB weight file")
+
+
+if __name__ == "__main__":
+    main()
