@@ -58,6 +58,7 @@ int main(int argc, char** argv) {
   const double image8 = time([&] { model.EncodeImage(pixels); }, 8);
   const double text1 = time([&] { model.EncodeTokens(ids); }, 1);
   const double text8 = time([&] { model.EncodeTokens(ids); }, 8);
+  const double rss_towers = PeakRssMb();
   // sgemm peak on this machine: a 1024^3 product.
   const int n = 1024;
   std::vector<float> a(size_t(n) * n, 1.0f), b(size_t(n) * n, 1.0f), out(size_t(n) * n);
@@ -65,8 +66,10 @@ int main(int argc, char** argv) {
   const auto s = std::chrono::steady_clock::now();
   for (int r = 0; r < 5; ++r) cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, n, n, n, 1, a.data(), n, b.data(), n, 0, out.data(), n);
   const double sgemm_gflops = 5 * 2.0 * n * n * n / std::chrono::duration<double>(std::chrono::steady_clock::now() - s).count() / 1e9;
-  std::printf("{\"load_s\": %.3f, \"rss_after_load_mb\": %.1f, \"image_s\": [%.5f, %.5f], \"text_s\": [%.5f, %.5f], "
-              "\"sgemm_gflops\": %.1f, \"threads\": %d}\n",
-              load_s, rss_after_load, image1, image8, text1, text8, sgemm_gflops, openblas_get_num_threads());
+  const double rss_after_towers = rss_towers;  // every weight page touched by now
+  std::printf("{\"load_s\": %.3f, \"rss_after_load_mb\": %.1f, \"rss_after_towers_mb\": %.1f, \"image_s\": [%.5f, %.5f], "
+              "\"text_s\": [%.5f, %.5f], \"sgemm_gflops\": %.1f, \"threads\": %d}\n",
+              load_s, rss_after_load, rss_after_towers, image1, image8, text1, text8, sgemm_gflops,
+              openblas_get_num_threads());
   return 0;
 }

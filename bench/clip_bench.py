@@ -91,8 +91,9 @@ def main():
             print(f"| {name} | {batch} | {torch_s[k]:.4f} | {ours_s[k]:.4f} | {ours_s[k] / torch_s[k]:.2f} | {g:.1f} | "
                   f"{100 * g / ours['sgemm_gflops']:.0f}% |")
     print(f"\nsgemm peak (1024^3, OpenBLAS): {ours['sgemm_gflops']:.1f} GFLOP/s; load {ours['load_s']:.2f} s; "
-          f"peak RSS after load {ours['rss_after_load_mb']:.0f} MB = {ours['rss_after_load_mb'] / file_mb:.2f}x the "
-          f"{file_mb:.0f} MB weight file")
+          f"peak RSS {ours['rss_after_load_mb']:.0f} MB after load (the file is mapped, pages come in on use) and "
+          f"{ours['rss_after_towers_mb']:.0f} MB after running both towers = "
+          f"{ours['rss_after_towers_mb'] / file_mb:.2f}x the {file_mb:.0f} MB weight file")
 
 
 if __name__ == "__main__":

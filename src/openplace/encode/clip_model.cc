@@ -18,8 +18,34 @@ using Linear = ClipModel::Linear;
 using Norm = ClipModel::Norm;
 using Block = ClipModel::Block;
 
-std::vector<float> Tensor(const SafeTensors& st, const std::string& name, const std::vector<int64_t>& shape) {
-  return st.Get(name, shape).ToFloat();
+using Param = ClipModel::Param;
+
+Param Owned(std::vector<float> values) {
+  Param p;
+  p.own = std::make_shared<std::vector<float>>(std::move(values));
+  p.p = p.own->data();
+  p.n = p.own->size();
+  return p;
+}
+
+// The tensor in place when it is float32 (aligned), else a float32 copy.
+Param Tensor(const SafeTensors& st, const std::string& name, const std::vector<int64_t>& shape) {
+  const TensorView& t = st.Get(name, shape);
+  if (t.dtype == TensorDType::kF32 && reinterpret_cast<uintptr_t>(t.data) % alignof(float) == 0) {
+    Param p;
+    p.p = reinterpret_cast<const float*>(t.data);
+    p.n = size_t(t.numel());
+    return p;
+  }
+  return Owned(t.ToFloat());
+}
+
+// Rows [begin, begin + count) of a row-major [rows][cols] parameter, without a copy.
+Param Rows(const Param& whole, size_t begin, size_t count, size_t cols) {
+  Param p = whole;
+  p.p = whole.p + begin * cols;
+  p.n = count * cols;
+  return p;
 }
 
 // Y[n][out] = X[n][in] W^T + b (sgemm).
@@ -193,14 +219,15 @@ ClipModel ClipModel::Load(const std::filesystem::path& path) {
     m.post_norm_ = NormFrom(st, "visual.ln_post", vw);
     // OpenAI projections are x @ proj ([in, out]); stored here as Linear [out, in].
     const auto transposed = [&](const std::string& name, int in, int out) {
-      const std::vector<float> p = Tensor(st, name, {in, out});
+      const Param p = Tensor(st, name, {in, out});
+      std::vector<float> w(size_t(in) * out);
+      for (int i = 0; i < in; ++i) {
+        for (int o = 0; o < out; ++o) w[size_t(o) * in + i] = p[size_t(i) * out + o];
+      }
       Linear l;
       l.in = in;
       l.out = out;
-      l.w.resize(size_t(in) * out);
-      for (int i = 0; i < in; ++i) {
-        for (int o = 0; o < out; ++o) l.w[size_t(o) * in + i] = p[size_t(i) * out + o];
-      }
+      l.w = Owned(std::move(w));
       return l;
     };
     m.vision_projection_ = transposed("visual.proj", vw, c.projection);
@@ -217,13 +244,13 @@ ClipModel ClipModel::Load(const std::filesystem::path& path) {
         Block b;
         b.ln1 = NormFrom(st, p + "ln_1", d);
         b.ln2 = NormFrom(st, p + "ln_2", d);
-        const std::vector<float> in_w = Tensor(st, p + "attn.in_proj_weight", {3 * d, d});
-        const std::vector<float> in_b = Tensor(st, p + "attn.in_proj_bias", {3 * d});
+        const Param in_w = Tensor(st, p + "attn.in_proj_weight", {3 * d, d});
+        const Param in_b = Tensor(st, p + "attn.in_proj_bias", {3 * d});
         Linear* parts[3] = {&b.q, &b.k, &b.v};
-        for (int s = 0; s < 3; ++s) {
+        for (int s = 0; s < 3; ++s) {  // q, k, v are consecutive row blocks of in_proj
           parts[s]->in = parts[s]->out = d;
-          parts[s]->w.assign(in_w.begin() + long(s) * d * d, in_w.begin() + long(s + 1) * d * d);
-          parts[s]->b.assign(in_b.begin() + long(s) * d, in_b.begin() + long(s + 1) * d);
+          parts[s]->w = Rows(in_w, size_t(s) * d, size_t(d), size_t(d));
+          parts[s]->b = Rows(in_b, size_t(s) * d, size_t(d), 1);
         }
         b.o = LinearFrom(st, p + "attn.out_proj.weight", p + "attn.out_proj.bias", d, d);
         b.fc1 = LinearFrom(st, p + "mlp.c_fc.weight", p + "mlp.c_fc.bias", cfg->mlp, d);
@@ -238,6 +265,7 @@ ClipModel ClipModel::Load(const std::filesystem::path& path) {
     throw FileError(where, "widths are not divisible by the head counts");
   }
   m.logit_scale_ = std::exp(double(st.Get("logit_scale").ToFloat().at(0)));
+  m.weights_ = st;  // the Params point into these mappings
   return m;
 }
 
@@ -258,7 +286,7 @@ Eigen::VectorXf ClipModel::EncodeImage(const std::vector<float>& pixels) const {
     }
   }
   std::vector<float> x(size_t(n) * vw);
-  std::copy(class_embedding_.begin(), class_embedding_.end(), x.begin());
+  std::copy(class_embedding_.data(), class_embedding_.data() + class_embedding_.size(), x.begin());
   cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasTrans, grid * grid, vw, 3 * p * p, 1.0f, patches.data(), 3 * p * p,
               patch_w_.data(), 3 * p * p, 0.0f, x.data() + vw, vw);
   for (size_t i = 0; i < x.size(); ++i) x[i] += vision_positions_[i];

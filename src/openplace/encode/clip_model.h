@@ -7,11 +7,15 @@
 // directories (config.json + safetensors) and OpenAI / Long-CLIP state dicts
 // saved as safetensors (architecture inferred from tensor shapes, heads =
 // width / 64 as in CLIP's code). Every expected tensor is checked by name and
-// shape; float16 weights are converted to float32 once at load.
+// shape; float32 weights are used in place in the memory-mapped file, float16
+// ones are converted to float32 once at load.
 #include <cstdint>
 #include <filesystem>
+#include <memory>
 #include <string>
 #include <vector>
+
+#include "openplace/encode/safetensors.h"
 
 #include <Eigen/Core>
 
@@ -46,13 +50,24 @@ class ClipModel {
   const ClipConfig& config() const { return config_; }
   double logit_scale() const { return logit_scale_; }  // exp of the stored log scale
 
+  // A weight: float32 tensors point straight into the memory-mapped file
+  // (no copy); float16 / bfloat16 ones and re-arranged ones own a float32 copy.
+  struct Param {
+    const float* p = nullptr;
+    size_t n = 0;
+    std::shared_ptr<std::vector<float>> own;
+    const float* data() const { return p; }
+    size_t size() const { return n; }
+    bool empty() const { return n == 0; }
+    float operator[](size_t i) const { return p[i]; }
+  };
   struct Linear {
-    std::vector<float> w;  // [out][in], row-major
-    std::vector<float> b;  // [out] or empty
+    Param w;  // [out][in], row-major
+    Param b;  // [out] or empty
     int in = 0, out = 0;
   };
   struct Norm {
-    std::vector<float> w, b;
+    Param w, b;
   };
   struct Block {
     Norm ln1, ln2;
@@ -61,14 +76,15 @@ class ClipModel {
 
  private:
   ClipConfig config_;
+  SafeTensors weights_;  // keeps the mapped files alive for the Params that point into them
   // vision
-  std::vector<float> patch_w_;  // [width][3 * patch * patch]
-  std::vector<float> class_embedding_, vision_positions_;
+  Param patch_w_;  // [width][3 * patch * patch]
+  Param class_embedding_, vision_positions_;
   Norm pre_norm_, post_norm_;
   std::vector<Block> vision_blocks_;
   Linear vision_projection_;
   // text
-  std::vector<float> token_embedding_, text_positions_, text_positions_res_;
+  Param token_embedding_, text_positions_, text_positions_res_;
   std::vector<Block> text_blocks_;
   Norm final_norm_;
   Linear text_projection_;
