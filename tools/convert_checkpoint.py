@@ -14,29 +14,20 @@ import argparse
 import gzip
 import json
 import os
-import struct
 import sys
 
 import torch
 
-
-def bytes_to_unicode():
-    bs = list(range(ord("!"), ord("~") + 1)) + list(range(ord("\xa1"), ord("\xac") + 1)) + list(range(ord("\xae"), ord("\xff") + 1))
-    cs = bs[:]
-    n = 0
-    for b in range(256):
-        if b not in bs:
-            bs.append(b)
-            cs.append(256 + n)
-            n += 1
-    return [chr(c) for c in cs]
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import clip_common  # noqa: E402
+from clip_common import bytes_to_unicode  # noqa: E402
 
 
 def write_tokenizer(bpe_path, out):
     """CLIP's simple_tokenizer vocabulary: bytes, bytes + </w>, the first 48894 merges, two specials."""
     lines = gzip.open(bpe_path).read().decode("utf-8").split("\n")
     merges = [tuple(m.split()) for m in lines[1:49152 - 256 - 2 + 1]]
-    vocab = bytes_to_unicode()
+    vocab = list(bytes_to_unicode().values())
     vocab = vocab + [v + "</w>" for v in vocab] + ["".join(m) for m in merges] + ["<|startoftext|>", "<|endoftext|>"]
     json.dump({t: i for i, t in enumerate(vocab)}, open(os.path.join(out, "vocab.json"), "w"), ensure_ascii=False)
     with open(os.path.join(out, "merges.txt"), "w", encoding="utf-8") as f:
@@ -52,24 +43,13 @@ def load_state_dict(path):
 
 
 def write_safetensors(path, tensors):
-    header, blobs, offset = {}, [], 0
-    for name in sorted(tensors):
-        t = tensors[name].detach().contiguous().cpu()
+    arrays = {}
+    for name, t in tensors.items():
+        t = t.detach().contiguous().cpu()
         if t.dtype not in (torch.float32, torch.float16):
             t = t.float()
-        dtype = "F16" if t.dtype == torch.float16 else "F32"
-        data = t.numpy().tobytes()
-        header[name] = {"dtype": dtype, "shape": list(t.shape), "data_offsets": [offset, offset + len(data)]}
-        blobs.append(data)
-        offset += len(data)
-    text = json.dumps(header).encode()
-    text += b" " * ((8 - (len(text) + 8) % 8) % 8)
-    tmp = path + ".tmp"
-    with open(tmp, "wb") as f:
-        f.write(struct.pack("<Q", len(text)) + text)
-        for b in blobs:
-            f.write(b)
-    os.replace(tmp, path)
+        arrays[name] = ("F16" if t.dtype == torch.float16 else "F32", list(t.shape), t.numpy().tobytes())
+    clip_common.write_safetensors(path, arrays)
 
 
 def main():

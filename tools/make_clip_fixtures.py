@@ -25,11 +25,14 @@ import argparse
 import json
 import math
 import os
-import struct
+import sys
 
 import numpy as np
 import torch
 from PIL import Image
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import clip_common  # noqa: E402
 
 MEAN = (0.48145466, 0.4578275, 0.40821073)
 STD = (0.26862954, 0.26130258, 0.27577711)
@@ -37,16 +40,7 @@ TEXTS = ["a photo of a kitchen", "I'm feeling hungry!", "time to sleep", "", "wh
 
 
 # ---------------------------------------------------------------- tokenizer
-def bytes_to_unicode():
-    bs = list(range(ord("!"), ord("~") + 1)) + list(range(ord("\xa1"), ord("\xac") + 1)) + list(range(ord("\xae"), ord("\xff") + 1))
-    cs = bs[:]
-    n = 0
-    for b in range(256):
-        if b not in bs:
-            bs.append(b)
-            cs.append(256 + n)
-            n += 1
-    return dict(zip(bs, [chr(c) for c in cs]))
+from clip_common import bytes_to_unicode  # noqa: E402
 
 
 def tiny_bpe(corpus, merges_wanted=120):
@@ -301,18 +295,11 @@ def openai_tensors(m, cfg):
 
 
 def write_safetensors(path, tensors, dtype="F32"):
-    header, blobs, offset = {}, [], 0
-    for name in sorted(tensors):
-        t = tensors[name].detach().contiguous()
-        arr = t.numpy().astype(np.float16 if dtype == "F16" else np.float32)
-        data = arr.tobytes()
-        header[name] = {"dtype": dtype, "shape": list(t.shape), "data_offsets": [offset, offset + len(data)]}
-        blobs.append(data)
-        offset += len(data)
-    text = json.dumps(header).encode()
-    text += b" " * ((8 - (len(text) + 8) % 8) % 8)
-    with open(path, "wb") as f:
-        f.write(struct.pack("<Q", len(text)) + text + b"".join(blobs))
+    arrays = {}
+    for name, t in tensors.items():
+        arr = t.detach().contiguous().numpy().astype(np.float16 if dtype == "F16" else np.float32)
+        arrays[name] = (dtype, list(t.shape), arr.tobytes())
+    clip_common.write_safetensors(path, arrays)
 
 
 def rounded(m, dtype):
