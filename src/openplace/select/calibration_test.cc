@@ -1,5 +1,7 @@
 #include "openplace/select/calibration.h"
 
+#include "openplace/encode/lexical_encoder.h"
+
 #include <gtest/gtest.h>
 
 #include "openplace/util/error.h"
@@ -131,6 +133,11 @@ TEST(Calibration, TheShippedLexicalCalibrationIsFound) {
   EXPECT_EQ(c.encoder.name, "lexical");
   EXPECT_GT(c.calibration_samples, 1000);
   EXPECT_FALSE(ShippedCalibration("no-such-encoder").has_value());
+  // It was made with today's lexical encoder: a change of its options or data needs
+  // tools/make_lexical_calibration.sh, or `query` would refuse the default calibration.
+  if (std::filesystem::exists(WordNet::DefaultDirectory() / "data.noun")) {
+    EXPECT_EQ(c.encoder.identity, LexicalEncoder().Identity()) << "regenerate with sh tools/make_lexical_calibration.sh";
+  }
 }
 
 }  // namespace
