@@ -122,7 +122,6 @@ BuildingMap BuildMap(const PointCloud& cloud, const std::optional<BuildingLayout
 
   SnapOptions snap = options.snap;
   snap.progress = [&](std::string_view, double f) { ReportProgress(options.progress, "snap+encode", (rooms ? 0 : 0.3) + (rooms ? 1.0 : 0.7) * f); };
-  const RoomPointIndex goal_index(cloud, map.layout, 0.0, 0.0);
   SnapRooms(cloud, map.layout, snap, [&](RoomSnapshots&& snaps) {
     const size_t i = slot.at(snaps.room_id);
     MapRoom& room = map.rooms[i];
@@ -134,7 +133,8 @@ BuildingMap BuildMap(const PointCloud& cloud, const std::optional<BuildingLayout
     room.points = snaps.points;
     room.cameras_moved = snaps.cameras.moved;
     const FloorInfo* floor = map.layout.FindFloor(info.floor);
-    const Goal goal = FindGoal(info.polygon, goal_index.Gather(info).positions, floor ? floor->z_floor : 0.0);
+    // The snapped points (the room grown by a wall's thickness): walls and furniture are obstacles.
+    const Goal goal = FindGoal(info.polygon, snaps.positions, floor ? floor->z_floor : 0.0);
     room.goal = goal.position;
     room.goal_clearance_m = goal.clearance_m;
     if (goal.clearance_m < options.goal_clearance_m) {

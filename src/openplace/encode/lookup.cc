@@ -156,24 +156,6 @@ EmbeddingMatrix EncodeTypes(const Encoder& encoder, const RoomTypeVocabulary& vo
   return types;
 }
 
-RoomTyping TypeRoom(const RoomEmbedding& room, const EmbeddingMatrix& type_embeddings, double logit_scale,
-                    Aggregation aggregation) {
-  RoomTyping typing;
-  const size_t n = size_t(type_embeddings.rows());
-  if (!room.informative()) {
-    typing.probabilities.assign(n, n ? 1.0 / double(n) : 0.0);
-    return typing;
-  }
-  std::vector<double> similarities(n);
-  for (size_t t = 0; t < n; ++t) {
-    similarities[t] = RoomSimilarity(room, type_embeddings.row(Eigen::Index(t)).transpose(), aggregation);
-  }
-  typing.probabilities = RoomScores(similarities, logit_scale);
-  typing.label = int(std::max_element(typing.probabilities.begin(), typing.probabilities.end()) -
-                     typing.probabilities.begin());
-  return typing;
-}
-
 std::vector<RoomTyping> TypeRooms(const std::vector<const RoomEmbedding*>& rooms, const EmbeddingMatrix& type_embeddings,
                                   double logit_scale, Aggregation aggregation, bool center) {
   const size_t n = size_t(type_embeddings.rows());

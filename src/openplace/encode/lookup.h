@@ -61,9 +61,6 @@ struct RoomTyping {
 
 // Type text embeddings: the mean of the type's prompt embeddings, renormalised.
 EmbeddingMatrix EncodeTypes(const Encoder& encoder, const RoomTypeVocabulary& vocabulary);
-RoomTyping TypeRoom(const RoomEmbedding& room, const EmbeddingMatrix& type_embeddings, double logit_scale,
-                    Aggregation aggregation);
-
 // Types every room of a building. With `center`, a type's similarity to a
 // room is taken relative to its mean over the building's informative rooms
 // (when there are at least 3): what every room shares (walls, floor, ceiling)

@@ -196,6 +196,7 @@ void SnapRooms(const PointCloud& cloud, const BuildingLayout& layout, const Snap
       snaps.views[j] = RenderView(points, snaps.cameras.cameras[j], options.render, snaps.point_spacing_m);
       snaps.views[j].class_names = class_names;
     });
+    snaps.positions = std::move(points.positions);
     ReportProgress(options.progress, "snap", double(r + 1) / double(layout.rooms.size()));
     sink(std::move(snaps));
   }

@@ -30,6 +30,7 @@ struct RoomSnapshots {
   std::vector<View> views;   // one per camera, same order
   size_t points = 0;         // points rendered
   double point_spacing_m = 0;
+  std::vector<Eigen::Vector3f> positions;  // those points (for obstacle tests such as navigation goals)
 };
 
 // The points of one room: inside its polygon grown by room_margin_m, between
