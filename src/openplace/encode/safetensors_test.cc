@@ -70,22 +70,18 @@ TEST(SafeTensors, ShardedModelsAndBadFiles) {
   testing_util::ExpectFileError([&] { SafeTensors::Open(dir); }, "shard listed in the index is missing");
 
   // A header that lies about its length, a range past the end, a size that does not match.
-  std::string bytes;
-  testing_util::AppendRaw<uint64_t>(bytes, 1000);
-  bytes += "{}";
-  testing_util::WriteBytes(dir / "long.safetensors", bytes);
+  const auto write_raw = [&](const std::string& file, uint64_t header_size, const std::string& rest) {
+    std::string bytes;
+    testing_util::AppendRaw<uint64_t>(bytes, header_size);
+    testing_util::WriteBytes(dir / file, bytes + rest);
+  };
+  write_raw("long.safetensors", 1000, "{}");
   testing_util::ExpectFileError([&] { SafeTensors::Open(dir / "long.safetensors"); }, "runs past the end");
   const std::string header = R"({"t": {"dtype": "F32", "shape": [4], "data_offsets": [0, 16]}})";
-  bytes.clear();
-  testing_util::AppendRaw<uint64_t>(bytes, header.size());
-  bytes += header + std::string(8, '\0');
-  testing_util::WriteBytes(dir / "short.safetensors", bytes);
+  write_raw("short.safetensors", header.size(), header + std::string(8, '\0'));
   testing_util::ExpectFileError([&] { SafeTensors::Open(dir / "short.safetensors"); }, "byte range outside the file");
   const std::string wrong = R"({"t": {"dtype": "F32", "shape": [3], "data_offsets": [0, 8]}})";
-  bytes.clear();
-  testing_util::AppendRaw<uint64_t>(bytes, wrong.size());
-  bytes += wrong + std::string(8, '\0');
-  testing_util::WriteBytes(dir / "wrong.safetensors", bytes);
+  write_raw("wrong.safetensors", wrong.size(), wrong + std::string(8, '\0'));
   testing_util::ExpectFileError([&] { SafeTensors::Open(dir / "wrong.safetensors"); }, "8 bytes for shape [3]");
   testing_util::WriteBytes(dir / "json.safetensors", std::string("\x04\0\0\0\0\0\0\0{{{{", 12));
   testing_util::ExpectFileError([&] { SafeTensors::Open(dir / "json.safetensors"); }, "not valid JSON");

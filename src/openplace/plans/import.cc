@@ -283,28 +283,22 @@ ImportedPlan ImportCubiCasa(const fs::path& path, const ImportOptions& options) 
   // pixels along rows and columns.
   std::map<int, int> runs;
   const auto cls = [&](int x, int y) { return int(image.at(x, y)); };
-  for (int y = 0; y < image.height; y += 2) {
-    int run = 0;
-    for (int x = 0; x <= image.width; ++x) {
-      if (x < image.width && cls(x, y) == 2) {
-        ++run;
-      } else if (run > 0) {
-        if (run >= 2 && run < 60) ++runs[run];
-        run = 0;
+  // Runs of wall pixels along every other row (dx = 1) and column (dy = 1).
+  const auto count_runs = [&](int lines, int length, bool along_rows) {
+    for (int line = 0; line < lines; line += 2) {
+      int run = 0;
+      for (int i = 0; i <= length; ++i) {
+        if (i < length && cls(along_rows ? i : line, along_rows ? line : i) == 2) {
+          ++run;
+        } else if (run > 0) {
+          if (run >= 2 && run < 60) ++runs[run];
+          run = 0;
+        }
       }
     }
-  }
-  for (int x = 0; x < image.width; x += 2) {
-    int run = 0;
-    for (int y = 0; y <= image.height; ++y) {
-      if (y < image.height && cls(x, y) == 2) {
-        ++run;
-      } else if (run > 0) {
-        if (run >= 2 && run < 60) ++runs[run];
-        run = 0;
-      }
-    }
-  }
+  };
+  count_runs(image.height, image.width, true);
+  count_runs(image.width, image.height, false);
   int mode = 0, best = 0;
   for (const auto& [len, n] : runs) if (n > best) best = n, mode = len;
   if (mode == 0) throw FileError(path.string(), "no wall pixels (class 2): not a CubiCasa room-class raster");
