@@ -4,7 +4,8 @@
 BUILD_DIR ?= build
 JOBS ?= $(shell nproc 2>/dev/null || echo 2)
 APT_PACKAGES := cmake g++ make pkg-config ccache libeigen3-dev nlohmann-json3-dev libcli11-dev \
-                libgtest-dev libgmock-dev libpng-dev liblzf-dev python3 wordnet-base libpcre2-dev libopenblas-dev
+                libgtest-dev libgmock-dev libpng-dev liblzf-dev python3 wordnet-base libpcre2-dev libopenblas-dev \
+                libcurl4-openssl-dev libssl-dev libcpp-httplib-dev
 # Only for `make bench`: the peer that the benchmarks compare against.
 BENCH_PACKAGES := python3-open3d python3-numpy
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)

@@ -1,6 +1,6 @@
 openplace_add_library(openplace_cli_lib
-  SOURCES terminal.cc synth_command.cc info_command.cc demo_command.cc segment_command.cc eval_command.cc snap_command.cc build_command.cc select_command.cc import_command.cc embed_command.cc
-  DEPS openplace_plans openplace_select openplace_detect openplace_eval openplace_segment openplace_synth openplace_io openplace_util CLI11::CLI11)
+  SOURCES terminal.cc synth_command.cc info_command.cc demo_command.cc segment_command.cc eval_command.cc snap_command.cc build_command.cc select_command.cc import_command.cc embed_command.cc model_command.cc
+  DEPS openplace_hub openplace_plans openplace_select openplace_detect openplace_eval openplace_segment openplace_synth openplace_io openplace_util CLI11::CLI11)
 add_executable(openplace main.cc)
 target_link_libraries(openplace PRIVATE openplace_cli_lib)
 set_target_properties(openplace PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
@@ -8,6 +8,10 @@ openplace_add_test(cli_test
   SOURCES cli_test.cc
   DEPS openplace_cli_lib)
 target_compile_definitions(cli_test PRIVATE OPENPLACE_BINARY="$<TARGET_FILE:openplace>")
+if(TARGET PkgConfig::HTTPLIB)  # model fetch against a local hub
+  target_link_libraries(cli_test PRIVATE PkgConfig::HTTPLIB)
+  target_compile_definitions(cli_test PRIVATE OPENPLACE_HAVE_HTTPLIB=1)
+endif()
 add_dependencies(cli_test openplace)
 if(OPENPLACE_BUILD_TESTS)
   find_program(SYSTEM_PYTHON3 NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)

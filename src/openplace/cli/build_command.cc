@@ -10,7 +10,7 @@ namespace openplace::cli {
 
 int RunBuild(const BuildCommandOptions& options, const GlobalFlags& flags, std::ostream& out) {
   const auto start = std::chrono::steady_clock::now();
-  const std::unique_ptr<Encoder> encoder = MakeEncoder(options.encoder);
+  const std::unique_ptr<Encoder> encoder = MakeEncoder(ResolveModel(options.encoder));
   std::optional<BuildingLayout> rooms;
   if (options.rooms) rooms = ReadLayout(*options.rooms);
   const PointCloud cloud = ReadPointCloud(options.input, ReadOptions{});

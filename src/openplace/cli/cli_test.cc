@@ -23,6 +23,9 @@
 #include "openplace/geometry/polygon.h"
 
 #include <nlohmann/json.hpp>
+#if OPENPLACE_HAVE_HTTPLIB
+#include "openplace/hub/fake_hub.h"
+#endif
 
 namespace openplace::cli {
 namespace {
@@ -33,9 +36,10 @@ struct ProcessResult {
   std::string out, err;
 };
 
-ProcessResult Openplace(const std::string& args) {
+// Runs the binary with `args`; `env` ("NAME=value ...") is put before the command.
+ProcessResult Openplace(const std::string& args, const std::string& env = "") {
   const fs::path err_file = fs::temp_directory_path() / ("openplace_cli_err_" + std::to_string(::getpid()));
-  const std::string cmd = std::string(OPENPLACE_BINARY) + " " + args + " 2>" + err_file.string() + " </dev/null";
+  const std::string cmd = env + std::string(OPENPLACE_BINARY) + " " + args + " 2>" + err_file.string() + " </dev/null";
   ProcessResult run;
   FILE* pipe = ::popen(cmd.c_str(), "r");
   std::array<char, 4096> buf;
@@ -336,6 +340,35 @@ TEST(Cli, BuildAndQueryWithTheNativeClipEncoder) {
   EXPECT_EQ(missing.code, 1);
   EXPECT_NE(missing.err.find("--model"), std::string::npos) << missing.err;
 }
+
+#if OPENPLACE_HAVE_HTTPLIB
+TEST(Cli, ModelFetchIntoTheCacheThenEmbedByRepoId) {
+  testing_util::FakeHub hub;
+  const fs::path dir = Scratch();
+  const std::string env = "HF_ENDPOINT=" + hub.endpoint() + " XDG_CACHE_HOME=" + (dir / "cache").string() + " ";
+  const ProcessResult fetch = Openplace("model fetch " + testing_util::kRepo, env);
+  ASSERT_EQ(fetch.code, 0) << fetch.err;
+  const fs::path snapshot = dir / "cache" / "openplace" / "models" / "tiny-org--tiny-clip" / "snapshots" / testing_util::kCommit;
+  EXPECT_EQ(fetch.out, snapshot.string() + "\n");
+  EXPECT_TRUE(fs::exists(snapshot / "model.safetensors"));
+  // --model takes the repository id and finds the fetched snapshot; the vectors are the fixture's.
+  const fs::path fixture = fs::path(OPENPLACE_SOURCE_DIR) / "tests" / "data" / "clip" / "hf_quickgelu";
+  const auto ref = nlohmann::json::parse(ReadFileToString(fixture / "reference.json"));
+  const std::string text = ref["texts"][0].get<std::string>();
+  const ProcessResult by_id = Openplace("embed --encoder clip --model " + testing_util::kRepo + " --text \"" + text + "\"", env);
+  const ProcessResult by_dir = Openplace("embed --encoder clip --model " + fixture.string() + " --text \"" + text + "\"");
+  ASSERT_EQ(by_id.code, 0) << by_id.err;
+  ASSERT_EQ(by_dir.code, 0) << by_dir.err;
+  EXPECT_EQ(nlohmann::json::parse(by_id.out)["vectors"], nlohmann::json::parse(by_dir.out)["vectors"]);
+  // An unknown repository: the hub's 404, named; a repository never fetched: how to fetch it.
+  const ProcessResult missing = Openplace("model fetch tiny-org/absent --json", env);
+  EXPECT_EQ(missing.code, 1);
+  EXPECT_NE(missing.err.find("404"), std::string::npos) << missing.err;
+  const ProcessResult unfetched = Openplace("embed --encoder clip --model tiny-org/absent --text hi", env);
+  EXPECT_EQ(unfetched.code, 1);
+  EXPECT_NE(unfetched.err.find("openplace model fetch tiny-org/absent"), std::string::npos) << unfetched.err;
+}
+#endif
 
 }  // namespace
 }  // namespace openplace::cli

@@ -14,6 +14,7 @@
 #include "openplace/encode/encoder.h"
 #include "openplace/eval/classify_metrics.h"
 #include "openplace/eval/segment_metrics.h"
+#include "openplace/hub/model_hub.h"
 #include "openplace/segment/segment.h"
 #include "openplace/select/calibration.h"
 #include "openplace/synth/synth.h"
@@ -149,6 +150,17 @@ struct EmbedCommandOptions {
 };
 int RunEmbed(const EmbedCommandOptions& options, const GlobalFlags& flags, std::ostream& out);
 Runner RegisterEmbed(CLI::App& app, const GlobalFlags& flags);
+
+struct ModelFetchOptions {
+  std::string repo_id;
+  FetchOptions fetch;  // endpoint and token from HF_ENDPOINT / HF_TOKEN
+  bool json = false;
+};
+int RunModelFetch(const ModelFetchOptions& options, const GlobalFlags& flags, std::ostream& out);
+Runner RegisterModel(CLI::App& app, const GlobalFlags& flags);
+
+// --model may name a directory or a hub repository fetched before (ORG/NAME, looked up in the cache).
+EncoderSpec ResolveModel(EncoderSpec spec);
 
 // The encoder a map was built with: its name, and for weight-based encoders
 // the model directory recorded in map.json (encoder.options.model).

@@ -10,7 +10,7 @@ namespace openplace::cli {
 int RunEmbed(const EmbedCommandOptions& options, const GlobalFlags& flags, std::ostream& out) {
   Require(!options.texts.empty() || !options.images.empty(), "embed: give --text or --image inputs");
   Require(options.texts.empty() || options.images.empty(), "embed: give either texts or images, not both");
-  const std::unique_ptr<Encoder> encoder = MakeEncoder(options.encoder);
+  const std::unique_ptr<Encoder> encoder = MakeEncoder(ResolveModel(options.encoder));
   EmbeddingMatrix vectors;
   if (!options.texts.empty()) {
     vectors = encoder->EncodeTexts(options.texts);

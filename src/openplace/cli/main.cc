@@ -50,6 +50,10 @@ int main(int argc, char** argv) {
     add(sub, cli::RegisterEmbed(*sub, flags));
   }
   {
+    CLI::App* sub = app.add_subcommand("model", "Get model weights: model fetch REPO_ID from the Hugging Face hub");
+    add(sub, cli::RegisterModel(*sub, flags));
+  }
+  {
     CLI::App* sub = app.add_subcommand("calibrate", "Calibrate conformal room selection on maps with ground truth");
     add(sub, cli::RegisterCalibrate(*sub, flags));
   }
