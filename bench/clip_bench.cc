@@ -44,20 +44,26 @@ int main(int argc, char** argv) {
   std::vector<int32_t> ids(size_t(c.context), 0);
   for (int i = 0; i < 12; ++i) ids[size_t(i)] = int32_t(rng.Index(size_t(c.vocab - 2)));
   ids[12] = c.vocab - 1;
-  const auto time = [&](auto&& fn, int batch) {
+  // Best of `repeats` of fn(), divided by the items it encodes.
+  const auto time = [&](auto&& fn, int items) {
     fn();  // warm-up
     double best = 1e300;
     for (int r = 0; r < repeats; ++r) {
       const auto s = std::chrono::steady_clock::now();
-      for (int b = 0; b < batch; ++b) fn();
+      fn();
       best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - s).count());
     }
-    return best / batch;
+    return best / items;
   };
-  const double image1 = time([&] { model.EncodeImage(pixels); }, 1);
-  const double image8 = time([&] { model.EncodeImage(pixels); }, 8);
-  const double text1 = time([&] { model.EncodeTokens(ids); }, 1);
-  const double text8 = time([&] { model.EncodeTokens(ids); }, 8);
+  const std::vector<std::vector<float>> images1(1, pixels), images8(8, pixels);
+  const std::vector<std::vector<int32_t>> texts1(1, ids), texts8(8, ids);
+  const double image1 = time([&] { model.EncodeImages(images1); }, 1);
+  const double image8 = time([&] { model.EncodeImages(images8); }, 8);
+  // The full-context pass (what PyTorch runs), and what the encoder runs: up to the end token.
+  const double text1 = time([&] { model.EncodeTokenBatch(texts1, true); }, 1);
+  const double text8 = time([&] { model.EncodeTokenBatch(texts8, true); }, 8);
+  const double short1 = time([&] { model.EncodeTokenBatch(texts1); }, 1);
+  const double short8 = time([&] { model.EncodeTokenBatch(texts8); }, 8);
   const double rss_towers = PeakRssMb();
   // sgemm peak on this machine: a 1024^3 product.
   const int n = 1024;
@@ -68,8 +74,8 @@ int main(int argc, char** argv) {
   const double sgemm_gflops = 5 * 2.0 * n * n * n / std::chrono::duration<double>(std::chrono::steady_clock::now() - s).count() / 1e9;
   const double rss_after_towers = rss_towers;  // every weight page touched by now
   std::printf("{\"load_s\": %.3f, \"rss_after_load_mb\": %.1f, \"rss_after_towers_mb\": %.1f, \"image_s\": [%.5f, %.5f], "
-              "\"text_s\": [%.5f, %.5f], \"sgemm_gflops\": %.1f, \"threads\": %d}\n",
-              load_s, rss_after_load, rss_after_towers, image1, image8, text1, text8, sgemm_gflops,
+              "\"text_s\": [%.5f, %.5f], \"text_to_end_s\": [%.5f, %.5f], \"end_token\": %d, \"sgemm_gflops\": %.1f, \"threads\": %d}\n",
+              load_s, rss_after_load, rss_after_towers, image1, image8, text1, text8, short1, short8, 12, sgemm_gflops,
               openblas_get_num_threads());
   return 0;
 }

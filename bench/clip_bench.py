@@ -5,8 +5,9 @@
 
 Makes a ViT-B/16-shaped CLIP (real shapes: vision 768 x 12 layers, patch 16, 224 px; text 512 x 12
 layers, context 77, vocabulary 49408; projection 512) with random weights, saves it as a Hugging Face
-directory in a temporary folder, times its image and text towers in PyTorch (the plain-torch reference
-of tools/make_clip_fixtures.py) and in openplace (build/bench/openplace_clip_bench), and prints a table:
+directory in a temporary folder, times its image and text towers in PyTorch (batched, written as
+transformers' CLIP runs them: F.linear, bmm attention; checked against the plain-torch reference of
+tools/make_clip_fixtures.py) and in openplace (build/bench/openplace_clip_bench), and prints a table:
 seconds per image / text at batch 1 and 8, the ratio openplace / PyTorch, openplace's GFLOP/s against
 the machine's sgemm peak, and peak memory after loading against the weight file size.
 """
@@ -36,15 +37,56 @@ def flops(cfg):
     return image, text
 
 
-def best_time(fn, batch, repeats=3):
+def best_time(fn, items, repeats=3):
+    """Best of `repeats` runs of fn() (after a warm-up), per item."""
     fn()
     best = float("inf")
     for _ in range(repeats):
         t0 = time.perf_counter()
-        for _ in range(batch):
-            fn()
+        fn()
         best = min(best, time.perf_counter() - t0)
-    return best / batch
+    return best / items
+
+
+F = torch.nn.functional
+
+
+def batched_block(x, p, heads, kind, eps, causal):
+    """The peer's block on a batch [B, n, d], written the way transformers' CLIPEncoderLayer runs it in
+    torch 1.13 (F.linear with fused bias, bmm attention, one softmax): a fair PyTorch at its own batching."""
+    bsz, n, d = x.shape
+    hd = d // heads
+    y = F.layer_norm(x, (d,), p["ln1_w"], p["ln1_b"], eps)
+    q = F.linear(y, p["q_w"], p["q_b"]) * (hd ** -0.5)
+    k = F.linear(y, p["k_w"], p["k_b"])
+    v = F.linear(y, p["v_w"], p["v_b"])
+    shape = lambda t: t.view(bsz, n, heads, hd).transpose(1, 2).reshape(bsz * heads, n, hd)
+    a = torch.bmm(shape(q), shape(k).transpose(1, 2))
+    if causal:
+        a = a + torch.full((n, n), float("-inf")).triu(1)
+    y = torch.bmm(a.softmax(-1), shape(v)).view(bsz, heads, n, hd).transpose(1, 2).reshape(bsz, n, d)
+    x = x + F.linear(y, p["o_w"], p["o_b"])
+    y = F.layer_norm(x, (d,), p["ln2_w"], p["ln2_b"], eps)
+    return x + F.linear(fx.act(F.linear(y, p["fc1_w"], p["fc1_b"]), kind), p["fc2_w"], p["fc2_b"])
+
+
+def batched_images(m, cfg, pixels):
+    p, vw = cfg["patch"], cfg["vision_width"]
+    x = F.conv2d(pixels, m["v_patch"], stride=p).flatten(2).transpose(1, 2)  # [B, patches, vw]
+    x = torch.cat([m["v_class"].expand(x.shape[0], 1, vw), x], 1) + m["v_pos"]
+    x = F.layer_norm(x, (vw,), m["v_pre_w"], m["v_pre_b"], cfg["eps"])
+    for b in m["v_blocks"]:
+        x = batched_block(x, b, cfg["vision_heads"], cfg["act"], cfg["eps"], False)
+    return F.layer_norm(x[:, 0], (vw,), m["v_post_w"], m["v_post_b"], cfg["eps"]) @ m["v_proj"].T
+
+
+def batched_texts(m, cfg, ids):
+    t = torch.tensor(ids)
+    x = m["t_tok"][t] + m["t_pos"]
+    for b in m["t_blocks"]:
+        x = batched_block(x, b, cfg["text_heads"], cfg["act"], cfg["eps"], True)
+    x = F.layer_norm(x, (cfg["text_width"],), m["t_final_w"], m["t_final_b"], cfg["eps"])
+    return x[torch.arange(len(ids)), t.argmax(-1)] @ m["t_proj"].T
 
 
 def main():
@@ -70,11 +112,14 @@ def main():
         file_mb = os.path.getsize(os.path.join(tmp, "model.safetensors")) / 2**20
         pixels = torch.randn(3, 224, 224)
         ids = [49406] + list(range(100, 111)) + [49407] + [0] * 64
-        with torch.no_grad():
-            t_img1 = best_time(lambda: fx.encode_image(m, cfg, pixels), 1)
-            t_img8 = best_time(lambda: fx.encode_image(m, cfg, pixels), 8)
-            t_txt1 = best_time(lambda: fx.encode_text(m, cfg, ids), 1)
-            t_txt8 = best_time(lambda: fx.encode_text(m, cfg, ids), 8)
+        with torch.inference_mode():
+            # The two peers agree with each other (and the C++ side is checked against the first in the tests).
+            ref = fx.encode_image(m, cfg, pixels)
+            assert torch.allclose(batched_images(m, cfg, pixels[None])[0], ref, rtol=1e-3, atol=1e-3 * ref.abs().max())
+            t_img1 = best_time(lambda: batched_images(m, cfg, pixels[None]), 1)
+            t_img8 = best_time(lambda: batched_images(m, cfg, pixels[None].repeat(8, 1, 1, 1)), 8)
+            t_txt1 = best_time(lambda: batched_texts(m, cfg, [ids]), 1)
+            t_txt8 = best_time(lambda: batched_texts(m, cfg, [ids] * 8), 8)
         del m
         env = dict(os.environ, OPENBLAS_NUM_THREADS=str(args.threads))
         out = subprocess.run([os.path.join(ROOT, args.build, "bench", "openplace_clip_bench"), tmp], check=True,
@@ -90,6 +135,10 @@ def main():
             g = f / ours_s[k] / 1e9
             print(f"| {name} | {batch} | {torch_s[k]:.4f} | {ours_s[k]:.4f} | {ours_s[k] / torch_s[k]:.2f} | {g:.1f} | "
                   f"{100 * g / ours['sgemm_gflops']:.0f}% |")
+    print(f"| text, up to the end token (what the encoder runs; {ours['end_token'] + 1} of 77 positions) | 1 | "
+          f"{t_txt1:.4f} | {ours['text_to_end_s'][0]:.4f} | {ours['text_to_end_s'][0] / t_txt1:.2f} | | |")
+    print(f"| text, up to the end token | 8 | {t_txt8:.4f} | {ours['text_to_end_s'][1]:.4f} | "
+          f"{ours['text_to_end_s'][1] / t_txt8:.2f} | | |")
     print(f"\nsgemm peak (1024^3, OpenBLAS): {ours['sgemm_gflops']:.1f} GFLOP/s; load {ours['load_s']:.2f} s; "
           f"peak RSS {ours['rss_after_load_mb']:.0f} MB after load (the file is mapped, pages come in on use) and "
           f"{ours['rss_after_towers_mb']:.0f} MB after running both towers = "

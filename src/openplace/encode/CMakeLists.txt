@@ -4,3 +4,6 @@ openplace_add_library(openplace_encode
 openplace_add_test(encode_test
   SOURCES wordnet_test.cc lexical_encoder_test.cc lookup_test.cc safetensors_test.cc clip_tokenizer_test.cc clip_fixture_test.cc
   DEPS openplace_encode)
+# `#pragma omp simd` reductions in the CLIP kernels (no OpenMP runtime), and
+# no trapping-math so that the clamps in FastExp if-convert and vectorise.
+set_source_files_properties(clip_model.cc PROPERTIES COMPILE_OPTIONS "-fopenmp-simd;-fno-trapping-math")

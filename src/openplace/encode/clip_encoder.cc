@@ -1,11 +1,15 @@
 #include "openplace/encode/clip_encoder.h"
 
+#include <algorithm>
+#include "openplace/util/parallel.h"
+
 #include <cstring>
 #include <sstream>
 
 #include "openplace/encode/clip_preprocess.h"
 #include "openplace/util/error.h"
 #include "openplace/util/mapped_file.h"
+#include "openplace/util/parallel.h"
 
 namespace openplace {
 namespace {
@@ -61,22 +65,48 @@ nlohmann::json ClipEncoder::Options() const {
           {"projection", c.projection}, {"long_clip", c.long_clip}};
 }
 
+// Views and texts go through the towers in batches: a batch shares each
+// weight matrix's packing and gives the products more rows (bench/clip_bench:
+// 8 images cost 10 % less each than one at a time, 8 texts 20 %).
+constexpr size_t kBatch = 8;
+
 EmbeddingMatrix ClipEncoder::EncodeViews(const std::vector<const View*>& views) const {
   EmbeddingMatrix out(Eigen::Index(views.size()), Dimension());
-  for (size_t i = 0; i < views.size(); ++i) {
-    Eigen::VectorXf e = model_.EncodeImage(ClipPreprocess(views[i]->rgb, model_.config().image_size));
-    Normalize(e);
-    out.row(Eigen::Index(i)) = e.transpose();
+  for (size_t first = 0; first < views.size(); first += kBatch) {
+    const size_t count = std::min(kBatch, views.size() - first);
+    std::vector<std::vector<float>> pixels(count);
+    ParallelFor(count, 0, [&](size_t i) { pixels[i] = ClipPreprocess(views[first + i]->rgb, model_.config().image_size); });
+    const Eigen::MatrixXf e = model_.EncodeImages(pixels);
+    for (size_t i = 0; i < count; ++i) {
+      Eigen::VectorXf row = e.row(Eigen::Index(i)).transpose();
+      Normalize(row);
+      out.row(Eigen::Index(first + i)) = row.transpose();
+    }
   }
   return out;
 }
 
 EmbeddingMatrix ClipEncoder::EncodeTexts(const std::vector<std::string>& texts) const {
   EmbeddingMatrix out(Eigen::Index(texts.size()), Dimension());
+  std::vector<std::vector<int32_t>> ids(texts.size());
+  std::vector<size_t> length(texts.size()), order(texts.size());
   for (size_t i = 0; i < texts.size(); ++i) {
-    Eigen::VectorXf e = model_.EncodeTokens(tokenizer_->EncodeForModel(texts[i], model_.config().context));
-    Normalize(e);
-    out.row(Eigen::Index(i)) = e.transpose();
+    ids[i] = tokenizer_->EncodeForModel(texts[i], model_.config().context);
+    length[i] = size_t(std::max_element(ids[i].begin(), ids[i].end()) - ids[i].begin());  // the end token
+    order[i] = i;
+  }
+  // Texts of similar length share a batch: the pass stops at the batch's last end token.
+  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return length[a] < length[b]; });
+  for (size_t first = 0; first < order.size(); first += kBatch) {
+    const size_t count = std::min(kBatch, order.size() - first);
+    std::vector<std::vector<int32_t>> batch;
+    for (size_t i = 0; i < count; ++i) batch.push_back(ids[order[first + i]]);
+    const Eigen::MatrixXf e = model_.EncodeTokenBatch(batch);
+    for (size_t i = 0; i < count; ++i) {
+      Eigen::VectorXf row = e.row(Eigen::Index(i)).transpose();
+      Normalize(row);
+      out.row(Eigen::Index(order[first + i])) = row.transpose();
+    }
   }
   return out;
 }

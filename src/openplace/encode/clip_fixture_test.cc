@@ -2,6 +2,7 @@
 // plain-torch reference written independently of this code): the tokenizer
 // reproduces the reference token ids and every model file loads with the
 // tensor names and shapes of its layout.
+#include <cblas.h>
 #include <gtest/gtest.h>
 
 #include <nlohmann/json.hpp>
@@ -95,6 +96,38 @@ TEST(ClipFixtures, TowersMatchTheTorchReference) {
     for (size_t i = 0; i < ref["pixel_values"].size(); ++i) {
       const Eigen::VectorXf e = clip.EncodeImage(ref["pixel_values"][i].get<std::vector<float>>());
       EXPECT_LE(RelativeError(e, ref["image_embeds"][i].get<std::vector<float>>()), 1e-4) << model << " image " << i;
+    }
+  }
+}
+
+// Batches (of different text lengths, cut at the last end token) give each
+// input the reference's embedding, in input order, with one and two threads.
+TEST(ClipFixtures, BatchesMatchTheReferenceRowByRow) {
+  for (const char* model : {"hf_quickgelu", "longclip"}) {
+    const nlohmann::json ref = Reference(model);
+    const ClipModel clip = ClipModel::Load(kFixtures / model);
+    std::vector<std::vector<int32_t>> texts;
+    for (const auto& ids : ref["token_ids"]) texts.push_back(ids.get<std::vector<int32_t>>());
+    std::vector<std::vector<float>> images;
+    for (const auto& pixels : ref["pixel_values"]) images.push_back(pixels.get<std::vector<float>>());
+    ASSERT_GE(texts.size(), 2u);
+    for (const int threads : {1, 2}) {
+      const int before = openblas_get_num_threads();
+      openblas_set_num_threads(threads);
+      const Eigen::MatrixXf t = clip.EncodeTokenBatch(texts), full = clip.EncodeTokenBatch(texts, true);
+      const Eigen::MatrixXf v = clip.EncodeImages(images);
+      EXPECT_EQ(openblas_get_num_threads(), threads) << "a pass must restore OpenBLAS's thread count";
+      openblas_set_num_threads(before);
+      ASSERT_EQ(t.rows(), Eigen::Index(texts.size()));
+      for (size_t i = 0; i < texts.size(); ++i) {
+        const auto expected = ref["text_embeds"][i].get<std::vector<float>>();
+        EXPECT_LE(RelativeError(t.row(Eigen::Index(i)).transpose(), expected), 1e-4) << model << " text " << i;
+        EXPECT_LE(RelativeError(full.row(Eigen::Index(i)).transpose(), expected), 1e-4) << model << " full " << i;
+      }
+      for (size_t i = 0; i < images.size(); ++i) {
+        const auto expected = ref["image_embeds"][i].get<std::vector<float>>();
+        EXPECT_LE(RelativeError(v.row(Eigen::Index(i)).transpose(), expected), 1e-4) << model << " image " << i;
+      }
     }
   }
 }

@@ -3,13 +3,17 @@
 #include <cblas.h>
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
+#include <cstring>
+#include <functional>
 #include <fstream>
 #include <nlohmann/json.hpp>
 
 #include "openplace/encode/safetensors.h"
 #include "openplace/util/atomic_file.h"
 #include "openplace/util/error.h"
+#include "openplace/util/parallel.h"
 
 namespace openplace {
 namespace {
@@ -48,66 +52,192 @@ Param Rows(const Param& whole, size_t begin, size_t count, size_t cols) {
   return p;
 }
 
-// Y[n][out] = X[n][in] W^T + b (sgemm).
-void Apply(const Linear& l, const float* x, int n, float* y) {
-  cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasTrans, n, l.out, l.in, 1.0f, x, l.in, l.w.data(), l.in, 0.0f, y, l.out);
-  if (!l.b.empty()) {
-    for (int i = 0; i < n; ++i) {
-      for (int j = 0; j < l.out; ++j) y[size_t(i) * l.out + j] += l.b[size_t(j)];
-    }
+// Scratch buffers of one forward pass, sized once for the batch and reused by
+// every block (allocating them per block made a tenth of the run page faults
+// and memset).
+struct Workspace {
+  explicit Workspace(int threads) : team(threads) {}
+  WorkerTeam team;  // splits every product and element-wise loop of the pass
+  std::vector<float> y, q, k, v, att, hidden, scores;
+  void Fit(size_t rows, int d, int mlp, int n) {
+    for (auto* buffer : {&y, &q, &k, &v, &att}) buffer->resize(rows * size_t(d));
+    hidden.resize(rows * size_t(mlp));
+    scores.resize(size_t(team.size()) * n * n);
+  }
+};
+
+// The pass runs OpenBLAS single-threaded and splits the work over its own
+// team: each product by output columns, attention by (sequence, head), the
+// element-wise loops by rows. Leaving the threading to OpenBLAS lost half the
+// machine at these sizes (M = 197 rows): its workers spin between calls and
+// fight the element-wise work for the cores. The previous OpenBLAS thread
+// count is restored when the pass ends, so ClipModel passes must not run
+// concurrently from several threads.
+class SerialBlas {
+ public:
+  SerialBlas() : threads_(std::max(1, openblas_get_num_threads())) {
+    if (threads_ > 1) openblas_set_num_threads(1);
+  }
+  ~SerialBlas() {
+    if (threads_ > 1) openblas_set_num_threads(threads_);
+  }
+  SerialBlas(const SerialBlas&) = delete;
+  SerialBlas& operator=(const SerialBlas&) = delete;
+  int threads() const { return threads_; }  // OPENBLAS_NUM_THREADS: the team's size
+
+ private:
+  int threads_;
+};
+
+// The element-wise kernels are built twice, for AVX2+FMA and for the baseline,
+// and the loader picks one for the CPU at hand (GCC function multi-versioning):
+// the project stays portable while these loops, a fifth of a pass, run 8 wide.
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+#define OPENPLACE_MULTIVERSION __attribute__((target_clones("avx2,fma", "default")))
+#else
+#define OPENPLACE_MULTIVERSION
+#endif
+
+OPENPLACE_MULTIVERSION void AddBias(const float* bias, int rows, int cols, int stride, float* y) {
+  for (int i = 0; i < rows; ++i) {
+    float* row = y + size_t(i) * stride;
+    for (int j = 0; j < cols; ++j) row[j] += bias[j];
   }
 }
 
-void LayerNorm(const Norm& norm, const float* x, int n, int d, double eps, float* y) {
+OPENPLACE_MULTIVERSION void AddInPlace(const float* y, size_t count, float* x) {
+  for (size_t i = 0; i < count; ++i) x[i] += y[i];
+}
+
+// Y[n][out] = X[n][in] W^T + b (sgemm), the output columns split over the team.
+void Apply(const Linear& l, const float* x, int n, float* y, WorkerTeam& team) {
+  // Parts are multiples of 16 columns (the sgemm kernels' panel width).
+  const size_t blocks = (size_t(l.out) + 15) / 16;
+  team.Split(blocks, [&](size_t begin, size_t end) {
+    const int first = int(begin * 16), cols = std::min(l.out, int(end * 16)) - first;
+    cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasTrans, n, cols, l.in, 1.0f, x, l.in, l.w.data() + size_t(first) * l.in,
+                l.in, 0.0f, y + first, l.out);
+    if (!l.b.empty()) AddBias(l.b.data() + first, n, cols, l.out, y + first);
+  });
+}
+
+// Two passes in float (mean, then centred variance): exact enough against the
+// float32 references (1e-4) and vectorisable, unlike a double accumulator.
+OPENPLACE_MULTIVERSION void LayerNorm(const Norm& norm, const float* x, int n, int d, double eps, float* y) {
+  const float* w = norm.w.data();
+  const float* b = norm.b.data();
   for (int i = 0; i < n; ++i) {
     const float* row = x + size_t(i) * d;
-    double mean = 0, var = 0;
-    for (int j = 0; j < d; ++j) mean += row[j];
-    mean /= d;
+    float* out = y + size_t(i) * d;
+    float sum = 0;
+#pragma omp simd reduction(+ : sum)
+    for (int j = 0; j < d; ++j) sum += row[j];
+    const float mean = sum / float(d);
+    float var = 0;
+#pragma omp simd reduction(+ : var)
     for (int j = 0; j < d; ++j) var += (row[j] - mean) * (row[j] - mean);
-    var /= d;
-    const double inv = 1.0 / std::sqrt(var + eps);
-    for (int j = 0; j < d; ++j) y[size_t(i) * d + j] = float((row[j] - mean) * inv) * norm.w[size_t(j)] + norm.b[size_t(j)];
+    const float inv = float(1.0 / std::sqrt(double(var) / d + eps));
+    for (int j = 0; j < d; ++j) out[j] = (row[j] - mean) * inv * w[j] + b[j];
   }
 }
 
-// One pre-norm residual block on x[n][d], in place: x += attn(ln1(x)); x += mlp(ln2(x)).
-void RunBlock(const Block& b, const ClipTowerConfig& cfg, bool causal, int n, std::vector<float>& x) {
-  const int d = cfg.width, heads = cfg.heads, hd = d / heads;
-  std::vector<float> y(size_t(n) * d), q(size_t(n) * d), k(size_t(n) * d), v(size_t(n) * d), att(size_t(n) * d);
-  LayerNorm(b.ln1, x.data(), n, d, cfg.eps, y.data());
-  Apply(b.q, y.data(), n, q.data());
-  Apply(b.k, y.data(), n, k.data());
-  Apply(b.v, y.data(), n, v.data());
-  const float scale = 1.0f / std::sqrt(float(hd));
-  std::vector<float> scores(size_t(n) * n);
-  for (int h = 0; h < heads; ++h) {
-    // scores = Q_h K_h^T * scale (strided views into q and k).
-    cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasTrans, n, n, hd, scale, q.data() + h * hd, d, k.data() + h * hd, d,
-                0.0f, scores.data(), n);
-    for (int i = 0; i < n; ++i) {
-      float* row = scores.data() + size_t(i) * n;
-      const int limit = causal ? i + 1 : n;
-      float top = -INFINITY;
-      for (int j = 0; j < limit; ++j) top = std::max(top, row[j]);
-      double total = 0;
-      for (int j = 0; j < limit; ++j) total += (row[j] = std::exp(row[j] - top));
-      for (int j = 0; j < limit; ++j) row[j] = float(row[j] / total);
-      for (int j = limit; j < n; ++j) row[j] = 0;
+// exp(x) for float, written so that GCC vectorises the loops that call it
+// (std::exp is a scalar libm call; softmax and quick_gelu spend most of their
+// time there). Range reduction x = k ln2 + r with |r| <= ln2 / 2, a degree-6
+// Taylor polynomial for e^r (relative error < 2e-7 on that interval), and 2^k
+// built in the exponent bits. Inputs below -87 flush to 0, above 88 saturate.
+__attribute__((always_inline)) inline float FastExp(float x) {  // inlined into each clone
+  x = x < -87.0f ? -87.0f : (x > 88.0f ? 88.0f : x);  // not std::min/max: their references block vectorising
+  // Round to nearest by adding and removing 1.5 * 2^23 (vectorises, unlike nearbyint).
+  const float k = (x * 1.44269504f + 12582912.0f) - 12582912.0f;
+  const float r = x - k * 0.693145751953125f - k * 1.428606765330187e-06f;  // ln2 split in two for accuracy
+  float p = 1.0f / 720;
+  p = p * r + 1.0f / 120;
+  p = p * r + 1.0f / 24;
+  p = p * r + 1.0f / 6;
+  p = p * r + 0.5f;
+  p = p * r + 1.0f;
+  p = p * r + 1.0f;
+  return p * std::bit_cast<float>((int32_t(k) + 127) << 23);
+}
+
+// Softmax of each row of scores[n][n] over its first `limit(i)` entries (all, or i + 1 when causal).
+OPENPLACE_MULTIVERSION void SoftmaxRows(float* scores, int n, bool causal) {
+  for (int i = 0; i < n; ++i) {
+    float* row = scores + size_t(i) * n;
+    const int limit = causal ? i + 1 : n;
+    float top = -INFINITY;
+    for (int j = 0; j < limit; ++j) top = std::max(top, row[j]);
+    float total = 0;
+#pragma omp simd reduction(+ : total)
+    for (int j = 0; j < limit; ++j) {
+      row[j] = FastExp(row[j] - top);
+      total += row[j];
     }
-    cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, n, hd, n, 1.0f, scores.data(), n, v.data() + h * hd, d, 0.0f,
-                att.data() + h * hd, d);
+    const float inv = 1.0f / total;
+    for (int j = 0; j < limit; ++j) row[j] *= inv;
+    for (int j = limit; j < n; ++j) row[j] = 0;
   }
-  Apply(b.o, att.data(), n, y.data());
-  for (size_t i = 0; i < x.size(); ++i) x[i] += y[i];
-  LayerNorm(b.ln2, x.data(), n, d, cfg.eps, y.data());
-  std::vector<float> hidden(size_t(n) * b.fc1.out);
-  Apply(b.fc1, y.data(), n, hidden.data());
-  for (float& h : hidden) {
-    h = cfg.quick_gelu ? h / (1.0f + std::exp(-1.702f * h)) : float(0.5 * h * (1.0 + std::erf(h / std::sqrt(2.0))));
+}
+
+OPENPLACE_MULTIVERSION void Activation(bool quick_gelu, size_t count, float* h) {
+  if (quick_gelu) {
+    for (size_t i = 0; i < count; ++i) h[i] = h[i] / (1.0f + FastExp(-1.702f * h[i]));
+  } else {
+    for (size_t i = 0; i < count; ++i) h[i] = 0.5f * h[i] * (1.0f + std::erf(h[i] * float(M_SQRT1_2)));
   }
-  Apply(b.fc2, hidden.data(), n, y.data());
-  for (size_t i = 0; i < x.size(); ++i) x[i] += y[i];
+}
+
+// Attention of every (sequence, head) pair, the pairs split over the team;
+// each slot has its own scores buffer.
+void Attention(const ClipTowerConfig& cfg, bool causal, int batch, int n, Workspace& ws) {
+  const int d = cfg.width, heads = cfg.heads, hd = d / heads;
+  const float scale = 1.0f / std::sqrt(float(hd));
+  const size_t pairs = size_t(batch) * heads, parts = size_t(ws.team.size());
+  ws.team.Run([&](int slot) {
+    float* scores = ws.scores.data() + size_t(slot) * n * n;
+    for (size_t pair = pairs * slot / parts; pair < pairs * (slot + 1) / parts; ++pair) {
+      const size_t offset = (pair / size_t(heads)) * n * d + (pair % size_t(heads)) * hd;
+      // scores = Q_h K_h^T * scale (strided views into q and k).
+      cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasTrans, n, n, hd, scale, ws.q.data() + offset, d,
+                  ws.k.data() + offset, d, 0.0f, scores, n);
+      SoftmaxRows(scores, n, causal);
+      cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, n, hd, n, 1.0f, scores, n, ws.v.data() + offset, d, 0.0f,
+                  ws.att.data() + offset, d);
+    }
+  });
+}
+
+// LayerNorm and x += y over rows split across the team.
+void NormRows(const Norm& norm, const float* x, int rows, int d, double eps, float* y, WorkerTeam& team) {
+  team.Split(size_t(rows), [&](size_t begin, size_t end) {
+    LayerNorm(norm, x + begin * d, int(end - begin), d, eps, y + begin * d);
+  });
+}
+void AddRows(const float* y, int rows, int d, float* x, WorkerTeam& team) {
+  team.Split(size_t(rows), [&](size_t begin, size_t end) { AddInPlace(y + begin * d, (end - begin) * d, x + begin * d); });
+}
+
+// One pre-norm residual block on `batch` sequences of n tokens, x[batch * n][d],
+// in place: x += attn(ln1(x)); x += mlp(ln2(x)). The linear layers run on all
+// batch * n rows at once, so each weight matrix is packed once per batch.
+void RunBlock(const Block& b, const ClipTowerConfig& cfg, bool causal, int batch, int n, float* x, Workspace& ws) {
+  const int d = cfg.width, rows = batch * n;
+  WorkerTeam& team = ws.team;
+  NormRows(b.ln1, x, rows, d, cfg.eps, ws.y.data(), team);
+  Apply(b.q, ws.y.data(), rows, ws.q.data(), team);
+  Apply(b.k, ws.y.data(), rows, ws.k.data(), team);
+  Apply(b.v, ws.y.data(), rows, ws.v.data(), team);
+  Attention(cfg, causal, batch, n, ws);
+  Apply(b.o, ws.att.data(), rows, ws.y.data(), team);
+  AddRows(ws.y.data(), rows, d, x, team);
+  NormRows(b.ln2, x, rows, d, cfg.eps, ws.y.data(), team);
+  Apply(b.fc1, ws.y.data(), rows, ws.hidden.data(), team);
+  team.Split(size_t(rows), [&](size_t begin, size_t end) {
+    Activation(cfg.quick_gelu, (end - begin) * b.fc1.out, ws.hidden.data() + begin * b.fc1.out);
+  });
+  Apply(b.fc2, ws.hidden.data(), rows, ws.y.data(), team);
+  AddRows(ws.y.data(), rows, d, x, team);
 }
 
 Linear LinearFrom(const SafeTensors& st, const std::string& w, const std::string& b, int out, int in) {
@@ -269,56 +399,108 @@ ClipModel ClipModel::Load(const std::filesystem::path& path) {
   return m;
 }
 
-Eigen::VectorXf ClipModel::EncodeImage(const std::vector<float>& pixels) const {
+Eigen::MatrixXf ClipModel::EncodeImages(const std::vector<std::vector<float>>& images) const {
   const ClipConfig& c = config_;
   const int s = c.image_size, p = c.patch, grid = s / p, vw = c.vision.width, n = grid * grid + 1;
-  Require(pixels.size() == size_t(3) * s * s, "clip: an image must be 3 x " + std::to_string(s) + " x " + std::to_string(s));
-  // Patch embedding as one product: patches [grid^2][3 p p] times W^T.
+  const int batch = int(images.size());
+  Eigen::MatrixXf out(batch, c.projection);
+  if (batch == 0) return out;
+  SerialBlas blas;
+  Workspace ws(blas.threads());
+  std::vector<float> x(size_t(batch) * n * vw);
+  Linear patch_embedding;  // the convolution with stride = kernel is a product on unfolded patches
+  patch_embedding.w = patch_w_;
+  patch_embedding.in = 3 * p * p;
+  patch_embedding.out = vw;
+  // Patch embedding as one product per image: patches [grid^2][3 p p] times W^T.
   std::vector<float> patches(size_t(grid) * grid * 3 * p * p);
-  for (int gy = 0; gy < grid; ++gy) {
-    for (int gx = 0; gx < grid; ++gx) {
-      float* out = patches.data() + (size_t(gy) * grid + gx) * 3 * p * p;
-      for (int ch = 0; ch < 3; ++ch) {
-        for (int y = 0; y < p; ++y) {
-          for (int x = 0; x < p; ++x) *out++ = pixels[(size_t(ch) * s + gy * p + y) * s + gx * p + x];
+  for (int b = 0; b < batch; ++b) {
+    const std::vector<float>& pixels = images[size_t(b)];
+    Require(pixels.size() == size_t(3) * s * s,
+            "clip: an image must be 3 x " + std::to_string(s) + " x " + std::to_string(s));
+    for (int gy = 0; gy < grid; ++gy) {
+      for (int gx = 0; gx < grid; ++gx) {
+        float* dst = patches.data() + (size_t(gy) * grid + gx) * 3 * p * p;
+        for (int ch = 0; ch < 3; ++ch) {
+          for (int y = 0; y < p; ++y) {
+            for (int xx = 0; xx < p; ++xx) *dst++ = pixels[(size_t(ch) * s + gy * p + y) * s + gx * p + xx];
+          }
         }
       }
     }
+    float* seq = x.data() + size_t(b) * n * vw;
+    std::copy(class_embedding_.data(), class_embedding_.data() + class_embedding_.size(), seq);
+    Apply(patch_embedding, patches.data(), grid * grid, seq + vw, ws.team);
+    AddInPlace(vision_positions_.data(), size_t(n) * vw, seq);
   }
-  std::vector<float> x(size_t(n) * vw);
-  std::copy(class_embedding_.data(), class_embedding_.data() + class_embedding_.size(), x.begin());
-  cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasTrans, grid * grid, vw, 3 * p * p, 1.0f, patches.data(), 3 * p * p,
-              patch_w_.data(), 3 * p * p, 0.0f, x.data() + vw, vw);
-  for (size_t i = 0; i < x.size(); ++i) x[i] += vision_positions_[i];
-  std::vector<float> y(x.size());
-  LayerNorm(pre_norm_, x.data(), n, vw, c.vision.eps, y.data());
-  x.swap(y);
-  for (const Block& b : vision_blocks_) RunBlock(b, c.vision, false, n, x);
-  std::vector<float> pooled(static_cast<size_t>(vw)), out(static_cast<size_t>(c.projection));
-  LayerNorm(post_norm_, x.data(), 1, vw, c.vision.eps, pooled.data());
-  Apply(vision_projection_, pooled.data(), 1, out.data());
-  return Eigen::Map<Eigen::VectorXf>(out.data(), long(out.size()));
+  ws.Fit(size_t(batch) * n, vw, vision_blocks_.empty() ? vw : vision_blocks_[0].fc1.out, n);
+  NormRows(pre_norm_, x.data(), batch * n, vw, c.vision.eps, ws.y.data(), ws.team);
+  x.swap(ws.y);
+  for (const Block& blk : vision_blocks_) RunBlock(blk, c.vision, false, batch, n, x.data(), ws);
+  // Post-norm on each class token, then the projection of all of them at once.
+  std::vector<float> pooled(size_t(batch) * vw), projected(size_t(batch) * c.projection);
+  for (int b = 0; b < batch; ++b) {
+    LayerNorm(post_norm_, x.data() + size_t(b) * n * vw, 1, vw, c.vision.eps, pooled.data() + size_t(b) * vw);
+  }
+  Apply(vision_projection_, pooled.data(), batch, projected.data(), ws.team);
+  for (int b = 0; b < batch; ++b) {
+    out.row(b) = Eigen::Map<const Eigen::RowVectorXf>(projected.data() + size_t(b) * c.projection, c.projection);
+  }
+  return out;
+}
+
+Eigen::MatrixXf ClipModel::EncodeTokenBatch(const std::vector<std::vector<int32_t>>& texts, bool full_context) const {
+  const ClipConfig& c = config_;
+  const int tw = c.text.width, batch = int(texts.size());
+  Eigen::MatrixXf out(batch, c.projection);
+  if (batch == 0) return out;
+  // Pooling is at the end token, and the causal mask keeps every position from
+  // seeing later ones: positions after the last end token of the batch cannot
+  // change the result, so the pass stops there (exact, and 5-15x less work for
+  // short instructions at context 77 or 248).
+  std::vector<size_t> ends(size_t(batch), 0);
+  int n = full_context ? c.context : 1;
+  for (int b = 0; b < batch; ++b) {
+    const std::vector<int32_t>& ids = texts[size_t(b)];
+    Require(ids.size() == size_t(c.context), "clip: a text must be " + std::to_string(c.context) + " token ids");
+    for (size_t i = 0; i < ids.size(); ++i) {
+      Require(ids[i] >= 0 && ids[i] < c.vocab, "clip: token id out of range");
+      if (ids[i] > ids[ends[size_t(b)]]) ends[size_t(b)] = i;
+    }
+    n = std::max(n, int(ends[size_t(b)]) + 1);
+  }
+  SerialBlas blas;
+  Workspace ws(blas.threads());
+  std::vector<float> x(size_t(batch) * n * tw);
+  for (int b = 0; b < batch; ++b) {
+    for (int i = 0; i < n; ++i) {
+      // Long-CLIP: positions from 20 on use positional_embedding_res.
+      const float* pos = (c.long_clip && i >= 20 ? text_positions_res_ : text_positions_).data() + size_t(i) * tw;
+      const float* tok = token_embedding_.data() + size_t(texts[size_t(b)][size_t(i)]) * tw;
+      float* dst = x.data() + (size_t(b) * n + i) * tw;
+      for (int j = 0; j < tw; ++j) dst[j] = tok[j] + pos[j];
+    }
+  }
+  ws.Fit(size_t(batch) * n, tw, text_blocks_.empty() ? tw : text_blocks_[0].fc1.out, n);
+  for (const Block& blk : text_blocks_) RunBlock(blk, c.text, true, batch, n, x.data(), ws);
+  std::vector<float> pooled(size_t(batch) * tw), projected(size_t(batch) * c.projection);
+  for (int b = 0; b < batch; ++b) {
+    LayerNorm(final_norm_, x.data() + (size_t(b) * n + ends[size_t(b)]) * tw, 1, tw, c.text.eps,
+              pooled.data() + size_t(b) * tw);
+  }
+  Apply(text_projection_, pooled.data(), batch, projected.data(), ws.team);
+  for (int b = 0; b < batch; ++b) {
+    out.row(b) = Eigen::Map<const Eigen::RowVectorXf>(projected.data() + size_t(b) * c.projection, c.projection);
+  }
+  return out;
+}
+
+Eigen::VectorXf ClipModel::EncodeImage(const std::vector<float>& pixels) const {
+  return EncodeImages({pixels}).row(0).transpose();
 }
 
 Eigen::VectorXf ClipModel::EncodeTokens(const std::vector<int32_t>& ids) const {
-  const ClipConfig& c = config_;
-  const int n = c.context, tw = c.text.width;
-  Require(ids.size() == size_t(n), "clip: a text must be " + std::to_string(n) + " token ids");
-  std::vector<float> x(size_t(n) * tw);
-  size_t end = 0;
-  for (int i = 0; i < n; ++i) {
-    Require(ids[size_t(i)] >= 0 && ids[size_t(i)] < c.vocab, "clip: token id out of range");
-    if (ids[size_t(i)] > ids[end]) end = size_t(i);
-    // Long-CLIP: positions from 20 on use positional_embedding_res.
-    const float* pos = (c.long_clip && i >= 20 ? text_positions_res_ : text_positions_).data() + size_t(i) * tw;
-    const float* tok = token_embedding_.data() + size_t(ids[size_t(i)]) * tw;
-    for (int j = 0; j < tw; ++j) x[size_t(i) * tw + j] = tok[j] + pos[j];
-  }
-  for (const Block& b : text_blocks_) RunBlock(b, c.text, true, n, x);
-  std::vector<float> pooled(static_cast<size_t>(tw)), out(static_cast<size_t>(c.projection));
-  LayerNorm(final_norm_, x.data() + end * tw, 1, tw, c.text.eps, pooled.data());
-  Apply(text_projection_, pooled.data(), 1, out.data());
-  return Eigen::Map<Eigen::VectorXf>(out.data(), long(out.size()));
+  return EncodeTokenBatch({ids}).row(0).transpose();
 }
 
 }  // namespace openplace

@@ -47,6 +47,14 @@ class ClipModel {
   // pooled at the first position holding the largest id (the end token).
   Eigen::VectorXf EncodeTokens(const std::vector<int32_t>& ids) const;
 
+  // Batches: one row per input. The linear layers run on the whole batch at
+  // once (each weight matrix packed once), so a batch of 8 costs less than 8
+  // single calls. Text stops after the last end token of the batch unless
+  // `full_context` (the result is the same; the benchmark uses it to time the
+  // full-length pass).
+  Eigen::MatrixXf EncodeImages(const std::vector<std::vector<float>>& images) const;
+  Eigen::MatrixXf EncodeTokenBatch(const std::vector<std::vector<int32_t>>& texts, bool full_context = false) const;
+
   const ClipConfig& config() const { return config_; }
   double logit_scale() const { return logit_scale_; }  // exp of the stored log scale
 
