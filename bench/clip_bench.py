@@ -120,11 +120,20 @@ def main():
             t_img8 = best_time(lambda: batched_images(m, cfg, pixels[None].repeat(8, 1, 1, 1)), 8)
             t_txt1 = best_time(lambda: batched_texts(m, cfg, [ids]), 1)
             t_txt8 = best_time(lambda: batched_texts(m, cfg, [ids] * 8), 8)
+        # The same model stored as float16 (as OpenAI's checkpoints are): openplace keeps it float16 in memory.
+        half_dir = os.path.join(tmp, "f16")
+        os.makedirs(half_dir)
+        fx.write_safetensors(os.path.join(half_dir, "model.safetensors"), fx.hf_tensors(m, cfg), dtype="F16")
+        with open(os.path.join(tmp, "config.json")) as src, open(os.path.join(half_dir, "config.json"), "w") as dst:
+            dst.write(src.read())
+        half_mb = os.path.getsize(os.path.join(half_dir, "model.safetensors")) / 2**20
         del m
         env = dict(os.environ, OPENBLAS_NUM_THREADS=str(args.threads))
         out = subprocess.run([os.path.join(ROOT, args.build, "bench", "openplace_clip_bench"), tmp], check=True,
                              capture_output=True, text=True, env=env).stdout
         ours = json.loads(out)
+        half = json.loads(subprocess.run([os.path.join(ROOT, args.build, "bench", "openplace_clip_bench"), half_dir],
+                                         check=True, capture_output=True, text=True, env=env).stdout)
     f_img, f_txt = flops(cfg)
     print(f"\n### Native CLIP vs PyTorch {torch.__version__}, ViT-B/16 shapes, {args.threads} threads\n")
     print("| tower | batch | PyTorch s/item | openplace s/item | ratio | openplace GFLOP/s | % of sgemm peak |")
@@ -143,6 +152,9 @@ def main():
           f"peak RSS {ours['rss_after_load_mb']:.0f} MB after load (the file is mapped, pages come in on use) and "
           f"{ours['rss_after_towers_mb']:.0f} MB after running both towers = "
           f"{ours['rss_after_towers_mb'] / file_mb:.2f}x the {file_mb:.0f} MB weight file")
+    print(f"float16 file ({half_mb:.0f} MB): image {half['image_s'][0]:.4f} / {half['image_s'][1]:.4f} s, text "
+          f"{half['text_s'][0]:.4f} / {half['text_s'][1]:.4f} s (batch 1 / 8); peak RSS {half['rss_after_towers_mb']:.0f} MB "
+          f"= {half['rss_after_towers_mb'] / half_mb:.2f}x the file")
 
 
 if __name__ == "__main__":

@@ -44,10 +44,24 @@ Param Tensor(const SafeTensors& st, const std::string& name, const std::vector<i
   return Owned(t.ToFloat());
 }
 
+// A large matrix: float32 or float16 / bfloat16 in place (2-byte aligned), else a float32 copy.
+Param Matrix(const SafeTensors& st, const std::string& name, const std::vector<int64_t>& shape) {
+  const TensorView& t = st.Get(name, shape);
+  if (t.dtype != TensorDType::kF32 && reinterpret_cast<uintptr_t>(t.data) % 2 == 0) {
+    Param p;
+    p.half = reinterpret_cast<const uint16_t*>(t.data);
+    p.bf16 = t.dtype == TensorDType::kBF16;
+    p.n = size_t(t.numel());
+    return p;
+  }
+  return Tensor(st, name, shape);
+}
+
 // Rows [begin, begin + count) of a row-major [rows][cols] parameter, without a copy.
 Param Rows(const Param& whole, size_t begin, size_t count, size_t cols) {
   Param p = whole;
-  p.p = whole.p + begin * cols;
+  if (whole.p) p.p = whole.p + begin * cols;
+  if (whole.half) p.half = whole.half + begin * cols;
   p.n = count * cols;
   return p;
 }
@@ -110,13 +124,21 @@ OPENPLACE_MULTIVERSION void AddInPlace(const float* y, size_t count, float* x) {
 }
 
 // Y[n][out] = X[n][in] W^T + b (sgemm), the output columns split over the team.
+// Float16 / bfloat16 weights are widened per part into a per-thread buffer
+// first (a few milliseconds a pass against hundreds for the products).
 void Apply(const Linear& l, const float* x, int n, float* y, WorkerTeam& team) {
   // Parts are multiples of 16 columns (the sgemm kernels' panel width).
   const size_t blocks = (size_t(l.out) + 15) / 16;
   team.Split(blocks, [&](size_t begin, size_t end) {
     const int first = int(begin * 16), cols = std::min(l.out, int(end * 16)) - first;
-    cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasTrans, n, cols, l.in, 1.0f, x, l.in, l.w.data() + size_t(first) * l.in,
-                l.in, 0.0f, y + first, l.out);
+    const float* w = l.w.data() ? l.w.data() + size_t(first) * l.in : nullptr;
+    thread_local std::vector<float> widened;
+    if (!w) {
+      widened.resize(size_t(cols) * l.in);
+      l.w.Widen(size_t(first) * l.in, size_t(cols) * l.in, widened.data());
+      w = widened.data();
+    }
+    cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasTrans, n, cols, l.in, 1.0f, x, l.in, w, l.in, 0.0f, y + first, l.out);
     if (!l.b.empty()) AddBias(l.b.data() + first, n, cols, l.out, y + first);
   });
 }
@@ -244,7 +266,7 @@ Linear LinearFrom(const SafeTensors& st, const std::string& w, const std::string
   Linear l;
   l.in = in;
   l.out = out;
-  l.w = Tensor(st, w, {out, in});
+  l.w = Matrix(st, w, {out, in});
   if (!b.empty()) l.b = Tensor(st, b, {out});
   return l;
 }
@@ -260,6 +282,16 @@ int CountBlocks(const SafeTensors& st, const std::string& prefix, const std::str
 }
 
 }  // namespace
+
+void ClipModel::Param::Widen(size_t begin, size_t count, float* out) const {
+  if (p) {
+    std::copy(p + begin, p + begin + count, out);
+  } else if (bf16) {
+    BFloat16ToFloatArray(half + begin, count, out);
+  } else {
+    HalfToFloatArray(half + begin, count, out);
+  }
+}
 
 ClipModel ClipModel::Load(const std::filesystem::path& path) {
   namespace fs = std::filesystem;
@@ -301,7 +333,7 @@ ClipModel ClipModel::Load(const std::filesystem::path& path) {
     m.pre_norm_ = NormFrom(st, "vision_model.pre_layrnorm", vw);
     m.post_norm_ = NormFrom(st, "vision_model.post_layernorm", vw);
     m.vision_projection_ = LinearFrom(st, "visual_projection.weight", "", c.projection, vw);
-    m.token_embedding_ = Tensor(st, "text_model.embeddings.token_embedding.weight", {c.vocab, tw});
+    m.token_embedding_ = Matrix(st, "text_model.embeddings.token_embedding.weight", {c.vocab, tw});
     m.text_positions_ = Tensor(st, "text_model.embeddings.position_embedding.weight", {c.context, tw});
     m.final_norm_ = NormFrom(st, "text_model.final_layer_norm", tw);
     m.text_projection_ = LinearFrom(st, "text_projection.weight", "", c.projection, tw);
@@ -361,7 +393,7 @@ ClipModel ClipModel::Load(const std::filesystem::path& path) {
       return l;
     };
     m.vision_projection_ = transposed("visual.proj", vw, c.projection);
-    m.token_embedding_ = Tensor(st, "token_embedding.weight", {c.vocab, tw});
+    m.token_embedding_ = Matrix(st, "token_embedding.weight", {c.vocab, tw});
     m.text_positions_ = Tensor(st, "positional_embedding", {c.context, tw});
     if (c.long_clip) m.text_positions_res_ = Tensor(st, "positional_embedding_res", {c.context, tw});
     m.final_norm_ = NormFrom(st, "ln_final", tw);
@@ -374,7 +406,7 @@ ClipModel ClipModel::Load(const std::filesystem::path& path) {
         Block b;
         b.ln1 = NormFrom(st, p + "ln_1", d);
         b.ln2 = NormFrom(st, p + "ln_2", d);
-        const Param in_w = Tensor(st, p + "attn.in_proj_weight", {3 * d, d});
+        const Param in_w = Matrix(st, p + "attn.in_proj_weight", {3 * d, d});
         const Param in_b = Tensor(st, p + "attn.in_proj_bias", {3 * d});
         Linear* parts[3] = {&b.q, &b.k, &b.v};
         for (int s = 0; s < 3; ++s) {  // q, k, v are consecutive row blocks of in_proj
@@ -476,9 +508,9 @@ Eigen::MatrixXf ClipModel::EncodeTokenBatch(const std::vector<std::vector<int32_
     for (int i = 0; i < n; ++i) {
       // Long-CLIP: positions from 20 on use positional_embedding_res.
       const float* pos = (c.long_clip && i >= 20 ? text_positions_res_ : text_positions_).data() + size_t(i) * tw;
-      const float* tok = token_embedding_.data() + size_t(texts[size_t(b)][size_t(i)]) * tw;
       float* dst = x.data() + (size_t(b) * n + i) * tw;
-      for (int j = 0; j < tw; ++j) dst[j] = tok[j] + pos[j];
+      token_embedding_.Widen(size_t(texts[size_t(b)][size_t(i)]) * tw, size_t(tw), dst);
+      for (int j = 0; j < tw; ++j) dst[j] += pos[j];
     }
   }
   ws.Fit(size_t(batch) * n, tw, text_blocks_.empty() ? tw : text_blocks_[0].fc1.out, n);

@@ -59,15 +59,23 @@ class ClipModel {
   double logit_scale() const { return logit_scale_; }  // exp of the stored log scale
 
   // A weight: float32 tensors point straight into the memory-mapped file
-  // (no copy); float16 / bfloat16 ones and re-arranged ones own a float32 copy.
+  // (no copy). The large float16 / bfloat16 matrices (the blocks' linear
+  // layers, the token embedding) also stay in the mapping as stored, `half`
+  // set and `p` null, and are widened block by block where they are used, so
+  // a float16 model takes half the memory of a float32 one; the small ones and
+  // re-arranged ones own a float32 copy.
   struct Param {
     const float* p = nullptr;
     size_t n = 0;
+    const uint16_t* half = nullptr;  // float16 or bfloat16 values in the mapping
+    bool bf16 = false;
     std::shared_ptr<std::vector<float>> own;
+    // Values [begin, begin + count) as float32 into out (any storage).
+    void Widen(size_t begin, size_t count, float* out) const;
     const float* data() const { return p; }
     size_t size() const { return n; }
     bool empty() const { return n == 0; }
-    float operator[](size_t i) const { return p[i]; }
+    float operator[](size_t i) const { return p[i]; }  // float32 storage only
   };
   struct Linear {
     Param w;  // [out][in], row-major

@@ -1,5 +1,6 @@
 #include "openplace/encode/safetensors.h"
 
+#include <bit>
 #include <cmath>
 #include <cstring>
 #include <numeric>
@@ -82,11 +83,37 @@ int64_t TensorView::numel() const {
   return std::accumulate(shape.begin(), shape.end(), int64_t(1), std::multiplies<int64_t>());
 }
 
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+#define OPENPLACE_MULTIVERSION __attribute__((target_clones("avx2,fma", "default")))
+#else
+#define OPENPLACE_MULTIVERSION
+#endif
+
+OPENPLACE_MULTIVERSION void HalfToFloatArray(const uint16_t* in, size_t count, float* out) {
+  for (size_t i = 0; i < count; ++i) {
+    const uint32_t h = in[i];
+    const uint32_t magnitude = h & 0x7FFFu;
+    // Exponent and mantissa moved into float position, then scaled by 2^(127 - 15):
+    // exact for normal and subnormal halves (the product renormalises subnormals).
+    uint32_t bits = std::bit_cast<uint32_t>(std::bit_cast<float>(magnitude << 13) * 0x1p112f);
+    bits = magnitude >= 0x7C00u ? (0x7F800000u | (magnitude & 0x3FFu) << 13) : bits;  // inf and nan
+    out[i] = std::bit_cast<float>(bits | (h & 0x8000u) << 16);
+  }
+}
+
+OPENPLACE_MULTIVERSION void BFloat16ToFloatArray(const uint16_t* in, size_t count, float* out) {
+  for (size_t i = 0; i < count; ++i) out[i] = std::bit_cast<float>(uint32_t(in[i]) << 16);
+}
+
 void TensorView::ToFloat(float* out) const {
   const size_t n = size_t(numel());
   switch (dtype) {
     case TensorDType::kF32: std::memcpy(out, data, n * 4); break;
     case TensorDType::kF16:
+      if (reinterpret_cast<uintptr_t>(data) % 2 == 0) {
+        HalfToFloatArray(reinterpret_cast<const uint16_t*>(data), n, out);
+        break;
+      }
       for (size_t i = 0; i < n; ++i) {
         uint16_t h;
         std::memcpy(&h, data + 2 * i, 2);

@@ -71,5 +71,9 @@ void WriteSafeTensors(const std::filesystem::path& path, const std::vector<Tenso
 float HalfToFloat(uint16_t h);
 float BFloat16ToFloat(uint16_t b);
 uint16_t FloatToHalf(float f);  // round to nearest even
+// The same conversions over arrays, branch-free so that they vectorise (the
+// CLIP products widen float16 / bfloat16 weights block by block this way).
+void HalfToFloatArray(const uint16_t* in, size_t count, float* out);
+void BFloat16ToFloatArray(const uint16_t* in, size_t count, float* out);
 
 }  // namespace openplace

@@ -26,6 +26,24 @@ TensorData Halves(const std::string& name, std::vector<int64_t> shape, const std
   return t;
 }
 
+TEST(Half, ArrayConversionsMatchTheScalarOnesOnEveryValue) {
+  std::vector<uint16_t> all(65536);
+  for (size_t h = 0; h < all.size(); ++h) all[h] = uint16_t(h);
+  std::vector<float> half(all.size()), bf16(all.size());
+  HalfToFloatArray(all.data(), all.size(), half.data());
+  BFloat16ToFloatArray(all.data(), all.size(), bf16.data());
+  for (size_t h = 0; h < all.size(); ++h) {
+    const float a = HalfToFloat(uint16_t(h)), b = BFloat16ToFloat(uint16_t(h));
+    uint32_t got, want;
+    std::memcpy(&got, &half[h], 4);
+    std::memcpy(&want, &a, 4);
+    ASSERT_EQ(got, want) << "half " << h;  // bit for bit, nan payloads and signed zeros included
+    std::memcpy(&got, &bf16[h], 4);
+    std::memcpy(&want, &b, 4);
+    ASSERT_EQ(got, want) << "bfloat16 " << h;
+  }
+}
+
 TEST(Half, ConvertsExactlyRepresentableValuesBothWays) {
   for (const float v : {0.0f, -0.0f, 1.0f, -2.5f, 65504.0f, 6.103515625e-05f /* min normal */,
                         5.960464477539063e-08f /* min subnormal */, 0.333251953125f}) {
