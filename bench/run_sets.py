@@ -110,7 +110,8 @@ class Runner:
         for plan, truth, scan, map2d in plans:
             out = os.path.join(self.workdir, name, plan + "_seg")
             if map2d:
-                run([self.op, "segment", map2d, "--resolution", "0.05", "--out", out, "--quiet"], timings, "segment")
+                run([self.op, "segment", map2d, "--resolution", "0.05", "--free-thresh", "0.02", "--out", out, "--quiet"],
+                    timings, "segment")  # ipa maps: only grey >= 250 is free (PROVENANCE.md)
             else:
                 run([self.op, "segment", scan, "--out", out, "--quiet"], timings, "segment")
             j = json.loads(run([self.op, "eval", "segment", "--json", "--pred", os.path.join(out, "rooms.json"),

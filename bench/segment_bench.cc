@@ -21,6 +21,9 @@
 namespace fs = std::filesystem;
 using namespace openplace;
 
+// ipa maps: free is grey >= 250, as (255 - 250) / 255 = 0.0196 < 0.02 <= (255 - 249) / 255.
+constexpr double kIpaFreeThresh = 0.02;
+
 namespace {
 
 double Seconds(std::chrono::steady_clock::time_point t0) {
@@ -99,7 +102,10 @@ int Ipa(const fs::path& data) {
       const fs::path map_path = dir / (name + variant + ".png");
       if (!fs::exists(map_path)) continue;
       const auto t0 = std::chrono::steady_clock::now();
-      const OccupancyMap map = ReadOccupancyMap(map_path, 0.05);
+      OccupancyMap map = ReadOccupancyMap(map_path, 0.05);
+      // The dataset's convention (PROVENANCE.md, as the package thresholds): grey >= 250 is free, the rest
+      // (walls drawn in light grey on some maps, the unknown background) is not.
+      map.free_thresh = kIpaFreeThresh;
       const Segmentation seg = SegmentOccupancyMap(map, SegmentOptions{});
       const double s = Seconds(t0);
       const FloorSegmentation& floor = seg.floors[0];

@@ -128,6 +128,34 @@ TEST(Cli, SegmentThenEvalOnASyntheticBuilding) {
   EXPECT_FALSE(fs::exists(dir / "y" / "rooms.json"));
 }
 
+TEST(Cli, SegmentMapThresholdsDecideWhatIsFree) {
+  // Two 4 m x 4 m rooms side by side, the walls drawn in light grey (224) as some ipa maps do, with a
+  // 0.9 m door: ROS's default free_thresh (0.196) reads the walls as free space, so the two rooms and the
+  // walls become one region; --free-thresh 0.02 (only grey >= 250 is free) keeps the walls.
+  const fs::path dir = Scratch();
+  const int w = 200, h = 100;  // 0.05 m per pixel
+  Image8 map(w, h, 1, 180);     // unknown background
+  for (int y = 5; y < h - 5; ++y) {
+    for (int x = 5; x < w - 5; ++x) map.at(x, y) = (x < 10 || x >= w - 10 || y < 10 || y >= h - 10) ? 224 : 255;
+  }
+  for (int y = 10; y < h - 10; ++y) {
+    for (int x = 97; x < 103; ++x) map.at(x, y) = (y >= 40 && y < 58) ? 255 : 224;
+  }
+  WritePng(dir / "map.png", map);
+  const auto rooms = [&](const std::string& extra) {
+    const ProcessResult r = Openplace("segment " + (dir / "map.png").string() + " --resolution 0.05 --quiet --out " +
+                                      (dir / "out").string() + extra);
+    EXPECT_EQ(r.code, 0) << r.err;
+    return nlohmann::json::parse(ReadFileToString(dir / "out" / "rooms.json"))["rooms"].size();
+  };
+  EXPECT_EQ(rooms(" --free-thresh 0.02"), 2u);
+  EXPECT_LT(rooms(""), 2u);
+  const ProcessResult bad = Openplace("segment " + (dir / "map.png").string() +
+                                      " --resolution 0.05 --free-thresh 0.9 --occupied-thresh 0.5 --out " + (dir / "x").string());
+  EXPECT_EQ(bad.code, 1);
+  EXPECT_NE(bad.err.find("--free-thresh"), std::string::npos) << bad.err;
+}
+
 TEST(Cli, QuietWorksBeforeAndAfterTheSubcommand) {
   const fs::path dir = Scratch();
   EXPECT_TRUE(Openplace("--quiet synth --points 5000 --rooms-per-floor 4 --out " + (dir / "a").string()).out.empty());

@@ -50,6 +50,8 @@ struct SegmentCommandOptions {
   std::filesystem::path input;
   std::filesystem::path out;
   std::optional<double> resolution_m;  // for PNG/PGM maps without YAML
+  std::optional<double> free_thresh, occupied_thresh;  // override the map's (or ROS's default) thresholds
+  bool negate = false;
   SegmentOptions segment;
 };
 int RunSegment(const SegmentCommandOptions& options, const GlobalFlags& flags, std::ostream& out);

@@ -24,7 +24,12 @@ int RunSegment(const SegmentCommandOptions& options, const GlobalFlags& flags, s
   seg_options.progress = progress.Callback();
   Segmentation seg;
   if (IsMapInput(options.input)) {
-    const OccupancyMap map = ReadOccupancyMap(options.input, options.resolution_m);
+    OccupancyMap map = ReadOccupancyMap(options.input, options.resolution_m);
+    if (options.free_thresh) map.free_thresh = *options.free_thresh;
+    if (options.occupied_thresh) map.occupied_thresh = *options.occupied_thresh;
+    if (options.negate) map.negate = true;
+    Require(map.free_thresh >= 0 && map.free_thresh < map.occupied_thresh && map.occupied_thresh <= 1,
+            "segment: need 0 <= --free-thresh < --occupied-thresh <= 1");
     seg = SegmentOccupancyMap(map, seg_options);
   } else {
     ReadOptions read;
@@ -58,15 +63,23 @@ Runner RegisterSegment(CLI::App& app, const GlobalFlags& flags) {
   // Defaults are the library's (SegmentOptions), shown in --help, never restated here.
   app.add_option("--cell-size", options->segment.maps.cell_m, "Grid cell size in metres (point clouds)")->capture_default_str();
   app.add_option("--resolution", *resolution, "Metres per pixel of a PNG/PGM map without YAML");
+  auto free_thresh = std::make_shared<double>(-1), occupied_thresh = std::make_shared<double>(-1);
+  app.add_option("--free-thresh", *free_thresh,
+                 "2D maps: free when (255 - v) / 255 is below this (map_server's free_thresh; default the YAML's or 0.196; "
+                 "0.02 = only v >= 250, the ipa_room_segmentation convention)");
+  app.add_option("--occupied-thresh", *occupied_thresh, "2D maps: occupied above this (default the YAML's or 0.65)");
+  app.add_flag("--negate", options->negate, "2D maps: white is occupied (map_server's negate)");
   app.add_option("--slices", options->segment.maps.slices, "Horizontal slices for the border map")->capture_default_str();
   app.add_option("--gamma", options->segment.maps.gamma, "Eq. 3 weight of the density map")->capture_default_str();
   app.add_option("--min-room-area", options->segment.detector.min_room_area_m2, "Smallest room, m^2")->capture_default_str();
   app.add_option("--door-width", options->segment.detector.door_max_width_m,
                  "Widest neck that separates two rooms, m")->capture_default_str();
   app.add_flag("--no-border", *no_border, "Ablation: ignore the border map (density only)");
-  return [options, resolution, no_border, &flags]() {
+  return [options, resolution, no_border, free_thresh, occupied_thresh, &flags]() {
     SegmentCommandOptions o = *options;
     if (*resolution > 0) o.resolution_m = *resolution;
+    if (*free_thresh >= 0) o.free_thresh = *free_thresh;
+    if (*occupied_thresh >= 0) o.occupied_thresh = *occupied_thresh;
     if (*no_border) o.segment.detector.use_border = false;
     return RunSegment(o, flags, std::cout);
   };
