@@ -15,6 +15,7 @@ void SegmentOptions::Check() const {
   floors.Check();
   detector.Check();
   Require(polygon_tolerance_m >= 0 && polygon_tolerance_m < 1, "polygon tolerance must be in [0, 1) m");
+  Require(map_door_contrast_m >= 0, "map door contrast must be non-negative");
 }
 
 namespace {
@@ -142,6 +143,7 @@ Segmentation SegmentOccupancyMap(const OccupancyMap& map, const SegmentOptions& 
   GeometricDetectorOptions detector_options = options.detector;
   detector_options.grow_into_walls = false;  // rooms of a 2D map are its free space
   detector_options.wall_closing_m = 0;       // map walls are solid already
+  detector_options.door_contrast_m = options.map_door_contrast_m;
   GeometricRegionDetector fallback(detector_options);
   if (detector == nullptr) detector = &fallback;
   Segmentation seg;
