@@ -74,6 +74,11 @@ Runner RegisterSegment(CLI::App& app, const GlobalFlags& flags) {
   app.add_option("--min-room-area", options->segment.detector.min_room_area_m2, "Smallest room, m^2")->capture_default_str();
   app.add_option("--door-width", options->segment.detector.door_max_width_m,
                  "Widest neck that separates two rooms, m")->capture_default_str();
+  app.add_option("--door-contrast", options->segment.detector.door_contrast_m,
+                 "Point clouds: how much wider than a neck both sides must be for a door, m (half-widths)")
+      ->capture_default_str();
+  app.add_option("--map-door-contrast", options->segment.map_door_contrast_m, "The same for 2D maps, m")
+      ->capture_default_str();
   app.add_flag("--no-border", *no_border, "Ablation: ignore the border map (density only)");
   return [options, resolution, no_border, free_thresh, occupied_thresh, &flags]() {
     SegmentCommandOptions o = *options;

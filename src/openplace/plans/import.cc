@@ -269,6 +269,7 @@ ImportedPlan ImportR2V(const fs::path& path, const ImportOptions& options) {
                          {"fixtures", fixtures},
                          {"dropped_small_regions", raster.dropped_small},
                          {"merged_enclosed_regions", raster.merged_enclosed},
+                         {"split_around_regions", raster.split_around},
                          {"furnish", "rooms without objects"}};
   if (out.layout.rooms.empty()) throw FileError(path.string(), "no enclosed room found between the walls");
   return out;
@@ -348,6 +349,7 @@ ImportedPlan ImportCubiCasa(const fs::path& path, const ImportOptions& options) 
                                               std::to_string(options.wall_thickness_m) + " m"},
                          {"dropped_small_regions", raster.dropped_small},
                          {"merged_enclosed_regions", raster.merged_enclosed},
+                         {"split_around_regions", raster.split_around},
                          {"furnish", "rooms without objects"}};
   if (out.layout.rooms.empty()) throw FileError(path.string(), "no room regions found");
   return out;
@@ -442,6 +444,7 @@ ImportedPlan ImportIpa(const fs::path& path, const ImportOptions& options) {
                          {"furniture_blobs", blobs},
                          {"dropped_small_regions", raster.dropped_small},
                          {"merged_enclosed_regions", raster.merged_enclosed},
+                         {"split_around_regions", raster.split_around},
                          {"furnish", "none"}};
   if (out.layout.rooms.empty()) throw FileError(gt.string(), "no rooms in the ground truth");
   return out;

@@ -69,6 +69,57 @@ TEST(RasterPlan, RoomsGrowIntoTheWallBetweenThemAndKeepTheirTypes) {
   EXPECT_NEAR(Bounds(a.polygon).min.x(), 0.6, 1e-9);
 }
 
+TEST(RasterPlan, ARingAroundRoomsIsSplitNotMerged) {
+  // A 1 m wide corridor ring around a block of two 3 m x 6 m offices (0.1 m cells).
+  GridSpec spec{0, 0, 0.1, 120, 100};
+  RasterPlan plan;
+  plan.spec = spec;
+  plan.regions = LabelGrid(spec, 0);
+  plan.wall = Grid<uint8_t>(spec, 1);
+  for (int y = 10; y < 90; ++y) {
+    for (int x = 10; x < 110; ++x) {
+      const bool ring = x < 20 || x >= 100 || y < 20 || y >= 80;
+      const bool office_wall = !ring && (x == 20 || x == 99 || y == 20 || y == 79 || x == 60);
+      if (ring) plan.regions.at(x, y) = 1, plan.wall.at(x, y) = 0;
+      else if (!office_wall) plan.regions.at(x, y) = x < 60 ? 2 : 3, plan.wall.at(x, y) = 0;
+    }
+  }
+  plan.types = {{1, {"corridor"}}, {2, {"office"}}, {3, {"office"}}};
+  RasterPlanOptions options;
+  options.wall_growth_m = 0.1;
+  const RasterPlanResult r = LayoutFromRaster(plan, options);
+  EXPECT_EQ(r.merged_enclosed, 0);
+  EXPECT_EQ(r.split_around, 1);
+  int offices = 0, corridors = 0;
+  for (const RoomInfo& room : r.layout.rooms) {
+    offices += room.type == "office";
+    corridors += room.type == "corridor";
+    EXPECT_TRUE(IsSimple(room.polygon)) << room.id;
+    EXPECT_GT(SignedArea(room.polygon), 0) << room.id;
+  }
+  EXPECT_EQ(offices, 2);
+  EXPECT_EQ(corridors, 2);
+  // The corridor pieces are joined by open connections (no wall in synth), and the pieces plus the
+  // offices cover what the ring and the offices covered, without overlapping.
+  int opens = 0;
+  for (const DoorInfo& d : r.layout.doors) opens += d.open;
+  EXPECT_EQ(opens, 2);  // the ring cut on one line: two U-shaped pieces that meet twice
+  double total = 0;
+  for (const RoomInfo& room : r.layout.rooms) total += Area(room.polygon);
+  LabelGrid raster(spec, 0);
+  size_t overlap = 0;
+  for (const RoomInfo& room : r.layout.rooms) {
+    LabelGrid one(spec, 0);
+    RasterizePolygon(room.polygon, 1, one);
+    for (size_t c = 0; c < one.size(); ++c) {
+      if (one.data[c] && raster.data[c]) ++overlap;
+      if (one.data[c]) raster.data[c] = 1;
+    }
+  }
+  EXPECT_EQ(overlap, 0u);
+  EXPECT_NEAR(total, 102 * 82 * 0.01, 0.5);  // the building and the one-cell exterior wall they grow into
+}
+
 TEST(RasterPlan, EnclosedRoomsMergeAndPinchesAreCut) {
   GridSpec spec{0, 0, 0.1, 40, 40};
   RasterPlan plan;

@@ -14,6 +14,7 @@ void RasterPlanOptions::Check() const {
   Require(min_room_area_m2 >= 0, "import: min room area must be >= 0");
   Require(wall_growth_m >= 0 && wall_growth_m < 5, "import: wall growth must be in [0, 5) m");
   Require(polygon_tolerance_m >= 0 && polygon_tolerance_m < 1, "import: polygon tolerance must be in [0, 1) m");
+  Require(split_around_min_m2 >= 0, "import: split-around area must be >= 0");
 }
 
 LabelGrid ComponentsByKey(const Grid<int32_t>& key, int* count) {
@@ -118,12 +119,66 @@ RasterPlanResult LayoutFromRaster(const RasterPlan& plan, const RasterPlanOption
       }
     }
   }
-  // Trace; a room whose outline encloses another room's cells (a closet
-  // walled in on all sides inside a bedroom) would overlap it: merge the
-  // enclosed room into the one around it.
+  // Trace; a room whose outline encloses other rooms' cells (a corridor ring
+  // around a block of offices) would overlap them, and a layout polygon has
+  // no holes: split the surrounding room along a line through the enclosed
+  // cells into pieces (each simply connected) joined by open connections
+  // (no wall between them in synth). Merging the enclosed rooms into it
+  // instead lost a third of the ipa ground-truth rooms. A room that cannot
+  // be split that way is merged as before.
   std::map<int, std::vector<std::string>> types = plan.types;
   std::set<int> ids;
   for (const int32_t id : rooms.data) if (id) ids.insert(id);
+  int next_id = 0;
+  for (const int32_t id : rooms.data) next_id = std::max(next_id, int(id));
+  std::set<std::pair<int, int>> open_pairs;  // pieces of one split room, by (pre-renumbering) id
+  const auto split_around = [&](int outer, const LabelGrid& fill) -> bool {
+    double sx = 0, sy = 0;
+    size_t hole = 0;
+    for (int y = 0; y < spec.height; ++y) {
+      for (int x = 0; x < spec.width; ++x) {
+        if (fill.at(x, y) && rooms.at(x, y) != outer) sx += x, sy += y, ++hole;
+      }
+    }
+    if (hole == 0 || hole * spec.CellArea() < options.split_around_min_m2) return false;
+    const int cx = int(std::lround(sx / hole)), cy = int(std::lround(sy / hole));
+    // Cut where the room is narrowest: the column through the centre or the row.
+    int column = 0, row = 0;
+    for (int y = 0; y < spec.height; ++y) column += rooms.at(cx, y) == outer;
+    for (int x = 0; x < spec.width; ++x) row += rooms.at(x, cy) == outer;
+    const bool vertical = column <= row;
+    Grid<int32_t> side(spec, 0);
+    for (int y = 0; y < spec.height; ++y) {
+      for (int x = 0; x < spec.width; ++x) {
+        if (rooms.at(x, y) == outer) side.at(x, y) = 1 + ((vertical ? x >= cx : y >= cy) ? 1 : 0);
+      }
+    }
+    int count = 0;
+    const LabelGrid pieces = ComponentsByKey(side, &count);
+    if (count < 2) return false;
+    std::vector<int> id_of(size_t(count) + 1, 0);
+    id_of[1] = outer;
+    for (int k = 2; k <= count; ++k) {
+      id_of[size_t(k)] = ++next_id;
+      types[next_id] = types[outer];
+      ids.insert(next_id);
+    }
+    for (size_t c = 0; c < pieces.size(); ++c) {
+      if (pieces.data[c]) rooms.data[c] = id_of[size_t(pieces.data[c])];
+    }
+    for (int y = 0; y < spec.height; ++y) {
+      for (int x = 0; x < spec.width; ++x) {
+        const int a = pieces.at(x, y);
+        if (!a) continue;
+        for (const auto& [nx, ny] : {std::pair{x + 1, y}, std::pair{x, y + 1}}) {
+          if (!spec.Contains(nx, ny)) continue;
+          const int b = pieces.at(nx, ny);
+          if (b && b != a) open_pairs.insert(std::minmax(id_of[size_t(a)], id_of[size_t(b)]));
+        }
+      }
+    }
+    return true;
+  };
   bool changed = true;
   std::map<int, Polygon2> polygons;
   while (changed) {
@@ -141,6 +196,11 @@ RasterPlanResult LayoutFromRaster(const RasterPlan& plan, const RasterPlanOption
       for (const int32_t id : rooms.data) if (id) ++total[id];
       for (const auto& [inner, n] : inside) {
         if (n * 2 < total[inner]) continue;  // a sliver along a shared boundary, not enclosed
+        if (split_around(outer, fill)) {
+          ++result.split_around;
+          changed = true;
+          break;
+        }
         for (int32_t& v : rooms.data) if (v == inner) v = outer;
         for (const auto& t : types[inner]) {
           auto& list = types[outer];
@@ -174,6 +234,46 @@ RasterPlanResult LayoutFromRaster(const RasterPlan& plan, const RasterPlanOption
     result.layout.rooms.push_back(room);
   }
   for (int32_t& v : rooms.data) v = v ? (renumber.count(v) ? renumber[v] : 0) : 0;
+  // Open connections between the pieces of split rooms, centred on their shared cell edges.
+  for (const auto& [a, b] : open_pairs) {
+    if (!renumber.count(a) || !renumber.count(b)) continue;
+    const int ra = renumber[a], rb = renumber[b];
+    std::vector<Vec2> edges;  // midpoints of the cell edges the two pieces share
+    for (int y = 0; y < spec.height; ++y) {
+      for (int x = 0; x < spec.width; ++x) {
+        if (rooms.at(x, y) != ra && rooms.at(x, y) != rb) continue;
+        for (const auto& [nx, ny] : {std::pair{x + 1, y}, std::pair{x, y + 1}}) {
+          if (!spec.Contains(nx, ny)) continue;
+          const int o = rooms.at(nx, ny);
+          if ((rooms.at(x, y) == ra && o == rb) || (rooms.at(x, y) == rb && o == ra)) {
+            edges.push_back(0.5 * (spec.CellCenter(x, y) + spec.CellCenter(nx, ny)));
+          }
+        }
+      }
+    }
+    // One open connection per contiguous run of shared edges (a ring cut on one line meets twice).
+    std::vector<bool> seen(edges.size(), false);
+    for (size_t first = 0; first < edges.size(); ++first) {
+      if (seen[first]) continue;
+      std::vector<size_t> run{first};
+      seen[first] = true;
+      for (size_t k = 0; k < run.size(); ++k) {
+        for (size_t j = 0; j < edges.size(); ++j) {
+          if (!seen[j] && (edges[j] - edges[run[k]]).norm() <= 1.5 * spec.cell_m) seen[j] = true, run.push_back(j);
+        }
+      }
+      Vec2 centre(0, 0);
+      for (const size_t k : run) centre += edges[k];
+      DoorInfo open;
+      open.floor = 0;
+      open.room_a = std::min(ra, rb);
+      open.room_b = std::max(ra, rb);
+      open.position = centre / double(run.size());
+      open.width = double(run.size()) * spec.cell_m;
+      open.open = true;
+      result.layout.doors.push_back(open);
+    }
+  }
   result.rooms = std::move(rooms);
   return result;
 }
