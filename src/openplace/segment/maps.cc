@@ -10,6 +10,7 @@
 namespace openplace {
 
 void MapOptions::Check() const {
+  Require(footprint_max_hole_m2 >= 0, "footprint hole limit must be >= 0 m^2");
   Require(std::isfinite(cell_m) && cell_m >= 0.005 && cell_m <= 2.0,
           "cell size must be between 0.005 and 2 m (got " + std::to_string(cell_m) + ")");
   Require(margin_m >= 0 && margin_m < 100, "grid margin must be in [0, 100) m");
@@ -20,7 +21,7 @@ void MapOptions::Check() const {
   Require(density_percentile > 0 && density_percentile <= 1, "density percentile must be in (0, 1]");
 }
 
-Grid<uint8_t> FillHoles(const Grid<uint8_t>& mask) {
+Grid<uint8_t> FillHoles(const Grid<uint8_t>& mask, size_t max_hole_cells) {
   // Flood the background from the grid's edge; what it cannot reach is a hole.
   const int w = mask.width(), h = mask.height();
   Grid<uint8_t> outside(mask.spec, 0);
@@ -49,6 +50,28 @@ Grid<uint8_t> FillHoles(const Grid<uint8_t>& mask) {
   }
   Grid<uint8_t> out(mask.spec, 0);
   for (size_t i = 0; i < out.size(); ++i) out.data[i] = outside.data[i] ? 0 : 1;
+  if (max_hole_cells == SIZE_MAX) return out;
+  // Holes over the limit are opened again, one 4-connected hole at a time.
+  Grid<uint8_t> seen(mask.spec, 0);
+  std::vector<int> cells;
+  for (int start = 0; start < w * h; ++start) {
+    if (mask.data[size_t(start)] || outside.data[size_t(start)] || seen.data[size_t(start)]) continue;
+    cells.assign(1, start);
+    seen.data[size_t(start)] = 1;
+    for (size_t k = 0; k < cells.size(); ++k) {
+      const int x = cells[k] % w, y = cells[k] / w;
+      for (const auto& [nx, ny] : {std::pair{x + 1, y}, std::pair{x - 1, y}, std::pair{x, y + 1}, std::pair{x, y - 1}}) {
+        if (nx < 0 || ny < 0 || nx >= w || ny >= h) continue;
+        const size_t n = size_t(ny) * w + nx;
+        if (mask.data[n] || seen.data[n]) continue;
+        seen.data[n] = 1;
+        cells.push_back(int(n));
+      }
+    }
+    if (cells.size() > max_hole_cells) {
+      for (const int c : cells) out.data[size_t(c)] = 0;
+    }
+  }
   return out;
 }
 
@@ -146,7 +169,8 @@ FloorMaps ComputeFloorMaps(const PointCloud& cloud, const FloorBand& floor, cons
   // Footprint: everything under the floor's points, small gaps of sparse
   // sampling closed, enclosed holes filled.
   const int close_r = std::max(1, static_cast<int>(std::lround(0.15 / options.cell_m)));
-  maps.footprint = FillHoles(Erode(Dilate(any, close_r), close_r));
+  maps.footprint = FillHoles(Erode(Dilate(any, close_r), close_r),
+                             static_cast<size_t>(options.footprint_max_hole_m2 / spec.CellArea()));
   size_t footprint_cells = 0;
   for (uint8_t v : maps.footprint.data) footprint_cells += v;
   maps.footprint_area_m2 = static_cast<double>(footprint_cells) * spec.CellArea();

@@ -1,4 +1,5 @@
 #pragma once
+#include <cstdint>
 // The paper's "BorderFormer" front end: per floor, a density map, a border
 // map from horizontal slices, and their combination (Eq. 1-3). See
 // docs/SEGMENTATION.md for how the equations are read.
@@ -26,6 +27,9 @@ struct MapOptions {
   double door_top_m = 2.1;            // lintel map: occupied above this height over the floor ...
   double body_low_m = 0.3, body_high_m = 1.9;  // ... and free between these
   double ceiling_band_m = 0.35;       // near_ceiling map: slices this close below the ceiling
+  // Gaps in the footprint with no point at all (not even ceiling) are filled
+  // up to this area; larger ones are not building (a courtyard, a light well).
+  double footprint_max_hole_m2 = 4.0;
   void Check() const;
 };
 
@@ -53,7 +57,9 @@ struct FloorMaps {
 FloorMaps ComputeFloorMaps(const PointCloud& cloud, const FloorBand& floor, const MapOptions& options);
 
 // Helpers shared with the 2D-map path and the detector.
-Grid<uint8_t> FillHoles(const Grid<uint8_t>& mask);  // 1-regions enclosed by 1s become 1
+// 0-regions enclosed by 1s (4-connected, not reaching the grid's edge) become
+// 1, those of at most max_hole_cells cells only when given.
+Grid<uint8_t> FillHoles(const Grid<uint8_t>& mask, size_t max_hole_cells = SIZE_MAX);
 Grid<uint8_t> Dilate(const Grid<uint8_t>& mask, int radius_cells);
 Grid<uint8_t> Erode(const Grid<uint8_t>& mask, int radius_cells);
 

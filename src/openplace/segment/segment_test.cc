@@ -34,6 +34,30 @@ synth::SynthResult Building(uint64_t seed, int floors, int rooms, uint64_t point
   return synth::Synthesize(o);
 }
 
+TEST(Maps, FillHolesFillsSmallHolesOnlyUnderTheLimit) {
+  // A 30 x 20 ring of cells around a 2 x 2 gap (under furniture) and a 10 x 6 one (a courtyard).
+  GridSpec spec{0, 0, 0.5, 40, 30};
+  Grid<uint8_t> mask(spec, 0);
+  for (int y = 5; y < 25; ++y) {
+    for (int x = 5; x < 35; ++x) mask.at(x, y) = 1;
+  }
+  for (int y = 8; y < 10; ++y) {
+    for (int x = 8; x < 10; ++x) mask.at(x, y) = 0;
+  }
+  for (int y = 12; y < 18; ++y) {
+    for (int x = 15; x < 25; ++x) mask.at(x, y) = 0;
+  }
+  const Grid<uint8_t> all = FillHoles(mask), limited = FillHoles(mask, 10);
+  EXPECT_EQ(all.at(8, 8), 1);
+  EXPECT_EQ(all.at(20, 15), 1);
+  EXPECT_EQ(limited.at(8, 8), 1);   // 4 cells: filled
+  EXPECT_EQ(limited.at(20, 15), 0); // 60 cells: stays open
+  EXPECT_EQ(limited.at(2, 2), 0);   // the outside never fills
+  size_t filled = 0;
+  for (uint8_t v : limited.data) filled += v;
+  EXPECT_EQ(filled, size_t(30 * 20 - 60));
+}
+
 TEST(DistanceTransform, MatchesBruteForce) {
   GridSpec spec;
   spec.width = 23;
