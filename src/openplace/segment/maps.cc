@@ -285,12 +285,14 @@ FloorMaps ComputeFloorMaps(const PointCloud& cloud, const FloorBand& floor, cons
   }
   // Eq. (2): a cell is border when occupied in at least border_vote of the kept slices.
   maps.border = Grid<uint8_t>(spec, 0);
+  maps.kept_votes = Grid<uint8_t>(spec, 0);
   if (maps.slices_kept > 0) {
     const int need = std::max(1, static_cast<int>(std::ceil(options.border_vote * maps.slices_kept - 1e-9)));
     for (size_t c = 0; c < spec.size(); ++c) {
       int votes = 0;
       for (int wd = 0; wd < words; ++wd) votes += __builtin_popcountll(near_bits[c * words + wd] & kept_mask[wd]);
       maps.border.data[c] = votes >= need;
+      maps.kept_votes.data[c] = static_cast<uint8_t>(std::min(votes, 255));
     }
   }
   // Eq. (3): G_combine = gamma * G_den + (1 - gamma) * G_border.

@@ -47,6 +47,9 @@ struct FloorMaps {
   // 1 where something is within ceiling_band_m below the ceiling: walls reach
   // it, furniture does not. Empty for 2D maps.
   Grid<uint8_t> near_ceiling;
+  // How many of the kept slices are occupied at the cell (the votes of Eq. 2
+  // before its threshold). Empty for 2D maps.
+  Grid<uint8_t> kept_votes;
   int slices_kept = 0;
   double footprint_area_m2 = 0;
   std::vector<double> slice_area_m2;  // S_k of every slice

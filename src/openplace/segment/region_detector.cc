@@ -16,6 +16,7 @@ void GeometricDetectorOptions::Check() const {
   Require(wall_density > 0 && wall_density <= 1, "wall density must be in (0, 1]");
   Require(door_max_width_m > 0.2 && door_max_width_m < 5, "door width must be in (0.2, 5) m");
   Require(door_contrast_m >= 0, "door contrast must be non-negative");
+  Require(partial_wall_vote >= 0 && partial_wall_vote <= 1, "partial wall vote must be in [0, 1]");
   Require(min_room_area_m2 >= 0, "minimum room area must be non-negative");
   Require(wall_growth_m >= 0 && wall_growth_m <= 10, "wall growth must be in [0, 10] m");
   Require(clutter_max_area_m2 >= 0, "clutter area must be non-negative");
@@ -109,6 +110,14 @@ Grid<uint8_t> GeometricRegionDetector::FreeSpace(const FloorMaps& maps) const {
     const bool by_border = options_.use_border && maps.border.data[c];
     const bool by_density = options_.use_density && maps.density.data[c] >= options_.wall_density;
     wall.data[c] = maps.footprint.data[c] && (by_border || by_density);
+  }
+  // Slice votes are the border map's evidence (Eq. 2) at a lower threshold: off with the border map.
+  if (options_.use_border && options_.partial_wall_vote > 0 && maps.slices_kept > 0 && maps.kept_votes.size() == spec.size() &&
+      maps.near_ceiling.size() == spec.size()) {
+    const int need = std::max(1, static_cast<int>(std::ceil(options_.partial_wall_vote * maps.slices_kept - 1e-9)));
+    for (size_t c = 0; c < spec.size(); ++c) {
+      if (maps.footprint.data[c] && maps.near_ceiling.data[c] && maps.kept_votes.data[c] >= need) wall.data[c] = 1;
+    }
   }
   // Walls run up to the ceiling; wardrobes and shelves stop below it.
   if (options_.wall_reaches_ceiling && maps.near_ceiling.size() == spec.size()) {

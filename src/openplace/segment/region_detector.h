@@ -29,6 +29,12 @@ struct GeometricDetectorOptions {
   bool use_density = true;              // dense cells of G_den are walls
   double wall_density = 0.2;            // G_den at or above this is a wall
   bool wall_reaches_ceiling = true;     // 3D: a wall cell has structure just below the ceiling
+  // 3D: a cell with structure just below the ceiling that is occupied in at
+  // least this fraction of the kept slices is a wall too, where the border
+  // map (3/4 of the slices) misses it because furniture hides its lower part
+  // from the scanner; a door opening is empty at body height and stays open.
+  // 0 turns this off.
+  double partial_wall_vote = 0.25;
   double wall_closing_m = 0.15;         // morphological closing of the wall mask (2D maps: 0)
   double clutter_max_area_m2 = 1.5;     // free-standing compact obstacles up to this size are furniture,
   double clutter_min_half_width_m = 0.2;  // ... compact meaning at least this half-width (walls are thinner)
