@@ -111,6 +111,15 @@ Grid<uint8_t> GeometricRegionDetector::FreeSpace(const FloorMaps& maps) const {
     const bool by_density = options_.use_density && maps.density.data[c] >= options_.wall_density;
     wall.data[c] = maps.footprint.data[c] && (by_border || by_density);
   }
+  // A lintel (structure above door height, nothing at body height) closes its door opening: the room
+  // behind is separate even when it is no wider than its door (closets, balconies, small bathrooms),
+  // where the neck test of the merging step sees no neck. Open passages have no lintel and stay open.
+  // Off in the density-only ablation, like the partial walls below, so that it measures the slices' worth.
+  if (options_.use_border && options_.lintels_close_doors && maps.lintel.size() == spec.size()) {
+    for (size_t c = 0; c < spec.size(); ++c) {
+      if (maps.footprint.data[c] && maps.lintel.data[c]) wall.data[c] = 1;
+    }
+  }
   // Slice votes are the border map's evidence (Eq. 2) at a lower threshold: off with the border map.
   if (options_.use_border && options_.partial_wall_vote > 0 && maps.slices_kept > 0 && maps.kept_votes.size() == spec.size() &&
       maps.near_ceiling.size() == spec.size()) {

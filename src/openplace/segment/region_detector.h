@@ -35,6 +35,7 @@ struct GeometricDetectorOptions {
   // from the scanner; a door opening is empty at body height and stays open.
   // 0 turns this off.
   double partial_wall_vote = 0.25;
+  bool lintels_close_doors = true;      // 3D: lintel cells count as walls, so every door with one closes
   double wall_closing_m = 0.15;         // morphological closing of the wall mask (2D maps: 0)
   double clutter_max_area_m2 = 1.5;     // free-standing compact obstacles up to this size are furniture,
   double clutter_min_half_width_m = 0.2;  // ... compact meaning at least this half-width (walls are thinner)
