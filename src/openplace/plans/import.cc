@@ -34,6 +34,7 @@ void ImportOptions::Check() const {
   Require(cell_m > 0.005 && cell_m < 1, "import: cell size must be in (0.005, 1) m");
   Require(door_width_m > 0.2 && door_width_m < 3, "import: door width must be in (0.2, 3) m");
   Require(wall_thickness_m > 0.02 && wall_thickness_m < 1, "import: wall thickness must be in (0.02, 1) m");
+  Require(median_bedroom_m2 > 1 && median_room_m2 > 1, "import: median room areas must exceed 1 m^2");
 }
 
 namespace {
@@ -303,7 +304,46 @@ ImportedPlan ImportCubiCasa(const fs::path& path, const ImportOptions& options) 
   int mode = 0, best = 0;
   for (const auto& [len, n] : runs) if (n > best) best = n, mode = len;
   if (mode == 0) throw FileError(path.string(), "no wall pixels (class 2): not a CubiCasa room-class raster");
-  const double m_per_px = options.wall_thickness_m / mode;
+  const double wall_m_per_px = options.wall_thickness_m / mode;
+  // The wall estimate fails where thick outer walls are the commonest run
+  // (a third of the first 30 plans came out at half size or less, bedrooms
+  // of 2 m²); room sizes vary less: scale so that the median bedroom (the
+  // median room without one) has a typical area. Components are counted on
+  // a grid of every k-th pixel, enough for areas of thousands of pixels.
+  const int k = std::max(1, std::min(image.width, image.height) / 800);
+  Grid<int32_t> coarse_key(GridSpec{0, 0, 1, (image.width + k - 1) / k, (image.height + k - 1) / k}, 0);
+  for (int y = 0; y < coarse_key.height(); ++y) {
+    for (int x = 0; x < coarse_key.width(); ++x) {
+      const int v = cls(x * k, y * k);
+      if (v >= 3 && v <= 11 && v != 8) coarse_key.at(x, y) = v;
+    }
+  }
+  int components = 0;
+  const LabelGrid coarse = ComponentsByKey(coarse_key, &components);
+  std::vector<double> size(size_t(components) + 1, 0);
+  std::vector<int> klass(size_t(components) + 1, 0);
+  for (size_t c = 0; c < coarse.size(); ++c) {
+    if (coarse.data[c]) size[size_t(coarse.data[c])] += double(k) * k, klass[size_t(coarse.data[c])] = coarse_key.data[c];
+  }
+  std::vector<double> bedrooms, rooms;
+  for (int id = 1; id <= components; ++id) {
+    if (size[size_t(id)] < 2000) continue;  // specks and slivers of colour
+    rooms.push_back(size[size_t(id)]);
+    if (klass[size_t(id)] == 5) bedrooms.push_back(size[size_t(id)]);
+  }
+  const auto median = [](std::vector<double> v) {
+    std::nth_element(v.begin(), v.begin() + std::ptrdiff_t(v.size() / 2), v.end());
+    return v[v.size() / 2];
+  };
+  double m_per_px = wall_m_per_px;
+  std::string method = "typical wall thickness (" + std::to_string(mode) + " px) = " + std::to_string(options.wall_thickness_m) + " m";
+  if (!bedrooms.empty()) {
+    m_per_px = std::sqrt(options.median_bedroom_m2 / median(bedrooms));
+    method = "median bedroom (" + std::to_string(bedrooms.size()) + ") = " + std::to_string(options.median_bedroom_m2) + " m2";
+  } else if (!rooms.empty()) {
+    m_per_px = std::sqrt(options.median_room_m2 / median(rooms));
+    method = "median room (" + std::to_string(rooms.size()) + ") = " + std::to_string(options.median_room_m2) + " m2";
+  }
   GridSpec spec;
   spec.cell_m = options.cell_m;
   spec.origin_x = 0;
@@ -345,8 +385,8 @@ ImportedPlan ImportCubiCasa(const fs::path& path, const ImportOptions& options) 
   out.layout.metadata = {{"source", "cubicasa"},
                          {"file", path.filename().string()},
                          {"scale_m_per_px", m_per_px},
-                         {"scale_method", "typical wall thickness (" + std::to_string(mode) + " px) = " +
-                                              std::to_string(options.wall_thickness_m) + " m"},
+                         {"scale_method", method},
+                         {"scale_from_walls_m_per_px", wall_m_per_px},
                          {"dropped_small_regions", raster.dropped_small},
                          {"merged_enclosed_regions", raster.merged_enclosed},
                          {"split_around_regions", raster.split_around},

@@ -20,7 +20,11 @@ struct ImportOptions {
   RasterPlanOptions raster;
   double cell_m = 0.05;          // raster cell for R2V and CubiCasa (ipa keeps its 0.05 m pixels)
   double door_width_m = 0.8;     // R2V scale: the lower-quartile door is this wide (with bathtub and toilet sizes)
-  double wall_thickness_m = 0.15;  // CubiCasa scale: the typical wall is this thick
+  double wall_thickness_m = 0.15;  // CubiCasa scale, fallback: the typical wall is this thick
+  // CubiCasa scale: the median bedroom has this area (the median room when
+  // the plan has no bedroom: median_room_m2).
+  double median_bedroom_m2 = 10.5;
+  double median_room_m2 = 7.0;
   void Check() const;
 };
 

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "openplace/geometry/polygon.h"
 #include "openplace/io/png.h"
 #include "openplace/segment/polygonize.h"
@@ -216,8 +218,9 @@ TEST(ImportR2V, BadFilesNameTheProblem) {
   testing_util::ExpectFileError([&] { ImportR2V(dir / "none.txt"); }, "none.txt");
 }
 
-TEST(ImportCubiCasa, ClassesBecomeTypedRoomsAtTheWallThicknessScale) {
-  // 300 x 160 px, walls 6 px thick: 0.025 m per pixel. Kitchen left, bedroom right.
+TEST(ImportCubiCasa, ClassesBecomeTypedRoomsAtTheRoomSizeScale) {
+  // 300 x 160 px, walls 6 px thick (0.025 m per pixel by the wall estimate). Kitchen left, bedroom right,
+  // each 131 x 128 px: the median bedroom of 10.5 m2 gives sqrt(10.5 / 16768) m per pixel.
   Image8 image(300, 160, 1, 0);
   for (int y = 10; y < 150; ++y) {
     for (int x = 10; x < 290; ++x) {
@@ -228,13 +231,20 @@ TEST(ImportCubiCasa, ClassesBecomeTypedRoomsAtTheWallThicknessScale) {
   const fs::path dir = testing_util::ScratchDir();
   WritePng(dir / "7.png", image);
   const ImportedPlan plan = ImportCubiCasa(dir / "7.png");
-  EXPECT_NEAR(plan.layout.metadata["scale_m_per_px"].get<double>(), 0.15 / 6, 1e-9);
+  EXPECT_NEAR(plan.layout.metadata["scale_m_per_px"].get<double>(), std::sqrt(10.5 / 16768.0), 1e-9);
+  EXPECT_NEAR(plan.layout.metadata["scale_from_walls_m_per_px"].get<double>(), 0.15 / 6, 1e-9);
   ASSERT_EQ(plan.layout.rooms.size(), 2u);
   ExpectSimpleAndDisjoint(plan.layout);
   std::vector<std::string> types;
   for (const auto& r : plan.layout.rooms) types.push_back(r.type);
   std::sort(types.begin(), types.end());
   EXPECT_EQ(types, (std::vector<std::string>{"bedroom", "kitchen"}));
+  // Without a bedroom, the median room (7 m2); without rooms the wall estimate would stand.
+  for (int y = 16; y < 144; ++y) {
+    for (int x = 153; x < 284; ++x) image.at(x, y) = 6;
+  }
+  WritePng(dir / "8.png", image);
+  EXPECT_NEAR(ImportCubiCasa(dir / "8.png").layout.metadata["scale_m_per_px"].get<double>(), std::sqrt(7.0 / 16768.0), 1e-9);
   Image8 rgb(4, 4, 3, 0);
   WritePng(dir / "rgb.png", rgb);
   testing_util::ExpectFileError([&] { ImportCubiCasa(dir / "rgb.png"); }, "palette");
