@@ -36,12 +36,18 @@ void ExpectSimpleAndDisjoint(const BuildingLayout& layout, double cell_m = 0.05)
   EXPECT_EQ(overlapping, 0u);
 }
 
-TEST(RasterPlan, RoomsGrowIntoTheWallBetweenThemAndKeepTheirTypes) {
-  GridSpec spec{0, 0, 0.1, 60, 30};
+// A plan on `spec` with no regions and every cell's wall flag set to `wall`.
+RasterPlan BlankPlan(const GridSpec& spec, uint8_t wall) {
   RasterPlan plan;
   plan.spec = spec;
   plan.regions = LabelGrid(spec, 0);
-  plan.wall = Grid<uint8_t>(spec, 0);
+  plan.wall = Grid<uint8_t>(spec, wall);
+  return plan;
+}
+
+TEST(RasterPlan, RoomsGrowIntoTheWallBetweenThemAndKeepTheirTypes) {
+  GridSpec spec{0, 0, 0.1, 60, 30};
+  RasterPlan plan = BlankPlan(spec, 0);
   // Outer wall ring 2 cells thick around x in [5, 55), y in [5, 25); inner wall at x 29-30.
   for (int y = 5; y < 25; ++y) {
     for (int x = 5; x < 55; ++x) {
@@ -74,10 +80,7 @@ TEST(RasterPlan, RoomsGrowIntoTheWallBetweenThemAndKeepTheirTypes) {
 TEST(RasterPlan, ARingAroundRoomsIsSplitNotMerged) {
   // A 1 m wide corridor ring around a block of two 3 m x 6 m offices (0.1 m cells).
   GridSpec spec{0, 0, 0.1, 120, 100};
-  RasterPlan plan;
-  plan.spec = spec;
-  plan.regions = LabelGrid(spec, 0);
-  plan.wall = Grid<uint8_t>(spec, 1);
+  RasterPlan plan = BlankPlan(spec, 1);
   for (int y = 10; y < 90; ++y) {
     for (int x = 10; x < 110; ++x) {
       const bool ring = x < 20 || x >= 100 || y < 20 || y >= 80;
@@ -124,10 +127,7 @@ TEST(RasterPlan, ARingAroundRoomsIsSplitNotMerged) {
 
 TEST(RasterPlan, EnclosedRoomsMergeAndPinchesAreCut) {
   GridSpec spec{0, 0, 0.1, 40, 40};
-  RasterPlan plan;
-  plan.spec = spec;
-  plan.regions = LabelGrid(spec, 0);
-  plan.wall = Grid<uint8_t>(spec, 1);
+  RasterPlan plan = BlankPlan(spec, 1);
   for (int y = 5; y < 35; ++y) {
     for (int x = 5; x < 35; ++x) plan.regions.at(x, y) = 1, plan.wall.at(x, y) = 0;
   }
@@ -148,10 +148,7 @@ TEST(RasterPlan, EnclosedRoomsMergeAndPinchesAreCut) {
   EXPECT_EQ(r.merged_enclosed, 1);
   EXPECT_EQ(r.layout.rooms[0].type, "closet");
   // Two squares touching at a corner: the traced outline stays simple.
-  RasterPlan pinch;
-  pinch.spec = spec;
-  pinch.regions = LabelGrid(spec, 0);
-  pinch.wall = Grid<uint8_t>(spec, 0);
+  RasterPlan pinch = BlankPlan(spec, 0);
   for (int y = 0; y < 40; ++y) {
     for (int x = 0; x < 40; ++x) {
       if ((x >= 5 && x < 20 && y >= 5 && y < 20) || (x >= 20 && x < 35 && y >= 20 && y < 35)) pinch.regions.at(x, y) = 1;
