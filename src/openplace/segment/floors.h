@@ -12,7 +12,7 @@ namespace openplace {
 struct FloorSplitOptions {
   double bin_m = 0.05;              // height histogram bin
   double area_cell_m = 0.2;         // xy cell for "area covered at this height"
-  double min_storey_m = 2.0;        // floor-to-ceiling height range of a storey
+  double min_storey_m = 2.2;        // floor-to-ceiling height range of a storey (a ceiling sits above door tops and 2 m wardrobes)
   double max_storey_m = 5.0;
   double max_slab_m = 1.2;          // ceiling of one floor to the floor above
   double peak_fraction = 0.2;       // a horizontal surface covers this share of the largest one

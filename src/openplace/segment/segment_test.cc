@@ -111,6 +111,32 @@ TEST(Floors, TwoStoreysAreFoundAtTheirHeights) {
   EXPECT_EQ(split.tilt_deg, 0.0);
 }
 
+TEST(Floors, WardrobeTopsAtTwoMetresAreNotTheCeiling) {
+  // A 10 m x 6 m floor at z 0 and its ceiling at 2.7 m, both seen patchily (60 % of the cells), and
+  // wardrobe and shelf tops at 2.0 m over a third of the area, as in a small flat of closets: the ceiling
+  // is the surface above door tops (min_storey_m 2.2), not the tops at 2.0 m (was found there on 10 of
+  // the first 30 r2v scans).
+  PointCloud cloud;
+  Rng rng(5);
+  for (int i = 0; i < 200000; ++i) {
+    const float x = float(rng.Uniform(0, 10)), y = float(rng.Uniform(0, 6));
+    const double u = rng.Uniform(0, 1);
+    float z;
+    if (u < 0.4) z = 0.0f;
+    else if (u < 0.7) z = 2.7f;
+    else if (u < 0.95 && x < 3.5) z = 2.0f;
+    else {  // the four walls, every height
+      z = float(rng.Uniform(0, 2.7));
+      cloud.positions.emplace_back(rng.Uniform(0, 1) < 0.5 ? x : (x < 5 ? 0.0f : 10.0f), rng.Uniform(0, 1) < 0.5 ? (y < 3 ? 0.0f : 6.0f) : y, z);
+      continue;
+    }
+    cloud.positions.emplace_back(x, y, z);
+  }
+  const FloorSplit split = SplitFloors(cloud, FloorSplitOptions{});
+  ASSERT_EQ(split.floors.size(), 1u);
+  EXPECT_NEAR(split.floors[0].z_ceiling, 2.7, 0.06);
+}
+
 TEST(Floors, ATiltOfAFewDegreesIsLeveled) {
   synth::SynthResult b = Building(22, 1, 6, 200000);
   const Eigen::Matrix3d tilt = Eigen::AngleAxisd(3.0 * M_PI / 180, Eigen::Vector3d(1, 0.3, 0).normalized()).toRotationMatrix();
