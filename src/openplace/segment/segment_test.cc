@@ -114,8 +114,8 @@ TEST(Floors, TwoStoreysAreFoundAtTheirHeights) {
 TEST(Floors, WardrobeTopsAtTwoMetresAreNotTheCeiling) {
   // A 10 m x 6 m floor at z 0 and its ceiling at 2.7 m, both seen patchily (60 % of the cells), and
   // wardrobe and shelf tops at 2.0 m over a third of the area, as in a small flat of closets: the ceiling
-  // is the surface above door tops (min_storey_m 2.2), not the tops at 2.0 m (was found there on 10 of
-  // the first 30 r2v scans).
+  // is the surface above door tops (min_storey_m 2.2), not the tops at 2.0 m (with min_storey_m 2.0 it was found there,
+  // about 2.0-2.06 m, on 14 of the first 30 r2v scans).
   PointCloud cloud;
   Rng rng(5);
   for (int i = 0; i < 200000; ++i) {
