@@ -101,6 +101,55 @@ int ConnectedComponents(const Grid<uint8_t>& mask, LabelGrid& components) {
   return next;
 }
 
+namespace {
+
+// Labels (> 0) grow breadth-first into the unlabelled cells of the footprint
+// (walls, obstacles) for up to `steps` cells. The outside competes too (label
+// -1, from the cells just outside the footprint), so exterior walls are split
+// at their middle, like interior walls between two rooms.
+void GrowIntoWalls(LabelGrid& labels, const Grid<uint8_t>& footprint, int steps) {
+  const GridSpec& spec = labels.spec;
+  const int w = spec.width;
+  std::vector<int> frontier;
+  for (size_t c = 0; c < spec.size(); ++c) {
+    if (labels.data[c]) {
+      frontier.push_back(static_cast<int>(c));
+    } else if (!footprint.data[c]) {
+      const int x = static_cast<int>(c % w), y = static_cast<int>(c / w);
+      bool edge = false;
+      for (int d = 0; d < 4 && !edge; ++d) {
+        const int nx = x + (d == 0) - (d == 1), ny = y + (d == 2) - (d == 3);
+        edge = spec.Contains(nx, ny) && footprint.at(nx, ny);
+      }
+      if (edge) {
+        labels.data[c] = -1;
+        frontier.push_back(static_cast<int>(c));
+      }
+    }
+  }
+  for (int s = 0; s < steps && !frontier.empty(); ++s) {
+    std::vector<int> next;
+    std::vector<std::pair<int, int>> claims;
+    for (int c : frontier) {
+      const int x = c % w, y = c / w;
+      for (int d = 0; d < 4; ++d) {
+        const int nx = x + (d == 0) - (d == 1), ny = y + (d == 2) - (d == 3);
+        if (!spec.Contains(nx, ny) || labels.at(nx, ny) || !footprint.at(nx, ny)) continue;
+        claims.emplace_back(ny * w + nx, labels.data[c]);
+      }
+    }
+    for (const auto& [cell_index, label] : claims) {
+      if (labels.data[cell_index]) continue;  // first claim wins: stable and symmetric enough
+      labels.data[cell_index] = label;
+      next.push_back(cell_index);
+    }
+    frontier = std::move(next);
+  }
+  for (int& v : labels.data) v = std::max(v, 0);
+}
+
+}  // namespace
+
 GeometricRegionDetector::GeometricRegionDetector(GeometricDetectorOptions options) : options_(options) { options_.Check(); }
 
 Grid<uint8_t> GeometricRegionDetector::FreeSpace(const FloorMaps& maps) const {
@@ -328,6 +377,17 @@ DetectedRegions GeometricRegionDetector::Detect(const FloorMaps& maps) const {
   std::vector<float> comp_peak = peak;
   std::vector<double> comp_area(basins + 1);
   for (int b = 0; b <= basins; ++b) comp_area[b] = static_cast<double>(area[b]) * spec.CellArea();
+  // In 3D the rooms take their share of the walls around them (below), and a
+  // room's area is measured to the wall centre lines: the minimum room area is
+  // checked on that area, so a closet whose free interior is under 1 m² (its
+  // shelves are obstacles) but whose room is not stays a room.
+  if (options_.grow_into_walls && options_.wall_growth_m > 0) {
+    LabelGrid grown = basin;
+    GrowIntoWalls(grown, maps.footprint, static_cast<int>(std::lround(options_.wall_growth_m / cell)));
+    for (size_t c = 0; c < spec.size(); ++c) {
+      if (grown.data[c] && !basin.data[c]) comp_area[size_t(grown.data[c])] += spec.CellArea();
+    }
+  }
   const float door_half = static_cast<float>(options_.door_max_width_m / 2 / cell);
   const float contrast = static_cast<float>(options_.door_contrast_m / cell);
   std::vector<std::pair<float, uint64_t>> doors;  // kept separations, for scoring
@@ -424,46 +484,7 @@ DetectedRegions GeometricRegionDetector::Detect(const FloorMaps& maps) const {
   }
   // Rooms take the walls around them (synthetic truth is wall centre lines).
   if (options_.grow_into_walls && options_.wall_growth_m > 0) {
-    const int steps = static_cast<int>(std::lround(options_.wall_growth_m / cell));
-    // The outside competes too (label -1, from the cells just outside the
-    // footprint), so exterior walls are split at their middle, like interior
-    // walls between two rooms.
-    std::vector<int> frontier;
-    for (size_t c = 0; c < spec.size(); ++c) {
-      if (labels.data[c]) {
-        frontier.push_back(static_cast<int>(c));
-      } else if (!maps.footprint.data[c]) {
-        const int x = static_cast<int>(c % w), y = static_cast<int>(c / w);
-        bool edge = false;
-        for (int d = 0; d < 4 && !edge; ++d) {
-          const int nx = x + (d == 0) - (d == 1), ny = y + (d == 2) - (d == 3);
-          edge = spec.Contains(nx, ny) && maps.footprint.at(nx, ny);
-        }
-        if (edge) {
-          labels.data[c] = -1;
-          frontier.push_back(static_cast<int>(c));
-        }
-      }
-    }
-    for (int s = 0; s < steps && !frontier.empty(); ++s) {
-      std::vector<int> next;
-      std::vector<std::pair<int, int>> claims;
-      for (int c : frontier) {
-        const int x = c % w, y = c / w;
-        for (int d = 0; d < 4; ++d) {
-          const int nx = x + (d == 0) - (d == 1), ny = y + (d == 2) - (d == 3);
-          if (!spec.Contains(nx, ny) || labels.at(nx, ny) || !maps.footprint.at(nx, ny)) continue;
-          claims.emplace_back(ny * w + nx, labels.data[c]);
-        }
-      }
-      for (const auto& [cell_index, label] : claims) {
-        if (labels.data[cell_index]) continue;  // first claim wins: stable and symmetric enough
-        labels.data[cell_index] = label;
-        next.push_back(cell_index);
-      }
-      frontier = std::move(next);
-    }
-    for (int& v : labels.data) v = std::max(v, 0);
+    GrowIntoWalls(labels, maps.footprint, static_cast<int>(std::lround(options_.wall_growth_m / cell)));
   }
   result.labels = std::move(labels);
   if (regions == 0) result.notes.push_back("no room found on floor " + std::to_string(maps.floor_index));
