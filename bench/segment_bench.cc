@@ -1,11 +1,13 @@
 // Segmentation benchmark (issue 3), printed as markdown tables.
-//   openplace_segment_bench synthetic [--buildings N] [--workdir DIR]
+//   openplace_segment_bench synthetic [--buildings N] [--verbose] [--scan-wall-gap M]
 //       N seeded buildings (1-3 floors, 5-25 rooms per floor, furniture, doors,
 //       open plans, scanner sampling with noise); border+density and the
 //       density-only ablation.
-//   openplace_segment_bench ipa [--data DIR]
+//   openplace_segment_bench ipa [--data DIR] [--wall-gap M] [--gap-stub M] [--gap-thickness M]
 //       the ipa_room_segmentation maps (empty and _furnitures), ground truth
-//       from the empty map's *_gt_segmentation.png.
+//       from the empty map's *_gt_segmentation.png; the flags override the
+//       2D wall-gap closing (SegmentOptions::map_wall_gap_m, 0 = off, and the
+//       detector's wall_gap_min_stub_m / wall_gap_max_thickness_m).
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -40,7 +42,7 @@ void Header(const char* first) {
   std::printf("|---|---|---|---|---|---|---|---|---|---|---|\n");
 }
 
-int Synthetic(int buildings, bool verbose) {
+int Synthetic(int buildings, bool verbose, const SegmentOptions& options) {
   std::vector<SegmentMetrics> with_border, density_only;
   double t_total = 0;
   if (verbose) Header("building");
@@ -54,7 +56,7 @@ int Synthetic(int buildings, bool verbose) {
     o.sampling.target_points = static_cast<uint64_t>(o.plan.floors * o.plan.rooms_per_floor) * 80000;
     const synth::SynthResult scene = synth::Synthesize(o);
     for (int variant = 0; variant < 2; ++variant) {
-      SegmentOptions so;
+      SegmentOptions so = options;
       so.detector.use_border = variant == 0;
       const auto t0 = std::chrono::steady_clock::now();
       const Segmentation seg = SegmentPointCloud(scene.cloud, so);
@@ -78,7 +80,7 @@ int Synthetic(int buildings, bool verbose) {
   return 0;
 }
 
-int Ipa(const fs::path& data) {
+int Ipa(const fs::path& data, const SegmentOptions& options) {
   const fs::path dir = data / "test_maps";
   if (!fs::exists(dir)) {
     std::printf("ipa: %s not found; skipped\n", dir.string().c_str());
@@ -106,7 +108,7 @@ int Ipa(const fs::path& data) {
       // The dataset's convention (PROVENANCE.md, as the package thresholds): grey >= 250 is free, the rest
       // (walls drawn in light grey on some maps, the unknown background) is not.
       map.free_thresh = kIpaFreeThresh;
-      const Segmentation seg = SegmentOccupancyMap(map, SegmentOptions{});
+      const Segmentation seg = SegmentOccupancyMap(map, options);
       const double s = Seconds(t0);
       const FloorSegmentation& floor = seg.floors[0];
       std::map<int, double> scores;
@@ -128,22 +130,37 @@ int Ipa(const fs::path& data) {
 
 int main(int argc, char** argv) {
   if (argc < 2) {
-    std::fprintf(stderr, "usage: openplace_segment_bench synthetic [--buildings N] [--verbose] | ipa [--data DIR]\n");
+    std::fprintf(stderr, "usage: openplace_segment_bench synthetic [--buildings N] [--verbose] [--scan-wall-gap M] | ipa [--data DIR] [--wall-gap M] [--gap-stub M] [--gap-thickness M]\n");
     return 2;
   }
   const std::string mode = argv[1];
   int buildings = 30;
   bool verbose = false;
   fs::path data = fs::path(OPENPLACE_SHARED_DIR) / "data" / "ipa_room_segmentation";
+  SegmentOptions map_options;
   for (int i = 2; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--buildings" && i + 1 < argc) buildings = std::atoi(argv[++i]);
     else if (a == "--verbose") verbose = true;
     else if (a == "--data" && i + 1 < argc) data = argv[++i];
+    else if (a == "--wall-gap" && i + 1 < argc) map_options.map_wall_gap_m = std::atof(argv[++i]);
+    else if (a == "--scan-wall-gap" && i + 1 < argc) map_options.detector.wall_gap_max_m = std::atof(argv[++i]);
+    else if (a == "--gap-stub" && i + 1 < argc) map_options.detector.wall_gap_min_stub_m = std::atof(argv[++i]);
+    else if (a == "--gap-thickness" && i + 1 < argc) map_options.detector.wall_gap_max_thickness_m = std::atof(argv[++i]);
+    else {
+      std::fprintf(stderr, "unknown option %s\n", a.c_str());
+      return 2;
+    }
   }
   try {
-    if (mode == "synthetic") return Synthetic(buildings, verbose);
-    if (mode == "ipa") return Ipa(data);
+    if (mode == "synthetic") {
+      map_options.Check();
+      return Synthetic(buildings, verbose, map_options);
+    }
+    if (mode == "ipa") {
+      map_options.Check();
+      return Ipa(data, map_options);
+    }
   } catch (const std::exception& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return 1;

@@ -18,6 +18,8 @@ void GeometricDetectorOptions::Check() const {
   Require(door_contrast_m >= 0, "door contrast must be non-negative");
   Require(partial_wall_vote >= 0 && partial_wall_vote <= 1, "partial wall vote must be in [0, 1]");
   Require(min_room_area_m2 >= 0, "minimum room area must be non-negative");
+  Require(wall_gap_max_m >= 0 && wall_gap_max_m <= 5, "wall gap width must be in [0, 5] m");
+  Require(wall_gap_min_stub_m > 0 && wall_gap_max_thickness_m > 0, "wall gap stub length and thickness must be positive");
   Require(wall_growth_m >= 0 && wall_growth_m <= 10, "wall growth must be in [0, 10] m");
   Require(clutter_max_area_m2 >= 0, "clutter area must be non-negative");
 }
@@ -99,6 +101,101 @@ int ConnectedComponents(const Grid<uint8_t>& mask, LabelGrid& components) {
     }
   }
   return next;
+}
+
+Grid<uint8_t> CloseWallGaps(const Grid<uint8_t>& free, int max_gap, int min_stub, int max_thickness) {
+  const GridSpec& spec = free.spec;
+  const int w = spec.width, h = spec.height;
+  Grid<uint8_t> closed = free;
+  if (max_gap <= 0 || w == 0 || h == 0) return closed;
+  // For every obstacle cell, where its run of obstacle cells along each axis
+  // starts and ends, and whether free space lies beyond both ends (a thin wall
+  // has rooms on both sides; a wall against the unknown outside does not).
+  // Index 0: runs along x (rows), 1: runs along y (columns).
+  auto obstacle = [&](int x, int y) { return !free.at(x, y); };
+  std::vector<int> run_lo[2], run_hi[2];
+  std::vector<uint8_t> open_both[2];
+  for (int axis = 0; axis < 2; ++axis) {
+    run_lo[axis].assign(spec.size(), 0);
+    run_hi[axis].assign(spec.size(), 0);
+    open_both[axis].assign(spec.size(), 0);
+    const int lines = axis == 0 ? h : w, len = axis == 0 ? w : h;
+    for (int line = 0; line < lines; ++line) {
+      auto cell = [&](int i) { return axis == 0 ? static_cast<size_t>(line) * w + i : static_cast<size_t>(i) * w + line; };
+      for (int i = 0; i < len;) {
+        const int x = axis == 0 ? i : line, y = axis == 0 ? line : i;
+        if (!obstacle(x, y)) {
+          ++i;
+          continue;
+        }
+        int j = i;
+        while (j + 1 < len && !free.data[cell(j + 1)]) ++j;
+        const bool open = i > 0 && j + 1 < len;  // free beyond both ends (the run is maximal)
+        for (int k = i; k <= j; ++k) {
+          run_lo[axis][cell(k)] = i;
+          run_hi[axis][cell(k)] = j;
+          open_both[axis][cell(k)] = open;
+        }
+        i = j + 1;
+      }
+    }
+  }
+  auto index = [&](int x, int y) { return static_cast<size_t>(y) * w + x; };
+  // Whether free space lies within max_thickness cells of obstacle cell (x, y) along `axis`.
+  auto near_free = [&](int axis, int x, int y) {
+    const size_t c = index(x, y);
+    const int pos = axis == 0 ? x : y, len = axis == 0 ? w : h;
+    const int lo = run_lo[axis][c], hi = run_hi[axis][c];
+    return (pos - lo < max_thickness && lo > 0) || (hi - pos < max_thickness && hi + 1 < len);
+  };
+  // A stub along `axis` ending at (x, y) and running in direction `dir` (-1 or
+  // +1) away from the gap: every cell of it has free space within
+  // max_thickness across the line (on one side: an exterior wall has the
+  // unknown outside on the other), which a wall standing across the line has not.
+  auto stub = [&](int axis, int x, int y, int dir, bool thin_both_sides) {
+    for (int k = 0; k < min_stub; ++k) {
+      const int sx = axis == 0 ? x + dir * k : x, sy = axis == 0 ? y : y + dir * k;
+      if (!spec.Contains(sx, sy) || !obstacle(sx, sy)) return false;
+      const size_t c = index(sx, sy);
+      const bool thin = thin_both_sides ? open_both[1 - axis][c] && run_hi[1 - axis][c] - run_lo[1 - axis][c] + 1 <= max_thickness
+                                        : near_free(1 - axis, sx, sy);
+      if (!thin) return false;
+    }
+    return true;
+  };
+  // The tip of a thin wall standing across the line at (x, y): thin along the
+  // line, and its end (with free space beyond) within max_thickness cells.
+  auto tip = [&](int axis, int x, int y) {
+    const size_t c = index(x, y);
+    return open_both[axis][c] && run_hi[axis][c] - run_lo[axis][c] + 1 <= max_thickness && near_free(1 - axis, x, y);
+  };
+  for (int axis = 0; axis < 2; ++axis) {
+    const int lines = axis == 0 ? h : w, len = axis == 0 ? w : h;
+    for (int line = 0; line < lines; ++line) {
+      auto xy = [&](int i) { return axis == 0 ? std::make_pair(i, line) : std::make_pair(line, i); };
+      for (int i = 0; i < len;) {
+        const auto [x, y] = xy(i);
+        if (!free.at(x, y)) {
+          ++i;
+          continue;
+        }
+        int j = i;
+        while (j + 1 < len && free.at(xy(j + 1).first, xy(j + 1).second)) ++j;
+        if (i > 0 && j + 1 < len && j - i + 1 <= max_gap) {
+          const auto [lx, ly] = xy(i - 1);
+          const auto [rx, ry] = xy(j + 1);
+          const bool stub_lo = stub(axis, lx, ly, -1, true), stub_hi = stub(axis, rx, ry, +1, true);
+          const bool end_lo = stub_lo || tip(axis, lx, ly) || stub(axis, lx, ly, -1, false);
+          const bool end_hi = stub_hi || tip(axis, rx, ry) || stub(axis, rx, ry, +1, false);
+          if ((stub_lo && end_hi) || (stub_hi && end_lo)) {
+            for (int k = i; k <= j; ++k) closed.at(xy(k).first, xy(k).second) = 0;
+          }
+        }
+        i = j + 1;
+      }
+    }
+  }
+  return closed;
 }
 
 namespace {
@@ -294,7 +391,12 @@ DetectedRegions GeometricRegionDetector::Detect(const FloorMaps& maps) const {
   const int w = spec.width, h = spec.height;
   const double cell = spec.cell_m;
   DetectedRegions result;
-  const Grid<uint8_t> free = FreeSpace(maps);
+  const Grid<uint8_t> free_space = FreeSpace(maps);
+  const auto cells_of = [&](double m) { return static_cast<int>(std::lround(m / cell)); };
+  const Grid<uint8_t> free = options_.wall_gap_max_m > 0
+                                 ? CloseWallGaps(free_space, cells_of(options_.wall_gap_max_m), std::max(1, cells_of(options_.wall_gap_min_stub_m)),
+                                                 std::max(1, cells_of(options_.wall_gap_max_thickness_m)))
+                                 : free_space;
   const Grid<float> dist = DistanceTransform(free);  // in cells
   // Watershed on -D: cells in order of decreasing distance (counting sort on
   // quarter-cell steps), each joining the basin of a labelled neighbour.
@@ -481,6 +583,28 @@ DetectedRegions GeometricRegionDetector::Detect(const FloorMaps& maps) const {
     const double closed = static_cast<double>(wall_edge[r]) / std::max<size_t>(1, wall_edge[r] + cut_edge[r]);
     const double size = std::min(1.0, static_cast<double>(cells[r]) * spec.CellArea() / 6.0);
     result.scores[r - 1] = std::clamp(0.55 * closed + 0.45 * size, 0.0, 1.0);
+  }
+  // The closed gaps are free space: they go to the room beside them.
+  if (options_.wall_gap_max_m > 0) {
+    std::vector<int> frontier;
+    for (size_t c = 0; c < spec.size(); ++c) {
+      if (labels.data[c]) frontier.push_back(static_cast<int>(c));
+    }
+    while (!frontier.empty()) {
+      std::vector<int> next;
+      for (int c : frontier) {
+        const int x = c % w, y = c / w;
+        for (int d = 0; d < 4; ++d) {
+          const int nx = x + (d == 0) - (d == 1), ny = y + (d == 2) - (d == 3);
+          if (!spec.Contains(nx, ny)) continue;
+          const int n = ny * w + nx;
+          if (labels.data[n] || !free_space.data[n] || free.data[n]) continue;
+          labels.data[n] = labels.data[c];
+          next.push_back(n);
+        }
+      }
+      frontier = std::move(next);
+    }
   }
   // Rooms take the walls around them (synthetic truth is wall centre lines).
   if (options_.grow_into_walls && options_.wall_growth_m > 0) {

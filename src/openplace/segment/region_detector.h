@@ -44,6 +44,13 @@ struct GeometricDetectorOptions {
   double door_contrast_m = 0.1;         // ... when both sides are this much wider (half-widths)
   bool door_needs_lintel = false;       // 3D: ... and a lintel spans it (off: measured worse, see docs/SEGMENTATION.md)
   int lintel_min_cells = 6;             // lintel cells near the neck that confirm a door
+  // A gap in a wall line is a door or an opening even where the space behind
+  // is no wider than the gap (cubicles and rooms open onto a narrow corridor):
+  // gaps up to this width are closed along the line of the wall (see
+  // CloseWallGaps). 0 turns this off; 2D maps turn it on (SegmentOptions).
+  double wall_gap_max_m = 0.0;
+  double wall_gap_min_stub_m = 0.3;      // ... a wall stub beside the gap runs along its line this far
+  double wall_gap_max_thickness_m = 0.35;  // ... and is no thicker than this (thicker: not a thin wall)
   double min_room_area_m2 = 1.0;        // smaller regions are merged into a neighbour or dropped
   bool grow_into_walls = true;          // rooms take the wall cells up to wall_growth_m away
   double wall_growth_m = 3.0;           // (the outside competes, so exterior walls split at their middle)
@@ -68,6 +75,15 @@ class GeometricRegionDetector : public RegionDetector {
 // Exact Euclidean distance (in cells) from every cell to the nearest cell
 // where mask is 0 (Felzenszwalb & Huttenlocher 2012, two 1D passes).
 Grid<float> DistanceTransform(const Grid<uint8_t>& mask);
+
+// Closes the gaps of wall lines in `free` (1 = free space): a run of free
+// cells along a row (or a column), at most `max_gap` cells long, whose one end
+// is a thin wall running along the same line for `min_stub` cells (a wall
+// stub, at most `max_thickness` cells thick across), and whose other end is
+// another such stub or the end of a thin wall standing across the line (the
+// tip of a partition). Returns the grid with those runs set to 0. A corridor
+// between two long walls, or a junction that meets a wall's side, is left open.
+Grid<uint8_t> CloseWallGaps(const Grid<uint8_t>& free, int max_gap, int min_stub, int max_thickness);
 
 // Connected components (8-connected) of cells where mask != 0; returns the
 // component id per cell (0 for background) and the number of components.

@@ -16,6 +16,7 @@ void SegmentOptions::Check() const {
   detector.Check();
   Require(polygon_tolerance_m >= 0 && polygon_tolerance_m < 1, "polygon tolerance must be in [0, 1) m");
   Require(map_door_contrast_m >= 0, "map door contrast must be non-negative");
+  Require(map_wall_gap_m >= 0 && map_wall_gap_m <= 5, "map wall gap must be in [0, 5] m");
 }
 
 namespace {
@@ -144,6 +145,7 @@ Segmentation SegmentOccupancyMap(const OccupancyMap& map, const SegmentOptions& 
   detector_options.grow_into_walls = false;  // rooms of a 2D map are its free space
   detector_options.wall_closing_m = 0;       // map walls are solid already
   detector_options.door_contrast_m = options.map_door_contrast_m;
+  detector_options.wall_gap_max_m = options.map_wall_gap_m;
   GeometricRegionDetector fallback(detector_options);
   if (detector == nullptr) detector = &fallback;
   Segmentation seg;

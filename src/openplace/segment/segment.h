@@ -26,6 +26,9 @@ struct SegmentOptions {
   // marks a door. Chosen on the 13 ipa maps (no held-out set): mIoU 0.849 ->
   // 0.866 empty, 0.798 -> 0.809 furnished, F1@.5 0.875 -> 0.863 / 0.845 -> 0.818.
   double map_door_contrast_m = 0.05;
+  // 2D maps close wall gaps up to this width (detector.wall_gap_max_m; 3D
+  // keeps the detector's value): doors are gaps in drawn wall lines.
+  double map_wall_gap_m = 2.4;
   ProgressCallback progress;
   void Check() const;
 };

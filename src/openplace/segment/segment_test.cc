@@ -9,10 +9,14 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <set>
+#include <string>
+#include <vector>
 
 #include "openplace/eval/segment_metrics.h"
 #include "openplace/io/png.h"
 #include "openplace/segment/polygonize.h"
+#include "openplace/segment/region_detector.h"
 #include "openplace/synth/synth.h"
 #include "openplace/util/error.h"
 #include "openplace/util/random.h"
@@ -235,6 +239,125 @@ TEST(Segment, OccupancyMapRoomsAreAlignedWithTheMap) {
   const Box2 box = Bounds(seg.layout.rooms.front().polygon);
   EXPECT_GT(box.min.x(), -1.0 + 0.6);
   EXPECT_LT(box.max.x(), -1.0 + 4.7);
+}
+
+// Free-space grid (1 = free) from rows of text, row 0 at the top: '.' free, '#' obstacle.
+Grid<uint8_t> GridFromText(const std::vector<std::string>& rows) {
+  const int h = static_cast<int>(rows.size()), w = static_cast<int>(rows[0].size());
+  Grid<uint8_t> g(GridSpec{0, 0, 0.05, w, h}, 0);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) g.at(x, h - 1 - y) = rows[y][x] == '.';
+  return g;
+}
+
+TEST(CloseWallGaps, ClosesGapsInWallLinesOnly) {
+  // A corridor (rows 1-4) under a thin wall line (row 5) with two openings:
+  // from a stub to the tip of a partition, and from that tip to a stub. Row 10
+  // holds a free-standing wall whose right end faces the outer wall's side,
+  // and a partition (rows 11-12) whose tip faces a free run that no stub ends:
+  // neither is closed, nor any cross-section of the corridor.
+  const std::vector<std::string> rows = {
+      "##################################",  // 0
+      "#................................#",  // 1
+      "#................................#",  // 2
+      "#................................#",  // 3
+      "#................................#",  // 4
+      "#####........##.......############",  // 5: stub, gap of 8, partition tip, gap of 7, stub
+      "#............##..................#",  // 6
+      "#............##..................#",  // 7
+      "#............##..................#",  // 8
+      "#............##..................#",  // 9
+      "#.......................######...#",  // 10: a wall 3 cells before the outer wall's side
+      "#.....................#..........#",  // 11: a partition's tip
+      "#.....................#..........#",  // 12
+      "##################################",  // 13
+  };
+  const Grid<uint8_t> free = GridFromText(rows);
+  const Grid<uint8_t> closed = CloseWallGaps(free, /*max_gap=*/10, /*min_stub=*/3, /*max_thickness=*/3);
+  auto at = [&](const Grid<uint8_t>& g, int x, int row) { return g.at(x, free.height() - 1 - row); };
+  for (int x = 5; x <= 12; ++x) EXPECT_EQ(at(closed, x, 5), 0) << "stub to tip, x " << x;
+  for (int x = 15; x <= 21; ++x) EXPECT_EQ(at(closed, x, 5), 0) << "tip to stub, x " << x;
+  // Nothing else changes.
+  int changed = 0;
+  for (size_t c = 0; c < free.size(); ++c) changed += free.data[c] != closed.data[c];
+  EXPECT_EQ(changed, 8 + 7);
+  // A junction: the same stub facing the side of a long wall 4 cells away.
+  const std::vector<std::string> junction = {
+      "##############",
+      "#.......#....#",
+      "#.......#....#",
+      "#.####..#....#",
+      "#.......#....#",
+      "#.......#....#",
+      "##############",
+  };
+  const Grid<uint8_t> j = GridFromText(junction);
+  EXPECT_EQ(CloseWallGaps(j, 10, 3, 3).data, j.data);
+  // The same stub facing the tip of a partition is closed.
+  const std::vector<std::string> tip = {
+      "##############",
+      "#.......#....#",
+      "#.......#....#",
+      "#.####..#....#",
+      "#............#",
+      "#............#",
+      "##############",
+  };
+  const Grid<uint8_t> t = GridFromText(tip);
+  const Grid<uint8_t> tc = CloseWallGaps(t, 10, 3, 3);
+  EXPECT_EQ(tc.at(6, 3), 0);
+  EXPECT_EQ(tc.at(7, 3), 0);
+  EXPECT_EQ(CloseWallGaps(t, 1, 3, 3).data, t.data);  // wider than the largest gap
+}
+
+// Three 2.5 m cubicles, open onto a 1.2 m corridor through 1.5-2 m gaps in
+// their front wall: the corridor is as wide as its widest point, so no neck
+// separates it from the cubicles; the gaps in the wall line do.
+Image8 CubicleMap() {
+  const int w = 164, h = 84;
+  Image8 img(w, h, 1, 0);
+  auto fill = [&](int x0, int y0, int x1, int y1, uint8_t v) {
+    for (int y = y0; y < y1; ++y)
+      for (int x = x0; x < x1; ++x) img.at(x, y) = v;
+  };
+  fill(2, 2, 160, 26, 254);  // corridor, 24 px
+  for (int k = 0; k < 3; ++k) {
+    const int x0 = 2 + 54 * k;
+    fill(x0, 28, x0 + 52, 78, 254);                         // cubicle, 2 px walls between
+    fill(x0 + 10, 26, x0 + (k == 2 ? 40 : 52), 28, 254);    // opening (the last between two stubs)
+  }
+  return img;
+}
+
+TEST(Segment, CubiclesOpenOntoANarrowCorridorAreRooms) {
+  OccupancyMap map;
+  map.image = CubicleMap();
+  SegmentOptions options;
+  const Segmentation seg = SegmentOccupancyMap(map, options);
+  const Image16 labels = LabelsToImage(seg.floors[0].rooms);
+  EXPECT_EQ(seg.layout.rooms.size(), 4u);
+  const uint16_t corridor = labels.at(80, 14);
+  EXPECT_NE(corridor, 0);
+  EXPECT_EQ(labels.at(5, 14), corridor);
+  EXPECT_EQ(labels.at(155, 14), corridor);
+  std::set<uint16_t> cubicles;
+  for (int k = 0; k < 3; ++k) {
+    const int x0 = 2 + 54 * k;
+    const uint16_t id = labels.at(x0 + 26, 60);
+    EXPECT_NE(id, 0);
+    EXPECT_NE(id, corridor);
+    cubicles.insert(id);
+    // The corridor in front of the cubicle and the closed opening.
+    EXPECT_EQ(labels.at(x0 + 26, 20), corridor) << "cubicle " << k;
+    EXPECT_NE(labels.at(x0 + 26, 27), 0) << "the opening's cells belong to a room";
+  }
+  EXPECT_EQ(cubicles.size(), 3u);
+  // Without the wall-gap rule the corridor's cells in front of the cubicles go to them.
+  options.map_wall_gap_m = 0;
+  const Image16 open = LabelsToImage(SegmentOccupancyMap(map, options).floors[0].rooms);
+  int corridor_cells_lost = 0;
+  for (int k = 0; k < 3; ++k) corridor_cells_lost += open.at(2 + 54 * k + 26, 20) != open.at(80, 14);
+  EXPECT_GT(corridor_cells_lost, 0);
 }
 
 TEST(Segment, BadInputGivesErrorsOrEmptyResultsNotCrashes) {
