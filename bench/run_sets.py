@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Benchmark runner over the evaluation sets (issue 4), one markdown table per set.
 
-    python3 bench/run_sets.py SET [SET...] [--limit N] [--workdir DIR] [--build build]
+    python3 bench/run_sets.py SET [SET...] [--limit N] [--workdir DIR] [--build build] [--segment-arg=ARG ...]
 
 SET is one of: synthetic, ipa2d, ipa3d, r2v, cubicasa. Scans are built once
 into the work directory and reused. For every plan the runner times and runs
@@ -35,10 +35,11 @@ def mean(values):
 
 
 class Runner:
-    def __init__(self, build, workdir, limit):
+    def __init__(self, build, workdir, limit, segment_args=()):
         self.op = os.path.join(ROOT, build, "openplace")
         self.workdir = workdir
         self.limit = limit
+        self.segment_args = list(segment_args)
 
     def plans(self, name):
         """(plan id, truth.json, scan.ply or None, 2D map or None) per plan of a set."""
@@ -110,10 +111,11 @@ class Runner:
         for plan, truth, scan, map2d in plans:
             out = os.path.join(self.workdir, name, plan + "_seg")
             if map2d:
-                run([self.op, "segment", map2d, "--resolution", "0.05", "--free-thresh", "0.02", "--out", out, "--quiet"],
+                run([self.op, "segment", map2d, "--resolution", "0.05", "--free-thresh", "0.02", "--out", out, "--quiet"] +
+                    self.segment_args,
                     timings, "segment")  # ipa maps: only grey >= 250 is free (PROVENANCE.md)
             else:
-                run([self.op, "segment", scan, "--out", out, "--quiet"], timings, "segment")
+                run([self.op, "segment", scan, "--out", out, "--quiet"] + self.segment_args, timings, "segment")
             j = json.loads(run([self.op, "eval", "segment", "--json", "--pred", os.path.join(out, "rooms.json"),
                                 "--truth", truth], timings, "eval segment"))
             seg.append(j["overall"])
@@ -177,8 +179,10 @@ def main():
     parser.add_argument("--limit", type=int, default=30, help="plans per set (ipa2d always uses all 13)")
     parser.add_argument("--workdir", default=os.path.join(os.environ.get("TMPDIR", "/tmp"), "openplace-sets"))
     parser.add_argument("--build", default="build")
+    parser.add_argument("--segment-arg", action="append", default=[], metavar="ARG",
+                        help="extra argument for every `openplace segment` run (repeat; e.g. --segment-arg=--wall-gap=2.4)")
     args = parser.parse_args()
-    runner = Runner(args.build, args.workdir, args.limit)
+    runner = Runner(args.build, args.workdir, args.limit, args.segment_arg)
     for name in args.sets:
         runner.run_set(name)
     return 0
