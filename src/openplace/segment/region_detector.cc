@@ -108,45 +108,42 @@ Grid<uint8_t> CloseWallGaps(const Grid<uint8_t>& free, int max_gap, int min_stub
   const int w = spec.width, h = spec.height;
   Grid<uint8_t> closed = free;
   if (max_gap <= 0 || w == 0 || h == 0) return closed;
-  // For every obstacle cell, where its run of obstacle cells along each axis
-  // starts and ends, and whether free space lies beyond both ends (a thin wall
-  // has rooms on both sides; a wall against the unknown outside does not).
-  // Index 0: runs along x (rows), 1: runs along y (columns).
+  // For every obstacle cell and each axis (0: along x, 1: along y), how many
+  // obstacle cells lie between it and the free cell that ends its run on the
+  // low and on the high side, saturated at kFar; kEdge when the run reaches
+  // the grid's edge instead (no free space beyond). Two bytes per cell and
+  // axis: the grid can be 20,000 cells a side.
+  max_thickness = std::clamp(max_thickness, 1, 250);
+  constexpr uint8_t kFar = 254, kEdge = 255;
   auto obstacle = [&](int x, int y) { return !free.at(x, y); };
-  std::vector<int> run_lo[2], run_hi[2];
-  std::vector<uint8_t> open_both[2];
+  std::vector<uint8_t> to_lo[2], to_hi[2];
   for (int axis = 0; axis < 2; ++axis) {
-    run_lo[axis].assign(spec.size(), 0);
-    run_hi[axis].assign(spec.size(), 0);
-    open_both[axis].assign(spec.size(), 0);
+    to_lo[axis].assign(spec.size(), kEdge);
+    to_hi[axis].assign(spec.size(), kEdge);
     const int lines = axis == 0 ? h : w, len = axis == 0 ? w : h;
     for (int line = 0; line < lines; ++line) {
       auto cell = [&](int i) { return axis == 0 ? static_cast<size_t>(line) * w + i : static_cast<size_t>(i) * w + line; };
       for (int i = 0; i < len;) {
-        const int x = axis == 0 ? i : line, y = axis == 0 ? line : i;
-        if (!obstacle(x, y)) {
+        if (free.data[cell(i)]) {
           ++i;
           continue;
         }
         int j = i;
         while (j + 1 < len && !free.data[cell(j + 1)]) ++j;
-        const bool open = i > 0 && j + 1 < len;  // free beyond both ends (the run is maximal)
         for (int k = i; k <= j; ++k) {
-          run_lo[axis][cell(k)] = i;
-          run_hi[axis][cell(k)] = j;
-          open_both[axis][cell(k)] = open;
+          to_lo[axis][cell(k)] = i > 0 ? static_cast<uint8_t>(std::min(k - i, int{kFar})) : kEdge;
+          to_hi[axis][cell(k)] = j + 1 < len ? static_cast<uint8_t>(std::min(j - k, int{kFar})) : kEdge;
         }
         i = j + 1;
       }
     }
   }
   auto index = [&](int x, int y) { return static_cast<size_t>(y) * w + x; };
-  // Whether free space lies within max_thickness cells of obstacle cell (x, y) along `axis`.
-  auto near_free = [&](int axis, int x, int y) {
-    const size_t c = index(x, y);
-    const int pos = axis == 0 ? x : y, len = axis == 0 ? w : h;
-    const int lo = run_lo[axis][c], hi = run_hi[axis][c];
-    return (pos - lo < max_thickness && lo > 0) || (hi - pos < max_thickness && hi + 1 < len);
+  // Whether free space lies within max_thickness cells of obstacle cell c along `axis`.
+  auto near_free = [&](int axis, size_t c) { return to_lo[axis][c] < max_thickness || to_hi[axis][c] < max_thickness; };
+  // Whether the run through c along `axis` has free space at both ends and is at most max_thickness long.
+  auto thin = [&](int axis, size_t c) {
+    return to_lo[axis][c] != kEdge && to_hi[axis][c] != kEdge && to_lo[axis][c] + to_hi[axis][c] + 1 <= max_thickness;
   };
   // A stub along `axis` ending at (x, y) and running in direction `dir` (-1 or
   // +1) away from the gap: every cell of it has free space within
@@ -157,9 +154,7 @@ Grid<uint8_t> CloseWallGaps(const Grid<uint8_t>& free, int max_gap, int min_stub
       const int sx = axis == 0 ? x + dir * k : x, sy = axis == 0 ? y : y + dir * k;
       if (!spec.Contains(sx, sy) || !obstacle(sx, sy)) return false;
       const size_t c = index(sx, sy);
-      const bool thin = thin_both_sides ? open_both[1 - axis][c] && run_hi[1 - axis][c] - run_lo[1 - axis][c] + 1 <= max_thickness
-                                        : near_free(1 - axis, sx, sy);
-      if (!thin) return false;
+      if (!(thin_both_sides ? thin(1 - axis, c) : near_free(1 - axis, c))) return false;
     }
     return true;
   };
@@ -167,7 +162,7 @@ Grid<uint8_t> CloseWallGaps(const Grid<uint8_t>& free, int max_gap, int min_stub
   // line, and its end (with free space beyond) within max_thickness cells.
   auto tip = [&](int axis, int x, int y) {
     const size_t c = index(x, y);
-    return open_both[axis][c] && run_hi[axis][c] - run_lo[axis][c] + 1 <= max_thickness && near_free(1 - axis, x, y);
+    return thin(axis, c) && near_free(1 - axis, c);
   };
   for (int axis = 0; axis < 2; ++axis) {
     const int lines = axis == 0 ? h : w, len = axis == 0 ? w : h;
@@ -393,10 +388,12 @@ DetectedRegions GeometricRegionDetector::Detect(const FloorMaps& maps) const {
   DetectedRegions result;
   const Grid<uint8_t> free_space = FreeSpace(maps);
   const auto cells_of = [&](double m) { return static_cast<int>(std::lround(m / cell)); };
-  const Grid<uint8_t> free = options_.wall_gap_max_m > 0
-                                 ? CloseWallGaps(free_space, cells_of(options_.wall_gap_max_m), std::max(1, cells_of(options_.wall_gap_min_stub_m)),
-                                                 std::max(1, cells_of(options_.wall_gap_max_thickness_m)))
-                                 : free_space;
+  Grid<uint8_t> gaps_closed;
+  if (options_.wall_gap_max_m > 0) {
+    gaps_closed = CloseWallGaps(free_space, cells_of(options_.wall_gap_max_m), std::max(1, cells_of(options_.wall_gap_min_stub_m)),
+                                std::max(1, cells_of(options_.wall_gap_max_thickness_m)));
+  }
+  const Grid<uint8_t>& free = options_.wall_gap_max_m > 0 ? gaps_closed : free_space;
   const Grid<float> dist = DistanceTransform(free);  // in cells
   // Watershed on -D: cells in order of decreasing distance (counting sort on
   // quarter-cell steps), each joining the basin of a labelled neighbour.

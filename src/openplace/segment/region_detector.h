@@ -78,11 +78,14 @@ Grid<float> DistanceTransform(const Grid<uint8_t>& mask);
 
 // Closes the gaps of wall lines in `free` (1 = free space): a run of free
 // cells along a row (or a column), at most `max_gap` cells long, whose one end
-// is a thin wall running along the same line for `min_stub` cells (a wall
-// stub, at most `max_thickness` cells thick across), and whose other end is
-// another such stub or the end of a thin wall standing across the line (the
-// tip of a partition). Returns the grid with those runs set to 0. A corridor
-// between two long walls, or a junction that meets a wall's side, is left open.
+// is a wall stub (obstacle cells running along the same line for `min_stub`
+// cells, each at most `max_thickness` cells thick across with free space on
+// both sides), and whose other end is another stub, a wall along the line with
+// free space within `max_thickness` on one side only (an exterior wall), or
+// the tip of a thin wall standing across the line (a partition's end).
+// Returns the grid with those runs set to 0. A corridor between two long
+// walls, or a wall's end facing another wall's side (a junction), stays open.
+// Thicknesses are counted up to 250 cells; memory is 4 bytes per cell.
 Grid<uint8_t> CloseWallGaps(const Grid<uint8_t>& free, int max_gap, int min_stub, int max_thickness);
 
 // Connected components (8-connected) of cells where mask != 0; returns the
