@@ -79,6 +79,9 @@ Runner RegisterSegment(CLI::App& app, const GlobalFlags& flags) {
       ->capture_default_str();
   app.add_option("--map-door-contrast", options->segment.map_door_contrast_m, "The same for 2D maps, m")
       ->capture_default_str();
+  app.add_option("--min-floor-seen", options->segment.detector.min_floor_seen_share,
+                 "Point clouds: drop regions with floor points in fewer than this share of their cells (wall hollows)")
+      ->capture_default_str();
   app.add_option("--wall-gap", options->segment.detector.wall_gap_max_m,
                  "Point clouds: close gaps up to this wide in wall lines, m; 0 = off (measured worse on scans)")
       ->capture_default_str();

@@ -18,6 +18,7 @@ void GeometricDetectorOptions::Check() const {
   Require(door_contrast_m >= 0, "door contrast must be non-negative");
   Require(partial_wall_vote >= 0 && partial_wall_vote <= 1, "partial wall vote must be in [0, 1]");
   Require(min_room_area_m2 >= 0, "minimum room area must be non-negative");
+  Require(min_floor_seen_share >= 0 && min_floor_seen_share <= 1, "floor-seen share must be in [0, 1]");
   Require(wall_gap_max_m >= 0 && wall_gap_max_m <= 5, "wall gap width must be in [0, 5] m");
   Require(wall_gap_min_stub_m > 0 && wall_gap_max_thickness_m > 0, "wall gap stub length and thickness must be positive");
   Require(wall_growth_m >= 0 && wall_growth_m <= 10, "wall growth must be in [0, 10] m");
@@ -504,6 +505,20 @@ DetectedRegions GeometricRegionDetector::Detect(const FloorMaps& maps) const {
     comp_peak[a] = std::max(comp_peak[a], comp_peak[b]);
     comp_area[a] += comp_area[b];
   }
+  // Space where the scanner saw no floor at all is not a room: the hollow
+  // between the two scanned faces of a thick wall has no point, yet it is
+  // free space inside the footprint (a hole it fills). Under furniture the
+  // floor is hidden too, but a room shows its floor around it.
+  std::vector<size_t> seen_cells(basins + 1, 0), free_cells(basins + 1, 0);
+  const bool check_seen = options_.min_floor_seen_share > 0 && maps.floor_seen.size() == spec.size();
+  if (check_seen) {
+    for (size_t c = 0; c < spec.size(); ++c) {
+      if (!basin.data[c]) continue;
+      const int root = uf.Find(basin.data[c]);
+      ++free_cells[root];
+      seen_cells[root] += maps.floor_seen.data[c] != 0;
+    }
+  }
   // Regions: roots with enough area, numbered in scan order of their first cell.
   std::vector<int> region_of(basins + 1, 0);
   int regions = 0;
@@ -513,6 +528,7 @@ DetectedRegions GeometricRegionDetector::Detect(const FloorMaps& maps) const {
     if (!b) continue;
     const int root = uf.Find(b);
     if (comp_area[root] < options_.min_room_area_m2) continue;
+    if (check_seen && static_cast<double>(seen_cells[root]) < options_.min_floor_seen_share * static_cast<double>(free_cells[root])) continue;
     if (!region_of[root]) region_of[root] = ++regions;
     labels.data[c] = region_of[root];
   }

@@ -52,6 +52,7 @@ struct GeometricDetectorOptions {
   double wall_gap_min_stub_m = 0.3;      // ... a wall stub beside the gap runs along its line this far
   double wall_gap_max_thickness_m = 0.35;  // ... and is no thicker than this (thicker: not a thin wall)
   double min_room_area_m2 = 1.0;        // smaller regions are merged into a neighbour or dropped
+  double min_floor_seen_share = 0.05;   // regions with floor points in fewer of their cells are dropped (wall hollows)
   bool grow_into_walls = true;          // rooms take the wall cells up to wall_growth_m away
   double wall_growth_m = 3.0;           // (the outside competes, so exterior walls split at their middle)
   void Check() const;

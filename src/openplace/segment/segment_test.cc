@@ -180,6 +180,49 @@ TEST(Segment, SyntheticBuildingRoomsAreFound) {
   std::printf("3 buildings: AP50 %.3f F1 %.3f mIoU %.3f (density only: mIoU %.3f)\n", m.ap50, m.f1_50, m.miou, a.miou);
 }
 
+TEST(Segment, HollowsOfThickWallsAreNotRooms) {
+  // Two 4 x 4 m rooms either side of a 0.8 m wall scanned on its two faces
+  // only: between them a 0.8 x 4 m strip without a point, which the footprint
+  // fills (a hole under 4 m²) and which is as large as a closet.
+  PointCloud cloud;
+  Rng rng(7);
+  const float step = 0.03f;
+  auto add = [&](float x, float y, float z) {
+    cloud.positions.emplace_back(x + rng.Uniform(-0.003, 0.003), y + rng.Uniform(-0.003, 0.003), z + rng.Uniform(-0.003, 0.003));
+  };
+  for (float x0 : {0.0f, 4.8f}) {
+    for (float x = x0; x <= x0 + 4.0f; x += step)
+      for (float y = 0; y <= 4.0f; y += step) {
+        add(x, y, 0.0f);  // floor
+        add(x, y, 2.6f);  // ceiling
+      }
+    for (float z = 0; z <= 2.6f; z += step) {
+      for (float y = 0; y <= 4.0f; y += step) {
+        add(x0, y, z);
+        add(x0 + 4.0f, y, z);
+      }
+      for (float x = x0; x <= x0 + 4.0f; x += step) {
+        add(x, 0.0f, z);
+        add(x, 4.0f, z);
+      }
+    }
+  }
+  for (float z = 0; z <= 2.6f; z += step) {  // the exterior wall closes the hollow's ends
+    for (float x = 4.0f; x <= 4.8f; x += step) {
+      add(x, 0.0f, z);
+      add(x, 4.0f, z);
+    }
+  }
+  const Segmentation seg = SegmentPointCloud(cloud, SegmentOptions{});
+  SegmentOptions keep;
+  keep.detector.min_floor_seen_share = 0;
+  const Segmentation kept = SegmentPointCloud(cloud, keep);
+  EXPECT_EQ(seg.layout.rooms.size(), 2u);
+  EXPECT_EQ(kept.layout.rooms.size(), 3u) << "the hollow is a region of its own when kept";
+  // Each room takes its half of the wall (rooms reach wall centre lines).
+  for (const RoomInfo& r : seg.layout.rooms) EXPECT_NEAR(SignedArea(r.polygon), 16.0 + 0.4 * 4.0, 1.5);
+}
+
 TEST(Segment, OutputFilesAndLabelImageAgreeWithRoomsJson) {
   const fs::path dir = Scratch();
   const synth::SynthResult b = Building(24, 1, 5, 200000);
