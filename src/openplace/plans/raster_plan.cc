@@ -184,7 +184,8 @@ RasterPlanResult LayoutFromRaster(const RasterPlan& plan, const RasterPlanOption
   while (changed) {
     changed = false;
     polygons.clear();
-    for (const int id : ids) polygons[id] = TraceRegion(rooms, id, options.polygon_tolerance_m);
+    const std::vector<Polygon2> traced = TraceRegions(rooms, ids.empty() ? 0 : *ids.rbegin(), options.polygon_tolerance_m);
+    for (const int id : ids) polygons[id] = traced[static_cast<size_t>(id - 1)];
     for (const int outer : ids) {
       LabelGrid fill(spec, 0);
       RasterizePolygon(polygons[outer], 1, fill);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <unordered_map>
 
 namespace openplace {
@@ -53,9 +54,17 @@ Polygon2 SimplifyPolygon(const Polygon2& polygon, double tolerance) {
   return out;
 }
 
-Polygon2 TraceRegion(const LabelGrid& labels, int32_t id, double tolerance_m) {
+namespace {
+
+struct CellBox {
+  int x0 = std::numeric_limits<int>::max(), y0 = std::numeric_limits<int>::max(), x1 = -1, y1 = -1;  // inclusive
+};
+
+// The region's cells lie in `box` (cells outside it are not the region).
+Polygon2 TraceInBox(const LabelGrid& labels, int32_t id, double tolerance_m, const CellBox& box) {
   const GridSpec& spec = labels.spec;
   const int w = spec.width, h = spec.height;
+  if (box.x1 < box.x0 || box.y1 < box.y0) return {};
   auto in = [&](int x, int y) { return x >= 0 && y >= 0 && x < w && y < h && labels.at(x, y) == id; };
   // Directed boundary edges between corner vertices, region on the left:
   // for each cell side whose neighbour is outside the region.
@@ -63,8 +72,8 @@ Polygon2 TraceRegion(const LabelGrid& labels, int32_t id, double tolerance_m) {
   std::unordered_map<int64_t, std::vector<int64_t>> next;  // start vertex -> end vertices
   auto key = [&](int i, int j) { return static_cast<int64_t>(j) * (w + 1) + i; };
   size_t edges = 0;
-  for (int y = 0; y < h; ++y) {
-    for (int x = 0; x < w; ++x) {
+  for (int y = box.y0; y <= box.y1; ++y) {
+    for (int x = box.x0; x <= box.x1; ++x) {
       if (!in(x, y)) continue;
       if (!in(x, y - 1)) next[key(x, y)].push_back(key(x + 1, y)), ++edges;            // bottom, left to right
       if (!in(x + 1, y)) next[key(x + 1, y)].push_back(key(x + 1, y + 1)), ++edges;    // right, upwards
@@ -128,6 +137,36 @@ Polygon2 TraceRegion(const LabelGrid& labels, int32_t id, double tolerance_m) {
   simple = Simplified(simple, 1e-9);
   if (simple.size() >= 3 && IsSimple(simple) && Area(simple) > 0.5 * Area(outline)) return simple;
   return outline;
+}
+
+std::vector<CellBox> RegionBoxes(const LabelGrid& labels, int32_t max_id) {
+  std::vector<CellBox> boxes(static_cast<size_t>(std::max(0, max_id)) + 1);
+  for (int y = 0; y < labels.height(); ++y) {
+    for (int x = 0; x < labels.width(); ++x) {
+      const int32_t id = labels.at(x, y);
+      if (id <= 0 || id > max_id) continue;
+      CellBox& b = boxes[static_cast<size_t>(id)];
+      b.x0 = std::min(b.x0, x);
+      b.y0 = std::min(b.y0, y);
+      b.x1 = std::max(b.x1, x);
+      b.y1 = std::max(b.y1, y);
+    }
+  }
+  return boxes;
+}
+
+}  // namespace
+
+Polygon2 TraceRegion(const LabelGrid& labels, int32_t id, double tolerance_m) {
+  if (id <= 0) return {};
+  return TraceInBox(labels, id, tolerance_m, RegionBoxes(labels, id)[static_cast<size_t>(id)]);
+}
+
+std::vector<Polygon2> TraceRegions(const LabelGrid& labels, int32_t max_id, double tolerance_m) {
+  const std::vector<CellBox> boxes = RegionBoxes(labels, max_id);
+  std::vector<Polygon2> out;
+  for (int32_t id = 1; id <= max_id; ++id) out.push_back(TraceInBox(labels, id, tolerance_m, boxes[static_cast<size_t>(id)]));
+  return out;
 }
 
 void RasterizePolygon(const Polygon2& polygon, int32_t value, LabelGrid& grid) {

@@ -387,7 +387,7 @@ DetectedRegions GeometricRegionDetector::Detect(const FloorMaps& maps) const {
   const int w = spec.width, h = spec.height;
   const double cell = spec.cell_m;
   DetectedRegions result;
-  const Grid<uint8_t> free_space = FreeSpace(maps);
+  Grid<uint8_t> free_space = FreeSpace(maps);
   const auto cells_of = [&](double m) { return static_cast<int>(std::lround(m / cell)); };
   Grid<uint8_t> gaps_closed;
   if (options_.wall_gap_max_m > 0) {
@@ -624,6 +624,7 @@ DetectedRegions GeometricRegionDetector::Detect(const FloorMaps& maps) const {
     GrowIntoWalls(labels, maps.footprint, static_cast<int>(std::lround(options_.wall_growth_m / cell)));
   }
   result.labels = std::move(labels);
+  result.free_space = std::move(free_space);
   if (regions == 0) result.notes.push_back("no room found on floor " + std::to_string(maps.floor_index));
   return result;
 }

@@ -15,6 +15,7 @@ struct DetectedRegions {
   LabelGrid labels;            // 0 = no room, 1..n = region
   std::vector<double> scores;  // confidence in [0, 1] of region i + 1
   std::vector<std::string> notes;
+  Grid<uint8_t> free_space;    // what was segmented (1 = free), for pictures; empty if the detector has none
 };
 
 class RegionDetector {

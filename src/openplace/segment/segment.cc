@@ -26,8 +26,9 @@ void AddFloorRooms(Segmentation& seg, FloorSegmentation& floor, const DetectedRe
                    const SegmentOptions& options, int& next_id) {
   const int count = static_cast<int>(regions.scores.size());
   std::vector<int> global(count + 1, 0);
+  std::vector<Polygon2> polygons = TraceRegions(regions.labels, count, options.polygon_tolerance_m);
   for (int r = 1; r <= count; ++r) {
-    Polygon2 polygon = TraceRegion(regions.labels, r, options.polygon_tolerance_m);
+    Polygon2 polygon = std::move(polygons[static_cast<size_t>(r - 1)]);
     if (polygon.size() < 3) continue;
     RoomInfo room;
     room.id = next_id++;
@@ -86,8 +87,8 @@ Segmentation SegmentPointCloud(const PointCloud& input, const SegmentOptions& op
     if (floor.maps.slices_kept == 0) {
       seg.notes.push_back("floor " + std::to_string(band.index) + ": no slice has a wall-like occupied area; the border map is empty");
     }
-    const DetectedRegions regions = detector->Detect(floor.maps);
-    if (const auto* geo = dynamic_cast<const GeometricRegionDetector*>(detector)) floor.free_space = geo->FreeSpace(floor.maps);
+    DetectedRegions regions = detector->Detect(floor.maps);
+    floor.free_space = std::move(regions.free_space);
     seg.layout.floors.push_back(FloorWithGrid(band.index, band.z_floor, band.z_ceiling, floor.maps.spec));
     AddFloorRooms(seg, floor, regions, band.index, options, next_id);
     seg.floors.push_back(std::move(floor));
@@ -155,8 +156,8 @@ Segmentation SegmentOccupancyMap(const OccupancyMap& map, const SegmentOptions& 
   if (floor.maps.footprint_area_m2 <= 0) {
     seg.notes.push_back("the map has no free space: no room found");
   }
-  const DetectedRegions regions = detector->Detect(floor.maps);
-  if (const auto* geo = dynamic_cast<const GeometricRegionDetector*>(detector)) floor.free_space = geo->FreeSpace(floor.maps);
+  DetectedRegions regions = detector->Detect(floor.maps);
+  floor.free_space = std::move(regions.free_space);
   seg.layout.floors.push_back(FloorWithGrid(0, 0.0, 2.5, floor.maps.spec));
   int next_id = 1;
   AddFloorRooms(seg, floor, regions, 0, options, next_id);
