@@ -3,7 +3,7 @@
 //       N seeded buildings (1-3 floors, 5-25 rooms per floor, furniture, doors,
 //       open plans, scanner sampling with noise); border+density and the
 //       density-only ablation.
-//   openplace_segment_bench ipa [--data DIR] [--wall-gap M] [--gap-stub M] [--gap-thickness M]
+//   openplace_segment_bench ipa [--data DIR] [--wall-gap M] [--gap-stub M] [--gap-thickness M] [--gap-side M] [--gap-open M]
 //       the ipa_room_segmentation maps (empty and _furnitures), ground truth
 //       from the empty map's *_gt_segmentation.png; the flags override the
 //       2D wall-gap closing (SegmentOptions::map_wall_gap_m, 0 = off, and the
@@ -130,7 +130,7 @@ int Ipa(const fs::path& data, const SegmentOptions& options) {
 
 int main(int argc, char** argv) {
   if (argc < 2) {
-    std::fprintf(stderr, "usage: openplace_segment_bench synthetic [--buildings N] [--verbose] [--scan-wall-gap M] | ipa [--data DIR] [--wall-gap M] [--gap-stub M] [--gap-thickness M]\n");
+    std::fprintf(stderr, "usage: openplace_segment_bench synthetic [--buildings N] [--verbose] [--scan-wall-gap M] | ipa [--data DIR] [--wall-gap M] [--gap-stub M] [--gap-thickness M] [--gap-side M] [--gap-open M]\n");
     return 2;
   }
   const std::string mode = argv[1];
@@ -147,6 +147,8 @@ int main(int argc, char** argv) {
     else if (a == "--scan-wall-gap" && i + 1 < argc) map_options.detector.wall_gap_max_m = std::atof(argv[++i]);
     else if (a == "--gap-stub" && i + 1 < argc) map_options.detector.wall_gap_min_stub_m = std::atof(argv[++i]);
     else if (a == "--gap-thickness" && i + 1 < argc) map_options.detector.wall_gap_max_thickness_m = std::atof(argv[++i]);
+    else if (a == "--gap-side" && i + 1 < argc) map_options.detector.wall_gap_min_side_m = std::atof(argv[++i]);
+    else if (a == "--gap-open" && i + 1 < argc) map_options.detector.wall_gap_open_m = std::atof(argv[++i]);
     else {
       std::fprintf(stderr, "unknown option %s\n", a.c_str());
       return 2;

@@ -21,6 +21,7 @@ void GeometricDetectorOptions::Check() const {
   Require(min_floor_seen_share >= 0 && min_floor_seen_share <= 1, "floor-seen share must be in [0, 1]");
   Require(wall_gap_max_m >= 0 && wall_gap_max_m <= 5, "wall gap width must be in [0, 5] m");
   Require(wall_gap_min_stub_m > 0 && wall_gap_max_thickness_m > 0, "wall gap stub length and thickness must be positive");
+  Require(wall_gap_min_side_m >= 0, "wall gap side depth must be non-negative");
   Require(wall_growth_m >= 0 && wall_growth_m <= 10, "wall growth must be in [0, 10] m");
   Require(clutter_max_area_m2 >= 0, "clutter area must be non-negative");
 }
@@ -104,19 +105,27 @@ int ConnectedComponents(const Grid<uint8_t>& mask, LabelGrid& components) {
   return next;
 }
 
-Grid<uint8_t> CloseWallGaps(const Grid<uint8_t>& free, int max_gap, int min_stub, int max_thickness) {
-  const GridSpec& spec = free.spec;
+Grid<uint8_t> CloseWallGaps(const Grid<uint8_t>& free_in, const WallGapCells& cells) {
+  const GridSpec& spec = free_in.spec;
   const int w = spec.width, h = spec.height;
-  Grid<uint8_t> closed = free;
-  if (max_gap <= 0 || w == 0 || h == 0) return closed;
-  // For every obstacle cell and each axis (0: along x, 1: along y), how many
-  // obstacle cells lie between it and the free cell that ends its run on the
-  // low and on the high side, saturated at kFar; kEdge when the run reaches
-  // the grid's edge instead (no free space beyond). Two bytes per cell and
-  // axis: the grid can be 20,000 cells a side.
-  max_thickness = std::clamp(max_thickness, 1, 250);
+  Grid<uint8_t> closed = free_in;
+  if (cells.max_gap <= 0 || w == 0 || h == 0) return closed;
+  // Walls and gaps are read on the free space opened by open_radius: free
+  // structures narrower than 2 r + 1 cells (the white line inside a wall drawn
+  // as two strokes, a robot's scan rays into unknown space, speckle) are no
+  // space beside a wall. The closing is applied to the space as given.
+  const int open_r = std::max(0, cells.open_radius);
+  const Grid<uint8_t> free = open_r > 0 ? Dilate(Erode(free_in, open_r), open_r) : free_in;
+  // Counts saturate at 8 bits (the grid can be 20,000 cells a side): the
+  // thickness and depth limits are clamped to fit.
   constexpr uint8_t kFar = 254, kEdge = 255;
-  auto obstacle = [&](int x, int y) { return !free.at(x, y); };
+  const int min_stub = std::max(1, cells.min_stub);
+  const int max_thickness = std::clamp(cells.max_thickness, 1, 250);
+  const int min_side = std::clamp(cells.min_side, 0, 250);
+  // Per cell and axis (0: along x, 1: along y). An obstacle cell: how many
+  // obstacle cells lie between it and the free cell that ends its run on the
+  // low and on the high side (kEdge when the run reaches the grid's edge). A
+  // free cell: the length of its free run (in to_lo; to_hi unused).
   std::vector<uint8_t> to_lo[2], to_hi[2];
   for (int axis = 0; axis < 2; ++axis) {
     to_lo[axis].assign(spec.size(), kEdge);
@@ -125,46 +134,60 @@ Grid<uint8_t> CloseWallGaps(const Grid<uint8_t>& free, int max_gap, int min_stub
     for (int line = 0; line < lines; ++line) {
       auto cell = [&](int i) { return axis == 0 ? static_cast<size_t>(line) * w + i : static_cast<size_t>(i) * w + line; };
       for (int i = 0; i < len;) {
-        if (free.data[cell(i)]) {
-          ++i;
-          continue;
-        }
+        const bool is_free = free.data[cell(i)] != 0;
         int j = i;
-        while (j + 1 < len && !free.data[cell(j + 1)]) ++j;
+        while (j + 1 < len && (free.data[cell(j + 1)] != 0) == is_free) ++j;
         for (int k = i; k <= j; ++k) {
-          to_lo[axis][cell(k)] = i > 0 ? static_cast<uint8_t>(std::min(k - i, int{kFar})) : kEdge;
-          to_hi[axis][cell(k)] = j + 1 < len ? static_cast<uint8_t>(std::min(j - k, int{kFar})) : kEdge;
+          if (is_free) {
+            to_lo[axis][cell(k)] = static_cast<uint8_t>(std::min(j - i + 1, int{kFar}));
+          } else {
+            to_lo[axis][cell(k)] = i > 0 ? static_cast<uint8_t>(std::min(k - i, int{kFar})) : kEdge;
+            to_hi[axis][cell(k)] = j + 1 < len ? static_cast<uint8_t>(std::min(j - k, int{kFar})) : kEdge;
+          }
         }
         i = j + 1;
       }
     }
   }
   auto index = [&](int x, int y) { return static_cast<size_t>(y) * w + x; };
-  // Whether free space lies within max_thickness cells of obstacle cell c along `axis`.
-  auto near_free = [&](int axis, size_t c) { return to_lo[axis][c] < max_thickness || to_hi[axis][c] < max_thickness; };
-  // Whether the run through c along `axis` has free space at both ends and is at most max_thickness long.
-  auto thin = [&](int axis, size_t c) {
-    return to_lo[axis][c] != kEdge && to_hi[axis][c] != kEdge && to_lo[axis][c] + to_hi[axis][c] + 1 <= max_thickness;
+  // The free cell just past the obstacle run through (x, y) along `axis`, on
+  // the low (dir -1) or high side, is free space at least min_side deep along
+  // that axis: a room or a corridor, not a sliver between scan rays or noise.
+  auto deep_beyond = [&](int axis, int x, int y, int dir) {
+    const size_t c = index(x, y);
+    const uint8_t d = dir < 0 ? to_lo[axis][c] : to_hi[axis][c];
+    if (d == kEdge || d >= kFar) return false;
+    const int step = dir * (d + 1);
+    const int fx = axis == 0 ? x + step : x, fy = axis == 0 ? y : y + step;
+    return to_lo[axis][index(fx, fy)] >= min_side;
+  };
+  // Free space within max_thickness cells of obstacle cell (x, y) along `axis`, on one side at least.
+  auto near_free = [&](int axis, int x, int y) {
+    const size_t c = index(x, y);
+    return (to_lo[axis][c] < max_thickness && deep_beyond(axis, x, y, -1)) ||
+           (to_hi[axis][c] < max_thickness && deep_beyond(axis, x, y, +1));
+  };
+  // The obstacle run through (x, y) along `axis` is at most max_thickness long, with free space at both ends.
+  auto thin = [&](int axis, int x, int y) {
+    const size_t c = index(x, y);
+    return to_lo[axis][c] != kEdge && to_hi[axis][c] != kEdge && to_lo[axis][c] + to_hi[axis][c] + 1 <= max_thickness &&
+           deep_beyond(axis, x, y, -1) && deep_beyond(axis, x, y, +1);
   };
   // A stub along `axis` ending at (x, y) and running in direction `dir` (-1 or
-  // +1) away from the gap: every cell of it has free space within
-  // max_thickness across the line (on one side: an exterior wall has the
-  // unknown outside on the other), which a wall standing across the line has not.
+  // +1) away from the gap: min_stub obstacle cells, each thin across the line
+  // (thin_both_sides) or with free space close on one side (an exterior wall
+  // has the unknown outside on the other); a wall standing across the line has neither.
   auto stub = [&](int axis, int x, int y, int dir, bool thin_both_sides) {
     for (int k = 0; k < min_stub; ++k) {
       const int sx = axis == 0 ? x + dir * k : x, sy = axis == 0 ? y : y + dir * k;
-      if (!spec.Contains(sx, sy) || !obstacle(sx, sy)) return false;
-      const size_t c = index(sx, sy);
-      if (!(thin_both_sides ? thin(1 - axis, c) : near_free(1 - axis, c))) return false;
+      if (!spec.Contains(sx, sy) || free.at(sx, sy)) return false;
+      if (!(thin_both_sides ? thin(1 - axis, sx, sy) : near_free(1 - axis, sx, sy))) return false;
     }
     return true;
   };
   // The tip of a thin wall standing across the line at (x, y): thin along the
   // line, and its end (with free space beyond) within max_thickness cells.
-  auto tip = [&](int axis, int x, int y) {
-    const size_t c = index(x, y);
-    return thin(axis, c) && near_free(1 - axis, c);
-  };
+  auto tip = [&](int axis, int x, int y) { return thin(axis, x, y) && near_free(1 - axis, x, y); };
   for (int axis = 0; axis < 2; ++axis) {
     const int lines = axis == 0 ? h : w, len = axis == 0 ? w : h;
     for (int line = 0; line < lines; ++line) {
@@ -177,14 +200,18 @@ Grid<uint8_t> CloseWallGaps(const Grid<uint8_t>& free, int max_gap, int min_stub
         }
         int j = i;
         while (j + 1 < len && free.at(xy(j + 1).first, xy(j + 1).second)) ++j;
-        if (i > 0 && j + 1 < len && j - i + 1 <= max_gap) {
+        if (i > 0 && j + 1 < len && j - i + 1 <= cells.max_gap) {
           const auto [lx, ly] = xy(i - 1);
           const auto [rx, ry] = xy(j + 1);
           const bool stub_lo = stub(axis, lx, ly, -1, true), stub_hi = stub(axis, rx, ry, +1, true);
           const bool end_lo = stub_lo || tip(axis, lx, ly) || stub(axis, lx, ly, -1, false);
           const bool end_hi = stub_hi || tip(axis, rx, ry) || stub(axis, rx, ry, +1, false);
           if ((stub_lo && end_hi) || (stub_hi && end_lo)) {
-            for (int k = i; k <= j; ++k) closed.at(xy(k).first, xy(k).second) = 0;
+            // The run, and the given free cells the opening removed at its ends (up to the real wall).
+            int a = i, b = j;
+            while (a > 0 && i - a < open_r && free_in.at(xy(a - 1).first, xy(a - 1).second)) --a;
+            while (b + 1 < len && b - j < open_r && free_in.at(xy(b + 1).first, xy(b + 1).second)) ++b;
+            for (int k = a; k <= b; ++k) closed.at(xy(k).first, xy(k).second) = 0;
           }
         }
         i = j + 1;
@@ -391,8 +418,13 @@ DetectedRegions GeometricRegionDetector::Detect(const FloorMaps& maps) const {
   const auto cells_of = [&](double m) { return static_cast<int>(std::lround(m / cell)); };
   Grid<uint8_t> gaps_closed;
   if (options_.wall_gap_max_m > 0) {
-    gaps_closed = CloseWallGaps(free_space, cells_of(options_.wall_gap_max_m), std::max(1, cells_of(options_.wall_gap_min_stub_m)),
-                                std::max(1, cells_of(options_.wall_gap_max_thickness_m)));
+    WallGapCells gap_cells;
+    gap_cells.max_gap = cells_of(options_.wall_gap_max_m);
+    gap_cells.min_stub = std::max(1, cells_of(options_.wall_gap_min_stub_m));
+    gap_cells.max_thickness = std::max(1, cells_of(options_.wall_gap_max_thickness_m));
+    gap_cells.min_side = cells_of(options_.wall_gap_min_side_m);
+    gap_cells.open_radius = std::max(0, cells_of(options_.wall_gap_open_m));
+    gaps_closed = CloseWallGaps(free_space, gap_cells);
   }
   const Grid<uint8_t>& free = options_.wall_gap_max_m > 0 ? gaps_closed : free_space;
   const Grid<float> dist = DistanceTransform(free);  // in cells
@@ -597,7 +629,8 @@ DetectedRegions GeometricRegionDetector::Detect(const FloorMaps& maps) const {
     const double size = std::min(1.0, static_cast<double>(cells[r]) * spec.CellArea() / 6.0);
     result.scores[r - 1] = std::clamp(0.55 * closed + 0.45 * size, 0.0, 1.0);
   }
-  // The closed gaps are free space: they go to the room beside them.
+  // The closed gaps are free space: they go to the room beside them, and so
+  // do the pockets they cut off that were too small to be rooms.
   if (options_.wall_gap_max_m > 0) {
     std::vector<int> frontier;
     for (size_t c = 0; c < spec.size(); ++c) {
@@ -611,7 +644,7 @@ DetectedRegions GeometricRegionDetector::Detect(const FloorMaps& maps) const {
           const int nx = x + (d == 0) - (d == 1), ny = y + (d == 2) - (d == 3);
           if (!spec.Contains(nx, ny)) continue;
           const int n = ny * w + nx;
-          if (labels.data[n] || !free_space.data[n] || free.data[n]) continue;
+          if (labels.data[n] || !free_space.data[n]) continue;
           labels.data[n] = labels.data[c];
           next.push_back(n);
         }

@@ -52,6 +52,8 @@ struct GeometricDetectorOptions {
   double wall_gap_max_m = 0.0;
   double wall_gap_min_stub_m = 0.3;      // ... a wall stub beside the gap runs along its line this far
   double wall_gap_max_thickness_m = 0.35;  // ... and is no thicker than this (thicker: not a thin wall)
+  double wall_gap_min_side_m = 0.3;      // ... with free space at least this deep beside it (not scan rays, noise)
+  double wall_gap_open_m = 0.05;         // ... reading free structures thinner than 2x this + 1 cell as obstacle
   double min_room_area_m2 = 1.0;        // smaller regions are merged into a neighbour or dropped
   double min_floor_seen_share = 0.05;   // regions with floor points in fewer of their cells are dropped (wall hollows)
   bool grow_into_walls = true;          // rooms take the wall cells up to wall_growth_m away
@@ -78,17 +80,28 @@ class GeometricRegionDetector : public RegionDetector {
 // where mask is 0 (Felzenszwalb & Huttenlocher 2012, two 1D passes).
 Grid<float> DistanceTransform(const Grid<uint8_t>& mask);
 
+// Limits of CloseWallGaps, in cells.
+struct WallGapCells {
+  int max_gap = 48;        // longest run of free cells that is closed
+  int min_stub = 6;        // a stub runs along the line for this many cells ...
+  int max_thickness = 7;   // ... each at most this thick across (also: how near free space must be)
+  int min_side = 6;        // free space beside a stub or a tip is at least this deep
+  int open_radius = 1;     // free structures narrower than 2 r + 1 cells are read as obstacle
+};
+
 // Closes the gaps of wall lines in `free` (1 = free space): a run of free
 // cells along a row (or a column), at most `max_gap` cells long, whose one end
 // is a wall stub (obstacle cells running along the same line for `min_stub`
 // cells, each at most `max_thickness` cells thick across with free space on
 // both sides), and whose other end is another stub, a wall along the line with
 // free space within `max_thickness` on one side only (an exterior wall), or
-// the tip of a thin wall standing across the line (a partition's end).
-// Returns the grid with those runs set to 0. A corridor between two long
-// walls, or a wall's end facing another wall's side (a junction), stays open.
-// Thicknesses are counted up to 250 cells; memory is 4 bytes per cell.
-Grid<uint8_t> CloseWallGaps(const Grid<uint8_t>& free, int max_gap, int min_stub, int max_thickness);
+// the tip of a thin wall standing across the line (a partition's end). The
+// free space beside a stub or a tip must be `min_side` cells deep, so that
+// the slivers of unknown between the rays of a robot's scan and speckle noise
+// are no walls. Returns the grid with those runs set to 0. A corridor between
+// two long walls, or a wall's end facing another wall's side (a junction),
+// stays open. Counts saturate at 250 cells; memory is 4 bytes per cell.
+Grid<uint8_t> CloseWallGaps(const Grid<uint8_t>& free, const WallGapCells& cells);
 
 // Connected components (8-connected) of cells where mask != 0; returns the
 // component id per cell (0 for background) and the number of components.

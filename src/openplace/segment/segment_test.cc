@@ -316,7 +316,7 @@ TEST(CloseWallGaps, ClosesGapsInWallLinesOnly) {
       "##################################",  // 13
   };
   const Grid<uint8_t> free = GridFromText(rows);
-  const Grid<uint8_t> closed = CloseWallGaps(free, /*max_gap=*/10, /*min_stub=*/3, /*max_thickness=*/3);
+  const Grid<uint8_t> closed = CloseWallGaps(free, WallGapCells{/*max_gap=*/10, /*min_stub=*/3, /*max_thickness=*/3, /*min_side=*/2, /*open_radius=*/0});
   auto at = [&](const Grid<uint8_t>& g, int x, int row) { return g.at(x, free.height() - 1 - row); };
   for (int x = 5; x <= 12; ++x) EXPECT_EQ(at(closed, x, 5), 0) << "stub to tip, x " << x;
   for (int x = 15; x <= 21; ++x) EXPECT_EQ(at(closed, x, 5), 0) << "tip to stub, x " << x;
@@ -335,7 +335,7 @@ TEST(CloseWallGaps, ClosesGapsInWallLinesOnly) {
       "##############",
   };
   const Grid<uint8_t> j = GridFromText(junction);
-  EXPECT_EQ(CloseWallGaps(j, 10, 3, 3).data, j.data);
+  EXPECT_EQ(CloseWallGaps(j, WallGapCells{10, 3, 3, 2, 0}).data, j.data);
   // The same stub facing the tip of a partition is closed.
   const std::vector<std::string> tip = {
       "##############",
@@ -347,10 +347,32 @@ TEST(CloseWallGaps, ClosesGapsInWallLinesOnly) {
       "##############",
   };
   const Grid<uint8_t> t = GridFromText(tip);
-  const Grid<uint8_t> tc = CloseWallGaps(t, 10, 3, 3);
+  const Grid<uint8_t> tc = CloseWallGaps(t, WallGapCells{10, 3, 3, 2, 0});
   EXPECT_EQ(tc.at(6, 3), 0);
   EXPECT_EQ(tc.at(7, 3), 0);
-  EXPECT_EQ(CloseWallGaps(t, 1, 3, 3).data, t.data);  // wider than the largest gap
+  EXPECT_EQ(CloseWallGaps(t, WallGapCells{1, 3, 3, 2, 0}).data, t.data);  // wider than the largest gap
+}
+
+TEST(CloseWallGaps, WallsDrawnAsTwoStrokesAreWalls) {
+  // A wall drawn as two strokes with a white line between them (rows 13-15),
+  // with a 10-cell gap, between a room (rows 1-12) and a corridor (16-28).
+  Grid<uint8_t> free(GridSpec{0, 0, 0.05, 40, 30}, 0);
+  for (int y = 1; y < 29; ++y)
+    for (int x = 1; x < 39; ++x) free.at(x, y) = 1;
+  for (int x = 1; x < 39; ++x) {
+    if (x >= 16 && x <= 25) continue;
+    free.at(x, 13) = free.at(x, 15) = 0;
+  }
+  const WallGapCells opened{12, 3, 4, 3, 1};
+  const Grid<uint8_t> closed = CloseWallGaps(free, opened);
+  for (int y = 13; y <= 15; ++y)
+    for (int x = 16; x <= 25; ++x) EXPECT_EQ(closed.at(x, y), 0) << x << ", " << y;
+  EXPECT_EQ(closed.at(15, 14), 0);  // the white line's end is closed too: no leak beside the gap
+  EXPECT_EQ(closed.at(10, 14), 1);  // the rest of the line stays as given
+  EXPECT_EQ(closed.at(20, 8), 1);
+  EXPECT_EQ(closed.at(20, 22), 1);
+  // Read as given, each stroke has only a one-cell line of space beside it: no wall, nothing closed.
+  EXPECT_EQ(CloseWallGaps(free, WallGapCells{12, 3, 4, 3, 0}).data, free.data);
 }
 
 // Three 2.5 m cubicles, open onto a 1.2 m corridor through 1.5-2 m gaps in
