@@ -223,6 +223,37 @@ Grid<uint8_t> CloseWallGaps(const Grid<uint8_t>& free_in, const WallGapCells& ce
 
 namespace {
 
+// Breadth-first growth of the labels (> 0) into the unlabelled cells where
+// open(cell index) holds; a cell takes the label of the first neighbour (in
+// scan order of the frontier) that reaches it.
+template <class Open>
+void FloodLabels(LabelGrid& labels, bool eight_connected, Open open) {
+  const GridSpec& spec = labels.spec;
+  const int w = spec.width;
+  std::vector<int> frontier;
+  for (size_t c = 0; c < spec.size(); ++c) {
+    if (labels.data[c] > 0) frontier.push_back(static_cast<int>(c));
+  }
+  while (!frontier.empty()) {
+    std::vector<int> next;
+    for (int c : frontier) {
+      const int x = c % w, y = c / w;
+      for (int dy = -1; dy <= 1; ++dy) {
+        for (int dx = -1; dx <= 1; ++dx) {
+          if ((!dx && !dy) || (!eight_connected && dx && dy)) continue;
+          const int nx = x + dx, ny = y + dy;
+          if (!spec.Contains(nx, ny)) continue;
+          const int n = ny * w + nx;
+          if (labels.data[n] || !open(static_cast<size_t>(n))) continue;
+          labels.data[n] = labels.data[c];
+          next.push_back(n);
+        }
+      }
+    }
+    frontier = std::move(next);
+  }
+}
+
 // Labels (> 0) grow breadth-first into the unlabelled cells of the footprint
 // (walls, obstacles) for up to `steps` cells. The outside competes too (label
 // -1, from the cells just outside the footprint), so exterior walls are split
@@ -577,32 +608,12 @@ DetectedRegions GeometricRegionDetector::Detect(const FloorMaps& maps) const {
         if (r) door_level[r] = std::max(door_level[r], s);
       }
     }
-    std::vector<int> frontier;
     LabelGrid grown(spec, 0);
     for (size_t c = 0; c < spec.size(); ++c) {
       const int r = labels.data[c];
-      if (r && dist.data[c] > door_level[r] + 0.5f) {
-        grown.data[c] = r;
-        frontier.push_back(static_cast<int>(c));
-      }
+      if (r && dist.data[c] > door_level[r] + 0.5f) grown.data[c] = r;
     }
-    while (!frontier.empty()) {
-      std::vector<int> next;
-      for (int c : frontier) {
-        const int x = c % w, y = c / w;
-        for (int dy = -1; dy <= 1; ++dy) {
-          for (int dx = -1; dx <= 1; ++dx) {
-            const int nx = x + dx, ny = y + dy;
-            if (!spec.Contains(nx, ny)) continue;
-            const int n = ny * w + nx;
-            if (grown.data[n] || !labels.data[n]) continue;
-            grown.data[n] = grown.data[c];
-            next.push_back(n);
-          }
-        }
-      }
-      frontier = std::move(next);
-    }
+    FloodLabels(grown, /*eight_connected=*/true, [&](size_t n) { return labels.data[n] != 0; });
     for (size_t c = 0; c < spec.size(); ++c) {
       if (labels.data[c] && grown.data[c]) labels.data[c] = grown.data[c];
     }
@@ -632,25 +643,7 @@ DetectedRegions GeometricRegionDetector::Detect(const FloorMaps& maps) const {
   // The closed gaps are free space: they go to the room beside them, and so
   // do the pockets they cut off that were too small to be rooms.
   if (options_.wall_gap_max_m > 0) {
-    std::vector<int> frontier;
-    for (size_t c = 0; c < spec.size(); ++c) {
-      if (labels.data[c]) frontier.push_back(static_cast<int>(c));
-    }
-    while (!frontier.empty()) {
-      std::vector<int> next;
-      for (int c : frontier) {
-        const int x = c % w, y = c / w;
-        for (int d = 0; d < 4; ++d) {
-          const int nx = x + (d == 0) - (d == 1), ny = y + (d == 2) - (d == 3);
-          if (!spec.Contains(nx, ny)) continue;
-          const int n = ny * w + nx;
-          if (labels.data[n] || !free_space.data[n]) continue;
-          labels.data[n] = labels.data[c];
-          next.push_back(n);
-        }
-      }
-      frontier = std::move(next);
-    }
+    FloodLabels(labels, /*eight_connected=*/false, [&](size_t n) { return free_space.data[n] != 0; });
   }
   // Rooms take the walls around them (synthetic truth is wall centre lines).
   if (options_.grow_into_walls && options_.wall_growth_m > 0) {
