@@ -100,7 +100,7 @@ struct WallGapCells {
 // the slivers of unknown between the rays of a robot's scan and speckle noise
 // are no walls. Returns the grid with those runs set to 0. A corridor between
 // two long walls, or a wall's end facing another wall's side (a junction),
-// stays open. Counts saturate at 250 cells; memory is 4 bytes per cell.
+// stays open. Counts saturate at 250 cells; memory is about 6 bytes per cell.
 Grid<uint8_t> CloseWallGaps(const Grid<uint8_t>& free, const WallGapCells& cells);
 
 // Connected components (8-connected) of cells where mask != 0; returns the
