@@ -186,15 +186,20 @@ RasterPlanResult LayoutFromRaster(const RasterPlan& plan, const RasterPlanOption
     polygons.clear();
     const std::vector<Polygon2> traced = TraceRegions(rooms, ids.empty() ? 0 : *ids.rbegin(), options.polygon_tolerance_m);
     for (const int id : ids) polygons[id] = traced[static_cast<size_t>(id - 1)];
+    std::map<int, size_t> total;
+    for (const int32_t id : rooms.data) if (id) ++total[id];
     for (const int outer : ids) {
       LabelGrid fill(spec, 0);
       RasterizePolygon(polygons[outer], 1, fill);
+      // Only the polygon's rows can be filled.
       std::map<int, size_t> inside;
-      for (size_t c = 0; c < fill.size(); ++c) {
-        if (fill.data[c] && rooms.data[c] && rooms.data[c] != outer) ++inside[rooms.data[c]];
+      if (polygons[outer].size() >= 3) {
+        const Box2 box = Bounds(polygons[outer]);
+        const int y0 = std::max(0, spec.CellY(box.min.y()) - 1), y1 = std::min(spec.height - 1, spec.CellY(box.max.y()) + 1);
+        for (size_t c = static_cast<size_t>(y0) * spec.width; c < static_cast<size_t>(y1 + 1) * spec.width; ++c) {
+          if (fill.data[c] && rooms.data[c] && rooms.data[c] != outer) ++inside[rooms.data[c]];
+        }
       }
-      std::map<int, size_t> total;
-      for (const int32_t id : rooms.data) if (id) ++total[id];
       for (const auto& [inner, n] : inside) {
         if (n * 2 < total[inner]) continue;  // a sliver along a shared boundary, not enclosed
         if (split_around(outer, fill)) {
