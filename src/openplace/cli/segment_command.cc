@@ -83,7 +83,7 @@ Runner RegisterSegment(CLI::App& app, const GlobalFlags& flags) {
                  "Point clouds: drop regions with floor points in fewer than this share of their cells (wall hollows)")
       ->capture_default_str();
   app.add_option("--wall-gap", options->segment.detector.wall_gap_max_m,
-                 "Point clouds: close gaps up to this wide in wall lines, m; 0 = off (measured worse on scans)")
+                 "Point clouds: close gaps up to this wide in wall lines, m; 0 = off (measured mixed on scans: docs/SEGMENTATION.md)")
       ->capture_default_str();
   app.add_option("--map-wall-gap", options->segment.map_wall_gap_m,
                  "2D maps: close gaps up to this wide in drawn wall lines (doors, cubicle openings), m; 0 = off")
