@@ -1,7 +1,8 @@
 // Query latency of the Select stage (issue 7), printed as a markdown table:
 // a 100-room building (3 representatives per room, the lexical encoder's 4096
 // dimensions), instructions embedded once beforehand, then scoring, the
-// softmax and the ACP / CP / top-1 set per query.
+// softmax and the ACP / RAPS / CP / top-1 set per query, with mixed scores
+// (direct similarity plus the type match over ten fused type probabilities).
 //   openplace_select_bench [--rooms N]
 #include <chrono>
 #include <cstdio>
@@ -29,6 +30,9 @@ int main(int argc, char** argv) {
   BuildingMap map;
   map.encoder = {"lexical", encoder.Identity(), dim, encoder.DefaultLogitScale(), {}};
   map.layout.floors.push_back({0, 0.0, 2.7, {}});
+  map.vocabulary.types = DefaultRoomTypes();
+  map.posterior_types = map.vocabulary.types;
+  map.posterior_types.push_back("other");
   Rng rng(5);
   for (int r = 0; r < rooms; ++r) {
     map.layout.rooms.push_back({r + 1, 0, "room", {}, RectPolygon(4.0 * r, 0, 4.0 * r + 4, 4), {}});
@@ -42,20 +46,31 @@ int main(int argc, char** argv) {
     room.embedding.room_id = r + 1;
     room.embedding.representatives = encoder.EncodeTexts(views);
     room.embedding.views = room.embedding.informative_views = 3;
+    double total = 0;
+    for (size_t t = 0; t < map.posterior_types.size(); ++t) total += room.type_probabilities.emplace_back(rng.Uniform());
+    for (double& p : room.type_probabilities) p /= total;
     map.rooms.push_back(room);
   }
   PrepareForQueries(map);
   std::vector<std::string> texts = {"I'm feeling hungry", "I need to use the toilet", "time to sleep",
                                     "where can I wash my clothes", "let's watch a movie", "I need to print a document"};
   const EmbeddingMatrix embedded = encoder.EncodeTexts(texts);
+  const EmbeddingMatrix type_texts = EncodeTypes(encoder, map.vocabulary);
   Calibration calibration;
   calibration.encoder = map.encoder;
   calibration.calibration_samples = 1000;
-  for (int i = 0; i < 1000; ++i) calibration.acp.scores.push_back(rng.Uniform());
-  calibration.cp.scores = calibration.acp.scores;
-  calibration.acp.alpha_star = calibration.cp.alpha_star = 0.1;
+  calibration.scoring = {ScoringMode::kMixed, 20, 1, 10, {}};
+  std::vector<double> scores;
+  for (int i = 0; i < 1000; ++i) scores.push_back(rng.Uniform());
+  for (CoverageCalibration* c : {&calibration.any, &calibration.all}) {
+    for (MethodCalibration* m : {&c->acp, &c->raps, &c->cp}) {
+      m->scores = scores;
+      m->alpha_star = 0.1;
+    }
+    c->raps.raps = {0.01, 2};
+  }
   std::printf("| method | rooms | queries/s (excluding text encoding) | us/query |\n|---|---|---|---|\n");
-  for (const ConformalMethod method : {ConformalMethod::kAcp, ConformalMethod::kCp, ConformalMethod::kTop1}) {
+  for (const ConformalMethod method : {ConformalMethod::kAcp, ConformalMethod::kRaps, ConformalMethod::kCp, ConformalMethod::kTop1}) {
     QueryOptions options;
     options.method = method;
     options.alpha = 0.1;
@@ -64,7 +79,7 @@ int main(int argc, char** argv) {
     double seconds = 0;
     while (seconds < 1.5) {
       for (Eigen::Index q = 0; q < embedded.rows(); ++q, ++n) {
-        sink += QueryEmbedded(map, &calibration, texts[size_t(q)], embedded.row(q).transpose(), options).rooms.size();
+        sink += QueryEmbedded(map, &calibration, texts[size_t(q)], embedded.row(q).transpose(), type_texts, options).rooms.size();
       }
       seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     }
@@ -81,7 +96,7 @@ int main(int argc, char** argv) {
   const auto t0 = std::chrono::steady_clock::now();
   double seconds = 0;
   while (seconds < 1.5) {
-    QueryEmbedded(map, &calibration, "dense", dense, options);
+    QueryEmbedded(map, &calibration, "dense", dense, type_texts, options);
     ++n;
     seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   }

@@ -8,6 +8,7 @@
 #include <iosfwd>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "openplace/cli/terminal.h"
 #include "openplace/detect/map.h"
@@ -39,12 +40,22 @@ struct InfoCommandOptions {
 int RunInfo(const InfoCommandOptions& options, const GlobalFlags& flags, std::ostream& out);
 Runner RegisterInfo(CLI::App& app, const GlobalFlags& flags);
 
+struct FeaturesCommandOptions {
+  std::vector<std::filesystem::path> layouts;
+  std::filesystem::path out;  // empty: stdout
+};
+int RunFeatures(const FeaturesCommandOptions& options, const GlobalFlags& flags, std::ostream& out);
+Runner RegisterFeatures(CLI::App& app, const GlobalFlags& flags);
+
 struct DemoCommandOptions {
   std::filesystem::path out = "openplace-demo";
   uint64_t seed = 7;
 };
 int RunDemo(const DemoCommandOptions& options, const GlobalFlags& flags, std::ostream& out);
 Runner RegisterDemo(CLI::App& app, const GlobalFlags& flags);
+
+// .yaml, .yml, .png or .pgm: a 2D occupancy map rather than a point cloud.
+bool IsMapInput(const std::filesystem::path& path);
 
 struct SegmentCommandOptions {
   std::filesystem::path input;
@@ -76,11 +87,16 @@ int RunSnap(const SnapCommandOptions& options, const GlobalFlags& flags, std::os
 Runner RegisterSnap(CLI::App& app, const GlobalFlags& flags);
 
 struct BuildCommandOptions {
-  std::filesystem::path input;
+  std::filesystem::path input;  // a point cloud or mesh, or a 2D map (.yaml, .png, .pgm)
   std::filesystem::path out;
   std::optional<std::filesystem::path> rooms;  // skip segmentation, use these rooms
   EncoderSpec encoder;
   BuildOptions build;
+  std::optional<std::filesystem::path> shape_prior;  // default: the shipped data/priors/room_shape.json
+  bool no_shape_prior = false;
+  bool ignore_labels = false;                  // build as from an unlabelled scan
+  std::optional<double> resolution_m;          // 2D maps without YAML
+  std::optional<double> free_thresh;           // 2D maps: override the map's threshold
 };
 int RunBuild(const BuildCommandOptions& options, const GlobalFlags& flags, std::ostream& out);
 Runner RegisterBuild(CLI::App& app, const GlobalFlags& flags);
@@ -101,6 +117,7 @@ struct CalibrateCommandOptions {
   std::filesystem::path instructions;        // .jsonl file or directory
   std::filesystem::path out;
   std::filesystem::path wordnet_dir;
+  std::string instruction_split = "all";  // all | fit | test (SelectInstructions)
   CalibrationOptions calibration;
 };
 int RunCalibrate(const CalibrateCommandOptions& options, const GlobalFlags& flags, std::ostream& out);
@@ -109,8 +126,9 @@ Runner RegisterCalibrate(CLI::App& app, const GlobalFlags& flags);
 struct QueryCommandOptions {
   std::filesystem::path map;
   std::string instruction;
-  std::optional<std::filesystem::path> calibration;  // default: the one shipped for the map's encoder
+  std::optional<std::filesystem::path> calibration;  // default: the one shipped for the map's encoder and typing
   std::filesystem::path wordnet_dir;
+  std::string model;  // overrides the CLIP model directory (or fetched repo id) stored in the map
   QueryOptions query;
   bool json = false;
 };
@@ -122,6 +140,7 @@ struct ConformalCommandOptions {
   double alpha = 0.1;
   ConformalMethod method = ConformalMethod::kAcp;
   Coverage coverage = Coverage::kAll;
+  RapsParams raps;
   bool randomized = false;
   uint64_t seed = 1;
 };
@@ -133,6 +152,8 @@ struct EvalSelectOptions {
   std::filesystem::path instructions, calibration;
   std::filesystem::path wordnet_dir;
   std::optional<double> alpha;          // default: the calibration's alpha*
+  std::optional<Coverage> coverage;     // default: the calibration's
+  std::string instruction_split = "all";
   std::filesystem::path out;            // CSV and PNG of the alpha sweep (default: beside the calibration)
   bool json_only = false;
 };
@@ -166,7 +187,12 @@ EncoderSpec ResolveModel(EncoderSpec spec);
 
 // The encoder a map was built with: its name, and for weight-based encoders
 // the model directory recorded in map.json (encoder.options.model).
-std::unique_ptr<Encoder> EncoderForMap(const BuildingMap& map, const std::filesystem::path& wordnet_dir);
+std::unique_ptr<Encoder> EncoderForMap(const BuildingMap& map, const std::filesystem::path& wordnet_dir,
+                                       const std::string& model_override = "");
+// The shipped calibration for the map (CalibrationName), or `given`; read and
+// checked against the map (FileError on a mismatch). `path_out` gets its path.
+Calibration CalibrationForMap(const BuildingMap& map, const std::optional<std::filesystem::path>& given,
+                              std::string* path_out = nullptr);
 
 // Summary lines of a synthetic building (rooms by type, objects, points).
 void PrintBuildingSummary(const synth::SynthResult& result, std::ostream& out);

@@ -114,9 +114,9 @@ nlohmann::ordered_json ClassifyJson(const ClassifyMetrics& m, const std::vector<
 int RunEvalClassify(const EvalClassifyOptions& options, const GlobalFlags& flags, std::ostream& out) {
   const BuildingMap map = ReadMap(options.map);
   const BuildingLayout truth = ReadLayout(options.truth);
-  const std::vector<std::string> types = options.types.empty() ? map.vocabulary.types : ParseTypes(options.types);
+  const std::vector<std::string> types = options.types.empty() ? map.posterior_types : ParseTypes(options.types);
   std::unique_ptr<Encoder> encoder;
-  if (types != map.vocabulary.types) encoder = EncoderForMap(map, options.wordnet_dir);
+  if (types != map.posterior_types && types != map.vocabulary.types) encoder = EncoderForMap(map, options.wordnet_dir);
   int matched = 0;
   const ClassifyMetrics m = EvaluateMapClassification(map, truth, types, encoder.get(), options.min_iou, &matched);
   int truth_rooms = 0;
@@ -152,7 +152,7 @@ int RunEvalClassify(const EvalClassifyOptions& options, const GlobalFlags& flags
 namespace {
 
 struct MethodStats {
-  double rmiou = 0, coverage = 0, set_size = 0;
+  double rmiou = 0, coverage = 0, set_size = 0, set_fraction = 0;  // set_fraction: |set| / rooms of the building
 };
 
 // Per instruction, RmIoU (Eq. 13: the mean over buildings of |C n C_true| / |C u C_true|),
@@ -164,7 +164,7 @@ struct SelectEvaluation {
 };
 
 SelectEvaluation EvaluateSets(const SampleSet& set, size_t instructions, ConformalMethod method, double q_hat,
-                              Coverage coverage, bool randomized, uint64_t seed) {
+                              const RapsParams& raps, Coverage coverage, bool randomized, uint64_t seed) {
   SelectEvaluation e;
   e.per_instruction.assign(instructions, {});
   e.samples.assign(instructions, 0);
@@ -172,11 +172,12 @@ SelectEvaluation EvaluateSets(const SampleSet& set, size_t instructions, Conform
     const SelectionSample& s = set.samples[i];
     uint64_t st = DeriveSeed(seed, i);
     const double u = double(SplitMix64(st) >> 11) * 0x1.0p-53;
-    const auto chosen = PredictionSet(method, s.scores, q_hat, randomized, u);
+    const auto chosen = PredictionSet(method, s.scores, q_hat, randomized, u, raps);
     MethodStats& m = e.per_instruction[size_t(s.instruction)];
     m.rmiou += SetIoU(chosen, s.truth);
     m.coverage += Covers(chosen, s.truth, coverage) ? 1 : 0;
     m.set_size += double(chosen.size());
+    m.set_fraction += double(chosen.size()) / double(std::max<size_t>(1, s.scores.size()));
     ++e.samples[size_t(s.instruction)];
   }
   int counted = 0;
@@ -186,68 +187,96 @@ SelectEvaluation EvaluateSets(const SampleSet& set, size_t instructions, Conform
     m.rmiou /= e.samples[q];
     m.coverage /= e.samples[q];
     m.set_size /= e.samples[q];
+    m.set_fraction /= e.samples[q];
     e.mean.rmiou += m.rmiou;
     e.mean.coverage += m.coverage;
     e.mean.set_size += m.set_size;
+    e.mean.set_fraction += m.set_fraction;
     ++counted;
   }
   if (counted > 0) {
     e.mean.rmiou /= counted;
     e.mean.coverage /= counted;
     e.mean.set_size /= counted;
+    e.mean.set_fraction /= counted;
   }
   return e;
 }
 
 nlohmann::ordered_json StatsJson(const MethodStats& m) {
-  return {{"rmiou", m.rmiou}, {"coverage", m.coverage}, {"set_size", m.set_size}};
+  return {{"rmiou", m.rmiou}, {"coverage", m.coverage}, {"set_size", m.set_size}, {"set_fraction", m.set_fraction}};
 }
 
 }  // namespace
 
 int RunEvalSelect(const EvalSelectOptions& options, const GlobalFlags& flags, std::ostream& out) {
-  const MapsWithTruth data = ReadMapsWithTruth(options.maps, options.truth);
+  MapsWithTruth data = ReadMapsWithTruth(options.maps, options.truth);
   const Calibration calibration = ReadCalibration(options.calibration);
   const std::unique_ptr<Encoder> encoder = EncoderForMap(data.maps.front(), options.wordnet_dir);
-  if (calibration.encoder.identity != encoder->Identity()) {
-    throw FileError(options.calibration.string(), "made with encoder " + calibration.encoder.identity + ", the maps use " + encoder->Identity());
+  for (auto& map : data.maps) {
+    CheckCalibrationFits(calibration, map, options.calibration.string());
+    ApplyFusion(map, calibration.scoring.fusion);
   }
-  const std::vector<Instruction> instructions = ReadInstructions(options.instructions);
-  const SampleSet set = BuildSamples(data.Pointers(), data.truths, instructions, *encoder);
-  const Coverage cov = calibration.options.coverage;
+  const std::vector<Instruction> instructions =
+      SelectInstructions(ReadInstructions(options.instructions), options.instruction_split);
+  SampleSet set = BuildSamples(data.Pointers(), data.truths, instructions, *encoder);
+  ScoreSamples(set, data.Pointers(), calibration.scoring);
+  const Coverage cov = options.coverage.value_or(calibration.options.coverage);
   const bool rnd = calibration.options.randomized;
-  const double alpha_acp = options.alpha.value_or(calibration.acp.alpha_star);
-  const double alpha_cp = options.alpha.value_or(calibration.cp.alpha_star);
-  const SelectEvaluation acp = EvaluateSets(set, instructions.size(), ConformalMethod::kAcp, calibration.acp.QHat(alpha_acp), cov, rnd, 11);
-  const SelectEvaluation cp = EvaluateSets(set, instructions.size(), ConformalMethod::kCp, calibration.cp.QHat(alpha_cp), cov, rnd, 11);
-  const SelectEvaluation top1 = EvaluateSets(set, instructions.size(), ConformalMethod::kTop1, 0, cov, rnd, 11);
-  const SelectEvaluation acp10 = EvaluateSets(set, instructions.size(), ConformalMethod::kAcp, calibration.acp.QHat(0.1), cov, rnd, 11);
-  const SelectEvaluation cp10 = EvaluateSets(set, instructions.size(), ConformalMethod::kCp, calibration.cp.QHat(0.1), cov, rnd, 11);
+  const size_t nq = instructions.size();
+  struct Row {
+    ConformalMethod method;
+    const MethodCalibration* m;
+  };
+  const std::vector<Row> methods = {{ConformalMethod::kAcp, &calibration.For(ConformalMethod::kAcp, cov)},
+                                    {ConformalMethod::kRaps, &calibration.For(ConformalMethod::kRaps, cov)},
+                                    {ConformalMethod::kCp, &calibration.For(ConformalMethod::kCp, cov)}};
+  std::vector<double> alpha_star;
+  std::vector<SelectEvaluation> at_star, at_ten;
+  for (const Row& r : methods) {
+    alpha_star.push_back(options.alpha.value_or(r.m->alpha_star));
+    at_star.push_back(EvaluateSets(set, nq, r.method, r.m->QHat(alpha_star.back()), r.m->raps, cov, rnd, 11));
+    at_ten.push_back(EvaluateSets(set, nq, r.method, r.m->QHat(0.1), r.m->raps, cov, rnd, 11));
+  }
+  const SelectEvaluation top1 = EvaluateSets(set, nq, ConformalMethod::kTop1, 0, {}, cov, rnd, 11);
+  const SelectEvaluation top1_any = EvaluateSets(set, nq, ConformalMethod::kTop1, 0, {}, Coverage::kAny, rnd, 11);
 
   // The alpha sweep (the paper's Fig. 6).
   const std::filesystem::path dir = options.out.empty() ? std::filesystem::path("eval-select") : options.out;
   std::filesystem::create_directories(dir);
   std::ostringstream csv;
-  csv << "alpha,acp_coverage,acp_set_size,acp_rmiou,cp_coverage,cp_set_size,cp_rmiou,top1_coverage,top1_set_size,top1_rmiou\n";
+  csv << "alpha";
+  for (const Row& r : methods) {
+    const std::string n = ConformalMethodName(r.method);
+    csv << "," << n << "_coverage," << n << "_set_size," << n << "_set_fraction," << n << "_rmiou";
+  }
+  csv << ",top1_coverage,top1_set_size,top1_rmiou\n";
   PlotSeries acp_cov{"ACP COVERAGE", {30, 90, 200}, false, {}}, cp_cov{"CP COVERAGE", {210, 60, 50}, false, {}};
   PlotSeries acp_iou{"ACP RMIOU", {30, 90, 200}, true, {}}, cp_iou{"CP RMIOU", {210, 60, 50}, true, {}};
+  PlotSeries raps_cov{"RAPS COVERAGE", {140, 60, 170}, false, {}};
   PlotSeries top_iou{"TOP-1 RMIOU", {40, 150, 60}, true, {}}, ideal{"1 - ALPHA", {150, 150, 150}, false, {}};
-  for (const AlphaRow& row : calibration.acp.table) {
+  for (const AlphaRow& row : methods.front().m->table) {
     const double a = row.alpha;
-    const SelectEvaluation ea = EvaluateSets(set, instructions.size(), ConformalMethod::kAcp, calibration.acp.QHat(a), cov, rnd, 11);
-    const SelectEvaluation ec = EvaluateSets(set, instructions.size(), ConformalMethod::kCp, calibration.cp.QHat(a), cov, rnd, 11);
-    csv << a << "," << ea.mean.coverage << "," << ea.mean.set_size << "," << ea.mean.rmiou << "," << ec.mean.coverage << ","
-        << ec.mean.set_size << "," << ec.mean.rmiou << "," << top1.mean.coverage << "," << top1.mean.set_size << ","
-        << top1.mean.rmiou << "\n";
-    acp_cov.points.emplace_back(a, ea.mean.coverage);
-    cp_cov.points.emplace_back(a, ec.mean.coverage);
-    acp_iou.points.emplace_back(a, ea.mean.rmiou);
-    cp_iou.points.emplace_back(a, ec.mean.rmiou);
+    csv << a;
+    for (size_t k = 0; k < methods.size(); ++k) {
+      const SelectEvaluation e = EvaluateSets(set, nq, methods[k].method, methods[k].m->QHat(a), methods[k].m->raps, cov, rnd, 11);
+      csv << "," << e.mean.coverage << "," << e.mean.set_size << "," << e.mean.set_fraction << "," << e.mean.rmiou;
+      if (k == 0) {
+        acp_cov.points.emplace_back(a, e.mean.coverage);
+        acp_iou.points.emplace_back(a, e.mean.rmiou);
+      } else if (k == 1) {
+        raps_cov.points.emplace_back(a, e.mean.coverage);
+      } else {
+        cp_cov.points.emplace_back(a, e.mean.coverage);
+        cp_iou.points.emplace_back(a, e.mean.rmiou);
+      }
+    }
+    csv << "," << top1.mean.coverage << "," << top1.mean.set_size << "," << top1.mean.rmiou << "\n";
     top_iou.points.emplace_back(a, top1.mean.rmiou);
     ideal.points.emplace_back(a, 1 - a);
   }
   WriteFileAtomically(dir / "alpha_sweep.csv", csv.str());
-  PlotSpec plot{"COVERAGE AND RMIOU VS ALPHA", "ALPHA", "COVERAGE / RMIOU", {ideal, acp_cov, cp_cov, acp_iou, cp_iou, top_iou}};
+  PlotSpec plot{"COVERAGE AND RMIOU VS ALPHA", "ALPHA", "COVERAGE / RMIOU", {ideal, acp_cov, raps_cov, cp_cov, acp_iou, cp_iou, top_iou}};
   WritePng(dir / "alpha_sweep.png", RenderLinePlot(plot));
 
   nlohmann::ordered_json j;
@@ -256,17 +285,26 @@ int RunEvalSelect(const EvalSelectOptions& options, const GlobalFlags& flags, st
   j["samples"] = set.samples.size();
   j["skipped_no_true_room"] = set.skipped;
   j["coverage_mode"] = CoverageName(cov);
-  j["alpha_acp"] = alpha_acp;
-  j["alpha_cp"] = alpha_cp;
-  j["mean"] = {{"acp", StatsJson(acp.mean)}, {"cp", StatsJson(cp.mean)}, {"top1", StatsJson(top1.mean)}};
-  j["mean_at_alpha_0.1"] = {{"acp", StatsJson(acp10.mean)}, {"cp", StatsJson(cp10.mean)}};
+  j["scoring"] = ScoringModeName(calibration.scoring.mode);
+  j["top1_right_type"] = top1_any.mean.coverage;
+  nlohmann::ordered_json mean, ten;
+  for (size_t k = 0; k < methods.size(); ++k) {
+    const std::string n = ConformalMethodName(methods[k].method);
+    j["alpha_" + n] = alpha_star[k];
+    mean[n] = StatsJson(at_star[k].mean);
+    ten[n] = StatsJson(at_ten[k].mean);
+  }
+  mean["top1"] = StatsJson(top1.mean);
+  j["mean"] = mean;
+  j["mean_at_alpha_0.1"] = ten;
   nlohmann::ordered_json per = nlohmann::ordered_json::array();
-  for (size_t q = 0; q < instructions.size(); ++q) {
+  for (size_t q = 0; q < nq; ++q) {
     per.push_back({{"instruction", instructions[q].text},
-                   {"buildings", acp.samples[q]},
+                   {"buildings", at_star[0].samples[q]},
                    {"skipped", set.skipped_per_instruction[q]},
-                   {"acp", StatsJson(acp.per_instruction[q])},
-                   {"cp", StatsJson(cp.per_instruction[q])},
+                   {"acp", StatsJson(at_star[0].per_instruction[q])},
+                   {"raps", StatsJson(at_star[1].per_instruction[q])},
+                   {"cp", StatsJson(at_star[2].per_instruction[q])},
                    {"top1", StatsJson(top1.per_instruction[q])}});
   }
   j["per_instruction"] = per;
@@ -278,26 +316,26 @@ int RunEvalSelect(const EvalSelectOptions& options, const GlobalFlags& flags, st
   }
   out << std::fixed << std::setprecision(3);
   out << "instruction                                   n   ACP RmIoU  cov  size |  CP RmIoU  cov  size | top1 RmIoU  cov\n";
-  for (size_t q = 0; q < instructions.size(); ++q) {
-    if (acp.samples[q] == 0) continue;
+  for (size_t q = 0; q < nq; ++q) {
+    if (at_star[0].samples[q] == 0) continue;
     std::string text = instructions[q].text.substr(0, 42);
-    out << std::left << std::setw(44) << text << std::right << std::setw(3) << acp.samples[q] << "  " << std::setw(9)
-        << acp.per_instruction[q].rmiou << std::setw(6) << acp.per_instruction[q].coverage << std::setw(6)
-        << acp.per_instruction[q].set_size << " |" << std::setw(9) << cp.per_instruction[q].rmiou << std::setw(6)
-        << cp.per_instruction[q].coverage << std::setw(6) << cp.per_instruction[q].set_size << " |" << std::setw(10)
+    out << std::left << std::setw(44) << text << std::right << std::setw(3) << at_star[0].samples[q] << "  " << std::setw(9)
+        << at_star[0].per_instruction[q].rmiou << std::setw(6) << at_star[0].per_instruction[q].coverage << std::setw(6)
+        << at_star[0].per_instruction[q].set_size << " |" << std::setw(9) << at_star[2].per_instruction[q].rmiou << std::setw(6)
+        << at_star[2].per_instruction[q].coverage << std::setw(6) << at_star[2].per_instruction[q].set_size << " |" << std::setw(10)
         << top1.per_instruction[q].rmiou << std::setw(6) << top1.per_instruction[q].coverage << "\n";
   }
-  const auto row = [&](const char* name, double alpha, const MethodStats& m) {
+  const auto row = [&](const std::string& name, double alpha, const MethodStats& m) {
     out << std::left << std::setw(22) << name << std::right << "alpha " << std::setw(5) << alpha << "  RmIoU " << m.rmiou
-        << "  coverage " << m.coverage << "  set size " << m.set_size << "\n";
+        << "  coverage " << m.coverage << "  set size " << m.set_size << " (" << 100 * m.set_fraction << " % of the rooms)\n";
   };
-  out << "\nmean over " << std::count_if(acp.samples.begin(), acp.samples.end(), [](int n) { return n > 0; })
-      << " instructions (" << set.samples.size() << " instruction-building pairs, " << set.skipped << " without a right room skipped)\n";
-  row("ACP at alpha*", alpha_acp, acp.mean);
-  row("CP at alpha*", alpha_cp, cp.mean);
+  out << "\nmean over " << std::count_if(at_star[0].samples.begin(), at_star[0].samples.end(), [](int n) { return n > 0; })
+      << " instructions (" << set.samples.size() << " instruction-building pairs, " << set.skipped
+      << " without a right room skipped), coverage " << CoverageName(cov) << ", scores " << ScoringModeName(calibration.scoring.mode) << "\n";
+  for (size_t k = 0; k < methods.size(); ++k) row(ConformalMethodName(methods[k].method) + " at alpha*", alpha_star[k], at_star[k].mean);
   row("top-1", 0, top1.mean);
-  row("ACP at 0.1", 0.1, acp10.mean);
-  row("CP at 0.1", 0.1, cp10.mean);
+  for (size_t k = 0; k < methods.size(); ++k) row(ConformalMethodName(methods[k].method) + " at 0.1", 0.1, at_ten[k].mean);
+  out << "top-1 is a right room: " << top1_any.mean.coverage << "\n";
   out.unsetf(std::ios::floatfield);
   out << "wrote " << (dir / "alpha_sweep.csv").string() << " and " << (dir / "alpha_sweep.png").string() << "\n";
   return 0;
@@ -327,16 +365,21 @@ Runner RegisterEval(CLI::App& app, const GlobalFlags& flags) {
   sel->add_option("--truth", select->truth, "truth.json per map, same order")->required()->expected(1, -1);
   sel->add_option("--instructions", select->instructions, "Instruction bank (.jsonl file or directory)")->required();
   sel->add_option("--calibration", select->calibration, "calibration.json (openplace calibrate)")->required()->check(CLI::ExistingFile);
-  sel->add_option("--alpha", *select_alpha, "Error rate for ACP and CP (default: each method's alpha*)");
+  sel->add_option("--alpha", *select_alpha, "Error rate for ACP, RAPS and CP (default: each method's alpha*)");
+  auto select_coverage = std::make_shared<std::string>();
+  sel->add_option("--coverage", *select_coverage, "any or all (default: the calibration's)");
+  sel->add_option("--instruction-split", select->instruction_split, "all, fit or test (every fourth instruction of each file)")
+      ->capture_default_str();
   sel->add_option("--out", select->out, "Directory for alpha_sweep.csv and alpha_sweep.png (default eval-select)");
   sel->add_option("--wordnet", select->wordnet_dir, "WordNet directory (lexical encoder)");
   sel->add_flag("--json", select->json_only, "Print only the JSON object");
   sel->fallthrough();
-  return [options, classify, cls, select, select_alpha, sel, &flags]() {
+  return [options, classify, cls, select, select_alpha, select_coverage, sel, &flags]() {
     if (cls->parsed()) return RunEvalClassify(*classify, flags, std::cout);
     if (sel->parsed()) {
       EvalSelectOptions o = *select;
       if (*select_alpha != 0) o.alpha = *select_alpha;
+      if (!select_coverage->empty()) o.coverage = ParseCoverage(*select_coverage);
       return RunEvalSelect(o, flags, std::cout);
     }
     return RunEvalSegment(*options, flags, std::cout);

@@ -34,6 +34,10 @@ int main(int argc, char** argv) {
     add(sub, cli::RegisterImport(*sub, flags));
   }
   {
+    CLI::App* sub = app.add_subcommand("features", "Room-shape features of layouts as CSV (training data of the shape prior)");
+    add(sub, cli::RegisterFeatures(*sub, flags));
+  }
+  {
     CLI::App* sub = app.add_subcommand("segment", "Split a scan or a 2D map into floors and room polygons");
     add(sub, cli::RegisterSegment(*sub, flags));
   }

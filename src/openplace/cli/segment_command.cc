@@ -9,13 +9,11 @@
 #include "openplace/util/error.h"
 
 namespace openplace::cli {
-namespace {
 bool IsMapInput(const std::filesystem::path& p) {
   std::string ext = p.extension().string();
   std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
   return ext == ".yaml" || ext == ".yml" || ext == ".png" || ext == ".pgm";
 }
-}  // namespace
 
 int RunSegment(const SegmentCommandOptions& options, const GlobalFlags& flags, std::ostream& out) {
   const auto start = std::chrono::steady_clock::now();

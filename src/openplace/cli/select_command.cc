@@ -18,90 +18,143 @@ nlohmann::json QHatJson(double q) { return std::isfinite(q) ? nlohmann::json(q) 
 
 }  // namespace
 
-std::unique_ptr<Encoder> EncoderForMap(const BuildingMap& map, const std::filesystem::path& wordnet_dir) {
+std::unique_ptr<Encoder> EncoderForMap(const BuildingMap& map, const std::filesystem::path& wordnet_dir,
+                                       const std::string& model_override) {
   EncoderSpec spec{map.encoder.name, {}, wordnet_dir};
   if (map.encoder.options.is_object()) spec.model = map.encoder.options.value("model", std::string());
-  return MakeEncoder(spec);
+  if (!model_override.empty()) spec.model = model_override;
+  if (!model_override.empty()) spec = ResolveModel(spec);
+  std::unique_ptr<Encoder> encoder = MakeEncoder(spec);
+  if (encoder->Identity() != map.encoder.identity) {
+    throw Error("the map was built with encoder " + map.encoder.identity + ", but the model at " + spec.model.string() +
+                " is " + encoder->Identity() + " (other weights); give the model the map was built with");
+  }
+  return encoder;
+}
+
+Calibration CalibrationForMap(const BuildingMap& map, const std::optional<std::filesystem::path>& given,
+                              std::string* path_out) {
+  std::optional<std::filesystem::path> path = given;
+  const std::string name = CalibrationName(map);
+  if (!path) path = ShippedCalibration(name);
+  if (!path) {
+    throw Error("no calibration ships for " + name + " maps (give --calibration FILE, made by openplace calibrate, or use --method top1)");
+  }
+  Calibration calibration = ReadCalibration(*path);
+  CheckCalibrationFits(calibration, map, path->string());
+  if (path_out) *path_out = path->string();
+  return calibration;
 }
 
 int RunCalibrate(const CalibrateCommandOptions& options, const GlobalFlags& flags, std::ostream& out) {
   options.calibration.Check();
-  const MapsWithTruth data = ReadMapsWithTruth(options.maps, options.truth);
-  const std::vector<Instruction> instructions = ReadInstructions(options.instructions);
+  MapsWithTruth data = ReadMapsWithTruth(options.maps, options.truth);
+  const std::vector<Instruction> instructions =
+      SelectInstructions(ReadInstructions(options.instructions), options.instruction_split);
   const std::unique_ptr<Encoder> encoder = EncoderForMap(data.maps.front(), options.wordnet_dir);
-  const SampleSet samples = BuildSamples(data.Pointers(), data.truths, instructions, *encoder);
-  Require(!samples.samples.empty(), "calibrate: no instruction has a right room in any map (check --truth and room_types)");
-  Calibration calibration = Calibrate(samples, data.maps.front().encoder, options.calibration);
+  Calibration calibration = CalibrateMaps(data.maps, data.truths, instructions, *encoder, options.calibration);
+  calibration.sources.clear();
   for (const auto& p : options.maps) calibration.sources.push_back(p.string());
   WriteCalibration(options.out, calibration);
   if (!flags.quiet) {
-    const MethodCalibration& m = calibration.For(options.calibration.method);
-    const AlphaRow* star = m.Row(m.alpha_star);
-    const AlphaRow* ten = m.Row(0.1);
     out << "samples: " << calibration.calibration_samples << " calibration, " << calibration.validation_samples
-        << " validation, " << calibration.skipped_samples << " skipped (no right room in the building)\n"
-        << std::fixed << std::setprecision(3) << ConformalMethodName(options.calibration.method)
-        << " alpha* = " << m.alpha_star << " (q_hat " << m.QHat(m.alpha_star) << ", validation coverage "
-        << star->coverage << ", set size " << star->set_size << ", IoU " << star->iou << ")\n"
-        << "at alpha = 0.10: q_hat " << ten->q_hat << ", validation coverage " << ten->coverage << ", set size "
-        << ten->set_size << "\n";
-    out.unsetf(std::ios::floatfield);
+        << " validation (" << calibration.validation_buildings << " of " << calibration.buildings << " buildings), "
+        << calibration.skipped_samples << " skipped (no right room in the building)\n";
+    out << "rooms typed from " << calibration.typing << "; scores " << ScoringModeName(calibration.scoring.mode)
+        << ": direct scale " << calibration.scoring.direct_scale << ", type scale " << calibration.scoring.type_scale
+        << ", instruction scale " << calibration.scoring.instruction_scale << "\n";
+    for (const Coverage coverage : {Coverage::kAny, Coverage::kAll}) {
+      for (const ConformalMethod method : {ConformalMethod::kAcp, ConformalMethod::kRaps, ConformalMethod::kCp}) {
+        const MethodCalibration& m = calibration.For(method, coverage);
+        const AlphaRow* star = m.Row(m.alpha_star);
+        const AlphaRow* ten = m.Row(0.1);
+        out << std::fixed << std::setprecision(3) << std::left << std::setw(5) << ConformalMethodName(method)
+            << std::setw(4) << CoverageName(coverage) << std::right << " alpha* " << m.alpha_star << ": validation coverage "
+            << star->coverage << ", set size " << star->set_size << ", IoU " << star->iou << " | alpha 0.10: coverage "
+            << ten->coverage << ", set size " << ten->set_size << "\n";
+        out.unsetf(std::ios::floatfield);
+      }
+    }
     out << "wrote " << options.out.string() << "\n";
   }
   return 0;
 }
 
+namespace {
+
+// "LO,HI" with 0 < LO <= HI < 1.
+std::pair<double, double> ParseRange(const std::string& text) {
+  const size_t comma = text.find(',');
+  try {
+    if (comma == std::string::npos) throw std::invalid_argument("no comma");
+    size_t used = 0;
+    const double lo = std::stod(text.substr(0, comma), &used);
+    const double hi = std::stod(text.substr(comma + 1));
+    return {lo, hi};
+  } catch (const std::exception&) {
+    throw Error("calibrate: --alpha-range wants LO,HI (e.g. 0.05,0.3), not '" + text + "'");
+  }
+}
+
+}  // namespace
+
 Runner RegisterCalibrate(CLI::App& app, const GlobalFlags& flags) {
   auto options = std::make_shared<CalibrateCommandOptions>();
   auto method = std::make_shared<std::string>("acp");
-  auto coverage = std::make_shared<std::string>("all");
+  auto coverage = std::make_shared<std::string>("any");
+  auto scoring = std::make_shared<std::string>("mixed");
+  auto range = std::make_shared<std::string>("0.05,0.3");
   app.add_option("--maps", options->maps, "Map directories (openplace build)")->required()->expected(1, -1);
   app.add_option("--truth", options->truth, "truth.json per map, in the same order")->required()->expected(1, -1);
   app.add_option("--instructions", options->instructions, "Instruction bank: a .jsonl file or a directory of them")
       ->required();
-  app.add_option("--out", options->out, "calibration.json to write")->required();
-  app.add_option("--method", *method, "Default method of the file for queries: acp or cp (both are calibrated)")
+  app.add_option("--instruction-split", options->instruction_split,
+                 "all, or fit: every instruction but each file's every fourth (test keeps those for evaluation)")
       ->capture_default_str();
-  app.add_option("--coverage", *coverage, "all: every right room in the set; any: at least one")->capture_default_str();
-  app.add_option("--val-fraction", options->calibration.val_fraction, "Share of samples held out to choose alpha*")
+  app.add_option("--out", options->out, "calibration.json to write")->required();
+  app.add_option("--method", *method, "Default method of the file for queries: acp, raps or cp (all are calibrated)")
+      ->capture_default_str();
+  app.add_option("--coverage", *coverage, "Default coverage for queries: any (a right room in the set) or all (every one); both are calibrated")
+      ->capture_default_str();
+  app.add_option("--scoring", *scoring, "Room scores: mixed (direct similarity and room types), direct (the paper's) or types")
+      ->capture_default_str();
+  app.add_option("--alpha-range", *range, "LO,HI: the error rates alpha* is chosen from")->capture_default_str();
+  app.add_option("--val-fraction", options->calibration.val_fraction,
+                 "Share of the buildings held out to fit the scores and choose alpha*")
       ->capture_default_str();
   app.add_option("--seed", options->calibration.seed, "Seed of the split (and of randomised APS)")->capture_default_str();
   app.add_flag("--randomized", options->calibration.randomized, "Randomised APS scores");
   app.add_option("--wordnet", options->wordnet_dir, "WordNet directory (lexical encoder)");
-  return [options, method, coverage, &flags]() {
+  return [options, method, coverage, scoring, range, &flags]() {
     CalibrateCommandOptions o = *options;
     o.calibration.method = ParseConformalMethod(*method);
     o.calibration.coverage = ParseCoverage(*coverage);
+    o.calibration.scoring = ParseScoringMode(*scoring);
+    std::tie(o.calibration.alpha_lo, o.calibration.alpha_hi) = ParseRange(*range);
     return RunCalibrate(o, flags, std::cout);
   };
 }
 
 int RunQuery(const QueryCommandOptions& options, const GlobalFlags& flags, std::ostream& out) {
   Require(options.instruction.find_first_not_of(" \t\r\n") != std::string::npos, "query: the instruction is empty");
-  const BuildingMap map = ReadMap(options.map);
-  const std::unique_ptr<Encoder> encoder = EncoderForMap(map, options.wordnet_dir);
+  BuildingMap map = ReadMap(options.map);
+  const std::unique_ptr<Encoder> encoder = EncoderForMap(map, options.wordnet_dir, options.model);
   std::optional<Calibration> calibration;
   std::string calibration_path;
-  if (options.query.method != ConformalMethod::kTop1) {
-    std::optional<std::filesystem::path> path = options.calibration;
-    if (!path) path = ShippedCalibration(map.encoder.name);
-    if (!path) {
-      throw Error("query: no calibration for encoder " + map.encoder.name +
-                  " (give --calibration FILE, made by openplace calibrate, or use --method top1)");
-    }
-    calibration = ReadCalibration(*path);
-    calibration_path = path->string();
-    if (calibration->encoder.identity != encoder->Identity()) {
-      throw FileError(calibration_path, "made with encoder " + calibration->encoder.identity + ", but the map uses " +
-                                            encoder->Identity() + "; recalibrate with openplace calibrate");
-    }
+  // The calibration also holds the fitted scores, so top-1 uses one when there is one.
+  try {
+    calibration = CalibrationForMap(map, options.calibration, &calibration_path);
+  } catch (const Error&) {
+    if (options.query.method != ConformalMethod::kTop1 || options.calibration) throw;
   }
+  if (calibration) ApplyFusion(map, calibration->scoring.fusion);
   const QueryResult r = Query(map, *encoder, calibration ? &*calibration : nullptr, options.instruction, options.query);
   const auto point = [](const Vec2& p) { return nlohmann::json::array({std::round(p.x() * 1000) / 1000, std::round(p.y() * 1000) / 1000}); };
   if (options.json) {
     nlohmann::ordered_json j;
     j["instruction"] = r.instruction;
     j["method"] = ConformalMethodName(r.method);
+    j["coverage"] = CoverageName(r.coverage);
     j["alpha"] = r.alpha;
     j["q_hat"] = QHatJson(r.q_hat);
     nlohmann::ordered_json rooms = nlohmann::ordered_json::array();
@@ -122,10 +175,7 @@ int RunQuery(const QueryCommandOptions& options, const GlobalFlags& flags, std::
     return 0;
   }
   out << "\"" << r.instruction << "\": " << r.rooms.size() << " of " << r.all.size() << " rooms (" << ConformalMethodName(r.method);
-  if (r.method != ConformalMethod::kTop1) {
-    out << ", alpha " << r.alpha << ", q_hat ";
-    if (std::isfinite(r.q_hat)) out << std::setprecision(4) << r.q_hat; else out << "inf";
-  }
+  if (r.method != ConformalMethod::kTop1) out << ", " << CoverageName(r.coverage) << ", alpha " << r.alpha;
   out << ")\n";
   for (const auto& room : r.rooms) {
     out << "  room " << std::setw(3) << room.id << "  floor " << room.floor << "  " << std::left << std::setw(13)
@@ -141,22 +191,37 @@ int RunQuery(const QueryCommandOptions& options, const GlobalFlags& flags, std::
 Runner RegisterQuery(CLI::App& app, const GlobalFlags& flags) {
   auto options = std::make_shared<QueryCommandOptions>();
   auto method = std::make_shared<std::string>("acp");
-  auto alpha = std::make_shared<double>(0);
+  auto coverage = std::make_shared<std::string>("any");
+  auto alpha = std::make_shared<std::string>();
   auto calibration = std::make_shared<std::string>();
   app.add_option("MAPDIR", options->map, "Map directory (openplace build)")->required()->check(CLI::ExistingDirectory);
   app.add_option("INSTRUCTION", options->instruction, "What the person asks, in their words")->required();
-  app.add_option("--method", *method, "acp (adaptive conformal set), cp (plain conformal set) or top1")->capture_default_str();
-  app.add_option("--alpha", *alpha, "Error rate: the set holds the right rooms with probability >= 1 - alpha "
-                                    "(default: the calibration's alpha*)");
-  app.add_option("--calibration", *calibration, "calibration.json (default: the one shipped for the encoder)");
+  app.add_option("--method", *method, "acp (adaptive conformal set), raps (regularised), cp (plain conformal set) or top1")
+      ->capture_default_str();
+  app.add_option("--coverage", *coverage, "any: the set holds a right room; all: every right room")->capture_default_str();
+  app.add_option("--alpha", *alpha, "Error rate: the set holds a right room with probability >= 1 - alpha "
+                                    "(default: the calibration's alpha*, at most 0.3; 'best': its unrestricted alpha*)");
+  app.add_option("--calibration", *calibration, "calibration.json (default: the one shipped for how the map was built)");
+  app.add_option("--model", options->model, "CLIP model directory or fetched repo id, instead of the one stored in the map");
   app.add_flag("--randomized", options->query.randomized, "Randomised ACP set (exact rather than conservative coverage)");
   app.add_option("--seed", options->query.seed, "Seed of the randomised set")->capture_default_str();
   app.add_option("--wordnet", options->wordnet_dir, "WordNet directory (lexical encoder)");
   app.add_flag("--json", options->json, "Print one JSON object");
-  return [options, method, alpha, calibration, &flags]() {
+  return [options, method, coverage, alpha, calibration, &flags]() {
     QueryCommandOptions o = *options;
     o.query.method = ParseConformalMethod(*method);
-    if (*alpha != 0) o.query.alpha = *alpha;
+    o.query.coverage = ParseCoverage(*coverage);
+    if (*alpha == "best") {
+      o.query.alpha_best = true;
+    } else if (!alpha->empty()) {
+      try {
+        size_t used = 0;
+        o.query.alpha = std::stod(*alpha, &used);
+        if (used != alpha->size()) throw std::invalid_argument("trailing characters");
+      } catch (const std::exception&) {
+        throw Error("query: --alpha wants a number in (0, 1) or 'best', not '" + *alpha + "'");
+      }
+    }
     if (!calibration->empty()) o.calibration = *calibration;
     return RunQuery(o, flags, std::cout);
   };
@@ -219,7 +284,7 @@ int RunConformal(const ConformalCommandOptions& options, const GlobalFlags& flag
     for (size_t i = 0; i < cal.size(); ++i) {
       uint64_t st = DeriveSeed(options.seed, i);
       const double u = double(SplitMix64(st) >> 11) * 0x1.0p-53;
-      cal_scores.push_back(Nonconformity(options.method, cal[i].scores, cal[i].truth, options.coverage, options.randomized, u));
+      cal_scores.push_back(Nonconformity(options.method, cal[i].scores, cal[i].truth, options.coverage, options.randomized, u, options.raps));
     }
   }
   const double q_hat = options.method == ConformalMethod::kTop1 ? 0 : ConformalQuantile(cal_scores, options.alpha);
@@ -229,7 +294,7 @@ int RunConformal(const ConformalCommandOptions& options, const GlobalFlags& flag
   for (size_t i = 0; i < test.size(); ++i) {
     uint64_t st = DeriveSeed(options.seed ^ 0x7E57, i);
     const double u = double(SplitMix64(st) >> 11) * 0x1.0p-53;
-    const auto set = PredictionSet(options.method, test[i].scores, q_hat, options.randomized, u);
+    const auto set = PredictionSet(options.method, test[i].scores, q_hat, options.randomized, u, options.raps);
     nlohmann::ordered_json j = {{"index", i}, {"set", set}, {"set_size", set.size()}};
     if (test[i].has_truth) {
       const bool c = Covers(set, test[i].truth, options.coverage);
@@ -263,7 +328,9 @@ Runner RegisterConformal(CLI::App& app, const GlobalFlags& flags) {
       ->required()
       ->check(CLI::ExistingFile);
   app.add_option("--alpha", options->alpha, "Error rate")->capture_default_str();
-  app.add_option("--method", *method, "acp, cp or top1")->capture_default_str();
+  app.add_option("--method", *method, "acp, raps, cp or top1")->capture_default_str();
+  app.add_option("--lambda", options->raps.lambda, "RAPS: penalty per rank beyond --k-reg")->capture_default_str();
+  app.add_option("--k-reg", options->raps.k_reg, "RAPS: ranks without penalty")->capture_default_str();
   app.add_option("--coverage", *coverage, "all or any")->capture_default_str();
   app.add_flag("--randomized", options->randomized, "Randomised APS");
   app.add_option("--seed", options->seed, "Seed of u in randomised APS")->capture_default_str();

@@ -1,5 +1,7 @@
 #include "openplace/detect/instructions.h"
 
+#include <map>
+
 #include <algorithm>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -49,6 +51,19 @@ std::vector<Instruction> ReadInstructions(const std::filesystem::path& path) {
   } else {
     if (!std::filesystem::exists(path)) throw FileError(path.string(), "no such file");
     ReadFile(path, out);
+  }
+  return out;
+}
+
+std::vector<Instruction> SelectInstructions(const std::vector<Instruction>& bank, const std::string& split) {
+  Require(split == "all" || split == "fit" || split == "test", "unknown instruction split '" + split + "' (all, fit or test)");
+  if (split == "all") return bank;
+  std::vector<Instruction> out;
+  std::map<std::string, int> seen;  // instructions so far per file
+  for (const Instruction& item : bank) {
+    const std::string file = item.source.substr(0, item.source.rfind(':'));
+    const bool test = ++seen[file] % 4 == 0;
+    if (test == (split == "test")) out.push_back(item);
   }
   return out;
 }

@@ -18,4 +18,9 @@ struct Instruction {
 // starting with '#' are skipped).
 std::vector<Instruction> ReadInstructions(const std::filesystem::path& path);
 
+// A fixed split of a bank, so that fitting and evaluation use different
+// instructions: "test" is every fourth instruction of each file (the 4th,
+// 8th, ...), "fit" the others, "all" every one. Throws Error for another name.
+std::vector<Instruction> SelectInstructions(const std::vector<Instruction>& bank, const std::string& split);
+
 }  // namespace openplace

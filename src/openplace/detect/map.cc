@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstring>
 #include <fstream>
+#include <functional>
 
 #include "openplace/segment/region_detector.h"
 #include "openplace/synth/catalogue.h"
@@ -19,7 +20,7 @@ using json = nlohmann::json;
 
 namespace {
 constexpr const char* kMapFormat = "openplace-map";
-constexpr int kMapFormatVersion = 1;
+constexpr int kMapFormatVersion = 2;
 double Mm(double v) { return std::round(v * 1000.0) / 1000.0; }
 double Micro(double v) { return std::round(v * 1e6) / 1e6; }
 }  // namespace
@@ -31,7 +32,58 @@ const MapRoom* BuildingMap::FindRoom(int id) const {
   return nullptr;
 }
 
+std::string BuildingMap::Typing() const {
+  bool views = false, shape = false;
+  for (const MapRoom& room : rooms) {
+    views = views || room.embedding.informative();
+    shape = shape || room.has_shape();
+  }
+  if (views && shape) return "views+shape";
+  if (shape) return "shape";
+  if (views) return "views";
+  return "none";
+}
+
 std::vector<std::string> DefaultRoomTypes() { return synth::RoomTypes(); }
+
+std::vector<double> FuseTypes(const BuildingMap& map, const MapRoom& room, const TypeFusion& fusion) {
+  const size_t n = map.posterior_types.size();
+  std::vector<double> logit(n, 0.0);
+  const bool views = room.embedding.informative() && !room.view_probabilities.empty();
+  for (size_t t = 0; t < n; ++t) {
+    if (room.has_shape() && t < room.shape_probabilities.size()) {
+      logit[t] += fusion.shape_weight * std::log(std::max(1e-12, room.shape_probabilities[t]));
+    }
+    if (views) {
+      // The view evidence is over the vocabulary; a posterior type outside it
+      // ("other") gets the vocabulary's mean probability: no evidence either way.
+      const auto& vocab = map.vocabulary.types;
+      const auto it = std::find(vocab.begin(), vocab.end(), map.posterior_types[t]);
+      const double p = it != vocab.end() ? room.view_probabilities[size_t(it - vocab.begin())] : 1.0 / double(vocab.size());
+      logit[t] += fusion.view_weight * std::log(std::max(1e-12, p));
+    }
+    if (t < fusion.bias.size()) logit[t] += fusion.bias[t];
+  }
+  if (!views && !room.has_shape()) return std::vector<double>(n, n ? 1.0 / double(n) : 0.0);
+  const double top = n ? *std::max_element(logit.begin(), logit.end()) : 0.0;
+  double total = 0;
+  for (double& l : logit) total += (l = std::exp(l - top));
+  for (double& l : logit) l /= total;
+  return logit;
+}
+
+void ApplyFusion(BuildingMap& map, const TypeFusion& fusion) {
+  map.fusion = fusion;
+  for (size_t i = 0; i < map.rooms.size(); ++i) {
+    MapRoom& room = map.rooms[i];
+    room.type_probabilities = FuseTypes(map, room, fusion);
+    const bool evidence = room.embedding.informative() || room.has_shape();
+    const auto& p = room.type_probabilities;
+    map.layout.rooms[i].type =
+        evidence && !p.empty() ? map.posterior_types[size_t(std::max_element(p.begin(), p.end()) - p.begin())] : "";
+    map.layout.rooms[i].types.clear();
+  }
+}
 
 void BuildOptions::Check() const {
   segment.Check();
@@ -82,9 +134,9 @@ Goal FindGoal(const Polygon2& room, const std::vector<Eigen::Vector3f>& obstacle
   return goal;
 }
 
-BuildingMap BuildMap(const PointCloud& cloud, const std::optional<BuildingLayout>& rooms, const Encoder& encoder,
-                     const BuildOptions& options, const std::optional<std::filesystem::path>& snapshot_dir) {
-  options.Check();
+namespace {
+
+BuildingMap EmptyMap(const Encoder& encoder, const BuildOptions& options) {
   BuildingMap map;
   map.openplace_version = kVersion;
   map.source = options.source;
@@ -92,11 +144,31 @@ BuildingMap BuildMap(const PointCloud& cloud, const std::optional<BuildingLayout
   map.vocabulary = options.vocabulary;
   if (map.vocabulary.types.empty()) map.vocabulary.types = DefaultRoomTypes();
   if (map.vocabulary.templates.empty()) map.vocabulary.templates = encoder.DefaultPromptTemplates();
+  map.posterior_types = options.shape_prior ? options.shape_prior->types() : map.vocabulary.types;
+  map.shape_prior = options.shape_prior ? options.shape_prior->identity() : "";
   map.kmeans = options.kmeans;
   map.aggregation = options.aggregation;
   map.center_types = options.center_types;
   map.center_rooms = options.center_rooms;
   map.views_per_room = options.snap.cameras.views;
+  return map;
+}
+
+// P_shape(type | room) for every room, from its polygon and its floor.
+void AddShapeEvidence(BuildingMap& map, const BuildOptions& options) {
+  if (!options.shape_prior) return;
+  const auto features = RoomShapeFeatures(map.layout);
+  for (size_t i = 0; i < map.rooms.size(); ++i) {
+    map.rooms[i].shape_probabilities = options.shape_prior->Probabilities(features[i]);
+  }
+}
+
+}  // namespace
+
+BuildingMap BuildMap(const PointCloud& cloud, const std::optional<BuildingLayout>& rooms, const Encoder& encoder,
+                     const BuildOptions& options, const std::optional<std::filesystem::path>& snapshot_dir) {
+  options.Check();
+  BuildingMap map = EmptyMap(encoder, options);
 
   if (rooms) {
     map.layout = *rooms;
@@ -108,8 +180,8 @@ BuildingMap BuildMap(const PointCloud& cloud, const std::optional<BuildingLayout
     map.notes = std::move(seg.notes);
   }
   if (encoder.NeedsLabels() && !cloud.has_labels()) {
-    map.notes.push_back("the cloud has no per-point labels: the " + map.encoder.identity +
-                        " encoder reads labels, so every room's scores are uninformative (uniform)");
+    map.notes.push_back("the cloud has no per-point labels: the " + map.encoder.name + " encoder reads labels, so rooms are " +
+                        (options.shape_prior ? "typed by their shape alone" : "not typed (no shape prior either)"));
   }
   const EmbeddingMatrix type_embeddings = EncodeTypes(encoder, map.vocabulary);
   const double logit_scale = encoder.DefaultLogitScale();
@@ -141,9 +213,9 @@ BuildingMap BuildMap(const PointCloud& cloud, const std::optional<BuildingLayout
       map.notes.push_back("room " + std::to_string(info.id) + ": no free spot " + std::to_string(options.goal_clearance_m) +
                           " m from walls and furniture; its goal keeps " + std::to_string(Mm(goal.clearance_m)) + " m");
     }
-    if (!room.embedding.informative()) {
-      map.notes.push_back("room " + std::to_string(info.id) +
-                          ": its views show no labelled points, so its scores are uninformative");
+    if (!room.embedding.informative() && (!encoder.NeedsLabels() || cloud.has_labels())) {
+      map.notes.push_back("room " + std::to_string(info.id) + ": its views show nothing the encoder can read" +
+                          (options.shape_prior ? ", so it is typed by its shape alone" : ""));
     }
     if (snapshot_dir && options.write_snapshots) {
       WriteSnapshots(*snapshot_dir, snaps);
@@ -166,17 +238,38 @@ BuildingMap BuildMap(const PointCloud& cloud, const std::optional<BuildingLayout
   for (const MapRoom& room : map.rooms) embeddings.push_back(&room.embedding);
   const std::vector<RoomTyping> typing =
       TypeRooms(embeddings, type_embeddings, logit_scale, options.aggregation, options.center_types);
-  for (size_t i = 0; i < map.rooms.size(); ++i) {
-    map.rooms[i].type_probabilities = typing[i].probabilities;
-    map.layout.rooms[i].type = typing[i].label >= 0 ? map.vocabulary.types[size_t(typing[i].label)] : "";
-    map.layout.rooms[i].types.clear();
-  }
+  for (size_t i = 0; i < map.rooms.size(); ++i) map.rooms[i].view_probabilities = typing[i].probabilities;
+  AddShapeEvidence(map, options);
+  ApplyFusion(map, options.fusion);
   PrepareForQueries(map);
   return map;
 }
 
-BuildingMap BuildMapDirectory(const PointCloud& cloud, const std::optional<BuildingLayout>& rooms,
-                              const Encoder& encoder, const BuildOptions& options, const std::filesystem::path& dir) {
+BuildingMap BuildMapWithoutViews(const BuildingLayout& rooms, const Encoder& encoder, const BuildOptions& options) {
+  options.Check();
+  BuildingMap map = EmptyMap(encoder, options);
+  map.layout = rooms;
+  map.rooms.resize(map.layout.rooms.size());
+  for (size_t i = 0; i < map.rooms.size(); ++i) {
+    MapRoom& room = map.rooms[i];
+    room.embedding.room_id = map.layout.rooms[i].id;
+    room.embedding.floor = map.layout.rooms[i].floor;
+    room.embedding.representatives = EmbeddingMatrix::Zero(1, encoder.Dimension());
+    room.view_probabilities.assign(map.vocabulary.types.size(), 1.0 / double(map.vocabulary.types.size()));
+    room.goal = Centroid(map.layout.rooms[i].polygon);
+  }
+  map.notes.push_back("a 2D map has no views: rooms are typed by their shape alone, and goals are room centroids");
+  AddShapeEvidence(map, options);
+  ApplyFusion(map, options.fusion);
+  PrepareForQueries(map);
+  return map;
+}
+
+namespace {
+
+// Builds into a temporary directory beside `dir`, then swaps it into place.
+BuildingMap BuildIntoDirectory(const std::filesystem::path& dir,
+                               const std::function<BuildingMap(const std::filesystem::path& snapshots)>& build) {
   namespace fs = std::filesystem;
   const fs::path target = fs::absolute(dir).lexically_normal();
   const fs::path parent = target.parent_path();
@@ -189,7 +282,7 @@ BuildingMap BuildMapDirectory(const PointCloud& cloud, const std::optional<Build
   fs::create_directories(temp / "snapshots", error);
   if (error) throw FileError(temp.string(), "cannot create directory: " + error.message());
   try {
-    BuildingMap map = BuildMap(cloud, rooms, encoder, options, temp / "snapshots");
+    BuildingMap map = build(temp / "snapshots");
     WriteMapFiles(temp, map);
     // Swap into place: an older map is moved aside first, removed last.
     const fs::path old = parent / ("." + target.filename().string() + ".old" + tag);
@@ -211,6 +304,20 @@ BuildingMap BuildMapDirectory(const PointCloud& cloud, const std::optional<Build
   }
 }
 
+}  // namespace
+
+BuildingMap BuildMapDirectory(const PointCloud& cloud, const std::optional<BuildingLayout>& rooms,
+                              const Encoder& encoder, const BuildOptions& options, const std::filesystem::path& dir) {
+  return BuildIntoDirectory(dir, [&](const std::filesystem::path& snapshots) {
+    return BuildMap(cloud, rooms, encoder, options, snapshots);
+  });
+}
+
+BuildingMap BuildMapDirectoryWithoutViews(const BuildingLayout& rooms, const Encoder& encoder, const BuildOptions& options,
+                                          const std::filesystem::path& dir) {
+  return BuildIntoDirectory(dir, [&](const std::filesystem::path&) { return BuildMapWithoutViews(rooms, encoder, options); });
+}
+
 void WriteMapFiles(const std::filesystem::path& dir, const BuildingMap& map) {
   // embeddings.bin: the representatives of every room, float32 little-endian,
   // row after row, in room order.
@@ -229,11 +336,18 @@ void WriteMapFiles(const std::filesystem::path& dir, const BuildingMap& map) {
     bytes.resize(begin + size_t(reps.size()) * 4);
     std::memcpy(bytes.data() + begin, reps.data(), size_t(reps.size()) * 4);  // x86/ARM little-endian hosts
     json& r = layout["rooms"][i];
-    json probabilities = json::object();
-    for (size_t t = 0; t < map.vocabulary.types.size() && t < room.type_probabilities.size(); ++t) {
-      probabilities[map.vocabulary.types[t]] = Micro(room.type_probabilities[t]);
-    }
-    r["type_probabilities"] = probabilities;
+    const auto named = [](const std::vector<std::string>& types, const std::vector<double>& p) {
+      json out = json::object();
+      for (size_t t = 0; t < types.size() && t < p.size(); ++t) out[types[t]] = Micro(p[t]);
+      return out;
+    };
+    r["type_probabilities"] = named(map.posterior_types, room.type_probabilities);
+    r["view_probabilities"] = named(map.vocabulary.types, room.view_probabilities);
+    if (room.has_shape()) r["shape_probabilities"] = named(map.posterior_types, room.shape_probabilities);
+    json evidence = json::array();
+    if (room.has_shape()) evidence.push_back("shape");
+    if (room.embedding.informative()) evidence.push_back("views");
+    r["evidence"] = evidence;
     r["informative"] = room.embedding.informative();
     r["goal"] = json::array({Mm(room.goal.x()), Mm(room.goal.y())});
     r["goal_clearance_m"] = Mm(room.goal_clearance_m);
@@ -264,6 +378,12 @@ void WriteMapFiles(const std::filesystem::path& dir, const BuildingMap& map) {
                 {"center_types", map.center_types},
                 {"center_rooms", map.center_rooms}}},
               {"vocabulary", {{"types", map.vocabulary.types}, {"templates", map.vocabulary.templates}}},
+              {"typing",
+               {{"evidence", map.Typing()},
+                {"types", map.posterior_types},
+                {"shape_prior", map.shape_prior},
+                {"fusion", {{"shape_weight", map.fusion.shape_weight}, {"view_weight", map.fusion.view_weight},
+                            {"bias", map.fusion.bias}}}}},
               {"embeddings", {{"file", "embeddings.bin"}, {"dtype", "float32"}, {"byte_order", "little"}, {"rows", row}, {"dimension", dim}}},
               {"floors", layout["floors"]},
               {"rooms", layout["rooms"]},
@@ -303,6 +423,17 @@ BuildingMap ReadMap(const std::filesystem::path& dir) {
     map.center_rooms = lookup.value("center_rooms", false);
     map.vocabulary.types = doc.at("vocabulary").at("types").get<std::vector<std::string>>();
     map.vocabulary.templates = doc.at("vocabulary").value("templates", std::vector<std::string>{});
+    if (doc.contains("typing")) {
+      const json& typing = doc.at("typing");
+      map.posterior_types = typing.at("types").get<std::vector<std::string>>();
+      map.shape_prior = typing.value("shape_prior", "");
+      const json& fusion = typing.at("fusion");
+      map.fusion.shape_weight = fusion.value("shape_weight", 1.0);
+      map.fusion.view_weight = fusion.value("view_weight", 1.0);
+      map.fusion.bias = fusion.value("bias", std::vector<double>{});
+    } else {  // format 1: views only
+      map.posterior_types = map.vocabulary.types;
+    }
     map.notes = doc.value("notes", std::vector<std::string>{});
     map.layout = LayoutFromJson({{"floors", doc.at("floors")}, {"rooms", doc.at("rooms")}});
   } catch (const json::exception& e) {
@@ -335,8 +466,17 @@ BuildingMap ReadMap(const std::filesystem::path& dir) {
       std::memcpy(room.embedding.representatives.data(), bytes.data() + row * size_t(dim) * 4, count * size_t(dim) * 4);
       room.embedding.views = r.value("views", 0);
       room.embedding.informative_views = r.value("informative_views", 0);
-      const auto& probabilities = r.value("type_probabilities", json::object());
-      for (const auto& type : map.vocabulary.types) room.type_probabilities.push_back(probabilities.value(type, 0.0));
+      const auto read = [&](const char* key, const std::vector<std::string>& types) {
+        std::vector<double> p;
+        if (!r.contains(key)) return p;
+        const json& named = r.at(key);
+        for (const auto& type : types) p.push_back(named.value(type, 0.0));
+        return p;
+      };
+      room.type_probabilities = read("type_probabilities", map.posterior_types);
+      room.view_probabilities = r.contains("view_probabilities") ? read("view_probabilities", map.vocabulary.types)
+                                                                  : read("type_probabilities", map.vocabulary.types);
+      room.shape_probabilities = read("shape_probabilities", map.posterior_types);
       const auto goal = r.value("goal", std::vector<double>{});
       room.goal = goal.size() == 2 ? Vec2(goal[0], goal[1]) : Centroid(map.layout.rooms[i].polygon);
       room.goal_clearance_m = r.value("goal_clearance_m", 0.0);

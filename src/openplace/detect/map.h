@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "openplace/encode/encoder.h"
+#include "openplace/detect/room_shape.h"
 #include "openplace/encode/lookup.h"
 #include "openplace/io/layout.h"
 #include "openplace/io/point_cloud.h"
@@ -19,9 +20,23 @@
 
 namespace openplace {
 
+// P(type | room) from two kinds of evidence, fused log-linearly:
+//   log P(t | room) = shape_weight * log P_shape(t) + view_weight * log P_view(t) + bias_t + const.
+// The weights are fitted on validation data (openplace calibrate) and stored
+// in the calibration file; a room without one kind of evidence has a
+// uniform factor for it.
+struct TypeFusion {
+  double shape_weight = 1.0;
+  double view_weight = 1.0;
+  std::vector<double> bias;  // per posterior type; empty = no bias
+};
+
 struct MapRoom {
   RoomEmbedding embedding;
-  std::vector<double> type_probabilities;  // per map vocabulary type
+  std::vector<double> type_probabilities;   // fused P(type | room), per BuildingMap::posterior_types
+  std::vector<double> view_probabilities;   // from the views, per map vocabulary type (uniform without views)
+  std::vector<double> shape_probabilities;  // from the shape prior, per posterior type (empty without a prior)
+  bool has_shape() const { return !shape_probabilities.empty(); }
   Vec2 goal{0, 0};                         // navigation goal inside the room
   double goal_clearance_m = 0;             // its distance to the nearest obstacle or outline
   size_t points = 0;                       // points rendered into its views
@@ -45,6 +60,11 @@ struct BuildingMap {
   std::vector<MapRoom> rooms;   // parallel to layout.rooms
   EncoderRecord encoder;
   RoomTypeVocabulary vocabulary;
+  // The types of P(type | room): the shape prior's (the vocabulary plus
+  // "other") when a prior was used, else the vocabulary.
+  std::vector<std::string> posterior_types;
+  std::string shape_prior;      // identity of the prior used; empty: none
+  TypeFusion fusion;            // what type_probabilities were fused with
   KMeansOptions kmeans;
   Aggregation aggregation = Aggregation::kMax;
   bool center_types = true;
@@ -62,6 +82,10 @@ struct BuildingMap {
   Eigen::MatrixXf query_matrix;
   std::vector<int> query_room;
   const MapRoom* FindRoom(int id) const;
+  // How rooms are typed: "views+shape", "shape" (no room has readable views:
+  // an unlabelled scan with the lexical encoder, or a 2D map), "views" (no
+  // shape prior) or "none". Calibrations are made per typing.
+  std::string Typing() const;
 };
 
 struct BuildOptions {
@@ -74,6 +98,8 @@ struct BuildOptions {
   bool center_rooms = false;      // instruction similarities on centred representatives (BuildingMap::center_rooms); measured no gain
   double goal_clearance_m = 0.4;  // wanted distance of a goal from walls and furniture
   bool write_snapshots = true;    // keep the views as PNGs in snapshots/
+  const RoomShapePrior* shape_prior = nullptr;  // room-shape evidence; null: views only
+  TypeFusion fusion;              // how shape and view evidence are fused (from the calibration)
   std::string source;             // what the map is built from (recorded in map.json)
   ProgressCallback progress;
   void Check() const;
@@ -87,10 +113,23 @@ std::vector<std::string> DefaultRoomTypes();
 BuildingMap BuildMap(const PointCloud& cloud, const std::optional<BuildingLayout>& rooms, const Encoder& encoder,
                      const BuildOptions& options, const std::optional<std::filesystem::path>& snapshot_dir = {});
 
+// A map of given rooms without views (a 2D map): rooms are typed by their
+// shape alone; every representative is zero.
+BuildingMap BuildMapWithoutViews(const BuildingLayout& rooms, const Encoder& encoder, const BuildOptions& options);
+
+// Recomputes every room's type_probabilities and the layout's room types
+// from the stored evidence with `fusion`.
+void ApplyFusion(BuildingMap& map, const TypeFusion& fusion);
+// Fused P(type | room) over map.posterior_types.
+std::vector<double> FuseTypes(const BuildingMap& map, const MapRoom& room, const TypeFusion& fusion);
+
 // BuildMap into `dir` atomically: everything goes to a temporary directory
 // beside it, which is renamed onto `dir` (replacing an older map) at the end.
 BuildingMap BuildMapDirectory(const PointCloud& cloud, const std::optional<BuildingLayout>& rooms,
                               const Encoder& encoder, const BuildOptions& options, const std::filesystem::path& dir);
+// BuildMapWithoutViews into `dir` atomically.
+BuildingMap BuildMapDirectoryWithoutViews(const BuildingLayout& rooms, const Encoder& encoder, const BuildOptions& options,
+                                          const std::filesystem::path& dir);
 
 // map.json + embeddings.bin in an existing directory (each file atomic).
 void WriteMapFiles(const std::filesystem::path& dir, const BuildingMap& map);

@@ -1,5 +1,7 @@
 #include "openplace/eval/classify_metrics.h"
 
+#include "openplace/detect/room_shape.h"
+
 #include <algorithm>
 #include <cmath>
 #include <map>
@@ -160,8 +162,10 @@ std::vector<ClassifyItem> MapClassificationItems(const BuildingMap& map, const B
   // Probabilities over `types`: the stored ones when the vocabulary is the
   // map's, else recomputed from the stored embeddings with the encoder.
   std::vector<std::vector<double>> probabilities(map.rooms.size());
-  if (types == map.vocabulary.types) {
+  if (types == map.posterior_types) {
     for (size_t i = 0; i < map.rooms.size(); ++i) probabilities[i] = map.rooms[i].type_probabilities;
+  } else if (types == map.vocabulary.types && !map.rooms.empty() && !map.rooms.front().view_probabilities.empty()) {
+    for (size_t i = 0; i < map.rooms.size(); ++i) probabilities[i] = map.rooms[i].view_probabilities;
   } else {
     Require(encoder != nullptr, "classify: another vocabulary needs the map's encoder");
     Require(encoder->Identity() == map.encoder.identity,
@@ -181,6 +185,10 @@ std::vector<ClassifyItem> MapClassificationItems(const BuildingMap& map, const B
     ClassifyItem item;
     item.truth_types = t->types.empty() ? std::vector<std::string>{t->type} : t->types;
     if (item.truth_types.empty() || item.truth_types.front().empty()) continue;
+    // With an "other" type, truth types outside the vocabulary are "other" (balconies, stairs).
+    if (std::find(types.begin(), types.end(), "other") != types.end()) {
+      for (auto& type : item.truth_types) type = ShapePriorType(type);
+    }
     item.probabilities = probabilities[pred_index.at(m.pred_id)];
     items.push_back(std::move(item));
   }

@@ -6,12 +6,14 @@
 #include <cmath>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <limits>
 #include <sstream>
 
 #include "openplace/encode/lookup.h"
 #include "openplace/eval/classify_metrics.h"
 #include "openplace/io/layout.h"
 #include "openplace/util/atomic_file.h"
+#include "openplace/util/data_dir.h"
 #include "openplace/util/error.h"
 #include "openplace/util/random.h"
 
@@ -67,6 +69,7 @@ SampleSet BuildSamples(const std::vector<const BuildingMap*>& maps, const std::v
     const BuildingMap& map = *maps[b];
     Require(map.encoder.identity == encoder.Identity(),
             "calibrate: map " + map.source + " was built with encoder " + map.encoder.identity + ", not " + encoder.Identity());
+    const EmbeddingMatrix type_texts = EncodeTypes(encoder, map.vocabulary);
     const auto types = RoomTruthTypes(map, truths[b]);
     for (size_t q = 0; q < instructions.size(); ++q) {
       SelectionSample sample;
@@ -86,18 +89,24 @@ SampleSet BuildSamples(const std::vector<const BuildingMap*>& maps, const std::v
         ++set.skipped_per_instruction[q];
         continue;
       }
-      sample.scores = RoomScoresForText(map, embedded.row(Eigen::Index(q)).transpose());
+      sample.evidence = EvidenceFor(map, embedded.row(Eigen::Index(q)).transpose(), type_texts);
       set.samples.push_back(std::move(sample));
     }
   }
   return set;
 }
 
+void ScoreSamples(SampleSet& set, const std::vector<const BuildingMap*>& maps, const ScoringParams& params) {
+  for (auto& s : set.samples) s.scores = ScoreRooms(*maps[size_t(s.building)], s.evidence, params);
+}
+
 void CalibrationOptions::Check() const {
-  Require(val_fraction > 0 && val_fraction < 1, "calibrate: --val-fraction must be in (0, 1)");
+  Require(val_fraction > 0 && val_fraction < 1, "calibrate: the validation fraction must be in (0, 1)");
   Require(alpha_min > 0 && alpha_max < 1 && alpha_min <= alpha_max && alpha_step > 0,
           "calibrate: the alpha grid must lie in (0, 1)");
-  Require(method != ConformalMethod::kTop1, "calibrate: top-1 needs no calibration (use --method acp or cp)");
+  Require(alpha_lo >= alpha_min - 1e-9 && alpha_hi <= alpha_max + 1e-9 && alpha_lo <= alpha_hi,
+          "calibrate: the alpha range must lie within the alpha grid (0.01 to 0.99) with LO <= HI");
+  Require(method != ConformalMethod::kTop1, "calibrate: top-1 needs no calibration (use acp, raps or cp)");
 }
 
 const AlphaRow* MethodCalibration::Row(double alpha) const {
@@ -108,9 +117,24 @@ const AlphaRow* MethodCalibration::Row(double alpha) const {
   return best;
 }
 
-const MethodCalibration& Calibration::For(ConformalMethod method) const {
+const MethodCalibration& Calibration::For(ConformalMethod method, Coverage coverage) const {
   Require(method != ConformalMethod::kTop1, "calibration: top-1 is not calibrated");
-  return method == ConformalMethod::kAcp ? acp : cp;
+  const CoverageCalibration& c = coverage == Coverage::kAny ? any : all;
+  if (method == ConformalMethod::kAcp) return c.acp;
+  if (method == ConformalMethod::kRaps) return c.raps;
+  return c.cp;
+}
+
+std::vector<bool> ValidationBuildings(int buildings, double val_fraction, uint64_t seed) {
+  std::vector<int> order(size_t(std::max(0, buildings)));
+  for (size_t i = 0; i < order.size(); ++i) order[i] = int(i);
+  Rng rng(seed);
+  for (size_t i = order.size(); i > 1; --i) std::swap(order[i - 1], order[rng.Index(i)]);
+  size_t n_val = size_t(std::floor(val_fraction * double(order.size()) + 0.5));
+  if (order.size() >= 2) n_val = std::clamp<size_t>(n_val, 1, order.size() - 1);
+  std::vector<bool> validation(order.size(), false);
+  for (size_t k = 0; k < n_val && k < order.size(); ++k) validation[size_t(order[k])] = true;
+  return validation;
 }
 
 namespace {
@@ -121,35 +145,112 @@ double SampleU(uint64_t seed, size_t index) {
   return double(SplitMix64(s) >> 11) * 0x1.0p-53;
 }
 
-MethodCalibration CalibrateMethod(ConformalMethod method, const std::vector<const SelectionSample*>& cal,
-                                  const std::vector<const SelectionSample*>& val, const std::vector<size_t>& val_index,
+struct Split {
+  std::vector<const SelectionSample*> cal, val;
+  std::vector<size_t> val_index;
+  int validation_buildings = 0;
+};
+
+Split SplitSamples(const SampleSet& samples, const CalibrationOptions& o) {
+  int buildings = 0;
+  for (const auto& s : samples.samples) buildings = std::max(buildings, s.building + 1);
+  Split split;
+  if (buildings >= 2) {
+    const std::vector<bool> validation = ValidationBuildings(buildings, o.val_fraction, o.seed);
+    for (size_t i = 0; i < samples.samples.size(); ++i) {
+      const SelectionSample& s = samples.samples[i];
+      if (validation[size_t(s.building)]) {
+        split.val.push_back(&s);
+        split.val_index.push_back(i);
+      } else {
+        split.cal.push_back(&s);
+      }
+    }
+    split.validation_buildings = int(std::count(validation.begin(), validation.end(), true));
+    return split;
+  }
+  // One building: a seeded split of its samples.
+  std::vector<size_t> order(samples.samples.size());
+  for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+  Rng rng(o.seed);
+  for (size_t i = order.size(); i > 1; --i) std::swap(order[i - 1], order[rng.Index(i)]);
+  const size_t n_val = size_t(std::floor(o.val_fraction * double(order.size())));
+  for (size_t k = 0; k < order.size(); ++k) {
+    if (k < n_val) {
+      split.val.push_back(&samples.samples[order[k]]);
+      split.val_index.push_back(order[k]);
+    } else {
+      split.cal.push_back(&samples.samples[order[k]]);
+    }
+  }
+  return split;
+}
+
+// RAPS: the penalty (lambda, k_reg) with the smallest mean set size at
+// alpha = 0.1, with q_hat from one half of the validation samples and sizes
+// measured on the other (the paper chooses both on held-out data).
+RapsParams ChooseRaps(const std::vector<const SelectionSample*>& val, Coverage coverage, const CalibrationOptions& o) {
+  RapsParams best;
+  if (val.size() < 20) return best;
+  const size_t half = val.size() / 2;
+  double best_size = std::numeric_limits<double>::infinity();
+  for (const double lambda : {0.0, 0.001, 0.002, 0.005, 0.01, 0.02, 0.05, 0.1, 0.2}) {
+    for (const int k_reg : {0, 1, 2, 3, 4, 6}) {
+      if (lambda == 0 && k_reg > 0) continue;
+      const RapsParams p{lambda, k_reg};
+      std::vector<double> scores;
+      for (size_t i = 0; i < half; ++i) {
+        scores.push_back(RapsNonconformity(val[i]->scores, val[i]->truth, coverage, p, o.randomized, SampleU(o.seed, i)));
+      }
+      const double q = ConformalQuantile(scores, 0.1);
+      double size = 0;
+      for (size_t i = half; i < val.size(); ++i) {
+        size += double(RapsSet(val[i]->scores, q, p, o.randomized, SampleU(o.seed ^ 0xFACE, i)).size());
+      }
+      size /= double(val.size() - half);
+      if (size < best_size - 1e-9) {
+        best_size = size;
+        best = p;
+      }
+    }
+  }
+  return best;
+}
+
+MethodCalibration CalibrateMethod(ConformalMethod method, Coverage coverage, const Split& split,
                                   const CalibrationOptions& o) {
   MethodCalibration m;
-  for (size_t i = 0; i < cal.size(); ++i) {
-    m.scores.push_back(Nonconformity(method, cal[i]->scores, cal[i]->truth, o.coverage, o.randomized,
-                                     SampleU(o.seed, i)));
+  if (method == ConformalMethod::kRaps) m.raps = ChooseRaps(split.val, coverage, o);
+  for (size_t i = 0; i < split.cal.size(); ++i) {
+    m.scores.push_back(Nonconformity(method, split.cal[i]->scores, split.cal[i]->truth, coverage, o.randomized,
+                                     SampleU(o.seed, i), m.raps));
   }
   std::sort(m.scores.begin(), m.scores.end());
-  double best_iou = -1;
+  double best_iou = -1, best_in_range = -1;
   const int steps = int(std::floor((o.alpha_max - o.alpha_min) / o.alpha_step + 1e-9));
   for (int s = 0; s <= steps; ++s) {
     AlphaRow row;
     row.alpha = std::round((o.alpha_min + s * o.alpha_step) * 1e6) / 1e6;
     row.q_hat = m.QHat(row.alpha);
-    for (size_t i = 0; i < val.size(); ++i) {
-      const auto set = PredictionSet(method, val[i]->scores, row.q_hat, o.randomized, SampleU(o.seed ^ 0xFACE, val_index[i]));
-      row.coverage += Covers(set, val[i]->truth, o.coverage) ? 1 : 0;
+    for (size_t i = 0; i < split.val.size(); ++i) {
+      const SelectionSample& v = *split.val[i];
+      const auto set = PredictionSet(method, v.scores, row.q_hat, o.randomized, SampleU(o.seed ^ 0xFACE, split.val_index[i]), m.raps);
+      row.coverage += Covers(set, v.truth, coverage) ? 1 : 0;
       row.set_size += double(set.size());
-      row.iou += SetIoU(set, val[i]->truth);
+      row.iou += SetIoU(set, v.truth);
     }
-    if (!val.empty()) {
-      row.coverage /= double(val.size());
-      row.set_size /= double(val.size());
-      row.iou /= double(val.size());
+    if (!split.val.empty()) {
+      row.coverage /= double(split.val.size());
+      row.set_size /= double(split.val.size());
+      row.iou /= double(split.val.size());
     }
     // Eq. (9): alpha* maximises the validation IoU (the first of equals).
     if (row.iou > best_iou + 1e-12) {
       best_iou = row.iou;
+      m.alpha_best = row.alpha;
+    }
+    if (row.alpha >= o.alpha_lo - 1e-9 && row.alpha <= o.alpha_hi + 1e-9 && row.iou > best_in_range + 1e-12) {
+      best_in_range = row.iou;
       m.alpha_star = row.alpha;
     }
     m.table.push_back(row);
@@ -160,7 +261,7 @@ MethodCalibration CalibrateMethod(ConformalMethod method, const std::vector<cons
 json Number(double v) { return std::isfinite(v) ? json(std::round(v * 1e9) / 1e9) : json(nullptr); }
 double FromNumber(const json& j) { return j.is_null() ? kInfiniteQuantile : j.get<double>(); }
 
-json MethodJson(const MethodCalibration& m) {
+json MethodJson(const MethodCalibration& m, bool raps) {
   json table = json::array();
   for (const auto& r : m.table) {
     table.push_back({{"alpha", r.alpha}, {"q_hat", Number(r.q_hat)}, {"val_coverage", Number(r.coverage)},
@@ -168,20 +269,34 @@ json MethodJson(const MethodCalibration& m) {
   }
   json scores = json::array();
   for (const double s : m.scores) scores.push_back(Number(s));
-  return {{"alpha_star", m.alpha_star}, {"q_hat_at_alpha_star", Number(m.QHat(m.alpha_star))}, {"table", table},
-          {"calibration_scores", scores}};
+  json j = {{"alpha_star", m.alpha_star}, {"q_hat_at_alpha_star", Number(m.QHat(m.alpha_star))},
+            {"alpha_best", m.alpha_best}, {"table", table}, {"calibration_scores", scores}};
+  if (raps) j["raps"] = {{"lambda", m.raps.lambda}, {"k_reg", m.raps.k_reg}};
+  return j;
 }
 
 MethodCalibration MethodFromJson(const json& j) {
   MethodCalibration m;
   m.alpha_star = j.at("alpha_star").get<double>();
+  m.alpha_best = j.value("alpha_best", m.alpha_star);
   for (const auto& r : j.at("table")) {
     m.table.push_back({r.at("alpha").get<double>(), FromNumber(r.at("q_hat")), FromNumber(r.at("val_coverage")),
                        FromNumber(r.at("val_set_size")), FromNumber(r.at("val_iou"))});
   }
   for (const auto& s : j.at("calibration_scores")) m.scores.push_back(FromNumber(s));
   std::sort(m.scores.begin(), m.scores.end());
+  if (j.contains("raps")) {
+    m.raps.lambda = j.at("raps").at("lambda").get<double>();
+    m.raps.k_reg = j.at("raps").at("k_reg").get<int>();
+    Require(m.raps.lambda >= 0 && m.raps.k_reg >= 0, "RAPS parameters must be non-negative");
+  }
   return m;
+}
+
+json FusionJson(const TypeFusion& f, const std::vector<std::string>& types) {
+  json bias = json::object();
+  for (size_t t = 0; t < types.size() && t < f.bias.size(); ++t) bias[types[t]] = Number(f.bias[t]);
+  return {{"shape_weight", Number(f.shape_weight)}, {"view_weight", Number(f.view_weight)}, {"bias", bias}};
 }
 
 }  // namespace
@@ -194,48 +309,114 @@ Calibration Calibrate(const SampleSet& samples, const EncoderRecord& encoder, co
   c.skipped_samples = samples.skipped;
   c.instructions = int(samples.skipped_per_instruction.size());
   int buildings = 0;
-  for (const auto& s : samples.samples) buildings = std::max(buildings, s.building + 1);
+  for (const auto& s : samples.samples) {
+    buildings = std::max(buildings, s.building + 1);
+    Require(!s.scores.empty(), "calibrate: a sample has no scores");
+  }
   c.buildings = buildings;
-  // A random split of the samples (seeded): calibration and validation are disjoint.
-  std::vector<size_t> order(samples.samples.size());
-  for (size_t i = 0; i < order.size(); ++i) order[i] = i;
-  Rng rng(options.seed);
-  for (size_t i = order.size(); i > 1; --i) std::swap(order[i - 1], order[rng.Index(i)]);
-  const size_t n_val = size_t(std::floor(options.val_fraction * double(order.size())));
-  std::vector<const SelectionSample*> cal, val;
-  std::vector<size_t> val_index;
-  for (size_t k = 0; k < order.size(); ++k) {
-    if (k < n_val) {
-      val.push_back(&samples.samples[order[k]]);
-      val_index.push_back(order[k]);
-    } else {
-      cal.push_back(&samples.samples[order[k]]);
+  const Split split = SplitSamples(samples, options);
+  c.calibration_samples = int(split.cal.size());
+  c.validation_samples = int(split.val.size());
+  c.validation_buildings = split.validation_buildings;
+  for (const Coverage coverage : {Coverage::kAny, Coverage::kAll}) {
+    CoverageCalibration& cc = coverage == Coverage::kAny ? c.any : c.all;
+    cc.acp = CalibrateMethod(ConformalMethod::kAcp, coverage, split, options);
+    cc.raps = CalibrateMethod(ConformalMethod::kRaps, coverage, split, options);
+    cc.cp = CalibrateMethod(ConformalMethod::kCp, coverage, split, options);
+  }
+  return c;
+}
+
+Calibration CalibrateMaps(std::vector<BuildingMap>& maps, const std::vector<BuildingLayout>& truths,
+                          const std::vector<Instruction>& instructions, const Encoder& encoder,
+                          const CalibrationOptions& options) {
+  options.Check();
+  Require(!maps.empty(), "calibrate: give at least one map");
+  Require(maps.size() == truths.size(), "calibrate: give one truth file per map");
+  const std::string typing = maps.front().Typing();
+  for (const auto& m : maps) {
+    if (m.Typing() != typing || m.shape_prior != maps.front().shape_prior) {
+      throw Error("calibrate: the maps are typed differently (" + typing + " and " + m.Typing() + " in " + m.source +
+                  "): calibrate labelled and unlabelled scans separately");
     }
   }
-  c.calibration_samples = int(cal.size());
-  c.validation_samples = int(val.size());
-  c.acp = CalibrateMethod(ConformalMethod::kAcp, cal, val, val_index, options);
-  c.cp = CalibrateMethod(ConformalMethod::kCp, cal, val, val_index, options);
+  const std::vector<bool> validation = ValidationBuildings(int(maps.size()), options.val_fraction, options.seed);
+  // 1. Fusion of shape and view evidence, on the validation buildings' rooms.
+  std::vector<const BuildingMap*> fit_maps;
+  std::vector<std::vector<std::vector<std::string>>> fit_types;
+  for (size_t b = 0; b < maps.size(); ++b) {
+    if (maps.size() >= 2 && !validation[b]) continue;
+    auto types = RoomTruthTypes(maps[b], truths[b]);
+    for (auto& room : types) {
+      for (auto& t : room) t = ShapePriorType(t);
+    }
+    fit_maps.push_back(&maps[b]);
+    fit_types.push_back(std::move(types));
+  }
+  const TypeFusion fusion = FitTypeFusion(fit_maps, fit_types);
+  for (auto& m : maps) ApplyFusion(m, fusion);
+  // 2. Score temperatures, on the validation buildings' samples.
+  std::vector<const BuildingMap*> pointers;
+  for (const auto& m : maps) pointers.push_back(&m);
+  SampleSet samples = BuildSamples(pointers, truths, instructions, encoder);
+  Require(!samples.samples.empty(), "calibrate: no instruction has a right room in any map (check --truth and room_types)");
+  std::vector<ScoringSample> fit;
+  for (const auto& s : samples.samples) {
+    if (maps.size() < 2 || validation[size_t(s.building)]) fit.push_back({s.building, s.evidence, s.truth});
+  }
+  json nll = json::object();
+  ScoringParams chosen;
+  for (const ScoringMode mode : {ScoringMode::kDirect, ScoringMode::kTypes, ScoringMode::kMixed}) {
+    const ScoringParams p = FitScoring(pointers, fit, mode, fusion);
+    const double value = ScoringNll(pointers, fit, p);
+    nll[ScoringModeName(mode)] = {{"nll", Number(value)}, {"direct_scale", p.direct_scale}, {"type_scale", p.type_scale},
+                                  {"instruction_scale", p.instruction_scale}};
+    if (mode == options.scoring) chosen = p;
+  }
+  ScoreSamples(samples, pointers, chosen);
+  // 3. The conformal part.
+  Calibration c = Calibrate(samples, maps.front().encoder, options);
+  c.typing = typing;
+  c.shape_prior = maps.front().shape_prior;
+  c.scoring = chosen;
+  c.fusion_types = maps.front().posterior_types;
+  c.fit = {{"validation_nll", nll}, {"fusion_rooms", [&] {
+             size_t n = 0;
+             for (const auto& b : fit_types) for (const auto& r : b) n += r.empty() ? 0 : 1;
+             return n;
+           }()}};
+  for (const auto& m : maps) c.sources.push_back(m.source);
   return c;
 }
 
 void WriteCalibration(const std::filesystem::path& path, const Calibration& c) {
+  const auto coverage_json = [](const CoverageCalibration& cc) {
+    return json{{"acp", MethodJson(cc.acp, false)}, {"raps", MethodJson(cc.raps, true)}, {"cp", MethodJson(cc.cp, false)}};
+  };
   const json doc = {{"format", "openplace-calibration"},
-                    {"format_version", 1},
+                    {"format_version", 2},
                     {"encoder", {{"name", c.encoder.name}, {"identity", c.encoder.identity}, {"dimension", c.encoder.dimension},
                                  {"logit_scale", c.encoder.logit_scale}, {"options", c.encoder.options}}},
+                    {"typing", c.typing},
+                    {"shape_prior", c.shape_prior},
+                    {"scoring", {{"mode", ScoringModeName(c.scoring.mode)},
+                                 {"direct_scale", Number(c.scoring.direct_scale)},
+                                 {"type_scale", Number(c.scoring.type_scale)},
+                                 {"instruction_scale", Number(c.scoring.instruction_scale)},
+                                 {"fusion", FusionJson(c.scoring.fusion, c.fusion_types)}}},
                     {"method", ConformalMethodName(c.options.method)},
                     {"coverage", CoverageName(c.options.coverage)},
+                    {"alpha_range", {c.options.alpha_lo, c.options.alpha_hi}},
                     {"randomized", c.options.randomized},
                     {"seed", c.options.seed},
                     {"val_fraction", c.options.val_fraction},
                     {"samples", {{"calibration", c.calibration_samples}, {"validation", c.validation_samples},
                                  {"skipped_no_true_room", c.skipped_samples}, {"buildings", c.buildings},
-                                 {"instructions", c.instructions}}},
+                                 {"validation_buildings", c.validation_buildings}, {"instructions", c.instructions}}},
                     {"alpha_star", c.For(c.options.method).alpha_star},
-                    {"q_hat_at_alpha_star", Number(c.For(c.options.method).QHat(c.For(c.options.method).alpha_star))},
-                    {"acp", MethodJson(c.acp)},
-                    {"cp", MethodJson(c.cp)},
+                    {"fit", c.fit},
+                    {"any", coverage_json(c.any)},
+                    {"all", coverage_json(c.all)},
                     {"sources", c.sources}};
   WriteFileAtomically(path, doc.dump(1) + "\n");
 }
@@ -245,11 +426,35 @@ Calibration ReadCalibration(const std::filesystem::path& path) {
   try {
     const json doc = json::parse(ReadFileToString(path, size_t(1) << 28));
     if (doc.value("format", "") != "openplace-calibration") throw Error("not an openplace calibration file");
+    const int version = doc.value("format_version", 1);
+    if (version < 2) throw Error("made by an older openplace (format_version 1); recalibrate with openplace calibrate");
+    if (version > 2) throw Error("made by a newer openplace (format_version " + std::to_string(version) + ")");
     const json& enc = doc.at("encoder");
     c.encoder = {enc.value("name", ""), enc.at("identity").get<std::string>(), enc.value("dimension", 0),
                  enc.value("logit_scale", 1.0), enc.value("options", json::object())};
+    c.typing = doc.value("typing", "views");
+    c.shape_prior = doc.value("shape_prior", "");
+    const json& sc = doc.at("scoring");
+    c.scoring.mode = ParseScoringMode(sc.value("mode", "direct"));
+    c.scoring.direct_scale = FromNumber(sc.at("direct_scale"));
+    c.scoring.type_scale = FromNumber(sc.at("type_scale"));
+    c.scoring.instruction_scale = FromNumber(sc.at("instruction_scale"));
+    Require(std::isfinite(c.scoring.direct_scale) && std::isfinite(c.scoring.type_scale) &&
+                std::isfinite(c.scoring.instruction_scale),
+            "the scoring scales must be finite");
+    const json& fusion = sc.at("fusion");
+    c.scoring.fusion.shape_weight = FromNumber(fusion.at("shape_weight"));
+    c.scoring.fusion.view_weight = FromNumber(fusion.at("view_weight"));
+    for (const auto& [type, value] : fusion.at("bias").items()) {
+      c.fusion_types.push_back(type);
+      c.scoring.fusion.bias.push_back(FromNumber(value));
+    }
     c.options.method = ParseConformalMethod(doc.at("method").get<std::string>());
     c.options.coverage = ParseCoverage(doc.at("coverage").get<std::string>());
+    const auto range = doc.value("alpha_range", std::vector<double>{0.05, 0.3});
+    Require(range.size() == 2, "alpha_range must be [LO, HI]");
+    c.options.alpha_lo = range[0];
+    c.options.alpha_hi = range[1];
     c.options.randomized = doc.value("randomized", false);
     c.options.seed = doc.value("seed", uint64_t(1));
     c.options.val_fraction = doc.value("val_fraction", 0.3);
@@ -258,13 +463,20 @@ Calibration ReadCalibration(const std::filesystem::path& path) {
     c.validation_samples = s.at("validation").get<int>();
     c.skipped_samples = s.value("skipped_no_true_room", 0);
     c.buildings = s.value("buildings", 0);
+    c.validation_buildings = s.value("validation_buildings", 0);
     c.instructions = s.value("instructions", 0);
-    c.acp = MethodFromJson(doc.at("acp"));
-    c.cp = MethodFromJson(doc.at("cp"));
-    c.sources = doc.value("sources", std::vector<std::string>{});
-    if (int(c.acp.scores.size()) != c.calibration_samples || int(c.cp.scores.size()) != c.calibration_samples) {
-      throw Error("the calibration scores do not match the sample count");
+    c.fit = doc.value("fit", json::object());
+    for (const Coverage coverage : {Coverage::kAny, Coverage::kAll}) {
+      const json& j = doc.at(CoverageName(coverage));
+      CoverageCalibration& cc = coverage == Coverage::kAny ? c.any : c.all;
+      cc.acp = MethodFromJson(j.at("acp"));
+      cc.raps = MethodFromJson(j.at("raps"));
+      cc.cp = MethodFromJson(j.at("cp"));
+      for (const MethodCalibration* m : {&cc.acp, &cc.raps, &cc.cp}) {
+        if (int(m->scores.size()) != c.calibration_samples) throw Error("the calibration scores do not match the sample count");
+      }
     }
+    c.sources = doc.value("sources", std::vector<std::string>{});
   } catch (const FileError&) {
     throw;
   } catch (const std::exception& e) {
@@ -273,55 +485,98 @@ Calibration ReadCalibration(const std::filesystem::path& path) {
   return c;
 }
 
-std::optional<std::filesystem::path> ShippedCalibration(const std::string& encoder_name) {
-  namespace fs = std::filesystem;
-  std::vector<fs::path> roots;
-  if (const char* dir = std::getenv("OPENPLACE_DATA_DIR"); dir != nullptr && *dir) roots.emplace_back(dir);
-  std::error_code error;
-  const fs::path exe = fs::read_symlink("/proc/self/exe", error);
-  if (!error) {
-    roots.push_back(exe.parent_path() / "data");
-    roots.push_back(exe.parent_path().parent_path() / "data");
-    roots.push_back(exe.parent_path().parent_path() / "share" / "openplace");
+std::string CalibrationName(const BuildingMap& map) {
+  return map.encoder.name + (map.Typing() == "shape" ? "-shape" : "");
+}
+
+std::optional<std::filesystem::path> ShippedCalibration(const std::string& name) {
+  return FindDataFile(std::filesystem::path("calibration") / (name + ".json"));
+}
+
+void CheckCalibrationFits(const Calibration& c, const BuildingMap& map, const std::string& path) {
+  if (c.encoder.identity != map.encoder.identity) {
+    throw FileError(path, "made with encoder " + c.encoder.identity + ", but the map uses " + map.encoder.identity +
+                              "; recalibrate with openplace calibrate");
   }
-#ifdef OPENPLACE_SOURCE_DATA_DIR
-  roots.emplace_back(OPENPLACE_SOURCE_DATA_DIR);
-#endif
-  for (const auto& root : roots) {
-    const fs::path candidate = root / "calibration" / (encoder_name + ".json");
-    if (fs::exists(candidate)) return candidate;
+  if (c.typing != map.Typing()) {
+    throw FileError(path, "made for maps whose rooms are typed from " + c.typing + ", but this map's are typed from " +
+                              map.Typing() + " (" +
+                              (map.Typing() == "shape" ? "an unlabelled scan or a 2D map" : "a labelled scan") +
+                              "); use the calibration for " + CalibrationName(map) + " or make one with openplace calibrate");
   }
-  return std::nullopt;
+  if (c.shape_prior != map.shape_prior) {
+    throw FileError(path, "made with room-shape prior '" + c.shape_prior + "', but the map was built with '" +
+                              map.shape_prior + "'; rebuild the map or recalibrate");
+  }
 }
 
 void QueryOptions::Check() const {
-  if (alpha) Require(*alpha > 0 && *alpha < 1, "query: --alpha must be in (0, 1)");
+  if (alpha) Require(*alpha > 0 && *alpha < 1, "query: alpha must be in (0, 1)");
 }
 
-QueryResult QueryEmbedded(const BuildingMap& map, const Calibration* calibration, const std::string& instruction,
-                          const Eigen::VectorXf& text, const QueryOptions& options) {
+namespace {
+
+bool SameFusion(const TypeFusion& a, const TypeFusion& b) {
+  return a.shape_weight == b.shape_weight && a.view_weight == b.view_weight && a.bias == b.bias;
+}
+
+std::string Percent(double p) {
+  std::ostringstream out;
+  out.precision(3);
+  out << 100 * p << "%";
+  return out.str();
+}
+
+std::string Thousands(int n) {
+  std::string s = std::to_string(n);
+  for (int i = int(s.size()) - 3; i > 0; i -= 3) s.insert(size_t(i), ",");
+  return s;
+}
+
+}  // namespace
+
+QueryResult QueryEmbedded(const BuildingMap& map_in, const Calibration* calibration, const std::string& instruction,
+                          const Eigen::VectorXf& text, const EmbeddingMatrix& type_texts, const QueryOptions& options) {
   options.Check();
+  // The calibration's fusion of type evidence; re-fused on a copy when the
+  // caller did not apply it.
+  std::optional<BuildingMap> refused;
+  if (calibration != nullptr && !SameFusion(map_in.fusion, calibration->scoring.fusion) &&
+      map_in.posterior_types.size() == calibration->scoring.fusion.bias.size()) {
+    refused = map_in;
+    ApplyFusion(*refused, calibration->scoring.fusion);
+  }
+  const BuildingMap& map = refused ? *refused : map_in;
   QueryResult result;
   result.instruction = instruction;
   result.method = options.method;
-  std::vector<double> scores = RoomScoresForText(map, text);
-  result.informative = text.squaredNorm() > 0;
+  result.coverage = options.coverage;
+  const InstructionEvidence evidence = EvidenceFor(map, text, type_texts);
+  ScoringParams scoring;
+  if (calibration != nullptr) {
+    scoring = calibration->scoring;
+  } else {
+    scoring.direct_scale = map.encoder.logit_scale;
+  }
+  const std::vector<double> scores = ScoreRooms(map, evidence, scoring);
   bool any_room = false;
-  for (const MapRoom& room : map.rooms) any_room = any_room || room.embedding.informative();
-  result.informative = result.informative && any_room;
+  for (const MapRoom& room : map.rooms) any_room = any_room || room.embedding.informative() || room.has_shape();
+  result.informative = text.squaredNorm() > 0 && any_room;
+  RapsParams raps;
   if (options.method == ConformalMethod::kTop1) {
     result.alpha = options.alpha.value_or(0);
     result.q_hat = 0;
   } else {
-    Require(calibration != nullptr, "query: --method " + ConformalMethodName(options.method) + " needs a calibration file");
-    const MethodCalibration& m = calibration->For(options.method);
-    result.alpha = options.alpha.value_or(m.alpha_star);
+    Require(calibration != nullptr, "query: method " + ConformalMethodName(options.method) + " needs a calibration file");
+    const MethodCalibration& m = calibration->For(options.method, options.coverage);
+    result.alpha = options.alpha.value_or(options.alpha_best ? m.alpha_best : m.alpha_star);
     result.q_hat = m.QHat(result.alpha);
+    raps = m.raps;
     result.calibration_samples = calibration->calibration_samples;
   }
   uint64_t state = DeriveSeed(options.seed, std::hash<std::string>{}(instruction));
   const double u = double(SplitMix64(state) >> 11) * 0x1.0p-53;
-  const std::vector<int> set = PredictionSet(options.method, scores, result.q_hat, options.randomized, u);
+  const std::vector<int> set = PredictionSet(options.method, scores, result.q_hat, options.randomized, u, raps);
   const auto room = [&](size_t i) {
     const RoomInfo& info = map.layout.rooms[i];
     return SelectedRoom{info.id, info.floor, info.type, scores[i], Centroid(info.polygon), map.rooms[i].goal};
@@ -329,24 +584,18 @@ QueryResult QueryEmbedded(const BuildingMap& map, const Calibration* calibration
   for (const int i : set) result.rooms.push_back(room(size_t(i)));
   for (size_t i = 0; i < scores.size(); ++i) result.all.push_back(room(i));
   std::ostringstream g;
-  g.precision(3);
   if (options.method == ConformalMethod::kTop1) {
-    g << "top-1: the single best-scored room, with no coverage guarantee";
+    g << "The single best-scored room, without a guarantee.";
   } else if (!std::isfinite(result.q_hat)) {
-    g << "the calibration set (" << result.calibration_samples << " samples) is too small for alpha = " << result.alpha
-      << " (it needs at least " << MinimumCalibrationSize(result.alpha) << "): the full set of " << scores.size()
-      << " rooms is returned";
+    g << "Too few calibration pairs (" << Thousands(result.calibration_samples) << ", at least "
+      << Thousands(MinimumCalibrationSize(result.alpha)) << " needed) for a " << Percent(1 - result.alpha)
+      << " guarantee: every room is returned.";
   } else {
-    const std::string what = calibration->options.coverage == Coverage::kAll ? "every room" : "at least one room";
-    g << "with probability at least " << 100 * (1 - result.alpha) << "% this set holds " << what
-      << " that fits the instruction (" << ConformalMethodName(options.method) << ", alpha = " << result.alpha
-      << ", calibrated on " << result.calibration_samples << " instruction-building pairs like this one)";
-    if (!options.alpha && result.alpha >= 0.5) {
-      g << "; alpha* = " << result.alpha << " is the error rate whose sets best matched the right rooms on "
-        << "validation data (Eq. 9), so this set is a best guess more than a guarantee: pass --alpha 0.1 for one";
-    }
+    g << "With probability at least " << Percent(1 - result.alpha) << ", this set holds "
+      << (options.coverage == Coverage::kAny ? "a room" : "every room") << " that fits (calibrated on "
+      << Thousands(result.calibration_samples) << " instruction-building pairs).";
   }
-  if (!result.informative) g << "; note: the encoder could read nothing in the instruction or the map, so the scores are uniform";
+  if (!result.informative) g << " The encoder could read nothing in the instruction or the map, so the scores are uniform.";
   result.guarantee = g.str();
   return result;
 }
@@ -361,7 +610,8 @@ QueryResult Query(const BuildingMap& map, const Encoder& encoder, const Calibrat
                 encoder.Identity() + "; run openplace calibrate for this encoder");
   }
   const EmbeddingMatrix text = encoder.EncodeTexts({instruction});
-  return QueryEmbedded(map, calibration, instruction, text.row(0).transpose(), options);
+  const EmbeddingMatrix type_texts = EncodeTypes(encoder, map.vocabulary);
+  return QueryEmbedded(map, calibration, instruction, text.row(0).transpose(), type_texts, options);
 }
 
 }  // namespace openplace

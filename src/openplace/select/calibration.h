@@ -10,14 +10,17 @@
 #include "openplace/detect/instructions.h"
 #include "openplace/detect/map.h"
 #include "openplace/select/conformal.h"
+#include "openplace/select/scoring.h"
 
 namespace openplace {
 
-// One (instruction, building) pair: the room scores of the Lookup stage and
-// the indices of the rooms that fit the instruction.
+// One (instruction, building) pair: what the instruction says about the
+// building's rooms, the room scores (ScoreRooms with the calibration's
+// scoring) and the indices of the rooms that fit the instruction.
 struct SelectionSample {
   int instruction = 0;  // index into the instruction list
   int building = 0;     // index into the maps
+  InstructionEvidence evidence;
   std::vector<double> scores;
   std::vector<int> truth;
 };
@@ -42,21 +45,26 @@ struct MapsWithTruth {
 MapsWithTruth ReadMapsWithTruth(const std::vector<std::filesystem::path>& maps,
                                 const std::vector<std::filesystem::path>& truth);
 
-// softmax(logit_scale * cosine) over the map's rooms for one text embedding.
+// softmax(logit_scale * cosine) over the map's rooms for one text embedding:
+// the paper's direct scores at the encoder's default temperature.
 std::vector<double> RoomScoresForText(const BuildingMap& map, const Eigen::VectorXf& text);
 
-// Scores every instruction in every map. Maps must share the encoder's
-// identity (Error otherwise).
+// The evidence of every instruction in every map (scores left empty). Maps
+// must share the encoder's identity (Error otherwise).
 SampleSet BuildSamples(const std::vector<const BuildingMap*>& maps, const std::vector<BuildingLayout>& truths,
                        const std::vector<Instruction>& instructions, const Encoder& encoder);
+// Fills every sample's scores with ScoreRooms(params).
+void ScoreSamples(SampleSet& set, const std::vector<const BuildingMap*>& maps, const ScoringParams& params);
 
 struct CalibrationOptions {
-  ConformalMethod method = ConformalMethod::kAcp;  // what `query` uses by default (both are calibrated)
-  Coverage coverage = Coverage::kAll;
-  double val_fraction = 0.3;  // share of the samples held out to choose alpha* (Eq. 9)
+  ConformalMethod method = ConformalMethod::kAcp;  // what `query` uses by default (all are calibrated)
+  Coverage coverage = Coverage::kAny;              // what `query` uses by default (both are calibrated)
+  ScoringMode scoring = ScoringMode::kMixed;       // how room scores are made (CalibrateMaps)
+  double val_fraction = 0.3;  // share of the buildings held out to fit scores and choose alpha* (Eq. 9)
   uint64_t seed = 1;          // the split, and u of randomised APS
   bool randomized = false;    // randomised APS scores and sets
-  double alpha_min = 0.01, alpha_max = 0.99, alpha_step = 0.01;  // the alpha grid
+  double alpha_lo = 0.05, alpha_hi = 0.3;  // the range alpha* is searched in: a guarantee of at least 70 %
+  double alpha_min = 0.01, alpha_max = 0.99, alpha_step = 0.01;  // the alpha grid of the tables
   void Check() const;
 };
 
@@ -71,33 +79,69 @@ struct AlphaRow {
 struct MethodCalibration {
   std::vector<double> scores;  // calibration non-conformity scores, sorted
   std::vector<AlphaRow> table;
-  double alpha_star = 0;       // Eq. (9): the grid alpha with the largest validation IoU
+  double alpha_star = 0;       // Eq. (9) within [alpha_lo, alpha_hi]: the grid alpha with the largest validation IoU
+  double alpha_best = 0;       // the same over the whole grid (query --alpha best)
+  RapsParams raps;             // RAPS only: the penalty chosen on validation
   double QHat(double alpha) const { return ConformalQuantile(scores, alpha); }
   const AlphaRow* Row(double alpha) const;  // the grid row nearest alpha
 };
 
-struct Calibration {
-  EncoderRecord encoder;
-  CalibrationOptions options;
-  int calibration_samples = 0, validation_samples = 0, skipped_samples = 0;
-  int buildings = 0, instructions = 0;
-  MethodCalibration acp, cp;
-  std::vector<std::string> sources;  // the maps it was made from
-  const MethodCalibration& For(ConformalMethod method) const;
+struct CoverageCalibration {
+  MethodCalibration acp, raps, cp;
 };
 
+struct Calibration {
+  EncoderRecord encoder;
+  std::string typing = "views";  // BuildingMap::Typing() of the maps it was made from
+  std::string shape_prior;       // their shape prior's identity
+  ScoringParams scoring;
+  CalibrationOptions options;
+  int calibration_samples = 0, validation_samples = 0, skipped_samples = 0;
+  int buildings = 0, validation_buildings = 0, instructions = 0;
+  CoverageCalibration any, all;
+  std::vector<std::string> fusion_types;  // the types the fusion bias is over
+  std::vector<std::string> sources;  // the maps it was made from
+  nlohmann::json fit = nlohmann::json::object();  // what the fits measured (NLL per scoring mode, ...)
+  const MethodCalibration& For(ConformalMethod method, Coverage coverage) const;
+  const MethodCalibration& For(ConformalMethod method) const { return For(method, options.coverage); }
+};
+
+// Which buildings fit the scores and choose alpha* (true) and which give the
+// conformal scores (false): a seeded shuffle, at least one of each when
+// there are two or more buildings.
+std::vector<bool> ValidationBuildings(int buildings, double val_fraction, uint64_t seed);
+
+// The conformal part on samples with scores: validation and calibration
+// samples come from disjoint buildings (from disjoint samples when there is
+// a single building). Every method is calibrated for both coverages.
 Calibration Calibrate(const SampleSet& samples, const EncoderRecord& encoder, const CalibrationOptions& options);
+
+// The whole calibration from maps with truth: the fusion of type evidence
+// and the score temperatures are fitted on the validation buildings (by NLL),
+// `maps` get that fusion, every sample is scored, then Calibrate.
+Calibration CalibrateMaps(std::vector<BuildingMap>& maps, const std::vector<BuildingLayout>& truths,
+                          const std::vector<Instruction>& instructions, const Encoder& encoder,
+                          const CalibrationOptions& options);
+
 // calibration.json, atomically.
 void WriteCalibration(const std::filesystem::path& path, const Calibration& calibration);
 Calibration ReadCalibration(const std::filesystem::path& path);  // throws FileError
 
-// The calibration shipped for an encoder name: $OPENPLACE_DATA_DIR/calibration/<name>.json, else
-// data/calibration/<name>.json beside the executable's parent directory, else in the source tree.
-std::optional<std::filesystem::path> ShippedCalibration(const std::string& encoder_name);
+// The name of the shipped calibration for a map: the encoder's name, with
+// "-shape" when its rooms are typed by shape alone ("lexical", "lexical-shape").
+std::string CalibrationName(const BuildingMap& map);
+// $OPENPLACE_DATA_DIR/calibration/<name>.json, else data/calibration/<name>.json
+// beside the executable's parent directory, else in the source tree.
+std::optional<std::filesystem::path> ShippedCalibration(const std::string& name);
+// Throws FileError (naming `path`) when the calibration was made for maps
+// typed another way, with another shape prior or another encoder.
+void CheckCalibrationFits(const Calibration& calibration, const BuildingMap& map, const std::string& path);
 
 struct QueryOptions {
   ConformalMethod method = ConformalMethod::kAcp;
-  std::optional<double> alpha;  // default: the calibration's alpha* for the method
+  Coverage coverage = Coverage::kAny;
+  std::optional<double> alpha;  // default: the calibration's alpha* for the method and coverage
+  bool alpha_best = false;      // the unrestricted alpha* instead
   bool randomized = false;      // randomised ACP set
   uint64_t seed = 1;            // u of the randomised set
   void Check() const;
@@ -113,6 +157,7 @@ struct SelectedRoom {
 struct QueryResult {
   std::string instruction;
   ConformalMethod method = ConformalMethod::kAcp;
+  Coverage coverage = Coverage::kAny;
   double alpha = 0;
   double q_hat = 0;                 // +infinity: calibration too small for alpha, full set
   std::vector<SelectedRoom> rooms;  // the set, in score order
@@ -124,11 +169,15 @@ struct QueryResult {
 
 // Scores the map's rooms for the instruction and selects the set. Throws
 // Error for an empty instruction, a map or calibration of another encoder
-// identity, or a method other than top-1 without a calibration.
+// identity, or a method other than top-1 without a calibration. The map's
+// fusion should be the calibration's (ApplyFusion); a map with another is
+// re-fused on a copy.
 QueryResult Query(const BuildingMap& map, const Encoder& encoder, const Calibration* calibration,
                   const std::string& instruction, const QueryOptions& options);
-// The same from an embedded instruction (for benchmarks: no text encoding).
+// The same from an embedded instruction and the map's type embeddings
+// (EncodeTypes(encoder, map.vocabulary)): no text encoding, for servers and
+// benchmarks.
 QueryResult QueryEmbedded(const BuildingMap& map, const Calibration* calibration, const std::string& instruction,
-                          const Eigen::VectorXf& text, const QueryOptions& options);
+                          const Eigen::VectorXf& text, const EmbeddingMatrix& type_texts, const QueryOptions& options);
 
 }  // namespace openplace

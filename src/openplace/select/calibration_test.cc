@@ -73,27 +73,48 @@ TEST(Calibration, SplitsDisjointlyAndRoundTripsThroughJson) {
   CalibrationOptions options;
   const Calibration c = Calibrate(set, {"test", "test/identity", 16, 20.0, {}}, options);
   EXPECT_EQ(c.calibration_samples + c.validation_samples, 400);
-  EXPECT_EQ(c.validation_samples, 120);
+  // 8 buildings of 50 samples: 2 (30 %, rounded) validate, 6 calibrate.
+  EXPECT_EQ(c.validation_buildings, 2);
+  EXPECT_EQ(c.validation_samples, 100);
   EXPECT_EQ(c.skipped_samples, 7);
-  EXPECT_EQ(c.acp.table.size(), 99u);
-  EXPECT_EQ(int(c.acp.scores.size()), c.calibration_samples);
-  // Coverage falls and sets shrink along the grid; alpha* is a grid point with the best IoU.
-  EXPECT_GE(c.acp.table.front().coverage, c.acp.table.back().coverage);
-  EXPECT_GE(c.cp.table.front().set_size, c.cp.table.back().set_size);
-  double best = 0;
-  for (const auto& row : c.acp.table) best = std::max(best, row.iou);
-  EXPECT_DOUBLE_EQ(c.acp.Row(c.acp.alpha_star)->iou, best);
+  for (const Coverage coverage : {Coverage::kAny, Coverage::kAll}) {
+    for (const ConformalMethod method : {ConformalMethod::kAcp, ConformalMethod::kRaps, ConformalMethod::kCp}) {
+      const MethodCalibration& m = c.For(method, coverage);
+      EXPECT_EQ(m.table.size(), 99u);
+      EXPECT_EQ(int(m.scores.size()), c.calibration_samples);
+      // Coverage falls along the grid; alpha* is the best-IoU grid point within [0.05, 0.3], alpha_best over all.
+      EXPECT_GE(m.table.front().coverage, m.table.back().coverage);
+      double best = 0, best_in_range = 0;
+      for (const auto& row : m.table) {
+        best = std::max(best, row.iou);
+        if (row.alpha >= 0.05 - 1e-9 && row.alpha <= 0.3 + 1e-9) best_in_range = std::max(best_in_range, row.iou);
+      }
+      EXPECT_DOUBLE_EQ(m.Row(m.alpha_best)->iou, best);
+      EXPECT_DOUBLE_EQ(m.Row(m.alpha_star)->iou, best_in_range);
+      EXPECT_GE(m.alpha_star, 0.05 - 1e-9);
+      EXPECT_LE(m.alpha_star, 0.3 + 1e-9);
+    }
+  }
+  EXPECT_GE(c.all.cp.table.front().set_size, c.all.cp.table.back().set_size);
+  // The validation and calibration buildings are disjoint.
+  const std::vector<bool> validation = ValidationBuildings(8, 0.3, 1);
+  EXPECT_EQ(std::count(validation.begin(), validation.end(), true), 2);
   // Another seed, another split.
   options.seed = 2;
-  EXPECT_NE(Calibrate(set, {"test", "test/identity", 16, 20.0, {}}, options).acp.scores, c.acp.scores);
+  EXPECT_NE(Calibrate(set, {"test", "test/identity", 16, 20.0, {}}, options).any.acp.scores, c.any.acp.scores);
 
   const auto path = testing_util::ScratchDir() / "calibration.json";
   WriteCalibration(path, c);
   const Calibration back = ReadCalibration(path);
   EXPECT_EQ(back.encoder.identity, "test/identity");
   EXPECT_EQ(back.calibration_samples, c.calibration_samples);
-  for (const double alpha : {0.05, 0.1, 0.37}) EXPECT_NEAR(back.acp.QHat(alpha), c.acp.QHat(alpha), 1e-9);
-  EXPECT_NEAR(back.cp.alpha_star, c.cp.alpha_star, 1e-12);
+  for (const double alpha : {0.05, 0.1, 0.37}) {
+    EXPECT_NEAR(back.any.acp.QHat(alpha), c.any.acp.QHat(alpha), 1e-9);
+    EXPECT_NEAR(back.all.raps.QHat(alpha), c.all.raps.QHat(alpha), 1e-9);
+  }
+  EXPECT_NEAR(back.all.cp.alpha_star, c.all.cp.alpha_star, 1e-12);
+  EXPECT_EQ(back.any.raps.raps.k_reg, c.any.raps.raps.k_reg);
+  EXPECT_DOUBLE_EQ(back.any.raps.raps.lambda, c.any.raps.raps.lambda);
   testing_util::WriteBytes(path, "{\"format\": \"openplace-calibration\"}");
   testing_util::ExpectFileError([&] { ReadCalibration(path); }, "bad calibration file");
 }
@@ -103,27 +124,28 @@ TEST(Calibration, QueriesSayWhenTheCalibrationIsTooSmall) {
   Calibration small;
   small.encoder = f.map.encoder;
   small.calibration_samples = 5;
-  small.acp.scores = {0.5, 0.6, 0.7, 0.8, 0.9};
-  small.acp.alpha_star = 0.5;
+  small.any.acp.scores = {0.5, 0.6, 0.7, 0.8, 0.9};
+  small.any.acp.alpha_star = 0.5;
+  small.scoring.direct_scale = 20;
   Eigen::VectorXf text = Eigen::VectorXf::Zero(16);
   text[3] = 1;
   QueryOptions options;
   options.alpha = 0.1;  // needs 9 samples
-  const QueryResult r = QueryEmbedded(f.map, &small, "cook", text, options);
+  const QueryResult r = QueryEmbedded(f.map, &small, "cook", text, EmbeddingMatrix(0, 16), options);
   EXPECT_EQ(r.q_hat, kInfiniteQuantile);
   EXPECT_EQ(r.rooms.size(), 5u);
-  EXPECT_NE(r.guarantee.find("too small"), std::string::npos) << r.guarantee;
+  EXPECT_NE(r.guarantee.find("Too few calibration pairs"), std::string::npos) << r.guarantee;
   EXPECT_EQ(r.rooms.front().id, 4);
   options.alpha = 0.5;  // rank ceil(6 * 0.5) = 3 -> q_hat 0.7
-  const QueryResult s = QueryEmbedded(f.map, &small, "cook", text, options);
+  const QueryResult s = QueryEmbedded(f.map, &small, "cook", text, EmbeddingMatrix(0, 16), options);
   EXPECT_DOUBLE_EQ(s.q_hat, 0.7);
   EXPECT_EQ(s.rooms.size(), 1u);  // room 4 alone holds ~all the mass, which crosses 0.7
   // An instruction the encoder cannot read: uniform scores, said so.
-  const QueryResult blank = QueryEmbedded(f.map, &small, "xyzzy", Eigen::VectorXf::Zero(16), options);
+  const QueryResult blank = QueryEmbedded(f.map, &small, "xyzzy", Eigen::VectorXf::Zero(16), EmbeddingMatrix(0, 16), options);
   EXPECT_FALSE(blank.informative);
   EXPECT_NE(blank.guarantee.find("uniform"), std::string::npos);
   options.method = ConformalMethod::kCp;
-  EXPECT_THROW(QueryEmbedded(f.map, nullptr, "cook", text, options), Error);
+  EXPECT_THROW(QueryEmbedded(f.map, nullptr, "cook", text, EmbeddingMatrix(0, 16), options), Error);
 }
 
 TEST(Calibration, TheShippedLexicalCalibrationIsFound) {

@@ -10,14 +10,16 @@ namespace openplace {
 
 ConformalMethod ParseConformalMethod(const std::string& name) {
   if (name == "acp") return ConformalMethod::kAcp;
+  if (name == "raps") return ConformalMethod::kRaps;
   if (name == "cp") return ConformalMethod::kCp;
   if (name == "top1") return ConformalMethod::kTop1;
-  throw Error("unknown method '" + name + "' (acp, cp or top1)");
+  throw Error("unknown method '" + name + "' (acp, raps, cp or top1)");
 }
 
 std::string ConformalMethodName(ConformalMethod method) {
   switch (method) {
     case ConformalMethod::kAcp: return "acp";
+    case ConformalMethod::kRaps: return "raps";
     case ConformalMethod::kCp: return "cp";
     case ConformalMethod::kTop1: return "top1";
   }
@@ -60,21 +62,49 @@ void CheckTruth(const std::vector<double>& scores, const std::vector<int>& truth
   }
 }
 
+// Eq. (6): the rank (0-based position in pi) of the last (all) or first (any)
+// true room.
+size_t TrueRank(const std::vector<int>& order, const std::vector<int>& truth, Coverage coverage) {
+  std::vector<size_t> rank(order.size());
+  for (size_t k = 0; k < order.size(); ++k) rank[size_t(order[k])] = k;
+  size_t k = coverage == Coverage::kAll ? 0 : order.size() - 1;
+  for (const int t : truth) k = coverage == Coverage::kAll ? std::max(k, rank[size_t(t)]) : std::min(k, rank[size_t(t)]);
+  return k;
+}
+
+void CheckRaps(const RapsParams& params) {
+  Require(params.lambda >= 0 && std::isfinite(params.lambda), "conformal: RAPS lambda must be finite and >= 0");
+  Require(params.k_reg >= 0, "conformal: RAPS k_reg must be >= 0");
+}
+
+// RAPS: lambda * (o - k_reg)^+ for the room at 0-based rank k (o = k + 1).
+double RapsPenalty(const RapsParams& params, size_t k) {
+  return params.lambda * double(std::max<long>(0, long(k) + 1 - long(params.k_reg)));
+}
+
 }  // namespace
 
 double AcpNonconformity(const std::vector<double>& scores, const std::vector<int>& truth, Coverage coverage,
                         bool randomized, double u) {
   CheckTruth(scores, truth);
   const std::vector<int> order = RankOrder(scores);
-  std::vector<size_t> rank(scores.size());
-  for (size_t k = 0; k < order.size(); ++k) rank[size_t(order[k])] = k;
-  // Eq. (6): the rank of the last (all) or first (any) true room in pi.
-  size_t k = coverage == Coverage::kAll ? 0 : scores.size() - 1;
-  for (const int t : truth) k = coverage == Coverage::kAll ? std::max(k, rank[size_t(t)]) : std::min(k, rank[size_t(t)]);
+  const size_t k = TrueRank(order, truth, coverage);
   const std::vector<double> cumulative = CumulativeScores(scores, order);
   if (!randomized) return cumulative[k];
   const double before = k == 0 ? 0.0 : cumulative[k - 1];
   return before + u * scores[size_t(order[k])];
+}
+
+double RapsNonconformity(const std::vector<double>& scores, const std::vector<int>& truth, Coverage coverage,
+                         const RapsParams& params, bool randomized, double u) {
+  CheckTruth(scores, truth);
+  CheckRaps(params);
+  const std::vector<int> order = RankOrder(scores);
+  const size_t k = TrueRank(order, truth, coverage);
+  const std::vector<double> cumulative = CumulativeScores(scores, order);
+  // E(x, y, u) = rho_x(y) + u * pi_x(y) + lambda * (o_x(y) - k_reg)^+; u = 1 when not randomised.
+  const double base = randomized ? (k == 0 ? 0.0 : cumulative[k - 1]) + u * scores[size_t(order[k])] : cumulative[k];
+  return base + RapsPenalty(params, k);
 }
 
 double CpNonconformity(const std::vector<double>& scores, const std::vector<int>& truth, Coverage coverage) {
@@ -125,6 +155,24 @@ std::vector<int> AcpSet(const std::vector<double>& scores, double q_hat, bool ra
   return std::vector<int>(order.begin(), order.begin() + long(size));
 }
 
+std::vector<int> RapsSet(const std::vector<double>& scores, double q_hat, const RapsParams& params, bool randomized,
+                         double u) {
+  CheckRaps(params);
+  const std::vector<int> order = RankOrder(scores);
+  const std::vector<double> cumulative = CumulativeScores(scores, order);
+  // The penalised score at rank k; non-decreasing in k (for scores >= 0), so
+  // the rooms whose score is <= q_hat are a prefix of pi.
+  const auto score = [&](size_t k) {
+    const double base = randomized ? (k == 0 ? 0.0 : cumulative[k - 1]) + u * scores[size_t(order[k])] : cumulative[k];
+    return base + RapsPenalty(params, k);
+  };
+  size_t k = 0;
+  while (k < order.size() && score(k) <= q_hat) ++k;
+  // As Eq. (12), the non-randomised set keeps the room that crosses q_hat.
+  const size_t size = randomized ? k : std::min(order.size(), k + 1);
+  return std::vector<int>(order.begin(), order.begin() + long(size));
+}
+
 std::vector<int> CpSet(const std::vector<double>& scores, double q_hat) {
   std::vector<int> set;
   for (const int y : RankOrder(scores)) {
@@ -139,9 +187,10 @@ std::vector<int> Top1Set(const std::vector<double>& scores) {
 }
 
 std::vector<int> PredictionSet(ConformalMethod method, const std::vector<double>& scores, double q_hat,
-                               bool randomized, double u) {
+                               bool randomized, double u, const RapsParams& raps) {
   switch (method) {
     case ConformalMethod::kAcp: return AcpSet(scores, q_hat, randomized, u);
+    case ConformalMethod::kRaps: return RapsSet(scores, q_hat, raps, randomized, u);
     case ConformalMethod::kCp: return CpSet(scores, q_hat);
     case ConformalMethod::kTop1: return Top1Set(scores);
   }
@@ -149,10 +198,14 @@ std::vector<int> PredictionSet(ConformalMethod method, const std::vector<double>
 }
 
 double Nonconformity(ConformalMethod method, const std::vector<double>& scores, const std::vector<int>& truth,
-                     Coverage coverage, bool randomized, double u) {
-  Require(method != ConformalMethod::kTop1, "conformal: top-1 has no non-conformity score");
-  return method == ConformalMethod::kAcp ? AcpNonconformity(scores, truth, coverage, randomized, u)
-                                         : CpNonconformity(scores, truth, coverage);
+                     Coverage coverage, bool randomized, double u, const RapsParams& raps) {
+  switch (method) {
+    case ConformalMethod::kAcp: return AcpNonconformity(scores, truth, coverage, randomized, u);
+    case ConformalMethod::kRaps: return RapsNonconformity(scores, truth, coverage, raps, randomized, u);
+    case ConformalMethod::kCp: return CpNonconformity(scores, truth, coverage);
+    case ConformalMethod::kTop1: break;
+  }
+  throw Error("conformal: top-1 has no non-conformity score");
 }
 
 bool Covers(const std::vector<int>& set, const std::vector<int>& truth, Coverage coverage) {

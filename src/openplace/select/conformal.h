@@ -1,7 +1,9 @@
 #pragma once
 // Conformal prediction over rooms (the Select stage): Adaptive Conformal
-// Prediction (APS-style cumulative scores), the plain CP baseline and top-1.
-// Equation numbers are the paper's; docs/SELECTION.md has the derivations.
+// Prediction (APS-style cumulative scores), its regularised form RAPS, the
+// plain CP baseline and top-1. Equation numbers are the paper's;
+// docs/SELECTION.md has the derivations. RAPS follows Angelopoulos et al.,
+// "Uncertainty Sets for Image Classifiers using Conformal Prediction", ICLR 2021.
 #include <cstdint>
 #include <limits>
 #include <string>
@@ -9,13 +11,13 @@
 
 namespace openplace {
 
-enum class ConformalMethod { kAcp, kCp, kTop1 };
+enum class ConformalMethod { kAcp, kRaps, kCp, kTop1 };
 enum class Coverage {
   kAll,  // the set must hold every true room (default)
   kAny,  // the set must hold at least one true room
 };
 
-ConformalMethod ParseConformalMethod(const std::string& name);  // "acp" | "cp" | "top1"; throws Error
+ConformalMethod ParseConformalMethod(const std::string& name);  // "acp" | "raps" | "cp" | "top1"; throws Error
 std::string ConformalMethodName(ConformalMethod method);
 Coverage ParseCoverage(const std::string& name);  // "all" | "any"; throws Error
 std::string CoverageName(Coverage coverage);
@@ -36,6 +38,21 @@ std::vector<double> CumulativeScores(const std::vector<double>& scores, const st
 double AcpNonconformity(const std::vector<double>& scores, const std::vector<int>& truth, Coverage coverage,
                         bool randomized = false, double u = 1.0);
 
+// RAPS regulariser: lambda * (o(y) - k_reg)^+, o(y) the rank of y counted
+// from 1. Penalising deep ranks keeps the noisy tail of small scores out of
+// the sets; the first k_reg ranks are free.
+struct RapsParams {
+  double lambda = 0;  // >= 0; 0 gives ACP exactly
+  int k_reg = 0;      // >= 0
+};
+
+// RAPS non-conformity: the cumulative score at the rank k (0-based) of the
+// last (kAll) or first (kAny) true room plus lambda * (k + 1 - k_reg)^+.
+// Randomised (the paper's E(x, y, u)): s_{k-1} + u * f_pi(k) + the same
+// penalty. Throws Error for a bad truth (as ACP) or bad params.
+double RapsNonconformity(const std::vector<double>& scores, const std::vector<int>& truth, Coverage coverage,
+                         const RapsParams& params, bool randomized = false, double u = 1.0);
+
 // CP baseline: 1 - f(X, y) of the true room, the largest over the true rooms
 // for kAll and the smallest for kAny.
 double CpNonconformity(const std::vector<double>& scores, const std::vector<int>& truth, Coverage coverage);
@@ -52,17 +69,23 @@ int MinimumCalibrationSize(double alpha);
 // pi, possibly empty), which makes the coverage exact rather than
 // conservative. Returned in rank order.
 std::vector<int> AcpSet(const std::vector<double>& scores, double q_hat, bool randomized = false, double u = 1.0);
+// RAPS (the paper's Algorithm 2 and C*(x, u, tau)): Eq. (12) with the
+// penalised cumulative score s_k + lambda * (k + 1 - k_reg)^+, which is
+// non-decreasing in k, so the set is again a prefix of pi. Randomised: the
+// rooms whose randomised penalised score is <= q_hat (possibly empty).
+std::vector<int> RapsSet(const std::vector<double>& scores, double q_hat, const RapsParams& params,
+                         bool randomized = false, double u = 1.0);
 // CP: {y : 1 - f(X, y) <= q_hat}, in rank order (may be empty).
 std::vector<int> CpSet(const std::vector<double>& scores, double q_hat);
 // Top-1: the highest-scored room.
 std::vector<int> Top1Set(const std::vector<double>& scores);
 
-// The set of `method` (q_hat ignored for top-1).
+// The set of `method` (q_hat ignored for top-1, `raps` used only by kRaps).
 std::vector<int> PredictionSet(ConformalMethod method, const std::vector<double>& scores, double q_hat,
-                               bool randomized = false, double u = 1.0);
-// Non-conformity of `method` (kAcp or kCp).
+                               bool randomized = false, double u = 1.0, const RapsParams& raps = {});
+// Non-conformity of `method` (kAcp, kRaps or kCp).
 double Nonconformity(ConformalMethod method, const std::vector<double>& scores, const std::vector<int>& truth,
-                     Coverage coverage, bool randomized = false, double u = 1.0);
+                     Coverage coverage, bool randomized = false, double u = 1.0, const RapsParams& raps = {});
 
 // Whether `set` covers `truth` in the sense of `coverage`.
 bool Covers(const std::vector<int>& set, const std::vector<int>& truth, Coverage coverage);

@@ -181,5 +181,169 @@ TEST(ConformalCoverage, UniformScoresGiveOneMinusAlphaOfTheRooms) {
   }
 }
 
+TEST(Raps, KnownAnswers) {
+  const std::vector<double> f = {0.2, 0.5, 0.3};  // pi = (1, 2, 0), cumulative 0.5, 0.8, 1.0
+  EXPECT_EQ(ParseConformalMethod("raps"), ConformalMethod::kRaps);
+  EXPECT_EQ(ConformalMethodName(ConformalMethod::kRaps), "raps");
+  // lambda = 0.1, k_reg = 1: penalties 0, 0.1, 0.2 at ranks 1, 2, 3; penalised 0.5, 0.9, 1.2.
+  const RapsParams p1{0.1, 1};
+  EXPECT_NEAR(RapsNonconformity(f, {1}, Coverage::kAll, p1), 0.5, 1e-12);
+  EXPECT_NEAR(RapsNonconformity(f, {2}, Coverage::kAll, p1), 0.9, 1e-12);
+  EXPECT_NEAR(RapsNonconformity(f, {0}, Coverage::kAll, p1), 1.2, 1e-12);
+  EXPECT_NEAR(RapsNonconformity(f, {0, 2}, Coverage::kAll, p1), 1.2, 1e-12);  // the last true room
+  EXPECT_NEAR(RapsNonconformity(f, {0, 2}, Coverage::kAny, p1), 0.9, 1e-12);  // the first true room
+  EXPECT_NEAR(RapsNonconformity(f, {2}, Coverage::kAll, p1, true, 0.5), 0.5 + 0.5 * 0.3 + 0.1, 1e-12);
+  EXPECT_NEAR(RapsNonconformity(f, {1}, Coverage::kAll, p1, true, 0.5), 0.5 * 0.5, 1e-12);  // rank 1: no penalty
+  EXPECT_EQ(RapsSet(f, 0.4, p1), (std::vector<int>{1}));
+  EXPECT_EQ(RapsSet(f, 0.85, p1), (std::vector<int>{1, 2}));  // 0.9 > 0.85 is the crossing room
+  EXPECT_EQ(AcpSet(f, 0.85), (std::vector<int>{1, 2, 0}));    // where ACP (0.8 <= 0.85) takes all three
+  EXPECT_EQ(RapsSet(f, 0.95, p1), (std::vector<int>{1, 2, 0}));
+  EXPECT_EQ(RapsSet(f, kInfiniteQuantile, p1).size(), 3u);
+  // Randomised, u = 0.5: 0.25, 0.5 + 0.15 + 0.1 = 0.75, 0.8 + 0.1 + 0.2 = 1.1.
+  EXPECT_EQ(RapsSet(f, 0.76, p1, true, 0.5), (std::vector<int>{1, 2}));
+  EXPECT_EQ(RapsSet(f, 0.74, p1, true, 0.5), (std::vector<int>{1}));
+  EXPECT_TRUE(RapsSet(f, 0.2, p1, true, 0.5).empty());
+  // k_reg = 0 penalises the top room too: 0.6, 1.0, 1.3.
+  const RapsParams p0{0.1, 0};
+  EXPECT_NEAR(RapsNonconformity(f, {1}, Coverage::kAll, p0), 0.6, 1e-12);
+  EXPECT_NEAR(RapsNonconformity(f, {0}, Coverage::kAll, p0), 1.3, 1e-12);
+  EXPECT_EQ(RapsSet(f, 0.55, p0), (std::vector<int>{1}));
+  EXPECT_EQ(RapsSet(f, 0.95, p0), (std::vector<int>{1, 2}));
+  // A large lambda with k_reg = 2: ranks 1 and 2 free, rank 3 costs 1.
+  const RapsParams p2{1.0, 2};
+  EXPECT_NEAR(RapsNonconformity(f, {2}, Coverage::kAll, p2), 0.8, 1e-12);
+  EXPECT_NEAR(RapsNonconformity(f, {0}, Coverage::kAll, p2), 2.0, 1e-12);
+  EXPECT_EQ(RapsSet(f, 0.7, p2), (std::vector<int>{1, 2}));
+  EXPECT_EQ(RapsSet(f, 1.5, p2), (std::vector<int>{1, 2, 0}));  // capped at n
+  EXPECT_EQ(RapsSet(f, 1.5, p2, true, 0.5), (std::vector<int>{1, 2}));  // 0.8 + 0.1 + 1 > 1.5
+  // The dispatchers pass the parameters through.
+  EXPECT_EQ(PredictionSet(ConformalMethod::kRaps, f, 0.85, false, 1.0, p1), RapsSet(f, 0.85, p1));
+  EXPECT_DOUBLE_EQ(Nonconformity(ConformalMethod::kRaps, f, {0}, Coverage::kAll, false, 1.0, p1), 1.2);
+  EXPECT_THROW(RapsNonconformity(f, {}, Coverage::kAll, p1), Error);
+  EXPECT_THROW(RapsNonconformity(f, {3}, Coverage::kAll, p1), Error);
+  EXPECT_THROW(RapsNonconformity(f, {0}, Coverage::kAll, RapsParams{-0.1, 0}), Error);
+  EXPECT_THROW(RapsSet(f, 0.5, RapsParams{0.1, -1}), Error);
+  EXPECT_THROW(Nonconformity(ConformalMethod::kTop1, f, {0}, Coverage::kAll), Error);
+}
+
+TEST(Raps, LambdaZeroOrARegularisationPastTheLastRankIsAcp) {
+  const std::vector<Sample> pool = MakeSamples(200, 8, 2, 1.5, false, 77);
+  Rng rng(5);
+  for (const Sample& s : pool) {
+    for (const RapsParams& p : {RapsParams{0, 0}, RapsParams{0, 3}, RapsParams{0.5, 8}}) {
+      for (const Coverage c : {Coverage::kAll, Coverage::kAny}) {
+        const double u = rng.Uniform();
+        EXPECT_EQ(RapsNonconformity(s.scores, s.truth, c, p), AcpNonconformity(s.scores, s.truth, c));
+        EXPECT_EQ(RapsNonconformity(s.scores, s.truth, c, p, true, u), AcpNonconformity(s.scores, s.truth, c, true, u));
+      }
+      for (const double q : {0.0, 0.3, 0.6, 0.9, 0.99, kInfiniteQuantile}) {
+        const double u = rng.Uniform();
+        EXPECT_EQ(RapsSet(s.scores, q, p), AcpSet(s.scores, q));
+        EXPECT_EQ(RapsSet(s.scores, q, p, true, u), AcpSet(s.scores, q, true, u));
+      }
+    }
+  }
+}
+
+// As Evaluate, for any coverage and RAPS parameters.
+SplitStats EvaluateCoverage(const std::vector<Sample>& pool, ConformalMethod method, Coverage coverage, bool randomized,
+                            double alpha, int splits, uint64_t seed, const RapsParams& raps = {}) {
+  Rng rng(seed);
+  SplitStats stats;
+  const size_t n_cal = pool.size() / 2;
+  std::vector<size_t> order(pool.size());
+  for (int split = 0; split < splits; ++split) {
+    for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+    for (size_t i = order.size(); i > 1; --i) std::swap(order[i - 1], order[rng.Index(i)]);
+    std::vector<double> cal;
+    for (size_t k = 0; k < n_cal; ++k) {
+      const Sample& s = pool[order[k]];
+      cal.push_back(Nonconformity(method, s.scores, s.truth, coverage, randomized, rng.Uniform(), raps));
+    }
+    const double q_hat = ConformalQuantile(cal, alpha);
+    double covered = 0, size = 0;
+    for (size_t k = n_cal; k < pool.size(); ++k) {
+      const Sample& s = pool[order[k]];
+      const auto set = PredictionSet(method, s.scores, q_hat, randomized, rng.Uniform(), raps);
+      covered += Covers(set, s.truth, coverage);
+      size += double(set.size());
+    }
+    stats.coverage += covered / double(pool.size() - n_cal);
+    stats.set_size += size / double(pool.size() - n_cal);
+  }
+  stats.coverage /= splits;
+  stats.set_size /= splits;
+  return stats;
+}
+
+// The same pools, splits and bands as HoldsOnExchangeableDataForEveryRoomCountAndAlpha.
+void ExpectCoverage(ConformalMethod method, const std::vector<Coverage>& coverages, const RapsParams& raps) {
+  const int kSplits = 200;
+  for (const int rooms : {3, 8, 20}) {
+    for (const int true_rooms : {1, 2}) {
+      const std::vector<Sample> pool = MakeSamples(1000, rooms, true_rooms, 1.5, false, 100 + rooms * 7 + true_rooms);
+      const double n_cal = 500;
+      for (const Coverage coverage : coverages) {
+        for (const double alpha : {0.05, 0.1, 0.3}) {
+          const double lo = 1 - alpha - 0.01, hi = 1 - alpha + 1 / (n_cal + 1) + 0.01;
+          const SplitStats randomized = EvaluateCoverage(pool, method, coverage, true, alpha, kSplits, 2, raps);
+          const SplitStats plain = EvaluateCoverage(pool, method, coverage, false, alpha, kSplits, 3, raps);
+          char what[96];
+          std::snprintf(what, sizeof what, "%s, %d rooms, %d true, %s, alpha %.2f", ConformalMethodName(method).c_str(),
+                        rooms, true_rooms, CoverageName(coverage).c_str(), alpha);
+          EXPECT_GE(randomized.coverage, lo) << what;
+          EXPECT_LE(randomized.coverage, hi) << what;
+          EXPECT_GE(plain.coverage, lo) << what;  // conservative: the crossing room is kept
+          std::printf("%s: coverage randomised %.3f, plain %.3f; set size %.2f, %.2f\n", what,
+                      randomized.coverage, plain.coverage, randomized.set_size, plain.set_size);
+        }
+      }
+    }
+  }
+}
+
+TEST(RapsCoverage, HoldsForAllAndAnyOnExchangeableData) {
+  ExpectCoverage(ConformalMethod::kRaps, {Coverage::kAll, Coverage::kAny}, {0.05, 2});
+}
+
+// The test above checks ACP for kAll only.
+TEST(ConformalCoverage, AcpAnyCoverageHoldsOnExchangeableData) {
+  ExpectCoverage(ConformalMethod::kAcp, {Coverage::kAny}, {});
+}
+
+// Scores of random sharpness (logits ~ N(0, sigma), sigma in [0.2, 2.5]) and a
+// true room whose rank does not depend on them: rank 1 with probability 1/2,
+// 2 with 1/4 and so on. ACP sets follow the cumulative score and grow on the
+// flat samples; RAPS with a large lambda cuts at nearly a fixed rank, which is
+// what this rank distribution (concave in k) rewards.
+TEST(Raps, ALargePenaltyGivesSmallerSetsThanAcpOnNoisyScores) {
+  Rng rng(2021);
+  const int rooms = 20;
+  std::vector<Sample> pool;
+  for (int i = 0; i < 2000; ++i) {
+    Sample x;
+    const double sigma = rng.Uniform(0.2, 2.5);
+    double total = 0;
+    for (int r = 0; r < rooms; ++r) {
+      x.scores.push_back(std::exp(rng.Normal(0, sigma)));
+      total += x.scores.back();
+    }
+    for (double& v : x.scores) v /= total;
+    size_t rank = 0;
+    while (rank + 1 < size_t(rooms) && rng.Bernoulli(0.5)) ++rank;
+    x.truth = {RankOrder(x.scores)[rank]};
+    pool.push_back(std::move(x));
+  }
+  const RapsParams raps{1.0, 1};
+  for (const double alpha : {0.1, 0.2}) {
+    const SplitStats acp = EvaluateCoverage(pool, ConformalMethod::kAcp, Coverage::kAll, false, alpha, 50, 8);
+    const SplitStats rp = EvaluateCoverage(pool, ConformalMethod::kRaps, Coverage::kAll, false, alpha, 50, 8, raps);
+    std::printf("alpha %.2f: set size ACP %.2f, RAPS %.2f; coverage ACP %.3f, RAPS %.3f\n", alpha, acp.set_size,
+                rp.set_size, acp.coverage, rp.coverage);
+    EXPECT_LT(rp.set_size, 0.8 * acp.set_size) << alpha;
+    EXPECT_GE(rp.coverage, 1 - alpha - 0.01) << alpha;
+  }
+}
+
 }  // namespace
 }  // namespace openplace

@@ -1,0 +1,275 @@
+#include "openplace/select/scoring.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "openplace/select/temperature.h"
+#include "openplace/util/error.h"
+
+namespace openplace {
+
+namespace {
+constexpr double kTypeFloor = 1e-4;  // eps of the type term: a room of no matching type is unlikely, not impossible
+
+double LogSumExp(const std::vector<double>& v) {
+  double top = -std::numeric_limits<double>::infinity();
+  for (const double x : v) top = std::max(top, x);
+  if (!std::isfinite(top)) return top;
+  double sum = 0;
+  for (const double x : v) sum += std::exp(x - top);
+  return top + std::log(sum);
+}
+
+void Softmax(std::vector<double>& v) {
+  const double lse = LogSumExp(v);
+  for (double& x : v) x = std::exp(x - lse);
+}
+}  // namespace
+
+ScoringMode ParseScoringMode(const std::string& name) {
+  if (name == "mixed") return ScoringMode::kMixed;
+  if (name == "direct") return ScoringMode::kDirect;
+  if (name == "types") return ScoringMode::kTypes;
+  throw Error("unknown scoring '" + name + "' (mixed, direct or types)");
+}
+
+std::string ScoringModeName(ScoringMode mode) {
+  switch (mode) {
+    case ScoringMode::kMixed: return "mixed";
+    case ScoringMode::kDirect: return "direct";
+    case ScoringMode::kTypes: return "types";
+  }
+  return "?";
+}
+
+InstructionEvidence EvidenceFor(const BuildingMap& map, const Eigen::VectorXf& text, const EmbeddingMatrix& type_texts) {
+  InstructionEvidence e;
+  e.similarities = RoomSimilarities(map, text);
+  Require(type_texts.rows() == Eigen::Index(map.vocabulary.types.size()), "scoring: one type embedding per vocabulary type");
+  Require(type_texts.cols() == text.size(), "scoring: text and type embeddings differ in dimension");
+  e.type_cosines.resize(size_t(type_texts.rows()));
+  for (Eigen::Index t = 0; t < type_texts.rows(); ++t) e.type_cosines[size_t(t)] = double(type_texts.row(t).dot(text));
+  return e;
+}
+
+std::vector<double> InstructionTypeProbabilities(const BuildingMap& map, const std::vector<double>& type_cosines,
+                                                 double instruction_scale) {
+  std::vector<double> over_vocab(type_cosines.size());
+  for (size_t t = 0; t < type_cosines.size(); ++t) over_vocab[t] = instruction_scale * type_cosines[t];
+  Softmax(over_vocab);
+  std::vector<double> out(map.posterior_types.size(), 0.0);
+  const auto& vocab = map.vocabulary.types;
+  for (size_t t = 0; t < out.size(); ++t) {
+    const auto it = std::find(vocab.begin(), vocab.end(), map.posterior_types[t]);
+    if (it != vocab.end() && size_t(it - vocab.begin()) < over_vocab.size()) out[t] = over_vocab[size_t(it - vocab.begin())];
+  }
+  return out;
+}
+
+std::vector<double> ScoreRooms(const BuildingMap& map, const InstructionEvidence& evidence, const ScoringParams& params) {
+  const size_t n = map.rooms.size();
+  Require(evidence.similarities.size() == n, "scoring: one similarity per room");
+  std::vector<double> logit(n, 0.0);
+  std::vector<double> p_instruction;
+  if (params.type_scale != 0) p_instruction = InstructionTypeProbabilities(map, evidence.type_cosines, params.instruction_scale);
+  for (size_t r = 0; r < n; ++r) {
+    logit[r] = params.direct_scale * evidence.similarities[r];
+    if (params.type_scale != 0) {
+      const auto& p_room = map.rooms[r].type_probabilities;
+      double match = 0;
+      for (size_t t = 0; t < p_instruction.size() && t < p_room.size(); ++t) match += p_instruction[t] * p_room[t];
+      logit[r] += params.type_scale * std::log(match + kTypeFloor);
+    }
+  }
+  Softmax(logit);
+  return logit;
+}
+
+TypeFusion FitTypeFusion(const std::vector<const BuildingMap*>& maps,
+                         const std::vector<std::vector<std::vector<std::string>>>& truth_types) {
+  Require(maps.size() == truth_types.size(), "fusion: one truth list per map");
+  Require(!maps.empty(), "fusion: no maps");
+  const std::vector<std::string>& types = maps.front()->posterior_types;
+  const size_t k = types.size();
+  // Per room: log P_shape and log P_view per type (0 when absent) and the target mask.
+  struct Row {
+    std::vector<double> shape, view;
+    std::vector<bool> target;
+  };
+  std::vector<Row> rows;
+  for (size_t b = 0; b < maps.size(); ++b) {
+    const BuildingMap& map = *maps[b];
+    Require(map.posterior_types == types, "fusion: the maps type rooms over different types");
+    for (size_t r = 0; r < map.rooms.size() && r < truth_types[b].size(); ++r) {
+      if (truth_types[b][r].empty()) continue;
+      const MapRoom& room = map.rooms[r];
+      Row row;
+      row.shape.assign(k, 0.0);
+      row.view.assign(k, 0.0);
+      row.target.assign(k, false);
+      bool any = false;
+      for (const auto& t : truth_types[b][r]) {
+        const auto it = std::find(types.begin(), types.end(), t);
+        const auto other = std::find(types.begin(), types.end(), "other");
+        const size_t idx = it != types.end() ? size_t(it - types.begin()) : (other != types.end() ? size_t(other - types.begin()) : k);
+        if (idx < k) row.target[idx] = any = true;
+      }
+      if (!any) continue;
+      const bool views = room.embedding.informative() && !room.view_probabilities.empty();
+      for (size_t t = 0; t < k; ++t) {
+        if (room.has_shape()) row.shape[t] = std::log(std::max(1e-12, room.shape_probabilities[t]));
+        if (views) {
+          const auto& vocab = map.vocabulary.types;
+          const auto it = std::find(vocab.begin(), vocab.end(), types[t]);
+          const double p = it != vocab.end() ? room.view_probabilities[size_t(it - vocab.begin())] : 1.0 / double(vocab.size());
+          row.view[t] = std::log(std::max(1e-12, p));
+        }
+      }
+      rows.push_back(std::move(row));
+    }
+  }
+  TypeFusion fusion;
+  fusion.bias.assign(k, 0.0);
+  if (rows.empty()) return fusion;
+  // Convex in (shape_weight, view_weight, bias): plain gradient descent with
+  // Adam steps, a small L2 pull of the biases toward 0.
+  const double l2 = 1e-3;
+  std::vector<double> theta(k + 2, 0.0), m(k + 2, 0.0), v(k + 2, 0.0);
+  theta[0] = theta[1] = 1.0;
+  const double rate = 0.02, beta1 = 0.9, beta2 = 0.999;
+  std::vector<double> z(k), grad(k + 2);
+  for (int it = 1; it <= 3000; ++it) {
+    std::fill(grad.begin(), grad.end(), 0.0);
+    for (const Row& row : rows) {
+      for (size_t t = 0; t < k; ++t) z[t] = theta[0] * row.shape[t] + theta[1] * row.view[t] + theta[2 + t];
+      std::vector<double> p = z;
+      Softmax(p);
+      double in_target = 0;
+      for (size_t t = 0; t < k; ++t) in_target += row.target[t] ? p[t] : 0.0;
+      for (size_t t = 0; t < k; ++t) {
+        const double q = row.target[t] ? p[t] / std::max(1e-300, in_target) : 0.0;
+        const double d = p[t] - q;  // d loss / d z_t
+        grad[0] += d * row.shape[t];
+        grad[1] += d * row.view[t];
+        grad[2 + t] += d;
+      }
+    }
+    for (size_t j = 0; j < grad.size(); ++j) {
+      grad[j] /= double(rows.size());
+      if (j >= 2) grad[j] += l2 * theta[j];
+      m[j] = beta1 * m[j] + (1 - beta1) * grad[j];
+      v[j] = beta2 * v[j] + (1 - beta2) * grad[j] * grad[j];
+      const double mh = m[j] / (1 - std::pow(beta1, it)), vh = v[j] / (1 - std::pow(beta2, it));
+      theta[j] -= rate * mh / (std::sqrt(vh) + 1e-8);
+    }
+    theta[0] = std::max(0.0, theta[0]);  // evidence may be ignored, never inverted
+    theta[1] = std::max(0.0, theta[1]);
+  }
+  fusion.shape_weight = theta[0];
+  fusion.view_weight = theta[1];
+  for (size_t t = 0; t < k; ++t) fusion.bias[t] = theta[2 + t];
+  return fusion;
+}
+
+namespace {
+
+// The NLL of every sample for one set of scales, with the per-room log type
+// match precomputed for the instruction temperature.
+double NllWith(const std::vector<const BuildingMap*>& maps, const std::vector<ScoringSample>& samples,
+               const std::vector<std::vector<double>>& log_match, double direct_scale, double type_scale) {
+  double total = 0;
+  std::vector<double> logit;
+  for (size_t s = 0; s < samples.size(); ++s) {
+    const ScoringSample& sample = samples[s];
+    const size_t n = maps[size_t(sample.building)]->rooms.size();
+    logit.resize(n);
+    for (size_t r = 0; r < n; ++r) {
+      logit[r] = direct_scale * sample.evidence.similarities[r] + (type_scale != 0 ? type_scale * log_match[s][r] : 0.0);
+    }
+    const double all = LogSumExp(logit);
+    double right = -std::numeric_limits<double>::infinity();
+    for (const int t : sample.truth) {
+      const double x = logit[size_t(t)];
+      right = std::max(right, x) + std::log1p(std::exp(-std::abs(right - x)));
+    }
+    total += all - right;
+  }
+  return samples.empty() ? 0.0 : total / double(samples.size());
+}
+
+std::vector<std::vector<double>> LogMatch(const std::vector<const BuildingMap*>& maps,
+                                          const std::vector<ScoringSample>& samples, double instruction_scale) {
+  std::vector<std::vector<double>> out(samples.size());
+  for (size_t s = 0; s < samples.size(); ++s) {
+    const BuildingMap& map = *maps[size_t(samples[s].building)];
+    const auto p_instruction = InstructionTypeProbabilities(map, samples[s].evidence.type_cosines, instruction_scale);
+    out[s].resize(map.rooms.size());
+    for (size_t r = 0; r < map.rooms.size(); ++r) {
+      const auto& p_room = map.rooms[r].type_probabilities;
+      double match = 0;
+      for (size_t t = 0; t < p_instruction.size() && t < p_room.size(); ++t) match += p_instruction[t] * p_room[t];
+      out[s][r] = std::log(match + kTypeFloor);
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+double ScoringNll(const std::vector<const BuildingMap*>& maps, const std::vector<ScoringSample>& samples,
+                  const ScoringParams& params) {
+  const auto log_match = params.type_scale != 0 ? LogMatch(maps, samples, params.instruction_scale)
+                                                : std::vector<std::vector<double>>(samples.size());
+  return NllWith(maps, samples, log_match, params.direct_scale, params.type_scale);
+}
+
+ScoringParams FitScoring(const std::vector<const BuildingMap*>& maps, const std::vector<ScoringSample>& samples,
+                         ScoringMode mode, const TypeFusion& fusion) {
+  Require(!samples.empty(), "scoring: no samples to fit on");
+  for (const auto& s : samples) {
+    Require(s.building >= 0 && size_t(s.building) < maps.size(), "scoring: a sample's building is out of range");
+    Require(!s.truth.empty(), "scoring: a sample has no right room");
+  }
+  ScoringParams best;
+  best.mode = mode;
+  best.fusion = fusion;
+  const std::vector<double> direct_grid = {0, 1, 2, 3, 5, 7, 10, 14, 20, 28, 40, 56, 80, 110, 150, 200};
+  const std::vector<double> type_grid = {0, 0.25, 0.5, 0.75, 1, 1.25, 1.5, 2, 2.5, 3, 4, 5};
+  const std::vector<double> instruction_grid = {1, 2, 3, 5, 7, 10, 14, 20, 28, 40, 60, 100};
+  double best_nll = std::numeric_limits<double>::infinity();
+  const auto consider = [&](double d, double t, double tau, double nll) {
+    if (nll < best_nll - 1e-12) {
+      best_nll = nll;
+      best.direct_scale = d;
+      best.type_scale = t;
+      best.instruction_scale = tau;
+    }
+  };
+  if (mode == ScoringMode::kDirect) {
+    // The paper's scores: only the softmax temperature to fit.
+    std::vector<std::vector<double>> similarities, truth;
+    std::vector<std::vector<int>> right;
+    for (const auto& s : samples) {
+      similarities.push_back(s.evidence.similarities);
+      right.push_back(s.truth);
+    }
+    best.direct_scale = FitLogitScale(similarities, right, 0.01, 1000);
+    best.type_scale = 0;
+    return best;
+  }
+  for (const double tau : instruction_grid) {
+    const auto log_match = LogMatch(maps, samples, tau);
+    for (const double t : type_grid) {
+      if (t == 0) continue;
+      if (mode == ScoringMode::kTypes) {
+        consider(0, t, tau, NllWith(maps, samples, log_match, 0, t));
+        continue;
+      }
+      for (const double d : direct_grid) consider(d, t, tau, NllWith(maps, samples, log_match, d, t));
+    }
+  }
+  return best;
+}
+
+}  // namespace openplace

@@ -1,0 +1,73 @@
+#pragma once
+// Room scores for an instruction (the input of the set methods), and the
+// fits that make them calibrated probabilities (docs/SELECTION.md):
+//
+//   logit_r = direct_scale * cos(text, room_r)
+//           + type_scale * log(sum_t P(t | instruction) P(t | room_r) + eps)
+//   f(X, room_r) = softmax_r(logit_r)
+//   P(t | instruction) = softmax_t(instruction_scale * cos(text, type_t))
+//
+// The first term is the paper's direct similarity (its softmax temperature
+// is fitted, not a constant); the second routes the instruction through room
+// types, which carries the shape prior to rooms whose views show only walls.
+#include <string>
+#include <vector>
+
+#include "openplace/detect/map.h"
+
+namespace openplace {
+
+enum class ScoringMode {
+  kMixed,   // both terms (default)
+  kDirect,  // the paper's: direct similarity only (type_scale = 0)
+  kTypes,   // types only (direct_scale = 0)
+};
+ScoringMode ParseScoringMode(const std::string& name);  // "mixed" | "direct" | "types"; throws Error
+std::string ScoringModeName(ScoringMode mode);
+
+struct ScoringParams {
+  ScoringMode mode = ScoringMode::kDirect;
+  double direct_scale = 1.0;        // softmax temperature of the direct cosine
+  double type_scale = 0.0;          // weight of the log type match
+  double instruction_scale = 10.0;  // temperature of P(t | instruction)
+  TypeFusion fusion;                // how P(t | room) is fused from shape and views
+};
+
+// What one instruction says about one map: the direct cosine per room (0 for
+// rooms without readable views) and its cosine with each vocabulary type.
+struct InstructionEvidence {
+  std::vector<double> similarities;  // per room, layout order
+  std::vector<double> type_cosines;  // per map vocabulary type
+};
+// `type_texts`: EncodeTypes(encoder, map.vocabulary).
+InstructionEvidence EvidenceFor(const BuildingMap& map, const Eigen::VectorXf& text, const EmbeddingMatrix& type_texts);
+
+// P(t | instruction) over map.posterior_types (0 for types outside the vocabulary).
+std::vector<double> InstructionTypeProbabilities(const BuildingMap& map, const std::vector<double>& type_cosines,
+                                                 double instruction_scale);
+
+// f(X, room) for every room, summing to 1. Uses the map's fused
+// type_probabilities (ApplyFusion with params.fusion first).
+std::vector<double> ScoreRooms(const BuildingMap& map, const InstructionEvidence& evidence, const ScoringParams& params);
+
+// Fits the fusion weights (shape, views, a bias per type) by the negative
+// log-likelihood of the rooms' true types (several true types: their summed
+// probability). truth_types[b][r]: the true types of room r of map b (empty
+// when unmatched, then unused).
+TypeFusion FitTypeFusion(const std::vector<const BuildingMap*>& maps,
+                         const std::vector<std::vector<std::vector<std::string>>>& truth_types);
+
+struct ScoringSample {
+  int building = 0;  // index into the maps
+  InstructionEvidence evidence;
+  std::vector<int> truth;  // rooms that fit
+};
+// Mean of -log(sum of f over the right rooms).
+double ScoringNll(const std::vector<const BuildingMap*>& maps, const std::vector<ScoringSample>& samples,
+                  const ScoringParams& params);
+// Fits the scales of `mode` by that NLL on a grid (the maps' fusion must be
+// `fusion`, which the result keeps).
+ScoringParams FitScoring(const std::vector<const BuildingMap*>& maps, const std::vector<ScoringSample>& samples,
+                         ScoringMode mode, const TypeFusion& fusion);
+
+}  // namespace openplace

@@ -1,0 +1,33 @@
+#include "openplace/util/data_dir.h"
+
+#include <cstdlib>
+
+namespace openplace {
+
+std::vector<std::filesystem::path> DataRoots() {
+  namespace fs = std::filesystem;
+  std::vector<fs::path> roots;
+  if (const char* dir = std::getenv("OPENPLACE_DATA_DIR"); dir != nullptr && *dir) roots.emplace_back(dir);
+  std::error_code error;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", error);
+  if (!error) {
+    roots.push_back(exe.parent_path() / "data");
+    roots.push_back(exe.parent_path().parent_path() / "data");
+    roots.push_back(exe.parent_path().parent_path() / "share" / "openplace");
+  }
+#ifdef OPENPLACE_SOURCE_DATA_DIR
+  roots.emplace_back(OPENPLACE_SOURCE_DATA_DIR);
+#endif
+  return roots;
+}
+
+std::optional<std::filesystem::path> FindDataFile(const std::filesystem::path& relative) {
+  for (const auto& root : DataRoots()) {
+    std::error_code error;
+    const auto candidate = root / relative;
+    if (std::filesystem::exists(candidate, error)) return candidate;
+  }
+  return std::nullopt;
+}
+
+}  // namespace openplace

@@ -1,0 +1,572 @@
+#!/usr/bin/env python3
+"""Trains the room-shape prior P(type | shape of a room and its place in its floor) (data/priors/room_shape.json).
+
+Run by developers, not by CI (needs NumPy and scikit-learn: Debian's python3-sklearn, hence /usr/bin/python3):
+
+    /usr/bin/python3 tools/train_room_shape.py [--build build] [--work /tmp/op-plans] [--out data/priors/room_shape.json]
+                                               [--answers tests/data/room_shape/known_answers.json] [--jobs 2]
+
+1. Imports the shared real plans once (`openplace import r2v|cubicasa`, into WORK/r2v and WORK/cubicasa; skipped
+   when WORK/<source>/import_report.json exists) from ../shared/data/r2v_lifull_floorplan_vectors and
+   ../shared/data/cubicasa5k_roomtype_rasters.
+2. Computes the features of every room with `openplace features` (WORK/features_<source>.csv, rebuilt each run,
+   so the features are always the current binary's).
+3. Splits by plan: a plan is held out when int(sha1(source + "/" + plan), 16) % 5 == 0 (about 20 % per source).
+   Held-out plans are used for nothing but the final report: hyperparameters, sample weighting and the model
+   family are all chosen on a fixed inner split by plan of the training plans (validation: sha1 % 5 == 1,
+   a quarter of them; the others are fitted), then the chosen one is refitted on all training plans.
+4. Compares gradient-boosted trees (GradientBoostingClassifier) and multinomial logistic regression on
+   log1p-transformed, standardised features, each with and without source-balanced sample weights (the model
+   never sees the source), refits the CV-best on all training plans and writes OUT in the format
+   RoomShapePrior::Load (src/openplace/detect/room_shape.cc) reads. Types without training examples get a
+   small constant raw score (log 1e-3), never probability 0.
+5. Checks that a NumPy re-implementation of the C++ evaluation reproduces scikit-learn's raw scores and
+   probabilities on every held-out room (to 1e-9), and writes ANSWERS: the features of the rooms of
+   tests/data/room_shape/layout.json and the model's probabilities for them, for the C++ test.
+
+The output is deterministic: running the script twice gives the same bytes.
+"""
+import argparse
+import csv
+import hashlib
+import json
+import math
+import os
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+try:
+    import sklearn
+    from joblib import Parallel, delayed
+    from sklearn.ensemble import GradientBoostingClassifier
+    from sklearn.linear_model import LogisticRegression
+    from sklearn.preprocessing import StandardScaler
+except ImportError:
+    sys.exit("train_room_shape.py needs scikit-learn: run it with /usr/bin/python3 (Debian's python3-sklearn)")
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+SHARED = os.path.join(os.path.dirname(ROOT), "shared", "data")
+SOURCES = {"r2v": "r2v_lifull_floorplan_vectors", "cubicasa": "cubicasa5k_roomtype_rasters"}
+TYPES = ["bedroom", "bathroom", "kitchen", "dining room", "living room", "office", "corridor", "laundry room",
+         "closet", "other"]
+MISSING_PRIOR = 1e-3          # probability-like floor for types without training examples (raw score log of it)
+BATCH = 100                   # layouts per `openplace features` call
+TEST_LAYOUT = "tests/data/room_shape/layout.json"
+MODEL_PATH = "data/priors/room_shape.json"
+
+# Hyperparameter grids (kept small: the whole script should take a few minutes on 2 cores).
+GBT_DEPTHS = [2, 3]
+GBT_ROUNDS = [100, 150, 200, 250, 300]
+GBT_LEARNING_RATE = 0.1
+LR_C = [0.01, 0.1, 1.0, 10.0, 100.0]
+MAX_FILE_BYTES = 1_500_000
+
+
+def log(*args):
+    print(*args, file=sys.stderr, flush=True)
+
+
+def repo_path(p):
+    return p if os.path.isabs(p) else os.path.join(ROOT, p)
+
+
+def run(cmd):
+    res = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    if res.returncode != 0:
+        sys.exit("command failed (%d): %s\n%s" % (res.returncode, " ".join(cmd[:6]), res.stderr[-4000:]))
+    return res.stdout
+
+
+# ---------------------------------------------------------------------------------------------- data
+
+def ensure_imports(binary, work):
+    for source, folder in SOURCES.items():
+        out = os.path.join(work, source)
+        if os.path.exists(os.path.join(out, "import_report.json")):
+            continue
+        src = os.path.join(SHARED, folder)
+        if not os.path.isdir(src):
+            sys.exit("missing shared data: " + src)
+        log("importing", source, "->", out)
+        t = time.time()
+        run([binary, "import", source, src, "--out", out, "--quiet"])
+        log("  %.0f s" % (time.time() - t))
+
+
+def layouts_of(work, source):
+    d = os.path.join(work, source)
+    return sorted(os.path.join(d, f) for f in os.listdir(d) if f.endswith(".json") and f != "import_report.json")
+
+
+def read_features_csv(text):
+    rows = list(csv.reader(text.splitlines()))
+    return rows[0], rows[1:]
+
+
+def compute_features(binary, layouts, tmp):
+    """Runs `openplace features` in batches; returns (header, rows)."""
+    header, rows = None, []
+    for i in range(0, len(layouts), BATCH):
+        run([binary, "features", *layouts[i:i + BATCH], "--out", tmp, "--quiet"])
+        with open(tmp) as f:
+            h, r = read_features_csv(f.read())
+        if header is None:
+            header = h
+        elif h != header:
+            sys.exit("features: header changed between batches")
+        rows += r
+    os.remove(tmp)
+    return header, rows
+
+
+def held_out(source, plan):
+    return int(hashlib.sha1((source + "/" + plan).encode()).hexdigest(), 16) % 5 == 0
+
+
+def load_data(binary, work):
+    data = {"source": [], "plan": [], "room": [], "type": [], "types": [], "X": []}
+    header = None
+    plans = {}
+    for source in SOURCES:
+        layouts = layouts_of(work, source)
+        plans[source] = [os.path.splitext(os.path.basename(p))[0] for p in layouts]
+        t = time.time()
+        csv_path = os.path.join(work, "features_%s.csv" % source)
+        h, rows = compute_features(binary, layouts, csv_path + ".part")
+        with open(csv_path, "w") as f:
+            csv.writer(f, lineterminator="\n").writerows([h] + rows)
+        log("features %s: %d layouts, %d rooms, %.0f s" % (source, len(layouts), len(rows), time.time() - t))
+        if header is None:
+            header = h
+        elif h != header:
+            sys.exit("features: the two sources have different columns")
+        for r in rows:
+            data["source"].append(source)
+            data["plan"].append(r[0])
+            data["room"].append(int(r[1]))
+            data["type"].append(r[3])
+            data["types"].append(r[4])
+            data["X"].append([float(v) for v in r[5:]])
+    if header[:5] != ["plan", "room_id", "floor", "type", "types"]:
+        sys.exit("features: unexpected header " + ",".join(header[:5]))
+    names = header[5:]
+    for k in ("source", "plan", "type", "types"):
+        data[k] = np.array(data[k], dtype=object)
+    data["room"] = np.array(data["room"])
+    data["X"] = np.array(data["X"], dtype=np.float64)
+    unknown = sorted(set(data["type"]) - set(TYPES))
+    if unknown:
+        sys.exit("features: types outside the prior's vocabulary: %s" % unknown)
+    data["y"] = np.array([TYPES.index(t) for t in data["type"]])
+    data["group"] = np.array([s + "/" + p for s, p in zip(data["source"], data["plan"])], dtype=object)
+    data["test"] = np.array([held_out(s, p) for s, p in zip(data["source"], data["plan"])])
+    return names, data, plans
+
+
+# ---------------------------------------------------------------------------------------------- models
+
+def source_weights(sources):
+    """Each source gets the same total weight (mean weight 1)."""
+    w = np.ones(len(sources))
+    for s in SOURCES:
+        m = sources == s
+        if m.any():
+            w[m] = len(sources) / (len(SOURCES) * m.sum())
+    return w
+
+
+def softmax(raw):
+    z = raw - raw.max(axis=1, keepdims=True)
+    e = np.exp(z)
+    return e / e.sum(axis=1, keepdims=True)
+
+
+def full_raw(present, raw_present, n):
+    """Raw scores over all TYPES: types without training examples get log(MISSING_PRIOR)."""
+    raw = np.full((n, len(TYPES)), math.log(MISSING_PRIOR))
+    raw[:, present] = raw_present
+    return raw
+
+
+def log_loss10(p, y):
+    return float(-np.mean(np.log(np.clip(p[np.arange(len(y)), y], 1e-300, None))))
+
+
+class Gbt:
+    kind = "gradient_boosted_trees"
+
+    def __init__(self, depth, rounds):
+        self.depth, self.rounds = depth, rounds
+
+    def transform(self, X):
+        return X  # trees are indifferent to monotone transforms
+
+    def fit(self, X, y, w):
+        self.clf = GradientBoostingClassifier(n_estimators=self.rounds, max_depth=self.depth,
+                                              learning_rate=GBT_LEARNING_RATE, subsample=1.0, random_state=0)
+        self.clf.fit(self.transform(X), y, sample_weight=w)
+        return self
+
+    def staged_raw(self, X):
+        """Raw scores (present classes) after each round in GBT_ROUNDS."""
+        out = {}
+        for i, raw in enumerate(self.clf._staged_raw_predict(self.transform(X).astype(np.float32)), 1):
+            if i in GBT_ROUNDS:
+                out[i] = raw.copy()
+        return out
+
+    def raw(self, X):
+        return self.clf.decision_function(self.transform(X))
+
+
+class Logistic:
+    kind = "logistic"
+
+    def __init__(self, C):
+        self.C = C
+
+    def transform(self, X):
+        return np.log1p(np.maximum(0.0, X))
+
+    def fit(self, X, y, w):
+        Z = self.transform(X)
+        self.scaler = StandardScaler().fit(Z)
+        self.clf = LogisticRegression(C=self.C, max_iter=5000, tol=1e-8)
+        self.clf.fit(self.scaler.transform(Z), y, sample_weight=w)
+        return self
+
+    def raw(self, X):
+        return self.clf.decision_function(self.scaler.transform(self.transform(X)))
+
+
+def metrics(p, y, sources):
+    out = {"accuracy": {}, "log_loss": {}}
+    pred = p.argmax(axis=1)
+    for s in list(SOURCES) + ["all"]:
+        m = np.ones(len(y), bool) if s == "all" else sources == s
+        out["accuracy"][s] = float(np.mean(pred[m] == y[m]))
+        out["log_loss"][s] = log_loss10(p[m], y[m])
+    return out
+
+
+def inner_split(groups):
+    """The fixed inner validation split of the training plans: sha1(source/plan) % 5 == 1 (a quarter of them)."""
+    return np.array([int(hashlib.sha1(g.encode()).hexdigest(), 16) % 5 == 1 for g in groups])
+
+
+def _fit_trees_staged(depth, Xa, ya, wa, Xb):
+    m = Gbt(depth, max(GBT_ROUNDS)).fit(Xa, ya, wa)
+    return m.clf.classes_, m.staged_raw(Xb)
+
+
+def select(Xtr, ytr, str_, gtr, jobs):
+    """Scores every candidate on the fixed inner split of the training plans: criterion is the mean over
+    sources of the per-source log loss (each source counts the same)."""
+    va = inner_split(gtr)
+    fi = ~va
+    results = []
+    tasks = []
+    for weighted in (False, True):
+        w = source_weights(str_[fi]) if weighted else np.ones(int(fi.sum()))
+        for C in LR_C:
+            m = Logistic(C).fit(Xtr[fi], ytr[fi], w)
+            p = softmax(full_raw(m.clf.classes_, m.raw(Xtr[va]), int(va.sum())))
+            results.append(candidate("logistic C=%g" % C, p, ytr[va], str_[va], ("logistic", C, weighted)))
+        for depth in GBT_DEPTHS:
+            tasks.append((depth, weighted, w))
+    t = time.time()
+    out = Parallel(n_jobs=jobs)(delayed(_fit_trees_staged)(d, Xtr[fi], ytr[fi], w, Xtr[va]) for d, _, w in tasks)
+    log("  inner-split tree fits: %.0f s" % (time.time() - t))
+    for (depth, weighted, _), (classes, staged) in zip(tasks, out):
+        for r in GBT_ROUNDS:
+            p = softmax(full_raw(classes, staged[r], int(va.sum())))
+            results.append(candidate("trees depth %d, %d rounds" % (depth, r), p, ytr[va], str_[va],
+                                     ("trees", (depth, r), weighted)))
+    return results, int(fi.sum()), int(va.sum())
+
+
+def candidate(name, p, y, sources, key):
+    m = metrics(p, y, sources)
+    crit = float(np.mean([m["log_loss"][s] for s in SOURCES]))
+    name += ", source-balanced weights" if key[2] else ""
+    return {"name": name, "key": key, "criterion": crit, "metrics": m}
+
+
+def make_model(key):
+    kind, param, _ = key
+    return Logistic(param) if kind == "logistic" else Gbt(*param)
+
+
+# ---------------------------------------------------------------------------------------------- export
+
+def export_trees(model, names, present):
+    clf = model.clf
+    classes = list(clf.classes_)
+    init_present = clf._raw_predict_init(np.zeros((1, len(names))))[0]
+    init = [math.log(MISSING_PRIOR)] * len(TYPES)
+    for j, c in enumerate(classes):
+        init[c] = float(init_present[j])
+    trees = []
+    for i in range(clf.estimators_.shape[0]):
+        for j in range(clf.estimators_.shape[1]):
+            t = clf.estimators_[i, j].tree_
+            left, right = t.children_left.tolist(), t.children_right.tolist()
+            leaf = [l < 0 for l in left]
+            for k in range(t.node_count):
+                if not leaf[k] and not (left[k] > k and right[k] > k):
+                    sys.exit("a tree's children come before their parent")
+            # Leaves need only their value, inner nodes only feature and threshold: the others are written as
+            # short placeholders (-2 and 0) to keep the file small; the C++ side never reads them.
+            trees.append({
+                "class": int(classes[j]),
+                "feature": [-2 if leaf[k] else int(t.feature[k]) for k in range(t.node_count)],
+                "threshold": [-2 if leaf[k] else float(t.threshold[k]) for k in range(t.node_count)],
+                "left": left,
+                "right": right,
+                "value": [float(t.value[k].reshape(-1)[0]) if leaf[k] else 0 for k in range(t.node_count)],
+            })
+    return {"kind": "gradient_boosted_trees", "learning_rate": float(clf.learning_rate), "init": init,
+            "trees": trees}
+
+
+def export_logistic(model, names):
+    clf, sc = model.clf, model.scaler
+    coef = [[0.0] * len(names) for _ in TYPES]
+    intercept = [math.log(MISSING_PRIOR)] * len(TYPES)
+    for j, c in enumerate(clf.classes_):
+        coef[c] = [float(v) for v in clf.coef_[j]]
+        intercept[c] = float(clf.intercept_[j])
+    return {"kind": "logistic", "mean": [float(v) for v in sc.mean_], "scale": [float(v) for v in sc.scale_],
+            "coef": coef, "intercept": intercept}
+
+
+def evaluate_file(doc, all_names, F):
+    """NumPy version of RoomShapePrior::Probabilities: F holds all features (RoomShapeFeatureNames order)."""
+    idx = [all_names.index(n) for n in doc["features"]]
+    X = F[:, idx].astype(np.float64)
+    for j, t in enumerate(doc["transform"]):
+        if t == "log1p":
+            X[:, j] = np.log1p(np.maximum(0.0, X[:, j]))
+    model = doc["model"]
+    n, K = len(X), len(doc["types"])
+    if model["kind"] == "gradient_boosted_trees":
+        X32 = X.astype(np.float32).astype(np.float64)
+        s = np.zeros((n, K))
+        rows = np.arange(n)
+        for tree in model["trees"]:
+            feature, thr = np.array(tree["feature"]), np.array(tree["threshold"], dtype=np.float64)
+            left, right = np.array(tree["left"]), np.array(tree["right"])
+            value = np.array(tree["value"], dtype=np.float64)
+            node = np.zeros(n, dtype=np.int64)
+            while True:
+                inner = left[node] >= 0
+                if not inner.any():
+                    break
+                f = np.where(inner, feature[node], 0)
+                go_left = X32[rows, f] <= thr[node]
+                node = np.where(inner, np.where(go_left, left[node], right[node]), node)
+            s[:, tree["class"]] += value[node]
+        raw = np.array(model["init"])[None, :] + model["learning_rate"] * s
+    else:
+        Z = (X - np.array(model["mean"])) / np.array(model["scale"])
+        raw = np.array(model["intercept"])[None, :] + Z @ np.array(model["coef"]).T
+    return raw, softmax(raw)
+
+
+def check_file(doc, all_names, F, model, present):
+    """The file's evaluation must reproduce scikit-learn's raw scores and probabilities (1e-9)."""
+    idx = [all_names.index(n) for n in doc["features"]]
+    raw_file, p_file = evaluate_file(doc, all_names, F)
+    classes = model.clf.classes_
+    raw_sk = model.raw(F[:, idx])
+    p_sk = model.clf.predict_proba(model.transform(F[:, idx]) if model.kind != "logistic"
+                                   else model.scaler.transform(model.transform(F[:, idx])))
+    # sklearn's probabilities are over the trained classes; the file adds the untrained types with a small
+    # constant score, so compare raw scores directly and probabilities renormalised over the trained classes.
+    err_raw = float(np.max(np.abs(raw_file[:, classes] - raw_sk)))
+    p_cond = p_file[:, classes] / p_file[:, classes].sum(axis=1, keepdims=True)
+    err_p = float(np.max(np.abs(p_cond - p_sk)))
+    p_full = softmax(full_raw(classes, raw_sk, len(F)))
+    err_full = float(np.max(np.abs(p_full - p_file)))
+    if not (err_raw < 1e-9 and err_p < 1e-9 and err_full < 1e-9):
+        sys.exit("the re-implemented evaluation differs from scikit-learn: raw %.3g, p %.3g, full p %.3g"
+                 % (err_raw, err_p, err_full))
+    return err_raw, err_p, err_full
+
+
+# ---------------------------------------------------------------------------------------------- main
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--build", default="build")
+    ap.add_argument("--work", default="/tmp/op-plans")
+    ap.add_argument("--out", default=MODEL_PATH)
+    ap.add_argument("--answers", default="tests/data/room_shape/known_answers.json")
+    ap.add_argument("--jobs", type=int, default=2, help="parallel tree fits (the result does not depend on it)")
+    args = ap.parse_args()
+    t0 = time.time()
+    binary = os.path.join(repo_path(args.build), "openplace")
+    if not os.path.exists(binary):
+        sys.exit("no binary at " + binary)
+    os.makedirs(args.work, exist_ok=True)
+    ensure_imports(binary, args.work)
+    all_names, data, plans = load_data(binary, args.work)
+    F, y, src, grp, test = data["X"], data["y"], data["source"], data["group"], data["test"]
+
+    bad = ~np.isfinite(F)
+    nonfinite = {all_names[j]: int(bad[:, j].sum()) for j in range(F.shape[1]) if bad[:, j].any()}
+    if nonfinite:
+        sys.exit("features: NaN or inf in %s" % nonfinite)
+    # Features without any spread in the training rooms carry nothing.
+    names = [n for j, n in enumerate(all_names) if np.ptp(F[~test, j]) > 0]
+    dropped = [n for n in all_names if n not in names]
+    X = F[:, [all_names.index(n) for n in names]]
+
+    counts = {}
+    for s in SOURCES:
+        m = src == s
+        counts[s] = {
+            "plans": len(plans[s]),
+            "plans_with_rooms": int(len(set(grp[m]))),
+            "train_plans": int(len(set(grp[m & ~test]))), "held_out_plans": int(len(set(grp[m & test]))),
+            "train_rooms": int((m & ~test).sum()), "held_out_rooms": int((m & test).sum()),
+            "types_train": {t: int(((y == k) & m & ~test).sum()) for k, t in enumerate(TYPES)},
+            "types_held_out": {t: int(((y == k) & m & test).sum()) for k, t in enumerate(TYPES)},
+        }
+    log(json.dumps(counts, indent=1))
+    present = np.array(sorted(set(y[~test])))
+    log("types without training rooms:", [TYPES[k] for k in range(len(TYPES)) if k not in present])
+
+    tr = ~test
+    t = time.time()
+    results, n_fit, n_val = select(X[tr], y[tr], src[tr], grp[tr], args.jobs)
+    log("model selection (%d rooms fitted, %d validated): %.0f s" % (n_fit, n_val, time.time() - t))
+    results.sort(key=lambda r: (r["criterion"], r["name"]))
+    for r in results:
+        log("  val %-62s loss %.4f  acc r2v %.3f cubicasa %.3f" % (
+            r["name"], r["criterion"], r["metrics"]["accuracy"]["r2v"], r["metrics"]["accuracy"]["cubicasa"]))
+
+    # The best of each family and weighting is refitted on all training plans and reported on the held-out
+    # plans; the shipped model is the selection-best one whose file fits in MAX_FILE_BYTES.
+    finalists, seen = [], set()
+    for r in results:
+        fam = (r["key"][0], r["key"][2])
+        if fam not in seen:
+            seen.add(fam)
+            finalists.append(r)
+    w_tr = {False: np.ones(int(tr.sum())), True: source_weights(src[tr])}
+    t = time.time()
+    models = Parallel(n_jobs=args.jobs)(delayed(make_model(r["key"]).fit)(X[tr], y[tr], w_tr[r["key"][2]])
+                                        for r in finalists)
+    log("final fits: %.0f s" % (time.time() - t))
+    report, chosen = [], None
+    for r, model in zip(finalists, models):
+        p = softmax(full_raw(model.clf.classes_, model.raw(X[test]), int(test.sum())))
+        m = metrics(p, y[test], src[test])
+        log("held out %-62s acc r2v %.3f cubicasa %.3f all %.3f  loss %.4f" % (
+            r["name"], m["accuracy"]["r2v"], m["accuracy"]["cubicasa"], m["accuracy"]["all"],
+            m["log_loss"]["all"]))
+        report.append({"model": r["name"], "validation": r["metrics"], "validation_criterion": r["criterion"],
+                       "held_out": m})
+        if chosen is None:
+            mdl = export_trees(model, names, present) if model.kind != "logistic" else export_logistic(model, names)
+            size = len(json.dumps(mdl, separators=(",", ":")))
+            if size < MAX_FILE_BYTES:
+                chosen = (r, model, mdl, p, m)
+            else:
+                log("  (%d bytes: too big to ship)" % size)
+    r, model, mdl, p, m = chosen
+    log("shipping:", r["name"])
+
+    pred = p.argmax(axis=1)
+    yt = y[test]
+    recall = {t: (float(np.mean(pred[yt == k] == k)) if (yt == k).any() else None) for k, t in enumerate(TYPES)}
+    confusion = [[int(((yt == a) & (pred == b)).sum()) for b in range(len(TYPES))] for a in range(len(TYPES))]
+    if model.kind == "logistic":
+        importance = None
+    else:
+        imp = model.clf.feature_importances_
+        importance = {names[j]: float(imp[j]) for j in np.argsort(-imp)}
+
+    doc = {
+        "format": "openplace-room-shape-prior",
+        "format_version": 1,
+        "types": TYPES,
+        "features": names,
+        "transform": ["log1p" if model.kind == "logistic" else "none"] * len(names),
+        "model": mdl,
+        "training": {
+            "data": {
+                "sets": {s: "../shared/data/" + f + " (imported with openplace import " + s + ")"
+                         for s, f in SOURCES.items()},
+                "counts": counts,
+                "label": "primary type (the features CSV's type column) in the prior's vocabulary",
+                "types_without_training_rooms": [TYPES[k] for k in range(len(TYPES)) if k not in present],
+                "missing_type_raw_score": "log(%g)" % MISSING_PRIOR,
+            },
+            "split": {
+                "rule": 'held out when int(sha1(source + "/" + plan).hexdigest(), 16) % 5 == 0',
+                "selection": "fixed inner split of the training plans: fit on the others, validate on those with "
+                             'int(sha1(source + "/" + plan).hexdigest(), 16) % 5 == 1; criterion: mean over sources '
+                             "of the per-source log loss; the best is refitted on all training plans",
+                "held_out_plans": {s: sorted(set(data["plan"][(src == s) & test])) for s in SOURCES},
+            },
+            "features": {"computed_by": "openplace features (RoomShapeFeatures)", "all": all_names,
+                         "dropped_constant": dropped, "nonfinite_values": 0},
+            "model": r["name"],
+            "held_out": {"accuracy": m["accuracy"], "log_loss": m["log_loss"]["all"],
+                         "log_loss_per_source": {s: m["log_loss"][s] for s in SOURCES},
+                         "per_class_recall": recall, "confusion_true_by_predicted": confusion},
+            "compared": report,
+            "feature_importances": importance,
+            "script": "tools/train_room_shape.py",
+            "sklearn_version": sklearn.__version__,
+            "numpy_version": np.__version__,
+        },
+    }
+    text = json.dumps(doc, sort_keys=True, separators=(",", ":")) + "\n"
+    doc = json.loads(text)  # check what is written, as read back
+    errs = check_file(doc, all_names, F[test], model, present)
+    log("evaluation check on %d held-out rooms: max |raw| %.2g, |p| %.2g, |p over 10 types| %.2g"
+        % (test.sum(), *errs))
+    out = repo_path(args.out)
+    os.makedirs(os.path.dirname(out), exist_ok=True)
+    with open(out, "w") as f:
+        f.write(text)
+    log("wrote %s (%d bytes)" % (out, len(text)))
+
+    # Known answers for the C++ test.
+    layout = os.path.join(ROOT, TEST_LAYOUT)
+    if os.path.exists(layout):
+        header, rows = read_features_csv(run([binary, "features", layout, "--quiet"]))
+        if header[5:] != all_names:
+            sys.exit("features of the test layout: different columns")
+        Fk = np.array([[float(v) for v in row[5:]] for row in rows])
+        check_file(doc, all_names, Fk, model, present)
+        idx = [all_names.index(n) for n in names]
+        pk = softmax(full_raw(model.clf.classes_, model.raw(Fk[:, idx]), len(Fk)))
+        answers = {"layout": TEST_LAYOUT, "model": MODEL_PATH, "types": TYPES, "feature_names": all_names,
+                   "room_ids": [int(row[1]) for row in rows], "room_types": [row[3] for row in rows],
+                   "features": Fk.tolist(), "probabilities": pk.tolist()}
+        atext = json.dumps(answers, sort_keys=True, indent=1) + "\n"
+        aout = repo_path(args.answers)
+        os.makedirs(os.path.dirname(aout), exist_ok=True)
+        with open(aout, "w") as f:
+            f.write(atext)
+        log("wrote %s (%d rooms)" % (aout, len(rows)))
+        for row, pr in zip(rows, pk):
+            log("  room %s %-12s -> %s %.3f" % (row[1], row[3], TYPES[int(pr.argmax())], pr.max()))
+    else:
+        log("no %s: known answers not written" % TEST_LAYOUT)
+
+    log("per-class recall (held out):", json.dumps(recall))
+    if importance:
+        log("importances:", json.dumps(dict(list(importance.items())[:8])))
+    log("total %.0f s" % (time.time() - t0))
+
+
+if __name__ == "__main__":
+    main()
