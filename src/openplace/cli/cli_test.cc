@@ -264,19 +264,23 @@ TEST(Cli, CalibrateQueryAndEvalSelect) {
   ASSERT_EQ(c.code, 0) << c.err;
   const auto cj = nlohmann::json::parse(ReadFileToString(cal));
   EXPECT_EQ(cj["method"], "acp");
-  EXPECT_EQ(cj["coverage"], "all");
-  EXPECT_EQ(cj["acp"]["table"].size(), 99u);
+  EXPECT_EQ(cj["coverage"], "any");
+  for (const char* coverage : {"any", "all"}) {
+    for (const char* method : {"acp", "raps", "cp"}) EXPECT_EQ(cj[coverage][method]["table"].size(), 99u) << coverage << method;
+  }
+  EXPECT_TRUE(cj["any"]["raps"].contains("raps"));
   EXPECT_GT(cj["samples"]["calibration"].get<int>(), 100);
   EXPECT_GT(cj["samples"]["skipped_no_true_room"].get<int>(), 0);  // some types are missing from small buildings
   const double alpha_star = cj["alpha_star"].get<double>();
-  EXPECT_GE(alpha_star, 0.01);
-  EXPECT_LE(alpha_star, 0.99);
+  EXPECT_GE(alpha_star, 0.05);  // the default range: a guarantee of at least 70 %
+  EXPECT_LE(alpha_star, 0.3);
 
   const std::string map = (dir / "m31").string();
   const ProcessResult q = Openplace("query " + map + " \"I need to use the toilet\" --json --alpha 0.2 --calibration " + cal.string());
   ASSERT_EQ(q.code, 0) << q.err;
   const auto qj = nlohmann::json::parse(q.out);
-  for (const char* key : {"instruction", "method", "alpha", "q_hat", "rooms", "all_scores"}) EXPECT_TRUE(qj.contains(key)) << key;
+  for (const char* key : {"instruction", "method", "coverage", "alpha", "q_hat", "rooms", "all_scores"}) EXPECT_TRUE(qj.contains(key)) << key;
+  EXPECT_EQ(qj["coverage"], "any");
   EXPECT_DOUBLE_EQ(qj["alpha"].get<double>(), 0.2);
   ASSERT_FALSE(qj["rooms"].empty());
   double total = 0;
@@ -293,7 +297,7 @@ TEST(Cli, CalibrateQueryAndEvalSelect) {
     EXPECT_TRUE(PointInPolygon(info->polygon, Vec2(r["goal"][0].get<double>(), r["goal"][1].get<double>())));
   }
   // Top-1 is the best-scored room; a larger alpha never gives a larger set.
-  const auto top = nlohmann::json::parse(Openplace("query " + map + " \"I need to use the toilet\" --json --method top1").out);
+  const auto top = nlohmann::json::parse(Openplace("query " + map + " \"I need to use the toilet\" --json --method top1 --calibration " + cal.string()).out);
   ASSERT_EQ(top["rooms"].size(), 1u);
   EXPECT_EQ(top["rooms"][0]["id"], qj["rooms"][0]["id"]);
   const auto wide = nlohmann::json::parse(Openplace("query " + map + " \"I need to use the toilet\" --json --alpha 0.05 --calibration " + cal.string()).out);
@@ -301,7 +305,15 @@ TEST(Cli, CalibrateQueryAndEvalSelect) {
   // The text form says what the guarantee means.
   const ProcessResult text = Openplace("query " + map + " \"time to sleep\" --alpha 0.3 --calibration " + cal.string());
   ASSERT_EQ(text.code, 0) << text.err;
-  EXPECT_NE(text.out.find("with probability at least 70%"), std::string::npos) << text.out;
+  EXPECT_NE(text.out.find("With probability at least 70%, this set holds a room that fits"), std::string::npos) << text.out;
+  const ProcessResult every = Openplace("query " + map + " \"time to sleep\" --alpha 0.3 --coverage all --calibration " + cal.string());
+  EXPECT_NE(every.out.find("holds every room that fits"), std::string::npos) << every.out;
+  // RAPS and the unrestricted alpha*.
+  const auto raps = nlohmann::json::parse(Openplace("query " + map + " \"time to sleep\" --json --method raps --calibration " + cal.string()).out);
+  EXPECT_EQ(raps["method"], "raps");
+  EXPECT_DOUBLE_EQ(raps["alpha"].get<double>(), cj["any"]["raps"]["alpha_star"].get<double>());
+  const auto best = nlohmann::json::parse(Openplace("query " + map + " \"time to sleep\" --json --alpha best --calibration " + cal.string()).out);
+  EXPECT_DOUBLE_EQ(best["alpha"].get<double>(), cj["any"]["acp"]["alpha_best"].get<double>());
   // Refusals: an empty instruction, a calibration of another encoder.
   const ProcessResult empty = Openplace("query " + map + " \"  \" --calibration " + cal.string());
   EXPECT_EQ(empty.code, 1);
@@ -321,7 +333,80 @@ TEST(Cli, CalibrateQueryAndEvalSelect) {
   EXPECT_TRUE(fs::exists(dir / "sel" / "alpha_sweep.png"));
   EXPECT_DOUBLE_EQ(ej["mean"]["top1"]["set_size"].get<double>(), 1.0);
   EXPECT_GE(ej["mean_at_alpha_0.1"]["acp"]["set_size"].get<double>(), ej["mean"]["top1"]["set_size"].get<double>());
+  EXPECT_TRUE(ej["mean"].contains("raps"));
   EXPECT_EQ(ej["per_instruction"].size(), 191u);
+}
+
+TEST(Cli, UnlabelledScansAndTwoDMapsBuildAndQueryByShape) {
+  if (!fs::exists("/usr/share/wordnet/data.noun") && !std::getenv("OPENPLACE_WORDNET_DIR")) GTEST_SKIP() << "no WordNet";
+  const fs::path dir = Scratch();
+  ASSERT_EQ(Openplace("synth --quiet --seed 21 --points 300000 --rooms-per-floor 7 --out " + (dir / "b").string()).code, 0);
+  const std::string scan = (dir / "b" / "scan.ply").string();
+  // An unlabelled scan: one warning line before the work, with and without --quiet, naming the fix.
+  for (const std::string quiet : {"", " --quiet"}) {
+    const ProcessResult b = Openplace("build --no-snapshots --views 4 --ignore-labels " + scan + " --out " +
+                                      (dir / "shape").string() + quiet);
+    ASSERT_EQ(b.code, 0) << b.err;
+    EXPECT_NE(b.err.find("no per-point labels"), std::string::npos) << b.err;
+    EXPECT_NE(b.err.find("openplace model fetch openai/clip-vit-base-patch16"), std::string::npos) << b.err;
+    size_t lines = 0;
+    for (size_t at = b.err.find("types its rooms from their shape alone"); at != std::string::npos;
+         at = b.err.find("types its rooms from their shape alone", at + 1)) {
+      ++lines;
+    }
+    EXPECT_EQ(lines, 1u) << b.err;
+  }
+  const auto map = nlohmann::json::parse(ReadFileToString(dir / "shape" / "map.json"));
+  EXPECT_EQ(map["typing"]["evidence"], "shape");
+  for (const auto& room : map["rooms"]) {
+    EXPECT_EQ(room["evidence"], nlohmann::json::array({"shape"}));
+    EXPECT_FALSE(room["type"].get<std::string>().empty());
+  }
+  // Queries use the shape-only calibration and give non-uniform scores.
+  const auto scores_spread = [](const nlohmann::json& q) {
+    double lo = 1, hi = 0;
+    for (const auto& r : q["all_scores"]) {
+      lo = std::min(lo, r["score"].get<double>());
+      hi = std::max(hi, r["score"].get<double>());
+    }
+    return hi - lo;
+  };
+  const ProcessResult q = Openplace("query " + (dir / "shape").string() + " \"I need to use the toilet\" --json");
+  ASSERT_EQ(q.code, 0) << q.err;
+  const auto qj = nlohmann::json::parse(q.out);
+  EXPECT_NE(qj["calibration"].get<std::string>().find("lexical-shape.json"), std::string::npos);
+  EXPECT_GT(scores_spread(qj), 0.05);
+  EXPECT_TRUE(qj["informative"].get<bool>());
+  // A map typed by shape refuses the labelled-scan calibration.
+  const std::string labelled = (fs::path(OPENPLACE_SOURCE_DIR) / "data" / "calibration" / "lexical.json").string();
+  const ProcessResult wrong = Openplace("query " + (dir / "shape").string() + " \"time to sleep\" --calibration " + labelled);
+  EXPECT_EQ(wrong.code, 1);
+  EXPECT_NE(wrong.err.find("typed from views+shape"), std::string::npos) << wrong.err;
+
+  // A 2D map: two 4 x 4 m rooms and a 1.2 m corridor (0.05 m per pixel).
+  const int w = 200, h = 130;
+  Image8 img(w, h, 1, 0);
+  const auto free_box = [&](int x0, int y0, int x1, int y1) {
+    for (int y = y0; y < y1; ++y) {
+      for (int x = x0; x < x1; ++x) img.at(x, y) = 255;
+    }
+  };
+  free_box(4, 4, 84, 84);      // room A
+  free_box(90, 4, 196, 84);    // room B
+  free_box(4, 90, 196, 114);   // corridor
+  free_box(40, 84, 58, 90);    // doors
+  free_box(130, 84, 148, 90);
+  WritePng(dir / "plan.png", img);
+  const ProcessResult b2 = Openplace("build " + (dir / "plan.png").string() + " --resolution 0.05 --out " +
+                                     (dir / "plan").string() + " --quiet");
+  ASSERT_EQ(b2.code, 0) << b2.err;
+  EXPECT_NE(b2.err.find("is a 2D map"), std::string::npos) << b2.err;
+  const auto pj = nlohmann::json::parse(ReadFileToString(dir / "plan" / "map.json"));
+  EXPECT_EQ(pj["typing"]["evidence"], "shape");
+  EXPECT_GE(pj["rooms"].size(), 2u);
+  const ProcessResult q2 = Openplace("query " + (dir / "plan").string() + " \"where is the hallway\" --json");
+  ASSERT_EQ(q2.code, 0) << q2.err;
+  EXPECT_GT(scores_spread(nlohmann::json::parse(q2.out)), 0.01);
 }
 
 TEST(Cli, BuildAndQueryWithTheNativeClipEncoder) {

@@ -134,7 +134,7 @@ TEST(Map, UnlabelledCloudsGiveUninformativeRoomsAndSayIt) {
   for (const MapRoom& room : map.rooms) EXPECT_FALSE(room.embedding.informative());
   for (const RoomInfo& room : map.layout.rooms) EXPECT_TRUE(room.type.empty());
   bool said = false;
-  for (const auto& note : map.notes) said = said || note.find("uninformative") != std::string::npos;
+  for (const auto& note : map.notes) said = said || note.find("no per-point labels") != std::string::npos;
   EXPECT_TRUE(said);
 }
 

@@ -1,0 +1,139 @@
+#include "openplace/detect/room_shape.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <nlohmann/json.hpp>
+
+#include "openplace/detect/map.h"
+#include "openplace/util/atomic_file.h"
+#include "openplace/util/error.h"
+#include "openplace/util/test_util.h"
+
+namespace openplace {
+namespace {
+namespace fs = std::filesystem;
+
+const fs::path kData = fs::path(OPENPLACE_SOURCE_DIR) / "tests" / "data" / "room_shape";
+
+size_t Feature(const std::string& name) {
+  const auto& names = RoomShapeFeatureNames();
+  return size_t(std::find(names.begin(), names.end(), name) - names.begin());
+}
+
+TEST(RoomShape, FeaturesOfAHandMadePlanHaveKnownValues) {
+  const BuildingLayout layout = ReadLayout(kData / "layout.json");
+  const auto f = RoomShapeFeatures(layout);
+  ASSERT_EQ(f.size(), layout.rooms.size());
+  // Room 1, the 9 x 1.2 m corridor: touches the living room, kitchen, both
+  // bedrooms and the closet (the bathroom is 0.8 m away, beyond contact).
+  EXPECT_NEAR(f[0][Feature("area_m2")], 10.8, 1e-9);
+  EXPECT_NEAR(f[0][Feature("short_side_m")], 1.2, 1e-9);
+  EXPECT_NEAR(f[0][Feature("long_side_m")], 9.0, 1e-9);
+  EXPECT_NEAR(f[0][Feature("elongation")], 7.5, 1e-9);
+  EXPECT_NEAR(f[0][Feature("rectangularity")], 1.0, 1e-9);
+  EXPECT_EQ(f[0][Feature("neighbours")], 5);
+  EXPECT_NEAR(f[0][Feature("inscribed_radius_m")], 0.6, 0.05);
+  EXPECT_EQ(f[0][Feature("hub")], 1.0);  // the most connected room
+  // Room 6, a 1 x 0.8 m closet: the smallest room, compactness 4 pi A / P^2.
+  EXPECT_NEAR(f[5][Feature("compactness")], 4 * M_PI * 0.8 / (3.6 * 3.6), 1e-9);
+  EXPECT_EQ(f[5][Feature("area_rank")], 0.0);
+  EXPECT_NEAR(f[5][Feature("shared_fraction")], 1.0, 1e-9);  // walled in by other rooms
+  // Room 2, the largest room; areas share the floor's total.
+  EXPECT_EQ(f[1][Feature("area_rank")], 1.0);
+  double share = 0;
+  for (const auto& room : f) share += room[Feature("area_share")];
+  EXPECT_NEAR(share, 1.0, 1e-9);
+  for (const auto& room : f) EXPECT_EQ(room[Feature("rooms_on_floor")], 9);
+  // Room 9 is cut at 45 degrees: not a rectangle.
+  EXPECT_NEAR(f[8][Feature("rectangularity")], 2.0 / 2.5, 1e-6);
+}
+
+TEST(RoomShape, TheShippedPriorGivesTheTrainingScriptsProbabilities) {
+  const auto shipped = RoomShapePrior::Shipped();
+  ASSERT_TRUE(shipped.has_value()) << "data/priors/room_shape.json is missing";
+  const RoomShapePrior prior = RoomShapePrior::Load(*shipped);
+  const auto known = nlohmann::json::parse(ReadFileToString(kData / "known_answers.json"));
+  const BuildingLayout layout = ReadLayout(kData / "layout.json");
+  const auto features = RoomShapeFeatures(layout);
+  const auto want_features = known.at("features").get<std::vector<std::vector<double>>>();
+  const auto want = known.at("probabilities").get<std::vector<std::vector<double>>>();
+  ASSERT_EQ(want.size(), features.size());
+  for (size_t r = 0; r < features.size(); ++r) {
+    for (size_t j = 0; j < features[r].size(); ++j) EXPECT_NEAR(features[r][j], want_features[r][j], 1e-9) << r << " " << j;
+    const auto p = prior.Probabilities(features[r]);
+    ASSERT_EQ(p.size(), want[r].size());
+    double total = 0;
+    for (size_t t = 0; t < p.size(); ++t) {
+      EXPECT_NEAR(p[t], want[r][t], 1e-6) << "room " << r + 1 << " type " << prior.types()[t];
+      total += p[t];
+    }
+    EXPECT_NEAR(total, 1.0, 1e-12);
+  }
+  EXPECT_EQ(prior.types().size(), 10u);
+  EXPECT_EQ(prior.types().back(), "other");
+  // Real plans make the corridor and the closet recognisable from shape alone.
+  const auto corridor = prior.Probabilities(features[0]);
+  EXPECT_EQ(prior.types()[size_t(std::max_element(corridor.begin(), corridor.end()) - corridor.begin())], "corridor");
+}
+
+TEST(RoomShape, BadPriorFilesAreFileErrors) {
+  const fs::path dir = testing_util::ScratchDir();
+  const auto write = [&](const std::string& text) {
+    testing_util::WriteBytes(dir / "prior.json", text);
+    return dir / "prior.json";
+  };
+  testing_util::ExpectFileError([&] { RoomShapePrior::Load(write("{")); }, "bad room-shape prior");
+  testing_util::ExpectFileError([&] { RoomShapePrior::Load(write(R"({"format": "x"})")); }, "not an openplace room-shape prior");
+  const std::string head = R"({"format": "openplace-room-shape-prior", "types": ["a", "b"], "features": ["area_m2"], )";
+  testing_util::ExpectFileError([&] {
+    RoomShapePrior::Load(write(head + R"("model": {"kind": "gradient_boosted_trees", "learning_rate": 1, "init": [0, 0],
+      "trees": [{"class": 0, "feature": [0, 0], "threshold": [1, 0], "left": [0, -1], "right": [1, -1], "value": [0, 1]}]}})"));
+  }, "child index");
+  testing_util::ExpectFileError([&] {
+    RoomShapePrior::Load(write(R"({"format": "openplace-room-shape-prior", "types": ["a", "b"], "features": ["colour"],
+      "model": {"kind": "logistic"}})"));
+  }, "unknown feature");
+  // A valid two-class stump: area <= 5 m2 favours "a".
+  const RoomShapePrior stump = RoomShapePrior::Load(write(head + R"("model": {"kind": "gradient_boosted_trees",
+      "learning_rate": 0.5, "init": [0, 0], "trees": [{"class": 0, "feature": [0, -2, -2], "threshold": [5, 0, 0],
+      "left": [1, -1, -1], "right": [2, -1, -1], "value": [0, 2, -2]}]}})"));
+  std::vector<double> f(RoomShapeFeatureNames().size(), 0.0);
+  f[0] = 4;
+  EXPECT_NEAR(stump.Probabilities(f)[0], 1 / (1 + std::exp(-1.0)), 1e-12);
+  f[0] = 6;
+  EXPECT_NEAR(stump.Probabilities(f)[0], 1 / (1 + std::exp(1.0)), 1e-12);
+}
+
+TEST(RoomShape, TypesMapIntoTheVocabularyPlusOther) {
+  EXPECT_EQ(ShapePriorType("kitchen"), "kitchen");
+  EXPECT_EQ(ShapePriorType("restroom"), "bathroom");
+  EXPECT_EQ(ShapePriorType("balcony"), "other");
+  EXPECT_EQ(ShapePriorType("garage"), "other");
+}
+
+TEST(TypeFusion, WeightsAndBiasCombineTheEvidenceLogLinearly) {
+  BuildingMap map;
+  map.vocabulary.types = {"kitchen", "bedroom"};
+  map.posterior_types = {"kitchen", "bedroom", "other"};
+  MapRoom room;
+  room.shape_probabilities = {0.2, 0.6, 0.2};
+  room.view_probabilities = {0.9, 0.1};
+  room.embedding.representatives = EmbeddingMatrix::Ones(1, 4);
+  room.embedding.informative_views = 1;
+  // Views only (shape weight 0): "other" gets the vocabulary's mean, 1/2.
+  auto p = FuseTypes(map, room, {0.0, 1.0, {}});
+  EXPECT_NEAR(p[0] / p[1], 9.0, 1e-9);
+  EXPECT_NEAR(p[2] / p[1], 5.0, 1e-9);
+  // Shape and views at weight 1, with a bias against "other".
+  p = FuseTypes(map, room, {1.0, 1.0, {0.0, 0.0, std::log(0.1)}});
+  EXPECT_NEAR(p[0] / p[1], (0.2 * 0.9) / (0.6 * 0.1), 1e-9);
+  EXPECT_NEAR(p[2] / p[1], (0.2 * 0.5 * 0.1) / (0.6 * 0.1), 1e-9);
+  // No views: the shape alone.
+  room.embedding.informative_views = 0;
+  p = FuseTypes(map, room, {1.0, 1.0, {}});
+  for (size_t t = 0; t < 3; ++t) EXPECT_NEAR(p[t], room.shape_probabilities[t], 1e-12);
+}
+
+}  // namespace
+}  // namespace openplace
