@@ -55,7 +55,7 @@ int main(int argc, char** argv) {
   std::vector<std::string> texts = {"I'm feeling hungry", "I need to use the toilet", "time to sleep",
                                     "where can I wash my clothes", "let's watch a movie", "I need to print a document"};
   const EmbeddingMatrix embedded = encoder.EncodeTexts(texts);
-  const EmbeddingMatrix type_texts = EncodeTypes(encoder, map.vocabulary);
+  const TypeTexts type_texts = TypeTexts::PerType(EncodeTypes(encoder, map.vocabulary));
   Calibration calibration;
   calibration.encoder = map.encoder;
   calibration.calibration_samples = 1000;

@@ -4,7 +4,7 @@
 Run by developers, not by CI (needs NumPy and scikit-learn: Debian's python3-sklearn, hence /usr/bin/python3):
 
     /usr/bin/python3 tools/train_room_shape.py [--build build] [--work /tmp/op-plans] [--out data/priors/room_shape.json]
-                                               [--answers tests/data/room_shape/known_answers.json] [--jobs 2]
+                                               [--answers tests/data/room_shape/known_answers.json] [--folds 3] [--jobs 2]
 
 1. Imports the shared real plans once (`openplace import r2v|cubicasa`, into WORK/r2v and WORK/cubicasa; skipped
    when WORK/<source>/import_report.json exists) from ../shared/data/r2v_lifull_floorplan_vectors and
@@ -13,8 +13,8 @@ Run by developers, not by CI (needs NumPy and scikit-learn: Debian's python3-skl
    so the features are always the current binary's).
 3. Splits by plan: a plan is held out when int(sha1(source + "/" + plan), 16) % 5 == 0 (about 20 % per source).
    Held-out plans are used for nothing but the final report: hyperparameters, sample weighting and the model
-   family are all chosen on a fixed inner split by plan of the training plans (validation: sha1 % 5 == 1,
-   a quarter of them; the others are fitted), then the chosen one is refitted on all training plans.
+   family are all chosen by cross-validation grouped by plan (GroupKFold, --folds) over the training plans, then
+   the chosen one is refitted on all training plans.
 4. Compares gradient-boosted trees (GradientBoostingClassifier) and multinomial logistic regression on
    log1p-transformed, standardised features, each with and without source-balanced sample weights (the model
    never sees the source), refits the CV-best on all training plans and writes OUT in the format
@@ -43,6 +43,7 @@ try:
     from joblib import Parallel, delayed
     from sklearn.ensemble import GradientBoostingClassifier
     from sklearn.linear_model import LogisticRegression
+    from sklearn.model_selection import GroupKFold
     from sklearn.preprocessing import StandardScaler
 except ImportError:
     sys.exit("train_room_shape.py needs scikit-learn: run it with /usr/bin/python3 (Debian's python3-sklearn)")
@@ -59,7 +60,7 @@ MODEL_PATH = "data/priors/room_shape.json"
 
 # Hyperparameter grids (kept small: the whole script should take a few minutes on 2 cores).
 GBT_DEPTHS = [2, 3]
-GBT_ROUNDS = [100, 150, 200, 250, 300]
+GBT_ROUNDS = [100, 150, 200]  # 250 and 300 were never better in cross-validation
 GBT_LEARNING_RATE = 0.1
 LR_C = [0.01, 0.1, 1.0, 10.0, 100.0]
 MAX_FILE_BYTES = 1_500_000
@@ -252,40 +253,41 @@ def metrics(p, y, sources):
     return out
 
 
-def inner_split(groups):
-    """The fixed inner validation split of the training plans: sha1(source/plan) % 5 == 1 (a quarter of them)."""
-    return np.array([int(hashlib.sha1(g.encode()).hexdigest(), 16) % 5 == 1 for g in groups])
-
-
 def _fit_trees_staged(depth, Xa, ya, wa, Xb):
     m = Gbt(depth, max(GBT_ROUNDS)).fit(Xa, ya, wa)
     return m.clf.classes_, m.staged_raw(Xb)
 
 
-def select(Xtr, ytr, str_, gtr, jobs):
-    """Scores every candidate on the fixed inner split of the training plans: criterion is the mean over
-    sources of the per-source log loss (each source counts the same)."""
-    va = inner_split(gtr)
-    fi = ~va
-    results = []
-    tasks = []
+def select(Xtr, ytr, str_, gtr, folds, jobs):
+    """Scores every candidate by GroupKFold cross-validation over the training plans (a plan's rooms stay in one
+    fold); criterion: the mean over sources of the per-source log loss (each source counts the same)."""
+    splits = list(GroupKFold(n_splits=folds).split(Xtr, ytr, gtr))
+    results, tasks = [], []
     for weighted in (False, True):
-        w = source_weights(str_[fi]) if weighted else np.ones(int(fi.sum()))
+        w = source_weights(str_) if weighted else np.ones(len(ytr))
         for C in LR_C:
-            m = Logistic(C).fit(Xtr[fi], ytr[fi], w)
-            p = softmax(full_raw(m.clf.classes_, m.raw(Xtr[va]), int(va.sum())))
-            results.append(candidate("logistic C=%g" % C, p, ytr[va], str_[va], ("logistic", C, weighted)))
+            p = np.zeros((len(ytr), len(TYPES)))
+            for a, b in splits:
+                m = Logistic(C).fit(Xtr[a], ytr[a], w[a])
+                p[b] = softmax(full_raw(m.clf.classes_, m.raw(Xtr[b]), len(b)))
+            results.append(candidate("logistic C=%g" % C, p, ytr, str_, ("logistic", C, weighted)))
         for depth in GBT_DEPTHS:
-            tasks.append((depth, weighted, w))
+            for a, b in splits:
+                tasks.append((depth, weighted, w[a], a, b))
     t = time.time()
-    out = Parallel(n_jobs=jobs)(delayed(_fit_trees_staged)(d, Xtr[fi], ytr[fi], w, Xtr[va]) for d, _, w in tasks)
-    log("  inner-split tree fits: %.0f s" % (time.time() - t))
-    for (depth, weighted, _), (classes, staged) in zip(tasks, out):
-        for r in GBT_ROUNDS:
-            p = softmax(full_raw(classes, staged[r], int(va.sum())))
-            results.append(candidate("trees depth %d, %d rounds" % (depth, r), p, ytr[va], str_[va],
-                                     ("trees", (depth, r), weighted)))
-    return results, int(fi.sum()), int(va.sum())
+    out = Parallel(n_jobs=jobs)(delayed(_fit_trees_staged)(d, Xtr[a], ytr[a], w, Xtr[b]) for d, _, w, a, b in tasks)
+    log("  cross-validated tree fits (%d): %.0f s" % (len(tasks), time.time() - t))
+    for depth in GBT_DEPTHS:
+        for weighted in (False, True):
+            ps = {r: np.zeros((len(ytr), len(TYPES))) for r in GBT_ROUNDS}
+            for (d, wd, _, a, b), (classes, staged) in zip(tasks, out):
+                if (d, wd) == (depth, weighted):
+                    for r in GBT_ROUNDS:
+                        ps[r][b] = softmax(full_raw(classes, staged[r], len(b)))
+            for r in GBT_ROUNDS:
+                results.append(candidate("trees depth %d, %d rounds" % (depth, r), ps[r], ytr, str_,
+                                         ("trees", (depth, r), weighted)))
+    return results
 
 
 def candidate(name, p, y, sources, key):
@@ -405,6 +407,7 @@ def main():
     ap.add_argument("--work", default="/tmp/op-plans")
     ap.add_argument("--out", default=MODEL_PATH)
     ap.add_argument("--answers", default="tests/data/room_shape/known_answers.json")
+    ap.add_argument("--folds", type=int, default=3, help="GroupKFold folds for model selection")
     ap.add_argument("--jobs", type=int, default=2, help="parallel tree fits (the result does not depend on it)")
     args = ap.parse_args()
     t0 = time.time()
@@ -442,11 +445,11 @@ def main():
 
     tr = ~test
     t = time.time()
-    results, n_fit, n_val = select(X[tr], y[tr], src[tr], grp[tr], args.jobs)
-    log("model selection (%d rooms fitted, %d validated): %.0f s" % (n_fit, n_val, time.time() - t))
+    results = select(X[tr], y[tr], src[tr], grp[tr], args.folds, args.jobs)
+    log("model selection: %.0f s" % (time.time() - t))
     results.sort(key=lambda r: (r["criterion"], r["name"]))
     for r in results:
-        log("  val %-62s loss %.4f  acc r2v %.3f cubicasa %.3f" % (
+        log("  cv %-62s loss %.4f  acc r2v %.3f cubicasa %.3f" % (
             r["name"], r["criterion"], r["metrics"]["accuracy"]["r2v"], r["metrics"]["accuracy"]["cubicasa"]))
 
     # The best of each family and weighting is refitted on all training plans and reported on the held-out
@@ -469,7 +472,7 @@ def main():
         log("held out %-62s acc r2v %.3f cubicasa %.3f all %.3f  loss %.4f" % (
             r["name"], m["accuracy"]["r2v"], m["accuracy"]["cubicasa"], m["accuracy"]["all"],
             m["log_loss"]["all"]))
-        report.append({"model": r["name"], "validation": r["metrics"], "validation_criterion": r["criterion"],
+        report.append({"model": r["name"], "cv": r["metrics"], "cv_criterion": r["criterion"],
                        "held_out": m})
         if chosen is None:
             mdl = export_trees(model, names, present) if model.kind != "logistic" else export_logistic(model, names)
@@ -485,6 +488,10 @@ def main():
     yt = y[test]
     recall = {t: (float(np.mean(pred[yt == k] == k)) if (yt == k).any() else None) for k, t in enumerate(TYPES)}
     confusion = [[int(((yt == a) & (pred == b)).sum()) for b in range(len(TYPES))] for a in range(len(TYPES))]
+    # Open-plan rooms carry several types: a prediction of any of them is also counted, separately.
+    hit_any = np.array([TYPES[k] in ts.split("|") for k, ts in zip(pred, data["types"][test])])
+    any_type = {s: float(np.mean(hit_any[src[test] == s])) for s in SOURCES}
+    any_type["all"] = float(np.mean(hit_any))
     if model.kind == "logistic":
         importance = None
     else:
@@ -506,12 +513,16 @@ def main():
                 "label": "primary type (the features CSV's type column) in the prior's vocabulary",
                 "types_without_training_rooms": [TYPES[k] for k in range(len(TYPES)) if k not in present],
                 "missing_type_raw_score": "log(%g)" % MISSING_PRIOR,
+                "notes": "The plans have no metric scale: R2V's import scales by doors, bathtubs and toilets; "
+                         "CubiCasa's sets each plan's median bedroom to 10.5 m2 (or, without bedrooms, its median "
+                         "room to 7 m2), so CubiCasa bedroom areas are narrower than real ones (interquartile "
+                         "10.9-12.2 m2). CubiCasa's 'other' is its catch-all class (Room, Hall, Office, Utility, "
+                         "garage ...); R2V's 'other' holds balconies, pipe spaces, stairs and unlabelled rooms.",
             },
             "split": {
                 "rule": 'held out when int(sha1(source + "/" + plan).hexdigest(), 16) % 5 == 0',
-                "selection": "fixed inner split of the training plans: fit on the others, validate on those with "
-                             'int(sha1(source + "/" + plan).hexdigest(), 16) % 5 == 1; criterion: mean over sources '
-                             "of the per-source log loss; the best is refitted on all training plans",
+                "selection": "%d-fold GroupKFold by plan over the training plans; criterion: mean over sources of "
+                             "the per-source log loss; the best is refitted on all training plans" % args.folds,
                 "held_out_plans": {s: sorted(set(data["plan"][(src == s) & test])) for s in SOURCES},
             },
             "features": {"computed_by": "openplace features (RoomShapeFeatures)", "all": all_names,
@@ -519,8 +530,11 @@ def main():
             "model": r["name"],
             "held_out": {"accuracy": m["accuracy"], "log_loss": m["log_loss"]["all"],
                          "log_loss_per_source": {s: m["log_loss"][s] for s in SOURCES},
+                         "accuracy_any_of_types": any_type,
                          "per_class_recall": recall, "confusion_true_by_predicted": confusion},
             "compared": report,
+            "cross_validation": [[r["name"], r["criterion"], r["metrics"]["accuracy"]["r2v"],
+                                  r["metrics"]["accuracy"]["cubicasa"]] for r in results],
             "feature_importances": importance,
             "script": "tools/train_room_shape.py",
             "sklearn_version": sklearn.__version__,

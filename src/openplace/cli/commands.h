@@ -106,6 +106,7 @@ struct EvalClassifyOptions {
   std::filesystem::path truth;
   std::string types;        // comma-separated list or a file with one type per line; empty = the map's vocabulary
   std::filesystem::path wordnet_dir;  // for re-typing with another vocabulary
+  std::optional<std::filesystem::path> calibration;  // re-fuse the type evidence with its fusion
   double min_iou = 0.5;
   bool json_only = false;
 };

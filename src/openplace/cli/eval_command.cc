@@ -112,7 +112,12 @@ nlohmann::ordered_json ClassifyJson(const ClassifyMetrics& m, const std::vector<
 }
 
 int RunEvalClassify(const EvalClassifyOptions& options, const GlobalFlags& flags, std::ostream& out) {
-  const BuildingMap map = ReadMap(options.map);
+  BuildingMap map = ReadMap(options.map);
+  if (options.calibration) {
+    const Calibration calibration = ReadCalibration(*options.calibration);
+    CheckCalibrationFits(calibration, map, options.calibration->string());
+    ApplyFusion(map, calibration.scoring.fusion);
+  }
   const BuildingLayout truth = ReadLayout(options.truth);
   const std::vector<std::string> types = options.types.empty() ? map.posterior_types : ParseTypes(options.types);
   std::unique_ptr<Encoder> encoder;
@@ -219,7 +224,8 @@ int RunEvalSelect(const EvalSelectOptions& options, const GlobalFlags& flags, st
   }
   const std::vector<Instruction> instructions =
       SelectInstructions(ReadInstructions(options.instructions), options.instruction_split);
-  SampleSet set = BuildSamples(data.Pointers(), data.truths, instructions, *encoder);
+  SampleSet set = BuildSamples(data.Pointers(), data.truths, instructions, *encoder,
+                               calibration.type_texts.rows.rows() > 0 ? &calibration.type_texts : nullptr);
   ScoreSamples(set, data.Pointers(), calibration.scoring);
   const Coverage cov = options.coverage.value_or(calibration.options.coverage);
   const bool rnd = calibration.options.randomized;
@@ -355,6 +361,9 @@ Runner RegisterEval(CLI::App& app, const GlobalFlags& flags) {
   cls->add_option("--truth", classify->truth, "truth.json with room types")->required()->check(CLI::ExistingFile);
   cls->add_option("--types", classify->types, "Vocabulary: comma-separated types or a file with one per line (default: the map's)");
   cls->add_option("--wordnet", classify->wordnet_dir, "WordNet directory (lexical encoder, other vocabularies)");
+  auto classify_calibration = std::make_shared<std::string>();
+  cls->add_option("--calibration", *classify_calibration, "Fuse the type evidence as this calibration does (default: as built)")
+      ->check(CLI::ExistingFile);
   cls->add_option("--min-iou", classify->min_iou, "IoU for a predicted room to match a truth room")->capture_default_str();
   cls->add_flag("--json", classify->json_only, "Print only the JSON object");
   cls->fallthrough();
@@ -374,8 +383,12 @@ Runner RegisterEval(CLI::App& app, const GlobalFlags& flags) {
   sel->add_option("--wordnet", select->wordnet_dir, "WordNet directory (lexical encoder)");
   sel->add_flag("--json", select->json_only, "Print only the JSON object");
   sel->fallthrough();
-  return [options, classify, cls, select, select_alpha, select_coverage, sel, &flags]() {
-    if (cls->parsed()) return RunEvalClassify(*classify, flags, std::cout);
+  return [options, classify, classify_calibration, cls, select, select_alpha, select_coverage, sel, &flags]() {
+    if (cls->parsed()) {
+      EvalClassifyOptions o = *classify;
+      if (!classify_calibration->empty()) o.calibration = *classify_calibration;
+      return RunEvalClassify(o, flags, std::cout);
+    }
     if (sel->parsed()) {
       EvalSelectOptions o = *select;
       if (*select_alpha != 0) o.alpha = *select_alpha;

@@ -46,10 +46,32 @@ std::string BuildingMap::Typing() const {
 
 std::vector<std::string> DefaultRoomTypes() { return synth::RoomTypes(); }
 
+std::vector<double> ViewTypeProbabilities(const BuildingMap& map, const MapRoom& room, const TypeFusion& fusion) {
+  const size_t n = map.vocabulary.types.size();
+  if (!room.embedding.informative()) return std::vector<double>(n, n ? 1.0 / double(n) : 0.0);
+  if (fusion.view_prototypes.rows() != Eigen::Index(n) || fusion.view_prototypes.cols() != room.embedding.representatives.cols()) {
+    return room.view_probabilities;
+  }
+  std::vector<double> logit(n, 0.0);
+  for (size_t t = 0; t < n; ++t) {
+    double best = -1;
+    for (Eigen::Index k = 0; k < room.embedding.representatives.rows(); ++k) {
+      best = std::max(best, double(room.embedding.representatives.row(k).dot(fusion.view_prototypes.row(Eigen::Index(t)))));
+    }
+    logit[t] = fusion.view_scale * best;
+  }
+  const double top = *std::max_element(logit.begin(), logit.end());
+  double total = 0;
+  for (double& l : logit) total += (l = std::exp(l - top));
+  for (double& l : logit) l /= total;
+  return logit;
+}
+
 std::vector<double> FuseTypes(const BuildingMap& map, const MapRoom& room, const TypeFusion& fusion) {
   const size_t n = map.posterior_types.size();
   std::vector<double> logit(n, 0.0);
   const bool views = room.embedding.informative() && !room.view_probabilities.empty();
+  const std::vector<double> view = views ? ViewTypeProbabilities(map, room, fusion) : std::vector<double>{};
   for (size_t t = 0; t < n; ++t) {
     if (room.has_shape() && t < room.shape_probabilities.size()) {
       logit[t] += fusion.shape_weight * std::log(std::max(1e-12, room.shape_probabilities[t]));
@@ -59,7 +81,7 @@ std::vector<double> FuseTypes(const BuildingMap& map, const MapRoom& room, const
       // ("other") gets the vocabulary's mean probability: no evidence either way.
       const auto& vocab = map.vocabulary.types;
       const auto it = std::find(vocab.begin(), vocab.end(), map.posterior_types[t]);
-      const double p = it != vocab.end() ? room.view_probabilities[size_t(it - vocab.begin())] : 1.0 / double(vocab.size());
+      const double p = it != vocab.end() ? view[size_t(it - vocab.begin())] : 1.0 / double(vocab.size());
       logit[t] += fusion.view_weight * std::log(std::max(1e-12, p));
     }
     if (t < fusion.bias.size()) logit[t] += fusion.bias[t];
@@ -383,7 +405,8 @@ void WriteMapFiles(const std::filesystem::path& dir, const BuildingMap& map) {
                 {"types", map.posterior_types},
                 {"shape_prior", map.shape_prior},
                 {"fusion", {{"shape_weight", map.fusion.shape_weight}, {"view_weight", map.fusion.view_weight},
-                            {"bias", map.fusion.bias}}}}},
+                            {"bias", map.fusion.bias}, {"view_prototypes", map.fusion.view_prototypes.rows() > 0},
+                            {"view_scale", map.fusion.view_scale}}}}},
               {"embeddings", {{"file", "embeddings.bin"}, {"dtype", "float32"}, {"byte_order", "little"}, {"rows", row}, {"dimension", dim}}},
               {"floors", layout["floors"]},
               {"rooms", layout["rooms"]},

@@ -25,10 +25,17 @@ namespace openplace {
 // The weights are fitted on validation data (openplace calibrate) and stored
 // in the calibration file; a room without one kind of evidence has a
 // uniform factor for it.
+//
+// P_view is either the zero-shot typing of the build (the views against the
+// type names, MapRoom::view_probabilities) or, when the calibration learned
+// view prototypes (the mean representative of the rooms of each type in its
+// validation buildings), softmax_t(view_scale * max_k cos(rep_k, prototype_t)).
 struct TypeFusion {
   double shape_weight = 1.0;
   double view_weight = 1.0;
-  std::vector<double> bias;  // per posterior type; empty = no bias
+  std::vector<double> bias;         // per posterior type; empty = no bias
+  EmbeddingMatrix view_prototypes;  // per vocabulary type, unit rows (zero: no example); empty: zero-shot
+  double view_scale = 10.0;         // temperature over the prototype cosines
 };
 
 struct MapRoom {
@@ -120,6 +127,9 @@ BuildingMap BuildMapWithoutViews(const BuildingLayout& rooms, const Encoder& enc
 // Recomputes every room's type_probabilities and the layout's room types
 // from the stored evidence with `fusion`.
 void ApplyFusion(BuildingMap& map, const TypeFusion& fusion);
+// P_view(type | room) over the map's vocabulary under `fusion` (uniform
+// without readable views).
+std::vector<double> ViewTypeProbabilities(const BuildingMap& map, const MapRoom& room, const TypeFusion& fusion);
 // Fused P(type | room) over map.posterior_types.
 std::vector<double> FuseTypes(const BuildingMap& map, const MapRoom& room, const TypeFusion& fusion);
 

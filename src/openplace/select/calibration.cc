@@ -56,20 +56,87 @@ std::vector<double> RoomScoresForText(const BuildingMap& map, const Eigen::Vecto
   return RoomScores(RoomSimilarities(map, text), map.encoder.logit_scale);
 }
 
+EmbeddingMatrix TypePrototypes::Normalized() const {
+  EmbeddingMatrix out = sums;
+  for (Eigen::Index t = 0; t < out.rows(); ++t) {
+    const float norm = out.row(t).norm();
+    if (norm > 0) out.row(t) /= norm;
+  }
+  return out;
+}
+
+EmbeddingMatrix TypePrototypes::Without(size_t index, const EmbeddingMatrix& embedded) const {
+  EmbeddingMatrix out = sums;
+  for (Eigen::Index t = 0; t < out.rows(); ++t) {
+    const double w = index < weights.size() ? weights[index][size_t(t)] : 0.0;
+    if (w != 0) out.row(t) -= float(w) * embedded.row(Eigen::Index(index));
+    const float norm = out.row(t).norm();
+    if (norm > 1e-6f) out.row(t) /= norm; else out.row(t).setZero();
+  }
+  return out;
+}
+
+TypePrototypes MakeTypePrototypes(const Encoder& encoder, const RoomTypeVocabulary& vocabulary,
+                                  const std::vector<Instruction>& instructions, const EmbeddingMatrix& embedded) {
+  TypePrototypes p;
+  p.sums = EncodeTypes(encoder, vocabulary);
+  p.weights.assign(instructions.size(), std::vector<double>(vocabulary.types.size(), 0.0));
+  for (size_t q = 0; q < instructions.size(); ++q) {
+    std::vector<size_t> named;
+    for (size_t t = 0; t < vocabulary.types.size(); ++t) {
+      const auto& wanted = instructions[q].room_types;
+      if (std::find(wanted.begin(), wanted.end(), vocabulary.types[t]) != wanted.end()) named.push_back(t);
+    }
+    for (const size_t t : named) {
+      p.weights[q][t] = 1.0 / double(named.size());
+      p.sums.row(Eigen::Index(t)) += float(p.weights[q][t]) * embedded.row(Eigen::Index(q));
+    }
+  }
+  return p;
+}
+
+TypeTexts MakeTypeExamples(const Encoder& encoder, const RoomTypeVocabulary& vocabulary,
+                           const std::vector<Instruction>& instructions, const EmbeddingMatrix& embedded) {
+  TypeTexts t = TypeTexts::PerType(EncodeTypes(encoder, vocabulary));
+  std::vector<std::pair<int, int>> extra;  // (instruction, type)
+  for (size_t q = 0; q < instructions.size(); ++q) {
+    if (embedded.row(Eigen::Index(q)).squaredNorm() == 0) continue;
+    for (size_t v = 0; v < vocabulary.types.size(); ++v) {
+      const auto& wanted = instructions[q].room_types;
+      if (std::find(wanted.begin(), wanted.end(), vocabulary.types[v]) != wanted.end()) extra.emplace_back(int(q), int(v));
+    }
+  }
+  const Eigen::Index base = t.rows.rows();
+  t.rows.conservativeResize(base + Eigen::Index(extra.size()), t.rows.cols());
+  for (size_t i = 0; i < extra.size(); ++i) {
+    t.rows.row(base + Eigen::Index(i)) = embedded.row(extra[i].first);
+    t.type.push_back(extra[i].second);
+    t.instruction.push_back(extra[i].first);
+  }
+  return t;
+}
+
 SampleSet BuildSamples(const std::vector<const BuildingMap*>& maps, const std::vector<BuildingLayout>& truths,
-                       const std::vector<Instruction>& instructions, const Encoder& encoder) {
+                       const std::vector<Instruction>& instructions, const Encoder& encoder,
+                       const TypeTexts* given_type_texts, const TypePrototypes* prototypes, bool leave_one_out) {
   Require(maps.size() == truths.size(), "calibrate: give one truth file per map (" + std::to_string(maps.size()) +
                                             " maps, " + std::to_string(truths.size()) + " truth files)");
   std::vector<std::string> texts;
   for (const auto& i : instructions) texts.push_back(i.text);
   const EmbeddingMatrix embedded = encoder.EncodeTexts(texts);
+  // Per instruction, the type embeddings it is compared with.
+  std::vector<TypeTexts> without;
+  if (!given_type_texts && prototypes) {
+    for (size_t q = 0; q < instructions.size(); ++q) without.push_back(TypeTexts::PerType(prototypes->Without(q, embedded)));
+  }
   SampleSet set;
   set.skipped_per_instruction.assign(instructions.size(), 0);
   for (size_t b = 0; b < maps.size(); ++b) {
     const BuildingMap& map = *maps[b];
     Require(map.encoder.identity == encoder.Identity(),
             "calibrate: map " + map.source + " was built with encoder " + map.encoder.identity + ", not " + encoder.Identity());
-    const EmbeddingMatrix type_texts = EncodeTypes(encoder, map.vocabulary);
+    const TypeTexts names =
+        given_type_texts || prototypes ? TypeTexts() : TypeTexts::PerType(EncodeTypes(encoder, map.vocabulary));
     const auto types = RoomTruthTypes(map, truths[b]);
     for (size_t q = 0; q < instructions.size(); ++q) {
       SelectionSample sample;
@@ -89,7 +156,9 @@ SampleSet BuildSamples(const std::vector<const BuildingMap*>& maps, const std::v
         ++set.skipped_per_instruction[q];
         continue;
       }
-      sample.evidence = EvidenceFor(map, embedded.row(Eigen::Index(q)).transpose(), type_texts);
+      const TypeTexts& type_texts = given_type_texts ? *given_type_texts : prototypes ? without[q] : names;
+      sample.evidence = EvidenceFor(map, embedded.row(Eigen::Index(q)).transpose(), type_texts,
+                                    given_type_texts && leave_one_out ? int(q) : -1);
       set.samples.push_back(std::move(sample));
     }
   }
@@ -293,10 +362,46 @@ MethodCalibration MethodFromJson(const json& j) {
   return m;
 }
 
+// Rows of unit length, stored sparse: [[index, value], ...] per row.
+json TypeTextsJson(const EmbeddingMatrix& m) {
+  json rows = json::array();
+  for (Eigen::Index r = 0; r < m.rows(); ++r) {
+    json row = json::array();
+    for (Eigen::Index d = 0; d < m.cols(); ++d) {
+      if (m(r, d) != 0) row.push_back({d, double(m(r, d))});
+    }
+    rows.push_back(row);
+  }
+  return {{"dimension", m.cols()}, {"rows", rows}};
+}
+
+EmbeddingMatrix TypeTextsFromJson(const json& j) {
+  const Eigen::Index dim = j.at("dimension").get<Eigen::Index>();
+  const json& rows = j.at("rows");
+  Require(dim >= 0 && dim <= (1 << 20), "type_texts dimension out of range");
+  EmbeddingMatrix m = EmbeddingMatrix::Zero(Eigen::Index(rows.size()), dim);
+  for (size_t r = 0; r < rows.size(); ++r) {
+    for (const json& entry : rows[r]) {
+      const long long d = entry.at(0).get<long long>();
+      Require(d >= 0 && d < dim, "type_texts index out of range");
+      const double v = entry.at(1).get<double>();
+      Require(std::isfinite(v), "type_texts value is not finite");
+      m(Eigen::Index(r), Eigen::Index(d)) = float(v);
+    }
+  }
+  return m;
+}
+
 json FusionJson(const TypeFusion& f, const std::vector<std::string>& types) {
-  json bias = json::object();
-  for (size_t t = 0; t < types.size() && t < f.bias.size(); ++t) bias[types[t]] = Number(f.bias[t]);
-  return {{"shape_weight", Number(f.shape_weight)}, {"view_weight", Number(f.view_weight)}, {"bias", bias}};
+  // Arrays in the posterior types' order (a JSON object would sort the names).
+  json bias = json::array();
+  for (size_t t = 0; t < f.bias.size(); ++t) bias.push_back(Number(f.bias[t]));
+  json j = {{"shape_weight", Number(f.shape_weight)}, {"view_weight", Number(f.view_weight)}, {"types", types}, {"bias", bias}};
+  if (f.view_prototypes.rows() > 0) {
+    j["view_scale"] = Number(f.view_scale);
+    j["view_prototypes"] = TypeTextsJson(f.view_prototypes);
+  }
+  return j;
 }
 
 }  // namespace
@@ -358,20 +463,44 @@ Calibration CalibrateMaps(std::vector<BuildingMap>& maps, const std::vector<Buil
   // 2. Score temperatures, on the validation buildings' samples.
   std::vector<const BuildingMap*> pointers;
   for (const auto& m : maps) pointers.push_back(&m);
-  SampleSet samples = BuildSamples(pointers, truths, instructions, encoder);
-  Require(!samples.samples.empty(), "calibrate: no instruction has a right room in any map (check --truth and room_types)");
-  std::vector<ScoringSample> fit;
-  for (const auto& s : samples.samples) {
-    if (maps.size() < 2 || validation[size_t(s.building)]) fit.push_back({s.building, s.evidence, s.truth});
-  }
+  std::vector<std::string> texts;
+  for (const auto& i : instructions) texts.push_back(i.text);
+  const EmbeddingMatrix embedded = encoder.EncodeTexts(texts);
+  // Instructions are typed against the type prototypes (mean of the bank's
+  // examples) or against the examples themselves (nearest); each is scored
+  // leaving the instruction out, and the better by validation NLL is kept.
+  const TypePrototypes prototypes = MakeTypePrototypes(encoder, maps.front().vocabulary, instructions, embedded);
+  const TypeTexts examples = MakeTypeExamples(encoder, maps.front().vocabulary, instructions, embedded);
   json nll = json::object();
   ScoringParams chosen;
-  for (const ScoringMode mode : {ScoringMode::kDirect, ScoringMode::kTypes, ScoringMode::kMixed}) {
-    const ScoringParams p = FitScoring(pointers, fit, mode, fusion);
-    const double value = ScoringNll(pointers, fit, p);
-    nll[ScoringModeName(mode)] = {{"nll", Number(value)}, {"direct_scale", p.direct_scale}, {"type_scale", p.type_scale},
-                                  {"instruction_scale", p.instruction_scale}};
-    if (mode == options.scoring) chosen = p;
+  SampleSet samples;
+  TypeTexts chosen_texts;
+  double chosen_nll = std::numeric_limits<double>::infinity();
+  for (const std::string typing_kind : {"prototypes", "nearest"}) {
+    SampleSet candidate = typing_kind == "prototypes"
+                              ? BuildSamples(pointers, truths, instructions, encoder, nullptr, &prototypes)
+                              : BuildSamples(pointers, truths, instructions, encoder, &examples, nullptr, true);
+    Require(!candidate.samples.empty(), "calibrate: no instruction has a right room in any map (check --truth and room_types)");
+    std::vector<ScoringSample> fit;
+    for (const auto& s : candidate.samples) {
+      if (maps.size() < 2 || validation[size_t(s.building)]) fit.push_back({s.building, s.evidence, s.truth});
+    }
+    for (const ScoringMode mode : {ScoringMode::kDirect, ScoringMode::kTypes, ScoringMode::kMixed}) {
+      if (mode == ScoringMode::kDirect && typing_kind != "prototypes") continue;  // the same either way
+      const ScoringParams p = FitScoring(pointers, fit, mode, fusion);
+      const double value = ScoringNll(pointers, fit, p);
+      nll[mode == ScoringMode::kDirect ? "direct" : ScoringModeName(mode) + "/" + typing_kind] = {
+          {"nll", Number(value)}, {"direct_scale", p.direct_scale}, {"type_scale", p.type_scale},
+          {"instruction_scale", p.instruction_scale}};
+      if (mode == options.scoring && value < chosen_nll) {
+        chosen_nll = value;
+        chosen = p;
+        chosen_texts = typing_kind == "prototypes" ? TypeTexts::PerType(prototypes.Normalized()) : examples;
+        samples = std::move(candidate);
+        candidate = SampleSet();
+        break;
+      }
+    }
   }
   ScoreSamples(samples, pointers, chosen);
   // 3. The conformal part.
@@ -380,6 +509,7 @@ Calibration CalibrateMaps(std::vector<BuildingMap>& maps, const std::vector<Buil
   c.shape_prior = maps.front().shape_prior;
   c.scoring = chosen;
   c.fusion_types = maps.front().posterior_types;
+  c.type_texts = chosen_texts;
   c.fit = {{"validation_nll", nll}, {"fusion_rooms", [&] {
              size_t n = 0;
              for (const auto& b : fit_types) for (const auto& r : b) n += r.empty() ? 0 : 1;
@@ -415,6 +545,11 @@ void WriteCalibration(const std::filesystem::path& path, const Calibration& c) {
                                  {"validation_buildings", c.validation_buildings}, {"instructions", c.instructions}}},
                     {"alpha_star", c.For(c.options.method).alpha_star},
                     {"fit", c.fit},
+                    {"type_texts", [&] {
+                       json j = TypeTextsJson(c.type_texts.rows);
+                       j["types"] = c.type_texts.type;
+                       return j;
+                     }()},
                     {"any", coverage_json(c.any)},
                     {"all", coverage_json(c.all)},
                     {"sources", c.sources}};
@@ -445,10 +580,15 @@ Calibration ReadCalibration(const std::filesystem::path& path) {
     const json& fusion = sc.at("fusion");
     c.scoring.fusion.shape_weight = FromNumber(fusion.at("shape_weight"));
     c.scoring.fusion.view_weight = FromNumber(fusion.at("view_weight"));
-    for (const auto& [type, value] : fusion.at("bias").items()) {
-      c.fusion_types.push_back(type);
-      c.scoring.fusion.bias.push_back(FromNumber(value));
+    if (fusion.contains("view_prototypes")) {
+      c.scoring.fusion.view_scale = FromNumber(fusion.at("view_scale"));
+      Require(std::isfinite(c.scoring.fusion.view_scale) && c.scoring.fusion.view_scale > 0, "view_scale must be positive");
+      c.scoring.fusion.view_prototypes = TypeTextsFromJson(fusion.at("view_prototypes"));
     }
+    c.fusion_types = fusion.at("types").get<std::vector<std::string>>();
+    for (const auto& value : fusion.at("bias")) c.scoring.fusion.bias.push_back(FromNumber(value));
+    Require(c.scoring.fusion.bias.empty() || c.scoring.fusion.bias.size() == c.fusion_types.size(),
+            "one fusion bias per type");
     c.options.method = ParseConformalMethod(doc.at("method").get<std::string>());
     c.options.coverage = ParseCoverage(doc.at("coverage").get<std::string>());
     const auto range = doc.value("alpha_range", std::vector<double>{0.05, 0.3});
@@ -466,6 +606,12 @@ Calibration ReadCalibration(const std::filesystem::path& path) {
     c.validation_buildings = s.value("validation_buildings", 0);
     c.instructions = s.value("instructions", 0);
     c.fit = doc.value("fit", json::object());
+    if (doc.contains("type_texts")) {
+      c.type_texts.rows = TypeTextsFromJson(doc.at("type_texts"));
+      c.type_texts.type = doc.at("type_texts").at("types").get<std::vector<int>>();
+      Require(c.type_texts.type.size() == size_t(c.type_texts.rows.rows()), "one type per type text");
+      c.type_texts.instruction.assign(c.type_texts.type.size(), -1);
+    }
     for (const Coverage coverage : {Coverage::kAny, Coverage::kAll}) {
       const json& j = doc.at(CoverageName(coverage));
       CoverageCalibration& cc = coverage == Coverage::kAny ? c.any : c.all;
@@ -504,6 +650,9 @@ void CheckCalibrationFits(const Calibration& c, const BuildingMap& map, const st
                               (map.Typing() == "shape" ? "an unlabelled scan or a 2D map" : "a labelled scan") +
                               "); use the calibration for " + CalibrationName(map) + " or make one with openplace calibrate");
   }
+  if (!c.fusion_types.empty() && c.fusion_types != map.posterior_types) {
+    throw FileError(path, "its type fusion is over other room types than the map's; recalibrate");
+  }
   if (c.shape_prior != map.shape_prior) {
     throw FileError(path, "made with room-shape prior '" + c.shape_prior + "', but the map was built with '" +
                               map.shape_prior + "'; rebuild the map or recalibrate");
@@ -517,7 +666,9 @@ void QueryOptions::Check() const {
 namespace {
 
 bool SameFusion(const TypeFusion& a, const TypeFusion& b) {
-  return a.shape_weight == b.shape_weight && a.view_weight == b.view_weight && a.bias == b.bias;
+  return a.shape_weight == b.shape_weight && a.view_weight == b.view_weight && a.bias == b.bias &&
+         a.view_scale == b.view_scale && a.view_prototypes.rows() == b.view_prototypes.rows() &&
+         a.view_prototypes.cols() == b.view_prototypes.cols() && a.view_prototypes == b.view_prototypes;
 }
 
 std::string Percent(double p) {
@@ -536,7 +687,7 @@ std::string Thousands(int n) {
 }  // namespace
 
 QueryResult QueryEmbedded(const BuildingMap& map_in, const Calibration* calibration, const std::string& instruction,
-                          const Eigen::VectorXf& text, const EmbeddingMatrix& type_texts, const QueryOptions& options) {
+                          const Eigen::VectorXf& text, const TypeTexts& type_texts, const QueryOptions& options) {
   options.Check();
   // The calibration's fusion of type evidence; re-fused on a copy when the
   // caller did not apply it.
@@ -610,7 +761,9 @@ QueryResult Query(const BuildingMap& map, const Encoder& encoder, const Calibrat
                 encoder.Identity() + "; run openplace calibrate for this encoder");
   }
   const EmbeddingMatrix text = encoder.EncodeTexts({instruction});
-  const EmbeddingMatrix type_texts = EncodeTypes(encoder, map.vocabulary);
+  const TypeTexts type_texts = calibration != nullptr && calibration->type_texts.rows.rows() > 0
+                                   ? calibration->type_texts
+                                   : TypeTexts::PerType(EncodeTypes(encoder, map.vocabulary));
   return QueryEmbedded(map, calibration, instruction, text.row(0).transpose(), type_texts, options);
 }
 

@@ -49,10 +49,36 @@ MapsWithTruth ReadMapsWithTruth(const std::vector<std::filesystem::path>& maps,
 // the paper's direct scores at the encoder's default temperature.
 std::vector<double> RoomScoresForText(const BuildingMap& map, const Eigen::VectorXf& text);
 
+// Type prototypes for P(t | instruction): per vocabulary type, the sum of the
+// type's prompt embedding and of the embeddings of the calibration
+// instructions that name it (each weighted 1 / its number of types). Their
+// cosine with an instruction is the text-to-type similarity; a type name
+// alone says little about "I'm feeling hungry", the instructions that ask
+// for a kitchen say more.
+struct TypePrototypes {
+  EmbeddingMatrix sums;                         // vocabulary types x dimension, not normalised
+  std::vector<std::vector<double>> weights;     // per instruction, its weight in each type's sum
+  EmbeddingMatrix Normalized() const;           // rows of unit length (zero rows stay zero)
+  // The prototypes without instruction `index` (leave-one-out), normalised.
+  EmbeddingMatrix Without(size_t index, const EmbeddingMatrix& instruction_embeddings) const;
+};
+TypePrototypes MakeTypePrototypes(const Encoder& encoder, const RoomTypeVocabulary& vocabulary,
+                                  const std::vector<Instruction>& instructions, const EmbeddingMatrix& embedded);
+// The type names' embeddings and every bank instruction, each a row of each
+// type it names: typing an instruction by its nearest example.
+TypeTexts MakeTypeExamples(const Encoder& encoder, const RoomTypeVocabulary& vocabulary,
+                           const std::vector<Instruction>& instructions, const EmbeddingMatrix& embedded);
+
 // The evidence of every instruction in every map (scores left empty). Maps
-// must share the encoder's identity (Error otherwise).
+// must share the encoder's identity (Error otherwise). Type similarities are
+// with `type_texts` when given (rows per vocabulary type), else with the
+// prototypes without the instruction itself when `prototypes` is given, else
+// with the encoded type names. `leave_one_out` skips the rows of `type_texts`
+// that are the instruction itself.
 SampleSet BuildSamples(const std::vector<const BuildingMap*>& maps, const std::vector<BuildingLayout>& truths,
-                       const std::vector<Instruction>& instructions, const Encoder& encoder);
+                       const std::vector<Instruction>& instructions, const Encoder& encoder,
+                       const TypeTexts* type_texts = nullptr, const TypePrototypes* prototypes = nullptr,
+                       bool leave_one_out = false);
 // Fills every sample's scores with ScoreRooms(params).
 void ScoreSamples(SampleSet& set, const std::vector<const BuildingMap*>& maps, const ScoringParams& params);
 
@@ -100,6 +126,7 @@ struct Calibration {
   int buildings = 0, validation_buildings = 0, instructions = 0;
   CoverageCalibration any, all;
   std::vector<std::string> fusion_types;  // the types the fusion bias is over
+  TypeTexts type_texts;                    // what instructions are typed against; empty: the encoded type names
   std::vector<std::string> sources;  // the maps it was made from
   nlohmann::json fit = nlohmann::json::object();  // what the fits measured (NLL per scoring mode, ...)
   const MethodCalibration& For(ConformalMethod method, Coverage coverage) const;
@@ -174,10 +201,10 @@ struct QueryResult {
 // re-fused on a copy.
 QueryResult Query(const BuildingMap& map, const Encoder& encoder, const Calibration* calibration,
                   const std::string& instruction, const QueryOptions& options);
-// The same from an embedded instruction and the map's type embeddings
-// (EncodeTypes(encoder, map.vocabulary)): no text encoding, for servers and
-// benchmarks.
+// The same from an embedded instruction and what it is typed against (the
+// calibration's type_texts, or TypeTexts::PerType(EncodeTypes(encoder,
+// map.vocabulary))): no text encoding, for servers and benchmarks.
 QueryResult QueryEmbedded(const BuildingMap& map, const Calibration* calibration, const std::string& instruction,
-                          const Eigen::VectorXf& text, const EmbeddingMatrix& type_texts, const QueryOptions& options);
+                          const Eigen::VectorXf& text, const TypeTexts& type_texts, const QueryOptions& options);
 
 }  // namespace openplace

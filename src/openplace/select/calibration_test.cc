@@ -131,21 +131,21 @@ TEST(Calibration, QueriesSayWhenTheCalibrationIsTooSmall) {
   text[3] = 1;
   QueryOptions options;
   options.alpha = 0.1;  // needs 9 samples
-  const QueryResult r = QueryEmbedded(f.map, &small, "cook", text, EmbeddingMatrix(0, 16), options);
+  const QueryResult r = QueryEmbedded(f.map, &small, "cook", text, TypeTexts(), options);
   EXPECT_EQ(r.q_hat, kInfiniteQuantile);
   EXPECT_EQ(r.rooms.size(), 5u);
   EXPECT_NE(r.guarantee.find("Too few calibration pairs"), std::string::npos) << r.guarantee;
   EXPECT_EQ(r.rooms.front().id, 4);
   options.alpha = 0.5;  // rank ceil(6 * 0.5) = 3 -> q_hat 0.7
-  const QueryResult s = QueryEmbedded(f.map, &small, "cook", text, EmbeddingMatrix(0, 16), options);
+  const QueryResult s = QueryEmbedded(f.map, &small, "cook", text, TypeTexts(), options);
   EXPECT_DOUBLE_EQ(s.q_hat, 0.7);
   EXPECT_EQ(s.rooms.size(), 1u);  // room 4 alone holds ~all the mass, which crosses 0.7
   // An instruction the encoder cannot read: uniform scores, said so.
-  const QueryResult blank = QueryEmbedded(f.map, &small, "xyzzy", Eigen::VectorXf::Zero(16), EmbeddingMatrix(0, 16), options);
+  const QueryResult blank = QueryEmbedded(f.map, &small, "xyzzy", Eigen::VectorXf::Zero(16), TypeTexts(), options);
   EXPECT_FALSE(blank.informative);
   EXPECT_NE(blank.guarantee.find("uniform"), std::string::npos);
   options.method = ConformalMethod::kCp;
-  EXPECT_THROW(QueryEmbedded(f.map, nullptr, "cook", text, EmbeddingMatrix(0, 16), options), Error);
+  EXPECT_THROW(QueryEmbedded(f.map, nullptr, "cook", text, TypeTexts(), options), Error);
 }
 
 TEST(Calibration, TheShippedLexicalCalibrationIsFound) {

@@ -43,13 +43,34 @@ std::string ScoringModeName(ScoringMode mode) {
   return "?";
 }
 
-InstructionEvidence EvidenceFor(const BuildingMap& map, const Eigen::VectorXf& text, const EmbeddingMatrix& type_texts) {
+TypeTexts TypeTexts::PerType(const EmbeddingMatrix& rows) {
+  TypeTexts t;
+  t.rows = rows;
+  for (Eigen::Index r = 0; r < rows.rows(); ++r) {
+    t.type.push_back(int(r));
+    t.instruction.push_back(-1);
+  }
+  return t;
+}
+
+std::vector<double> TypeCosines(const TypeTexts& texts, const Eigen::VectorXf& text, size_t types, int exclude) {
+  Require(texts.type.size() == size_t(texts.rows.rows()) && texts.instruction.size() == texts.type.size(),
+          "scoring: one type and instruction per type text");
+  Require(texts.rows.rows() == 0 || texts.rows.cols() == text.size(), "scoring: text and type embeddings differ in dimension");
+  std::vector<double> cosines(types, -1.0);
+  for (Eigen::Index r = 0; r < texts.rows.rows(); ++r) {
+    const int t = texts.type[size_t(r)];
+    if (t < 0 || size_t(t) >= types || (exclude >= 0 && texts.instruction[size_t(r)] == exclude)) continue;
+    cosines[size_t(t)] = std::max(cosines[size_t(t)], double(texts.rows.row(r).dot(text)));
+  }
+  return cosines;
+}
+
+InstructionEvidence EvidenceFor(const BuildingMap& map, const Eigen::VectorXf& text, const TypeTexts& type_texts,
+                                int exclude) {
   InstructionEvidence e;
   e.similarities = RoomSimilarities(map, text);
-  Require(type_texts.rows() == Eigen::Index(map.vocabulary.types.size()), "scoring: one type embedding per vocabulary type");
-  Require(type_texts.cols() == text.size(), "scoring: text and type embeddings differ in dimension");
-  e.type_cosines.resize(size_t(type_texts.rows()));
-  for (Eigen::Index t = 0; t < type_texts.rows(); ++t) e.type_cosines[size_t(t)] = double(type_texts.row(t).dot(text));
+  e.type_cosines = TypeCosines(type_texts, text, map.vocabulary.types.size(), exclude);
   return e;
 }
 
@@ -86,67 +107,36 @@ std::vector<double> ScoreRooms(const BuildingMap& map, const InstructionEvidence
   return logit;
 }
 
-TypeFusion FitTypeFusion(const std::vector<const BuildingMap*>& maps,
-                         const std::vector<std::vector<std::vector<std::string>>>& truth_types) {
-  Require(maps.size() == truth_types.size(), "fusion: one truth list per map");
-  Require(!maps.empty(), "fusion: no maps");
-  const std::vector<std::string>& types = maps.front()->posterior_types;
-  const size_t k = types.size();
-  // Per room: log P_shape and log P_view per type (0 when absent) and the target mask.
-  struct Row {
-    std::vector<double> shape, view;
-    std::vector<bool> target;
-  };
-  std::vector<Row> rows;
-  for (size_t b = 0; b < maps.size(); ++b) {
-    const BuildingMap& map = *maps[b];
-    Require(map.posterior_types == types, "fusion: the maps type rooms over different types");
-    for (size_t r = 0; r < map.rooms.size() && r < truth_types[b].size(); ++r) {
-      if (truth_types[b][r].empty()) continue;
-      const MapRoom& room = map.rooms[r];
-      Row row;
-      row.shape.assign(k, 0.0);
-      row.view.assign(k, 0.0);
-      row.target.assign(k, false);
-      bool any = false;
-      for (const auto& t : truth_types[b][r]) {
-        const auto it = std::find(types.begin(), types.end(), t);
-        const auto other = std::find(types.begin(), types.end(), "other");
-        const size_t idx = it != types.end() ? size_t(it - types.begin()) : (other != types.end() ? size_t(other - types.begin()) : k);
-        if (idx < k) row.target[idx] = any = true;
-      }
-      if (!any) continue;
-      const bool views = room.embedding.informative() && !room.view_probabilities.empty();
-      for (size_t t = 0; t < k; ++t) {
-        if (room.has_shape()) row.shape[t] = std::log(std::max(1e-12, room.shape_probabilities[t]));
-        if (views) {
-          const auto& vocab = map.vocabulary.types;
-          const auto it = std::find(vocab.begin(), vocab.end(), types[t]);
-          const double p = it != vocab.end() ? room.view_probabilities[size_t(it - vocab.begin())] : 1.0 / double(vocab.size());
-          row.view[t] = std::log(std::max(1e-12, p));
-        }
-      }
-      rows.push_back(std::move(row));
-    }
-  }
-  TypeFusion fusion;
-  fusion.bias.assign(k, 0.0);
-  if (rows.empty()) return fusion;
-  // Convex in (shape_weight, view_weight, bias): plain gradient descent with
-  // Adam steps, a small L2 pull of the biases toward 0.
+namespace {
+
+struct FusionRow {
+  std::vector<double> shape, view;  // log P_shape, log P_view per posterior type (0 when absent)
+  std::vector<bool> target;
+  const MapRoom* room = nullptr;
+  const BuildingMap* map = nullptr;
+  bool views = false;
+};
+
+// Fits shape_weight, view_weight and the biases for fixed view
+// probabilities: convex, plain gradient descent with Adam steps and a small
+// L2 pull of the biases toward 0. Returns the mean NLL.
+double FitWeights(const std::vector<FusionRow>& rows, size_t k, TypeFusion& fusion) {
   const double l2 = 1e-3;
   std::vector<double> theta(k + 2, 0.0), m(k + 2, 0.0), v(k + 2, 0.0);
   theta[0] = theta[1] = 1.0;
   const double rate = 0.02, beta1 = 0.9, beta2 = 0.999;
   std::vector<double> z(k), grad(k + 2);
-  for (int it = 1; it <= 3000; ++it) {
+  double nll = 0;
+  for (int it = 1; it <= 2000; ++it) {
     std::fill(grad.begin(), grad.end(), 0.0);
-    for (const Row& row : rows) {
+    nll = 0;
+    for (const FusionRow& row : rows) {
       for (size_t t = 0; t < k; ++t) z[t] = theta[0] * row.shape[t] + theta[1] * row.view[t] + theta[2 + t];
       std::vector<double> p = z;
       Softmax(p);
       double in_target = 0;
       for (size_t t = 0; t < k; ++t) in_target += row.target[t] ? p[t] : 0.0;
+      nll -= std::log(std::max(1e-300, in_target));
       for (size_t t = 0; t < k; ++t) {
         const double q = row.target[t] ? p[t] / std::max(1e-300, in_target) : 0.0;
         const double d = p[t] - q;  // d loss / d z_t
@@ -168,8 +158,124 @@ TypeFusion FitTypeFusion(const std::vector<const BuildingMap*>& maps,
   }
   fusion.shape_weight = theta[0];
   fusion.view_weight = theta[1];
+  fusion.bias.assign(k, 0.0);
   for (size_t t = 0; t < k; ++t) fusion.bias[t] = theta[2 + t];
-  return fusion;
+  return nll / double(rows.size());
+}
+
+Eigen::RowVectorXf MeanRepresentative(const MapRoom& room) {
+  Eigen::RowVectorXf mean = room.embedding.representatives.colwise().sum();
+  const float norm = mean.norm();
+  if (norm > 0) mean /= norm;
+  return mean;
+}
+
+}  // namespace
+
+TypeFusion FitTypeFusion(const std::vector<const BuildingMap*>& maps,
+                         const std::vector<std::vector<std::vector<std::string>>>& truth_types) {
+  Require(maps.size() == truth_types.size(), "fusion: one truth list per map");
+  Require(!maps.empty(), "fusion: no maps");
+  const std::vector<std::string>& types = maps.front()->posterior_types;
+  const std::vector<std::string>& vocab = maps.front()->vocabulary.types;
+  const size_t k = types.size();
+  std::vector<FusionRow> rows;
+  for (size_t b = 0; b < maps.size(); ++b) {
+    const BuildingMap& map = *maps[b];
+    Require(map.posterior_types == types && map.vocabulary.types == vocab, "fusion: the maps type rooms over different types");
+    for (size_t r = 0; r < map.rooms.size() && r < truth_types[b].size(); ++r) {
+      if (truth_types[b][r].empty()) continue;
+      const MapRoom& room = map.rooms[r];
+      FusionRow row;
+      row.shape.assign(k, 0.0);
+      row.view.assign(k, 0.0);
+      row.target.assign(k, false);
+      bool any = false;
+      for (const auto& t : truth_types[b][r]) {
+        const auto it = std::find(types.begin(), types.end(), t);
+        const auto other = std::find(types.begin(), types.end(), "other");
+        const size_t idx = it != types.end() ? size_t(it - types.begin()) : (other != types.end() ? size_t(other - types.begin()) : k);
+        if (idx < k) row.target[idx] = any = true;
+      }
+      if (!any) continue;
+      if (room.has_shape()) {
+        for (size_t t = 0; t < k; ++t) row.shape[t] = std::log(std::max(1e-12, room.shape_probabilities[t]));
+      }
+      row.room = &room;
+      row.map = &map;
+      row.views = room.embedding.informative() && !room.view_probabilities.empty();
+      rows.push_back(std::move(row));
+    }
+  }
+  TypeFusion best;
+  best.bias.assign(k, 0.0);
+  if (rows.empty()) return best;
+  // View prototypes: per vocabulary type, the sum of the mean representatives
+  // of its rooms; each room is scored against the prototypes without itself.
+  const Eigen::Index dim = maps.front()->encoder.dimension;
+  EmbeddingMatrix sums = EmbeddingMatrix::Zero(Eigen::Index(vocab.size()), dim);
+  std::vector<Eigen::RowVectorXf> means(rows.size());
+  std::vector<std::vector<double>> weight(rows.size(), std::vector<double>(vocab.size(), 0.0));
+  size_t with_views = 0;
+  for (size_t i = 0; i < rows.size(); ++i) {
+    if (!rows[i].views) continue;
+    ++with_views;
+    means[i] = MeanRepresentative(*rows[i].room);
+    std::vector<size_t> named;
+    for (size_t v = 0; v < vocab.size(); ++v) {
+      const auto it = std::find(types.begin(), types.end(), vocab[v]);
+      if (it != types.end() && rows[i].target[size_t(it - types.begin())]) named.push_back(v);
+    }
+    for (const size_t v : named) {
+      weight[i][v] = 1.0 / double(named.size());
+      sums.row(Eigen::Index(v)) += float(weight[i][v]) * means[i];
+    }
+  }
+  const auto normalized = [](EmbeddingMatrix m) {
+    for (Eigen::Index t = 0; t < m.rows(); ++t) {
+      const float norm = m.row(t).norm();
+      if (norm > 1e-6f) m.row(t) /= norm; else m.row(t).setZero();
+    }
+    return m;
+  };
+  // Candidates: the zero-shot view typing of the build, and the prototypes at several temperatures.
+  std::vector<double> scales = {0.0};
+  if (with_views >= 10) scales.insert(scales.end(), {2, 4, 7, 10, 15, 20, 30, 45});
+  double best_nll = std::numeric_limits<double>::infinity();
+  for (const double scale : scales) {
+    TypeFusion candidate;
+    if (scale > 0) {
+      candidate.view_scale = scale;
+      candidate.view_prototypes = normalized(sums);
+    }
+    for (size_t i = 0; i < rows.size(); ++i) {
+      FusionRow& row = rows[i];
+      std::fill(row.view.begin(), row.view.end(), 0.0);
+      if (!row.views) continue;
+      std::vector<double> p;
+      if (scale > 0) {
+        TypeFusion loo = candidate;
+        for (size_t v = 0; v < vocab.size(); ++v) {
+          if (weight[i][v] != 0) loo.view_prototypes.row(Eigen::Index(v)) = sums.row(Eigen::Index(v)) - float(weight[i][v]) * means[i];
+        }
+        loo.view_prototypes = normalized(loo.view_prototypes);
+        p = ViewTypeProbabilities(*row.map, *row.room, loo);
+      } else {
+        p = row.room->view_probabilities;
+      }
+      for (size_t t = 0; t < k; ++t) {
+        const auto it = std::find(vocab.begin(), vocab.end(), types[t]);
+        const double pv = it != vocab.end() ? p[size_t(it - vocab.begin())] : 1.0 / double(vocab.size());
+        row.view[t] = std::log(std::max(1e-12, pv));
+      }
+    }
+    const double nll = FitWeights(rows, k, candidate);
+    if (nll < best_nll - 1e-9) {
+      best_nll = nll;
+      best = candidate;
+    }
+  }
+  return best;
 }
 
 namespace {

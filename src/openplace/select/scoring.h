@@ -39,8 +39,22 @@ struct InstructionEvidence {
   std::vector<double> similarities;  // per room, layout order
   std::vector<double> type_cosines;  // per map vocabulary type
 };
-// `type_texts`: EncodeTypes(encoder, map.vocabulary).
-InstructionEvidence EvidenceFor(const BuildingMap& map, const Eigen::VectorXf& text, const EmbeddingMatrix& type_texts);
+// What an instruction is compared with to say which room types it asks for:
+// rows of unit length, each standing for one vocabulary type (a type name's
+// embedding, a type prototype, or one example instruction). The cosine of an
+// instruction with a type is its largest cosine with that type's rows.
+struct TypeTexts {
+  EmbeddingMatrix rows;
+  std::vector<int> type;         // vocabulary index per row
+  std::vector<int> instruction;  // the bank instruction a row is (-1: none), for leave-one-out
+  // One row per type (type names or prototypes).
+  static TypeTexts PerType(const EmbeddingMatrix& rows);
+};
+// Cosines per vocabulary type (`types` of them; -1 for a type without rows),
+// ignoring the rows of instruction `exclude`.
+std::vector<double> TypeCosines(const TypeTexts& texts, const Eigen::VectorXf& text, size_t types, int exclude = -1);
+InstructionEvidence EvidenceFor(const BuildingMap& map, const Eigen::VectorXf& text, const TypeTexts& type_texts,
+                                int exclude = -1);
 
 // P(t | instruction) over map.posterior_types (0 for types outside the vocabulary).
 std::vector<double> InstructionTypeProbabilities(const BuildingMap& map, const std::vector<double>& type_cosines,
