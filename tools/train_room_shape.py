@@ -3,8 +3,10 @@
 
 Run by developers, not by CI (needs NumPy and scikit-learn: Debian's python3-sklearn, hence /usr/bin/python3):
 
-    /usr/bin/python3 tools/train_room_shape.py [--build build] [--work /tmp/op-plans] [--out data/priors/room_shape.json]
-                                               [--answers tests/data/room_shape/known_answers.json] [--folds 3] [--jobs 2]
+    /usr/bin/python3 tools/train_room_shape.py [--build build] [--work /tmp/op-plans]
+        [--out data/priors/room_shape.json] [--answers tests/data/room_shape/known_answers.json] [--folds 3] [--jobs 2]
+
+(about 5-8 minutes on 2 cores; the result does not depend on --jobs).
 
 1. Imports the shared real plans once (`openplace import r2v|cubicasa`, into WORK/r2v and WORK/cubicasa; skipped
    when WORK/<source>/import_report.json exists) from ../shared/data/r2v_lifull_floorplan_vectors and

@@ -424,6 +424,23 @@ TEST(Cli, BuildAndQueryWithTheNativeClipEncoder) {
   const ProcessResult q = Openplace("query " + (dir / "m").string() + " \"I'm feeling hungry\" --method top1 --json");
   ASSERT_EQ(q.code, 0) << q.err;
   EXPECT_EQ(nlohmann::json::parse(q.out)["rooms"].size(), 1u);
+  // A moved model folder: --model points the query at it; other weights are refused.
+  fs::copy(model, dir / "moved", fs::copy_options::recursive);
+  const std::string map_json = ReadFileToString(dir / "m" / "map.json");
+  auto stored = nlohmann::json::parse(map_json);
+  stored["encoder"]["options"]["model"] = (dir / "gone").string();
+  testing_util::WriteBytes(dir / "m" / "map.json", stored.dump());
+  EXPECT_EQ(Openplace("query " + (dir / "m").string() + " \"time to sleep\" --method top1").code, 1);
+  const ProcessResult moved = Openplace("query " + (dir / "m").string() + " \"time to sleep\" --method top1 --model " +
+                                        (dir / "moved").string());
+  EXPECT_EQ(moved.code, 0) << moved.err;
+  const std::string other = (fs::path(OPENPLACE_SOURCE_DIR) / "tests" / "data" / "clip" / "openai").string();
+  if (fs::exists(other)) {
+    const ProcessResult wrong = Openplace("query " + (dir / "m").string() + " \"time to sleep\" --method top1 --model " + other);
+    EXPECT_EQ(wrong.code, 1);
+    EXPECT_NE(wrong.err.find("other weights"), std::string::npos) << wrong.err;
+  }
+  testing_util::WriteBytes(dir / "m" / "map.json", map_json);
   // ACP needs a calibration made with this encoder; the shipped one is for the lexical encoder.
   const ProcessResult acp = Openplace("query " + (dir / "m").string() + " \"I'm feeling hungry\"");
   EXPECT_EQ(acp.code, 1);
