@@ -15,7 +15,8 @@ Ablations: "views only" (--no-shape-prior) and "shape + views" (the shipped prio
 CubiCasa builds these are "no evidence" and "shape only". Room-weighted accuracy and F1 are
 sum(x * rooms) / sum(rooms) over the plans that every ablation of the set built; per-type recall sums the
 confusion matrices (rows: truth types in the map's "types" order, last row: truth types outside that
-vocabulary). Scans already in the work directory are reused; maps are rebuilt. A plan that fails to
+vocabulary). A diagnostic row scores the shape prior alone: the argmax of the shape_probabilities that the
+shape-prior maps store per room, before the build fuses them with the views and the calibration's biases. Scans already in the work directory are reused; maps are rebuilt. A plan that fails to
 synthesise, build or evaluate is counted, its reason printed, and the run goes on. Sets read from
 ../shared/data are skipped with a message when it is absent. Uses only the standard library.
 """
@@ -37,8 +38,36 @@ PREBUILT = "/tmp/op-plans"  # a batch import of both sources, reused when it hol
 OUTSIDE = "(outside the vocabulary)"
 
 
+SHAPE_ARGMAX = "shapeargmax"
+
+
 class StepError(Exception):
     pass
+
+
+def shape_argmax(mdir, truth):
+    """An eval-classify-like record for the shape prior's own argmax, read from a shape-prior map's rooms.
+
+    Diagnostic, computed here rather than by `eval classify`: truth types outside the prior's vocabulary count as
+    'other' (what eval classify does on these sets); a room with several truth types counts as right when the
+    argmax is any of them. Only accuracy and the confusion matrix are filled in."""
+    types = json.load(open(PRIOR))["types"]
+    rooms = {r["id"]: r for r in json.load(open(os.path.join(mdir, "map.json")))["rooms"]}
+    confusion = [[0] * len(types) for _ in range(len(types) + 1)]
+    n = hits = 0
+    for t in json.load(open(truth))["rooms"]:
+        r = rooms.get(t["id"])
+        if not r or not r.get("shape_probabilities"):
+            continue
+        sp = r["shape_probabilities"]
+        pred = max(types, key=lambda k: sp.get(k, -1.0))
+        options = [x if x in types else "other" for x in (t.get("types") or [t["type"]])]
+        row = pred if pred in options else (t["type"] if t["type"] in types else "other")
+        confusion[types.index(row)][types.index(pred)] += 1
+        n += 1
+        hits += pred in options
+    return {"rooms": n, "accuracy": hits / n if n else 0.0, "f1": None, "mAP": None, "types": types,
+            "confusion": confusion, "matched_rooms": n, "truth_rooms": len(json.load(open(truth))["rooms"])}
 
 
 def run(args, timings, step):
@@ -159,8 +188,12 @@ class Runner:
                     c = json.loads(run([self.op, "eval", "classify", "--json", "--map", mdir, "--truth", truth],
                                        timings, "eval classify"))
                     results[key][plan] = c
+                    if not any(a == "--no-shape-prior" for a in extra):
+                        results.setdefault(SHAPE_ARGMAX, {})[plan] = shape_argmax(mdir, truth)
                 except (StepError, ValueError) as e:
                     failures.append((f"{plan} [{key}]", str(e)))
+        ablations.append(("(diagnostic) shape prior alone: argmax of map.json shape_probabilities", SHAPE_ARGMAX, None))
+        results.setdefault(SHAPE_ARGMAX, {})
         common = [p for p, _ in plans if all(p in results[k] for _, k, _ in ablations)]
         typed = [p for p in common if all(results[k][p]["rooms"] > 0 for _, k, _ in ablations)]
         print(f"\n### {name}: {len(typed)} plans scored ({len(plans)} scans; {len(common)} built in every ablation; "
@@ -173,8 +206,9 @@ class Runner:
             cs = [results[key][p] for p in typed]
             rooms = sum(c["rooms"] for c in cs)
             acc = sum(c["accuracy"] * c["rooms"] for c in cs) / rooms if rooms else float("nan")
-            f1 = sum(c["f1"] * c["rooms"] for c in cs) / rooms if rooms else float("nan")
-            mAP = sum(c["mAP"] * c["rooms"] for c in cs) / rooms if rooms else float("nan")
+            nan = float("nan")
+            f1 = sum(c["f1"] * c["rooms"] for c in cs) / rooms if rooms and key != SHAPE_ARGMAX else nan
+            mAP = sum(c["mAP"] * c["rooms"] for c in cs) / rooms if rooms and key != SHAPE_ARGMAX else nan
             support, hits = collections.Counter(), collections.Counter()
             errors = collections.defaultdict(collections.Counter)
             for c in cs:
@@ -193,8 +227,9 @@ class Runner:
             acc_no = sum(hits[t] for t in no_other) / n_no if n_no else float("nan")
             matched = sum(c.get("matched_rooms", 0) for c in cs)
             truth_rooms = sum(c.get("truth_rooms", 0) for c in cs)
-            print(f"| {label} | {len(cs)} | {rooms} ({matched} / {truth_rooms}) | {acc:.3f} | {acc_no:.3f} ({n_no} rooms) "
-                  f"| {f1:.3f} | {mAP:.3f} |")
+            fmt = lambda x: "-" if x != x else f"{x:.3f}"
+            print(f"| {label} | {len(cs)} | {rooms} ({matched} / {truth_rooms}) | {fmt(acc)} | {fmt(acc_no)} ({n_no} rooms) "
+                  f"| {fmt(f1)} | {fmt(mAP)} |")
         # per-type recall, one column per ablation
         order = json.load(open(PRIOR))["types"]
         all_types = set().union(*(r[0].keys() for r in recalls.values()))
@@ -219,7 +254,7 @@ class Runner:
             print(f"| {t} | " + " | ".join(cells) + " |")
         vocabularies = {key: results[key][typed[0]]["types"] for _, key, _ in ablations} if typed else {}
         for label, key, _ in ablations:
-            if key in vocabularies and "other" not in vocabularies[key]:
+            if key in vocabularies and "other" not in vocabularies[key] and recalls[key][0].get(OUTSIDE):
                 print(f"\n(the {label} maps' vocabulary has no 'other': their truth 'other' rooms are the row "
                       f"{OUTSIDE} and always count as wrong)")
         if failures:

@@ -158,6 +158,7 @@ namespace {
 
 struct MethodStats {
   double rmiou = 0, coverage = 0, set_size = 0, set_fraction = 0;  // set_fraction: |set| / rooms of the building
+  double pooled_coverage = 0;  // over all pairs rather than per instruction: what the guarantee is about
 };
 
 // Per instruction, RmIoU (Eq. 13: the mean over buildings of |C n C_true| / |C u C_true|),
@@ -184,7 +185,9 @@ SelectEvaluation EvaluateSets(const SampleSet& set, size_t instructions, Conform
     m.set_size += double(chosen.size());
     m.set_fraction += double(chosen.size()) / double(std::max<size_t>(1, s.scores.size()));
     ++e.samples[size_t(s.instruction)];
+    e.mean.pooled_coverage += Covers(chosen, s.truth, coverage) ? 1 : 0;
   }
+  if (!set.samples.empty()) e.mean.pooled_coverage /= double(set.samples.size());
   int counted = 0;
   for (size_t q = 0; q < instructions; ++q) {
     if (e.samples[q] == 0) continue;
@@ -209,7 +212,8 @@ SelectEvaluation EvaluateSets(const SampleSet& set, size_t instructions, Conform
 }
 
 nlohmann::ordered_json StatsJson(const MethodStats& m) {
-  return {{"rmiou", m.rmiou}, {"coverage", m.coverage}, {"set_size", m.set_size}, {"set_fraction", m.set_fraction}};
+  return {{"rmiou", m.rmiou}, {"coverage", m.coverage}, {"pooled_coverage", m.pooled_coverage}, {"set_size", m.set_size},
+          {"set_fraction", m.set_fraction}};
 }
 
 }  // namespace
@@ -333,7 +337,8 @@ int RunEvalSelect(const EvalSelectOptions& options, const GlobalFlags& flags, st
   }
   const auto row = [&](const std::string& name, double alpha, const MethodStats& m) {
     out << std::left << std::setw(22) << name << std::right << "alpha " << std::setw(5) << alpha << "  RmIoU " << m.rmiou
-        << "  coverage " << m.coverage << "  set size " << m.set_size << " (" << 100 * m.set_fraction << " % of the rooms)\n";
+        << "  coverage " << m.coverage << " (pooled " << m.pooled_coverage << ")  set size " << m.set_size << " ("
+        << 100 * m.set_fraction << " % of the rooms)\n";
   };
   out << "\nmean over " << std::count_if(at_star[0].samples.begin(), at_star[0].samples.end(), [](int n) { return n > 0; })
       << " instructions (" << set.samples.size() << " instruction-building pairs, " << set.skipped
