@@ -65,7 +65,9 @@ def main():
                 scans.append((f"{source}-{plan}", os.path.join(d, "scan.ply"), os.path.join(d, "truth.json")))
     else:
         print("note: ../shared/data is absent: calibrating on synthetic buildings only", file=sys.stderr)
-    for kind, extra, suffix in (("labelled", [], ""), ("shape", ["--ignore-labels"], "-shape")):
+    # Shape-only maps are fused without a per-type bias: the calibration buildings' type frequencies
+    # (the generator's offices and dining rooms) cost real plans more than they gain (docs/DETECTION.md).
+    for kind, extra, suffix, fit in (("labelled", [], "", []), ("shape", ["--ignore-labels"], "-shape", ["--no-fusion-bias"])):
         maps = []
         for name, scan, _ in scans:
             m = os.path.join(args.work, f"m-{name}{suffix}")
@@ -74,7 +76,7 @@ def main():
         out = os.path.join(ROOT, "data", "calibration", f"lexical{suffix}.json")
         subprocess.run([op, "calibrate", "--maps", *maps, "--truth", *[t for _, _, t in scans], "--instructions",
                         os.path.join(ROOT, "data", "instructions"), "--instruction-split", "fit", "--seed", "1",
-                        "--out", out], check=True)
+                        *fit, "--out", out], check=True)
     return 0
 
 

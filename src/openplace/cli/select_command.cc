@@ -124,12 +124,16 @@ Runner RegisterCalibrate(CLI::App& app, const GlobalFlags& flags) {
       ->capture_default_str();
   app.add_option("--seed", options->calibration.seed, "Seed of the split (and of randomised APS)")->capture_default_str();
   app.add_flag("--randomized", options->calibration.randomized, "Randomised APS scores");
+  auto no_bias = std::make_shared<bool>(false);
+  app.add_flag("--no-fusion-bias", *no_bias, "Fuse shape and view evidence without a per-type bias (the calibration "
+                                              "buildings' type frequencies do not enter room types)");
   app.add_option("--wordnet", options->wordnet_dir, "WordNet directory (lexical encoder)");
-  return [options, method, coverage, scoring, range, &flags]() {
+  return [options, method, coverage, scoring, range, no_bias, &flags]() {
     CalibrateCommandOptions o = *options;
     o.calibration.method = ParseConformalMethod(*method);
     o.calibration.coverage = ParseCoverage(*coverage);
     o.calibration.scoring = ParseScoringMode(*scoring);
+    o.calibration.fusion_bias = !*no_bias;
     std::tie(o.calibration.alpha_lo, o.calibration.alpha_hi) = ParseRange(*range);
     return RunCalibrate(o, flags, std::cout);
   };

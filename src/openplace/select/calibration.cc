@@ -458,7 +458,7 @@ Calibration CalibrateMaps(std::vector<BuildingMap>& maps, const std::vector<Buil
     fit_maps.push_back(&maps[b]);
     fit_types.push_back(std::move(types));
   }
-  const TypeFusion fusion = FitTypeFusion(fit_maps, fit_types);
+  const TypeFusion fusion = FitTypeFusion(fit_maps, fit_types, options.fusion_bias);
   for (auto& m : maps) ApplyFusion(m, fusion);
   // 2. Score temperatures, on the validation buildings' samples.
   std::vector<const BuildingMap*> pointers;

@@ -86,6 +86,7 @@ struct CalibrationOptions {
   ConformalMethod method = ConformalMethod::kAcp;  // what `query` uses by default (all are calibrated)
   Coverage coverage = Coverage::kAny;              // what `query` uses by default (both are calibrated)
   ScoringMode scoring = ScoringMode::kMixed;       // how room scores are made (CalibrateMaps)
+  bool fusion_bias = true;    // fit a per-type bias in the fusion of type evidence (CalibrateMaps)
   double val_fraction = 0.3;  // share of the buildings held out to fit scores and choose alpha* (Eq. 9)
   uint64_t seed = 1;          // the split, and u of randomised APS
   bool randomized = false;    // randomised APS scores and sets

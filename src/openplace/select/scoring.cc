@@ -120,7 +120,7 @@ struct FusionRow {
 // Fits shape_weight, view_weight and the biases for fixed view
 // probabilities: convex, plain gradient descent with Adam steps and a small
 // L2 pull of the biases toward 0. Returns the mean NLL.
-double FitWeights(const std::vector<FusionRow>& rows, size_t k, TypeFusion& fusion) {
+double FitWeights(const std::vector<FusionRow>& rows, size_t k, bool fit_bias, TypeFusion& fusion) {
   const double l2 = 1e-3;
   std::vector<double> theta(k + 2, 0.0), m(k + 2, 0.0), v(k + 2, 0.0);
   theta[0] = theta[1] = 1.0;
@@ -145,7 +145,7 @@ double FitWeights(const std::vector<FusionRow>& rows, size_t k, TypeFusion& fusi
         grad[2 + t] += d;
       }
     }
-    for (size_t j = 0; j < grad.size(); ++j) {
+    for (size_t j = 0; j < (fit_bias ? grad.size() : 2); ++j) {
       grad[j] /= double(rows.size());
       if (j >= 2) grad[j] += l2 * theta[j];
       m[j] = beta1 * m[j] + (1 - beta1) * grad[j];
@@ -173,7 +173,7 @@ Eigen::RowVectorXf MeanRepresentative(const MapRoom& room) {
 }  // namespace
 
 TypeFusion FitTypeFusion(const std::vector<const BuildingMap*>& maps,
-                         const std::vector<std::vector<std::vector<std::string>>>& truth_types) {
+                         const std::vector<std::vector<std::vector<std::string>>>& truth_types, bool fit_bias) {
   Require(maps.size() == truth_types.size(), "fusion: one truth list per map");
   Require(!maps.empty(), "fusion: no maps");
   const std::vector<std::string>& types = maps.front()->posterior_types;
@@ -269,7 +269,7 @@ TypeFusion FitTypeFusion(const std::vector<const BuildingMap*>& maps,
         row.view[t] = std::log(std::max(1e-12, pv));
       }
     }
-    const double nll = FitWeights(rows, k, candidate);
+    const double nll = FitWeights(rows, k, fit_bias, candidate);
     if (nll < best_nll - 1e-9) {
       best_nll = nll;
       best = candidate;

@@ -68,8 +68,9 @@ std::vector<double> ScoreRooms(const BuildingMap& map, const InstructionEvidence
 // log-likelihood of the rooms' true types (several true types: their summed
 // probability). truth_types[b][r]: the true types of room r of map b (empty
 // when unmatched, then unused).
+// Without `fit_bias` the per-type biases stay 0 (the evidence alone decides).
 TypeFusion FitTypeFusion(const std::vector<const BuildingMap*>& maps,
-                         const std::vector<std::vector<std::vector<std::string>>>& truth_types);
+                         const std::vector<std::vector<std::vector<std::string>>>& truth_types, bool fit_bias = true);
 
 struct ScoringSample {
   int building = 0;  // index into the maps
