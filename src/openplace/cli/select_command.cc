@@ -342,7 +342,7 @@ Runner RegisterConformal(CLI::App& app, const GlobalFlags& flags) {
     ConformalCommandOptions o = *options;
     o.method = ParseConformalMethod(*method);
     o.coverage = ParseCoverage(*coverage);
-    if (o.method != ConformalMethod::kTop1) Require(!o.calibration_scores.empty(), "conformal: --calibration-scores is required for acp and cp");
+    if (o.method != ConformalMethod::kTop1) Require(!o.calibration_scores.empty(), "conformal: --calibration-scores is required for acp, raps and cp");
     return RunConformal(o, flags, std::cout);
   };
 }
