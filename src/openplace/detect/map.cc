@@ -12,6 +12,7 @@
 #include "openplace/synth/catalogue.h"
 #include "openplace/util/atomic_file.h"
 #include "openplace/util/error.h"
+#include "openplace/util/softmax.h"
 #include "openplace/util/version.h"
 
 namespace openplace {
@@ -60,10 +61,7 @@ std::vector<double> ViewTypeProbabilities(const BuildingMap& map, const MapRoom&
     }
     logit[t] = fusion.view_scale * best;
   }
-  const double top = *std::max_element(logit.begin(), logit.end());
-  double total = 0;
-  for (double& l : logit) total += (l = std::exp(l - top));
-  for (double& l : logit) l /= total;
+  SoftmaxInPlace(logit);
   return logit;
 }
 
@@ -87,10 +85,7 @@ std::vector<double> FuseTypes(const BuildingMap& map, const MapRoom& room, const
     if (t < fusion.bias.size()) logit[t] += fusion.bias[t];
   }
   if (!views && !room.has_shape()) return std::vector<double>(n, n ? 1.0 / double(n) : 0.0);
-  const double top = n ? *std::max_element(logit.begin(), logit.end()) : 0.0;
-  double total = 0;
-  for (double& l : logit) total += (l = std::exp(l - top));
-  for (double& l : logit) l /= total;
+  SoftmaxInPlace(logit);
   return logit;
 }
 

@@ -11,6 +11,7 @@
 #include "openplace/util/atomic_file.h"
 #include "openplace/util/data_dir.h"
 #include "openplace/util/error.h"
+#include "openplace/util/softmax.h"
 
 namespace openplace {
 
@@ -328,10 +329,7 @@ std::vector<double> RoomShapePrior::Probabilities(const std::vector<double>& fea
       for (size_t j = 0; j < x.size(); ++j) raw[k] += coef_[k][j] * (x[j] - mean_[j]) / scale_[j];
     }
   }
-  const double top = *std::max_element(raw.begin(), raw.end());
-  double total = 0;
-  for (double& r : raw) total += (r = std::exp(r - top));
-  for (double& r : raw) r /= total;
+  SoftmaxInPlace(raw);
   return raw;
 }
 

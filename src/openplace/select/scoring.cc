@@ -6,6 +6,7 @@
 
 #include "openplace/select/temperature.h"
 #include "openplace/util/error.h"
+#include "openplace/util/softmax.h"
 
 namespace openplace {
 
@@ -21,10 +22,7 @@ double LogSumExp(const std::vector<double>& v) {
   return top + std::log(sum);
 }
 
-void Softmax(std::vector<double>& v) {
-  const double lse = LogSumExp(v);
-  for (double& x : v) x = std::exp(x - lse);
-}
+void Softmax(std::vector<double>& v) { SoftmaxInPlace(v); }
 }  // namespace
 
 ScoringMode ParseScoringMode(const std::string& name) {
