@@ -164,3 +164,40 @@ TEST(Calibration, TheShippedLexicalCalibrationIsFound) {
 
 }  // namespace
 }  // namespace openplace
+
+namespace openplace {
+namespace {
+
+TEST(Calibration, MapsTypedDifferentlyAreNotCalibratedTogether) {
+  Fixture a = MakeFixture(4, {"kitchen", "bedroom"});
+  Fixture b = MakeFixture(4, {"kitchen", "bedroom"});
+  // b's rooms also carry shape evidence: "views+shape" against a's "views".
+  b.map.posterior_types = {"kitchen", "bedroom"};
+  for (MapRoom& room : b.map.rooms) room.shape_probabilities = {0.5, 0.5};
+  EXPECT_EQ(a.map.Typing(), "views");
+  EXPECT_EQ(b.map.Typing(), "views+shape");
+  std::vector<BuildingMap> maps = {a.map, b.map};
+  const std::vector<Instruction> bank = {{"cook", {"kitchen"}, "t:1"}};
+  if (!std::filesystem::exists(WordNet::DefaultDirectory() / "data.noun")) GTEST_SKIP() << "no WordNet";
+  EXPECT_THROW(CalibrateMaps(maps, {a.truth, b.truth}, bank, LexicalEncoder(), CalibrationOptions{}), Error);
+}
+
+TEST(Calibration, AMapTypedOtherwiseRefusesTheCalibration) {
+  Fixture f = MakeFixture(3, {"kitchen"});
+  Calibration c;
+  c.encoder = f.map.encoder;
+  c.typing = "views+shape";
+  testing_util::ExpectFileError([&] { CheckCalibrationFits(c, f.map, "cal.json"); }, "typed from views+shape");
+  c.typing = "views";
+  c.shape_prior = "room_shape/0123";
+  testing_util::ExpectFileError([&] { CheckCalibrationFits(c, f.map, "cal.json"); }, "room-shape prior");
+  c.shape_prior = "";
+  c.encoder.identity = "other/identity";
+  testing_util::ExpectFileError([&] { CheckCalibrationFits(c, f.map, "cal.json"); }, "recalibrate");
+  c.encoder = f.map.encoder;
+  EXPECT_NO_THROW(CheckCalibrationFits(c, f.map, "cal.json"));
+  EXPECT_EQ(CalibrationName(f.map), "test");
+}
+
+}  // namespace
+}  // namespace openplace
