@@ -80,7 +80,8 @@ std::vector<double> FuseTypes(const BuildingMap& map, const MapRoom& room, const
       const auto& vocab = map.vocabulary.types;
       const auto it = std::find(vocab.begin(), vocab.end(), map.posterior_types[t]);
       const double p = it != vocab.end() ? view[size_t(it - vocab.begin())] : 1.0 / double(vocab.size());
-      logit[t] += fusion.view_weight * std::log(std::max(1e-12, p));
+      const double w = t < fusion.view_weights.size() ? fusion.view_weights[t] : fusion.view_weight;
+      logit[t] += w * std::log(std::max(1e-12, p));
     }
     if (t < fusion.bias.size()) logit[t] += fusion.bias[t];
   }
@@ -400,6 +401,7 @@ void WriteMapFiles(const std::filesystem::path& dir, const BuildingMap& map) {
                 {"types", map.posterior_types},
                 {"shape_prior", map.shape_prior},
                 {"fusion", {{"shape_weight", map.fusion.shape_weight}, {"view_weight", map.fusion.view_weight},
+                            {"view_weights", map.fusion.view_weights},
                             {"bias", map.fusion.bias}, {"view_prototypes", map.fusion.view_prototypes.rows() > 0},
                             {"view_scale", map.fusion.view_scale}}}}},
               {"embeddings", {{"file", "embeddings.bin"}, {"dtype", "float32"}, {"byte_order", "little"}, {"rows", row}, {"dimension", dim}}},
@@ -448,6 +450,7 @@ BuildingMap ReadMap(const std::filesystem::path& dir) {
       const json& fusion = typing.at("fusion");
       map.fusion.shape_weight = fusion.value("shape_weight", 1.0);
       map.fusion.view_weight = fusion.value("view_weight", 1.0);
+      map.fusion.view_weights = fusion.value("view_weights", std::vector<double>{});
       map.fusion.bias = fusion.value("bias", std::vector<double>{});
     } else {  // format 1: views only
       map.posterior_types = map.vocabulary.types;

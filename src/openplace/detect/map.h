@@ -33,6 +33,8 @@ namespace openplace {
 struct TypeFusion {
   double shape_weight = 1.0;
   double view_weight = 1.0;
+  std::vector<double> view_weights; // per posterior type, replacing view_weight when given: how far the
+                                    // views are trusted for each type (a corridor's views show walls)
   std::vector<double> bias;         // per posterior type; empty = no bias
   EmbeddingMatrix view_prototypes;  // per vocabulary type, unit rows (zero: no example); empty: zero-shot
   double view_scale = 10.0;         // temperature over the prototype cosines

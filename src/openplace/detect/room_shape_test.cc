@@ -122,16 +122,24 @@ TEST(TypeFusion, WeightsAndBiasCombineTheEvidenceLogLinearly) {
   room.embedding.representatives = EmbeddingMatrix::Ones(1, 4);
   room.embedding.informative_views = 1;
   // Views only (shape weight 0): "other" gets the vocabulary's mean, 1/2.
-  auto p = FuseTypes(map, room, {0.0, 1.0, {}});
+  TypeFusion views_only;
+  views_only.shape_weight = 0.0;
+  auto p = FuseTypes(map, room, views_only);
   EXPECT_NEAR(p[0] / p[1], 9.0, 1e-9);
   EXPECT_NEAR(p[2] / p[1], 5.0, 1e-9);
   // Shape and views at weight 1, with a bias against "other".
-  p = FuseTypes(map, room, {1.0, 1.0, {0.0, 0.0, std::log(0.1)}});
+  TypeFusion both;
+  both.bias = {0.0, 0.0, std::log(0.1)};
+  p = FuseTypes(map, room, both);
   EXPECT_NEAR(p[0] / p[1], (0.2 * 0.9) / (0.6 * 0.1), 1e-9);
   EXPECT_NEAR(p[2] / p[1], (0.2 * 0.5 * 0.1) / (0.6 * 0.1), 1e-9);
+  // Per-type view weights: views ignored for "bedroom" only.
+  both.view_weights = {1.0, 0.0, 1.0};
+  p = FuseTypes(map, room, both);
+  EXPECT_NEAR(p[0] / p[1], (0.2 * 0.9) / 0.6, 1e-9);
   // No views: the shape alone.
   room.embedding.informative_views = 0;
-  p = FuseTypes(map, room, {1.0, 1.0, {}});
+  p = FuseTypes(map, room, TypeFusion{});
   for (size_t t = 0; t < 3; ++t) EXPECT_NEAR(p[t], room.shape_probabilities[t], 1e-12);
 }
 

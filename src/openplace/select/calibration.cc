@@ -397,6 +397,11 @@ json FusionJson(const TypeFusion& f, const std::vector<std::string>& types) {
   json bias = json::array();
   for (size_t t = 0; t < f.bias.size(); ++t) bias.push_back(Number(f.bias[t]));
   json j = {{"shape_weight", Number(f.shape_weight)}, {"view_weight", Number(f.view_weight)}, {"types", types}, {"bias", bias}};
+  if (!f.view_weights.empty()) {
+    json w = json::array();
+    for (const double v : f.view_weights) w.push_back(Number(v));
+    j["view_weights"] = w;
+  }
   if (f.view_prototypes.rows() > 0) {
     j["view_scale"] = Number(f.view_scale);
     j["view_prototypes"] = TypeTextsJson(f.view_prototypes);
@@ -580,6 +585,9 @@ Calibration ReadCalibration(const std::filesystem::path& path) {
     const json& fusion = sc.at("fusion");
     c.scoring.fusion.shape_weight = FromNumber(fusion.at("shape_weight"));
     c.scoring.fusion.view_weight = FromNumber(fusion.at("view_weight"));
+    if (fusion.contains("view_weights")) {
+      for (const auto& v : fusion.at("view_weights")) c.scoring.fusion.view_weights.push_back(FromNumber(v));
+    }
     if (fusion.contains("view_prototypes")) {
       c.scoring.fusion.view_scale = FromNumber(fusion.at("view_scale"));
       Require(std::isfinite(c.scoring.fusion.view_scale) && c.scoring.fusion.view_scale > 0, "view_scale must be positive");
@@ -589,6 +597,8 @@ Calibration ReadCalibration(const std::filesystem::path& path) {
     for (const auto& value : fusion.at("bias")) c.scoring.fusion.bias.push_back(FromNumber(value));
     Require(c.scoring.fusion.bias.empty() || c.scoring.fusion.bias.size() == c.fusion_types.size(),
             "one fusion bias per type");
+    Require(c.scoring.fusion.view_weights.empty() || c.scoring.fusion.view_weights.size() == c.fusion_types.size(),
+            "one view weight per type");
     c.options.method = ParseConformalMethod(doc.at("method").get<std::string>());
     c.options.coverage = ParseCoverage(doc.at("coverage").get<std::string>());
     const auto range = doc.value("alpha_range", std::vector<double>{0.05, 0.3});
@@ -666,7 +676,8 @@ void QueryOptions::Check() const {
 namespace {
 
 bool SameFusion(const TypeFusion& a, const TypeFusion& b) {
-  return a.shape_weight == b.shape_weight && a.view_weight == b.view_weight && a.bias == b.bias &&
+  return a.shape_weight == b.shape_weight && a.view_weight == b.view_weight && a.view_weights == b.view_weights &&
+         a.bias == b.bias &&
          a.view_scale == b.view_scale && a.view_prototypes.rows() == b.view_prototypes.rows() &&
          a.view_prototypes.cols() == b.view_prototypes.cols() && a.view_prototypes == b.view_prototypes;
 }

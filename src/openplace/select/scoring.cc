@@ -119,17 +119,20 @@ struct FusionRow {
 // probabilities: convex, plain gradient descent with Adam steps and a small
 // L2 pull of the biases toward 0. Returns the mean NLL.
 double FitWeights(const std::vector<FusionRow>& rows, size_t k, bool fit_bias, TypeFusion& fusion) {
+  // theta = [shape weight, view weight per type, bias per type].
   const double l2 = 1e-3;
-  std::vector<double> theta(k + 2, 0.0), m(k + 2, 0.0), v(k + 2, 0.0);
-  theta[0] = theta[1] = 1.0;
+  const size_t n = 1 + 2 * k;
+  std::vector<double> theta(n, 0.0), m(n, 0.0), v(n, 0.0);
+  theta[0] = 1.0;
+  for (size_t t = 0; t < k; ++t) theta[1 + t] = 1.0;
   const double rate = 0.02, beta1 = 0.9, beta2 = 0.999;
-  std::vector<double> z(k), grad(k + 2);
+  std::vector<double> z(k), grad(n);
   double nll = 0;
   for (int it = 1; it <= 2000; ++it) {
     std::fill(grad.begin(), grad.end(), 0.0);
     nll = 0;
     for (const FusionRow& row : rows) {
-      for (size_t t = 0; t < k; ++t) z[t] = theta[0] * row.shape[t] + theta[1] * row.view[t] + theta[2 + t];
+      for (size_t t = 0; t < k; ++t) z[t] = theta[0] * row.shape[t] + theta[1 + t] * row.view[t] + theta[1 + k + t];
       std::vector<double> p = z;
       Softmax(p);
       double in_target = 0;
@@ -139,25 +142,26 @@ double FitWeights(const std::vector<FusionRow>& rows, size_t k, bool fit_bias, T
         const double q = row.target[t] ? p[t] / std::max(1e-300, in_target) : 0.0;
         const double d = p[t] - q;  // d loss / d z_t
         grad[0] += d * row.shape[t];
-        grad[1] += d * row.view[t];
-        grad[2 + t] += d;
+        grad[1 + t] += d * row.view[t];
+        grad[1 + k + t] += d;
       }
     }
-    for (size_t j = 0; j < (fit_bias ? grad.size() : 2); ++j) {
+    for (size_t j = 0; j < (fit_bias ? n : 1 + k); ++j) {
       grad[j] /= double(rows.size());
-      if (j >= 2) grad[j] += l2 * theta[j];
+      if (j >= 1 + k) grad[j] += l2 * theta[j];
       m[j] = beta1 * m[j] + (1 - beta1) * grad[j];
       v[j] = beta2 * v[j] + (1 - beta2) * grad[j] * grad[j];
       const double mh = m[j] / (1 - std::pow(beta1, it)), vh = v[j] / (1 - std::pow(beta2, it));
       theta[j] -= rate * mh / (std::sqrt(vh) + 1e-8);
     }
-    theta[0] = std::max(0.0, theta[0]);  // evidence may be ignored, never inverted
-    theta[1] = std::max(0.0, theta[1]);
+    for (size_t j = 0; j <= k; ++j) theta[j] = std::max(0.0, theta[j]);  // evidence may be ignored, never inverted
   }
   fusion.shape_weight = theta[0];
-  fusion.view_weight = theta[1];
-  fusion.bias.assign(k, 0.0);
-  for (size_t t = 0; t < k; ++t) fusion.bias[t] = theta[2 + t];
+  fusion.view_weights.assign(theta.begin() + 1, theta.begin() + 1 + long(k));
+  double mean_view = 0;
+  for (const double w : fusion.view_weights) mean_view += w / double(k);
+  fusion.view_weight = mean_view;  // for readers of the scalar
+  fusion.bias.assign(theta.begin() + 1 + long(k), theta.end());
   return nll / double(rows.size());
 }
 
