@@ -468,7 +468,9 @@ BuildingMap ReadMap(const std::filesystem::path& dir) {
   const size_t total_rows = doc.at("embeddings").value("rows", size_t(0));
   const auto bin_path = dir / doc.at("embeddings").value("file", std::string("embeddings.bin"));
   const std::string bytes = ReadFileToString(bin_path, size_t(1) << 34);
-  if (bytes.size() != total_rows * size_t(dim) * 4) {
+  // Divided rather than multiplied: a row count from a damaged file must not wrap around.
+  const size_t row_bytes = size_t(dim) * 4;
+  if (bytes.size() % row_bytes != 0 || bytes.size() / row_bytes != total_rows) {
     throw FileError(bin_path.string(), "holds " + std::to_string(bytes.size()) + " bytes, map.json says " +
                                            std::to_string(total_rows) + " rows of " + std::to_string(dim) + " float32");
   }
@@ -480,11 +482,15 @@ BuildingMap ReadMap(const std::filesystem::path& dir) {
     try {
       const size_t row = r.at("embedding").at("row").get<size_t>();
       const size_t count = r.at("embedding").at("rows").get<size_t>();
-      if (row + count > total_rows || count == 0) throw Error("embedding rows out of range");
+      if (count == 0 || count > total_rows || row > total_rows - count) throw Error("embedding rows out of range");
       room.embedding.room_id = map.layout.rooms[i].id;
       room.embedding.floor = map.layout.rooms[i].floor;
       room.embedding.representatives = EmbeddingMatrix(Eigen::Index(count), dim);
-      std::memcpy(room.embedding.representatives.data(), bytes.data() + row * size_t(dim) * 4, count * size_t(dim) * 4);
+      std::memcpy(room.embedding.representatives.data(), bytes.data() + row * row_bytes, count * row_bytes);
+      if (!room.embedding.representatives.allFinite()) {
+        throw FileError(bin_path.string(), "room " + std::to_string(map.layout.rooms[i].id) +
+                                               ": its embeddings hold values that are not finite numbers");
+      }
       room.embedding.views = r.value("views", 0);
       room.embedding.informative_views = r.value("informative_views", 0);
       const auto read = [&](const char* key, const std::vector<std::string>& types) {
@@ -504,6 +510,8 @@ BuildingMap ReadMap(const std::filesystem::path& dir) {
       room.points = r.value("points", size_t(0));
       room.cameras_moved = r.value("cameras_moved", 0);
       room.snapshots = r.value("snapshots", std::vector<std::string>{});
+    } catch (const FileError&) {
+      throw;
     } catch (const std::exception& e) {
       throw FileError(json_path.string(), "room " + std::to_string(map.layout.rooms[i].id) + ": " + e.what());
     }

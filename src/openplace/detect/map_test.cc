@@ -2,6 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <cstring>
+#include <limits>
+
 #include "openplace/detect/instructions.h"
 #include "openplace/encode/lexical_encoder.h"
 #include "openplace/synth/synth.h"
@@ -97,6 +100,24 @@ TEST(Map, DamagedMapsAreFileErrors) {
   const std::string bytes = ReadFileToString(dir / "embeddings.bin");
   testing_util::WriteBytes(dir / "embeddings.bin", bytes.substr(0, bytes.size() - 4));
   testing_util::ExpectFileError([&] { ReadMap(dir); }, "embeddings.bin");
+  // A NaN in the embeddings, row ranges that would wrap around, a row count that would overflow the size check.
+  std::string nan_bytes = bytes;
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  std::memcpy(nan_bytes.data(), &nan, 4);
+  testing_util::WriteBytes(dir / "embeddings.bin", nan_bytes);
+  testing_util::ExpectFileError([&] { ReadMap(dir); }, "not finite");
+  testing_util::WriteBytes(dir / "embeddings.bin", bytes);
+  const std::string json_text = ReadFileToString(dir / "map.json");
+  auto doc = nlohmann::json::parse(json_text);
+  doc["rooms"][0]["embedding"] = {{"row", std::numeric_limits<size_t>::max()}, {"rows", 1}};
+  testing_util::WriteBytes(dir / "map.json", doc.dump());
+  testing_util::ExpectFileError([&] { ReadMap(dir); }, "embedding rows out of range");
+  doc = nlohmann::json::parse(json_text);
+  doc["embeddings"]["rows"] = size_t(1) << 62;
+  testing_util::WriteBytes(dir / "map.json", doc.dump());
+  testing_util::ExpectFileError([&] { ReadMap(dir); }, "embeddings.bin");
+  testing_util::WriteBytes(dir / "map.json", json_text);
+  EXPECT_NO_THROW(ReadMap(dir));
   testing_util::WriteBytes(dir / "map.json", "{\"format\": \"something else\"}");
   testing_util::ExpectFileError([&] { ReadMap(dir); }, "not an openplace map");
   testing_util::ExpectFileError([&] { ReadMap(dir / "nope"); }, "not a map directory");
