@@ -4,6 +4,7 @@
 // tensor names and shapes of its layout.
 #include <cblas.h>
 #include <gtest/gtest.h>
+#include <tuple>
 
 #include <nlohmann/json.hpp>
 
@@ -163,6 +164,23 @@ TEST(ClipFixtures, LoadingNamesTheFirstMismatch) {
   }
   WriteSafeTensors(dir / "bad.safetensors", tensors);
   testing_util::ExpectFileError([&] { ClipModel::Load(dir / "bad.safetensors"); }, "ln_final.weight has shape [3], expected [64]");
+}
+
+TEST(ClipFixtures, DamagedConfigsAreFileErrorsNotCrashes) {
+  // patch_size 0 divided by zero; huge image sizes overflowed the grid; 1e-320 reads as 0.
+  const std::string config = ReadFileToString(kFixtures / "hf_quickgelu" / "config.json");
+  for (const auto& [key, value, needle] : std::vector<std::tuple<std::string, nlohmann::json, std::string>>{
+           {"patch_size", 0, "patch size"},
+           {"patch_size", 1e-320, "patch"},
+           {"image_size", 524288, "image size"},
+           {"hidden_size", -1, "width"}}) {
+    const auto dir = testing_util::ScratchDir();
+    std::filesystem::copy(kFixtures / "hf_quickgelu" / "model.safetensors", dir / "model.safetensors");
+    auto j = nlohmann::json::parse(config);
+    j["vision_config"][key] = value;
+    testing_util::WriteBytes(dir / "config.json", j.dump());
+    testing_util::ExpectFileError([&] { ClipModel::Load(dir); }, needle);
+  }
 }
 
 }  // namespace

@@ -293,6 +293,43 @@ void ClipModel::Param::Widen(size_t begin, size_t count, float* out) const {
   }
 }
 
+namespace {
+
+// The architecture a config or the tensor shapes give, within bounds that
+// keep every size computation in range (a damaged config.json must not
+// divide by zero or overflow the grid).
+void CheckArchitecture(const ClipConfig& c, const std::string& where) {
+  const auto in = [&](long long v, long long lo, long long hi, const char* what) {
+    if (v < lo || v > hi) {
+      throw FileError(where, std::string(what) + " is " + std::to_string(v) + ", outside [" + std::to_string(lo) + ", " +
+                                 std::to_string(hi) + "]");
+    }
+  };
+  in(c.patch, 1, 1024, "the patch size");
+  in(c.image_size, c.patch, 8192, "the image size");
+  in(c.image_size / c.patch, 1, 512, "the patch grid");
+  for (const ClipTowerConfig* t : {&c.vision, &c.text}) {
+    in(t->width, 1, 1 << 16, "a tower width");
+    in(t->layers, 0, 1024, "a tower depth");
+    in(t->heads, 1, t->width, "a head count");
+    if (t->width % t->heads != 0) throw FileError(where, "the width " + std::to_string(t->width) + " is not divisible by " + std::to_string(t->heads) + " heads");
+    in(t->mlp, 1, 1 << 20, "an MLP width");
+  }
+  in(c.context, 1, 1 << 16, "the text context");
+  in(c.vocab, 1, 1 << 22, "the vocabulary size");
+  in(c.projection, 1, 1 << 16, "the projection size");
+}
+
+// A tensor dimension read as an int, refused when it does not fit.
+int ShapeDim(const TensorView& t, size_t axis, const std::string& name, const std::string& where) {
+  if (axis >= t.shape.size()) throw FileError(where, name + " has too few dimensions");
+  const auto v = t.shape[axis];
+  if (v < 1 || v > (int64_t(1) << 24)) throw FileError(where, name + " has a dimension of " + std::to_string(v));
+  return int(v);
+}
+
+}  // namespace
+
 ClipModel ClipModel::Load(const std::filesystem::path& path) {
   namespace fs = std::filesystem;
   ClipModel m;
@@ -326,6 +363,7 @@ ClipModel ClipModel::Load(const std::filesystem::path& path) {
     } catch (const nlohmann::json::exception& e) {
       throw FileError(config_path.string(), std::string("bad CLIP config: ") + e.what());
     }
+    CheckArchitecture(c, config_path.string());
     const int vw = c.vision.width, tw = c.text.width, grid = c.image_size / c.patch;
     m.patch_w_ = Tensor(st, "vision_model.embeddings.patch_embedding.weight", {vw, 3, c.patch, c.patch});
     m.class_embedding_ = Tensor(st, "vision_model.embeddings.class_embedding", {vw});
@@ -359,21 +397,22 @@ ClipModel ClipModel::Load(const std::filesystem::path& path) {
     // Shapes give the architecture (as CLIP's build_model does).
     const TensorView& conv = st.Get("visual.conv1.weight");
     if (conv.shape.size() != 4 || conv.shape[1] != 3) throw FileError(where, "visual.conv1.weight is not [width, 3, p, p]");
-    const int vw = int(conv.shape[0]);
-    c.patch = int(conv.shape[2]);
+    const int vw = ShapeDim(conv, 0, "visual.conv1.weight", where);
+    c.patch = ShapeDim(conv, 2, "visual.conv1.weight", where);
     const TensorView& vpos = st.Get("visual.positional_embedding");
-    const int grid = int(std::lround(std::sqrt(double(vpos.shape.at(0) - 1))));
-    c.image_size = grid * c.patch;
+    const int grid = int(std::lround(std::sqrt(double(ShapeDim(vpos, 0, "visual.positional_embedding", where) - 1))));
+    c.image_size = grid * std::min(c.patch, 1 << 12);
     const TensorView& tok = st.Get("token_embedding.weight");
-    c.vocab = int(tok.shape.at(0));
-    const int tw = int(tok.shape.at(1));
-    c.context = int(st.Get("positional_embedding").shape.at(0));
-    c.projection = int(st.Get("text_projection").shape.at(1));
+    c.vocab = ShapeDim(tok, 0, "token_embedding.weight", where);
+    const int tw = ShapeDim(tok, 1, "token_embedding.weight", where);
+    c.context = ShapeDim(st.Get("positional_embedding"), 0, "positional_embedding", where);
+    c.projection = ShapeDim(st.Get("text_projection"), 1, "text_projection", where);
     c.long_clip = st.Find("positional_embedding_res") != nullptr;
     c.vision = {vw, CountBlocks(st, "visual.transformer.resblocks.", ".ln_1.weight"), std::max(1, vw / 64), 4 * vw, true, 1e-5};
     c.text = {tw, CountBlocks(st, "transformer.resblocks.", ".ln_1.weight"), std::max(1, tw / 64), 4 * tw, true, 1e-5};
-    if (const TensorView* fc = st.Find("visual.transformer.resblocks.0.mlp.c_fc.weight")) c.vision.mlp = int(fc->shape.at(0));
-    if (const TensorView* fc = st.Find("transformer.resblocks.0.mlp.c_fc.weight")) c.text.mlp = int(fc->shape.at(0));
+    if (const TensorView* fc = st.Find("visual.transformer.resblocks.0.mlp.c_fc.weight")) c.vision.mlp = ShapeDim(*fc, 0, "visual mlp.c_fc.weight", where);
+    if (const TensorView* fc = st.Find("transformer.resblocks.0.mlp.c_fc.weight")) c.text.mlp = ShapeDim(*fc, 0, "text mlp.c_fc.weight", where);
+    CheckArchitecture(c, where);
     m.patch_w_ = Tensor(st, "visual.conv1.weight", {vw, 3, c.patch, c.patch});
     m.class_embedding_ = Tensor(st, "visual.class_embedding", {vw});
     m.vision_positions_ = Tensor(st, "visual.positional_embedding", {grid * grid + 1, vw});
