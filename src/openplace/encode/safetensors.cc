@@ -190,8 +190,21 @@ void SafeTensors::AddFile(const std::filesystem::path& path) {
       if (offsets.size() != 2 || offsets[0] > offsets[1] || offsets[1] > data_size) {
         throw FileError(where, "tensor " + name + ": byte range outside the file");
       }
+      // The element count is built up against the bytes the tensor has, so a
+      // lying shape cannot overflow it.
+      uint64_t elements = 1;
+      const uint64_t limit = uint64_t(offsets[1] - offsets[0]);
       for (const int64_t d : view.shape) {
         if (d < 0) throw FileError(where, "tensor " + name + ": negative dimension");
+        if (d == 0) {
+          elements = 0;
+          break;
+        }
+        if (elements > limit / uint64_t(d)) {
+          throw FileError(where, "tensor " + name + ": shape " + ShapeString(view.shape) + " does not fit its " +
+                                     std::to_string(limit) + " bytes");
+        }
+        elements *= uint64_t(d);
       }
       view.data = base + offsets[0];
       view.bytes = size_t(offsets[1] - offsets[0]);

@@ -101,6 +101,10 @@ TEST(SafeTensors, ShardedModelsAndBadFiles) {
   const std::string wrong = R"({"t": {"dtype": "F32", "shape": [3], "data_offsets": [0, 8]}})";
   write_raw("wrong.safetensors", wrong.size(), wrong + std::string(8, '\0'));
   testing_util::ExpectFileError([&] { SafeTensors::Open(dir / "wrong.safetensors"); }, "8 bytes for shape [3]");
+  // A shape whose element count overflows 64 bits (it wrapped to a "matching" size before).
+  const std::string huge = R"({"t": {"dtype": "F32", "shape": [4294967296, 4294967296], "data_offsets": [0, 0]}})";
+  write_raw("huge.safetensors", huge.size(), huge);
+  testing_util::ExpectFileError([&] { SafeTensors::Open(dir / "huge.safetensors"); }, "does not fit");
   testing_util::WriteBytes(dir / "json.safetensors", std::string("\x04\0\0\0\0\0\0\0{{{{", 12));
   testing_util::ExpectFileError([&] { SafeTensors::Open(dir / "json.safetensors"); }, "not valid JSON");
 }

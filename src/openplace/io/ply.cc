@@ -342,6 +342,8 @@ void ReadFaces(ByteStream& in, PlyFormat format, const PlyElement& el, uint64_t 
 }
 
 void SkipElement(ByteStream& in, PlyFormat format, const PlyElement& el) {
+  // An element without properties has no bytes to skip, whatever its count says.
+  if (el.properties.empty()) return;
   const size_t fixed = el.FixedSize();
   if (format != PlyFormat::kAscii && fixed > 0) {
     uint64_t left = el.count * fixed;

@@ -99,6 +99,19 @@ TEST(Ply, BigEndianMixedTypesAndSkippedElements) {
   EXPECT_EQ(report.format, "ply binary_big_endian");
 }
 
+TEST(Ply, AnElementWithoutPropertiesAndAHugeCountIsSkippedAtOnce) {
+  // It made SkipElement loop 1e15 times doing nothing.
+  const auto dir = ScratchDir();
+  std::string f =
+      "ply\nformat binary_little_endian 1.0\nelement vertex 1\nproperty float x\nproperty float y\nproperty float z\n"
+      "element junk 1000000000000000\nend_header\n";
+  for (const float v : {1.0f, 2.0f, 3.0f}) AppendRaw<float>(f, v);
+  WriteBytes(dir / "junk.ply", f);
+  const PointCloud c = ReadPly(dir / "junk.ply", {});
+  ASSERT_EQ(c.size(), 1u);
+  EXPECT_EQ(c.positions[0], Eigen::Vector3f(1, 2, 3));
+}
+
 TEST(Ply, EveryScalarTypeSpellingDecodes) {
   const auto dir = ScratchDir();
   const char* names[] = {"char", "uchar", "short", "ushort", "int", "uint", "float", "double",
