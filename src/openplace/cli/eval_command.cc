@@ -218,6 +218,139 @@ nlohmann::ordered_json StatsJson(const MethodStats& m) {
 
 }  // namespace
 
+namespace {
+
+// Each calibrated method of one coverage, evaluated at its alpha* and at 0.1.
+struct MethodResult {
+  ConformalMethod method;
+  const MethodCalibration* calibration;
+  double alpha_star = 0;
+  SelectEvaluation at_star, at_ten;
+};
+
+struct SelectRun {
+  const SampleSet* set = nullptr;
+  size_t instructions = 0;
+  Coverage coverage = Coverage::kAny;
+  bool randomized = false;
+  std::vector<MethodResult> methods;  // acp, raps, cp
+  SelectEvaluation top1, top1_any;
+};
+
+SelectRun EvaluateMethods(const SampleSet& set, size_t instructions, const Calibration& calibration, Coverage coverage,
+                          const std::optional<double>& alpha) {
+  SelectRun run{&set, instructions, coverage, calibration.options.randomized, {}, {}, {}};
+  for (const ConformalMethod method : {ConformalMethod::kAcp, ConformalMethod::kRaps, ConformalMethod::kCp}) {
+    MethodResult r{method, &calibration.For(method, coverage)};
+    r.alpha_star = alpha.value_or(r.calibration->alpha_star);
+    r.at_star = EvaluateSets(set, instructions, method, r.calibration->QHat(r.alpha_star), r.calibration->raps, coverage,
+                             run.randomized, 11);
+    r.at_ten = EvaluateSets(set, instructions, method, r.calibration->QHat(0.1), r.calibration->raps, coverage,
+                            run.randomized, 11);
+    run.methods.push_back(std::move(r));
+  }
+  run.top1 = EvaluateSets(set, instructions, ConformalMethod::kTop1, 0, {}, coverage, run.randomized, 11);
+  run.top1_any = EvaluateSets(set, instructions, ConformalMethod::kTop1, 0, {}, Coverage::kAny, run.randomized, 11);
+  return run;
+}
+
+// The alpha sweep (the paper's Fig. 6): alpha_sweep.csv and alpha_sweep.png in `dir`.
+void WriteAlphaSweep(const SelectRun& run, const std::filesystem::path& dir) {
+  std::filesystem::create_directories(dir);
+  std::ostringstream csv;
+  csv << "alpha";
+  for (const MethodResult& r : run.methods) {
+    const std::string n = ConformalMethodName(r.method);
+    csv << "," << n << "_coverage," << n << "_set_size," << n << "_set_fraction," << n << "_rmiou";
+  }
+  csv << ",top1_coverage,top1_set_size,top1_rmiou\n";
+  PlotSeries acp_cov{"ACP COVERAGE", {30, 90, 200}, false, {}}, cp_cov{"CP COVERAGE", {210, 60, 50}, false, {}};
+  PlotSeries acp_iou{"ACP RMIOU", {30, 90, 200}, true, {}}, cp_iou{"CP RMIOU", {210, 60, 50}, true, {}};
+  PlotSeries raps_cov{"RAPS COVERAGE", {140, 60, 170}, false, {}};
+  PlotSeries top_iou{"TOP-1 RMIOU", {40, 150, 60}, true, {}}, ideal{"1 - ALPHA", {150, 150, 150}, false, {}};
+  const MethodStats& top1 = run.top1.mean;
+  for (const AlphaRow& row : run.methods.front().calibration->table) {
+    const double a = row.alpha;
+    csv << a;
+    for (const MethodResult& r : run.methods) {
+      const SelectEvaluation e = EvaluateSets(*run.set, run.instructions, r.method, r.calibration->QHat(a),
+                                              r.calibration->raps, run.coverage, run.randomized, 11);
+      csv << "," << e.mean.coverage << "," << e.mean.set_size << "," << e.mean.set_fraction << "," << e.mean.rmiou;
+      if (r.method == ConformalMethod::kAcp) {
+        acp_cov.points.emplace_back(a, e.mean.coverage);
+        acp_iou.points.emplace_back(a, e.mean.rmiou);
+      } else if (r.method == ConformalMethod::kRaps) {
+        raps_cov.points.emplace_back(a, e.mean.coverage);
+      } else {
+        cp_cov.points.emplace_back(a, e.mean.coverage);
+        cp_iou.points.emplace_back(a, e.mean.rmiou);
+      }
+    }
+    csv << "," << top1.coverage << "," << top1.set_size << "," << top1.rmiou << "\n";
+    top_iou.points.emplace_back(a, top1.rmiou);
+    ideal.points.emplace_back(a, 1 - a);
+  }
+  WriteFileAtomically(dir / "alpha_sweep.csv", csv.str());
+  PlotSpec plot{"COVERAGE AND RMIOU VS ALPHA", "ALPHA", "COVERAGE / RMIOU", {ideal, acp_cov, raps_cov, cp_cov, acp_iou, cp_iou, top_iou}};
+  WritePng(dir / "alpha_sweep.png", RenderLinePlot(plot));
+}
+
+nlohmann::ordered_json SelectJson(const SelectRun& run, const std::vector<Instruction>& instructions) {
+  nlohmann::ordered_json j, mean, ten;
+  for (const MethodResult& r : run.methods) {
+    const std::string n = ConformalMethodName(r.method);
+    j["alpha_" + n] = r.alpha_star;
+    mean[n] = StatsJson(r.at_star.mean);
+    ten[n] = StatsJson(r.at_ten.mean);
+  }
+  mean["top1"] = StatsJson(run.top1.mean);
+  j["mean"] = mean;
+  j["mean_at_alpha_0.1"] = ten;
+  nlohmann::ordered_json per = nlohmann::ordered_json::array();
+  for (size_t q = 0; q < run.instructions; ++q) {
+    nlohmann::ordered_json item = {{"instruction", instructions[q].text},
+                                   {"buildings", run.methods.front().at_star.samples[q]},
+                                   {"skipped", run.set->skipped_per_instruction[q]}};
+    for (const MethodResult& r : run.methods) item[ConformalMethodName(r.method)] = StatsJson(r.at_star.per_instruction[q]);
+    item["top1"] = StatsJson(run.top1.per_instruction[q]);
+    per.push_back(item);
+  }
+  j["per_instruction"] = per;
+  return j;
+}
+
+void PrintSelectTable(const SelectRun& run, const std::vector<Instruction>& instructions, const std::string& scoring,
+                      std::ostream& out) {
+  const SelectEvaluation& acp = run.methods[0].at_star;
+  const SelectEvaluation& cp = run.methods[2].at_star;
+  out << std::fixed << std::setprecision(3);
+  out << "instruction                                   n   ACP RmIoU  cov  size |  CP RmIoU  cov  size | top1 RmIoU  cov\n";
+  for (size_t q = 0; q < run.instructions; ++q) {
+    if (acp.samples[q] == 0) continue;
+    std::string text = instructions[q].text.substr(0, 42);
+    out << std::left << std::setw(44) << text << std::right << std::setw(3) << acp.samples[q] << "  " << std::setw(9)
+        << acp.per_instruction[q].rmiou << std::setw(6) << acp.per_instruction[q].coverage << std::setw(6)
+        << acp.per_instruction[q].set_size << " |" << std::setw(9) << cp.per_instruction[q].rmiou << std::setw(6)
+        << cp.per_instruction[q].coverage << std::setw(6) << cp.per_instruction[q].set_size << " |" << std::setw(10)
+        << run.top1.per_instruction[q].rmiou << std::setw(6) << run.top1.per_instruction[q].coverage << "\n";
+  }
+  const auto row = [&](const std::string& name, double alpha, const MethodStats& m) {
+    out << std::left << std::setw(22) << name << std::right << "alpha " << std::setw(5) << alpha << "  RmIoU " << m.rmiou
+        << "  coverage " << m.coverage << " (pooled " << m.pooled_coverage << ")  set size " << m.set_size << " ("
+        << 100 * m.set_fraction << " % of the rooms)\n";
+  };
+  out << "\nmean over " << std::count_if(acp.samples.begin(), acp.samples.end(), [](int n) { return n > 0; })
+      << " instructions (" << run.set->samples.size() << " instruction-building pairs, " << run.set->skipped
+      << " without a right room skipped), coverage " << CoverageName(run.coverage) << ", scores " << scoring << "\n";
+  for (const MethodResult& r : run.methods) row(ConformalMethodName(r.method) + " at alpha*", r.alpha_star, r.at_star.mean);
+  row("top-1", 0, run.top1.mean);
+  for (const MethodResult& r : run.methods) row(ConformalMethodName(r.method) + " at 0.1", 0.1, r.at_ten.mean);
+  out << "top-1 is a right room: " << run.top1_any.mean.coverage << "\n";
+  out.unsetf(std::ios::floatfield);
+}
+
+}  // namespace
+
 int RunEvalSelect(const EvalSelectOptions& options, const GlobalFlags& flags, std::ostream& out) {
   MapsWithTruth data = ReadMapsWithTruth(options.maps, options.truth);
   const Calibration calibration = ReadCalibration(options.calibration);
@@ -231,123 +364,27 @@ int RunEvalSelect(const EvalSelectOptions& options, const GlobalFlags& flags, st
   SampleSet set = BuildSamples(data.Pointers(), data.truths, instructions, *encoder,
                                calibration.type_texts.rows.rows() > 0 ? &calibration.type_texts : nullptr);
   ScoreSamples(set, data.Pointers(), calibration.scoring);
-  const Coverage cov = options.coverage.value_or(calibration.options.coverage);
-  const bool rnd = calibration.options.randomized;
-  const size_t nq = instructions.size();
-  struct Row {
-    ConformalMethod method;
-    const MethodCalibration* m;
-  };
-  const std::vector<Row> methods = {{ConformalMethod::kAcp, &calibration.For(ConformalMethod::kAcp, cov)},
-                                    {ConformalMethod::kRaps, &calibration.For(ConformalMethod::kRaps, cov)},
-                                    {ConformalMethod::kCp, &calibration.For(ConformalMethod::kCp, cov)}};
-  std::vector<double> alpha_star;
-  std::vector<SelectEvaluation> at_star, at_ten;
-  for (const Row& r : methods) {
-    alpha_star.push_back(options.alpha.value_or(r.m->alpha_star));
-    at_star.push_back(EvaluateSets(set, nq, r.method, r.m->QHat(alpha_star.back()), r.m->raps, cov, rnd, 11));
-    at_ten.push_back(EvaluateSets(set, nq, r.method, r.m->QHat(0.1), r.m->raps, cov, rnd, 11));
-  }
-  const SelectEvaluation top1 = EvaluateSets(set, nq, ConformalMethod::kTop1, 0, {}, cov, rnd, 11);
-  const SelectEvaluation top1_any = EvaluateSets(set, nq, ConformalMethod::kTop1, 0, {}, Coverage::kAny, rnd, 11);
-
-  // The alpha sweep (the paper's Fig. 6).
+  const Coverage coverage = options.coverage.value_or(calibration.options.coverage);
+  const SelectRun run = EvaluateMethods(set, instructions.size(), calibration, coverage, options.alpha);
   const std::filesystem::path dir = options.out.empty() ? std::filesystem::path("eval-select") : options.out;
-  std::filesystem::create_directories(dir);
-  std::ostringstream csv;
-  csv << "alpha";
-  for (const Row& r : methods) {
-    const std::string n = ConformalMethodName(r.method);
-    csv << "," << n << "_coverage," << n << "_set_size," << n << "_set_fraction," << n << "_rmiou";
-  }
-  csv << ",top1_coverage,top1_set_size,top1_rmiou\n";
-  PlotSeries acp_cov{"ACP COVERAGE", {30, 90, 200}, false, {}}, cp_cov{"CP COVERAGE", {210, 60, 50}, false, {}};
-  PlotSeries acp_iou{"ACP RMIOU", {30, 90, 200}, true, {}}, cp_iou{"CP RMIOU", {210, 60, 50}, true, {}};
-  PlotSeries raps_cov{"RAPS COVERAGE", {140, 60, 170}, false, {}};
-  PlotSeries top_iou{"TOP-1 RMIOU", {40, 150, 60}, true, {}}, ideal{"1 - ALPHA", {150, 150, 150}, false, {}};
-  for (const AlphaRow& row : methods.front().m->table) {
-    const double a = row.alpha;
-    csv << a;
-    for (size_t k = 0; k < methods.size(); ++k) {
-      const SelectEvaluation e = EvaluateSets(set, nq, methods[k].method, methods[k].m->QHat(a), methods[k].m->raps, cov, rnd, 11);
-      csv << "," << e.mean.coverage << "," << e.mean.set_size << "," << e.mean.set_fraction << "," << e.mean.rmiou;
-      if (k == 0) {
-        acp_cov.points.emplace_back(a, e.mean.coverage);
-        acp_iou.points.emplace_back(a, e.mean.rmiou);
-      } else if (k == 1) {
-        raps_cov.points.emplace_back(a, e.mean.coverage);
-      } else {
-        cp_cov.points.emplace_back(a, e.mean.coverage);
-        cp_iou.points.emplace_back(a, e.mean.rmiou);
-      }
-    }
-    csv << "," << top1.mean.coverage << "," << top1.mean.set_size << "," << top1.mean.rmiou << "\n";
-    top_iou.points.emplace_back(a, top1.mean.rmiou);
-    ideal.points.emplace_back(a, 1 - a);
-  }
-  WriteFileAtomically(dir / "alpha_sweep.csv", csv.str());
-  PlotSpec plot{"COVERAGE AND RMIOU VS ALPHA", "ALPHA", "COVERAGE / RMIOU", {ideal, acp_cov, raps_cov, cp_cov, acp_iou, cp_iou, top_iou}};
-  WritePng(dir / "alpha_sweep.png", RenderLinePlot(plot));
+  WriteAlphaSweep(run, dir);
 
   nlohmann::ordered_json j;
   j["maps"] = data.maps.size();
   j["instructions"] = instructions.size();
   j["samples"] = set.samples.size();
   j["skipped_no_true_room"] = set.skipped;
-  j["coverage_mode"] = CoverageName(cov);
+  j["coverage_mode"] = CoverageName(coverage);
   j["scoring"] = ScoringModeName(calibration.scoring.mode);
-  j["top1_right_type"] = top1_any.mean.coverage;
-  nlohmann::ordered_json mean, ten;
-  for (size_t k = 0; k < methods.size(); ++k) {
-    const std::string n = ConformalMethodName(methods[k].method);
-    j["alpha_" + n] = alpha_star[k];
-    mean[n] = StatsJson(at_star[k].mean);
-    ten[n] = StatsJson(at_ten[k].mean);
-  }
-  mean["top1"] = StatsJson(top1.mean);
-  j["mean"] = mean;
-  j["mean_at_alpha_0.1"] = ten;
-  nlohmann::ordered_json per = nlohmann::ordered_json::array();
-  for (size_t q = 0; q < nq; ++q) {
-    per.push_back({{"instruction", instructions[q].text},
-                   {"buildings", at_star[0].samples[q]},
-                   {"skipped", set.skipped_per_instruction[q]},
-                   {"acp", StatsJson(at_star[0].per_instruction[q])},
-                   {"raps", StatsJson(at_star[1].per_instruction[q])},
-                   {"cp", StatsJson(at_star[2].per_instruction[q])},
-                   {"top1", StatsJson(top1.per_instruction[q])}});
-  }
-  j["per_instruction"] = per;
+  j["top1_right_type"] = run.top1_any.mean.coverage;
+  j.update(SelectJson(run, instructions));
   j["sweep_csv"] = (dir / "alpha_sweep.csv").string();
   j["sweep_png"] = (dir / "alpha_sweep.png").string();
   if (options.json_only || flags.quiet) {
     out << j.dump() << "\n";
     return 0;
   }
-  out << std::fixed << std::setprecision(3);
-  out << "instruction                                   n   ACP RmIoU  cov  size |  CP RmIoU  cov  size | top1 RmIoU  cov\n";
-  for (size_t q = 0; q < nq; ++q) {
-    if (at_star[0].samples[q] == 0) continue;
-    std::string text = instructions[q].text.substr(0, 42);
-    out << std::left << std::setw(44) << text << std::right << std::setw(3) << at_star[0].samples[q] << "  " << std::setw(9)
-        << at_star[0].per_instruction[q].rmiou << std::setw(6) << at_star[0].per_instruction[q].coverage << std::setw(6)
-        << at_star[0].per_instruction[q].set_size << " |" << std::setw(9) << at_star[2].per_instruction[q].rmiou << std::setw(6)
-        << at_star[2].per_instruction[q].coverage << std::setw(6) << at_star[2].per_instruction[q].set_size << " |" << std::setw(10)
-        << top1.per_instruction[q].rmiou << std::setw(6) << top1.per_instruction[q].coverage << "\n";
-  }
-  const auto row = [&](const std::string& name, double alpha, const MethodStats& m) {
-    out << std::left << std::setw(22) << name << std::right << "alpha " << std::setw(5) << alpha << "  RmIoU " << m.rmiou
-        << "  coverage " << m.coverage << " (pooled " << m.pooled_coverage << ")  set size " << m.set_size << " ("
-        << 100 * m.set_fraction << " % of the rooms)\n";
-  };
-  out << "\nmean over " << std::count_if(at_star[0].samples.begin(), at_star[0].samples.end(), [](int n) { return n > 0; })
-      << " instructions (" << set.samples.size() << " instruction-building pairs, " << set.skipped
-      << " without a right room skipped), coverage " << CoverageName(cov) << ", scores " << ScoringModeName(calibration.scoring.mode) << "\n";
-  for (size_t k = 0; k < methods.size(); ++k) row(ConformalMethodName(methods[k].method) + " at alpha*", alpha_star[k], at_star[k].mean);
-  row("top-1", 0, top1.mean);
-  for (size_t k = 0; k < methods.size(); ++k) row(ConformalMethodName(methods[k].method) + " at 0.1", 0.1, at_ten[k].mean);
-  out << "top-1 is a right room: " << top1_any.mean.coverage << "\n";
-  out.unsetf(std::ios::floatfield);
+  PrintSelectTable(run, instructions, ScoringModeName(calibration.scoring.mode), out);
   out << "wrote " << (dir / "alpha_sweep.csv").string() << " and " << (dir / "alpha_sweep.png").string() << "\n";
   return 0;
 }

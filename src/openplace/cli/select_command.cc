@@ -53,7 +53,6 @@ int RunCalibrate(const CalibrateCommandOptions& options, const GlobalFlags& flag
       SelectInstructions(ReadInstructions(options.instructions), options.instruction_split);
   const std::unique_ptr<Encoder> encoder = EncoderForMap(data.maps.front(), options.wordnet_dir);
   Calibration calibration = CalibrateMaps(data.maps, data.truths, instructions, *encoder, options.calibration);
-  calibration.sources.clear();
   for (const auto& p : options.maps) calibration.sources.push_back(p.string());
   WriteCalibration(options.out, calibration);
   if (!flags.quiet) {
@@ -87,9 +86,11 @@ std::pair<double, double> ParseRange(const std::string& text) {
   const size_t comma = text.find(',');
   try {
     if (comma == std::string::npos) throw std::invalid_argument("no comma");
-    size_t used = 0;
-    const double lo = std::stod(text.substr(0, comma), &used);
-    const double hi = std::stod(text.substr(comma + 1));
+    size_t lo_used = 0, hi_used = 0;
+    const std::string lo_text = text.substr(0, comma), hi_text = text.substr(comma + 1);
+    const double lo = std::stod(lo_text, &lo_used);
+    const double hi = std::stod(hi_text, &hi_used);
+    if (lo_used != lo_text.size() || hi_used != hi_text.size()) throw std::invalid_argument("trailing characters");
     return {lo, hi};
   } catch (const std::exception&) {
     throw Error("calibrate: --alpha-range wants LO,HI (e.g. 0.05,0.3), not '" + text + "'");

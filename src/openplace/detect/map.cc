@@ -47,22 +47,32 @@ std::string BuildingMap::Typing() const {
 
 std::vector<std::string> DefaultRoomTypes() { return synth::RoomTypes(); }
 
+std::vector<double> ViewPrototypeCosines(const MapRoom& room, const EmbeddingMatrix& prototypes) {
+  std::vector<double> cosines(size_t(prototypes.rows()), -1.0);
+  for (Eigen::Index t = 0; t < prototypes.rows(); ++t) {
+    for (Eigen::Index k = 0; k < room.embedding.representatives.rows(); ++k) {
+      cosines[size_t(t)] = std::max(cosines[size_t(t)], double(room.embedding.representatives.row(k).dot(prototypes.row(t))));
+    }
+  }
+  return cosines;
+}
+
 std::vector<double> ViewTypeProbabilities(const BuildingMap& map, const MapRoom& room, const TypeFusion& fusion) {
   const size_t n = map.vocabulary.types.size();
   if (!room.embedding.informative()) return std::vector<double>(n, n ? 1.0 / double(n) : 0.0);
   if (fusion.view_prototypes.rows() != Eigen::Index(n) || fusion.view_prototypes.cols() != room.embedding.representatives.cols()) {
     return room.view_probabilities;
   }
-  std::vector<double> logit(n, 0.0);
-  for (size_t t = 0; t < n; ++t) {
-    double best = -1;
-    for (Eigen::Index k = 0; k < room.embedding.representatives.rows(); ++k) {
-      best = std::max(best, double(room.embedding.representatives.row(k).dot(fusion.view_prototypes.row(Eigen::Index(t)))));
-    }
-    logit[t] = fusion.view_scale * best;
-  }
+  std::vector<double> logit = ViewPrototypeCosines(room, fusion.view_prototypes);
+  for (double& l : logit) l *= fusion.view_scale;
   SoftmaxInPlace(logit);
   return logit;
+}
+
+double PosteriorViewProbability(const BuildingMap& map, const std::vector<double>& view, size_t posterior_type) {
+  const auto& vocab = map.vocabulary.types;
+  const auto it = std::find(vocab.begin(), vocab.end(), map.posterior_types[posterior_type]);
+  return it != vocab.end() ? view[size_t(it - vocab.begin())] : 1.0 / double(vocab.size());
 }
 
 std::vector<double> FuseTypes(const BuildingMap& map, const MapRoom& room, const TypeFusion& fusion) {
@@ -75,11 +85,7 @@ std::vector<double> FuseTypes(const BuildingMap& map, const MapRoom& room, const
       logit[t] += fusion.shape_weight * std::log(std::max(1e-12, room.shape_probabilities[t]));
     }
     if (views) {
-      // The view evidence is over the vocabulary; a posterior type outside it
-      // ("other") gets the vocabulary's mean probability: no evidence either way.
-      const auto& vocab = map.vocabulary.types;
-      const auto it = std::find(vocab.begin(), vocab.end(), map.posterior_types[t]);
-      const double p = it != vocab.end() ? view[size_t(it - vocab.begin())] : 1.0 / double(vocab.size());
+      const double p = PosteriorViewProbability(map, view, t);
       const double w = t < fusion.view_weights.size() ? fusion.view_weights[t] : fusion.view_weight;
       logit[t] += w * std::log(std::max(1e-12, p));
     }
@@ -415,6 +421,49 @@ void WriteMapFiles(const std::filesystem::path& dir, const BuildingMap& map) {
   WriteFileAtomically(dir / "map.json", doc.dump(1) + "\n");
 }
 
+namespace {
+
+// The "typing" object of map.json (format 2); format 1 maps were typed from views only.
+void ReadTyping(const json& doc, BuildingMap& map) {
+  if (!doc.contains("typing")) {
+    map.posterior_types = map.vocabulary.types;
+    return;
+  }
+  const json& typing = doc.at("typing");
+  map.posterior_types = typing.at("types").get<std::vector<std::string>>();
+  map.shape_prior = typing.value("shape_prior", "");
+  const json& fusion = typing.at("fusion");
+  map.fusion.shape_weight = fusion.value("shape_weight", 1.0);
+  map.fusion.view_weight = fusion.value("view_weight", 1.0);
+  map.fusion.view_weights = fusion.value("view_weights", std::vector<double>{});
+  map.fusion.bias = fusion.value("bias", std::vector<double>{});
+}
+
+// Everything of room `i` but its embedding rows.
+void ReadRoomFields(const json& r, const BuildingMap& map, size_t i, MapRoom& room) {
+  room.embedding.views = r.value("views", 0);
+  room.embedding.informative_views = r.value("informative_views", 0);
+  const auto read = [&](const char* key, const std::vector<std::string>& types) {
+    std::vector<double> p;
+    if (!r.contains(key)) return p;
+    const json& named = r.at(key);
+    for (const auto& type : types) p.push_back(named.value(type, 0.0));
+    return p;
+  };
+  room.type_probabilities = read("type_probabilities", map.posterior_types);
+  room.view_probabilities = r.contains("view_probabilities") ? read("view_probabilities", map.vocabulary.types)
+                                                              : read("type_probabilities", map.vocabulary.types);
+  room.shape_probabilities = read("shape_probabilities", map.posterior_types);
+  const auto goal = r.value("goal", std::vector<double>{});
+  room.goal = goal.size() == 2 ? Vec2(goal[0], goal[1]) : Centroid(map.layout.rooms[i].polygon);
+  room.goal_clearance_m = r.value("goal_clearance_m", 0.0);
+  room.points = r.value("points", size_t(0));
+  room.cameras_moved = r.value("cameras_moved", 0);
+  room.snapshots = r.value("snapshots", std::vector<std::string>{});
+}
+
+}  // namespace
+
 BuildingMap ReadMap(const std::filesystem::path& dir) {
   const auto json_path = dir / "map.json";
   if (!std::filesystem::is_directory(dir)) throw FileError(dir.string(), "not a map directory (make one with openplace build)");
@@ -443,18 +492,7 @@ BuildingMap ReadMap(const std::filesystem::path& dir) {
     map.center_rooms = lookup.value("center_rooms", false);
     map.vocabulary.types = doc.at("vocabulary").at("types").get<std::vector<std::string>>();
     map.vocabulary.templates = doc.at("vocabulary").value("templates", std::vector<std::string>{});
-    if (doc.contains("typing")) {
-      const json& typing = doc.at("typing");
-      map.posterior_types = typing.at("types").get<std::vector<std::string>>();
-      map.shape_prior = typing.value("shape_prior", "");
-      const json& fusion = typing.at("fusion");
-      map.fusion.shape_weight = fusion.value("shape_weight", 1.0);
-      map.fusion.view_weight = fusion.value("view_weight", 1.0);
-      map.fusion.view_weights = fusion.value("view_weights", std::vector<double>{});
-      map.fusion.bias = fusion.value("bias", std::vector<double>{});
-    } else {  // format 1: views only
-      map.posterior_types = map.vocabulary.types;
-    }
+    ReadTyping(doc, map);
     map.notes = doc.value("notes", std::vector<std::string>{});
     map.layout = LayoutFromJson({{"floors", doc.at("floors")}, {"rooms", doc.at("rooms")}});
   } catch (const json::exception& e) {
@@ -491,25 +529,7 @@ BuildingMap ReadMap(const std::filesystem::path& dir) {
         throw FileError(bin_path.string(), "room " + std::to_string(map.layout.rooms[i].id) +
                                                ": its embeddings hold values that are not finite numbers");
       }
-      room.embedding.views = r.value("views", 0);
-      room.embedding.informative_views = r.value("informative_views", 0);
-      const auto read = [&](const char* key, const std::vector<std::string>& types) {
-        std::vector<double> p;
-        if (!r.contains(key)) return p;
-        const json& named = r.at(key);
-        for (const auto& type : types) p.push_back(named.value(type, 0.0));
-        return p;
-      };
-      room.type_probabilities = read("type_probabilities", map.posterior_types);
-      room.view_probabilities = r.contains("view_probabilities") ? read("view_probabilities", map.vocabulary.types)
-                                                                  : read("type_probabilities", map.vocabulary.types);
-      room.shape_probabilities = read("shape_probabilities", map.posterior_types);
-      const auto goal = r.value("goal", std::vector<double>{});
-      room.goal = goal.size() == 2 ? Vec2(goal[0], goal[1]) : Centroid(map.layout.rooms[i].polygon);
-      room.goal_clearance_m = r.value("goal_clearance_m", 0.0);
-      room.points = r.value("points", size_t(0));
-      room.cameras_moved = r.value("cameras_moved", 0);
-      room.snapshots = r.value("snapshots", std::vector<std::string>{});
+      ReadRoomFields(r, map, i, room);
     } catch (const FileError&) {
       throw;
     } catch (const std::exception& e) {

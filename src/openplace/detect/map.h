@@ -132,6 +132,12 @@ void ApplyFusion(BuildingMap& map, const TypeFusion& fusion);
 // P_view(type | room) over the map's vocabulary under `fusion` (uniform
 // without readable views).
 std::vector<double> ViewTypeProbabilities(const BuildingMap& map, const MapRoom& room, const TypeFusion& fusion);
+// Per prototype row, the largest cosine with the room's representatives.
+std::vector<double> ViewPrototypeCosines(const MapRoom& room, const EmbeddingMatrix& prototypes);
+// `view` (over the vocabulary) at posterior type `posterior_type`: a type
+// outside the vocabulary ("other") gets the vocabulary's mean probability,
+// no evidence either way.
+double PosteriorViewProbability(const BuildingMap& map, const std::vector<double>& view, size_t posterior_type);
 // Fused P(type | room) over map.posterior_types.
 std::vector<double> FuseTypes(const BuildingMap& map, const MapRoom& room, const TypeFusion& fusion);
 

@@ -129,6 +129,17 @@ std::vector<double> RoomScores(const std::vector<double>& similarities, double l
   return scores;
 }
 
+void NormalizeRows(EmbeddingMatrix& rows, float min_norm) {
+  for (Eigen::Index r = 0; r < rows.rows(); ++r) {
+    const float norm = rows.row(r).norm();
+    if (norm > min_norm) {
+      rows.row(r) /= norm;
+    } else {
+      rows.row(r).setZero();
+    }
+  }
+}
+
 EmbeddingMatrix EncodeTypes(const Encoder& encoder, const RoomTypeVocabulary& vocabulary) {
   Require(!vocabulary.types.empty(), "room typing: the vocabulary is empty");
   const std::vector<std::string> templates =

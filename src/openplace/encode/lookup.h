@@ -59,6 +59,9 @@ struct RoomTyping {
   int label = -1;                     // index of the most probable type; -1 when uninformative
 };
 
+// Scales every row to unit length; rows shorter than `min_norm` become zero.
+void NormalizeRows(EmbeddingMatrix& rows, float min_norm = 1e-6f);
+
 // Type text embeddings: the mean of the type's prompt embeddings, renormalised.
 EmbeddingMatrix EncodeTypes(const Encoder& encoder, const RoomTypeVocabulary& vocabulary);
 // Types every room of a building. With `center`, a type's similarity to a

@@ -58,10 +58,7 @@ std::vector<double> RoomScoresForText(const BuildingMap& map, const Eigen::Vecto
 
 EmbeddingMatrix TypePrototypes::Normalized() const {
   EmbeddingMatrix out = sums;
-  for (Eigen::Index t = 0; t < out.rows(); ++t) {
-    const float norm = out.row(t).norm();
-    if (norm > 0) out.row(t) /= norm;
-  }
+  NormalizeRows(out, 0.0f);
   return out;
 }
 
@@ -70,9 +67,8 @@ EmbeddingMatrix TypePrototypes::Without(size_t index, const EmbeddingMatrix& emb
   for (Eigen::Index t = 0; t < out.rows(); ++t) {
     const double w = index < weights.size() ? weights[index][size_t(t)] : 0.0;
     if (w != 0) out.row(t) -= float(w) * embedded.row(Eigen::Index(index));
-    const float norm = out.row(t).norm();
-    if (norm > 1e-6f) out.row(t) /= norm; else out.row(t).setZero();
   }
+  NormalizeRows(out);
   return out;
 }
 
@@ -520,7 +516,6 @@ Calibration CalibrateMaps(std::vector<BuildingMap>& maps, const std::vector<Buil
              for (const auto& b : fit_types) for (const auto& r : b) n += r.empty() ? 0 : 1;
              return n;
            }()}};
-  for (const auto& m : maps) c.sources.push_back(m.source);
   return c;
 }
 
@@ -675,11 +670,14 @@ void QueryOptions::Check() const {
 
 namespace {
 
+// Whether a map was fused with this fusion. The prototypes are compared by
+// shape only (they are fitted with the weights and biases, which are
+// compared exactly): comparing their contents would cost each query a pass
+// over them.
 bool SameFusion(const TypeFusion& a, const TypeFusion& b) {
   return a.shape_weight == b.shape_weight && a.view_weight == b.view_weight && a.view_weights == b.view_weights &&
-         a.bias == b.bias &&
-         a.view_scale == b.view_scale && a.view_prototypes.rows() == b.view_prototypes.rows() &&
-         a.view_prototypes.cols() == b.view_prototypes.cols() && a.view_prototypes == b.view_prototypes;
+         a.bias == b.bias && a.view_scale == b.view_scale && a.view_prototypes.rows() == b.view_prototypes.rows() &&
+         a.view_prototypes.cols() == b.view_prototypes.cols();
 }
 
 std::string Percent(double p) {
@@ -772,10 +770,11 @@ QueryResult Query(const BuildingMap& map, const Encoder& encoder, const Calibrat
                 encoder.Identity() + "; run openplace calibrate for this encoder");
   }
   const EmbeddingMatrix text = encoder.EncodeTexts({instruction});
-  const TypeTexts type_texts = calibration != nullptr && calibration->type_texts.rows.rows() > 0
-                                   ? calibration->type_texts
-                                   : TypeTexts::PerType(EncodeTypes(encoder, map.vocabulary));
-  return QueryEmbedded(map, calibration, instruction, text.row(0).transpose(), type_texts, options);
+  if (calibration != nullptr && calibration->type_texts.rows.rows() > 0) {
+    return QueryEmbedded(map, calibration, instruction, text.row(0).transpose(), calibration->type_texts, options);
+  }
+  const TypeTexts names = TypeTexts::PerType(EncodeTypes(encoder, map.vocabulary));
+  return QueryEmbedded(map, calibration, instruction, text.row(0).transpose(), names, options);
 }
 
 }  // namespace openplace

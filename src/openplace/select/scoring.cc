@@ -21,8 +21,6 @@ double LogSumExp(const std::vector<double>& v) {
   for (const double x : v) sum += std::exp(x - top);
   return top + std::log(sum);
 }
-
-void Softmax(std::vector<double>& v) { SoftmaxInPlace(v); }
 }  // namespace
 
 ScoringMode ParseScoringMode(const std::string& name) {
@@ -76,7 +74,7 @@ std::vector<double> InstructionTypeProbabilities(const BuildingMap& map, const s
                                                  double instruction_scale) {
   std::vector<double> over_vocab(type_cosines.size());
   for (size_t t = 0; t < type_cosines.size(); ++t) over_vocab[t] = instruction_scale * type_cosines[t];
-  Softmax(over_vocab);
+  SoftmaxInPlace(over_vocab);
   std::vector<double> out(map.posterior_types.size(), 0.0);
   const auto& vocab = map.vocabulary.types;
   for (size_t t = 0; t < out.size(); ++t) {
@@ -101,7 +99,7 @@ std::vector<double> ScoreRooms(const BuildingMap& map, const InstructionEvidence
       logit[r] += params.type_scale * std::log(match + kTypeFloor);
     }
   }
-  Softmax(logit);
+  SoftmaxInPlace(logit);
   return logit;
 }
 
@@ -134,7 +132,7 @@ double FitWeights(const std::vector<FusionRow>& rows, size_t k, bool fit_bias, T
     for (const FusionRow& row : rows) {
       for (size_t t = 0; t < k; ++t) z[t] = theta[0] * row.shape[t] + theta[1 + t] * row.view[t] + theta[1 + k + t];
       std::vector<double> p = z;
-      Softmax(p);
+      SoftmaxInPlace(p);
       double in_target = 0;
       for (size_t t = 0; t < k; ++t) in_target += row.target[t] ? p[t] : 0.0;
       nll -= std::log(std::max(1e-300, in_target));
@@ -172,34 +170,30 @@ Eigen::RowVectorXf MeanRepresentative(const MapRoom& room) {
   return mean;
 }
 
-}  // namespace
-
-TypeFusion FitTypeFusion(const std::vector<const BuildingMap*>& maps,
-                         const std::vector<std::vector<std::vector<std::string>>>& truth_types, bool fit_bias) {
-  Require(maps.size() == truth_types.size(), "fusion: one truth list per map");
-  Require(!maps.empty(), "fusion: no maps");
+// The rooms with a true type, with their log P_shape and target mask.
+std::vector<FusionRow> FusionRows(const std::vector<const BuildingMap*>& maps,
+                                  const std::vector<std::vector<std::vector<std::string>>>& truth_types) {
   const std::vector<std::string>& types = maps.front()->posterior_types;
   const std::vector<std::string>& vocab = maps.front()->vocabulary.types;
   const size_t k = types.size();
+  const auto other = std::find(types.begin(), types.end(), "other");
   std::vector<FusionRow> rows;
   for (size_t b = 0; b < maps.size(); ++b) {
     const BuildingMap& map = *maps[b];
     Require(map.posterior_types == types && map.vocabulary.types == vocab, "fusion: the maps type rooms over different types");
     for (size_t r = 0; r < map.rooms.size() && r < truth_types[b].size(); ++r) {
-      if (truth_types[b][r].empty()) continue;
-      const MapRoom& room = map.rooms[r];
       FusionRow row;
-      row.shape.assign(k, 0.0);
-      row.view.assign(k, 0.0);
       row.target.assign(k, false);
       bool any = false;
       for (const auto& t : truth_types[b][r]) {
         const auto it = std::find(types.begin(), types.end(), t);
-        const auto other = std::find(types.begin(), types.end(), "other");
         const size_t idx = it != types.end() ? size_t(it - types.begin()) : (other != types.end() ? size_t(other - types.begin()) : k);
         if (idx < k) row.target[idx] = any = true;
       }
       if (!any) continue;
+      const MapRoom& room = map.rooms[r];
+      row.shape.assign(k, 0.0);
+      row.view.assign(k, 0.0);
       if (room.has_shape()) {
         for (size_t t = 0; t < k; ++t) row.shape[t] = std::log(std::max(1e-12, room.shape_probabilities[t]));
       }
@@ -209,19 +203,28 @@ TypeFusion FitTypeFusion(const std::vector<const BuildingMap*>& maps,
       rows.push_back(std::move(row));
     }
   }
-  TypeFusion best;
-  best.bias.assign(k, 0.0);
-  if (rows.empty()) return best;
-  // View prototypes: per vocabulary type, the sum of the mean representatives
-  // of its rooms; each room is scored against the prototypes without itself.
-  const Eigen::Index dim = maps.front()->encoder.dimension;
-  EmbeddingMatrix sums = EmbeddingMatrix::Zero(Eigen::Index(vocab.size()), dim);
+  return rows;
+}
+
+// View prototypes: per vocabulary type, the normalised sum of the mean
+// representatives of its rooms; and per room with views, its cosines with
+// the prototypes without itself (empty for rooms without views).
+struct ViewPrototypes {
+  EmbeddingMatrix prototypes;
+  std::vector<std::vector<double>> leave_one_out_cosines;
+  size_t rooms_with_views = 0;
+};
+
+ViewPrototypes MakeViewPrototypes(const std::vector<FusionRow>& rows, const BuildingMap& map) {
+  const auto& types = map.posterior_types;
+  const auto& vocab = map.vocabulary.types;
+  EmbeddingMatrix sums = EmbeddingMatrix::Zero(Eigen::Index(vocab.size()), map.encoder.dimension);
   std::vector<Eigen::RowVectorXf> means(rows.size());
   std::vector<std::vector<double>> weight(rows.size(), std::vector<double>(vocab.size(), 0.0));
-  size_t with_views = 0;
+  ViewPrototypes out;
   for (size_t i = 0; i < rows.size(); ++i) {
     if (!rows[i].views) continue;
-    ++with_views;
+    ++out.rooms_with_views;
     means[i] = MeanRepresentative(*rows[i].room);
     std::vector<size_t> named;
     for (size_t v = 0; v < vocab.size(); ++v) {
@@ -233,43 +236,55 @@ TypeFusion FitTypeFusion(const std::vector<const BuildingMap*>& maps,
       sums.row(Eigen::Index(v)) += float(weight[i][v]) * means[i];
     }
   }
-  const auto normalized = [](EmbeddingMatrix m) {
-    for (Eigen::Index t = 0; t < m.rows(); ++t) {
-      const float norm = m.row(t).norm();
-      if (norm > 1e-6f) m.row(t) /= norm; else m.row(t).setZero();
+  out.prototypes = sums;
+  NormalizeRows(out.prototypes);
+  out.leave_one_out_cosines.resize(rows.size());
+  for (size_t i = 0; i < rows.size(); ++i) {
+    if (!rows[i].views) continue;
+    EmbeddingMatrix without = out.prototypes;
+    for (size_t v = 0; v < vocab.size(); ++v) {
+      if (weight[i][v] != 0) without.row(Eigen::Index(v)) = sums.row(Eigen::Index(v)) - float(weight[i][v]) * means[i];
     }
-    return m;
-  };
+    NormalizeRows(without);
+    out.leave_one_out_cosines[i] = ViewPrototypeCosines(*rows[i].room, without);
+  }
+  return out;
+}
+
+}  // namespace
+
+TypeFusion FitTypeFusion(const std::vector<const BuildingMap*>& maps,
+                         const std::vector<std::vector<std::vector<std::string>>>& truth_types, bool fit_bias) {
+  Require(maps.size() == truth_types.size(), "fusion: one truth list per map");
+  Require(!maps.empty(), "fusion: no maps");
+  const BuildingMap& first = *maps.front();
+  const size_t k = first.posterior_types.size();
+  std::vector<FusionRow> rows = FusionRows(maps, truth_types);
+  TypeFusion best;
+  best.bias.assign(k, 0.0);
+  if (rows.empty()) return best;
+  const ViewPrototypes views = MakeViewPrototypes(rows, first);
   // Candidates: the zero-shot view typing of the build, and the prototypes at several temperatures.
   std::vector<double> scales = {0.0};
-  if (with_views >= 10) scales.insert(scales.end(), {2, 4, 7, 10, 15, 20, 30, 45});
+  if (views.rooms_with_views >= 10) scales.insert(scales.end(), {2, 4, 7, 10, 15, 20, 30, 45});
   double best_nll = std::numeric_limits<double>::infinity();
   for (const double scale : scales) {
     TypeFusion candidate;
     if (scale > 0) {
       candidate.view_scale = scale;
-      candidate.view_prototypes = normalized(sums);
+      candidate.view_prototypes = views.prototypes;
     }
     for (size_t i = 0; i < rows.size(); ++i) {
       FusionRow& row = rows[i];
       std::fill(row.view.begin(), row.view.end(), 0.0);
       if (!row.views) continue;
-      std::vector<double> p;
+      std::vector<double> p = row.room->view_probabilities;
       if (scale > 0) {
-        TypeFusion loo = candidate;
-        for (size_t v = 0; v < vocab.size(); ++v) {
-          if (weight[i][v] != 0) loo.view_prototypes.row(Eigen::Index(v)) = sums.row(Eigen::Index(v)) - float(weight[i][v]) * means[i];
-        }
-        loo.view_prototypes = normalized(loo.view_prototypes);
-        p = ViewTypeProbabilities(*row.map, *row.room, loo);
-      } else {
-        p = row.room->view_probabilities;
+        p = views.leave_one_out_cosines[i];
+        for (double& c : p) c *= scale;
+        SoftmaxInPlace(p);
       }
-      for (size_t t = 0; t < k; ++t) {
-        const auto it = std::find(vocab.begin(), vocab.end(), types[t]);
-        const double pv = it != vocab.end() ? p[size_t(it - vocab.begin())] : 1.0 / double(vocab.size());
-        row.view[t] = std::log(std::max(1e-12, pv));
-      }
+      for (size_t t = 0; t < k; ++t) row.view[t] = std::log(std::max(1e-12, PosteriorViewProbability(first, p, t)));
     }
     const double nll = FitWeights(rows, k, fit_bias, candidate);
     if (nll < best_nll - 1e-9) {
@@ -356,7 +371,7 @@ ScoringParams FitScoring(const std::vector<const BuildingMap*>& maps, const std:
   };
   if (mode == ScoringMode::kDirect) {
     // The paper's scores: only the softmax temperature to fit.
-    std::vector<std::vector<double>> similarities, truth;
+    std::vector<std::vector<double>> similarities;
     std::vector<std::vector<int>> right;
     for (const auto& s : samples) {
       similarities.push_back(s.evidence.similarities);
