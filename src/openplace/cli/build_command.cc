@@ -87,7 +87,8 @@ int RunBuild(const BuildCommandOptions& options, const GlobalFlags& flags, std::
   progress.Finish();
   for (const auto& note : map.notes) {
     if (note.find("no per-point labels") == std::string::npos && note.find("a 2D map has no views") == std::string::npos) {
-      Log(LogLevel::kInfo, note);
+      const bool warning = std::find(map.warnings.begin(), map.warnings.end(), note) != map.warnings.end();
+      Log(warning ? LogLevel::kWarning : LogLevel::kInfo, note);
     }
   }
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

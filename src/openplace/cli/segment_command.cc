@@ -36,7 +36,10 @@ int RunSegment(const SegmentCommandOptions& options, const GlobalFlags& flags, s
   }
   progress.Finish();
   WriteSegmentation(options.out, seg);
-  for (const std::string& note : seg.notes) Log(LogLevel::kInfo, note);
+  for (const std::string& note : seg.notes) {
+    const bool warning = std::find(seg.warnings.begin(), seg.warnings.end(), note) != seg.warnings.end();
+    Log(warning ? LogLevel::kWarning : LogLevel::kInfo, note);
+  }
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   if (!flags.quiet) {
     out << "floors: " << seg.layout.floors.size() << ", rooms: " << seg.layout.rooms.size() << "\n";
@@ -68,6 +71,9 @@ Runner RegisterSegment(CLI::App& app, const GlobalFlags& flags) {
   app.add_option("--occupied-thresh", *occupied_thresh, "2D maps: occupied above this (default the YAML's or 0.65)");
   app.add_flag("--negate", options->negate, "2D maps: white is occupied (map_server's negate)");
   app.add_option("--slices", options->segment.maps.slices, "Horizontal slices for the border map")->capture_default_str();
+  app.add_option("--occupancy-density", options->segment.maps.occupancy_points_per_m2,
+                 "Points per m^2 of wall that the occupancy maps are thinned to (0: every point)")
+      ->capture_default_str();
   app.add_option("--gamma", options->segment.maps.gamma, "Eq. 3 weight of the density map")->capture_default_str();
   app.add_option("--min-room-area", options->segment.detector.min_room_area_m2, "Smallest room, m^2")->capture_default_str();
   app.add_option("--door-width", options->segment.detector.door_max_width_m,

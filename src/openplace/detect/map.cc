@@ -202,6 +202,7 @@ BuildingMap BuildMap(const PointCloud& cloud, const std::optional<BuildingLayout
     Segmentation seg = SegmentPointCloud(cloud, seg_options);
     map.layout = std::move(seg.layout);
     map.notes = std::move(seg.notes);
+    map.warnings = std::move(seg.warnings);
   }
   if (encoder.NeedsLabels() && !cloud.has_labels()) {
     map.notes.push_back("the cloud has no per-point labels: the " + map.encoder.name + " encoder reads labels, so rooms are " +

@@ -85,6 +85,7 @@ struct BuildingMap {
   std::string openplace_version;
   std::string source;           // the input it was built from
   std::vector<std::string> notes;
+  std::vector<std::string> warnings;  // of this build, also in notes; not stored
   // Derived by PrepareForQueries: every representative as a column-major
   // (representatives x dimension) matrix, so that a sparse text embedding
   // touches only its non-zero columns, and the room of each row.

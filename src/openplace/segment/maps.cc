@@ -6,6 +6,7 @@
 #include <limits>
 
 #include "openplace/util/error.h"
+#include "openplace/util/random.h"
 
 namespace openplace {
 
@@ -14,6 +15,8 @@ void MapOptions::Check() const {
   Require(std::isfinite(cell_m) && cell_m >= 0.005 && cell_m <= 2.0,
           "cell size must be between 0.005 and 2 m (got " + std::to_string(cell_m) + ")");
   Require(margin_m >= 0 && margin_m < 100, "grid margin must be in [0, 100) m");
+  Require(std::isfinite(occupancy_points_per_m2) && occupancy_points_per_m2 >= 0,
+          "occupancy density must be a finite number of points per m^2 >= 0 (0: every point)");
   Require(slices >= 1 && slices <= 1000, "slice count must be 1 to 1000");
   Require(delta_b > delta_t && delta_t > 1, "slice thresholds need delta_b > delta_t > 1");
   Require(border_vote > 0 && border_vote <= 1, "border vote must be in (0, 1]");
@@ -111,6 +114,31 @@ Grid<uint8_t> SquareFilter(const Grid<uint8_t>& mask, int r, bool dilate) {
 }
 }  // namespace
 
+double WallPointDensity(const Grid<uint32_t>& band_counts, double band_height_m) {
+  // The point-weighted median count: half of the band's points lie in cells
+  // with at least this many. Wall cells dominate it (they hold a wall's
+  // full height); stray points and thin clutter do not move it.
+  std::vector<uint32_t> nonzero;
+  uint64_t total = 0;
+  for (uint32_t v : band_counts.data) {
+    if (v == 0) continue;
+    nonzero.push_back(v);
+    total += v;
+  }
+  if (nonzero.empty() || band_height_m <= 0) return 0;
+  std::sort(nonzero.begin(), nonzero.end());
+  uint64_t below = 0;
+  uint32_t median = nonzero.back();
+  for (uint32_t v : nonzero) {
+    below += v;
+    if (2 * below >= total) {
+      median = v;
+      break;
+    }
+  }
+  return median / (band_counts.spec.cell_m * band_height_m);
+}
+
 Grid<uint8_t> Dilate(const Grid<uint8_t>& mask, int r) { return SquareFilter(mask, r, true); }
 Grid<uint8_t> Erode(const Grid<uint8_t>& mask, int r) { return SquareFilter(mask, r, false); }
 
@@ -149,20 +177,44 @@ FloorMaps ComputeFloorMaps(const PointCloud& cloud, const FloorBand& floor, cons
   const int slices = options.slices;
   const double slice_h = (hi - lo) / slices;
   Grid<uint32_t> counts(spec, 0);
+  // Pass 1: the points of the band per cell (G_den's counts).
+  for (const Eigen::Vector3f& p : cloud.positions) {
+    if (p.z() < lo || p.z() >= hi || p.z() < floor.z_min || p.z() >= floor.z_max) continue;
+    const int x = spec.CellX(p.x()), y = spec.CellY(p.y());
+    if (spec.Contains(x, y)) ++counts.data[static_cast<size_t>(y) * spec.width + x];
+  }
+  // Occupancy (footprint, floor, slices) is binary, so it grows with the scan's
+  // density: a denser scan puts a point in more of the cells beside a wall's
+  // faces and in more stray cells, until every slice's S_k exceeds S /
+  // delta_t. The binary maps are therefore computed from the points thinned
+  // to a fixed density on walls, estimated from the floor's own counts.
+  maps.wall_points_per_m2 = WallPointDensity(counts, hi - lo);
+  maps.occupancy_keep = 1.0;
+  if (options.occupancy_points_per_m2 > 0 && maps.wall_points_per_m2 > options.occupancy_points_per_m2) {
+    maps.occupancy_keep = options.occupancy_points_per_m2 / maps.wall_points_per_m2;
+  }
+  // A point is kept when a hash of its index falls below the share: the same
+  // file gives the same maps, whatever the thread count.
+  const uint64_t keep_below = maps.occupancy_keep >= 1.0 ? UINT64_MAX
+                                                         : static_cast<uint64_t>(std::ldexp(maps.occupancy_keep, 64));
   Grid<uint8_t> any(spec, 0);
   maps.floor_seen = Grid<uint8_t>(spec, 0);
   // One bit per slice per cell (up to 64 slices packed, more in chunks).
   const int words = (slices + 63) / 64;
   std::vector<uint64_t> slice_bits(spec.size() * words, 0);
-  for (const Eigen::Vector3f& p : cloud.positions) {
+  for (size_t i = 0; i < cloud.positions.size(); ++i) {
+    const Eigen::Vector3f& p = cloud.positions[i];
     if (p.z() < floor.z_min || p.z() >= floor.z_max) continue;
+    if (keep_below != UINT64_MAX) {
+      uint64_t state = i;
+      if (SplitMix64(state) >= keep_below) continue;
+    }
     const int x = spec.CellX(p.x()), y = spec.CellY(p.y());
     if (!spec.Contains(x, y)) continue;
     const size_t c = static_cast<size_t>(y) * spec.width + x;
     any.data[c] = 1;
     if (std::abs(p.z() - floor.z_floor) < options.band_clearance_m) maps.floor_seen.data[c] = 1;
     if (p.z() < lo || p.z() >= hi) continue;
-    ++counts.data[c];
     const int k = std::min(slices - 1, static_cast<int>((p.z() - lo) / slice_h));
     slice_bits[c * words + k / 64] |= uint64_t{1} << (k % 64);
   }
@@ -272,16 +324,32 @@ FloorMaps ComputeFloorMaps(const PointCloud& cloud, const FloorBand& floor, cons
     for (int k = 0; k < slices; ++k) occupied[k] += (near_bits[c * words + k / 64] >> (k % 64)) & 1;
   }
   const double s_total = maps.footprint_area_m2;
-  uint64_t kept_mask[16] = {};
+  const double s_low = s_total / options.delta_b, s_high = s_total / options.delta_t;
   for (int k = 0; k < slices; ++k) {
     const double s_k = static_cast<double>(occupied[k]) * spec.CellArea();
     maps.slice_area_m2.push_back(s_k);
-    const bool keep = s_k > s_total / options.delta_b && s_k < s_total / options.delta_t;
-    maps.slice_kept.push_back(keep);
-    if (keep) {
-      ++maps.slices_kept;
-      kept_mask[k / 64] |= uint64_t{1} << (k % 64);
+    maps.slice_kept.push_back(s_k > s_low && s_k < s_high);
+  }
+  // A floor with walls has wall-like slices; when clutter or an unusual
+  // storey puts every S_k outside the range, the border map is built from the
+  // quarter of the slices nearest to it (in log area) rather than left empty.
+  if (std::none_of(maps.slice_kept.begin(), maps.slice_kept.end(), [](bool b) { return b; })) {
+    std::vector<std::pair<double, int>> distance;
+    for (int k = 0; k < slices; ++k) {
+      const double s_k = maps.slice_area_m2[k];
+      if (s_k <= 0 || s_total <= 0) continue;
+      distance.emplace_back(s_k >= s_high ? std::log(s_k / s_high) : std::log(s_low / s_k), k);
     }
+    std::sort(distance.begin(), distance.end());
+    const size_t n = std::min(distance.size(), static_cast<size_t>(std::max(1, (slices + 3) / 4)));
+    for (size_t i = 0; i < n; ++i) maps.slice_kept[distance[i].second] = true;
+    maps.slices_nearest_kept = static_cast<int>(n);
+  }
+  uint64_t kept_mask[16] = {};
+  for (int k = 0; k < slices; ++k) {
+    if (!maps.slice_kept[k]) continue;
+    ++maps.slices_kept;
+    kept_mask[k / 64] |= uint64_t{1} << (k % 64);
   }
   // Eq. (2): a cell is border when occupied in at least border_vote of the kept slices.
   maps.border = Grid<uint8_t>(spec, 0);

@@ -22,6 +22,11 @@ struct MapOptions {
   double delta_b = 15.0;              // keep slices with S / delta_b < S_k ...
   double delta_t = 5.0;               // ... < S / delta_t
   double border_vote = 0.75;          // a border cell is occupied in at least this share of kept slices
+  // Footprint, floor and slice occupancy come from the points thinned to
+  // about this many points per m^2 of wall (estimated per floor, see
+  // WallPointDensity), so that they do not depend on the scan's density;
+  // sparser scans are used whole. 0 uses every point.
+  double occupancy_points_per_m2 = 1000.0;
   int slice_dilation_cells = 1;       // occupancy of a slice counts this many cells around (sparse scans)
   double gamma = 0.9;                 // Eq. (3): G_combine = gamma * G_den + (1 - gamma) * G_border
   double door_top_m = 2.1;            // lintel map: occupied above this height over the floor ...
@@ -51,6 +56,11 @@ struct FloorMaps {
   // before its threshold). Empty for 2D maps.
   Grid<uint8_t> kept_votes;
   int slices_kept = 0;
+  // When no slice had S / delta_b < S_k < S / delta_t: how many slices nearest
+  // to that range were kept instead (0 when Eq. 1 kept some).
+  int slices_nearest_kept = 0;
+  double wall_points_per_m2 = 0;  // the floor's estimated density on walls
+  double occupancy_keep = 1;      // share of the points the occupancy maps used
   double footprint_area_m2 = 0;
   std::vector<double> slice_area_m2;  // S_k of every slice
   std::vector<bool> slice_kept;
@@ -64,6 +74,10 @@ FloorMaps ComputeFloorMaps(const PointCloud& cloud, const FloorBand& floor, cons
 // 1, those of at most max_hole_cells cells only when given.
 Grid<uint8_t> FillHoles(const Grid<uint8_t>& mask, size_t max_hole_cells = SIZE_MAX);
 Grid<uint8_t> Dilate(const Grid<uint8_t>& mask, int radius_cells);
+// Points per m^2 of vertical surface from the per-cell counts of a band of
+// the given height: the point-weighted median count over the cell's side
+// times the height. Scanner-agnostic: measured on the scan itself.
+double WallPointDensity(const Grid<uint32_t>& band_counts, double band_height_m);
 Grid<uint8_t> Erode(const Grid<uint8_t>& mask, int radius_cells);
 
 }  // namespace openplace

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 #include "openplace/io/png.h"
 #include "openplace/segment/polygonize.h"
@@ -20,6 +21,12 @@ void SegmentOptions::Check() const {
 }
 
 namespace {
+
+std::string ShortNumber(double v) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%g", v);
+  return text;
+}
 
 // Turns a floor's region labels into rooms with global ids.
 void AddFloorRooms(Segmentation& seg, FloorSegmentation& floor, const DetectedRegions& regions, int floor_index,
@@ -85,7 +92,12 @@ Segmentation SegmentPointCloud(const PointCloud& input, const SegmentOptions& op
     FloorSegmentation floor;
     floor.maps = ComputeFloorMaps(*cloud, band, options.maps);
     if (floor.maps.slices_kept == 0) {
-      seg.notes.push_back("floor " + std::to_string(band.index) + ": no slice has a wall-like occupied area; the border map is empty");
+      seg.warnings.push_back("floor " + std::to_string(band.index) + ": no slice has any occupied cell; the border map is empty");
+    } else if (floor.maps.slices_nearest_kept > 0) {
+      seg.warnings.push_back("floor " + std::to_string(band.index) + ": no slice has a wall-like occupied area (between 1/" +
+                          ShortNumber(options.maps.delta_b) + " and 1/" +
+                          ShortNumber(options.maps.delta_t) + " of the floor's); the border map uses the " +
+                          std::to_string(floor.maps.slices_nearest_kept) + " slices nearest to that range");
     }
     DetectedRegions regions = detector->Detect(floor.maps);
     floor.free_space = std::move(regions.free_space);
@@ -94,6 +106,7 @@ Segmentation SegmentPointCloud(const PointCloud& input, const SegmentOptions& op
     seg.floors.push_back(std::move(floor));
   }
   ReportProgress(options.progress, "segmenting floors", 1.0);
+  seg.notes.insert(seg.notes.end(), seg.warnings.begin(), seg.warnings.end());
   seg.layout.metadata["generator"] = std::string("openplace segment ") + kVersion;
   seg.layout.metadata["detector"] = detector->Name();
   seg.layout.metadata["tilt_deg"] = std::round(seg.split.tilt_deg * 100) / 100;

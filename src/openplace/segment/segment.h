@@ -45,6 +45,9 @@ struct Segmentation {
   FloorSplit split;
   bool from_2d_map = false;
   std::vector<std::string> notes;  // assumptions and expected outcomes ("no room found")
+  // What the user should see even with --quiet: a fallback that may cost
+  // quality (also listed in notes and in rooms.json's metadata).
+  std::vector<std::string> warnings;
 };
 
 // The detector defaults to GeometricRegionDetector(options.detector).

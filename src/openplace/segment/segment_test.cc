@@ -62,6 +62,79 @@ TEST(Maps, FillHolesFillsSmallHolesOnlyUnderTheLimit) {
   EXPECT_EQ(filled, size_t(30 * 20 - 60));
 }
 
+TEST(Maps, WallPointDensityIsThePointWeightedMedianOverTheCellsSideAndHeight) {
+  // 10 wall cells of 100 points hold 1,000 of the 1,100 points; 100 stray
+  // cells of one point do not move the median.
+  GridSpec spec{0, 0, 0.05, 20, 20};
+  Grid<uint32_t> counts(spec, 0);
+  for (int i = 0; i < 10; ++i) counts.at(i, 0) = 100;
+  for (int i = 0; i < 100; ++i) counts.at(i % 20, 1 + i / 20) = 1;
+  EXPECT_DOUBLE_EQ(WallPointDensity(counts, 2.0), 100 / (0.05 * 2.0));
+  EXPECT_EQ(WallPointDensity(Grid<uint32_t>(spec, 0), 2.0), 0.0);
+}
+
+TEST(Maps, BorderMapDoesNotDependOnTheScansDensity) {
+  // The same building scanned with 12x the points: occupancy is computed
+  // from points thinned to the same wall density, so Eq. 1 keeps slices in
+  // both and the border maps agree. Without the thinning the denser scan
+  // fills every slice past S / delta_t and its border map is empty.
+  const synth::SynthResult sparse = Building(31, 1, 6, 250000), dense = Building(31, 1, 6, 3000000);
+  const MapOptions options;
+  const FloorMaps a = ComputeFloorMaps(sparse.cloud, SplitFloors(sparse.cloud, {}).floors.at(0), options);
+  const FloorMaps b = ComputeFloorMaps(dense.cloud, SplitFloors(dense.cloud, {}).floors.at(0), options);
+  EXPECT_EQ(a.slices_nearest_kept, 0);
+  EXPECT_EQ(b.slices_nearest_kept, 0);
+  EXPECT_GE(a.slices_kept, options.slices / 3);
+  EXPECT_GE(b.slices_kept, options.slices / 3);
+  EXPECT_LE(std::abs(a.slices_kept - b.slices_kept), options.slices / 4);
+  EXPECT_NEAR(b.wall_points_per_m2 / a.wall_points_per_m2, 12.0, 3.0);
+  EXPECT_LT(b.occupancy_keep, 0.2);
+  // The grids' bounds follow each scan's points: compare at the same place.
+  const int dx = static_cast<int>(std::lround((a.spec.origin_x - b.spec.origin_x) / a.spec.cell_m));
+  const int dy = static_cast<int>(std::lround((a.spec.origin_y - b.spec.origin_y) / a.spec.cell_m));
+  size_t both = 0, either = 0;
+  for (int y = 0; y < a.spec.height; ++y) {
+    for (int x = 0; x < a.spec.width; ++x) {
+      const bool in_b = b.spec.Contains(x + dx, y + dy) && b.border.at(x + dx, y + dy);
+      both += a.border.at(x, y) && in_b;
+      either += a.border.at(x, y) || in_b;
+    }
+  }
+  ASSERT_GT(either, 0u);
+  EXPECT_GE(static_cast<double>(both) / either, 0.7);
+
+  MapOptions every_point;
+  every_point.occupancy_points_per_m2 = 0;
+  const FloorMaps c = ComputeFloorMaps(dense.cloud, SplitFloors(dense.cloud, {}).floors.at(0), every_point);
+  EXPECT_EQ(c.occupancy_keep, 1.0);
+  size_t in_c = 0, in_b = 0;
+  for (size_t i = 0; i < c.footprint.size(); ++i) in_c += c.footprint.data[i], in_b += b.footprint.data[i];
+  EXPECT_GE(in_c, in_b);  // thinning never adds occupancy
+  EXPECT_GT(c.slices_nearest_kept, 0);  // every point: no slice is wall-like any more
+  std::printf("slices kept: sparse %d, dense %d, dense with every point %d (nearest %d)\n", a.slices_kept, b.slices_kept,
+              c.slices_kept, c.slices_nearest_kept);
+}
+
+TEST(Maps, WithNoWallLikeSliceTheNearestSlicesMakeTheBorderMap) {
+  // Eq. 1's range made impossible to meet (S / 1.5 < S_k < S / 1.2 holds for
+  // no slice of a normal room): the border map still has the walls.
+  const synth::SynthResult b = Building(32, 1, 5, 200000);
+  MapOptions options;
+  options.delta_b = 1.5;
+  options.delta_t = 1.2;
+  const FloorMaps maps = ComputeFloorMaps(b.cloud, SplitFloors(b.cloud, {}).floors.at(0), options);
+  EXPECT_EQ(maps.slices_nearest_kept, (options.slices + 3) / 4);
+  EXPECT_EQ(maps.slices_kept, maps.slices_nearest_kept);
+  size_t border = 0;
+  for (uint8_t v : maps.border.data) border += v;
+  EXPECT_GT(border, 0u);
+  SegmentOptions segment;
+  segment.maps = options;
+  const Segmentation seg = SegmentPointCloud(b.cloud, segment);
+  ASSERT_EQ(seg.warnings.size(), 1u);
+  EXPECT_NE(seg.warnings[0].find("slices nearest"), std::string::npos);
+}
+
 TEST(DistanceTransform, MatchesBruteForce) {
   GridSpec spec;
   spec.width = 23;
