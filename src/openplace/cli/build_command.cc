@@ -72,6 +72,7 @@ int RunBuild(const BuildCommandOptions& options, const GlobalFlags& flags, std::
   BuildingMap map;
   if (map_input) {
     BuildingLayout layout;
+    std::vector<FloorSegmentation> segmented_floors;
     if (rooms) {
       layout = *rooms;
     } else {
@@ -79,8 +80,9 @@ int RunBuild(const BuildCommandOptions& options, const GlobalFlags& flags, std::
       seg.progress = build.progress;
       Segmentation segmentation = SegmentOccupancyMap(occupancy, seg);
       layout = std::move(segmentation.layout);
+      segmented_floors = std::move(segmentation.floors);
     }
-    map = BuildMapDirectoryWithoutViews(layout, *encoder, build, options.out);
+    map = BuildMapDirectoryWithoutViews(layout, *encoder, build, options.out, std::move(segmented_floors));
   } else {
     map = BuildMapDirectory(*cloud, rooms, *encoder, build, options.out);
   }

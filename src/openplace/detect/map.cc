@@ -10,6 +10,7 @@
 
 #include "openplace/segment/region_detector.h"
 #include "openplace/synth/catalogue.h"
+#include "openplace/segment/overlay.h"
 #include "openplace/util/atomic_file.h"
 #include "openplace/util/error.h"
 #include "openplace/util/softmax.h"
@@ -203,6 +204,7 @@ BuildingMap BuildMap(const PointCloud& cloud, const std::optional<BuildingLayout
     map.layout = std::move(seg.layout);
     map.notes = std::move(seg.notes);
     map.warnings = std::move(seg.warnings);
+    map.segmented_floors = std::move(seg.floors);
   }
   if (encoder.NeedsLabels() && !cloud.has_labels()) {
     map.notes.push_back("the cloud has no per-point labels: the " + map.encoder.name + " encoder reads labels, so rooms are " +
@@ -295,38 +297,26 @@ namespace {
 // Builds into a temporary directory beside `dir`, then swaps it into place.
 BuildingMap BuildIntoDirectory(const std::filesystem::path& dir,
                                const std::function<BuildingMap(const std::filesystem::path& snapshots)>& build) {
-  namespace fs = std::filesystem;
-  const fs::path target = fs::absolute(dir).lexically_normal();
-  const fs::path parent = target.parent_path();
-  std::error_code error;
-  fs::create_directories(parent, error);
-  if (error) throw FileError(parent.string(), "cannot create directory: " + error.message());
-  const std::string tag = ".tmp-" + std::to_string(::getpid());
-  const fs::path temp = parent / ("." + target.filename().string() + tag);
-  fs::remove_all(temp, error);
-  fs::create_directories(temp / "snapshots", error);
-  if (error) throw FileError(temp.string(), "cannot create directory: " + error.message());
-  try {
-    BuildingMap map = build(temp / "snapshots");
+  BuildingMap map;
+  ReplaceDirectory(dir, "map.json", [&](const std::filesystem::path& temp) {
+    std::error_code error;
+    std::filesystem::create_directories(temp / "snapshots", error);
+    if (error) throw FileError((temp / "snapshots").string(), "cannot create folder: " + error.message());
+    map = build(temp / "snapshots");
     WriteMapFiles(temp, map);
-    // Swap into place: an older map is moved aside first, removed last.
-    const fs::path old = parent / ("." + target.filename().string() + ".old" + tag);
-    const bool had_old = fs::exists(target);
-    if (had_old) {
-      fs::rename(target, old, error);
-      if (error) throw FileError(target.string(), "cannot replace the existing map: " + error.message());
+    // Overlays with the rooms' types, where the build has the floors' maps.
+    std::map<int, std::string> types;
+    for (const RoomInfo& room : map.layout.rooms) types[room.id] = room.type;
+    for (const FloorSegmentation& floor : map.segmented_floors) {
+      OverlayInput overlay;
+      overlay.maps = &floor.maps;
+      overlay.rooms = &floor.rooms;
+      overlay.labels = RoomLabels(map.layout, floor.maps.floor_index, types);
+      overlay.title = "floor " + std::to_string(floor.maps.floor_index);
+      WritePng(temp / ("floor" + std::to_string(floor.maps.floor_index) + "_overlay.png"), RenderOverlay(overlay));
     }
-    fs::rename(temp, target, error);
-    if (error) {
-      if (had_old) fs::rename(old, target);
-      throw FileError(target.string(), "cannot move the new map into place: " + error.message());
-    }
-    if (had_old) fs::remove_all(old, error);
-    return map;
-  } catch (...) {
-    fs::remove_all(temp, error);
-    throw;
-  }
+  });
+  return map;
 }
 
 }  // namespace
@@ -339,8 +329,13 @@ BuildingMap BuildMapDirectory(const PointCloud& cloud, const std::optional<Build
 }
 
 BuildingMap BuildMapDirectoryWithoutViews(const BuildingLayout& rooms, const Encoder& encoder, const BuildOptions& options,
-                                          const std::filesystem::path& dir) {
-  return BuildIntoDirectory(dir, [&](const std::filesystem::path&) { return BuildMapWithoutViews(rooms, encoder, options); });
+                                          const std::filesystem::path& dir,
+                                          std::vector<FloorSegmentation> segmented_floors) {
+  return BuildIntoDirectory(dir, [&](const std::filesystem::path&) {
+    BuildingMap map = BuildMapWithoutViews(rooms, encoder, options);
+    map.segmented_floors = std::move(segmented_floors);
+    return map;
+  });
 }
 
 void WriteMapFiles(const std::filesystem::path& dir, const BuildingMap& map) {

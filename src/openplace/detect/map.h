@@ -86,6 +86,9 @@ struct BuildingMap {
   std::string source;           // the input it was built from
   std::vector<std::string> notes;
   std::vector<std::string> warnings;  // of this build, also in notes; not stored
+  // The segmentation's floors when the build segmented (its maps and room
+  // grids), for floor<K>_overlay.png with the rooms' types; not stored.
+  std::vector<FloorSegmentation> segmented_floors;
   // Derived by PrepareForQueries: every representative as a column-major
   // (representatives x dimension) matrix, so that a sparse text embedding
   // touches only its non-zero columns, and the room of each row.
@@ -147,8 +150,10 @@ std::vector<double> FuseTypes(const BuildingMap& map, const MapRoom& room, const
 BuildingMap BuildMapDirectory(const PointCloud& cloud, const std::optional<BuildingLayout>& rooms,
                               const Encoder& encoder, const BuildOptions& options, const std::filesystem::path& dir);
 // BuildMapWithoutViews into `dir` atomically.
+// `segmented_floors` (from SegmentOccupancyMap) give the map's overlays.
 BuildingMap BuildMapDirectoryWithoutViews(const BuildingLayout& rooms, const Encoder& encoder, const BuildOptions& options,
-                                          const std::filesystem::path& dir);
+                                          const std::filesystem::path& dir,
+                                          std::vector<FloorSegmentation> segmented_floors = {});
 
 // map.json + embeddings.bin in an existing directory (each file atomic).
 void WriteMapFiles(const std::filesystem::path& dir, const BuildingMap& map);

@@ -128,9 +128,14 @@ TEST(Map, BuildMapDirectoryReplacesAtomically) {
   const LexicalEncoder encoder;
   const fs::path dir = testing_util::ScratchDir() / "map";
   fs::create_directories(dir);
-  testing_util::WriteBytes(dir / "old.txt", "an older map");
+  testing_util::WriteBytes(dir / "old.txt", "a user's file");
   BuildOptions options = SmallBuild();
   options.snap.cameras.views = 2;
+  // A folder that is not an earlier map is refused and left as it was.
+  testing_util::ExpectFileError([&] { BuildMapDirectory(Scene().cloud, Scene().truth, encoder, options, dir); },
+                                "not an earlier output");
+  EXPECT_TRUE(fs::exists(dir / "old.txt"));
+  testing_util::WriteBytes(dir / "map.json", "an older map");
   BuildMapDirectory(Scene().cloud, Scene().truth, encoder, options, dir);
   EXPECT_FALSE(fs::exists(dir / "old.txt"));
   EXPECT_TRUE(fs::exists(dir / "map.json"));

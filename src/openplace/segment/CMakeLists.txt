@@ -1,5 +1,5 @@
 openplace_add_library(openplace_segment
-  SOURCES floors.cc maps.cc region_detector.cc polygonize.cc segment.cc
+  SOURCES floors.cc maps.cc region_detector.cc polygonize.cc segment.cc overlay.cc
   DEPS openplace_io openplace_geometry openplace_util)
 openplace_add_test(segment_test
   SOURCES segment_test.cc

@@ -55,6 +55,9 @@ struct FloorMaps {
   // How many of the kept slices are occupied at the cell (the votes of Eq. 2
   // before its threshold). Empty for 2D maps.
   Grid<uint8_t> kept_votes;
+  // 2D maps: cells the map marks unknown (counted as occupied by the maps
+  // above, drawn apart in pictures). Empty for point clouds.
+  Grid<uint8_t> unknown;
   int slices_kept = 0;
   // When no slice had S / delta_b < S_k < S / delta_t: how many slices nearest
   // to that range were kept instead (0 when Eq. 1 kept some).

@@ -5,7 +5,9 @@
 #include <cstdio>
 
 #include "openplace/io/png.h"
+#include "openplace/segment/overlay.h"
 #include "openplace/segment/polygonize.h"
+#include "openplace/util/atomic_file.h"
 #include "openplace/util/error.h"
 #include "openplace/util/version.h"
 
@@ -86,6 +88,7 @@ Segmentation SegmentPointCloud(const PointCloud& input, const SegmentOptions& op
     cloud = &leveled;
   }
   int next_id = 1;
+  nlohmann::json floor_maps = nlohmann::json::array();
   for (size_t f = 0; f < seg.split.floors.size(); ++f) {
     const FloorBand& band = seg.split.floors[f];
     ReportProgress(options.progress, "segmenting floors", static_cast<double>(f) / seg.split.floors.size());
@@ -94,7 +97,9 @@ Segmentation SegmentPointCloud(const PointCloud& input, const SegmentOptions& op
     if (floor.maps.slices_kept == 0) {
       seg.warnings.push_back("floor " + std::to_string(band.index) + ": no slice has any occupied cell; the border map is empty");
     } else if (floor.maps.slices_nearest_kept > 0) {
-      seg.warnings.push_back("floor " + std::to_string(band.index) + ": no slice has a wall-like occupied area (between 1/" +
+      // A note, not a warning: uniform samplings of thick walls (both faces)
+      // land here on every floor and segment as well as scanner scans.
+      seg.notes.push_back("floor " + std::to_string(band.index) + ": no slice has a wall-like occupied area (between 1/" +
                           ShortNumber(options.maps.delta_b) + " and 1/" +
                           ShortNumber(options.maps.delta_t) + " of the floor's); the border map uses the " +
                           std::to_string(floor.maps.slices_nearest_kept) + " slices nearest to that range");
@@ -102,6 +107,17 @@ Segmentation SegmentPointCloud(const PointCloud& input, const SegmentOptions& op
     DetectedRegions regions = detector->Detect(floor.maps);
     floor.free_space = std::move(regions.free_space);
     seg.layout.floors.push_back(FloorWithGrid(band.index, band.z_floor, band.z_ceiling, floor.maps.spec));
+    // What Eq. 1 saw, for whoever checks a segmentation.
+    const auto round3 = [](double v) { return std::round(v * 1000) / 1000; };
+    nlohmann::json areas = nlohmann::json::array();
+    for (double a : floor.maps.slice_area_m2) areas.push_back(round3(a));
+    floor_maps.push_back({{"floor", band.index},
+                          {"footprint_area_m2", round3(floor.maps.footprint_area_m2)},
+                          {"slice_area_m2", areas},
+                          {"slice_kept", floor.maps.slice_kept},
+                          {"slices_nearest_kept", floor.maps.slices_nearest_kept},
+                          {"wall_points_per_m2", std::round(floor.maps.wall_points_per_m2)},
+                          {"occupancy_keep", round3(floor.maps.occupancy_keep)}});
     AddFloorRooms(seg, floor, regions, band.index, options, next_id);
     seg.floors.push_back(std::move(floor));
   }
@@ -110,6 +126,7 @@ Segmentation SegmentPointCloud(const PointCloud& input, const SegmentOptions& op
   seg.layout.metadata["generator"] = std::string("openplace segment ") + kVersion;
   seg.layout.metadata["detector"] = detector->Name();
   seg.layout.metadata["tilt_deg"] = std::round(seg.split.tilt_deg * 100) / 100;
+  seg.layout.metadata["floor_maps"] = std::move(floor_maps);
   if (seg.layout.rooms.empty()) seg.notes.push_back("no room found");
   seg.layout.metadata["notes"] = seg.notes;
   return seg;
@@ -127,6 +144,7 @@ FloorMaps OccupancyFloorMaps(const OccupancyMap& map) {
   maps.border = Grid<uint8_t>(spec, 0);
   maps.combined = Grid<float>(spec, 0.0f);
   maps.floor_seen = Grid<uint8_t>(spec, 0);
+  maps.unknown = Grid<uint8_t>(spec, 0);
   size_t free_cells = 0;
   for (int row = 0; row < map.image.height; ++row) {
     const int y = spec.height - 1 - row;
@@ -138,6 +156,7 @@ FloorMaps OccupancyFloorMaps(const OccupancyMap& map) {
       maps.border.at(x, y) = occupied;
       maps.combined.at(x, y) = occupied ? 1.0f : 0.0f;
       maps.floor_seen.at(x, y) = cell == OccupancyMap::Cell::kFree;
+      maps.unknown.at(x, y) = cell != OccupancyMap::Cell::kFree && cell != OccupancyMap::Cell::kOccupied;
       free_cells += cell == OccupancyMap::Cell::kFree;
     }
   }
@@ -211,71 +230,40 @@ Image8 GreyImage(const GridSpec& spec, const std::function<double(size_t)>& valu
   return image;
 }
 
-// A 3x5 bitmap font for room ids.
-const uint16_t kDigits[10] = {0x7B6F, 0x2C97, 0x73E7, 0x73CF, 0x5BC9, 0x79CF, 0x79EF, 0x7249, 0x7BEF, 0x7BCF};
-
-void DrawNumber(Image8& image, int cx, int cy, int number, int scale) {
-  const std::string text = std::to_string(number);
-  const int width = static_cast<int>(text.size()) * 4 * scale - scale;
-  int x0 = cx - width / 2;
-  const int y0 = cy - 5 * scale / 2;
-  for (char ch : text) {
-    const uint16_t bits = kDigits[ch - '0'];
-    for (int r = 0; r < 5; ++r)
-      for (int c = 0; c < 3; ++c) {
-        if (!((bits >> (14 - (r * 3 + c))) & 1)) continue;
-        for (int dy = 0; dy < scale; ++dy)
-          for (int dx = 0; dx < scale; ++dx) {
-            const int x = x0 + c * scale + dx, y = y0 + r * scale + dy;
-            if (x < 0 || y < 0 || x >= image.width || y >= image.height) continue;
-            for (int k = 0; k < 3; ++k) image.at(x, y, k) = 0;
-          }
-      }
-    x0 += 4 * scale;
-  }
-}
-
-Rgb8 RoomColor(int id) { return DistinctColor(id, 90, 150); }
 
 }  // namespace
 
-void WriteSegmentation(const std::filesystem::path& dir, const Segmentation& seg) {
-  std::error_code error;
-  std::filesystem::create_directories(dir, error);
-  if (error) throw FileError(dir.string(), "cannot create directory: " + error.message());
-  for (const FloorSegmentation& floor : seg.floors) {
-    const GridSpec& spec = floor.maps.spec;
-    const std::string stem = "floor" + std::to_string(floor.maps.floor_index);
-    const auto file = [&](const char* suffix) { return dir / (stem + suffix); };
-    WritePng(file("_rooms.png"), LabelsToImage(floor.rooms));
+void WriteFloorPictures(const std::filesystem::path& dir, const FloorSegmentation& floor, bool from_2d_map,
+                        const std::map<int, std::string>& labels) {
+  const GridSpec& spec = floor.maps.spec;
+  const std::string stem = "floor" + std::to_string(floor.maps.floor_index);
+  const auto file = [&](const char* suffix) { return dir / (stem + suffix); };
+  WritePng(file("_rooms.png"), LabelsToImage(floor.rooms));
+  // A 2D map's density, border and combined maps are all its occupancy:
+  // only the one the detector reads is written.
+  if (!from_2d_map) {
     WritePng(file("_density.png"), GreyImage(spec, [&](size_t c) { return floor.maps.density.data[c]; }));
     WritePng(file("_border.png"), GreyImage(spec, [&](size_t c) { return floor.maps.border.data[c]; }));
-    WritePng(file("_combined.png"), GreyImage(spec, [&](size_t c) { return floor.maps.combined.data[c]; }));
-    if (floor.free_space.size() == spec.size()) {
-      WritePng(file("_free.png"), GreyImage(spec, [&](size_t c) { return floor.free_space.data[c] ? 0.0 : 1.0; }));
-    }
-    Image8 overlay(spec.width, spec.height, 3);
-    for (int y = 0; y < spec.height; ++y) {
-      for (int x = 0; x < spec.width; ++x) {
-        const int row = spec.height - 1 - y;
-        const double g = 255 * (1 - std::min(1.0f, floor.maps.combined.at(x, y)));
-        const int id = floor.rooms.at(x, y);
-        const Rgb8 c = id ? RoomColor(id) : Rgb8{255, 255, 255};
-        const double a = id ? 0.55 : 0.0;
-        overlay.at(x, row, 0) = static_cast<uint8_t>(std::lround((1 - a) * g + a * c.r * g / 255));
-        overlay.at(x, row, 1) = static_cast<uint8_t>(std::lround((1 - a) * g + a * c.g * g / 255));
-        overlay.at(x, row, 2) = static_cast<uint8_t>(std::lround((1 - a) * g + a * c.b * g / 255));
-      }
-    }
-    const int scale = std::max(1, static_cast<int>(std::lround(0.12 / spec.cell_m)));
-    for (const RoomInfo& room : seg.layout.rooms) {
-      if (room.floor != floor.maps.floor_index) continue;
-      const Vec2 c = Centroid(room.polygon);
-      DrawNumber(overlay, spec.CellX(c.x()), spec.height - 1 - spec.CellY(c.y()), room.id, scale);
-    }
-    WritePng(file("_overlay.png"), overlay);
   }
-  WriteLayout(dir / "rooms.json", seg.layout);
+  WritePng(file("_combined.png"), GreyImage(spec, [&](size_t c) { return floor.maps.combined.data[c]; }));
+  if (floor.free_space.size() == spec.size()) {
+    WritePng(file("_free.png"), GreyImage(spec, [&](size_t c) { return floor.free_space.data[c] ? 0.0 : 1.0; }));
+  }
+  OverlayInput overlay;
+  overlay.maps = &floor.maps;
+  overlay.rooms = &floor.rooms;
+  overlay.labels = labels;
+  overlay.title = "floor " + std::to_string(floor.maps.floor_index);
+  WritePng(file("_overlay.png"), RenderOverlay(overlay));
+}
+
+void WriteSegmentation(const std::filesystem::path& dir, const Segmentation& seg) {
+  ReplaceDirectory(dir, "rooms.json", [&](const std::filesystem::path& temp) {
+    for (const FloorSegmentation& floor : seg.floors) {
+      WriteFloorPictures(temp, floor, seg.from_2d_map, RoomLabels(seg.layout, floor.maps.floor_index));
+    }
+    WriteLayout(temp / "rooms.json", seg.layout);
+  });
 }
 
 }  // namespace openplace

@@ -2,6 +2,7 @@
 // `openplace segment`: rooms from a point cloud (floors, maps, regions,
 // polygons) or from a 2D occupancy map.
 #include <filesystem>
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -59,9 +60,15 @@ Segmentation SegmentOccupancyMap(const OccupancyMap& map, const SegmentOptions& 
 // Maps of a 2D occupancy map, on a grid aligned pixel for pixel with it.
 FloorMaps OccupancyFloorMaps(const OccupancyMap& map);
 
-// rooms.json, floor<K>_rooms.png (16-bit ids), _density.png, _border.png,
-// _combined.png and _overlay.png in `dir` (created). Each file is atomic.
+// rooms.json, floor<K>_rooms.png (16-bit ids: data, not a picture),
+// _density.png and _border.png (point clouds only), _combined.png, _free.png
+// and _overlay.png (see overlay.h). The folder is replaced as a whole
+// (ReplaceDirectory, marker rooms.json): nothing of an earlier run remains.
 void WriteSegmentation(const std::filesystem::path& dir, const Segmentation& segmentation);
+
+// One floor's pictures into `dir`; `labels` are the overlay's room labels.
+void WriteFloorPictures(const std::filesystem::path& dir, const FloorSegmentation& floor, bool from_2d_map,
+                        const std::map<int, std::string>& labels);
 
 // Grid <-> image: image row 0 is the grid's highest row.
 Image16 LabelsToImage(const LabelGrid& labels);

@@ -131,8 +131,9 @@ TEST(Maps, WithNoWallLikeSliceTheNearestSlicesMakeTheBorderMap) {
   SegmentOptions segment;
   segment.maps = options;
   const Segmentation seg = SegmentPointCloud(b.cloud, segment);
-  ASSERT_EQ(seg.warnings.size(), 1u);
-  EXPECT_NE(seg.warnings[0].find("slices nearest"), std::string::npos);
+  bool noted = false;
+  for (const std::string& note : seg.notes) noted |= note.find("slices nearest") != std::string::npos;
+  EXPECT_TRUE(noted);
 }
 
 TEST(DistanceTransform, MatchesBruteForce) {

@@ -1,5 +1,7 @@
 #include "openplace/util/atomic_file.h"
 
+#include <fcntl.h>
+#include <stdio.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -53,6 +55,60 @@ void WriteFileAtomically(const std::filesystem::path& path, std::string_view con
   AtomicFile file(path);
   file.Write(contents);
   file.Commit();
+}
+
+void ReplaceDirectory(const std::filesystem::path& dir, std::string_view marker,
+                      const std::function<void(const std::filesystem::path& temp)>& write) {
+  namespace fs = std::filesystem;
+  static std::atomic<int> counter{0};
+  const fs::path target = fs::absolute(dir).lexically_normal();
+  const fs::path parent = target.parent_path();
+  const std::string name = target.filename().string();
+  Require(!name.empty() && name != "." && name != "..", "output folder has no name: " + dir.string());
+  std::error_code error;
+  const bool had_old = fs::exists(target, error);
+  if (had_old) {
+    if (!fs::is_directory(target, error)) throw FileError(target.string(), "exists and is not a folder");
+    const bool empty = fs::is_empty(target, error);
+    if (!empty && !fs::exists(target / marker, error)) {
+      throw FileError(target.string(), "exists and is not an earlier output (it has no " + std::string(marker) +
+                                           "); choose a new folder or empty this one");
+    }
+  }
+  fs::create_directories(parent, error);
+  if (error) throw FileError(parent.string(), "cannot create folder: " + error.message());
+  const std::string tag = std::to_string(::getpid()) + "-" + std::to_string(counter++);
+  const fs::path temp = parent / ("." + name + ".tmp-" + tag);
+  fs::remove_all(temp, error);
+  fs::create_directory(temp, error);
+  if (error) throw FileError(temp.string(), "cannot create folder: " + error.message());
+  try {
+    write(temp);
+    if (!had_old) {
+      fs::rename(temp, target, error);
+      if (error) throw FileError(target.string(), "cannot move the new output into place: " + error.message());
+      return;
+    }
+    // Linux: swap the two folders atomically, then remove the old one.
+    if (::renameat2(AT_FDCWD, temp.c_str(), AT_FDCWD, target.c_str(), RENAME_EXCHANGE) == 0) {
+      fs::remove_all(temp, error);
+      return;
+    }
+    // A file system without exchange: move the old one aside first.
+    const fs::path old = parent / ("." + name + ".old-" + tag);
+    fs::rename(target, old, error);
+    if (error) throw FileError(target.string(), "cannot replace the existing output: " + error.message());
+    fs::rename(temp, target, error);
+    if (error) {
+      std::error_code ignored;
+      fs::rename(old, target, ignored);
+      throw FileError(target.string(), "cannot move the new output into place: " + error.message());
+    }
+    fs::remove_all(old, error);
+  } catch (...) {
+    fs::remove_all(temp, error);
+    throw;
+  }
 }
 
 std::string ReadFileToString(const std::filesystem::path& path, size_t max_bytes) {

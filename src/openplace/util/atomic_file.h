@@ -3,6 +3,7 @@
 // place, so a failed or interrupted run never leaves a half-written file.
 #include <cstdio>
 #include <filesystem>
+#include <functional>
 #include <string>
 #include <string_view>
 
@@ -32,6 +33,18 @@ class AtomicFile {
 
 // Writes a whole text file atomically.
 void WriteFileAtomically(const std::filesystem::path& path, std::string_view contents);
+
+// Writes a whole output directory: `write` fills a new temporary directory
+// beside `dir`, which then takes the place of `dir` in one step (an atomic
+// exchange where the file system has one, else two renames), so that readers
+// see the old output or the new one, never a mix, and nothing stale from an
+// earlier run survives. An existing `dir` is replaced only when it is empty
+// or holds `marker` (the file every output of this kind has, e.g.
+// "rooms.json"); any other folder is refused with a FileError, so that a
+// mistyped --out never deletes a user's files. On error the temporary
+// directory is removed and `dir` is left as it was.
+void ReplaceDirectory(const std::filesystem::path& dir, std::string_view marker,
+                      const std::function<void(const std::filesystem::path& temp)>& write);
 
 // Reads a whole file into a string; throws FileError naming the file.
 std::string ReadFileToString(const std::filesystem::path& path, size_t max_bytes = size_t{1} << 30);

@@ -2,7 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
+#include <string>
+#include <vector>
 
 #include "openplace/util/error.h"
 #include "openplace/util/test_util.h"
@@ -41,6 +44,52 @@ TEST(AtomicFile, MissingDirectoryAndMissingFileNameThePath) {
     EXPECT_NE(std::string(e.what()).find("dir.txt"), std::string::npos);
   }
   EXPECT_THROW(ReadFileToString(dir / "missing.bin"), FileError);
+}
+
+std::vector<std::string> Names(const fs::path& dir) {
+  std::vector<std::string> names;
+  for (const auto& entry : fs::directory_iterator(dir)) names.push_back(entry.path().filename().string());
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
+TEST(ReplaceDirectory, NewOutputReplacesTheOldWholeAndFailuresLeaveItAsItWas) {
+  const fs::path root = TempDir() / "replace";
+  fs::create_directories(root);
+  const fs::path out = root / "out";
+  auto write = [](std::vector<std::string> files) {
+    return [files](const fs::path& temp) {
+      for (const auto& f : files) WriteFileAtomically(temp / f, f);
+    };
+  };
+  ReplaceDirectory(out, "rooms.json", write({"rooms.json", "floor0_overlay.png", "floor1_overlay.png"}));
+  EXPECT_EQ(Names(out), (std::vector<std::string>{"floor0_overlay.png", "floor1_overlay.png", "rooms.json"}));
+  // A rerun with one floor leaves no stale floor1 picture.
+  ReplaceDirectory(out, "rooms.json", write({"rooms.json", "floor0_overlay.png"}));
+  EXPECT_EQ(Names(out), (std::vector<std::string>{"floor0_overlay.png", "rooms.json"}));
+  // A failing writer: the old output stays, no temporary folder remains.
+  EXPECT_THROW(ReplaceDirectory(out, "rooms.json",
+                                [](const fs::path& temp) {
+                                  WriteFileAtomically(temp / "rooms.json", "half");
+                                  throw Error("disk full");
+                                }),
+               Error);
+  EXPECT_EQ(ReadFileToString(out / "rooms.json"), "rooms.json");
+  EXPECT_EQ(Names(root), (std::vector<std::string>{"out"}));
+  // A folder that is not an earlier output is refused, whatever it holds.
+  const fs::path home = root / "home";
+  fs::create_directories(home);
+  WriteFileAtomically(home / "thesis.tex", "years of work");
+  testing_util::ExpectFileError([&] { ReplaceDirectory(home, "rooms.json", write({"rooms.json"})); }, "not an earlier output");
+  EXPECT_EQ(Names(home), (std::vector<std::string>{"thesis.tex"}));
+  // An empty folder and a new one are fine.
+  fs::create_directories(root / "empty");
+  ReplaceDirectory(root / "empty", "rooms.json", write({"rooms.json"}));
+  ReplaceDirectory(root / "new" / "deeper", "rooms.json", write({"rooms.json"}));
+  EXPECT_EQ(Names(root / "new" / "deeper"), (std::vector<std::string>{"rooms.json"}));
+  // A file in the way is refused.
+  WriteFileAtomically(root / "file", "x");
+  testing_util::ExpectFileError([&] { ReplaceDirectory(root / "file", "rooms.json", write({"rooms.json"})); }, "not a folder");
 }
 
 }  // namespace
