@@ -43,6 +43,7 @@ int RunBuild(const BuildCommandOptions& options, const GlobalFlags& flags, std::
       Log(LogLevel::kWarning, "no room-shape prior found (data/priors/room_shape.json): rooms are typed from their views alone");
     }
   }
+  BuildOptions build = options.build;
   const bool map_input = IsMapInput(options.input);
   std::optional<PointCloud> cloud;
   OccupancyMap occupancy;
@@ -50,7 +51,9 @@ int RunBuild(const BuildCommandOptions& options, const GlobalFlags& flags, std::
     occupancy = ReadOccupancyMap(options.input, options.resolution_m);
     if (options.free_thresh) occupancy.free_thresh = *options.free_thresh;
   } else {
-    cloud = ReadPointCloud(options.input, ReadOptions{});
+    SensorFrame frame;
+    cloud = ReadCloudInWorldFrame(options.input, options.frame, frame);
+    build.segment.input_frame = frame;
     if (options.ignore_labels) cloud->labels.clear();
   }
   // One line before the work starts when the rooms will be typed from their shape alone.
@@ -64,7 +67,6 @@ int RunBuild(const BuildCommandOptions& options, const GlobalFlags& flags, std::
     Log(LogLevel::kWarning, options.input.string() + " is a 2D map: its rooms are typed from their shape alone");
   }
   ProgressPrinter progress(flags);
-  BuildOptions build = options.build;
   build.progress = progress.Callback();
   build.source = options.input.string();
   build.shape_prior = prior ? &*prior : nullptr;
@@ -143,6 +145,7 @@ Runner RegisterBuild(CLI::App& app, const GlobalFlags& flags) {
   app.add_flag("--no-shape-prior", options->no_shape_prior, "Type rooms from their views alone");
   app.add_flag("--ignore-labels", options->ignore_labels, "Build as from an unlabelled scan (rooms typed by shape)");
   app.add_option("--resolution", *resolution, "2D maps without YAML: metres per pixel");
+  AddSensorFrameOptions(app, options->frame);
   app.add_option("--free-thresh", *free_thresh, "2D maps: free when (255 - v) / 255 < this (default: the YAML's or 0.196)");
   return [options, aggregation, no_snapshots, rooms, prior, resolution, free_thresh, &flags]() {
     BuildCommandOptions o = *options;

@@ -56,6 +56,12 @@ Runner RegisterDemo(CLI::App& app, const GlobalFlags& flags);
 
 // .yaml, .yml, .png or .pgm: a 2D occupancy map rather than a point cloud.
 bool IsMapInput(const std::filesystem::path& path);
+// Reads a point cloud and converts it to metres with z up (DetectSensorFrame
+// with `frame_options`), saying in one line what it found; `frame` receives it.
+PointCloud ReadCloudInWorldFrame(const std::filesystem::path& path, const SensorFrameOptions& frame_options,
+                                 SensorFrame& frame);
+// --up and --units on a command.
+void AddSensorFrameOptions(CLI::App& app, SensorFrameOptions& options);
 
 struct SegmentCommandOptions {
   std::filesystem::path input;
@@ -63,6 +69,7 @@ struct SegmentCommandOptions {
   std::optional<double> resolution_m;  // for PNG/PGM maps without YAML
   std::optional<double> free_thresh, occupied_thresh;  // override the map's (or ROS's default) thresholds
   bool negate = false;
+  SensorFrameOptions frame;
   SegmentOptions segment;
 };
 int RunSegment(const SegmentCommandOptions& options, const GlobalFlags& flags, std::ostream& out);
@@ -97,6 +104,7 @@ struct BuildCommandOptions {
   bool ignore_labels = false;                  // build as from an unlabelled scan
   std::optional<double> resolution_m;          // 2D maps without YAML
   std::optional<double> free_thresh;           // 2D maps: override the map's threshold
+  SensorFrameOptions frame;
 };
 int RunBuild(const BuildCommandOptions& options, const GlobalFlags& flags, std::ostream& out);
 Runner RegisterBuild(CLI::App& app, const GlobalFlags& flags);

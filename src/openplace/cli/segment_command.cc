@@ -15,6 +15,25 @@ bool IsMapInput(const std::filesystem::path& p) {
   return ext == ".yaml" || ext == ".yml" || ext == ".png" || ext == ".pgm";
 }
 
+PointCloud ReadCloudInWorldFrame(const std::filesystem::path& path, const SensorFrameOptions& frame_options,
+                                 SensorFrame& frame) {
+  PointCloud cloud = ReadPointCloud(path, ReadOptions{});
+  frame = DetectSensorFrame(cloud, frame_options);
+  // A conversion the user did not ask for changes every result: it is said
+  // even with --quiet.
+  const bool guessed = !frame.IsIdentity() && (frame.up_detected || frame.units_detected);
+  Log(guessed || frame.up_uncertain ? LogLevel::kWarning : LogLevel::kInfo, path.string() + ": " + frame.Describe());
+  ApplySensorFrame(cloud, frame);
+  return cloud;
+}
+
+void AddSensorFrameOptions(CLI::App& app, SensorFrameOptions& options) {
+  app.add_option("--up", options.up, "Point clouds: the input axis that points up (auto, z, y, x, -z, -y, -x)")
+      ->capture_default_str();
+  app.add_option("--units", options.units, "Point clouds: the input's unit of length (auto, m, cm, mm)")
+      ->capture_default_str();
+}
+
 int RunSegment(const SegmentCommandOptions& options, const GlobalFlags& flags, std::ostream& out) {
   const auto start = std::chrono::steady_clock::now();
   SegmentOptions seg_options = options.segment;
@@ -30,8 +49,7 @@ int RunSegment(const SegmentCommandOptions& options, const GlobalFlags& flags, s
             "segment: need 0 <= --free-thresh < --occupied-thresh <= 1");
     seg = SegmentOccupancyMap(map, seg_options);
   } else {
-    ReadOptions read;
-    const PointCloud cloud = ReadPointCloud(options.input, read);
+    const PointCloud cloud = ReadCloudInWorldFrame(options.input, options.frame, seg_options.input_frame);
     seg = SegmentPointCloud(cloud, seg_options);
   }
   progress.Finish();
@@ -70,6 +88,7 @@ Runner RegisterSegment(CLI::App& app, const GlobalFlags& flags) {
                  "0.02 = only v >= 250, the ipa_room_segmentation convention)");
   app.add_option("--occupied-thresh", *occupied_thresh, "2D maps: occupied above this (default the YAML's or 0.65)");
   app.add_flag("--negate", options->negate, "2D maps: white is occupied (map_server's negate)");
+  AddSensorFrameOptions(app, options->frame);
   app.add_option("--slices", options->segment.maps.slices, "Horizontal slices for the border map")->capture_default_str();
   app.add_option("--occupancy-density", options->segment.maps.occupancy_points_per_m2,
                  "Points per m^2 of wall that the occupancy maps are thinned to (0: every point)")

@@ -36,7 +36,13 @@ Eigen::Vector3d DominantHorizontalNormal(const PointCloud& cloud, const FloorSpl
   const double cos_max = std::cos(options.max_tilt_deg * M_PI / 180.0);
   Eigen::Vector3d best_normal(0, 0, 1);
   size_t best_inliers = 0;
-  for (int iter = 0; iter < 400 && sample_size >= 3; ++iter) {
+  // Hypotheses are scored on the first points of the sample (a random subset)
+  // so that there can be many: on a two-storey scan one floor holds about a
+  // tenth of the points, and three points of it come together once in about
+  // a thousand draws.
+  const size_t score_size = std::min<size_t>(sample_size, 8000);
+  Eigen::Vector3d best_point(0, 0, 0);
+  for (int iter = 0; iter < 4000 && sample_size >= 3; ++iter) {
     const Eigen::Vector3d& a = pts[rng.Index(sample_size)];
     const Eigen::Vector3d& b = pts[rng.Index(sample_size)];
     const Eigen::Vector3d& c = pts[rng.Index(sample_size)];
@@ -46,12 +52,15 @@ Eigen::Vector3d DominantHorizontalNormal(const PointCloud& cloud, const FloorSpl
     if (normal.z() < 0) normal = -normal;
     if (normal.z() < cos_max) continue;
     size_t inliers = 0;
-    for (const Eigen::Vector3d& p : pts) inliers += std::abs(normal.dot(p - a)) < 0.03;
+    for (size_t i = 0; i < score_size; ++i) inliers += std::abs(normal.dot(pts[i] - a)) < 0.03;
     if (inliers > best_inliers) {
       best_inliers = inliers;
       best_normal = normal;
+      best_point = a;
     }
   }
+  best_inliers = 0;
+  for (const Eigen::Vector3d& p : pts) best_inliers += std::abs(best_normal.dot(p - best_point)) < 0.03;
   if (best_inliers < 50) return Eigen::Vector3d(0, 0, 1);
   // A tilted plane can also join the floor at one end of a long building to
   // the next storey at the other. Level only when the plane holds clearly

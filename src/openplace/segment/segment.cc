@@ -127,6 +127,7 @@ Segmentation SegmentPointCloud(const PointCloud& input, const SegmentOptions& op
   seg.layout.metadata["detector"] = detector->Name();
   seg.layout.metadata["tilt_deg"] = std::round(seg.split.tilt_deg * 100) / 100;
   seg.layout.metadata["floor_maps"] = std::move(floor_maps);
+  seg.layout.metadata["input_frame"] = SensorFrameJson(options.input_frame);
   if (seg.layout.rooms.empty()) seg.notes.push_back("no room found");
   seg.layout.metadata["notes"] = seg.notes;
   return seg;

@@ -13,6 +13,7 @@
 #include "openplace/segment/floors.h"
 #include "openplace/segment/maps.h"
 #include "openplace/segment/region_detector.h"
+#include "openplace/segment/sensor_frame.h"
 #include "openplace/util/logging.h"
 
 namespace openplace {
@@ -30,6 +31,9 @@ struct SegmentOptions {
   // 2D maps close wall gaps up to this width (detector.wall_gap_max_m; 3D
   // keeps the detector's value): doors are gaps in drawn wall lines.
   double map_wall_gap_m = 2.4;
+  // The frame the cloud was converted from (ApplySensorFrame), recorded in
+  // rooms.json's metadata as "input_frame".
+  SensorFrame input_frame;
   ProgressCallback progress;
   void Check() const;
 };
