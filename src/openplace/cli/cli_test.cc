@@ -16,6 +16,7 @@
 #include "openplace/cli/commands.h"
 #include "openplace/io/layout.h"
 #include "openplace/util/test_util.h"
+#include "openplace/io/ply.h"
 #include "openplace/io/read.h"
 #include "openplace/io/png.h"
 #include "openplace/util/atomic_file.h"
@@ -126,6 +127,38 @@ TEST(Cli, SegmentThenEvalOnASyntheticBuilding) {
   EXPECT_EQ(cell.code, 1);
   EXPECT_NE(cell.err.find("cell size"), std::string::npos) << cell.err;
   EXPECT_FALSE(fs::exists(dir / "y" / "rooms.json"));
+}
+
+TEST(Cli, AYUpMillimetreScanIsConvertedAndSaysSoEvenWhenQuiet) {
+  const fs::path dir = Scratch();
+  ASSERT_EQ(Openplace("synth --quiet --seed 5 --points 300000 --rooms-per-floor 6 --out " + (dir / "b").string()).code, 0);
+  PointCloud cloud = ReadPointCloud(dir / "b" / "scan.ply");
+  for (Eigen::Vector3f& p : cloud.positions) p = Eigen::Vector3f(p.x(), p.z(), -p.y()) * 1000.0f;  // y up, mm
+  WritePly(dir / "ymm.ply", cloud);
+  const ProcessResult seg = Openplace("segment --quiet " + (dir / "ymm.ply").string() + " --out " + (dir / "s").string());
+  ASSERT_EQ(seg.code, 0) << seg.err;
+  EXPECT_NE(seg.err.find("y up (detected), millimetres (detected"), std::string::npos) << seg.err;
+  const BuildingLayout rooms = ReadLayout(dir / "s" / "rooms.json");
+  EXPECT_EQ(rooms.metadata["input_frame"]["up"], "y");
+  EXPECT_EQ(rooms.metadata["input_frame"]["units"], "mm");
+  const ProcessResult eval = Openplace("eval segment --json --pred " + (dir / "s" / "rooms.json").string() + " --truth " +
+                                       (dir / "b" / "truth.json").string());
+  ASSERT_EQ(eval.code, 0) << eval.err;
+  EXPECT_GE(nlohmann::json::parse(eval.out)["overall"]["miou"].get<double>(), 0.5);
+  // Forced, the same file in the wrong frame is taken as given, and an unknown unit is a one-line error.
+  const ProcessResult forced = Openplace("segment " + (dir / "ymm.ply").string() + " --up y --units mm --out " + (dir / "f").string());
+  ASSERT_EQ(forced.code, 0) << forced.err;
+  EXPECT_NE(forced.err.find("y up (given), millimetres (given)"), std::string::npos) << forced.err;
+  const ProcessResult bad = Openplace("segment " + (dir / "ymm.ply").string() + " --units inch --out " + (dir / "g").string());
+  EXPECT_EQ(bad.code, 1);
+  EXPECT_NE(bad.err.find("units must be"), std::string::npos) << bad.err;
+  // Re-segmenting into the same folder leaves nothing stale, a foreign folder is refused.
+  const ProcessResult again = Openplace("segment --quiet " + (dir / "ymm.ply").string() + " --out " + (dir / "s").string());
+  ASSERT_EQ(again.code, 0) << again.err;
+  const ProcessResult foreign = Openplace("segment --quiet " + (dir / "ymm.ply").string() + " --out " + (dir / "b").string());
+  EXPECT_EQ(foreign.code, 1);
+  EXPECT_NE(foreign.err.find("not an earlier output"), std::string::npos) << foreign.err;
+  EXPECT_TRUE(fs::exists(dir / "b" / "truth.json"));
 }
 
 TEST(Cli, SegmentMapThresholdsDecideWhatIsFree) {

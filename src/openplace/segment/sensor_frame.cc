@@ -156,7 +156,7 @@ double PlaneScore(const AxisSample& axis, double bin) {
 // for the axis it is within 25 degrees of. Floors, ceilings and table tops
 // vote for up; walls split their votes between the two other axes. Tilts
 // of a few degrees do not move the votes.
-std::array<double, 3> NormalVotes(const std::array<AxisSample, 3>& axes, double voxel) {
+std::array<double, 3> NormalVotes(const std::array<AxisSample, 3>& axes, double voxel, double* used_share) {
   struct Moments {
     int n = 0;
     Eigen::Vector3d sum = Eigen::Vector3d::Zero();
@@ -178,8 +178,10 @@ std::array<double, 3> NormalVotes(const std::array<AxisSample, 3>& axes, double 
     m.outer += local * local.transpose();
   }
   std::array<double, 3> votes{0, 0, 0};
+  size_t used = 0;
   for (const auto& [key, m] : voxels) {
     if (m.n < 6) continue;
+    used += static_cast<size_t>(m.n);
     const Eigen::Vector3d mean = m.sum / m.n;
     const Eigen::Matrix3d cov = m.outer / m.n - mean * mean.transpose();
     const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
@@ -190,6 +192,7 @@ std::array<double, 3> NormalVotes(const std::array<AxisSample, 3>& axes, double 
       if (std::abs(normal[a]) > 0.906) votes[a] += m.n;  // cos 25 degrees
     }
   }
+  *used_share = static_cast<double>(used) / std::max<size_t>(1, count);
   return votes;
 }
 
@@ -227,7 +230,14 @@ SensorFrame DetectSensorFrame(const PointCloud& cloud, const SensorFrameOptions&
       const double spacing = FindPlanes(axes[a], smallest / 100).storey;
       if (spacing > 0) scale = std::min(scale, spacing);
     }
-    const std::array<double, 3> votes = NormalVotes(axes, scale / 20);
+    // A sparse scan needs larger voxels: grown until most points are in
+    // voxels with enough points for a normal.
+    double voxel = scale / 20, used = 0;
+    std::array<double, 3> votes = NormalVotes(axes, voxel, &used);
+    while (used < 0.6 && voxel < smallest / 8) {
+      voxel *= 1.5;
+      votes = NormalVotes(axes, voxel, &used);
+    }
     std::array<double, 3> planes;
     for (int a = 0; a < 3; ++a) planes[a] = PlaneScore(axes[a], smallest / 100);
     int best = 2;
