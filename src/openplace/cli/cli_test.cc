@@ -161,6 +161,61 @@ TEST(Cli, AYUpMillimetreScanIsConvertedAndSaysSoEvenWhenQuiet) {
   EXPECT_TRUE(fs::exists(dir / "b" / "truth.json"));
 }
 
+TEST(Cli, ASurveyScanFarFromTheOriginComesBackInItsOwnCoordinates) {
+  const fs::path dir = Scratch();
+  ASSERT_EQ(Openplace("synth --quiet --seed 5 --points 300000 --rooms-per-floor 6 --out " + (dir / "b").string()).code, 0);
+  const PointCloud cloud = ReadPointCloud(dir / "b" / "scan.ply");
+  const Eigen::Vector3d offset(651234.25, 5412345.5, 0.0);  // UTM-like eastings and northings
+  {
+    std::ofstream xyz(dir / "survey.xyz");
+    char line[160];
+    for (size_t i = 0; i < cloud.size(); ++i) {
+      const Eigen::Vector3d p = cloud.positions[i].cast<double>() + offset;
+      std::snprintf(line, sizeof line, "%.4f %.4f %.4f %d %d %d %d\n", p.x(), p.y(), p.z(), cloud.colors[i].r,
+                    cloud.colors[i].g, cloud.colors[i].b, cloud.labels[i]);
+      xyz << line;
+    }
+  }
+  BuildingLayout truth = ReadLayout(dir / "b" / "truth.json");
+  TranslateLayout(truth, offset);
+  WriteLayout(dir / "survey_truth.json", truth);
+  const ProcessResult near = Openplace("segment --quiet " + (dir / "b" / "scan.ply").string() + " --out " + (dir / "near").string());
+  const ProcessResult far = Openplace("segment " + (dir / "survey.xyz").string() + " --out " + (dir / "far").string());
+  ASSERT_EQ(near.code, 0) << near.err;
+  ASSERT_EQ(far.code, 0) << far.err;
+  EXPECT_NE(far.err.find("far from the origin"), std::string::npos) << far.err;
+  const BuildingLayout a = ReadLayout(dir / "near" / "rooms.json"), b = ReadLayout(dir / "far" / "rooms.json");
+  EXPECT_EQ(b.metadata["offset_m"][0].get<double>(), std::round(offset.x() + cloud.positions[0].x()));
+  ASSERT_EQ(a.rooms.size(), b.rooms.size());
+  for (const RoomInfo& room : b.rooms) {
+    // The same room (ids may be numbered in another order).
+    double nearest = 1e9;
+    for (const RoomInfo& other : a.rooms) {
+      nearest = std::min(nearest, (Centroid(room.polygon) - Centroid(other.polygon) - offset.head<2>()).norm());
+    }
+    EXPECT_LT(nearest, 0.03) << room.id;
+  }
+  auto miou = [&](const fs::path& pred, const fs::path& t) {
+    const ProcessResult e = Openplace("eval segment --json --pred " + pred.string() + " --truth " + t.string());
+    EXPECT_EQ(e.code, 0) << e.err;
+    return nlohmann::json::parse(e.out)["overall"]["miou"].get<double>();
+  };
+  EXPECT_NEAR(miou(dir / "far" / "rooms.json", dir / "survey_truth.json"),
+              miou(dir / "near" / "rooms.json", dir / "b" / "truth.json"), 0.02);
+  // A map built from it has its goals in the survey's coordinates too, and
+  // snapshots of given rooms (in those coordinates) see the rooms.
+  ASSERT_EQ(Openplace("build --quiet --views 2 --no-snapshots " + (dir / "survey.xyz").string() + " --rooms " +
+                      (dir / "survey_truth.json").string() + " --out " + (dir / "map").string()).code, 0);
+  const auto map = nlohmann::json::parse(ReadFileToString(dir / "map" / "map.json"));
+  for (const auto& room : map["rooms"]) {
+    const Vec2 goal(room["goal"][0].get<double>(), room["goal"][1].get<double>());
+    const RoomInfo* t = truth.FindRoom(room["id"].get<int>());
+    ASSERT_NE(t, nullptr);
+    EXPECT_TRUE(PointInPolygon(t->polygon, goal)) << room["id"];
+    EXPECT_GT(room["points"].get<int>(), 0) << room["id"];
+  }
+}
+
 TEST(Cli, SegmentMapThresholdsDecideWhatIsFree) {
   // Two 4 m x 4 m rooms side by side, the walls drawn in light grey (224) as some ipa maps do, with a
   // 0.9 m door: ROS's default free_thresh (0.196) reads the walls as free space, so the two rooms and the

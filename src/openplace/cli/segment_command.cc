@@ -1,5 +1,6 @@
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
 #include <iomanip>
 #include <iostream>
 #include <ostream>
@@ -24,6 +25,12 @@ PointCloud ReadCloudInWorldFrame(const std::filesystem::path& path, const Sensor
   const bool guessed = !frame.IsIdentity() && (frame.up_detected || frame.units_detected);
   Log(guessed || frame.up_uncertain ? LogLevel::kWarning : LogLevel::kInfo, path.string() + ": " + frame.Describe());
   ApplySensorFrame(cloud, frame);
+  if (!cloud.offset.isZero()) {
+    char text[160];
+    std::snprintf(text, sizeof text, "(%.3f, %.3f, %.3f) m", cloud.offset.x(), cloud.offset.y(), cloud.offset.z());
+    Log(LogLevel::kInfo, path.string() + ": far from the origin; computed relative to " + text +
+                             ", written back in the input's coordinates (offset_m)");
+  }
   return cloud;
 }
 

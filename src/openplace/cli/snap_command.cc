@@ -11,8 +11,10 @@ namespace openplace::cli {
 
 int RunSnap(const SnapCommandOptions& options, const GlobalFlags& flags, std::ostream& out) {
   const auto start = std::chrono::steady_clock::now();
-  const BuildingLayout layout = ReadLayout(options.rooms);
-  const PointCloud cloud = ReadPointCloud(options.input, ReadOptions{});
+  BuildingLayout layout = ReadLayout(options.rooms);
+  SensorFrame frame;
+  const PointCloud cloud = ReadCloudInWorldFrame(options.input, SensorFrameOptions{}, frame);
+  TranslateLayout(layout, -cloud.offset);  // rooms.json is in the input's coordinates
   ProgressPrinter progress(flags);
   SnapOptions snap = options.snap;
   snap.progress = progress.Callback();
@@ -24,7 +26,8 @@ int RunSnap(const SnapCommandOptions& options, const GlobalFlags& flags, std::os
     WriteSnapshots(options.out, room);
     nlohmann::json cams = nlohmann::json::array();
     for (const CameraPose& c : room.cameras.cameras) {
-      cams.push_back({{"position", {c.position.x(), c.position.y(), c.position.z()}},
+      const Eigen::Vector3d at = c.position.cast<double>() + cloud.offset;  // input coordinates
+      cams.push_back({{"position", {at.x(), at.y(), at.z()}},
                       {"forward", {c.forward.x(), c.forward.y(), c.forward.z()}},
                       {"moved", c.moved}});
     }

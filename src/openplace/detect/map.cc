@@ -195,8 +195,10 @@ BuildingMap BuildMap(const PointCloud& cloud, const std::optional<BuildingLayout
   options.Check();
   BuildingMap map = EmptyMap(encoder, options);
 
+  map.offset_m = cloud.offset;
   if (rooms) {
-    map.layout = *rooms;
+    map.layout = *rooms;  // in the input's coordinates
+    TranslateLayout(map.layout, -cloud.offset);
   } else {
     SegmentOptions seg_options = options.segment;
     seg_options.progress = [&](std::string_view stage, double f) { ReportProgress(options.progress, stage, 0.3 * f); };
@@ -343,7 +345,10 @@ void WriteMapFiles(const std::filesystem::path& dir, const BuildingMap& map) {
   // row after row, in room order.
   std::string bytes;
   json rooms = json::array();
-  json layout = LayoutToJson(map.layout);
+  BuildingLayout in_input = map.layout;
+  TranslateLayout(in_input, map.offset_m);
+  if (!map.offset_m.isZero()) in_input.metadata["offset_m"] = {map.offset_m.x(), map.offset_m.y(), map.offset_m.z()};
+  json layout = LayoutToJson(in_input);
   size_t row = 0;
   const int dim = map.encoder.dimension;
   for (size_t i = 0; i < map.rooms.size(); ++i) {
@@ -369,7 +374,7 @@ void WriteMapFiles(const std::filesystem::path& dir, const BuildingMap& map) {
     if (room.embedding.informative()) evidence.push_back("views");
     r["evidence"] = evidence;
     r["informative"] = room.embedding.informative();
-    r["goal"] = json::array({Mm(room.goal.x()), Mm(room.goal.y())});
+    r["goal"] = json::array({Mm(room.goal.x() + map.offset_m.x()), Mm(room.goal.y() + map.offset_m.y())});
     r["goal_clearance_m"] = Mm(room.goal_clearance_m);
     r["views"] = room.embedding.views;
     r["informative_views"] = room.embedding.informative_views;

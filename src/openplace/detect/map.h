@@ -89,6 +89,10 @@ struct BuildingMap {
   // The segmentation's floors when the build segmented (its maps and room
   // grids), for floor<K>_overlay.png with the rooms' types; not stored.
   std::vector<FloorSegmentation> segmented_floors;
+  // A scan re-centred while it was read (PointCloud::offset): the layout and
+  // goals are relative to it in memory; map.json gets them in the input's
+  // coordinates (layout + offset_m). Zero after ReadMap.
+  Eigen::Vector3d offset_m = Eigen::Vector3d::Zero();
   // Derived by PrepareForQueries: every representative as a column-major
   // (representatives x dimension) matrix, so that a sparse text embedding
   // touches only its non-zero columns, and the room of each row.

@@ -18,12 +18,17 @@ std::array<Vec2, 4> OrientedRect::Corners() const {
   return {center - du - dv, center + du - dv, center + du + dv, center - du + dv};
 }
 
+// Both shoelace sums run relative to the first vertex: with survey
+// coordinates (10^6 m) the products x * y would otherwise be ~10^12 and
+// cancel away every digit of a room's area.
 double SignedArea(const Polygon2& polygon) {
   double twice = 0;
   const size_t n = polygon.size();
+  if (n == 0) return 0;
+  const Vec2 o = polygon[0];
   for (size_t i = 0; i < n; ++i) {
-    const Vec2& a = polygon[i];
-    const Vec2& b = polygon[(i + 1) % n];
+    const Vec2 a = polygon[i] - o;
+    const Vec2 b = polygon[(i + 1) % n] - o;
     twice += a.x() * b.y() - b.x() * a.y();
   }
   return 0.5 * twice;
@@ -36,9 +41,10 @@ Vec2 Centroid(const Polygon2& polygon) {
   if (n == 0) return Vec2::Zero();
   double twice_area = 0;
   Vec2 acc = Vec2::Zero();
+  const Vec2 o = polygon[0];
   for (size_t i = 0; i < n; ++i) {
-    const Vec2& a = polygon[i];
-    const Vec2& b = polygon[(i + 1) % n];
+    const Vec2 a = polygon[i] - o;
+    const Vec2 b = polygon[(i + 1) % n] - o;
     const double c = a.x() * b.y() - b.x() * a.y();
     twice_area += c;
     acc += (a + b) * c;
@@ -48,7 +54,7 @@ Vec2 Centroid(const Polygon2& polygon) {
     for (const Vec2& p : polygon) mean += p;
     return mean / static_cast<double>(n);
   }
-  return acc / (3.0 * twice_area);
+  return o + acc / (3.0 * twice_area);
 }
 
 Box2 Bounds(const Polygon2& polygon) {

@@ -12,6 +12,16 @@ Polygon2 LShape() {
   return {Vec2(0, 0), Vec2(4, 0), Vec2(4, 2), Vec2(2, 2), Vec2(2, 4), Vec2(0, 4)};
 }
 
+TEST(Polygon, AreaAndCentroidHoldFarFromTheOrigin) {
+  // A 4 x 3 m room at survey coordinates: the shoelace products there are
+  // ~10^12 and would cancel the room's 12 m^2 away.
+  const Vec2 far(651234.25, 5412345.5);
+  Polygon2 room = {{0, 0}, {4, 0}, {4, 3}, {0, 3}};
+  for (Vec2& v : room) v += far;
+  EXPECT_NEAR(SignedArea(room), 12.0, 1e-6);
+  EXPECT_NEAR((Centroid(room) - far - Vec2(2, 1.5)).norm(), 0.0, 1e-6);
+}
+
 TEST(Polygon, AreaOrientationAndCentroidOfKnownShapes) {
   Polygon2 l = LShape();
   EXPECT_DOUBLE_EQ(SignedArea(l), 12.0);

@@ -56,6 +56,25 @@ const FloorInfo* BuildingLayout::FindFloor(int index) const {
   return nullptr;
 }
 
+void TranslateLayout(BuildingLayout& layout, const Eigen::Vector3d& offset) {
+  if (offset.isZero()) return;
+  const Vec2 xy(offset.x(), offset.y());
+  for (FloorInfo& f : layout.floors) {
+    f.z_floor += offset.z();
+    f.z_ceiling += offset.z();
+    if (f.grid) {
+      f.grid->origin_x += offset.x();
+      f.grid->origin_y += offset.y();
+    }
+  }
+  for (RoomInfo& r : layout.rooms) {
+    for (Vec2& v : r.polygon) v += xy;
+  }
+  for (DoorInfo& d : layout.doors) d.position += xy;
+  for (WindowInfo& w : layout.windows) w.position += xy;
+  for (ObjectInfo& o : layout.objects) o.center += offset;
+}
+
 json LayoutToJson(const BuildingLayout& layout) {
   json out = json::object();
   out["units"] = "m";

@@ -78,6 +78,10 @@ struct BuildingLayout {
 };
 
 nlohmann::json LayoutToJson(const BuildingLayout& layout);
+
+// Moves everything in the layout by `offset` (metres): polygons, floor
+// heights and grid origins, doors, windows and objects.
+void TranslateLayout(BuildingLayout& layout, const Eigen::Vector3d& offset);
 // Throws Error with a message naming the offending entry.
 BuildingLayout LayoutFromJson(const nlohmann::json& json);
 // File versions: ReadLayout throws FileError naming the file.

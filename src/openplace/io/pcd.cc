@@ -153,6 +153,7 @@ PointCloud ReadPcd(const std::filesystem::path& path, const ReadOptions& options
   }
 
   PointCloud cloud;
+  io_internal::AxisRecenter recenter{options.recenter_beyond};
   ResizeForBulkFill(cloud.positions, points);
   if (irgb >= 0) ResizeForBulkFill(cloud.colors, points);
   if (ilabel >= 0) ResizeForBulkFill(cloud.labels, points);
@@ -166,9 +167,17 @@ PointCloud ReadPcd(const std::filesystem::path& path, const ReadOptions& options
     auto col_stride = [&](int i) { return soa ? fields[i].size * fields[i].count : rec; };
     auto off = [&](int i) { return soa ? size_t{0} : fields[i].offset; };
     float* xyz = cloud.positions[first].data();
-    DecodeColumn(field_base(ix), n, col_stride(ix), off(ix), fields[ix].scalar, false, xyz + 0, 3, io_internal::ToFloat{});
-    DecodeColumn(field_base(iy), n, col_stride(iy), off(iy), fields[iy].scalar, false, xyz + 1, 3, io_internal::ToFloat{});
-    DecodeColumn(field_base(iz), n, col_stride(iz), off(iz), fields[iz].scalar, false, xyz + 2, 3, io_internal::ToFloat{});
+    if (first == 0 && n > 0) {
+      recenter.Decide(0, io_internal::LoadAsDouble(field_base(ix) + off(ix), fields[ix].scalar, false));
+      recenter.Decide(1, io_internal::LoadAsDouble(field_base(iy) + off(iy), fields[iy].scalar, false));
+      recenter.Decide(2, io_internal::LoadAsDouble(field_base(iz) + off(iz), fields[iz].scalar, false));
+    }
+    DecodeColumn(field_base(ix), n, col_stride(ix), off(ix), fields[ix].scalar, false, xyz + 0, 3,
+                 io_internal::ShiftToFloat{recenter.offset[0]});
+    DecodeColumn(field_base(iy), n, col_stride(iy), off(iy), fields[iy].scalar, false, xyz + 1, 3,
+                 io_internal::ShiftToFloat{recenter.offset[1]});
+    DecodeColumn(field_base(iz), n, col_stride(iz), off(iz), fields[iz].scalar, false, xyz + 2, 3,
+                 io_internal::ShiftToFloat{recenter.offset[2]});
     if (irgb >= 0) {
       const char* p = field_base(irgb) + off(irgb);
       for (size_t i = 0; i < n; ++i, p += col_stride(irgb)) {
@@ -234,9 +243,9 @@ PointCloud ReadPcd(const std::filesystem::path& path, const ReadOptions& options
           if (fi != ix && fi != iy && fi != iz && fi != irgb && fi != ilabel && fi != iinstance) continue;
           const auto v = io_internal::ParseNumber(token);
           if (!v) in.Fail("bad number '" + std::string(token.substr(0, 40)) + "' in point data");
-          if (fi == ix) cloud.positions[i].x() = static_cast<float>(*v);
-          if (fi == iy) cloud.positions[i].y() = static_cast<float>(*v);
-          if (fi == iz) cloud.positions[i].z() = static_cast<float>(*v);
+          if (fi == ix) cloud.positions[i].x() = recenter.Apply(0, *v);
+          if (fi == iy) cloud.positions[i].y() = recenter.Apply(1, *v);
+          if (fi == iz) cloud.positions[i].z() = recenter.Apply(2, *v);
           if (fi == ilabel) cloud.labels[i] = io_internal::ToInt32{}(*v);
           if (fi == iinstance) cloud.instances[i] = io_internal::ToInt32{}(*v);
           if (fi == irgb) {
@@ -256,6 +265,7 @@ PointCloud ReadPcd(const std::filesystem::path& path, const ReadOptions& options
   } else {
     in.Fail("unknown PCD DATA kind '" + data_kind + "'");
   }
+  cloud.offset = Eigen::Vector3d(recenter.offset[0], recenter.offset[1], recenter.offset[2]);
   DropNonFiniteAndWarn(cloud, path.string(), report);
   return cloud;
 }

@@ -165,7 +165,7 @@ void Allocate(PointCloud& cloud, size_t n, const Attributes& a) {
 // Binary vertices with fixed-size records: decoded block by block, one column
 // at a time.
 void ReadBinaryVerticesFixed(ByteStream& in, const PlyElement& el, const VertexLayout& layout,
-                             bool swap, PointCloud& cloud) {
+                             bool swap, io_internal::AxisRecenter& recenter, PointCloud& cloud) {
   const size_t stride = el.FixedSize();
   std::vector<size_t> offsets(el.properties.size());
   for (size_t i = 0, off = 0; i < el.properties.size(); ++i) {
@@ -190,6 +190,11 @@ void ReadBinaryVerticesFixed(ByteStream& in, const PlyElement& el, const VertexL
               " of " + std::to_string(el.count) + " vertices");
     }
     const char* base = in.data();
+    if (first == 0 && n > 0) {
+      recenter.Decide(0, io_internal::LoadAsDouble(base + off_of(Field::kX), type_of(Field::kX), swap));
+      recenter.Decide(1, io_internal::LoadAsDouble(base + off_of(Field::kY), type_of(Field::kY), swap));
+      recenter.Decide(2, io_internal::LoadAsDouble(base + off_of(Field::kZ), type_of(Field::kZ), swap));
+    }
     if (fused) {
       const size_t ox = off_of(Field::kX), oy = off_of(Field::kY), oz = off_of(Field::kZ);
       const size_t orr = off_of(Field::kRed), og = off_of(Field::kGreen), ob = off_of(Field::kBlue);
@@ -212,6 +217,13 @@ void ReadBinaryVerticesFixed(ByteStream& in, const PlyElement& el, const VertexL
           std::memcpy(q + 2, p + oz, 4);
         }
       }
+      if (recenter.Any()) {
+        // float32 in the file: the precision is what it is; the positions
+        // are shifted so that later float arithmetic does not lose more.
+        for (size_t i = 0; i < n; ++i) {
+          for (int k = 0; k < 3; ++k) pos[i][k] = static_cast<float>(double{pos[i][k]} - recenter.offset[k]);
+        }
+      }
     }
     auto column = [&](Field f, auto* out, size_t out_stride, auto convert) {
       const int p = layout[f];
@@ -219,9 +231,9 @@ void ReadBinaryVerticesFixed(ByteStream& in, const PlyElement& el, const VertexL
     };
     float* xyz = cloud.positions[first].data();
     if (!fused) {
-      column(Field::kX, xyz + 0, 3, io_internal::ToFloat{});
-      column(Field::kY, xyz + 1, 3, io_internal::ToFloat{});
-      column(Field::kZ, xyz + 2, 3, io_internal::ToFloat{});
+      column(Field::kX, xyz + 0, 3, io_internal::ShiftToFloat{recenter.offset[0]});
+      column(Field::kY, xyz + 1, 3, io_internal::ShiftToFloat{recenter.offset[1]});
+      column(Field::kZ, xyz + 2, 3, io_internal::ShiftToFloat{recenter.offset[2]});
     }
     if (a.colors && !fused) {
       uint8_t* rgb = &cloud.colors[first].r;
@@ -268,7 +280,7 @@ class ValueReader {
 
 // Vertices in ascii files, or binary records that contain lists.
 void ReadVerticesGeneric(ByteStream& in, PlyFormat format, const PlyElement& el,
-                         const VertexLayout& layout, PointCloud& cloud) {
+                         const VertexLayout& layout, io_internal::AxisRecenter& recenter, PointCloud& cloud) {
   ValueReader reader(in, format);
   const Attributes a = AttributesOf(layout);
   std::vector<double> values(el.properties.size());
@@ -282,9 +294,9 @@ void ReadVerticesGeneric(ByteStream& in, PlyFormat format, const PlyElement& el,
         values[p] = reader.Read(prop.type, "vertex data");
       }
     }
-    cloud.positions[i] = Eigen::Vector3f(static_cast<float>(values[layout[Field::kX]]),
-                                         static_cast<float>(values[layout[Field::kY]]),
-                                         static_cast<float>(values[layout[Field::kZ]]));
+    cloud.positions[i] = Eigen::Vector3f(recenter.Apply(0, values[layout[Field::kX]]),
+                                         recenter.Apply(1, values[layout[Field::kY]]),
+                                         recenter.Apply(2, values[layout[Field::kZ]]));
     auto color = [&](Field f) {
       const PlyProperty& prop = el.properties[layout[f]];
       const double v = values[layout[f]];
@@ -416,11 +428,13 @@ PointCloud ReadPly(const std::filesystem::path& path, const ReadOptions& options
     if (el.name == "vertex" && !have_vertices) {
       const VertexLayout layout = LayoutOf(el, in, report);
       Allocate(mesh.vertices, el.count, AttributesOf(layout));
+      io_internal::AxisRecenter recenter{options.recenter_beyond};
       if (header.format != PlyFormat::kAscii && el.FixedSize() > 0) {
-        ReadBinaryVerticesFixed(in, el, layout, swap, mesh.vertices);
+        ReadBinaryVerticesFixed(in, el, layout, swap, recenter, mesh.vertices);
       } else {
-        ReadVerticesGeneric(in, header.format, el, layout, mesh.vertices);
+        ReadVerticesGeneric(in, header.format, el, layout, recenter, mesh.vertices);
       }
+      mesh.vertices.offset = Eigen::Vector3d(recenter.offset[0], recenter.offset[1], recenter.offset[2]);
       have_vertices = true;
       if (report) report->vertex_count = el.count;
     } else if (el.name == "face" && have_vertices && !have_faces && el.count > 0) {
@@ -442,6 +456,7 @@ PointCloud ReadPly(const std::filesystem::path& path, const ReadOptions& options
     sampling.seed = options.mesh_sample_seed;
     sampling.max_points = options.max_points;
     PointCloud sampled = SampleMeshSurface(mesh, sampling);
+    sampled.offset = mesh.vertices.offset;
     if (report) report->sampled_from_mesh = true;
     return sampled;
   }

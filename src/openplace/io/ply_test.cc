@@ -48,6 +48,52 @@ TEST(Ply, BinaryAndAsciiWriterRoundTrip) {
   ExpectSameCloud(small, ReadPly(dir / "a.ply"));
 }
 
+TEST(Ply, SurveyCoordinatesFarFromTheOriginKeepTheirPrecision) {
+  // A 20 m scan at (1e6, 2e6, 300) m with millimetre detail, as float64
+  // (binary PLY, ascii PLY and XYZ text): read re-centred in double, so the
+  // float positions keep the millimetres that float32 at 1e6 (steps of
+  // 6 cm) would lose.
+  const std::filesystem::path dir = testing_util::ScratchDir();
+  Rng rng(8);
+  std::vector<Eigen::Vector3d> points;
+  for (int i = 0; i < 500; ++i) {
+    points.emplace_back(1e6 + 0.4 + rng.Uniform(0, 20), 2e6 - 0.3 + rng.Uniform(0, 20), 300 + rng.Uniform(0, 3));
+  }
+  std::string binary = "ply\nformat binary_little_endian 1.0\nelement vertex 500\nproperty double x\nproperty double y\n"
+                       "property double z\nend_header\n";
+  std::string ascii = "ply\nformat ascii 1.0\nelement vertex 500\nproperty double x\nproperty double y\nproperty double z\nend_header\n";
+  std::string xyz;
+  for (const Eigen::Vector3d& p : points) {
+    binary.append(reinterpret_cast<const char*>(p.data()), 24);
+    char line[128];
+    std::snprintf(line, sizeof line, "%.4f %.4f %.4f\n", p.x(), p.y(), p.z());
+    ascii += line;
+    xyz += line;
+  }
+  testing_util::WriteBytes(dir / "b.ply", binary);
+  testing_util::WriteBytes(dir / "a.ply", ascii);
+  testing_util::WriteBytes(dir / "c.xyz", xyz);
+  for (const char* name : {"b.ply", "a.ply", "c.xyz"}) {
+    const PointCloud cloud = ReadPointCloud(dir / name);
+    ASSERT_EQ(cloud.size(), points.size()) << name;
+    EXPECT_EQ(cloud.offset, Eigen::Vector3d(std::round(points[0].x()), std::round(points[0].y()), 0.0)) << name;
+    double worst = 0;
+    for (size_t i = 0; i < points.size(); ++i) {
+      worst = std::max(worst, (cloud.positions[i].cast<double>() + cloud.offset - points[i]).norm());
+    }
+    EXPECT_LT(worst, 2e-4) << name;  // float32 near 20 m: 2 microns; the text has 0.1 mm
+  }
+  // Near the origin nothing moves.
+  ReadOptions never;
+  never.recenter_beyond = 1e12;
+  EXPECT_TRUE(ReadPointCloud(dir / "b.ply", never).offset.isZero());
+  // Appending clouds with different offsets keeps every point where it is.
+  PointCloud a = ReadPointCloud(dir / "b.ply"), b;
+  b.positions = {Eigen::Vector3f(1, 2, 3)};
+  a.Append(b);
+  EXPECT_LT((a.positions.back().cast<double>() + a.offset - Eigen::Vector3d(1, 2, 3)).norm(), 0.2);
+}
+
 TEST(Ply, PositionsOnlyCloudHasNoAttributes) {
   const auto dir = ScratchDir();
   PointCloud cloud;

@@ -50,6 +50,13 @@ void PointCloud::Append(const PointCloud& other) {
   AppendVector(labels, other.labels, old_size, other.size());
   AppendVector(instances, other.instances, old_size, other.size());
   positions.insert(positions.end(), other.positions.begin(), other.positions.end());
+  if (other.offset != offset) {
+    // Into this cloud's frame (in double: the offsets can be large).
+    const Eigen::Vector3d shift = other.offset - offset;
+    for (size_t i = old_size; i < positions.size(); ++i) {
+      positions[i] = (positions[i].cast<double>() + shift).cast<float>();
+    }
+  }
   for (const auto& [id, name] : other.class_names) class_names.emplace(id, name);
 }
 

@@ -21,6 +21,10 @@ struct PointCloud {
   std::vector<int32_t> labels;      // semantic class id per point, empty or one per point
   std::vector<int32_t> instances;   // instance id per point, empty or one per point
   std::map<int32_t, std::string> class_names;  // label id -> class name
+  // The file's coordinates are positions + offset (input units and frame):
+  // a scan far from the origin is re-centred while it is read, in double,
+  // so that float positions keep their precision (ReadOptions::recenter_beyond).
+  Eigen::Vector3d offset = Eigen::Vector3d::Zero();
 
   size_t size() const { return positions.size(); }
   bool empty() const { return positions.empty(); }
@@ -31,7 +35,8 @@ struct PointCloud {
   void CheckConsistent() const;
   // Keeps the points whose flag is true, in order, in every attribute.
   void Filter(const std::vector<bool>& keep);
-  // Appends `other` (attributes must be present in both or neither).
+  // Appends `other` (attributes must be present in both or neither), moved
+  // into this cloud's offset.
   void Append(const PointCloud& other);
   // Bytes held by the arrays (what "the points' size in memory" means).
   size_t MemoryBytes() const;

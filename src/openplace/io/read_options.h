@@ -16,6 +16,9 @@ struct ReadOptions {
   // Upper bound on the points a read may produce; a file or a sampling
   // density that would exceed it is an error, not an out-of-memory.
   uint64_t max_points = 500'000'000;
+  // Coordinates whose first value lies further than this from the origin
+  // (in the file's units) are re-centred: PointCloud::offset.
+  double recenter_beyond = 1e4;
   // Read class names from `<stem>.labels.json` beside the file when present.
   bool read_label_sidecar = true;
 

@@ -68,6 +68,31 @@ inline double LoadAsDouble(const char* p, ScalarType t, bool swap) {
   return 0;
 }
 
+// Re-centring of coordinates far from the origin (survey scans at 10^6 m):
+// each axis's offset is its first finite value rounded to a whole unit when
+// that lies beyond `beyond`, else 0, and is subtracted in double before the
+// value becomes float, so that a double coordinate keeps its precision.
+struct AxisRecenter {
+  double beyond = 1e4;
+  double offset[3] = {0, 0, 0};
+  bool decided[3] = {false, false, false};
+  void Decide(int axis, double first) {
+    if (decided[axis] || !std::isfinite(first)) return;
+    decided[axis] = true;
+    if (std::abs(first) > beyond) offset[axis] = std::round(first);
+  }
+  float Apply(int axis, double v) {
+    Decide(axis, v);
+    return static_cast<float>(v - offset[axis]);
+  }
+  bool Any() const { return offset[0] != 0 || offset[1] != 0 || offset[2] != 0; }
+};
+struct ShiftToFloat {
+  double offset = 0;
+  template <typename T>
+  float operator()(T v) const { return static_cast<float>(static_cast<double>(v) - offset); }
+};
+
 // Converters from a decoded source value to the stored attribute.
 struct ToFloat {
   template <typename T>

@@ -14,6 +14,7 @@ namespace openplace {
 PointCloud ReadXyz(const std::filesystem::path& path, const ReadOptions& options, ReadReport* report) {
   ByteStream in(path.string());
   PointCloud cloud;
+  io_internal::AxisRecenter recenter{options.recenter_beyond};
   std::vector<std::array<float, 3>> raw_colors;
   float max_color = 0;
   int columns = -1;
@@ -54,8 +55,7 @@ PointCloud ReadXyz(const std::filesystem::path& path, const ReadOptions& options
               std::to_string(columns));
     }
     if (cloud.size() >= options.max_points) in.Fail("more points than the limit of " + std::to_string(options.max_points));
-    cloud.positions.emplace_back(static_cast<float>(values[0]), static_cast<float>(values[1]),
-                                 static_cast<float>(values[2]));
+    cloud.positions.emplace_back(recenter.Apply(0, values[0]), recenter.Apply(1, values[1]), recenter.Apply(2, values[2]));
     if (columns >= 6) {
       raw_colors.push_back({static_cast<float>(values[3]), static_cast<float>(values[4]), static_cast<float>(values[5])});
       for (int c = 3; c < 6; ++c) max_color = std::max(max_color, static_cast<float>(values[c]));
@@ -79,6 +79,7 @@ PointCloud ReadXyz(const std::filesystem::path& path, const ReadOptions& options
     report->vertex_count = cloud.size();
     if (columns >= 7) report->label_property = "label (column 7)";
   }
+  cloud.offset = Eigen::Vector3d(recenter.offset[0], recenter.offset[1], recenter.offset[2]);
   DropNonFiniteAndWarn(cloud, path.string(), report);
   return cloud;
 }

@@ -77,6 +77,7 @@ Segmentation SegmentPointCloud(const PointCloud& input, const SegmentOptions& op
   GeometricRegionDetector fallback(options.detector);
   if (detector == nullptr) detector = &fallback;
   Segmentation seg;
+  seg.offset_m = input.offset;
   ReportProgress(options.progress, "finding floors", 0.0);
   seg.split = SplitFloors(input, options.floors);
   seg.notes = seg.split.notes;
@@ -263,7 +264,10 @@ void WriteSegmentation(const std::filesystem::path& dir, const Segmentation& seg
     for (const FloorSegmentation& floor : seg.floors) {
       WriteFloorPictures(temp, floor, seg.from_2d_map, RoomLabels(seg.layout, floor.maps.floor_index));
     }
-    WriteLayout(temp / "rooms.json", seg.layout);
+    BuildingLayout in_input = seg.layout;
+    TranslateLayout(in_input, seg.offset_m);
+    if (!seg.offset_m.isZero()) in_input.metadata["offset_m"] = {seg.offset_m.x(), seg.offset_m.y(), seg.offset_m.z()};
+    WriteLayout(temp / "rooms.json", in_input);
   });
 }
 

@@ -49,6 +49,9 @@ struct Segmentation {
   std::vector<FloorSegmentation> floors;
   FloorSplit split;
   bool from_2d_map = false;
+  // The cloud's offset (PointCloud::offset): the layout is relative to it in
+  // memory; rooms.json gets it in the input's coordinates (layout + offset_m).
+  Eigen::Vector3d offset_m = Eigen::Vector3d::Zero();
   std::vector<std::string> notes;  // assumptions and expected outcomes ("no room found")
   // What the user should see even with --quiet: a fallback that may cost
   // quality (also listed in notes and in rooms.json's metadata).

@@ -303,6 +303,7 @@ void ApplySensorFrame(PointCloud& cloud, const SensorFrame& frame) {
   if (frame.IsIdentity()) return;
   const Eigen::Matrix3f m = frame.WorldFromInput().cast<float>();
   for (Eigen::Vector3f& p : cloud.positions) p = m * p;
+  cloud.offset = frame.WorldFromInput() * cloud.offset;
 }
 
 }  // namespace openplace

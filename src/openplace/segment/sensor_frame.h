@@ -47,7 +47,8 @@ struct SensorFrame {
 // Throws Error for an option it cannot read.
 SensorFrame DetectSensorFrame(const PointCloud& cloud, const SensorFrameOptions& options);
 
-// positions <- WorldFromInput() * positions (nothing when IsIdentity()).
+// positions <- WorldFromInput() * positions and offset <- WorldFromInput() *
+// offset (nothing when IsIdentity()): afterwards world = positions + offset.
 void ApplySensorFrame(PointCloud& cloud, const SensorFrame& frame);
 
 // {"up": "y", "units": "mm", "up_detected": true, "units_detected": true,
