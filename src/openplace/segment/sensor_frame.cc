@@ -5,7 +5,6 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
-#include <unordered_map>
 
 #include <Eigen/Eigenvalues>
 
@@ -162,29 +161,43 @@ std::array<double, 3> NormalVotes(const std::array<AxisSample, 3>& axes, double 
     Eigen::Vector3d sum = Eigen::Vector3d::Zero();
     Eigen::Matrix3d outer = Eigen::Matrix3d::Zero();
   };
-  std::unordered_map<uint64_t, Moments> voxels;
+  // Points grouped by voxel through a sort of their keys (faster than a
+  // hash map of moments at this size).
   const size_t count = axes[0].values.size();
+  std::vector<std::pair<uint64_t, uint32_t>> keyed(count);
   for (size_t i = 0; i < count; ++i) {
-    const Eigen::Vector3d p(axes[0].values[i], axes[1].values[i], axes[2].values[i]);
     uint64_t key = 0;
     for (int a = 0; a < 3; ++a) {
-      const double cell = std::floor((p[a] - axes[a].lo) / voxel);
+      const double cell = std::floor((axes[a].values[i] - axes[a].lo) / voxel);
       key = key * 2097152 + static_cast<uint64_t>(std::clamp(cell, 0.0, 2097151.0));
     }
-    Moments& m = voxels[key];
-    const Eigen::Vector3d local = p - Eigen::Vector3d(axes[0].lo, axes[1].lo, axes[2].lo);
-    ++m.n;
-    m.sum += local;
-    m.outer += local * local.transpose();
+    keyed[i] = {key, static_cast<uint32_t>(i)};
+  }
+  std::sort(keyed.begin(), keyed.end());
+  std::vector<Moments> voxels;
+  for (size_t i = 0; i < count;) {
+    Moments m;
+    size_t j = i;
+    for (; j < count && keyed[j].first == keyed[i].first; ++j) {
+      const uint32_t k = keyed[j].second;
+      const Eigen::Vector3d local(axes[0].values[k] - axes[0].lo, axes[1].values[k] - axes[1].lo,
+                                  axes[2].values[k] - axes[2].lo);
+      ++m.n;
+      m.sum += local;
+      m.outer += local * local.transpose();
+    }
+    voxels.push_back(m);
+    i = j;
   }
   std::array<double, 3> votes{0, 0, 0};
   size_t used = 0;
-  for (const auto& [key, m] : voxels) {
+  for (const Moments& m : voxels) {
     if (m.n < 6) continue;
     used += static_cast<size_t>(m.n);
     const Eigen::Vector3d mean = m.sum / m.n;
     const Eigen::Matrix3d cov = m.outer / m.n - mean * mean.transpose();
-    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig;
+    eig.computeDirect(cov);
     const Eigen::Vector3d values = eig.eigenvalues();  // ascending
     if (values[1] <= 0 || values[0] > 0.05 * values[1]) continue;  // not a plane
     const Eigen::Vector3d normal = eig.eigenvectors().col(0);
