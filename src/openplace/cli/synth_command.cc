@@ -103,6 +103,12 @@ Runner RegisterSynth(CLI::App& app, const GlobalFlags& flags) {
   app.add_option("--layout", *layout, "Build from this layout JSON instead of a procedural plan")->check(CLI::ExistingFile);
   app.add_option("--threads", options->synth.sampling.threads, "Worker threads (0: all cores)")->capture_default_str();
   app.add_flag("--no-ceiling", [options](int64_t) { options->synth.ceiling = false; }, "Leave the ceilings out");
+  app.add_option("--upper-floor-share", options->synth.upper_floor_share,
+                 "Floors above the ground keep the rooms in this share of the building's length (a smaller upper floor)")
+      ->capture_default_str();
+  app.add_flag("--stairs", options->synth.stairs, "A flight of stairs in the ground floor's corridor");
+  app.add_flag("--kitchen-counter", options->synth.kitchen_counter,
+               "Open-plan kitchens get a counter along the open side");
   app.add_flag("--preview", options->preview, "Also write floor<K>_topdown.png pictures");
   return [options, sampling, layout, points, density, &flags]() {
     SynthCommandOptions o = *options;

@@ -225,6 +225,43 @@ TEST(Floors, ATiltOfAFewDegreesIsLeveled) {
   EXPECT_NEAR(split.floors[0].z_ceiling - split.floors[0].z_floor, b.truth.floors[0].z_ceiling - b.truth.floors[0].z_floor, 0.08);
 }
 
+TEST(Segment, HarderBuildingsKeepTheirFloors) {
+  // A flight of stairs on the ground floor (horizontal steps at every height
+  // of the storey), a smaller upper floor, counters in open-plan kitchens:
+  // two floors are found each time, and the rooms hold up.
+  for (int variant = 0; variant < 3; ++variant) {
+    synth::SynthOptions o;
+    o.seed = 77;
+    o.plan.floors = 2;
+    o.plan.rooms_per_floor = 7;
+    o.plan.open_plan_probability = variant == 2 ? 1.0 : 0.0;
+    o.sampling.target_points = 400000;
+    o.sampling.threads = 2;
+    o.stairs = variant == 0;
+    o.upper_floor_share = variant == 1 ? 0.6 : 1.0;
+    o.kitchen_counter = variant == 2;
+    const synth::SynthResult b = synth::Synthesize(o);
+    int steps = 0, counters = 0;
+    double last_top = 0;
+    for (const ObjectInfo& obj : b.truth.objects) {
+      if (obj.category == "stairs") {
+        EXPECT_GT(obj.center.z() + 0.5 * obj.size.z(), last_top);  // each step higher than the last
+        last_top = obj.center.z() + 0.5 * obj.size.z();
+        ++steps;
+      }
+      counters += obj.category == "counter";
+    }
+    int rooms[2] = {0, 0};
+    for (const RoomInfo& r : b.truth.rooms) ++rooms[r.floor];
+    if (variant == 0) EXPECT_GE(steps, 8);
+    if (variant == 1) EXPECT_LT(rooms[1], rooms[0]);
+    if (variant == 2) EXPECT_GE(counters, 1);
+    const Segmentation seg = SegmentPointCloud(b.cloud, SegmentOptions{});
+    EXPECT_EQ(seg.layout.floors.size(), 2u) << variant;
+    EXPECT_GE(EvaluateLayouts(seg.layout, b.truth).overall.miou, 0.7) << variant;
+  }
+}
+
 TEST(Segment, SyntheticBuildingRoomsAreFound) {
   // Three small buildings; the means sit below what bench/segment_bench
   // measures on 30 (AP50 0.85, F1 0.83, mIoU 0.78) so that the test guards

@@ -16,6 +16,7 @@ void SynthOptions::Check() const {
   sampling.Check();
   Require(interior_wall_thickness_m < 0 || (interior_wall_thickness_m >= 0.05 && interior_wall_thickness_m <= 0.5),
           "interior wall thickness must be in [0.05, 0.5] m");
+  Require(upper_floor_share > 0.2 && upper_floor_share <= 1.0, "upper floor share must be in (0.2, 1]");
   Require(exterior_wall_thickness_m < 0 || (exterior_wall_thickness_m >= 0.05 && exterior_wall_thickness_m <= 0.6),
           "exterior wall thickness must be in [0.05, 0.6] m");
 }
@@ -54,6 +55,104 @@ void CompleteLayout(BuildingLayout& layout, const FloorPlanOptions& plan, Rng& r
   }
 }
 
+// Floors above the first keep the rooms in the first `share` of the
+// building's extent along x; doors and windows of removed rooms go too.
+void ShrinkUpperFloors(BuildingLayout& layout, double share) {
+  if (share >= 1.0 || layout.rooms.empty()) return;
+  double lo = 1e300, hi = -1e300;
+  for (const RoomInfo& r : layout.rooms) {
+    for (const Vec2& v : r.polygon) lo = std::min(lo, v.x()), hi = std::max(hi, v.x());
+  }
+  const int ground = layout.floors.empty() ? 0 : layout.floors.front().index;
+  const double cut = lo + share * (hi - lo);
+  std::set<int> removed;
+  std::vector<RoomInfo> kept;
+  for (RoomInfo& r : layout.rooms) {
+    if (r.floor != ground && Centroid(r.polygon).x() > cut) {
+      removed.insert(r.id);
+    } else {
+      kept.push_back(std::move(r));
+    }
+  }
+  layout.rooms = std::move(kept);
+  std::vector<DoorInfo> doors;
+  for (const DoorInfo& d : layout.doors) {
+    if (removed.count(d.room_a) || removed.count(d.room_b)) continue;
+    doors.push_back(d);
+  }
+  layout.doors = std::move(doors);
+  std::vector<WindowInfo> windows;
+  for (const WindowInfo& w : layout.windows) {
+    if (!removed.count(w.room)) windows.push_back(w);
+  }
+  layout.windows = std::move(windows);
+}
+
+void AddStairs(BuildingLayout& layout) {
+  if (layout.floors.empty()) return;
+  const FloorInfo& ground = layout.floors.front();
+  const RoomInfo* room = nullptr;
+  for (const RoomInfo& r : layout.rooms) {
+    if (r.floor != ground.index) continue;
+    const bool corridor = r.type == "corridor", best_corridor = room && room->type == "corridor";
+    if (!room || corridor > best_corridor || (corridor == best_corridor && Area(r.polygon) > Area(room->polygon))) room = &r;
+  }
+  if (!room) return;
+  const Box2 box = Bounds(room->polygon);
+  const Vec2 size = box.max - box.min;
+  const bool along_x = size.x() >= size.y();
+  const double run = along_x ? size.x() : size.y(), across = along_x ? size.y() : size.x();
+  const double rise = 0.18, going = 0.28, width = std::min(1.0, 0.45 * across);
+  const double storey = ground.z_ceiling - ground.z_floor;
+  const int steps = std::min(static_cast<int>(std::floor((storey - 0.3) / rise)), static_cast<int>((run - 0.6) / going));
+  int next_id = 1;
+  for (const ObjectInfo& o : layout.objects) next_id = std::max(next_id, o.id + 1);
+  for (int i = 0; i < steps; ++i) {
+    ObjectInfo step;
+    step.id = next_id++;
+    step.room = room->id;
+    step.category = "stairs";
+    const double h = (i + 1) * rise;
+    // Against one long side, starting 0.3 m from one end.
+    const double along = 0.3 + (i + 0.5) * going, side = 0.15 + 0.5 * width;
+    step.center = along_x ? Eigen::Vector3d(box.min.x() + along, box.min.y() + side, ground.z_floor + 0.5 * h)
+                          : Eigen::Vector3d(box.min.x() + side, box.min.y() + along, ground.z_floor + 0.5 * h);
+    step.size = Eigen::Vector3d(going, width, h);
+    step.yaw = along_x ? 0.0 : 1.5707963267948966;
+    layout.objects.push_back(step);
+  }
+}
+
+void AddKitchenCounters(BuildingLayout& layout) {
+  int next_id = 1;
+  for (const ObjectInfo& o : layout.objects) next_id = std::max(next_id, o.id + 1);
+  for (const DoorInfo& d : layout.doors) {
+    if (!d.open) continue;
+    const RoomInfo* a = layout.FindRoom(d.room_a);
+    const RoomInfo* b = layout.FindRoom(d.room_b);
+    if (!a || !b || (a->type != "kitchen" && b->type != "kitchen")) continue;
+    const RoomInfo* kitchen = a->type == "kitchen" ? a : b;
+    // The opening lies on a shared wall; its direction is the one along which
+    // the opening's centre sits on the kitchen's bounding box edge.
+    const Box2 box = Bounds(kitchen->polygon);
+    const bool vertical_wall = std::min(std::abs(d.position.x() - box.min.x()), std::abs(d.position.x() - box.max.x())) <
+                               std::min(std::abs(d.position.y() - box.min.y()), std::abs(d.position.y() - box.max.y()));
+    const Vec2 centre = Centroid(kitchen->polygon);
+    const Vec2 inward = vertical_wall ? Vec2(centre.x() > d.position.x() ? 1 : -1, 0) : Vec2(0, centre.y() > d.position.y() ? 1 : -1);
+    ObjectInfo counter;
+    counter.id = next_id++;
+    counter.room = kitchen->id;
+    counter.category = "counter";
+    const Vec2 at = d.position + inward * 0.45;
+    const FloorInfo* floor = layout.FindFloor(kitchen->floor);
+    const double z0 = floor ? floor->z_floor : 0.0;
+    counter.center = Eigen::Vector3d(at.x(), at.y(), z0 + 0.45);
+    counter.size = Eigen::Vector3d(std::max(0.6, 0.7 * d.width), 0.6, 0.9);
+    counter.yaw = vertical_wall ? 1.5707963267948966 : 0.0;
+    layout.objects.push_back(counter);
+  }
+}
+
 }  // namespace
 
 SynthResult Synthesize(const SynthOptions& options, const BuildingLayout* layout_in) {
@@ -62,6 +161,7 @@ SynthResult Synthesize(const SynthOptions& options, const BuildingLayout* layout
   Rng plan_rng(DeriveSeed(options.seed, 1));
   if (layout_in == nullptr) {
     result.truth = GenerateFloorPlan(options.plan, plan_rng);
+    ShrinkUpperFloors(result.truth, options.upper_floor_share);
   } else {
     result.truth = *layout_in;
     CompleteLayout(result.truth, options.plan, plan_rng);
@@ -85,6 +185,8 @@ SynthResult Synthesize(const SynthOptions& options, const BuildingLayout* layout
     Rng furnish_rng(DeriveSeed(options.seed, 3));
     FurnishRooms(result.truth, furnish, furnish_rng);
   }
+  if (options.stairs) AddStairs(result.truth);
+  if (options.kitchen_counter) AddKitchenCounters(result.truth);
   ReportProgress(options.sampling.progress, "building scene", 0.0);
   const Scene scene = BuildScene(result.truth, scene_options, DeriveSeed(options.seed, 4));
   result.cloud = SampleScene(scene, result.truth, options.sampling, DeriveSeed(options.seed, 5));
@@ -96,6 +198,9 @@ SynthResult Synthesize(const SynthOptions& options, const BuildingLayout* layout
   result.truth.metadata["interior_wall_thickness_m"] = std::round(scene_options.interior_wall_thickness_m * 1000) / 1000;
   result.truth.metadata["exterior_wall_thickness_m"] = std::round(scene_options.exterior_wall_thickness_m * 1000) / 1000;
   result.truth.metadata["ceiling"] = options.ceiling;
+  if (options.upper_floor_share < 1.0) result.truth.metadata["upper_floor_share"] = options.upper_floor_share;
+  if (options.stairs) result.truth.metadata["stairs"] = true;
+  if (options.kitchen_counter) result.truth.metadata["kitchen_counter"] = true;
   return result;
 }
 

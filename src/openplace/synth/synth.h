@@ -23,6 +23,18 @@ struct SynthOptions {
   // exterior 0.2-0.3 m).
   double interior_wall_thickness_m = -1;
   double exterior_wall_thickness_m = -1;
+  // Harder buildings (issue 14); the defaults leave the building as it was.
+  // Floors above the ground floor keep only the rooms whose centroid lies in
+  // this share of the building's length (the far end is removed): a smaller
+  // upper footprint over the ground floor's roof.
+  double upper_floor_share = 1.0;
+  // A straight flight of solid steps (0.18 m rise, 0.28 m going, 1 m wide)
+  // along the ground floor's corridor (else its largest room), rising
+  // towards the ceiling: horizontal surfaces at every height of a storey.
+  bool stairs = false;
+  // Open-plan kitchens get a 0.9 m high counter along the open side, the only
+  // thing between them and the dining room.
+  bool kitchen_counter = false;
   void Check() const;
 };
 
