@@ -106,6 +106,9 @@ Runner RegisterSynth(CLI::App& app, const GlobalFlags& flags) {
   app.add_option("--upper-floor-share", options->synth.upper_floor_share,
                  "Floors above the ground keep the rooms in this share of the building's length (a smaller upper floor)")
       ->capture_default_str();
+  app.add_option("--corner-chamfer", options->synth.corner_chamfer_m,
+                 "Cut the building's outer corners at 45 degrees by this many metres (diagonal walls)")
+      ->capture_default_str();
   app.add_flag("--stairs", options->synth.stairs, "A flight of stairs in the ground floor's corridor");
   app.add_flag("--kitchen-counter", options->synth.kitchen_counter,
                "Open-plan kitchens get a counter along the open side");

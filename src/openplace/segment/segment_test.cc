@@ -227,9 +227,10 @@ TEST(Floors, ATiltOfAFewDegreesIsLeveled) {
 
 TEST(Segment, HarderBuildingsKeepTheirFloors) {
   // A flight of stairs on the ground floor (horizontal steps at every height
-  // of the storey), a smaller upper floor, counters in open-plan kitchens:
+  // of the storey), a smaller upper floor, counters in open-plan kitchens,
+  // corners cut at 45 degrees:
   // two floors are found each time, and the rooms hold up.
-  for (int variant = 0; variant < 3; ++variant) {
+  for (int variant = 0; variant < 4; ++variant) {
     synth::SynthOptions o;
     o.seed = 77;
     o.plan.floors = 2;
@@ -240,6 +241,7 @@ TEST(Segment, HarderBuildingsKeepTheirFloors) {
     o.stairs = variant == 0;
     o.upper_floor_share = variant == 1 ? 0.6 : 1.0;
     o.kitchen_counter = variant == 2;
+    o.corner_chamfer_m = variant == 3 ? 1.5 : 0.0;
     const synth::SynthResult b = synth::Synthesize(o);
     int steps = 0, counters = 0;
     double last_top = 0;
@@ -256,6 +258,16 @@ TEST(Segment, HarderBuildingsKeepTheirFloors) {
     if (variant == 0) EXPECT_GE(steps, 8);
     if (variant == 1) EXPECT_LT(rooms[1], rooms[0]);
     if (variant == 2) EXPECT_GE(counters, 1);
+    if (variant == 3) {
+      int diagonal = 0;  // edges at 45 degrees
+      for (const RoomInfo& r : b.truth.rooms) {
+        for (size_t i = 0; i < r.polygon.size(); ++i) {
+          const Vec2 e = r.polygon[(i + 1) % r.polygon.size()] - r.polygon[i];
+          diagonal += std::abs(std::abs(e.x()) - std::abs(e.y())) < 1e-6 && e.norm() > 1;
+        }
+      }
+      EXPECT_EQ(diagonal, 8);  // four corners on each of two floors
+    }
     const Segmentation seg = SegmentPointCloud(b.cloud, SegmentOptions{});
     EXPECT_EQ(seg.layout.floors.size(), 2u) << variant;
     EXPECT_GE(EvaluateLayouts(seg.layout, b.truth).overall.miou, 0.7) << variant;

@@ -16,6 +16,7 @@ void SynthOptions::Check() const {
   sampling.Check();
   Require(interior_wall_thickness_m < 0 || (interior_wall_thickness_m >= 0.05 && interior_wall_thickness_m <= 0.5),
           "interior wall thickness must be in [0.05, 0.5] m");
+  Require(corner_chamfer_m >= 0 && corner_chamfer_m <= 3, "corner chamfer must be in [0, 3] m");
   Require(upper_floor_share > 0.2 && upper_floor_share <= 1.0, "upper floor share must be in (0.2, 1]");
   Require(exterior_wall_thickness_m < 0 || (exterior_wall_thickness_m >= 0.05 && exterior_wall_thickness_m <= 0.6),
           "exterior wall thickness must be in [0.05, 0.6] m");
@@ -86,6 +87,37 @@ void ShrinkUpperFloors(BuildingLayout& layout, double share) {
     if (!removed.count(w.room)) windows.push_back(w);
   }
   layout.windows = std::move(windows);
+}
+
+// Each floor's four bounding-box corners: the room vertex there is replaced
+// by two, `d` along its edges, when both edges are long enough.
+void ChamferCorners(BuildingLayout& layout, double d) {
+  if (d <= 0) return;
+  for (const FloorInfo& floor : layout.floors) {
+    Vec2 lo(1e300, 1e300), hi(-1e300, -1e300);
+    for (const RoomInfo& r : layout.rooms) {
+      if (r.floor != floor.index) continue;
+      for (const Vec2& v : r.polygon) lo = lo.cwiseMin(v), hi = hi.cwiseMax(v);
+    }
+    const Vec2 corners[4] = {lo, {hi.x(), lo.y()}, hi, {lo.x(), hi.y()}};
+    for (RoomInfo& r : layout.rooms) {
+      if (r.floor != floor.index) continue;
+      Polygon2 out;
+      const size_t n = r.polygon.size();
+      for (size_t i = 0; i < n; ++i) {
+        const Vec2 v = r.polygon[i], prev = r.polygon[(i + n - 1) % n], next = r.polygon[(i + 1) % n];
+        bool corner = false;
+        for (const Vec2& c : corners) corner |= (v - c).norm() < 1e-6;
+        if (!corner || (prev - v).norm() < d + 0.5 || (next - v).norm() < d + 0.5) {
+          out.push_back(v);
+          continue;
+        }
+        out.push_back(v + (prev - v).normalized() * d);
+        out.push_back(v + (next - v).normalized() * d);
+      }
+      r.polygon = std::move(out);
+    }
+  }
 }
 
 void AddStairs(BuildingLayout& layout) {
@@ -162,6 +194,7 @@ SynthResult Synthesize(const SynthOptions& options, const BuildingLayout* layout
   if (layout_in == nullptr) {
     result.truth = GenerateFloorPlan(options.plan, plan_rng);
     ShrinkUpperFloors(result.truth, options.upper_floor_share);
+    ChamferCorners(result.truth, options.corner_chamfer_m);
   } else {
     result.truth = *layout_in;
     CompleteLayout(result.truth, options.plan, plan_rng);
@@ -201,6 +234,7 @@ SynthResult Synthesize(const SynthOptions& options, const BuildingLayout* layout
   if (options.upper_floor_share < 1.0) result.truth.metadata["upper_floor_share"] = options.upper_floor_share;
   if (options.stairs) result.truth.metadata["stairs"] = true;
   if (options.kitchen_counter) result.truth.metadata["kitchen_counter"] = true;
+  if (options.corner_chamfer_m > 0) result.truth.metadata["corner_chamfer_m"] = options.corner_chamfer_m;
   return result;
 }
 

@@ -35,6 +35,9 @@ struct SynthOptions {
   // Open-plan kitchens get a 0.9 m high counter along the open side, the only
   // thing between them and the dining room.
   bool kitchen_counter = false;
+  // The building's four outer corners cut off at 45 degrees, this many
+  // metres along each side: diagonal exterior walls. 0: none.
+  double corner_chamfer_m = 0.0;
   void Check() const;
 };
 
