@@ -9,6 +9,7 @@
 #include "openplace/io/readers.h"
 #include "openplace/io/scalar.h"
 #include "openplace/util/error.h"
+#include "openplace/util/logging.h"
 #include "openplace/util/memory.h"
 
 namespace openplace {
@@ -266,6 +267,10 @@ PointCloud ReadPcd(const std::filesystem::path& path, const ReadOptions& options
     in.Fail("unknown PCD DATA kind '" + data_kind + "'");
   }
   cloud.offset = Eigen::Vector3d(recenter.offset[0], recenter.offset[1], recenter.offset[2]);
+  if (recenter.Any() && data_kind != "ascii" && fields[ix].scalar == io_internal::ScalarType::kFloat32) {
+    Log(LogLevel::kWarning, path.string(), ": coordinates lie far from the origin in float32, whose step there is ",
+        io_internal::Float32StepAt(recenter), " units; store them as double (or re-centred) to keep the scan's precision");
+  }
   DropNonFiniteAndWarn(cloud, path.string(), report);
   return cloud;
 }

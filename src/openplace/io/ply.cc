@@ -435,6 +435,10 @@ PointCloud ReadPly(const std::filesystem::path& path, const ReadOptions& options
         ReadVerticesGeneric(in, header.format, el, layout, recenter, mesh.vertices);
       }
       mesh.vertices.offset = Eigen::Vector3d(recenter.offset[0], recenter.offset[1], recenter.offset[2]);
+      if (recenter.Any() && el.properties[layout[Field::kX]].type == ScalarType::kFloat32) {
+        Log(LogLevel::kWarning, path.string(), ": coordinates lie far from the origin in float32, whose step there is ",
+            io_internal::Float32StepAt(recenter), " units; store them as double (or re-centred) to keep the scan's precision");
+      }
       have_vertices = true;
       if (report) report->vertex_count = el.count;
     } else if (el.name == "face" && have_vertices && !have_faces && el.count > 0) {

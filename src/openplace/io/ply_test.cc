@@ -8,6 +8,7 @@
 #include "openplace/io/read.h"
 #include "openplace/util/test_util.h"
 #include "openplace/util/error.h"
+#include "openplace/util/logging.h"
 #include "openplace/util/random.h"
 
 namespace openplace {
@@ -83,6 +84,21 @@ TEST(Ply, SurveyCoordinatesFarFromTheOriginKeepTheirPrecision) {
     }
     EXPECT_LT(worst, 2e-4) << name;  // float32 near 20 m: 2 microns; the text has 0.1 mm
   }
+  // The same points in float32: re-centred too, with a warning that says
+  // how coarse float32 is there (0.125 between 2^20 and 2^21, where the
+  // largest offset, 2 x 10^6, lies).
+  PointCloud single;
+  for (const Eigen::Vector3d& p : points) single.positions.push_back(p.cast<float>());
+  WritePly(dir / "f.ply", single);
+  std::vector<std::string> warnings;
+  SetLogSink([&](LogLevel level, std::string_view text) {
+    if (level == LogLevel::kWarning) warnings.emplace_back(text);
+  });
+  const PointCloud f = ReadPointCloud(dir / "f.ply");
+  SetLogSink(nullptr);
+  EXPECT_FALSE(f.offset.isZero());
+  ASSERT_EQ(warnings.size(), 1u);
+  EXPECT_NE(warnings[0].find("float32, whose step there is 0.125"), std::string::npos) << warnings[0];
   // Near the origin nothing moves.
   ReadOptions never;
   never.recenter_beyond = 1e12;

@@ -2,6 +2,7 @@
 // Binary scalar types shared by the PLY and PCD readers, and the column
 // decoders they use. Decoding is column-wise with the type switch outside the
 // loop: no per-point virtual call, no per-point string.
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -87,6 +88,14 @@ struct AxisRecenter {
   }
   bool Any() const { return offset[0] != 0 || offset[1] != 0 || offset[2] != 0; }
 };
+// The step between neighbouring float32 values at the offset's size: what
+// precision a float32 file far from the origin has kept (0 when re-centring
+// was not needed).
+inline double Float32StepAt(const AxisRecenter& r) {
+  double m = 0;
+  for (double o : r.offset) m = std::max(m, std::abs(o));
+  return m > 0 ? std::ldexp(1.0, std::ilogb(m) - 23) : 0.0;
+}
 struct ShiftToFloat {
   double offset = 0;
   template <typename T>
