@@ -263,6 +263,11 @@ TEST(Cli, SnapBuildAndEvalClassifyOnASyntheticBuilding) {
   EXPECT_TRUE(fs::exists(dir / "snap" / "room1_view2_labels.png"));
   EXPECT_TRUE(fs::exists(dir / "snap" / "snapshots.json"));
   EXPECT_EQ(ReadPngGray16(dir / "snap" / "room1_view0_depth.png").height, 48);
+  // Snapping again with fewer views replaces the folder: no stale third view.
+  ASSERT_EQ(Openplace("snap --quiet " + scan + " --rooms " + truth + " --views 2 --width 64 --height 48 --out " +
+                      (dir / "snap").string()).code, 0);
+  EXPECT_TRUE(fs::exists(dir / "snap" / "room1_view1.png"));
+  EXPECT_FALSE(fs::exists(dir / "snap" / "room1_view2.png"));
 
   // Build on segmented rooms (the default), then on the truth rooms.
   const ProcessResult build = Openplace("build " + scan + " --views 4 --out " + (dir / "map").string());

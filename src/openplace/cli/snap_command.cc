@@ -18,29 +18,31 @@ int RunSnap(const SnapCommandOptions& options, const GlobalFlags& flags, std::os
   ProgressPrinter progress(flags);
   SnapOptions snap = options.snap;
   snap.progress = progress.Callback();
-  std::filesystem::create_directories(options.out);
   nlohmann::json index = nlohmann::json::array();
   size_t views = 0, points = 0;
   int moved = 0;
-  SnapRooms(cloud, layout, snap, [&](RoomSnapshots&& room) {
-    WriteSnapshots(options.out, room);
-    nlohmann::json cams = nlohmann::json::array();
-    for (const CameraPose& c : room.cameras.cameras) {
-      const Eigen::Vector3d at = c.position.cast<double>() + cloud.offset;  // input coordinates
-      cams.push_back({{"position", {at.x(), at.y(), at.z()}},
-                      {"forward", {c.forward.x(), c.forward.y(), c.forward.z()}},
-                      {"moved", c.moved}});
-    }
-    index.push_back({{"room", room.room_id}, {"floor", room.floor}, {"points", room.points},
-                     {"point_spacing_m", room.point_spacing_m}, {"cameras", cams}});
-    views += room.views.size();
-    points += room.points;
-    moved += room.cameras.moved;
+  // The folder is written whole and swapped in (marker snapshots.json).
+  ReplaceDirectory(options.out, "snapshots.json", [&](const std::filesystem::path& temp) {
+    SnapRooms(cloud, layout, snap, [&](RoomSnapshots&& room) {
+      WriteSnapshots(temp, room);
+      nlohmann::json cams = nlohmann::json::array();
+      for (const CameraPose& c : room.cameras.cameras) {
+        const Eigen::Vector3d at = c.position.cast<double>() + cloud.offset;  // input coordinates
+        cams.push_back({{"position", {at.x(), at.y(), at.z()}},
+                        {"forward", {c.forward.x(), c.forward.y(), c.forward.z()}},
+                        {"moved", c.moved}});
+      }
+      index.push_back({{"room", room.room_id}, {"floor", room.floor}, {"points", room.points},
+                       {"point_spacing_m", room.point_spacing_m}, {"cameras", cams}});
+      views += room.views.size();
+      points += room.points;
+      moved += room.cameras.moved;
+    });
+    progress.Finish();
+    nlohmann::json doc = {{"fov_deg", snap.cameras.fov_deg}, {"width", snap.cameras.width},
+                          {"height", snap.cameras.height}, {"rooms", index}};
+    WriteFileAtomically(temp / "snapshots.json", doc.dump(1) + "\n");
   });
-  progress.Finish();
-  nlohmann::json doc = {{"fov_deg", snap.cameras.fov_deg}, {"width", snap.cameras.width},
-                        {"height", snap.cameras.height}, {"rooms", index}};
-  WriteFileAtomically(options.out / "snapshots.json", doc.dump(1) + "\n");
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   if (!flags.quiet) {
     out << "snapped " << index.size() << " rooms, " << views << " views (" << moved << " cameras moved inward), "
