@@ -100,6 +100,20 @@ TEST(Cli, ErrorsAreOneLineNonZeroAndNameTheFile) {
 
   EXPECT_NE(Openplace("synth --out x --points 10 --density 5").code, 0);  // mutually exclusive
   EXPECT_NE(Openplace("synth --out x --floors 9").code, 0);
+
+  // The memory budget: work over it is a one-line error naming the file and
+  // the limit; a malformed size is refused.
+  ASSERT_EQ(Openplace("synth --quiet --points 200000 --rooms-per-floor 4 --out " + (dir / "s").string()).code, 0);
+  const ProcessResult budget = Openplace("--max-memory 2M segment " + (dir / "s" / "scan.ply").string() + " --out " +
+                                         (dir / "seg").string());
+  EXPECT_EQ(budget.code, 1);
+  EXPECT_NE(budget.err.find("scan.ply: reading 200000 vertices would need"), std::string::npos) << budget.err;
+  EXPECT_NE(budget.err.find("memory budget of 0.00 GB (--max-memory"), std::string::npos) << budget.err;
+  EXPECT_FALSE(fs::exists(dir / "seg"));
+  const ProcessResult size = Openplace("--max-memory 8X info " + (dir / "s" / "scan.ply").string());
+  EXPECT_EQ(size.code, 1);
+  EXPECT_NE(size.err.find("--max-memory"), std::string::npos) << size.err;
+  EXPECT_EQ(Openplace("info --max-memory 1G " + (dir / "s" / "scan.ply").string()).code, 0);
 }
 
 TEST(Cli, SegmentThenEvalOnASyntheticBuilding) {

@@ -6,6 +6,7 @@
 
 #include "openplace/cli/commands.h"
 #include "openplace/util/error.h"
+#include "openplace/util/memory.h"
 #include "openplace/util/version.h"
 
 int main(int argc, char** argv) {
@@ -16,6 +17,9 @@ int main(int argc, char** argv) {
   cli::GlobalFlags flags;
   app.add_flag("-q,--quiet", flags.quiet, "No progress and no informational messages")->configurable(false);
   app.add_flag("-v,--verbose", flags.verbose, "Debug messages");
+  std::string max_memory;
+  app.add_option("--max-memory", max_memory,
+                 "Largest single allocation allowed, e.g. 8G or 512M (default: half of the physical memory)");
   std::map<CLI::App*, cli::Runner> runners;
   auto add = [&](CLI::App* sub, cli::Runner runner) {
     sub->fallthrough();  // --quiet and --verbose work after the subcommand too
@@ -83,6 +87,14 @@ int main(int argc, char** argv) {
     return app.exit(e);
   }
   cli::InstallLogSink(flags);
+  if (!max_memory.empty()) {
+    try {
+      SetMemoryBudgetBytes(ParseByteSize(max_memory));
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "openplace: error: --max-memory: %s\n", e.what());
+      return 1;
+    }
+  }
   for (CLI::App* sub : app.get_subcommands()) {
     try {
       return runners.at(sub)();

@@ -5,6 +5,7 @@
 #include <string>
 
 #include "openplace/util/error.h"
+#include "openplace/util/memory.h"
 #include "openplace/util/random.h"
 
 namespace openplace {
@@ -40,6 +41,12 @@ PointCloud SampleMeshSurface(const TriangleMesh& mesh, const MeshSamplingOptions
       throw Error("mesh sampling would produce more than " + std::to_string(options.max_points) +
                   " points; lower the sampling density");
     }
+  }
+  {
+    const uint64_t per_point = 12 + (v.has_colors() ? 3 : 0) + ((!mesh.triangle_labels.empty() || v.has_labels()) ? 4 : 0) +
+                               ((!mesh.triangle_instances.empty() || v.has_instances()) ? 4 : 0);
+    CheckMemoryBudget(total * per_point, "sampling the mesh at " + std::to_string(static_cast<long long>(options.density_per_m2)) +
+                                             " points per m^2 (" + std::to_string(total) + " points)");
   }
   PointCloud out;
   out.class_names = v.class_names;

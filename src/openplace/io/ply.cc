@@ -427,6 +427,11 @@ PointCloud ReadPly(const std::filesystem::path& path, const ReadOptions& options
     CheckCountFits(in, header.format, el, options);
     if (el.name == "vertex" && !have_vertices) {
       const VertexLayout layout = LayoutOf(el, in, report);
+      {
+        const Attributes a = AttributesOf(layout);
+        CheckMemoryBudget(el.count * (12 + (a.colors ? 3 : 0) + (a.labels ? 4 : 0) + (a.instances ? 4 : 0)),
+                          path.string() + ": reading " + std::to_string(el.count) + " vertices");
+      }
       Allocate(mesh.vertices, el.count, AttributesOf(layout));
       io_internal::AxisRecenter recenter{options.recenter_beyond};
       if (header.format != PlyFormat::kAscii && el.FixedSize() > 0) {
@@ -459,7 +464,14 @@ PointCloud ReadPly(const std::filesystem::path& path, const ReadOptions& options
     sampling.density_per_m2 = options.mesh_sample_density_per_m2;
     sampling.seed = options.mesh_sample_seed;
     sampling.max_points = options.max_points;
-    PointCloud sampled = SampleMeshSurface(mesh, sampling);
+    PointCloud sampled;
+    try {
+      sampled = SampleMeshSurface(mesh, sampling);
+    } catch (const FileError&) {
+      throw;
+    } catch (const Error& e) {
+      throw FileError(path.string(), e.what());
+    }
     sampled.offset = mesh.vertices.offset;
     if (report) report->sampled_from_mesh = true;
     return sampled;

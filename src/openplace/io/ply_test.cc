@@ -8,6 +8,7 @@
 #include "openplace/io/read.h"
 #include "openplace/util/test_util.h"
 #include "openplace/util/error.h"
+#include "openplace/util/memory.h"
 #include "openplace/util/logging.h"
 #include "openplace/util/random.h"
 
@@ -108,6 +109,25 @@ TEST(Ply, SurveyCoordinatesFarFromTheOriginKeepTheirPrecision) {
   b.positions = {Eigen::Vector3f(1, 2, 3)};
   a.Append(b);
   EXPECT_LT((a.positions.back().cast<double>() + a.offset - Eigen::Vector3d(1, 2, 3)).norm(), 0.2);
+}
+
+TEST(Ply, AHugeTriangleOrAHugeVertexCountIsRefusedByTheMemoryBudget) {
+  // A 200-byte mesh with one 1.5 km triangle would be sampled into ~5e8
+  // points (5.8 GB); a binary header may declare more vertices than memory
+  // holds. Both are errors naming the work before anything is allocated.
+  const std::filesystem::path dir = testing_util::ScratchDir();
+  testing_util::WriteBytes(dir / "mesh.ply",
+                           "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+                           "element face 1\nproperty list uchar int vertex_indices\nend_header\n"
+                           "0 0 0\n1549 0 0\n0 1549 0\n3 0 1 2\n");
+  std::string header = "ply\nformat binary_little_endian 1.0\nelement vertex 4000000\nproperty float x\nproperty float y\n"
+                       "property float z\nend_header\n";
+  testing_util::WriteBytes(dir / "many.ply", header + std::string(4000000 * 12, '\0'));
+  SetMemoryBudgetBytes(20'000'000);
+  testing_util::ExpectFileError([&] { ReadPointCloud(dir / "mesh.ply"); }, "sampling the mesh");
+  testing_util::ExpectFileError([&] { ReadPointCloud(dir / "many.ply"); }, "reading 4000000 vertices would need 0.05 GB");
+  SetMemoryBudgetBytes(0);
+  EXPECT_EQ(ReadPointCloud(dir / "many.ply").size(), 4000000u);
 }
 
 TEST(Ply, PositionsOnlyCloudHasNoAttributes) {

@@ -6,6 +6,7 @@
 #include <limits>
 
 #include "openplace/util/error.h"
+#include "openplace/util/memory.h"
 #include "openplace/util/random.h"
 
 namespace openplace {
@@ -171,6 +172,10 @@ FloorMaps ComputeFloorMaps(const PointCloud& cloud, const FloorBand& floor, cons
   }
   spec.width = std::max(1, static_cast<int>(w));
   spec.height = std::max(1, static_cast<int>(h));
+  // The maps, the slice bits (twice) and the detector's grids per cell.
+  CheckMemoryBudget(spec.size() * (48 + 16 * static_cast<uint64_t>((options.slices + 63) / 64)),
+                    "the maps of floor " + std::to_string(floor.index) + " (" + std::to_string(spec.width) + " x " +
+                        std::to_string(spec.height) + " cells at " + std::to_string(options.cell_m) + " m)");
 
   const double lo = floor.z_floor + options.band_clearance_m;
   const double hi = std::max(lo + 0.1, floor.z_ceiling - options.band_clearance_m);

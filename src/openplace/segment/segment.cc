@@ -9,6 +9,7 @@
 #include "openplace/segment/polygonize.h"
 #include "openplace/util/atomic_file.h"
 #include "openplace/util/error.h"
+#include "openplace/util/memory.h"
 #include "openplace/util/version.h"
 
 namespace openplace {
@@ -176,6 +177,10 @@ Segmentation SegmentOccupancyMap(const OccupancyMap& map, const SegmentOptions& 
   Require(static_cast<int64_t>(map.image.width) <= options.maps.max_cells_per_side &&
               static_cast<int64_t>(map.image.height) <= options.maps.max_cells_per_side,
           "the map is larger than " + std::to_string(options.maps.max_cells_per_side) + " pixels per side");
+  // The floor's maps and the detector's grids: about 24 bytes per pixel.
+  CheckMemoryBudget(static_cast<uint64_t>(map.image.width) * map.image.height * 24,
+                    "segmenting the " + std::to_string(map.image.width) + " x " + std::to_string(map.image.height) +
+                        " pixel map");
   GeometricDetectorOptions detector_options = options.detector;
   detector_options.grow_into_walls = false;  // rooms of a 2D map are its free space
   detector_options.wall_closing_m = 0;       // map walls are solid already

@@ -1,10 +1,71 @@
 #include "openplace/util/memory.h"
 
 #include <sys/mman.h>
+#include <sys/resource.h>
+#include <unistd.h>
 
+#include <atomic>
+#include <cmath>
 #include <cstdint>
+#include <cstdio>
+
+#include "openplace/util/error.h"
 
 namespace openplace {
+namespace {
+std::atomic<uint64_t> g_budget{0};
+
+uint64_t DefaultBudget() {
+  const long pages = ::sysconf(_SC_PHYS_PAGES), page = ::sysconf(_SC_PAGE_SIZE);
+  uint64_t budget = pages > 0 && page > 0 ? static_cast<uint64_t>(pages) * static_cast<uint64_t>(page) / 2 : uint64_t{8} << 30;
+  rlimit limit{};
+  if (::getrlimit(RLIMIT_AS, &limit) == 0 && limit.rlim_cur != RLIM_INFINITY) {
+    budget = std::min<uint64_t>(budget, static_cast<uint64_t>(limit.rlim_cur) / 10 * 8);
+  }
+  return budget;
+}
+
+std::string Gigabytes(uint64_t bytes) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.2f GB", static_cast<double>(bytes) / 1e9);
+  return text;
+}
+}  // namespace
+
+uint64_t MemoryBudgetBytes() {
+  const uint64_t b = g_budget.load();
+  return b ? b : DefaultBudget();
+}
+
+void SetMemoryBudgetBytes(uint64_t bytes) { g_budget.store(bytes); }
+
+void CheckMemoryBudget(uint64_t bytes, const std::string& what) {
+  const uint64_t budget = MemoryBudgetBytes();
+  if (bytes <= budget) return;
+  throw Error(what + " would need " + Gigabytes(bytes) + ", over the memory budget of " + Gigabytes(budget) +
+              " (--max-memory; by default half of the physical memory)");
+}
+
+uint64_t ParseByteSize(const std::string& text) {
+  double value = 0;
+  char unit = 0;
+  char extra = 0;
+  const int n = std::sscanf(text.c_str(), "%lf%c%c", &value, &unit, &extra);
+  Require(n >= 1 && n <= 2 && std::isfinite(value) && value > 0, "memory size must be a number with K, M or G (got \"" + text + "\")");
+  double scale = 1;
+  if (n == 2) {
+    switch (unit) {
+      case 'k': case 'K': scale = 1e3; break;
+      case 'm': case 'M': scale = 1e6; break;
+      case 'g': case 'G': scale = 1e9; break;
+      case 't': case 'T': scale = 1e12; break;
+      default: throw Error("memory size must be a number with K, M or G (got \"" + text + "\")");
+    }
+  }
+  const double bytes = value * scale;
+  Require(bytes >= 1e6 && bytes <= 1e15, "memory size must be between 1M and 1000T (got \"" + text + "\")");
+  return static_cast<uint64_t>(bytes);
+}
 
 void AdviseHugePages(void* data, size_t bytes) {
 #ifdef MADV_HUGEPAGE

@@ -1,5 +1,7 @@
 #pragma once
 #include <cstddef>
+#include <cstdint>
+#include <string>
 #include <vector>
 
 namespace openplace {
@@ -10,6 +12,20 @@ namespace openplace {
 // project's VMs faults were 40% of a 10-million-point PLY read. No effect
 // on small ranges or where unsupported.
 void AdviseHugePages(void* data, size_t bytes);
+
+// The memory budget: the most that one large allocation (the points of a
+// scan, a sampled mesh, a floor's grids) may take. Default: half of the
+// physical memory, or 80 % of the address-space limit (ulimit -v) when that
+// is lower. Set by the user (the CLI's --max-memory).
+uint64_t MemoryBudgetBytes();
+void SetMemoryBudgetBytes(uint64_t bytes);  // 0 restores the default
+
+// Throws Error before an allocation of `bytes` for `what` that exceeds the
+// budget, naming what needed how much and the budget.
+void CheckMemoryBudget(uint64_t bytes, const std::string& what);
+
+// "8G", "512M", "2.5G", "1000000" (bytes); throws Error for anything else.
+uint64_t ParseByteSize(const std::string& text);
 
 // Resizes an empty vector to n elements, advising huge pages first.
 template <typename T>

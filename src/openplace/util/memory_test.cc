@@ -1,0 +1,38 @@
+#include "openplace/util/memory.h"
+
+#include <gtest/gtest.h>
+
+#include "openplace/util/error.h"
+
+namespace openplace {
+namespace {
+
+TEST(Memory, ByteSizesParseWithTheirUnitsAndNonsenseIsRefused) {
+  EXPECT_EQ(ParseByteSize("8G"), 8'000'000'000u);
+  EXPECT_EQ(ParseByteSize("512M"), 512'000'000u);
+  EXPECT_EQ(ParseByteSize("2.5g"), 2'500'000'000u);
+  EXPECT_EQ(ParseByteSize("1500000"), 1'500'000u);
+  for (const char* bad : {"", "G", "8X", "8GB", "-1G", "0", "nanG", "1k", "1e20"}) {
+    EXPECT_THROW(ParseByteSize(bad), Error) << bad;
+  }
+}
+
+TEST(Memory, TheBudgetRefusesWhatExceedsItAndNamesTheWork) {
+  EXPECT_GT(MemoryBudgetBytes(), uint64_t{100} << 20);  // half of any machine this runs on
+  SetMemoryBudgetBytes(50'000'000);
+  EXPECT_EQ(MemoryBudgetBytes(), 50'000'000u);
+  EXPECT_NO_THROW(CheckMemoryBudget(50'000'000, "exactly the budget"));
+  try {
+    CheckMemoryBudget(60'000'000, "reading 5000000 points");
+    ADD_FAILURE() << "no error";
+  } catch (const Error& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("reading 5000000 points would need 0.06 GB"), std::string::npos) << m;
+    EXPECT_NE(m.find("memory budget of 0.05 GB"), std::string::npos) << m;
+  }
+  SetMemoryBudgetBytes(0);  // back to the default
+  EXPECT_GT(MemoryBudgetBytes(), 50'000'000u);
+}
+
+}  // namespace
+}  // namespace openplace
