@@ -29,9 +29,16 @@ int Integer(const json& j, const std::string& where) {
   if (!j.is_number_integer()) throw Error(where + ": expected an integer");
   return j.get<int>();
 }
+// Coordinates beyond this many metres are no building on Earth (survey
+// grids reach 10^7 m); past it areas overflow to infinity.
+constexpr double kMaxCoordinateM = 1e8;
 Vec2 ParsePoint2(const json& j, const std::string& where) {
   if (!j.is_array() || j.size() != 2) throw Error(where + ": expected [x, y]");
-  return Vec2(Number(j[0], where), Number(j[1], where));
+  const Vec2 p(Number(j[0], where), Number(j[1], where));
+  if (std::abs(p.x()) > kMaxCoordinateM || std::abs(p.y()) > kMaxCoordinateM) {
+    throw Error(where + ": a coordinate beyond 10^8 m");
+  }
+  return p;
 }
 Eigen::Vector3d ParsePoint3(const json& j, const std::string& where) {
   if (!j.is_array() || j.size() != 3) throw Error(where + ": expected [x, y, z]");

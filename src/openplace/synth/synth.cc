@@ -28,6 +28,17 @@ namespace {
 // and reachability.
 void CompleteLayout(BuildingLayout& layout, const FloorPlanOptions& plan, Rng& rng) {
   Require(!layout.rooms.empty(), "layout has no rooms");
+  // Scans are float32: far from the origin their points would lose the
+  // centimetres (steps of 8 mm at 10^5 m), and huge rooms would need more
+  // points than any scan.
+  for (const RoomInfo& r : layout.rooms) {
+    for (const Vec2& v : r.polygon) {
+      Require(std::abs(v.x()) <= 1e5 && std::abs(v.y()) <= 1e5,
+              "layout room " + std::to_string(r.id) + " lies more than 100 km from the origin; synth needs the layout "
+              "re-centred near (0, 0)");
+    }
+    Require(Area(r.polygon) <= 1e6, "layout room " + std::to_string(r.id) + " is larger than 1 km^2");
+  }
   std::set<int> floor_ids;
   for (const RoomInfo& r : layout.rooms) floor_ids.insert(r.floor);
   for (int f : floor_ids) {

@@ -1,6 +1,7 @@
 #include "openplace/synth/synth.h"
 
 #include <gtest/gtest.h>
+#include "openplace/io/layout.h"
 
 #include "openplace/util/test_util.h"
 
@@ -293,6 +294,26 @@ TEST(Synth, LayoutWithoutDoorsOrFurnitureGetsBoth) {
   EXPECT_TRUE(categories.count("bed"));
   EXPECT_TRUE(categories.count("toilet"));
   EXPECT_TRUE(categories.count("refrigerator"));
+}
+
+TEST(Synth, LayoutsFarFromTheOriginOrWithAbsurdCornersAreRefused) {
+  // A corner at -1e308 is finite but makes areas infinite (it gave "inf m^2"
+  // and NaN points): the layout reader refuses coordinates beyond 10^8 m,
+  // and synth wants rooms within 100 km of the origin (float32 scans).
+  const std::filesystem::path dir = testing_util::ScratchDir();
+  testing_util::WriteBytes(dir / "absurd.json",
+                           "{\"rooms\": [{\"id\": 1, \"polygon\": [[-1e308, 0], [4, 0], [4, 4], [0, 4]]}]}");
+  testing_util::ExpectFileError([&] { ReadLayout(dir / "absurd.json"); }, "beyond 10^8 m");
+  BuildingLayout far;
+  far.rooms.push_back({1, 0, "bedroom", {}, RectPolygon(5e5, 0, 5e5 + 4, 4)});
+  SynthOptions options = SmallOptions(2);
+  options.sampling.target_points = 10000;
+  try {
+    Synthesize(options, &far);
+    ADD_FAILURE() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("re-centred"), std::string::npos) << e.what();
+  }
 }
 
 TEST(Walls, InteriorPiecesAreSharedExteriorPiecesAreNot) {
