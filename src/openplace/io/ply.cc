@@ -247,14 +247,43 @@ void ReadBinaryVerticesFixed(ByteStream& in, const PlyElement& el, const VertexL
   }
 }
 
-// Reads one scalar of `type`, binary or ascii, as a double.
+// Reads one scalar of `type`, binary or ascii, as a double. In ascii every
+// record (vertex, face) is one line: a line with a value too many or too few
+// is an error, rather than shifting every later record.
 class ValueReader {
  public:
   ValueReader(ByteStream& in, PlyFormat format) : in_(in), format_(format) {}
+  void BeginRecord(const char* what, uint64_t index) {
+    if (format_ != PlyFormat::kAscii) return;
+    record_ = what;
+    index_ = index;
+    do {
+      if (!in_.ReadLine(line_)) {
+        in_.Fail(std::string("truncated: the file ends before ") + what + " " + std::to_string(index));
+      }
+      pos_ = 0;
+      SkipSpaces();
+    } while (pos_ >= line_.size());  // blank lines between records are tolerated
+  }
+  void EndRecord(const char* what, uint64_t index) {
+    if (format_ != PlyFormat::kAscii) return;
+    SkipSpaces();
+    if (pos_ < line_.size()) {
+      in_.Fail(std::string(what) + " " + std::to_string(index) + " has more values than the header declares ('" +
+               std::string(line_.substr(0, 60)) + "')");
+    }
+  }
   double Read(ScalarType type, const char* what) {
     if (format_ == PlyFormat::kAscii) {
-      const std::string_view token = in_.NextToken();
-      if (token.empty()) in_.Fail(std::string("truncated: file ends inside ") + what);
+      SkipSpaces();
+      size_t end = pos_;
+      while (end < line_.size() && line_[end] != ' ' && line_[end] != '\t') ++end;
+      const std::string_view token = line_.substr(pos_, end - pos_);
+      pos_ = end;
+      if (token.empty()) {
+        in_.Fail(record_ + " " + std::to_string(index_) + " has fewer values than the header declares ('" +
+                 std::string(line_.substr(0, 60)) + "')");
+      }
       const auto v = io_internal::ParseNumber(token);
       if (!v) in_.Fail(std::string("bad number '") + std::string(token.substr(0, 40)) + "' in " + what);
       return *v;
@@ -274,8 +303,15 @@ class ValueReader {
   }
 
  private:
+  void SkipSpaces() {
+    while (pos_ < line_.size() && (line_[pos_] == ' ' || line_[pos_] == '\t')) ++pos_;
+  }
   ByteStream& in_;
   PlyFormat format_;
+  std::string_view line_;
+  size_t pos_ = 0;
+  std::string record_ = "record";
+  uint64_t index_ = 0;
 };
 
 // Vertices in ascii files, or binary records that contain lists.
@@ -285,6 +321,7 @@ void ReadVerticesGeneric(ByteStream& in, PlyFormat format, const PlyElement& el,
   const Attributes a = AttributesOf(layout);
   std::vector<double> values(el.properties.size());
   for (uint64_t i = 0; i < el.count; ++i) {
+    reader.BeginRecord("vertex", i);
     for (size_t p = 0; p < el.properties.size(); ++p) {
       const PlyProperty& prop = el.properties[p];
       if (prop.is_list) {
@@ -294,6 +331,7 @@ void ReadVerticesGeneric(ByteStream& in, PlyFormat format, const PlyElement& el,
         values[p] = reader.Read(prop.type, "vertex data");
       }
     }
+    reader.EndRecord("vertex", i);
     cloud.positions[i] = Eigen::Vector3f(recenter.Apply(0, values[layout[Field::kX]]),
                                          recenter.Apply(1, values[layout[Field::kY]]),
                                          recenter.Apply(2, values[layout[Field::kZ]]));
@@ -326,6 +364,7 @@ void ReadFaces(ByteStream& in, PlyFormat format, const PlyElement& el, uint64_t 
   for (uint64_t i = 0; i < el.count; ++i) {
     polygon.clear();
     int32_t face_label = -1, face_instance = -1;
+    reader.BeginRecord("face", i);
     for (size_t p = 0; p < el.properties.size(); ++p) {
       const PlyProperty& prop = el.properties[p];
       if (prop.is_list) {
@@ -345,6 +384,7 @@ void ReadFaces(ByteStream& in, PlyFormat format, const PlyElement& el, uint64_t 
         if (static_cast<int>(p) == instance) face_instance = io_internal::ToInt32{}(v);
       }
     }
+    reader.EndRecord("face", i);
     for (size_t k = 2; k < polygon.size(); ++k) {  // fan triangulation
       mesh.triangles.push_back({polygon[0], polygon[k - 1], polygon[k]});
       if (label >= 0) mesh.triangle_labels.push_back(face_label);
@@ -370,6 +410,7 @@ void SkipElement(ByteStream& in, PlyFormat format, const PlyElement& el) {
   }
   ValueReader reader(in, format);
   for (uint64_t i = 0; i < el.count; ++i) {
+    reader.BeginRecord(el.name.c_str(), i);
     for (const PlyProperty& prop : el.properties) {
       if (prop.is_list) {
         const uint64_t n = reader.ReadCount(prop.count_type, "skipped element");
@@ -378,6 +419,7 @@ void SkipElement(ByteStream& in, PlyFormat format, const PlyElement& el) {
         reader.Read(prop.type, "skipped element");
       }
     }
+    reader.EndRecord(el.name.c_str(), i);
   }
 }
 
@@ -454,6 +496,23 @@ PointCloud ReadPly(const std::filesystem::path& path, const ReadOptions& options
     }
   }
   if (!have_vertices) in.Fail("PLY file has no vertex element");
+  // Data past the declared elements (a count that is too small, or two files
+  // joined) is reported, not dropped silently.
+  {
+    uint64_t extra = 0;
+    bool content = false;
+    for (size_t got; (got = in.Fill(1 << 16)) > 0;) {
+      const char* d = in.data();
+      for (size_t k = 0; k < got && !content; ++k) {
+        content = header.format != PlyFormat::kAscii || !(d[k] == ' ' || d[k] == '\n' || d[k] == '\r' || d[k] == '\t');
+      }
+      extra += got;
+      in.Consume(got);
+    }
+    if (content) {
+      Log(LogLevel::kWarning, path.string(), ": ", extra, " bytes after the elements the header declares are ignored");
+    }
+  }
   if (report) report->face_count = mesh.triangles.size();
 
   if (have_faces && options.sample_meshes && !mesh.triangles.empty()) {

@@ -303,6 +303,24 @@ std::string BinaryHeader(const std::string& count, const std::string& props = "p
   return "ply\nformat binary_little_endian 1.0\nelement vertex " + count + "\n" + props + "end_header\n";
 }
 
+TEST(Ply, DataPastTheDeclaredElementsIsReported) {
+  const std::filesystem::path dir = testing_util::ScratchDir();
+  const std::string header =
+      "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\nproperty float z\nend_header\n";
+  testing_util::WriteBytes(dir / "extra.ply", header + "1 2 3\n4 5 6\n7 8 9\n");
+  testing_util::WriteBytes(dir / "blank.ply", header + "1 2 3\n4 5 6\n\n  \n");
+  std::vector<std::string> warnings;
+  SetLogSink([&](LogLevel level, std::string_view text) {
+    if (level == LogLevel::kWarning) warnings.emplace_back(text);
+  });
+  EXPECT_EQ(ReadPointCloud(dir / "extra.ply").size(), 2u);
+  EXPECT_EQ(ReadPointCloud(dir / "blank.ply").size(), 2u);
+  SetLogSink(nullptr);
+  ASSERT_EQ(warnings.size(), 1u);  // trailing blank lines are no data
+  EXPECT_NE(warnings[0].find("extra.ply: 6 bytes after the elements the header declares are ignored"), std::string::npos)
+      << warnings[0];
+}
+
 TEST(Ply, LyingOrBrokenHeadersGiveClearErrors) {
   const auto dir = ScratchDir();
   auto expect = [&](const std::string& name, const std::string& bytes, const std::string& needle) {
@@ -326,7 +344,16 @@ TEST(Ply, LyingOrBrokenHeadersGiveClearErrors) {
   expect("ascii_short.ply",
          "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nend_header\n"
          "1 2 3\n4 5 6\n7       8\n",
-         "truncated");
+         "vertex 2 has fewer values than the header declares");
+  // One value too many on a line no longer shifts every later point.
+  expect("ascii_long.ply",
+         "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nend_header\n"
+         "1 2 3\n4 5 6 9\n7 8 9\n",
+         "vertex 1 has more values than the header declares");
+  expect("ascii_missing_line.ply",
+         "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nend_header\n"
+         "1 2 3\n4 5 6\n",
+         "header declares 3 vertex records");
   expect("ascii_bad.ply",
          "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\nproperty float z\nend_header\n"
          "1 2 3\n4 five 6\n",
