@@ -1,6 +1,7 @@
 #include "openplace/util/atomic_file.h"
 
 #include <fcntl.h>
+#include <signal.h>
 #include <stdio.h>
 #include <unistd.h>
 
@@ -57,6 +58,32 @@ void WriteFileAtomically(const std::filesystem::path& path, std::string_view con
   file.Commit();
 }
 
+void RemoveStaleTemporaries(const std::filesystem::path& parent, const std::string& name) {
+  namespace fs = std::filesystem;
+  std::error_code error;
+  for (const std::string kind : {".tmp-", ".old-"}) {
+    const std::string prefix = "." + name + kind;
+    for (fs::directory_iterator it(parent, error), end; !error && it != end; it.increment(error)) {
+      const std::string file = it->path().filename().string();
+      if (file.rfind(prefix, 0) != 0) continue;
+      // ".<name>.tmp-<pid>-<n>": stale when that process is gone.
+      const std::string rest = file.substr(prefix.size());
+      const size_t dash = rest.find('-');
+      if (dash == std::string::npos || dash == 0) continue;
+      long pid = 0;
+      try {
+        pid = std::stol(rest.substr(0, dash));
+      } catch (const std::exception&) {
+        continue;
+      }
+      if (pid <= 0 || pid == ::getpid()) continue;
+      if (::kill(static_cast<pid_t>(pid), 0) == 0 || errno != ESRCH) continue;  // alive, or not ours to judge
+      std::error_code ignored;
+      fs::remove_all(it->path(), ignored);
+    }
+  }
+}
+
 void ReplaceDirectory(const std::filesystem::path& dir, std::string_view marker,
                       const std::function<void(const std::filesystem::path& temp)>& write) {
   namespace fs = std::filesystem;
@@ -77,6 +104,7 @@ void ReplaceDirectory(const std::filesystem::path& dir, std::string_view marker,
   }
   fs::create_directories(parent, error);
   if (error) throw FileError(parent.string(), "cannot create folder: " + error.message());
+  RemoveStaleTemporaries(parent, name);
   const std::string tag = std::to_string(::getpid()) + "-" + std::to_string(counter++);
   const fs::path temp = parent / ("." + name + ".tmp-" + tag);
   fs::remove_all(temp, error);

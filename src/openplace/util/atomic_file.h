@@ -46,6 +46,11 @@ void WriteFileAtomically(const std::filesystem::path& path, std::string_view con
 void ReplaceDirectory(const std::filesystem::path& dir, std::string_view marker,
                       const std::function<void(const std::filesystem::path& temp)>& write);
 
+// Removes `.<name>.tmp-<pid>-<n>` and `.<name>.old-<pid>-<n>` folders in
+// `parent` left by processes that no longer run (killed mid-write); called by
+// ReplaceDirectory before it writes.
+void RemoveStaleTemporaries(const std::filesystem::path& parent, const std::string& name);
+
 // Reads a whole file into a string; throws FileError naming the file.
 std::string ReadFileToString(const std::filesystem::path& path, size_t max_bytes = size_t{1} << 30);
 

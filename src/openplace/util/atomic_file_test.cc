@@ -1,6 +1,7 @@
 #include "openplace/util/atomic_file.h"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <filesystem>
@@ -87,6 +88,15 @@ TEST(ReplaceDirectory, NewOutputReplacesTheOldWholeAndFailuresLeaveItAsItWas) {
   ReplaceDirectory(root / "empty", "rooms.json", write({"rooms.json"}));
   ReplaceDirectory(root / "new" / "deeper", "rooms.json", write({"rooms.json"}));
   EXPECT_EQ(Names(root / "new" / "deeper"), (std::vector<std::string>{"rooms.json"}));
+  // Debris of a killed run (a process id that no longer exists) is removed by
+  // the next run; a live process's temporary folder is left alone.
+  const fs::path debris = root / ".out.tmp-2147480000-0", live = root / (".out.tmp-" + std::to_string(::getppid()) + "-0");
+  fs::create_directories(debris / "snapshots");
+  fs::create_directories(live);
+  ReplaceDirectory(out, "rooms.json", write({"rooms.json"}));
+  EXPECT_FALSE(fs::exists(debris));
+  EXPECT_TRUE(fs::exists(live));
+  fs::remove_all(live);
   // A file in the way is refused.
   WriteFileAtomically(root / "file", "x");
   testing_util::ExpectFileError([&] { ReplaceDirectory(root / "file", "rooms.json", write({"rooms.json"})); }, "not a folder");
