@@ -734,7 +734,7 @@ QueryResult QueryEmbedded(const BuildingMap& map_in, const Calibration* calibrat
     raps = m.raps;
     result.calibration_samples = calibration->calibration_samples;
   }
-  uint64_t state = DeriveSeed(options.seed, std::hash<std::string>{}(instruction));
+  uint64_t state = DeriveSeed(options.seed, StableHash(instruction));  // the same draw on every toolchain
   const double u = double(SplitMix64(state) >> 11) * 0x1.0p-53;
   const std::vector<int> set = PredictionSet(options.method, scores, result.q_hat, options.randomized, u, raps);
   const auto room = [&](size_t i) {

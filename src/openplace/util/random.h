@@ -6,6 +6,7 @@
 // seeded through splitmix64.
 #include <cmath>
 #include <cstdint>
+#include <string_view>
 
 namespace openplace {
 
@@ -14,6 +15,17 @@ inline uint64_t SplitMix64(uint64_t& state) {
   z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
   z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
   return z ^ (z >> 31);
+}
+
+// 64-bit FNV-1a of a string: a hash that is the same on every toolchain
+// (std::hash is not), for seeds derived from text.
+inline uint64_t StableHash(std::string_view text) {
+  uint64_t h = 0xCBF29CE484222325ull;
+  for (unsigned char c : text) {
+    h ^= c;
+    h *= 0x100000001B3ull;
+  }
+  return h;
 }
 
 // Mixes a seed with a stream id, so that sub-tasks (a floor, a scanner

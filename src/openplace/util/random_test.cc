@@ -47,5 +47,11 @@ TEST(Rng, DerivedSeedsDiffer) {
   EXPECT_EQ(DeriveSeed(5, 3), DeriveSeed(5, 3));
 }
 
+TEST(StableHash, IsFnv1aWithItsPublishedTestVectors) {
+  EXPECT_EQ(StableHash(""), 0xCBF29CE484222325ull);
+  EXPECT_EQ(StableHash("a"), 0xAF63DC4C8601EC8Cull);
+  EXPECT_EQ(StableHash("foobar"), 0x85944171F73967E8ull);
+}
+
 }  // namespace
 }  // namespace openplace
