@@ -233,13 +233,33 @@ PointCloud ReadPcd(const std::filesystem::path& path, const ReadOptions& options
       in.Consume(compressed);
     }
   } else if (data_kind == "ascii") {
+    // One point per line: a line with a value too many or too few is an
+    // error naming the point, rather than shifting every later point.
+    std::string_view line;
     for (uint64_t i = 0; i < points; ++i) {
+      size_t pos = 0;
+      do {
+        if (!in.ReadLine(line)) {
+          in.Fail("truncated: ascii data ends after " + std::to_string(i) + " of " + std::to_string(points) + " points");
+        }
+        pos = line.find_first_not_of(" \t");
+      } while (pos == std::string_view::npos);  // blank lines between points are tolerated
+      auto next_token = [&]() {
+        const size_t start = line.find_first_not_of(" \t", pos);
+        if (start == std::string_view::npos) {
+          pos = line.size();
+          return std::string_view();
+        }
+        const size_t end = std::min(line.size(), line.find_first_of(" \t", start));
+        pos = end;
+        return line.substr(start, end - start);
+      };
       for (size_t f = 0; f < fields.size(); ++f) {
         for (size_t c = 0; c < fields[f].count; ++c) {
-          const std::string_view token = in.NextToken();
+          const std::string_view token = next_token();
           if (token.empty()) {
-            in.Fail("truncated: ascii data ends after " + std::to_string(i) + " of " + std::to_string(points) +
-                    " points");
+            in.Fail("point " + std::to_string(i) + " has fewer values than the header's fields ('" +
+                    std::string(line.substr(0, 60)) + "')");
           }
           if (c != 0) continue;
           const int fi = static_cast<int>(f);
@@ -263,6 +283,10 @@ PointCloud ReadPcd(const std::filesystem::path& path, const ReadOptions& options
             cloud.colors[i] = UnpackRgb(packed);
           }
         }
+      }
+      if (!next_token().empty()) {
+        in.Fail("point " + std::to_string(i) + " has more values than the header's fields ('" +
+                std::string(line.substr(0, 60)) + "')");
       }
     }
   } else {

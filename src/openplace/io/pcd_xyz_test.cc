@@ -112,6 +112,13 @@ TEST(Pcd, BadHeadersAreRejected) {
   ExpectFileError([&] { ReadPointCloud(dir / "noxyz.pcd"); }, "lacks an x, y or z");
   WriteBytes(dir / "mismatch.pcd", "VERSION 0.7\nFIELDS x y z\nSIZE 4 4\nTYPE F F F\nWIDTH 0\nPOINTS 0\nDATA ascii\n");
   ExpectFileError([&] { ReadPointCloud(dir / "mismatch.pcd"); }, "different lengths");
+  // ascii: one point per line; a value too many or too few is an error naming the point.
+  WriteBytes(dir / "long.pcd", PcdHeader("ascii", 3) + "1 2 3 0 1\n4 5 6 0 1 9\n7 8 9 0 1\n");
+  ExpectFileError([&] { ReadPointCloud(dir / "long.pcd"); }, "point 1 has more values than the header's fields");
+  WriteBytes(dir / "short.pcd", PcdHeader("ascii", 3) + "1 2 3 0 1\n4 5 6 0\n7 8 9 0 1 2\n");
+  ExpectFileError([&] { ReadPointCloud(dir / "short.pcd"); }, "point 1 has fewer values than the header's fields");
+  WriteBytes(dir / "blank.pcd", PcdHeader("ascii", 2) + "1 2 3 0 1\n\n4 5 6 0 1\n");
+  EXPECT_EQ(ReadPointCloud(dir / "blank.pcd").size(), 2u);
 }
 
 TEST(Xyz, WhitespaceCommasHeaderAndUnitColours) {
