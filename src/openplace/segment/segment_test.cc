@@ -15,6 +15,7 @@
 
 #include "openplace/eval/segment_metrics.h"
 #include "openplace/io/png.h"
+#include "openplace/segment/overlay.h"
 #include "openplace/segment/polygonize.h"
 #include "openplace/segment/region_detector.h"
 #include "openplace/synth/synth.h"
@@ -134,6 +135,48 @@ TEST(Maps, WithNoWallLikeSliceTheNearestSlicesMakeTheBorderMap) {
   bool noted = false;
   for (const std::string& note : seg.notes) noted |= note.find("slices nearest") != std::string::npos;
   EXPECT_TRUE(noted);
+}
+
+TEST(Overlay, SizeWallsRoomsAndLabels) {
+  // A 100 x 50 cell floor at 0.05 m: one wall column splits two rooms.
+  FloorMaps maps;
+  maps.spec = GridSpec{0, 0, 0.05, 100, 50};
+  maps.density = Grid<float>(maps.spec, 0.0f);
+  maps.border = Grid<uint8_t>(maps.spec, 0);
+  LabelGrid rooms(maps.spec, 0);
+  for (int y = 0; y < 50; ++y) {
+    for (int x = 0; x < 100; ++x) rooms.at(x, y) = x < 50 ? 1 : 2;
+    maps.border.at(50, y) = 1;
+  }
+  OverlayInput input;
+  input.maps = &maps;
+  input.rooms = &rooms;
+  input.labels = {{1, "1 kitchen"}, {2, "2"}};
+  input.title = "floor 0";
+  const Image8 image = RenderOverlay(input);
+  EXPECT_EQ(image.width, 800);  // 8 px per cell: the long side reaches 800
+  EXPECT_EQ(image.height, 400);
+  auto pixel = [&](int x, int y) { return Rgb8{image.at(x, y, 0), image.at(x, y, 1), image.at(x, y, 2)}; };
+  EXPECT_EQ(pixel(50 * 8 + 4, 200), (Rgb8{80, 80, 80}));        // the wall column is grey
+  EXPECT_NE(pixel(20 * 8, 100), pixel(80 * 8, 100));              // the two rooms differ in colour
+  int black = 0;                                                   // text drawn in room 1 (its id and type)
+  for (int y = 100; y < 300; ++y)
+    for (int x = 0; x < 400; ++x) black += pixel(x, y) == Rgb8{0, 0, 0};
+  EXPECT_GT(black, 200);
+  // A very long grid is reduced by whole cells to at most 4000 px.
+  FloorMaps wide;
+  wide.spec = GridSpec{0, 0, 0.05, 9000, 10};
+  wide.density = Grid<float>(wide.spec, 0.0f);
+  LabelGrid none(wide.spec, 0);
+  input.maps = &wide;
+  input.rooms = &none;
+  input.labels.clear();
+  const Image8 reduced = RenderOverlay(input);
+  EXPECT_EQ(reduced.width, 3000);
+  EXPECT_EQ(reduced.height, 4);
+  // Mismatched inputs are errors, not crashes.
+  input.rooms = &rooms;
+  EXPECT_THROW(RenderOverlay(input), Error);
 }
 
 TEST(DistanceTransform, MatchesBruteForce) {
