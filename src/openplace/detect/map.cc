@@ -310,12 +310,8 @@ BuildingMap BuildIntoDirectory(const std::filesystem::path& dir,
     std::map<int, std::string> types;
     for (const RoomInfo& room : map.layout.rooms) types[room.id] = room.type;
     for (const FloorSegmentation& floor : map.segmented_floors) {
-      OverlayInput overlay;
-      overlay.maps = &floor.maps;
-      overlay.rooms = &floor.rooms;
-      overlay.labels = RoomLabels(map.layout, floor.maps.floor_index, types);
-      overlay.title = "floor " + std::to_string(floor.maps.floor_index);
-      WritePng(temp / ("floor" + std::to_string(floor.maps.floor_index) + "_overlay.png"), RenderOverlay(overlay));
+      WritePng(temp / ("floor" + std::to_string(floor.maps.floor_index) + "_overlay.png"),
+               FloorOverlay(floor, RoomLabels(map.layout, floor.maps.floor_index, types)));
     }
   });
   return map;

@@ -143,10 +143,11 @@ double WallPointDensity(const Grid<uint32_t>& band_counts, double band_height_m)
 Grid<uint8_t> Dilate(const Grid<uint8_t>& mask, int r) { return SquareFilter(mask, r, true); }
 Grid<uint8_t> Erode(const Grid<uint8_t>& mask, int r) { return SquareFilter(mask, r, false); }
 
-FloorMaps ComputeFloorMaps(const PointCloud& cloud, const FloorBand& floor, const MapOptions& options) {
-  options.Check();
-  FloorMaps maps;
-  maps.floor_index = floor.index;
+namespace {
+
+// The floor's grid: its points' bounds plus the margin, refused when too
+// large per side or for the memory budget.
+GridSpec FloorGridSpec(const PointCloud& cloud, const FloorBand& floor, const MapOptions& options) {
   // Bounds of the floor's points.
   double min_x = std::numeric_limits<double>::infinity(), min_y = min_x, max_x = -min_x, max_y = -min_x;
   size_t n = 0;
@@ -159,7 +160,7 @@ FloorMaps ComputeFloorMaps(const PointCloud& cloud, const FloorBand& floor, cons
     ++n;
   }
   Require(n > 0, "floor " + std::to_string(floor.index) + " has no points");
-  GridSpec& spec = maps.spec;
+  GridSpec spec;
   spec.cell_m = options.cell_m;
   spec.origin_x = std::floor((min_x - options.margin_m) / options.cell_m) * options.cell_m;
   spec.origin_y = std::floor((min_y - options.margin_m) / options.cell_m) * options.cell_m;
@@ -176,6 +177,152 @@ FloorMaps ComputeFloorMaps(const PointCloud& cloud, const FloorBand& floor, cons
   CheckMemoryBudget(spec.size() * (48 + 16 * static_cast<uint64_t>((options.slices + 63) / 64)),
                     "the maps of floor " + std::to_string(floor.index) + " (" + std::to_string(spec.width) + " x " +
                         std::to_string(spec.height) + " cells at " + std::to_string(options.cell_m) + " m)");
+  return spec;
+}
+
+// G_den: counts normalised by a high percentile of the non-empty cells, so
+// that a few very dense cells do not flatten the map.
+Grid<float> NormalisedDensity(const Grid<uint32_t>& counts, double percentile) {
+  std::vector<uint32_t> nonzero;
+  nonzero.reserve(counts.size() / 4);
+  for (uint32_t v : counts.data) {
+    if (v > 0) nonzero.push_back(v);
+  }
+  double scale = 1;
+  if (!nonzero.empty()) {
+    const size_t k = std::min(nonzero.size() - 1, static_cast<size_t>(percentile * (nonzero.size() - 1)));
+    std::nth_element(nonzero.begin(), nonzero.begin() + static_cast<std::ptrdiff_t>(k), nonzero.end());
+    scale = std::max<uint32_t>(1, nonzero[k]);
+  }
+  Grid<float> density(counts.spec, 0.0f);
+  for (size_t c = 0; c < counts.size(); ++c) density.data[c] = std::min(1.0f, static_cast<float>(counts.data[c] / scale));
+  return density;
+}
+
+// A slice's occupancy counts within r cells of a cell: a scanned wall is two
+// sparse lines of points, and at this tolerance it covers its thickness in
+// every slice.
+std::vector<uint64_t> DilateSlices(const GridSpec& spec, const std::vector<uint64_t>& slice_bits, int words, int r) {
+  if (r <= 0) return slice_bits;
+  std::vector<uint64_t> near_bits(slice_bits.size(), 0);
+  for (int y = 0; y < spec.height; ++y) {
+    for (int x = 0; x < spec.width; ++x) {
+      const size_t c = static_cast<size_t>(y) * spec.width + x;
+      for (int dy = -r; dy <= r; ++dy) {
+        for (int dx = -r; dx <= r; ++dx) {
+          if (!spec.Contains(x + dx, y + dy)) continue;
+          const size_t n = static_cast<size_t>(y + dy) * spec.width + (x + dx);
+          for (int wd = 0; wd < words; ++wd) near_bits[c * words + wd] |= slice_bits[n * words + wd];
+        }
+      }
+    }
+  }
+  return near_bits;
+}
+
+// The slices and the height of slice k's centre above the floor.
+struct SliceLayout {
+  int slices = 0, words = 0;
+  double lo = 0, slice_h = 0;
+  double Centre(int k) const { return lo + (k + 0.5) * slice_h; }
+};
+
+// Lintels: occupied in a slice above door height, empty in every slice at
+// body height (raw occupancy, so that a door's opening stays open).
+Grid<uint8_t> LintelMap(const GridSpec& spec, const std::vector<uint64_t>& slice_bits, const SliceLayout& sl,
+                        const FloorBand& floor, const MapOptions& options) {
+  Grid<uint8_t> lintel(spec, 0);
+  uint64_t upper[16] = {}, body[16] = {};
+  bool any_upper = false;
+  for (int k = 0; k < sl.slices; ++k) {
+    const double zc = sl.Centre(k) - floor.z_floor;
+    if (zc > options.door_top_m) upper[k / 64] |= uint64_t{1} << (k % 64), any_upper = true;
+    if (zc >= options.body_low_m && zc <= options.body_high_m) body[k / 64] |= uint64_t{1} << (k % 64);
+  }
+  if (!any_upper) return lintel;
+  for (size_t c = 0; c < spec.size(); ++c) {
+    bool up = false, mid = false;
+    for (int wd = 0; wd < sl.words; ++wd) {
+      up |= (slice_bits[c * sl.words + wd] & upper[wd]) != 0;
+      mid |= (slice_bits[c * sl.words + wd] & body[wd]) != 0;
+    }
+    lintel.data[c] = up && !mid;
+  }
+  // A lintel face is a line of cells; stray points above door height
+  // (mixed pixels, noise) are isolated: keep cells with two neighbours.
+  Grid<uint8_t> kept(spec, 0);
+  for (int y = 0; y < spec.height; ++y) {
+    for (int x = 0; x < spec.width; ++x) {
+      if (!lintel.at(x, y)) continue;
+      int n = 0;
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx)
+          if ((dx || dy) && spec.Contains(x + dx, y + dy)) n += lintel.at(x + dx, y + dy);
+      kept.at(x, y) = n >= 2;
+    }
+  }
+  return kept;
+}
+
+// Structure just below the ceiling (dilated occupancy, like the border map).
+Grid<uint8_t> NearCeilingMap(const GridSpec& spec, const std::vector<uint64_t>& near_bits, const SliceLayout& sl,
+                             const FloorBand& floor, const MapOptions& options) {
+  Grid<uint8_t> near_ceiling(spec, 0);
+  uint64_t top[16] = {};
+  bool any = false;
+  for (int k = 0; k < sl.slices; ++k) {
+    if (sl.Centre(k) > floor.z_ceiling - options.ceiling_band_m) top[k / 64] |= uint64_t{1} << (k % 64), any = true;
+  }
+  if (!any) top[(sl.slices - 1) / 64] |= uint64_t{1} << ((sl.slices - 1) % 64);
+  for (size_t c = 0; c < spec.size(); ++c) {
+    bool hit = false;
+    for (int wd = 0; wd < sl.words; ++wd) hit |= (near_bits[c * sl.words + wd] & top[wd]) != 0;
+    near_ceiling.data[c] = hit;
+  }
+  return near_ceiling;
+}
+
+// Eq. (1): S_k, the occupied area of slice k, against S, the footprint area;
+// slices with S / delta_b < S_k < S / delta_t are kept. A floor with walls
+// has wall-like slices; when clutter or an unusual storey puts every S_k
+// outside the range, the quarter of the slices nearest to it (in log area)
+// are kept instead, so that the border map is not left empty.
+void KeepWallLikeSlices(FloorMaps& maps, const std::vector<uint64_t>& near_bits, const SliceLayout& sl,
+                        const MapOptions& options) {
+  const GridSpec& spec = maps.spec;
+  const int slices = sl.slices;
+  std::vector<size_t> occupied(slices, 0);
+  for (size_t c = 0; c < spec.size(); ++c) {
+    for (int k = 0; k < slices; ++k) occupied[k] += (near_bits[c * sl.words + k / 64] >> (k % 64)) & 1;
+  }
+  const double s_total = maps.footprint_area_m2;
+  const double s_low = s_total / options.delta_b, s_high = s_total / options.delta_t;
+  for (int k = 0; k < slices; ++k) {
+    const double s_k = static_cast<double>(occupied[k]) * spec.CellArea();
+    maps.slice_area_m2.push_back(s_k);
+    maps.slice_kept.push_back(s_k > s_low && s_k < s_high);
+  }
+  if (std::any_of(maps.slice_kept.begin(), maps.slice_kept.end(), [](bool b) { return b; })) return;
+  std::vector<std::pair<double, int>> distance;
+  for (int k = 0; k < slices; ++k) {
+    const double s_k = maps.slice_area_m2[k];
+    if (s_k <= 0 || s_total <= 0) continue;
+    distance.emplace_back(s_k >= s_high ? std::log(s_k / s_high) : std::log(s_low / s_k), k);
+  }
+  std::sort(distance.begin(), distance.end());
+  const size_t n = std::min(distance.size(), static_cast<size_t>(std::max(1, (slices + 3) / 4)));
+  for (size_t i = 0; i < n; ++i) maps.slice_kept[distance[i].second] = true;
+  maps.slices_nearest_kept = static_cast<int>(n);
+}
+
+}  // namespace
+
+FloorMaps ComputeFloorMaps(const PointCloud& cloud, const FloorBand& floor, const MapOptions& options) {
+  options.Check();
+  FloorMaps maps;
+  maps.floor_index = floor.index;
+  maps.spec = FloorGridSpec(cloud, floor, options);
+  const GridSpec& spec = maps.spec;
 
   const double lo = floor.z_floor + options.band_clearance_m;
   const double hi = std::max(lo + 0.1, floor.z_ceiling - options.band_clearance_m);
@@ -232,124 +379,15 @@ FloorMaps ComputeFloorMaps(const PointCloud& cloud, const FloorBand& floor, cons
   for (uint8_t v : maps.footprint.data) footprint_cells += v;
   maps.footprint_area_m2 = static_cast<double>(footprint_cells) * spec.CellArea();
 
-  // G_den: counts normalised by a high percentile of the non-empty cells, so
-  // that a few very dense cells do not flatten the map.
-  std::vector<uint32_t> nonzero;
-  nonzero.reserve(spec.size() / 4);
-  for (uint32_t v : counts.data) {
-    if (v > 0) nonzero.push_back(v);
-  }
-  double scale = 1;
-  if (!nonzero.empty()) {
-    const size_t k = std::min(nonzero.size() - 1, static_cast<size_t>(options.density_percentile * (nonzero.size() - 1)));
-    std::nth_element(nonzero.begin(), nonzero.begin() + static_cast<std::ptrdiff_t>(k), nonzero.end());
-    scale = std::max<uint32_t>(1, nonzero[k]);
-  }
-  maps.density = Grid<float>(spec, 0.0f);
-  for (size_t c = 0; c < spec.size(); ++c) maps.density.data[c] = std::min(1.0f, static_cast<float>(counts.data[c] / scale));
+  maps.density = NormalisedDensity(counts, options.density_percentile);
 
-  // A slice's occupancy counts within slice_dilation_cells of a cell: a
-  // scanned wall is two sparse lines of points, and at this tolerance it
-  // covers its thickness in every slice.
-  const int r = options.slice_dilation_cells;
-  std::vector<uint64_t> near_bits = slice_bits;
-  if (r > 0) {
-    std::fill(near_bits.begin(), near_bits.end(), 0);
-    for (int y = 0; y < spec.height; ++y) {
-      for (int x = 0; x < spec.width; ++x) {
-        const size_t c = static_cast<size_t>(y) * spec.width + x;
-        for (int dy = -r; dy <= r; ++dy) {
-          for (int dx = -r; dx <= r; ++dx) {
-            if (!spec.Contains(x + dx, y + dy)) continue;
-            const size_t n = static_cast<size_t>(y + dy) * spec.width + (x + dx);
-            for (int wd = 0; wd < words; ++wd) near_bits[c * words + wd] |= slice_bits[n * words + wd];
-          }
-        }
-      }
-    }
-  }
-  // Lintels: occupied in a slice above door height, empty in every slice at
-  // body height (raw occupancy, so that a door's opening stays open).
-  maps.lintel = Grid<uint8_t>(spec, 0);
-  {
-    uint64_t upper[16] = {}, body[16] = {};
-    bool any_upper = false;
-    for (int k = 0; k < slices; ++k) {
-      const double zc = lo + (k + 0.5) * slice_h - floor.z_floor;
-      if (zc > options.door_top_m) upper[k / 64] |= uint64_t{1} << (k % 64), any_upper = true;
-      if (zc >= options.body_low_m && zc <= options.body_high_m) body[k / 64] |= uint64_t{1} << (k % 64);
-    }
-    if (any_upper) {
-      for (size_t c = 0; c < spec.size(); ++c) {
-        bool up = false, mid = false;
-        for (int wd = 0; wd < words; ++wd) {
-          up |= (slice_bits[c * words + wd] & upper[wd]) != 0;
-          mid |= (slice_bits[c * words + wd] & body[wd]) != 0;
-        }
-        maps.lintel.data[c] = up && !mid;
-      }
-      // A lintel face is a line of cells; stray points above door height
-      // (mixed pixels, noise) are isolated: keep cells with two neighbours.
-      Grid<uint8_t> kept(spec, 0);
-      for (int y = 0; y < spec.height; ++y) {
-        for (int x = 0; x < spec.width; ++x) {
-          if (!maps.lintel.at(x, y)) continue;
-          int n = 0;
-          for (int dy = -1; dy <= 1; ++dy)
-            for (int dx = -1; dx <= 1; ++dx)
-              if ((dx || dy) && spec.Contains(x + dx, y + dy)) n += maps.lintel.at(x + dx, y + dy);
-          kept.at(x, y) = n >= 2;
-        }
-      }
-      maps.lintel = std::move(kept);
-    }
-  }
-  // Structure just below the ceiling (dilated occupancy, like the border map).
-  maps.near_ceiling = Grid<uint8_t>(spec, 0);
-  {
-    uint64_t top[16] = {};
-    bool any = false;
-    for (int k = 0; k < slices; ++k) {
-      const double zc = lo + (k + 0.5) * slice_h;
-      if (zc > floor.z_ceiling - options.ceiling_band_m) top[k / 64] |= uint64_t{1} << (k % 64), any = true;
-    }
-    if (!any) top[(slices - 1) / 64] |= uint64_t{1} << ((slices - 1) % 64);
-    for (size_t c = 0; c < spec.size(); ++c) {
-      bool hit = false;
-      for (int wd = 0; wd < words; ++wd) hit |= (near_bits[c * words + wd] & top[wd]) != 0;
-      maps.near_ceiling.data[c] = hit;
-    }
-  }
+  const SliceLayout sl{slices, words, lo, slice_h};
+  const std::vector<uint64_t> near_bits = DilateSlices(spec, slice_bits, words, options.slice_dilation_cells);
+  maps.lintel = LintelMap(spec, slice_bits, sl, floor, options);
+  maps.near_ceiling = NearCeilingMap(spec, near_bits, sl, floor, options);
   slice_bits.clear();
   slice_bits.shrink_to_fit();
-  // Eq. (1): S_k, the occupied area of slice k, against S, the footprint area;
-  // slices with S / delta_b < S_k < S / delta_t are kept.
-  std::vector<size_t> occupied(slices, 0);
-  for (size_t c = 0; c < spec.size(); ++c) {
-    for (int k = 0; k < slices; ++k) occupied[k] += (near_bits[c * words + k / 64] >> (k % 64)) & 1;
-  }
-  const double s_total = maps.footprint_area_m2;
-  const double s_low = s_total / options.delta_b, s_high = s_total / options.delta_t;
-  for (int k = 0; k < slices; ++k) {
-    const double s_k = static_cast<double>(occupied[k]) * spec.CellArea();
-    maps.slice_area_m2.push_back(s_k);
-    maps.slice_kept.push_back(s_k > s_low && s_k < s_high);
-  }
-  // A floor with walls has wall-like slices; when clutter or an unusual
-  // storey puts every S_k outside the range, the border map is built from the
-  // quarter of the slices nearest to it (in log area) rather than left empty.
-  if (std::none_of(maps.slice_kept.begin(), maps.slice_kept.end(), [](bool b) { return b; })) {
-    std::vector<std::pair<double, int>> distance;
-    for (int k = 0; k < slices; ++k) {
-      const double s_k = maps.slice_area_m2[k];
-      if (s_k <= 0 || s_total <= 0) continue;
-      distance.emplace_back(s_k >= s_high ? std::log(s_k / s_high) : std::log(s_low / s_k), k);
-    }
-    std::sort(distance.begin(), distance.end());
-    const size_t n = std::min(distance.size(), static_cast<size_t>(std::max(1, (slices + 3) / 4)));
-    for (size_t i = 0; i < n; ++i) maps.slice_kept[distance[i].second] = true;
-    maps.slices_nearest_kept = static_cast<int>(n);
-  }
+  KeepWallLikeSlices(maps, near_bits, sl, options);
   uint64_t kept_mask[16] = {};
   for (int k = 0; k < slices; ++k) {
     if (!maps.slice_kept[k]) continue;

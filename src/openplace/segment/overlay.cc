@@ -152,6 +152,77 @@ std::map<int, std::string> RoomLabels(const BuildingLayout& layout, int floor, c
   return labels;
 }
 
+namespace {
+
+// Labels at each room's innermost cell (farthest from any room boundary).
+void DrawRoomLabels(Image8& image, const LabelGrid& rooms, const std::map<int, std::string>& labels, int up, int down,
+                    int text_scale) {
+  const GridSpec& spec = rooms.spec;
+  const int w = spec.width, h = spec.height, out_w = image.width;
+  Grid<uint8_t> interior(spec, 0);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      const int id = rooms.at(x, y);
+      if (!id) continue;
+      bool inside = true;
+      for (const auto& [nx, ny] : {std::pair{x + 1, y}, std::pair{x - 1, y}, std::pair{x, y + 1}, std::pair{x, y - 1}})
+        inside &= spec.Contains(nx, ny) && rooms.at(nx, ny) == id;
+      interior.at(x, y) = inside;
+    }
+  const Grid<float> depth = DistanceTransform(interior);
+  std::map<int, std::pair<float, size_t>> anchor;  // id -> (depth, cell)
+  for (size_t c = 0; c < rooms.size(); ++c) {
+    const int id = rooms.data[c];
+    if (!id || !labels.count(id)) continue;
+    auto [it, inserted] = anchor.try_emplace(id, depth.data[c], c);
+    if (!inserted && depth.data[c] > it->second.first) it->second = {depth.data[c], c};
+  }
+  for (const auto& [id, best] : anchor) {
+    const std::string text = Upper(labels.at(id));
+    const size_t space = text.find(' ');
+    std::vector<std::string> lines{text.substr(0, space)};
+    // The type only where the room is wide enough for it (its inscribed
+    // circle is twice the text's height), so that labels of small rooms do
+    // not pile up.
+    const double radius_px = (best.first + 0.5) * (up > 1 ? up : 1.0 / down);
+    if (space != std::string::npos && radius_px >= 9 * text_scale) lines.push_back(text.substr(space + 1));
+    const int cx = static_cast<int>(best.second % w), cy = static_cast<int>(best.second / w);
+    const double px = up > 1 ? (cx + 0.5) * up : (cx + 0.5) / down;
+    const double py = up > 1 ? (h - 1 - cy + 0.5) * up : (h - 1 - cy + 0.5) / down;
+    const int line_h = 9 * text_scale;
+    int y = static_cast<int>(std::lround(py)) - static_cast<int>(lines.size()) * line_h / 2;
+    for (const std::string& line : lines) {
+      const int tw = TextWidth(line, text_scale);
+      const int x = std::clamp(static_cast<int>(std::lround(px)) - tw / 2, 0, std::max(0, out_w - tw));
+      DrawText(image, x, y, line, text_scale, kBlack, kWhite);
+      y += line_h;
+    }
+  }
+
+}
+
+// Scale bar: the longest round length up to a quarter of the width.
+void DrawScaleBar(Image8& image, double m_per_px, int text_scale) {
+  const int out_w = image.width, out_h = image.height;
+  const double lengths[] = {0.1, 0.2, 0.5, 1, 2, 5, 10, 20, 50, 100, 200, 500, 1000};
+  double bar_m = lengths[0];
+  for (double l : lengths) {
+    if (l / m_per_px <= 0.25 * out_w) bar_m = l;
+  }
+  const int bar_px = std::max(1, static_cast<int>(std::lround(bar_m / m_per_px)));
+  const int margin = 6 * text_scale, thick = 2 * text_scale;
+  const int bx = margin, by = out_h - margin - thick;
+  char bar_text[32];
+  std::snprintf(bar_text, sizeof bar_text, "%g m", bar_m);
+  FillRect(image, bx - 1, by - 1, bx + bar_px + 1, by + thick + 1, kWhite);
+  FillRect(image, bx, by, bx + bar_px, by + thick, kBlack);
+  FillRect(image, bx, by - 2 * thick, bx + text_scale, by, kBlack);
+  FillRect(image, bx + bar_px - text_scale, by - 2 * thick, bx + bar_px, by, kBlack);
+  DrawText(image, bx + 2 * text_scale, by - 2 * thick - 8 * text_scale, bar_text, text_scale, kBlack, kWhite);
+}
+
+}  // namespace
+
 Image8 RenderOverlay(const OverlayInput& input, const OverlayOptions& options) {
   options.Check();
   Require(input.maps != nullptr && input.rooms != nullptr, "overlay: maps and rooms are needed");
@@ -211,63 +282,9 @@ Image8 RenderOverlay(const OverlayInput& input, const OverlayOptions& options) {
   const double m_per_px = up > 1 ? spec.cell_m / up : spec.cell_m * down;
   const int text_scale = std::max(1, static_cast<int>(std::lround(std::max(out_w, out_h) / 320.0)));
 
-  // Labels at each room's innermost cell (farthest from any room boundary).
-  Grid<uint8_t> interior(spec, 0);
-  for (int y = 0; y < h; ++y)
-    for (int x = 0; x < w; ++x) {
-      const int id = rooms.at(x, y);
-      if (!id) continue;
-      bool inside = true;
-      for (const auto& [nx, ny] : {std::pair{x + 1, y}, std::pair{x - 1, y}, std::pair{x, y + 1}, std::pair{x, y - 1}})
-        inside &= spec.Contains(nx, ny) && rooms.at(nx, ny) == id;
-      interior.at(x, y) = inside;
-    }
-  const Grid<float> depth = DistanceTransform(interior);
-  std::map<int, std::pair<float, size_t>> anchor;  // id -> (depth, cell)
-  for (size_t c = 0; c < rooms.size(); ++c) {
-    const int id = rooms.data[c];
-    if (!id || !input.labels.count(id)) continue;
-    auto [it, inserted] = anchor.try_emplace(id, depth.data[c], c);
-    if (!inserted && depth.data[c] > it->second.first) it->second = {depth.data[c], c};
-  }
-  for (const auto& [id, best] : anchor) {
-    const std::string text = Upper(input.labels.at(id));
-    const size_t space = text.find(' ');
-    std::vector<std::string> lines{text.substr(0, space)};
-    // The type only where the room is wide enough for it (its inscribed
-    // circle is twice the text's height), so that labels of small rooms do
-    // not pile up.
-    const double radius_px = (best.first + 0.5) * (up > 1 ? up : 1.0 / down);
-    if (space != std::string::npos && radius_px >= 9 * text_scale) lines.push_back(text.substr(space + 1));
-    const int cx = static_cast<int>(best.second % w), cy = static_cast<int>(best.second / w);
-    const double px = up > 1 ? (cx + 0.5) * up : (cx + 0.5) / down;
-    const double py = up > 1 ? (h - 1 - cy + 0.5) * up : (h - 1 - cy + 0.5) / down;
-    const int line_h = 9 * text_scale;
-    int y = static_cast<int>(std::lround(py)) - static_cast<int>(lines.size()) * line_h / 2;
-    for (const std::string& line : lines) {
-      const int tw = TextWidth(line, text_scale);
-      const int x = std::clamp(static_cast<int>(std::lround(px)) - tw / 2, 0, std::max(0, out_w - tw));
-      DrawText(image, x, y, line, text_scale, kBlack, kWhite);
-      y += line_h;
-    }
-  }
-
-  // Scale bar: the longest round length up to a quarter of the width.
-  const double lengths[] = {0.1, 0.2, 0.5, 1, 2, 5, 10, 20, 50, 100, 200, 500, 1000};
-  double bar_m = lengths[0];
-  for (double l : lengths) {
-    if (l / m_per_px <= 0.25 * out_w) bar_m = l;
-  }
-  const int bar_px = std::max(1, static_cast<int>(std::lround(bar_m / m_per_px)));
-  const int margin = 6 * text_scale, thick = 2 * text_scale;
-  const int bx = margin, by = out_h - margin - thick;
-  char bar_text[32];
-  std::snprintf(bar_text, sizeof bar_text, "%g m", bar_m);
-  FillRect(image, bx - 1, by - 1, bx + bar_px + 1, by + thick + 1, kWhite);
-  FillRect(image, bx, by, bx + bar_px, by + thick, kBlack);
-  FillRect(image, bx, by - 2 * thick, bx + text_scale, by, kBlack);
-  FillRect(image, bx + bar_px - text_scale, by - 2 * thick, bx + bar_px, by, kBlack);
-  DrawText(image, bx + 2 * text_scale, by - 2 * thick - 8 * text_scale, bar_text, text_scale, kBlack, kWhite);
+  DrawRoomLabels(image, rooms, input.labels, up, down, text_scale);
+  DrawScaleBar(image, m_per_px, text_scale);
+  const int margin = 6 * text_scale;  // as the scale bar's
   if (!input.title.empty()) DrawText(image, margin, margin, Upper(input.title), text_scale, kBlack, kWhite);
   return image;
 }

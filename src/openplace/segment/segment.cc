@@ -256,12 +256,16 @@ void WriteFloorPictures(const std::filesystem::path& dir, const FloorSegmentatio
   if (floor.free_space.size() == spec.size()) {
     WritePng(file("_free.png"), GreyImage(spec, [&](size_t c) { return floor.free_space.data[c] ? 0.0 : 1.0; }));
   }
+  WritePng(file("_overlay.png"), FloorOverlay(floor, labels));
+}
+
+Image8 FloorOverlay(const FloorSegmentation& floor, const std::map<int, std::string>& labels) {
   OverlayInput overlay;
   overlay.maps = &floor.maps;
   overlay.rooms = &floor.rooms;
   overlay.labels = labels;
   overlay.title = "floor " + std::to_string(floor.maps.floor_index);
-  WritePng(file("_overlay.png"), RenderOverlay(overlay));
+  return RenderOverlay(overlay);
 }
 
 void WriteSegmentation(const std::filesystem::path& dir, const Segmentation& seg) {

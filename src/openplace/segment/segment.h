@@ -73,6 +73,9 @@ FloorMaps OccupancyFloorMaps(const OccupancyMap& map);
 // (ReplaceDirectory, marker rooms.json): nothing of an earlier run remains.
 void WriteSegmentation(const std::filesystem::path& dir, const Segmentation& segmentation);
 
+// The overlay picture of one floor with `labels` per room id (overlay.h).
+Image8 FloorOverlay(const FloorSegmentation& floor, const std::map<int, std::string>& labels);
+
 // One floor's pictures into `dir`; `labels` are the overlay's room labels.
 void WriteFloorPictures(const std::filesystem::path& dir, const FloorSegmentation& floor, bool from_2d_map,
                         const std::map<int, std::string>& labels);

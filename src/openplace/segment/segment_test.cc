@@ -298,9 +298,15 @@ TEST(Segment, HarderBuildingsKeepTheirFloors) {
     }
     int rooms[2] = {0, 0};
     for (const RoomInfo& r : b.truth.rooms) ++rooms[r.floor];
-    if (variant == 0) EXPECT_GE(steps, 8);
-    if (variant == 1) EXPECT_LT(rooms[1], rooms[0]);
-    if (variant == 2) EXPECT_GE(counters, 1);
+    if (variant == 0) {
+      EXPECT_GE(steps, 8);
+    }
+    if (variant == 1) {
+      EXPECT_LT(rooms[1], rooms[0]);
+    }
+    if (variant == 2) {
+      EXPECT_GE(counters, 1);
+    }
     if (variant == 3) {
       int diagonal = 0;  // edges at 45 degrees
       for (const RoomInfo& r : b.truth.rooms) {

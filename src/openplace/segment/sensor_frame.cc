@@ -95,6 +95,17 @@ std::array<AxisSample, 3> SampleAxes(const PointCloud& cloud, int sample_points)
   return axes;
 }
 
+// Counts of the axis's values in bins of `bin` from its robust minimum.
+std::vector<int> Histogram(const AxisSample& axis, double bin) {
+  const int bins = std::max(1, static_cast<int>(std::ceil((axis.hi - axis.lo) / bin)) + 1);
+  std::vector<int> h(static_cast<size_t>(bins), 0);
+  for (float v : axis.values) {
+    const double b = std::floor((v - axis.lo) / bin);
+    if (b >= 0 && b < bins) ++h[static_cast<size_t>(b)];
+  }
+  return h;
+}
+
 // The strongest plane across an axis and the nearest other strong one
 // (at least a third of its points, 10 bins away): a floor and its ceiling,
 // or the floor above.
@@ -104,13 +115,8 @@ struct Planes {
 
 Planes FindPlanes(const AxisSample& axis, double bin) {
   Planes planes;
-  const int bins = std::max(1, static_cast<int>(std::ceil((axis.hi - axis.lo) / bin)) + 1);
-  std::vector<int> h(static_cast<size_t>(bins), 0);
-  for (float v : axis.values) {
-    const double b = std::floor((v - axis.lo) / bin);
-    if (b < 0 || b >= bins) continue;
-    ++h[static_cast<size_t>(b)];
-  }
+  const std::vector<int> h = Histogram(axis, bin);
+  const int bins = static_cast<int>(h.size());
   auto around = [&](int i) {
     int sum = 0;
     for (int k = std::max(0, i - 1); k <= std::min(bins - 1, i + 1); ++k) sum += h[k];
@@ -135,12 +141,8 @@ Planes FindPlanes(const AxisSample& axis, double bin) {
 // bins (over 5x the mean) every storey's. Their geometric mean scores an
 // axis; walls split between the other two axes score less.
 double PlaneScore(const AxisSample& axis, double bin) {
-  const int bins = std::max(1, static_cast<int>(std::ceil((axis.hi - axis.lo) / bin)) + 1);
-  std::vector<int> h(static_cast<size_t>(bins), 0);
-  for (float v : axis.values) {
-    const double b = std::floor((v - axis.lo) / bin);
-    if (b >= 0 && b < bins) ++h[static_cast<size_t>(b)];
-  }
+  const std::vector<int> h = Histogram(axis, bin);
+  const int bins = static_cast<int>(h.size());
   const double n = std::max<size_t>(1, axis.values.size());
   double dense = 0;
   for (int count : h) dense += count > 5.0 * n / bins ? count / n : 0.0;

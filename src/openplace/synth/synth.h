@@ -23,7 +23,7 @@ struct SynthOptions {
   // exterior 0.2-0.3 m).
   double interior_wall_thickness_m = -1;
   double exterior_wall_thickness_m = -1;
-  // Harder buildings (issue 14); the defaults leave the building as it was.
+  // Harder buildings; the defaults leave the building as it was.
   // Floors above the ground floor keep only the rooms whose centroid lies in
   // this share of the building's length (the far end is removed): a smaller
   // upper footprint over the ground floor's roof.
