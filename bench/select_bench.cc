@@ -7,6 +7,8 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <map>
+#include <memory>
 #include <string>
 
 #include "openplace/encode/lexical_encoder.h"
@@ -27,6 +29,8 @@ int main(int argc, char** argv) {
   // sparsity is the lexical encoder's.
   const std::vector<std::string> classes = {"wall", "floor", "ceiling", "bed", "sofa", "toilet", "stove", "desk",
                                             "chair", "shelf", "washing machine", "refrigerator", "bathtub", "tv"};
+  auto class_names = std::make_shared<std::map<int32_t, std::string>>();
+  for (size_t c = 0; c < classes.size(); ++c) (*class_names)[int32_t(c)] = classes[c];
   BuildingMap map;
   map.encoder = {"lexical", encoder.Identity(), dim, encoder.DefaultLogitScale(), {}};
   map.layout.floors.push_back({0, 0.0, 2.7, {}});
@@ -36,15 +40,23 @@ int main(int argc, char** argv) {
   Rng rng(5);
   for (int r = 0; r < rooms; ++r) {
     map.layout.rooms.push_back({r + 1, 0, "room", {}, RectPolygon(4.0 * r, 0, 4.0 * r + 4, 4), {}});
-    std::vector<std::string> views;
-    for (int k = 0; k < 3; ++k) {
-      std::string v = "wall floor ceiling";
-      for (int j = 0; j < 3; ++j) v += " " + classes[3 + rng.Index(classes.size() - 3)];
-      views.push_back(v);
+    // Views as Snap makes them: labelled pixels, walls, floor and ceiling
+    // taking most of each, three objects the rest.
+    std::vector<View> views(3);
+    std::vector<const View*> pointers;
+    for (View& view : views) {
+      view.rgb = Image8(10, 10, 3);
+      view.class_names = class_names;
+      for (int p = 0; p < 100; ++p) view.labels.push_back(p < 30 ? 0 : p < 50 ? 1 : p < 70 ? 2 : -1);
+      for (int j = 0; j < 3; ++j) {
+        const int label = 3 + int(rng.Index(classes.size() - 3));
+        for (int p = 70 + 10 * j; p < 80 + 10 * j; ++p) view.labels[size_t(p)] = label;
+      }
+      pointers.push_back(&view);
     }
     MapRoom room;
     room.embedding.room_id = r + 1;
-    room.embedding.representatives = encoder.EncodeTexts(views);
+    room.embedding.representatives = encoder.EncodeViews(pointers);
     room.embedding.views = room.embedding.informative_views = 3;
     double total = 0;
     for (size_t t = 0; t < map.posterior_types.size(); ++t) total += room.type_probabilities.emplace_back(rng.Uniform());
@@ -52,6 +64,9 @@ int main(int argc, char** argv) {
     map.rooms.push_back(room);
   }
   PrepareForQueries(map);
+  const double density = double((map.query_matrix.array() != 0).count()) / double(map.query_matrix.size());
+  std::printf("representatives: %lld x %lld, %.1f %% non-zero\n\n", static_cast<long long>(map.query_matrix.rows()),
+              static_cast<long long>(map.query_matrix.cols()), 100 * density);
   std::vector<std::string> texts = {"I'm feeling hungry", "I need to use the toilet", "time to sleep",
                                     "where can I wash my clothes", "let's watch a movie", "I need to print a document"};
   const EmbeddingMatrix embedded = encoder.EncodeTexts(texts);

@@ -193,6 +193,10 @@ Runner RegisterModel(CLI::App& app, const GlobalFlags& flags);
 
 // --model may name a directory or a hub repository fetched before (ORG/NAME, looked up in the cache).
 EncoderSpec ResolveModel(EncoderSpec spec);
+// Where encoders keep what they derive from their data between runs (the
+// lexical encoder's WordNet graph): $OPENPLACE_CACHE_DIR, else
+// $XDG_CACHE_HOME/openplace, else ~/.cache/openplace; empty without HOME.
+std::filesystem::path EncoderCacheDir();
 
 // The encoder a map was built with: its name, and for weight-based encoders
 // the model directory recorded in map.json (encoder.options.model).

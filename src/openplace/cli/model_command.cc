@@ -32,7 +32,17 @@ int RunModelFetch(const ModelFetchOptions& options, const GlobalFlags& flags, st
   return 0;
 }
 
+std::filesystem::path EncoderCacheDir() {
+  if (const char* dir = std::getenv("OPENPLACE_CACHE_DIR"); dir != nullptr && *dir) return dir;
+  if (const char* xdg = std::getenv("XDG_CACHE_HOME"); xdg != nullptr && *xdg && std::filesystem::path(xdg).is_absolute()) {
+    return std::filesystem::path(xdg) / "openplace";
+  }
+  if (const char* home = std::getenv("HOME"); home != nullptr && *home) return std::filesystem::path(home) / ".cache" / "openplace";
+  return {};
+}
+
 EncoderSpec ResolveModel(EncoderSpec spec) {
+  if (spec.cache_dir.empty()) spec.cache_dir = EncoderCacheDir();
   if (spec.model.empty() || std::filesystem::exists(spec.model)) return spec;
   const std::string text = spec.model.string();
   const bool looks_like_repo = text.find('/') != std::string::npos && text.front() != '.' && text.front() != '/' &&

@@ -20,7 +20,7 @@ nlohmann::json QHatJson(double q) { return std::isfinite(q) ? nlohmann::json(q) 
 
 std::unique_ptr<Encoder> EncoderForMap(const BuildingMap& map, const std::filesystem::path& wordnet_dir,
                                        const std::string& model_override) {
-  EncoderSpec spec{map.encoder.name, {}, wordnet_dir};
+  EncoderSpec spec{map.encoder.name, {}, wordnet_dir, EncoderCacheDir()};
   if (map.encoder.options.is_object()) spec.model = map.encoder.options.value("model", std::string());
   if (!model_override.empty()) spec.model = model_override;
   if (!model_override.empty()) spec = ResolveModel(spec);

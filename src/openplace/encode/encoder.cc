@@ -12,6 +12,7 @@ std::unique_ptr<Encoder> MakeEncoder(const EncoderSpec& spec) {
   if (spec.name == "lexical") {
     LexicalEncoderOptions options;
     options.wordnet_dir = spec.wordnet_dir;
+    options.graph_cache_dir = spec.cache_dir;
     return std::make_unique<LexicalEncoder>(options);
   }
   if (spec.name == "clip") {

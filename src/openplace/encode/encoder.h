@@ -44,6 +44,7 @@ struct EncoderSpec {
   std::string name = "lexical";       // "lexical" (WordNet, no weights) or "clip" (issue 6)
   std::filesystem::path model;        // model directory for weight-based encoders
   std::filesystem::path wordnet_dir;  // lexical: empty = WordNet::DefaultDirectory()
+  std::filesystem::path cache_dir;    // lexical: where its WordNet graph is cached; empty = not cached
 };
 
 // Throws Error for an unknown name and FileError for unreadable model data.

@@ -42,8 +42,9 @@ bool IsRelation(const std::string& symbol) {
   return symbol == "+" || symbol == "#p" || symbol == "#m" || symbol == "=" || symbol == "&" || symbol == "\\";
 }
 
-// The definitions of a gloss without its quoted examples.
-std::string Definitions(const std::string& gloss) {
+}  // namespace
+
+std::string GlossDefinitions(const std::string& gloss) {
   std::string out;
   std::stringstream parts(gloss);
   std::string part;
@@ -55,8 +56,6 @@ std::string Definitions(const std::string& gloss) {
   }
   return out;
 }
-
-}  // namespace
 
 std::vector<std::string> Tokenize(const std::string& text) {
   std::vector<std::string> tokens;
@@ -88,6 +87,12 @@ void LexicalEncoderOptions::Check() const {
   Require(sense_rank_decay > 0 && sense_rank_decay <= 1, "lexical encoder: sense_rank_decay must be in (0, 1]");
   Require(view_share_exponent > 0 && view_share_exponent <= 4, "lexical encoder: view_share_exponent must be in (0, 4]");
   Require(logit_scale > 0 && logit_scale <= 1000, "lexical encoder: logit_scale must be in (0, 1000]");
+  for (const auto& [name, value] : {std::pair{"representation", representation}, {"view_representation", view_representation}}) {
+    Require(value == "pagerank" || value == "concepts",
+            std::string("lexical encoder: ") + name + " must be 'pagerank' or 'concepts', not '" + value + "'");
+  }
+  Require(pagerank_top >= 1 && pagerank_top <= (1 << 22), "lexical encoder: pagerank_top must be in [1, 2^22]");
+  graph.Check();
 }
 
 LexicalEncoder::LexicalEncoder(LexicalEncoderOptions options)
@@ -111,7 +116,30 @@ std::string LexicalEncoder::Identity() const {
 }
 
 nlohmann::json LexicalEncoder::Options() const {
-  return {{"dimension", options_.dimension},
+  nlohmann::json options = {{"dimension", options_.dimension},
+                             {"representation", options_.representation},
+                             {"view_representation", options_.view_representation}};
+  const bool any_concepts = options_.representation == "concepts" || options_.view_representation == "concepts";
+  if (!any_concepts) {
+    // Only what shapes the vectors: the "concepts" options do not.
+    options["pagerank_top"] = options_.pagerank_top;
+    options["graph"] = {{"gloss_edge_weight", options_.graph.gloss_edge_weight},
+                        {"gloss_senses", options_.graph.gloss_senses},
+                        {"damping", options_.graph.damping},
+                        {"iterations", options_.graph.iterations}};
+    options["frequency_weighting"] = options_.frequency_weighting;
+    options["view_share_exponent"] = options_.view_share_exponent;
+    options["logit_scale"] = options_.logit_scale;
+    return options;
+  }
+  if (options_.representation == "pagerank" || options_.view_representation == "pagerank") {
+    options["pagerank_top"] = options_.pagerank_top;
+    options["graph"] = {{"gloss_edge_weight", options_.graph.gloss_edge_weight},
+                        {"gloss_senses", options_.graph.gloss_senses},
+                        {"damping", options_.graph.damping},
+                        {"iterations", options_.graph.iterations}};
+  }
+  options.update(nlohmann::json{
           {"hypernym_depth", options_.hypernym_depth},
           {"hypernym_decay", options_.hypernym_decay},
           {"relation_weight", options_.relation_weight},
@@ -123,7 +151,67 @@ nlohmann::json LexicalEncoder::Options() const {
           {"view_share_exponent", options_.view_share_exponent},
           {"mention_weight", options_.mention_weight},
           {"mention_hypernym_depth", options_.mention_hypernym_depth},
-          {"logit_scale", options_.logit_scale}};
+          {"logit_scale", options_.logit_scale}});
+  return options;
+}
+
+const WordNetGraph& LexicalEncoder::Graph() const {
+  std::call_once(graph_once_, [this] { graph_ = WordNetGraph::Cached(*wordnet_, options_.graph, options_.graph_cache_dir); });
+  return *graph_;
+}
+
+LexicalEncoder::ConceptMap LexicalEncoder::PageRankConcepts(const std::string& text) const {
+  const WordNetGraph& graph = Graph();
+  // Teleport: every lemma of every content word weighs 1 / log2(2 + its
+  // SemCor tag count), spread over its senses (all parts of speech) by rank,
+  // sense i getting decay^(i - 1).
+  std::vector<std::pair<uint32_t, float>> teleport;
+  for (const auto& word : ContentWords(text)) {
+    std::vector<std::string> lemmas;
+    for (const WordPos pos : kAllPos) {
+      for (auto& form : wordnet_->BaseForms(word, pos)) {
+        if (std::find(lemmas.begin(), lemmas.end(), form) == lemmas.end()) lemmas.push_back(std::move(form));
+      }
+    }
+    for (const auto& lemma : lemmas) {
+      std::vector<std::pair<uint32_t, double>> senses;
+      double total = 0, tags = 0;
+      for (const WordPos pos : kAllPos) {
+        for (const auto& sense : wordnet_->Senses(lemma, pos)) {
+          tags += sense.tag_count;
+          const int64_t node = graph.Node(sense.synset);
+          if (node < 0) continue;
+          const double prior = std::pow(options_.sense_rank_decay, double(sense.sense_number - 1));
+          senses.emplace_back(uint32_t(node), prior);
+          total += prior;
+        }
+      }
+      // A frequent lemma ("need", "want", "go") says less than a rare one.
+      const double weight = options_.frequency_weighting ? 1.0 / std::log2(2.0 + tags) : 1.0;
+      for (const auto& [node, prior] : senses) teleport.emplace_back(node, float(weight * prior / total));
+    }
+  }
+  ConceptMap concepts;
+  if (teleport.empty()) return concepts;
+  const std::vector<float> rank = graph.PageRank(teleport);
+  const std::vector<float>& global = graph.GlobalPageRank();
+  // A concept counts by how much more the walk from the text visits it than
+  // a walk from anywhere: central concepts ("entity", "act") say nothing.
+  std::vector<std::pair<float, uint32_t>> lifted;
+  lifted.reserve(rank.size());
+  for (uint32_t i = 0; i < rank.size(); ++i) {
+    if (rank[i] > 0 && global[i] > 0) lifted.emplace_back(std::log1p(rank[i] / global[i]), i);
+  }
+  const size_t keep = std::min(lifted.size(), size_t(options_.pagerank_top));
+  std::nth_element(lifted.begin(), lifted.begin() + ptrdiff_t(keep), lifted.end(),
+                   [](const auto& a, const auto& b) { return a.first != b.first ? a.first > b.first : a.second < b.second; });
+  lifted.resize(keep);
+  double norm = 0;
+  for (const auto& [value, node] : lifted) norm += double(value) * value;
+  norm = std::sqrt(norm);
+  if (norm <= 0) return concepts;
+  for (const auto& [value, node] : lifted) concepts[graph.SynsetOf(node).Key()] = value / norm;
+  return concepts;
 }
 
 void LexicalEncoder::AddSynset(SynsetId id, double weight, int hypernym_depth, bool expand,
@@ -150,7 +238,7 @@ void LexicalEncoder::AddSynset(SynsetId id, double weight, int hypernym_depth, b
   }
   if (!expand || options_.gloss_weight <= 0) return;
   std::vector<std::string> words;
-  for (auto& token : Tokenize(Definitions(synset.gloss))) {
+  for (auto& token : Tokenize(GlossDefinitions(synset.gloss))) {
     if (!IsStopWord(token)) words.push_back(std::move(token));
   }
   if (words.empty()) return;
@@ -240,7 +328,9 @@ std::vector<std::string> LexicalEncoder::ContentWords(const std::string& text) c
   return words;
 }
 
-LexicalEncoder::ConceptMap LexicalEncoder::PhraseConcepts(const std::string& text) const {
+LexicalEncoder::ConceptMap LexicalEncoder::PhraseConcepts(const std::string& text,
+                                                         const std::string& representation) const {
+  if (representation == "pagerank") return PageRankConcepts(text);
   ConceptMap concepts;
   for (const auto& word : ContentWords(text)) {
     double weight = 1;
@@ -272,12 +362,14 @@ LexicalEncoder::ConceptMap LexicalEncoder::PhraseConcepts(const std::string& tex
   return concepts;
 }
 
-std::shared_ptr<const LexicalEncoder::SparseVector> LexicalEncoder::CachedPhrase(const std::string& text) const {
+std::shared_ptr<const LexicalEncoder::SparseVector> LexicalEncoder::CachedPhrase(const std::string& text,
+                                                                                  const std::string& representation) const {
+  const std::string key = representation.substr(0, 1) + ":" + text;
   {
     std::lock_guard<std::mutex> lock(cache_mutex_);
-    if (const auto it = phrase_cache_.find(text); it != phrase_cache_.end()) return it->second;
+    if (const auto it = phrase_cache_.find(key); it != phrase_cache_.end()) return it->second;
   }
-  const ConceptMap concepts = PhraseConcepts(text);
+  const ConceptMap concepts = PhraseConcepts(text, representation);
   std::unordered_map<uint32_t, float> hashed;
   for (const auto& [key, weight] : concepts) {
     uint64_t state = key;
@@ -288,8 +380,15 @@ std::shared_ptr<const LexicalEncoder::SparseVector> LexicalEncoder::CachedPhrase
   auto sparse = std::make_shared<SparseVector>(hashed.begin(), hashed.end());
   std::sort(sparse->begin(), sparse->end());
   std::lock_guard<std::mutex> lock(cache_mutex_);
-  if (phrase_cache_.size() > 200000) phrase_cache_.clear();  // bound memory for endless streams of new words
-  return phrase_cache_.emplace(text, std::move(sparse)).first->second;
+  // Bound memory for endless streams of new texts: at most 16M cached
+  // entries (128 MB; a "pagerank" text holds up to 4096, a word ~100).
+  if (phrase_cache_.size() > 200000 || cached_entries_ + sparse->size() > (size_t(1) << 24)) {
+    phrase_cache_.clear();
+    cached_entries_ = 0;
+  }
+  const auto [it, inserted] = phrase_cache_.emplace(key, std::move(sparse));
+  if (inserted) cached_entries_ += it->second->size();
+  return it->second;
 }
 
 void LexicalEncoder::Accumulate(const SparseVector& sparse, double weight, float* dense) const {
@@ -307,8 +406,18 @@ void NormalizeRows(EmbeddingMatrix& m) {
 
 EmbeddingMatrix LexicalEncoder::EncodeTexts(const std::vector<std::string>& texts) const {
   EmbeddingMatrix out = EmbeddingMatrix::Zero(Eigen::Index(texts.size()), options_.dimension);
-  ParallelFor(texts.size(), texts.size() >= 64 ? DefaultThreadCount() : 1, [&](size_t i) {
-    for (const auto& word : ContentWords(texts[i])) Accumulate(*CachedPhrase(word), 1.0, out.row(Eigen::Index(i)).data());
+  const bool whole_text = options_.representation == "pagerank";
+  if (whole_text && !texts.empty()) Graph();  // build it once, not in every thread
+  ParallelFor(texts.size(), texts.size() >= 8 ? DefaultThreadCount() : 1, [&](size_t i) {
+    // One walk from all the words of a text: its words disambiguate each
+    // other where their walks meet ("dryer" with "clothes").
+    if (whole_text) {
+      Accumulate(*CachedPhrase(texts[i], "pagerank"), 1.0, out.row(Eigen::Index(i)).data());
+      return;
+    }
+    for (const auto& word : ContentWords(texts[i])) {
+      Accumulate(*CachedPhrase(word, "concepts"), 1.0, out.row(Eigen::Index(i)).data());
+    }
   });
   NormalizeRows(out);
   return out;
@@ -331,7 +440,7 @@ EmbeddingMatrix LexicalEncoder::EncodeViews(const std::vector<const View*>& view
       const auto name = view.class_names->find(label);
       if (name == view.class_names->end()) continue;
       const double share = double(count) / double(total);
-      Accumulate(*CachedPhrase(name->second), std::pow(share, options_.view_share_exponent),
+      Accumulate(*CachedPhrase(name->second, options_.view_representation), std::pow(share, options_.view_share_exponent),
                  out.row(Eigen::Index(i)).data());
     }
   });
@@ -351,7 +460,7 @@ std::vector<std::pair<std::string, double>> LexicalEncoder::NamedConcepts(
 }
 
 std::vector<std::pair<std::string, double>> LexicalEncoder::TopConcepts(const std::string& text, int count) const {
-  const ConceptMap concepts = PhraseConcepts(text);
+  const ConceptMap concepts = PhraseConcepts(text, options_.representation);
   std::vector<std::pair<uint64_t, double>> sorted(concepts.begin(), concepts.end());
   std::sort(sorted.begin(), sorted.end(), [](const auto& a, const auto& b) {
     return a.second != b.second ? a.second > b.second : a.first < b.first;
@@ -361,7 +470,8 @@ std::vector<std::pair<std::string, double>> LexicalEncoder::TopConcepts(const st
 
 std::vector<std::pair<std::string, double>> LexicalEncoder::SharedConcepts(const std::string& a, const std::string& b,
                                                                             int count) const {
-  const ConceptMap ca = PhraseConcepts(a), cb = PhraseConcepts(b);
+  const ConceptMap ca = PhraseConcepts(a, options_.representation),
+                   cb = PhraseConcepts(b, options_.view_representation);
   std::vector<std::pair<uint64_t, double>> shared;
   for (const auto& [key, weight] : ca) {
     if (const auto it = cb.find(key); it != cb.end()) shared.emplace_back(key, weight * it->second);

@@ -23,12 +23,28 @@
 
 #include "openplace/encode/encoder.h"
 #include "openplace/encode/wordnet.h"
+#include "openplace/encode/wordnet_graph.h"
 
 namespace openplace {
 
 struct LexicalEncoderOptions {
   std::filesystem::path wordnet_dir;  // empty: WordNet::DefaultDirectory()
   int dimension = 4096;               // hashed concept space
+  // How a text becomes concepts. "pagerank" (default): a personalized
+  // PageRank over the whole WordNet graph from the senses of the text's
+  // words (WordNetGraph), each concept weighted by log(1 + its PageRank /
+  // its global PageRank). "concepts": the senses' own synsets, hypernyms,
+  // related synsets and definition words (the options below). On the
+  // instruction bank, typing by prototypes: 0.74 against 0.65 (4 folds).
+  std::string representation = "pagerank";
+  WordNetGraphOptions graph;          // the graph and the walk ("pagerank")
+  std::filesystem::path graph_cache_dir;  // where the graph is cached between processes; empty: rebuilt each time
+  int pagerank_top = 8000;            // strongest concepts kept per text ("pagerank"; 2000 measured 0.06 worse)
+  // How a view's class names become concepts: "pagerank" or "concepts"
+  // (both in the same hashed space of synsets, so a text's walk can be
+  // compared with a view's bag of concepts).
+  std::string view_representation = "concepts";
+  // The options below shape the "concepts" representation.
   int hypernym_depth = 1;             // hypernym levels added above each sense (3 measured worse for typing)
   double hypernym_decay = 0.5;        // weight factor per hypernym level
   double relation_weight = 0.5;       // related synsets, split over their number (1/sqrt n)
@@ -64,7 +80,8 @@ class LexicalEncoder final : public Encoder {
   std::vector<std::string> ContentWords(const std::string& text) const;
   // The strongest concepts of a text, best first, as "lemma.pos" strings.
   std::vector<std::pair<std::string, double>> TopConcepts(const std::string& text, int count) const;
-  // The concepts two texts share, by the product of their weights, best
+  // The concepts an instruction `a` shares with a view's class name `b`
+  // (each in its representation), by the product of their weights, best
   // first: why a view's classes match an instruction.
   std::vector<std::pair<std::string, double>> SharedConcepts(const std::string& a, const std::string& b,
                                                               int count) const;
@@ -78,8 +95,10 @@ class LexicalEncoder final : public Encoder {
   // Returns false when no part of speech knows the word.
   bool AddWord(const std::string& word, double weight, int hypernym_depth, bool expand, ConceptMap& concepts,
                bool nouns_and_verbs_only = false) const;
-  ConceptMap PhraseConcepts(const std::string& text) const;
-  std::shared_ptr<const SparseVector> CachedPhrase(const std::string& text) const;
+  ConceptMap PhraseConcepts(const std::string& text, const std::string& representation) const;
+  ConceptMap PageRankConcepts(const std::string& text) const;
+  const WordNetGraph& Graph() const;  // built on first use (about 0.5 s)
+  std::shared_ptr<const SparseVector> CachedPhrase(const std::string& text, const std::string& representation) const;
   void Accumulate(const SparseVector& sparse, double weight, float* dense) const;
   // "lemma.pos" names of the first `count` (synset key, weight) pairs.
   std::vector<std::pair<std::string, double>> NamedConcepts(const std::vector<std::pair<uint64_t, double>>& sorted,
@@ -87,12 +106,17 @@ class LexicalEncoder final : public Encoder {
 
   std::shared_ptr<const WordNet> wordnet_;
   LexicalEncoderOptions options_;
+  mutable std::once_flag graph_once_;
+  mutable std::unique_ptr<const WordNetGraph> graph_;
   mutable std::mutex cache_mutex_;
   mutable std::unordered_map<std::string, std::shared_ptr<const SparseVector>> phrase_cache_;
+  mutable size_t cached_entries_ = 0;
 };
 
 // Lower-cased alphabetic tokens of a text ("I'm" -> "i", "m").
 std::vector<std::string> Tokenize(const std::string& text);
+// The definitions of a WordNet gloss without its quoted examples.
+std::string GlossDefinitions(const std::string& gloss);
 // English function words (pronouns, articles, prepositions, auxiliaries):
 // grammar, not domain knowledge; every meaning comes from WordNet.
 bool IsStopWord(std::string_view word);

@@ -66,8 +66,21 @@ TEST(LexicalEncoder, IdentityNamesTheDataAndTheOptions) {
   if (!HaveWordNet()) GTEST_SKIP() << "no WordNet";
   EXPECT_EQ(Encoder().Identity().rfind("lexical/wordnet-3.0/", 0), 0u);
   LexicalEncoderOptions options;
+  options.graph.damping = 0.8;
+  EXPECT_NE(LexicalEncoder(options).Identity(), Encoder().Identity());
+  // The views' bag of concepts has its own options...
+  options = {};
   options.gloss_weight = 0.25;
   EXPECT_NE(LexicalEncoder(options).Identity(), Encoder().Identity());
+  // ... which leave walks alone: with views as walks too they are not named.
+  options.view_representation = "pagerank";
+  const std::string walks = LexicalEncoder(options).Identity();
+  options.gloss_weight = 0.5;
+  EXPECT_EQ(LexicalEncoder(options).Identity(), walks);
+  options.representation = "concepts";
+  EXPECT_NE(LexicalEncoder(options).Identity(), walks);
+  options.representation = "bag";
+  EXPECT_THROW(LexicalEncoder{options}, Error);
   options = {};
   options.dimension = 10;
   EXPECT_THROW(LexicalEncoder{options}, Error);
@@ -98,6 +111,34 @@ TEST(LexicalEncoder, InstructionsMeetTheObjectsTheyNeed) {
     food = food || name.rfind("cook", 0) == 0 || name.rfind("food", 0) == 0;
   }
   EXPECT_TRUE(food);
+}
+
+TEST(LexicalEncoder, InstructionsReachTheirRoomTypeThroughTheWordNetWalk) {
+  if (!HaveWordNet()) GTEST_SKIP() << "no WordNet";
+  // The type names alone, no calibration: the walk from "cook dinner" meets
+  // the one from "kitchen" (a room equipped for preparing meals) more than
+  // any other room's; likewise for sleeping, washing clothes and the toilet.
+  const std::vector<std::string> types = {"kitchen", "bathroom", "bedroom", "corridor", "closet",
+                                          "office", "living room", "dining room", "laundry room"};
+  const std::vector<std::pair<std::string, int>> asks = {{"I want to cook dinner", 0},
+                                                         {"I need to use the toilet", 1},
+                                                         {"time to sleep", 2},
+                                                         {"I need to wash my clothes", 8}};
+  const EmbeddingMatrix names = Encoder().EncodeTexts(types);
+  for (const auto& [ask, want] : asks) {
+    const EmbeddingMatrix text = Encoder().EncodeTexts({ask});
+    EXPECT_NEAR(text.row(0).norm(), 1, 1e-5);
+    for (int t = 0; t < int(types.size()); ++t) {
+      if (t != want) EXPECT_GT(Cosine(text, 0, names, want), Cosine(text, 0, names, t)) << ask << " vs " << types[t];
+    }
+  }
+  // The one-hop "concepts" representation stays available and differs.
+  LexicalEncoderOptions options;
+  options.representation = "concepts";
+  const LexicalEncoder concepts(options);
+  const EmbeddingMatrix a = concepts.EncodeTexts({"time to sleep"}), b = Encoder().EncodeTexts({"time to sleep"});
+  EXPECT_NEAR(a.row(0).norm(), 1, 1e-5);
+  EXPECT_LT(a.row(0).dot(b.row(0)), 0.99);
 }
 
 TEST(LexicalEncoder, AViewWithoutLabelsIsAZeroVector) {

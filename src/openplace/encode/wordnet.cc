@@ -249,6 +249,17 @@ std::vector<std::string> WordNet::BaseForms(std::string_view word, WordPos pos) 
   return forms;
 }
 
+std::vector<SynsetId> WordNet::AllSynsets() const {
+  std::vector<SynsetId> ids;
+  for (int p = 0; p < kWordPosCount; ++p) {
+    ForEachLine(tables_->data[p].view(), [&](std::string_view line, size_t line_start) {
+      // The license header lines start with a space; a synset line with its offset.
+      if (!line.empty() && line[0] != ' ') ids.push_back({WordPos(p), uint32_t(line_start)});
+    });
+  }
+  return ids;
+}
+
 void WordNet::BuildGlossIndex() const {
   Tables& t = *tables_;
   // Distinct gloss tokens are few (~60k): their base forms are looked up once.

@@ -74,6 +74,9 @@ class WordNet {
   // first use from all glosses (about 0.2 s), then shared.
   const std::vector<SynsetId>& GlossMentions(std::string_view lemma) const;
 
+  // Every synset of the database, nouns, verbs, adjectives, adverbs in file order.
+  std::vector<SynsetId> AllSynsets() const;
+
   // 64-bit hash of every file the database was read from (identity of the data).
   uint64_t ContentHash() const { return content_hash_; }
   const std::filesystem::path& directory() const { return directory_; }

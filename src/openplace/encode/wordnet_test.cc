@@ -1,10 +1,14 @@
 #include "openplace/encode/wordnet.h"
 
+#include <Eigen/Dense>
+
 #include <gtest/gtest.h>
 
 #include <map>
 #include <string>
 
+#include "openplace/encode/wordnet_graph.h"
+#include "openplace/util/atomic_file.h"
 #include "openplace/util/error.h"
 #include "openplace/util/test_util.h"
 
@@ -124,6 +128,103 @@ TEST(WordNet, GlossMentionsReadDefinitionsBackwards) {
   EXPECT_EQ(wn->GlossMentions("cook").size(), 1u);
   EXPECT_TRUE(wn->GlossMentions("food").empty());
   EXPECT_TRUE(wn->GlossMentions("lit").empty());  // from the example only
+}
+
+TEST(WordNetGraph, PageRankIsTheFixedPointOfTheWalkOverPointersAndDefinitions) {
+  const auto wn = WordNet::Open(WriteTinyWordNet(testing_util::ScratchDir() / "wn"));
+  WordNetGraphOptions options;
+  options.iterations = 300;  // converged far below the tolerance (0.85^300)
+  const WordNetGraph graph(*wn, options);
+  // Nodes in file order: room, kitchen, stove, mouse (nouns), eat, cook (verbs).
+  ASSERT_EQ(graph.NodeCount(), 6u);
+  const auto node = [&](const char* lemma, WordPos pos) { return graph.Node(wn->Senses(lemma, pos)[0].synset); };
+  const int64_t room = node("room", WordPos::kNoun), kitchen = node("kitchen", WordPos::kNoun),
+                stove = node("stove", WordPos::kNoun), mouse = node("mouse", WordPos::kNoun),
+                cook = node("cook", WordPos::kVerb), eat = node("eat", WordPos::kVerb);
+  EXPECT_EQ(room, 0);
+  EXPECT_EQ(cook, 5);
+  // The links, by hand: pointers kitchen @ room and cook + stove (weight 1
+  // each way); definitions "a room equipped ..." (kitchen - room), "a kitchen
+  // appliance used for cooking food" (stove - kitchen, stove - cook), 0.3.
+  Eigen::MatrixXd w = Eigen::MatrixXd::Zero(6, 6);
+  const auto link = [&](int64_t a, int64_t b, double weight) {
+    w(a, b) += weight;
+    w(b, a) += weight;
+  };
+  link(kitchen, room, 1.0);
+  link(cook, stove, 1.0);
+  link(kitchen, room, 0.3);
+  link(stove, kitchen, 0.3);
+  link(stove, cook, 0.3);
+  EXPECT_EQ(graph.EdgeCount(), 10u);
+  // Reference: v = (1 - d) (I - d P^T)^-1 t, P the row-normalised weights
+  // (mouse and eat have no links: their rows stay zero, their mass is lost).
+  Eigen::MatrixXd p = w;
+  for (int i = 0; i < 6; ++i) {
+    if (p.row(i).sum() > 0) p.row(i) /= p.row(i).sum();
+  }
+  const double d = options.damping;
+  Eigen::VectorXd t = Eigen::VectorXd::Zero(6);
+  t(kitchen) = 0.75;
+  t(mouse) = 0.25;
+  const Eigen::VectorXd expected =
+      (1 - d) * (Eigen::MatrixXd::Identity(6, 6) - d * p.transpose()).partialPivLu().solve(t);
+  // Unnormalised teleport weights are normalised.
+  const std::vector<float> v = graph.PageRank({{uint32_t(kitchen), 3.0f}, {uint32_t(mouse), 1.0f}});
+  ASSERT_EQ(v.size(), 6u);
+  for (int i = 0; i < 6; ++i) EXPECT_NEAR(v[i], expected(i), 1e-6) << "node " << i;
+  EXPECT_GT(v[stove], v[cook]);  // one step from the kitchen against two
+  EXPECT_EQ(v[eat], 0.0f);       // unreachable
+  // The global PageRank is the same walk from a uniform teleport.
+  const Eigen::VectorXd global = (1 - d) * (Eigen::MatrixXd::Identity(6, 6) - d * p.transpose())
+                                               .partialPivLu()
+                                               .solve(Eigen::VectorXd::Constant(6, 1.0 / 6));
+  for (int i = 0; i < 6; ++i) EXPECT_NEAR(graph.GlobalPageRank()[i], global(i), 1e-6);
+  EXPECT_EQ(graph.PageRank({}), std::vector<float>(6, 0.0f));
+  EXPECT_THROW(graph.PageRank({{6u, 1.0f}}), Error);
+  // Without definition edges only the pointers are left.
+  options.gloss_edge_weight = 0;
+  EXPECT_EQ(WordNetGraph(*wn, options).EdgeCount(), 4u);
+  options.damping = 1;
+  EXPECT_THROW(WordNetGraph(*wn, options), Error);
+}
+
+TEST(WordNetGraph, ACacheFileGivesTheSameWalkAndABadOneIsReplaced) {
+  const auto wn = WordNet::Open(WriteTinyWordNet(testing_util::ScratchDir() / "wn"));
+  const fs::path cache = testing_util::ScratchDir() / "cache";
+  const WordNetGraphOptions options;
+  const fs::path file = cache / WordNetGraph::CacheFileName(*wn, options);
+  const auto built = WordNetGraph::Cached(*wn, options, cache);
+  ASSERT_TRUE(fs::exists(file));
+  const auto loaded = WordNetGraph::Cached(*wn, options, cache);
+  EXPECT_EQ(loaded->NodeCount(), built->NodeCount());
+  EXPECT_EQ(loaded->EdgeCount(), built->EdgeCount());
+  EXPECT_EQ(loaded->GlobalPageRank(), built->GlobalPageRank());
+  const std::vector<std::pair<uint32_t, float>> teleport = {{1u, 1.0f}};
+  EXPECT_EQ(loaded->PageRank(teleport), built->PageRank(teleport));
+  EXPECT_EQ(loaded->Node(wn->Senses("cook", WordPos::kVerb)[0].synset), 5);
+  // Other options are another file.
+  WordNetGraphOptions other = options;
+  other.gloss_edge_weight = 0.5;
+  EXPECT_NE(WordNetGraph::CacheFileName(*wn, other), file.filename().string());
+  // A truncated file, or one whose edges point outside the graph, is rebuilt.
+  const std::string good = ReadFileToString(file);
+  for (const std::string& bad : {good.substr(0, good.size() / 2), [&] {
+                                   std::string b = good;
+                                   b[24 + 8 * 6 + 4 * 7] = char(0xFF);  // first edge source
+                                   return b;
+                                 }()}) {
+    testing_util::WriteBytes(file, bad);
+    const auto rebuilt = WordNetGraph::Cached(*wn, options, cache);
+    EXPECT_EQ(rebuilt->EdgeCount(), built->EdgeCount());
+    EXPECT_EQ(rebuilt->PageRank(teleport), built->PageRank(teleport));
+    EXPECT_EQ(ReadFileToString(file), good);
+  }
+  // No cache folder, or one that cannot be written, only costs the build.
+  EXPECT_EQ(WordNetGraph::Cached(*wn, options, {})->EdgeCount(), built->EdgeCount());
+  testing_util::WriteBytes(testing_util::ScratchDir() / "a-file", "x");
+  EXPECT_EQ(WordNetGraph::Cached(*wn, options, testing_util::ScratchDir() / "a-file" / "sub")->EdgeCount(),
+            built->EdgeCount());
 }
 
 TEST(WordNet, BadDatabasesAreFileErrors) {
