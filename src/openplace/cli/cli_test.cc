@@ -393,6 +393,17 @@ TEST(Cli, CalibrateQueryAndEvalSelect) {
   double total = 0;
   for (const auto& r : qj["all_scores"]) total += r["score"].get<double>();
   EXPECT_NEAR(total, 1, 1e-6);
+  // How the instruction was read: a distribution over types, most likely
+  // first, and the toilet is a bathroom's.
+  ASSERT_FALSE(qj["instruction_types"].empty());
+  double read_total = 0, previous = 2;
+  for (const auto& t : qj["instruction_types"]) {
+    EXPECT_LE(t["probability"].get<double>(), previous);
+    previous = t["probability"].get<double>();
+    read_total += previous;
+  }
+  EXPECT_NEAR(read_total, 1, 1e-6);
+  EXPECT_EQ(qj["instruction_types"][0]["type"], "bathroom");
   // Rooms come in score order, each with a goal inside its polygon.
   const BuildingLayout layout = ReadLayout(dir / "m31" / "map.json");
   double last = 2;
@@ -413,6 +424,7 @@ TEST(Cli, CalibrateQueryAndEvalSelect) {
   const ProcessResult text = Openplace("query " + map + " \"time to sleep\" --alpha 0.3 --calibration " + cal.string());
   ASSERT_EQ(text.code, 0) << text.err;
   EXPECT_NE(text.out.find("With probability at least 70%, this set holds a room that fits"), std::string::npos) << text.out;
+  EXPECT_NE(text.out.find("read as: bedroom"), std::string::npos) << text.out;
   const ProcessResult every = Openplace("query " + map + " \"time to sleep\" --alpha 0.3 --coverage all --calibration " + cal.string());
   EXPECT_NE(every.out.find("holds every room that fits"), std::string::npos) << every.out;
   // RAPS and the unrestricted alpha*.

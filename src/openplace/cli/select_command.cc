@@ -176,6 +176,9 @@ int RunQuery(const QueryCommandOptions& options, const GlobalFlags& flags, std::
     j["calibration_samples"] = r.calibration_samples;
     j["informative"] = r.informative;
     j["guarantee"] = r.guarantee;
+    nlohmann::ordered_json read_as = nlohmann::ordered_json::array();
+    for (const auto& [type, p] : r.instruction_types) read_as.push_back({{"type", type}, {"probability", p}});
+    j["instruction_types"] = read_as;
     out << j.dump() << "\n";
     return 0;
   }
@@ -189,7 +192,18 @@ int RunQuery(const QueryCommandOptions& options, const GlobalFlags& flags, std::
         << room.centroid.y() << ")  goal (" << room.goal.x() << ", " << room.goal.y() << ")\n";
     out.unsetf(std::ios::floatfield);
   }
-  if (!flags.quiet) out << r.guarantee << "\n";
+  if (!flags.quiet) {
+    out << r.guarantee << "\n";
+    if (!r.instruction_types.empty()) {
+      // How the instruction was read: the types above 5 %, at most four.
+      out << "  read as:";
+      for (size_t k = 0; k < r.instruction_types.size() && k < 4; ++k) {
+        if (k > 0 && r.instruction_types[k].second < 0.05) break;
+        out << (k ? ", " : " ") << r.instruction_types[k].first << " " << int(std::lround(100 * r.instruction_types[k].second)) << " %";
+      }
+      out << "\n";
+    }
+  }
   return 0;
 }
 

@@ -719,6 +719,14 @@ QueryResult QueryEmbedded(const BuildingMap& map_in, const Calibration* calibrat
     scoring.direct_scale = map.encoder.logit_scale;
   }
   const std::vector<double> scores = ScoreRooms(map, evidence, scoring);
+  if (scoring.type_scale != 0) {
+    const std::vector<double> p = InstructionTypeProbabilities(map, evidence.type_cosines, scoring.instruction_scale);
+    for (size_t t = 0; t < p.size() && t < map.posterior_types.size(); ++t) {
+      if (p[t] > 0) result.instruction_types.emplace_back(map.posterior_types[t], p[t]);
+    }
+    std::stable_sort(result.instruction_types.begin(), result.instruction_types.end(),
+                     [](const auto& a, const auto& b) { return a.second > b.second; });
+  }
   bool any_room = false;
   for (const MapRoom& room : map.rooms) any_room = any_room || room.embedding.informative() || room.has_shape();
   result.informative = text.squaredNorm() > 0 && any_room;

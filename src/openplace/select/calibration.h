@@ -193,6 +193,10 @@ struct QueryResult {
   int calibration_samples = 0;
   bool informative = true;          // false when the instruction or the map told the encoder nothing
   std::string guarantee;            // one line a person can read
+  // How the instruction was read: P(type | instruction) over the map's
+  // posterior types, most likely first (empty when the scores do not go
+  // through types, e.g. `--scoring direct` or no calibration).
+  std::vector<std::pair<std::string, double>> instruction_types;
 };
 
 // Scores the map's rooms for the instruction and selects the set. Throws
