@@ -1,5 +1,7 @@
 // End-to-end tests of the openplace binary: exit codes, messages, outputs.
 #include <gtest/gtest.h>
+
+#include "openplace/testing/wordnet.h"
 #include <sys/wait.h>
 
 #include <unistd.h>
@@ -15,7 +17,7 @@
 
 #include "openplace/cli/commands.h"
 #include "openplace/io/layout.h"
-#include "openplace/util/test_util.h"
+#include "openplace/testing/test_util.h"
 #include "openplace/io/ply.h"
 #include "openplace/io/read.h"
 #include "openplace/io/png.h"
@@ -266,7 +268,7 @@ TEST(Cli, QuietWorksBeforeAndAfterTheSubcommand) {
 }
 
 TEST(Cli, SnapBuildAndEvalClassifyOnASyntheticBuilding) {
-  if (!fs::exists("/usr/share/wordnet/data.noun") && !std::getenv("OPENPLACE_WORDNET_DIR")) GTEST_SKIP() << "no WordNet";
+  if (!testing_util::HaveWordNet()) GTEST_SKIP() << "no WordNet";
   const fs::path dir = Scratch();
   ASSERT_EQ(Openplace("synth --quiet --seed 9 --points 300000 --rooms-per-floor 6 --out " + (dir / "b").string()).code, 0);
   const std::string scan = (dir / "b" / "scan.ply").string(), truth = (dir / "b" / "truth.json").string();
@@ -354,7 +356,7 @@ TEST(Cli, ConformalOnScoreFilesKnownAnswer) {
 }
 
 TEST(Cli, CalibrateQueryAndEvalSelect) {
-  if (!fs::exists("/usr/share/wordnet/data.noun") && !std::getenv("OPENPLACE_WORDNET_DIR")) GTEST_SKIP() << "no WordNet";
+  if (!testing_util::HaveWordNet()) GTEST_SKIP() << "no WordNet";
   const fs::path dir = Scratch();
   std::string maps, truths;
   for (int seed : {31, 32, 33}) {
@@ -457,7 +459,7 @@ TEST(Cli, CalibrateQueryAndEvalSelect) {
 }
 
 TEST(Cli, UnlabelledScansAndTwoDMapsBuildAndQueryByShape) {
-  if (!fs::exists("/usr/share/wordnet/data.noun") && !std::getenv("OPENPLACE_WORDNET_DIR")) GTEST_SKIP() << "no WordNet";
+  if (!testing_util::HaveWordNet()) GTEST_SKIP() << "no WordNet";
   const fs::path dir = Scratch();
   ASSERT_EQ(Openplace("synth --quiet --seed 21 --points 300000 --rooms-per-floor 7 --out " + (dir / "b").string()).code, 0);
   const std::string scan = (dir / "b" / "scan.ply").string();
@@ -581,7 +583,7 @@ TEST(Cli, BuildAndQueryWithTheNativeClipEncoder) {
   ASSERT_EQ(img.code, 0) << img.err;
   EXPECT_EQ(nlohmann::json::parse(img.out)["vectors"].size(), 1u);
   const ProcessResult lex = Openplace("embed --text kitchen bedroom");
-  if (fs::exists("/usr/share/wordnet/data.noun")) {
+  if (testing_util::HaveWordNet()) {
     ASSERT_EQ(lex.code, 0) << lex.err;
     EXPECT_EQ(nlohmann::json::parse(lex.out)["encoder"].get<std::string>().rfind("lexical/", 0), 0u);
   }

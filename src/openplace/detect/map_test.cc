@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include "openplace/testing/wordnet.h"
+
 #include <cstring>
 #include <limits>
 
@@ -10,13 +12,13 @@
 #include "openplace/synth/synth.h"
 #include "openplace/util/atomic_file.h"
 #include "openplace/util/error.h"
-#include "openplace/util/test_util.h"
+#include "openplace/testing/test_util.h"
 
 namespace openplace {
 namespace {
 namespace fs = std::filesystem;
 
-bool HaveWordNet() { return fs::exists(WordNet::DefaultDirectory() / "data.noun"); }
+using testing_util::HaveWordNet;
 
 const synth::SynthResult& Scene() {
   static const synth::SynthResult scene = [] {

@@ -14,7 +14,7 @@
 #include "openplace/encode/clip_tokenizer.h"
 #include "openplace/encode/safetensors.h"
 #include "openplace/util/atomic_file.h"
-#include "openplace/util/test_util.h"
+#include "openplace/testing/test_util.h"
 
 namespace openplace {
 namespace {

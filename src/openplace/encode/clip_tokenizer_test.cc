@@ -3,7 +3,7 @@
 #include <gtest/gtest.h>
 
 #include "openplace/util/error.h"
-#include "openplace/util/test_util.h"
+#include "openplace/testing/test_util.h"
 
 namespace openplace {
 namespace {

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include "openplace/testing/wordnet.h"
+
 #include "openplace/encode/encoder.h"
 #include "openplace/util/error.h"
 
@@ -10,7 +12,7 @@ namespace {
 
 // These tests read the installed WordNet 3.0 (Debian's wordnet-base, which
 // `make deps` installs); without it they skip.
-bool HaveWordNet() { return std::filesystem::exists(WordNet::DefaultDirectory() / "data.noun"); }
+using testing_util::HaveWordNet;
 
 const LexicalEncoder& Encoder() {
   static const LexicalEncoder encoder;

@@ -5,7 +5,7 @@
 #include <cmath>
 #include <cstring>
 
-#include "openplace/util/test_util.h"
+#include "openplace/testing/test_util.h"
 
 namespace openplace {
 namespace {

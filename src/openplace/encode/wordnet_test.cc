@@ -10,7 +10,7 @@
 #include "openplace/encode/wordnet_graph.h"
 #include "openplace/util/atomic_file.h"
 #include "openplace/util/error.h"
-#include "openplace/util/test_util.h"
+#include "openplace/testing/test_util.h"
 
 namespace openplace {
 namespace {

@@ -156,7 +156,7 @@ PointCloud ReadPcd(const std::filesystem::path& path, const ReadOptions& options
   PointCloud cloud;
   io_internal::AxisRecenter recenter{options.recenter_beyond};
   CheckMemoryBudget(points * (12 + (irgb >= 0 ? 3 : 0) + (ilabel >= 0 ? 4 : 0) + (iinstance >= 0 ? 4 : 0)),
-                    path.string() + ": reading " + std::to_string(points) + " points");
+                    "reading " + std::to_string(points) + " points", path);
   ResizeForBulkFill(cloud.positions, points);
   if (irgb >= 0) ResizeForBulkFill(cloud.colors, points);
   if (ilabel >= 0) ResizeForBulkFill(cloud.labels, points);

@@ -5,7 +5,7 @@
 #include <cstring>
 
 #include "openplace/io/read.h"
-#include "openplace/util/test_util.h"
+#include "openplace/testing/test_util.h"
 
 namespace openplace {
 namespace {

@@ -472,7 +472,7 @@ PointCloud ReadPly(const std::filesystem::path& path, const ReadOptions& options
       {
         const Attributes a = AttributesOf(layout);
         CheckMemoryBudget(el.count * (12 + (a.colors ? 3 : 0) + (a.labels ? 4 : 0) + (a.instances ? 4 : 0)),
-                          path.string() + ": reading " + std::to_string(el.count) + " vertices");
+                          "reading " + std::to_string(el.count) + " vertices", path);
       }
       Allocate(mesh.vertices, el.count, AttributesOf(layout));
       io_internal::AxisRecenter recenter{options.recenter_beyond};

@@ -6,7 +6,7 @@
 #include <cstring>
 
 #include "openplace/io/read.h"
-#include "openplace/util/test_util.h"
+#include "openplace/testing/test_util.h"
 #include "openplace/util/error.h"
 #include "openplace/util/memory.h"
 #include "openplace/util/logging.h"

@@ -2,7 +2,7 @@
 
 #include <gtest/gtest.h>
 
-#include "openplace/util/test_util.h"
+#include "openplace/testing/test_util.h"
 
 namespace openplace {
 namespace {

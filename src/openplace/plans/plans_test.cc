@@ -9,7 +9,7 @@
 #include "openplace/segment/polygonize.h"
 #include "openplace/synth/synth.h"
 #include "openplace/util/error.h"
-#include "openplace/util/test_util.h"
+#include "openplace/testing/test_util.h"
 
 namespace openplace {
 namespace {

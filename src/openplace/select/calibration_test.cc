@@ -6,7 +6,7 @@
 
 #include "openplace/util/error.h"
 #include "openplace/util/random.h"
-#include "openplace/util/test_util.h"
+#include "openplace/testing/test_util.h"
 
 namespace openplace {
 namespace {

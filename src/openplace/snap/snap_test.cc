@@ -7,7 +7,7 @@
 
 #include "openplace/synth/synth.h"
 #include "openplace/util/error.h"
-#include "openplace/util/test_util.h"
+#include "openplace/testing/test_util.h"
 
 namespace openplace {
 namespace {

@@ -3,7 +3,7 @@
 #include <gtest/gtest.h>
 #include "openplace/io/layout.h"
 
-#include "openplace/util/test_util.h"
+#include "openplace/testing/test_util.h"
 
 #include <algorithm>
 #include <filesystem>

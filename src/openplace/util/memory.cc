@@ -39,11 +39,21 @@ uint64_t MemoryBudgetBytes() {
 
 void SetMemoryBudgetBytes(uint64_t bytes) { g_budget.store(bytes); }
 
+namespace {
+std::string OverBudget(uint64_t bytes, uint64_t budget, const std::string& what) {
+  return what + " would need " + Gigabytes(bytes) + ", over the memory budget of " + Gigabytes(budget) +
+         " (--max-memory; by default half of the physical memory)";
+}
+}  // namespace
+
 void CheckMemoryBudget(uint64_t bytes, const std::string& what) {
   const uint64_t budget = MemoryBudgetBytes();
-  if (bytes <= budget) return;
-  throw Error(what + " would need " + Gigabytes(bytes) + ", over the memory budget of " + Gigabytes(budget) +
-              " (--max-memory; by default half of the physical memory)");
+  if (bytes > budget) throw Error(OverBudget(bytes, budget, what));
+}
+
+void CheckMemoryBudget(uint64_t bytes, const std::string& what, const std::filesystem::path& file) {
+  const uint64_t budget = MemoryBudgetBytes();
+  if (bytes > budget) throw FileError(file.string(), OverBudget(bytes, budget, what));
 }
 
 uint64_t ParseByteSize(const std::string& text) {

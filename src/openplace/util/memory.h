@@ -1,6 +1,7 @@
 #pragma once
 #include <cstddef>
 #include <cstdint>
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -23,6 +24,9 @@ void SetMemoryBudgetBytes(uint64_t bytes);  // 0 restores the default
 // Throws Error before an allocation of `bytes` for `what` that exceeds the
 // budget, naming what needed how much and the budget.
 void CheckMemoryBudget(uint64_t bytes, const std::string& what);
+// The same for work that an input file asks for (its header's counts): a
+// FileError naming the file.
+void CheckMemoryBudget(uint64_t bytes, const std::string& what, const std::filesystem::path& file);
 
 // "8G", "512M", "2.5G", "1000000" (bytes); throws Error for anything else.
 uint64_t ParseByteSize(const std::string& text);

@@ -1,5 +1,6 @@
 #pragma once
-// Helpers for the io tests: a per-test scratch directory and raw file writing.
+// Test-only helpers (never linked into the library or the CLI): a per-test
+// scratch directory, raw file writing, and checks for the library's errors.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -7,6 +8,9 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <typeinfo>
+
+#include "openplace/util/error.h"
 
 namespace openplace::testing_util {
 
@@ -32,15 +36,25 @@ void AppendRaw(std::string& out, T value, bool big_endian = false) {
   out.append(bytes, sizeof(T));
 }
 
-// Runs fn, expects a FileError whose message contains `needle`.
-template <typename Fn>
-void ExpectFileError(Fn fn, const std::string& needle) {
+// Runs fn, expects an exception of type E whose message contains `needle`;
+// any other exception, or none, fails the test.
+template <typename E, typename Fn>
+void ExpectErrorOfType(Fn fn, const std::string& needle) {
   try {
     fn();
-    ADD_FAILURE() << "expected an error containing '" << needle << "'";
-  } catch (const std::exception& e) {
+    ADD_FAILURE() << "expected a " << typeid(E).name() << " containing '" << needle << "'";
+  } catch (const E& e) {
     EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << "message: " << e.what();
+  } catch (const std::exception& e) {
+    ADD_FAILURE() << "expected a " << typeid(E).name() << " containing '" << needle << "', got " << typeid(e).name()
+                  << ": " << e.what();
   }
+}
+
+// A FileError (an error about one input file) whose message contains `needle`.
+template <typename Fn>
+void ExpectFileError(Fn fn, const std::string& needle) {
+  ExpectErrorOfType<FileError>(fn, needle);
 }
 
 }  // namespace openplace::testing_util
