@@ -575,24 +575,53 @@ void PrepareForQueries(BuildingMap& map) {
   }
 }
 
+namespace {
+
+// y = M x for a column-major M (rows x cols), skipping zero entries of x.
+// The build targets the x86-64 baseline (SSE2), and this product is most of
+// a query's time (300 x 4096 for a 100-room building); an AVX2 + FMA copy,
+// chosen once at run time (not by an ifunc resolver, which ThreadSanitizer
+// cannot load), runs it about twice as fast on the machines that have it.
+template <typename Dummy = void>
+void ProductColumns(const float* m, Eigen::Index rows, Eigen::Index cols, const float* x, float* y) {
+  for (Eigen::Index r = 0; r < rows; ++r) y[r] = 0;
+  for (Eigen::Index c = 0; c < cols; ++c) {
+    const float xc = x[c];
+    if (xc == 0) continue;
+    const float* column = m + c * rows;
+    for (Eigen::Index r = 0; r < rows; ++r) y[r] += xc * column[r];
+  }
+}
+
+#if defined(__x86_64__) && defined(__GNUC__)
+__attribute__((target("avx2,fma"))) void ProductColumnsAvx2(const float* m, Eigen::Index rows, Eigen::Index cols,
+                                                             const float* x, float* y) {
+  ProductColumns<>(m, rows, cols, x, y);
+}
+#endif
+
+void Product(const Eigen::MatrixXf& m, const Eigen::VectorXf& x, Eigen::VectorXf& y) {
+  y.resize(m.rows());
+#if defined(__x86_64__) && defined(__GNUC__)
+  static const bool avx2 = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+  if (avx2) {
+    ProductColumnsAvx2(m.data(), m.rows(), m.cols(), x.data(), y.data());
+    return;
+  }
+#endif
+  ProductColumns<>(m.data(), m.rows(), m.cols(), x.data(), y.data());
+}
+
+}  // namespace
+
 std::vector<double> RoomSimilarities(const BuildingMap& map, const Eigen::VectorXf& text) {
   std::vector<double> similarities(map.rooms.size(), 0);
   if (map.query_matrix.rows() == 0) return similarities;  // no informative room
   Require(map.query_matrix.cols() == text.size(), "lookup: text and room embeddings differ in dimension");
-  // Cosines of every representative. A lexical text embedding has a few
-  // hundred non-zeros out of thousands: summing only their columns is ~10x
-  // faster than the dense product.
+  // Cosines of every representative; only the columns of the text's
+  // non-zero entries are summed (a sparse text costs its non-zeros).
   Eigen::VectorXf cos;
-  size_t nonzero = 0;
-  for (Eigen::Index d = 0; d < text.size(); ++d) nonzero += text[d] != 0;
-  if (nonzero * 4 < size_t(text.size())) {
-    cos = Eigen::VectorXf::Zero(map.query_matrix.rows());
-    for (Eigen::Index d = 0; d < text.size(); ++d) {
-      if (text[d] != 0) cos.noalias() += text[d] * map.query_matrix.col(d);
-    }
-  } else {
-    cos.noalias() = map.query_matrix * text;
-  }
+  Product(map.query_matrix, text, cos);
   std::vector<int> seen(map.rooms.size(), 0);
   for (Eigen::Index r = 0; r < cos.size(); ++r) {
     const size_t i = size_t(map.query_room[size_t(r)]);
