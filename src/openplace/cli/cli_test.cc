@@ -113,9 +113,39 @@ TEST(Cli, ErrorsAreOneLineNonZeroAndNameTheFile) {
   EXPECT_NE(budget.err.find("memory budget of 0.00 GB (--max-memory"), std::string::npos) << budget.err;
   EXPECT_FALSE(fs::exists(dir / "seg"));
   const ProcessResult size = Openplace("--max-memory 8X info " + (dir / "s" / "scan.ply").string());
-  EXPECT_EQ(size.code, 1);
+  EXPECT_EQ(size.code, 2);  // a usage error
   EXPECT_NE(size.err.find("--max-memory"), std::string::npos) << size.err;
   EXPECT_EQ(Openplace("info --max-memory 1G " + (dir / "s" / "scan.ply").string()).code, 0);
+}
+
+TEST(Cli, UsageErrorsExitTwoOnOneLineAndInputBytesAreEscaped) {
+  const fs::path dir = Scratch();
+  // Option-parser errors: exit 2, one line that names the command and its help.
+  for (const std::string& args : {std::string("build ") + (dir / "nothere.ply").string(), std::string("segment --bogus x"),
+                                  std::string("query"), std::string("--max-memory 3Q info x"), std::string("")}) {
+    const ProcessResult r = Openplace(args);
+    EXPECT_EQ(r.code, 2) << args << ": " << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << args << ": " << r.err;
+    EXPECT_NE(r.err.find("usage error"), std::string::npos) << r.err;
+  }
+  EXPECT_NE(Openplace("segment --bogus x").err.find("see openplace segment --help"), std::string::npos);
+  EXPECT_EQ(Openplace("--help").code, 0);
+  // A header with an escape sequence and a byte that is not UTF-8: the
+  // message quotes them escaped, on one line, without the raw bytes.
+  testing_util::WriteBytes(dir / "fmt.ply", "ply\nformat asc\x1b[31mii\xff 1.0\nelement vertex 1\nproperty float x\nend_header\n1\n");
+  const ProcessResult fmt = Openplace("info " + (dir / "fmt.ply").string());
+  EXPECT_EQ(fmt.code, 1);
+  EXPECT_NE(fmt.err.find("asc\\x1B[31mii\\xFF"), std::string::npos) << fmt.err;
+  EXPECT_EQ(fmt.err.find('\x1b'), std::string::npos);
+  EXPECT_EQ(fmt.err.find('\xff'), std::string::npos);
+  // JSON errors name the file and the problem, not the parser's internal tag.
+  testing_util::WriteBytes(dir / "rooms.json", "{\"rooms\": [\x01");
+  const ProcessResult json = Openplace("snap --rooms " + (dir / "rooms.json").string() + " " + (dir / "fmt.ply").string() +
+                                       " --out " + (dir / "s").string());
+  EXPECT_EQ(json.code, 1);
+  EXPECT_NE(json.err.find("rooms.json"), std::string::npos) << json.err;
+  EXPECT_EQ(json.err.find("json.exception"), std::string::npos) << json.err;
+  EXPECT_EQ(std::count(json.err.begin(), json.err.end(), '\n'), 1) << json.err;
 }
 
 TEST(Cli, SegmentThenEvalOnASyntheticBuilding) {

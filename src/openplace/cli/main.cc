@@ -5,6 +5,7 @@
 #include <map>
 
 #include "openplace/cli/commands.h"
+#include "openplace/cli/terminal.h"
 #include "openplace/util/error.h"
 #include "openplace/util/memory.h"
 #include "openplace/util/version.h"
@@ -84,15 +85,22 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    if (e.get_exit_code() == 0) return app.exit(e);  // --help, --version
+    // A usage error: one line, exit 2 (errors while running exit 1).
+    std::string command = "openplace";
+    for (const CLI::App* sub : app.get_subcommands()) command += " " + sub->get_name();
+    std::fflush(stdout);
+    std::fprintf(stderr, "%s: usage error: %s (see %s --help)\n", command.c_str(), cli::PrintableMessage(e.what()).c_str(),
+                 command.c_str());
+    return 2;
   }
   cli::InstallLogSink(flags);
   if (!max_memory.empty()) {
     try {
       SetMemoryBudgetBytes(ParseByteSize(max_memory));
     } catch (const std::exception& e) {
-      std::fprintf(stderr, "openplace: error: --max-memory: %s\n", e.what());
-      return 1;
+      std::fprintf(stderr, "openplace: usage error: --max-memory: %s\n", cli::PrintableMessage(e.what()).c_str());
+      return 2;
     }
   }
   for (CLI::App* sub : app.get_subcommands()) {
@@ -100,7 +108,7 @@ int main(int argc, char** argv) {
       return runners.at(sub)();
     } catch (const std::exception& e) {
       std::fflush(stdout);
-      std::fprintf(stderr, "openplace %s: error: %s\n", sub->get_name().c_str(), e.what());
+      std::fprintf(stderr, "openplace %s: error: %s\n", sub->get_name().c_str(), cli::PrintableMessage(e.what()).c_str());
       return 1;
     }
   }

@@ -7,13 +7,60 @@
 
 namespace openplace::cli {
 
+std::string PrintableMessage(const std::string& message) {
+  std::string in = message;
+  // nlohmann-json prefixes its messages with its own tag; the file and the
+  // problem are what a user acts on.
+  for (size_t at = in.find("[json.exception."); at != std::string::npos; at = in.find("[json.exception.", at)) {
+    const size_t close = in.find("] ", at);
+    if (close == std::string::npos) break;
+    in.erase(at, close + 2 - at);
+  }
+  std::string out;
+  char hex[8];
+  size_t i = 0;
+  while (i < in.size() && out.size() < 1000) {
+    const auto c = static_cast<unsigned char>(in[i]);
+    // The length of a valid UTF-8 sequence starting here, or 0.
+    size_t length = 0;
+    if (c >= 0x20 && c < 0x7F) {
+      length = 1;
+    } else if (c >= 0xC2 && c <= 0xF4) {
+      const size_t want = c < 0xE0 ? 2 : c < 0xF0 ? 3 : 4;
+      length = want;
+      for (size_t k = 1; k < want; ++k) {
+        if (i + k >= in.size() || (static_cast<unsigned char>(in[i + k]) & 0xC0) != 0x80) length = 0;
+      }
+      // Overlong 3- and 4-byte forms, surrogates and code points past U+10FFFF.
+      if (length == 3) {
+        const auto d = static_cast<unsigned char>(in[i + 1]);
+        if ((c == 0xE0 && d < 0xA0) || (c == 0xED && d >= 0xA0)) length = 0;
+      } else if (length == 4) {
+        const auto d = static_cast<unsigned char>(in[i + 1]);
+        if ((c == 0xF0 && d < 0x90) || (c == 0xF4 && d >= 0x90)) length = 0;
+      }
+    }
+    if (length == 0) {
+      std::snprintf(hex, sizeof hex, "\\x%02X", c);
+      out += hex;
+      ++i;
+    } else {
+      out.append(in, i, length);
+      i += length;
+    }
+  }
+  if (i < in.size()) out += "...";
+  return out;
+}
+
 void InstallLogSink(const GlobalFlags& flags) {
   const bool quiet = flags.quiet, verbose = flags.verbose;
   SetLogSink([quiet, verbose](LogLevel level, std::string_view message) {
     if (level == LogLevel::kDebug && !verbose) return;
     if (level == LogLevel::kInfo && quiet) return;
     const char* prefix = level == LogLevel::kWarning ? "warning: " : level == LogLevel::kError ? "error: " : "";
-    std::fprintf(stderr, "openplace: %s%.*s\n", prefix, static_cast<int>(message.size()), message.data());
+    const std::string printable = PrintableMessage(std::string(message));
+    std::fprintf(stderr, "openplace: %s%s\n", prefix, printable.c_str());
   });
 }
 

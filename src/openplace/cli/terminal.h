@@ -10,6 +10,13 @@
 
 namespace openplace::cli {
 
+// An error message made safe for one terminal line: control characters,
+// DEL and bytes that are not valid UTF-8 (which come from the input a
+// message quotes) become \xNN, a library's internal tag such as
+// "[json.exception.parse_error.101] " is dropped, and the whole is cut at
+// 1,000 characters.
+std::string PrintableMessage(const std::string& message);
+
 struct GlobalFlags {
   bool quiet = false;
   bool verbose = false;
