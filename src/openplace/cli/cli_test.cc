@@ -1,7 +1,6 @@
 // End-to-end tests of the openplace binary: exit codes, messages, outputs.
 #include <gtest/gtest.h>
-
-#include "openplace/testing/wordnet.h"
+#include <signal.h>
 #include <sys/wait.h>
 
 #include <unistd.h>
@@ -18,6 +17,7 @@
 #include "openplace/cli/commands.h"
 #include "openplace/io/layout.h"
 #include "openplace/testing/test_util.h"
+#include "openplace/testing/wordnet.h"
 #include "openplace/io/ply.h"
 #include "openplace/io/read.h"
 #include "openplace/io/png.h"
@@ -146,6 +146,44 @@ TEST(Cli, UsageErrorsExitTwoOnOneLineAndInputBytesAreEscaped) {
   EXPECT_NE(json.err.find("rooms.json"), std::string::npos) << json.err;
   EXPECT_EQ(json.err.find("json.exception"), std::string::npos) << json.err;
   EXPECT_EQ(std::count(json.err.begin(), json.err.end(), '\n'), 1) << json.err;
+}
+
+TEST(Cli, AnInterruptedBuildRemovesItsTemporaryMapAndExits130) {
+  if (!testing_util::HaveWordNet()) GTEST_SKIP() << "no WordNet";
+  const fs::path dir = Scratch();
+  ASSERT_EQ(Openplace("synth --quiet --seed 3 --points 1500000 --rooms-per-floor 10 --out " + (dir / "b").string()).code, 0);
+  const std::string scan = (dir / "b" / "scan.ply").string(), out = (dir / "m").string();
+  const pid_t pid = ::fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    std::freopen("/dev/null", "w", stdout);
+    std::freopen("/dev/null", "w", stderr);
+    ::execl(OPENPLACE_BINARY, OPENPLACE_BINARY, "build", scan.c_str(), "--out", out.c_str(), static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  // Wait (at most 60 s) until the build is writing its temporary map.
+  const auto temporaries = [&] {
+    int n = 0;
+    for (const auto& e : fs::directory_iterator(dir)) n += e.path().filename().string().rfind(".m.tmp-", 0) == 0;
+    return n;
+  };
+  int status = 0;
+  bool running = true;
+  for (int i = 0; i < 6000 && temporaries() == 0; ++i) {
+    if (::waitpid(pid, &status, WNOHANG) == pid) {
+      running = false;
+      break;
+    }
+    ::usleep(10000);
+  }
+  ASSERT_TRUE(running) << "the build ended before it could be interrupted";
+  ASSERT_EQ(temporaries(), 1);
+  ::kill(pid, SIGINT);
+  ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 130);
+  EXPECT_EQ(temporaries(), 0);
+  EXPECT_FALSE(fs::exists(dir / "m"));
 }
 
 TEST(Cli, SegmentThenEvalOnASyntheticBuilding) {

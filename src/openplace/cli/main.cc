@@ -103,9 +103,14 @@ int main(int argc, char** argv) {
       return 2;
     }
   }
+  cli::InstallInterruptHandler();
   for (CLI::App* sub : app.get_subcommands()) {
     try {
       return runners.at(sub)();
+    } catch (const cli::InterruptedError&) {
+      std::fflush(stdout);
+      std::fprintf(stderr, "openplace %s: interrupted; its unfinished outputs were removed\n", sub->get_name().c_str());
+      return 128 + cli::InterruptSignal();
     } catch (const std::exception& e) {
       std::fflush(stdout);
       std::fprintf(stderr, "openplace %s: error: %s\n", sub->get_name().c_str(), cli::PrintableMessage(e.what()).c_str());

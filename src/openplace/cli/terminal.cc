@@ -2,6 +2,8 @@
 
 #include <unistd.h>
 
+#include <csignal>
+
 #include <cstdio>
 #include <mutex>
 
@@ -64,13 +66,32 @@ void InstallLogSink(const GlobalFlags& flags) {
   });
 }
 
+namespace {
+volatile std::sig_atomic_t g_signal = 0;
+
+extern "C" void OnInterrupt(int signal) { g_signal = signal; }
+}  // namespace
+
+void InstallInterruptHandler() {
+  struct sigaction action {};
+  action.sa_handler = OnInterrupt;
+  sigemptyset(&action.sa_mask);
+  action.sa_flags = SA_RESETHAND;  // the second signal takes the default action
+  sigaction(SIGINT, &action, nullptr);
+  sigaction(SIGTERM, &action, nullptr);
+}
+
+int InterruptSignal() { return g_signal; }
+
 ProgressPrinter::ProgressPrinter(const GlobalFlags& flags) : enabled_(!flags.quiet && ::isatty(STDERR_FILENO)) {}
 
 ProgressPrinter::~ProgressPrinter() { Finish(); }
 
 ProgressCallback ProgressPrinter::Callback() {
-  if (!enabled_) return {};
-  return [this](std::string_view stage, double fraction) { Update(stage, fraction); };
+  return [this](std::string_view stage, double fraction) {
+    if (g_signal != 0) throw InterruptedError();
+    if (enabled_) Update(stage, fraction);
+  };
 }
 
 void ProgressPrinter::Update(std::string_view stage, double fraction) {

@@ -6,6 +6,7 @@
 #include <string>
 #include <string_view>
 
+#include "openplace/util/error.h"
 #include "openplace/util/logging.h"
 
 namespace openplace::cli {
@@ -25,10 +26,26 @@ struct GlobalFlags {
 // Installs the stderr log sink (info hidden when quiet).
 void InstallLogSink(const GlobalFlags& flags);
 
+// SIGINT and SIGTERM: the first one asks the running command to stop at its
+// next progress report, where it throws InterruptedError; its temporary
+// outputs are then removed as on any error, and nothing half-written is
+// left. A second signal of the same kind ends the process at once (the
+// default action, restored by the first).
+void InstallInterruptHandler();
+// The signal received (SIGINT, SIGTERM), or 0.
+int InterruptSignal();
+
+class InterruptedError : public Error {
+ public:
+  InterruptedError() : Error("interrupted") {}
+};
+
 class ProgressPrinter {
  public:
   explicit ProgressPrinter(const GlobalFlags& flags);
   ~ProgressPrinter();
+  // Draws progress when enabled; always throws InterruptedError once a
+  // signal asked to stop.
   ProgressCallback Callback();
   void Finish();
 
