@@ -6,6 +6,7 @@
 #include "openplace/cli/commands.h"
 #include "openplace/eval/plot.h"
 #include "openplace/eval/segment_metrics.h"
+#include "openplace/select/set_metrics.h"
 #include "openplace/util/random.h"
 #include <cmath>
 #include <fstream>
@@ -156,62 +157,7 @@ int RunEvalClassify(const EvalClassifyOptions& options, const GlobalFlags& flags
 
 namespace {
 
-struct MethodStats {
-  double rmiou = 0, coverage = 0, set_size = 0, set_fraction = 0;  // set_fraction: |set| / rooms of the building
-  double pooled_coverage = 0;  // over all pairs rather than per instruction: what the guarantee is about
-};
-
-// Per instruction, RmIoU (Eq. 13: the mean over buildings of |C n C_true| / |C u C_true|),
-// coverage and mean set size; then their means over instructions.
-struct SelectEvaluation {
-  std::vector<MethodStats> per_instruction;
-  std::vector<int> samples;  // buildings with a right room, per instruction
-  MethodStats mean;
-};
-
-SelectEvaluation EvaluateSets(const SampleSet& set, size_t instructions, ConformalMethod method, double q_hat,
-                              const RapsParams& raps, Coverage coverage, bool randomized, uint64_t seed) {
-  SelectEvaluation e;
-  e.per_instruction.assign(instructions, {});
-  e.samples.assign(instructions, 0);
-  for (size_t i = 0; i < set.samples.size(); ++i) {
-    const SelectionSample& s = set.samples[i];
-    uint64_t st = DeriveSeed(seed, i);
-    const double u = double(SplitMix64(st) >> 11) * 0x1.0p-53;
-    const auto chosen = PredictionSet(method, s.scores, q_hat, randomized, u, raps);
-    MethodStats& m = e.per_instruction[size_t(s.instruction)];
-    m.rmiou += SetIoU(chosen, s.truth);
-    m.coverage += Covers(chosen, s.truth, coverage) ? 1 : 0;
-    m.set_size += double(chosen.size());
-    m.set_fraction += double(chosen.size()) / double(std::max<size_t>(1, s.scores.size()));
-    ++e.samples[size_t(s.instruction)];
-    e.mean.pooled_coverage += Covers(chosen, s.truth, coverage) ? 1 : 0;
-  }
-  if (!set.samples.empty()) e.mean.pooled_coverage /= double(set.samples.size());
-  int counted = 0;
-  for (size_t q = 0; q < instructions; ++q) {
-    if (e.samples[q] == 0) continue;
-    MethodStats& m = e.per_instruction[q];
-    m.rmiou /= e.samples[q];
-    m.coverage /= e.samples[q];
-    m.set_size /= e.samples[q];
-    m.set_fraction /= e.samples[q];
-    e.mean.rmiou += m.rmiou;
-    e.mean.coverage += m.coverage;
-    e.mean.set_size += m.set_size;
-    e.mean.set_fraction += m.set_fraction;
-    ++counted;
-  }
-  if (counted > 0) {
-    e.mean.rmiou /= counted;
-    e.mean.coverage /= counted;
-    e.mean.set_size /= counted;
-    e.mean.set_fraction /= counted;
-  }
-  return e;
-}
-
-nlohmann::ordered_json StatsJson(const MethodStats& m) {
+nlohmann::ordered_json StatsJson(const SetStats& m) {
   return {{"rmiou", m.rmiou}, {"coverage", m.coverage}, {"pooled_coverage", m.pooled_coverage}, {"set_size", m.set_size},
           {"set_fraction", m.set_fraction}};
 }
@@ -225,7 +171,7 @@ struct MethodResult {
   ConformalMethod method;
   const MethodCalibration* calibration;
   double alpha_star = 0;
-  SelectEvaluation at_star, at_ten;
+  SetEvaluation at_star, at_ten;
 };
 
 struct SelectRun {
@@ -234,7 +180,7 @@ struct SelectRun {
   Coverage coverage = Coverage::kAny;
   bool randomized = false;
   std::vector<MethodResult> methods;  // acp, raps, cp
-  SelectEvaluation top1, top1_any;
+  SetEvaluation top1, top1_any;
 };
 
 SelectRun EvaluateMethods(const SampleSet& set, size_t instructions, const Calibration& calibration, Coverage coverage,
@@ -268,12 +214,12 @@ void WriteAlphaSweep(const SelectRun& run, const std::filesystem::path& dir) {
   PlotSeries acp_iou{"ACP RMIOU", {30, 90, 200}, true, {}}, cp_iou{"CP RMIOU", {210, 60, 50}, true, {}};
   PlotSeries raps_cov{"RAPS COVERAGE", {140, 60, 170}, false, {}};
   PlotSeries top_iou{"TOP-1 RMIOU", {40, 150, 60}, true, {}}, ideal{"1 - ALPHA", {150, 150, 150}, false, {}};
-  const MethodStats& top1 = run.top1.mean;
+  const SetStats& top1 = run.top1.mean;
   for (const AlphaRow& row : run.methods.front().calibration->table) {
     const double a = row.alpha;
     csv << a;
     for (const MethodResult& r : run.methods) {
-      const SelectEvaluation e = EvaluateSets(*run.set, run.instructions, r.method, r.calibration->QHat(a),
+      const SetEvaluation e = EvaluateSets(*run.set, run.instructions, r.method, r.calibration->QHat(a),
                                               r.calibration->raps, run.coverage, run.randomized, 11);
       csv << "," << e.mean.coverage << "," << e.mean.set_size << "," << e.mean.set_fraction << "," << e.mean.rmiou;
       if (r.method == ConformalMethod::kAcp) {
@@ -321,8 +267,8 @@ nlohmann::ordered_json SelectJson(const SelectRun& run, const std::vector<Instru
 
 void PrintSelectTable(const SelectRun& run, const std::vector<Instruction>& instructions, const std::string& scoring,
                       std::ostream& out) {
-  const SelectEvaluation& acp = run.methods[0].at_star;
-  const SelectEvaluation& cp = run.methods[2].at_star;
+  const SetEvaluation& acp = run.methods[0].at_star;
+  const SetEvaluation& cp = run.methods[2].at_star;
   out << std::fixed << std::setprecision(3);
   out << "instruction                                   n   ACP RmIoU  cov  size |  CP RmIoU  cov  size | top1 RmIoU  cov\n";
   for (size_t q = 0; q < run.instructions; ++q) {
@@ -334,7 +280,7 @@ void PrintSelectTable(const SelectRun& run, const std::vector<Instruction>& inst
         << cp.per_instruction[q].coverage << std::setw(6) << cp.per_instruction[q].set_size << " |" << std::setw(10)
         << run.top1.per_instruction[q].rmiou << std::setw(6) << run.top1.per_instruction[q].coverage << "\n";
   }
-  const auto row = [&](const std::string& name, double alpha, const MethodStats& m) {
+  const auto row = [&](const std::string& name, double alpha, const SetStats& m) {
     out << std::left << std::setw(22) << name << std::right << "alpha " << std::setw(5) << alpha << "  RmIoU " << m.rmiou
         << "  coverage " << m.coverage << " (pooled " << m.pooled_coverage << ")  set size " << m.set_size << " ("
         << 100 * m.set_fraction << " % of the rooms)\n";

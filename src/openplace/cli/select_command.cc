@@ -301,8 +301,7 @@ int RunConformal(const ConformalCommandOptions& options, const GlobalFlags& flag
     const auto cal = ReadScoreLines(options.calibration_scores, true);
     cal_n = cal.size();
     for (size_t i = 0; i < cal.size(); ++i) {
-      uint64_t st = DeriveSeed(options.seed, i);
-      const double u = double(SplitMix64(st) >> 11) * 0x1.0p-53;
+      const double u = UniformFromSeed(options.seed, i);
       cal_scores.push_back(Nonconformity(options.method, cal[i].scores, cal[i].truth, options.coverage, options.randomized, u, options.raps));
     }
   }
@@ -311,8 +310,7 @@ int RunConformal(const ConformalCommandOptions& options, const GlobalFlags& flag
   size_t with_truth = 0, covered = 0;
   double total_size = 0;
   for (size_t i = 0; i < test.size(); ++i) {
-    uint64_t st = DeriveSeed(options.seed ^ 0x7E57, i);
-    const double u = double(SplitMix64(st) >> 11) * 0x1.0p-53;
+    const double u = UniformFromSeed(options.seed ^ 0x7E57, i);
     const auto set = PredictionSet(options.method, test[i].scores, q_hat, options.randomized, u, options.raps);
     nlohmann::ordered_json j = {{"index", i}, {"set", set}, {"set_size", set.size()}};
     if (test[i].has_truth) {

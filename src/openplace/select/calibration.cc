@@ -206,8 +206,7 @@ namespace {
 
 // u of randomised APS for a sample: fixed by the seed and the sample's place.
 double SampleU(uint64_t seed, size_t index) {
-  uint64_t s = DeriveSeed(seed, index + 0x5A17);
-  return double(SplitMix64(s) >> 11) * 0x1.0p-53;
+  return UniformFromSeed(seed, index + 0x5A17);
 }
 
 struct Split {
@@ -742,8 +741,7 @@ QueryResult QueryEmbedded(const BuildingMap& map_in, const Calibration* calibrat
     raps = m.raps;
     result.calibration_samples = calibration->calibration_samples;
   }
-  uint64_t state = DeriveSeed(options.seed, StableHash(instruction));  // the same draw on every toolchain
-  const double u = double(SplitMix64(state) >> 11) * 0x1.0p-53;
+  const double u = UniformFromSeed(options.seed, StableHash(instruction));  // the same draw on every toolchain
   const std::vector<int> set = PredictionSet(options.method, scores, result.q_hat, options.randomized, u, raps);
   const auto room = [&](size_t i) {
     const RoomInfo& info = map.layout.rooms[i];

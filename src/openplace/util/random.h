@@ -35,6 +35,13 @@ inline uint64_t DeriveSeed(uint64_t seed, uint64_t stream) {
   return SplitMix64(s);
 }
 
+// One uniform draw in [0, 1) fixed by (seed, stream): the same on every
+// toolchain (randomised conformal sets draw their u this way).
+inline double UniformFromSeed(uint64_t seed, uint64_t stream) {
+  uint64_t s = DeriveSeed(seed, stream);
+  return static_cast<double>(SplitMix64(s) >> 11) * 0x1.0p-53;
+}
+
 class Rng {
  public:
   explicit Rng(uint64_t seed) {
