@@ -76,7 +76,7 @@ def main():
                                              text=True).stdout)
             s10 = [s for n, s, _ in rows if n == 10_000_000][0]
             print(f"\nOpen3D read_point_cloud of the same 10M-point file: {peer['seconds']:.2f} s; "
-                  f"openplace segment (read + segment + write) / Open3D read = {s10 / peer['seconds']:.2f} (target < 0.5)")
+                  f"openplace segment (read + segment + write) / Open3D read = {s10 / peer['seconds']:.2f} (target <= 0.25, issue 14)")
         except (subprocess.CalledProcessError, json.JSONDecodeError, IndexError) as e:
             print(f"note: Open3D not measured ({e}); install python3-open3d", file=sys.stderr)
 

@@ -158,13 +158,8 @@ double PlaneScore(const AxisSample& axis, double bin) {
 // vote for up; walls split their votes between the two other axes. Tilts
 // of a few degrees do not move the votes.
 std::array<double, 3> NormalVotes(const std::array<AxisSample, 3>& axes, double voxel, double* used_share) {
-  struct Moments {
-    int n = 0;
-    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-    Eigen::Matrix3d outer = Eigen::Matrix3d::Zero();
-  };
   // Points grouped by voxel through a sort of their keys (faster than a
-  // hash map of moments at this size).
+  // hash map of moments at this size); each group is used as it is found.
   const size_t count = axes[0].values.size();
   std::vector<std::pair<uint64_t, uint32_t>> keyed(count);
   for (size_t i = 0; i < count; ++i) {
@@ -176,35 +171,36 @@ std::array<double, 3> NormalVotes(const std::array<AxisSample, 3>& axes, double 
     keyed[i] = {key, static_cast<uint32_t>(i)};
   }
   std::sort(keyed.begin(), keyed.end());
-  std::vector<Moments> voxels;
-  for (size_t i = 0; i < count;) {
-    Moments m;
-    size_t j = i;
-    for (; j < count && keyed[j].first == keyed[i].first; ++j) {
-      const uint32_t k = keyed[j].second;
-      const Eigen::Vector3d local(axes[0].values[k] - axes[0].lo, axes[1].values[k] - axes[1].lo,
-                                  axes[2].values[k] - axes[2].lo);
-      ++m.n;
-      m.sum += local;
-      m.outer += local * local.transpose();
-    }
-    voxels.push_back(m);
-    i = j;
-  }
   std::array<double, 3> votes{0, 0, 0};
   size_t used = 0;
-  for (const Moments& m : voxels) {
-    if (m.n < 6) continue;
-    used += static_cast<size_t>(m.n);
-    const Eigen::Vector3d mean = m.sum / m.n;
-    const Eigen::Matrix3d cov = m.outer / m.n - mean * mean.transpose();
+  for (size_t i = 0; i < count;) {
+    size_t j = i;
+    while (j < count && keyed[j].first == keyed[i].first) ++j;
+    const size_t n = j - i;
+    if (n < 6) {  // too few points for a normal
+      i = j;
+      continue;
+    }
+    used += n;
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    Eigen::Matrix3d outer = Eigen::Matrix3d::Zero();
+    for (size_t k = i; k < j; ++k) {
+      const uint32_t p = keyed[k].second;
+      const Eigen::Vector3d local(axes[0].values[p] - axes[0].lo, axes[1].values[p] - axes[1].lo,
+                                  axes[2].values[p] - axes[2].lo);
+      sum += local;
+      outer += local * local.transpose();
+    }
+    i = j;
+    const Eigen::Vector3d mean = sum / double(n);
+    const Eigen::Matrix3d cov = outer / double(n) - mean * mean.transpose();
     Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig;
     eig.computeDirect(cov);
     const Eigen::Vector3d values = eig.eigenvalues();  // ascending
     if (values[1] <= 0 || values[0] > 0.05 * values[1]) continue;  // not a plane
     const Eigen::Vector3d normal = eig.eigenvectors().col(0);
     for (int a = 0; a < 3; ++a) {
-      if (std::abs(normal[a]) > 0.906) votes[a] += m.n;  // cos 25 degrees
+      if (std::abs(normal[a]) > 0.906) votes[a] += double(n);  // cos 25 degrees
     }
   }
   *used_share = static_cast<double>(used) / std::max<size_t>(1, count);
