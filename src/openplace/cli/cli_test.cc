@@ -186,6 +186,35 @@ TEST(Cli, AnInterruptedBuildRemovesItsTemporaryMapAndExits130) {
   EXPECT_FALSE(fs::exists(dir / "m"));
 }
 
+TEST(Cli, BadInputsFailCleanly) {
+  // tests/data/bad/ (tests/scripts/make_bad_inputs.py): inputs that once
+  // crashed, hung, ate memory or gave wrong answers, each with the command to
+  // run, the exit code it must give and what its message must say.
+  const fs::path bad = fs::path(OPENPLACE_SOURCE_DIR) / "tests" / "data" / "bad";
+  const auto manifest = nlohmann::json::parse(ReadFileToString(bad / "manifest.json"));
+  const fs::path dir = Scratch();
+  ASSERT_GE(manifest["cases"].size(), 10u);
+  int n = 0;
+  for (const auto& c : manifest["cases"]) {
+    const std::string file = (bad / c["file"].get<std::string>()).string();
+    const fs::path out = dir / ("out" + std::to_string(n++));
+    std::string command = c["command"].get<std::string>();
+    for (const auto& [key, value] : {std::pair<std::string, std::string>{"{file}", file}, {"{out}", out.string()}}) {
+      for (size_t at = command.find(key); at != std::string::npos; at = command.find(key)) command.replace(at, key.size(), value);
+    }
+    const ProcessResult r = Openplace(command);
+    const std::string what = c["file"].get<std::string>() + " (" + c["why"].get<std::string>() + "): " + r.err;
+    EXPECT_EQ(r.code, c["exit"].get<int>()) << what;
+    EXPECT_NE((r.out + r.err).find(c["message"].get<std::string>()), std::string::npos) << what << r.out;
+    if (r.code != 0) {
+      EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << what;
+      EXPECT_FALSE(fs::exists(out)) << what;
+    }
+  }
+  // Nothing half-written beside the outputs.
+  for (const auto& e : fs::directory_iterator(dir)) EXPECT_EQ(e.path().filename().string().find(".tmp-"), std::string::npos) << e.path();
+}
+
 TEST(Cli, SegmentThenEvalOnASyntheticBuilding) {
   const fs::path dir = Scratch();
   ASSERT_EQ(Openplace("synth --quiet --seed 5 --points 300000 --rooms-per-floor 6 --out " + (dir / "b").string()).code, 0);
