@@ -146,133 +146,144 @@ json LayoutToJson(const BuildingLayout& layout) {
   return out;
 }
 
+namespace {
+
+FloorInfo FloorFromJson(const json& fj, const std::string& w) {
+  FloorInfo f;
+  f.index = Integer(Field(fj, "index", w), w + ".index");
+  f.z_floor = Number(Field(fj, "z_floor", w), w + ".z_floor");
+  f.z_ceiling = Number(Field(fj, "z_ceiling", w), w + ".z_ceiling");
+  if (f.z_ceiling <= f.z_floor) throw Error(w + ": z_ceiling must be above z_floor");
+  if (!fj.contains("grid")) return f;
+  const json& g = fj.at("grid");
+  FloorGrid grid;
+  const Vec2 origin = ParsePoint2(Field(g, "origin", w + ".grid"), w + ".grid.origin");
+  grid.origin_x = origin.x();
+  grid.origin_y = origin.y();
+  grid.cell_m = Number(Field(g, "cell_size", w + ".grid"), w + ".grid.cell_size");
+  grid.width = Integer(Field(g, "width", w + ".grid"), w + ".grid.width");
+  grid.height = Integer(Field(g, "height", w + ".grid"), w + ".grid.height");
+  if (grid.cell_m <= 0 || grid.width <= 0 || grid.height <= 0 || int64_t(grid.width) * grid.height > 400'000'000) {
+    throw Error(w + ".grid: invalid size");
+  }
+  if (fj.contains("label_image") && fj.at("label_image").is_string()) {
+    grid.label_image = fj.at("label_image").get<std::string>();
+  }
+  f.grid = grid;
+  return f;
+}
+
+RoomInfo RoomFromJson(const json& rj, const std::string& w) {
+  RoomInfo r;
+  r.id = Integer(Field(rj, "id", w), w + ".id");
+  if (r.id <= 0) throw Error(w + ": room ids must be positive");
+  r.floor = rj.contains("floor") ? Integer(rj.at("floor"), w + ".floor") : 0;
+  if (rj.contains("type")) {
+    if (!rj.at("type").is_string()) throw Error(w + ".type: expected a string");
+    r.type = rj.at("type").get<std::string>();
+  }
+  if (rj.contains("types")) {
+    const json& types = rj.at("types");
+    if (!types.is_array()) throw Error(w + ".types: expected a list of strings");
+    for (const json& t : types) {
+      if (!t.is_string()) throw Error(w + ".types: expected a list of strings");
+      r.types.push_back(t.get<std::string>());
+    }
+    if (r.type.empty() && !r.types.empty()) r.type = r.types.front();
+  }
+  const json& poly = Field(rj, "polygon", w);
+  if (!poly.is_array() || poly.size() < 3) throw Error(w + ".polygon: expected at least 3 [x, y] points");
+  for (size_t k = 0; k < poly.size(); ++k) r.polygon.push_back(ParsePoint2(poly[k], w + ".polygon[" + std::to_string(k) + "]"));
+  if (Area(r.polygon) <= 0) throw Error(w + ".polygon: zero area");
+  MakeCounterClockwise(r.polygon);
+  if (rj.contains("score")) r.score = Number(rj.at("score"), w + ".score");
+  return r;
+}
+
+// A door between rooms already read (room 0: the outside).
+DoorInfo DoorFromJson(const json& dj, const std::string& w, const BuildingLayout& layout) {
+  DoorInfo d;
+  const json& pair = Field(dj, "rooms", w);
+  if (!pair.is_array() || pair.size() != 2) throw Error(w + ".rooms: expected [room, room]");
+  d.room_a = Integer(pair[0], w + ".rooms");
+  d.room_b = Integer(pair[1], w + ".rooms");
+  const RoomInfo* a = layout.FindRoom(d.room_a);
+  if (a == nullptr) throw Error(w + ": unknown room " + std::to_string(d.room_a));
+  if (d.room_b != 0 && layout.FindRoom(d.room_b) == nullptr) throw Error(w + ": unknown room " + std::to_string(d.room_b));
+  d.floor = dj.contains("floor") ? Integer(dj.at("floor"), w + ".floor") : a->floor;
+  d.position = ParsePoint2(Field(dj, "position", w), w + ".position");
+  d.width = NumberOr(dj, "width", 0.9, w);
+  d.height = NumberOr(dj, "height", 2.05, w);
+  if (d.width <= 0 || d.height <= 0) throw Error(w + ": width and height must be positive");
+  d.open = dj.contains("kind") && dj.at("kind") == "open";
+  return d;
+}
+
+WindowInfo WindowFromJson(const json& wj, const std::string& w) {
+  WindowInfo win;
+  win.room = wj.contains("room") ? Integer(wj.at("room"), w + ".room") : 0;
+  win.floor = wj.contains("floor") ? Integer(wj.at("floor"), w + ".floor") : 0;
+  win.position = ParsePoint2(Field(wj, "position", w), w + ".position");
+  win.width = NumberOr(wj, "width", 1.2, w);
+  win.sill = NumberOr(wj, "sill", 0.9, w);
+  win.top = NumberOr(wj, "top", 2.1, w);
+  if (win.width <= 0 || win.top <= win.sill) throw Error(w + ": invalid window size");
+  return win;
+}
+
+ObjectInfo ObjectFromJson(const json& oj, const std::string& w, size_t index) {
+  ObjectInfo o;
+  o.id = oj.contains("id") ? Integer(oj.at("id"), w + ".id") : static_cast<int>(index + 1);
+  o.room = oj.contains("room") ? Integer(oj.at("room"), w + ".room") : 0;
+  const json& cat = Field(oj, "category", w);
+  if (!cat.is_string()) throw Error(w + ".category: expected a string");
+  o.category = cat.get<std::string>();
+  const json& box = Field(oj, "box", w);
+  o.center = ParsePoint3(Field(box, "center", w + ".box"), w + ".box.center");
+  o.size = ParsePoint3(Field(box, "size", w + ".box"), w + ".box.size");
+  o.yaw = NumberOr(box, "yaw", 0.0, w + ".box");
+  if ((o.size.array() <= 0).any()) throw Error(w + ".box.size: must be positive");
+  return o;
+}
+
+// Calls read(element, "key[i]", i) for every element of the list j[key]
+// (absent: nothing; not a list: an error naming the key).
+template <typename Read>
+void ForEachListed(const json& j, const char* key, bool required, Read read) {
+  if (!j.contains(key)) {
+    if (required) Field(j, key, "layout");  // throws, naming the missing key
+    return;
+  }
+  const json& list = j.at(key);
+  if (!list.is_array()) throw Error(std::string("layout: \"") + key + "\" must be a list");
+  for (size_t i = 0; i < list.size(); ++i) read(list[i], std::string(key) + "[" + std::to_string(i) + "]", i);
+}
+
+}  // namespace
+
 BuildingLayout LayoutFromJson(const json& j) {
   if (!j.is_object()) throw Error("layout: expected a JSON object");
   if (j.contains("units") && j.at("units") != "m") throw Error("layout: units must be \"m\"");
   BuildingLayout layout;
   if (j.contains("metadata")) layout.metadata = j.at("metadata");
-  if (j.contains("floors")) {
-    const json& floors = j.at("floors");
-    if (!floors.is_array()) throw Error("layout: \"floors\" must be a list");
-    for (size_t i = 0; i < floors.size(); ++i) {
-      const std::string w = "floors[" + std::to_string(i) + "]";
-      FloorInfo f;
-      f.index = Integer(Field(floors[i], "index", w), w + ".index");
-      f.z_floor = Number(Field(floors[i], "z_floor", w), w + ".z_floor");
-      f.z_ceiling = Number(Field(floors[i], "z_ceiling", w), w + ".z_ceiling");
-      if (f.z_ceiling <= f.z_floor) throw Error(w + ": z_ceiling must be above z_floor");
-      if (floors[i].contains("grid")) {
-        const json& g = floors[i].at("grid");
-        FloorGrid grid;
-        const Vec2 origin = ParsePoint2(Field(g, "origin", w + ".grid"), w + ".grid.origin");
-        grid.origin_x = origin.x();
-        grid.origin_y = origin.y();
-        grid.cell_m = Number(Field(g, "cell_size", w + ".grid"), w + ".grid.cell_size");
-        grid.width = Integer(Field(g, "width", w + ".grid"), w + ".grid.width");
-        grid.height = Integer(Field(g, "height", w + ".grid"), w + ".grid.height");
-        if (grid.cell_m <= 0 || grid.width <= 0 || grid.height <= 0 || int64_t(grid.width) * grid.height > 400'000'000) {
-          throw Error(w + ".grid: invalid size");
-        }
-        if (floors[i].contains("label_image") && floors[i].at("label_image").is_string()) {
-          grid.label_image = floors[i].at("label_image").get<std::string>();
-        }
-        f.grid = grid;
-      }
-      layout.floors.push_back(f);
-    }
-  }
-  const json& rooms = Field(j, "rooms", "layout");
-  if (!rooms.is_array()) throw Error("layout: \"rooms\" must be a list");
-  for (size_t i = 0; i < rooms.size(); ++i) {
-    const std::string w = "rooms[" + std::to_string(i) + "]";
-    const json& rj = rooms[i];
-    RoomInfo r;
-    r.id = Integer(Field(rj, "id", w), w + ".id");
-    if (r.id <= 0) throw Error(w + ": room ids must be positive");
-    r.floor = rj.contains("floor") ? Integer(rj.at("floor"), w + ".floor") : 0;
-    if (rj.contains("type")) {
-      if (!rj.at("type").is_string()) throw Error(w + ".type: expected a string");
-      r.type = rj.at("type").get<std::string>();
-    }
-    if (rj.contains("types")) {
-      const json& types = rj.at("types");
-      if (!types.is_array()) throw Error(w + ".types: expected a list of strings");
-      for (const json& t : types) {
-        if (!t.is_string()) throw Error(w + ".types: expected a list of strings");
-        r.types.push_back(t.get<std::string>());
-      }
-      if (r.type.empty() && !r.types.empty()) r.type = r.types.front();
-    }
-    const json& poly = Field(rj, "polygon", w);
-    if (!poly.is_array() || poly.size() < 3) throw Error(w + ".polygon: expected at least 3 [x, y] points");
-    for (size_t k = 0; k < poly.size(); ++k) r.polygon.push_back(ParsePoint2(poly[k], w + ".polygon[" + std::to_string(k) + "]"));
-    if (Area(r.polygon) <= 0) throw Error(w + ".polygon: zero area");
-    MakeCounterClockwise(r.polygon);
-    if (rj.contains("score")) r.score = Number(rj.at("score"), w + ".score");
+  ForEachListed(j, "floors", false, [&](const json& e, const std::string& w, size_t) {
+    layout.floors.push_back(FloorFromJson(e, w));
+  });
+  ForEachListed(j, "rooms", true, [&](const json& e, const std::string& w, size_t) {
+    RoomInfo r = RoomFromJson(e, w);
     if (layout.FindRoom(r.id) != nullptr) throw Error(w + ": duplicate room id " + std::to_string(r.id));
     layout.rooms.push_back(std::move(r));
-  }
-  if (j.contains("doors")) {
-    const json& doors = j.at("doors");
-    if (!doors.is_array()) throw Error("layout: \"doors\" must be a list");
-    for (size_t i = 0; i < doors.size(); ++i) {
-      const std::string w = "doors[" + std::to_string(i) + "]";
-      const json& dj = doors[i];
-      DoorInfo d;
-      const json& pair = Field(dj, "rooms", w);
-      if (!pair.is_array() || pair.size() != 2) throw Error(w + ".rooms: expected [room, room]");
-      d.room_a = Integer(pair[0], w + ".rooms");
-      d.room_b = Integer(pair[1], w + ".rooms");
-      const RoomInfo* a = layout.FindRoom(d.room_a);
-      if (a == nullptr) throw Error(w + ": unknown room " + std::to_string(d.room_a));
-      if (d.room_b != 0 && layout.FindRoom(d.room_b) == nullptr) throw Error(w + ": unknown room " + std::to_string(d.room_b));
-      d.floor = dj.contains("floor") ? Integer(dj.at("floor"), w + ".floor") : a->floor;
-      d.position = ParsePoint2(Field(dj, "position", w), w + ".position");
-      d.width = NumberOr(dj, "width", 0.9, w);
-      d.height = NumberOr(dj, "height", 2.05, w);
-      if (d.width <= 0 || d.height <= 0) throw Error(w + ": width and height must be positive");
-      d.open = dj.contains("kind") && dj.at("kind") == "open";
-      layout.doors.push_back(d);
-    }
-  }
-  if (j.contains("windows")) {
-    const json& windows = j.at("windows");
-    if (!windows.is_array()) throw Error("layout: \"windows\" must be a list");
-    for (size_t i = 0; i < windows.size(); ++i) {
-      const std::string w = "windows[" + std::to_string(i) + "]";
-      const json& wj = windows[i];
-      WindowInfo win;
-      win.room = wj.contains("room") ? Integer(wj.at("room"), w + ".room") : 0;
-      win.floor = wj.contains("floor") ? Integer(wj.at("floor"), w + ".floor") : 0;
-      win.position = ParsePoint2(Field(wj, "position", w), w + ".position");
-      win.width = NumberOr(wj, "width", 1.2, w);
-      win.sill = NumberOr(wj, "sill", 0.9, w);
-      win.top = NumberOr(wj, "top", 2.1, w);
-      if (win.width <= 0 || win.top <= win.sill) throw Error(w + ": invalid window size");
-      layout.windows.push_back(win);
-    }
-  }
-  if (j.contains("objects")) {
-    const json& objects = j.at("objects");
-    if (!objects.is_array()) throw Error("layout: \"objects\" must be a list");
-    layout.objects_given = true;
-    for (size_t i = 0; i < objects.size(); ++i) {
-      const std::string w = "objects[" + std::to_string(i) + "]";
-      const json& oj = objects[i];
-      ObjectInfo o;
-      o.id = oj.contains("id") ? Integer(oj.at("id"), w + ".id") : static_cast<int>(i + 1);
-      o.room = oj.contains("room") ? Integer(oj.at("room"), w + ".room") : 0;
-      const json& cat = Field(oj, "category", w);
-      if (!cat.is_string()) throw Error(w + ".category: expected a string");
-      o.category = cat.get<std::string>();
-      const json& box = Field(oj, "box", w);
-      o.center = ParsePoint3(Field(box, "center", w + ".box"), w + ".box.center");
-      o.size = ParsePoint3(Field(box, "size", w + ".box"), w + ".box.size");
-      o.yaw = NumberOr(box, "yaw", 0.0, w + ".box");
-      if ((o.size.array() <= 0).any()) throw Error(w + ".box.size: must be positive");
-      layout.objects.push_back(o);
-    }
-  }
+  });
+  ForEachListed(j, "doors", false, [&](const json& e, const std::string& w, size_t) {
+    layout.doors.push_back(DoorFromJson(e, w, layout));
+  });
+  ForEachListed(j, "windows", false, [&](const json& e, const std::string& w, size_t) {
+    layout.windows.push_back(WindowFromJson(e, w));
+  });
+  if (j.contains("objects")) layout.objects_given = true;
+  ForEachListed(j, "objects", false, [&](const json& e, const std::string& w, size_t i) {
+    layout.objects.push_back(ObjectFromJson(e, w, i));
+  });
   return layout;
 }
 
