@@ -330,138 +330,149 @@ int ShapeDim(const TensorView& t, size_t axis, const std::string& name, const st
 
 }  // namespace
 
-ClipModel ClipModel::Load(const std::filesystem::path& path) {
+void ClipModel::LoadHuggingFace(const SafeTensors& st, const std::filesystem::path& path, ClipModel& m) {
   namespace fs = std::filesystem;
-  ClipModel m;
   ClipConfig& c = m.config_;
-  const SafeTensors st = SafeTensors::Open(path);
   const fs::path config_path = fs::is_directory(path) ? path / "config.json" : fs::path();
   const std::string where = path.string();
+  c.layout = "hf";
+  if (config_path.empty() || !fs::exists(config_path)) throw FileError(where, "a Hugging Face CLIP model needs its config.json");
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(ReadFileToString(config_path));
+    const auto& v = j.at("vision_config");
+    const auto& t = j.at("text_config");
+    c.vision = {v.at("hidden_size").get<int>(), v.at("num_hidden_layers").get<int>(), v.at("num_attention_heads").get<int>(),
+                v.at("intermediate_size").get<int>(), v.value("hidden_act", "quick_gelu") == "quick_gelu",
+                v.value("layer_norm_eps", 1e-5)};
+    c.text = {t.at("hidden_size").get<int>(), t.at("num_hidden_layers").get<int>(), t.at("num_attention_heads").get<int>(),
+              t.at("intermediate_size").get<int>(), t.value("hidden_act", "quick_gelu") == "quick_gelu",
+              t.value("layer_norm_eps", 1e-5)};
+    for (const auto* tower : {&v, &t}) {
+      const std::string act = tower->value("hidden_act", "quick_gelu");
+      if (act != "quick_gelu" && act != "gelu") throw FileError(config_path.string(), "unsupported hidden_act " + act);
+    }
+    c.image_size = v.at("image_size").get<int>();
+    c.patch = v.at("patch_size").get<int>();
+    c.context = t.at("max_position_embeddings").get<int>();
+    c.vocab = t.at("vocab_size").get<int>();
+    c.projection = j.at("projection_dim").get<int>();
+  } catch (const nlohmann::json::exception& e) {
+    throw FileError(config_path.string(), std::string("bad CLIP config: ") + e.what());
+  }
+  CheckArchitecture(c, config_path.string());
+  const int vw = c.vision.width, tw = c.text.width, grid = c.image_size / c.patch;
+  m.patch_w_ = Tensor(st, "vision_model.embeddings.patch_embedding.weight", {vw, 3, c.patch, c.patch});
+  m.class_embedding_ = Tensor(st, "vision_model.embeddings.class_embedding", {vw});
+  m.vision_positions_ = Tensor(st, "vision_model.embeddings.position_embedding.weight", {grid * grid + 1, vw});
+  m.pre_norm_ = NormFrom(st, "vision_model.pre_layrnorm", vw);
+  m.post_norm_ = NormFrom(st, "vision_model.post_layernorm", vw);
+  m.vision_projection_ = LinearFrom(st, "visual_projection.weight", "", c.projection, vw);
+  m.token_embedding_ = Matrix(st, "text_model.embeddings.token_embedding.weight", {c.vocab, tw});
+  m.text_positions_ = Tensor(st, "text_model.embeddings.position_embedding.weight", {c.context, tw});
+  m.final_norm_ = NormFrom(st, "text_model.final_layer_norm", tw);
+  m.text_projection_ = LinearFrom(st, "text_projection.weight", "", c.projection, tw);
+  for (const auto& [tower, cfg, blocks] : {std::tuple{"vision_model", &c.vision, &m.vision_blocks_},
+                                           std::tuple{"text_model", &c.text, &m.text_blocks_}}) {
+    for (int i = 0; i < cfg->layers; ++i) {
+      const std::string p = std::string(tower) + ".encoder.layers." + std::to_string(i) + ".";
+      const int d = cfg->width;
+      Block b;
+      b.ln1 = NormFrom(st, p + "layer_norm1", d);
+      b.ln2 = NormFrom(st, p + "layer_norm2", d);
+      b.q = LinearFrom(st, p + "self_attn.q_proj.weight", p + "self_attn.q_proj.bias", d, d);
+      b.k = LinearFrom(st, p + "self_attn.k_proj.weight", p + "self_attn.k_proj.bias", d, d);
+      b.v = LinearFrom(st, p + "self_attn.v_proj.weight", p + "self_attn.v_proj.bias", d, d);
+      b.o = LinearFrom(st, p + "self_attn.out_proj.weight", p + "self_attn.out_proj.bias", d, d);
+      b.fc1 = LinearFrom(st, p + "mlp.fc1.weight", p + "mlp.fc1.bias", cfg->mlp, d);
+      b.fc2 = LinearFrom(st, p + "mlp.fc2.weight", p + "mlp.fc2.bias", d, cfg->mlp);
+      blocks->push_back(std::move(b));
+    }
+  }
+}
+
+void ClipModel::LoadOpenAi(const SafeTensors& st, const std::string& where, ClipModel& m) {
+  ClipConfig& c = m.config_;
+  c.layout = "openai";
+  // Shapes give the architecture (as CLIP's build_model does).
+  const TensorView& conv = st.Get("visual.conv1.weight");
+  if (conv.shape.size() != 4 || conv.shape[1] != 3) throw FileError(where, "visual.conv1.weight is not [width, 3, p, p]");
+  const int vw = ShapeDim(conv, 0, "visual.conv1.weight", where);
+  c.patch = ShapeDim(conv, 2, "visual.conv1.weight", where);
+  const TensorView& vpos = st.Get("visual.positional_embedding");
+  const int grid = int(std::lround(std::sqrt(double(ShapeDim(vpos, 0, "visual.positional_embedding", where) - 1))));
+  c.image_size = grid * std::min(c.patch, 1 << 12);
+  const TensorView& tok = st.Get("token_embedding.weight");
+  c.vocab = ShapeDim(tok, 0, "token_embedding.weight", where);
+  const int tw = ShapeDim(tok, 1, "token_embedding.weight", where);
+  c.context = ShapeDim(st.Get("positional_embedding"), 0, "positional_embedding", where);
+  c.projection = ShapeDim(st.Get("text_projection"), 1, "text_projection", where);
+  c.long_clip = st.Find("positional_embedding_res") != nullptr;
+  c.vision = {vw, CountBlocks(st, "visual.transformer.resblocks.", ".ln_1.weight"), std::max(1, vw / 64), 4 * vw, true, 1e-5};
+  c.text = {tw, CountBlocks(st, "transformer.resblocks.", ".ln_1.weight"), std::max(1, tw / 64), 4 * tw, true, 1e-5};
+  if (const TensorView* fc = st.Find("visual.transformer.resblocks.0.mlp.c_fc.weight")) c.vision.mlp = ShapeDim(*fc, 0, "visual mlp.c_fc.weight", where);
+  if (const TensorView* fc = st.Find("transformer.resblocks.0.mlp.c_fc.weight")) c.text.mlp = ShapeDim(*fc, 0, "text mlp.c_fc.weight", where);
+  CheckArchitecture(c, where);
+  m.patch_w_ = Tensor(st, "visual.conv1.weight", {vw, 3, c.patch, c.patch});
+  m.class_embedding_ = Tensor(st, "visual.class_embedding", {vw});
+  m.vision_positions_ = Tensor(st, "visual.positional_embedding", {grid * grid + 1, vw});
+  m.pre_norm_ = NormFrom(st, "visual.ln_pre", vw);
+  m.post_norm_ = NormFrom(st, "visual.ln_post", vw);
+  // OpenAI projections are x @ proj ([in, out]); stored here as Linear [out, in].
+  const auto transposed = [&](const std::string& name, int in, int out) {
+    const Param p = Tensor(st, name, {in, out});
+    std::vector<float> w(size_t(in) * out);
+    for (int i = 0; i < in; ++i) {
+      for (int o = 0; o < out; ++o) w[size_t(o) * in + i] = p[size_t(i) * out + o];
+    }
+    Linear l;
+    l.in = in;
+    l.out = out;
+    l.w = Owned(std::move(w));
+    return l;
+  };
+  m.vision_projection_ = transposed("visual.proj", vw, c.projection);
+  m.token_embedding_ = Matrix(st, "token_embedding.weight", {c.vocab, tw});
+  m.text_positions_ = Tensor(st, "positional_embedding", {c.context, tw});
+  if (c.long_clip) m.text_positions_res_ = Tensor(st, "positional_embedding_res", {c.context, tw});
+  m.final_norm_ = NormFrom(st, "ln_final", tw);
+  m.text_projection_ = transposed("text_projection", tw, c.projection);
+  for (const auto& [prefix, cfg, blocks] : {std::tuple{"visual.transformer.resblocks.", &c.vision, &m.vision_blocks_},
+                                            std::tuple{"transformer.resblocks.", &c.text, &m.text_blocks_}}) {
+    for (int i = 0; i < cfg->layers; ++i) {
+      const std::string p = std::string(prefix) + std::to_string(i) + ".";
+      const int d = cfg->width;
+      Block b;
+      b.ln1 = NormFrom(st, p + "ln_1", d);
+      b.ln2 = NormFrom(st, p + "ln_2", d);
+      const Param in_w = Matrix(st, p + "attn.in_proj_weight", {3 * d, d});
+      const Param in_b = Tensor(st, p + "attn.in_proj_bias", {3 * d});
+      Linear* parts[3] = {&b.q, &b.k, &b.v};
+      for (int s = 0; s < 3; ++s) {  // q, k, v are consecutive row blocks of in_proj
+        parts[s]->in = parts[s]->out = d;
+        parts[s]->w = Rows(in_w, size_t(s) * d, size_t(d), size_t(d));
+        parts[s]->b = Rows(in_b, size_t(s) * d, size_t(d), 1);
+      }
+      b.o = LinearFrom(st, p + "attn.out_proj.weight", p + "attn.out_proj.bias", d, d);
+      b.fc1 = LinearFrom(st, p + "mlp.c_fc.weight", p + "mlp.c_fc.bias", cfg->mlp, d);
+      b.fc2 = LinearFrom(st, p + "mlp.c_proj.weight", p + "mlp.c_proj.bias", d, cfg->mlp);
+      blocks->push_back(std::move(b));
+    }
+  }
+}
+
+ClipModel ClipModel::Load(const std::filesystem::path& path) {
+  ClipModel m;
+  const SafeTensors st = SafeTensors::Open(path);
+  const std::string where = path.string();
   if (st.Find("vision_model.embeddings.patch_embedding.weight")) {
-    c.layout = "hf";
-    if (config_path.empty() || !fs::exists(config_path)) throw FileError(where, "a Hugging Face CLIP model needs its config.json");
-    nlohmann::json j;
-    try {
-      j = nlohmann::json::parse(ReadFileToString(config_path));
-      const auto& v = j.at("vision_config");
-      const auto& t = j.at("text_config");
-      c.vision = {v.at("hidden_size").get<int>(), v.at("num_hidden_layers").get<int>(), v.at("num_attention_heads").get<int>(),
-                  v.at("intermediate_size").get<int>(), v.value("hidden_act", "quick_gelu") == "quick_gelu",
-                  v.value("layer_norm_eps", 1e-5)};
-      c.text = {t.at("hidden_size").get<int>(), t.at("num_hidden_layers").get<int>(), t.at("num_attention_heads").get<int>(),
-                t.at("intermediate_size").get<int>(), t.value("hidden_act", "quick_gelu") == "quick_gelu",
-                t.value("layer_norm_eps", 1e-5)};
-      for (const auto* tower : {&v, &t}) {
-        const std::string act = tower->value("hidden_act", "quick_gelu");
-        if (act != "quick_gelu" && act != "gelu") throw FileError(config_path.string(), "unsupported hidden_act " + act);
-      }
-      c.image_size = v.at("image_size").get<int>();
-      c.patch = v.at("patch_size").get<int>();
-      c.context = t.at("max_position_embeddings").get<int>();
-      c.vocab = t.at("vocab_size").get<int>();
-      c.projection = j.at("projection_dim").get<int>();
-    } catch (const nlohmann::json::exception& e) {
-      throw FileError(config_path.string(), std::string("bad CLIP config: ") + e.what());
-    }
-    CheckArchitecture(c, config_path.string());
-    const int vw = c.vision.width, tw = c.text.width, grid = c.image_size / c.patch;
-    m.patch_w_ = Tensor(st, "vision_model.embeddings.patch_embedding.weight", {vw, 3, c.patch, c.patch});
-    m.class_embedding_ = Tensor(st, "vision_model.embeddings.class_embedding", {vw});
-    m.vision_positions_ = Tensor(st, "vision_model.embeddings.position_embedding.weight", {grid * grid + 1, vw});
-    m.pre_norm_ = NormFrom(st, "vision_model.pre_layrnorm", vw);
-    m.post_norm_ = NormFrom(st, "vision_model.post_layernorm", vw);
-    m.vision_projection_ = LinearFrom(st, "visual_projection.weight", "", c.projection, vw);
-    m.token_embedding_ = Matrix(st, "text_model.embeddings.token_embedding.weight", {c.vocab, tw});
-    m.text_positions_ = Tensor(st, "text_model.embeddings.position_embedding.weight", {c.context, tw});
-    m.final_norm_ = NormFrom(st, "text_model.final_layer_norm", tw);
-    m.text_projection_ = LinearFrom(st, "text_projection.weight", "", c.projection, tw);
-    for (const auto& [tower, cfg, blocks] : {std::tuple{"vision_model", &c.vision, &m.vision_blocks_},
-                                             std::tuple{"text_model", &c.text, &m.text_blocks_}}) {
-      for (int i = 0; i < cfg->layers; ++i) {
-        const std::string p = std::string(tower) + ".encoder.layers." + std::to_string(i) + ".";
-        const int d = cfg->width;
-        Block b;
-        b.ln1 = NormFrom(st, p + "layer_norm1", d);
-        b.ln2 = NormFrom(st, p + "layer_norm2", d);
-        b.q = LinearFrom(st, p + "self_attn.q_proj.weight", p + "self_attn.q_proj.bias", d, d);
-        b.k = LinearFrom(st, p + "self_attn.k_proj.weight", p + "self_attn.k_proj.bias", d, d);
-        b.v = LinearFrom(st, p + "self_attn.v_proj.weight", p + "self_attn.v_proj.bias", d, d);
-        b.o = LinearFrom(st, p + "self_attn.out_proj.weight", p + "self_attn.out_proj.bias", d, d);
-        b.fc1 = LinearFrom(st, p + "mlp.fc1.weight", p + "mlp.fc1.bias", cfg->mlp, d);
-        b.fc2 = LinearFrom(st, p + "mlp.fc2.weight", p + "mlp.fc2.bias", d, cfg->mlp);
-        blocks->push_back(std::move(b));
-      }
-    }
+    LoadHuggingFace(st, path, m);
   } else if (st.Find("visual.conv1.weight")) {
-    c.layout = "openai";
-    // Shapes give the architecture (as CLIP's build_model does).
-    const TensorView& conv = st.Get("visual.conv1.weight");
-    if (conv.shape.size() != 4 || conv.shape[1] != 3) throw FileError(where, "visual.conv1.weight is not [width, 3, p, p]");
-    const int vw = ShapeDim(conv, 0, "visual.conv1.weight", where);
-    c.patch = ShapeDim(conv, 2, "visual.conv1.weight", where);
-    const TensorView& vpos = st.Get("visual.positional_embedding");
-    const int grid = int(std::lround(std::sqrt(double(ShapeDim(vpos, 0, "visual.positional_embedding", where) - 1))));
-    c.image_size = grid * std::min(c.patch, 1 << 12);
-    const TensorView& tok = st.Get("token_embedding.weight");
-    c.vocab = ShapeDim(tok, 0, "token_embedding.weight", where);
-    const int tw = ShapeDim(tok, 1, "token_embedding.weight", where);
-    c.context = ShapeDim(st.Get("positional_embedding"), 0, "positional_embedding", where);
-    c.projection = ShapeDim(st.Get("text_projection"), 1, "text_projection", where);
-    c.long_clip = st.Find("positional_embedding_res") != nullptr;
-    c.vision = {vw, CountBlocks(st, "visual.transformer.resblocks.", ".ln_1.weight"), std::max(1, vw / 64), 4 * vw, true, 1e-5};
-    c.text = {tw, CountBlocks(st, "transformer.resblocks.", ".ln_1.weight"), std::max(1, tw / 64), 4 * tw, true, 1e-5};
-    if (const TensorView* fc = st.Find("visual.transformer.resblocks.0.mlp.c_fc.weight")) c.vision.mlp = ShapeDim(*fc, 0, "visual mlp.c_fc.weight", where);
-    if (const TensorView* fc = st.Find("transformer.resblocks.0.mlp.c_fc.weight")) c.text.mlp = ShapeDim(*fc, 0, "text mlp.c_fc.weight", where);
-    CheckArchitecture(c, where);
-    m.patch_w_ = Tensor(st, "visual.conv1.weight", {vw, 3, c.patch, c.patch});
-    m.class_embedding_ = Tensor(st, "visual.class_embedding", {vw});
-    m.vision_positions_ = Tensor(st, "visual.positional_embedding", {grid * grid + 1, vw});
-    m.pre_norm_ = NormFrom(st, "visual.ln_pre", vw);
-    m.post_norm_ = NormFrom(st, "visual.ln_post", vw);
-    // OpenAI projections are x @ proj ([in, out]); stored here as Linear [out, in].
-    const auto transposed = [&](const std::string& name, int in, int out) {
-      const Param p = Tensor(st, name, {in, out});
-      std::vector<float> w(size_t(in) * out);
-      for (int i = 0; i < in; ++i) {
-        for (int o = 0; o < out; ++o) w[size_t(o) * in + i] = p[size_t(i) * out + o];
-      }
-      Linear l;
-      l.in = in;
-      l.out = out;
-      l.w = Owned(std::move(w));
-      return l;
-    };
-    m.vision_projection_ = transposed("visual.proj", vw, c.projection);
-    m.token_embedding_ = Matrix(st, "token_embedding.weight", {c.vocab, tw});
-    m.text_positions_ = Tensor(st, "positional_embedding", {c.context, tw});
-    if (c.long_clip) m.text_positions_res_ = Tensor(st, "positional_embedding_res", {c.context, tw});
-    m.final_norm_ = NormFrom(st, "ln_final", tw);
-    m.text_projection_ = transposed("text_projection", tw, c.projection);
-    for (const auto& [prefix, cfg, blocks] : {std::tuple{"visual.transformer.resblocks.", &c.vision, &m.vision_blocks_},
-                                              std::tuple{"transformer.resblocks.", &c.text, &m.text_blocks_}}) {
-      for (int i = 0; i < cfg->layers; ++i) {
-        const std::string p = std::string(prefix) + std::to_string(i) + ".";
-        const int d = cfg->width;
-        Block b;
-        b.ln1 = NormFrom(st, p + "ln_1", d);
-        b.ln2 = NormFrom(st, p + "ln_2", d);
-        const Param in_w = Matrix(st, p + "attn.in_proj_weight", {3 * d, d});
-        const Param in_b = Tensor(st, p + "attn.in_proj_bias", {3 * d});
-        Linear* parts[3] = {&b.q, &b.k, &b.v};
-        for (int s = 0; s < 3; ++s) {  // q, k, v are consecutive row blocks of in_proj
-          parts[s]->in = parts[s]->out = d;
-          parts[s]->w = Rows(in_w, size_t(s) * d, size_t(d), size_t(d));
-          parts[s]->b = Rows(in_b, size_t(s) * d, size_t(d), 1);
-        }
-        b.o = LinearFrom(st, p + "attn.out_proj.weight", p + "attn.out_proj.bias", d, d);
-        b.fc1 = LinearFrom(st, p + "mlp.c_fc.weight", p + "mlp.c_fc.bias", cfg->mlp, d);
-        b.fc2 = LinearFrom(st, p + "mlp.c_proj.weight", p + "mlp.c_proj.bias", d, cfg->mlp);
-        blocks->push_back(std::move(b));
-      }
-    }
+    LoadOpenAi(st, where, m);
   } else {
     throw FileError(where, "not a CLIP checkpoint (neither vision_model.* nor visual.conv1.weight)");
   }
+  const ClipConfig& c = m.config_;
   if (c.vision.heads < 1 || c.vision.width % c.vision.heads || c.text.heads < 1 || c.text.width % c.text.heads) {
     throw FileError(where, "widths are not divisible by the head counts");
   }

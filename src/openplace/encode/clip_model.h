@@ -91,6 +91,12 @@ class ClipModel {
   };
 
  private:
+  // The two checkpoint layouts: Hugging Face CLIPModel (config.json and
+  // vision_model.* / text_model.* tensors) and OpenAI's state dict (the
+  // architecture from the tensor shapes). Each fills config_ and the weights.
+  static void LoadHuggingFace(const SafeTensors& st, const std::filesystem::path& path, ClipModel& m);
+  static void LoadOpenAi(const SafeTensors& st, const std::string& where, ClipModel& m);
+
   ClipConfig config_;
   SafeTensors weights_;  // keeps the mapped files alive for the Params that point into them
   // vision
