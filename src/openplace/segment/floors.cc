@@ -116,43 +116,30 @@ struct Peak {
 
 }  // namespace
 
-FloorSplit SplitFloors(const PointCloud& cloud, const FloorSplitOptions& options) {
-  options.Check();
-  Require(!cloud.empty(), "the point cloud is empty");
-  FloorSplit split;
-  const PointCloud* work = &cloud;
-  PointCloud leveled;
-  if (options.level && cloud.size() >= 100) {
-    const Eigen::Vector3d normal = DominantHorizontalNormal(cloud, options);
-    const double tilt = std::acos(std::clamp(normal.z(), -1.0, 1.0)) * 180.0 / M_PI;
-    if (tilt > 0.2) {
-      split.leveled_from_input = Eigen::Quaterniond::FromTwoVectors(normal, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-      split.tilt_deg = tilt;
-      leveled.positions = cloud.positions;
-      ApplyRotation(leveled, split.leveled_from_input);
-      work = &leveled;
-      split.notes.push_back("the cloud was tilted by " + std::to_string(tilt).substr(0, 4) +
-                            " degrees; it was leveled before segmentation");
-    }
-  }
-  const Bounds3 b = ComputeBounds(*work);
-  const double z0 = b.min.z(), z1 = b.max.z();
-  const int bins = std::max(1, static_cast<int>(std::ceil((z1 - z0) / options.bin_m)) + 1);
-  Require(bins < 2'000'000, "the cloud spans more than 100 km in height");
-  // Area covered in each height bin: the number of distinct xy cells.
+namespace {
+
+// Area covered in each height bin of options.bin_m: the number of distinct
+// xy cells of options.area_cell_m with points in that bin, times a cell's area.
+std::vector<double> AreaProfile(const PointCloud& work, const Bounds3& b, int bins, const FloorSplitOptions& options) {
+  const double z0 = b.min.z();
   std::vector<std::unordered_set<uint64_t>> cells(bins);
   std::vector<double> area(bins, 0.0);
-  const size_t stride = std::max<size_t>(1, work->size() / 3'000'000);  // enough points for a histogram
-  for (size_t i = 0; i < work->size(); i += stride) {
-    const Eigen::Vector3f& p = work->positions[i];
+  const size_t stride = std::max<size_t>(1, work.size() / 3'000'000);  // enough points for a histogram
+  for (size_t i = 0; i < work.size(); i += stride) {
+    const Eigen::Vector3f& p = work.positions[i];
     const int bin = std::clamp(static_cast<int>((p.z() - z0) / options.bin_m), 0, bins - 1);
     const uint64_t cx = static_cast<uint32_t>(static_cast<int32_t>(std::floor((p.x() - b.min.x()) / options.area_cell_m)));
     const uint64_t cy = static_cast<uint32_t>(static_cast<int32_t>(std::floor((p.y() - b.min.y()) / options.area_cell_m)));
     cells[bin].insert((cx << 32) | cy);
   }
   for (int i = 0; i < bins; ++i) area[i] = static_cast<double>(cells[i].size()) * options.area_cell_m * options.area_cell_m;
-  cells.clear();
-  // Peaks: local maxima of the (lightly smoothed) area profile above a share of the largest.
+  return area;
+}
+
+// Horizontal surfaces: local maxima of the (lightly smoothed) area profile
+// above a share of the largest, each at the bin of the largest raw area nearby.
+std::vector<Peak> SurfacePeaks(const std::vector<double>& area, double z0, const FloorSplitOptions& options) {
+  const int bins = static_cast<int>(area.size());
   std::vector<double> smooth(bins);
   for (int i = 0; i < bins; ++i) {
     double s = 0, w = 0;
@@ -169,7 +156,6 @@ FloorSplit SplitFloors(const PointCloud& cloud, const FloorSplitOptions& options
   for (int i = 0; i < bins; ++i) {
     const double left = i > 0 ? smooth[i - 1] : -1, right = i + 1 < bins ? smooth[i + 1] : -1;
     if (smooth[i] >= left && smooth[i] > right && smooth[i] >= options.peak_fraction * max_area) {
-      // Refine to the bin of the largest raw area nearby.
       int best = i;
       for (int k = std::max(0, i - 1); k <= std::min(bins - 1, i + 1); ++k) {
         if (area[k] > area[best]) best = k;
@@ -177,7 +163,13 @@ FloorSplit SplitFloors(const PointCloud& cloud, const FloorSplitOptions& options
       peaks.push_back({z0 + (best + 0.5) * options.bin_m, smooth[i]});
     }
   }
-  // Walk up: floor, its ceiling within a storey height, the next floor just above.
+  return peaks;
+}
+
+// Walks up the surfaces: a floor, its ceiling within a storey height, the
+// next floor just above; the last floor (or a cloud without storeys) runs to
+// the top, z1.
+void WalkUpFloors(const std::vector<Peak>& peaks, double z0, double z1, const FloorSplitOptions& options, FloorSplit& split) {
   size_t i = 0;
   while (i < peaks.size()) {
     FloorBand band;
@@ -234,12 +226,45 @@ FloorSplit SplitFloors(const PointCloud& cloud, const FloorSplitOptions& options
       split.floors.push_back(band);
     }
   }
-  // Bands: each floor owns the points from just below its floor to halfway up the slab above.
+}
+
+// Each floor owns the points from just below its floor to halfway up the slab above.
+void AssignBands(double z0, double z1, FloorSplit& split) {
   for (size_t f = 0; f < split.floors.size(); ++f) {
     FloorBand& band = split.floors[f];
     band.z_min = f == 0 ? z0 - 1e-3 : 0.5 * (split.floors[f - 1].z_ceiling + band.z_floor);
     band.z_max = f + 1 < split.floors.size() ? 0.5 * (band.z_ceiling + split.floors[f + 1].z_floor) : z1 + 1e-3;
   }
+}
+
+}  // namespace
+
+FloorSplit SplitFloors(const PointCloud& cloud, const FloorSplitOptions& options) {
+  options.Check();
+  Require(!cloud.empty(), "the point cloud is empty");
+  FloorSplit split;
+  const PointCloud* work = &cloud;
+  PointCloud leveled;
+  if (options.level && cloud.size() >= 100) {
+    const Eigen::Vector3d normal = DominantHorizontalNormal(cloud, options);
+    const double tilt = std::acos(std::clamp(normal.z(), -1.0, 1.0)) * 180.0 / M_PI;
+    if (tilt > 0.2) {
+      split.leveled_from_input = Eigen::Quaterniond::FromTwoVectors(normal, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+      split.tilt_deg = tilt;
+      leveled.positions = cloud.positions;
+      ApplyRotation(leveled, split.leveled_from_input);
+      work = &leveled;
+      split.notes.push_back("the cloud was tilted by " + std::to_string(tilt).substr(0, 4) +
+                            " degrees; it was leveled before segmentation");
+    }
+  }
+  const Bounds3 b = ComputeBounds(*work);
+  const double z0 = b.min.z(), z1 = b.max.z();
+  const int bins = std::max(1, static_cast<int>(std::ceil((z1 - z0) / options.bin_m)) + 1);
+  Require(bins < 2'000'000, "the cloud spans more than 100 km in height");
+  const std::vector<Peak> peaks = SurfacePeaks(AreaProfile(*work, b, bins, options), z0, options);
+  WalkUpFloors(peaks, z0, z1, options, split);
+  AssignBands(z0, z1, split);
   return split;
 }
 
