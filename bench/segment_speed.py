@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Segmentation speed (issue 3), printed as tables.
+"""Segmentation speed, printed as tables.
 
 For 2-floor synthetic scans of 1, 3, 10 and 30 million points: the wall time
 of `openplace segment` from reading the file to writing rooms.json, and its
@@ -76,7 +76,7 @@ def main():
                                              text=True).stdout)
             s10 = [s for n, s, _ in rows if n == 10_000_000][0]
             print(f"\nOpen3D read_point_cloud of the same 10M-point file: {peer['seconds']:.2f} s; "
-                  f"openplace segment (read + segment + write) / Open3D read = {s10 / peer['seconds']:.2f} (target <= 0.25, issue 14)")
+                  f"openplace segment (read + segment + write) / Open3D read = {s10 / peer['seconds']:.2f} (target <= 0.25)")
         except (subprocess.CalledProcessError, json.JSONDecodeError, IndexError) as e:
             print(f"note: Open3D not measured ({e}); install python3-open3d", file=sys.stderr)
 

@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """Writes tests/data/bad/: hostile and broken inputs that once crashed, hung, ate memory or gave wrong
-answers (issue 15), and manifest.json, which says for each file the command to run on it, the exit code it
+answers, and manifest.json, which says for each file the command to run on it, the exit code it
 must give and what its message must say. `Cli.BadInputsFailCleanly` runs them all.
 
     python3 tests/scripts/make_bad_inputs.py

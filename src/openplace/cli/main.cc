@@ -10,18 +10,14 @@
 #include "openplace/util/memory.h"
 #include "openplace/util/version.h"
 
-int main(int argc, char** argv) {
-  using namespace openplace;
-  CLI::App app{"openplace: rooms from building scans, and the rooms that fit what a person asks for"};
-  app.set_version_flag("--version", std::string("openplace ") + kVersion);
-  app.require_subcommand(1);
-  cli::GlobalFlags flags;
-  app.add_flag("-q,--quiet", flags.quiet, "No progress and no informational messages")->configurable(false);
-  app.add_flag("-v,--verbose", flags.verbose, "Debug messages");
-  std::string max_memory;
-  app.add_option("--max-memory", max_memory,
-                 "Largest single allocation allowed, e.g. 8G or 512M (default: half of the physical memory)");
-  std::map<CLI::App*, cli::Runner> runners;
+namespace {
+using namespace openplace;
+
+using Runners = std::map<CLI::App*, cli::Runner>;
+
+// Every subcommand, with the function that runs it once parsed.
+Runners RegisterSubcommands(CLI::App& app, const cli::GlobalFlags& flags) {
+  Runners runners;
   auto add = [&](CLI::App* sub, cli::Runner runner) {
     sub->fallthrough();  // --quiet and --verbose work after the subcommand too
     runners[sub] = std::move(runner);
@@ -82,27 +78,24 @@ int main(int argc, char** argv) {
     CLI::App* sub = app.add_subcommand("demo", "Run the pipeline on a built-in synthetic building");
     add(sub, cli::RegisterDemo(*sub, flags));
   }
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    if (e.get_exit_code() == 0) return app.exit(e);  // --help, --version
-    // A usage error: one line, exit 2 (errors while running exit 1).
-    std::string command = "openplace";
-    for (const CLI::App* sub : app.get_subcommands()) command += " " + sub->get_name();
-    std::fflush(stdout);
-    std::fprintf(stderr, "%s: usage error: %s (see %s --help)\n", command.c_str(), cli::PrintableMessage(e.what()).c_str(),
-                 command.c_str());
-    return 2;
-  }
-  cli::InstallLogSink(flags);
-  if (!max_memory.empty()) {
-    try {
-      SetMemoryBudgetBytes(ParseByteSize(max_memory));
-    } catch (const std::exception& e) {
-      std::fprintf(stderr, "openplace: usage error: --max-memory: %s\n", cli::PrintableMessage(e.what()).c_str());
-      return 2;
-    }
-  }
+  return runners;
+}
+
+// A usage error: one line naming the command and its --help, exit 2 (errors
+// while running exit 1). --help and --version print and exit 0.
+int UsageError(CLI::App& app, const CLI::ParseError& e) {
+  if (e.get_exit_code() == 0) return app.exit(e);
+  std::string command = "openplace";
+  for (const CLI::App* sub : app.get_subcommands()) command += " " + sub->get_name();
+  std::fflush(stdout);
+  std::fprintf(stderr, "%s: usage error: %s (see %s --help)\n", command.c_str(), cli::PrintableMessage(e.what()).c_str(),
+               command.c_str());
+  return 2;
+}
+
+// Runs the parsed subcommand; an error is one line on stderr and exit 1, an
+// interruption exit 128 + the signal.
+int RunSubcommand(CLI::App& app, const Runners& runners) {
   cli::InstallInterruptHandler();
   for (CLI::App* sub : app.get_subcommands()) {
     try {
@@ -118,4 +111,34 @@ int main(int argc, char** argv) {
     }
   }
   return 1;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"openplace: rooms from building scans, and the rooms that fit what a person asks for"};
+  app.set_version_flag("--version", std::string("openplace ") + kVersion);
+  app.require_subcommand(1);
+  cli::GlobalFlags flags;
+  app.add_flag("-q,--quiet", flags.quiet, "No progress and no informational messages")->configurable(false);
+  app.add_flag("-v,--verbose", flags.verbose, "Debug messages");
+  std::string max_memory;
+  app.add_option("--max-memory", max_memory,
+                 "Largest single allocation allowed, e.g. 8G or 512M (default: half of the physical memory)");
+  const Runners runners = RegisterSubcommands(app, flags);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return UsageError(app, e);
+  }
+  cli::InstallLogSink(flags);
+  if (!max_memory.empty()) {
+    try {
+      SetMemoryBudgetBytes(ParseByteSize(max_memory));
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "openplace: usage error: --max-memory: %s\n", cli::PrintableMessage(e.what()).c_str());
+      return 2;
+    }
+  }
+  return RunSubcommand(app, runners);
 }

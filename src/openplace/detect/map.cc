@@ -582,8 +582,9 @@ namespace {
 // a query's time (300 x 4096 for a 100-room building); an AVX2 + FMA copy,
 // chosen once at run time (not by an ifunc resolver, which ThreadSanitizer
 // cannot load), runs it about twice as fast on the machines that have it.
-template <typename Dummy = void>
-void ProductColumns(const float* m, Eigen::Index rows, Eigen::Index cols, const float* x, float* y) {
+// Inlined into both copies below, so each is compiled for its own target.
+__attribute__((always_inline)) inline void ProductColumns(const float* m, Eigen::Index rows, Eigen::Index cols,
+                                                           const float* x, float* y) {
   for (Eigen::Index r = 0; r < rows; ++r) y[r] = 0;
   for (Eigen::Index c = 0; c < cols; ++c) {
     const float xc = x[c];
@@ -596,7 +597,7 @@ void ProductColumns(const float* m, Eigen::Index rows, Eigen::Index cols, const 
 #if defined(__x86_64__) && defined(__GNUC__)
 __attribute__((target("avx2,fma"))) void ProductColumnsAvx2(const float* m, Eigen::Index rows, Eigen::Index cols,
                                                              const float* x, float* y) {
-  ProductColumns<>(m, rows, cols, x, y);
+  ProductColumns(m, rows, cols, x, y);
 }
 #endif
 
@@ -609,7 +610,7 @@ void Product(const Eigen::MatrixXf& m, const Eigen::VectorXf& x, Eigen::VectorXf
     return;
   }
 #endif
-  ProductColumns<>(m.data(), m.rows(), m.cols(), x.data(), y.data());
+  ProductColumns(m.data(), m.rows(), m.cols(), x.data(), y.data());
 }
 
 }  // namespace

@@ -116,42 +116,35 @@ std::string LexicalEncoder::Identity() const {
 }
 
 nlohmann::json LexicalEncoder::Options() const {
+  // Only what shapes the vectors: each representation's options are named
+  // when a side (texts or views) uses it.
   nlohmann::json options = {{"dimension", options_.dimension},
-                             {"representation", options_.representation},
-                             {"view_representation", options_.view_representation}};
-  const bool any_concepts = options_.representation == "concepts" || options_.view_representation == "concepts";
-  if (!any_concepts) {
-    // Only what shapes the vectors: the "concepts" options do not.
-    options["pagerank_top"] = options_.pagerank_top;
-    options["graph"] = {{"gloss_edge_weight", options_.graph.gloss_edge_weight},
-                        {"gloss_senses", options_.graph.gloss_senses},
-                        {"damping", options_.graph.damping},
-                        {"iterations", options_.graph.iterations}};
-    options["frequency_weighting"] = options_.frequency_weighting;
-    options["view_share_exponent"] = options_.view_share_exponent;
-    options["logit_scale"] = options_.logit_scale;
-    return options;
-  }
-  if (options_.representation == "pagerank" || options_.view_representation == "pagerank") {
+                            {"representation", options_.representation},
+                            {"view_representation", options_.view_representation},
+                            {"sense_rank_decay", options_.sense_rank_decay},
+                            {"frequency_weighting", options_.frequency_weighting},
+                            {"view_share_exponent", options_.view_share_exponent},
+                            {"logit_scale", options_.logit_scale}};
+  const auto uses = [&](const char* representation) {
+    return options_.representation == representation || options_.view_representation == representation;
+  };
+  if (uses("pagerank")) {
     options["pagerank_top"] = options_.pagerank_top;
     options["graph"] = {{"gloss_edge_weight", options_.graph.gloss_edge_weight},
                         {"gloss_senses", options_.graph.gloss_senses},
                         {"damping", options_.graph.damping},
                         {"iterations", options_.graph.iterations}};
   }
-  options.update(nlohmann::json{
-          {"hypernym_depth", options_.hypernym_depth},
-          {"hypernym_decay", options_.hypernym_decay},
-          {"relation_weight", options_.relation_weight},
-          {"gloss_weight", options_.gloss_weight},
-          {"gloss_hypernym_depth", options_.gloss_hypernym_depth},
-          {"sense_rank_decay", options_.sense_rank_decay},
-          {"frequency_weighting", options_.frequency_weighting},
-          {"specificity_weighting", options_.specificity_weighting},
-          {"view_share_exponent", options_.view_share_exponent},
-          {"mention_weight", options_.mention_weight},
-          {"mention_hypernym_depth", options_.mention_hypernym_depth},
-          {"logit_scale", options_.logit_scale}});
+  if (uses("concepts")) {
+    options.update(nlohmann::json{{"hypernym_depth", options_.hypernym_depth},
+                                  {"hypernym_decay", options_.hypernym_decay},
+                                  {"relation_weight", options_.relation_weight},
+                                  {"gloss_weight", options_.gloss_weight},
+                                  {"gloss_hypernym_depth", options_.gloss_hypernym_depth},
+                                  {"specificity_weighting", options_.specificity_weighting},
+                                  {"mention_weight", options_.mention_weight},
+                                  {"mention_hypernym_depth", options_.mention_hypernym_depth}});
+  }
   return options;
 }
 

@@ -3,16 +3,16 @@
 // concept vectors, with no model weights (see docs/DETECTION.md).
 //
 // A text maps to its content words (lemmatised by WordNet's morphology, multi-
-// word collocations such as "living room" matched first); each word spreads
-// its weight over its senses by their tag counts; each sense adds its synset,
-// its hypernyms (decaying per level), its related synsets (derivationally
-// related forms, part and member holonyms, attributes, similar-to,
-// pertainyms) and the words of its definition. A view maps to the same space
-// through the class names of the labelled points it shows, each weighted by
-// its pixel share. Each content word also adds the synsets whose
-// definitions use it (WordNet read backwards: "sleep" reaches the bed). Concepts are hashed with a sign into a fixed number of
-// dimensions (feature hashing keeps inner products unbiased), then the vector
-// is L2-normalised.
+// word collocations such as "living room" matched first). By default a text
+// becomes a personalized PageRank over the whole WordNet graph started from
+// the senses of its lemmas (WordNetGraph); a view becomes a bag of concepts:
+// the class names of the labelled points it shows, each weighted by its pixel
+// share, each name adding its senses' synsets, hypernyms (decaying per level),
+// related synsets (derivationally related forms, part and member holonyms,
+// attributes, similar-to, pertainyms) and the words of their definitions.
+// Both live in one space of synsets, hashed with a sign into a fixed number
+// of dimensions (feature hashing keeps inner products unbiased), then
+// L2-normalised.
 #include <filesystem>
 #include <memory>
 #include <mutex>
@@ -35,7 +35,7 @@ struct LexicalEncoderOptions {
   // words (WordNetGraph), each concept weighted by log(1 + its PageRank /
   // its global PageRank). "concepts": the senses' own synsets, hypernyms,
   // related synsets and definition words (the options below). On the
-  // instruction bank, typing by prototypes: 0.74 against 0.65 (4 folds).
+  // instruction bank, typing by prototypes: 0.778 against 0.650 (4 folds).
   std::string representation = "pagerank";
   WordNetGraphOptions graph;          // the graph and the walk ("pagerank")
   std::filesystem::path graph_cache_dir;  // where the graph is cached between processes; empty: rebuilt each time
@@ -97,7 +97,7 @@ class LexicalEncoder final : public Encoder {
                bool nouns_and_verbs_only = false) const;
   ConceptMap PhraseConcepts(const std::string& text, const std::string& representation) const;
   ConceptMap PageRankConcepts(const std::string& text) const;
-  const WordNetGraph& Graph() const;  // built on first use (about 0.5 s)
+  const WordNetGraph& Graph() const;  // read from the cache or built on first use (about 1.5 s)
   std::shared_ptr<const SparseVector> CachedPhrase(const std::string& text, const std::string& representation) const;
   void Accumulate(const SparseVector& sparse, double weight, float* dense) const;
   // "lemma.pos" names of the first `count` (synset key, weight) pairs.

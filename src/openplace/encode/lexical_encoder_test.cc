@@ -131,7 +131,9 @@ TEST(LexicalEncoder, InstructionsReachTheirRoomTypeThroughTheWordNetWalk) {
     const EmbeddingMatrix text = Encoder().EncodeTexts({ask});
     EXPECT_NEAR(text.row(0).norm(), 1, 1e-5);
     for (int t = 0; t < int(types.size()); ++t) {
-      if (t != want) EXPECT_GT(Cosine(text, 0, names, want), Cosine(text, 0, names, t)) << ask << " vs " << types[t];
+      if (t != want) {
+        EXPECT_GT(Cosine(text, 0, names, want), Cosine(text, 0, names, t)) << ask << " vs " << types[t];
+      }
     }
   }
   // The one-hop "concepts" representation stays available and differs.

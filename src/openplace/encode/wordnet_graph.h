@@ -30,7 +30,8 @@ struct WordNetGraphOptions {
 
 class WordNetGraph {
  public:
-  // Reads every synset once (about 0.5 s for WordNet 3.0: 118k nodes, 3M edges).
+  // Reads every synset once (about 1.5 s for WordNet 3.0 with its global
+  // PageRank: 118k nodes, 3.1M directed edges).
   WordNetGraph(const WordNet& wordnet, WordNetGraphOptions options = {});
 
   // The graph of `wordnet` with `options`, read from `cache_dir` when a
