@@ -39,7 +39,7 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--build", default="build")
     parser.add_argument("--work", default=os.path.join(os.environ.get("TMPDIR", "/tmp"), "openplace-calibration"))
-    parser.add_argument("--real-plans", type=int, default=20, help="training-split plans per real source")
+    parser.add_argument("--real-plans", type=int, default=40, help="training-split plans per real source")
     args = parser.parse_args()
     op = os.path.join(ROOT, args.build, "openplace")
     os.makedirs(args.work, exist_ok=True)

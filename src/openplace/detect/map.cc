@@ -58,16 +58,49 @@ std::vector<double> ViewPrototypeCosines(const MapRoom& room, const EmbeddingMat
   return cosines;
 }
 
-std::vector<double> ViewTypeProbabilities(const BuildingMap& map, const MapRoom& room, const TypeFusion& fusion) {
-  const size_t n = map.vocabulary.types.size();
-  if (!room.embedding.informative()) return std::vector<double>(n, n ? 1.0 / double(n) : 0.0);
-  if (fusion.view_prototypes.rows() != Eigen::Index(n) || fusion.view_prototypes.cols() != room.embedding.representatives.cols()) {
-    return room.view_probabilities;
+bool TypeFusion::PrototypesFit(size_t types, Eigen::Index dimension) const {
+  if (view_prototypes.rows() == 0 || view_prototypes.cols() != dimension) return false;
+  if (view_prototype_types.empty()) return size_t(view_prototypes.rows()) == types;
+  if (view_prototype_types.size() != size_t(view_prototypes.rows())) return false;
+  return std::all_of(view_prototype_types.begin(), view_prototype_types.end(),
+                     [&](int t) { return t >= 0 && size_t(t) < types; });
+}
+
+std::vector<double> TypePrototypeCosines(const std::vector<double>& row_cosines, const std::vector<int>& prototype_types,
+                                         size_t types) {
+  std::vector<double> best(types, 0.0);
+  std::vector<bool> seen(types, false);
+  for (size_t row = 0; row < row_cosines.size(); ++row) {
+    const size_t t = prototype_types.empty() ? row : size_t(prototype_types[row]);
+    best[t] = seen[t] ? std::max(best[t], row_cosines[row]) : row_cosines[row];
+    seen[t] = true;
   }
-  std::vector<double> logit = ViewPrototypeCosines(room, fusion.view_prototypes);
+  return best;
+}
+
+double ViewDistinctness(const std::vector<double>& type_cosines) {
+  if (type_cosines.empty()) return 0;
+  const auto [lo, hi] = std::minmax_element(type_cosines.begin(), type_cosines.end());
+  return *hi - *lo;
+}
+
+namespace {
+// P_view over the vocabulary and the views' distinctness (0 without prototypes).
+std::pair<std::vector<double>, double> ViewEvidence(const BuildingMap& map, const MapRoom& room, const TypeFusion& fusion) {
+  const size_t n = map.vocabulary.types.size();
+  if (!room.embedding.informative()) return {std::vector<double>(n, n ? 1.0 / double(n) : 0.0), 0.0};
+  if (!fusion.PrototypesFit(n, room.embedding.representatives.cols())) return {room.view_probabilities, 0.0};
+  std::vector<double> logit =
+      TypePrototypeCosines(ViewPrototypeCosines(room, fusion.view_prototypes), fusion.view_prototype_types, n);
+  const double distinctness = ViewDistinctness(logit);
   for (double& l : logit) l *= fusion.view_scale;
   SoftmaxInPlace(logit);
-  return logit;
+  return {logit, distinctness};
+}
+}  // namespace
+
+std::vector<double> ViewTypeProbabilities(const BuildingMap& map, const MapRoom& room, const TypeFusion& fusion) {
+  return ViewEvidence(map, room, fusion).first;
 }
 
 double PosteriorViewProbability(const BuildingMap& map, const std::vector<double>& view, size_t posterior_type) {
@@ -76,20 +109,40 @@ double PosteriorViewProbability(const BuildingMap& map, const std::vector<double
   return it != vocab.end() ? view[size_t(it - vocab.begin())] : 1.0 / double(vocab.size());
 }
 
+std::vector<double> ViewLogEvidence(const BuildingMap& map, const std::vector<double>& view, bool centered) {
+  const size_t n = map.posterior_types.size();
+  std::vector<double> out(n);
+  double mean = 0;
+  for (size_t t = 0; t < n; ++t) {
+    out[t] = std::log(std::max(1e-12, PosteriorViewProbability(map, view, t)));
+    mean += out[t] / double(n);
+  }
+  if (centered) {
+    for (double& v : out) v -= mean;
+  }
+  return out;
+}
+
 std::vector<double> FuseTypes(const BuildingMap& map, const MapRoom& room, const TypeFusion& fusion) {
   const size_t n = map.posterior_types.size();
   std::vector<double> logit(n, 0.0);
   const bool views = room.embedding.informative() && !room.view_probabilities.empty();
-  const std::vector<double> view = views ? ViewTypeProbabilities(map, room, fusion) : std::vector<double>{};
+  const auto [view, distinctness] = views ? ViewEvidence(map, room, fusion) : std::pair<std::vector<double>, double>{};
+  const bool zero_shot = views && !fusion.zero_shot_weights.empty() &&
+                         fusion.PrototypesFit(map.vocabulary.types.size(), room.embedding.representatives.cols());
+  const std::vector<double> log_view = views ? ViewLogEvidence(map, view, fusion.centered_views) : std::vector<double>{};
+  const std::vector<double> log_zero_shot =
+      zero_shot ? ViewLogEvidence(map, room.view_probabilities, fusion.centered_views) : std::vector<double>{};
   for (size_t t = 0; t < n; ++t) {
     if (room.has_shape() && t < room.shape_probabilities.size()) {
       logit[t] += fusion.shape_weight * std::log(std::max(1e-12, room.shape_probabilities[t]));
     }
     if (views) {
-      const double p = PosteriorViewProbability(map, view, t);
-      const double w = t < fusion.view_weights.size() ? fusion.view_weights[t] : fusion.view_weight;
-      logit[t] += w * std::log(std::max(1e-12, p));
+      double w = t < fusion.view_weights.size() ? fusion.view_weights[t] : fusion.view_weight;
+      if (t < fusion.distinct_weights.size()) w += fusion.distinct_weights[t] * distinctness;
+      logit[t] += w * log_view[t];
     }
+    if (zero_shot && t < fusion.zero_shot_weights.size()) logit[t] += fusion.zero_shot_weights[t] * log_zero_shot[t];
     if (t < fusion.bias.size()) logit[t] += fusion.bias[t];
   }
   if (!views && !room.has_shape()) return std::vector<double>(n, n ? 1.0 / double(n) : 0.0);
@@ -212,7 +265,7 @@ BuildingMap BuildMap(const PointCloud& cloud, const std::optional<BuildingLayout
     map.notes.push_back("the cloud has no per-point labels: the " + map.encoder.name + " encoder reads labels, so rooms are " +
                         (options.shape_prior ? "typed by their shape alone" : "not typed (no shape prior either)"));
   }
-  const EmbeddingMatrix type_embeddings = EncodeTypes(encoder, map.vocabulary);
+  const EmbeddingMatrix type_embeddings = EncodeTypes(encoder, map.vocabulary, TypeEmbeddingUse::kViews);
   const double logit_scale = encoder.DefaultLogitScale();
 
   // Index of each room in the layout, to store results in layout order.
@@ -405,6 +458,9 @@ void WriteMapFiles(const std::filesystem::path& dir, const BuildingMap& map) {
                 {"shape_prior", map.shape_prior},
                 {"fusion", {{"shape_weight", map.fusion.shape_weight}, {"view_weight", map.fusion.view_weight},
                             {"view_weights", map.fusion.view_weights},
+                            {"zero_shot_weights", map.fusion.zero_shot_weights},
+                            {"distinct_weights", map.fusion.distinct_weights},
+                            {"centered_views", map.fusion.centered_views},
                             {"bias", map.fusion.bias}, {"view_prototypes", map.fusion.view_prototypes.rows() > 0},
                             {"view_scale", map.fusion.view_scale}}}}},
               {"embeddings", {{"file", "embeddings.bin"}, {"dtype", "float32"}, {"byte_order", "little"}, {"rows", row}, {"dimension", dim}}},
@@ -433,6 +489,9 @@ void ReadTyping(const json& doc, BuildingMap& map) {
   map.fusion.shape_weight = fusion.value("shape_weight", 1.0);
   map.fusion.view_weight = fusion.value("view_weight", 1.0);
   map.fusion.view_weights = fusion.value("view_weights", std::vector<double>{});
+  map.fusion.zero_shot_weights = fusion.value("zero_shot_weights", std::vector<double>{});
+  map.fusion.distinct_weights = fusion.value("distinct_weights", std::vector<double>{});
+  map.fusion.centered_views = fusion.value("centered_views", false);
   map.fusion.bias = fusion.value("bias", std::vector<double>{});
 }
 

@@ -21,23 +21,45 @@
 namespace openplace {
 
 // P(type | room) from two kinds of evidence, fused log-linearly:
-//   log P(t | room) = shape_weight * log P_shape(t) + view_weight * log P_view(t) + bias_t + const.
+//   log P(t | room) = shape_weight * log P_shape(t) + (view_weight_t + distinct_weight_t * d) * log P_view(t)
+//                   + zero_shot_weight_t * log P_zero-shot(t) + bias_t + const,
+// where d (with prototypes) is how distinct the room's views are: the spread
+// of their best cosines with the types' prototypes. A room whose views show
+// only walls and floor is about as close to every type; a furnished one is
+// much closer to one, and its views are trusted more.
 // The weights are fitted on validation data (openplace calibrate) and stored
 // in the calibration file; a room without one kind of evidence has a
 // uniform factor for it.
 //
-// P_view is either the zero-shot typing of the build (the views against the
-// type names, MapRoom::view_probabilities) or, when the calibration learned
-// view prototypes (the mean representative of the rooms of each type in its
-// validation buildings), softmax_t(view_scale * max_k cos(rep_k, prototype_t)).
+// P_zero-shot is the typing of the build (the views against the type names,
+// MapRoom::view_probabilities). P_view is that same typing, or, when the
+// calibration learned view prototypes (clusters of the mean representatives
+// of the rooms of each type in its validation buildings: a type's rooms may
+// look several ways, such as a generator's kitchens and a real plan's),
+// softmax_t(view_scale * max over t's prototypes p of max_k cos(rep_k, p));
+// then the zero-shot typing may enter as a second view term.
 struct TypeFusion {
   double shape_weight = 1.0;
   double view_weight = 1.0;
   std::vector<double> view_weights; // per posterior type, replacing view_weight when given: how far the
                                     // views are trusted for each type (a corridor's views show walls)
+  std::vector<double> distinct_weights;   // per posterior type, with prototypes: extra view weight per unit of
+                                          // the views' distinctness d; empty: none
+  std::vector<double> zero_shot_weights;  // per posterior type, with prototypes: weight of the zero-shot
+                                          // typing beside them; empty: not used
   std::vector<double> bias;         // per posterior type; empty = no bias
-  EmbeddingMatrix view_prototypes;  // per vocabulary type, unit rows (zero: no example); empty: zero-shot
+  EmbeddingMatrix view_prototypes;  // unit rows (zero: no example); empty: P_view is the zero-shot typing
+  std::vector<int> view_prototype_types;  // vocabulary type of each prototype row; empty: row t is type t
   double view_scale = 10.0;         // temperature over the prototype cosines
+  // Each view term enters as log P(t) minus its mean over the types (the
+  // centred log-probabilities, s * (cos_t - mean cos) for the prototypes):
+  // views that look alike for every type (walls and floor only) then add
+  // nothing, whatever the per-type weights. False in files written before.
+  bool centered_views = false;
+  // The vocabulary type of prototype row `row`.
+  int PrototypeType(size_t row) const { return view_prototype_types.empty() ? int(row) : view_prototype_types[row]; }
+  // Whether the prototypes can type a map with `types` vocabulary types and embeddings of `dimension`.
+  bool PrototypesFit(size_t types, Eigen::Index dimension) const;
 };
 
 struct MapRoom {
@@ -142,10 +164,19 @@ void ApplyFusion(BuildingMap& map, const TypeFusion& fusion);
 std::vector<double> ViewTypeProbabilities(const BuildingMap& map, const MapRoom& room, const TypeFusion& fusion);
 // Per prototype row, the largest cosine with the room's representatives.
 std::vector<double> ViewPrototypeCosines(const MapRoom& room, const EmbeddingMatrix& prototypes);
+// Per vocabulary type, the largest of `row_cosines` over the type's
+// prototype rows (0, a zero prototype's cosine, for a type without rows).
+std::vector<double> TypePrototypeCosines(const std::vector<double>& row_cosines, const std::vector<int>& prototype_types,
+                                         size_t types);
+// The distinctness d of a room's views: max - min of its per-type prototype cosines.
+double ViewDistinctness(const std::vector<double>& type_cosines);
 // `view` (over the vocabulary) at posterior type `posterior_type`: a type
 // outside the vocabulary ("other") gets the vocabulary's mean probability,
 // no evidence either way.
 double PosteriorViewProbability(const BuildingMap& map, const std::vector<double>& view, size_t posterior_type);
+// The log of `view` (over the vocabulary) per posterior type, minus its mean
+// over the posterior types when `centered`.
+std::vector<double> ViewLogEvidence(const BuildingMap& map, const std::vector<double>& view, bool centered);
 // Fused P(type | room) over map.posterior_types.
 std::vector<double> FuseTypes(const BuildingMap& map, const MapRoom& room, const TypeFusion& fusion);
 

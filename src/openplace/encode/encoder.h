@@ -35,6 +35,12 @@ class Encoder {
   // Batched; thread-safe.
   virtual EmbeddingMatrix EncodeViews(const std::vector<const View*>& views) const = 0;
   virtual EmbeddingMatrix EncodeTexts(const std::vector<std::string>& texts) const = 0;
+  // Names of what a view may show (room types for zero-shot room typing),
+  // embedded to be compared with views rather than with instructions. The
+  // text tower for CLIP (the default); the lexical encoder embeds them as it
+  // embeds a view's class names, so that a view's bag of concepts meets the
+  // type name's bag rather than an instruction-like walk.
+  virtual EmbeddingMatrix EncodeViewTexts(const std::vector<std::string>& texts) const { return EncodeTexts(texts); }
   // True when the encoder reads the views' label images (and so cannot say
   // anything about a view without labels).
   virtual bool NeedsLabels() const { return false; }

@@ -416,6 +416,16 @@ EmbeddingMatrix LexicalEncoder::EncodeTexts(const std::vector<std::string>& text
   return out;
 }
 
+EmbeddingMatrix LexicalEncoder::EncodeViewTexts(const std::vector<std::string>& texts) const {
+  EmbeddingMatrix out = EmbeddingMatrix::Zero(Eigen::Index(texts.size()), options_.dimension);
+  if (options_.view_representation == "pagerank" && !texts.empty()) Graph();
+  ParallelFor(texts.size(), texts.size() >= 8 ? DefaultThreadCount() : 1, [&](size_t i) {
+    Accumulate(*CachedPhrase(texts[i], options_.view_representation), 1.0, out.row(Eigen::Index(i)).data());
+  });
+  NormalizeRows(out);
+  return out;
+}
+
 EmbeddingMatrix LexicalEncoder::EncodeViews(const std::vector<const View*>& views) const {
   EmbeddingMatrix out = EmbeddingMatrix::Zero(Eigen::Index(views.size()), options_.dimension);
   ParallelFor(views.size(), DefaultThreadCount(), [&](size_t i) {

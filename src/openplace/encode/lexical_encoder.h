@@ -74,6 +74,8 @@ class LexicalEncoder final : public Encoder {
   bool NeedsLabels() const override { return true; }
   EmbeddingMatrix EncodeViews(const std::vector<const View*>& views) const override;
   EmbeddingMatrix EncodeTexts(const std::vector<std::string>& texts) const override;
+  // Each text as one class name of a view (view_representation).
+  EmbeddingMatrix EncodeViewTexts(const std::vector<std::string>& texts) const override;
 
   // The content words of a text after collocation matching, in order (for
   // explanations and tests): "I'm in the living room" -> {"living_room"}.

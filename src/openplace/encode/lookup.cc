@@ -140,7 +140,7 @@ void NormalizeRows(EmbeddingMatrix& rows, float min_norm) {
   }
 }
 
-EmbeddingMatrix EncodeTypes(const Encoder& encoder, const RoomTypeVocabulary& vocabulary) {
+EmbeddingMatrix EncodeTypes(const Encoder& encoder, const RoomTypeVocabulary& vocabulary, TypeEmbeddingUse use) {
   Require(!vocabulary.types.empty(), "room typing: the vocabulary is empty");
   const std::vector<std::string> templates =
       vocabulary.templates.empty() ? encoder.DefaultPromptTemplates() : vocabulary.templates;
@@ -157,7 +157,7 @@ EmbeddingMatrix EncodeTypes(const Encoder& encoder, const RoomTypeVocabulary& vo
       prompts.push_back(prompt);
     }
   }
-  const EmbeddingMatrix all = encoder.EncodeTexts(prompts);
+  const EmbeddingMatrix all = use == TypeEmbeddingUse::kViews ? encoder.EncodeViewTexts(prompts) : encoder.EncodeTexts(prompts);
   EmbeddingMatrix types = EmbeddingMatrix::Zero(Eigen::Index(vocabulary.types.size()), all.cols());
   for (size_t t = 0; t < vocabulary.types.size(); ++t) {
     for (size_t p = 0; p < templates.size(); ++p) types.row(Eigen::Index(t)) += all.row(Eigen::Index(t * templates.size() + p));

@@ -62,8 +62,12 @@ struct RoomTyping {
 // Scales every row to unit length; rows shorter than `min_norm` become zero.
 void NormalizeRows(EmbeddingMatrix& rows, float min_norm = 1e-6f);
 
+// What type embeddings are compared with: instructions (Encoder::EncodeTexts)
+// or room views (Encoder::EncodeViewTexts, zero-shot room typing).
+enum class TypeEmbeddingUse { kInstructions, kViews };
 // Type text embeddings: the mean of the type's prompt embeddings, renormalised.
-EmbeddingMatrix EncodeTypes(const Encoder& encoder, const RoomTypeVocabulary& vocabulary);
+EmbeddingMatrix EncodeTypes(const Encoder& encoder, const RoomTypeVocabulary& vocabulary,
+                            TypeEmbeddingUse use = TypeEmbeddingUse::kInstructions);
 // Types every room of a building. With `center`, a type's similarity to a
 // room is taken relative to its mean over the building's informative rooms
 // (when there are at least 3): what every room shares (walls, floor, ceiling)

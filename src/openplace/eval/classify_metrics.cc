@@ -170,7 +170,7 @@ std::vector<ClassifyItem> MapClassificationItems(const BuildingMap& map, const B
     Require(encoder != nullptr, "classify: another vocabulary needs the map's encoder");
     Require(encoder->Identity() == map.encoder.identity,
             "classify: the map was built with encoder " + map.encoder.identity + ", not " + encoder->Identity());
-    const EmbeddingMatrix type_embeddings = EncodeTypes(*encoder, {types, map.vocabulary.templates});
+    const EmbeddingMatrix type_embeddings = EncodeTypes(*encoder, {types, map.vocabulary.templates}, TypeEmbeddingUse::kViews);
     std::vector<const RoomEmbedding*> rooms;
     for (const MapRoom& room : map.rooms) rooms.push_back(&room.embedding);
     const auto typing = TypeRooms(rooms, type_embeddings, map.encoder.logit_scale, map.aggregation, map.center_types);

@@ -397,9 +397,21 @@ json FusionJson(const TypeFusion& f, const std::vector<std::string>& types) {
     for (const double v : f.view_weights) w.push_back(Number(v));
     j["view_weights"] = w;
   }
+  if (!f.zero_shot_weights.empty()) {
+    json w = json::array();
+    for (const double v : f.zero_shot_weights) w.push_back(Number(v));
+    j["zero_shot_weights"] = w;
+  }
+  if (f.centered_views) j["centered_views"] = true;
+  if (!f.distinct_weights.empty()) {
+    json w = json::array();
+    for (const double v : f.distinct_weights) w.push_back(Number(v));
+    j["distinct_weights"] = w;
+  }
   if (f.view_prototypes.rows() > 0) {
     j["view_scale"] = Number(f.view_scale);
     j["view_prototypes"] = TypeTextsJson(f.view_prototypes);
+    if (!f.view_prototype_types.empty()) j["view_prototypes"]["types"] = f.view_prototype_types;
   }
   return j;
 }
@@ -582,10 +594,24 @@ Calibration ReadCalibration(const std::filesystem::path& path) {
     if (fusion.contains("view_weights")) {
       for (const auto& v : fusion.at("view_weights")) c.scoring.fusion.view_weights.push_back(FromNumber(v));
     }
+    if (fusion.contains("zero_shot_weights")) {
+      for (const auto& v : fusion.at("zero_shot_weights")) c.scoring.fusion.zero_shot_weights.push_back(FromNumber(v));
+    }
+    c.scoring.fusion.centered_views = fusion.value("centered_views", false);
+    if (fusion.contains("distinct_weights")) {
+      for (const auto& v : fusion.at("distinct_weights")) c.scoring.fusion.distinct_weights.push_back(FromNumber(v));
+    }
     if (fusion.contains("view_prototypes")) {
       c.scoring.fusion.view_scale = FromNumber(fusion.at("view_scale"));
       Require(std::isfinite(c.scoring.fusion.view_scale) && c.scoring.fusion.view_scale > 0, "view_scale must be positive");
       c.scoring.fusion.view_prototypes = TypeTextsFromJson(fusion.at("view_prototypes"));
+      c.scoring.fusion.view_prototype_types = fusion.at("view_prototypes").value("types", std::vector<int>{});
+      Require(c.scoring.fusion.view_prototype_types.empty() ||
+                  c.scoring.fusion.view_prototype_types.size() == size_t(c.scoring.fusion.view_prototypes.rows()),
+              "one type per view prototype");
+      for (const int t : c.scoring.fusion.view_prototype_types) {
+        Require(t >= 0 && size_t(t) < fusion.at("types").size(), "a view prototype's type is out of range");
+      }
     }
     c.fusion_types = fusion.at("types").get<std::vector<std::string>>();
     for (const auto& value : fusion.at("bias")) c.scoring.fusion.bias.push_back(FromNumber(value));
@@ -593,6 +619,12 @@ Calibration ReadCalibration(const std::filesystem::path& path) {
             "one fusion bias per type");
     Require(c.scoring.fusion.view_weights.empty() || c.scoring.fusion.view_weights.size() == c.fusion_types.size(),
             "one view weight per type");
+    Require(c.scoring.fusion.zero_shot_weights.empty() ||
+                c.scoring.fusion.zero_shot_weights.size() == c.fusion_types.size(),
+            "one zero-shot weight per type");
+    Require(c.scoring.fusion.distinct_weights.empty() ||
+                c.scoring.fusion.distinct_weights.size() == c.fusion_types.size(),
+            "one distinctness weight per type");
     c.options.method = ParseConformalMethod(doc.at("method").get<std::string>());
     c.options.coverage = ParseCoverage(doc.at("coverage").get<std::string>());
     const auto range = doc.value("alpha_range", std::vector<double>{0.05, 0.3});
@@ -675,7 +707,7 @@ namespace {
 // over them.
 bool SameFusion(const TypeFusion& a, const TypeFusion& b) {
   return a.shape_weight == b.shape_weight && a.view_weight == b.view_weight && a.view_weights == b.view_weights &&
-         a.bias == b.bias && a.view_scale == b.view_scale && a.view_prototypes.rows() == b.view_prototypes.rows() &&
+         a.zero_shot_weights == b.zero_shot_weights && a.distinct_weights == b.distinct_weights && a.centered_views == b.centered_views && a.view_prototype_types == b.view_prototype_types && a.bias == b.bias && a.view_scale == b.view_scale && a.view_prototypes.rows() == b.view_prototypes.rows() &&
          a.view_prototypes.cols() == b.view_prototypes.cols();
 }
 

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 
+#include "openplace/encode/lookup.h"
 #include "openplace/select/temperature.h"
 #include "openplace/util/error.h"
 #include "openplace/util/softmax.h"
@@ -106,23 +107,37 @@ std::vector<double> ScoreRooms(const BuildingMap& map, const InstructionEvidence
 namespace {
 
 struct FusionRow {
-  std::vector<double> shape, view;  // log P_shape, log P_view per posterior type (0 when absent)
+  // log P_shape, log P_view, log P_zero-shot per posterior type (0 when absent).
+  std::vector<double> shape, view, zero_shot;
+  double distinctness = 0;  // of the views, under the prototypes being fitted (0: the term is off)
   std::vector<bool> target;
   const MapRoom* room = nullptr;
   const BuildingMap* map = nullptr;
   bool views = false;
 };
 
-// Fits shape_weight, view_weight and the biases for fixed view
-// probabilities: convex, plain gradient descent with Adam steps and a small
-// L2 pull of the biases toward 0. Returns the mean NLL.
-double FitWeights(const std::vector<FusionRow>& rows, size_t k, bool fit_bias, TypeFusion& fusion) {
-  // theta = [shape weight, view weight per type, bias per type].
+// Fits the shape weight, a view weight per type, (with `distinct`) a weight
+// per type of the views' distinctness, (with `zero_shot`) a zero-shot weight
+// per type, and the biases, for fixed view probabilities:
+// convex, plain gradient descent with Adam steps and a small L2 pull of the
+// biases toward 0. Returns the mean NLL.
+double FitWeights(const std::vector<FusionRow>& rows, size_t k, bool fit_bias, bool zero_shot, bool distinct,
+                  TypeFusion& fusion) {
+  // theta = [shape weight, view weight per type, zero-shot weight per type, distinctness weight per type,
+  //          bias per type].
   const double l2 = 1e-3;
-  const size_t n = 1 + 2 * k;
+  const size_t n = 1 + 4 * k, views = 1, shots = 1 + k, spreads = 1 + 2 * k, biases = 1 + 3 * k;
   std::vector<double> theta(n, 0.0), m(n, 0.0), v(n, 0.0);
   theta[0] = 1.0;
-  for (size_t t = 0; t < k; ++t) theta[1 + t] = 1.0;
+  for (size_t t = 0; t < k; ++t) theta[views + t] = 1.0;
+  std::vector<bool> fitted(n, false);
+  fitted[0] = true;
+  for (size_t t = 0; t < k; ++t) {
+    fitted[views + t] = true;
+    fitted[shots + t] = zero_shot;
+    fitted[spreads + t] = distinct;
+    fitted[biases + t] = fit_bias;
+  }
   const double rate = 0.02, beta1 = 0.9, beta2 = 0.999;
   std::vector<double> z(k), grad(n);
   double nll = 0;
@@ -130,7 +145,10 @@ double FitWeights(const std::vector<FusionRow>& rows, size_t k, bool fit_bias, T
     std::fill(grad.begin(), grad.end(), 0.0);
     nll = 0;
     for (const FusionRow& row : rows) {
-      for (size_t t = 0; t < k; ++t) z[t] = theta[0] * row.shape[t] + theta[1 + t] * row.view[t] + theta[1 + k + t];
+      for (size_t t = 0; t < k; ++t) {
+        z[t] = theta[0] * row.shape[t] + (theta[views + t] + theta[spreads + t] * row.distinctness) * row.view[t] +
+               theta[shots + t] * row.zero_shot[t] + theta[biases + t];
+      }
       std::vector<double> p = z;
       SoftmaxInPlace(p);
       double in_target = 0;
@@ -140,26 +158,33 @@ double FitWeights(const std::vector<FusionRow>& rows, size_t k, bool fit_bias, T
         const double q = row.target[t] ? p[t] / std::max(1e-300, in_target) : 0.0;
         const double d = p[t] - q;  // d loss / d z_t
         grad[0] += d * row.shape[t];
-        grad[1 + t] += d * row.view[t];
-        grad[1 + k + t] += d;
+        grad[views + t] += d * row.view[t];
+        grad[shots + t] += d * row.zero_shot[t];
+        grad[spreads + t] += d * row.distinctness * row.view[t];
+        grad[biases + t] += d;
       }
     }
-    for (size_t j = 0; j < (fit_bias ? n : 1 + k); ++j) {
+    for (size_t j = 0; j < n; ++j) {
+      if (!fitted[j]) continue;
       grad[j] /= double(rows.size());
-      if (j >= 1 + k) grad[j] += l2 * theta[j];
+      if (j >= biases) grad[j] += l2 * theta[j];
       m[j] = beta1 * m[j] + (1 - beta1) * grad[j];
       v[j] = beta2 * v[j] + (1 - beta2) * grad[j] * grad[j];
       const double mh = m[j] / (1 - std::pow(beta1, it)), vh = v[j] / (1 - std::pow(beta2, it));
       theta[j] -= rate * mh / (std::sqrt(vh) + 1e-8);
     }
-    for (size_t j = 0; j <= k; ++j) theta[j] = std::max(0.0, theta[j]);  // evidence may be ignored, never inverted
+    for (size_t j = 0; j < biases; ++j) theta[j] = std::max(0.0, theta[j]);  // evidence may be ignored, never inverted
   }
   fusion.shape_weight = theta[0];
-  fusion.view_weights.assign(theta.begin() + 1, theta.begin() + 1 + long(k));
+  fusion.view_weights.assign(theta.begin() + long(views), theta.begin() + long(views + k));
   double mean_view = 0;
   for (const double w : fusion.view_weights) mean_view += w / double(k);
   fusion.view_weight = mean_view;  // for readers of the scalar
-  fusion.bias.assign(theta.begin() + 1 + long(k), theta.end());
+  fusion.zero_shot_weights.clear();
+  if (zero_shot) fusion.zero_shot_weights.assign(theta.begin() + long(shots), theta.begin() + long(shots + k));
+  fusion.distinct_weights.clear();
+  if (distinct) fusion.distinct_weights.assign(theta.begin() + long(spreads), theta.begin() + long(spreads + k));
+  fusion.bias.assign(theta.begin() + long(biases), theta.end());
   return nll / double(rows.size());
 }
 
@@ -194,6 +219,7 @@ std::vector<FusionRow> FusionRows(const std::vector<const BuildingMap*>& maps,
       const MapRoom& room = map.rooms[r];
       row.shape.assign(k, 0.0);
       row.view.assign(k, 0.0);
+      row.zero_shot.assign(k, 0.0);
       if (room.has_shape()) {
         for (size_t t = 0; t < k; ++t) row.shape[t] = std::log(std::max(1e-12, room.shape_probabilities[t]));
       }
@@ -206,21 +232,28 @@ std::vector<FusionRow> FusionRows(const std::vector<const BuildingMap*>& maps,
   return rows;
 }
 
-// View prototypes: per vocabulary type, the normalised sum of the mean
-// representatives of its rooms; and per room with views, its cosines with
-// the prototypes without itself (empty for rooms without views).
+// View prototypes: per vocabulary type, up to `max_clusters` clusters of the
+// mean representatives of its rooms (spherical k-means, at least
+// `kRoomsPerPrototype` rooms each), each prototype the normalised weighted sum
+// of its cluster; and per room with views, its cosines with the prototypes
+// without itself (empty for rooms without views).
+constexpr size_t kRoomsPerPrototype = 6;
+
 struct ViewPrototypes {
   EmbeddingMatrix prototypes;
+  std::vector<int> prototype_types;
   std::vector<std::vector<double>> leave_one_out_cosines;
   size_t rooms_with_views = 0;
 };
 
-ViewPrototypes MakeViewPrototypes(const std::vector<FusionRow>& rows, const BuildingMap& map) {
+ViewPrototypes MakeViewPrototypes(const std::vector<FusionRow>& rows, const BuildingMap& map, size_t max_clusters) {
   const auto& types = map.posterior_types;
   const auto& vocab = map.vocabulary.types;
-  EmbeddingMatrix sums = EmbeddingMatrix::Zero(Eigen::Index(vocab.size()), map.encoder.dimension);
+  const Eigen::Index dim = map.encoder.dimension;
   std::vector<Eigen::RowVectorXf> means(rows.size());
+  // The weight of room i in vocabulary type v (1 / its number of named types), and its prototype row there.
   std::vector<std::vector<double>> weight(rows.size(), std::vector<double>(vocab.size(), 0.0));
+  std::vector<std::vector<int>> member(rows.size(), std::vector<int>(vocab.size(), -1));
   ViewPrototypes out;
   for (size_t i = 0; i < rows.size(); ++i) {
     if (!rows[i].views) continue;
@@ -231,22 +264,57 @@ ViewPrototypes MakeViewPrototypes(const std::vector<FusionRow>& rows, const Buil
       const auto it = std::find(types.begin(), types.end(), vocab[v]);
       if (it != types.end() && rows[i].target[size_t(it - types.begin())]) named.push_back(v);
     }
-    for (const size_t v : named) {
-      weight[i][v] = 1.0 / double(named.size());
-      sums.row(Eigen::Index(v)) += float(weight[i][v]) * means[i];
+    for (const size_t v : named) weight[i][v] = 1.0 / double(named.size());
+  }
+  std::vector<Eigen::RowVectorXf> sums;
+  for (size_t v = 0; v < vocab.size(); ++v) {
+    std::vector<size_t> of_type;
+    for (size_t i = 0; i < rows.size(); ++i) {
+      if (weight[i][v] > 0) of_type.push_back(i);
+    }
+    const size_t clusters = std::max<size_t>(1, std::min(max_clusters, of_type.size() / kRoomsPerPrototype));
+    std::vector<int> cluster(of_type.size(), 0);
+    if (clusters > 1) {
+      EmbeddingMatrix points(Eigen::Index(of_type.size()), dim);
+      for (size_t j = 0; j < of_type.size(); ++j) points.row(Eigen::Index(j)) = means[of_type[j]];
+      KMeansOptions options;
+      options.k = int(clusters);
+      cluster = KMeans(points, options).assignment;
+    }
+    const size_t first = sums.size();
+    int used = 0;
+    for (const int c : cluster) used = std::max(used, c + 1);
+    for (int c = 0; c < std::max(1, used); ++c) {
+      sums.push_back(Eigen::RowVectorXf::Zero(dim));
+      out.prototype_types.push_back(int(v));
+    }
+    for (size_t j = 0; j < of_type.size(); ++j) {
+      const size_t i = of_type[j], row = first + size_t(std::max(0, cluster[j]));
+      member[i][v] = int(row);
+      sums[row] += float(weight[i][v]) * means[i];
     }
   }
-  out.prototypes = sums;
+  out.prototypes = EmbeddingMatrix::Zero(Eigen::Index(sums.size()), dim);
+  for (size_t row = 0; row < sums.size(); ++row) out.prototypes.row(Eigen::Index(row)) = sums[row];
   NormalizeRows(out.prototypes);
   out.leave_one_out_cosines.resize(rows.size());
+  TypeFusion fusion;
+  fusion.view_prototype_types = out.prototype_types;
   for (size_t i = 0; i < rows.size(); ++i) {
     if (!rows[i].views) continue;
-    EmbeddingMatrix without = out.prototypes;
+    std::vector<double> cosines = ViewPrototypeCosines(*rows[i].room, out.prototypes);
     for (size_t v = 0; v < vocab.size(); ++v) {
-      if (weight[i][v] != 0) without.row(Eigen::Index(v)) = sums.row(Eigen::Index(v)) - float(weight[i][v]) * means[i];
+      if (member[i][v] < 0) continue;
+      Eigen::RowVectorXf without = sums[size_t(member[i][v])] - float(weight[i][v]) * means[i];
+      const float norm = without.norm();
+      if (norm > 1e-6f) without /= norm; else without.setZero();
+      double best = -1;
+      for (Eigen::Index k = 0; k < rows[i].room->embedding.representatives.rows(); ++k) {
+        best = std::max(best, double(rows[i].room->embedding.representatives.row(k).dot(without)));
+      }
+      cosines[size_t(member[i][v])] = best;
     }
-    NormalizeRows(without);
-    out.leave_one_out_cosines[i] = ViewPrototypeCosines(*rows[i].room, without);
+    out.leave_one_out_cosines[i] = std::move(cosines);
   }
   return out;
 }
@@ -258,38 +326,62 @@ TypeFusion FitTypeFusion(const std::vector<const BuildingMap*>& maps,
   Require(maps.size() == truth_types.size(), "fusion: one truth list per map");
   Require(!maps.empty(), "fusion: no maps");
   const BuildingMap& first = *maps.front();
-  const size_t k = first.posterior_types.size();
+  const size_t k = first.posterior_types.size(), vocab = first.vocabulary.types.size();
   std::vector<FusionRow> rows = FusionRows(maps, truth_types);
   TypeFusion best;
   best.bias.assign(k, 0.0);
   if (rows.empty()) return best;
-  const ViewPrototypes views = MakeViewPrototypes(rows, first);
-  // Candidates: the zero-shot view typing of the build, and the prototypes at several temperatures.
-  std::vector<double> scales = {0.0};
-  if (views.rooms_with_views >= 10) scales.insert(scales.end(), {2, 4, 7, 10, 15, 20, 30, 45});
   double best_nll = std::numeric_limits<double>::infinity();
-  for (const double scale : scales) {
-    TypeFusion candidate;
-    if (scale > 0) {
-      candidate.view_scale = scale;
-      candidate.view_prototypes = views.prototypes;
-    }
-    for (size_t i = 0; i < rows.size(); ++i) {
-      FusionRow& row = rows[i];
-      std::fill(row.view.begin(), row.view.end(), 0.0);
-      if (!row.views) continue;
-      std::vector<double> p = row.room->view_probabilities;
-      if (scale > 0) {
-        p = views.leave_one_out_cosines[i];
-        for (double& c : p) c *= scale;
-        SoftmaxInPlace(p);
-      }
-      for (size_t t = 0; t < k; ++t) row.view[t] = std::log(std::max(1e-12, PosteriorViewProbability(first, p, t)));
-    }
-    const double nll = FitWeights(rows, k, fit_bias, candidate);
+  const auto consider = [&](TypeFusion& candidate, bool zero_shot, bool distinct) {
+    const double nll = FitWeights(rows, k, fit_bias, zero_shot, distinct, candidate);
     if (nll < best_nll - 1e-9) {
       best_nll = nll;
       best = candidate;
+    }
+  };
+  size_t rooms_with_views = 0;
+  for (const FusionRow& row : rows) rooms_with_views += row.views ? 1 : 0;
+  for (const bool centered : {false, true}) {
+    for (FusionRow& row : rows) {
+      if (row.views) row.zero_shot = ViewLogEvidence(first, row.room->view_probabilities, centered);
+    }
+    // The zero-shot view typing of the build alone.
+    {
+      TypeFusion candidate;
+      candidate.centered_views = centered;
+      for (FusionRow& row : rows) row.view = row.zero_shot, row.distinctness = 0;
+      consider(candidate, false, false);
+    }
+    // Prototypes (one or several per type) at several temperatures, with and
+    // without the zero-shot typing beside them and the distinctness term.
+    // Their cosines leave the room itself out, so the fit does not reward a
+    // room for matching itself.
+    if (rooms_with_views < 10) continue;
+    for (const size_t clusters : {1, 2, 3, 4}) {
+      const ViewPrototypes views = MakeViewPrototypes(rows, first, clusters);
+      if (clusters > 1 && views.prototypes.rows() == Eigen::Index(vocab)) break;  // no type has enough rooms to split
+      for (const double scale : {4.0, 7.0, 10.0, 15.0, 20.0, 30.0, 45.0}) {
+        for (size_t i = 0; i < rows.size(); ++i) {
+          FusionRow& row = rows[i];
+          std::fill(row.view.begin(), row.view.end(), 0.0);
+          if (!row.views) continue;
+          std::vector<double> p = TypePrototypeCosines(views.leave_one_out_cosines[i], views.prototype_types, vocab);
+          row.distinctness = ViewDistinctness(p);
+          for (double& c : p) c *= scale;
+          SoftmaxInPlace(p);
+          row.view = ViewLogEvidence(first, p, centered);
+        }
+        for (const bool zero_shot : {false, true}) {
+          for (const bool distinct : {false, true}) {
+            TypeFusion candidate;
+            candidate.centered_views = centered;
+            candidate.view_scale = scale;
+            candidate.view_prototypes = views.prototypes;
+            candidate.view_prototype_types = views.prototype_types;
+            consider(candidate, zero_shot, distinct);
+          }
+        }
+      }
     }
   }
   return best;

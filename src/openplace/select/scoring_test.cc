@@ -1,0 +1,126 @@
+#include "openplace/select/scoring.h"
+
+#include <gtest/gtest.h>
+
+#include "openplace/select/calibration.h"
+#include "openplace/testing/test_util.h"
+#include "openplace/util/random.h"
+
+namespace openplace {
+namespace {
+
+constexpr int kDim = 16;
+
+// Kitchens that look two ways (along axis 0 or along axis 1, as a generator's
+// kitchens and a real plan's might) and bedrooms that look like the mean of
+// both (axes 0 and 1 together, a little of axis 2). One kitchen prototype is
+// then about as close to a bedroom as the bedroom prototype is; two are not.
+Eigen::RowVectorXf RoomVector(int kind, Rng& rng) {
+  Eigen::RowVectorXf v = Eigen::RowVectorXf::Zero(kDim);
+  if (kind == 0) v[0] = 1;
+  if (kind == 1) v[1] = 1;
+  if (kind == 2) v[0] = v[1] = 1, v[2] = 0.15f;
+  for (int d = 0; d < kDim; ++d) v[d] += float(rng.Normal(0, 0.03));
+  return v.normalized();
+}
+
+BuildingMap MakeMap(Rng& rng, std::vector<std::vector<std::string>>& truth) {
+  BuildingMap map;
+  map.encoder = {"test", "test/identity", kDim, 20.0, {}};
+  map.vocabulary.types = {"kitchen", "bedroom"};
+  map.posterior_types = map.vocabulary.types;
+  truth.clear();
+  for (int r = 0; r < 12; ++r) {
+    const int kind = r % 3;
+    MapRoom room;
+    room.embedding.room_id = r + 1;
+    room.embedding.representatives = RoomVector(kind, rng);
+    room.embedding.views = room.embedding.informative_views = 1;
+    room.view_probabilities = {0.5, 0.5};  // the zero-shot typing says nothing
+    map.rooms.push_back(room);
+    map.layout.rooms.push_back({r + 1, 0, "", {}, RectPolygon(4.0 * r, 0, 4.0 * r + 4, 4), {}});
+    truth.push_back({kind == 2 ? "bedroom" : "kitchen"});
+  }
+  return map;
+}
+
+TEST(TypeFusion, ViewPrototypesFollowATypeThatLooksSeveralWays) {
+  Rng rng(5);
+  std::vector<BuildingMap> maps(5);
+  std::vector<std::vector<std::vector<std::string>>> truth(maps.size());
+  for (size_t b = 0; b < maps.size(); ++b) maps[b] = MakeMap(rng, truth[b]);
+  std::vector<const BuildingMap*> pointers;
+  for (const BuildingMap& m : maps) pointers.push_back(&m);
+  const TypeFusion fusion = FitTypeFusion(pointers, truth, /*fit_bias=*/false);
+  ASSERT_TRUE(fusion.PrototypesFit(2, kDim));
+  int kitchen_rows = 0;
+  for (size_t row = 0; row < size_t(fusion.view_prototypes.rows()); ++row) kitchen_rows += fusion.PrototypeType(row) == 0;
+  EXPECT_GE(kitchen_rows, 2);
+  // New buildings drawn the same way are typed right, with confidence.
+  for (int trial = 0; trial < 3; ++trial) {
+    std::vector<std::vector<std::string>> held_truth;
+    BuildingMap held = MakeMap(rng, held_truth);
+    ApplyFusion(held, fusion);
+    for (size_t r = 0; r < held.rooms.size(); ++r) {
+      EXPECT_EQ(held.layout.rooms[r].type, held_truth[r].front()) << "room " << r;
+      const auto& p = held.rooms[r].type_probabilities;
+      EXPECT_GT(*std::max_element(p.begin(), p.end()), 0.8) << "room " << r;
+    }
+  }
+}
+
+TEST(TypeFusion, ZeroShotTypingIsUsedWhenItIsRight) {
+  // Views that all look alike (the prototypes cannot tell the types apart)
+  // but whose zero-shot typing is right: its weight must come out large.
+  Rng rng(9);
+  std::vector<BuildingMap> maps(4);
+  std::vector<std::vector<std::vector<std::string>>> truth(maps.size());
+  for (size_t b = 0; b < maps.size(); ++b) {
+    maps[b] = MakeMap(rng, truth[b]);
+    for (size_t r = 0; r < maps[b].rooms.size(); ++r) {
+      maps[b].rooms[r].embedding.representatives = RoomVector(0, rng);
+      maps[b].rooms[r].view_probabilities = truth[b][r].front() == "kitchen" ? std::vector<double>{0.8, 0.2}
+                                                                             : std::vector<double>{0.2, 0.8};
+    }
+  }
+  std::vector<const BuildingMap*> pointers;
+  for (const BuildingMap& m : maps) pointers.push_back(&m);
+  const TypeFusion fusion = FitTypeFusion(pointers, truth, false);
+  ApplyFusion(maps[0], fusion);
+  for (size_t r = 0; r < maps[0].rooms.size(); ++r) {
+    EXPECT_EQ(maps[0].layout.rooms[r].type, truth[0][r].front()) << "room " << r;
+  }
+}
+
+TEST(TypeFusion, SeveralPrototypesPerTypeRoundTripThroughTheCalibrationFile) {
+  Rng rng(5);
+  std::vector<BuildingMap> maps(5);
+  std::vector<std::vector<std::vector<std::string>>> truth(maps.size());
+  for (size_t b = 0; b < maps.size(); ++b) maps[b] = MakeMap(rng, truth[b]);
+  std::vector<const BuildingMap*> pointers;
+  for (const BuildingMap& m : maps) pointers.push_back(&m);
+  SampleSet set;
+  set.skipped_per_instruction.assign(20, 0);
+  for (int i = 0; i < 200; ++i) {
+    SelectionSample s;
+    s.instruction = i % 20;
+    s.building = i / 20;
+    s.scores = {0.5, 0.3, 0.2};
+    s.truth = {int(rng.Index(3))};
+    set.samples.push_back(s);
+  }
+  Calibration c = Calibrate(set, maps[0].encoder, {});
+  c.scoring.mode = ScoringMode::kMixed;
+  c.scoring.fusion = FitTypeFusion(pointers, truth, false);
+  c.fusion_types = maps[0].posterior_types;
+  const auto path = testing_util::ScratchDir() / "fusion_calibration.json";
+  WriteCalibration(path, c);
+  const Calibration back = ReadCalibration(path);
+  EXPECT_EQ(back.scoring.fusion.view_prototype_types, c.scoring.fusion.view_prototype_types);
+  EXPECT_EQ(back.scoring.fusion.zero_shot_weights.size(), c.scoring.fusion.zero_shot_weights.size());
+  ASSERT_EQ(back.scoring.fusion.view_prototypes.rows(), c.scoring.fusion.view_prototypes.rows());
+  EXPECT_LT((back.scoring.fusion.view_prototypes - c.scoring.fusion.view_prototypes).cwiseAbs().maxCoeff(), 1e-6);
+}
+
+}  // namespace
+}  // namespace openplace
