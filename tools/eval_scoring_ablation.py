@@ -4,7 +4,7 @@
     python3 tools/eval_scoring_ablation.py [--build build]
 
 Reuses the labelled maps that tools/make_lexical_calibration.py and tools/eval_select.py leave in their work
-directories (run those first): calibrates the 70 calibration maps with `calibrate --scoring direct` and
+directories (run those first): calibrates every labelled calibration map there with `calibrate --scoring direct` and
 `--scoring types` (the shipped data/calibration/lexical.json is the `mixed` one), then scores the held-out
 maps of each set with the `test` instructions, `any` coverage. Prints one markdown table. Standard library only.
 """
