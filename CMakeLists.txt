@@ -38,8 +38,8 @@ if(OPENPLACE_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
   include(GoogleTest)
-  pkg_check_modules(HTTPLIB IMPORTED_TARGET cpp-httplib)
 endif()
+pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)  # openplace serve; the hub tests' fake hub
 
 # openplace_add_library(NAME SOURCES ... DEPS ...): one CMake target per stage.
 function(openplace_add_library name)

@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "openplace/cli/commands.h"
+#include "openplace/select/query_json.h"
 #include "openplace/util/atomic_file.h"
 #include "openplace/util/error.h"
 #include "openplace/util/random.h"
@@ -154,32 +155,8 @@ int RunQuery(const QueryCommandOptions& options, const GlobalFlags& flags, std::
   }
   if (calibration) ApplyFusion(map, calibration->scoring.fusion);
   const QueryResult r = Query(map, *encoder, calibration ? &*calibration : nullptr, options.instruction, options.query);
-  const auto point = [](const Vec2& p) { return nlohmann::json::array({std::round(p.x() * 1000) / 1000, std::round(p.y() * 1000) / 1000}); };
   if (options.json) {
-    nlohmann::ordered_json j;
-    j["instruction"] = r.instruction;
-    j["method"] = ConformalMethodName(r.method);
-    j["coverage"] = CoverageName(r.coverage);
-    j["alpha"] = r.alpha;
-    j["q_hat"] = QHatJson(r.q_hat);
-    nlohmann::ordered_json rooms = nlohmann::ordered_json::array();
-    for (const auto& room : r.rooms) {
-      rooms.push_back({{"id", room.id}, {"floor", room.floor}, {"type", room.type}, {"score", room.score},
-                       {"centroid", point(room.centroid)}, {"goal", point(room.goal)}});
-    }
-    j["rooms"] = rooms;
-    nlohmann::ordered_json all = nlohmann::ordered_json::array();
-    for (const auto& room : r.all) all.push_back({{"id", room.id}, {"floor", room.floor}, {"score", room.score}});
-    j["all_scores"] = all;
-    j["set_size"] = r.rooms.size();
-    j["calibration"] = calibration_path;
-    j["calibration_samples"] = r.calibration_samples;
-    j["informative"] = r.informative;
-    j["guarantee"] = r.guarantee;
-    nlohmann::ordered_json read_as = nlohmann::ordered_json::array();
-    for (const auto& [type, p] : r.instruction_types) read_as.push_back({{"type", type}, {"probability", p}});
-    j["instruction_types"] = read_as;
-    out << j.dump() << "\n";
+    out << QueryResultJson(r, calibration_path).dump() << "\n";
     return 0;
   }
   out << "\"" << r.instruction << "\": " << r.rooms.size() << " of " << r.all.size() << " rooms (" << ConformalMethodName(r.method);

@@ -1,0 +1,542 @@
+#include "openplace/serve/server.h"
+
+#include <httplib.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <regex>
+#include <set>
+
+#include "openplace/encode/lookup.h"
+#include "openplace/geometry/polygon.h"
+#include "openplace/select/query_json.h"
+#include "openplace/util/atomic_file.h"
+#include "openplace/util/error.h"
+#include "openplace/util/logging.h"
+#include "openplace/util/version.h"
+
+namespace openplace {
+
+namespace {
+
+using json = nlohmann::json;
+using ojson = nlohmann::ordered_json;
+
+constexpr size_t kMaxOverlayBytes = size_t{64} << 20;
+
+ojson Point(const Vec2& p) { return ojson::array({std::round(p.x() * 1000) / 1000, std::round(p.y() * 1000) / 1000}); }
+
+// A request the client got wrong: 400 with the field it concerns.
+struct BadRequest {
+  std::string message;
+  std::string field;
+};
+
+void SendJson(httplib::Response& res, int status, const ojson& body) {
+  res.status = status;
+  // Messages may quote the client's bytes, which need not be UTF-8.
+  res.set_content(body.dump(-1, ' ', false, ojson::error_handler_t::replace), "application/json");
+}
+
+void SendError(httplib::Response& res, int status, const std::string& message, const std::string& field = "") {
+  ojson body = {{"error", message}};
+  if (!field.empty()) body["field"] = field;
+  SendJson(res, status, body);
+}
+
+// The number of code points of valid UTF-8, or nullopt when `text` is not
+// UTF-8 (then `bad_at`, when given, receives the offset of the first bad byte).
+std::optional<size_t> Utf8Length(const std::string& text, size_t* bad_at = nullptr) {
+  size_t count = 0;
+  const auto bad = [&](size_t i) {
+    if (bad_at) *bad_at = i;
+    return std::nullopt;
+  };
+  for (size_t i = 0; i < text.size();) {
+    const unsigned char c = static_cast<unsigned char>(text[i]);
+    size_t extra = 0;
+    uint32_t code = 0;
+    if (c < 0x80) {
+      code = c;
+    } else if ((c & 0xE0) == 0xC0) {
+      extra = 1, code = c & 0x1F;
+    } else if ((c & 0xF0) == 0xE0) {
+      extra = 2, code = c & 0x0F;
+    } else if ((c & 0xF8) == 0xF0) {
+      extra = 3, code = c & 0x07;
+    } else {
+      return bad(i);
+    }
+    if (i + extra >= text.size() && extra > 0) return bad(i);  // cut short
+    for (size_t k = 1; k <= extra; ++k) {
+      const unsigned char d = static_cast<unsigned char>(text[i + k]);
+      if ((d & 0xC0) != 0x80) return bad(i);
+      code = (code << 6) | (d & 0x3F);
+    }
+    // Overlong forms, surrogates and values past U+10FFFF are not UTF-8.
+    static constexpr uint32_t kMin[] = {0, 0x80, 0x800, 0x10000};
+    if (code < kMin[extra] || (code >= 0xD800 && code <= 0xDFFF) || code > 0x10FFFF) return bad(i);
+    i += extra + 1;
+    ++count;
+  }
+  return count;
+}
+
+// The request body as JSON. A body that is not UTF-8 is refused naming the
+// field whose value holds the first bad byte (the last key before it).
+json ParseBody(const std::string& text) {
+  size_t at = 0;
+  if (!Utf8Length(text, &at)) {
+    std::string field;
+    static const std::regex key(R"re("([^"\\]*)"\s*:)re");
+    const std::string before = text.substr(0, at);
+    for (auto it = std::sregex_iterator(before.begin(), before.end(), key); it != std::sregex_iterator(); ++it) {
+      field = (*it)[1].str();
+    }
+    throw BadRequest{"the request body is not valid UTF-8" + (field.empty() ? "" : " (in '" + field + "')"), field};
+  }
+  return json::parse(text);
+}
+
+QueryOptions ParseQueryBody(const json& body, size_t max_chars, std::string& instruction) {
+  if (!body.is_object()) throw BadRequest{"the request body must be a JSON object", ""};
+  static const std::set<std::string> known = {"instruction", "method", "alpha", "coverage", "randomized", "seed"};
+  for (const auto& [key, value] : body.items()) {
+    if (!known.count(key)) throw BadRequest{"unknown field '" + key + "'", key};
+  }
+  if (!body.contains("instruction")) throw BadRequest{"'instruction' is required", "instruction"};
+  if (!body["instruction"].is_string()) throw BadRequest{"'instruction' must be a string", "instruction"};
+  instruction = body["instruction"].get<std::string>();
+  const auto length = Utf8Length(instruction);
+  if (!length) throw BadRequest{"'instruction' is not valid UTF-8", "instruction"};
+  if (*length > max_chars) {
+    throw BadRequest{"'instruction' is longer than " + std::to_string(max_chars) + " characters", "instruction"};
+  }
+  if (instruction.find_first_not_of(" \t\r\n") == std::string::npos) throw BadRequest{"'instruction' is empty", "instruction"};
+  QueryOptions q;
+  if (body.contains("method")) {
+    if (!body["method"].is_string()) throw BadRequest{"'method' must be a string: acp, raps, cp or top1", "method"};
+    try {
+      q.method = ParseConformalMethod(body["method"].get<std::string>());
+    } catch (const Error& e) {
+      throw BadRequest{e.what(), "method"};
+    }
+  }
+  if (body.contains("coverage")) {
+    if (!body["coverage"].is_string()) throw BadRequest{"'coverage' must be a string: any or all", "coverage"};
+    try {
+      q.coverage = ParseCoverage(body["coverage"].get<std::string>());
+    } catch (const Error& e) {
+      throw BadRequest{e.what(), "coverage"};
+    }
+  }
+  if (body.contains("alpha")) {
+    const json& a = body["alpha"];
+    if (a.is_string() && a.get<std::string>() == "best") {
+      q.alpha_best = true;
+    } else if (a.is_number()) {
+      const double v = a.get<double>();
+      if (!(v > 0 && v < 1)) throw BadRequest{"'alpha' must be in (0, 1)", "alpha"};
+      q.alpha = v;
+    } else {
+      throw BadRequest{"'alpha' must be a number in (0, 1) or \"best\"", "alpha"};
+    }
+  }
+  if (body.contains("randomized")) {
+    if (!body["randomized"].is_boolean()) throw BadRequest{"'randomized' must be true or false", "randomized"};
+    q.randomized = body["randomized"].get<bool>();
+  }
+  if (body.contains("seed")) {
+    if (!body["seed"].is_number_unsigned()) throw BadRequest{"'seed' must be a non-negative integer", "seed"};
+    q.seed = body["seed"].get<uint64_t>();
+  }
+  return q;
+}
+
+// Request start times for the access log: a request is read, handled and
+// logged on one thread.
+thread_local std::chrono::steady_clock::time_point request_start;
+
+}  // namespace
+
+// --- maps -------------------------------------------------------------------
+
+std::shared_ptr<const ServedMap> LoadServedMap(const std::filesystem::path& dir, const MapLoader& loader) {
+  auto served = std::make_shared<ServedMap>();
+  served->dir = dir;
+  served->name = std::filesystem::absolute(dir).lexically_normal().filename().string();
+  if (served->name.empty()) served->name = std::filesystem::absolute(dir).lexically_normal().parent_path().filename().string();
+  served->map = ReadMap(dir);
+  served->encoder = loader.encoder(served->map);
+  if (auto c = loader.calibration(served->map)) {
+    served->calibration = std::move(c->first);
+    served->calibration_path = c->second;
+    ApplyFusion(served->map, served->calibration->scoring.fusion);
+  }
+  served->type_texts = served->calibration && served->calibration->type_texts.rows.rows() > 0
+                           ? served->calibration->type_texts
+                           : TypeTexts::PerType(EncodeTypes(*served->encoder, served->map.vocabulary));
+  for (const FloorInfo& floor : served->map.layout.floors) {
+    const auto png = dir / ("floor" + std::to_string(floor.index) + "_overlay.png");
+    if (std::filesystem::exists(png)) served->overlays[floor.index] = ReadFileToString(png, kMaxOverlayBytes);
+  }
+  return served;
+}
+
+ojson RoomsJson(const ServedMap& served) {
+  const BuildingMap& map = served.map;
+  ojson floors = ojson::array();
+  for (const FloorInfo& f : map.layout.floors) {
+    floors.push_back({{"floor", f.index}, {"z_floor", f.z_floor}, {"z_ceiling", f.z_ceiling},
+                      {"overlay", served.overlays.count(f.index) > 0}});
+  }
+  ojson rooms = ojson::array();
+  for (size_t i = 0; i < map.layout.rooms.size(); ++i) {
+    const RoomInfo& info = map.layout.rooms[i];
+    const MapRoom& room = map.rooms[i];
+    ojson polygon = ojson::array();
+    for (const Vec2& p : info.polygon) polygon.push_back(Point(p));
+    ojson probabilities = ojson::object();
+    for (size_t t = 0; t < room.type_probabilities.size() && t < map.posterior_types.size(); ++t) {
+      probabilities[map.posterior_types[t]] = room.type_probabilities[t];
+    }
+    ojson evidence = ojson::array();
+    if (room.has_shape()) evidence.push_back("shape");
+    if (room.embedding.informative()) evidence.push_back("views");
+    rooms.push_back({{"id", info.id}, {"floor", info.floor}, {"type", info.type},
+                     {"type_probabilities", probabilities}, {"evidence", evidence},
+                     {"area_m2", std::round(Area(info.polygon) * 100) / 100}, {"centroid", Point(Centroid(info.polygon))},
+                     {"goal", Point(room.goal)}, {"polygon", polygon}});
+  }
+  return {{"map", served.name}, {"typing", map.Typing()}, {"floors", floors}, {"rooms", rooms}};
+}
+
+ojson RoomsGeoJson(const ServedMap& served, std::optional<int> floor) {
+  const BuildingMap& map = served.map;
+  ojson features = ojson::array();
+  for (size_t i = 0; i < map.layout.rooms.size(); ++i) {
+    const RoomInfo& info = map.layout.rooms[i];
+    if (floor && info.floor != *floor) continue;
+    ojson ring = ojson::array();
+    for (const Vec2& p : info.polygon) ring.push_back(Point(p));
+    if (!info.polygon.empty()) ring.push_back(Point(info.polygon.front()));  // GeoJSON rings are closed
+    features.push_back({{"type", "Feature"},
+                        {"id", info.id},
+                        {"geometry", {{"type", "Polygon"}, {"coordinates", ojson::array({ring})}}},
+                        {"properties",
+                         {{"id", info.id}, {"floor", info.floor}, {"type", info.type},
+                          {"area_m2", std::round(Area(info.polygon) * 100) / 100}, {"goal", Point(map.rooms[i].goal)}}}});
+  }
+  ojson out = {{"type", "FeatureCollection"}, {"features", features}};
+  if (floor) out["floor"] = *floor;
+  return out;
+}
+
+// --- cache ------------------------------------------------------------------
+
+std::optional<Eigen::VectorXf> TextCache::Find(const std::string& key) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  const auto it = index_.find(key);
+  if (it == index_.end()) {
+    ++misses_;
+    return std::nullopt;
+  }
+  ++hits_;
+  order_.splice(order_.begin(), order_, it->second);
+  return it->second->second;
+}
+
+void TextCache::Insert(const std::string& key, Eigen::VectorXf value) {
+  if (capacity_ == 0) return;
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (const auto it = index_.find(key); it != index_.end()) {
+    it->second->second = std::move(value);
+    order_.splice(order_.begin(), order_, it->second);
+    return;
+  }
+  order_.emplace_front(key, std::move(value));
+  index_[key] = order_.begin();
+  while (order_.size() > capacity_) {
+    index_.erase(order_.back().first);
+    order_.pop_back();
+  }
+}
+
+size_t TextCache::size() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return order_.size();
+}
+size_t TextCache::hits() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return hits_;
+}
+size_t TextCache::misses() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return misses_;
+}
+
+// --- options ----------------------------------------------------------------
+
+bool IsLoopbackHost(const std::string& host) {
+  return host == "localhost" || host == "::1" || host.rfind("127.", 0) == 0;
+}
+
+bool ConstantTimeEquals(const std::string& a, const std::string& b) {
+  const size_t n = std::max(a.size(), b.size());
+  unsigned char diff = a.size() == b.size() ? 0 : 1;
+  for (size_t i = 0; i < n; ++i) {
+    const unsigned char x = i < a.size() ? static_cast<unsigned char>(a[i]) : 0;
+    const unsigned char y = i < b.size() ? static_cast<unsigned char>(b[i]) : 0;
+    diff |= static_cast<unsigned char>(x ^ y);
+  }
+  return diff == 0;
+}
+
+void ServeOptions::Check() const {
+  Require(!host.empty(), "serve: the host is empty");
+  Require(port >= 0 && port <= 65535, "serve: the port must be in [0, 65535]");
+  Require(threads >= 0, "serve: the thread count must not be negative");
+  Require(read_timeout_s > 0 && write_timeout_s > 0 && keep_alive_timeout_s > 0, "serve: timeouts must be positive");
+  Require(max_body_bytes > 0 && max_instruction_chars > 0, "serve: size limits must be positive");
+  if (!IsLoopbackHost(host) && token.empty() && !insecure) {
+    throw Error("serve: binding " + host +
+                " exposes the maps to the network; give --token TOKEN (clients send \"Authorization: Bearer TOKEN\") "
+                "or --insecure to do it without one");
+  }
+}
+
+// --- server -----------------------------------------------------------------
+
+std::vector<Route> QueryServer::Routes() {
+  return {{"GET", "/"},
+          {"GET", "/health"},
+          {"GET", "/maps"},
+          {"GET", "/maps/{name}/rooms"},
+          {"POST", "/maps/{name}/query"},
+          {"GET", "/maps/{name}/floors/{floor}/overlay.png"},
+          {"POST", "/maps/{name}/reload"},
+          {"GET", "/rooms"},
+          {"POST", "/query"}};
+}
+
+QueryServer::QueryServer(const std::vector<std::filesystem::path>& map_dirs, MapLoader loader, ServeOptions options)
+    : loader_(std::move(loader)), options_(std::move(options)), cache_(options_.text_cache_entries) {
+  options_.Check();
+  Require(!map_dirs.empty(), "serve: no map directories given");
+  for (const auto& dir : map_dirs) {
+    std::shared_ptr<const ServedMap> served = LoadServedMap(dir, loader_);
+    if (maps_.count(served->name)) {
+      throw Error("serve: two maps are named '" + served->name + "' (" + maps_.at(served->name)->dir.string() + " and " +
+                  dir.string() + "); maps are named by their directory");
+    }
+    order_.push_back(served->name);
+    maps_[served->name] = std::move(served);
+  }
+  http_ = std::make_unique<httplib::Server>();
+  InstallRoutes();
+}
+
+QueryServer::~QueryServer() {
+  if (http_ && http_->is_running()) http_->stop();
+}
+
+std::shared_ptr<const ServedMap> QueryServer::Find(const std::string& name) const {
+  std::lock_guard<std::mutex> lock(maps_mutex_);
+  const auto it = maps_.find(name);
+  return it == maps_.end() ? nullptr : it->second;
+}
+
+std::vector<std::shared_ptr<const ServedMap>> QueryServer::All() const {
+  std::lock_guard<std::mutex> lock(maps_mutex_);
+  std::vector<std::shared_ptr<const ServedMap>> out;
+  for (const auto& name : order_) out.push_back(maps_.at(name));
+  return out;
+}
+
+void QueryServer::Reload(const std::string& name) {
+  const std::shared_ptr<const ServedMap> old = Find(name);
+  Require(old != nullptr, "no map named '" + name + "'");
+  std::shared_ptr<const ServedMap> fresh = LoadServedMap(old->dir, loader_);
+  std::lock_guard<std::mutex> lock(maps_mutex_);
+  maps_[name] = std::move(fresh);  // queries holding the old one finish on it
+}
+
+void QueryServer::ReloadAll() {
+  for (const auto& served : All()) {
+    try {
+      Reload(served->name);
+      Log(LogLevel::kInfo, "reloaded map ", served->name, " from ", served->dir.string());
+    } catch (const std::exception& e) {
+      Log(LogLevel::kWarning, "map ", served->name, " kept its old version: ", e.what());
+    }
+  }
+}
+
+Eigen::VectorXf QueryServer::Embed(const ServedMap& served, const std::string& instruction) {
+  const std::string key = served.encoder->Identity() + '\n' + instruction;
+  if (auto hit = cache_.Find(key)) return *hit;
+  Eigen::VectorXf text;
+  if (served.encoder->Name() == "clip") {
+    // A CLIP pass sets OpenBLAS's threads and runs its own team: one at a time.
+    static std::mutex clip_mutex;
+    std::lock_guard<std::mutex> lock(clip_mutex);
+    text = served.encoder->EncodeTexts({instruction}).row(0).transpose();
+  } else {
+    text = served.encoder->EncodeTexts({instruction}).row(0).transpose();
+  }
+  cache_.Insert(key, text);
+  return text;
+}
+
+ojson QueryServer::Query(const ServedMap& served, const json& body) {
+  std::string instruction;
+  const QueryOptions options = ParseQueryBody(body, options_.max_instruction_chars, instruction);
+  if (!served.calibration && options.method != ConformalMethod::kTop1) {
+    throw BadRequest{"map " + served.name + " has no calibration: only method top1 answers", "method"};
+  }
+  const Eigen::VectorXf text = Embed(served, instruction);
+  const QueryResult r = QueryEmbedded(served.map, served.calibration ? &*served.calibration : nullptr, instruction,
+                                      text, served.type_texts, options);
+  return QueryResultJson(r, served.calibration_path);
+}
+
+void QueryServer::InstallRoutes() {
+  httplib::Server& s = *http_;
+  const size_t threads = options_.threads > 0 ? size_t(options_.threads)
+                                              : std::max<size_t>(2, std::thread::hardware_concurrency());
+  s.new_task_queue = [threads] { return new httplib::ThreadPool(threads); };
+  s.set_payload_max_length(options_.max_body_bytes);
+  s.set_read_timeout(options_.read_timeout_s, 0);
+  s.set_write_timeout(options_.write_timeout_s, 0);
+  s.set_keep_alive_timeout(options_.keep_alive_timeout_s);
+  s.set_keep_alive_max_count(1000);
+
+  s.set_pre_routing_handler([this](const httplib::Request& req, httplib::Response& res) {
+    request_start = std::chrono::steady_clock::now();
+    if (options_.token.empty() || req.path == "/" || req.path == "/health") return httplib::Server::HandlerResponse::Unhandled;
+    const std::string header = req.get_header_value("Authorization");
+    const std::string prefix = "Bearer ";
+    const bool ok = header.size() > prefix.size() && header.compare(0, prefix.size(), prefix) == 0 &&
+                    ConstantTimeEquals(header.substr(prefix.size()), options_.token);
+    if (ok) return httplib::Server::HandlerResponse::Unhandled;
+    res.set_header("WWW-Authenticate", "Bearer");
+    SendError(res, 401, "missing or wrong bearer token (send \"Authorization: Bearer TOKEN\")");
+    return httplib::Server::HandlerResponse::Handled;
+  });
+  s.set_logger([](const httplib::Request& req, const httplib::Response& res) {
+    const auto us = std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::steady_clock::now() - request_start);
+    Log(LogLevel::kInfo, req.method, " ", req.path, " ", res.status, " ", us.count(), " us");
+  });
+  s.set_error_handler([](const httplib::Request& req, httplib::Response& res) {
+    if (!res.body.empty()) return;
+    if (res.status == 404) SendError(res, 404, "no route " + req.method + " " + req.path);
+    else if (res.status == 413) SendError(res, 413, "the request body is larger than the server accepts");
+    else SendError(res, res.status, "HTTP error " + std::to_string(res.status));
+  });
+
+  // Runs a handler with the map it names; JSON errors for everything that goes wrong.
+  using MapHandler = std::function<void(const ServedMap&, const httplib::Request&, httplib::Response&)>;
+  const auto with_map = [this](std::optional<size_t> group, MapHandler handler) {
+    return [this, group, handler](const httplib::Request& req, httplib::Response& res) {
+      try {
+        std::shared_ptr<const ServedMap> served;
+        if (group) {
+          served = Find(req.matches[int(*group)].str());
+          if (!served) return SendError(res, 404, "no map named '" + req.matches[int(*group)].str() + "'", "name");
+        } else {
+          const auto all = All();
+          if (all.size() != 1) {
+            return SendError(res, 404, "the server holds " + std::to_string(all.size()) + " maps: use /maps/<name>/...");
+          }
+          served = all.front();
+        }
+        handler(*served, req, res);
+      } catch (const BadRequest& e) {
+        SendError(res, 400, e.message, e.field);
+      } catch (const json::exception& e) {
+        SendError(res, 400, std::string("the request body is not valid JSON: ") + e.what());
+      } catch (const Error& e) {
+        SendError(res, 400, e.what());
+      } catch (const std::exception& e) {
+        SendError(res, 500, e.what());
+      }
+    };
+  };
+  const MapHandler rooms = [](const ServedMap& served, const httplib::Request& req, httplib::Response& res) {
+    const std::string format = req.has_param("format") ? req.get_param_value("format") : "json";
+    if (format == "json") return SendJson(res, 200, RoomsJson(served));
+    if (format != "geojson") throw BadRequest{"format must be json or geojson", "format"};
+    std::optional<int> floor;
+    if (req.has_param("floor")) {
+      const std::string f = req.get_param_value("floor");
+      size_t used = 0;
+      try {
+        floor = std::stoi(f, &used);
+      } catch (const std::exception&) {
+        used = 0;
+      }
+      if (used == 0 || used != f.size()) throw BadRequest{"floor must be an integer", "floor"};
+    }
+    res.status = 200;
+    res.set_content(RoomsGeoJson(served, floor).dump(), "application/geo+json");
+  };
+  const MapHandler query = [this](const ServedMap& served, const httplib::Request& req, httplib::Response& res) {
+    SendJson(res, 200, Query(served, ParseBody(req.body)));
+  };
+
+  s.Get("/", [](const httplib::Request&, httplib::Response& res) { res.set_content(MapPageHtml(), "text/html; charset=utf-8"); });
+  s.Get("/health", [this](const httplib::Request&, httplib::Response& res) {
+    SendJson(res, 200, {{"status", "ok"}, {"version", kVersion}, {"maps", All().size()}});
+  });
+  s.Get("/maps", [this](const httplib::Request&, httplib::Response& res) {
+    ojson maps = ojson::array();
+    for (const auto& served : All()) {
+      maps.push_back({{"name", served->name}, {"rooms", served->map.rooms.size()},
+                      {"floors", served->map.layout.floors.size()}, {"typing", served->map.Typing()},
+                      {"encoder", served->map.encoder.identity}, {"calibration", served->calibration_path},
+                      {"source", served->map.source}});
+    }
+    SendJson(res, 200, {{"maps", maps}});
+  });
+  s.Get(R"(/maps/([^/]+)/rooms)", with_map(1, rooms));
+  s.Get("/rooms", with_map(std::nullopt, rooms));
+  s.Post(R"(/maps/([^/]+)/query)", with_map(1, query));
+  s.Post("/query", with_map(std::nullopt, query));
+  s.Get(R"(/maps/([^/]+)/floors/(-?\d+)/overlay\.png)",
+        with_map(1, [](const ServedMap& served, const httplib::Request& req, httplib::Response& res) {
+          const int floor = std::stoi(req.matches[2].str());
+          const auto it = served.overlays.find(floor);
+          if (it == served.overlays.end()) return SendError(res, 404, "map " + served.name + " has no overlay of floor " + std::to_string(floor), "floor");
+          res.set_content(it->second, "image/png");
+        }));
+  s.Post(R"(/maps/([^/]+)/reload)", [this](const httplib::Request& req, httplib::Response& res) {
+    const std::string name = req.matches[1].str();
+    if (!Find(name)) return SendError(res, 404, "no map named '" + name + "'", "name");
+    try {
+      Reload(name);
+    } catch (const std::exception& e) {
+      Log(LogLevel::kWarning, "map ", name, " kept its old version: ", e.what());
+      return SendError(res, 500, std::string("the map could not be reloaded, the old one stays: ") + e.what());
+    }
+    const auto served = Find(name);
+    SendJson(res, 200, {{"name", name}, {"reloaded", true}, {"rooms", served->map.rooms.size()}});
+  });
+}
+
+int QueryServer::BindToPort() {
+  if (options_.port == 0) {
+    const int port = http_->bind_to_any_port(options_.host);
+    Require(port > 0, "serve: cannot bind " + options_.host);
+    return port;
+  }
+  Require(http_->bind_to_port(options_.host, options_.port),
+          "serve: cannot bind " + options_.host + ":" + std::to_string(options_.port) + " (in use, or not an address here)");
+  return options_.port;
+}
+
+void QueryServer::Listen() { http_->listen_after_bind(); }
+void QueryServer::Stop() { http_->stop(); }
+bool QueryServer::IsRunning() const { return http_->is_running(); }
+
+}  // namespace openplace
