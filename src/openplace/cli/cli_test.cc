@@ -690,6 +690,85 @@ TEST(Cli, BuildAndQueryWithTheNativeClipEncoder) {
 }
 
 #if OPENPLACE_HAVE_HTTPLIB
+TEST(Cli, ServeAnswersWhatQueryPrintsAndStopsCleanlyOnSigterm) {
+  if (!testing_util::HaveWordNet()) GTEST_SKIP() << "no WordNet";
+  const fs::path dir = Scratch();
+  // A 2D map (built in a second): two rooms and a corridor.
+  Image8 img(160, 110, 1, 0);
+  const auto free_box = [&](int x0, int y0, int x1, int y1) {
+    for (int y = y0; y < y1; ++y) {
+      for (int x = x0; x < x1; ++x) img.at(x, y) = 255;
+    }
+  };
+  free_box(4, 4, 74, 64);
+  free_box(80, 4, 156, 64);
+  free_box(4, 70, 156, 100);
+  free_box(30, 64, 48, 70);
+  free_box(110, 64, 128, 70);
+  WritePng(dir / "plan.png", img);
+  const fs::path map = dir / "flat";
+  ASSERT_EQ(Openplace("build " + (dir / "plan.png").string() + " --resolution 0.05 --out " + map.string() + " --quiet").code, 0);
+
+  int err_pipe[2];
+  ASSERT_EQ(::pipe(err_pipe), 0);
+  const pid_t pid = ::fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    ::dup2(err_pipe[1], STDERR_FILENO);
+    ::close(err_pipe[0]);
+    std::freopen("/dev/null", "w", stdout);
+    ::execl(OPENPLACE_BINARY, OPENPLACE_BINARY, "serve", map.c_str(), "--port", "0", static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  ::close(err_pipe[1]);
+  // The port, from "openplace: serving 1 map on http://127.0.0.1:PORT/".
+  std::string err;
+  int port = 0;
+  char buf[512];
+  for (ssize_t n; port == 0 && (n = ::read(err_pipe[0], buf, sizeof(buf))) > 0;) {
+    err.append(buf, size_t(n));
+    const size_t at = err.find("http://127.0.0.1:");
+    if (at != std::string::npos && err.find('/', at + 17) != std::string::npos) port = std::stoi(err.substr(at + 17));
+  }
+  ASSERT_GT(port, 0) << err;
+  httplib::Client client("127.0.0.1", port);
+  client.set_read_timeout(30, 0);
+  const auto compare = [&](const std::string& body, const std::string& flags) {
+    const auto served = client.Post("/maps/flat/query", body, "application/json");
+    ASSERT_TRUE(served) << body;
+    ASSERT_EQ(served->status, 200) << served->body;
+    const ProcessResult cli = Openplace("query " + map.string() + " \"where is the hallway\" --json" + flags);
+    ASSERT_EQ(cli.code, 0) << cli.err;
+    EXPECT_EQ(served->body + "\n", cli.out) << body;
+  };
+  compare(R"({"instruction": "where is the hallway"})", "");
+  compare(R"({"instruction": "where is the hallway", "method": "cp", "alpha": 0.2, "coverage": "all"})",
+          " --method cp --alpha 0.2 --coverage all");
+  compare(R"({"instruction": "where is the hallway", "method": "raps", "alpha": "best"})", " --method raps --alpha best");
+  const auto rooms = client.Get("/maps/flat/rooms");
+  ASSERT_TRUE(rooms);
+  EXPECT_EQ(nlohmann::json::parse(rooms->body)["rooms"].size(),
+            nlohmann::json::parse(ReadFileToString(map / "map.json"))["rooms"].size());
+  EXPECT_EQ(client.Get("/maps/flat/floors/0/overlay.png")->get_header_value("Content-Type"), "image/png");
+  // SIGHUP reloads, SIGTERM drains and exits 0; the access log names method, path and status.
+  ::kill(pid, SIGHUP);
+  ::usleep(300000);
+  EXPECT_EQ(client.Get("/health")->status, 200);
+  ::kill(pid, SIGTERM);
+  int status = 0;
+  ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+  for (ssize_t n; (n = ::read(err_pipe[0], buf, sizeof(buf))) > 0;) err.append(buf, size_t(n));
+  ::close(err_pipe[0]);
+  ASSERT_TRUE(WIFEXITED(status)) << err;
+  EXPECT_EQ(WEXITSTATUS(status), 0) << err;
+  EXPECT_NE(err.find("POST /maps/flat/query 200"), std::string::npos) << err;
+  EXPECT_NE(err.find("reloaded map flat"), std::string::npos) << err;
+  // Off loopback without a token: refused before anything is bound.
+  const ProcessResult open = Openplace("serve " + map.string() + " --host 0.0.0.0 --port 0");
+  EXPECT_EQ(open.code, 1);
+  EXPECT_NE(open.err.find("--token"), std::string::npos) << open.err;
+}
+
 TEST(Cli, ModelFetchIntoTheCacheThenEmbedByRepoId) {
   testing_util::FakeHub hub;
   const fs::path dir = Scratch();

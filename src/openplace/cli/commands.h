@@ -18,6 +18,7 @@
 #include "openplace/hub/model_hub.h"
 #include "openplace/segment/segment.h"
 #include "openplace/select/calibration.h"
+#include "openplace/serve/server.h"
 #include "openplace/synth/synth.h"
 
 namespace openplace::cli {
@@ -143,6 +144,17 @@ struct QueryCommandOptions {
 };
 int RunQuery(const QueryCommandOptions& options, const GlobalFlags& flags, std::ostream& out);
 Runner RegisterQuery(CLI::App& app, const GlobalFlags& flags);
+
+struct ServeCommandOptions {
+  std::vector<std::filesystem::path> maps;  // map directories, named by their directory name
+  ServeOptions serve;
+  std::filesystem::path wordnet_dir;
+};
+// Serves until SIGINT or SIGTERM (requests in flight finish); SIGHUP reloads
+// every map. `ready`, when set, is called with the bound port.
+int RunServe(const ServeCommandOptions& options, const GlobalFlags& flags, std::ostream& out,
+             const std::function<void(int port)>& ready = {});
+Runner RegisterServe(CLI::App& app, const GlobalFlags& flags);
 
 struct ConformalCommandOptions {
   std::filesystem::path calibration_scores, test_scores;

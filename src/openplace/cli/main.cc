@@ -67,6 +67,10 @@ Runners RegisterSubcommands(CLI::App& app, const cli::GlobalFlags& flags) {
     add(sub, cli::RegisterQuery(*sub, flags));
   }
   {
+    CLI::App* sub = app.add_subcommand("serve", "Answer queries over HTTP for maps loaded once (JSON API and a map page)");
+    add(sub, cli::RegisterServe(*sub, flags));
+  }
+  {
     CLI::App* sub = app.add_subcommand("conformal", "ACP / CP / top-1 sets on plain score files (JSONL)");
     add(sub, cli::RegisterConformal(*sub, flags));
   }

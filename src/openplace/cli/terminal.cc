@@ -83,6 +83,25 @@ void InstallInterruptHandler() {
 
 int InterruptSignal() { return g_signal; }
 
+namespace {
+volatile std::sig_atomic_t g_hangup = 0;
+
+extern "C" void OnHangup(int) { g_hangup = 1; }
+}  // namespace
+
+void InstallHangupHandler() {
+  struct sigaction action {};
+  action.sa_handler = OnHangup;
+  sigemptyset(&action.sa_mask);
+  sigaction(SIGHUP, &action, nullptr);
+}
+
+bool TakeHangup() {
+  if (g_hangup == 0) return false;
+  g_hangup = 0;
+  return true;
+}
+
 ProgressPrinter::ProgressPrinter(const GlobalFlags& flags) : enabled_(!flags.quiet && ::isatty(STDERR_FILENO)) {}
 
 ProgressPrinter::~ProgressPrinter() { Finish(); }

@@ -34,6 +34,10 @@ void InstallLogSink(const GlobalFlags& flags);
 void InstallInterruptHandler();
 // The signal received (SIGINT, SIGTERM), or 0.
 int InterruptSignal();
+// SIGHUP (a server's "reload your maps"): noted, never fatal. TakeHangup
+// says whether one came since it was last asked.
+void InstallHangupHandler();
+bool TakeHangup();
 
 class InterruptedError : public Error {
  public:

@@ -743,12 +743,10 @@ QueryResult QueryEmbedded(const BuildingMap& map_in, const Calibration* calibrat
   result.method = options.method;
   result.coverage = options.coverage;
   const InstructionEvidence evidence = EvidenceFor(map, text, type_texts);
-  ScoringParams scoring;
-  if (calibration != nullptr) {
-    scoring = calibration->scoring;
-  } else {
-    scoring.direct_scale = map.encoder.logit_scale;
-  }
+  // A reference: the calibration's fusion holds its view prototypes, too big to copy per query.
+  ScoringParams uncalibrated;
+  uncalibrated.direct_scale = map.encoder.logit_scale;
+  const ScoringParams& scoring = calibration != nullptr ? calibration->scoring : uncalibrated;
   const std::vector<double> scores = ScoreRooms(map, evidence, scoring);
   if (scoring.type_scale != 0) {
     const std::vector<double> p = InstructionTypeProbabilities(map, evidence.type_cosines, scoring.instruction_scale);

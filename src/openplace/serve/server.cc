@@ -24,6 +24,7 @@ using json = nlohmann::json;
 using ojson = nlohmann::ordered_json;
 
 constexpr size_t kMaxOverlayBytes = size_t{64} << 20;
+constexpr size_t kDefaultThreads = 64;
 
 ojson Point(const Vec2& p) { return ojson::array({std::round(p.x() * 1000) / 1000, std::round(p.y() * 1000) / 1000}); }
 
@@ -403,14 +404,17 @@ ojson QueryServer::Query(const ServedMap& served, const json& body) {
 
 void QueryServer::InstallRoutes() {
   httplib::Server& s = *http_;
-  const size_t threads = options_.threads > 0 ? size_t(options_.threads)
-                                              : std::max<size_t>(2, std::thread::hardware_concurrency());
+  // cpp-httplib gives a kept-alive connection its thread until it closes, so
+  // the pool bounds the connections served at once; the work itself is
+  // bounded by the cores. Further connections wait in the queue.
+  const size_t threads = options_.threads > 0 ? size_t(options_.threads) : kDefaultThreads;
   s.new_task_queue = [threads] { return new httplib::ThreadPool(threads); };
   s.set_payload_max_length(options_.max_body_bytes);
   s.set_read_timeout(options_.read_timeout_s, 0);
   s.set_write_timeout(options_.write_timeout_s, 0);
   s.set_keep_alive_timeout(options_.keep_alive_timeout_s);
   s.set_keep_alive_max_count(1000);
+  s.set_tcp_nodelay(true);  // answers are small: Nagle with delayed ACKs would add 40 ms to each
 
   s.set_pre_routing_handler([this](const httplib::Request& req, httplib::Response& res) {
     request_start = std::chrono::steady_clock::now();

@@ -78,7 +78,7 @@ struct ServeOptions {
   int port = 8080;                 // 0: any free port (BindToPort says which)
   std::string token;               // required as "Authorization: Bearer TOKEN" when set
   bool insecure = false;           // allow a non-loopback host without a token
-  int threads = 0;                 // request threads; 0: max(2, hardware threads)
+  int threads = 0;                 // connections served at once (a kept-alive one holds its thread); 0: 64
   size_t text_cache_entries = 4096;     // embedded instructions kept
   size_t max_body_bytes = 16 * 1024;    // larger request bodies get 413
   size_t max_instruction_chars = 1000;  // longer instructions get 400
