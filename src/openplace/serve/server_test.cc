@@ -4,11 +4,13 @@
 #include <httplib.h>
 
 #include <atomic>
+#include <set>
 #include <thread>
 
 #include "openplace/geometry/polygon.h"
 #include "openplace/select/query_json.h"
 #include "openplace/testing/test_util.h"
+#include "openplace/util/atomic_file.h"
 #include "openplace/util/random.h"
 
 namespace openplace {
@@ -186,6 +188,18 @@ TEST(Serve, AnswersQueriesAsTheLibraryDoesAndListsRooms) {
   const auto page = c.Get("/");
   ASSERT_EQ(page->status, 200);
   EXPECT_NE(page->body.find("/maps/"), std::string::npos);
+  // Every listed route is one the server answers (whatever the answer).
+  for (const Route& route : QueryServer::Routes()) {
+    std::string path = route.path;
+    for (const auto& [param, value] : {std::pair<std::string, std::string>{"{name}", "home"}, {"{floor}", "0"}}) {
+      if (const size_t at = path.find(param); at != std::string::npos) path.replace(at, param.size(), value);
+    }
+    const auto r = route.method == "GET" ? c.Get(path.c_str())
+                                         : c.Post(path.c_str(), R"({"instruction": "bed"})", "application/json");
+    ASSERT_TRUE(r) << route.method << " " << path;
+    EXPECT_EQ(r->body.find("no route"), std::string::npos) << route.method << " " << path << ": " << r->body;
+  }
+  EXPECT_NE(c.Get("/nothing")->body.find("no route"), std::string::npos);
 }
 
 TEST(Serve, BadRequestsGetAStatusAndNameTheField) {
@@ -321,6 +335,22 @@ TEST(Serve, TheTextCacheForgetsTheLeastRecentlyUsed) {
   EXPECT_FALSE(cache.Find("b"));
   EXPECT_EQ((*cache.Find("c"))[0], 3);
   EXPECT_EQ(cache.size(), 2u);
+}
+
+TEST(Serve, TheOpenApiFileDescribesExactlyTheRoutesTheServerHas) {
+  const auto doc = json::parse(ReadFileToString(fs::path(OPENPLACE_SOURCE_DIR) / "docs" / "openapi.json"));
+  EXPECT_EQ(doc["openapi"].get<std::string>().substr(0, 2), "3.");
+  std::set<std::pair<std::string, std::string>> documented, served;
+  for (const auto& [path, item] : doc["paths"].items()) {
+    for (const auto& [method, operation] : item.items()) {
+      std::string upper = method;
+      for (char& c : upper) c = char(std::toupper(static_cast<unsigned char>(c)));
+      documented.insert({upper, path});
+      EXPECT_TRUE(operation.contains("responses")) << method << " " << path;
+    }
+  }
+  for (const Route& r : QueryServer::Routes()) served.insert({r.method, r.path});
+  EXPECT_EQ(documented, served);
 }
 
 TEST(Serve, TwoMapsWithOneNameAreRefused) {
