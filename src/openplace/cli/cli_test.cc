@@ -13,6 +13,8 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <thread>
+#include <atomic>
 
 #include "openplace/cli/commands.h"
 #include "openplace/io/layout.h"
@@ -745,6 +747,33 @@ TEST(Cli, ServeAnswersWhatQueryPrintsAndStopsCleanlyOnSigterm) {
   compare(R"({"instruction": "where is the hallway", "method": "cp", "alpha": 0.2, "coverage": "all"})",
           " --method cp --alpha 0.2 --coverage all");
   compare(R"({"instruction": "where is the hallway", "method": "raps", "alpha": "best"})", " --method raps --alpha best");
+  // 1,000 queries from 8 connections at once give the CLI's answers.
+  {
+    const std::vector<std::string> asks = {"where is the hallway", "time to sleep", "I need to use the toilet",
+                                           "I'm feeling hungry"};
+    std::vector<std::string> expected;
+    for (const auto& ask : asks) {
+      const ProcessResult cli = Openplace("query " + map.string() + " \"" + ask + "\" --json");
+      ASSERT_EQ(cli.code, 0) << cli.err;
+      expected.push_back(cli.out);
+    }
+    std::atomic<int> same{0}, different{0};
+    std::vector<std::thread> threads;
+    for (int t = 0; t < 8; ++t) {
+      threads.emplace_back([&, t] {
+        httplib::Client c("127.0.0.1", port);
+        c.set_read_timeout(30, 0);
+        for (int i = 0; i < 125; ++i) {
+          const size_t k = size_t(t + i) % asks.size();
+          const auto r = c.Post("/query", nlohmann::json{{"instruction", asks[k]}}.dump(), "application/json");
+          (r && r->status == 200 && r->body + "\n" == expected[k] ? same : different)++;
+        }
+      });
+    }
+    for (auto& t : threads) t.join();
+    EXPECT_EQ(same.load(), 1000);
+    EXPECT_EQ(different.load(), 0);
+  }
   const auto rooms = client.Get("/maps/flat/rooms");
   ASSERT_TRUE(rooms);
   EXPECT_EQ(nlohmann::json::parse(rooms->body)["rooms"].size(),
