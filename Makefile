@@ -6,6 +6,8 @@ JOBS ?= $(shell nproc 2>/dev/null || echo 2)
 APT_PACKAGES := cmake g++ make pkg-config ccache libeigen3-dev nlohmann-json3-dev libcli11-dev \
                 libgtest-dev libgmock-dev libpng-dev liblzf-dev python3 wordnet-base libpcre2-dev libopenblas-dev \
                 libcurl4-openssl-dev libssl-dev libcpp-httplib-dev
+# Only for `make test`: the headless browser that checks the map page and the report.
+TEST_PACKAGES := chromium
 # Only for `make bench`: the peer that the benchmarks compare against.
 BENCH_PACKAGES := python3-open3d python3-numpy
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
@@ -38,6 +40,7 @@ demo: build
 	./$(BUILD_DIR)/openplace demo
 
 test: build
+	$(call install_missing,$(TEST_PACKAGES))
 	ctest --test-dir $(BUILD_DIR) --output-on-failure -j$(JOBS)
 
 bench: bench-deps build

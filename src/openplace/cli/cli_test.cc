@@ -12,6 +12,7 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <set>
 #include <string>
 #include <thread>
 #include <atomic>
@@ -796,6 +797,114 @@ TEST(Cli, ServeAnswersWhatQueryPrintsAndStopsCleanlyOnSigterm) {
   const ProcessResult open = Openplace("serve " + map.string() + " --host 0.0.0.0 --port 0");
   EXPECT_EQ(open.code, 1);
   EXPECT_NE(open.err.find("--token"), std::string::npos) << open.err;
+}
+
+struct ServeProcess {
+  pid_t pid = -1;
+  int port = 0;
+  int err_fd = -1;  // the rest of its stderr
+  std::string err;  // what it said until it was ready
+};
+
+// Starts `openplace serve MAP --port 0` and reads its port from the line
+// "openplace: serving 1 map on http://127.0.0.1:PORT/" on its stderr.
+ServeProcess StartServe(const fs::path& map) {
+  ServeProcess p;
+  int err_pipe[2];
+  if (::pipe(err_pipe) != 0) return p;
+  p.pid = ::fork();
+  if (p.pid == 0) {
+    ::dup2(err_pipe[1], STDERR_FILENO);
+    ::close(err_pipe[0]);
+    std::freopen("/dev/null", "w", stdout);
+    ::execl(OPENPLACE_BINARY, OPENPLACE_BINARY, "serve", map.c_str(), "--port", "0", static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  ::close(err_pipe[1]);
+  p.err_fd = err_pipe[0];
+  char buf[512];
+  for (ssize_t n; p.port == 0 && (n = ::read(p.err_fd, buf, sizeof(buf))) > 0;) {
+    p.err.append(buf, size_t(n));
+    const size_t at = p.err.find("http://127.0.0.1:");
+    if (at != std::string::npos && p.err.find('/', at + 17) != std::string::npos) p.port = std::stoi(p.err.substr(at + 17));
+  }
+  return p;
+}
+
+// Runs headless chromium (Debian's, which make test installs) on `url`;
+// `flags` are e.g. --dump-dom or --screenshot=FILE. Returns its stdout.
+std::string Chromium(const std::string& flags, const std::string& url) {
+  const std::string cmd = "timeout 90 chromium --headless --no-sandbox --disable-gpu --hide-scrollbars "
+                          "--virtual-time-budget=8000 --window-size=1280,1400 " + flags + " '" + url + "' 2>/dev/null";
+  std::string out;
+  FILE* pipe = ::popen(cmd.c_str(), "r");
+  std::array<char, 4096> buf;
+  size_t n;
+  while ((n = std::fread(buf.data(), 1, buf.size(), pipe)) > 0) out.append(buf.data(), n);
+  ::pclose(pipe);
+  return out;
+}
+
+size_t Count(const std::string& text, const std::string& needle) {
+  size_t n = 0;
+  for (size_t at = text.find(needle); at != std::string::npos; at = text.find(needle, at + 1)) ++n;
+  return n;
+}
+
+TEST(Cli, TheReportAndTheLivePageShowTheRoomsAndTheSetInABrowser) {
+  if (!testing_util::HaveWordNet()) GTEST_SKIP() << "no WordNet";
+  if (std::system("command -v chromium > /dev/null 2>&1") != 0) GTEST_SKIP() << "no chromium (Debian: apt-get install chromium)";
+  const fs::path dir = Scratch();
+  ASSERT_EQ(Openplace("synth --quiet --seed 4 --points 400000 --rooms-per-floor 7 --out " + (dir / "b").string()).code, 0);
+  const fs::path map = dir / "home";
+  ASSERT_EQ(Openplace("build --quiet --views 4 " + (dir / "b" / "scan.ply").string() + " --out " + map.string()).code, 0);
+  const size_t rooms = nlohmann::json::parse(ReadFileToString(map / "map.json"))["rooms"].size();
+  const std::string ask = "I need to use the toilet";
+  const ProcessResult q = Openplace("query " + map.string() + " \"" + ask + "\" --json");
+  ASSERT_EQ(q.code, 0) << q.err;
+  const size_t set_size = nlohmann::json::parse(q.out)["set_size"].get<size_t>();
+  ASSERT_GT(set_size, 0u);
+  ASSERT_LT(set_size, rooms);
+
+  const auto check_page = [&](const std::string& url, const std::string& what) {
+    const std::string dom = Chromium("--dump-dom", url);
+    // (The page's script holds the same markup as a template, with "${" after "room".)
+    const size_t chosen = Count(dom, "<polygon class=\"room chosen\" data-room=");
+    EXPECT_EQ(Count(dom, "<polygon class=\"room\" data-room=") + chosen, rooms) << what;
+    EXPECT_EQ(chosen, set_size) << what;
+    EXPECT_NE(dom.find("With probability at least"), std::string::npos) << what;
+    const fs::path shot = dir / "shot.png";
+    fs::remove(shot);
+    Chromium("--screenshot=" + shot.string(), url);
+    ASSERT_TRUE(fs::exists(shot)) << what;
+    const Image8 img = ReadPngRgb8(shot);
+    // Not blank: the plan's colours, not one background.
+    std::set<uint32_t> colours;
+    for (int y = 0; y < img.height; y += 4) {
+      for (int x = 0; x < img.width; x += 4) {
+        uint32_t c = 0;
+        for (int k = 0; k < std::min(3, img.channels); ++k) c = c * 256 + img.at(x, y, k);
+        colours.insert(c);
+      }
+    }
+    EXPECT_GT(colours.size(), 20u) << what;
+  };
+  // The report: a file, the answers inside.
+  const fs::path report = dir / "report.html";
+  const ProcessResult r = Openplace("report " + map.string() + " --out " + report.string() + " --quiet");
+  ASSERT_EQ(r.code, 0) << r.err;
+  check_page("file://" + report.string() + "?q=I%20need%20to%20use%20the%20toilet", "report");
+
+  // The live page of the server.
+  const ServeProcess server = StartServe(map);
+  ASSERT_GT(server.port, 0) << server.err;
+  const int port = server.port;
+  const pid_t pid = server.pid;
+  check_page("http://127.0.0.1:" + std::to_string(port) + "/?q=I%20need%20to%20use%20the%20toilet", "live page");
+  ::kill(pid, SIGTERM);
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  ::close(server.err_fd);
 }
 
 TEST(Cli, ModelFetchIntoTheCacheThenEmbedByRepoId) {

@@ -155,6 +155,21 @@ struct ServeCommandOptions {
 int RunServe(const ServeCommandOptions& options, const GlobalFlags& flags, std::ostream& out,
              const std::function<void(int port)>& ready = {});
 Runner RegisterServe(CLI::App& app, const GlobalFlags& flags);
+// How serve and report load a map: its encoder (shared between maps of one
+// identity) and the calibration shipped for it (none: top-1 only, with a warning).
+MapLoader CliMapLoader(const std::filesystem::path& wordnet_dir);
+
+struct ReportCommandOptions {
+  std::vector<std::filesystem::path> maps;
+  std::filesystem::path out;
+  std::optional<std::filesystem::path> instructions;  // default: DefaultReportInstructions()
+  int thumbnails = 3;                                 // views per room embedded as pictures
+  std::filesystem::path wordnet_dir;
+};
+std::vector<std::string> DefaultReportInstructions();
+// The map page as one file, with the answers to the instructions precomputed.
+int RunReport(const ReportCommandOptions& options, const GlobalFlags& flags, std::ostream& out);
+Runner RegisterReport(CLI::App& app, const GlobalFlags& flags);
 
 struct ConformalCommandOptions {
   std::filesystem::path calibration_scores, test_scores;

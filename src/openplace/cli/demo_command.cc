@@ -78,6 +78,14 @@ int RunDemo(const DemoCommandOptions& options, const GlobalFlags& flags, std::os
     for (const auto& room : j["rooms"]) out << " " << room["id"].get<int>() << "=" << truth_of[room["id"].get<int>()];
     out << ")\n";
   }
+  ReportCommandOptions report;
+  report.maps = {build.out};
+  report.out = options.out / "report.html";
+  RunReport(report, quiet, out);
+  const std::string page = std::filesystem::absolute(report.out).lexically_normal().string();
+  out << "\nthe map page with these answers: " << page << " (open it in a browser: file://" << page << ")\n"
+      << "to ask your own questions, serve the map and open http://127.0.0.1:8080/:\n"
+      << "  openplace serve " << build.out.string() << "\n";
   return 0;
 }
 

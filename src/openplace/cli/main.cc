@@ -71,6 +71,10 @@ Runners RegisterSubcommands(CLI::App& app, const cli::GlobalFlags& flags) {
     add(sub, cli::RegisterServe(*sub, flags));
   }
   {
+    CLI::App* sub = app.add_subcommand("report", "The map page as one HTML file, with the answers to a few instructions");
+    add(sub, cli::RegisterReport(*sub, flags));
+  }
+  {
     CLI::App* sub = app.add_subcommand("conformal", "ACP / CP / top-1 sets on plain score files (JSONL)");
     add(sub, cli::RegisterConformal(*sub, flags));
   }

@@ -6,21 +6,20 @@
 #include <mutex>
 #include <thread>
 
+#include <sstream>
+
 #include "openplace/cli/commands.h"
+#include "openplace/util/atomic_file.h"
 #include "openplace/util/error.h"
 #include "openplace/util/logging.h"
 
 namespace openplace::cli {
 
-int RunServe(const ServeCommandOptions& options, const GlobalFlags& flags, std::ostream& out,
-             const std::function<void(int port)>& ready) {
-  (void)flags;
-  (void)out;
+MapLoader CliMapLoader(const std::filesystem::path& wordnet_dir) {
   // Maps built with one encoder share it (WordNet and its graph load once).
   auto encoders = std::make_shared<std::map<std::string, std::shared_ptr<const Encoder>>>();
   auto encoders_mutex = std::make_shared<std::mutex>();
   MapLoader loader;
-  const std::filesystem::path wordnet_dir = options.wordnet_dir;
   loader.encoder = [encoders, encoders_mutex, wordnet_dir](const BuildingMap& map) {
     std::lock_guard<std::mutex> lock(*encoders_mutex);
     auto& slot = (*encoders)[map.encoder.identity];
@@ -39,7 +38,14 @@ int RunServe(const ServeCommandOptions& options, const GlobalFlags& flags, std::
       return std::nullopt;
     }
   };
-  QueryServer server(options.maps, loader, options.serve);
+  return loader;
+}
+
+int RunServe(const ServeCommandOptions& options, const GlobalFlags& flags, std::ostream& out,
+             const std::function<void(int port)>& ready) {
+  (void)flags;
+  (void)out;
+  QueryServer server(options.maps, CliMapLoader(options.wordnet_dir), options.serve);
   const int port = server.BindToPort();
   const std::string host = options.serve.host.find(':') != std::string::npos ? "[" + options.serve.host + "]" : options.serve.host;
   Log(LogLevel::kInfo, "serving ", options.maps.size(), options.maps.size() == 1 ? " map" : " maps", " on http://", host,
@@ -87,6 +93,62 @@ Runner RegisterServe(CLI::App& app, const GlobalFlags& flags) {
     }
     return RunServe(o, flags, std::cout);
   };
+}
+
+std::vector<std::string> DefaultReportInstructions() {
+  return {"I'm feeling hungry", "I need to use the toilet", "time to sleep", "where can I wash my clothes",
+          "I want to watch a movie"};
+}
+
+std::vector<std::string> ReadReportInstructions(const std::filesystem::path& path) {
+  // One instruction per line, or an instruction bank's JSON lines ({"instruction": ...}); # starts a comment.
+  std::istringstream in(ReadFileToString(path, size_t{16} << 20));
+  std::vector<std::string> out;
+  std::string line;
+  for (int number = 1; std::getline(in, line); ++number) {
+    while (!line.empty() && (line.back() == '\r' || line.back() == ' ')) line.pop_back();
+    if (line.empty() || line[0] == '#') continue;
+    if (line[0] == '{') {
+      try {
+        out.push_back(nlohmann::json::parse(line).at("instruction").get<std::string>());
+      } catch (const nlohmann::json::exception& e) {
+        throw FileError(path.string(), "line " + std::to_string(number) + ": not an instruction object: " + e.what());
+      }
+    } else {
+      out.push_back(line);
+    }
+  }
+  if (out.empty()) throw FileError(path.string(), "holds no instruction");
+  return out;
+}
+
+int RunReport(const ReportCommandOptions& options, const GlobalFlags& flags, std::ostream& out) {
+  const MapLoader loader = CliMapLoader(options.wordnet_dir);
+  std::vector<std::shared_ptr<const ServedMap>> maps;
+  for (const auto& dir : options.maps) maps.push_back(LoadServedMap(dir, loader));
+  const std::vector<std::string> instructions =
+      options.instructions ? ReadReportInstructions(*options.instructions) : DefaultReportInstructions();
+  const std::string page = MapPageHtml(ReportJson(maps, instructions, options.thumbnails).dump(-1, ' ', false,
+                                                                                                nlohmann::ordered_json::error_handler_t::replace));
+  AtomicFile file(options.out);
+  file.Write(page.data(), page.size());
+  file.Commit();
+  if (!flags.quiet) {
+    out << "wrote " << options.out.string() << " (" << maps.size() << (maps.size() == 1 ? " map, " : " maps, ")
+        << instructions.size() << " instructions answered); open it in a browser\n";
+  }
+  return 0;
+}
+
+Runner RegisterReport(CLI::App& app, const GlobalFlags& flags) {
+  auto options = std::make_shared<ReportCommandOptions>();
+  app.add_option("MAPDIR", options->maps, "Map directories (openplace build)")->required()->check(CLI::ExistingDirectory);
+  app.add_option("--out", options->out, "HTML file to write")->required();
+  app.add_option("--instructions", options->instructions,
+                 "Instructions to answer: one per line, or an instruction bank (.jsonl); default: five everyday ones");
+  app.add_option("--thumbnails", options->thumbnails, "Views of each room embedded as pictures")->capture_default_str();
+  app.add_option("--wordnet", options->wordnet_dir, "WordNet directory (lexical encoder)");
+  return [options, &flags]() { return RunReport(*options, flags, std::cout); };
 }
 
 }  // namespace openplace::cli

@@ -208,9 +208,14 @@ ojson RoomsJson(const ServedMap& served) {
     rooms.push_back({{"id", info.id}, {"floor", info.floor}, {"type", info.type},
                      {"type_probabilities", probabilities}, {"evidence", evidence},
                      {"area_m2", std::round(Area(info.polygon) * 100) / 100}, {"centroid", Point(Centroid(info.polygon))},
-                     {"goal", Point(room.goal)}, {"polygon", polygon}});
+                     {"goal", Point(room.goal)}, {"views", room.snapshots.size()}, {"polygon", polygon}});
   }
-  return {{"map", served.name}, {"typing", map.Typing()}, {"floors", floors}, {"rooms", rooms}};
+  ojson doors = ojson::array();
+  for (const DoorInfo& d : map.layout.doors) {
+    doors.push_back({{"floor", d.floor}, {"rooms", ojson::array({d.room_a, d.room_b})}, {"position", Point(d.position)},
+                     {"width", d.width}});
+  }
+  return {{"map", served.name}, {"typing", map.Typing()}, {"floors", floors}, {"doors", doors}, {"rooms", rooms}};
 }
 
 ojson RoomsGeoJson(const ServedMap& served, std::optional<int> floor) {
@@ -232,6 +237,61 @@ ojson RoomsGeoJson(const ServedMap& served, std::optional<int> floor) {
   ojson out = {{"type", "FeatureCollection"}, {"features", features}};
   if (floor) out["floor"] = *floor;
   return out;
+}
+
+std::optional<std::filesystem::path> RoomViewPath(const ServedMap& served, int room_id, size_t k) {
+  const MapRoom* room = served.map.FindRoom(room_id);
+  if (room == nullptr || k >= room->snapshots.size()) return std::nullopt;
+  const std::filesystem::path relative = std::filesystem::path(room->snapshots[k]).lexically_normal();
+  if (relative.empty() || relative.is_absolute() || *relative.begin() == "..") return std::nullopt;
+  return relative;
+}
+
+namespace {
+std::string Base64(const std::string& bytes) {
+  static constexpr char kAlphabet[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::string out;
+  out.reserve((bytes.size() + 2) / 3 * 4);
+  for (size_t i = 0; i < bytes.size(); i += 3) {
+    const uint32_t a = static_cast<unsigned char>(bytes[i]);
+    const uint32_t b = i + 1 < bytes.size() ? static_cast<unsigned char>(bytes[i + 1]) : 0;
+    const uint32_t c = i + 2 < bytes.size() ? static_cast<unsigned char>(bytes[i + 2]) : 0;
+    const uint32_t v = (a << 16) | (b << 8) | c;
+    out += kAlphabet[(v >> 18) & 63];
+    out += kAlphabet[(v >> 12) & 63];
+    out += i + 1 < bytes.size() ? kAlphabet[(v >> 6) & 63] : '=';
+    out += i + 2 < bytes.size() ? kAlphabet[v & 63] : '=';
+  }
+  return out;
+}
+}  // namespace
+
+ojson ReportJson(const std::vector<std::shared_ptr<const ServedMap>>& maps, const std::vector<std::string>& instructions,
+                 int thumbnails) {
+  ojson out_maps = ojson::array();
+  for (const auto& served : maps) {
+    ojson rooms = RoomsJson(*served);
+    for (ojson& room : rooms["rooms"]) {
+      ojson pictures = ojson::array();
+      for (int k = 0; k < thumbnails; ++k) {
+        const auto path = RoomViewPath(*served, room["id"].get<int>(), size_t(k));
+        if (!path || !std::filesystem::exists(served->dir / *path)) break;
+        pictures.push_back("data:image/png;base64," + Base64(ReadFileToString(served->dir / *path, size_t{16} << 20)));
+      }
+      room["thumbnails"] = pictures;
+    }
+    ojson answers = ojson::array();
+    for (const std::string& instruction : instructions) {
+      QueryOptions options;
+      if (!served->calibration) options.method = ConformalMethod::kTop1;
+      const Eigen::VectorXf text = served->encoder->EncodeTexts({instruction}).row(0).transpose();
+      const QueryResult r = QueryEmbedded(served->map, served->calibration ? &*served->calibration : nullptr,
+                                          instruction, text, served->type_texts, options);
+      answers.push_back(QueryResultJson(r, served->calibration_path));
+    }
+    out_maps.push_back({{"name", served->name}, {"rooms", rooms}, {"answers", answers}});
+  }
+  return {{"maps", out_maps}};
 }
 
 // --- cache ------------------------------------------------------------------
@@ -317,6 +377,7 @@ std::vector<Route> QueryServer::Routes() {
           {"POST", "/maps/{name}/query"},
           {"GET", "/maps/{name}/floors/{floor}/overlay.png"},
           {"POST", "/maps/{name}/reload"},
+          {"GET", "/maps/{name}/rooms/{id}/views/{view}.png"},
           {"GET", "/rooms"},
           {"POST", "/query"}};
 }
@@ -513,6 +574,15 @@ void QueryServer::InstallRoutes() {
           const auto it = served.overlays.find(floor);
           if (it == served.overlays.end()) return SendError(res, 404, "map " + served.name + " has no overlay of floor " + std::to_string(floor), "floor");
           res.set_content(it->second, "image/png");
+        }));
+  s.Get(R"(/maps/([^/]+)/rooms/(\d+)/views/(\d+)\.png)",
+        with_map(1, [](const ServedMap& served, const httplib::Request& req, httplib::Response& res) {
+          const int id = std::stoi(req.matches[2].str());
+          const auto path = RoomViewPath(served, id, size_t(std::stoul(req.matches[3].str())));
+          if (!path || !std::filesystem::exists(served.dir / *path)) {
+            return SendError(res, 404, "room " + std::to_string(id) + " of map " + served.name + " has no such view", "view");
+          }
+          res.set_content(ReadFileToString(served.dir / *path, size_t{16} << 20), "image/png");
         }));
   s.Post(R"(/maps/([^/]+)/reload)", [this](const httplib::Request& req, httplib::Response& res) {
     const std::string name = req.matches[1].str();

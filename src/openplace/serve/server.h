@@ -147,7 +147,17 @@ nlohmann::ordered_json RoomsJson(const ServedMap& map);
 // GET /maps/<name>/rooms?format=geojson: a GeoJSON FeatureCollection of the
 // rooms (of `floor` only when given), coordinates in the map's metres.
 nlohmann::ordered_json RoomsGeoJson(const ServedMap& map, std::optional<int> floor);
-// GET /: the map page (self-contained HTML).
-std::string MapPageHtml();
+// GET /: the map page (self-contained HTML). With `embedded_json` inside
+// ({"maps": [{"name", "rooms": RoomsJson plus "thumbnails" per room,
+// "answers": [query documents]}]}) it is a report that needs no server.
+std::string MapPageHtml(const std::string& embedded_json = "");
+// A report's data (`openplace report`): each map's rooms, with up to
+// `thumbnails` of each room's views as PNG data URIs, and the answers to
+// `instructions` with the default query options.
+nlohmann::ordered_json ReportJson(const std::vector<std::shared_ptr<const ServedMap>>& maps,
+                                  const std::vector<std::string>& instructions, int thumbnails);
+// The map-relative path of view `k` of the room with `room_id`, or nullopt
+// (no such room or view, or a path in map.json that leaves the map).
+std::optional<std::filesystem::path> RoomViewPath(const ServedMap& map, int room_id, size_t k);
 
 }  // namespace openplace

@@ -191,7 +191,7 @@ TEST(Serve, AnswersQueriesAsTheLibraryDoesAndListsRooms) {
   // Every listed route is one the server answers (whatever the answer).
   for (const Route& route : QueryServer::Routes()) {
     std::string path = route.path;
-    for (const auto& [param, value] : {std::pair<std::string, std::string>{"{name}", "home"}, {"{floor}", "0"}}) {
+    for (const auto& [param, value] : {std::pair<std::string, std::string>{"{name}", "home"}, {"{floor}", "0"}, {"{id}", "1"}, {"{view}", "0"}}) {
       if (const size_t at = path.find(param); at != std::string::npos) path.replace(at, param.size(), value);
     }
     const auto r = route.method == "GET" ? c.Get(path.c_str())
