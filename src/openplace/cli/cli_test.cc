@@ -693,6 +693,38 @@ TEST(Cli, BuildAndQueryWithTheNativeClipEncoder) {
 }
 
 #if OPENPLACE_HAVE_HTTPLIB
+struct ServeProcess {
+  pid_t pid = -1;
+  int port = 0;
+  int err_fd = -1;  // the rest of its stderr
+  std::string err;  // what it said until it was ready
+};
+
+// Starts `openplace serve MAP --port 0` and reads its port from the line
+// "openplace: serving 1 map on http://127.0.0.1:PORT/" on its stderr.
+ServeProcess StartServe(const fs::path& map) {
+  ServeProcess p;
+  int err_pipe[2];
+  if (::pipe(err_pipe) != 0) return p;
+  p.pid = ::fork();
+  if (p.pid == 0) {
+    ::dup2(err_pipe[1], STDERR_FILENO);
+    ::close(err_pipe[0]);
+    std::freopen("/dev/null", "w", stdout);
+    ::execl(OPENPLACE_BINARY, OPENPLACE_BINARY, "serve", map.c_str(), "--port", "0", static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  ::close(err_pipe[1]);
+  p.err_fd = err_pipe[0];
+  char buf[512];
+  for (ssize_t n; p.port == 0 && (n = ::read(p.err_fd, buf, sizeof(buf))) > 0;) {
+    p.err.append(buf, size_t(n));
+    const size_t at = p.err.find("http://127.0.0.1:");
+    if (at != std::string::npos && p.err.find('/', at + 17) != std::string::npos) p.port = std::stoi(p.err.substr(at + 17));
+  }
+  return p;
+}
+
 TEST(Cli, ServeAnswersWhatQueryPrintsAndStopsCleanlyOnSigterm) {
   if (!testing_util::HaveWordNet()) GTEST_SKIP() << "no WordNet";
   const fs::path dir = Scratch();
@@ -712,27 +744,11 @@ TEST(Cli, ServeAnswersWhatQueryPrintsAndStopsCleanlyOnSigterm) {
   const fs::path map = dir / "flat";
   ASSERT_EQ(Openplace("build " + (dir / "plan.png").string() + " --resolution 0.05 --out " + map.string() + " --quiet").code, 0);
 
-  int err_pipe[2];
-  ASSERT_EQ(::pipe(err_pipe), 0);
-  const pid_t pid = ::fork();
-  ASSERT_GE(pid, 0);
-  if (pid == 0) {
-    ::dup2(err_pipe[1], STDERR_FILENO);
-    ::close(err_pipe[0]);
-    std::freopen("/dev/null", "w", stdout);
-    ::execl(OPENPLACE_BINARY, OPENPLACE_BINARY, "serve", map.c_str(), "--port", "0", static_cast<char*>(nullptr));
-    ::_exit(127);
-  }
-  ::close(err_pipe[1]);
-  // The port, from "openplace: serving 1 map on http://127.0.0.1:PORT/".
-  std::string err;
-  int port = 0;
+  const ServeProcess server = StartServe(map);
+  const pid_t pid = server.pid;
+  const int port = server.port;
+  std::string err = server.err;
   char buf[512];
-  for (ssize_t n; port == 0 && (n = ::read(err_pipe[0], buf, sizeof(buf))) > 0;) {
-    err.append(buf, size_t(n));
-    const size_t at = err.find("http://127.0.0.1:");
-    if (at != std::string::npos && err.find('/', at + 17) != std::string::npos) port = std::stoi(err.substr(at + 17));
-  }
   ASSERT_GT(port, 0) << err;
   httplib::Client client("127.0.0.1", port);
   client.set_read_timeout(30, 0);
@@ -787,8 +803,8 @@ TEST(Cli, ServeAnswersWhatQueryPrintsAndStopsCleanlyOnSigterm) {
   ::kill(pid, SIGTERM);
   int status = 0;
   ASSERT_EQ(::waitpid(pid, &status, 0), pid);
-  for (ssize_t n; (n = ::read(err_pipe[0], buf, sizeof(buf))) > 0;) err.append(buf, size_t(n));
-  ::close(err_pipe[0]);
+  for (ssize_t n; (n = ::read(server.err_fd, buf, sizeof(buf))) > 0;) err.append(buf, size_t(n));
+  ::close(server.err_fd);
   ASSERT_TRUE(WIFEXITED(status)) << err;
   EXPECT_EQ(WEXITSTATUS(status), 0) << err;
   EXPECT_NE(err.find("POST /maps/flat/query 200"), std::string::npos) << err;
@@ -797,38 +813,6 @@ TEST(Cli, ServeAnswersWhatQueryPrintsAndStopsCleanlyOnSigterm) {
   const ProcessResult open = Openplace("serve " + map.string() + " --host 0.0.0.0 --port 0");
   EXPECT_EQ(open.code, 1);
   EXPECT_NE(open.err.find("--token"), std::string::npos) << open.err;
-}
-
-struct ServeProcess {
-  pid_t pid = -1;
-  int port = 0;
-  int err_fd = -1;  // the rest of its stderr
-  std::string err;  // what it said until it was ready
-};
-
-// Starts `openplace serve MAP --port 0` and reads its port from the line
-// "openplace: serving 1 map on http://127.0.0.1:PORT/" on its stderr.
-ServeProcess StartServe(const fs::path& map) {
-  ServeProcess p;
-  int err_pipe[2];
-  if (::pipe(err_pipe) != 0) return p;
-  p.pid = ::fork();
-  if (p.pid == 0) {
-    ::dup2(err_pipe[1], STDERR_FILENO);
-    ::close(err_pipe[0]);
-    std::freopen("/dev/null", "w", stdout);
-    ::execl(OPENPLACE_BINARY, OPENPLACE_BINARY, "serve", map.c_str(), "--port", "0", static_cast<char*>(nullptr));
-    ::_exit(127);
-  }
-  ::close(err_pipe[1]);
-  p.err_fd = err_pipe[0];
-  char buf[512];
-  for (ssize_t n; p.port == 0 && (n = ::read(p.err_fd, buf, sizeof(buf))) > 0;) {
-    p.err.append(buf, size_t(n));
-    const size_t at = p.err.find("http://127.0.0.1:");
-    if (at != std::string::npos && p.err.find('/', at + 17) != std::string::npos) p.port = std::stoi(p.err.substr(at + 17));
-  }
-  return p;
 }
 
 // Runs headless chromium (Debian's, which make test installs) on `url`;

@@ -6,6 +6,7 @@
 
 #include "openplace/util/error.h"
 #include "openplace/util/random.h"
+#include "openplace/testing/samples.h"
 #include "openplace/testing/test_util.h"
 
 namespace openplace {
@@ -52,23 +53,8 @@ TEST(Calibration, SamplesSkipBuildingsWithoutARightRoom) {
 }
 
 TEST(Calibration, SplitsDisjointlyAndRoundTripsThroughJson) {
-  // Samples from a known model: 6 rooms, the true room drawn from the scores.
-  SampleSet set;
-  set.skipped_per_instruction.assign(50, 0);
-  Rng rng(3);
-  for (int i = 0; i < 400; ++i) {
-    SelectionSample s;
-    s.instruction = i % 50;
-    s.building = i / 50;
-    double total = 0;
-    for (int r = 0; r < 6; ++r) {
-      s.scores.push_back(std::exp(rng.Normal(0, 1.5)));
-      total += s.scores.back();
-    }
-    for (double& v : s.scores) v /= total;
-    s.truth = {int(rng.Index(6))};
-    set.samples.push_back(s);
-  }
+  // Samples from a known model: 6 rooms, the true room drawn uniformly.
+  SampleSet set = testing_util::KnownModelSamples(400, 50, 6, 3);
   set.skipped = 7;
   CalibrationOptions options;
   const Calibration c = Calibrate(set, {"test", "test/identity", 16, 20.0, {}}, options);

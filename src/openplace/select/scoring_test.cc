@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include "openplace/select/calibration.h"
+#include "openplace/testing/samples.h"
 #include "openplace/testing/test_util.h"
 #include "openplace/util/random.h"
 
@@ -44,14 +45,28 @@ BuildingMap MakeMap(Rng& rng, std::vector<std::vector<std::string>>& truth) {
   return map;
 }
 
+// `count` buildings drawn as MakeMap does, with their truth.
+struct Buildings {
+  std::vector<BuildingMap> maps;
+  std::vector<std::vector<std::vector<std::string>>> truth;
+  std::vector<const BuildingMap*> pointers() const {
+    std::vector<const BuildingMap*> out;
+    for (const BuildingMap& m : maps) out.push_back(&m);
+    return out;
+  }
+};
+Buildings MakeBuildings(Rng& rng, size_t count) {
+  Buildings b;
+  b.maps.resize(count);
+  b.truth.resize(count);
+  for (size_t i = 0; i < count; ++i) b.maps[i] = MakeMap(rng, b.truth[i]);
+  return b;
+}
+
 TEST(TypeFusion, ViewPrototypesFollowATypeThatLooksSeveralWays) {
   Rng rng(5);
-  std::vector<BuildingMap> maps(5);
-  std::vector<std::vector<std::vector<std::string>>> truth(maps.size());
-  for (size_t b = 0; b < maps.size(); ++b) maps[b] = MakeMap(rng, truth[b]);
-  std::vector<const BuildingMap*> pointers;
-  for (const BuildingMap& m : maps) pointers.push_back(&m);
-  const TypeFusion fusion = FitTypeFusion(pointers, truth, /*fit_bias=*/false);
+  const Buildings buildings = MakeBuildings(rng, 5);
+  const TypeFusion fusion = FitTypeFusion(buildings.pointers(), buildings.truth, /*fit_bias=*/false);
   ASSERT_TRUE(fusion.PrototypesFit(2, kDim));
   int kitchen_rows = 0;
   for (size_t row = 0; row < size_t(fusion.view_prototypes.rows()); ++row) kitchen_rows += fusion.PrototypeType(row) == 0;
@@ -94,24 +109,11 @@ TEST(TypeFusion, ZeroShotTypingIsUsedWhenItIsRight) {
 
 TEST(TypeFusion, SeveralPrototypesPerTypeRoundTripThroughTheCalibrationFile) {
   Rng rng(5);
-  std::vector<BuildingMap> maps(5);
-  std::vector<std::vector<std::vector<std::string>>> truth(maps.size());
-  for (size_t b = 0; b < maps.size(); ++b) maps[b] = MakeMap(rng, truth[b]);
-  std::vector<const BuildingMap*> pointers;
-  for (const BuildingMap& m : maps) pointers.push_back(&m);
-  SampleSet set;
-  set.skipped_per_instruction.assign(20, 0);
-  for (int i = 0; i < 200; ++i) {
-    SelectionSample s;
-    s.instruction = i % 20;
-    s.building = i / 20;
-    s.scores = {0.5, 0.3, 0.2};
-    s.truth = {int(rng.Index(3))};
-    set.samples.push_back(s);
-  }
-  Calibration c = Calibrate(set, maps[0].encoder, {});
+  const Buildings buildings = MakeBuildings(rng, 5);
+  const auto& maps = buildings.maps;
+  Calibration c = Calibrate(testing_util::KnownModelSamples(200, 20, 3, 7), maps[0].encoder, {});
   c.scoring.mode = ScoringMode::kMixed;
-  c.scoring.fusion = FitTypeFusion(pointers, truth, false);
+  c.scoring.fusion = FitTypeFusion(buildings.pointers(), buildings.truth, false);
   c.fusion_types = maps[0].posterior_types;
   const auto path = testing_util::ScratchDir() / "fusion_calibration.json";
   WriteCalibration(path, c);

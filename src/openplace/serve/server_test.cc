@@ -9,6 +9,7 @@
 
 #include "openplace/geometry/polygon.h"
 #include "openplace/select/query_json.h"
+#include "openplace/testing/samples.h"
 #include "openplace/testing/test_util.h"
 #include "openplace/util/atomic_file.h"
 #include "openplace/util/random.h"
@@ -67,25 +68,9 @@ void WriteTestMap(const fs::path& dir, int rooms) {
   WriteMapFiles(dir, map);
 }
 
-// A calibration of conformal scores from a known model (as calibration_test does).
+// A calibration of conformal scores from a known model.
 Calibration TestCalibration() {
-  SampleSet set;
-  set.skipped_per_instruction.assign(40, 0);
-  Rng rng(3);
-  for (int i = 0; i < 800; ++i) {
-    SelectionSample s;
-    s.instruction = i % 40;
-    s.building = i / 40;
-    double total = 0;
-    for (int r = 0; r < 6; ++r) {
-      s.scores.push_back(std::exp(rng.Normal(0, 1.5)));
-      total += s.scores.back();
-    }
-    for (double& v : s.scores) v /= total;
-    s.truth = {int(rng.Index(6))};
-    set.samples.push_back(s);
-  }
-  return Calibrate(set, {"test", "test/axes", kDim, 20.0, {}}, {});
+  return Calibrate(testing_util::KnownModelSamples(800, 40, 6, 3), {"test", "test/axes", kDim, 20.0, {}}, {});
 }
 
 struct Fixture {
