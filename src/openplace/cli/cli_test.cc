@@ -18,6 +18,7 @@
 #include <atomic>
 
 #include "openplace/cli/commands.h"
+#include "openplace/eval/classify_metrics.h"
 #include "openplace/io/layout.h"
 #include "openplace/testing/test_util.h"
 #include "openplace/testing/wordnet.h"
@@ -889,6 +890,59 @@ TEST(Cli, TheReportAndTheLivePageShowTheRoomsAndTheSetInABrowser) {
   int status = 0;
   ::waitpid(pid, &status, 0);
   ::close(server.err_fd);
+}
+
+TEST(Cli, ExportedRosMapsSegmentBackIntoTheSameRooms) {
+  if (!testing_util::HaveWordNet()) GTEST_SKIP() << "no WordNet";
+  const fs::path dir = Scratch();
+  // A 2D map: three rooms and a corridor with door gaps (0.05 m per pixel).
+  Image8 img(220, 140, 1, 0);
+  const auto free_box = [&](int x0, int y0, int x1, int y1) {
+    for (int y = y0; y < y1; ++y) {
+      for (int x = x0; x < x1; ++x) img.at(x, y) = 255;
+    }
+  };
+  free_box(4, 4, 74, 84);
+  free_box(80, 4, 140, 84);
+  free_box(146, 4, 216, 84);
+  free_box(4, 90, 216, 134);
+  free_box(30, 84, 48, 90);
+  free_box(100, 84, 118, 90);
+  free_box(170, 84, 188, 90);
+  WritePng(dir / "plan.png", img);
+  const fs::path map = dir / "flat";
+  ASSERT_EQ(Openplace("build " + (dir / "plan.png").string() + " --resolution 0.05 --out " + map.string() + " --quiet").code, 0);
+  const ProcessResult ros = Openplace("export " + map.string() + " --format ros --out " + (dir / "ros").string());
+  ASSERT_EQ(ros.code, 0) << ros.err;
+  for (const char* f : {"floor0.pgm", "floor0.yaml", "floor0_rooms.pgm", "rooms.yaml"}) {
+    EXPECT_TRUE(fs::exists(dir / "ros" / f)) << f;
+  }
+  const std::string yaml = ReadFileToString(dir / "ros" / "floor0.yaml");
+  EXPECT_NE(yaml.find("resolution: 0.05"), std::string::npos) << yaml;
+  EXPECT_NE(yaml.find("mode: trinary"), std::string::npos) << yaml;
+  const std::string rooms_yaml = ReadFileToString(dir / "ros" / "rooms.yaml");
+  EXPECT_NE(rooms_yaml.find("goal: {x: "), std::string::npos) << rooms_yaml;
+  // map_server's view of it, read back by openplace: the same rooms.
+  const ProcessResult seg = Openplace("segment " + (dir / "ros" / "floor0.yaml").string() + " --out " +
+                                      (dir / "again").string() + " --quiet");
+  ASSERT_EQ(seg.code, 0) << seg.err;
+  const BuildingLayout before = ReadMap(map).layout, after = ReadLayout(dir / "again" / "rooms.json");
+  ASSERT_GE(before.rooms.size(), 3u);
+  EXPECT_EQ(after.rooms.size(), before.rooms.size());
+  const auto matches = MatchRooms(after, before, 0.5);
+  EXPECT_EQ(matches.size(), before.rooms.size());
+  for (const auto& m : matches) EXPECT_GE(m.iou, 0.95) << "room " << m.truth_id;
+  // GeoJSON and SVG.
+  ASSERT_EQ(Openplace("export " + map.string() + " --format geojson --out " + (dir / "geo").string() + " --quiet").code, 0);
+  const auto geo = nlohmann::json::parse(ReadFileToString(dir / "geo" / "floor0.geojson"));
+  EXPECT_EQ(geo["type"], "FeatureCollection");
+  EXPECT_EQ(geo["features"].size(), before.rooms.size());
+  EXPECT_TRUE(geo["features"][0]["properties"].contains("type_probabilities"));
+  ASSERT_EQ(Openplace("export " + map.string() + " --format svg --out " + (dir / "svg").string() + " --quiet").code, 0);
+  EXPECT_EQ(Count(ReadFileToString(dir / "svg" / "floor0.svg"), "<polygon"), before.rooms.size());
+  const ProcessResult bad = Openplace("export " + map.string() + " --format kml --out " + (dir / "x").string());
+  EXPECT_EQ(bad.code, 1);
+  EXPECT_NE(bad.err.find("ros, geojson or svg"), std::string::npos) << bad.err;
 }
 
 TEST(Cli, ModelFetchIntoTheCacheThenEmbedByRepoId) {

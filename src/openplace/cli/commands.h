@@ -18,6 +18,7 @@
 #include "openplace/hub/model_hub.h"
 #include "openplace/segment/segment.h"
 #include "openplace/select/calibration.h"
+#include "openplace/serve/export.h"
 #include "openplace/serve/server.h"
 #include "openplace/synth/synth.h"
 
@@ -170,6 +171,14 @@ std::vector<std::string> DefaultReportInstructions();
 // The map page as one file, with the answers to the instructions precomputed.
 int RunReport(const ReportCommandOptions& options, const GlobalFlags& flags, std::ostream& out);
 Runner RegisterReport(CLI::App& app, const GlobalFlags& flags);
+
+struct ExportCommandOptions {
+  std::filesystem::path map;
+  std::string format;  // ros | geojson | svg
+  std::filesystem::path out;
+};
+int RunExport(const ExportCommandOptions& options, const GlobalFlags& flags, std::ostream& out);
+Runner RegisterExport(CLI::App& app, const GlobalFlags& flags);
 
 struct ConformalCommandOptions {
   std::filesystem::path calibration_scores, test_scores;

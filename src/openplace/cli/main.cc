@@ -75,6 +75,10 @@ Runners RegisterSubcommands(CLI::App& app, const cli::GlobalFlags& flags) {
     add(sub, cli::RegisterReport(*sub, flags));
   }
   {
+    CLI::App* sub = app.add_subcommand("export", "A map for robot stacks: ROS map_server maps and goals, GeoJSON or SVG");
+    add(sub, cli::RegisterExport(*sub, flags));
+  }
+  {
     CLI::App* sub = app.add_subcommand("conformal", "ACP / CP / top-1 sets on plain score files (JSONL)");
     add(sub, cli::RegisterConformal(*sub, flags));
   }

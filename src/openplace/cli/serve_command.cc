@@ -151,4 +151,35 @@ Runner RegisterReport(CLI::App& app, const GlobalFlags& flags) {
   return [options, &flags]() { return RunReport(*options, flags, std::cout); };
 }
 
+int RunExport(const ExportCommandOptions& options, const GlobalFlags& flags, std::ostream& out) {
+  // No encoder or calibration: an export reads what the map stores.
+  ServedMap served;
+  served.dir = options.map;
+  served.name = std::filesystem::absolute(options.map).lexically_normal().filename().string();
+  served.map = ReadMap(options.map);
+  std::vector<std::filesystem::path> written;
+  if (options.format == "ros") {
+    written = ExportRos(served, options.out);
+  } else if (options.format == "geojson") {
+    written = ExportGeoJson(served, options.out);
+  } else if (options.format == "svg") {
+    written = ExportSvg(served, options.out);
+  } else {
+    throw Error("export: unknown format '" + options.format + "' (ros, geojson or svg)");
+  }
+  if (!flags.quiet) {
+    for (const auto& path : written) out << path.string() << "\n";
+  }
+  return 0;
+}
+
+Runner RegisterExport(CLI::App& app, const GlobalFlags& flags) {
+  auto options = std::make_shared<ExportCommandOptions>();
+  app.add_option("MAPDIR", options->map, "Map directory (openplace build)")->required()->check(CLI::ExistingDirectory);
+  app.add_option("--format", options->format, "ros (map_server maps, room ids, rooms.yaml with goal poses), geojson or svg")
+      ->required();
+  app.add_option("--out", options->out, "Directory to write into")->required();
+  return [options, &flags]() { return RunExport(*options, flags, std::cout); };
+}
+
 }  // namespace openplace::cli

@@ -363,8 +363,13 @@ BuildingMap BuildIntoDirectory(const std::filesystem::path& dir,
     std::map<int, std::string> types;
     for (const RoomInfo& room : map.layout.rooms) types[room.id] = room.type;
     for (const FloorSegmentation& floor : map.segmented_floors) {
-      WritePng(temp / ("floor" + std::to_string(floor.maps.floor_index) + "_overlay.png"),
-               FloorOverlay(floor, RoomLabels(map.layout, floor.maps.floor_index, types)));
+      const std::string name = "floor" + std::to_string(floor.maps.floor_index);
+      WritePng(temp / (name + "_overlay.png"), FloorOverlay(floor, RoomLabels(map.layout, floor.maps.floor_index, types)));
+      // The room ids map.json's floor grid names, and the occupancy a robot
+      // navigates by (openplace export --format ros): ROS's trinary values,
+      // free 254 / occupied 0 / unknown 205, first row = highest y.
+      WritePng(temp / (name + "_rooms.png"), LabelsToImage(floor.rooms));
+      WritePng(temp / (name + "_occupancy.png"), OccupancyImage(floor));
     }
   });
   return map;

@@ -217,6 +217,26 @@ Image16 LabelsToImage(const LabelGrid& labels) {
   return image;
 }
 
+Image8 OccupancyImage(const FloorSegmentation& floor) {
+  const auto& free = floor.free_space;
+  const auto& footprint = floor.maps.footprint;
+  const auto& unknown = floor.maps.unknown;
+  Image8 image(free.width(), free.height(), 1, 205);
+  for (int y = 0; y < free.height(); ++y) {
+    for (int x = 0; x < free.width(); ++x) {
+      uint8_t v = 205;
+      const bool known = unknown.size() == free.size() ? unknown.at(x, y) == 0 : true;
+      if (free.at(x, y)) {
+        v = 254;
+      } else if (known && (footprint.size() != free.size() || footprint.at(x, y))) {
+        v = 0;
+      }
+      image.at(x, free.height() - 1 - y) = v;
+    }
+  }
+  return image;
+}
+
 LabelGrid ImageToLabels(const Image16& image, const GridSpec& spec) {
   Require(image.width == spec.width && image.height == spec.height, "label image size does not match its grid");
   LabelGrid labels(spec, 0);

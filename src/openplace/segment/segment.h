@@ -82,6 +82,10 @@ void WriteFloorPictures(const std::filesystem::path& dir, const FloorSegmentatio
 
 // Grid <-> image: image row 0 is the grid's highest row.
 Image16 LabelsToImage(const LabelGrid& labels);
+// A floor's occupancy as ROS map_server reads a trinary map: free space 254,
+// occupied (inside the floor's footprint, not free) 0, unknown 205; first row
+// = highest y.
+Image8 OccupancyImage(const FloorSegmentation& floor);
 LabelGrid ImageToLabels(const Image16& image, const GridSpec& spec);
 
 }  // namespace openplace
