@@ -64,6 +64,17 @@ ProcessResult Openplace(const std::string& args, const std::string& env = "") {
 
 fs::path Scratch() { return testing_util::ScratchDir(); }
 
+// A 2D map of occupied cells with the given free boxes {x0, y0, x1, y1} (pixels, end exclusive).
+Image8 PlanImage(int width, int height, const std::vector<std::array<int, 4>>& free_boxes) {
+  Image8 img(width, height, 1, 0);
+  for (const auto& [x0, y0, x1, y1] : free_boxes) {
+    for (int y = y0; y < y1; ++y) {
+      for (int x = x0; x < x1; ++x) img.at(x, y) = 255;
+    }
+  }
+  return img;
+}
+
 TEST(Cli, HelpListsTheSubcommands) {
   const ProcessResult r = Openplace("--help");
   EXPECT_EQ(r.code, 0);
@@ -606,18 +617,11 @@ TEST(Cli, UnlabelledScansAndTwoDMapsBuildAndQueryByShape) {
   EXPECT_NE(wrong.err.find("typed from views+shape"), std::string::npos) << wrong.err;
 
   // A 2D map: two 4 x 4 m rooms and a 1.2 m corridor (0.05 m per pixel).
-  const int w = 200, h = 130;
-  Image8 img(w, h, 1, 0);
-  const auto free_box = [&](int x0, int y0, int x1, int y1) {
-    for (int y = y0; y < y1; ++y) {
-      for (int x = x0; x < x1; ++x) img.at(x, y) = 255;
-    }
-  };
-  free_box(4, 4, 84, 84);      // room A
-  free_box(90, 4, 196, 84);    // room B
-  free_box(4, 90, 196, 114);   // corridor
-  free_box(40, 84, 58, 90);    // doors
-  free_box(130, 84, 148, 90);
+  const Image8 img = PlanImage(200, 130, {{4, 4, 84, 84},       // room A
+                                          {90, 4, 196, 84},     // room B
+                                          {4, 90, 196, 114},    // corridor
+                                          {40, 84, 58, 90},     // doors
+                                          {130, 84, 148, 90}});
   WritePng(dir / "plan.png", img);
   const ProcessResult b2 = Openplace("build " + (dir / "plan.png").string() + " --resolution 0.05 --out " +
                                      (dir / "plan").string() + " --quiet");
@@ -730,17 +734,12 @@ TEST(Cli, ServeAnswersWhatQueryPrintsAndStopsCleanlyOnSigterm) {
   if (!testing_util::HaveWordNet()) GTEST_SKIP() << "no WordNet";
   const fs::path dir = Scratch();
   // A 2D map (built in a second): two rooms and a corridor.
-  Image8 img(160, 110, 1, 0);
-  const auto free_box = [&](int x0, int y0, int x1, int y1) {
-    for (int y = y0; y < y1; ++y) {
-      for (int x = x0; x < x1; ++x) img.at(x, y) = 255;
-    }
-  };
-  free_box(4, 4, 74, 64);
-  free_box(80, 4, 156, 64);
-  free_box(4, 70, 156, 100);
-  free_box(30, 64, 48, 70);
-  free_box(110, 64, 128, 70);
+  const Image8 img = PlanImage(160, 110, {
+      {4, 4, 74, 64},
+      {80, 4, 156, 64},
+      {4, 70, 156, 100},
+      {30, 64, 48, 70},
+      {110, 64, 128, 70}});
   WritePng(dir / "plan.png", img);
   const fs::path map = dir / "flat";
   ASSERT_EQ(Openplace("build " + (dir / "plan.png").string() + " --resolution 0.05 --out " + map.string() + " --quiet").code, 0);
@@ -896,19 +895,14 @@ TEST(Cli, ExportedRosMapsSegmentBackIntoTheSameRooms) {
   if (!testing_util::HaveWordNet()) GTEST_SKIP() << "no WordNet";
   const fs::path dir = Scratch();
   // A 2D map: three rooms and a corridor with door gaps (0.05 m per pixel).
-  Image8 img(220, 140, 1, 0);
-  const auto free_box = [&](int x0, int y0, int x1, int y1) {
-    for (int y = y0; y < y1; ++y) {
-      for (int x = x0; x < x1; ++x) img.at(x, y) = 255;
-    }
-  };
-  free_box(4, 4, 74, 84);
-  free_box(80, 4, 140, 84);
-  free_box(146, 4, 216, 84);
-  free_box(4, 90, 216, 134);
-  free_box(30, 84, 48, 90);
-  free_box(100, 84, 118, 90);
-  free_box(170, 84, 188, 90);
+  const Image8 img = PlanImage(220, 140, {
+      {4, 4, 74, 84},
+      {80, 4, 140, 84},
+      {146, 4, 216, 84},
+      {4, 90, 216, 134},
+      {30, 84, 48, 90},
+      {100, 84, 118, 90},
+      {170, 84, 188, 90}});
   WritePng(dir / "plan.png", img);
   const fs::path map = dir / "flat";
   ASSERT_EQ(Openplace("build " + (dir / "plan.png").string() + " --resolution 0.05 --out " + map.string() + " --quiet").code, 0);

@@ -101,22 +101,16 @@ std::vector<std::string> DefaultReportInstructions() {
 }
 
 std::vector<std::string> ReadReportInstructions(const std::filesystem::path& path) {
-  // One instruction per line, or an instruction bank's JSON lines ({"instruction": ...}); # starts a comment.
-  std::istringstream in(ReadFileToString(path, size_t{16} << 20));
   std::vector<std::string> out;
-  std::string line;
-  for (int number = 1; std::getline(in, line); ++number) {
+  if (std::filesystem::is_directory(path) || path.extension() == ".jsonl") {
+    for (const Instruction& instruction : ReadInstructions(path)) out.push_back(instruction.text);  // a bank
+    return out;
+  }
+  // One instruction per line; # starts a comment.
+  std::istringstream in(ReadFileToString(path, size_t{16} << 20));
+  for (std::string line; std::getline(in, line);) {
     while (!line.empty() && (line.back() == '\r' || line.back() == ' ')) line.pop_back();
-    if (line.empty() || line[0] == '#') continue;
-    if (line[0] == '{') {
-      try {
-        out.push_back(nlohmann::json::parse(line).at("instruction").get<std::string>());
-      } catch (const nlohmann::json::exception& e) {
-        throw FileError(path.string(), "line " + std::to_string(number) + ": not an instruction object: " + e.what());
-      }
-    } else {
-      out.push_back(line);
-    }
+    if (!line.empty() && line[0] != '#') out.push_back(line);
   }
   if (out.empty()) throw FileError(path.string(), "holds no instruction");
   return out;

@@ -99,10 +99,6 @@ std::pair<std::vector<double>, double> ViewEvidence(const BuildingMap& map, cons
 }
 }  // namespace
 
-std::vector<double> ViewTypeProbabilities(const BuildingMap& map, const MapRoom& room, const TypeFusion& fusion) {
-  return ViewEvidence(map, room, fusion).first;
-}
-
 double PosteriorViewProbability(const BuildingMap& map, const std::vector<double>& view, size_t posterior_type) {
   const auto& vocab = map.vocabulary.types;
   const auto it = std::find(vocab.begin(), vocab.end(), map.posterior_types[posterior_type]);

@@ -159,9 +159,6 @@ BuildingMap BuildMapWithoutViews(const BuildingLayout& rooms, const Encoder& enc
 // Recomputes every room's type_probabilities and the layout's room types
 // from the stored evidence with `fusion`.
 void ApplyFusion(BuildingMap& map, const TypeFusion& fusion);
-// P_view(type | room) over the map's vocabulary under `fusion` (uniform
-// without readable views).
-std::vector<double> ViewTypeProbabilities(const BuildingMap& map, const MapRoom& room, const TypeFusion& fusion);
 // Per prototype row, the largest cosine with the room's representatives.
 std::vector<double> ViewPrototypeCosines(const MapRoom& room, const EmbeddingMatrix& prototypes);
 // Per vocabulary type, the largest of `row_cosines` over the type's

@@ -530,6 +530,45 @@ Calibration CalibrateMaps(std::vector<BuildingMap>& maps, const std::vector<Buil
   return c;
 }
 
+namespace {
+
+// Objects, and arrays that hold objects or nested rows, one member per line;
+// arrays of numbers and strings, or of such arrays (a sparse row's [index,
+// value] pairs), on one line. A line per number made the shipped file 5.7 MB.
+bool IsFlat(const json& array) {
+  for (const json& e : array) {
+    if (e.is_object()) return false;
+    if (e.is_array()) {
+      for (const json& x : e) {
+        if (x.is_structured()) return false;
+      }
+    }
+  }
+  return true;
+}
+
+void DumpReadable(const json& j, int depth, std::string& out) {
+  const bool object = j.is_object();
+  if (!(object || (j.is_array() && !IsFlat(j))) || j.empty()) {
+    out += j.dump();
+    return;
+  }
+  out += object ? "{\n" : "[\n";
+  bool first = true;
+  for (auto it = j.begin(); it != j.end(); ++it) {
+    if (!first) out += ",\n";
+    first = false;
+    out.append(size_t(depth + 1), ' ');
+    if (object) out += json(it.key()).dump() + ": ";
+    DumpReadable(*it, depth + 1, out);
+  }
+  out += "\n";
+  out.append(size_t(depth), ' ');
+  out += object ? "}" : "]";
+}
+
+}  // namespace
+
 void WriteCalibration(const std::filesystem::path& path, const Calibration& c) {
   const auto coverage_json = [](const CoverageCalibration& cc) {
     return json{{"acp", MethodJson(cc.acp, false)}, {"raps", MethodJson(cc.raps, true)}, {"cp", MethodJson(cc.cp, false)}};
@@ -564,7 +603,9 @@ void WriteCalibration(const std::filesystem::path& path, const Calibration& c) {
                     {"any", coverage_json(c.any)},
                     {"all", coverage_json(c.all)},
                     {"sources", c.sources}};
-  WriteFileAtomically(path, doc.dump(1) + "\n");
+  std::string text;
+  DumpReadable(doc, 0, text);
+  WriteFileAtomically(path, text + "\n");
 }
 
 Calibration ReadCalibration(const std::filesystem::path& path) {

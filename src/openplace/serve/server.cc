@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <regex>
 #include <set>
 
@@ -116,22 +117,18 @@ QueryOptions ParseQueryBody(const json& body, size_t max_chars, std::string& ins
   }
   if (instruction.find_first_not_of(" \t\r\n") == std::string::npos) throw BadRequest{"'instruction' is empty", "instruction"};
   QueryOptions q;
-  if (body.contains("method")) {
-    if (!body["method"].is_string()) throw BadRequest{"'method' must be a string: acp, raps, cp or top1", "method"};
+  // A string field read by the library's own parser, whose error names the choices.
+  const auto choice = [&](const char* field, const char* choices, auto parse, auto& into) {
+    if (!body.contains(field)) return;
+    if (!body[field].is_string()) throw BadRequest{std::string("'") + field + "' must be a string: " + choices, field};
     try {
-      q.method = ParseConformalMethod(body["method"].get<std::string>());
+      into = parse(body[field].get<std::string>());
     } catch (const Error& e) {
-      throw BadRequest{e.what(), "method"};
+      throw BadRequest{e.what(), field};
     }
-  }
-  if (body.contains("coverage")) {
-    if (!body["coverage"].is_string()) throw BadRequest{"'coverage' must be a string: any or all", "coverage"};
-    try {
-      q.coverage = ParseCoverage(body["coverage"].get<std::string>());
-    } catch (const Error& e) {
-      throw BadRequest{e.what(), "coverage"};
-    }
-  }
+  };
+  choice("method", "acp, raps, cp or top1", ParseConformalMethod, q.method);
+  choice("coverage", "any or all", ParseCoverage, q.coverage);
   if (body.contains("alpha")) {
     const json& a = body["alpha"];
     if (a.is_string() && a.get<std::string>() == "best") {
@@ -463,20 +460,77 @@ ojson QueryServer::Query(const ServedMap& served, const json& body) {
   return QueryResultJson(r, served.calibration_path);
 }
 
-void QueryServer::InstallRoutes() {
-  httplib::Server& s = *http_;
+namespace {
+
+void ConfigureTransport(httplib::Server& s, const ServeOptions& options) {
   // cpp-httplib gives a kept-alive connection its thread until it closes, so
   // the pool bounds the connections served at once; the work itself is
   // bounded by the cores. Further connections wait in the queue.
-  const size_t threads = options_.threads > 0 ? size_t(options_.threads) : kDefaultThreads;
+  const size_t threads = options.threads > 0 ? size_t(options.threads) : kDefaultThreads;
   s.new_task_queue = [threads] { return new httplib::ThreadPool(threads); };
-  s.set_payload_max_length(options_.max_body_bytes);
-  s.set_read_timeout(options_.read_timeout_s, 0);
-  s.set_write_timeout(options_.write_timeout_s, 0);
-  s.set_keep_alive_timeout(options_.keep_alive_timeout_s);
+  s.set_payload_max_length(options.max_body_bytes);
+  s.set_read_timeout(options.read_timeout_s, 0);
+  s.set_write_timeout(options.write_timeout_s, 0);
+  s.set_keep_alive_timeout(options.keep_alive_timeout_s);
   s.set_keep_alive_max_count(1000);
   s.set_tcp_nodelay(true);  // answers are small: Nagle with delayed ACKs would add 40 ms to each
+}
 
+// A path segment the route's pattern matched as digits, as a number (a
+// client may send more digits than fit).
+size_t PathNumber(const std::string& digits, const std::string& field) {
+  try {
+    return size_t(std::stoul(digits));
+  } catch (const std::exception&) {
+    throw BadRequest{"'" + field + "' is out of range", field};
+  }
+}
+
+void SendRooms(const ServedMap& served, const httplib::Request& req, httplib::Response& res) {
+  const std::string format = req.has_param("format") ? req.get_param_value("format") : "json";
+  if (format == "json") return SendJson(res, 200, RoomsJson(served));
+  if (format != "geojson") throw BadRequest{"format must be json or geojson", "format"};
+  std::optional<int> floor;
+  if (req.has_param("floor")) {
+    const std::string f = req.get_param_value("floor");
+    size_t used = 0;
+    try {
+      floor = std::stoi(f, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used == 0 || used != f.size()) throw BadRequest{"floor must be an integer", "floor"};
+  }
+  res.status = 200;
+  res.set_content(RoomsGeoJson(served, floor).dump(), "application/geo+json");
+}
+
+void SendOverlay(const ServedMap& served, const httplib::Request& req, httplib::Response& res) {
+  const std::string text = req.matches[2].str();
+  const bool negative = !text.empty() && text[0] == '-';
+  const long floor = long(PathNumber(negative ? text.substr(1) : text, "floor")) * (negative ? -1 : 1);
+  const auto it = served.overlays.find(int(floor));
+  if (it == served.overlays.end()) {
+    return SendError(res, 404, "map " + served.name + " has no overlay of floor " + text, "floor");
+  }
+  res.set_content(it->second, "image/png");
+}
+
+void SendView(const ServedMap& served, const httplib::Request& req, httplib::Response& res) {
+  const size_t id = PathNumber(req.matches[2].str(), "id");
+  const auto path = id > size_t(std::numeric_limits<int>::max())
+                        ? std::nullopt
+                        : RoomViewPath(served, int(id), PathNumber(req.matches[3].str(), "view"));
+  if (!path || !std::filesystem::exists(served.dir / *path)) {
+    return SendError(res, 404, "room " + std::to_string(id) + " of map " + served.name + " has no such view", "view");
+  }
+  res.set_content(ReadFileToString(served.dir / *path, size_t{16} << 20), "image/png");
+}
+
+}  // namespace
+
+void QueryServer::InstallGuards() {
+  httplib::Server& s = *http_;
   s.set_pre_routing_handler([this](const httplib::Request& req, httplib::Response& res) {
     request_start = std::chrono::steady_clock::now();
     if (options_.token.empty() || req.path == "/" || req.path == "/health") return httplib::Server::HandlerResponse::Unhandled;
@@ -499,57 +553,42 @@ void QueryServer::InstallRoutes() {
     else if (res.status == 413) SendError(res, 413, "the request body is larger than the server accepts");
     else SendError(res, res.status, "HTTP error " + std::to_string(res.status));
   });
+}
 
-  // Runs a handler with the map it names; JSON errors for everything that goes wrong.
-  using MapHandler = std::function<void(const ServedMap&, const httplib::Request&, httplib::Response&)>;
-  const auto with_map = [this](std::optional<size_t> group, MapHandler handler) {
-    return [this, group, handler](const httplib::Request& req, httplib::Response& res) {
-      try {
-        std::shared_ptr<const ServedMap> served;
-        if (group) {
-          served = Find(req.matches[int(*group)].str());
-          if (!served) return SendError(res, 404, "no map named '" + req.matches[int(*group)].str() + "'", "name");
-        } else {
-          const auto all = All();
-          if (all.size() != 1) {
-            return SendError(res, 404, "the server holds " + std::to_string(all.size()) + " maps: use /maps/<name>/...");
-          }
-          served = all.front();
+QueryServer::RouteHandler QueryServer::MapRoute(std::optional<size_t> name_group, MapHandler handler) {
+  return [this, name_group, handler](const httplib::Request& req, httplib::Response& res) {
+    try {
+      std::shared_ptr<const ServedMap> served;
+      if (name_group) {
+        served = Find(req.matches[int(*name_group)].str());
+        if (!served) return SendError(res, 404, "no map named '" + req.matches[int(*name_group)].str() + "'", "name");
+      } else {
+        const auto all = All();
+        if (all.size() != 1) {
+          return SendError(res, 404, "the server holds " + std::to_string(all.size()) + " maps: use /maps/<name>/...");
         }
-        handler(*served, req, res);
-      } catch (const BadRequest& e) {
-        SendError(res, 400, e.message, e.field);
-      } catch (const json::exception& e) {
-        SendError(res, 400, std::string("the request body is not valid JSON: ") + e.what());
-      } catch (const Error& e) {
-        SendError(res, 400, e.what());
-      } catch (const std::exception& e) {
-        SendError(res, 500, e.what());
+        served = all.front();
       }
-    };
-  };
-  const MapHandler rooms = [](const ServedMap& served, const httplib::Request& req, httplib::Response& res) {
-    const std::string format = req.has_param("format") ? req.get_param_value("format") : "json";
-    if (format == "json") return SendJson(res, 200, RoomsJson(served));
-    if (format != "geojson") throw BadRequest{"format must be json or geojson", "format"};
-    std::optional<int> floor;
-    if (req.has_param("floor")) {
-      const std::string f = req.get_param_value("floor");
-      size_t used = 0;
-      try {
-        floor = std::stoi(f, &used);
-      } catch (const std::exception&) {
-        used = 0;
-      }
-      if (used == 0 || used != f.size()) throw BadRequest{"floor must be an integer", "floor"};
+      handler(*served, req, res);
+    } catch (const BadRequest& e) {
+      SendError(res, 400, e.message, e.field);
+    } catch (const json::exception& e) {
+      SendError(res, 400, std::string("the request body is not valid JSON: ") + e.what());
+    } catch (const Error& e) {
+      SendError(res, 400, e.what());
+    } catch (const std::exception& e) {
+      SendError(res, 500, e.what());
     }
-    res.status = 200;
-    res.set_content(RoomsGeoJson(served, floor).dump(), "application/geo+json");
   };
+}
+
+void QueryServer::InstallRoutes() {
+  httplib::Server& s = *http_;
+  ConfigureTransport(s, options_);
+  InstallGuards();
   const MapHandler query = [this](const ServedMap& served, const httplib::Request& req, httplib::Response& res) {
     SendJson(res, 200, Query(served, ParseBody(req.body)));
   };
-
   s.Get("/", [](const httplib::Request&, httplib::Response& res) { res.set_content(MapPageHtml(), "text/html; charset=utf-8"); });
   s.Get("/health", [this](const httplib::Request&, httplib::Response& res) {
     SendJson(res, 200, {{"status", "ok"}, {"version", kVersion}, {"maps", All().size()}});
@@ -564,26 +603,12 @@ void QueryServer::InstallRoutes() {
     }
     SendJson(res, 200, {{"maps", maps}});
   });
-  s.Get(R"(/maps/([^/]+)/rooms)", with_map(1, rooms));
-  s.Get("/rooms", with_map(std::nullopt, rooms));
-  s.Post(R"(/maps/([^/]+)/query)", with_map(1, query));
-  s.Post("/query", with_map(std::nullopt, query));
-  s.Get(R"(/maps/([^/]+)/floors/(-?\d+)/overlay\.png)",
-        with_map(1, [](const ServedMap& served, const httplib::Request& req, httplib::Response& res) {
-          const int floor = std::stoi(req.matches[2].str());
-          const auto it = served.overlays.find(floor);
-          if (it == served.overlays.end()) return SendError(res, 404, "map " + served.name + " has no overlay of floor " + std::to_string(floor), "floor");
-          res.set_content(it->second, "image/png");
-        }));
-  s.Get(R"(/maps/([^/]+)/rooms/(\d+)/views/(\d+)\.png)",
-        with_map(1, [](const ServedMap& served, const httplib::Request& req, httplib::Response& res) {
-          const int id = std::stoi(req.matches[2].str());
-          const auto path = RoomViewPath(served, id, size_t(std::stoul(req.matches[3].str())));
-          if (!path || !std::filesystem::exists(served.dir / *path)) {
-            return SendError(res, 404, "room " + std::to_string(id) + " of map " + served.name + " has no such view", "view");
-          }
-          res.set_content(ReadFileToString(served.dir / *path, size_t{16} << 20), "image/png");
-        }));
+  s.Get(R"(/maps/([^/]+)/rooms)", MapRoute(1, SendRooms));
+  s.Get("/rooms", MapRoute(std::nullopt, SendRooms));
+  s.Post(R"(/maps/([^/]+)/query)", MapRoute(1, query));
+  s.Post("/query", MapRoute(std::nullopt, query));
+  s.Get(R"(/maps/([^/]+)/floors/(-?\d+)/overlay\.png)", MapRoute(1, SendOverlay));
+  s.Get(R"(/maps/([^/]+)/rooms/(\d+)/views/(\d+)\.png)", MapRoute(1, SendView));
   s.Post(R"(/maps/([^/]+)/reload)", [this](const httplib::Request& req, httplib::Response& res) {
     const std::string name = req.matches[1].str();
     if (!Find(name)) return SendError(res, 404, "no map named '" + name + "'", "name");

@@ -25,6 +25,8 @@
 
 namespace httplib {
 class Server;
+struct Request;
+struct Response;
 }
 
 namespace openplace {
@@ -130,7 +132,14 @@ class QueryServer {
   void Reload(const std::string& name);
   nlohmann::ordered_json Query(const ServedMap& map, const nlohmann::json& body);
   Eigen::VectorXf Embed(const ServedMap& map, const std::string& instruction);
+  using RouteHandler = std::function<void(const httplib::Request&, httplib::Response&)>;
+  using MapHandler = std::function<void(const ServedMap&, const httplib::Request&, httplib::Response&)>;
   void InstallRoutes();
+  // Authorisation, the access log and JSON bodies for httplib's own errors.
+  void InstallGuards();
+  // Runs `handler` on the map the route names (capture `name_group`; none:
+  // the only map), answering JSON errors for whatever goes wrong.
+  RouteHandler MapRoute(std::optional<size_t> name_group, MapHandler handler);
 
   MapLoader loader_;
   ServeOptions options_;

@@ -185,6 +185,11 @@ TEST(Serve, AnswersQueriesAsTheLibraryDoesAndListsRooms) {
     EXPECT_EQ(r->body.find("no route"), std::string::npos) << route.method << " " << path << ": " << r->body;
   }
   EXPECT_NE(c.Get("/nothing")->body.find("no route"), std::string::npos);
+  // Path numbers past any integer are the client's error, not the server's.
+  const auto huge = c.Get("/maps/home/rooms/99999999999999999999999/views/0.png");
+  EXPECT_EQ(huge->status, 400) << huge->body;
+  EXPECT_EQ(json::parse(huge->body)["field"], "id");
+  EXPECT_EQ(c.Get("/maps/home/floors/99999999999999999999999/overlay.png")->status, 400);
 }
 
 TEST(Serve, BadRequestsGetAStatusAndNameTheField) {
