@@ -16,6 +16,16 @@ endif()
 
 option(OPENPLACE_BUILD_TESTS "Build the unit tests" ON)
 option(OPENPLACE_BUILD_BENCH "Build the benchmarks" ON)
+option(OPENPLACE_BUILD_FUZZ "Build the fuzz targets (libFuzzer with clang, else a driver that replays files)" ON)
+# A comma-separated list for -fsanitize=, e.g. "address,undefined" or "thread"; empty: none.
+set(OPENPLACE_SANITIZE "" CACHE STRING "Sanitizers for the whole build (-fsanitize=...)")
+
+if(OPENPLACE_SANITIZE)
+  # Every target, tests and fuzz targets included; a report is an error (no recovery), so a test
+  # that triggers one fails. Frame pointers keep the reports' stacks readable at -O1 and above.
+  add_compile_options(-fsanitize=${OPENPLACE_SANITIZE} -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=${OPENPLACE_SANITIZE} -fno-sanitize-recover=all)
+endif()
 
 # -Wno-restrict: GCC 12 reports false positives in std::string concatenation (GCC PR 105329).
 # -Wno-missing-field-initializers: aggregates are built with their trailing defaults on purpose.
@@ -64,6 +74,9 @@ function(openplace_add_test name)
 endfunction()
 
 add_subdirectory(src/openplace)
+if(OPENPLACE_BUILD_FUZZ)
+  add_subdirectory(fuzz)
+endif()
 if(OPENPLACE_BUILD_BENCH)
   add_subdirectory(bench)
 endif()

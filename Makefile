@@ -8,11 +8,13 @@ APT_PACKAGES := cmake g++ make pkg-config ccache libeigen3-dev nlohmann-json3-de
                 libcurl4-openssl-dev libssl-dev libcpp-httplib-dev
 # Only for `make test`: the headless browser that checks the map page and the report.
 TEST_PACKAGES := chromium
+# Only for `make fuzz`: clang's libFuzzer runtime.
+FUZZ_PACKAGES := clang libclang-rt-14-dev
 # Only for `make bench`: the peer that the benchmarks compare against.
 BENCH_PACKAGES := python3-open3d python3-numpy
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
-.PHONY: all deps bench-deps build demo test bench clean
+.PHONY: all deps bench-deps build demo test test-sanitize fuzz bench clean
 
 all: build
 
@@ -42,6 +44,26 @@ demo: build
 test: build
 	$(call install_missing,$(TEST_PACKAGES))
 	ctest --test-dir $(BUILD_DIR) --output-on-failure -j$(JOBS)
+
+# The whole suite again under AddressSanitizer + UndefinedBehaviorSanitizer
+# (SANITIZE=thread for ThreadSanitizer), in its own build folder. A report
+# fails the test that caused it. CI runs it after `make test`.
+SANITIZE ?= address,undefined
+SANITIZE_DIR ?= build-$(subst $(comma),-,$(SANITIZE))
+comma := ,
+test-sanitize: deps
+	$(call install_missing,$(TEST_PACKAGES))
+	cmake -S . -B $(SANITIZE_DIR) -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_FLAGS_RELEASE="-O1 -g1 -DNDEBUG" \
+	  -DOPENPLACE_SANITIZE=$(SANITIZE) -DOPENPLACE_BUILD_BENCH=OFF
+	cmake --build $(SANITIZE_DIR) -j$(JOBS)
+	ASAN_OPTIONS=detect_leaks=1:abort_on_error=0 UBSAN_OPTIONS=print_stacktrace=1 \
+	  ctest --test-dir $(SANITIZE_DIR) --output-on-failure -j$(JOBS)
+
+# Every fuzz target under libFuzzer for FUZZ_SECONDS each (bench/fuzz.sh).
+FUZZ_SECONDS ?= 600
+fuzz: deps
+	$(call install_missing,$(FUZZ_PACKAGES))
+	sh bench/fuzz.sh $(FUZZ_SECONDS)
 
 bench: bench-deps build
 	/usr/bin/python3 bench/foundation_bench.py --build $(BUILD_DIR)

@@ -106,7 +106,9 @@ class SerialBlas {
 // The element-wise kernels are built twice, for AVX2+FMA and for the baseline,
 // and the loader picks one for the CPU at hand (GCC function multi-versioning):
 // the project stays portable while these loops, a fifth of a pass, run 8 wide.
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+// Not under ThreadSanitizer: the ifunc resolver runs while the program is being
+// loaded, before TSan's runtime is set up, and crashes it; the baseline copy is used.
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && !defined(__SANITIZE_THREAD__)
 #define OPENPLACE_MULTIVERSION __attribute__((target_clones("avx2,fma", "default")))
 #else
 #define OPENPLACE_MULTIVERSION

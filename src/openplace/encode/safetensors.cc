@@ -83,7 +83,9 @@ int64_t TensorView::numel() const {
   return std::accumulate(shape.begin(), shape.end(), int64_t(1), std::multiplies<int64_t>());
 }
 
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+// Not under ThreadSanitizer: the ifunc resolver runs while the program is being
+// loaded, before TSan's runtime is set up, and crashes it; the baseline copy is used.
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && !defined(__SANITIZE_THREAD__)
 #define OPENPLACE_MULTIVERSION __attribute__((target_clones("avx2,fma", "default")))
 #else
 #define OPENPLACE_MULTIVERSION
