@@ -29,7 +29,10 @@ endif()
 
 # -Wno-restrict: GCC 12 reports false positives in std::string concatenation (GCC PR 105329).
 # -Wno-missing-field-initializers: aggregates are built with their trailing defaults on purpose.
-add_compile_options(-Wall -Wextra -Wno-unused-parameter -Wno-restrict -Wno-missing-field-initializers)
+add_compile_options(-Wall -Wextra -Wno-unused-parameter -Wno-missing-field-initializers)
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  add_compile_options(-Wno-restrict)
+endif()
 
 find_package(Threads REQUIRED)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)

@@ -30,16 +30,18 @@ for t in $TARGETS; do set -- "$@" "fuzz_$t"; done
 cmake --build "$BUILD" -j"$(nproc)" --target "$@" >/dev/null
 
 mkdir -p "$OUT"
+EXE_DIR=$(cd "$BUILD/fuzz" && pwd)
+DICT_DIR=$(pwd)/fuzz/dict
 run_one() {
   t=$1
   dir="$OUT/$t"
   mkdir -p "$dir/corpus"
   cp -r fuzz/corpus/"$t"/. "$dir/corpus/" 2>/dev/null || true
   dict=""
-  [ -f "fuzz/dict/$t.dict" ] && dict="-dict=fuzz/dict/$t.dict"
+  [ -f "$DICT_DIR/$t.dict" ] && dict="-dict=$DICT_DIR/$t.dict"
   # -timeout: one input that takes more than 10 s is a hang; -rss_limit_mb and
   # -malloc_limit_mb: a header that makes a reader allocate past 2 GB is a finding.
-  (cd "$dir" && "../../fuzz/fuzz_$t" corpus $dict -max_total_time="$SECONDS_EACH" -timeout=10 \
+  (cd "$dir" && "$EXE_DIR/fuzz_$t" corpus $dict -max_total_time="$SECONDS_EACH" -timeout=10 \
      -rss_limit_mb="$RSS_MB" -malloc_limit_mb="$RSS_MB" -max_len=65536 -print_final_stats=1 \
      -artifact_prefix=./ > log.txt 2>&1) || true
 }

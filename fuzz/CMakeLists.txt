@@ -3,7 +3,8 @@
 # With clang and -DOPENPLACE_LIBFUZZER=ON each target links libFuzzer
 # (bench/fuzz.sh builds and runs them so). Otherwise each links a small
 # driver that replays files, and ctest replays the seed corpus of
-# fuzz/corpus/<target>/ and the committed bad inputs through every target,
+# fuzz/corpus/<target>/, the committed bad inputs and every input the fuzzers
+# ever failed on (fuzz/regressions/<target>/) through every target,
 # under the build's sanitizers when OPENPLACE_SANITIZE is set.
 option(OPENPLACE_LIBFUZZER "Link the fuzz targets with libFuzzer (clang only)" OFF)
 
@@ -44,6 +45,7 @@ foreach(target IN LISTS OPENPLACE_FUZZ_TARGETS)
     # Every target sees its own seeds and every committed bad input: a
     # reader must refuse another format's file as cleanly as a broken one.
     add_test(NAME Fuzz.Replay.${target}
-             COMMAND ${exe} ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${target} ${PROJECT_SOURCE_DIR}/tests/data/bad)
+             COMMAND ${exe} ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${target} ${PROJECT_SOURCE_DIR}/tests/data/bad
+                     ${CMAKE_CURRENT_SOURCE_DIR}/regressions)
   endif()
 endforeach()

@@ -34,6 +34,44 @@ def png_gray(width, height, value):
             chunk(b"IDAT", data) + chunk(b"IEND", b""))
 
 
+def small_map(rows, embedding, file="embeddings.bin"):
+    """A one-room map.json (lexical encoder, dimension 4) whose room reads `embedding` from a file of `rows` rows."""
+    return json.dumps({
+        "format": "openplace-map", "format_version": 2,
+        "encoder": {"name": "lexical", "identity": "lexical/test", "dimension": 4, "logit_scale": 40.0},
+        "lookup": {"aggregation": "max", "k": 3, "views_per_room": 2},
+        "vocabulary": {"types": ["kitchen", "bedroom"], "templates": ["{}"]},
+        "embeddings": {"file": file, "rows": rows, "dimension": 4, "dtype": "float32", "byte_order": "little"},
+        "floors": [{"index": 0, "z_floor": 0.0, "z_ceiling": 2.5}],
+        "rooms": [{"id": 1, "floor": 0, "polygon": [[0, 0], [4, 0], [4, 3], [0, 3]], "embedding": embedding,
+                   "views": 2, "informative": True}]}, indent=1)
+
+
+def write_dir(name, files):
+    """A folder of files; a value that is a tuple ("link", target) is a symbolic link (to committed weights)."""
+    d = os.path.join(OUT, name)
+    os.makedirs(d, exist_ok=True)
+    for f, data in files.items():
+        path = os.path.join(d, f)
+        if os.path.lexists(path):
+            os.remove(path)
+        if isinstance(data, tuple):
+            os.symlink(data[1], path)
+        else:
+            with open(path, "wb") as out:
+                out.write(data if isinstance(data, bytes) else data.encode())
+
+
+def safetensors(tensors):
+    """A .safetensors file: {name: (dtype, shape, bytes)}."""
+    header, blob = {}, b""
+    for name, (dtype, shape, data) in tensors.items():
+        header[name] = {"dtype": dtype, "shape": shape, "data_offsets": [len(blob), len(blob) + len(data)]}
+        blob += data
+    h = json.dumps(header).encode()
+    return struct.pack("<Q", len(h)) + h + blob
+
+
 def main():
     os.makedirs(OUT, exist_ok=True)
     cases = []
@@ -86,6 +124,51 @@ def main():
     write("pcd_short_point.pcd", "# .PCD v0.7\nVERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\n"
           "WIDTH 2\nHEIGHT 1\nPOINTS 2\nDATA ascii\n0 0 0\n1 1\n")
     case("pcd_short_point.pcd", "info {file}", 1, "pcd_short_point.pcd", "read past the values of a point")
+    # Maps whose room rows lie (the first wrapped row + count past the bounds check and read the heap; the
+    # second overflowed the size check to 0 with an empty file), point outside the map, or hold NaN.
+    f32 = struct.pack("<8f", 1, 0, 0, 0, 0, 1, 0, 0)
+    write_dir("map_row_overflow", {"map.json": small_map(2, {"row": 18446744073709551615, "rows": 1}),
+                                   "embeddings.bin": f32})
+    case("map_row_overflow", "query {file} kitchen --method top1", 1, "embedding rows out of range",
+         "row + count wrapped past the bounds check (heap overflow in query)")
+    write_dir("map_rows_overflow", {"map.json": small_map(4611686018427387904, {"row": 0, "rows": 1}),
+                                    "embeddings.bin": b""})
+    case("map_rows_overflow", "query {file} kitchen --method top1", 1, "map.json says 4611686018427387904 rows",
+         "the size check overflowed to 0 (stack overflow in query)")
+    write_dir("map_embeddings_elsewhere", {"map.json": small_map(1, {"row": 0, "rows": 1}, "../../../../../dev/zero"),
+                                           "embeddings.bin": f32[:16]})
+    case("map_embeddings_elsewhere", "query {file} kitchen --method top1", 1, "must be a file name in the map directory",
+         "map.json could make query read any file")
+    write_dir("map_nan_embeddings", {"map.json": small_map(2, {"row": 0, "rows": 2}),
+                                     "embeddings.bin": struct.pack("<8f", *([float("nan")] * 8))})
+    case("map_nan_embeddings", "query {file} kitchen --method top1", 1, "not finite",
+         "every score null and room 1 returned with exit 0")
+    # A safetensors tensor of shape [2^32, 2^32] (its element count overflowed a signed product).
+    write("safetensors_huge_shape.safetensors", safetensors({"t": ("F32", [4294967296, 4294967296], b"")}))
+    case("safetensors_huge_shape.safetensors", "embed --encoder clip --model {file} --text kitchen", 1, "does not fit",
+         "TensorView::numel overflowed; Release exited 0")
+    # An OpenAI checkpoint whose patch embedding is [536870912, 3, 0, 0] (the width computation overflowed).
+    write("clip_openai_huge_conv.safetensors", safetensors({"visual.conv1.weight": ("F32", [536870912, 3, 0, 0], b"")}))
+    case("clip_openai_huge_conv.safetensors", "embed --encoder clip --model {file} --text kitchen", 1,
+         "clip_openai_huge_conv.safetensors", "overflowed the width computation")
+    # CLIP config.json values that divided by zero (patch_size 0, or 1e-320 read as 0) or overflowed the
+    # patch grid, beside the tiny committed weights (symbolic links into tests/data/clip).
+    with open(os.path.join(ROOT, "tests", "data", "clip", "hf_quickgelu", "config.json")) as f:
+        config = json.load(f)
+    weights = os.path.join("..", "..", "clip", "hf_quickgelu")
+    for name, key, value, message in [("clip_patch_zero", "patch_size", 0, "patch size"),
+                                      ("clip_patch_denormal", "patch_size", 1e-320, "patch"),
+                                      ("clip_image_huge", "image_size", 524288, "image size"),
+                                      ("clip_image_negative", "image_size", -1e308, "image_size"),
+                                      ("clip_image_twelve_digits", "image_size", 999999999999, "image_size")]:
+        bad = json.loads(json.dumps(config))
+        bad["vision_config"][key] = value
+        write_dir(name, {"config.json": json.dumps(bad, indent=1),
+                         "model.safetensors": ("link", os.path.join(weights, "model.safetensors")),
+                         "vocab.json": ("link", os.path.join(weights, "vocab.json")),
+                         "merges.txt": ("link", os.path.join(weights, "merges.txt"))})
+        case(name, "embed --encoder clip --model {file} --text kitchen", 1, message,
+             "%s %r in config.json crashed ClipModel::Load" % (key, value))
     with open(os.path.join(OUT, "manifest.json"), "w") as f:
         json.dump({"generated_by": "tests/scripts/make_bad_inputs.py", "cases": cases}, f, indent=1)
         f.write("\n")

@@ -7,12 +7,14 @@ set_target_properties(openplace PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BI
 openplace_add_test(cli_test
   SOURCES cli_test.cc
   DEPS openplace_cli_lib)
-target_compile_definitions(cli_test PRIVATE OPENPLACE_BINARY="$<TARGET_FILE:openplace>")
-if(TARGET PkgConfig::HTTPLIB)  # model fetch against a local hub
-  target_link_libraries(cli_test PRIVATE PkgConfig::HTTPLIB)
-  target_compile_definitions(cli_test PRIVATE OPENPLACE_HAVE_HTTPLIB=1)
+if(TARGET cli_test)
+  target_compile_definitions(cli_test PRIVATE OPENPLACE_BINARY="$<TARGET_FILE:openplace>")
+  if(TARGET PkgConfig::HTTPLIB)  # model fetch against a local hub
+    target_link_libraries(cli_test PRIVATE PkgConfig::HTTPLIB)
+    target_compile_definitions(cli_test PRIVATE OPENPLACE_HAVE_HTTPLIB=1)
+  endif()
+  add_dependencies(cli_test openplace)
 endif()
-add_dependencies(cli_test openplace)
 if(OPENPLACE_BUILD_TESTS)
   find_program(SYSTEM_PYTHON3 NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
   if(SYSTEM_PYTHON3)

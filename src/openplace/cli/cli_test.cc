@@ -934,6 +934,16 @@ TEST(Cli, ExportedRosMapsSegmentBackIntoTheSameRooms) {
   EXPECT_TRUE(geo["features"][0]["properties"].contains("type_probabilities"));
   ASSERT_EQ(Openplace("export " + map.string() + " --format svg --out " + (dir / "svg").string() + " --quiet").code, 0);
   EXPECT_EQ(Count(ReadFileToString(dir / "svg" / "floor0.svg"), "<polygon"), before.rooms.size());
+  // An export replaces an earlier one as a whole (nothing stale stays), and never a folder it did not write.
+  EXPECT_EQ(nlohmann::json::parse(ReadFileToString(dir / "ros" / "export.json"))["files"].size(), 4u);
+  ASSERT_EQ(Openplace("export " + map.string() + " --format svg --out " + (dir / "ros").string() + " --quiet").code, 0);
+  EXPECT_FALSE(fs::exists(dir / "ros" / "floor0.pgm"));
+  EXPECT_EQ(nlohmann::json::parse(ReadFileToString(dir / "ros" / "export.json"))["format"], "svg");
+  fs::create_directories(dir / "mine");
+  testing_util::WriteBytes(dir / "mine" / "notes.txt", "a user's file");
+  const ProcessResult refused = Openplace("export " + map.string() + " --format ros --out " + (dir / "mine").string());
+  EXPECT_EQ(refused.code, 1);
+  EXPECT_TRUE(fs::exists(dir / "mine" / "notes.txt"));
   const ProcessResult bad = Openplace("export " + map.string() + " --format kml --out " + (dir / "x").string());
   EXPECT_EQ(bad.code, 1);
   EXPECT_NE(bad.err.find("ros, geojson or svg"), std::string::npos) << bad.err;

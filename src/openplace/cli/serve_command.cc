@@ -12,6 +12,7 @@
 #include "openplace/util/atomic_file.h"
 #include "openplace/util/error.h"
 #include "openplace/util/logging.h"
+#include "openplace/util/version.h"
 
 namespace openplace::cli {
 
@@ -151,16 +152,29 @@ int RunExport(const ExportCommandOptions& options, const GlobalFlags& flags, std
   served.dir = options.map;
   served.name = std::filesystem::absolute(options.map).lexically_normal().filename().string();
   served.map = ReadMap(options.map);
-  std::vector<std::filesystem::path> written;
+  using Exporter = std::vector<std::filesystem::path> (*)(const ServedMap&, const std::filesystem::path&);
+  Exporter exporter = nullptr;
   if (options.format == "ros") {
-    written = ExportRos(served, options.out);
+    exporter = ExportRos;
   } else if (options.format == "geojson") {
-    written = ExportGeoJson(served, options.out);
+    exporter = ExportGeoJson;
   } else if (options.format == "svg") {
-    written = ExportSvg(served, options.out);
+    exporter = ExportSvg;
   } else {
     throw Error("export: unknown format '" + options.format + "' (ros, geojson or svg)");
   }
+  // The files are written as one set: into a temporary folder that then takes
+  // the place of --out (export.json marks a folder an export may replace).
+  std::vector<std::filesystem::path> written;
+  ReplaceDirectory(options.out, "export.json", [&](const std::filesystem::path& temp) {
+    nlohmann::ordered_json manifest = {{"format", options.format}, {"map", std::filesystem::absolute(options.map).lexically_normal().string()},
+                                       {"openplace_version", kVersion}, {"files", nlohmann::ordered_json::array()}};
+    for (const auto& path : exporter(served, temp)) {
+      manifest["files"].push_back(path.filename().string());
+      written.push_back(options.out / path.filename());
+    }
+    WriteFileAtomically(temp / "export.json", manifest.dump(1) + "\n");
+  });
   if (!flags.quiet) {
     for (const auto& path : written) out << path.string() << "\n";
   }

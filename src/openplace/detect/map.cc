@@ -1,4 +1,5 @@
 #include "openplace/detect/map.h"
+#include "openplace/io/json_number.h"
 
 #include <unistd.h>
 
@@ -13,6 +14,7 @@
 #include "openplace/segment/overlay.h"
 #include "openplace/util/atomic_file.h"
 #include "openplace/util/error.h"
+#include "openplace/util/memory.h"
 #include "openplace/util/softmax.h"
 #include "openplace/util/version.h"
 
@@ -498,8 +500,8 @@ void ReadTyping(const json& doc, BuildingMap& map) {
 
 // Everything of room `i` but its embedding rows.
 void ReadRoomFields(const json& r, const BuildingMap& map, size_t i, MapRoom& room) {
-  room.embedding.views = r.value("views", 0);
-  room.embedding.informative_views = r.value("informative_views", 0);
+  room.embedding.views = JsonIntegerOr<int>(r, "views", 0);
+  room.embedding.informative_views = JsonIntegerOr<int>(r, "informative_views", 0);
   const auto read = [&](const char* key, const std::vector<std::string>& types) {
     std::vector<double> p;
     if (!r.contains(key)) return p;
@@ -514,8 +516,8 @@ void ReadRoomFields(const json& r, const BuildingMap& map, size_t i, MapRoom& ro
   const auto goal = r.value("goal", std::vector<double>{});
   room.goal = goal.size() == 2 ? Vec2(goal[0], goal[1]) : Centroid(map.layout.rooms[i].polygon);
   room.goal_clearance_m = r.value("goal_clearance_m", 0.0);
-  room.points = r.value("points", size_t(0));
-  room.cameras_moved = r.value("cameras_moved", 0);
+  room.points = JsonIntegerOr<size_t>(r, "points", size_t(0));
+  room.cameras_moved = JsonIntegerOr<int>(r, "cameras_moved", 0);
   room.snapshots = r.value("snapshots", std::vector<std::string>{});
 }
 
@@ -533,17 +535,17 @@ BuildingMap ReadMap(const std::filesystem::path& dir) {
   BuildingMap map;
   try {
     if (doc.value("format", "") != kMapFormat) throw Error("not an openplace map (format is not '" + std::string(kMapFormat) + "')");
-    if (doc.value("format_version", 0) > kMapFormatVersion) throw Error("made by a newer openplace (format_version " + std::to_string(doc.value("format_version", 0)) + ")");
+    if (JsonIntegerOr<int>(doc, "format_version", 0) > kMapFormatVersion) throw Error("made by a newer openplace (format_version " + std::to_string(JsonIntegerOr<int>(doc, "format_version", 0)) + ")");
     map.openplace_version = doc.value("openplace_version", "");
     map.source = doc.value("source", "");
     const json& enc = doc.at("encoder");
-    map.encoder = {enc.value("name", ""), enc.at("identity").get<std::string>(), enc.at("dimension").get<int>(),
+    map.encoder = {enc.value("name", ""), enc.at("identity").get<std::string>(), JsonIntegerAt<int>(enc, "dimension"),
                    enc.value("logit_scale", 1.0), enc.value("options", json::object())};
     if (map.encoder.dimension < 1 || map.encoder.dimension > (1 << 20)) throw Error("encoder dimension out of range");
     const json& lookup = doc.at("lookup");
-    map.views_per_room = lookup.value("views_per_room", 0);
-    map.kmeans.k = lookup.value("k", 3);
-    map.kmeans.seed = lookup.value("kmeans_seed", uint64_t(1));
+    map.views_per_room = JsonIntegerOr<int>(lookup, "views_per_room", 0);
+    map.kmeans.k = JsonIntegerOr<int>(lookup, "k", 3);
+    map.kmeans.seed = JsonIntegerOr<uint64_t>(lookup, "kmeans_seed", uint64_t(1));
     map.aggregation = ParseAggregation(lookup.value("aggregation", "max"));
     map.center_types = lookup.value("center_types", true);
     map.center_rooms = lookup.value("center_rooms", false);
@@ -560,23 +562,42 @@ BuildingMap ReadMap(const std::filesystem::path& dir) {
     throw FileError(json_path.string(), e.what());
   }
   const int dim = map.encoder.dimension;
-  const size_t total_rows = doc.at("embeddings").value("rows", size_t(0));
-  const auto bin_path = dir / doc.at("embeddings").value("file", std::string("embeddings.bin"));
-  const std::string bytes = ReadFileToString(bin_path, size_t(1) << 34);
-  // Divided rather than multiplied: a row count from a damaged file must not wrap around.
+  size_t total_rows = 0;
+  std::string bin_name;
+  try {
+    const json& embeddings = doc.at("embeddings");
+    total_rows = JsonIntegerOr<size_t>(embeddings, "rows", size_t(0));
+    bin_name = embeddings.value("file", std::string("embeddings.bin"));
+  } catch (const json::exception& e) {
+    throw FileError(json_path.string(), std::string("bad map: ") + e.what());
+  }
+  // A file beside map.json, never a path that leads elsewhere.
+  if (bin_name.empty() || bin_name.find_first_of("/\\") != std::string::npos || bin_name == "." || bin_name == "..") {
+    throw FileError(json_path.string(), "embeddings.file must be a file name in the map directory");
+  }
+  const auto bin_path = dir / bin_name;
+  // The size is checked before reading, divided rather than multiplied: a row
+  // count from a damaged file must neither wrap around nor make us read a
+  // file of any size.
   const size_t row_bytes = size_t(dim) * 4;
-  if (bytes.size() % row_bytes != 0 || bytes.size() / row_bytes != total_rows) {
-    throw FileError(bin_path.string(), "holds " + std::to_string(bytes.size()) + " bytes, map.json says " +
+  std::error_code size_error;
+  const uintmax_t bin_size = std::filesystem::file_size(bin_path, size_error);
+  if (size_error) throw FileError(bin_path.string(), "cannot be read: " + size_error.message());
+  if (bin_size % row_bytes != 0 || bin_size / row_bytes != total_rows) {
+    throw FileError(bin_path.string(), "holds " + std::to_string(bin_size) + " bytes, map.json says " +
                                            std::to_string(total_rows) + " rows of " + std::to_string(dim) + " float32");
   }
+  CheckMemoryBudget(bin_size, "the map's embeddings", bin_path);
+  const std::string bytes = ReadFileToString(bin_path, size_t(bin_size));
+  if (bytes.size() != bin_size) throw FileError(bin_path.string(), "changed while it was read");
   map.rooms.resize(map.layout.rooms.size());
   const json& rooms = doc.at("rooms");
   for (size_t i = 0; i < map.rooms.size(); ++i) {
     const json& r = rooms[i];
     MapRoom& room = map.rooms[i];
     try {
-      const size_t row = r.at("embedding").at("row").get<size_t>();
-      const size_t count = r.at("embedding").at("rows").get<size_t>();
+      const size_t row = JsonIntegerAt<size_t>(r.at("embedding"), "row");
+      const size_t count = JsonIntegerAt<size_t>(r.at("embedding"), "rows");
       if (count == 0 || count > total_rows || row > total_rows - count) throw Error("embedding rows out of range");
       room.embedding.room_id = map.layout.rooms[i].id;
       room.embedding.floor = map.layout.rooms[i].floor;

@@ -1,4 +1,5 @@
 #include "openplace/encode/clip_model.h"
+#include "openplace/io/json_number.h"
 
 #include <cblas.h>
 
@@ -344,21 +345,21 @@ void ClipModel::LoadHuggingFace(const SafeTensors& st, const std::filesystem::pa
     j = nlohmann::json::parse(ReadFileToString(config_path));
     const auto& v = j.at("vision_config");
     const auto& t = j.at("text_config");
-    c.vision = {v.at("hidden_size").get<int>(), v.at("num_hidden_layers").get<int>(), v.at("num_attention_heads").get<int>(),
-                v.at("intermediate_size").get<int>(), v.value("hidden_act", "quick_gelu") == "quick_gelu",
+    c.vision = {JsonIntegerAt<int>(v, "hidden_size"), JsonIntegerAt<int>(v, "num_hidden_layers"), JsonIntegerAt<int>(v, "num_attention_heads"),
+                JsonIntegerAt<int>(v, "intermediate_size"), v.value("hidden_act", "quick_gelu") == "quick_gelu",
                 v.value("layer_norm_eps", 1e-5)};
-    c.text = {t.at("hidden_size").get<int>(), t.at("num_hidden_layers").get<int>(), t.at("num_attention_heads").get<int>(),
-              t.at("intermediate_size").get<int>(), t.value("hidden_act", "quick_gelu") == "quick_gelu",
+    c.text = {JsonIntegerAt<int>(t, "hidden_size"), JsonIntegerAt<int>(t, "num_hidden_layers"), JsonIntegerAt<int>(t, "num_attention_heads"),
+              JsonIntegerAt<int>(t, "intermediate_size"), t.value("hidden_act", "quick_gelu") == "quick_gelu",
               t.value("layer_norm_eps", 1e-5)};
     for (const auto* tower : {&v, &t}) {
       const std::string act = tower->value("hidden_act", "quick_gelu");
       if (act != "quick_gelu" && act != "gelu") throw FileError(config_path.string(), "unsupported hidden_act " + act);
     }
-    c.image_size = v.at("image_size").get<int>();
-    c.patch = v.at("patch_size").get<int>();
-    c.context = t.at("max_position_embeddings").get<int>();
-    c.vocab = t.at("vocab_size").get<int>();
-    c.projection = j.at("projection_dim").get<int>();
+    c.image_size = JsonIntegerAt<int>(v, "image_size");
+    c.patch = JsonIntegerAt<int>(v, "patch_size");
+    c.context = JsonIntegerAt<int>(t, "max_position_embeddings");
+    c.vocab = JsonIntegerAt<int>(t, "vocab_size");
+    c.projection = JsonIntegerAt<int>(j, "projection_dim");
   } catch (const nlohmann::json::exception& e) {
     throw FileError(config_path.string(), std::string("bad CLIP config: ") + e.what());
   }

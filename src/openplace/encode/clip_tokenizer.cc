@@ -1,4 +1,5 @@
 #include "openplace/encode/clip_tokenizer.h"
+#include "openplace/io/json_number.h"
 
 #define PCRE2_CODE_UNIT_WIDTH 8
 #include <pcre2.h>
@@ -106,7 +107,7 @@ ClipTokenizer::ClipTokenizer(const std::filesystem::path& vocab_json, const std:
     : regex_(std::make_unique<Regex>()) {
   try {
     const auto vocab = nlohmann::json::parse(ReadFileToString(vocab_json, size_t(1) << 28));
-    for (const auto& [token, id] : vocab.items()) vocab_[token] = id.get<int32_t>();
+    for (const auto& [token, id] : vocab.items()) vocab_[token] = JsonInteger<int32_t>(id, token);
   } catch (const nlohmann::json::exception& e) {
     throw FileError(vocab_json.string(), std::string("not a token -> id JSON object: ") + e.what());
   }

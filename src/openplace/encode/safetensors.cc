@@ -1,4 +1,5 @@
 #include "openplace/encode/safetensors.h"
+#include "openplace/io/json_number.h"
 
 #include <bit>
 #include <cmath>
@@ -109,6 +110,7 @@ OPENPLACE_MULTIVERSION void BFloat16ToFloatArray(const uint16_t* in, size_t coun
 
 void TensorView::ToFloat(float* out) const {
   const size_t n = size_t(numel());
+  if (n == 0) return;  // `out` may be the null data() of an empty vector
   switch (dtype) {
     case TensorDType::kF32: std::memcpy(out, data, n * 4); break;
     case TensorDType::kF16:
@@ -187,7 +189,7 @@ void SafeTensors::AddFile(const std::filesystem::path& path) {
         throw FileError(where, "tensor " + name + ": unsupported dtype " + entry.at("dtype").get<std::string>() +
                                    " (F32, F16 and BF16 are read)");
       }
-      view.shape = entry.at("shape").get<std::vector<int64_t>>();
+      view.shape = JsonIntegersAt<int64_t>(entry, "shape");
       const auto offsets = entry.at("data_offsets").get<std::vector<uint64_t>>();
       if (offsets.size() != 2 || offsets[0] > offsets[1] || offsets[1] > data_size) {
         throw FileError(where, "tensor " + name + ": byte range outside the file");
@@ -241,7 +243,11 @@ SafeTensors SafeTensors::Open(const std::filesystem::path& path) {
     if (!doc.contains("weight_map") || !doc["weight_map"].is_object()) throw FileError(index.string(), "no weight_map");
     std::vector<std::string> shards;
     for (const auto& [tensor, file] : doc["weight_map"].items()) {
+      if (!file.is_string()) throw FileError(index.string(), "weight_map: the shard of " + tensor + " is not a file name");
       const std::string f = file.get<std::string>();
+      if (f.empty() || f.find('/') != std::string::npos || f == "." || f == "..") {
+        throw FileError(index.string(), "weight_map: shard '" + f + "' is not a file name in the model directory");
+      }
       if (std::find(shards.begin(), shards.end(), f) == shards.end()) shards.push_back(f);
     }
     std::sort(shards.begin(), shards.end());

@@ -6,4 +6,6 @@ target_include_directories(openplace_io PRIVATE ${LZF_INCLUDE_DIR})
 openplace_add_test(io_test
   SOURCES ply_test.cc pcd_xyz_test.cc png_test.cc
   DEPS openplace_io)
-target_include_directories(io_test PRIVATE ${LZF_INCLUDE_DIR})
+if(TARGET io_test)
+  target_include_directories(io_test PRIVATE ${LZF_INCLUDE_DIR})
+endif()

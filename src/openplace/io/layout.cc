@@ -1,4 +1,5 @@
 #include "openplace/io/layout.h"
+#include "openplace/io/json_number.h"
 
 #include <cmath>
 
@@ -27,7 +28,7 @@ double Number(const json& j, const std::string& where) {
 }
 int Integer(const json& j, const std::string& where) {
   if (!j.is_number_integer()) throw Error(where + ": expected an integer");
-  return j.get<int>();
+  return JsonInteger<int>(j);
 }
 // Coordinates beyond this many metres are no building on Earth (survey
 // grids reach 10^7 m); past it areas overflow to infinity.

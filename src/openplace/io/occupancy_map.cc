@@ -137,7 +137,10 @@ OccupancyMap ReadOccupancyMap(const fs::path& path, std::optional<double> resolu
     if (!resolution) throw FileError(path.string(), "no 'resolution' entry");
     map.resolution_m = *resolution;
     map.image_path = fs::path(image).is_absolute() ? fs::path(image) : path.parent_path() / image;
-    if (!fs::exists(map.image_path)) throw FileError(path.string(), "its image " + map.image_path.string() + " does not exist");
+    std::error_code ec;  // a name from the file may be too long or otherwise unusable: not an exception of its own
+    if (!fs::exists(map.image_path, ec)) {
+      throw FileError(path.string(), "its image " + map.image_path.string() + (ec ? " cannot be opened: " + ec.message() : " does not exist"));
+    }
     map.image = ReadGreyImage(map.image_path);
   } else {
     if (!resolution_m) throw FileError(path.string(), "an image map needs --resolution (metres per pixel)");

@@ -4,6 +4,7 @@
 #include <array>
 #include <cstring>
 #include <cmath>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -373,8 +374,10 @@ void ReadFaces(ByteStream& in, PlyFormat format, const PlyElement& el, uint64_t 
           const double idx = reader.Read(prop.type, "face data");
           if (static_cast<int>(p) != list) continue;
           if (!(idx >= 0) || idx >= static_cast<double>(vertex_count)) {
-            in.Fail("face " + std::to_string(i) + " refers to vertex " + std::to_string(static_cast<int64_t>(idx)) +
-                    " but there are only " + std::to_string(vertex_count) + " vertices");
+            std::ostringstream index;  // as written: it may be far outside any integer's range
+            index << idx;
+            in.Fail("face " + std::to_string(i) + " refers to vertex " + index.str() + " but there are only " +
+                    std::to_string(vertex_count) + " vertices");
           }
           polygon.push_back(static_cast<uint32_t>(idx));
         }

@@ -1,4 +1,5 @@
 #include "openplace/select/calibration.h"
+#include "openplace/io/json_number.h"
 
 #include <unistd.h>
 
@@ -351,7 +352,7 @@ MethodCalibration MethodFromJson(const json& j) {
   std::sort(m.scores.begin(), m.scores.end());
   if (j.contains("raps")) {
     m.raps.lambda = j.at("raps").at("lambda").get<double>();
-    m.raps.k_reg = j.at("raps").at("k_reg").get<int>();
+    m.raps.k_reg = JsonIntegerAt<int>(j.at("raps"), "k_reg");
     Require(m.raps.lambda >= 0 && m.raps.k_reg >= 0, "RAPS parameters must be non-negative");
   }
   return m;
@@ -613,11 +614,11 @@ Calibration ReadCalibration(const std::filesystem::path& path) {
   try {
     const json doc = json::parse(ReadFileToString(path, size_t(1) << 28));
     if (doc.value("format", "") != "openplace-calibration") throw Error("not an openplace calibration file");
-    const int version = doc.value("format_version", 1);
+    const int version = JsonIntegerOr<int>(doc, "format_version", 1);
     if (version < 2) throw Error("made by an older openplace (format_version 1); recalibrate with openplace calibrate");
     if (version > 2) throw Error("made by a newer openplace (format_version " + std::to_string(version) + ")");
     const json& enc = doc.at("encoder");
-    c.encoder = {enc.value("name", ""), enc.at("identity").get<std::string>(), enc.value("dimension", 0),
+    c.encoder = {enc.value("name", ""), enc.at("identity").get<std::string>(), JsonIntegerOr<int>(enc, "dimension", 0),
                  enc.value("logit_scale", 1.0), enc.value("options", json::object())};
     c.typing = doc.value("typing", "views");
     c.shape_prior = doc.value("shape_prior", "");
@@ -673,19 +674,19 @@ Calibration ReadCalibration(const std::filesystem::path& path) {
     c.options.alpha_lo = range[0];
     c.options.alpha_hi = range[1];
     c.options.randomized = doc.value("randomized", false);
-    c.options.seed = doc.value("seed", uint64_t(1));
+    c.options.seed = JsonIntegerOr<uint64_t>(doc, "seed", uint64_t(1));
     c.options.val_fraction = doc.value("val_fraction", 0.3);
     const json& s = doc.at("samples");
-    c.calibration_samples = s.at("calibration").get<int>();
-    c.validation_samples = s.at("validation").get<int>();
-    c.skipped_samples = s.value("skipped_no_true_room", 0);
-    c.buildings = s.value("buildings", 0);
-    c.validation_buildings = s.value("validation_buildings", 0);
-    c.instructions = s.value("instructions", 0);
+    c.calibration_samples = JsonIntegerAt<int>(s, "calibration");
+    c.validation_samples = JsonIntegerAt<int>(s, "validation");
+    c.skipped_samples = JsonIntegerOr<int>(s, "skipped_no_true_room", 0);
+    c.buildings = JsonIntegerOr<int>(s, "buildings", 0);
+    c.validation_buildings = JsonIntegerOr<int>(s, "validation_buildings", 0);
+    c.instructions = JsonIntegerOr<int>(s, "instructions", 0);
     c.fit = doc.value("fit", json::object());
     if (doc.contains("type_texts")) {
       c.type_texts.rows = TypeTextsFromJson(doc.at("type_texts"));
-      c.type_texts.type = doc.at("type_texts").at("types").get<std::vector<int>>();
+      c.type_texts.type = JsonIntegersAt<int>(doc.at("type_texts"), "types");
       Require(c.type_texts.type.size() == size_t(c.type_texts.rows.rows()), "one type per type text");
       c.type_texts.instruction.assign(c.type_texts.type.size(), -1);
     }

@@ -1,4 +1,5 @@
 #include "openplace/select/score_lines.h"
+#include "openplace/io/json_number.h"
 
 #include <cmath>
 #include <sstream>
@@ -25,7 +26,7 @@ std::vector<ScoreLine> ReadScoreLines(const std::filesystem::path& path, bool ne
       const auto j = nlohmann::json::parse(line);
       s.scores = j.at("scores").get<std::vector<double>>();
       if (j.contains("truth")) {
-        s.truth = j.at("truth").get<std::vector<int>>();
+        s.truth = JsonIntegersAt<int>(j, "truth");
         s.has_truth = true;
       }
     } catch (const nlohmann::json::exception& e) {
