@@ -14,7 +14,7 @@ FUZZ_PACKAGES := clang libclang-rt-14-dev
 BENCH_PACKAGES := python3-open3d python3-numpy
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
-.PHONY: all deps bench-deps build demo test test-sanitize fuzz bench clean
+.PHONY: all deps bench-deps build demo test test-sanitize test-tsan fuzz bench clean
 
 all: build
 
@@ -56,8 +56,13 @@ test-sanitize: deps
 	cmake -S . -B $(SANITIZE_DIR) -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_FLAGS_RELEASE="-O1 -g1 -DNDEBUG" \
 	  -DOPENPLACE_SANITIZE=$(SANITIZE) -DOPENPLACE_BUILD_BENCH=OFF
 	cmake --build $(SANITIZE_DIR) -j$(JOBS)
-	ASAN_OPTIONS=detect_leaks=1:abort_on_error=0 UBSAN_OPTIONS=print_stacktrace=1 \
-	  ctest --test-dir $(SANITIZE_DIR) --output-on-failure -j$(JOBS)
+	ASAN_OPTIONS=detect_leaks=1:abort_on_error=0 UBSAN_OPTIONS=print_stacktrace=1 TSAN_OPTIONS=halt_on_error=1 \
+	  ctest --test-dir $(SANITIZE_DIR) --output-on-failure -j$(JOBS) $(if $(SANITIZE_TESTS),-R '$(SANITIZE_TESTS)')
+
+# ThreadSanitizer on the tests that run threads (the parallel-for, synth, segment, snap, CLIP, the server).
+TSAN_TESTS := ParallelFor|WorkerTeam|Synth|Segment|Floors|Maps|Snap|Render|Cameras|ClipFixtures|Serve
+test-tsan:
+	$(MAKE) test-sanitize SANITIZE=thread SANITIZE_TESTS='$(TSAN_TESTS)'
 
 # Every fuzz target under libFuzzer for FUZZ_SECONDS each (bench/fuzz.sh).
 FUZZ_SECONDS ?= 600

@@ -190,7 +190,7 @@ void SafeTensors::AddFile(const std::filesystem::path& path) {
                                    " (F32, F16 and BF16 are read)");
       }
       view.shape = JsonIntegersAt<int64_t>(entry, "shape");
-      const auto offsets = entry.at("data_offsets").get<std::vector<uint64_t>>();
+      const auto offsets = JsonIntegersAt<uint64_t>(entry, "data_offsets");
       if (offsets.size() != 2 || offsets[0] > offsets[1] || offsets[1] > data_size) {
         throw FileError(where, "tensor " + name + ": byte range outside the file");
       }
