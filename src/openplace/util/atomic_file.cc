@@ -15,10 +15,39 @@
 namespace openplace {
 namespace {
 std::string ErrnoText() { return std::strerror(errno); }
+
+// Removes the entries of `parent` named `<prefix><pid>-<n>` whose process no
+// longer runs.
+void RemoveEntriesOfDeadProcesses(const std::filesystem::path& parent, const std::string& prefix) {
+  namespace fs = std::filesystem;
+  std::error_code error;
+  for (fs::directory_iterator it(parent, error), end; !error && it != end; it.increment(error)) {
+    const std::string file = it->path().filename().string();
+    if (file.rfind(prefix, 0) != 0) continue;
+    // "<prefix><pid>-<n>": stale when that process is gone.
+    const std::string rest = file.substr(prefix.size());
+    const size_t dash = rest.find('-');
+    if (dash == std::string::npos || dash == 0) continue;
+    long pid = 0;
+    try {
+      pid = std::stol(rest.substr(0, dash));
+    } catch (const std::exception&) {
+      continue;
+    }
+    if (pid <= 0 || pid == ::getpid()) continue;
+    if (::kill(static_cast<pid_t>(pid), 0) == 0 || errno != ESRCH) continue;  // alive, or not ours to judge
+    std::error_code ignored;
+    fs::remove_all(it->path(), ignored);
+  }
+}
+
 }  // namespace
 
 AtomicFile::AtomicFile(std::filesystem::path path) : path_(std::move(path)) {
   static std::atomic<int> counter{0};
+  // Temporaries of this file left by killed runs go first.
+  const std::filesystem::path parent = path_.has_parent_path() ? path_.parent_path() : std::filesystem::path(".");
+  RemoveEntriesOfDeadProcesses(parent, path_.filename().string() + ".tmp-");
   temp_path_ = path_;
   temp_path_ += ".tmp-" + std::to_string(::getpid()) + "-" + std::to_string(counter++);
   file_ = std::fopen(temp_path_.c_str(), "wb");
@@ -58,30 +87,9 @@ void WriteFileAtomically(const std::filesystem::path& path, std::string_view con
   file.Commit();
 }
 
+
 void RemoveStaleTemporaries(const std::filesystem::path& parent, const std::string& name) {
-  namespace fs = std::filesystem;
-  std::error_code error;
-  for (const std::string kind : {".tmp-", ".old-"}) {
-    const std::string prefix = "." + name + kind;
-    for (fs::directory_iterator it(parent, error), end; !error && it != end; it.increment(error)) {
-      const std::string file = it->path().filename().string();
-      if (file.rfind(prefix, 0) != 0) continue;
-      // ".<name>.tmp-<pid>-<n>": stale when that process is gone.
-      const std::string rest = file.substr(prefix.size());
-      const size_t dash = rest.find('-');
-      if (dash == std::string::npos || dash == 0) continue;
-      long pid = 0;
-      try {
-        pid = std::stol(rest.substr(0, dash));
-      } catch (const std::exception&) {
-        continue;
-      }
-      if (pid <= 0 || pid == ::getpid()) continue;
-      if (::kill(static_cast<pid_t>(pid), 0) == 0 || errno != ESRCH) continue;  // alive, or not ours to judge
-      std::error_code ignored;
-      fs::remove_all(it->path(), ignored);
-    }
-  }
+  for (const char* kind : {".tmp-", ".old-"}) RemoveEntriesOfDeadProcesses(parent, "." + name + kind);
 }
 
 void ReplaceDirectory(const std::filesystem::path& dir, std::string_view marker,

@@ -1,6 +1,7 @@
 #include "openplace/util/atomic_file.h"
 
 #include <gtest/gtest.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -34,6 +35,33 @@ TEST(AtomicFile, AbandonedWriteLeavesNothingAndKeepsOldFile) {
   }
   EXPECT_EQ(ReadFileToString(dir / "a.txt"), "old");
   EXPECT_EQ(std::distance(fs::directory_iterator(dir), fs::directory_iterator()), 1);
+}
+
+// The pid of a process that has exited (and been reaped): what a killed run leaves in its temporaries' names.
+long DeadPid() {
+  const pid_t child = ::fork();
+  if (child == 0) ::_exit(0);
+  ::waitpid(child, nullptr, 0);
+  return long(child);
+}
+
+TEST(AtomicFile, TemporariesOfKilledRunsAreRemovedByTheNextWrite) {
+  const fs::path dir = TempDir();
+  const std::string dead = std::to_string(DeadPid()), alive = std::to_string(long(::getppid()));
+  for (const std::string& name : {"a.txt.tmp-" + dead + "-0", "a.txt.tmp-" + alive + "-3", "b.txt.tmp-" + dead + "-1"}) {
+    testing_util::WriteBytes(dir / name, "left by a run");
+  }
+  fs::create_directories(dir / (".map.tmp-" + dead + "-2"));
+  fs::create_directories(dir / (".map.old-" + dead + "-0"));
+  fs::create_directories(dir / (".map.tmp-" + alive + "-0"));
+  WriteFileAtomically(dir / "a.txt", "new");
+  EXPECT_FALSE(fs::exists(dir / ("a.txt.tmp-" + dead + "-0")));   // its process is gone
+  EXPECT_TRUE(fs::exists(dir / ("a.txt.tmp-" + alive + "-3")));   // still running: maybe writing now
+  EXPECT_TRUE(fs::exists(dir / ("b.txt.tmp-" + dead + "-1")));    // another file's: its own write removes it
+  RemoveStaleTemporaries(dir, "map");
+  EXPECT_FALSE(fs::exists(dir / (".map.tmp-" + dead + "-2")));
+  EXPECT_FALSE(fs::exists(dir / (".map.old-" + dead + "-0")));
+  EXPECT_TRUE(fs::exists(dir / (".map.tmp-" + alive + "-0")));
 }
 
 TEST(AtomicFile, MissingDirectoryAndMissingFileNameThePath) {
