@@ -5,6 +5,7 @@
 #include <deque>
 #include <set>
 
+#include "openplace/segment/components.h"
 #include "openplace/segment/polygonize.h"
 #include "openplace/util/error.h"
 
@@ -17,31 +18,11 @@ void RasterPlanOptions::Check() const {
   Require(split_around_min_m2 >= 0, "import: split-around area must be >= 0");
 }
 
+// 4-connected pieces of equal non-zero keys.
 LabelGrid ComponentsByKey(const Grid<int32_t>& key, int* count) {
-  LabelGrid out(key.spec, 0);
-  int next = 0;
-  std::vector<std::pair<int, int>> stack;
-  for (int y = 0; y < key.height(); ++y) {
-    for (int x = 0; x < key.width(); ++x) {
-      if (key.at(x, y) == 0 || out.at(x, y) != 0) continue;
-      const int32_t k = key.at(x, y);
-      out.at(x, y) = ++next;
-      stack.assign(1, {x, y});
-      while (!stack.empty()) {
-        const auto [cx, cy] = stack.back();
-        stack.pop_back();
-        const int dx[4] = {1, -1, 0, 0}, dy[4] = {0, 0, 1, -1};
-        for (int d = 0; d < 4; ++d) {
-          const int nx = cx + dx[d], ny = cy + dy[d];
-          if (!key.spec.Contains(nx, ny) || out.at(nx, ny) != 0 || key.at(nx, ny) != k) continue;
-          out.at(nx, ny) = next;
-          stack.emplace_back(nx, ny);
-        }
-      }
-    }
-  }
-  if (count) *count = next;
-  return out;
+  return LabelComponents(
+      key.spec, Connectivity::kFour, [&](int x, int y) { return key.at(x, y) != 0; },
+      [&](int x, int y, int nx, int ny) { return key.at(x, y) == key.at(nx, ny); }, count);
 }
 
 RasterPlanResult LayoutFromRaster(const RasterPlan& plan, const RasterPlanOptions& options) {
@@ -84,9 +65,8 @@ RasterPlanResult LayoutFromRaster(const RasterPlan& plan, const RasterPlanOption
     queue.pop_front();
     if (dist[c] >= max_steps) continue;
     const int x = int(c % size_t(spec.width)), y = int(c / size_t(spec.width));
-    const int dx[4] = {1, -1, 0, 0}, dy[4] = {0, 0, 1, -1};
-    for (int d = 0; d < 4; ++d) {
-      const int nx = x + dx[d], ny = y + dy[d];
+    for (const auto& [dx, dy] : NeighbourOffsets(Connectivity::kFour)) {
+      const int nx = x + dx, ny = y + dy;
       if (!spec.Contains(nx, ny)) continue;
       const size_t n = size_t(ny) * spec.width + nx;
       if (dist[n] >= 0 || !wall.data[n]) continue;

@@ -2,9 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
-#include <deque>
 #include <limits>
 
+#include "openplace/segment/components.h"
 #include "openplace/util/error.h"
 #include "openplace/util/memory.h"
 #include "openplace/util/random.h"
@@ -26,55 +26,24 @@ void MapOptions::Check() const {
 }
 
 Grid<uint8_t> FillHoles(const Grid<uint8_t>& mask, size_t max_hole_cells) {
-  // Flood the background from the grid's edge; what it cannot reach is a hole.
-  const int w = mask.width(), h = mask.height();
-  Grid<uint8_t> outside(mask.spec, 0);
-  std::deque<int> queue;
-  auto push = [&](int x, int y) {
-    if (x < 0 || y < 0 || x >= w || y >= h || mask.at(x, y) || outside.at(x, y)) return;
-    outside.at(x, y) = 1;
-    queue.push_back(y * w + x);
-  };
-  for (int x = 0; x < w; ++x) {
-    push(x, 0);
-    push(x, h - 1);
-  }
-  for (int y = 0; y < h; ++y) {
-    push(0, y);
-    push(w - 1, y);
-  }
-  while (!queue.empty()) {
-    const int c = queue.front();
-    queue.pop_front();
-    const int x = c % w, y = c / w;
-    push(x + 1, y);
-    push(x - 1, y);
-    push(x, y + 1);
-    push(x, y - 1);
-  }
-  Grid<uint8_t> out(mask.spec, 0);
-  for (size_t i = 0; i < out.size(); ++i) out.data[i] = outside.data[i] ? 0 : 1;
-  if (max_hole_cells == SIZE_MAX) return out;
-  // Holes over the limit are opened again, one 4-connected hole at a time.
-  Grid<uint8_t> seen(mask.spec, 0);
-  std::vector<int> cells;
-  for (int start = 0; start < w * h; ++start) {
-    if (mask.data[size_t(start)] || outside.data[size_t(start)] || seen.data[size_t(start)]) continue;
-    cells.assign(1, start);
-    seen.data[size_t(start)] = 1;
-    for (size_t k = 0; k < cells.size(); ++k) {
-      const int x = cells[k] % w, y = cells[k] / w;
-      for (const auto& [nx, ny] : {std::pair{x + 1, y}, std::pair{x - 1, y}, std::pair{x, y + 1}, std::pair{x, y - 1}}) {
-        if (nx < 0 || ny < 0 || nx >= w || ny >= h) continue;
-        const size_t n = size_t(ny) * w + nx;
-        if (mask.data[n] || seen.data[n]) continue;
-        seen.data[n] = 1;
-        cells.push_back(int(n));
-      }
+  // The background's 4-connected pieces: those that touch the grid's edge are
+  // outside, the others are holes, filled unless larger than the limit.
+  const GridSpec& spec = mask.spec;
+  int count = 0;
+  const LabelGrid pieces = LabelComponents(spec, Connectivity::kFour, [&](int x, int y) { return mask.at(x, y) == 0; }, &count);
+  std::vector<size_t> cells(size_t(count) + 1, 0);
+  std::vector<uint8_t> outside(size_t(count) + 1, 0);
+  for (int y = 0; y < spec.height; ++y) {
+    for (int x = 0; x < spec.width; ++x) {
+      const int32_t piece = pieces.at(x, y);
+      ++cells[size_t(piece)];
+      if (x == 0 || y == 0 || x == spec.width - 1 || y == spec.height - 1) outside[size_t(piece)] = 1;
     }
-    if (cells.size() > max_hole_cells) {
-      for (const int c : cells) out.data[size_t(c)] = 0;
-    }
+  }
+  Grid<uint8_t> out(spec, 0);
+  for (size_t i = 0; i < out.size(); ++i) {
+    const size_t piece = size_t(pieces.data[i]);
+    out.data[i] = piece == 0 || (!outside[piece] && cells[piece] <= max_hole_cells) ? 1 : 0;
   }
   return out;
 }

@@ -7,6 +7,7 @@
 #include <numeric>
 #include <unordered_map>
 
+#include "openplace/segment/components.h"
 #include "openplace/util/error.h"
 
 namespace openplace {
@@ -77,32 +78,9 @@ Grid<float> DistanceTransform(const Grid<uint8_t>& mask) {
 }
 
 int ConnectedComponents(const Grid<uint8_t>& mask, LabelGrid& components) {
-  const int w = mask.width(), h = mask.height();
-  components = LabelGrid(mask.spec, 0);
-  int next = 0;
-  std::vector<int> stack;
-  for (int y0 = 0; y0 < h; ++y0) {
-    for (int x0 = 0; x0 < w; ++x0) {
-      if (!mask.at(x0, y0) || components.at(x0, y0)) continue;
-      ++next;
-      components.at(x0, y0) = next;
-      stack.assign(1, y0 * w + x0);
-      while (!stack.empty()) {
-        const int c = stack.back();
-        stack.pop_back();
-        const int x = c % w, y = c / w;
-        for (int dy = -1; dy <= 1; ++dy) {
-          for (int dx = -1; dx <= 1; ++dx) {
-            const int nx = x + dx, ny = y + dy;
-            if (nx < 0 || ny < 0 || nx >= w || ny >= h || !mask.at(nx, ny) || components.at(nx, ny)) continue;
-            components.at(nx, ny) = next;
-            stack.push_back(ny * w + nx);
-          }
-        }
-      }
-    }
-  }
-  return next;
+  int count = 0;
+  components = LabelComponents(mask.spec, Connectivity::kEight, [&](int x, int y) { return mask.at(x, y) != 0; }, &count);
+  return count;
 }
 
 Grid<uint8_t> CloseWallGaps(const Grid<uint8_t>& free_in, const WallGapCells& cells) {
