@@ -125,7 +125,7 @@ TEST(Cli, ErrorsAreOneLineNonZeroAndNameTheFile) {
                                          (dir / "seg").string());
   EXPECT_EQ(budget.code, 1);
   EXPECT_NE(budget.err.find("scan.ply: reading 200000 vertices would need"), std::string::npos) << budget.err;
-  EXPECT_NE(budget.err.find("memory budget of 0.00 GB (--max-memory"), std::string::npos) << budget.err;
+  EXPECT_NE(budget.err.find("memory budget of 0.00 GB (set by --max-memory)"), std::string::npos) << budget.err;
   EXPECT_FALSE(fs::exists(dir / "seg"));
   const ProcessResult size = Openplace("--max-memory 8X info " + (dir / "s" / "scan.ply").string());
   EXPECT_EQ(size.code, 2);  // a usage error
@@ -228,6 +228,23 @@ TEST(Cli, BadInputsFailCleanly) {
   }
   // Nothing half-written beside the outputs.
   for (const auto& e : fs::directory_iterator(dir)) EXPECT_EQ(e.path().filename().string().find(".tmp-"), std::string::npos) << e.path();
+}
+
+TEST(Cli, AnAddressSpaceLimitSetsTheBudgetAndTheMessageSaysSo) {
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+  GTEST_SKIP() << "the sanitizers reserve terabytes of address space: no process starts under ulimit -v";
+#endif
+  // Under ulimit -v 400 MB the budget is 80 % of it: a mesh whose sampling needs 5.8 GB is refused before
+  // anything is allocated, naming the limit, while a small scan still reads.
+  const fs::path bad = fs::path(OPENPLACE_SOURCE_DIR) / "tests" / "data" / "bad";
+  const fs::path dir = Scratch();
+  const ProcessResult mesh = Openplace("segment " + (bad / "mesh_huge_triangle.ply").string() + " --out " + (dir / "m").string(),
+                                       "ulimit -v 400000; ");
+  EXPECT_EQ(mesh.code, 1) << mesh.err;
+  EXPECT_NE(mesh.err.find("over the memory budget of 0.33 GB (80 % of the address-space limit, ulimit -v"), std::string::npos)
+      << mesh.err;
+  EXPECT_FALSE(fs::exists(dir / "m"));
+  EXPECT_EQ(Openplace("info " + (bad / "ply_non_finite.ply").string(), "ulimit -v 400000; ").code, 0);
 }
 
 TEST(Cli, SegmentThenEvalOnASyntheticBuilding) {

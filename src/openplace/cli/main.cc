@@ -136,7 +136,7 @@ int main(int argc, char** argv) {
   app.add_flag("-v,--verbose", flags.verbose, "Debug messages");
   std::string max_memory;
   app.add_option("--max-memory", max_memory,
-                 "Largest single allocation allowed, e.g. 8G or 512M (default: half of the physical memory)");
+                 "Largest single allocation allowed, e.g. 8G or 512M (default: half of the physical memory, or 80 % of ulimit -v when that is lower)");
   const Runners runners = RegisterSubcommands(app, flags);
   try {
     app.parse(argc, argv);

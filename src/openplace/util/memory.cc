@@ -15,14 +15,29 @@ namespace openplace {
 namespace {
 std::atomic<uint64_t> g_budget{0};
 
-uint64_t DefaultBudget() {
+// The default budget, and whether the address-space limit set it.
+uint64_t DefaultBudget(bool* from_rlimit = nullptr) {
   const long pages = ::sysconf(_SC_PHYS_PAGES), page = ::sysconf(_SC_PAGE_SIZE);
   uint64_t budget = pages > 0 && page > 0 ? static_cast<uint64_t>(pages) * static_cast<uint64_t>(page) / 2 : uint64_t{8} << 30;
+  if (from_rlimit) *from_rlimit = false;
   rlimit limit{};
   if (::getrlimit(RLIMIT_AS, &limit) == 0 && limit.rlim_cur != RLIM_INFINITY) {
-    budget = std::min<uint64_t>(budget, static_cast<uint64_t>(limit.rlim_cur) / 10 * 8);
+    const uint64_t of_limit = static_cast<uint64_t>(limit.rlim_cur) / 10 * 8;
+    if (of_limit < budget) {
+      budget = of_limit;
+      if (from_rlimit) *from_rlimit = true;
+    }
   }
   return budget;
+}
+
+// Where the budget comes from, and how to raise it.
+std::string BudgetSource() {
+  if (g_budget.load()) return "set by --max-memory";
+  bool from_rlimit = false;
+  DefaultBudget(&from_rlimit);
+  return from_rlimit ? "80 % of the address-space limit, ulimit -v: raise that, or set --max-memory"
+                     : "by default half of the physical memory: raise it with --max-memory";
 }
 
 std::string Gigabytes(uint64_t bytes) {
@@ -42,7 +57,7 @@ void SetMemoryBudgetBytes(uint64_t bytes) { g_budget.store(bytes); }
 namespace {
 std::string OverBudget(uint64_t bytes, uint64_t budget, const std::string& what) {
   return what + " would need " + Gigabytes(bytes) + ", over the memory budget of " + Gigabytes(budget) +
-         " (--max-memory; by default half of the physical memory)";
+         " (" + BudgetSource() + ")";
 }
 }  // namespace
 
