@@ -77,6 +77,14 @@ function(openplace_add_test name)
 endfunction()
 
 add_subdirectory(src/openplace)
+if(OPENPLACE_BUILD_TESTS)
+  # The stage order of docs/ARCHITECTURE.md, checked against every #include and every CMake DEPS.
+  find_package(Python3 COMPONENTS Interpreter)
+  if(Python3_Interpreter_FOUND)
+    add_test(NAME Layering.IncludesFollowTheStageOrder
+             COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tests/scripts/check_layering.py)
+  endif()
+endif()
 if(OPENPLACE_BUILD_FUZZ)
   add_subdirectory(fuzz)
 endif()

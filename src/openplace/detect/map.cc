@@ -1,5 +1,4 @@
 #include "openplace/detect/map.h"
-#include "openplace/io/json_number.h"
 
 #include <unistd.h>
 
@@ -9,6 +8,7 @@
 #include <fstream>
 #include <functional>
 
+#include "openplace/io/json_number.h"
 #include "openplace/segment/region_detector.h"
 #include "openplace/synth/catalogue.h"
 #include "openplace/segment/overlay.h"

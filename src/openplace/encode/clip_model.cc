@@ -1,5 +1,4 @@
 #include "openplace/encode/clip_model.h"
-#include "openplace/io/json_number.h"
 
 #include <cblas.h>
 
@@ -12,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "openplace/encode/safetensors.h"
+#include "openplace/io/json_number.h"
 #include "openplace/util/atomic_file.h"
 #include "openplace/util/error.h"
 #include "openplace/util/parallel.h"

@@ -1,5 +1,4 @@
 #include "openplace/encode/clip_tokenizer.h"
-#include "openplace/io/json_number.h"
 
 #define PCRE2_CODE_UNIT_WIDTH 8
 #include <pcre2.h>
@@ -10,6 +9,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "openplace/io/json_number.h"
 #include "openplace/util/atomic_file.h"
 #include "openplace/util/error.h"
 

@@ -1,11 +1,11 @@
 #include "openplace/encode/safetensors.h"
-#include "openplace/io/json_number.h"
 
 #include <bit>
 #include <cmath>
 #include <cstring>
 #include <numeric>
 
+#include "openplace/io/json_number.h"
 #include "openplace/util/atomic_file.h"
 #include "openplace/util/error.h"
 

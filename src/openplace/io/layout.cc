@@ -1,8 +1,8 @@
 #include "openplace/io/layout.h"
-#include "openplace/io/json_number.h"
 
 #include <cmath>
 
+#include "openplace/io/json_number.h"
 #include "openplace/util/atomic_file.h"
 #include "openplace/util/error.h"
 

@@ -1,5 +1,4 @@
 #include "openplace/select/calibration.h"
-#include "openplace/io/json_number.h"
 
 #include <unistd.h>
 
@@ -12,6 +11,7 @@
 
 #include "openplace/encode/lookup.h"
 #include "openplace/eval/classify_metrics.h"
+#include "openplace/io/json_number.h"
 #include "openplace/io/layout.h"
 #include "openplace/util/atomic_file.h"
 #include "openplace/util/data_dir.h"

@@ -1,11 +1,11 @@
 #include "openplace/select/score_lines.h"
-#include "openplace/io/json_number.h"
 
 #include <cmath>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
 
+#include "openplace/io/json_number.h"
 #include "openplace/util/atomic_file.h"
 #include "openplace/util/error.h"
 
