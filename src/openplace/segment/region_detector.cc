@@ -416,29 +416,42 @@ struct UnionFind {
     return a;
   }
 };
-}  // namespace
 
-DetectedRegions GeometricRegionDetector::Detect(const FloorMaps& maps) const {
-  const GridSpec& spec = maps.spec;
+int CellsOf(double m, double cell) { return static_cast<int>(std::lround(m / cell)); }
+
+// Free space with the door-wide gaps of broken walls closed (CloseWallGaps), or as it is when that is off.
+Grid<uint8_t> FreeWithGapsClosed(const Grid<uint8_t>& free_space, const GeometricDetectorOptions& options) {
+  if (options.wall_gap_max_m <= 0) return free_space;
+  const double cell = free_space.spec.cell_m;
+  WallGapCells gap_cells;
+  gap_cells.max_gap = CellsOf(options.wall_gap_max_m, cell);
+  gap_cells.min_stub = std::max(1, CellsOf(options.wall_gap_min_stub_m, cell));
+  gap_cells.max_thickness = std::max(1, CellsOf(options.wall_gap_max_thickness_m, cell));
+  gap_cells.min_side = CellsOf(options.wall_gap_min_side_m, cell);
+  gap_cells.open_radius = std::max(0, CellsOf(options.wall_gap_open_m, cell));
+  return CloseWallGaps(free_space, gap_cells);
+}
+
+// The basins of the watershed on -D and where they meet.
+struct Basins {
+  LabelGrid basin;                 // 1..n per free cell
+  std::vector<float> peak = {0.0f};  // per basin: its largest distance to a wall (cells)
+  std::vector<size_t> area = {0};    // per basin: cells
+  // (a, b) with a < b, packed as a << 32 | b -> the highest distance where they meet, and that cell.
+  std::unordered_map<uint64_t, std::pair<float, uint32_t>> saddle;
+  int count() const { return static_cast<int>(peak.size()) - 1; }
+};
+
+uint64_t PairKey(int a, int b) {
+  return (static_cast<uint64_t>(std::min(a, b)) << 32) | static_cast<uint32_t>(std::max(a, b));
+}
+
+// Watershed on -D: cells in order of decreasing distance (counting sort on
+// quarter-cell steps), each joining the basin of its highest-peaked labelled
+// neighbour, or starting a basin of its own.
+Basins Watershed(const Grid<uint8_t>& free, const Grid<float>& dist) {
+  const GridSpec& spec = free.spec;
   const int w = spec.width, h = spec.height;
-  const double cell = spec.cell_m;
-  DetectedRegions result;
-  Grid<uint8_t> free_space = FreeSpace(maps);
-  const auto cells_of = [&](double m) { return static_cast<int>(std::lround(m / cell)); };
-  Grid<uint8_t> gaps_closed;
-  if (options_.wall_gap_max_m > 0) {
-    WallGapCells gap_cells;
-    gap_cells.max_gap = cells_of(options_.wall_gap_max_m);
-    gap_cells.min_stub = std::max(1, cells_of(options_.wall_gap_min_stub_m));
-    gap_cells.max_thickness = std::max(1, cells_of(options_.wall_gap_max_thickness_m));
-    gap_cells.min_side = cells_of(options_.wall_gap_min_side_m);
-    gap_cells.open_radius = std::max(0, cells_of(options_.wall_gap_open_m));
-    gaps_closed = CloseWallGaps(free_space, gap_cells);
-  }
-  const Grid<uint8_t>& free = options_.wall_gap_max_m > 0 ? gaps_closed : free_space;
-  const Grid<float> dist = DistanceTransform(free);  // in cells
-  // Watershed on -D: cells in order of decreasing distance (counting sort on
-  // quarter-cell steps), each joining the basin of a labelled neighbour.
   float max_d = 0;
   for (size_t c = 0; c < spec.size(); ++c) {
     if (free.data[c]) max_d = std::max(max_d, dist.data[c]);
@@ -460,10 +473,8 @@ DetectedRegions GeometricRegionDetector::Detect(const FloorMaps& maps) const {
       if (free.data[c]) order[fill[levels - 1 - static_cast<int>(dist.data[c] * 4)]++] = static_cast<uint32_t>(c);
     }
   }
-  LabelGrid basin(spec, 0);
-  std::vector<float> peak = {0.0f};
-  std::vector<size_t> area = {0};
-  std::unordered_map<uint64_t, std::pair<float, uint32_t>> saddle;  // (a, b), a < b -> highest meeting distance and cell
+  Basins out;
+  out.basin = LabelGrid(spec, 0);
   for (uint32_t c : order) {
     const int x = static_cast<int>(c % w), y = static_cast<int>(c / w);
     int best = 0;
@@ -474,150 +485,195 @@ DetectedRegions GeometricRegionDetector::Detect(const FloorMaps& maps) const {
         if (!dx && !dy) continue;
         const int nx = x + dx, ny = y + dy;
         if (nx < 0 || ny < 0 || nx >= w || ny >= h) continue;
-        const int b = basin.at(nx, ny);
+        const int b = out.basin.at(nx, ny);
         if (!b) continue;
-        if (!best || peak[b] > peak[best]) best = b;
+        if (!best || out.peak[b] > out.peak[best]) best = b;
         bool dup = false;
         for (int k = 0; k < nseen; ++k) dup |= seen[k] == b;
         if (!dup) seen[nseen++] = b;
       }
     }
     if (!best) {
-      best = static_cast<int>(peak.size());
-      peak.push_back(dist.data[c]);
-      area.push_back(0);
+      best = static_cast<int>(out.peak.size());
+      out.peak.push_back(dist.data[c]);
+      out.area.push_back(0);
     }
-    basin.data[c] = best;
-    ++area[best];
+    out.basin.data[c] = best;
+    ++out.area[best];
     for (int k = 0; k < nseen; ++k) {
       if (seen[k] == best) continue;
-      const uint64_t key = (static_cast<uint64_t>(std::min(best, seen[k])) << 32) | static_cast<uint32_t>(std::max(best, seen[k]));
-      saddle.emplace(key, std::make_pair(dist.data[c], c));  // first meeting is the highest
+      out.saddle.emplace(PairKey(best, seen[k]), std::make_pair(dist.data[c], c));  // first meeting is the highest
     }
   }
-  const int basins = static_cast<int>(peak.size()) - 1;
-  // Merge basins through passages that are not doors, widest passage first.
+  return out;
+}
+
+// Basins merged through passages that are not doors, widest passage first.
+struct MergedBasins {
+  UnionFind uf{0};
+  std::vector<double> area_m2;                     // per root: area, walls included where rooms take them
+  std::vector<std::pair<float, uint64_t>> doors;  // the separations kept: (width, basin pair)
+};
+
+MergedBasins MergeBasins(const Basins& basins, const FloorMaps& maps, const GeometricDetectorOptions& options) {
+  const GridSpec& spec = maps.spec;
+  const double cell = spec.cell_m;
+  const int n = basins.count();
   std::vector<std::pair<float, uint64_t>> pairs;
-  pairs.reserve(saddle.size());
-  for (const auto& [key, s] : saddle) pairs.emplace_back(s.first, key);
+  pairs.reserve(basins.saddle.size());
+  for (const auto& [key, s] : basins.saddle) pairs.emplace_back(s.first, key);
+  std::sort(pairs.begin(), pairs.end(), [](const auto& a, const auto& b) { return a.first != b.first ? a.first > b.first : a.second < b.second; });
   // Lintel evidence around a neck (3D only).
-  const bool lintels = options_.door_needs_lintel && maps.lintel.size() == spec.size() &&
+  const bool lintels = options.door_needs_lintel && maps.lintel.size() == spec.size() &&
                        std::any_of(maps.lintel.data.begin(), maps.lintel.data.end(), [](uint8_t v) { return v != 0; });
   auto lintel_near = [&](uint64_t key, float s) {
-    const uint32_t c = saddle.at(key).second;
-    const int x = static_cast<int>(c % w), y = static_cast<int>(c / w);
+    const uint32_t c = basins.saddle.at(key).second;
+    const int x = static_cast<int>(c % spec.width), y = static_cast<int>(c / spec.width);
     const int r = static_cast<int>(std::ceil(s)) + 3;
     int count = 0;
     for (int dy = -r; dy <= r; ++dy)
       for (int dx = -r; dx <= r; ++dx)
         if (spec.Contains(x + dx, y + dy) && maps.lintel.at(x + dx, y + dy)) ++count;
-    return count >= options_.lintel_min_cells;
+    return count >= options.lintel_min_cells;
   };
-  std::sort(pairs.begin(), pairs.end(), [](const auto& a, const auto& b) { return a.first != b.first ? a.first > b.first : a.second < b.second; });
-  UnionFind uf(basins + 1);
-  std::vector<float> comp_peak = peak;
-  std::vector<double> comp_area(basins + 1);
-  for (int b = 0; b <= basins; ++b) comp_area[b] = static_cast<double>(area[b]) * spec.CellArea();
+  MergedBasins out;
+  out.uf = UnionFind(n + 1);
+  std::vector<float> comp_peak = basins.peak;
+  out.area_m2.resize(size_t(n) + 1);
+  for (int b = 0; b <= n; ++b) out.area_m2[b] = static_cast<double>(basins.area[b]) * spec.CellArea();
   // In 3D the rooms take their share of the walls around them (below), and a
   // room's area is measured to the wall centre lines: the minimum room area is
   // checked on that area, so a closet whose free interior is under 1 m² (its
   // shelves are obstacles) but whose room is not stays a room.
-  if (options_.grow_into_walls && options_.wall_growth_m > 0) {
-    LabelGrid grown = basin;
-    GrowIntoWalls(grown, maps.footprint, static_cast<int>(std::lround(options_.wall_growth_m / cell)));
+  if (options.grow_into_walls && options.wall_growth_m > 0) {
+    LabelGrid grown = basins.basin;
+    GrowIntoWalls(grown, maps.footprint, CellsOf(options.wall_growth_m, cell));
     for (size_t c = 0; c < spec.size(); ++c) {
-      if (grown.data[c] && !basin.data[c]) comp_area[size_t(grown.data[c])] += spec.CellArea();
+      if (grown.data[c] && !basins.basin.data[c]) out.area_m2[size_t(grown.data[c])] += spec.CellArea();
     }
   }
-  const float door_half = static_cast<float>(options_.door_max_width_m / 2 / cell);
-  const float contrast = static_cast<float>(options_.door_contrast_m / cell);
-  std::vector<std::pair<float, uint64_t>> doors;  // kept separations, for scoring
+  const float door_half = static_cast<float>(options.door_max_width_m / 2 / cell);
+  const float contrast = static_cast<float>(options.door_contrast_m / cell);
   for (const auto& [s, key] : pairs) {
-    const int a = uf.Find(static_cast<int>(key >> 32)), b = uf.Find(static_cast<int>(key & 0xffffffffu));
+    const int a = out.uf.Find(static_cast<int>(key >> 32)), b = out.uf.Find(static_cast<int>(key & 0xffffffffu));
     if (a == b) continue;
     const bool narrow = s < door_half;
     const bool both_wider = std::min(comp_peak[a], comp_peak[b]) - s >= contrast;
-    const bool both_big = comp_area[a] >= options_.min_room_area_m2 && comp_area[b] >= options_.min_room_area_m2;
+    const bool both_big = out.area_m2[a] >= options.min_room_area_m2 && out.area_m2[b] >= options.min_room_area_m2;
     if (narrow && both_wider && both_big && (!lintels || lintel_near(key, s))) {
-      doors.emplace_back(s, key);
+      out.doors.emplace_back(s, key);
       continue;
     }
-    uf.parent[b] = a;
+    out.uf.parent[b] = a;
     comp_peak[a] = std::max(comp_peak[a], comp_peak[b]);
-    comp_area[a] += comp_area[b];
+    out.area_m2[a] += out.area_m2[b];
   }
+  return out;
+}
+
+// Regions: the merged roots with enough area (and, in 3D, enough floor seen),
+// numbered 1.. in scan order of their first cell. `region_of` maps a root to
+// its region (0: none).
+LabelGrid LabelRegions(const Basins& basins, MergedBasins& merged, const FloorMaps& maps,
+                       const GeometricDetectorOptions& options, std::vector<int>& region_of, int& regions) {
+  const GridSpec& spec = maps.spec;
+  const int n = basins.count();
   // Space where the scanner saw no floor at all is not a room: the hollow
   // between the two scanned faces of a thick wall has no point, yet it is
   // free space inside the footprint (a hole it fills). Under furniture the
   // floor is hidden too, but a room shows its floor around it.
-  std::vector<size_t> seen_cells(basins + 1, 0), free_cells(basins + 1, 0);
-  const bool check_seen = options_.min_floor_seen_share > 0 && maps.floor_seen.size() == spec.size();
+  std::vector<size_t> seen_cells(n + 1, 0), free_cells(n + 1, 0);
+  const bool check_seen = options.min_floor_seen_share > 0 && maps.floor_seen.size() == spec.size();
   if (check_seen) {
     for (size_t c = 0; c < spec.size(); ++c) {
-      if (!basin.data[c]) continue;
-      const int root = uf.Find(basin.data[c]);
+      if (!basins.basin.data[c]) continue;
+      const int root = merged.uf.Find(basins.basin.data[c]);
       ++free_cells[root];
       seen_cells[root] += maps.floor_seen.data[c] != 0;
     }
   }
-  // Regions: roots with enough area, numbered in scan order of their first cell.
-  std::vector<int> region_of(basins + 1, 0);
-  int regions = 0;
+  region_of.assign(size_t(n) + 1, 0);
+  regions = 0;
   LabelGrid labels(spec, 0);
   for (size_t c = 0; c < spec.size(); ++c) {
-    const int b = basin.data[c];
+    const int b = basins.basin.data[c];
     if (!b) continue;
-    const int root = uf.Find(b);
-    if (comp_area[root] < options_.min_room_area_m2) continue;
-    if (check_seen && static_cast<double>(seen_cells[root]) < options_.min_floor_seen_share * static_cast<double>(free_cells[root])) continue;
+    const int root = merged.uf.Find(b);
+    if (merged.area_m2[root] < options.min_room_area_m2) continue;
+    if (check_seen && static_cast<double>(seen_cells[root]) < options.min_floor_seen_share * static_cast<double>(free_cells[root])) continue;
     if (!region_of[root]) region_of[root] = ++regions;
     labels.data[c] = region_of[root];
   }
-  // The flood leaks a room's label through its door into the narrow margin
-  // along the next room's walls (those cells are lower than the door). Cut
-  // each region down to its core, the cells wider than its widest door, and
-  // grow the cores back through free space breadth-first, so that every cell
-  // goes to the room it is nearest to without passing a door.
-  {
-    std::vector<float> door_level(regions + 1, -1.0f);
-    for (const auto& [s, key] : doors) {
-      for (int b : {static_cast<int>(key >> 32), static_cast<int>(key & 0xffffffffu)}) {
-        const int r = region_of[uf.Find(b)];
-        if (r) door_level[r] = std::max(door_level[r], s);
-      }
-    }
-    LabelGrid grown(spec, 0);
-    for (size_t c = 0; c < spec.size(); ++c) {
-      const int r = labels.data[c];
-      if (r && dist.data[c] > door_level[r] + 0.5f) grown.data[c] = r;
-    }
-    FloodLabels(grown, /*eight_connected=*/true, [&](size_t n) { return labels.data[n] != 0; });
-    for (size_t c = 0; c < spec.size(); ++c) {
-      if (labels.data[c] && grown.data[c]) labels.data[c] = grown.data[c];
+  return labels;
+}
+
+// The flood leaks a room's label through its door into the narrow margin
+// along the next room's walls (those cells are lower than the door). Each
+// region is cut down to its core, the cells wider than its widest door, and
+// the cores grow back through the regions breadth-first, so that every cell
+// goes to the room it is nearest to without passing a door.
+void CutLeaksThroughDoors(LabelGrid& labels, const Grid<float>& dist, MergedBasins& merged,
+                          const std::vector<int>& region_of, int regions) {
+  const GridSpec& spec = labels.spec;
+  std::vector<float> door_level(regions + 1, -1.0f);
+  for (const auto& [s, key] : merged.doors) {
+    for (int b : {static_cast<int>(key >> 32), static_cast<int>(key & 0xffffffffu)}) {
+      const int r = region_of[merged.uf.Find(b)];
+      if (r) door_level[r] = std::max(door_level[r], s);
     }
   }
-  // Scores: the share of a region's boundary that is wall rather than an
-  // open cut to another region, and its size.
+  LabelGrid grown(spec, 0);
+  for (size_t c = 0; c < spec.size(); ++c) {
+    const int r = labels.data[c];
+    if (r && dist.data[c] > door_level[r] + 0.5f) grown.data[c] = r;
+  }
+  FloodLabels(grown, /*eight_connected=*/true, [&](size_t n) { return labels.data[n] != 0; });
+  for (size_t c = 0; c < spec.size(); ++c) {
+    if (labels.data[c] && grown.data[c]) labels.data[c] = grown.data[c];
+  }
+}
+
+// Scores: the share of a region's boundary that is wall rather than an open
+// cut to another region, and its size.
+std::vector<double> RegionScores(const LabelGrid& labels, int regions) {
+  const GridSpec& spec = labels.spec;
   std::vector<size_t> wall_edge(regions + 1, 0), cut_edge(regions + 1, 0), cells(regions + 1, 0);
-  for (int y = 0; y < h; ++y) {
-    for (int x = 0; x < w; ++x) {
+  for (int y = 0; y < spec.height; ++y) {
+    for (int x = 0; x < spec.width; ++x) {
       const int r = labels.at(x, y);
       if (!r) continue;
       ++cells[r];
-      for (int d = 0; d < 4; ++d) {
-        const int nx = x + (d == 0) - (d == 1), ny = y + (d == 2) - (d == 3);
+      for (const auto& [dx, dy] : NeighbourOffsets(Connectivity::kFour)) {
+        const int nx = x + dx, ny = y + dy;
         const int other = spec.Contains(nx, ny) ? labels.at(nx, ny) : 0;
         if (other == r) continue;
         (other ? cut_edge : wall_edge)[r] += 1;
       }
     }
   }
-  result.scores.resize(regions);
+  std::vector<double> scores(regions);
   for (int r = 1; r <= regions; ++r) {
     const double closed = static_cast<double>(wall_edge[r]) / std::max<size_t>(1, wall_edge[r] + cut_edge[r]);
     const double size = std::min(1.0, static_cast<double>(cells[r]) * spec.CellArea() / 6.0);
-    result.scores[r - 1] = std::clamp(0.55 * closed + 0.45 * size, 0.0, 1.0);
+    scores[r - 1] = std::clamp(0.55 * closed + 0.45 * size, 0.0, 1.0);
   }
+  return scores;
+}
+
+}  // namespace
+
+DetectedRegions GeometricRegionDetector::Detect(const FloorMaps& maps) const {
+  DetectedRegions result;
+  Grid<uint8_t> free_space = FreeSpace(maps);
+  const Grid<uint8_t> free = FreeWithGapsClosed(free_space, options_);
+  const Grid<float> dist = DistanceTransform(free);  // in cells
+  const Basins basins = Watershed(free, dist);
+  MergedBasins merged = MergeBasins(basins, maps, options_);
+  std::vector<int> region_of;
+  int regions = 0;
+  LabelGrid labels = LabelRegions(basins, merged, maps, options_, region_of, regions);
+  CutLeaksThroughDoors(labels, dist, merged, region_of, regions);
+  result.scores = RegionScores(labels, regions);
   // The closed gaps are free space: they go to the room beside them, and so
   // do the pockets they cut off that were too small to be rooms.
   if (options_.wall_gap_max_m > 0) {
@@ -625,7 +681,7 @@ DetectedRegions GeometricRegionDetector::Detect(const FloorMaps& maps) const {
   }
   // Rooms take the walls around them (synthetic truth is wall centre lines).
   if (options_.grow_into_walls && options_.wall_growth_m > 0) {
-    GrowIntoWalls(labels, maps.footprint, static_cast<int>(std::lround(options_.wall_growth_m / cell)));
+    GrowIntoWalls(labels, maps.footprint, CellsOf(options_.wall_growth_m, maps.spec.cell_m));
   }
   result.labels = std::move(labels);
   result.free_space = std::move(free_space);
