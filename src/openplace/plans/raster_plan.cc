@@ -25,17 +25,13 @@ LabelGrid ComponentsByKey(const Grid<int32_t>& key, int* count) {
       [&](int x, int y, int nx, int ny) { return key.at(x, y) == key.at(nx, ny); }, count);
 }
 
-RasterPlanResult LayoutFromRaster(const RasterPlan& plan, const RasterPlanOptions& options) {
-  options.Check();
-  RasterPlanResult result;
-  const GridSpec& spec = plan.spec;
-  Require(plan.regions.size() == spec.size() && plan.wall.size() == spec.size(), "import: plan rasters differ in size");
-  LabelGrid rooms = plan.regions;
-  Grid<uint8_t> wall = plan.wall;
-  // Areas; small regions become wall (slivers, pillars' insides, drawing noise).
+namespace {
+
+// Small regions become wall (slivers, pillars' insides, drawing noise); returns how many.
+int DropSmallRegions(LabelGrid& rooms, Grid<uint8_t>& wall, double min_room_area_m2) {
   std::map<int, size_t> cells;
   for (const int32_t id : rooms.data) if (id) ++cells[id];
-  const size_t min_cells = size_t(std::ceil(options.min_room_area_m2 / spec.CellArea()));
+  const size_t min_cells = size_t(std::ceil(min_room_area_m2 / rooms.spec.CellArea()));
   for (size_t c = 0; c < rooms.size(); ++c) {
     const int32_t id = rooms.data[c];
     if (id && cells[id] < min_cells) {
@@ -43,13 +39,19 @@ RasterPlanResult LayoutFromRaster(const RasterPlan& plan, const RasterPlanOption
       wall.data[c] = 1;
     }
   }
-  for (const auto& [id, n] : cells) result.dropped_small += n < min_cells ? 1 : 0;
-  // Multi-source BFS from the rooms into wall cells, up to wall_growth_m:
-  // every wall cell goes to the nearest room (ties to the first reached, in
-  // scan order, so the result is deterministic).
-  const int max_steps = int(std::ceil(options.wall_growth_m / spec.cell_m));
-  // The outside (free cells of no room) competes too, so an exterior wall
-  // splits at its middle like an interior one: rooms end at wall centre lines.
+  int dropped = 0;
+  for (const auto& [id, n] : cells) dropped += n < min_cells ? 1 : 0;
+  return dropped;
+}
+
+// Multi-source BFS from the rooms into wall cells, up to wall_growth_m: every
+// wall cell goes to the nearest room (ties to the first reached, in scan
+// order, so the result is deterministic). The outside (free cells of no room)
+// competes too, so an exterior wall splits at its middle like an interior
+// one: rooms end at wall centre lines.
+void SplitWallsBetweenRooms(LabelGrid& rooms, const Grid<uint8_t>& wall, double wall_growth_m) {
+  const GridSpec& spec = rooms.spec;
+  const int max_steps = int(std::ceil(wall_growth_m / spec.cell_m));
   constexpr int32_t kOutside = -1;
   std::vector<int> dist(rooms.size(), -1);
   std::deque<size_t> queue;
@@ -76,9 +78,13 @@ RasterPlanResult LayoutFromRaster(const RasterPlan& plan, const RasterPlanOption
     }
   }
   for (int32_t& v : rooms.data) if (v == kOutside) v = 0;
-  // Break diagonal pinches (two cells of a room that touch only at a corner),
-  // whose outline would touch itself: the cell of the pair with fewer
-  // same-room neighbours is given up.
+}
+
+// Breaks diagonal pinches (two cells of a room that touch only at a corner),
+// whose outline would touch itself: the cell of the pair with fewer same-room
+// neighbours is given up.
+void BreakDiagonalPinches(LabelGrid& rooms) {
+  const GridSpec& spec = rooms.spec;
   const auto same = [&](int x, int y, int32_t id) { return spec.Contains(x, y) && rooms.at(x, y) == id; };
   for (bool again = true; again;) {
     again = false;
@@ -99,76 +105,90 @@ RasterPlanResult LayoutFromRaster(const RasterPlan& plan, const RasterPlanOption
       }
     }
   }
-  // Trace; a room whose outline encloses other rooms' cells (a corridor ring
-  // around a block of offices) would overlap them, and a layout polygon has
-  // no holes: split the surrounding room along a line through the enclosed
-  // cells into pieces (each simply connected) joined by open connections
-  // (no wall between them in synth). Merging the enclosed rooms into it
-  // instead lost a third of the ipa ground-truth rooms. A room that cannot
-  // be split that way is merged as before.
-  std::map<int, std::vector<std::string>> types = plan.types;
+}
+
+// The rooms while enclosures are resolved: labels, types per id, the ids in
+// use, and the pieces of split rooms that stay open to each other.
+struct PlanRooms {
+  LabelGrid rooms;
+  std::map<int, std::vector<std::string>> types;
   std::set<int> ids;
-  for (const int32_t id : rooms.data) if (id) ids.insert(id);
   int next_id = 0;
-  for (const int32_t id : rooms.data) next_id = std::max(next_id, int(id));
-  std::set<std::pair<int, int>> open_pairs;  // pieces of one split room, by (pre-renumbering) id
-  const auto split_around = [&](int outer, const LabelGrid& fill) -> bool {
-    double sx = 0, sy = 0;
-    size_t hole = 0;
-    for (int y = 0; y < spec.height; ++y) {
-      for (int x = 0; x < spec.width; ++x) {
-        if (fill.at(x, y) && rooms.at(x, y) != outer) sx += x, sy += y, ++hole;
+  std::set<std::pair<int, int>> open_pairs;  // by (pre-renumbering) id
+};
+
+// Splits room `outer`, whose polygon (rasterised as `fill`) encloses other
+// rooms' cells, along the column or row (whichever is narrower) through the
+// enclosed cells' centre, into simply connected pieces joined by open
+// connections. False when the enclosed part is too small or the cut leaves one piece.
+bool SplitAround(PlanRooms& plan, int outer, const LabelGrid& fill, const RasterPlanOptions& options) {
+  const GridSpec& spec = plan.rooms.spec;
+  LabelGrid& rooms = plan.rooms;
+  double sx = 0, sy = 0;
+  size_t hole = 0;
+  for (int y = 0; y < spec.height; ++y) {
+    for (int x = 0; x < spec.width; ++x) {
+      if (fill.at(x, y) && rooms.at(x, y) != outer) sx += x, sy += y, ++hole;
+    }
+  }
+  if (hole == 0 || hole * spec.CellArea() < options.split_around_min_m2) return false;
+  const int cx = int(std::lround(sx / hole)), cy = int(std::lround(sy / hole));
+  // Cut where the room is narrowest: the column through the centre or the row.
+  int column = 0, row = 0;
+  for (int y = 0; y < spec.height; ++y) column += rooms.at(cx, y) == outer;
+  for (int x = 0; x < spec.width; ++x) row += rooms.at(x, cy) == outer;
+  const bool vertical = column <= row;
+  Grid<int32_t> side(spec, 0);
+  for (int y = 0; y < spec.height; ++y) {
+    for (int x = 0; x < spec.width; ++x) {
+      if (rooms.at(x, y) == outer) side.at(x, y) = 1 + ((vertical ? x >= cx : y >= cy) ? 1 : 0);
+    }
+  }
+  int count = 0;
+  const LabelGrid pieces = ComponentsByKey(side, &count);
+  if (count < 2) return false;
+  std::vector<int> id_of(size_t(count) + 1, 0);
+  id_of[1] = outer;
+  for (int k = 2; k <= count; ++k) {
+    id_of[size_t(k)] = ++plan.next_id;
+    plan.types[plan.next_id] = plan.types[outer];
+    plan.ids.insert(plan.next_id);
+  }
+  for (size_t c = 0; c < pieces.size(); ++c) {
+    if (pieces.data[c]) rooms.data[c] = id_of[size_t(pieces.data[c])];
+  }
+  for (int y = 0; y < spec.height; ++y) {
+    for (int x = 0; x < spec.width; ++x) {
+      const int a = pieces.at(x, y);
+      if (!a) continue;
+      for (const auto& [nx, ny] : {std::pair{x + 1, y}, std::pair{x, y + 1}}) {
+        if (!spec.Contains(nx, ny)) continue;
+        const int b = pieces.at(nx, ny);
+        if (b && b != a) plan.open_pairs.insert(std::minmax(id_of[size_t(a)], id_of[size_t(b)]));
       }
     }
-    if (hole == 0 || hole * spec.CellArea() < options.split_around_min_m2) return false;
-    const int cx = int(std::lround(sx / hole)), cy = int(std::lround(sy / hole));
-    // Cut where the room is narrowest: the column through the centre or the row.
-    int column = 0, row = 0;
-    for (int y = 0; y < spec.height; ++y) column += rooms.at(cx, y) == outer;
-    for (int x = 0; x < spec.width; ++x) row += rooms.at(x, cy) == outer;
-    const bool vertical = column <= row;
-    Grid<int32_t> side(spec, 0);
-    for (int y = 0; y < spec.height; ++y) {
-      for (int x = 0; x < spec.width; ++x) {
-        if (rooms.at(x, y) == outer) side.at(x, y) = 1 + ((vertical ? x >= cx : y >= cy) ? 1 : 0);
-      }
-    }
-    int count = 0;
-    const LabelGrid pieces = ComponentsByKey(side, &count);
-    if (count < 2) return false;
-    std::vector<int> id_of(size_t(count) + 1, 0);
-    id_of[1] = outer;
-    for (int k = 2; k <= count; ++k) {
-      id_of[size_t(k)] = ++next_id;
-      types[next_id] = types[outer];
-      ids.insert(next_id);
-    }
-    for (size_t c = 0; c < pieces.size(); ++c) {
-      if (pieces.data[c]) rooms.data[c] = id_of[size_t(pieces.data[c])];
-    }
-    for (int y = 0; y < spec.height; ++y) {
-      for (int x = 0; x < spec.width; ++x) {
-        const int a = pieces.at(x, y);
-        if (!a) continue;
-        for (const auto& [nx, ny] : {std::pair{x + 1, y}, std::pair{x, y + 1}}) {
-          if (!spec.Contains(nx, ny)) continue;
-          const int b = pieces.at(nx, ny);
-          if (b && b != a) open_pairs.insert(std::minmax(id_of[size_t(a)], id_of[size_t(b)]));
-        }
-      }
-    }
-    return true;
-  };
-  bool changed = true;
+  }
+  return true;
+}
+
+// Traces the rooms; a room whose outline encloses other rooms' cells (a
+// corridor ring around a block of offices) would overlap them, and a layout
+// polygon has no holes: the surrounding room is split (SplitAround), or, when
+// it cannot be, the enclosed room merged into it. Merging always instead lost
+// a third of the ipa ground-truth rooms. Repeats until no room encloses
+// another; returns the polygons by id.
+std::map<int, Polygon2> ResolveEnclosures(PlanRooms& plan, const RasterPlanOptions& options, RasterPlanResult& result) {
+  const GridSpec& spec = plan.rooms.spec;
+  LabelGrid& rooms = plan.rooms;
   std::map<int, Polygon2> polygons;
-  while (changed) {
+  for (bool changed = true; changed;) {
     changed = false;
     polygons.clear();
-    const std::vector<Polygon2> traced = TraceRegions(rooms, ids.empty() ? 0 : *ids.rbegin(), options.polygon_tolerance_m);
-    for (const int id : ids) polygons[id] = traced[static_cast<size_t>(id - 1)];
+    const std::vector<Polygon2> traced = TraceRegions(rooms, plan.ids.empty() ? 0 : *plan.ids.rbegin(), options.polygon_tolerance_m);
+    for (const int id : plan.ids) polygons[id] = traced[static_cast<size_t>(id - 1)];
     std::map<int, size_t> total;
     for (const int32_t id : rooms.data) if (id) ++total[id];
-    for (const int outer : ids) {
+    for (const int outer : plan.ids) {
       LabelGrid fill(spec, 0);
       RasterizePolygon(polygons[outer], 1, fill);
       // Only the polygon's rows can be filled.
@@ -182,17 +202,17 @@ RasterPlanResult LayoutFromRaster(const RasterPlan& plan, const RasterPlanOption
       }
       for (const auto& [inner, n] : inside) {
         if (n * 2 < total[inner]) continue;  // a sliver along a shared boundary, not enclosed
-        if (split_around(outer, fill)) {
+        if (SplitAround(plan, outer, fill, options)) {
           ++result.split_around;
           changed = true;
           break;
         }
         for (int32_t& v : rooms.data) if (v == inner) v = outer;
-        for (const auto& t : types[inner]) {
-          auto& list = types[outer];
+        for (const auto& t : plan.types[inner]) {
+          auto& list = plan.types[outer];
           if (std::find(list.begin(), list.end(), t) == list.end()) list.push_back(t);
         }
-        ids.erase(inner);
+        plan.ids.erase(inner);
         ++result.merged_enclosed;
         changed = true;
         break;
@@ -200,12 +220,73 @@ RasterPlanResult LayoutFromRaster(const RasterPlan& plan, const RasterPlanOption
       if (changed) break;
     }
   }
+  return polygons;
+}
+
+// One open connection per contiguous run of cell edges that rooms `ra` and
+// `rb` share (a ring cut on one line meets twice), centred on the run.
+void AddOpenConnections(const LabelGrid& rooms, int ra, int rb, std::vector<DoorInfo>& doors) {
+  const GridSpec& spec = rooms.spec;
+  std::vector<Vec2> edges;  // midpoints of the cell edges the two pieces share
+  for (int y = 0; y < spec.height; ++y) {
+    for (int x = 0; x < spec.width; ++x) {
+      if (rooms.at(x, y) != ra && rooms.at(x, y) != rb) continue;
+      for (const auto& [nx, ny] : {std::pair{x + 1, y}, std::pair{x, y + 1}}) {
+        if (!spec.Contains(nx, ny)) continue;
+        const int o = rooms.at(nx, ny);
+        if ((rooms.at(x, y) == ra && o == rb) || (rooms.at(x, y) == rb && o == ra)) {
+          edges.push_back(0.5 * (spec.CellCenter(x, y) + spec.CellCenter(nx, ny)));
+        }
+      }
+    }
+  }
+  std::vector<bool> seen(edges.size(), false);
+  for (size_t first = 0; first < edges.size(); ++first) {
+    if (seen[first]) continue;
+    std::vector<size_t> run{first};
+    seen[first] = true;
+    for (size_t k = 0; k < run.size(); ++k) {
+      for (size_t j = 0; j < edges.size(); ++j) {
+        if (!seen[j] && (edges[j] - edges[run[k]]).norm() <= 1.5 * spec.cell_m) seen[j] = true, run.push_back(j);
+      }
+    }
+    Vec2 centre(0, 0);
+    for (const size_t k : run) centre += edges[k];
+    DoorInfo open;
+    open.floor = 0;
+    open.room_a = std::min(ra, rb);
+    open.room_b = std::max(ra, rb);
+    open.position = centre / double(run.size());
+    open.width = double(run.size()) * spec.cell_m;
+    open.open = true;
+    doors.push_back(open);
+  }
+}
+
+}  // namespace
+
+RasterPlanResult LayoutFromRaster(const RasterPlan& plan, const RasterPlanOptions& options) {
+  options.Check();
+  RasterPlanResult result;
+  const GridSpec& spec = plan.spec;
+  Require(plan.regions.size() == spec.size() && plan.wall.size() == spec.size(), "import: plan rasters differ in size");
+  PlanRooms rooms{plan.regions, plan.types, {}, 0, {}};
+  Grid<uint8_t> wall = plan.wall;
+  result.dropped_small = DropSmallRegions(rooms.rooms, wall, options.min_room_area_m2);
+  SplitWallsBetweenRooms(rooms.rooms, wall, options.wall_growth_m);
+  BreakDiagonalPinches(rooms.rooms);
+  for (const int32_t id : rooms.rooms.data) {
+    if (id) rooms.ids.insert(id);
+    rooms.next_id = std::max(rooms.next_id, int(id));
+  }
+  std::map<int, Polygon2> polygons = ResolveEnclosures(rooms, options, result);
+  // The layout: rooms renumbered 1.. in id order, those without an outline left out.
   FloorInfo floor;
   floor.index = 0;
   result.layout.floors.push_back(floor);
   int next = 1;
   std::map<int, int> renumber;
-  for (const int id : ids) {
+  for (const int id : rooms.ids) {
     if (polygons[id].size() < 3) continue;
     RoomInfo room;
     room.id = next++;
@@ -213,54 +294,18 @@ RasterPlanResult LayoutFromRaster(const RasterPlan& plan, const RasterPlanOption
     room.floor = 0;
     room.polygon = polygons[id];
     MakeCounterClockwise(room.polygon);
-    const auto& t = types[id];
+    const auto& t = rooms.types[id];
     room.types = t;
     room.type = t.empty() ? "room" : t.front();
     if (room.types.size() < 2) room.types.clear();
     result.layout.rooms.push_back(room);
   }
-  for (int32_t& v : rooms.data) v = v ? (renumber.count(v) ? renumber[v] : 0) : 0;
+  for (int32_t& v : rooms.rooms.data) v = v ? (renumber.count(v) ? renumber[v] : 0) : 0;
   // Open connections between the pieces of split rooms, centred on their shared cell edges.
-  for (const auto& [a, b] : open_pairs) {
-    if (!renumber.count(a) || !renumber.count(b)) continue;
-    const int ra = renumber[a], rb = renumber[b];
-    std::vector<Vec2> edges;  // midpoints of the cell edges the two pieces share
-    for (int y = 0; y < spec.height; ++y) {
-      for (int x = 0; x < spec.width; ++x) {
-        if (rooms.at(x, y) != ra && rooms.at(x, y) != rb) continue;
-        for (const auto& [nx, ny] : {std::pair{x + 1, y}, std::pair{x, y + 1}}) {
-          if (!spec.Contains(nx, ny)) continue;
-          const int o = rooms.at(nx, ny);
-          if ((rooms.at(x, y) == ra && o == rb) || (rooms.at(x, y) == rb && o == ra)) {
-            edges.push_back(0.5 * (spec.CellCenter(x, y) + spec.CellCenter(nx, ny)));
-          }
-        }
-      }
-    }
-    // One open connection per contiguous run of shared edges (a ring cut on one line meets twice).
-    std::vector<bool> seen(edges.size(), false);
-    for (size_t first = 0; first < edges.size(); ++first) {
-      if (seen[first]) continue;
-      std::vector<size_t> run{first};
-      seen[first] = true;
-      for (size_t k = 0; k < run.size(); ++k) {
-        for (size_t j = 0; j < edges.size(); ++j) {
-          if (!seen[j] && (edges[j] - edges[run[k]]).norm() <= 1.5 * spec.cell_m) seen[j] = true, run.push_back(j);
-        }
-      }
-      Vec2 centre(0, 0);
-      for (const size_t k : run) centre += edges[k];
-      DoorInfo open;
-      open.floor = 0;
-      open.room_a = std::min(ra, rb);
-      open.room_b = std::max(ra, rb);
-      open.position = centre / double(run.size());
-      open.width = double(run.size()) * spec.cell_m;
-      open.open = true;
-      result.layout.doors.push_back(open);
-    }
+  for (const auto& [a, b] : rooms.open_pairs) {
+    if (renumber.count(a) && renumber.count(b)) AddOpenConnections(rooms.rooms, renumber[a], renumber[b], result.layout.doors);
   }
-  result.rooms = std::move(rooms);
+  result.rooms = std::move(rooms.rooms);
   return result;
 }
 
