@@ -107,60 +107,71 @@ void RegionsFromFree(const Grid<uint8_t>& wall, RasterPlan& plan) {
 
 }  // namespace
 
-ImportedPlan ImportR2V(const fs::path& path, const ImportOptions& options) {
-  options.Check();
-  struct Item {
-    double x0, y0, x1, y1;
-    std::string category;
-  };
-  std::vector<Item> items;
-  {
-    const std::string text = ReadFileToString(path, size_t(1) << 26);
-    std::istringstream lines(text);
-    std::string line;
-    int number = 0;
-    while (std::getline(lines, line)) {
-      ++number;
-      if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
-      std::istringstream fields(line);
-      Item it;
-      if (!(fields >> it.x0 >> it.y0 >> it.x1 >> it.y1 >> it.category)) {
-        throw FileError(path.string() + ":" + std::to_string(number), "not an R2V line (x_min y_min x_max y_max category ...)");
-      }
-      if (!std::isfinite(it.x0 + it.y0 + it.x1 + it.y1) || std::abs(it.x0) > 1e6 || std::abs(it.y0) > 1e6 ||
-          std::abs(it.x1) > 1e6 || std::abs(it.y1) > 1e6) {
-        throw FileError(path.string() + ":" + std::to_string(number), "coordinates out of range");
-      }
-      items.push_back(it);
+namespace {
+
+// One line of an R2V annotation: a box (or a wall segment) and its category.
+struct R2VItem {
+  double x0, y0, x1, y1;
+  std::string category;
+};
+
+std::vector<R2VItem> ReadR2VItems(const fs::path& path) {
+  std::vector<R2VItem> items;
+  const std::string text = ReadFileToString(path, size_t(1) << 26);
+  std::istringstream lines(text);
+  std::string line;
+  int number = 0;
+  while (std::getline(lines, line)) {
+    ++number;
+    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+    std::istringstream fields(line);
+    R2VItem it;
+    if (!(fields >> it.x0 >> it.y0 >> it.x1 >> it.y1 >> it.category)) {
+      throw FileError(path.string() + ":" + std::to_string(number), "not an R2V line (x_min y_min x_max y_max category ...)");
     }
+    if (!std::isfinite(it.x0 + it.y0 + it.x1 + it.y1) || std::abs(it.x0) > 1e6 || std::abs(it.y0) > 1e6 ||
+        std::abs(it.x1) > 1e6 || std::abs(it.y1) > 1e6) {
+      throw FileError(path.string() + ":" + std::to_string(number), "coordinates out of range");
+    }
+    items.push_back(it);
   }
-  ImportedPlan out;
-  out.name = path.stem().string();
-  std::vector<double> doors, tubs, toilets;
-  double min_x = 1e300, min_y = 1e300, max_x = -1e300, max_y = -1e300;
+  return items;
+}
+
+// Pixels to metres: x from the walls' left edge, y flipped from their top edge.
+struct R2VFrame {
+  double min_x = 1e300, min_y = 1e300, max_x = -1e300, max_y = -1e300;  // the walls' bounds, pixels
+  double m_per_px = 0;
   int walls = 0;
-  for (const Item& it : items) {
+  std::string method;  // how the scale was found
+  Vec2 operator()(double x, double y) const { return Vec2((x - min_x) * m_per_px, (max_y - y) * m_per_px); }
+};
+
+// Scale: the median of the estimates the plan offers. R2V's "door" also
+// marks wide sliding doors and openings, so doors are measured at their lower
+// quartile (the hinged doors of toilets and bathrooms, ~0.8 m); a bathtub is
+// ~1.4 m long and a toilet's box ~0.85 m (sizes checked against each other
+// over 374 plans that have all three: tub / door-quartile 1.74, toilet /
+// door-quartile 1.08). Without any, 0.02 m per pixel, with a note.
+R2VFrame R2VScale(const std::vector<R2VItem>& items, const fs::path& path, const ImportOptions& options, ImportedPlan& out) {
+  R2VFrame frame;
+  std::vector<double> doors, tubs, toilets;
+  for (const R2VItem& it : items) {
     const double long_side = std::max(std::abs(it.x1 - it.x0), std::abs(it.y1 - it.y0));
     if (it.category == "door") doors.push_back(std::hypot(it.x1 - it.x0, it.y1 - it.y0));
     if (it.category == "bathtub") tubs.push_back(long_side);
     if (it.category == "toilet") toilets.push_back(long_side);
     if (it.category == "wall") {
-      ++walls;
-      min_x = std::min({min_x, it.x0, it.x1});
-      max_x = std::max({max_x, it.x0, it.x1});
-      min_y = std::min({min_y, it.y0, it.y1});
-      max_y = std::max({max_y, it.y0, it.y1});
+      ++frame.walls;
+      frame.min_x = std::min({frame.min_x, it.x0, it.x1});
+      frame.max_x = std::max({frame.max_x, it.x0, it.x1});
+      frame.min_y = std::min({frame.min_y, it.y0, it.y1});
+      frame.max_y = std::max({frame.max_y, it.y0, it.y1});
     }
   }
-  if (walls < 3) throw FileError(path.string(), "fewer than 3 wall segments: not a floor plan");
-  // Scale: the median of the estimates the plan offers. R2V's "door" also
-  // marks wide sliding doors and openings, so doors are measured at their
-  // lower quartile (the hinged doors of toilets and bathrooms, ~0.8 m); a
-  // bathtub is ~1.4 m long and a toilet's box ~0.85 m (sizes checked against
-  // each other over 374 plans that have all three: tub / door-quartile 1.74,
-  // toilet / door-quartile 1.08).
+  if (frame.walls < 3) throw FileError(path.string(), "fewer than 3 wall segments: not a floor plan");
   std::vector<double> estimates;
-  std::string method;
+  std::string& method = frame.method;
   if (doors.size() >= 2) {
     std::sort(doors.begin(), doors.end());
     const double quartile = doors[doors.size() / 4];
@@ -177,36 +188,22 @@ ImportedPlan ImportR2V(const fs::path& path, const ImportOptions& options) {
     estimates.push_back(0.85 / Median(toilets));
     method += "toilet = 0.85 m; ";
   }
-  double m_per_px = 0;
   if (!estimates.empty()) {
-    m_per_px = Median(estimates);
+    frame.m_per_px = Median(estimates);
     method = "median of " + std::to_string(estimates.size()) + " estimates (" + method.substr(0, method.size() - 2) + ")";
   } else {
-    m_per_px = 0.02;
+    frame.m_per_px = 0.02;
     method = "assumed 0.02 m per pixel (no doors, bathtubs or toilets to measure)";
     out.notes.push_back(out.name + ": " + method);
   }
-  const auto world = [&](double x, double y) { return Vec2((x - min_x) * m_per_px, (max_y - y) * m_per_px); };
-  const double margin = 1.0;
-  GridSpec spec;
-  spec.cell_m = options.cell_m;
-  spec.origin_x = -margin;
-  spec.origin_y = -margin;
-  spec.width = int(std::ceil(((max_x - min_x) * m_per_px + 2 * margin) / spec.cell_m));
-  spec.height = int(std::ceil(((max_y - min_y) * m_per_px + 2 * margin) / spec.cell_m));
-  if (size_t(spec.width) * spec.height > (size_t(1) << 26)) {
-    throw FileError(path.string(), "plan of " + std::to_string((max_x - min_x) * m_per_px) + " m is too large to rasterise");
-  }
-  Grid<uint8_t> wall(spec, 0);
-  for (const Item& it : items) {
-    if (it.category == "wall") DrawSegment(wall, world(it.x0, it.y0), world(it.x1, it.y1), 0.06, 1);
-  }
-  RasterPlan plan;
-  plan.spec = spec;
-  RegionsFromFree(wall, plan);
-  // Room labels: the region under the label box's centre, else the region
-  // covering most of the box.
-  for (const Item& it : items) {
+  return frame;
+}
+
+// Room labels: the region under the label box's centre, else the region
+// covering most of the box.
+void LabelR2VRegions(const std::vector<R2VItem>& items, const R2VFrame& world, RasterPlan& plan) {
+  const GridSpec& spec = plan.spec;
+  for (const R2VItem& it : items) {
     const std::string type = R2VRoomType(it.category);
     if (type.empty()) continue;
     const Vec2 a = world(it.x0, it.y0), b = world(it.x1, it.y1);
@@ -225,16 +222,17 @@ ImportedPlan ImportR2V(const fs::path& path, const ImportOptions& options) {
     auto& list = plan.types[id];
     if (std::find(list.begin(), list.end(), type) == list.end()) list.push_back(type);
   }
-  RasterPlanResult raster = LayoutFromRaster(plan, options.raster);
-  out.layout = std::move(raster.layout);
-  // Doors: the rooms on either side of each door segment.
-  for (const Item& it : items) {
+}
+
+// Doors: the rooms on either side of each door segment.
+void AddR2VDoors(const std::vector<R2VItem>& items, const R2VFrame& world, const LabelGrid& rooms, BuildingLayout& layout) {
+  for (const R2VItem& it : items) {
     if (it.category != "door") continue;
     const Vec2 a = world(it.x0, it.y0), b = world(it.x1, it.y1);
     const double length = (b - a).norm();
     if (length < 0.3) continue;
     const Vec2 c = 0.5 * (a + b), n = Vec2(-(b - a).y(), (b - a).x()) / length;
-    const int r1 = RoomAt(raster.rooms, c + 0.3 * n), r2 = RoomAt(raster.rooms, c - 0.3 * n);
+    const int r1 = RoomAt(rooms, c + 0.3 * n), r2 = RoomAt(rooms, c - 0.3 * n);
     if (r1 == r2 || (r1 == 0 && r2 == 0)) continue;
     DoorInfo door;
     door.floor = 0;
@@ -242,30 +240,66 @@ ImportedPlan ImportR2V(const fs::path& path, const ImportOptions& options) {
     door.room_b = r1 ? r2 : 0;
     door.position = c;
     door.width = std::clamp(length, 0.6, 2.0);
-    out.layout.doors.push_back(door);
+    layout.doors.push_back(door);
   }
-  // Fixtures as objects, in the room that holds their centre.
+}
+
+// Fixtures as objects, in the room that holds their centre; returns how many.
+int AddR2VFixtures(const std::vector<R2VItem>& items, const R2VFrame& world, const LabelGrid& rooms, BuildingLayout& layout) {
   int next_object = 1, fixtures = 0;
-  for (const Item& it : items) {
+  for (const R2VItem& it : items) {
     const Fixture* f = R2VFixture(it.category);
     if (f == nullptr) continue;
     const Vec2 a = world(it.x0, it.y0), b = world(it.x1, it.y1);
     ObjectInfo o;
-    o.room = RoomAt(raster.rooms, 0.5 * (a + b));
+    o.room = RoomAt(rooms, 0.5 * (a + b));
     if (o.room == 0) continue;
     o.id = next_object++;
     o.category = f->category;
     o.center = {0.5 * (a.x() + b.x()), 0.5 * (a.y() + b.y()), 0.5 * f->height_m};
     o.size = {std::max(0.2, std::abs(b.x() - a.x())), std::max(0.2, std::abs(b.y() - a.y())), f->height_m};
-    out.layout.objects.push_back(o);
+    layout.objects.push_back(o);
     ++fixtures;
   }
+  return fixtures;
+}
+
+}  // namespace
+
+ImportedPlan ImportR2V(const fs::path& path, const ImportOptions& options) {
+  options.Check();
+  const std::vector<R2VItem> items = ReadR2VItems(path);
+  ImportedPlan out;
+  out.name = path.stem().string();
+  const R2VFrame world = R2VScale(items, path, options, out);
+  const double margin = 1.0;
+  GridSpec spec;
+  spec.cell_m = options.cell_m;
+  spec.origin_x = -margin;
+  spec.origin_y = -margin;
+  spec.width = int(std::ceil(((world.max_x - world.min_x) * world.m_per_px + 2 * margin) / spec.cell_m));
+  spec.height = int(std::ceil(((world.max_y - world.min_y) * world.m_per_px + 2 * margin) / spec.cell_m));
+  if (size_t(spec.width) * spec.height > (size_t(1) << 26)) {
+    throw FileError(path.string(), "plan of " + std::to_string((world.max_x - world.min_x) * world.m_per_px) + " m is too large to rasterise");
+  }
+  Grid<uint8_t> wall(spec, 0);
+  for (const R2VItem& it : items) {
+    if (it.category == "wall") DrawSegment(wall, world(it.x0, it.y0), world(it.x1, it.y1), 0.06, 1);
+  }
+  RasterPlan plan;
+  plan.spec = spec;
+  RegionsFromFree(wall, plan);
+  LabelR2VRegions(items, world, plan);
+  RasterPlanResult raster = LayoutFromRaster(plan, options.raster);
+  out.layout = std::move(raster.layout);
+  AddR2VDoors(items, world, raster.rooms, out.layout);
+  const int fixtures = AddR2VFixtures(items, world, raster.rooms, out.layout);
   out.layout.objects_given = true;
   out.layout.metadata = {{"source", "r2v"},
                          {"file", path.filename().string()},
-                         {"scale_m_per_px", m_per_px},
-                         {"scale_method", method},
-                         {"walls", walls},
+                         {"scale_m_per_px", world.m_per_px},
+                         {"scale_method", world.method},
+                         {"walls", world.walls},
                          {"doors", out.layout.doors.size()},
                          {"fixtures", fixtures},
                          {"dropped_small_regions", raster.dropped_small},
