@@ -812,11 +812,19 @@ TEST(Cli, ServeAnswersWhatQueryPrintsAndStopsCleanlyOnSigterm) {
   ASSERT_TRUE(rooms);
   EXPECT_EQ(nlohmann::json::parse(rooms->body)["rooms"].size(),
             nlohmann::json::parse(ReadFileToString(map / "map.json"))["rooms"].size());
-  EXPECT_EQ(client.Get("/maps/flat/floors/0/overlay.png")->get_header_value("Content-Type"), "image/png");
-  // SIGHUP reloads, SIGTERM drains and exits 0; the access log names method, path and status.
+  const auto overlay = client.Get("/maps/flat/floors/0/overlay.png");
+  ASSERT_TRUE(overlay) << httplib::to_string(overlay.error());
+  EXPECT_EQ(overlay->get_header_value("Content-Type"), "image/png");
+  // SIGHUP reloads, SIGTERM drains and exits 0; the access log names method, path and status. The
+  // server answers while it reloads (a new connection: under a sanitizer the reload takes seconds and
+  // the idle one may have timed out).
   ::kill(pid, SIGHUP);
   ::usleep(300000);
-  EXPECT_EQ(client.Get("/health")->status, 200);
+  httplib::Client during("127.0.0.1", port);
+  during.set_read_timeout(60, 0);
+  const auto health = during.Get("/health");
+  ASSERT_TRUE(health) << httplib::to_string(health.error());
+  EXPECT_EQ(health->status, 200);
   ::kill(pid, SIGTERM);
   int status = 0;
   ASSERT_EQ(::waitpid(pid, &status, 0), pid);

@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <atomic>
 #include <csignal>
 
 #include <cstdio>
@@ -67,9 +68,13 @@ void InstallLogSink(const GlobalFlags& flags) {
 }
 
 namespace {
-volatile std::sig_atomic_t g_signal = 0;
+// Written by the signal handlers, read by other threads (the server's
+// watcher, progress callbacks on workers): lock-free atomics, which are both
+// async-signal-safe and race-free (a volatile sig_atomic_t is only the first).
+static_assert(std::atomic<int>::is_always_lock_free);
+std::atomic<int> g_signal{0};
 
-extern "C" void OnInterrupt(int signal) { g_signal = signal; }
+extern "C" void OnInterrupt(int signal) { g_signal.store(signal); }
 }  // namespace
 
 void InstallInterruptHandler() {
@@ -81,12 +86,12 @@ void InstallInterruptHandler() {
   sigaction(SIGTERM, &action, nullptr);
 }
 
-int InterruptSignal() { return g_signal; }
+int InterruptSignal() { return g_signal.load(); }
 
 namespace {
-volatile std::sig_atomic_t g_hangup = 0;
+std::atomic<int> g_hangup{0};
 
-extern "C" void OnHangup(int) { g_hangup = 1; }
+extern "C" void OnHangup(int) { g_hangup.store(1); }
 }  // namespace
 
 void InstallHangupHandler() {
@@ -96,11 +101,7 @@ void InstallHangupHandler() {
   sigaction(SIGHUP, &action, nullptr);
 }
 
-bool TakeHangup() {
-  if (g_hangup == 0) return false;
-  g_hangup = 0;
-  return true;
-}
+bool TakeHangup() { return g_hangup.exchange(0) != 0; }
 
 ProgressPrinter::ProgressPrinter(const GlobalFlags& flags) : enabled_(!flags.quiet && ::isatty(STDERR_FILENO)) {}
 
@@ -108,7 +109,7 @@ ProgressPrinter::~ProgressPrinter() { Finish(); }
 
 ProgressCallback ProgressPrinter::Callback() {
   return [this](std::string_view stage, double fraction) {
-    if (g_signal != 0) throw InterruptedError();
+    if (g_signal.load() != 0) throw InterruptedError();
     if (enabled_) Update(stage, fraction);
   };
 }
