@@ -330,6 +330,178 @@ std::vector<std::pair<double, double>> SolidSpans(const std::vector<Opening>& op
 
 }  // namespace
 
+namespace {
+
+// The openings (closed doors, windows) cut into one wall piece, and their frames.
+void PieceOpenings(const WallPiece& piece, const BuildingLayout& layout, const FloorInfo& floor, double t, int32_t instance,
+                   Rng& color_rng, std::vector<Opening>& openings, std::vector<Solid>& frames) {
+  const double height = floor.z_ceiling - floor.z_floor;
+  const double len = piece.Length();
+  const Vec2 u = (piece.b - piece.a) / len;
+  const double yaw = std::atan2(u.y(), u.x());
+  const Rgb8 frame_color = Vary({235, 232, 225}, color_rng, 8);
+  auto add_frame = [&](double u0, double u1, double z0, double z1, double depth, int label) {
+    const Vec2 c = piece.a + u * (0.5 * (u0 + u1));
+    frames.push_back(MakeBox(c, floor.z_floor + z0, floor.z_floor + z1, 0.5 * (u1 - u0), 0.5 * depth, yaw, label, instance,
+                             frame_color));
+  };
+  for (const DoorInfo& d : layout.doors) {
+    if (d.floor != floor.index || d.open) continue;
+    std::vector<int> rooms = {d.room_a};
+    if (d.room_b != 0) rooms.push_back(d.room_b);
+    std::sort(rooms.begin(), rooms.end());
+    if (rooms != piece.rooms || DistanceToSegment(piece.a, piece.b, d.position) > std::max(0.2, t)) continue;
+    const double uc = (d.position - piece.a).dot(u);
+    const double u0 = std::max(0.0, uc - d.width / 2), u1 = std::min(len, uc + d.width / 2);
+    if (u1 - u0 < 0.2) continue;
+    const double h = std::min(d.height, height - 0.05);
+    openings.push_back({u0, u1, -1.0, h});
+    add_frame(u0, u0 + 0.05, 0, h, t + 0.04, kClassDoorFrame);
+    add_frame(u1 - 0.05, u1, 0, h, t + 0.04, kClassDoorFrame);
+    add_frame(u0, u1, h - 0.05, h, t + 0.04, kClassDoorFrame);
+  }
+  for (const WindowInfo& w : layout.windows) {
+    if (w.floor != floor.index || !piece.exterior() || (w.room != 0 && w.room != piece.rooms[0]) ||
+        DistanceToSegment(piece.a, piece.b, w.position) > 0.05) {
+      continue;
+    }
+    const double uc = (w.position - piece.a).dot(u);
+    const double u0 = std::max(0.05, uc - w.width / 2), u1 = std::min(len - 0.05, uc + w.width / 2);
+    const double top = std::min(w.top, height - 0.05);
+    if (u1 - u0 < 0.2 || top - w.sill < 0.2) continue;
+    openings.push_back({u0, u1, w.sill, top});
+    add_frame(u0 - 0.05, u1 + 0.05, w.sill - 0.04, w.sill, t + 0.08, kClassWindow);
+    add_frame(u0, u1, top - 0.05, top, t, kClassWindow);
+    add_frame(u0, u0 + 0.05, w.sill, top, t, kClassWindow);
+    add_frame(u1 - 0.05, u1, w.sill, top, t, kClassWindow);
+  }
+}
+
+// Walls, with openings and frames: one instance per wall piece, one for its frames.
+void AddWalls(const BuildingLayout& layout, const FloorInfo& floor, const SceneOptions& options, const Rgb8& paint,
+              Rng& color_rng, int32_t& instance, FloorScene& fs) {
+  const double height = floor.z_ceiling - floor.z_floor;
+  std::set<std::pair<int, int>> open_pairs;
+  for (const DoorInfo& d : layout.doors) {
+    if (d.floor == floor.index && d.open) open_pairs.insert(std::minmax(d.room_a, d.room_b));
+  }
+  for (const WallPiece& piece : WallPieces(layout, floor.index)) {
+    if (piece.rooms.size() == 2 && open_pairs.count({piece.rooms[0], piece.rooms[1]})) continue;
+    const double t = piece.exterior() ? options.exterior_wall_thickness_m : options.interior_wall_thickness_m;
+    const double len = piece.Length();
+    const Vec2 u = (piece.b - piece.a) / len;
+    const double yaw = std::atan2(u.y(), u.x());
+    std::vector<Opening> openings;
+    std::vector<Solid> frames;
+    PieceOpenings(piece, layout, floor, t, instance, color_rng, openings, frames);
+    // Cut the wall box (extended by t/2 at both ends to close corners) at
+    // the openings' edges; each stretch is solid outside its openings.
+    std::vector<double> cuts = {-t / 2, len + t / 2};
+    for (const Opening& o : openings) {
+      cuts.push_back(o.u0);
+      cuts.push_back(o.u1);
+    }
+    std::sort(cuts.begin(), cuts.end());
+    const int wall_instance = instance++;
+    for (size_t k = 0; k + 1 < cuts.size(); ++k) {
+      const double a = cuts[k], b = cuts[k + 1];
+      if (b - a < 1e-4) continue;
+      for (const auto& [z0, z1] : SolidSpans(openings, 0.5 * (a + b), height)) {
+        Solid s = MakeBox(piece.a + u * (0.5 * (a + b)), floor.z_floor + z0, floor.z_floor + z1, 0.5 * (b - a), t / 2, yaw,
+                          kClassWall, wall_instance, paint);
+        s.sample_bottom = z0 > 1e-6;  // the underside of a lintel is visible
+        s.sample_top = z1 < height - 1e-6 || !options.ceiling;
+        fs.solids.push_back(s);
+      }
+    }
+    for (Solid& f : frames) {
+      f.instance = instance;
+      fs.solids.push_back(f);
+    }
+    if (!frames.empty()) ++instance;
+  }
+}
+
+// Floor and ceiling slabs, one per room.
+void AddSlabs(const BuildingLayout& layout, const FloorInfo& floor, const SceneOptions& options, Rng& color_rng,
+              int32_t& instance, FloorScene& fs) {
+  for (const RoomInfo& room : layout.rooms) {
+    if (room.floor != floor.index) continue;
+    fs.slab_polygons.push_back(room.polygon);
+    Solid slab;
+    slab.shape = Solid::Shape::kSlab;
+    slab.slab_polygon = static_cast<int>(fs.slab_polygons.size()) - 1;
+    slab.center = Eigen::Vector3f(0, 0, static_cast<float>(floor.z_floor - 0.075));
+    slab.half = Eigen::Vector3f(0, 0, 0.075f);
+    slab.label = kClassFloor;
+    slab.instance = instance++;
+    slab.color = FloorColor(room.type, color_rng);
+    slab.sample_bottom = false;
+    fs.solids.push_back(slab);
+    if (options.ceiling) {
+      slab.center.z() = static_cast<float>(floor.z_ceiling + 0.075);
+      slab.label = kClassCeiling;
+      slab.instance = instance++;
+      slab.color = Vary({245, 245, 242}, color_rng, 4);
+      slab.sample_bottom = true;
+      slab.sample_top = false;
+      fs.solids.push_back(slab);
+    }
+  }
+}
+
+// Furniture: each object's parts as boxes and cylinders, one instance per
+// object. A category outside the catalogue gets a class of its own (added to
+// `scene.class_names`, numbered on from `next_class`) and one box.
+void AddFurniture(const BuildingLayout& layout, const FloorInfo& floor, uint64_t color_seed, int32_t& instance,
+                  std::map<std::string, int>& extra_classes, int& next_class, Scene& scene, FloorScene& fs) {
+  for (const ObjectInfo& o : layout.objects) {
+    const RoomInfo* room = layout.FindRoom(o.room);
+    const int object_floor = room ? room->floor : floor.index;
+    if (object_floor != floor.index) continue;
+    Rng rng(DeriveSeed(color_seed, 0x0B1EC7u + static_cast<uint64_t>(o.id)));
+    const Rgb8 fabric = {static_cast<uint8_t>(rng.Int(40, 200)), static_cast<uint8_t>(rng.Int(40, 200)),
+                         static_cast<uint8_t>(rng.Int(40, 200))};
+    const CategorySpec* spec = FindCategory(o.category);
+    int label;
+    std::vector<PartSpec> parts;
+    if (spec != nullptr) {
+      label = *ClassOfCategory(o.category);
+      parts = spec->parts;
+    } else {
+      auto it = extra_classes.find(o.category);
+      if (it == extra_classes.end()) {
+        it = extra_classes.emplace(o.category, next_class++).first;
+        scene.class_names[it->second] = o.category;
+      }
+      label = it->second;
+      parts = {{false, 0, 1, 0, 1, 0, 1, Material::kPlastic}};
+    }
+    const double c = std::cos(o.yaw), s = std::sin(o.yaw);
+    const double base = o.center.z() - o.size.z() / 2;
+    for (const PartSpec& part : parts) {
+      const double lx = (0.5 * (part.x0 + part.x1) - 0.5) * o.size.x();
+      const double ly = (0.5 * (part.y0 + part.y1) - 0.5) * o.size.y();
+      const Vec2 center(o.center.x() + c * lx - s * ly, o.center.y() + s * lx + c * ly);
+      const double hx = 0.5 * (part.x1 - part.x0) * o.size.x(), hy = 0.5 * (part.y1 - part.y0) * o.size.y();
+      const double z0 = base + part.z0 * o.size.z(), z1 = base + part.z1 * o.size.z();
+      if (hx <= 1e-4 || hy <= 1e-4 || z1 - z0 <= 1e-4) continue;
+      Rgb8 color = part.material == Material::kFabric ? fabric : MaterialColor(part.material);
+      color = Vary(color, rng, 10);
+      Solid solid = MakeBox(center, z0, z1, hx, hy, o.yaw, label, instance, color);
+      if (part.cylinder) {
+        solid.shape = Solid::Shape::kCylinder;
+        solid.half.x() = solid.half.y() = static_cast<float>(std::min(hx, hy));
+      }
+      solid.sample_bottom = z0 > floor.z_floor + 1e-3;
+      fs.solids.push_back(solid);
+    }
+    ++instance;
+  }
+}
+
+}  // namespace
+
 Scene BuildScene(const BuildingLayout& layout, const SceneOptions& options, uint64_t color_seed) {
   options.Check();
   Require(!layout.floors.empty(), "layout has no floors");
@@ -340,155 +512,15 @@ Scene BuildScene(const BuildingLayout& layout, const SceneOptions& options, uint
   Rng color_rng(DeriveSeed(color_seed, 0xC0105));
   const Rgb8 paint = Vary({226, 222, 212}, color_rng, 14);
   int32_t instance = 1;
+  // Per floor, in this order (the colour draws and instance ids follow it): walls, slabs, furniture.
   for (const FloorInfo& floor : layout.floors) {
     FloorScene fs;
     fs.floor_index = floor.index;
     fs.z_floor = floor.z_floor;
     fs.z_ceiling = floor.z_ceiling;
-    const double height = floor.z_ceiling - floor.z_floor;
-    std::set<std::pair<int, int>> open_pairs;
-    for (const DoorInfo& d : layout.doors) {
-      if (d.floor == floor.index && d.open) open_pairs.insert(std::minmax(d.room_a, d.room_b));
-    }
-    // Walls, with openings and frames.
-    for (const WallPiece& piece : WallPieces(layout, floor.index)) {
-      if (piece.rooms.size() == 2 && open_pairs.count({piece.rooms[0], piece.rooms[1]})) continue;
-      const double t = piece.exterior() ? options.exterior_wall_thickness_m : options.interior_wall_thickness_m;
-      const double len = piece.Length();
-      const Vec2 u = (piece.b - piece.a) / len;
-      const double yaw = std::atan2(u.y(), u.x());
-      std::vector<Opening> openings;
-      std::vector<Solid> frames;
-      const Rgb8 frame_color = Vary({235, 232, 225}, color_rng, 8);
-      auto add_frame = [&](double u0, double u1, double z0, double z1, double depth, int label) {
-        const Vec2 c = piece.a + u * (0.5 * (u0 + u1));
-        frames.push_back(MakeBox(c, floor.z_floor + z0, floor.z_floor + z1, 0.5 * (u1 - u0), 0.5 * depth, yaw, label, instance,
-                                 frame_color));
-      };
-      for (const DoorInfo& d : layout.doors) {
-        if (d.floor != floor.index || d.open) continue;
-        std::vector<int> rooms = {d.room_a};
-        if (d.room_b != 0) rooms.push_back(d.room_b);
-        std::sort(rooms.begin(), rooms.end());
-        if (rooms != piece.rooms || DistanceToSegment(piece.a, piece.b, d.position) > std::max(0.2, t)) continue;
-        const double uc = (d.position - piece.a).dot(u);
-        const double u0 = std::max(0.0, uc - d.width / 2), u1 = std::min(len, uc + d.width / 2);
-        if (u1 - u0 < 0.2) continue;
-        const double h = std::min(d.height, height - 0.05);
-        openings.push_back({u0, u1, -1.0, h});
-        add_frame(u0, u0 + 0.05, 0, h, t + 0.04, kClassDoorFrame);
-        add_frame(u1 - 0.05, u1, 0, h, t + 0.04, kClassDoorFrame);
-        add_frame(u0, u1, h - 0.05, h, t + 0.04, kClassDoorFrame);
-      }
-      for (const WindowInfo& w : layout.windows) {
-        if (w.floor != floor.index || !piece.exterior() || (w.room != 0 && w.room != piece.rooms[0]) ||
-            DistanceToSegment(piece.a, piece.b, w.position) > 0.05) {
-          continue;
-        }
-        const double uc = (w.position - piece.a).dot(u);
-        const double u0 = std::max(0.05, uc - w.width / 2), u1 = std::min(len - 0.05, uc + w.width / 2);
-        const double top = std::min(w.top, height - 0.05);
-        if (u1 - u0 < 0.2 || top - w.sill < 0.2) continue;
-        openings.push_back({u0, u1, w.sill, top});
-        add_frame(u0 - 0.05, u1 + 0.05, w.sill - 0.04, w.sill, t + 0.08, kClassWindow);
-        add_frame(u0, u1, top - 0.05, top, t, kClassWindow);
-        add_frame(u0, u0 + 0.05, w.sill, top, t, kClassWindow);
-        add_frame(u1 - 0.05, u1, w.sill, top, t, kClassWindow);
-      }
-      // Cut the wall box (extended by t/2 at both ends to close corners) at
-      // the openings' edges; each stretch is solid outside its openings.
-      std::vector<double> cuts = {-t / 2, len + t / 2};
-      for (const Opening& o : openings) {
-        cuts.push_back(o.u0);
-        cuts.push_back(o.u1);
-      }
-      std::sort(cuts.begin(), cuts.end());
-      const int wall_instance = instance++;
-      for (size_t k = 0; k + 1 < cuts.size(); ++k) {
-        const double a = cuts[k], b = cuts[k + 1];
-        if (b - a < 1e-4) continue;
-        for (const auto& [z0, z1] : SolidSpans(openings, 0.5 * (a + b), height)) {
-          Solid s = MakeBox(piece.a + u * (0.5 * (a + b)), floor.z_floor + z0, floor.z_floor + z1, 0.5 * (b - a), t / 2, yaw,
-                            kClassWall, wall_instance, paint);
-          s.sample_bottom = z0 > 1e-6;  // the underside of a lintel is visible
-          s.sample_top = z1 < height - 1e-6 || !options.ceiling;
-          fs.solids.push_back(s);
-        }
-      }
-      for (Solid& f : frames) {
-        f.instance = instance;
-        fs.solids.push_back(f);
-      }
-      if (!frames.empty()) ++instance;
-    }
-    // Floor and ceiling slabs, one per room.
-    for (const RoomInfo& room : layout.rooms) {
-      if (room.floor != floor.index) continue;
-      fs.slab_polygons.push_back(room.polygon);
-      Solid slab;
-      slab.shape = Solid::Shape::kSlab;
-      slab.slab_polygon = static_cast<int>(fs.slab_polygons.size()) - 1;
-      slab.center = Eigen::Vector3f(0, 0, static_cast<float>(floor.z_floor - 0.075));
-      slab.half = Eigen::Vector3f(0, 0, 0.075f);
-      slab.label = kClassFloor;
-      slab.instance = instance++;
-      slab.color = FloorColor(room.type, color_rng);
-      slab.sample_bottom = false;
-      fs.solids.push_back(slab);
-      if (options.ceiling) {
-        slab.center.z() = static_cast<float>(floor.z_ceiling + 0.075);
-        slab.label = kClassCeiling;
-        slab.instance = instance++;
-        slab.color = Vary({245, 245, 242}, color_rng, 4);
-        slab.sample_bottom = true;
-        slab.sample_top = false;
-        fs.solids.push_back(slab);
-      }
-    }
-    // Furniture.
-    for (const ObjectInfo& o : layout.objects) {
-      const RoomInfo* room = layout.FindRoom(o.room);
-      const int object_floor = room ? room->floor : floor.index;
-      if (object_floor != floor.index) continue;
-      Rng rng(DeriveSeed(color_seed, 0x0B1EC7u + static_cast<uint64_t>(o.id)));
-      const Rgb8 fabric = {static_cast<uint8_t>(rng.Int(40, 200)), static_cast<uint8_t>(rng.Int(40, 200)),
-                           static_cast<uint8_t>(rng.Int(40, 200))};
-      const CategorySpec* spec = FindCategory(o.category);
-      int label;
-      std::vector<PartSpec> parts;
-      if (spec != nullptr) {
-        label = *ClassOfCategory(o.category);
-        parts = spec->parts;
-      } else {
-        auto it = extra_classes.find(o.category);
-        if (it == extra_classes.end()) {
-          it = extra_classes.emplace(o.category, next_class++).first;
-          scene.class_names[it->second] = o.category;
-        }
-        label = it->second;
-        parts = {{false, 0, 1, 0, 1, 0, 1, Material::kPlastic}};
-      }
-      const double c = std::cos(o.yaw), s = std::sin(o.yaw);
-      const double base = o.center.z() - o.size.z() / 2;
-      for (const PartSpec& part : parts) {
-        const double lx = (0.5 * (part.x0 + part.x1) - 0.5) * o.size.x();
-        const double ly = (0.5 * (part.y0 + part.y1) - 0.5) * o.size.y();
-        const Vec2 center(o.center.x() + c * lx - s * ly, o.center.y() + s * lx + c * ly);
-        const double hx = 0.5 * (part.x1 - part.x0) * o.size.x(), hy = 0.5 * (part.y1 - part.y0) * o.size.y();
-        const double z0 = base + part.z0 * o.size.z(), z1 = base + part.z1 * o.size.z();
-        if (hx <= 1e-4 || hy <= 1e-4 || z1 - z0 <= 1e-4) continue;
-        Rgb8 color = part.material == Material::kFabric ? fabric : MaterialColor(part.material);
-        color = Vary(color, rng, 10);
-        Solid solid = MakeBox(center, z0, z1, hx, hy, o.yaw, label, instance, color);
-        if (part.cylinder) {
-          solid.shape = Solid::Shape::kCylinder;
-          solid.half.x() = solid.half.y() = static_cast<float>(std::min(hx, hy));
-        }
-        solid.sample_bottom = z0 > floor.z_floor + 1e-3;
-        fs.solids.push_back(solid);
-      }
-      ++instance;
-    }
+    AddWalls(layout, floor, options, paint, color_rng, instance, fs);
+    AddSlabs(layout, floor, options, color_rng, instance, fs);
+    AddFurniture(layout, floor, color_seed, instance, extra_classes, next_class, scene, fs);
     fs.Finalize(options.grid_cell_m);
     scene.floors.push_back(std::move(fs));
   }
