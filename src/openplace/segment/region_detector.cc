@@ -281,127 +281,157 @@ void GrowIntoWalls(LabelGrid& labels, const Grid<uint8_t>& footprint, int steps)
 
 GeometricRegionDetector::GeometricRegionDetector(GeometricDetectorOptions options) : options_(options) { options_.Check(); }
 
-Grid<uint8_t> GeometricRegionDetector::FreeSpace(const FloorMaps& maps) const {
+namespace {
+
+// Wall cells: border (Eq. 2) or dense cells of the footprint, closed by
+// lintels and partial-wall votes, kept where they reach the ceiling, with the
+// gap between a wall's two scanned faces closed.
+Grid<uint8_t> WallEvidence(const FloorMaps& maps, const GeometricDetectorOptions& options) {
   const GridSpec& spec = maps.spec;
   Grid<uint8_t> wall(spec, 0);
   for (size_t c = 0; c < spec.size(); ++c) {
-    const bool by_border = options_.use_border && maps.border.data[c];
-    const bool by_density = options_.use_density && maps.density.data[c] >= options_.wall_density;
+    const bool by_border = options.use_border && maps.border.data[c];
+    const bool by_density = options.use_density && maps.density.data[c] >= options.wall_density;
     wall.data[c] = maps.footprint.data[c] && (by_border || by_density);
   }
   // A lintel (structure above door height, nothing at body height) closes its door opening: the room
   // behind is separate even when it is no wider than its door (closets, balconies, small bathrooms),
   // where the neck test of the merging step sees no neck. Open passages have no lintel and stay open.
   // Off in the density-only ablation, like the partial walls below, so that it measures the slices' worth.
-  if (options_.use_border && options_.lintels_close_doors && maps.lintel.size() == spec.size()) {
+  if (options.use_border && options.lintels_close_doors && maps.lintel.size() == spec.size()) {
     for (size_t c = 0; c < spec.size(); ++c) {
       if (maps.footprint.data[c] && maps.lintel.data[c]) wall.data[c] = 1;
     }
   }
   // Slice votes are the border map's evidence (Eq. 2) at a lower threshold: off with the border map.
-  if (options_.use_border && options_.partial_wall_vote > 0 && maps.slices_kept > 0 && maps.kept_votes.size() == spec.size() &&
+  if (options.use_border && options.partial_wall_vote > 0 && maps.slices_kept > 0 && maps.kept_votes.size() == spec.size() &&
       maps.near_ceiling.size() == spec.size()) {
-    const int need = std::max(1, static_cast<int>(std::ceil(options_.partial_wall_vote * maps.slices_kept - 1e-9)));
+    const int need = std::max(1, static_cast<int>(std::ceil(options.partial_wall_vote * maps.slices_kept - 1e-9)));
     for (size_t c = 0; c < spec.size(); ++c) {
       if (maps.footprint.data[c] && maps.near_ceiling.data[c] && maps.kept_votes.data[c] >= need) wall.data[c] = 1;
     }
   }
   // Walls run up to the ceiling; wardrobes and shelves stop below it.
-  if (options_.wall_reaches_ceiling && maps.near_ceiling.size() == spec.size()) {
+  if (options.wall_reaches_ceiling && maps.near_ceiling.size() == spec.size()) {
     for (size_t c = 0; c < spec.size(); ++c) wall.data[c] &= maps.near_ceiling.data[c];
   }
   // A scanned wall is two faces with nothing between them: close the gap (and
   // small holes of sparse sampling) so that free space cannot run inside it.
-  if (options_.wall_closing_m > 0) {
-    const int r = std::max(1, static_cast<int>(std::lround(options_.wall_closing_m / spec.cell_m)));
+  if (options.wall_closing_m > 0) {
+    const int r = std::max(1, static_cast<int>(std::lround(options.wall_closing_m / spec.cell_m)));
     wall = Erode(Dilate(wall, r), r);
     for (size_t c = 0; c < spec.size(); ++c) wall.data[c] &= maps.footprint.data[c];
   }
-  // Obstacles that stand free inside the floor and are small are furniture.
+  return wall;
+}
+
+// The 8-connected pieces of the wall evidence and what tells furniture from wall.
+struct WallComponents {
   LabelGrid comp;
-  const int n = ConnectedComponents(wall, comp);
-  std::vector<size_t> area(n + 1, 0);
-  std::vector<bool> touches_outside(n + 1, false);
+  int n = 0;
+  std::vector<size_t> area;             // cells
+  std::vector<bool> touches_outside;    // reaches the footprint's edge
+  std::vector<float> half_width;        // largest distance to free space, cells
+  std::vector<int> bx0, by0, bx1, by1;  // bounding box, cells
+};
+
+WallComponents MeasureWallComponents(const Grid<uint8_t>& wall, const Grid<uint8_t>& footprint) {
+  const GridSpec& spec = wall.spec;
   const int w = spec.width, h = spec.height;
+  WallComponents wc;
+  wc.n = ConnectedComponents(wall, wc.comp);
+  const int n = wc.n;
+  wc.area.assign(n + 1, 0);
+  wc.touches_outside.assign(n + 1, false);
+  wc.bx0.assign(n + 1, w), wc.by0.assign(n + 1, h), wc.bx1.assign(n + 1, -1), wc.by1.assign(n + 1, -1);
   for (int y = 0; y < h; ++y) {
     for (int x = 0; x < w; ++x) {
-      const int id = comp.at(x, y);
+      const int id = wc.comp.at(x, y);
       if (!id) continue;
-      ++area[id];
-      for (int d = 0; d < 4 && !touches_outside[id]; ++d) {
-        const int nx = x + (d == 0) - (d == 1), ny = y + (d == 2) - (d == 3);
-        if (!spec.Contains(nx, ny) || !maps.footprint.at(nx, ny)) touches_outside[id] = true;
+      ++wc.area[id];
+      for (const auto& [dx, dy] : NeighbourOffsets(Connectivity::kFour)) {
+        if (wc.touches_outside[id]) break;
+        const int nx = x + dx, ny = y + dy;
+        if (!spec.Contains(nx, ny) || !footprint.at(nx, ny)) wc.touches_outside[id] = true;
       }
+      wc.bx0[id] = std::min(wc.bx0[id], x);
+      wc.by0[id] = std::min(wc.by0[id], y);
+      wc.bx1[id] = std::max(wc.bx1[id], x);
+      wc.by1[id] = std::max(wc.by1[id], y);
     }
   }
   // Furniture is compact; a piece of wall between two doors is just as small
   // but thin. The half-width of a component is its largest distance to free space.
   const Grid<float> inner = DistanceTransform(wall);
-  std::vector<float> half_width(n + 1, 0.0f);
+  wc.half_width.assign(n + 1, 0.0f);
   for (size_t c = 0; c < spec.size(); ++c) {
-    if (comp.data[c]) half_width[comp.data[c]] = std::max(half_width[comp.data[c]], inner.data[c]);
+    if (wc.comp.data[c]) wc.half_width[wc.comp.data[c]] = std::max(wc.half_width[wc.comp.data[c]], inner.data[c]);
   }
+  return wc;
+}
+
+// Furniture drawn as an outline (a hollow rectangle) is thin like a wall but
+// encloses free space: within component `id`'s bounding box, the free cells
+// that the box's border cannot reach without crossing it. A desk or a table
+// outline has a modest interior that fills most of its box.
+bool EnclosesFreeSpace(const WallComponents& wc, int id, double max_clutter_cells) {
+  const GridSpec& spec = wc.comp.spec;
+  const int x0 = wc.bx0[id] - 1, y0 = wc.by0[id] - 1, bw = wc.bx1[id] - wc.bx0[id] + 3, bh = wc.by1[id] - wc.by0[id] + 3;
+  if (static_cast<double>(bw) * bh > 2.0 * max_clutter_cells) return false;
+  std::vector<uint8_t> reached(static_cast<size_t>(bw) * bh, 0);
+  std::vector<int> stack;
+  auto blocked = [&](int lx, int ly) {
+    const int x = x0 + lx, y = y0 + ly;
+    return spec.Contains(x, y) && wc.comp.at(x, y) == id;
+  };
+  for (int lx = 0; lx < bw; ++lx) {
+    for (int ly : {0, bh - 1}) stack.push_back(ly * bw + lx);
+  }
+  for (int ly = 0; ly < bh; ++ly) {
+    for (int lx : {0, bw - 1}) stack.push_back(ly * bw + lx);
+  }
+  while (!stack.empty()) {
+    const int c = stack.back();
+    stack.pop_back();
+    const int lx = c % bw, ly = c / bw;
+    if (reached[c] || blocked(lx, ly)) continue;
+    reached[c] = 1;
+    if (lx > 0) stack.push_back(c - 1);
+    if (lx + 1 < bw) stack.push_back(c + 1);
+    if (ly > 0) stack.push_back(c - bw);
+    if (ly + 1 < bh) stack.push_back(c + bw);
+  }
+  size_t enclosed = 0;
+  for (int ly = 0; ly < bh; ++ly)
+    for (int lx = 0; lx < bw; ++lx) enclosed += !reached[static_cast<size_t>(ly) * bw + lx] && !blocked(lx, ly);
+  const double interior = static_cast<double>(bw - 2) * (bh - 2) - static_cast<double>(wc.area[id]);
+  return enclosed >= 4 && static_cast<double>(enclosed) * spec.CellArea() <= 1.0 && enclosed >= 0.5 * interior;
+}
+
+}  // namespace
+
+Grid<uint8_t> GeometricRegionDetector::FreeSpace(const FloorMaps& maps) const {
+  const GridSpec& spec = maps.spec;
+  const Grid<uint8_t> wall = WallEvidence(maps, options_);
+  // Obstacles that stand free inside the floor and are small are furniture.
+  const WallComponents wc = MeasureWallComponents(wall, maps.footprint);
   const double max_clutter_cells = options_.clutter_max_area_m2 / spec.CellArea();
   const double speck_cells = 0.05 / spec.CellArea();
-  // Furniture drawn as an outline (a hollow rectangle) is thin like a wall
-  // but encloses free space: within the component's bounding box, the free
-  // cells that the box's border cannot reach without crossing it.
-  std::vector<int> bx0(n + 1, w), by0(n + 1, h), bx1(n + 1, -1), by1(n + 1, -1);
-  for (int y = 0; y < h; ++y) {
-    for (int x = 0; x < w; ++x) {
-      const int id = comp.at(x, y);
-      if (!id) continue;
-      bx0[id] = std::min(bx0[id], x);
-      by0[id] = std::min(by0[id], y);
-      bx1[id] = std::max(bx1[id], x);
-      by1[id] = std::max(by1[id], y);
-    }
-  }
-  std::vector<bool> encloses(n + 1, false);
-  for (int id = 1; id <= n; ++id) {
-    if (touches_outside[id] || static_cast<double>(area[id]) > max_clutter_cells) continue;
-    const int x0 = bx0[id] - 1, y0 = by0[id] - 1, bw = bx1[id] - bx0[id] + 3, bh = by1[id] - by0[id] + 3;
-    if (static_cast<double>(bw) * bh > 2.0 * max_clutter_cells) continue;
-    std::vector<uint8_t> reached(static_cast<size_t>(bw) * bh, 0);
-    std::vector<int> stack;
-    auto blocked = [&](int lx, int ly) {
-      const int x = x0 + lx, y = y0 + ly;
-      return spec.Contains(x, y) && comp.at(x, y) == id;
-    };
-    for (int lx = 0; lx < bw; ++lx) {
-      for (int ly : {0, bh - 1}) stack.push_back(ly * bw + lx);
-    }
-    for (int ly = 0; ly < bh; ++ly) {
-      for (int lx : {0, bw - 1}) stack.push_back(ly * bw + lx);
-    }
-    while (!stack.empty()) {
-      const int c = stack.back();
-      stack.pop_back();
-      const int lx = c % bw, ly = c / bw;
-      if (reached[c] || blocked(lx, ly)) continue;
-      reached[c] = 1;
-      if (lx > 0) stack.push_back(c - 1);
-      if (lx + 1 < bw) stack.push_back(c + 1);
-      if (ly > 0) stack.push_back(c - bw);
-      if (ly + 1 < bh) stack.push_back(c + bw);
-    }
-    size_t enclosed = 0;
-    for (int ly = 0; ly < bh; ++ly)
-      for (int lx = 0; lx < bw; ++lx) enclosed += !reached[static_cast<size_t>(ly) * bw + lx] && !blocked(lx, ly);
-    // A desk or a table outline: a modest interior that fills most of its box.
-    const double interior = static_cast<double>(bw - 2) * (bh - 2) - static_cast<double>(area[id]);
-    encloses[id] = enclosed >= 4 && static_cast<double>(enclosed) * spec.CellArea() <= 1.0 && enclosed >= 0.5 * interior;
+  std::vector<bool> encloses(wc.n + 1, false);
+  for (int id = 1; id <= wc.n; ++id) {
+    if (wc.touches_outside[id] || static_cast<double>(wc.area[id]) > max_clutter_cells) continue;
+    encloses[id] = EnclosesFreeSpace(wc, id, max_clutter_cells);
   }
   const float min_half = static_cast<float>(options_.clutter_min_half_width_m / spec.cell_m);
   Grid<uint8_t> free(spec, 0);
   for (size_t c = 0; c < spec.size(); ++c) {
     if (!maps.footprint.data[c]) continue;
-    const int id = comp.data[c];
-    const bool small = id && !touches_outside[id] && static_cast<double>(area[id]) <= max_clutter_cells;
+    const int id = wc.comp.data[c];
+    const bool small = id && !wc.touches_outside[id] && static_cast<double>(wc.area[id]) <= max_clutter_cells;
     // Compact: wide (half-width) or short for its width (length = area / width).
-    const double width = 2.0 * std::max(0.5f, half_width[id]);
-    const bool compact = half_width[id] >= min_half || static_cast<double>(area[id]) / width <= options_.clutter_max_elongation * width;
-    const bool clutter = small && (compact || encloses[id] || static_cast<double>(area[id]) <= speck_cells);
+    const double width = 2.0 * std::max(0.5f, wc.half_width[id]);
+    const bool compact = wc.half_width[id] >= min_half || static_cast<double>(wc.area[id]) / width <= options_.clutter_max_elongation * width;
+    const bool clutter = small && (compact || encloses[id] || static_cast<double>(wc.area[id]) <= speck_cells);
     free.data[c] = !id || clutter;
   }
   return free;
