@@ -310,21 +310,17 @@ ImportedPlan ImportR2V(const fs::path& path, const ImportOptions& options) {
   return out;
 }
 
-ImportedPlan ImportCubiCasa(const fs::path& path, const ImportOptions& options) {
-  options.Check();
-  const Image8 image = ReadPngIndices(path, 60'000'000);
-  ImportedPlan out;
-  out.name = path.stem().string();
-  // Scale from the typical wall thickness: the most common short run of wall
-  // pixels along rows and columns.
+namespace {
+
+// The commonest short run of wall pixels (class 2) along every other row and
+// column: the typical wall thickness, in pixels (0 when there is no wall).
+int TypicalWallRun(const Image8& image) {
   std::map<int, int> runs;
-  const auto cls = [&](int x, int y) { return int(image.at(x, y)); };
-  // Runs of wall pixels along every other row (dx = 1) and column (dy = 1).
   const auto count_runs = [&](int lines, int length, bool along_rows) {
     for (int line = 0; line < lines; line += 2) {
       int run = 0;
       for (int i = 0; i <= length; ++i) {
-        if (i < length && cls(along_rows ? i : line, along_rows ? line : i) == 2) {
+        if (i < length && int(image.at(along_rows ? i : line, along_rows ? line : i)) == 2) {
           ++run;
         } else if (run > 0) {
           if (run >= 2 && run < 60) ++runs[run];
@@ -337,18 +333,18 @@ ImportedPlan ImportCubiCasa(const fs::path& path, const ImportOptions& options) 
   count_runs(image.width, image.height, false);
   int mode = 0, best = 0;
   for (const auto& [len, n] : runs) if (n > best) best = n, mode = len;
-  if (mode == 0) throw FileError(path.string(), "no wall pixels (class 2): not a CubiCasa room-class raster");
-  const double wall_m_per_px = options.wall_thickness_m / mode;
-  // The wall estimate fails where thick outer walls are the commonest run
-  // (a third of the first 30 plans came out at half size or less, bedrooms
-  // of 2 m²); room sizes vary less: scale so that the median bedroom (the
-  // median room without one) has a typical area. Components are counted on
-  // a grid of every k-th pixel, enough for areas of thousands of pixels.
+  return mode;
+}
+
+// Room areas in pixels (components of one room class, counted on a grid of
+// every k-th pixel, which is enough for areas of thousands of pixels): all
+// rooms, and the bedrooms among them.
+void RoomAreasPx(const Image8& image, std::vector<double>& rooms, std::vector<double>& bedrooms) {
   const int k = std::max(1, std::min(image.width, image.height) / 800);
   Grid<int32_t> coarse_key(GridSpec{0, 0, 1, (image.width + k - 1) / k, (image.height + k - 1) / k}, 0);
   for (int y = 0; y < coarse_key.height(); ++y) {
     for (int x = 0; x < coarse_key.width(); ++x) {
-      const int v = cls(x * k, y * k);
+      const int v = int(image.at(x * k, y * k));
       if (v >= 3 && v <= 11 && v != 8) coarse_key.at(x, y) = v;
     }
   }
@@ -359,33 +355,16 @@ ImportedPlan ImportCubiCasa(const fs::path& path, const ImportOptions& options) 
   for (size_t c = 0; c < coarse.size(); ++c) {
     if (coarse.data[c]) size[size_t(coarse.data[c])] += double(k) * k, klass[size_t(coarse.data[c])] = coarse_key.data[c];
   }
-  std::vector<double> bedrooms, rooms;
   for (int id = 1; id <= components; ++id) {
     if (size[size_t(id)] < 2000) continue;  // specks and slivers of colour
     rooms.push_back(size[size_t(id)]);
     if (klass[size_t(id)] == 5) bedrooms.push_back(size[size_t(id)]);
   }
-  const auto median = [](std::vector<double> v) {
-    std::nth_element(v.begin(), v.begin() + std::ptrdiff_t(v.size() / 2), v.end());
-    return v[v.size() / 2];
-  };
-  double m_per_px = wall_m_per_px;
-  std::string method = "typical wall thickness (" + std::to_string(mode) + " px) = " + std::to_string(options.wall_thickness_m) + " m";
-  if (!bedrooms.empty()) {
-    m_per_px = std::sqrt(options.median_bedroom_m2 / median(bedrooms));
-    method = "median bedroom (" + std::to_string(bedrooms.size()) + ") = " + std::to_string(options.median_bedroom_m2) + " m2";
-  } else if (!rooms.empty()) {
-    m_per_px = std::sqrt(options.median_room_m2 / median(rooms));
-    method = "median room (" + std::to_string(rooms.size()) + ") = " + std::to_string(options.median_room_m2) + " m2";
-  }
-  GridSpec spec;
-  spec.cell_m = options.cell_m;
-  spec.origin_x = 0;
-  spec.origin_y = 0;
-  spec.width = int(std::ceil(image.width * m_per_px / spec.cell_m));
-  spec.height = int(std::ceil(image.height * m_per_px / spec.cell_m));
-  if (size_t(spec.width) * spec.height > (size_t(1) << 26)) throw FileError(path.string(), "plan too large to rasterise");
-  // Resample by majority of the pixels in each cell (nearest is enough at these scales: cells are ~3 px).
+}
+
+// The room-class raster resampled to cells (nearest pixel: cells are ~3 px),
+// as walls (wall, railing) and regions of one room class, typed.
+RasterPlan CubiCasaRasterPlan(const Image8& image, double m_per_px, const GridSpec& spec) {
   Grid<int32_t> key(spec, 0);
   Grid<uint8_t> wall(spec, 0);
   for (int y = 0; y < spec.height; ++y) {
@@ -393,7 +372,7 @@ ImportedPlan ImportCubiCasa(const fs::path& path, const ImportOptions& options) 
       const Vec2 c = spec.CellCenter(x, y);
       const int px = std::clamp(int(c.x() / m_per_px), 0, image.width - 1);
       const int py = std::clamp(image.height - 1 - int(c.y() / m_per_px), 0, image.height - 1);
-      const int v = cls(px, py);
+      const int v = int(image.at(px, py));
       if (v == 2 || v == 8) wall.at(x, y) = 1;  // wall, railing
       else if (v >= 3 && v <= 11) key.at(x, y) = v;  // room classes (1 outdoor and 0 background stay outside)
     }
@@ -414,7 +393,47 @@ ImportedPlan ImportCubiCasa(const fs::path& path, const ImportOptions& options) 
       if (key.data[c] == 4) plan.types[id].push_back("dining room");  // CubiCasa merges living and dining
     }
   }
-  RasterPlanResult raster = LayoutFromRaster(plan, options.raster);
+  return plan;
+}
+
+}  // namespace
+
+ImportedPlan ImportCubiCasa(const fs::path& path, const ImportOptions& options) {
+  options.Check();
+  const Image8 image = ReadPngIndices(path, 60'000'000);
+  ImportedPlan out;
+  out.name = path.stem().string();
+  // Scale from the typical wall thickness.
+  const int mode = TypicalWallRun(image);
+  if (mode == 0) throw FileError(path.string(), "no wall pixels (class 2): not a CubiCasa room-class raster");
+  const double wall_m_per_px = options.wall_thickness_m / mode;
+  // The wall estimate fails where thick outer walls are the commonest run
+  // (a third of the first 30 plans came out at half size or less, bedrooms
+  // of 2 m²); room sizes vary less: scale so that the median bedroom (the
+  // median room without one) has a typical area.
+  std::vector<double> bedrooms, rooms;
+  RoomAreasPx(image, rooms, bedrooms);
+  const auto median = [](std::vector<double> v) {
+    std::nth_element(v.begin(), v.begin() + std::ptrdiff_t(v.size() / 2), v.end());
+    return v[v.size() / 2];
+  };
+  double m_per_px = wall_m_per_px;
+  std::string method = "typical wall thickness (" + std::to_string(mode) + " px) = " + std::to_string(options.wall_thickness_m) + " m";
+  if (!bedrooms.empty()) {
+    m_per_px = std::sqrt(options.median_bedroom_m2 / median(bedrooms));
+    method = "median bedroom (" + std::to_string(bedrooms.size()) + ") = " + std::to_string(options.median_bedroom_m2) + " m2";
+  } else if (!rooms.empty()) {
+    m_per_px = std::sqrt(options.median_room_m2 / median(rooms));
+    method = "median room (" + std::to_string(rooms.size()) + ") = " + std::to_string(options.median_room_m2) + " m2";
+  }
+  GridSpec spec;
+  spec.cell_m = options.cell_m;
+  spec.origin_x = 0;
+  spec.origin_y = 0;
+  spec.width = int(std::ceil(image.width * m_per_px / spec.cell_m));
+  spec.height = int(std::ceil(image.height * m_per_px / spec.cell_m));
+  if (size_t(spec.width) * spec.height > (size_t(1) << 26)) throw FileError(path.string(), "plan too large to rasterise");
+  RasterPlanResult raster = LayoutFromRaster(CubiCasaRasterPlan(image, m_per_px, spec), options.raster);
   out.layout = std::move(raster.layout);
   out.layout.metadata = {{"source", "cubicasa"},
                          {"file", path.filename().string()},
