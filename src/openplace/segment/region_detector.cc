@@ -83,6 +83,100 @@ int ConnectedComponents(const Grid<uint8_t>& mask, LabelGrid& components) {
   return count;
 }
 
+namespace {
+
+// Run lengths of a (opened) free-space grid and the tests of CloseWallGaps on
+// them. Counts saturate at 8 bits (the grid can be 20,000 cells a side): the
+// thickness and depth limits are clamped to fit.
+class GapGeometry {
+ public:
+  static constexpr uint8_t kFar = 254, kEdge = 255;
+
+  GapGeometry(const Grid<uint8_t>& free, const WallGapCells& cells)
+      : free_(free),
+        w_(free.spec.width),
+        min_stub_(std::max(1, cells.min_stub)),
+        max_thickness_(std::clamp(cells.max_thickness, 1, 250)),
+        min_side_(std::clamp(cells.min_side, 0, 250)) {
+    const GridSpec& spec = free.spec;
+    const int w = spec.width, h = spec.height;
+    // Per cell and axis (0: along x, 1: along y). An obstacle cell: how many
+    // obstacle cells lie between it and the free cell that ends its run on the
+    // low and on the high side (kEdge when the run reaches the grid's edge). A
+    // free cell: the length of its free run (in to_lo; to_hi unused).
+    for (int axis = 0; axis < 2; ++axis) {
+      to_lo_[axis].assign(spec.size(), kEdge);
+      to_hi_[axis].assign(spec.size(), kEdge);
+      const int lines = axis == 0 ? h : w, len = axis == 0 ? w : h;
+      for (int line = 0; line < lines; ++line) {
+        auto cell = [&](int i) { return axis == 0 ? static_cast<size_t>(line) * w + i : static_cast<size_t>(i) * w + line; };
+        for (int i = 0; i < len;) {
+          const bool is_free = free.data[cell(i)] != 0;
+          int j = i;
+          while (j + 1 < len && (free.data[cell(j + 1)] != 0) == is_free) ++j;
+          for (int k = i; k <= j; ++k) {
+            if (is_free) {
+              to_lo_[axis][cell(k)] = static_cast<uint8_t>(std::min(j - i + 1, int{kFar}));
+            } else {
+              to_lo_[axis][cell(k)] = i > 0 ? static_cast<uint8_t>(std::min(k - i, int{kFar})) : kEdge;
+              to_hi_[axis][cell(k)] = j + 1 < len ? static_cast<uint8_t>(std::min(j - k, int{kFar})) : kEdge;
+            }
+          }
+          i = j + 1;
+        }
+      }
+    }
+  }
+
+  // The free cell just past the obstacle run through (x, y) along `axis`, on
+  // the low (dir -1) or high side, is free space at least min_side deep along
+  // that axis: a room or a corridor, not a sliver between scan rays or noise.
+  bool DeepBeyond(int axis, int x, int y, int dir) const {
+    const size_t c = Index(x, y);
+    const uint8_t d = dir < 0 ? to_lo_[axis][c] : to_hi_[axis][c];
+    if (d == kEdge || d >= kFar) return false;
+    const int step = dir * (d + 1);
+    const int fx = axis == 0 ? x + step : x, fy = axis == 0 ? y : y + step;
+    return to_lo_[axis][Index(fx, fy)] >= min_side_;
+  }
+  // Free space within max_thickness cells of obstacle cell (x, y) along `axis`, on one side at least.
+  bool NearFree(int axis, int x, int y) const {
+    const size_t c = Index(x, y);
+    return (to_lo_[axis][c] < max_thickness_ && DeepBeyond(axis, x, y, -1)) ||
+           (to_hi_[axis][c] < max_thickness_ && DeepBeyond(axis, x, y, +1));
+  }
+  // The obstacle run through (x, y) along `axis` is at most max_thickness long, with free space at both ends.
+  bool Thin(int axis, int x, int y) const {
+    const size_t c = Index(x, y);
+    return to_lo_[axis][c] != kEdge && to_hi_[axis][c] != kEdge && to_lo_[axis][c] + to_hi_[axis][c] + 1 <= max_thickness_ &&
+           DeepBeyond(axis, x, y, -1) && DeepBeyond(axis, x, y, +1);
+  }
+  // A stub along `axis` ending at (x, y) and running in direction `dir` (-1 or
+  // +1) away from the gap: min_stub obstacle cells, each thin across the line
+  // (thin_both_sides) or with free space close on one side (an exterior wall
+  // has the unknown outside on the other); a wall standing across the line has neither.
+  bool Stub(int axis, int x, int y, int dir, bool thin_both_sides) const {
+    for (int k = 0; k < min_stub_; ++k) {
+      const int sx = axis == 0 ? x + dir * k : x, sy = axis == 0 ? y : y + dir * k;
+      if (!free_.spec.Contains(sx, sy) || free_.at(sx, sy)) return false;
+      if (!(thin_both_sides ? Thin(1 - axis, sx, sy) : NearFree(1 - axis, sx, sy))) return false;
+    }
+    return true;
+  }
+  // The tip of a thin wall standing across the line at (x, y): thin along the
+  // line, and its end (with free space beyond) within max_thickness cells.
+  bool Tip(int axis, int x, int y) const { return Thin(axis, x, y) && NearFree(1 - axis, x, y); }
+
+ private:
+  size_t Index(int x, int y) const { return static_cast<size_t>(y) * w_ + x; }
+
+  const Grid<uint8_t>& free_;
+  int w_, min_stub_, max_thickness_, min_side_;
+  std::vector<uint8_t> to_lo_[2], to_hi_[2];
+};
+
+}  // namespace
+
 Grid<uint8_t> CloseWallGaps(const Grid<uint8_t>& free_in, const WallGapCells& cells) {
   const GridSpec& spec = free_in.spec;
   const int w = spec.width, h = spec.height;
@@ -94,78 +188,9 @@ Grid<uint8_t> CloseWallGaps(const Grid<uint8_t>& free_in, const WallGapCells& ce
   // space beside a wall. The closing is applied to the space as given.
   const int open_r = std::max(0, cells.open_radius);
   const Grid<uint8_t> free = open_r > 0 ? Dilate(Erode(free_in, open_r), open_r) : free_in;
-  // Counts saturate at 8 bits (the grid can be 20,000 cells a side): the
-  // thickness and depth limits are clamped to fit.
-  constexpr uint8_t kFar = 254, kEdge = 255;
-  const int min_stub = std::max(1, cells.min_stub);
-  const int max_thickness = std::clamp(cells.max_thickness, 1, 250);
-  const int min_side = std::clamp(cells.min_side, 0, 250);
-  // Per cell and axis (0: along x, 1: along y). An obstacle cell: how many
-  // obstacle cells lie between it and the free cell that ends its run on the
-  // low and on the high side (kEdge when the run reaches the grid's edge). A
-  // free cell: the length of its free run (in to_lo; to_hi unused).
-  std::vector<uint8_t> to_lo[2], to_hi[2];
-  for (int axis = 0; axis < 2; ++axis) {
-    to_lo[axis].assign(spec.size(), kEdge);
-    to_hi[axis].assign(spec.size(), kEdge);
-    const int lines = axis == 0 ? h : w, len = axis == 0 ? w : h;
-    for (int line = 0; line < lines; ++line) {
-      auto cell = [&](int i) { return axis == 0 ? static_cast<size_t>(line) * w + i : static_cast<size_t>(i) * w + line; };
-      for (int i = 0; i < len;) {
-        const bool is_free = free.data[cell(i)] != 0;
-        int j = i;
-        while (j + 1 < len && (free.data[cell(j + 1)] != 0) == is_free) ++j;
-        for (int k = i; k <= j; ++k) {
-          if (is_free) {
-            to_lo[axis][cell(k)] = static_cast<uint8_t>(std::min(j - i + 1, int{kFar}));
-          } else {
-            to_lo[axis][cell(k)] = i > 0 ? static_cast<uint8_t>(std::min(k - i, int{kFar})) : kEdge;
-            to_hi[axis][cell(k)] = j + 1 < len ? static_cast<uint8_t>(std::min(j - k, int{kFar})) : kEdge;
-          }
-        }
-        i = j + 1;
-      }
-    }
-  }
-  auto index = [&](int x, int y) { return static_cast<size_t>(y) * w + x; };
-  // The free cell just past the obstacle run through (x, y) along `axis`, on
-  // the low (dir -1) or high side, is free space at least min_side deep along
-  // that axis: a room or a corridor, not a sliver between scan rays or noise.
-  auto deep_beyond = [&](int axis, int x, int y, int dir) {
-    const size_t c = index(x, y);
-    const uint8_t d = dir < 0 ? to_lo[axis][c] : to_hi[axis][c];
-    if (d == kEdge || d >= kFar) return false;
-    const int step = dir * (d + 1);
-    const int fx = axis == 0 ? x + step : x, fy = axis == 0 ? y : y + step;
-    return to_lo[axis][index(fx, fy)] >= min_side;
-  };
-  // Free space within max_thickness cells of obstacle cell (x, y) along `axis`, on one side at least.
-  auto near_free = [&](int axis, int x, int y) {
-    const size_t c = index(x, y);
-    return (to_lo[axis][c] < max_thickness && deep_beyond(axis, x, y, -1)) ||
-           (to_hi[axis][c] < max_thickness && deep_beyond(axis, x, y, +1));
-  };
-  // The obstacle run through (x, y) along `axis` is at most max_thickness long, with free space at both ends.
-  auto thin = [&](int axis, int x, int y) {
-    const size_t c = index(x, y);
-    return to_lo[axis][c] != kEdge && to_hi[axis][c] != kEdge && to_lo[axis][c] + to_hi[axis][c] + 1 <= max_thickness &&
-           deep_beyond(axis, x, y, -1) && deep_beyond(axis, x, y, +1);
-  };
-  // A stub along `axis` ending at (x, y) and running in direction `dir` (-1 or
-  // +1) away from the gap: min_stub obstacle cells, each thin across the line
-  // (thin_both_sides) or with free space close on one side (an exterior wall
-  // has the unknown outside on the other); a wall standing across the line has neither.
-  auto stub = [&](int axis, int x, int y, int dir, bool thin_both_sides) {
-    for (int k = 0; k < min_stub; ++k) {
-      const int sx = axis == 0 ? x + dir * k : x, sy = axis == 0 ? y : y + dir * k;
-      if (!spec.Contains(sx, sy) || free.at(sx, sy)) return false;
-      if (!(thin_both_sides ? thin(1 - axis, sx, sy) : near_free(1 - axis, sx, sy))) return false;
-    }
-    return true;
-  };
-  // The tip of a thin wall standing across the line at (x, y): thin along the
-  // line, and its end (with free space beyond) within max_thickness cells.
-  auto tip = [&](int axis, int x, int y) { return thin(axis, x, y) && near_free(1 - axis, x, y); };
+  const GapGeometry g(free, cells);
+  // Every free run of at most max_gap cells along a row or column, between a
+  // wall stub on one side and a stub, a wall's tip or an exterior stub on the other, is closed.
   for (int axis = 0; axis < 2; ++axis) {
     const int lines = axis == 0 ? h : w, len = axis == 0 ? w : h;
     for (int line = 0; line < lines; ++line) {
@@ -181,9 +206,9 @@ Grid<uint8_t> CloseWallGaps(const Grid<uint8_t>& free_in, const WallGapCells& ce
         if (i > 0 && j + 1 < len && j - i + 1 <= cells.max_gap) {
           const auto [lx, ly] = xy(i - 1);
           const auto [rx, ry] = xy(j + 1);
-          const bool stub_lo = stub(axis, lx, ly, -1, true), stub_hi = stub(axis, rx, ry, +1, true);
-          const bool end_lo = stub_lo || tip(axis, lx, ly) || stub(axis, lx, ly, -1, false);
-          const bool end_hi = stub_hi || tip(axis, rx, ry) || stub(axis, rx, ry, +1, false);
+          const bool stub_lo = g.Stub(axis, lx, ly, -1, true), stub_hi = g.Stub(axis, rx, ry, +1, true);
+          const bool end_lo = stub_lo || g.Tip(axis, lx, ly) || g.Stub(axis, lx, ly, -1, false);
+          const bool end_hi = stub_hi || g.Tip(axis, rx, ry) || g.Stub(axis, rx, ry, +1, false);
           if ((stub_lo && end_hi) || (stub_hi && end_lo)) {
             // The run, and the given free cells the opening removed at its ends (up to the real wall).
             int a = i, b = j;
