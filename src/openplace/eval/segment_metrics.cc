@@ -12,9 +12,17 @@
 
 namespace openplace {
 
-SegmentMetrics EvaluateLabels(const LabelGrid& pred, const LabelGrid& truth, const std::map<int, double>& scores) {
-  Require(pred.spec.width == truth.spec.width && pred.spec.height == truth.spec.height,
-          "prediction and truth rasters differ in size");
+namespace {
+
+// Areas, IoUs and best overlaps of every predicted and truth region (ids in ascending order).
+struct Overlaps {
+  std::vector<int> pids, tids;
+  std::vector<double> pred_area, truth_area;        // cells
+  std::vector<std::vector<double>> iou;             // [pred][truth]
+  std::vector<double> best_overlap_pred, best_overlap_truth;  // cells
+};
+
+Overlaps MeasureOverlaps(const LabelGrid& pred, const LabelGrid& truth) {
   std::map<int, size_t> pred_area, truth_area;
   std::unordered_map<uint64_t, size_t> inter;
   for (size_t c = 0; c < pred.size(); ++c) {
@@ -23,33 +31,43 @@ SegmentMetrics EvaluateLabels(const LabelGrid& pred, const LabelGrid& truth, con
     if (t) ++truth_area[t];
     if (p && t) ++inter[(static_cast<uint64_t>(p) << 32) | static_cast<uint32_t>(t)];
   }
-  std::vector<int> pids, tids;
-  for (const auto& [id, a] : pred_area) pids.push_back(id);
-  for (const auto& [id, a] : truth_area) tids.push_back(id);
-  std::map<int, int> tindex;
-  for (size_t j = 0; j < tids.size(); ++j) tindex[tids[j]] = static_cast<int>(j);
-  std::map<int, int> pindex;
-  for (size_t i = 0; i < pids.size(); ++i) pindex[pids[i]] = static_cast<int>(i);
-  const size_t np = pids.size(), nt = tids.size();
-  std::vector<std::vector<double>> iou(np, std::vector<double>(nt, 0.0));
-  std::vector<double> best_overlap_pred(np, 0), best_overlap_truth(nt, 0);
+  Overlaps o;
+  std::map<int, int> pindex, tindex;
+  for (const auto& [id, a] : pred_area) {
+    pindex[id] = static_cast<int>(o.pids.size());
+    o.pids.push_back(id);
+    o.pred_area.push_back(static_cast<double>(a));
+  }
+  for (const auto& [id, a] : truth_area) {
+    tindex[id] = static_cast<int>(o.tids.size());
+    o.tids.push_back(id);
+    o.truth_area.push_back(static_cast<double>(a));
+  }
+  const size_t np = o.pids.size(), nt = o.tids.size();
+  o.iou.assign(np, std::vector<double>(nt, 0.0));
+  o.best_overlap_pred.assign(np, 0);
+  o.best_overlap_truth.assign(nt, 0);
   for (const auto& [key, n] : inter) {
     const int p = static_cast<int>(key >> 32), t = static_cast<int>(key & 0xffffffffu);
     const int i = pindex[p], j = tindex[t];
     const double uni = static_cast<double>(pred_area[p] + truth_area[t] - n);
-    iou[i][j] = n / uni;
-    best_overlap_pred[i] = std::max<double>(best_overlap_pred[i], static_cast<double>(n));
-    best_overlap_truth[j] = std::max<double>(best_overlap_truth[j], static_cast<double>(n));
+    o.iou[i][j] = n / uni;
+    o.best_overlap_pred[i] = std::max<double>(o.best_overlap_pred[i], static_cast<double>(n));
+    o.best_overlap_truth[j] = std::max<double>(o.best_overlap_truth[j], static_cast<double>(n));
   }
-  SegmentMetrics m;
-  m.predicted = static_cast<int>(np);
-  m.truth = static_cast<int>(nt);
-  // AP50: predictions by descending score, each greedily matched to the
-  // unmatched truth room of highest IoU >= 0.5.
+  return o;
+}
+
+// AP50: predictions by descending score, each greedily matched to the
+// unmatched truth room of highest IoU >= 0.5; 101-point interpolated
+// precision. Also the one-to-one matches at IoU >= 0.5 (IoU > 0.5 is unique
+// on both sides; the greedy pass is that matching, independent of scores).
+void AveragePrecision50(const Overlaps& o, const std::map<int, double>& scores, SegmentMetrics& m) {
+  const size_t np = o.pids.size(), nt = o.tids.size();
   std::vector<int> order(np);
   for (size_t i = 0; i < np; ++i) order[i] = static_cast<int>(i);
   auto score_of = [&](int i) {
-    const auto it = scores.find(pids[i]);
+    const auto it = scores.find(o.pids[i]);
     return it == scores.end() ? 0.0 : it->second;
   };
   std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return score_of(a) > score_of(b); });
@@ -60,8 +78,8 @@ SegmentMetrics EvaluateLabels(const LabelGrid& pred, const LabelGrid& truth, con
     int best = -1;
     double best_iou = 0.5 - 1e-12;
     for (size_t j = 0; j < nt; ++j) {
-      if (!taken[j] && iou[i][j] >= best_iou) {
-        best_iou = iou[i][j];
+      if (!taken[j] && o.iou[i][j] >= best_iou) {
+        best_iou = o.iou[i][j];
         best = static_cast<int>(j);
       }
     }
@@ -86,35 +104,50 @@ SegmentMetrics EvaluateLabels(const LabelGrid& pred, const LabelGrid& truth, con
     }
     m.ap50 = sum / 101.0;
   }
-  // One-to-one matches at IoU >= 0.5 (IoU > 0.5 is unique on both sides; the
-  // greedy pass above is that matching, independent of scores).
   m.matched50 = tp;
   m.precision50 = np ? static_cast<double>(tp) / np : 0.0;
   m.recall50 = nt ? static_cast<double>(tp) / nt : 0.0;
   m.f1_50 = (m.precision50 + m.recall50) > 0 ? 2 * m.precision50 * m.recall50 / (m.precision50 + m.recall50) : 0.0;
-  // mIoU: maximum-IoU assignment, mean over truth rooms.
-  if (nt > 0) {
-    std::vector<std::vector<double>> cost(nt, std::vector<double>(std::max<size_t>(np, 1), 0.0));
-    for (size_t j = 0; j < nt; ++j)
-      for (size_t i = 0; i < np; ++i) cost[j][i] = -iou[i][j];
-    const std::vector<int> a = MinCostAssignment(cost);
-    double sum = 0;
-    for (size_t j = 0; j < nt; ++j) {
-      if (a[j] >= 0 && static_cast<size_t>(a[j]) < np) sum += iou[a[j]][j];
-    }
-    m.miou = sum / nt;
+}
+
+// mIoU: maximum-IoU assignment (Hungarian), mean over truth rooms.
+double MeanMatchedIoU(const Overlaps& o) {
+  const size_t np = o.pids.size(), nt = o.tids.size();
+  if (nt == 0) return 0.0;
+  std::vector<std::vector<double>> cost(nt, std::vector<double>(std::max<size_t>(np, 1), 0.0));
+  for (size_t j = 0; j < nt; ++j)
+    for (size_t i = 0; i < np; ++i) cost[j][i] = -o.iou[i][j];
+  const std::vector<int> a = MinCostAssignment(cost);
+  double sum = 0;
+  for (size_t j = 0; j < nt; ++j) {
+    if (a[j] >= 0 && static_cast<size_t>(a[j]) < np) sum += o.iou[a[j]][j];
   }
+  return sum / nt;
+}
+
+}  // namespace
+
+SegmentMetrics EvaluateLabels(const LabelGrid& pred, const LabelGrid& truth, const std::map<int, double>& scores) {
+  Require(pred.spec.width == truth.spec.width && pred.spec.height == truth.spec.height,
+          "prediction and truth rasters differ in size");
+  const Overlaps o = MeasureOverlaps(pred, truth);
+  const size_t np = o.pids.size(), nt = o.tids.size();
+  SegmentMetrics m;
+  m.predicted = static_cast<int>(np);
+  m.truth = static_cast<int>(nt);
+  AveragePrecision50(o, scores, m);
+  m.miou = MeanMatchedIoU(o);
   // Bormann et al.: per segment, its largest overlap with one truth room over
   // its area (precision); per truth room, the largest overlap with one
   // segment over the room's area (recall).
   if (np > 0) {
     double s = 0;
-    for (size_t i = 0; i < np; ++i) s += best_overlap_pred[i] / pred_area[pids[i]];
+    for (size_t i = 0; i < np; ++i) s += o.best_overlap_pred[i] / o.pred_area[i];
     m.area_precision = s / np;
   }
   if (nt > 0) {
     double s = 0;
-    for (size_t j = 0; j < nt; ++j) s += best_overlap_truth[j] / truth_area[tids[j]];
+    for (size_t j = 0; j < nt; ++j) s += o.best_overlap_truth[j] / o.truth_area[j];
     m.area_recall = s / nt;
   }
   return m;
