@@ -1,14 +1,8 @@
 // Fuzz target: PCD point clouds (ascii, binary and binary_compressed).
-#include "fuzz_input.h"
-#include "openplace/io/read.h"
+#include "cloud_input.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
-  using namespace openplace;
-  fuzz::Init();
-  ReadOptions options;
-  options.max_points = 2'000'000;  // mesh sampling and counts stay within the fuzzer's memory
-  options.read_label_sidecar = false;
-  const auto path = fuzz::WriteInput("in.pcd", {reinterpret_cast<const char*>(data), size});
-  fuzz::ExpectCleanRefusal([&] { ReadPointCloud(path, options); });
+  openplace::fuzz::Init();
+  openplace::fuzz::ReadCloudInput("in.pcd", {reinterpret_cast<const char*>(data), size});
   return 0;
 }
