@@ -4,8 +4,8 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-#include <cerrno>
 #include <algorithm>
+#include <cerrno>
 #include <cstdint>
 #include <cstring>
 
@@ -26,7 +26,7 @@ ByteStream::ByteStream(const std::string& path, size_t chunk_bytes)
   file_size_ = static_cast<uint64_t>(st.st_size);
   ::posix_fadvise(fd_, 0, 0, POSIX_FADV_SEQUENTIAL);
   // No larger than the file: a small file costs no 4 MB buffer (Fill grows it when asked for more).
-  chunk_bytes_ = std::min(chunk_bytes_, std::max<size_t>(size_t(std::min<uint64_t>(file_size_, SIZE_MAX - 1)) + 1, 4096));
+  chunk_bytes_ = size_t(std::min<uint64_t>(chunk_bytes_, std::max<uint64_t>(file_size_ + 1, 4096)));
   buffer_.resize(chunk_bytes_);
 }
 

@@ -1,11 +1,11 @@
 #pragma once
 // Integers read from JSON files, which are outside input. nlohmann's
-// get<int>() converts a floating-point value (1e300, 1e-320 is fine, NaN
-// cannot occur) with a plain cast, which is undefined behaviour when the value
-// does not fit the integer type; an integer that does not fit wraps. These
-// check the kind and the range first and throw nlohmann's own type_error or
-// out_of_range, which every reader already turns into a FileError naming the
-// file.
+// get<int>() converts a floating-point value with a plain cast, which is
+// undefined behaviour when the value does not fit the integer type (1e300),
+// and truncates one that is no integer (2.5, 1e-320 becomes 0); an integer
+// that does not fit wraps. These check the kind and the range first and throw
+// nlohmann's own type_error or out_of_range, which every reader already turns
+// into a FileError naming the file.
 #include <cmath>
 #include <limits>
 #include <string>
