@@ -27,6 +27,27 @@ if(OPENPLACE_SANITIZE)
   add_link_options(-fsanitize=${OPENPLACE_SANITIZE} -fno-sanitize-recover=all)
 endif()
 
+# Python bindings (python/, `import openplace`): on by default where Debian's python3 has its
+# development headers, NumPy and pybind11 (python3-dev, python3-numpy, pybind11-dev), and not in
+# sanitizer builds (the interpreter is not instrumented). The stage libraries are then compiled as
+# position-independent code, so that the extension module can link them.
+if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+  set(Python3_EXECUTABLE /usr/bin/python3)  # where Debian's python3-* packages install, not a pyenv shim
+endif()
+find_package(Python3 COMPONENTS Interpreter Development.Module NumPy)
+find_package(pybind11 2.6 CONFIG QUIET)
+set(OPENPLACE_PYTHON_DEFAULT OFF)
+if(Python3_Development.Module_FOUND AND Python3_NumPy_FOUND AND pybind11_FOUND AND NOT OPENPLACE_SANITIZE)
+  set(OPENPLACE_PYTHON_DEFAULT ON)
+endif()
+option(OPENPLACE_PYTHON "Build the Python module (python/)" ${OPENPLACE_PYTHON_DEFAULT})
+if(OPENPLACE_PYTHON)
+  if(NOT (Python3_Development.Module_FOUND AND Python3_NumPy_FOUND AND pybind11_FOUND))
+    message(FATAL_ERROR "OPENPLACE_PYTHON needs python3-dev, python3-numpy and pybind11-dev (make deps installs them)")
+  endif()
+  set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+endif()
+
 # -Wno-restrict: GCC 12 reports false positives in std::string concatenation (GCC PR 105329).
 # -Wno-missing-field-initializers: aggregates are built with their trailing defaults on purpose.
 add_compile_options(-Wall -Wextra -Wno-unused-parameter -Wno-missing-field-initializers)
@@ -84,6 +105,9 @@ if(OPENPLACE_BUILD_TESTS)
     add_test(NAME Layering.IncludesFollowTheStageOrder
              COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tests/scripts/check_layering.py)
   endif()
+endif()
+if(OPENPLACE_PYTHON)
+  add_subdirectory(python)
 endif()
 if(OPENPLACE_BUILD_FUZZ)
   add_subdirectory(fuzz)

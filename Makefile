@@ -5,7 +5,8 @@ BUILD_DIR ?= build
 JOBS ?= $(shell nproc 2>/dev/null || echo 2)
 APT_PACKAGES := cmake g++ make pkg-config ccache libeigen3-dev nlohmann-json3-dev libcli11-dev \
                 libgtest-dev libgmock-dev libpng-dev liblzf-dev python3 wordnet-base libpcre2-dev libopenblas-dev \
-                libcurl4-openssl-dev libssl-dev libcpp-httplib-dev
+                libcurl4-openssl-dev libssl-dev libcpp-httplib-dev \
+                python3-dev python3-numpy pybind11-dev python3-pytest
 # Only for `make test`: the headless browser that checks the map page and the report.
 TEST_PACKAGES := chromium
 # Only for `make fuzz`: clang's libFuzzer runtime.
@@ -14,7 +15,7 @@ FUZZ_PACKAGES := clang libclang-rt-14-dev
 BENCH_PACKAGES := python3-open3d python3-numpy
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
-.PHONY: all deps bench-deps build demo test test-sanitize test-tsan fuzz bench clean
+.PHONY: all deps bench-deps build python demo test test-sanitize test-tsan fuzz bench clean
 
 all: build
 
@@ -37,6 +38,12 @@ bench-deps: deps
 build: deps
 	cmake -S . -B $(BUILD_DIR) -DCMAKE_BUILD_TYPE=Release
 	cmake --build $(BUILD_DIR) -j$(JOBS)
+
+# The Python module in the build tree: PYTHONPATH=build/python /usr/bin/python3 -c "import openplace"
+# (docs/PYTHON.md). `make build` makes it too where python3-dev, NumPy and pybind11 are installed.
+python: deps
+	cmake -S . -B $(BUILD_DIR) -DCMAKE_BUILD_TYPE=Release -DOPENPLACE_PYTHON=ON
+	cmake --build $(BUILD_DIR) -j$(JOBS) --target python
 
 demo: build
 	./$(BUILD_DIR)/openplace demo

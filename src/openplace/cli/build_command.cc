@@ -29,8 +29,8 @@ TypeFusion ShippedFusion(const std::string& name, const RoomShapePrior* prior) {
 
 }  // namespace
 
-int RunBuild(const BuildCommandOptions& options, const GlobalFlags& flags, std::ostream& out) {
-  const auto start = std::chrono::steady_clock::now();
+BuildingMap BuildFromInput(const BuildCommandOptions& options, std::optional<PointCloud> cloud,
+                           const ProgressCallback& progress) {
   const std::unique_ptr<Encoder> encoder = MakeEncoder(ResolveModel(options.encoder));
   std::optional<BuildingLayout> rooms;
   if (options.rooms) rooms = ReadLayout(*options.rooms);
@@ -44,34 +44,39 @@ int RunBuild(const BuildCommandOptions& options, const GlobalFlags& flags, std::
     }
   }
   BuildOptions build = options.build;
-  const bool map_input = IsMapInput(options.input);
-  std::optional<PointCloud> cloud;
+  const bool map_input = !cloud && IsMapInput(options.input);
+  const std::string input_name = cloud ? std::string("the given cloud") : options.input.string();
   OccupancyMap occupancy;
   if (map_input) {
     occupancy = ReadOccupancyMap(options.input, options.resolution_m);
     if (options.free_thresh) occupancy.free_thresh = *options.free_thresh;
   } else {
     SensorFrame frame;
-    cloud = ReadCloudInWorldFrame(options.input, options.frame, frame);
+    if (cloud) {
+      frame = DetectSensorFrame(*cloud, options.frame);
+      LogSensorFrame(input_name, *cloud, frame);
+      ApplySensorFrame(*cloud, frame);
+    } else {
+      cloud = ReadCloudInWorldFrame(options.input, options.frame, frame);
+    }
     build.segment.input_frame = frame;
     if (options.ignore_labels) cloud->labels.clear();
   }
   // One line before the work starts when the rooms will be typed from their shape alone.
   const bool shape_only = map_input || (encoder->NeedsLabels() && !cloud->has_labels());
   if (shape_only && encoder->NeedsLabels()) {
-    Log(LogLevel::kWarning, options.input.string() + (map_input ? " is a 2D map" : " has no per-point labels") +
+    Log(LogLevel::kWarning, input_name + (map_input ? " is a 2D map" : " has no per-point labels") +
                                 ": the " + encoder->Name() + " encoder types its rooms from their shape alone; for what the "
                                 "rooms look like, run `openplace model fetch openai/clip-vit-base-patch16`, then build with "
                                 "`--encoder clip --model openai/clip-vit-base-patch16`");
   } else if (map_input) {
-    Log(LogLevel::kWarning, options.input.string() + " is a 2D map: its rooms are typed from their shape alone");
+    Log(LogLevel::kWarning, input_name + " is a 2D map: its rooms are typed from their shape alone");
   }
-  ProgressPrinter progress(flags);
-  build.progress = progress.Callback();
-  build.source = options.input.string();
+  build.progress = progress;
+  build.source = cloud && options.input.empty() ? "cloud" : options.input.string();
   build.shape_prior = prior ? &*prior : nullptr;
   build.fusion = ShippedFusion(encoder->Name() + (shape_only ? "-shape" : ""), build.shape_prior);
-  BuildingMap map;
+  if (options.out.empty()) build.write_snapshots = false;
   if (map_input) {
     BuildingLayout layout;
     std::vector<FloorSegmentation> segmented_floors;
@@ -84,10 +89,17 @@ int RunBuild(const BuildCommandOptions& options, const GlobalFlags& flags, std::
       layout = std::move(segmentation.layout);
       segmented_floors = std::move(segmentation.floors);
     }
-    map = BuildMapDirectoryWithoutViews(layout, *encoder, build, options.out, std::move(segmented_floors));
-  } else {
-    map = BuildMapDirectory(*cloud, rooms, *encoder, build, options.out);
+    if (options.out.empty()) return BuildMapWithoutViews(layout, *encoder, build);
+    return BuildMapDirectoryWithoutViews(layout, *encoder, build, options.out, std::move(segmented_floors));
   }
+  if (options.out.empty()) return BuildMap(*cloud, rooms, *encoder, build);
+  return BuildMapDirectory(*cloud, rooms, *encoder, build, options.out);
+}
+
+int RunBuild(const BuildCommandOptions& options, const GlobalFlags& flags, std::ostream& out) {
+  const auto start = std::chrono::steady_clock::now();
+  ProgressPrinter progress(flags);
+  const BuildingMap map = BuildFromInput(options, std::nullopt, progress.Callback());
   progress.Finish();
   for (const auto& note : map.notes) {
     if (note.find("no per-point labels") == std::string::npos && note.find("a 2D map has no views") == std::string::npos) {

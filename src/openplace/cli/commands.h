@@ -62,6 +62,9 @@ bool IsMapInput(const std::filesystem::path& path);
 // with `frame_options`), saying in one line what it found; `frame` receives it.
 PointCloud ReadCloudInWorldFrame(const std::filesystem::path& path, const SensorFrameOptions& frame_options,
                                  SensorFrame& frame);
+// The line that says what DetectSensorFrame found for `name` (a warning when
+// it guessed a conversion), and the re-centring offset when there is one.
+void LogSensorFrame(const std::string& name, const PointCloud& cloud, const SensorFrame& frame);
 // --up and --units on a command.
 void AddSensorFrameOptions(CLI::App& app, SensorFrameOptions& options);
 
@@ -108,6 +111,14 @@ struct BuildCommandOptions {
   std::optional<double> free_thresh;           // 2D maps: override the map's threshold
   SensorFrameOptions frame;
 };
+// What `openplace build` does up to the map, without printing: reads
+// options.input (unless `cloud` is given: it is then converted to metres with
+// z up as a read file would be), loads the shape prior, warns once when the
+// rooms will be typed from their shape alone, and builds, into options.out
+// (atomically) or, when it is empty, in memory without snapshots. The Python
+// module's Map.build calls it too.
+BuildingMap BuildFromInput(const BuildCommandOptions& options, std::optional<PointCloud> cloud,
+                           const ProgressCallback& progress);
 int RunBuild(const BuildCommandOptions& options, const GlobalFlags& flags, std::ostream& out);
 Runner RegisterBuild(CLI::App& app, const GlobalFlags& flags);
 

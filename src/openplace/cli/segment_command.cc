@@ -20,18 +20,22 @@ PointCloud ReadCloudInWorldFrame(const std::filesystem::path& path, const Sensor
                                  SensorFrame& frame) {
   PointCloud cloud = ReadPointCloud(path, ReadOptions{});
   frame = DetectSensorFrame(cloud, frame_options);
+  LogSensorFrame(path.string(), cloud, frame);
+  ApplySensorFrame(cloud, frame);
+  return cloud;
+}
+
+void LogSensorFrame(const std::string& name, const PointCloud& cloud, const SensorFrame& frame) {
   // A conversion the user did not ask for changes every result: it is said
   // even with --quiet.
   const bool guessed = !frame.IsIdentity() && (frame.up_detected || frame.units_detected);
-  Log(guessed || frame.up_uncertain ? LogLevel::kWarning : LogLevel::kInfo, path.string() + ": " + frame.Describe());
-  ApplySensorFrame(cloud, frame);
+  Log(guessed || frame.up_uncertain ? LogLevel::kWarning : LogLevel::kInfo, name + ": " + frame.Describe());
   if (!cloud.offset.isZero()) {
     char text[160];
     std::snprintf(text, sizeof text, "(%.3f, %.3f, %.3f) m", cloud.offset.x(), cloud.offset.y(), cloud.offset.z());
-    Log(LogLevel::kInfo, path.string() + ": far from the origin; computed relative to " + text +
+    Log(LogLevel::kInfo, name + ": far from the origin; computed relative to " + text +
                              ", written back in the input's coordinates (offset_m)");
   }
-  return cloud;
 }
 
 void AddSensorFrameOptions(CLI::App& app, SensorFrameOptions& options) {

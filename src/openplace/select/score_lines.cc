@@ -11,6 +11,20 @@
 
 namespace openplace {
 
+void CheckScoreLine(const ScoreLine& s, bool need_truth) {
+  if (s.scores.empty()) throw Error("no scores");
+  double total = 0;
+  for (const double v : s.scores) {
+    if (!(v >= 0) || !std::isfinite(v)) throw Error("scores must be finite and non-negative");
+    total += v;
+  }
+  if (std::abs(total - 1) > 1e-3) throw Error("scores sum to " + std::to_string(total) + ", not 1 (give softmax scores)");
+  for (const int t : s.truth) {
+    if (t < 0 || size_t(t) >= s.scores.size()) throw Error("truth index " + std::to_string(t) + " out of range");
+  }
+  if (need_truth && (!s.has_truth || s.truth.empty())) throw Error("a calibration line needs a non-empty truth");
+}
+
 std::vector<ScoreLine> ReadScoreLines(const std::filesystem::path& path, bool need_truth) {
   const std::string text = ReadFileToString(path, size_t(1) << 31);
   std::istringstream lines(text);
@@ -32,17 +46,11 @@ std::vector<ScoreLine> ReadScoreLines(const std::filesystem::path& path, bool ne
     } catch (const nlohmann::json::exception& e) {
       throw FileError(where, std::string("not a score line {\"scores\": [...], \"truth\": [...]}: ") + e.what());
     }
-    if (s.scores.empty()) throw FileError(where, "no scores");
-    double total = 0;
-    for (const double v : s.scores) {
-      if (!(v >= 0) || !std::isfinite(v)) throw FileError(where, "scores must be finite and non-negative");
-      total += v;
+    try {
+      CheckScoreLine(s, need_truth);
+    } catch (const Error& e) {
+      throw FileError(where, e.what());
     }
-    if (std::abs(total - 1) > 1e-3) throw FileError(where, "scores sum to " + std::to_string(total) + ", not 1 (give softmax scores)");
-    for (const int t : s.truth) {
-      if (t < 0 || size_t(t) >= s.scores.size()) throw FileError(where, "truth index " + std::to_string(t) + " out of range");
-    }
-    if (need_truth && (!s.has_truth || s.truth.empty())) throw FileError(where, "a calibration line needs a non-empty truth");
     out.push_back(std::move(s));
   }
   return out;

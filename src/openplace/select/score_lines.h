@@ -12,6 +12,10 @@ struct ScoreLine {
   bool has_truth = false;
 };
 
+// Throws Error when the scores are not a distribution, a truth index is out
+// of range, or (with `need_truth`) the truth is empty.
+void CheckScoreLine(const ScoreLine& line, bool need_truth);
+
 // Every non-blank line of `path`. Throws FileError naming the file and line
 // for a line that is not such an object, scores that are not a distribution,
 // a truth index out of range, or (with `need_truth`) a line without truth.
