@@ -83,6 +83,9 @@ Runner RegisterServe(CLI::App& app, const GlobalFlags& flags) {
   app.add_option("--token", options->serve.token,
                  "Require \"Authorization: Bearer TOKEN\" (default: $OPENPLACE_SERVE_TOKEN, which keeps it out of ps)");
   app.add_flag("--insecure", options->serve.insecure, "Allow a non-loopback --host without a token");
+  app.add_option("--compute-slots", options->serve.compute_slots,
+                 "Queries computed at once, in arrival order (0: one per hardware thread)")
+      ->capture_default_str();
   app.add_option("--threads", options->serve.threads, "Connections served at once, one thread each (0: 64)")
       ->capture_default_str();
   app.add_option("--cache", options->serve.text_cache_entries, "Embedded instructions kept (LRU)")->capture_default_str();

@@ -6,6 +6,8 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <sys/socket.h>
+#include <thread>
 
 #include "openplace/encode/lookup.h"
 #include "openplace/geometry/polygon.h"
@@ -63,6 +65,10 @@ std::shared_ptr<const ServedMap> LoadServedMap(const std::filesystem::path& dir,
   served->type_texts = served->calibration && served->calibration->type_texts.rows.rows() > 0
                            ? served->calibration->type_texts
                            : TypeTexts::PerType(EncodeTypes(*served->encoder, served->map.vocabulary));
+  // One text embedded before the first request: what the encoder sets up on
+  // first use (the lexical encoder's graph pages, its walk buffers) is then
+  // not paid by the first clients, who would all wait for it.
+  served->encoder->EncodeTexts({"room"});
   for (const FloorInfo& floor : served->map.layout.floors) {
     const auto png = dir / ("floor" + std::to_string(floor.index) + "_overlay.png");
     if (std::filesystem::exists(png)) served->overlays[floor.index] = ReadFileToString(png, kMaxOverlayBytes);
@@ -243,6 +249,7 @@ void ServeOptions::Check() const {
   Require(!host.empty(), "serve: the host is empty");
   Require(port >= 0 && port <= 65535, "serve: the port must be in [0, 65535]");
   Require(threads >= 0, "serve: the thread count must not be negative");
+  Require(compute_slots >= 0, "serve: the compute slot count must not be negative");
   Require(read_timeout_s > 0 && write_timeout_s > 0 && keep_alive_timeout_s > 0, "serve: timeouts must be positive");
   Require(max_body_bytes > 0 && max_instruction_chars > 0, "serve: size limits must be positive");
   if (!IsLoopbackHost(host) && token.empty() && !insecure) {
@@ -268,7 +275,11 @@ std::vector<Route> QueryServer::Routes() {
 }
 
 QueryServer::QueryServer(const std::vector<std::filesystem::path>& map_dirs, MapLoader loader, ServeOptions options)
-    : loader_(std::move(loader)), options_(std::move(options)), cache_(options_.text_cache_entries) {
+    : loader_(std::move(loader)),
+      options_(std::move(options)),
+      cache_(options_.text_cache_entries),
+      compute_(options_.compute_slots > 0 ? size_t(options_.compute_slots)
+                                          : std::max<size_t>(1, std::thread::hardware_concurrency())) {
   options_.Check();
   Require(!map_dirs.empty(), "serve: no map directories given");
   for (const auto& dir : map_dirs) {
@@ -336,12 +347,42 @@ Eigen::VectorXf QueryServer::Embed(const ServedMap& served, const std::string& i
   return text;
 }
 
+void FifoGate::Enter() {
+  std::unique_lock<std::mutex> lock(mutex_);
+  if (inside_ < slots_ && queue_.empty()) {
+    ++inside_;
+    return;
+  }
+  Waiter self;
+  queue_.push_back(&self);
+  self.cv.wait(lock, [&] { return self.admitted; });
+}
+
+size_t FifoGate::waiting() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return queue_.size();
+}
+
+void FifoGate::Leave() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (queue_.empty()) {
+    --inside_;
+    return;
+  }
+  // The slot passes straight to the longest waiter (inside_ stays the same).
+  Waiter* next = queue_.front();
+  queue_.pop_front();
+  next->admitted = true;
+  next->cv.notify_one();
+}
+
 ojson QueryServer::Query(const ServedMap& served, const json& body) {
   std::string instruction;
   const QueryOptions options = ParseQueryBody(body, options_.max_instruction_chars, instruction);
   if (!served.calibration && options.method != ConformalMethod::kTop1) {
     throw BadRequest{"map " + served.name + " has no calibration: only method top1 answers", "method"};
   }
+  FifoGate::Hold hold(compute_);
   const Eigen::VectorXf text = Embed(served, instruction);
   const QueryResult r = QueryEmbedded(served.map, served.calibration ? &*served.calibration : nullptr, instruction,
                                       text, served.type_texts, options);
@@ -360,7 +401,10 @@ void ConfigureTransport(httplib::Server& s, const ServeOptions& options) {
   s.set_read_timeout(options.read_timeout_s, 0);
   s.set_write_timeout(options.write_timeout_s, 0);
   s.set_keep_alive_timeout(options.keep_alive_timeout_s);
-  s.set_keep_alive_max_count(1000);
+  // No cap on the requests of one kept-alive connection (cpp-httplib's is 5):
+  // a closed connection must reconnect and wait for a pool thread, which
+  // every other kept-alive connection holds. Idle ones still time out.
+  s.set_keep_alive_max_count(std::numeric_limits<size_t>::max());
   s.set_tcp_nodelay(true);  // answers are small: Nagle with delayed ACKs would add 40 ms to each
 }
 
@@ -512,14 +556,28 @@ void QueryServer::InstallRoutes() {
 }
 
 int QueryServer::BindToPort() {
-  if (options_.port == 0) {
-    const int port = http_->bind_to_any_port(options_.host);
+  // httplib's own socket options set SO_REUSEPORT, with which a second server
+  // on the same port starts without an error and takes half the connections;
+  // SO_REUSEADDR only allows a restart while old connections linger.
+  int listen_socket = -1;
+  http_->set_socket_options([&listen_socket](socket_t sock) {
+    const int yes = 1;
+    setsockopt(sock, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof yes);
+    listen_socket = sock;  // the last socket made is the one that binds
+  });
+  int port = options_.port;
+  if (port == 0) {
+    port = http_->bind_to_any_port(options_.host);
     Require(port > 0, "serve: cannot bind " + options_.host);
-    return port;
+  } else {
+    Require(http_->bind_to_port(options_.host, port),
+            "serve: cannot bind " + options_.host + ":" + std::to_string(port) + " (in use, or not an address here)");
   }
-  Require(http_->bind_to_port(options_.host, options_.port),
-          "serve: cannot bind " + options_.host + ":" + std::to_string(options_.port) + " (in use, or not an address here)");
-  return options_.port;
+  // httplib listens with a backlog of 5: when many clients connect at once,
+  // the kernel drops the other SYNs and the clients retry a second later. A
+  // second listen() on the bound socket sets the backlog the kernel allows.
+  if (listen_socket >= 0) ::listen(listen_socket, SOMAXCONN);
+  return port;
 }
 
 void QueryServer::Listen() { http_->listen_after_bind(); }

@@ -5,7 +5,9 @@
 // repeated instructions are cached; a rebuilt map is swapped in atomically
 // (queries in flight finish on the old one).
 #include <Eigen/Core>
+#include <condition_variable>
 #include <cstddef>
+#include <deque>
 #include <filesystem>
 #include <functional>
 #include <list>
@@ -75,12 +77,46 @@ class TextCache {
   size_t hits_ = 0, misses_ = 0;
 };
 
+// Admits at most `slots` holders at a time, strictly in arrival order. The
+// query work goes through one: with a thread per kept-alive connection (64),
+// letting every request compute at once leaves the order to the kernel's
+// scheduler, whose time slices give the slowest requests several times the
+// median latency; in arrival order a request waits only for those before it.
+class FifoGate {
+ public:
+  explicit FifoGate(size_t slots) : slots_(slots < 1 ? 1 : slots) {}
+  void Enter();
+  void Leave();
+  size_t waiting() const;  // holders queued behind the full slots
+  // Enter() on construction, Leave() on destruction.
+  class Hold {
+   public:
+    explicit Hold(FifoGate& gate) : gate_(gate) { gate_.Enter(); }
+    ~Hold() { gate_.Leave(); }
+    Hold(const Hold&) = delete;
+    Hold& operator=(const Hold&) = delete;
+
+   private:
+    FifoGate& gate_;
+  };
+
+ private:
+  struct Waiter {
+    std::condition_variable cv;
+    bool admitted = false;
+  };
+  mutable std::mutex mutex_;
+  size_t slots_, inside_ = 0;
+  std::deque<Waiter*> queue_;
+};
+
 struct ServeOptions {
   std::string host = "127.0.0.1";  // loopback by default
   int port = 8080;                 // 0: any free port (BindToPort says which)
   std::string token;               // required as "Authorization: Bearer TOKEN" when set
   bool insecure = false;           // allow a non-loopback host without a token
   int threads = 0;                 // connections served at once (a kept-alive one holds its thread); 0: 64
+  int compute_slots = 0;           // queries computed at once, in arrival order (FifoGate); 0: hardware threads
   size_t text_cache_entries = 4096;     // embedded instructions kept
   size_t max_body_bytes = 16 * 1024;    // larger request bodies get 413
   size_t max_instruction_chars = 1000;  // longer instructions get 400
@@ -147,6 +183,7 @@ class QueryServer {
   std::vector<std::string> order_;  // map names as given
   std::map<std::string, std::shared_ptr<const ServedMap>> maps_;
   TextCache cache_;
+  FifoGate compute_;
   std::unique_ptr<httplib::Server> http_;
 };
 

@@ -315,6 +315,89 @@ TEST(Serve, ConcurrentQueriesAllSucceedAndRepeatedInstructionsAreEmbeddedOnce) {
   EXPECT_GE(server.text_cache().hits(), 230u);
 }
 
+TEST(Serve, ASecondServerOnAPortInUseIsRefusedAndABurstOfConnectionsIsAccepted) {
+  Fixture f;
+  f.dir = testing_util::ScratchDir() / "home";
+  WriteTestMap(f.dir, 3);
+  ServeOptions options = LoopbackAnyPort();
+  options.threads = 48;
+  QueryServer first({f.dir}, f.Loader(), options);
+  const int port = first.BindToPort();
+  std::thread listening([&] { first.Listen(); });
+  for (int i = 0; i < 200 && !first.IsRunning(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  ServeOptions same = options;
+  same.port = port;
+  QueryServer second({f.dir}, f.Loader(), same);
+  EXPECT_THROW(second.BindToPort(), Error);  // not silently sharing the port (SO_REUSEPORT)
+
+  // 40 clients connecting at the same moment: with httplib's backlog of 5 the
+  // kernel would drop SYNs beyond it, and those clients retry after a second.
+  std::vector<std::thread> clients;
+  std::atomic<int> ok{0};
+  std::atomic<long> slowest_ms{0};
+  for (int i = 0; i < 40; ++i) {
+    clients.emplace_back([&] {
+      const auto start = std::chrono::steady_clock::now();
+      httplib::Client c("127.0.0.1", port);
+      c.set_connection_timeout(5, 0);
+      const auto r = c.Get("/health");
+      if (r && r->status == 200) ++ok;
+      const long ms = long(std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::steady_clock::now() - start).count());
+      long seen = slowest_ms.load();
+      while (ms > seen && !slowest_ms.compare_exchange_weak(seen, ms)) {
+      }
+    });
+  }
+  for (auto& t : clients) t.join();
+  first.Stop();
+  listening.join();
+  EXPECT_EQ(ok.load(), 40);
+  // A dropped SYN costs the kernel's 1 s retransmission; well under that, all were accepted at once.
+  EXPECT_LT(slowest_ms.load(), 900) << "some connections waited for a SYN retry";
+}
+
+TEST(Serve, TheComputeGateAdmitsInArrivalOrderAndNoMoreThanItsSlots) {
+  // Arrival order: each thread queues only after the one before it is queued.
+  FifoGate gate(1);
+  gate.Enter();
+  std::vector<int> order;
+  std::mutex order_mutex;
+  std::vector<std::thread> threads;
+  for (int i = 0; i < 6; ++i) {
+    threads.emplace_back([&, i] {
+      FifoGate::Hold hold(gate);
+      std::lock_guard<std::mutex> lock(order_mutex);
+      order.push_back(i);
+    });
+    while (gate.waiting() != size_t(i) + 1) std::this_thread::yield();
+  }
+  gate.Leave();
+  for (auto& t : threads) t.join();
+  EXPECT_EQ(order, (std::vector<int>{0, 1, 2, 3, 4, 5}));
+  EXPECT_EQ(gate.waiting(), 0u);
+
+  // Never more than the slots inside at once, and everyone gets in.
+  FifoGate two(2);
+  std::atomic<int> inside{0}, most{0}, entries{0};
+  std::vector<std::thread> workers;
+  for (int w = 0; w < 8; ++w) {
+    workers.emplace_back([&] {
+      for (int k = 0; k < 200; ++k) {
+        FifoGate::Hold hold(two);
+        const int now = ++inside;
+        int seen = most.load();
+        while (now > seen && !most.compare_exchange_weak(seen, now)) {
+        }
+        ++entries;
+        --inside;
+      }
+    });
+  }
+  for (auto& t : workers) t.join();
+  EXPECT_LE(most.load(), 2);
+  EXPECT_EQ(entries.load(), 8 * 200);
+}
+
 TEST(Serve, TheTextCacheForgetsTheLeastRecentlyUsed) {
   TextCache cache(2);
   cache.Insert("a", Eigen::VectorXf::Constant(2, 1));
