@@ -66,6 +66,10 @@ def test_options_reach_the_segmentation(building):
         openplace.segment(cloud, gamma=1.5)
     with pytest.raises(TypeError, match="unknown option"):
         openplace.segment(cloud, cellsize=0.1)
+    # library messages name options as Python gives them, not the CLI's flags
+    with pytest.raises(ValueError, match=r"use a larger cell size \(maps.cell_m\)") as info:
+        openplace.segment(cloud, max_cells_per_side=50)
+    assert "--" not in str(info.value)
 
 def test_progress_is_reported_and_a_raising_callback_stops_the_work(building):
     cloud, _, _ = building

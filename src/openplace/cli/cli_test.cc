@@ -272,6 +272,18 @@ TEST(Cli, SegmentThenEvalOnASyntheticBuilding) {
   EXPECT_EQ(cell.code, 1);
   EXPECT_NE(cell.err.find("cell size"), std::string::npos) << cell.err;
   EXPECT_FALSE(fs::exists(dir / "y" / "rooms.json"));
+  // The library names the option (maps.cell_m); the command line says the flag.
+  SegmentOptions small_grid;
+  small_grid.maps.max_cells_per_side = 50;
+  try {
+    SegmentPointCloud(ReadPointCloud(dir / "b" / "scan.ply"), small_grid);
+    ADD_FAILURE() << "a 50-cell grid cannot hold the building";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("use a larger cell size (maps.cell_m)"), std::string::npos) << e.what();
+    const std::string cli = cli::PrintableMessage(e.what());
+    EXPECT_NE(cli.find("use a larger --cell-size"), std::string::npos) << cli;
+    EXPECT_EQ(cli.find("maps.cell_m"), std::string::npos) << cli;
+  }
 }
 
 TEST(Cli, AYUpMillimetreScanIsConvertedAndSaysSoEvenWhenQuiet) {

@@ -4,14 +4,35 @@
 
 #include <atomic>
 #include <csignal>
-
 #include <cstdio>
+#include <cstring>
 #include <mutex>
+#include <utility>
 
 namespace openplace::cli {
 
+std::string InCliTerms(std::string message) {
+  // The library names options as its structs do (the Python module's keyword
+  // arguments); a command-line user sets them with flags.
+  static const std::pair<const char*, const char*> kTerms[] = {
+      {"use a larger cell size (maps.cell_m)", "use a larger --cell-size"},
+      {"its resolution (resolution_m: metres per pixel)", "--resolution (metres per pixel)"},
+      {"give the up axis to be sure", "pass --up to be sure"},
+      {"the clip encoder needs a model (", "the clip encoder needs --model ("},
+      {"give a target directory", "give --dir"},
+      {"matches the include patterns", "matches the --include patterns"},
+      {"check the truth files and", "check --truth and"},
+  };
+  for (const auto& [library, cli] : kTerms) {
+    for (size_t at = message.find(library); at != std::string::npos; at = message.find(library, at + 1)) {
+      message.replace(at, std::strlen(library), cli);
+    }
+  }
+  return message;
+}
+
 std::string PrintableMessage(const std::string& message) {
-  std::string in = message;
+  std::string in = InCliTerms(message);
   // nlohmann-json prefixes its messages with its own tag; the file and the
   // problem are what a user acts on.
   for (size_t at = in.find("[json.exception."); at != std::string::npos; at = in.find("[json.exception.", at)) {

@@ -11,7 +11,11 @@
 
 namespace openplace::cli {
 
-// An error message made safe for one terminal line: control characters,
+// A library message in the command line's terms: an option named as the
+// library's structs name it ("maps.cell_m") becomes its flag ("--cell-size").
+std::string InCliTerms(std::string message);
+
+// An error message made safe for one terminal line (InCliTerms first): control characters,
 // DEL and bytes that are not valid UTF-8 (which come from the input a
 // message quotes) become \xNN, a library's internal tag such as
 // "[json.exception.parse_error.101] " is dropped, and the whole is cut at

@@ -430,7 +430,7 @@ fs::path HomeCacheRoot() {
   const char* xdg = std::getenv("XDG_CACHE_HOME");
   if (xdg && *xdg && fs::path(xdg).is_absolute()) return xdg;
   const char* home = std::getenv("HOME");
-  Require(home && *home, "model fetch: neither XDG_CACHE_HOME nor HOME is set; give --dir");
+  Require(home && *home, "model fetch: neither XDG_CACHE_HOME nor HOME is set; give a target directory");
   return fs::path(home) / ".cache";
 }
 
@@ -526,7 +526,7 @@ FetchResult FetchModel(const std::string& repo_id, const FetchOptions& options) 
     throw Error(repo_id + "@" + options.revision + " has no .safetensors weights (files: " + names +
                 "); convert a PyTorch checkpoint with tools/convert_checkpoint.py");
   }
-  Require(!result.files.empty(), repo_id + ": no file of the repository matches the --include patterns");
+  Require(!result.files.empty(), repo_id + ": no file of the repository matches the include patterns");
   for (const HubFile& file : result.files) {
     Require(IsSafeRelativePath(file.path), info_url + ": refusing the unsafe file name '" + file.path + "'");
   }

@@ -143,7 +143,7 @@ OccupancyMap ReadOccupancyMap(const fs::path& path, std::optional<double> resolu
     }
     map.image = ReadGreyImage(map.image_path);
   } else {
-    if (!resolution_m) throw FileError(path.string(), "an image map needs --resolution (metres per pixel)");
+    if (!resolution_m) throw FileError(path.string(), "an image map needs its resolution (resolution_m: metres per pixel)");
     map.resolution_m = *resolution_m;
     map.image_path = path;
     if (!fs::exists(path)) throw FileError(path.string(), "no such file");

@@ -138,7 +138,7 @@ GridSpec FloorGridSpec(const PointCloud& cloud, const FloorBand& floor, const Ma
   if (w > static_cast<double>(options.max_cells_per_side) || h > static_cast<double>(options.max_cells_per_side)) {
     throw Error("floor " + std::to_string(floor.index) + " needs a grid of " + std::to_string(static_cast<long long>(w)) + " x " +
                 std::to_string(static_cast<long long>(h)) + " cells at " + std::to_string(options.cell_m) +
-                " m, more than " + std::to_string(options.max_cells_per_side) + " per side; use a larger --cell-size");
+                " m, more than " + std::to_string(options.max_cells_per_side) + " per side; use a larger cell size (maps.cell_m)");
   }
   spec.width = std::max(1, static_cast<int>(w));
   spec.height = std::max(1, static_cast<int>(h));

@@ -52,7 +52,7 @@ std::string SensorFrame::UnitsName() const {
 std::string SensorFrame::Describe() const {
   const std::string unit_words = metres_per_unit == 0.001 ? "millimetres" : metres_per_unit == 0.01 ? "centimetres" : "metres";
   std::string text = "input frame: " + UpName() + " up (" + (up_detected ? "detected" : "given") + ")";
-  if (up_uncertain) text += ", another axis was nearly as likely: pass --up to be sure";
+  if (up_uncertain) text += ", another axis was nearly as likely: give the up axis to be sure";
   text += ", " + unit_words + " (";
   if (!units_detected) {
     text += "given)";

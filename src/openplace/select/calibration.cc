@@ -493,7 +493,7 @@ Calibration CalibrateMaps(std::vector<BuildingMap>& maps, const std::vector<Buil
     SampleSet candidate = typing_kind == "prototypes"
                               ? BuildSamples(pointers, truths, instructions, encoder, nullptr, &prototypes)
                               : BuildSamples(pointers, truths, instructions, encoder, &examples, nullptr, true);
-    Require(!candidate.samples.empty(), "calibrate: no instruction has a right room in any map (check --truth and room_types)");
+    Require(!candidate.samples.empty(), "calibrate: no instruction has a right room in any map (check the truth files and the instructions' room_types)");
     std::vector<ScoringSample> fit;
     for (const auto& s : candidate.samples) {
       if (maps.size() < 2 || validation[size_t(s.building)]) fit.push_back({s.building, s.evidence, s.truth});
