@@ -9,6 +9,10 @@ if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 
+# Installed binaries keep the run path of libraries outside the build tree
+# (Debian's OpenBLAS lives in its own directory).
+set(CMAKE_INSTALL_RPATH_USE_LINK_PATH TRUE)
+
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM)
   set(CMAKE_CXX_COMPILER_LAUNCHER "${CCACHE_PROGRAM}")
@@ -108,6 +112,25 @@ if(OPENPLACE_BUILD_TESTS)
 endif()
 if(OPENPLACE_PYTHON)
   add_subdirectory(python)
+endif()
+
+# `cmake --install build [--prefix P]`: the binary, the shipped data (found by
+# the binary as ../share/openplace), the stage libraries and their headers.
+include(GNUInstallDirs)
+install(TARGETS openplace RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY data/ DESTINATION ${CMAKE_INSTALL_DATADIR}/openplace)
+install(DIRECTORY src/openplace/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/openplace
+        FILES_MATCHING PATTERN "*.h"
+        PATTERN "testing" EXCLUDE PATTERN "cli" EXCLUDE PATTERN "fake_hub.h" EXCLUDE)
+install(FILES ${PROJECT_BINARY_DIR}/src/openplace/util/generated/openplace/util/version.h
+        DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/openplace/util)
+install(TARGETS openplace_util openplace_geometry openplace_io openplace_synth openplace_segment openplace_plans
+                openplace_snap openplace_hub openplace_encode openplace_detect openplace_eval openplace_select
+                openplace_serve
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+if(OPENPLACE_BUILD_TESTS)
+  add_test(NAME Install.IntoAPrefix
+           COMMAND sh ${PROJECT_SOURCE_DIR}/tests/scripts/install_check.sh ${CMAKE_COMMAND} ${PROJECT_BINARY_DIR})
 endif()
 if(OPENPLACE_BUILD_FUZZ)
   add_subdirectory(fuzz)
