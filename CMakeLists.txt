@@ -79,12 +79,17 @@ if(OPENPLACE_BUILD_TESTS)
 endif()
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)  # openplace serve; the hub tests' fake hub
 
-# openplace_add_library(NAME SOURCES ... DEPS ...): one CMake target per stage.
+# openplace_add_library(NAME SOURCES ... DEPS ... [PRIVATE_DEPS ...]): one CMake target per stage.
+# DEPS are what its headers use (the stages below it, Eigen, nlohmann-json): users get them too;
+# PRIVATE_DEPS only its sources (libpng, OpenBLAS, libcurl, ...): users link them, never include them.
 function(openplace_add_library name)
-  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
+  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS;PRIVATE_DEPS" ${ARGN})
   add_library(${name} STATIC ${ARG_SOURCES})
   target_include_directories(${name} PUBLIC ${PROJECT_SOURCE_DIR}/src)
   target_link_libraries(${name} PUBLIC ${ARG_DEPS})
+  if(ARG_PRIVATE_DEPS)
+    target_link_libraries(${name} PRIVATE ${ARG_PRIVATE_DEPS})
+  endif()
 endfunction()
 
 # openplace_add_test(NAME SOURCES ... DEPS ...): a GoogleTest executable run by ctest.

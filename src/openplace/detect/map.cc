@@ -10,7 +10,7 @@
 
 #include "openplace/io/json_number.h"
 #include "openplace/segment/region_detector.h"
-#include "openplace/synth/catalogue.h"
+#include "openplace/io/room_types.h"
 #include "openplace/segment/overlay.h"
 #include "openplace/util/atomic_file.h"
 #include "openplace/util/error.h"
@@ -48,7 +48,7 @@ std::string BuildingMap::Typing() const {
   return "none";
 }
 
-std::vector<std::string> DefaultRoomTypes() { return synth::RoomTypes(); }
+std::vector<std::string> DefaultRoomTypes() { return RoomTypes(); }
 
 std::vector<double> ViewPrototypeCosines(const MapRoom& room, const EmbeddingMatrix& prototypes) {
   std::vector<double> cosines(size_t(prototypes.rows()), -1.0);

@@ -144,7 +144,7 @@ struct BuildOptions {
   void Check() const;
 };
 
-// The room types of the synthetic generator, which the instruction bank uses.
+// RoomTypes() (io/room_types.h): the vocabulary of the instruction bank.
 std::vector<std::string> DefaultRoomTypes();
 
 // Segments (unless `rooms` is given), snaps and encodes. `snapshot_dir`, when

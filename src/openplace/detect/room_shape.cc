@@ -7,7 +7,7 @@
 
 #include "openplace/segment/grid.h"
 #include "openplace/segment/region_detector.h"
-#include "openplace/synth/catalogue.h"
+#include "openplace/io/room_types.h"
 #include "openplace/util/atomic_file.h"
 #include "openplace/util/data_dir.h"
 #include "openplace/util/error.h"
@@ -48,7 +48,7 @@ const std::vector<std::string>& RoomShapeFeatureNames() {
 }
 
 std::string ShapePriorType(const std::string& type) {
-  const auto& types = synth::RoomTypes();
+  const auto& types = RoomTypes();
   if (std::find(types.begin(), types.end(), type) != types.end()) return type;
   if (type == "restroom" || type == "toilet") return "bathroom";
   if (type == "hallway" || type == "entrance" || type == "hall") return "corridor";

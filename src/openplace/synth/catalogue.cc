@@ -4,12 +4,6 @@
 
 namespace openplace::synth {
 
-const std::vector<std::string>& RoomTypes() {
-  static const std::vector<std::string> types = {"bedroom",     "bathroom", "kitchen", "dining room", "living room",
-                                                 "office",      "corridor", "laundry room", "closet"};
-  return types;
-}
-
 namespace {
 using M = Material;
 // Shorthands for common shapes.

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "openplace/io/point_cloud.h"
+#include "openplace/io/room_types.h"
 
 namespace openplace::synth {
 
@@ -22,8 +23,8 @@ inline constexpr int kClassDoorFrame = 4;
 inline constexpr int kClassWindow = 5;
 inline constexpr int kFirstObjectClass = 6;
 
-// The room types the generator draws, with their exact truth.json names.
-const std::vector<std::string>& RoomTypes();
+// The room types the generator draws are RoomTypes() (io/room_types.h), with
+// their exact truth.json names.
 
 enum class Placement {
   kWall,   // back against a wall
