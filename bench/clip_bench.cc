@@ -70,12 +70,16 @@ int main(int argc, char** argv) {
   std::vector<float> a(size_t(n) * n, 1.0f), b(size_t(n) * n, 1.0f), out(size_t(n) * n);
   cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, n, n, n, 1, a.data(), n, b.data(), n, 0, out.data(), n);
   const auto s = std::chrono::steady_clock::now();
-  for (int r = 0; r < 5; ++r) cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, n, n, n, 1, a.data(), n, b.data(), n, 0, out.data(), n);
-  const double sgemm_gflops = 5 * 2.0 * n * n * n / std::chrono::duration<double>(std::chrono::steady_clock::now() - s).count() / 1e9;
+  for (int r = 0; r < 5; ++r)
+    cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, n, n, n, 1, a.data(), n, b.data(), n, 0, out.data(), n);
+  const double sgemm_gflops =
+      5 * 2.0 * n * n * n / std::chrono::duration<double>(std::chrono::steady_clock::now() - s).count() / 1e9;
   const double rss_after_towers = rss_towers;  // every weight page touched by now
-  std::printf("{\"load_s\": %.3f, \"rss_after_load_mb\": %.1f, \"rss_after_towers_mb\": %.1f, \"image_s\": [%.5f, %.5f], "
-              "\"text_s\": [%.5f, %.5f], \"text_to_end_s\": [%.5f, %.5f], \"end_token\": %d, \"sgemm_gflops\": %.1f, \"threads\": %d}\n",
-              load_s, rss_after_load, rss_after_towers, image1, image8, text1, text8, short1, short8, 12, sgemm_gflops,
-              openblas_get_num_threads());
+  std::printf(
+      "{\"load_s\": %.3f, \"rss_after_load_mb\": %.1f, \"rss_after_towers_mb\": %.1f, \"image_s\": [%.5f, %.5f], "
+      "\"text_s\": [%.5f, %.5f], \"text_to_end_s\": [%.5f, %.5f], \"end_token\": %d, \"sgemm_gflops\": %.1f, "
+      "\"threads\": %d}\n",
+      load_s, rss_after_load, rss_after_towers, image1, image8, text1, text8, short1, short8, 12, sgemm_gflops,
+      openblas_get_num_threads());
   return 0;
 }

@@ -57,22 +57,38 @@ void SetOption(const std::string& kv) {
   const std::string k = kv.substr(0, eq);
   const double v = std::atof(kv.c_str() + eq + 1);
   auto& o = g_lexical;
-  if (k == "dimension") o.dimension = int(v);
-  else if (k == "hypernym_depth") o.hypernym_depth = int(v);
-  else if (k == "hypernym_decay") o.hypernym_decay = v;
-  else if (k == "relation_weight") o.relation_weight = v;
-  else if (k == "gloss_weight") o.gloss_weight = v;
-  else if (k == "gloss_hypernym_depth") o.gloss_hypernym_depth = int(v);
-  else if (k == "mention_weight") o.mention_weight = v;
-  else if (k == "mention_hypernym_depth") o.mention_hypernym_depth = int(v);
-  else if (k == "sense_rank_decay") o.sense_rank_decay = v;
-  else if (k == "frequency_weighting") o.frequency_weighting = v != 0;
-  else if (k == "specificity_weighting") o.specificity_weighting = v != 0;
-  else if (k == "view_share_exponent") o.view_share_exponent = v;
-  else if (k == "logit_scale") o.logit_scale = v;
-  else if (k == "center_rooms") g_center_rooms = v != 0;
-  else if (k == "center_types") g_center_types = v != 0;
-  else throw Error("unknown option " + k);
+  if (k == "dimension")
+    o.dimension = int(v);
+  else if (k == "hypernym_depth")
+    o.hypernym_depth = int(v);
+  else if (k == "hypernym_decay")
+    o.hypernym_decay = v;
+  else if (k == "relation_weight")
+    o.relation_weight = v;
+  else if (k == "gloss_weight")
+    o.gloss_weight = v;
+  else if (k == "gloss_hypernym_depth")
+    o.gloss_hypernym_depth = int(v);
+  else if (k == "mention_weight")
+    o.mention_weight = v;
+  else if (k == "mention_hypernym_depth")
+    o.mention_hypernym_depth = int(v);
+  else if (k == "sense_rank_decay")
+    o.sense_rank_decay = v;
+  else if (k == "frequency_weighting")
+    o.frequency_weighting = v != 0;
+  else if (k == "specificity_weighting")
+    o.specificity_weighting = v != 0;
+  else if (k == "view_share_exponent")
+    o.view_share_exponent = v;
+  else if (k == "logit_scale")
+    o.logit_scale = v;
+  else if (k == "center_rooms")
+    g_center_rooms = v != 0;
+  else if (k == "center_types")
+    g_center_types = v != 0;
+  else
+    throw Error("unknown option " + k);
 }
 
 int Quality(int buildings, bool segmented, const fs::path& instructions_path) {
@@ -83,7 +99,8 @@ int Quality(int buildings, bool segmented, const fs::path& instructions_path) {
   // Instruction top-1: per primary type (the bank file's type), hits / trials.
   std::map<std::string, std::pair<int, int>> top1;
   std::map<std::string, std::map<std::string, int>> wrong;
-  std::map<std::string, double> chance;  // expected top-1 of a random room  // bank file -> wrongly chosen type -> count
+  std::map<std::string, double>
+      chance;  // expected top-1 of a random room  // bank file -> wrongly chosen type -> count
   const EmbeddingMatrix texts = [&] {
     std::vector<std::string> t;
     for (const auto& i : bank) t.push_back(i.text);
@@ -98,13 +115,15 @@ int Quality(int buildings, bool segmented, const fs::path& instructions_path) {
     options.center_rooms = g_center_rooms;
     options.center_types = g_center_types;
     const auto t0 = std::chrono::steady_clock::now();
-    const BuildingMap map = BuildMap(scene.cloud, segmented ? std::nullopt : std::optional(scene.truth), encoder, options);
+    const BuildingMap map =
+        BuildMap(scene.cloud, segmented ? std::nullopt : std::optional(scene.truth), encoder, options);
     build_seconds += Seconds(t0);
     rooms += int(map.layout.rooms.size());
     for (auto& item : MapClassificationItems(map, scene.truth, types, nullptr)) items.push_back(std::move(item));
     // The type of each map room: its matched truth room's.
     std::map<int, std::string> truth_type;
-    for (const RoomMatch& m : MatchRooms(map.layout, scene.truth)) truth_type[m.pred_id] = scene.truth.FindRoom(m.truth_id)->type;
+    for (const RoomMatch& m : MatchRooms(map.layout, scene.truth))
+      truth_type[m.pred_id] = scene.truth.FindRoom(m.truth_id)->type;
     std::vector<std::string> present;
     for (const auto& r : scene.truth.rooms) present.push_back(r.type);
     for (size_t q = 0; q < bank.size(); ++q) {
@@ -123,7 +142,8 @@ int Quality(int buildings, bool segmented, const fs::path& instructions_path) {
       int right = 0;
       for (const auto& r : map.layout.rooms) {
         const auto tt = truth_type.find(r.id);
-        right += tt != truth_type.end() && std::find(ins.room_types.begin(), ins.room_types.end(), tt->second) != ins.room_types.end();
+        right += tt != truth_type.end() &&
+                 std::find(ins.room_types.begin(), ins.room_types.end(), tt->second) != ins.room_types.end();
       }
       chance[key] += double(right) / double(map.layout.rooms.size());
       if (!hit) ++wrong[key][it == truth_type.end() ? "(unmatched)" : it->second];
@@ -133,10 +153,12 @@ int Quality(int buildings, bool segmented, const fs::path& instructions_path) {
   std::printf("\n### Room-type classification, %d synthetic buildings, %s rooms, lexical encoder\n\n", buildings,
               segmented ? "segmented" : "truth");
   std::printf("| type | support | P | R | F1 | AP |\n|---|---|---|---|---|---|\n");
-  for (const auto& t : m.per_type) std::printf("| %s | %d | %.3f | %.3f | %.3f | %.3f |\n", t.type.c_str(), t.support, t.precision, t.recall, t.f1, t.ap);
+  for (const auto& t : m.per_type)
+    std::printf("| %s | %d | %.3f | %.3f | %.3f | %.3f |\n", t.type.c_str(), t.support, t.precision, t.recall, t.f1,
+                t.ap);
   std::printf("| **weighted** | %d | %.3f | %.3f | %.3f | mAP %.3f |\n", m.rooms, m.precision, m.recall, m.f1, m.map);
-  std::printf("\naccuracy %.3f over %d matched rooms (%d map rooms); build %.2f s per building\n", m.accuracy, m.rooms, rooms,
-              build_seconds / buildings);
+  std::printf("\naccuracy %.3f over %d matched rooms (%d map rooms); build %.2f s per building\n", m.accuracy, m.rooms,
+              rooms, build_seconds / buildings);
   std::printf("\nconfusion (rows truth, columns predicted):\n\n| truth \\ pred |");
   for (const auto& t : types) std::printf(" %.6s |", t.c_str());
   std::printf("\n|---|");
@@ -147,7 +169,9 @@ int Quality(int buildings, bool segmented, const fs::path& instructions_path) {
     for (const int c : m.confusion[r]) std::printf(" %d |", c);
     std::printf("\n");
   }
-  std::printf("\n### Instructions whose top-scored room is of a right type\n\n| bank file | instructions x buildings | top-1 right | random room | most frequent wrong pick |\n|---|---|---|---|---|\n");
+  std::printf(
+      "\n### Instructions whose top-scored room is of a right type\n\n| bank file | instructions x buildings | top-1 "
+      "right | random room | most frequent wrong pick |\n|---|---|---|---|---|\n");
   int hits = 0, trials = 0;
   double chance_total = 0;
   for (const auto& [key, v] : top1) {
@@ -193,7 +217,8 @@ int Speed(uint64_t points) {
     const double s = Seconds(t0);
     const double rate = double(pts.size()) * cameras.cameras.size() * reps / s;
     std::printf("| measure | value |\n|---|---|\n");
-    std::printf("| splatting, 1 thread, %zu-point room, 336x336 | %.1f M points/s per core |\n", pts.size(), rate / 1e6);
+    std::printf("| splatting, 1 thread, %zu-point room, 336x336 | %.1f M points/s per core |\n", pts.size(),
+                rate / 1e6);
   }
   // 2. A whole building: snap every room versus reading the PLY.
   synth::SynthOptions o;
@@ -217,18 +242,22 @@ int Speed(uint64_t points) {
   });
   const double snap_s = Seconds(t0);
   std::printf("| read %zu-point 2-floor PLY | %.2f s |\n", cloud.size(), read_s);
-  std::printf("| snap all %zu rooms (%zu views, %d threads) | %.2f s (%.2fx the read) |\n", scene.truth.rooms.size(), views,
-              DefaultThreadCount(), snap_s, snap_s / read_s);
-  std::printf("| building splat throughput | %.1f M points/s per core |\n", rendered / snap_s / DefaultThreadCount() / 1e6);
+  std::printf("| snap all %zu rooms (%zu views, %d threads) | %.2f s (%.2fx the read) |\n", scene.truth.rooms.size(),
+              views, DefaultThreadCount(), snap_s, snap_s / read_s);
+  std::printf("| building splat throughput | %.1f M points/s per core |\n",
+              rendered / snap_s / DefaultThreadCount() / 1e6);
   fs::remove_all(dir);
   // 3. Text encoding.
   const LexicalEncoder encoder;
   std::vector<std::string> texts;
   const std::vector<std::string> a = {"I'm", "we", "please", "quickly", "I want to", "where can I", "take me to"};
-  const std::vector<std::string> b = {"eat", "sleep", "wash", "cook", "read", "work", "rest", "watch", "store", "dress"};
-  const std::vector<std::string> c = {"something", "a sandwich", "my clothes", "the dishes", "a movie", "my hands",
-                                      "the boxes", "a letter", "the guests", "some soup"};
-  for (const auto& x : a) for (const auto& y : b) for (const auto& z : c) texts.push_back(x + " " + y + " " + z);
+  const std::vector<std::string> b = {"eat",  "sleep", "wash",  "cook",  "read",
+                                      "work", "rest",  "watch", "store", "dress"};
+  const std::vector<std::string> c = {"something", "a sandwich", "my clothes", "the dishes", "a movie",
+                                      "my hands",  "the boxes",  "a letter",   "the guests", "some soup"};
+  for (const auto& x : a)
+    for (const auto& y : b)
+      for (const auto& z : c) texts.push_back(x + " " + y + " " + z);
   t0 = std::chrono::steady_clock::now();
   encoder.EncodeTexts(texts);
   const double cold = Seconds(t0);
@@ -239,7 +268,8 @@ int Speed(uint64_t points) {
     ++rounds;
   }
   const double warm = Seconds(t0) / rounds;
-  std::printf("| lexical text encoding, %zu texts, first time (WordNet lookups) | %.0f texts/s |\n", texts.size(), texts.size() / cold);
+  std::printf("| lexical text encoding, %zu texts, first time (WordNet lookups) | %.0f texts/s |\n", texts.size(),
+              texts.size() / cold);
   std::printf("| lexical text encoding, words seen before | %.0f texts/s |\n", texts.size() / warm);
   return 0;
 }
@@ -248,7 +278,8 @@ int Speed(uint64_t points) {
 
 int main(int argc, char** argv) {
   if (argc < 2) {
-    std::fprintf(stderr, "usage: %s quality [--buildings N] [--segmented] [--instructions DIR] | speed [--points N]\n", argv[0]);
+    std::fprintf(stderr, "usage: %s quality [--buildings N] [--segmented] [--instructions DIR] | speed [--points N]\n",
+                 argv[0]);
     return 2;
   }
   const std::string mode = argv[1];
@@ -258,11 +289,16 @@ int main(int argc, char** argv) {
   fs::path instructions = fs::path(OPENPLACE_SOURCE_DIR) / "data" / "instructions";
   for (int i = 2; i < argc; ++i) {
     const std::string arg = argv[i];
-    if (arg == "--buildings" && i + 1 < argc) buildings = std::atoi(argv[++i]);
-    else if (arg == "--segmented") segmented = true;
-    else if (arg == "--points" && i + 1 < argc) points = std::strtoull(argv[++i], nullptr, 10);
-    else if (arg == "--instructions" && i + 1 < argc) instructions = argv[++i];
-    else if (arg == "--opt" && i + 1 < argc) SetOption(argv[++i]);
+    if (arg == "--buildings" && i + 1 < argc)
+      buildings = std::atoi(argv[++i]);
+    else if (arg == "--segmented")
+      segmented = true;
+    else if (arg == "--points" && i + 1 < argc)
+      points = std::strtoull(argv[++i], nullptr, 10);
+    else if (arg == "--instructions" && i + 1 < argc)
+      instructions = argv[++i];
+    else if (arg == "--opt" && i + 1 < argc)
+      SetOption(argv[++i]);
     else {
       std::fprintf(stderr, "unknown argument %s\n", arg.c_str());
       return 2;

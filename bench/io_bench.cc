@@ -21,8 +21,9 @@ int main(int argc, char** argv) {
     cloud.colors.resize(n);
     Rng rng(1);
     for (size_t i = 0; i < n; ++i) {
-      cloud.positions[i] = Eigen::Vector3f(static_cast<float>(rng.Uniform(0, 60)), static_cast<float>(rng.Uniform(0, 40)),
-                                           static_cast<float>(rng.Uniform(0, 6)));
+      cloud.positions[i] =
+          Eigen::Vector3f(static_cast<float>(rng.Uniform(0, 60)), static_cast<float>(rng.Uniform(0, 40)),
+                          static_cast<float>(rng.Uniform(0, 6)));
       const uint64_t c = rng.Next();
       cloud.colors[i] = {static_cast<uint8_t>(c), static_cast<uint8_t>(c >> 8), static_cast<uint8_t>(c >> 16)};
     }
@@ -43,8 +44,8 @@ int main(int argc, char** argv) {
     }
     rusage usage{};
     getrusage(RUSAGE_SELF, &usage);
-    std::printf("{\"seconds\": %.6f, \"points\": %zu, \"points_bytes\": %zu, \"peak_rss_bytes\": %ld}\n", best, points, bytes,
-                usage.ru_maxrss * 1024L);
+    std::printf("{\"seconds\": %.6f, \"points\": %zu, \"points_bytes\": %zu, \"peak_rss_bytes\": %ld}\n", best, points,
+                bytes, usage.ru_maxrss * 1024L);
     return 0;
   }
   std::fprintf(stderr, "usage: openplace_io_bench write FILE N | read FILE [REPEATS]\n");

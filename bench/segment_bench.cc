@@ -3,7 +3,8 @@
 //       N seeded buildings (1-3 floors, 5-25 rooms per floor, furniture, doors,
 //       open plans, scanner sampling with noise); border+density and the
 //       density-only ablation.
-//   openplace_segment_bench ipa [--data DIR] [--wall-gap M] [--gap-stub M] [--gap-thickness M] [--gap-side M] [--gap-open M]
+//   openplace_segment_bench ipa [--data DIR] [--wall-gap M] [--gap-stub M] [--gap-thickness M] [--gap-side M]
+//   [--gap-open M]
 //       the ipa_room_segmentation maps (empty and _furnitures), ground truth
 //       from the empty map's *_gt_segmentation.png; the flags override the
 //       2D wall-gap closing (SegmentOptions::map_wall_gap_m, 0 = off, and the
@@ -33,8 +34,8 @@ double Seconds(std::chrono::steady_clock::time_point t0) {
 }
 
 void Row(const char* name, const SegmentMetrics& m, double seconds) {
-  std::printf("| %s | %d | %d | %.3f | %.3f | %.3f | %.3f | %.3f | %.3f | %.3f | %.2f |\n", name, m.predicted, m.truth, m.ap50,
-              m.precision50, m.recall50, m.f1_50, m.miou, m.area_precision, m.area_recall, seconds);
+  std::printf("| %s | %d | %d | %.3f | %.3f | %.3f | %.3f | %.3f | %.3f | %.3f | %.2f |\n", name, m.predicted, m.truth,
+              m.ap50, m.precision50, m.recall50, m.f1_50, m.miou, m.area_precision, m.area_recall, seconds);
 }
 
 void Header(const char* first) {
@@ -113,7 +114,8 @@ int Ipa(const fs::path& data, const SegmentOptions& options) {
       const FloorSegmentation& floor = seg.floors[0];
       std::map<int, double> scores;
       for (const RoomInfo& r : seg.layout.rooms) scores[r.id] = r.score.value_or(0);
-      const LabelGrid truth = TruthFromSegmentationImage((dir / (name + "_gt_segmentation.png")).string(), floor.rooms.spec);
+      const LabelGrid truth =
+          TruthFromSegmentationImage((dir / (name + "_gt_segmentation.png")).string(), floor.rooms.spec);
       const SegmentMetrics m = EvaluateLabels(floor.rooms, truth, scores);
       all.push_back(m);
       times.push_back(s);
@@ -130,7 +132,9 @@ int Ipa(const fs::path& data, const SegmentOptions& options) {
 
 int main(int argc, char** argv) {
   if (argc < 2) {
-    std::fprintf(stderr, "usage: openplace_segment_bench synthetic [--buildings N] [--verbose] [--scan-wall-gap M] | ipa [--data DIR] [--wall-gap M] [--gap-stub M] [--gap-thickness M] [--gap-side M] [--gap-open M]\n");
+    std::fprintf(stderr,
+                 "usage: openplace_segment_bench synthetic [--buildings N] [--verbose] [--scan-wall-gap M] | ipa "
+                 "[--data DIR] [--wall-gap M] [--gap-stub M] [--gap-thickness M] [--gap-side M] [--gap-open M]\n");
     return 2;
   }
   const std::string mode = argv[1];
@@ -140,15 +144,24 @@ int main(int argc, char** argv) {
   SegmentOptions map_options;
   for (int i = 2; i < argc; ++i) {
     const std::string a = argv[i];
-    if (a == "--buildings" && i + 1 < argc) buildings = std::atoi(argv[++i]);
-    else if (a == "--verbose") verbose = true;
-    else if (a == "--data" && i + 1 < argc) data = argv[++i];
-    else if (a == "--wall-gap" && i + 1 < argc) map_options.map_wall_gap_m = std::atof(argv[++i]);
-    else if (a == "--scan-wall-gap" && i + 1 < argc) map_options.detector.wall_gap_max_m = std::atof(argv[++i]);
-    else if (a == "--gap-stub" && i + 1 < argc) map_options.detector.wall_gap_min_stub_m = std::atof(argv[++i]);
-    else if (a == "--gap-thickness" && i + 1 < argc) map_options.detector.wall_gap_max_thickness_m = std::atof(argv[++i]);
-    else if (a == "--gap-side" && i + 1 < argc) map_options.detector.wall_gap_min_side_m = std::atof(argv[++i]);
-    else if (a == "--gap-open" && i + 1 < argc) map_options.detector.wall_gap_open_m = std::atof(argv[++i]);
+    if (a == "--buildings" && i + 1 < argc)
+      buildings = std::atoi(argv[++i]);
+    else if (a == "--verbose")
+      verbose = true;
+    else if (a == "--data" && i + 1 < argc)
+      data = argv[++i];
+    else if (a == "--wall-gap" && i + 1 < argc)
+      map_options.map_wall_gap_m = std::atof(argv[++i]);
+    else if (a == "--scan-wall-gap" && i + 1 < argc)
+      map_options.detector.wall_gap_max_m = std::atof(argv[++i]);
+    else if (a == "--gap-stub" && i + 1 < argc)
+      map_options.detector.wall_gap_min_stub_m = std::atof(argv[++i]);
+    else if (a == "--gap-thickness" && i + 1 < argc)
+      map_options.detector.wall_gap_max_thickness_m = std::atof(argv[++i]);
+    else if (a == "--gap-side" && i + 1 < argc)
+      map_options.detector.wall_gap_min_side_m = std::atof(argv[++i]);
+    else if (a == "--gap-open" && i + 1 < argc)
+      map_options.detector.wall_gap_open_m = std::atof(argv[++i]);
     else {
       std::fprintf(stderr, "unknown option %s\n", a.c_str());
       return 2;

@@ -27,8 +27,9 @@ int main(int argc, char** argv) {
   // A map whose representatives are embeddings of real labelled "views"
   // (random mixes of the synthetic catalogue's class names), so their
   // sparsity is the lexical encoder's.
-  const std::vector<std::string> classes = {"wall", "floor", "ceiling", "bed", "sofa", "toilet", "stove", "desk",
-                                            "chair", "shelf", "washing machine", "refrigerator", "bathtub", "tv"};
+  const std::vector<std::string> classes = {
+      "wall",  "floor", "ceiling",         "bed",          "sofa",    "toilet", "stove", "desk",
+      "chair", "shelf", "washing machine", "refrigerator", "bathtub", "tv"};
   auto class_names = std::make_shared<std::map<int32_t, std::string>>();
   for (size_t c = 0; c < classes.size(); ++c) (*class_names)[int32_t(c)] = classes[c];
   BuildingMap map;
@@ -59,7 +60,8 @@ int main(int argc, char** argv) {
     room.embedding.representatives = encoder.EncodeViews(pointers);
     room.embedding.views = room.embedding.informative_views = 3;
     double total = 0;
-    for (size_t t = 0; t < map.posterior_types.size(); ++t) total += room.type_probabilities.emplace_back(rng.Uniform());
+    for (size_t t = 0; t < map.posterior_types.size(); ++t)
+      total += room.type_probabilities.emplace_back(rng.Uniform());
     for (double& p : room.type_probabilities) p /= total;
     map.rooms.push_back(room);
   }
@@ -67,8 +69,9 @@ int main(int argc, char** argv) {
   const double density = double((map.query_matrix.array() != 0).count()) / double(map.query_matrix.size());
   std::printf("representatives: %lld x %lld, %.1f %% non-zero\n\n", static_cast<long long>(map.query_matrix.rows()),
               static_cast<long long>(map.query_matrix.cols()), 100 * density);
-  std::vector<std::string> texts = {"I'm feeling hungry", "I need to use the toilet", "time to sleep",
-                                    "where can I wash my clothes", "let's watch a movie", "I need to print a document"};
+  std::vector<std::string> texts = {"I'm feeling hungry",  "I need to use the toilet",
+                                    "time to sleep",       "where can I wash my clothes",
+                                    "let's watch a movie", "I need to print a document"};
   const EmbeddingMatrix embedded = encoder.EncodeTexts(texts);
   const TypeTexts type_texts = TypeTexts::PerType(EncodeTypes(encoder, map.vocabulary));
   Calibration calibration;
@@ -85,7 +88,8 @@ int main(int argc, char** argv) {
     c->raps.raps = {0.01, 2};
   }
   std::printf("| method | rooms | queries/s (excluding text encoding) | us/query |\n|---|---|---|---|\n");
-  for (const ConformalMethod method : {ConformalMethod::kAcp, ConformalMethod::kRaps, ConformalMethod::kCp, ConformalMethod::kTop1}) {
+  for (const ConformalMethod method :
+       {ConformalMethod::kAcp, ConformalMethod::kRaps, ConformalMethod::kCp, ConformalMethod::kTop1}) {
     QueryOptions options;
     options.method = method;
     options.alpha = 0.1;
@@ -94,11 +98,13 @@ int main(int argc, char** argv) {
     double seconds = 0;
     while (seconds < 1.5) {
       for (Eigen::Index q = 0; q < embedded.rows(); ++q, ++n) {
-        sink += QueryEmbedded(map, &calibration, texts[size_t(q)], embedded.row(q).transpose(), type_texts, options).rooms.size();
+        sink += QueryEmbedded(map, &calibration, texts[size_t(q)], embedded.row(q).transpose(), type_texts, options)
+                    .rooms.size();
       }
       seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     }
-    std::printf("| %s | %d | %.0f | %.1f |\n", ConformalMethodName(method).c_str(), rooms, n / seconds, 1e6 * seconds / n);
+    std::printf("| %s | %d | %.0f | %.1f |\n", ConformalMethodName(method).c_str(), rooms, n / seconds,
+                1e6 * seconds / n);
     if (sink == 0) std::printf("(no rooms selected)\n");
   }
   // The same with a dense text embedding (as a vision-language model gives).

@@ -4,7 +4,8 @@
 // /query for S seconds, with instructions drawn from a small repeated pool
 // or all distinct. The peer is what a robot had before: one `openplace query`
 // process per question, measured in the same run.
-//   openplace_serve_bench MAPDIR [--connections 64] [--seconds 30] [--cli-runs 5] [--max-requests N] [--compute-slots K]
+//   openplace_serve_bench MAPDIR [--connections 64] [--seconds 30] [--cli-runs 5] [--max-requests N] [--compute-slots
+//   K]
 // Eigen (through commands.h) before httplib.h: glibc's <resolv.h>, which
 // httplib includes, defines the macro _res, a parameter name in Eigen.
 #include "openplace/cli/commands.h"
@@ -42,8 +43,8 @@ double Percentile(std::vector<double> v, double p) {
 
 LoadResult Load(int port, int connections, double seconds, size_t max_requests, bool distinct) {
   static const std::vector<std::string> pool = {
-      "I need to use the toilet", "time to sleep", "I'm feeling hungry", "where can I wash my clothes",
-      "I want to watch a movie",  "where is my desk", "I need a shower",  "where do we eat our meals"};
+      "I need to use the toilet", "time to sleep",    "I'm feeling hungry", "where can I wash my clothes",
+      "I want to watch a movie",  "where is my desk", "I need a shower",    "where do we eat our meals"};
   std::atomic<size_t> sent{0}, ok{0}, errors{0}, serial{0};
   std::mutex mutex;
   LoadResult result;
@@ -87,7 +88,10 @@ LoadResult Load(int port, int connections, double seconds, size_t max_requests, 
 
 int main(int argc, char** argv) {
   if (argc < 2) {
-    std::fprintf(stderr, "usage: %s MAPDIR [--connections 64] [--seconds 30] [--cli-runs 5] [--max-requests N] [--compute-slots K]\n", argv[0]);
+    std::fprintf(
+        stderr,
+        "usage: %s MAPDIR [--connections 64] [--seconds 30] [--cli-runs 5] [--max-requests N] [--compute-slots K]\n",
+        argv[0]);
     return 2;
   }
   const std::string map = argv[1];
@@ -97,11 +101,16 @@ int main(int argc, char** argv) {
   int compute_slots = 0;  // the server's default (hardware threads); 64: every connection computes at once
   for (int i = 2; i + 1 < argc; i += 2) {
     const std::string flag = argv[i];
-    if (flag == "--connections") connections = std::atoi(argv[i + 1]);
-    else if (flag == "--seconds") seconds = std::atof(argv[i + 1]);
-    else if (flag == "--cli-runs") cli_runs = std::atoi(argv[i + 1]);
-    else if (flag == "--max-requests") max_requests = size_t(std::atoll(argv[i + 1]));
-    else if (flag == "--compute-slots") compute_slots = std::atoi(argv[i + 1]);
+    if (flag == "--connections")
+      connections = std::atoi(argv[i + 1]);
+    else if (flag == "--seconds")
+      seconds = std::atof(argv[i + 1]);
+    else if (flag == "--cli-runs")
+      cli_runs = std::atoi(argv[i + 1]);
+    else if (flag == "--max-requests")
+      max_requests = size_t(std::atoll(argv[i + 1]));
+    else if (flag == "--compute-slots")
+      compute_slots = std::atoi(argv[i + 1]);
   }
   cli::InstallInterruptHandler();
   cli::InstallLogSink({true, false});  // quiet: no access log lines

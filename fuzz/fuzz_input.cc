@@ -16,8 +16,9 @@ struct Scratch {
   std::filesystem::path dir;
   Scratch() {
     std::error_code ec;
-    const std::filesystem::path base =
-        std::filesystem::is_directory("/dev/shm", ec) ? std::filesystem::path("/dev/shm") : std::filesystem::temp_directory_path();
+    const std::filesystem::path base = std::filesystem::is_directory("/dev/shm", ec)
+                                           ? std::filesystem::path("/dev/shm")
+                                           : std::filesystem::temp_directory_path();
     dir = base / ("openplace-fuzz-" + std::to_string(getpid()));
     std::filesystem::create_directories(dir);
   }

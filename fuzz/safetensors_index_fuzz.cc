@@ -1,6 +1,6 @@
 // Fuzz target: a sharded model: model.safetensors.index.json, then (after a ===== line) its shard shard-1.safetensors.
-#include "fuzz_input.h"
 #include <filesystem>
+#include "fuzz_input.h"
 
 #include "openplace/encode/safetensors.h"
 

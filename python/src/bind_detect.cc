@@ -125,7 +125,8 @@ class Map {
       PrepareCalibration();
       const Encoder& encoder = PrepareEncoder();
       if (!calibration_ && options.method != ConformalMethod::kTop1) throw Error(calibration_error_);
-      const QueryResult r = openplace::Query(map_, encoder, calibration_ ? &*calibration_ : nullptr, instruction, options);
+      const QueryResult r =
+          openplace::Query(map_, encoder, calibration_ ? &*calibration_ : nullptr, instruction, options);
       return QueryResultJson(r, calibration_path_);
     });
     return JsonToPython(result);
@@ -188,8 +189,8 @@ void BindDetect(py::module_& m) {
   py::class_<Map, std::shared_ptr<Map>>(m, "_Map")
       .def_static(
           "load",
-          [](const std::filesystem::path& dir, std::optional<std::filesystem::path> calibration, const std::string& model,
-             const std::filesystem::path& wordnet) {
+          [](const std::filesystem::path& dir, std::optional<std::filesystem::path> calibration,
+             const std::string& model, const std::filesystem::path& wordnet) {
             auto map = std::make_shared<Map>(WithoutGil([&] { return ReadMap(dir); }), dir);
             map->Configure(std::move(calibration), model, wordnet);
             return map;
@@ -200,8 +201,8 @@ void BindDetect(py::module_& m) {
           [](py::object input, const BuildOptions& build, const std::string& encoder, const std::string& model,
              const std::filesystem::path& wordnet, const std::filesystem::path& out,
              std::optional<std::filesystem::path> rooms, std::optional<std::filesystem::path> shape_prior,
-             bool no_shape_prior, bool ignore_labels, const SensorFrameOptions& frame, std::optional<double> resolution_m,
-             py::object progress) {
+             bool no_shape_prior, bool ignore_labels, const SensorFrameOptions& frame,
+             std::optional<double> resolution_m, py::object progress) {
             cli::BuildCommandOptions o;
             o.build = build;
             o.encoder.name = encoder;
@@ -226,7 +227,8 @@ void BindDetect(py::module_& m) {
               auto map = std::make_shared<Map>(WithoutGil([&] {
                                                  o.build.Check();
                                                  frame.Check();
-                                                 BuildingMap built = cli::BuildFromInput(o, std::move(cloud), reporter.Callback());
+                                                 BuildingMap built =
+                                                     cli::BuildFromInput(o, std::move(cloud), reporter.Callback());
                                                  // What the directory holds (stored numbers are rounded), so that
                                                  // queries answer as `openplace query` on it does.
                                                  return out.empty() ? built : ReadMap(out);
@@ -240,8 +242,8 @@ void BindDetect(py::module_& m) {
             }
           },
           py::arg("input"), py::arg("options"), py::arg("encoder"), py::arg("model"), py::arg("wordnet"),
-          py::arg("out"), py::arg("rooms"), py::arg("shape_prior"), py::arg("no_shape_prior"),
-          py::arg("ignore_labels"), py::arg("frame"), py::arg("resolution_m"), py::arg("progress"))
+          py::arg("out"), py::arg("rooms"), py::arg("shape_prior"), py::arg("no_shape_prior"), py::arg("ignore_labels"),
+          py::arg("frame"), py::arg("resolution_m"), py::arg("progress"))
       .def("configure", &Map::Configure, py::arg("calibration"), py::arg("model"), py::arg("wordnet"))
       .def("rooms", &Map::Rooms)
       .def("query", &Map::Query, py::arg("instruction"), py::arg("method"), py::arg("alpha"), py::arg("coverage"),

@@ -16,8 +16,8 @@ static_assert(sizeof(Rgb8) == 3, "colours must be packed r, g, b bytes");
 
 // Copies an (N, C) or (N,) array into `out` (N * C elements), checking its shape.
 template <typename T>
-void CopyColumns(const py::array_t<T, py::array::c_style | py::array::forcecast>& a, size_t columns, size_t expected_rows,
-                 const char* name, T* out) {
+void CopyColumns(const py::array_t<T, py::array::c_style | py::array::forcecast>& a, size_t columns,
+                 size_t expected_rows, const char* name, T* out) {
   const bool ok = columns == 0 ? a.ndim() == 1 : (a.ndim() == 2 && size_t(a.shape(1)) == columns);
   if (!ok) {
     throw Error(std::string("Cloud.from_numpy: ") + name + " must have shape " +
@@ -31,14 +31,16 @@ void CopyColumns(const py::array_t<T, py::array::c_style | py::array::forcecast>
 }
 
 PointCloud FromNumpy(const py::array_t<float, py::array::c_style | py::array::forcecast>& xyz, const py::object& rgb,
-                     const py::object& label, const py::object& instance, const std::map<int32_t, std::string>& class_names) {
+                     const py::object& label, const py::object& instance,
+                     const std::map<int32_t, std::string>& class_names) {
   PointCloud cloud;
   if (xyz.ndim() != 2 || xyz.shape(1) != 3) throw Error("Cloud.from_numpy: xyz must have shape (N, 3)");
   const size_t n = size_t(xyz.shape(0));
   cloud.positions.resize(n);
   CopyColumns<float>(xyz, 3, n, "xyz", cloud.positions.empty() ? nullptr : cloud.positions[0].data());
   for (size_t i = 0; i < n; ++i) {
-    if (!cloud.positions[i].allFinite()) throw Error("Cloud.from_numpy: xyz row " + std::to_string(i) + " is not finite");
+    if (!cloud.positions[i].allFinite())
+      throw Error("Cloud.from_numpy: xyz row " + std::to_string(i) + " is not finite");
   }
   if (!rgb.is_none()) {
     cloud.colors.resize(n);
@@ -62,8 +64,9 @@ PointCloud FromNumpy(const py::array_t<float, py::array::c_style | py::array::fo
 }  // namespace
 
 void BindIo(py::module_& m) {
-  py::class_<PointCloud, std::shared_ptr<PointCloud>>(m, "Cloud", "A point cloud: xyz in metres (z up once converted), "
-                                                                   "optional rgb, per-point label and instance ids.")
+  py::class_<PointCloud, std::shared_ptr<PointCloud>>(m, "Cloud",
+                                                      "A point cloud: xyz in metres (z up once converted), "
+                                                      "optional rgb, per-point label and instance ids.")
       .def(py::init<>())
       .def_static("from_numpy", &FromNumpy, py::arg("xyz"), py::arg("rgb") = py::none(), py::arg("label") = py::none(),
                   py::arg("instance") = py::none(), py::arg("class_names") = std::map<int32_t, std::string>{},
@@ -83,7 +86,8 @@ void BindIo(py::module_& m) {
           [](py::object self) -> py::object {
             const auto& c = self.cast<const PointCloud&>();
             if (!c.has_colors()) return py::none();
-            return ArrayView<uint8_t>(reinterpret_cast<const uint8_t*>(c.colors.data()), c.size(), 3, sizeof(Rgb8), self);
+            return ArrayView<uint8_t>(reinterpret_cast<const uint8_t*>(c.colors.data()), c.size(), 3, sizeof(Rgb8),
+                                      self);
           },
           "(N, 3) uint8 view of the colours, or None")
       .def_property_readonly(
@@ -114,7 +118,8 @@ void BindIo(py::module_& m) {
               o.binary = binary;
               WritePly(path, c, o);
               // The class names beside it, as `openplace synth` writes them, so that the scan reads back labelled.
-              if (!c.class_names.empty()) WriteClassNames(path.parent_path() / (path.stem().string() + ".labels.json"), c.class_names);
+              if (!c.class_names.empty())
+                WriteClassNames(path.parent_path() / (path.stem().string() + ".labels.json"), c.class_names);
               return 0;
             });
           },

@@ -153,9 +153,9 @@ void BindSegment(py::module_& m) {
       .def_readonly("notes", &Segmentation::notes)
       .def_readonly("warnings", &Segmentation::warnings)
       .def_readonly("from_2d_map", &Segmentation::from_2d_map)
-      .def_property_readonly("offset", [](const Segmentation& s) {
-        return py::make_tuple(s.offset_m.x(), s.offset_m.y(), s.offset_m.z());
-      })
+      .def_property_readonly(
+          "offset",
+          [](const Segmentation& s) { return py::make_tuple(s.offset_m.x(), s.offset_m.y(), s.offset_m.z()); })
       .def(
           "to_json",
           [](const Segmentation& s) {

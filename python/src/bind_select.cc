@@ -50,8 +50,9 @@ std::vector<std::vector<int>> TruthRows(const py::object& truth, const char* nam
 void BindSelect(py::module_& m) {
   m.def(
       "_conformal",
-      [](py::object cal_scores, py::object cal_truth, py::object test_scores, double alpha, const std::string& method_name,
-         const std::string& coverage_name, bool randomized, uint64_t seed, double lambda, int k_reg, py::object test_truth) {
+      [](py::object cal_scores, py::object cal_truth, py::object test_scores, double alpha,
+         const std::string& method_name, const std::string& coverage_name, bool randomized, uint64_t seed,
+         double lambda, int k_reg, py::object test_truth) {
         const ConformalMethod method = ParseConformalMethod(method_name);
         const Coverage coverage = ParseCoverage(coverage_name);
         Require(alpha > 0 && alpha < 1, "conformal: alpha must be in (0, 1)");
@@ -89,15 +90,16 @@ void BindSelect(py::module_& m) {
         // The same draws of u as `openplace conformal --seed`.
         std::vector<double> nonconformity;
         for (size_t i = 0; i < cal.size(); ++i) {
-          nonconformity.push_back(Nonconformity(method, cal[i].scores, cal[i].truth, coverage, randomized,
-                                                UniformFromSeed(seed, i), raps));
+          nonconformity.push_back(
+              Nonconformity(method, cal[i].scores, cal[i].truth, coverage, randomized, UniformFromSeed(seed, i), raps));
         }
         const double q_hat = method == ConformalMethod::kTop1 ? 0 : ConformalQuantile(nonconformity, alpha);
         py::list sets;
         size_t covered = 0;
         double total = 0;
         for (size_t i = 0; i < test.size(); ++i) {
-          const auto set = PredictionSet(method, test[i].scores, q_hat, randomized, UniformFromSeed(seed ^ 0x7E57, i), raps);
+          const auto set =
+              PredictionSet(method, test[i].scores, q_hat, randomized, UniformFromSeed(seed ^ 0x7E57, i), raps);
           if (test[i].has_truth) covered += Covers(set, test[i].truth, coverage);
           total += double(set.size());
           sets.append(py::cast(set));

@@ -14,8 +14,10 @@ void BindSynth(py::module_& m) {
       .field("min_wall_height_m", &FloorPlanOptions::min_wall_height_m, "storey wall height drawn in this range")
       .field("max_wall_height_m", &FloorPlanOptions::max_wall_height_m, "")
       .field("slab_thickness_m", &FloorPlanOptions::slab_thickness_m, "between one floor's ceiling and the next floor")
-      .field("open_plan_probability", &FloorPlanOptions::open_plan_probability, "kitchen and dining room without a wall")
-      .field("l_shape_probability", &FloorPlanOptions::l_shape_probability, "a back room cut out of a big room's corner")
+      .field("open_plan_probability", &FloorPlanOptions::open_plan_probability,
+             "kitchen and dining room without a wall")
+      .field("l_shape_probability", &FloorPlanOptions::l_shape_probability,
+             "a back room cut out of a big room's corner")
       .field("door_min_width_m", &FloorPlanOptions::door_min_width_m, "")
       .field("door_max_width_m", &FloorPlanOptions::door_max_width_m, "")
       .field("door_height_m", &FloorPlanOptions::door_height_m, "")

@@ -9,8 +9,8 @@
 #include <pybind11/stl.h>
 #include <pybind11/stl/filesystem.h>
 
-#include <nlohmann/json.hpp>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
@@ -82,7 +82,8 @@ class OptionsBinder {
   }
   void done() {
     cls_.attr("_fields") = py::tuple(py::cast(names_));
-    cls_.def("check", [](const T& o) { o.Check(); }, "Raises ValueError when an option is out of range.");
+    cls_.def(
+        "check", [](const T& o) { o.Check(); }, "Raises ValueError when an option is out of range.");
   }
 
  private:

@@ -98,9 +98,7 @@ void PythonProgress::Rethrow() {
   }
 }
 
-py::object JsonToPython(const nlohmann::json& json) {
-  return py::module_::import("json").attr("loads")(json.dump());
-}
+py::object JsonToPython(const nlohmann::json& json) { return py::module_::import("json").attr("loads")(json.dump()); }
 py::object JsonToPython(const nlohmann::ordered_json& json) {
   return py::module_::import("json").attr("loads")(json.dump());
 }

@@ -40,7 +40,8 @@ BuildingMap BuildFromInput(const BuildCommandOptions& options, std::optional<Poi
     if (path) {
       prior = RoomShapePrior::Load(*path);
     } else {
-      Log(LogLevel::kWarning, "no room-shape prior found (data/priors/room_shape.json): rooms are typed from their views alone");
+      Log(LogLevel::kWarning,
+          "no room-shape prior found (data/priors/room_shape.json): rooms are typed from their views alone");
     }
   }
   BuildOptions build = options.build;
@@ -65,10 +66,11 @@ BuildingMap BuildFromInput(const BuildCommandOptions& options, std::optional<Poi
   // One line before the work starts when the rooms will be typed from their shape alone.
   const bool shape_only = map_input || (encoder->NeedsLabels() && !cloud->has_labels());
   if (shape_only && encoder->NeedsLabels()) {
-    Log(LogLevel::kWarning, input_name + (map_input ? " is a 2D map" : " has no per-point labels") +
-                                ": the " + encoder->Name() + " encoder types its rooms from their shape alone; for what the "
-                                "rooms look like, run `openplace model fetch openai/clip-vit-base-patch16`, then build with "
-                                "`--encoder clip --model openai/clip-vit-base-patch16`");
+    Log(LogLevel::kWarning,
+        input_name + (map_input ? " is a 2D map" : " has no per-point labels") + ": the " + encoder->Name() +
+            " encoder types its rooms from their shape alone; for what the "
+            "rooms look like, run `openplace model fetch openai/clip-vit-base-patch16`, then build with "
+            "`--encoder clip --model openai/clip-vit-base-patch16`");
   } else if (map_input) {
     Log(LogLevel::kWarning, input_name + " is a 2D map: its rooms are typed from their shape alone");
   }
@@ -102,7 +104,8 @@ int RunBuild(const BuildCommandOptions& options, const GlobalFlags& flags, std::
   const BuildingMap map = BuildFromInput(options, std::nullopt, progress.Callback());
   progress.Finish();
   for (const auto& note : map.notes) {
-    if (note.find("no per-point labels") == std::string::npos && note.find("a 2D map has no views") == std::string::npos) {
+    if (note.find("no per-point labels") == std::string::npos &&
+        note.find("a 2D map has no views") == std::string::npos) {
       const bool warning = std::find(map.warnings.begin(), map.warnings.end(), note) != map.warnings.end();
       Log(warning ? LogLevel::kWarning : LogLevel::kInfo, note);
     }
@@ -135,14 +138,17 @@ Runner RegisterBuild(CLI::App& app, const GlobalFlags& flags) {
   auto no_snapshots = std::make_shared<bool>(false);
   auto rooms = std::make_shared<std::string>();
   app.add_option("INPUT", options->input,
-                 "Point cloud or mesh (.ply, .pcd, .xyz; labels let the lexical encoder read views), or a 2D map (.yaml, .png, .pgm)")
+                 "Point cloud or mesh (.ply, .pcd, .xyz; labels let the lexical encoder read views), or a 2D map "
+                 "(.yaml, .png, .pgm)")
       ->required()
       ->check(CLI::ExistingFile);
   app.add_option("--out", options->out, "Map directory to write (replaced atomically)")->required();
   app.add_option("--encoder", options->encoder.name, "Encoder: lexical (WordNet, no weights)")->capture_default_str();
   app.add_option("--model", options->encoder.model, "Model directory for weight-based encoders");
-  app.add_option("--wordnet", options->encoder.wordnet_dir, "WordNet 3.0 database directory (default /usr/share/wordnet)");
-  app.add_option("--rooms", *rooms, "Use these rooms (rooms.json or truth.json) instead of segmenting")->check(CLI::ExistingFile);
+  app.add_option("--wordnet", options->encoder.wordnet_dir,
+                 "WordNet 3.0 database directory (default /usr/share/wordnet)");
+  app.add_option("--rooms", *rooms, "Use these rooms (rooms.json or truth.json) instead of segmenting")
+      ->check(CLI::ExistingFile);
   app.add_option("--views", options->build.snap.cameras.views, "Snapshots per room")->capture_default_str();
   app.add_option("--k", options->build.kmeans.k, "Representative views per room (k-means)")->capture_default_str();
   app.add_option("--aggregation", *aggregation, "Room-to-text similarity over representatives: max or mean")
@@ -158,7 +164,8 @@ Runner RegisterBuild(CLI::App& app, const GlobalFlags& flags) {
   app.add_flag("--ignore-labels", options->ignore_labels, "Build as from an unlabelled scan (rooms typed by shape)");
   app.add_option("--resolution", *resolution, "2D maps without YAML: metres per pixel");
   AddSensorFrameOptions(app, options->frame);
-  app.add_option("--free-thresh", *free_thresh, "2D maps: free when (255 - v) / 255 < this (default: the YAML's or 0.196)");
+  app.add_option("--free-thresh", *free_thresh,
+                 "2D maps: free when (255 - v) / 255 < this (default: the YAML's or 0.196)");
   return [options, aggregation, no_snapshots, rooms, prior, resolution, free_thresh, &flags]() {
     BuildCommandOptions o = *options;
     if (!prior->empty()) o.shape_prior = *prior;

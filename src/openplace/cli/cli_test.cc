@@ -6,28 +6,28 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <cmath>
 #include <array>
+#include <atomic>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
-#include <sstream>
 #include <set>
+#include <sstream>
 #include <string>
 #include <thread>
-#include <atomic>
 
 #include "openplace/cli/commands.h"
 #include "openplace/eval/classify_metrics.h"
+#include "openplace/geometry/polygon.h"
 #include "openplace/io/layout.h"
+#include "openplace/io/ply.h"
+#include "openplace/io/png.h"
+#include "openplace/io/read.h"
+#include "openplace/segment/segment.h"
 #include "openplace/testing/test_util.h"
 #include "openplace/testing/wordnet.h"
-#include "openplace/io/ply.h"
-#include "openplace/io/read.h"
-#include "openplace/io/png.h"
 #include "openplace/util/atomic_file.h"
-#include "openplace/segment/segment.h"
-#include "openplace/geometry/polygon.h"
 
 #include <nlohmann/json.hpp>
 #if OPENPLACE_HAVE_HTTPLIB
@@ -85,7 +85,8 @@ TEST(Cli, HelpListsTheSubcommands) {
 
 TEST(Cli, SynthThenInfoRoundTrip) {
   const fs::path dir = Scratch();
-  const ProcessResult synth = Openplace("synth --seed 2 --points 20000 --rooms-per-floor 6 --out " + (dir / "b").string() + " --quiet");
+  const ProcessResult synth =
+      Openplace("synth --seed 2 --points 20000 --rooms-per-floor 6 --out " + (dir / "b").string() + " --quiet");
   ASSERT_EQ(synth.code, 0) << synth.err;
   EXPECT_TRUE(synth.out.empty()) << "--quiet prints nothing: " << synth.out;
   EXPECT_TRUE(synth.err.empty()) << synth.err;
@@ -109,7 +110,8 @@ TEST(Cli, ErrorsAreOneLineNonZeroAndNameTheFile) {
   EXPECT_EQ(std::count(missing.err.begin(), missing.err.end(), '\n'), 1) << missing.err;
 
   std::ofstream(dir / "bad.json") << "{\"rooms\": [{\"id\": 1, \"polygon\": [[0, 0], [1, 0]]}]}";
-  const ProcessResult bad = Openplace("synth --layout " + (dir / "bad.json").string() + " --out " + (dir / "o").string());
+  const ProcessResult bad =
+      Openplace("synth --layout " + (dir / "bad.json").string() + " --out " + (dir / "o").string());
   EXPECT_EQ(bad.code, 1);
   EXPECT_NE(bad.err.find("bad.json"), std::string::npos) << bad.err;
   EXPECT_NE(bad.err.find("polygon"), std::string::npos) << bad.err;
@@ -121,8 +123,8 @@ TEST(Cli, ErrorsAreOneLineNonZeroAndNameTheFile) {
   // The memory budget: work over it is a one-line error naming the file and
   // the limit; a malformed size is refused.
   ASSERT_EQ(Openplace("synth --quiet --points 200000 --rooms-per-floor 4 --out " + (dir / "s").string()).code, 0);
-  const ProcessResult budget = Openplace("--max-memory 2M segment " + (dir / "s" / "scan.ply").string() + " --out " +
-                                         (dir / "seg").string());
+  const ProcessResult budget =
+      Openplace("--max-memory 2M segment " + (dir / "s" / "scan.ply").string() + " --out " + (dir / "seg").string());
   EXPECT_EQ(budget.code, 1);
   EXPECT_NE(budget.err.find("scan.ply: reading 200000 vertices would need"), std::string::npos) << budget.err;
   EXPECT_NE(budget.err.find("memory budget of 0.00 GB (set by --max-memory)"), std::string::npos) << budget.err;
@@ -136,8 +138,9 @@ TEST(Cli, ErrorsAreOneLineNonZeroAndNameTheFile) {
 TEST(Cli, UsageErrorsExitTwoOnOneLineAndInputBytesAreEscaped) {
   const fs::path dir = Scratch();
   // Option-parser errors: exit 2, one line that names the command and its help.
-  for (const std::string& args : {std::string("build ") + (dir / "nothere.ply").string(), std::string("segment --bogus x"),
-                                  std::string("query"), std::string("--max-memory 3Q info x"), std::string("")}) {
+  for (const std::string& args :
+       {std::string("build ") + (dir / "nothere.ply").string(), std::string("segment --bogus x"), std::string("query"),
+        std::string("--max-memory 3Q info x"), std::string("")}) {
     const ProcessResult r = Openplace(args);
     EXPECT_EQ(r.code, 2) << args << ": " << r.err;
     EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << args << ": " << r.err;
@@ -147,7 +150,8 @@ TEST(Cli, UsageErrorsExitTwoOnOneLineAndInputBytesAreEscaped) {
   EXPECT_EQ(Openplace("--help").code, 0);
   // A header with an escape sequence and a byte that is not UTF-8: the
   // message quotes them escaped, on one line, without the raw bytes.
-  testing_util::WriteBytes(dir / "fmt.ply", "ply\nformat asc\x1b[31mii\xff 1.0\nelement vertex 1\nproperty float x\nend_header\n1\n");
+  testing_util::WriteBytes(dir / "fmt.ply",
+                           "ply\nformat asc\x1b[31mii\xff 1.0\nelement vertex 1\nproperty float x\nend_header\n1\n");
   const ProcessResult fmt = Openplace("info " + (dir / "fmt.ply").string());
   EXPECT_EQ(fmt.code, 1);
   EXPECT_NE(fmt.err.find("asc\\x1B[31mii\\xFF"), std::string::npos) << fmt.err;
@@ -155,8 +159,8 @@ TEST(Cli, UsageErrorsExitTwoOnOneLineAndInputBytesAreEscaped) {
   EXPECT_EQ(fmt.err.find('\xff'), std::string::npos);
   // JSON errors name the file and the problem, not the parser's internal tag.
   testing_util::WriteBytes(dir / "rooms.json", "{\"rooms\": [\x01");
-  const ProcessResult json = Openplace("snap --rooms " + (dir / "rooms.json").string() + " " + (dir / "fmt.ply").string() +
-                                       " --out " + (dir / "s").string());
+  const ProcessResult json = Openplace("snap --rooms " + (dir / "rooms.json").string() + " " +
+                                       (dir / "fmt.ply").string() + " --out " + (dir / "s").string());
   EXPECT_EQ(json.code, 1);
   EXPECT_NE(json.err.find("rooms.json"), std::string::npos) << json.err;
   EXPECT_EQ(json.err.find("json.exception"), std::string::npos) << json.err;
@@ -166,14 +170,16 @@ TEST(Cli, UsageErrorsExitTwoOnOneLineAndInputBytesAreEscaped) {
 TEST(Cli, AnInterruptedBuildRemovesItsTemporaryMapAndExits130) {
   if (!testing_util::HaveWordNet()) GTEST_SKIP() << "no WordNet";
   const fs::path dir = Scratch();
-  ASSERT_EQ(Openplace("synth --quiet --seed 3 --points 1500000 --rooms-per-floor 10 --out " + (dir / "b").string()).code, 0);
+  ASSERT_EQ(
+      Openplace("synth --quiet --seed 3 --points 1500000 --rooms-per-floor 10 --out " + (dir / "b").string()).code, 0);
   const std::string scan = (dir / "b" / "scan.ply").string(), out = (dir / "m").string();
   const pid_t pid = ::fork();
   ASSERT_GE(pid, 0);
   if (pid == 0) {
     std::freopen("/dev/null", "w", stdout);
     std::freopen("/dev/null", "w", stderr);
-    ::execl(OPENPLACE_BINARY, OPENPLACE_BINARY, "build", scan.c_str(), "--out", out.c_str(), static_cast<char*>(nullptr));
+    ::execl(OPENPLACE_BINARY, OPENPLACE_BINARY, "build", scan.c_str(), "--out", out.c_str(),
+            static_cast<char*>(nullptr));
     ::_exit(127);
   }
   // Wait (at most 60 s) until the build is writing its temporary map.
@@ -215,7 +221,8 @@ TEST(Cli, BadInputsFailCleanly) {
     const fs::path out = dir / ("out" + std::to_string(n++));
     std::string command = c["command"].get<std::string>();
     for (const auto& [key, value] : {std::pair<std::string, std::string>{"{file}", file}, {"{out}", out.string()}}) {
-      for (size_t at = command.find(key); at != std::string::npos; at = command.find(key)) command.replace(at, key.size(), value);
+      for (size_t at = command.find(key); at != std::string::npos; at = command.find(key))
+        command.replace(at, key.size(), value);
     }
     const ProcessResult r = Openplace(command);
     const std::string what = c["file"].get<std::string>() + " (" + c["why"].get<std::string>() + "): " + r.err;
@@ -227,7 +234,8 @@ TEST(Cli, BadInputsFailCleanly) {
     }
   }
   // Nothing half-written beside the outputs.
-  for (const auto& e : fs::directory_iterator(dir)) EXPECT_EQ(e.path().filename().string().find(".tmp-"), std::string::npos) << e.path();
+  for (const auto& e : fs::directory_iterator(dir))
+    EXPECT_EQ(e.path().filename().string().find(".tmp-"), std::string::npos) << e.path();
 }
 
 TEST(Cli, AnAddressSpaceLimitSetsTheBudgetAndTheMessageSaysSo) {
@@ -238,10 +246,11 @@ TEST(Cli, AnAddressSpaceLimitSetsTheBudgetAndTheMessageSaysSo) {
   // anything is allocated, naming the limit, while a small scan still reads.
   const fs::path bad = fs::path(OPENPLACE_SOURCE_DIR) / "tests" / "data" / "bad";
   const fs::path dir = Scratch();
-  const ProcessResult mesh = Openplace("segment " + (bad / "mesh_huge_triangle.ply").string() + " --out " + (dir / "m").string(),
-                                       "ulimit -v 400000; ");
+  const ProcessResult mesh = Openplace(
+      "segment " + (bad / "mesh_huge_triangle.ply").string() + " --out " + (dir / "m").string(), "ulimit -v 400000; ");
   EXPECT_EQ(mesh.code, 1) << mesh.err;
-  EXPECT_NE(mesh.err.find("over the memory budget of 0.33 GB (80 % of the address-space limit, ulimit -v"), std::string::npos)
+  EXPECT_NE(mesh.err.find("over the memory budget of 0.33 GB (80 % of the address-space limit, ulimit -v"),
+            std::string::npos)
       << mesh.err;
   EXPECT_FALSE(fs::exists(dir / "m"));
   EXPECT_EQ(Openplace("info " + (bad / "ply_non_finite.ply").string(), "ulimit -v 400000; ").code, 0);
@@ -249,15 +258,17 @@ TEST(Cli, AnAddressSpaceLimitSetsTheBudgetAndTheMessageSaysSo) {
 
 TEST(Cli, SegmentThenEvalOnASyntheticBuilding) {
   const fs::path dir = Scratch();
-  ASSERT_EQ(Openplace("synth --quiet --seed 5 --points 300000 --rooms-per-floor 6 --out " + (dir / "b").string()).code, 0);
-  const ProcessResult seg = Openplace("segment " + (dir / "b" / "scan.ply").string() + " --out " + (dir / "s").string());
+  ASSERT_EQ(Openplace("synth --quiet --seed 5 --points 300000 --rooms-per-floor 6 --out " + (dir / "b").string()).code,
+            0);
+  const ProcessResult seg =
+      Openplace("segment " + (dir / "b" / "scan.ply").string() + " --out " + (dir / "s").string());
   ASSERT_EQ(seg.code, 0) << seg.err;
   EXPECT_NE(seg.out.find("rooms:"), std::string::npos);
   for (const char* f : {"rooms.json", "floor0_rooms.png", "floor0_overlay.png", "floor0_border.png"}) {
     EXPECT_TRUE(fs::exists(dir / "s" / f)) << f;
   }
-  const ProcessResult eval = Openplace("eval segment --json --pred " + (dir / "s" / "rooms.json").string() + " --truth " +
-                                       (dir / "b" / "truth.json").string());
+  const ProcessResult eval = Openplace("eval segment --json --pred " + (dir / "s" / "rooms.json").string() +
+                                       " --truth " + (dir / "b" / "truth.json").string());
   ASSERT_EQ(eval.code, 0) << eval.err;
   const auto j = nlohmann::json::parse(eval.out);
   EXPECT_GE(j["overall"]["miou"].get<double>(), 0.5);
@@ -268,7 +279,8 @@ TEST(Cli, SegmentThenEvalOnASyntheticBuilding) {
   EXPECT_EQ(j["overall"]["predicted"].get<int>(), static_cast<int>(direct.layout.rooms.size()));
   // Bad input: a missing file and an absurd cell size are one-line errors.
   EXPECT_EQ(Openplace("segment " + (dir / "none.ply").string() + " --out " + (dir / "x").string()).code, 1);
-  const ProcessResult cell = Openplace("segment " + (dir / "b" / "scan.ply").string() + " --cell-size 0 --out " + (dir / "y").string());
+  const ProcessResult cell =
+      Openplace("segment " + (dir / "b" / "scan.ply").string() + " --cell-size 0 --out " + (dir / "y").string());
   EXPECT_EQ(cell.code, 1);
   EXPECT_NE(cell.err.find("cell size"), std::string::npos) << cell.err;
   EXPECT_FALSE(fs::exists(dir / "y" / "rooms.json"));
@@ -288,31 +300,37 @@ TEST(Cli, SegmentThenEvalOnASyntheticBuilding) {
 
 TEST(Cli, AYUpMillimetreScanIsConvertedAndSaysSoEvenWhenQuiet) {
   const fs::path dir = Scratch();
-  ASSERT_EQ(Openplace("synth --quiet --seed 5 --points 300000 --rooms-per-floor 6 --out " + (dir / "b").string()).code, 0);
+  ASSERT_EQ(Openplace("synth --quiet --seed 5 --points 300000 --rooms-per-floor 6 --out " + (dir / "b").string()).code,
+            0);
   PointCloud cloud = ReadPointCloud(dir / "b" / "scan.ply");
   for (Eigen::Vector3f& p : cloud.positions) p = Eigen::Vector3f(p.x(), p.z(), -p.y()) * 1000.0f;  // y up, mm
   WritePly(dir / "ymm.ply", cloud);
-  const ProcessResult seg = Openplace("segment --quiet " + (dir / "ymm.ply").string() + " --out " + (dir / "s").string());
+  const ProcessResult seg =
+      Openplace("segment --quiet " + (dir / "ymm.ply").string() + " --out " + (dir / "s").string());
   ASSERT_EQ(seg.code, 0) << seg.err;
   EXPECT_NE(seg.err.find("y up (detected), millimetres (detected"), std::string::npos) << seg.err;
   const BuildingLayout rooms = ReadLayout(dir / "s" / "rooms.json");
   EXPECT_EQ(rooms.metadata["input_frame"]["up"], "y");
   EXPECT_EQ(rooms.metadata["input_frame"]["units"], "mm");
-  const ProcessResult eval = Openplace("eval segment --json --pred " + (dir / "s" / "rooms.json").string() + " --truth " +
-                                       (dir / "b" / "truth.json").string());
+  const ProcessResult eval = Openplace("eval segment --json --pred " + (dir / "s" / "rooms.json").string() +
+                                       " --truth " + (dir / "b" / "truth.json").string());
   ASSERT_EQ(eval.code, 0) << eval.err;
   EXPECT_GE(nlohmann::json::parse(eval.out)["overall"]["miou"].get<double>(), 0.5);
   // Forced, the same file in the wrong frame is taken as given, and an unknown unit is a one-line error.
-  const ProcessResult forced = Openplace("segment " + (dir / "ymm.ply").string() + " --up y --units mm --out " + (dir / "f").string());
+  const ProcessResult forced =
+      Openplace("segment " + (dir / "ymm.ply").string() + " --up y --units mm --out " + (dir / "f").string());
   ASSERT_EQ(forced.code, 0) << forced.err;
   EXPECT_NE(forced.err.find("y up (given), millimetres (given)"), std::string::npos) << forced.err;
-  const ProcessResult bad = Openplace("segment " + (dir / "ymm.ply").string() + " --units inch --out " + (dir / "g").string());
+  const ProcessResult bad =
+      Openplace("segment " + (dir / "ymm.ply").string() + " --units inch --out " + (dir / "g").string());
   EXPECT_EQ(bad.code, 1);
   EXPECT_NE(bad.err.find("units must be"), std::string::npos) << bad.err;
   // Re-segmenting into the same folder leaves nothing stale, a foreign folder is refused.
-  const ProcessResult again = Openplace("segment --quiet " + (dir / "ymm.ply").string() + " --out " + (dir / "s").string());
+  const ProcessResult again =
+      Openplace("segment --quiet " + (dir / "ymm.ply").string() + " --out " + (dir / "s").string());
   ASSERT_EQ(again.code, 0) << again.err;
-  const ProcessResult foreign = Openplace("segment --quiet " + (dir / "ymm.ply").string() + " --out " + (dir / "b").string());
+  const ProcessResult foreign =
+      Openplace("segment --quiet " + (dir / "ymm.ply").string() + " --out " + (dir / "b").string());
   EXPECT_EQ(foreign.code, 1);
   EXPECT_NE(foreign.err.find("not an earlier output"), std::string::npos) << foreign.err;
   EXPECT_TRUE(fs::exists(dir / "b" / "truth.json"));
@@ -320,7 +338,8 @@ TEST(Cli, AYUpMillimetreScanIsConvertedAndSaysSoEvenWhenQuiet) {
 
 TEST(Cli, ASurveyScanFarFromTheOriginComesBackInItsOwnCoordinates) {
   const fs::path dir = Scratch();
-  ASSERT_EQ(Openplace("synth --quiet --seed 5 --points 300000 --rooms-per-floor 6 --out " + (dir / "b").string()).code, 0);
+  ASSERT_EQ(Openplace("synth --quiet --seed 5 --points 300000 --rooms-per-floor 6 --out " + (dir / "b").string()).code,
+            0);
   const PointCloud cloud = ReadPointCloud(dir / "b" / "scan.ply");
   const Eigen::Vector3d offset(651234.25, 5412345.5, 0.0);  // UTM-like eastings and northings
   {
@@ -336,7 +355,8 @@ TEST(Cli, ASurveyScanFarFromTheOriginComesBackInItsOwnCoordinates) {
   BuildingLayout truth = ReadLayout(dir / "b" / "truth.json");
   TranslateLayout(truth, offset);
   WriteLayout(dir / "survey_truth.json", truth);
-  const ProcessResult near = Openplace("segment --quiet " + (dir / "b" / "scan.ply").string() + " --out " + (dir / "near").string());
+  const ProcessResult near =
+      Openplace("segment --quiet " + (dir / "b" / "scan.ply").string() + " --out " + (dir / "near").string());
   const ProcessResult far = Openplace("segment " + (dir / "survey.xyz").string() + " --out " + (dir / "far").string());
   ASSERT_EQ(near.code, 0) << near.err;
   ASSERT_EQ(far.code, 0) << far.err;
@@ -362,7 +382,9 @@ TEST(Cli, ASurveyScanFarFromTheOriginComesBackInItsOwnCoordinates) {
   // A map built from it has its goals in the survey's coordinates too, and
   // snapshots of given rooms (in those coordinates) see the rooms.
   ASSERT_EQ(Openplace("build --quiet --views 2 --no-snapshots " + (dir / "survey.xyz").string() + " --rooms " +
-                      (dir / "survey_truth.json").string() + " --out " + (dir / "map").string()).code, 0);
+                      (dir / "survey_truth.json").string() + " --out " + (dir / "map").string())
+                .code,
+            0);
   const auto map = nlohmann::json::parse(ReadFileToString(dir / "map" / "map.json"));
   for (const auto& room : map["rooms"]) {
     const Vec2 goal(room["goal"][0].get<double>(), room["goal"][1].get<double>());
@@ -379,7 +401,7 @@ TEST(Cli, SegmentMapThresholdsDecideWhatIsFree) {
   // walls become one region; --free-thresh 0.02 (only grey >= 250 is free) keeps the walls.
   const fs::path dir = Scratch();
   const int w = 200, h = 100;  // 0.05 m per pixel
-  Image8 map(w, h, 1, 180);     // unknown background
+  Image8 map(w, h, 1, 180);    // unknown background
   for (int y = 5; y < h - 5; ++y) {
     for (int x = 5; x < w - 5; ++x) map.at(x, y) = (x < 10 || x >= w - 10 || y < 10 || y >= h - 10) ? 224 : 255;
   }
@@ -395,8 +417,9 @@ TEST(Cli, SegmentMapThresholdsDecideWhatIsFree) {
   };
   EXPECT_EQ(rooms(" --free-thresh 0.02"), 2u);
   EXPECT_LT(rooms(""), 2u);
-  const ProcessResult bad = Openplace("segment " + (dir / "map.png").string() +
-                                      " --resolution 0.05 --free-thresh 0.9 --occupied-thresh 0.5 --out " + (dir / "x").string());
+  const ProcessResult bad =
+      Openplace("segment " + (dir / "map.png").string() +
+                " --resolution 0.05 --free-thresh 0.9 --occupied-thresh 0.5 --out " + (dir / "x").string());
   EXPECT_EQ(bad.code, 1);
   EXPECT_NE(bad.err.find("--free-thresh"), std::string::npos) << bad.err;
 }
@@ -411,10 +434,11 @@ TEST(Cli, QuietWorksBeforeAndAfterTheSubcommand) {
 TEST(Cli, SnapBuildAndEvalClassifyOnASyntheticBuilding) {
   if (!testing_util::HaveWordNet()) GTEST_SKIP() << "no WordNet";
   const fs::path dir = Scratch();
-  ASSERT_EQ(Openplace("synth --quiet --seed 9 --points 300000 --rooms-per-floor 6 --out " + (dir / "b").string()).code, 0);
+  ASSERT_EQ(Openplace("synth --quiet --seed 9 --points 300000 --rooms-per-floor 6 --out " + (dir / "b").string()).code,
+            0);
   const std::string scan = (dir / "b" / "scan.ply").string(), truth = (dir / "b" / "truth.json").string();
-  const ProcessResult snap =
-      Openplace("snap " + scan + " --rooms " + truth + " --views 3 --width 64 --height 48 --out " + (dir / "snap").string());
+  const ProcessResult snap = Openplace("snap " + scan + " --rooms " + truth +
+                                       " --views 3 --width 64 --height 48 --out " + (dir / "snap").string());
   ASSERT_EQ(snap.code, 0) << snap.err;
   EXPECT_TRUE(fs::exists(dir / "snap" / "room1_view2.png"));
   EXPECT_TRUE(fs::exists(dir / "snap" / "room1_view2_labels.png"));
@@ -422,7 +446,9 @@ TEST(Cli, SnapBuildAndEvalClassifyOnASyntheticBuilding) {
   EXPECT_EQ(ReadPngGray16(dir / "snap" / "room1_view0_depth.png").height, 48);
   // Snapping again with fewer views replaces the folder: no stale third view.
   ASSERT_EQ(Openplace("snap --quiet " + scan + " --rooms " + truth + " --views 2 --width 64 --height 48 --out " +
-                      (dir / "snap").string()).code, 0);
+                      (dir / "snap").string())
+                .code,
+            0);
   EXPECT_TRUE(fs::exists(dir / "snap" / "room1_view1.png"));
   EXPECT_FALSE(fs::exists(dir / "snap" / "room1_view2.png"));
 
@@ -437,7 +463,8 @@ TEST(Cli, SnapBuildAndEvalClassifyOnASyntheticBuilding) {
   EXPECT_TRUE(fs::exists(dir / "map" / "embeddings.bin"));
   EXPECT_TRUE(fs::exists(dir / "map" / map["rooms"][0]["snapshots"][0].get<std::string>()));
 
-  ASSERT_EQ(Openplace("build " + scan + " --quiet --views 4 --rooms " + truth + " --out " + (dir / "tmap").string()).code, 0);
+  ASSERT_EQ(
+      Openplace("build " + scan + " --quiet --views 4 --rooms " + truth + " --out " + (dir / "tmap").string()).code, 0);
   const ProcessResult eval = Openplace("eval classify --json --map " + (dir / "tmap").string() + " --truth " + truth);
   ASSERT_EQ(eval.code, 0) << eval.err;
   const auto j = nlohmann::json::parse(eval.out);
@@ -465,9 +492,10 @@ TEST(Cli, ConformalOnScoreFilesKnownAnswer) {
   std::string cal;
   for (int i = 0; i < 10; ++i) cal += "{\"scores\": [0.6, 0.3, 0.1], \"truth\": [1]}\n";
   testing_util::WriteBytes(dir / "cal.jsonl", cal);
-  testing_util::WriteBytes(dir / "test.jsonl", "{\"scores\": [0.1, 0.2, 0.7], \"truth\": [1]}\n{\"scores\": [0.5, 0.45, 0.05]}\n");
-  const ProcessResult r = Openplace("conformal --calibration-scores " + (dir / "cal.jsonl").string() + " --test-scores " +
-                                    (dir / "test.jsonl").string() + " --alpha 0.2");
+  testing_util::WriteBytes(dir / "test.jsonl",
+                           "{\"scores\": [0.1, 0.2, 0.7], \"truth\": [1]}\n{\"scores\": [0.5, 0.45, 0.05]}\n");
+  const ProcessResult r = Openplace("conformal --calibration-scores " + (dir / "cal.jsonl").string() +
+                                    " --test-scores " + (dir / "test.jsonl").string() + " --alpha 0.2");
   ASSERT_EQ(r.code, 0) << r.err;
   std::istringstream lines(r.out);
   std::string l1, l2, l3;
@@ -483,15 +511,17 @@ TEST(Cli, ConformalOnScoreFilesKnownAnswer) {
   EXPECT_DOUBLE_EQ(summary["q_hat"].get<double>(), 0.9);
   EXPECT_DOUBLE_EQ(summary["coverage"].get<double>(), 1.0);
   // Too few calibration samples for alpha = 0.05: the full set, said in the summary.
-  const ProcessResult small = Openplace("conformal --calibration-scores " + (dir / "cal.jsonl").string() + " --test-scores " +
-                                        (dir / "test.jsonl").string() + " --alpha 0.05 --method cp");
+  const ProcessResult small =
+      Openplace("conformal --calibration-scores " + (dir / "cal.jsonl").string() + " --test-scores " +
+                (dir / "test.jsonl").string() + " --alpha 0.05 --method cp");
   ASSERT_EQ(small.code, 0) << small.err;
   EXPECT_NE(small.out.find("\"q_hat\":null"), std::string::npos) << small.out;
   EXPECT_NE(small.out.find("full sets"), std::string::npos);
   // Bad lines name the file and line.
-  testing_util::WriteBytes(dir / "bad.jsonl", "{\"scores\": [0.6, 0.3, 0.1], \"truth\": [1]}\n{\"scores\": [0.6, 0.6]}\n");
-  const ProcessResult bad = Openplace("conformal --calibration-scores " + (dir / "bad.jsonl").string() + " --test-scores " +
-                                      (dir / "test.jsonl").string());
+  testing_util::WriteBytes(dir / "bad.jsonl",
+                           "{\"scores\": [0.6, 0.3, 0.1], \"truth\": [1]}\n{\"scores\": [0.6, 0.6]}\n");
+  const ProcessResult bad = Openplace("conformal --calibration-scores " + (dir / "bad.jsonl").string() +
+                                      " --test-scores " + (dir / "test.jsonl").string());
   EXPECT_EQ(bad.code, 1);
   EXPECT_NE(bad.err.find("bad.jsonl:2"), std::string::npos) << bad.err;
 }
@@ -502,21 +532,28 @@ TEST(Cli, CalibrateQueryAndEvalSelect) {
   std::string maps, truths;
   for (int seed : {31, 32, 33}) {
     const fs::path b = dir / ("b" + std::to_string(seed)), m = dir / ("m" + std::to_string(seed));
-    ASSERT_EQ(Openplace("synth --quiet --seed " + std::to_string(seed) + " --points 250000 --rooms-per-floor 7 --out " + b.string()).code, 0);
+    ASSERT_EQ(Openplace("synth --quiet --seed " + std::to_string(seed) + " --points 250000 --rooms-per-floor 7 --out " +
+                        b.string())
+                  .code,
+              0);
     ASSERT_EQ(Openplace("build --quiet --no-snapshots --views 4 --rooms " + (b / "truth.json").string() + " " +
-                        (b / "scan.ply").string() + " --out " + m.string()).code, 0);
+                        (b / "scan.ply").string() + " --out " + m.string())
+                  .code,
+              0);
     maps += " " + m.string();
     truths += " " + (b / "truth.json").string();
   }
   const std::string bank = (fs::path(OPENPLACE_SOURCE_DIR) / "data" / "instructions").string();
   const fs::path cal = dir / "calibration.json";
-  const ProcessResult c = Openplace("calibrate --maps" + maps + " --truth" + truths + " --instructions " + bank + " --out " + cal.string());
+  const ProcessResult c =
+      Openplace("calibrate --maps" + maps + " --truth" + truths + " --instructions " + bank + " --out " + cal.string());
   ASSERT_EQ(c.code, 0) << c.err;
   const auto cj = nlohmann::json::parse(ReadFileToString(cal));
   EXPECT_EQ(cj["method"], "acp");
   EXPECT_EQ(cj["coverage"], "any");
   for (const char* coverage : {"any", "all"}) {
-    for (const char* method : {"acp", "raps", "cp"}) EXPECT_EQ(cj[coverage][method]["table"].size(), 99u) << coverage << method;
+    for (const char* method : {"acp", "raps", "cp"})
+      EXPECT_EQ(cj[coverage][method]["table"].size(), 99u) << coverage << method;
   }
   EXPECT_TRUE(cj["any"]["raps"].contains("raps"));
   EXPECT_GT(cj["samples"]["calibration"].get<int>(), 100);
@@ -526,10 +563,12 @@ TEST(Cli, CalibrateQueryAndEvalSelect) {
   EXPECT_LE(alpha_star, 0.3);
 
   const std::string map = (dir / "m31").string();
-  const ProcessResult q = Openplace("query " + map + " \"I need to use the toilet\" --json --alpha 0.2 --calibration " + cal.string());
+  const ProcessResult q =
+      Openplace("query " + map + " \"I need to use the toilet\" --json --alpha 0.2 --calibration " + cal.string());
   ASSERT_EQ(q.code, 0) << q.err;
   const auto qj = nlohmann::json::parse(q.out);
-  for (const char* key : {"instruction", "method", "coverage", "alpha", "q_hat", "rooms", "all_scores"}) EXPECT_TRUE(qj.contains(key)) << key;
+  for (const char* key : {"instruction", "method", "coverage", "alpha", "q_hat", "rooms", "all_scores"})
+    EXPECT_TRUE(qj.contains(key)) << key;
   EXPECT_EQ(qj["coverage"], "any");
   EXPECT_DOUBLE_EQ(qj["alpha"].get<double>(), 0.2);
   ASSERT_FALSE(qj["rooms"].empty());
@@ -558,23 +597,31 @@ TEST(Cli, CalibrateQueryAndEvalSelect) {
     EXPECT_TRUE(PointInPolygon(info->polygon, Vec2(r["goal"][0].get<double>(), r["goal"][1].get<double>())));
   }
   // Top-1 is the best-scored room; a larger alpha never gives a larger set.
-  const auto top = nlohmann::json::parse(Openplace("query " + map + " \"I need to use the toilet\" --json --method top1 --calibration " + cal.string()).out);
+  const auto top = nlohmann::json::parse(
+      Openplace("query " + map + " \"I need to use the toilet\" --json --method top1 --calibration " + cal.string())
+          .out);
   ASSERT_EQ(top["rooms"].size(), 1u);
   EXPECT_EQ(top["rooms"][0]["id"], qj["rooms"][0]["id"]);
-  const auto wide = nlohmann::json::parse(Openplace("query " + map + " \"I need to use the toilet\" --json --alpha 0.05 --calibration " + cal.string()).out);
+  const auto wide = nlohmann::json::parse(
+      Openplace("query " + map + " \"I need to use the toilet\" --json --alpha 0.05 --calibration " + cal.string())
+          .out);
   EXPECT_GE(wide["rooms"].size(), qj["rooms"].size());
   // The text form says what the guarantee means.
   const ProcessResult text = Openplace("query " + map + " \"time to sleep\" --alpha 0.3 --calibration " + cal.string());
   ASSERT_EQ(text.code, 0) << text.err;
-  EXPECT_NE(text.out.find("With probability at least 70%, this set holds a room that fits"), std::string::npos) << text.out;
+  EXPECT_NE(text.out.find("With probability at least 70%, this set holds a room that fits"), std::string::npos)
+      << text.out;
   EXPECT_NE(text.out.find("read as: bedroom"), std::string::npos) << text.out;
-  const ProcessResult every = Openplace("query " + map + " \"time to sleep\" --alpha 0.3 --coverage all --calibration " + cal.string());
+  const ProcessResult every =
+      Openplace("query " + map + " \"time to sleep\" --alpha 0.3 --coverage all --calibration " + cal.string());
   EXPECT_NE(every.out.find("holds every room that fits"), std::string::npos) << every.out;
   // RAPS and the unrestricted alpha*.
-  const auto raps = nlohmann::json::parse(Openplace("query " + map + " \"time to sleep\" --json --method raps --calibration " + cal.string()).out);
+  const auto raps = nlohmann::json::parse(
+      Openplace("query " + map + " \"time to sleep\" --json --method raps --calibration " + cal.string()).out);
   EXPECT_EQ(raps["method"], "raps");
   EXPECT_DOUBLE_EQ(raps["alpha"].get<double>(), cj["any"]["raps"]["alpha_star"].get<double>());
-  const auto best = nlohmann::json::parse(Openplace("query " + map + " \"time to sleep\" --json --alpha best --calibration " + cal.string()).out);
+  const auto best = nlohmann::json::parse(
+      Openplace("query " + map + " \"time to sleep\" --json --alpha best --calibration " + cal.string()).out);
   EXPECT_DOUBLE_EQ(best["alpha"].get<double>(), cj["any"]["acp"]["alpha_best"].get<double>());
   // Refusals: an empty instruction, a calibration of another encoder.
   const ProcessResult empty = Openplace("query " + map + " \"  \" --calibration " + cal.string());
@@ -583,12 +630,13 @@ TEST(Cli, CalibrateQueryAndEvalSelect) {
   auto other = cj;
   other["encoder"]["identity"] = "clip/vit-b-16/0000";
   testing_util::WriteBytes(dir / "other.json", other.dump());
-  const ProcessResult wrong = Openplace("query " + map + " \"time to sleep\" --calibration " + (dir / "other.json").string());
+  const ProcessResult wrong =
+      Openplace("query " + map + " \"time to sleep\" --calibration " + (dir / "other.json").string());
   EXPECT_EQ(wrong.code, 1);
   EXPECT_NE(wrong.err.find("recalibrate"), std::string::npos) << wrong.err;
 
-  const ProcessResult e = Openplace("eval select --json --maps" + maps + " --truth" + truths + " --instructions " + bank +
-                                    " --calibration " + cal.string() + " --out " + (dir / "sel").string());
+  const ProcessResult e = Openplace("eval select --json --maps" + maps + " --truth" + truths + " --instructions " +
+                                    bank + " --calibration " + cal.string() + " --out " + (dir / "sel").string());
   ASSERT_EQ(e.code, 0) << e.err;
   const auto ej = nlohmann::json::parse(e.out);
   EXPECT_TRUE(fs::exists(dir / "sel" / "alpha_sweep.csv"));
@@ -602,7 +650,8 @@ TEST(Cli, CalibrateQueryAndEvalSelect) {
 TEST(Cli, UnlabelledScansAndTwoDMapsBuildAndQueryByShape) {
   if (!testing_util::HaveWordNet()) GTEST_SKIP() << "no WordNet";
   const fs::path dir = Scratch();
-  ASSERT_EQ(Openplace("synth --quiet --seed 21 --points 300000 --rooms-per-floor 7 --out " + (dir / "b").string()).code, 0);
+  ASSERT_EQ(Openplace("synth --quiet --seed 21 --points 300000 --rooms-per-floor 7 --out " + (dir / "b").string()).code,
+            0);
   const std::string scan = (dir / "b" / "scan.ply").string();
   // An unlabelled scan: one warning line before the work, with and without --quiet, naming the fix.
   for (const std::string quiet : {"", " --quiet"}) {
@@ -641,16 +690,18 @@ TEST(Cli, UnlabelledScansAndTwoDMapsBuildAndQueryByShape) {
   EXPECT_TRUE(qj["informative"].get<bool>());
   // A map typed by shape refuses the labelled-scan calibration.
   const std::string labelled = (fs::path(OPENPLACE_SOURCE_DIR) / "data" / "calibration" / "lexical.json").string();
-  const ProcessResult wrong = Openplace("query " + (dir / "shape").string() + " \"time to sleep\" --calibration " + labelled);
+  const ProcessResult wrong =
+      Openplace("query " + (dir / "shape").string() + " \"time to sleep\" --calibration " + labelled);
   EXPECT_EQ(wrong.code, 1);
   EXPECT_NE(wrong.err.find("typed from views+shape"), std::string::npos) << wrong.err;
 
   // A 2D map: two 4 x 4 m rooms and a 1.2 m corridor (0.05 m per pixel).
-  const Image8 img = PlanImage(200, 130, {{4, 4, 84, 84},       // room A
-                                          {90, 4, 196, 84},     // room B
-                                          {4, 90, 196, 114},    // corridor
-                                          {40, 84, 58, 90},     // doors
-                                          {130, 84, 148, 90}});
+  const Image8 img = PlanImage(200, 130,
+                               {{4, 4, 84, 84},     // room A
+                                {90, 4, 196, 84},   // room B
+                                {4, 90, 196, 114},  // corridor
+                                {40, 84, 58, 90},   // doors
+                                {130, 84, 148, 90}});
   WritePng(dir / "plan.png", img);
   const ProcessResult b2 = Openplace("build " + (dir / "plan.png").string() + " --resolution 0.05 --out " +
                                      (dir / "plan").string() + " --quiet");
@@ -667,7 +718,8 @@ TEST(Cli, UnlabelledScansAndTwoDMapsBuildAndQueryByShape) {
 TEST(Cli, BuildAndQueryWithTheNativeClipEncoder) {
   const fs::path dir = Scratch();
   const std::string model = (fs::path(OPENPLACE_SOURCE_DIR) / "tests" / "data" / "clip" / "hf_quickgelu").string();
-  ASSERT_EQ(Openplace("synth --quiet --seed 4 --points 150000 --rooms-per-floor 5 --out " + (dir / "b").string()).code, 0);
+  ASSERT_EQ(Openplace("synth --quiet --seed 4 --points 150000 --rooms-per-floor 5 --out " + (dir / "b").string()).code,
+            0);
   const std::string scan = (dir / "b" / "scan.ply").string(), truth = (dir / "b" / "truth.json").string();
   const ProcessResult build = Openplace("build " + scan + " --quiet --views 3 --no-snapshots --rooms " + truth +
                                         " --encoder clip --model " + model + " --out " + (dir / "m").string());
@@ -691,7 +743,8 @@ TEST(Cli, BuildAndQueryWithTheNativeClipEncoder) {
   EXPECT_EQ(moved.code, 0) << moved.err;
   const std::string other = (fs::path(OPENPLACE_SOURCE_DIR) / "tests" / "data" / "clip" / "openai").string();
   if (fs::exists(other)) {
-    const ProcessResult wrong = Openplace("query " + (dir / "m").string() + " \"time to sleep\" --method top1 --model " + other);
+    const ProcessResult wrong =
+        Openplace("query " + (dir / "m").string() + " \"time to sleep\" --method top1 --model " + other);
     EXPECT_EQ(wrong.code, 1);
     EXPECT_NE(wrong.err.find("other weights"), std::string::npos) << wrong.err;
   }
@@ -702,8 +755,8 @@ TEST(Cli, BuildAndQueryWithTheNativeClipEncoder) {
   EXPECT_NE(acp.err.find("calibration"), std::string::npos) << acp.err;
   // embed: the same vectors as the fixture's reference, normalised.
   const auto ref = nlohmann::json::parse(ReadFileToString(fs::path(model) / "reference.json"));
-  const ProcessResult e = Openplace("embed --encoder clip --model " + model + " --text \"" + ref["texts"][0].get<std::string>() +
-                                    "\" \"time to sleep\"");
+  const ProcessResult e = Openplace("embed --encoder clip --model " + model + " --text \"" +
+                                    ref["texts"][0].get<std::string>() + "\" \"time to sleep\"");
   ASSERT_EQ(e.code, 0) << e.err;
   const auto ej = nlohmann::json::parse(e.out);
   EXPECT_EQ(ej["dimension"], 16);
@@ -713,7 +766,8 @@ TEST(Cli, BuildAndQueryWithTheNativeClipEncoder) {
   for (size_t i = 0; i < expected.size(); ++i) norm += expected[i] * expected[i];
   for (size_t i = 0; i < expected.size(); ++i) dot += expected[i] / std::sqrt(norm) * ej["vectors"][0][i].get<double>();
   EXPECT_NEAR(dot, 1.0, 1e-4);
-  const ProcessResult img = Openplace("embed --encoder clip --model " + model + " --image " + (fs::path(model) / "noise.png").string());
+  const ProcessResult img =
+      Openplace("embed --encoder clip --model " + model + " --image " + (fs::path(model) / "noise.png").string());
   ASSERT_EQ(img.code, 0) << img.err;
   EXPECT_EQ(nlohmann::json::parse(img.out)["vectors"].size(), 1u);
   const ProcessResult lex = Openplace("embed --text kitchen bedroom");
@@ -754,7 +808,8 @@ ServeProcess StartServe(const fs::path& map) {
   for (ssize_t n; p.port == 0 && (n = ::read(p.err_fd, buf, sizeof(buf))) > 0;) {
     p.err.append(buf, size_t(n));
     const size_t at = p.err.find("http://127.0.0.1:");
-    if (at != std::string::npos && p.err.find('/', at + 17) != std::string::npos) p.port = std::stoi(p.err.substr(at + 17));
+    if (at != std::string::npos && p.err.find('/', at + 17) != std::string::npos)
+      p.port = std::stoi(p.err.substr(at + 17));
   }
   return p;
 }
@@ -763,15 +818,13 @@ TEST(Cli, ServeAnswersWhatQueryPrintsAndStopsCleanlyOnSigterm) {
   if (!testing_util::HaveWordNet()) GTEST_SKIP() << "no WordNet";
   const fs::path dir = Scratch();
   // A 2D map (built in a second): two rooms and a corridor.
-  const Image8 img = PlanImage(160, 110, {
-      {4, 4, 74, 64},
-      {80, 4, 156, 64},
-      {4, 70, 156, 100},
-      {30, 64, 48, 70},
-      {110, 64, 128, 70}});
+  const Image8 img =
+      PlanImage(160, 110, {{4, 4, 74, 64}, {80, 4, 156, 64}, {4, 70, 156, 100}, {30, 64, 48, 70}, {110, 64, 128, 70}});
   WritePng(dir / "plan.png", img);
   const fs::path map = dir / "flat";
-  ASSERT_EQ(Openplace("build " + (dir / "plan.png").string() + " --resolution 0.05 --out " + map.string() + " --quiet").code, 0);
+  ASSERT_EQ(
+      Openplace("build " + (dir / "plan.png").string() + " --resolution 0.05 --out " + map.string() + " --quiet").code,
+      0);
 
   const ServeProcess server = StartServe(map);
   const pid_t pid = server.pid;
@@ -792,7 +845,8 @@ TEST(Cli, ServeAnswersWhatQueryPrintsAndStopsCleanlyOnSigterm) {
   compare(R"({"instruction": "where is the hallway"})", "");
   compare(R"({"instruction": "where is the hallway", "method": "cp", "alpha": 0.2, "coverage": "all"})",
           " --method cp --alpha 0.2 --coverage all");
-  compare(R"({"instruction": "where is the hallway", "method": "raps", "alpha": "best"})", " --method raps --alpha best");
+  compare(R"({"instruction": "where is the hallway", "method": "raps", "alpha": "best"})",
+          " --method raps --alpha best");
   // 1,000 queries from 8 connections at once give the CLI's answers.
   {
     const std::vector<std::string> asks = {"where is the hallway", "time to sleep", "I need to use the toilet",
@@ -855,8 +909,10 @@ TEST(Cli, ServeAnswersWhatQueryPrintsAndStopsCleanlyOnSigterm) {
 // Runs headless chromium (Debian's, which make test installs) on `url`;
 // `flags` are e.g. --dump-dom or --screenshot=FILE. Returns its stdout.
 std::string Chromium(const std::string& flags, const std::string& url) {
-  const std::string cmd = "timeout 90 chromium --headless --no-sandbox --disable-gpu --hide-scrollbars "
-                          "--virtual-time-budget=8000 --window-size=1280,1400 " + flags + " '" + url + "' 2>/dev/null";
+  const std::string cmd =
+      "timeout 90 chromium --headless --no-sandbox --disable-gpu --hide-scrollbars "
+      "--virtual-time-budget=8000 --window-size=1280,1400 " +
+      flags + " '" + url + "' 2>/dev/null";
   std::string out;
   FILE* pipe = ::popen(cmd.c_str(), "r");
   std::array<char, 4096> buf;
@@ -874,11 +930,14 @@ size_t Count(const std::string& text, const std::string& needle) {
 
 TEST(Cli, TheReportAndTheLivePageShowTheRoomsAndTheSetInABrowser) {
   if (!testing_util::HaveWordNet()) GTEST_SKIP() << "no WordNet";
-  if (std::system("command -v chromium > /dev/null 2>&1") != 0) GTEST_SKIP() << "no chromium (Debian: apt-get install chromium)";
+  if (std::system("command -v chromium > /dev/null 2>&1") != 0)
+    GTEST_SKIP() << "no chromium (Debian: apt-get install chromium)";
   const fs::path dir = Scratch();
-  ASSERT_EQ(Openplace("synth --quiet --seed 4 --points 400000 --rooms-per-floor 7 --out " + (dir / "b").string()).code, 0);
+  ASSERT_EQ(Openplace("synth --quiet --seed 4 --points 400000 --rooms-per-floor 7 --out " + (dir / "b").string()).code,
+            0);
   const fs::path map = dir / "home";
-  ASSERT_EQ(Openplace("build --quiet --views 4 " + (dir / "b" / "scan.ply").string() + " --out " + map.string()).code, 0);
+  ASSERT_EQ(Openplace("build --quiet --views 4 " + (dir / "b" / "scan.ply").string() + " --out " + map.string()).code,
+            0);
   const size_t rooms = nlohmann::json::parse(ReadFileToString(map / "map.json"))["rooms"].size();
   const std::string ask = "I need to use the toilet";
   const ProcessResult q = Openplace("query " + map.string() + " \"" + ask + "\" --json");
@@ -932,17 +991,19 @@ TEST(Cli, ExportedRosMapsSegmentBackIntoTheSameRooms) {
   if (!testing_util::HaveWordNet()) GTEST_SKIP() << "no WordNet";
   const fs::path dir = Scratch();
   // A 2D map: three rooms and a corridor with door gaps (0.05 m per pixel).
-  const Image8 img = PlanImage(220, 140, {
-      {4, 4, 74, 84},
-      {80, 4, 140, 84},
-      {146, 4, 216, 84},
-      {4, 90, 216, 134},
-      {30, 84, 48, 90},
-      {100, 84, 118, 90},
-      {170, 84, 188, 90}});
+  const Image8 img = PlanImage(220, 140,
+                               {{4, 4, 74, 84},
+                                {80, 4, 140, 84},
+                                {146, 4, 216, 84},
+                                {4, 90, 216, 134},
+                                {30, 84, 48, 90},
+                                {100, 84, 118, 90},
+                                {170, 84, 188, 90}});
   WritePng(dir / "plan.png", img);
   const fs::path map = dir / "flat";
-  ASSERT_EQ(Openplace("build " + (dir / "plan.png").string() + " --resolution 0.05 --out " + map.string() + " --quiet").code, 0);
+  ASSERT_EQ(
+      Openplace("build " + (dir / "plan.png").string() + " --resolution 0.05 --out " + map.string() + " --quiet").code,
+      0);
   const ProcessResult ros = Openplace("export " + map.string() + " --format ros --out " + (dir / "ros").string());
   ASSERT_EQ(ros.code, 0) << ros.err;
   for (const char* f : {"floor0.pgm", "floor0.yaml", "floor0_rooms.pgm", "rooms.yaml"}) {
@@ -964,7 +1025,8 @@ TEST(Cli, ExportedRosMapsSegmentBackIntoTheSameRooms) {
   EXPECT_EQ(matches.size(), before.rooms.size());
   for (const auto& m : matches) EXPECT_GE(m.iou, 0.95) << "room " << m.truth_id;
   // GeoJSON and SVG.
-  ASSERT_EQ(Openplace("export " + map.string() + " --format geojson --out " + (dir / "geo").string() + " --quiet").code, 0);
+  ASSERT_EQ(Openplace("export " + map.string() + " --format geojson --out " + (dir / "geo").string() + " --quiet").code,
+            0);
   const auto geo = nlohmann::json::parse(ReadFileToString(dir / "geo" / "floor0.geojson"));
   EXPECT_EQ(geo["type"], "FeatureCollection");
   EXPECT_EQ(geo["features"].size(), before.rooms.size());
@@ -992,15 +1054,18 @@ TEST(Cli, ModelFetchIntoTheCacheThenEmbedByRepoId) {
   const std::string env = "HF_ENDPOINT=" + hub.endpoint() + " XDG_CACHE_HOME=" + (dir / "cache").string() + " ";
   const ProcessResult fetch = Openplace("model fetch " + testing_util::kRepo, env);
   ASSERT_EQ(fetch.code, 0) << fetch.err;
-  const fs::path snapshot = dir / "cache" / "openplace" / "models" / "tiny-org--tiny-clip" / "snapshots" / testing_util::kCommit;
+  const fs::path snapshot =
+      dir / "cache" / "openplace" / "models" / "tiny-org--tiny-clip" / "snapshots" / testing_util::kCommit;
   EXPECT_EQ(fetch.out, snapshot.string() + "\n");
   EXPECT_TRUE(fs::exists(snapshot / "model.safetensors"));
   // --model takes the repository id and finds the fetched snapshot; the vectors are the fixture's.
   const fs::path fixture = fs::path(OPENPLACE_SOURCE_DIR) / "tests" / "data" / "clip" / "hf_quickgelu";
   const auto ref = nlohmann::json::parse(ReadFileToString(fixture / "reference.json"));
   const std::string text = ref["texts"][0].get<std::string>();
-  const ProcessResult by_id = Openplace("embed --encoder clip --model " + testing_util::kRepo + " --text \"" + text + "\"", env);
-  const ProcessResult by_dir = Openplace("embed --encoder clip --model " + fixture.string() + " --text \"" + text + "\"");
+  const ProcessResult by_id =
+      Openplace("embed --encoder clip --model " + testing_util::kRepo + " --text \"" + text + "\"", env);
+  const ProcessResult by_dir =
+      Openplace("embed --encoder clip --model " + fixture.string() + " --text \"" + text + "\"");
   ASSERT_EQ(by_id.code, 0) << by_id.err;
   ASSERT_EQ(by_dir.code, 0) << by_dir.err;
   EXPECT_EQ(nlohmann::json::parse(by_id.out)["vectors"], nlohmann::json::parse(by_dir.out)["vectors"]);

@@ -71,7 +71,7 @@ void AddSensorFrameOptions(CLI::App& app, SensorFrameOptions& options);
 struct SegmentCommandOptions {
   std::filesystem::path input;
   std::filesystem::path out;
-  std::optional<double> resolution_m;  // for PNG/PGM maps without YAML
+  std::optional<double> resolution_m;                  // for PNG/PGM maps without YAML
   std::optional<double> free_thresh, occupied_thresh;  // override the map's (or ROS's default) thresholds
   bool negate = false;
   SensorFrameOptions frame;
@@ -106,9 +106,9 @@ struct BuildCommandOptions {
   BuildOptions build;
   std::optional<std::filesystem::path> shape_prior;  // default: the shipped data/priors/room_shape.json
   bool no_shape_prior = false;
-  bool ignore_labels = false;                  // build as from an unlabelled scan
-  std::optional<double> resolution_m;          // 2D maps without YAML
-  std::optional<double> free_thresh;           // 2D maps: override the map's threshold
+  bool ignore_labels = false;          // build as from an unlabelled scan
+  std::optional<double> resolution_m;  // 2D maps without YAML
+  std::optional<double> free_thresh;   // 2D maps: override the map's threshold
   SensorFrameOptions frame;
 };
 // What `openplace build` does up to the map, without printing: reads
@@ -125,8 +125,8 @@ Runner RegisterBuild(CLI::App& app, const GlobalFlags& flags);
 struct EvalClassifyOptions {
   std::filesystem::path map;
   std::filesystem::path truth;
-  std::string types;        // comma-separated list or a file with one type per line; empty = the map's vocabulary
-  std::filesystem::path wordnet_dir;  // for re-typing with another vocabulary
+  std::string types;  // comma-separated list or a file with one type per line; empty = the map's vocabulary
+  std::filesystem::path wordnet_dir;                 // for re-typing with another vocabulary
   std::optional<std::filesystem::path> calibration;  // re-fuse the type evidence with its fusion
   double min_iou = 0.5;
   bool json_only = false;
@@ -207,10 +207,10 @@ struct EvalSelectOptions {
   std::vector<std::filesystem::path> maps, truth;
   std::filesystem::path instructions, calibration;
   std::filesystem::path wordnet_dir;
-  std::optional<double> alpha;          // default: the calibration's alpha*
-  std::optional<Coverage> coverage;     // default: the calibration's
+  std::optional<double> alpha;       // default: the calibration's alpha*
+  std::optional<Coverage> coverage;  // default: the calibration's
   std::string instruction_split = "all";
-  std::filesystem::path out;            // CSV and PNG of the alpha sweep (default: beside the calibration)
+  std::filesystem::path out;  // CSV and PNG of the alpha sweep (default: beside the calibration)
   bool json_only = false;
 };
 int RunEvalSelect(const EvalSelectOptions& options, const GlobalFlags& flags, std::ostream& out);

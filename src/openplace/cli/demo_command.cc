@@ -26,7 +26,8 @@ int RunDemo(const DemoCommandOptions& options, const GlobalFlags& flags, std::os
   synth.synth.plan.rooms_per_floor = 9;
   synth.synth.sampling.target_points = 1'500'000;
   synth.preview = true;
-  out << "openplace demo: a synthetic 2-floor building (seed " << options.seed << ") in " << options.out.string() << "\n";
+  out << "openplace demo: a synthetic 2-floor building (seed " << options.seed << ") in " << options.out.string()
+      << "\n";
   GlobalFlags loud = flags;
   loud.quiet = false;  // the demo always prints its summary
   RunSynth(synth, loud, out);
@@ -39,12 +40,13 @@ int RunDemo(const DemoCommandOptions& options, const GlobalFlags& flags, std::os
   RunSegment(segment, loud, out);
   const LayoutEvaluation eval =
       EvaluateLayouts(ReadLayout(segment.out / "rooms.json"), ReadLayout(options.out / "truth.json"));
-  out << "\nrooms against the ground truth:\nfloor      pred truth    AP50    P@.5    R@.5   F1@.5    mIoU  area-P  area-R\n";
+  out << "\nrooms against the ground truth:\nfloor      pred truth    AP50    P@.5    R@.5   F1@.5    mIoU  area-P  "
+         "area-R\n";
   for (const auto& [index, m] : eval.floors) PrintMetricsRow(out, std::to_string(index), m);
   PrintMetricsRow(out, "overall", eval.overall);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  out << std::fixed << std::setprecision(2) << "segmented and scored in " << seconds << " s; pictures: "
-      << (segment.out / "floor0_overlay.png").string() << "\n";
+  out << std::fixed << std::setprecision(2) << "segmented and scored in " << seconds
+      << " s; pictures: " << (segment.out / "floor0_overlay.png").string() << "\n";
   out.unsetf(std::ios::floatfield);
 
   BuildCommandOptions build;

@@ -22,7 +22,9 @@ int RunEmbed(const EmbedCommandOptions& options, const GlobalFlags& flags, std::
       views[i].rgb = ReadPngRgb8(options.images[i]);
       pointers.push_back(&views[i]);
     }
-    if (encoder->NeedsLabels()) Log(LogLevel::kWarning, "embed: the ", encoder->Name(), " encoder reads labels, not pixels: image vectors are zero");
+    if (encoder->NeedsLabels())
+      Log(LogLevel::kWarning, "embed: the ", encoder->Name(),
+          " encoder reads labels, not pixels: image vectors are zero");
     vectors = encoder->EncodeViews(pointers);
   }
   nlohmann::ordered_json j;

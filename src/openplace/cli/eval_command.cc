@@ -3,34 +3,39 @@
 #include <nlohmann/json.hpp>
 #include <ostream>
 
+#include <cmath>
+#include <fstream>
+#include <map>
 #include "openplace/cli/commands.h"
 #include "openplace/eval/plot.h"
 #include "openplace/eval/segment_metrics.h"
-#include "openplace/select/set_metrics.h"
-#include "openplace/util/random.h"
-#include <cmath>
-#include <fstream>
 #include "openplace/io/png.h"
 #include "openplace/segment/segment.h"
+#include "openplace/select/set_metrics.h"
 #include "openplace/util/atomic_file.h"
 #include "openplace/util/error.h"
-#include <map>
+#include "openplace/util/random.h"
 
 namespace openplace::cli {
 
 nlohmann::ordered_json MetricsJson(const SegmentMetrics& m) {
-  return {{"predicted", m.predicted},          {"truth", m.truth},
-          {"matched50", m.matched50},          {"ap50", m.ap50},
-          {"precision50", m.precision50},      {"recall50", m.recall50},
-          {"f1_50", m.f1_50},                  {"miou", m.miou},
-          {"area_precision", m.area_precision}, {"area_recall", m.area_recall}};
+  return {{"predicted", m.predicted},
+          {"truth", m.truth},
+          {"matched50", m.matched50},
+          {"ap50", m.ap50},
+          {"precision50", m.precision50},
+          {"recall50", m.recall50},
+          {"f1_50", m.f1_50},
+          {"miou", m.miou},
+          {"area_precision", m.area_precision},
+          {"area_recall", m.area_recall}};
 }
 
 void PrintMetricsRow(std::ostream& out, const std::string& name, const SegmentMetrics& m) {
-  out << std::left << std::setw(10) << name << std::right << std::fixed << std::setprecision(3) << std::setw(6) << m.predicted
-      << std::setw(6) << m.truth << std::setw(8) << m.ap50 << std::setw(8) << m.precision50 << std::setw(8) << m.recall50
-      << std::setw(8) << m.f1_50 << std::setw(8) << m.miou << std::setw(8) << m.area_precision << std::setw(8)
-      << m.area_recall << "\n";
+  out << std::left << std::setw(10) << name << std::right << std::fixed << std::setprecision(3) << std::setw(6)
+      << m.predicted << std::setw(6) << m.truth << std::setw(8) << m.ap50 << std::setw(8) << m.precision50
+      << std::setw(8) << m.recall50 << std::setw(8) << m.f1_50 << std::setw(8) << m.miou << std::setw(8)
+      << m.area_precision << std::setw(8) << m.area_recall << "\n";
   out.unsetf(std::ios::floatfield);
 }
 
@@ -99,12 +104,17 @@ std::vector<std::string> ParseTypes(const std::string& spec) {
 }  // namespace
 
 nlohmann::ordered_json ClassifyJson(const ClassifyMetrics& m, const std::vector<std::string>& types) {
-  nlohmann::ordered_json j = {{"rooms", m.rooms}, {"accuracy", m.accuracy}, {"precision", m.precision},
-                              {"recall", m.recall}, {"f1", m.f1}, {"mAP", m.map}};
+  nlohmann::ordered_json j = {
+      {"rooms", m.rooms}, {"accuracy", m.accuracy}, {"precision", m.precision}, {"recall", m.recall}, {"f1", m.f1},
+      {"mAP", m.map}};
   nlohmann::ordered_json per = nlohmann::ordered_json::array();
   for (const auto& t : m.per_type) {
-    per.push_back({{"type", t.type}, {"support", t.support}, {"precision", t.precision}, {"recall", t.recall},
-                   {"f1", t.f1}, {"ap", t.ap}});
+    per.push_back({{"type", t.type},
+                   {"support", t.support},
+                   {"precision", t.precision},
+                   {"recall", t.recall},
+                   {"f1", t.f1},
+                   {"ap", t.ap}});
   }
   j["per_type"] = per;
   j["types"] = types;
@@ -136,13 +146,16 @@ int RunEvalClassify(const EvalClassifyOptions& options, const GlobalFlags& flags
   if (!flags.quiet && !options.json_only) {
     out << "\n" << matched << " of " << truth_rooms << " truth rooms matched at IoU >= " << options.min_iou << "\n";
     out << std::left << std::setw(14) << "type" << std::right << std::setw(8) << "support" << std::setw(8) << "P"
-        << std::setw(8) << "R" << std::setw(8) << "F1" << std::setw(8) << "AP" << "\n" << std::fixed << std::setprecision(3);
+        << std::setw(8) << "R" << std::setw(8) << "F1" << std::setw(8) << "AP"
+        << "\n"
+        << std::fixed << std::setprecision(3);
     for (const auto& t : m.per_type) {
-      out << std::left << std::setw(14) << t.type << std::right << std::setw(8) << t.support << std::setw(8) << t.precision
-          << std::setw(8) << t.recall << std::setw(8) << t.f1 << std::setw(8) << t.ap << "\n";
+      out << std::left << std::setw(14) << t.type << std::right << std::setw(8) << t.support << std::setw(8)
+          << t.precision << std::setw(8) << t.recall << std::setw(8) << t.f1 << std::setw(8) << t.ap << "\n";
     }
-    out << std::left << std::setw(14) << "weighted" << std::right << std::setw(8) << m.rooms << std::setw(8) << m.precision
-        << std::setw(8) << m.recall << std::setw(8) << m.f1 << std::setw(8) << m.map << "  (last column: mAP)\n";
+    out << std::left << std::setw(14) << "weighted" << std::right << std::setw(8) << m.rooms << std::setw(8)
+        << m.precision << std::setw(8) << m.recall << std::setw(8) << m.f1 << std::setw(8) << m.map
+        << "  (last column: mAP)\n";
     out << "accuracy " << m.accuracy << "\n";
     out.unsetf(std::ios::floatfield);
     out << "confusion (rows truth, columns predicted, in the order above; last row: types outside the vocabulary)\n";
@@ -154,11 +167,13 @@ int RunEvalClassify(const EvalClassifyOptions& options, const GlobalFlags& flags
   return 0;
 }
 
-
 namespace {
 
 nlohmann::ordered_json StatsJson(const SetStats& m) {
-  return {{"rmiou", m.rmiou}, {"coverage", m.coverage}, {"pooled_coverage", m.pooled_coverage}, {"set_size", m.set_size},
+  return {{"rmiou", m.rmiou},
+          {"coverage", m.coverage},
+          {"pooled_coverage", m.pooled_coverage},
+          {"set_size", m.set_size},
           {"set_fraction", m.set_fraction}};
 }
 
@@ -189,8 +204,8 @@ SelectRun EvaluateMethods(const SampleSet& set, size_t instructions, const Calib
   for (const ConformalMethod method : {ConformalMethod::kAcp, ConformalMethod::kRaps, ConformalMethod::kCp}) {
     MethodResult r{method, &calibration.For(method, coverage)};
     r.alpha_star = alpha.value_or(r.calibration->alpha_star);
-    r.at_star = EvaluateSets(set, instructions, method, r.calibration->QHat(r.alpha_star), r.calibration->raps, coverage,
-                             run.randomized, 11);
+    r.at_star = EvaluateSets(set, instructions, method, r.calibration->QHat(r.alpha_star), r.calibration->raps,
+                             coverage, run.randomized, 11);
     r.at_ten = EvaluateSets(set, instructions, method, r.calibration->QHat(0.1), r.calibration->raps, coverage,
                             run.randomized, 11);
     run.methods.push_back(std::move(r));
@@ -220,7 +235,7 @@ void WriteAlphaSweep(const SelectRun& run, const std::filesystem::path& dir) {
     csv << a;
     for (const MethodResult& r : run.methods) {
       const SetEvaluation e = EvaluateSets(*run.set, run.instructions, r.method, r.calibration->QHat(a),
-                                              r.calibration->raps, run.coverage, run.randomized, 11);
+                                           r.calibration->raps, run.coverage, run.randomized, 11);
       csv << "," << e.mean.coverage << "," << e.mean.set_size << "," << e.mean.set_fraction << "," << e.mean.rmiou;
       if (r.method == ConformalMethod::kAcp) {
         acp_cov.points.emplace_back(a, e.mean.coverage);
@@ -237,7 +252,10 @@ void WriteAlphaSweep(const SelectRun& run, const std::filesystem::path& dir) {
     ideal.points.emplace_back(a, 1 - a);
   }
   WriteFileAtomically(dir / "alpha_sweep.csv", csv.str());
-  PlotSpec plot{"COVERAGE AND RMIOU VS ALPHA", "ALPHA", "COVERAGE / RMIOU", {ideal, acp_cov, raps_cov, cp_cov, acp_iou, cp_iou, top_iou}};
+  PlotSpec plot{"COVERAGE AND RMIOU VS ALPHA",
+                "ALPHA",
+                "COVERAGE / RMIOU",
+                {ideal, acp_cov, raps_cov, cp_cov, acp_iou, cp_iou, top_iou}};
   WritePng(dir / "alpha_sweep.png", RenderLinePlot(plot));
 }
 
@@ -257,7 +275,8 @@ nlohmann::ordered_json SelectJson(const SelectRun& run, const std::vector<Instru
     nlohmann::ordered_json item = {{"instruction", instructions[q].text},
                                    {"buildings", run.methods.front().at_star.samples[q]},
                                    {"skipped", run.set->skipped_per_instruction[q]}};
-    for (const MethodResult& r : run.methods) item[ConformalMethodName(r.method)] = StatsJson(r.at_star.per_instruction[q]);
+    for (const MethodResult& r : run.methods)
+      item[ConformalMethodName(r.method)] = StatsJson(r.at_star.per_instruction[q]);
     item["top1"] = StatsJson(run.top1.per_instruction[q]);
     per.push_back(item);
   }
@@ -270,7 +289,8 @@ void PrintSelectTable(const SelectRun& run, const std::vector<Instruction>& inst
   const SetEvaluation& acp = run.methods[0].at_star;
   const SetEvaluation& cp = run.methods[2].at_star;
   out << std::fixed << std::setprecision(3);
-  out << "instruction                                   n   ACP RmIoU  cov  size |  CP RmIoU  cov  size | top1 RmIoU  cov\n";
+  out << "instruction                                   n   ACP RmIoU  cov  size |  CP RmIoU  cov  size | top1 RmIoU  "
+         "cov\n";
   for (size_t q = 0; q < run.instructions; ++q) {
     if (acp.samples[q] == 0) continue;
     std::string text = instructions[q].text.substr(0, 42);
@@ -281,14 +301,15 @@ void PrintSelectTable(const SelectRun& run, const std::vector<Instruction>& inst
         << run.top1.per_instruction[q].rmiou << std::setw(6) << run.top1.per_instruction[q].coverage << "\n";
   }
   const auto row = [&](const std::string& name, double alpha, const SetStats& m) {
-    out << std::left << std::setw(22) << name << std::right << "alpha " << std::setw(5) << alpha << "  RmIoU " << m.rmiou
-        << "  coverage " << m.coverage << " (pooled " << m.pooled_coverage << ")  set size " << m.set_size << " ("
-        << 100 * m.set_fraction << " % of the rooms)\n";
+    out << std::left << std::setw(22) << name << std::right << "alpha " << std::setw(5) << alpha << "  RmIoU "
+        << m.rmiou << "  coverage " << m.coverage << " (pooled " << m.pooled_coverage << ")  set size " << m.set_size
+        << " (" << 100 * m.set_fraction << " % of the rooms)\n";
   };
   out << "\nmean over " << std::count_if(acp.samples.begin(), acp.samples.end(), [](int n) { return n > 0; })
       << " instructions (" << run.set->samples.size() << " instruction-building pairs, " << run.set->skipped
       << " without a right room skipped), coverage " << CoverageName(run.coverage) << ", scores " << scoring << "\n";
-  for (const MethodResult& r : run.methods) row(ConformalMethodName(r.method) + " at alpha*", r.alpha_star, r.at_star.mean);
+  for (const MethodResult& r : run.methods)
+    row(ConformalMethodName(r.method) + " at alpha*", r.alpha_star, r.at_star.mean);
   row("top-1", 0, run.top1.mean);
   for (const MethodResult& r : run.methods) row(ConformalMethodName(r.method) + " at 0.1", 0.1, r.at_ten.mean);
   out << "top-1 is a right room: " << run.top1_any.mean.coverage << "\n";
@@ -338,21 +359,31 @@ int RunEvalSelect(const EvalSelectOptions& options, const GlobalFlags& flags, st
 Runner RegisterEval(CLI::App& app, const GlobalFlags& flags) {
   app.require_subcommand(1);
   auto options = std::make_shared<EvalSegmentOptions>();
-  CLI::App* seg = app.add_subcommand("segment", "Room segmentation metrics: AP50, P/R/F1@0.5, mIoU, area precision/recall");
-  seg->add_option("--pred", options->pred, "rooms.json written by openplace segment")->required()->check(CLI::ExistingFile);
-  seg->add_option("--truth", options->truth, "truth.json, or an ipa-style *_gt_segmentation.png")->required()->check(CLI::ExistingFile);
+  CLI::App* seg =
+      app.add_subcommand("segment", "Room segmentation metrics: AP50, P/R/F1@0.5, mIoU, area precision/recall");
+  seg->add_option("--pred", options->pred, "rooms.json written by openplace segment")
+      ->required()
+      ->check(CLI::ExistingFile);
+  seg->add_option("--truth", options->truth, "truth.json, or an ipa-style *_gt_segmentation.png")
+      ->required()
+      ->check(CLI::ExistingFile);
   seg->add_flag("--json", options->json_only, "Print only the JSON object");
   seg->fallthrough();
   auto classify = std::make_shared<EvalClassifyOptions>();
   CLI::App* cls = app.add_subcommand("classify", "Room-type classification: P, R, weighted F1, mAP, confusion matrix");
-  cls->add_option("--map", classify->map, "Map directory written by openplace build")->required()->check(CLI::ExistingDirectory);
+  cls->add_option("--map", classify->map, "Map directory written by openplace build")
+      ->required()
+      ->check(CLI::ExistingDirectory);
   cls->add_option("--truth", classify->truth, "truth.json with room types")->required()->check(CLI::ExistingFile);
-  cls->add_option("--types", classify->types, "Vocabulary: comma-separated types or a file with one per line (default: the map's)");
+  cls->add_option("--types", classify->types,
+                  "Vocabulary: comma-separated types or a file with one per line (default: the map's)");
   cls->add_option("--wordnet", classify->wordnet_dir, "WordNet directory (lexical encoder, other vocabularies)");
   auto classify_calibration = std::make_shared<std::string>();
-  cls->add_option("--calibration", *classify_calibration, "Fuse the type evidence as this calibration does (default: as built)")
+  cls->add_option("--calibration", *classify_calibration,
+                  "Fuse the type evidence as this calibration does (default: as built)")
       ->check(CLI::ExistingFile);
-  cls->add_option("--min-iou", classify->min_iou, "IoU for a predicted room to match a truth room")->capture_default_str();
+  cls->add_option("--min-iou", classify->min_iou, "IoU for a predicted room to match a truth room")
+      ->capture_default_str();
   cls->add_flag("--json", classify->json_only, "Print only the JSON object");
   cls->fallthrough();
   auto select = std::make_shared<EvalSelectOptions>();
@@ -361,11 +392,14 @@ Runner RegisterEval(CLI::App& app, const GlobalFlags& flags) {
   sel->add_option("--maps", select->maps, "Map directories (held out from calibration)")->required()->expected(1, -1);
   sel->add_option("--truth", select->truth, "truth.json per map, same order")->required()->expected(1, -1);
   sel->add_option("--instructions", select->instructions, "Instruction bank (.jsonl file or directory)")->required();
-  sel->add_option("--calibration", select->calibration, "calibration.json (openplace calibrate)")->required()->check(CLI::ExistingFile);
+  sel->add_option("--calibration", select->calibration, "calibration.json (openplace calibrate)")
+      ->required()
+      ->check(CLI::ExistingFile);
   sel->add_option("--alpha", *select_alpha, "Error rate for ACP, RAPS and CP (default: each method's alpha*)");
   auto select_coverage = std::make_shared<std::string>();
   sel->add_option("--coverage", *select_coverage, "any or all (default: the calibration's)");
-  sel->add_option("--instruction-split", select->instruction_split, "all, fit or test (every fourth instruction of each file)")
+  sel->add_option("--instruction-split", select->instruction_split,
+                  "all, fit or test (every fourth instruction of each file)")
       ->capture_default_str();
   sel->add_option("--out", select->out, "Directory for alpha_sweep.csv and alpha_sweep.png (default eval-select)");
   sel->add_option("--wordnet", select->wordnet_dir, "WordNet directory (lexical encoder)");

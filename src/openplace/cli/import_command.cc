@@ -53,9 +53,15 @@ int RunImport(const ImportCommandOptions& options, const GlobalFlags& flags, std
   }
   progress.Finish();
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  nlohmann::ordered_json doc = {{"source", options.source}, {"input", options.input.string()}, {"plans", files.size()},
-                                {"imported", ok}, {"rooms", rooms}, {"non_simple_polygons", non_simple},
-                                {"failed", failures.size()}, {"reasons", reasons}, {"failures", failures},
+  nlohmann::ordered_json doc = {{"source", options.source},
+                                {"input", options.input.string()},
+                                {"plans", files.size()},
+                                {"imported", ok},
+                                {"rooms", rooms},
+                                {"non_simple_polygons", non_simple},
+                                {"failed", failures.size()},
+                                {"reasons", reasons},
+                                {"failures", failures},
                                 {"seconds", seconds}};
   WriteFileAtomically(options.out / "import_report.json", doc.dump(1) + "\n");
   if (!flags.quiet) {
@@ -70,8 +76,12 @@ int RunImport(const ImportCommandOptions& options, const GlobalFlags& flags, std
 
 Runner RegisterImport(CLI::App& app, const GlobalFlags& flags) {
   auto options = std::make_shared<ImportCommandOptions>();
-  app.add_option("SOURCE_KIND", options->source, "ipa, r2v or cubicasa")->required()->check(CLI::IsMember({"ipa", "r2v", "cubicasa"}));
-  app.add_option("SOURCE", options->input, "One plan file, or a folder of them (batch)")->required()->check(CLI::ExistingPath);
+  app.add_option("SOURCE_KIND", options->source, "ipa, r2v or cubicasa")
+      ->required()
+      ->check(CLI::IsMember({"ipa", "r2v", "cubicasa"}));
+  app.add_option("SOURCE", options->input, "One plan file, or a folder of them (batch)")
+      ->required()
+      ->check(CLI::ExistingPath);
   app.add_option("--out", options->out, "layout.json for one plan; a directory for a folder")->required();
   return [options, &flags]() { return RunImport(*options, flags, std::cout); };
 }

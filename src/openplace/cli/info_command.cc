@@ -45,16 +45,16 @@ int RunInfo(const InfoCommandOptions& options, const GlobalFlags& flags, std::os
   if (report.dropped_nonfinite) out << " (" << report.dropped_nonfinite << " non-finite dropped)";
   out << "\n";
   out << std::fixed << std::setprecision(3);
-  out << "bounds: [" << b.min.x() << ", " << b.min.y() << ", " << b.min.z() << "] to [" << b.max.x() << ", " << b.max.y()
-      << ", " << b.max.z() << "]\n";
+  out << "bounds: [" << b.min.x() << ", " << b.min.y() << ", " << b.min.z() << "] to [" << b.max.x() << ", "
+      << b.max.y() << ", " << b.max.z() << "]\n";
   out << "size: " << (b.max - b.min).x() << " x " << (b.max - b.min).y() << " x " << (b.max - b.min).z() << " m\n";
   out.unsetf(std::ios::floatfield);
   out << "properties:";
   for (const std::string& p : report.properties) out << " " << p;
   out << "\n";
   if (!histogram.empty()) {
-    out << "labels (" << report.label_property << (report.label_sidecar.empty() ? "" : ", names from " + report.label_sidecar)
-        << "):\n";
+    out << "labels (" << report.label_property
+        << (report.label_sidecar.empty() ? "" : ", names from " + report.label_sidecar) << "):\n";
     for (const auto& [label, n] : histogram) {
       out << "  " << std::setw(6) << label << "  " << std::setw(10) << n << "  " << std::fixed << std::setprecision(2)
           << std::setw(6) << 100.0 * n / cloud.size() << "%  " << name_of(label) << "\n";

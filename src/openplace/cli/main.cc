@@ -31,11 +31,13 @@ Runners RegisterSubcommands(CLI::App& app, const cli::GlobalFlags& flags) {
     add(sub, cli::RegisterInfo(*sub, flags));
   }
   {
-    CLI::App* sub = app.add_subcommand("import", "Real floor plans (ipa, R2V, CubiCasa5K) as layouts for synth --layout");
+    CLI::App* sub =
+        app.add_subcommand("import", "Real floor plans (ipa, R2V, CubiCasa5K) as layouts for synth --layout");
     add(sub, cli::RegisterImport(*sub, flags));
   }
   {
-    CLI::App* sub = app.add_subcommand("features", "Room-shape features of layouts as CSV (training data of the shape prior)");
+    CLI::App* sub =
+        app.add_subcommand("features", "Room-shape features of layouts as CSV (training data of the shape prior)");
     add(sub, cli::RegisterFeatures(*sub, flags));
   }
   {
@@ -51,7 +53,8 @@ Runners RegisterSubcommands(CLI::App& app, const cli::GlobalFlags& flags) {
     add(sub, cli::RegisterBuild(*sub, flags));
   }
   {
-    CLI::App* sub = app.add_subcommand("embed", "Embed texts or images with an encoder (JSON: identity, dimension, vectors)");
+    CLI::App* sub =
+        app.add_subcommand("embed", "Embed texts or images with an encoder (JSON: identity, dimension, vectors)");
     add(sub, cli::RegisterEmbed(*sub, flags));
   }
   {
@@ -67,15 +70,18 @@ Runners RegisterSubcommands(CLI::App& app, const cli::GlobalFlags& flags) {
     add(sub, cli::RegisterQuery(*sub, flags));
   }
   {
-    CLI::App* sub = app.add_subcommand("serve", "Answer queries over HTTP for maps loaded once (JSON API and a map page)");
+    CLI::App* sub =
+        app.add_subcommand("serve", "Answer queries over HTTP for maps loaded once (JSON API and a map page)");
     add(sub, cli::RegisterServe(*sub, flags));
   }
   {
-    CLI::App* sub = app.add_subcommand("report", "The map page as one HTML file, with the answers to a few instructions");
+    CLI::App* sub =
+        app.add_subcommand("report", "The map page as one HTML file, with the answers to a few instructions");
     add(sub, cli::RegisterReport(*sub, flags));
   }
   {
-    CLI::App* sub = app.add_subcommand("export", "A map for robot stacks: ROS map_server maps and goals, GeoJSON or SVG");
+    CLI::App* sub =
+        app.add_subcommand("export", "A map for robot stacks: ROS map_server maps and goals, GeoJSON or SVG");
     add(sub, cli::RegisterExport(*sub, flags));
   }
   {
@@ -100,8 +106,8 @@ int UsageError(CLI::App& app, const CLI::ParseError& e) {
   std::string command = "openplace";
   for (const CLI::App* sub : app.get_subcommands()) command += " " + sub->get_name();
   std::fflush(stdout);
-  std::fprintf(stderr, "%s: usage error: %s (see %s --help)\n", command.c_str(), cli::PrintableMessage(e.what()).c_str(),
-               command.c_str());
+  std::fprintf(stderr, "%s: usage error: %s (see %s --help)\n", command.c_str(),
+               cli::PrintableMessage(e.what()).c_str(), command.c_str());
   return 2;
 }
 
@@ -118,7 +124,8 @@ int RunSubcommand(CLI::App& app, const Runners& runners) {
       return 128 + cli::InterruptSignal();
     } catch (const std::exception& e) {
       std::fflush(stdout);
-      std::fprintf(stderr, "openplace %s: error: %s\n", sub->get_name().c_str(), cli::PrintableMessage(e.what()).c_str());
+      std::fprintf(stderr, "openplace %s: error: %s\n", sub->get_name().c_str(),
+                   cli::PrintableMessage(e.what()).c_str());
       return 1;
     }
   }
@@ -136,7 +143,8 @@ int main(int argc, char** argv) {
   app.add_flag("-v,--verbose", flags.verbose, "Debug messages");
   std::string max_memory;
   app.add_option("--max-memory", max_memory,
-                 "Largest single allocation allowed, e.g. 8G or 512M (default: half of the physical memory, or 80 % of ulimit -v when that is lower)");
+                 "Largest single allocation allowed, e.g. 8G or 512M (default: half of the physical memory, or 80 % of "
+                 "ulimit -v when that is lower)");
   const Runners runners = RegisterSubcommands(app, flags);
   try {
     app.parse(argc, argv);

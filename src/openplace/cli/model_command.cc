@@ -24,7 +24,8 @@ int RunModelFetch(const ModelFetchOptions& options, const GlobalFlags& flags, st
     j["bytes_downloaded"] = result.bytes_downloaded;
     j["files_reused"] = result.files_reused;
     j["files"] = nlohmann::json::array();
-    for (const HubFile& f : result.files) j["files"].push_back({{"path", f.path}, {"size", f.size}, {"sha256", f.sha256}});
+    for (const HubFile& f : result.files)
+      j["files"].push_back({{"path", f.path}, {"size", f.size}, {"sha256", f.sha256}});
     out << j.dump() << "\n";
   } else {
     out << result.dir.string() << "\n";  // so that `--model "$(openplace model fetch REPO)"` works
@@ -34,10 +35,12 @@ int RunModelFetch(const ModelFetchOptions& options, const GlobalFlags& flags, st
 
 std::filesystem::path EncoderCacheDir() {
   if (const char* dir = std::getenv("OPENPLACE_CACHE_DIR"); dir != nullptr && *dir) return dir;
-  if (const char* xdg = std::getenv("XDG_CACHE_HOME"); xdg != nullptr && *xdg && std::filesystem::path(xdg).is_absolute()) {
+  if (const char* xdg = std::getenv("XDG_CACHE_HOME");
+      xdg != nullptr && *xdg && std::filesystem::path(xdg).is_absolute()) {
     return std::filesystem::path(xdg) / "openplace";
   }
-  if (const char* home = std::getenv("HOME"); home != nullptr && *home) return std::filesystem::path(home) / ".cache" / "openplace";
+  if (const char* home = std::getenv("HOME"); home != nullptr && *home)
+    return std::filesystem::path(home) / ".cache" / "openplace";
   return {};
 }
 
@@ -50,7 +53,8 @@ EncoderSpec ResolveModel(EncoderSpec spec) {
   Require(looks_like_repo, "--model " + text + ": no such directory");
   const auto cached = FindCachedModel(text);
   Require(cached.has_value(), "--model " + text + ": no such directory, and no fetched copy of the hub repository " +
-                                  text + " in " + ModelCacheDir().string() + "; run `openplace model fetch " + text + "`");
+                                  text + " in " + ModelCacheDir().string() + "; run `openplace model fetch " + text +
+                                  "`");
   spec.model = *cached;
   return spec;
 }
@@ -63,12 +67,15 @@ Runner RegisterModel(CLI::App& app, const GlobalFlags& flags) {
       "fetch", "Download a model (config, tokenizer, safetensors) from the Hugging Face hub; prints its directory");
   fetch->add_option("REPO_ID", options->repo_id, "Hub repository, e.g. openai/clip-vit-base-patch16")->required();
   fetch->add_option("--revision", options->fetch.revision, "Branch, tag or commit")->capture_default_str();
-  fetch->add_option("--dir", options->fetch.dir, "Directory to fetch into (default: the cache, " +
-                                                     std::string("$XDG_CACHE_HOME/openplace/models/ORG--NAME/snapshots/COMMIT)"));
-  fetch->add_option("--include", options->fetch.include,
-                    "Glob patterns of the files to fetch (default: *.json, merges.txt and the safetensors weights)")
+  fetch->add_option("--dir", options->fetch.dir,
+                    "Directory to fetch into (default: the cache, " +
+                        std::string("$XDG_CACHE_HOME/openplace/models/ORG--NAME/snapshots/COMMIT)"));
+  fetch
+      ->add_option("--include", options->fetch.include,
+                   "Glob patterns of the files to fetch (default: *.json, merges.txt and the safetensors weights)")
       ->expected(1, -1);
-  fetch->add_option("--retries", options->fetch.retries, "Resumed attempts after a broken transfer")->capture_default_str();
+  fetch->add_option("--retries", options->fetch.retries, "Resumed attempts after a broken transfer")
+      ->capture_default_str();
   fetch->add_flag("--json", options->json, "Print the commit, directory and files as JSON");
   fetch->fallthrough();
   return [options, &flags]() { return RunModelFetch(*options, flags, std::cout); };

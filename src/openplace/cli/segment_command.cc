@@ -76,9 +76,11 @@ int RunSegment(const SegmentCommandOptions& options, const GlobalFlags& flags, s
       int rooms = 0;
       for (const RoomInfo& r : seg.layout.rooms) rooms += r.floor == f.index;
       out << "  floor " << f.index << ": z " << std::fixed << std::setprecision(2) << f.z_floor << " to " << f.z_ceiling
-          << " m, " << rooms << " rooms, grid " << f.grid->width << " x " << f.grid->height << " at " << f.grid->cell_m << " m\n";
+          << " m, " << rooms << " rooms, grid " << f.grid->width << " x " << f.grid->height << " at " << f.grid->cell_m
+          << " m\n";
     }
-    out << "wrote " << (options.out / "rooms.json").string() << " and pictures in " << std::setprecision(2) << seconds << " s\n";
+    out << "wrote " << (options.out / "rooms.json").string() << " and pictures in " << std::setprecision(2) << seconds
+        << " s\n";
     out.unsetf(std::ios::floatfield);
   }
   return 0;
@@ -88,26 +90,31 @@ Runner RegisterSegment(CLI::App& app, const GlobalFlags& flags) {
   auto options = std::make_shared<SegmentCommandOptions>();
   auto resolution = std::make_shared<double>(0);
   auto no_border = std::make_shared<bool>(false);
-  app.add_option("INPUT", options->input, "Point cloud or mesh (.ply, .pcd, .xyz) or 2D map (.yaml, .png, .pgm)")->required();
+  app.add_option("INPUT", options->input, "Point cloud or mesh (.ply, .pcd, .xyz) or 2D map (.yaml, .png, .pgm)")
+      ->required();
   app.add_option("--out", options->out, "Output directory")->required();
   // Defaults are the library's (SegmentOptions), shown in --help, never restated here.
-  app.add_option("--cell-size", options->segment.maps.cell_m, "Grid cell size in metres (point clouds)")->capture_default_str();
+  app.add_option("--cell-size", options->segment.maps.cell_m, "Grid cell size in metres (point clouds)")
+      ->capture_default_str();
   app.add_option("--resolution", *resolution, "Metres per pixel of a PNG/PGM map without YAML");
   auto free_thresh = std::make_shared<double>(-1), occupied_thresh = std::make_shared<double>(-1);
-  app.add_option("--free-thresh", *free_thresh,
-                 "2D maps: free when (255 - v) / 255 is below this (map_server's free_thresh; default the YAML's or 0.196; "
-                 "0.02 = only v >= 250, the ipa_room_segmentation convention)");
+  app.add_option(
+      "--free-thresh", *free_thresh,
+      "2D maps: free when (255 - v) / 255 is below this (map_server's free_thresh; default the YAML's or 0.196; "
+      "0.02 = only v >= 250, the ipa_room_segmentation convention)");
   app.add_option("--occupied-thresh", *occupied_thresh, "2D maps: occupied above this (default the YAML's or 0.65)");
   app.add_flag("--negate", options->negate, "2D maps: white is occupied (map_server's negate)");
   AddSensorFrameOptions(app, options->frame);
-  app.add_option("--slices", options->segment.maps.slices, "Horizontal slices for the border map")->capture_default_str();
+  app.add_option("--slices", options->segment.maps.slices, "Horizontal slices for the border map")
+      ->capture_default_str();
   app.add_option("--occupancy-density", options->segment.maps.occupancy_points_per_m2,
                  "Points per m^2 of wall that the occupancy maps are thinned to (0: every point)")
       ->capture_default_str();
   app.add_option("--gamma", options->segment.maps.gamma, "Eq. 3 weight of the density map")->capture_default_str();
-  app.add_option("--min-room-area", options->segment.detector.min_room_area_m2, "Smallest room, m^2")->capture_default_str();
-  app.add_option("--door-width", options->segment.detector.door_max_width_m,
-                 "Widest neck that separates two rooms, m")->capture_default_str();
+  app.add_option("--min-room-area", options->segment.detector.min_room_area_m2, "Smallest room, m^2")
+      ->capture_default_str();
+  app.add_option("--door-width", options->segment.detector.door_max_width_m, "Widest neck that separates two rooms, m")
+      ->capture_default_str();
   app.add_option("--door-contrast", options->segment.detector.door_contrast_m,
                  "Point clouds: how much wider than a neck both sides must be for a door, m (half-widths)")
       ->capture_default_str();
@@ -117,7 +124,8 @@ Runner RegisterSegment(CLI::App& app, const GlobalFlags& flags) {
                  "Point clouds: drop regions with floor points in fewer than this share of their cells (wall hollows)")
       ->capture_default_str();
   app.add_option("--wall-gap", options->segment.detector.wall_gap_max_m,
-                 "Point clouds: close gaps up to this wide in wall lines, m; 0 = off (measured mixed on scans: docs/SEGMENTATION.md)")
+                 "Point clouds: close gaps up to this wide in wall lines, m; 0 = off (measured mixed on scans: "
+                 "docs/SEGMENTATION.md)")
       ->capture_default_str();
   app.add_option("--map-wall-gap", options->segment.map_wall_gap_m,
                  "2D maps: close gaps up to this wide in drawn wall lines (doors, cubicle openings), m; 0 = off")

@@ -40,7 +40,8 @@ Calibration CalibrationForMap(const BuildingMap& map, const std::optional<std::f
   const std::string name = CalibrationName(map);
   if (!path) path = ShippedCalibration(name);
   if (!path) {
-    throw Error("no calibration ships for " + name + " maps (give --calibration FILE, made by openplace calibrate, or use --method top1)");
+    throw Error("no calibration ships for " + name +
+                " maps (give --calibration FILE, made by openplace calibrate, or use --method top1)");
   }
   Calibration calibration = ReadCalibration(*path);
   CheckCalibrationFits(calibration, map, path->string());
@@ -70,9 +71,9 @@ int RunCalibrate(const CalibrateCommandOptions& options, const GlobalFlags& flag
         const AlphaRow* star = m.Row(m.alpha_star);
         const AlphaRow* ten = m.Row(0.1);
         out << std::fixed << std::setprecision(3) << std::left << std::setw(5) << ConformalMethodName(method)
-            << std::setw(4) << CoverageName(coverage) << std::right << " alpha* " << m.alpha_star << ": validation coverage "
-            << star->coverage << ", set size " << star->set_size << ", IoU " << star->iou << " | alpha 0.10: coverage "
-            << ten->coverage << ", set size " << ten->set_size << "\n";
+            << std::setw(4) << CoverageName(coverage) << std::right << " alpha* " << m.alpha_star
+            << ": validation coverage " << star->coverage << ", set size " << star->set_size << ", IoU " << star->iou
+            << " | alpha 0.10: coverage " << ten->coverage << ", set size " << ten->set_size << "\n";
         out.unsetf(std::ios::floatfield);
       }
     }
@@ -117,19 +118,23 @@ Runner RegisterCalibrate(CLI::App& app, const GlobalFlags& flags) {
   app.add_option("--out", options->out, "calibration.json to write")->required();
   app.add_option("--method", *method, "Default method of the file for queries: acp, raps or cp (all are calibrated)")
       ->capture_default_str();
-  app.add_option("--coverage", *coverage, "Default coverage for queries: any (a right room in the set) or all (every one); both are calibrated")
+  app.add_option("--coverage", *coverage,
+                 "Default coverage for queries: any (a right room in the set) or all (every one); both are calibrated")
       ->capture_default_str();
-  app.add_option("--scoring", *scoring, "Room scores: mixed (direct similarity and room types), direct (the paper's) or types")
+  app.add_option("--scoring", *scoring,
+                 "Room scores: mixed (direct similarity and room types), direct (the paper's) or types")
       ->capture_default_str();
   app.add_option("--alpha-range", *range, "LO,HI: the error rates alpha* is chosen from")->capture_default_str();
   app.add_option("--val-fraction", options->calibration.val_fraction,
                  "Share of the buildings held out to fit the scores and choose alpha*")
       ->capture_default_str();
-  app.add_option("--seed", options->calibration.seed, "Seed of the split (and of randomised APS)")->capture_default_str();
+  app.add_option("--seed", options->calibration.seed, "Seed of the split (and of randomised APS)")
+      ->capture_default_str();
   app.add_flag("--randomized", options->calibration.randomized, "Randomised APS scores");
   auto no_bias = std::make_shared<bool>(false);
-  app.add_flag("--no-fusion-bias", *no_bias, "Fuse shape and view evidence without a per-type bias (the calibration "
-                                              "buildings' type frequencies do not enter room types)");
+  app.add_flag("--no-fusion-bias", *no_bias,
+               "Fuse shape and view evidence without a per-type bias (the calibration "
+               "buildings' type frequencies do not enter room types)");
   app.add_option("--wordnet", options->wordnet_dir, "WordNet directory (lexical encoder)");
   return [options, method, coverage, scoring, range, no_bias, &flags]() {
     CalibrateCommandOptions o = *options;
@@ -160,7 +165,8 @@ int RunQuery(const QueryCommandOptions& options, const GlobalFlags& flags, std::
     out << QueryResultJson(r, calibration_path).dump() << "\n";
     return 0;
   }
-  out << "\"" << r.instruction << "\": " << r.rooms.size() << " of " << r.all.size() << " rooms (" << ConformalMethodName(r.method);
+  out << "\"" << r.instruction << "\": " << r.rooms.size() << " of " << r.all.size() << " rooms ("
+      << ConformalMethodName(r.method);
   if (r.method != ConformalMethod::kTop1) out << ", " << CoverageName(r.coverage) << ", alpha " << r.alpha;
   out << ")\n";
   for (const auto& room : r.rooms) {
@@ -177,7 +183,8 @@ int RunQuery(const QueryCommandOptions& options, const GlobalFlags& flags, std::
       out << "  read as:";
       for (size_t k = 0; k < r.instruction_types.size() && k < 4; ++k) {
         if (k > 0 && r.instruction_types[k].second < 0.05) break;
-        out << (k ? ", " : " ") << r.instruction_types[k].first << " " << int(std::lround(100 * r.instruction_types[k].second)) << " %";
+        out << (k ? ", " : " ") << r.instruction_types[k].first << " "
+            << int(std::lround(100 * r.instruction_types[k].second)) << " %";
       }
       out << "\n";
     }
@@ -193,14 +200,20 @@ Runner RegisterQuery(CLI::App& app, const GlobalFlags& flags) {
   auto calibration = std::make_shared<std::string>();
   app.add_option("MAPDIR", options->map, "Map directory (openplace build)")->required()->check(CLI::ExistingDirectory);
   app.add_option("INSTRUCTION", options->instruction, "What the person asks, in their words")->required();
-  app.add_option("--method", *method, "acp (adaptive conformal set), raps (regularised), cp (plain conformal set) or top1")
+  app.add_option("--method", *method,
+                 "acp (adaptive conformal set), raps (regularised), cp (plain conformal set) or top1")
       ->capture_default_str();
-  app.add_option("--coverage", *coverage, "any: the set holds a right room; all: every right room")->capture_default_str();
-  app.add_option("--alpha", *alpha, "Error rate: the set holds a right room with probability >= 1 - alpha "
-                                    "(default: the calibration's alpha*, at most 0.3; 'best': its unrestricted alpha*)");
-  app.add_option("--calibration", *calibration, "calibration.json (default: the one shipped for how the map was built)");
-  app.add_option("--model", options->model, "CLIP model directory or fetched repo id, instead of the one stored in the map");
-  app.add_flag("--randomized", options->query.randomized, "Randomised ACP set (exact rather than conservative coverage)");
+  app.add_option("--coverage", *coverage, "any: the set holds a right room; all: every right room")
+      ->capture_default_str();
+  app.add_option("--alpha", *alpha,
+                 "Error rate: the set holds a right room with probability >= 1 - alpha "
+                 "(default: the calibration's alpha*, at most 0.3; 'best': its unrestricted alpha*)");
+  app.add_option("--calibration", *calibration,
+                 "calibration.json (default: the one shipped for how the map was built)");
+  app.add_option("--model", options->model,
+                 "CLIP model directory or fetched repo id, instead of the one stored in the map");
+  app.add_flag("--randomized", options->query.randomized,
+               "Randomised ACP set (exact rather than conservative coverage)");
   app.add_option("--seed", options->query.seed, "Seed of the randomised set")->capture_default_str();
   app.add_option("--wordnet", options->wordnet_dir, "WordNet directory (lexical encoder)");
   app.add_flag("--json", options->json, "Print one JSON object");
@@ -224,9 +237,7 @@ Runner RegisterQuery(CLI::App& app, const GlobalFlags& flags) {
   };
 }
 
-namespace {
-
-}  // namespace
+namespace {}  // namespace
 
 int RunConformal(const ConformalCommandOptions& options, const GlobalFlags& flags, std::ostream& out) {
   Require(options.alpha > 0 && options.alpha < 1, "conformal: --alpha must be in (0, 1)");
@@ -237,7 +248,8 @@ int RunConformal(const ConformalCommandOptions& options, const GlobalFlags& flag
     cal_n = cal.size();
     for (size_t i = 0; i < cal.size(); ++i) {
       const double u = UniformFromSeed(options.seed, i);
-      cal_scores.push_back(Nonconformity(options.method, cal[i].scores, cal[i].truth, options.coverage, options.randomized, u, options.raps));
+      cal_scores.push_back(Nonconformity(options.method, cal[i].scores, cal[i].truth, options.coverage,
+                                         options.randomized, u, options.raps));
     }
   }
   const double q_hat = options.method == ConformalMethod::kTop1 ? 0 : ConformalQuantile(cal_scores, options.alpha);
@@ -265,7 +277,9 @@ int RunConformal(const ConformalCommandOptions& options, const GlobalFlags& flag
                                     {"test_samples", test.size()},
                                     {"mean_set_size", test.empty() ? 0.0 : total_size / double(test.size())}};
   if (with_truth > 0) summary["coverage"] = double(covered) / double(with_truth);
-  if (!std::isfinite(q_hat)) summary["note"] = "calibration set smaller than " + std::to_string(MinimumCalibrationSize(options.alpha)) + ": full sets";
+  if (!std::isfinite(q_hat))
+    summary["note"] =
+        "calibration set smaller than " + std::to_string(MinimumCalibrationSize(options.alpha)) + ": full sets";
   out << nlohmann::ordered_json{{"summary", summary}}.dump() << "\n";
   return 0;
 }
@@ -274,7 +288,8 @@ Runner RegisterConformal(CLI::App& app, const GlobalFlags& flags) {
   auto options = std::make_shared<ConformalCommandOptions>();
   auto method = std::make_shared<std::string>("acp");
   auto coverage = std::make_shared<std::string>("all");
-  app.add_option("--calibration-scores", options->calibration_scores, "JSONL: {\"scores\": [...], \"truth\": [...]} per line")
+  app.add_option("--calibration-scores", options->calibration_scores,
+                 "JSONL: {\"scores\": [...], \"truth\": [...]} per line")
       ->check(CLI::ExistingFile);
   app.add_option("--test-scores", options->test_scores, "JSONL: {\"scores\": [...]} per line, truth optional")
       ->required()
@@ -290,7 +305,8 @@ Runner RegisterConformal(CLI::App& app, const GlobalFlags& flags) {
     ConformalCommandOptions o = *options;
     o.method = ParseConformalMethod(*method);
     o.coverage = ParseCoverage(*coverage);
-    if (o.method != ConformalMethod::kTop1) Require(!o.calibration_scores.empty(), "conformal: --calibration-scores is required for acp, raps and cp");
+    if (o.method != ConformalMethod::kTop1)
+      Require(!o.calibration_scores.empty(), "conformal: --calibration-scores is required for acp, raps and cp");
     return RunConformal(o, flags, std::cout);
   };
 }

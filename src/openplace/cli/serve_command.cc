@@ -48,9 +48,10 @@ int RunServe(const ServeCommandOptions& options, const GlobalFlags& flags, std::
   (void)out;
   QueryServer server(options.maps, CliMapLoader(options.wordnet_dir), options.serve);
   const int port = server.BindToPort();
-  const std::string host = options.serve.host.find(':') != std::string::npos ? "[" + options.serve.host + "]" : options.serve.host;
-  Log(LogLevel::kInfo, "serving ", options.maps.size(), options.maps.size() == 1 ? " map" : " maps", " on http://", host,
-      ":", port, "/", options.serve.token.empty() ? "" : " (bearer token required)");
+  const std::string host =
+      options.serve.host.find(':') != std::string::npos ? "[" + options.serve.host + "]" : options.serve.host;
+  Log(LogLevel::kInfo, "serving ", options.maps.size(), options.maps.size() == 1 ? " map" : " maps", " on http://",
+      host, ":", port, "/", options.serve.token.empty() ? "" : " (bearer token required)");
   InstallHangupHandler();
   std::atomic<bool> done{false};
   // Signals are noted by their handlers; this thread acts on them.
@@ -77,7 +78,8 @@ Runner RegisterServe(CLI::App& app, const GlobalFlags& flags) {
   app.add_option("MAPDIR", options->maps, "Map directories (openplace build); each is named by its directory name")
       ->required()
       ->check(CLI::ExistingDirectory);
-  app.add_option("--host", options->serve.host, "Address to bind (loopback by default; any other needs --token or --insecure)")
+  app.add_option("--host", options->serve.host,
+                 "Address to bind (loopback by default; any other needs --token or --insecure)")
       ->capture_default_str();
   app.add_option("--port", options->serve.port, "TCP port (0: any free one)")->capture_default_str();
   app.add_option("--token", options->serve.token,
@@ -88,7 +90,8 @@ Runner RegisterServe(CLI::App& app, const GlobalFlags& flags) {
       ->capture_default_str();
   app.add_option("--threads", options->serve.threads, "Connections served at once, one thread each (0: 64)")
       ->capture_default_str();
-  app.add_option("--cache", options->serve.text_cache_entries, "Embedded instructions kept (LRU)")->capture_default_str();
+  app.add_option("--cache", options->serve.text_cache_entries, "Embedded instructions kept (LRU)")
+      ->capture_default_str();
   app.add_option("--wordnet", options->wordnet_dir, "WordNet directory (lexical encoder)");
   return [options, &flags]() {
     ServeCommandOptions o = *options;
@@ -126,8 +129,8 @@ int RunReport(const ReportCommandOptions& options, const GlobalFlags& flags, std
   for (const auto& dir : options.maps) maps.push_back(LoadServedMap(dir, loader));
   const std::vector<std::string> instructions =
       options.instructions ? ReadReportInstructions(*options.instructions) : DefaultReportInstructions();
-  const std::string page = MapPageHtml(ReportJson(maps, instructions, options.thumbnails).dump(-1, ' ', false,
-                                                                                                nlohmann::ordered_json::error_handler_t::replace));
+  const std::string page = MapPageHtml(ReportJson(maps, instructions, options.thumbnails)
+                                           .dump(-1, ' ', false, nlohmann::ordered_json::error_handler_t::replace));
   AtomicFile file(options.out);
   file.Write(page.data(), page.size());
   file.Commit();
@@ -140,7 +143,9 @@ int RunReport(const ReportCommandOptions& options, const GlobalFlags& flags, std
 
 Runner RegisterReport(CLI::App& app, const GlobalFlags& flags) {
   auto options = std::make_shared<ReportCommandOptions>();
-  app.add_option("MAPDIR", options->maps, "Map directories (openplace build)")->required()->check(CLI::ExistingDirectory);
+  app.add_option("MAPDIR", options->maps, "Map directories (openplace build)")
+      ->required()
+      ->check(CLI::ExistingDirectory);
   app.add_option("--out", options->out, "HTML file to write")->required();
   app.add_option("--instructions", options->instructions,
                  "Instructions to answer: one per line, or an instruction bank (.jsonl); default: five everyday ones");
@@ -170,8 +175,10 @@ int RunExport(const ExportCommandOptions& options, const GlobalFlags& flags, std
   // the place of --out (export.json marks a folder an export may replace).
   std::vector<std::filesystem::path> written;
   ReplaceDirectory(options.out, "export.json", [&](const std::filesystem::path& temp) {
-    nlohmann::ordered_json manifest = {{"format", options.format}, {"map", std::filesystem::absolute(options.map).lexically_normal().string()},
-                                       {"openplace_version", kVersion}, {"files", nlohmann::ordered_json::array()}};
+    nlohmann::ordered_json manifest = {{"format", options.format},
+                                       {"map", std::filesystem::absolute(options.map).lexically_normal().string()},
+                                       {"openplace_version", kVersion},
+                                       {"files", nlohmann::ordered_json::array()}};
     for (const auto& path : exporter(served, temp)) {
       manifest["files"].push_back(path.filename().string());
       written.push_back(options.out / path.filename());
@@ -187,7 +194,8 @@ int RunExport(const ExportCommandOptions& options, const GlobalFlags& flags, std
 Runner RegisterExport(CLI::App& app, const GlobalFlags& flags) {
   auto options = std::make_shared<ExportCommandOptions>();
   app.add_option("MAPDIR", options->map, "Map directory (openplace build)")->required()->check(CLI::ExistingDirectory);
-  app.add_option("--format", options->format, "ros (map_server maps, room ids, rooms.yaml with goal poses), geojson or svg")
+  app.add_option("--format", options->format,
+                 "ros (map_server maps, room ids, rooms.yaml with goal poses), geojson or svg")
       ->required();
   app.add_option("--out", options->out, "Directory to write into")->required();
   return [options, &flags]() { return RunExport(*options, flags, std::cout); };

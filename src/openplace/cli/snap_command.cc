@@ -32,15 +32,20 @@ int RunSnap(const SnapCommandOptions& options, const GlobalFlags& flags, std::os
                         {"forward", {c.forward.x(), c.forward.y(), c.forward.z()}},
                         {"moved", c.moved}});
       }
-      index.push_back({{"room", room.room_id}, {"floor", room.floor}, {"points", room.points},
-                       {"point_spacing_m", room.point_spacing_m}, {"cameras", cams}});
+      index.push_back({{"room", room.room_id},
+                       {"floor", room.floor},
+                       {"points", room.points},
+                       {"point_spacing_m", room.point_spacing_m},
+                       {"cameras", cams}});
       views += room.views.size();
       points += room.points;
       moved += room.cameras.moved;
     });
     progress.Finish();
-    nlohmann::json doc = {{"fov_deg", snap.cameras.fov_deg}, {"width", snap.cameras.width},
-                          {"height", snap.cameras.height}, {"rooms", index}};
+    nlohmann::json doc = {{"fov_deg", snap.cameras.fov_deg},
+                          {"width", snap.cameras.width},
+                          {"height", snap.cameras.height},
+                          {"rooms", index}};
     WriteFileAtomically(temp / "snapshots.json", doc.dump(1) + "\n");
   });
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -55,14 +60,19 @@ int RunSnap(const SnapCommandOptions& options, const GlobalFlags& flags, std::os
 
 Runner RegisterSnap(CLI::App& app, const GlobalFlags& flags) {
   auto options = std::make_shared<SnapCommandOptions>();
-  app.add_option("INPUT", options->input, "Point cloud or mesh (.ply, .pcd, .xyz)")->required()->check(CLI::ExistingFile);
-  app.add_option("--rooms", options->rooms, "rooms.json (openplace segment) or truth.json")->required()->check(CLI::ExistingFile);
+  app.add_option("INPUT", options->input, "Point cloud or mesh (.ply, .pcd, .xyz)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  app.add_option("--rooms", options->rooms, "rooms.json (openplace segment) or truth.json")
+      ->required()
+      ->check(CLI::ExistingFile);
   app.add_option("--out", options->out, "Output directory")->required();
   app.add_option("--views", options->snap.cameras.views, "Cameras per room")->capture_default_str();
   app.add_option("--fov", options->snap.cameras.fov_deg, "Horizontal field of view, degrees")->capture_default_str();
   app.add_option("--width", options->snap.cameras.width, "Image width, pixels")->capture_default_str();
   app.add_option("--height", options->snap.cameras.height, "Image height, pixels")->capture_default_str();
-  app.add_option("--clearance", options->snap.cameras.clearance_m, "Camera distance from walls and furniture, m")->capture_default_str();
+  app.add_option("--clearance", options->snap.cameras.clearance_m, "Camera distance from walls and furniture, m")
+      ->capture_default_str();
   app.add_option("--threads", options->snap.threads, "Render threads (0 = all cores)")->capture_default_str();
   return [options, &flags]() { return RunSnap(*options, flags, std::cout); };
 }

@@ -81,16 +81,20 @@ Runner RegisterSynth(CLI::App& app, const GlobalFlags& flags) {
   auto layout = std::make_shared<std::string>();
   auto points = std::make_shared<uint64_t>(0);
   auto density = std::make_shared<double>(0);
-  app.add_option("--seed", options->synth.seed, "Random seed; the same seed gives the same files")->capture_default_str();
+  app.add_option("--seed", options->synth.seed, "Random seed; the same seed gives the same files")
+      ->capture_default_str();
   app.add_option("--out", options->out, "Output directory")->required();
-  app.add_option("--floors", options->synth.plan.floors, "Number of floors (1-4)")->capture_default_str()->check(CLI::Range(1, 4));
+  app.add_option("--floors", options->synth.plan.floors, "Number of floors (1-4)")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 4));
   app.add_option("--rooms-per-floor", options->synth.plan.rooms_per_floor, "Rooms per floor (4-30)")
       ->capture_default_str()
       ->check(CLI::Range(4, 30));
-  auto* points_opt = app.add_option("--points", *points, "Scale the scan to exactly this many points (1 to 30 million typical)")
-                         ->check(CLI::Range(uint64_t{1}, uint64_t{200'000'000}));
-  auto* density_opt = app.add_option("--density", *density, "Points per square metre of surface")
-                          ->check(CLI::Range(0.1, 1e6));
+  auto* points_opt =
+      app.add_option("--points", *points, "Scale the scan to exactly this many points (1 to 30 million typical)")
+          ->check(CLI::Range(uint64_t{1}, uint64_t{200'000'000}));
+  auto* density_opt =
+      app.add_option("--density", *density, "Points per square metre of surface")->check(CLI::Range(0.1, 1e6));
   points_opt->excludes(density_opt);
   app.add_option("--noise-m", options->synth.sampling.noise_m, "Gaussian noise per axis, metres")
       ->capture_default_str()
@@ -100,11 +104,14 @@ Runner RegisterSynth(CLI::App& app, const GlobalFlags& flags) {
       ->check(CLI::Range(0.0, 0.1));
   app.add_option("--sampling", *sampling, "scanner (ray-cast stations, default) or uniform")
       ->check(CLI::IsMember({"scanner", "uniform"}));
-  app.add_option("--layout", *layout, "Build from this layout JSON instead of a procedural plan")->check(CLI::ExistingFile);
+  app.add_option("--layout", *layout, "Build from this layout JSON instead of a procedural plan")
+      ->check(CLI::ExistingFile);
   app.add_option("--threads", options->synth.sampling.threads, "Worker threads (0: all cores)")->capture_default_str();
-  app.add_flag("--no-ceiling", [options](int64_t) { options->synth.ceiling = false; }, "Leave the ceilings out");
-  app.add_option("--upper-floor-share", options->synth.upper_floor_share,
-                 "Floors above the ground keep the rooms in this share of the building's length (a smaller upper floor)")
+  app.add_flag(
+      "--no-ceiling", [options](int64_t) { options->synth.ceiling = false; }, "Leave the ceilings out");
+  app.add_option(
+         "--upper-floor-share", options->synth.upper_floor_share,
+         "Floors above the ground keep the rooms in this share of the building's length (a smaller upper floor)")
       ->capture_default_str();
   app.add_option("--corner-chamfer", options->synth.corner_chamfer_m,
                  "Cut the building's outer corners at 45 degrees by this many metres (diagonal walls)")

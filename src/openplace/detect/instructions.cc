@@ -56,7 +56,8 @@ std::vector<Instruction> ReadInstructions(const std::filesystem::path& path) {
 }
 
 std::vector<Instruction> SelectInstructions(const std::vector<Instruction>& bank, const std::string& split) {
-  Require(split == "all" || split == "fit" || split == "test", "unknown instruction split '" + split + "' (all, fit or test)");
+  Require(split == "all" || split == "fit" || split == "test",
+          "unknown instruction split '" + split + "' (all, fit or test)");
   if (split == "all") return bank;
   std::vector<Instruction> out;
   std::map<std::string, int> seen;  // instructions so far per file

@@ -9,9 +9,9 @@
 #include <functional>
 
 #include "openplace/io/json_number.h"
-#include "openplace/segment/region_detector.h"
 #include "openplace/io/room_types.h"
 #include "openplace/segment/overlay.h"
+#include "openplace/segment/region_detector.h"
 #include "openplace/util/atomic_file.h"
 #include "openplace/util/error.h"
 #include "openplace/util/memory.h"
@@ -54,7 +54,8 @@ std::vector<double> ViewPrototypeCosines(const MapRoom& room, const EmbeddingMat
   std::vector<double> cosines(size_t(prototypes.rows()), -1.0);
   for (Eigen::Index t = 0; t < prototypes.rows(); ++t) {
     for (Eigen::Index k = 0; k < room.embedding.representatives.rows(); ++k) {
-      cosines[size_t(t)] = std::max(cosines[size_t(t)], double(room.embedding.representatives.row(k).dot(prototypes.row(t))));
+      cosines[size_t(t)] =
+          std::max(cosines[size_t(t)], double(room.embedding.representatives.row(k).dot(prototypes.row(t))));
     }
   }
   return cosines;
@@ -68,8 +69,8 @@ bool TypeFusion::PrototypesFit(size_t types, Eigen::Index dimension) const {
                      [&](int t) { return t >= 0 && size_t(t) < types; });
 }
 
-std::vector<double> TypePrototypeCosines(const std::vector<double>& row_cosines, const std::vector<int>& prototype_types,
-                                         size_t types) {
+std::vector<double> TypePrototypeCosines(const std::vector<double>& row_cosines,
+                                         const std::vector<int>& prototype_types, size_t types) {
   std::vector<double> best(types, 0.0);
   std::vector<bool> seen(types, false);
   for (size_t row = 0; row < row_cosines.size(); ++row) {
@@ -88,7 +89,8 @@ double ViewDistinctness(const std::vector<double>& type_cosines) {
 
 namespace {
 // P_view over the vocabulary and the views' distinctness (0 without prototypes).
-std::pair<std::vector<double>, double> ViewEvidence(const BuildingMap& map, const MapRoom& room, const TypeFusion& fusion) {
+std::pair<std::vector<double>, double> ViewEvidence(const BuildingMap& map, const MapRoom& room,
+                                                    const TypeFusion& fusion) {
   const size_t n = map.vocabulary.types.size();
   if (!room.embedding.informative()) return {std::vector<double>(n, n ? 1.0 / double(n) : 0.0), 0.0};
   if (!fusion.PrototypesFit(n, room.embedding.representatives.cols())) return {room.view_probabilities, 0.0};
@@ -128,7 +130,8 @@ std::vector<double> FuseTypes(const BuildingMap& map, const MapRoom& room, const
   const auto [view, distinctness] = views ? ViewEvidence(map, room, fusion) : std::pair<std::vector<double>, double>{};
   const bool zero_shot = views && !fusion.zero_shot_weights.empty() &&
                          fusion.PrototypesFit(map.vocabulary.types.size(), room.embedding.representatives.cols());
-  const std::vector<double> log_view = views ? ViewLogEvidence(map, view, fusion.centered_views) : std::vector<double>{};
+  const std::vector<double> log_view =
+      views ? ViewLogEvidence(map, view, fusion.centered_views) : std::vector<double>{};
   const std::vector<double> log_zero_shot =
       zero_shot ? ViewLogEvidence(map, room.view_probabilities, fusion.centered_views) : std::vector<double>{};
   for (size_t t = 0; t < n; ++t) {
@@ -216,7 +219,8 @@ BuildingMap EmptyMap(const Encoder& encoder, const BuildOptions& options) {
   BuildingMap map;
   map.openplace_version = kVersion;
   map.source = options.source;
-  map.encoder = {encoder.Name(), encoder.Identity(), encoder.Dimension(), encoder.DefaultLogitScale(), encoder.Options()};
+  map.encoder = {encoder.Name(), encoder.Identity(), encoder.Dimension(), encoder.DefaultLogitScale(),
+                 encoder.Options()};
   map.vocabulary = options.vocabulary;
   if (map.vocabulary.types.empty()) map.vocabulary.types = DefaultRoomTypes();
   if (map.vocabulary.templates.empty()) map.vocabulary.templates = encoder.DefaultPromptTemplates();
@@ -260,7 +264,8 @@ BuildingMap BuildMap(const PointCloud& cloud, const std::optional<BuildingLayout
     map.segmented_floors = std::move(seg.floors);
   }
   if (encoder.NeedsLabels() && !cloud.has_labels()) {
-    map.notes.push_back("the cloud has no per-point labels: the " + map.encoder.name + " encoder reads labels, so rooms are " +
+    map.notes.push_back("the cloud has no per-point labels: the " + map.encoder.name +
+                        " encoder reads labels, so rooms are " +
                         (options.shape_prior ? "typed by their shape alone" : "not typed (no shape prior either)"));
   }
   const EmbeddingMatrix type_embeddings = EncodeTypes(encoder, map.vocabulary, TypeEmbeddingUse::kViews);
@@ -273,7 +278,9 @@ BuildingMap BuildMap(const PointCloud& cloud, const std::optional<BuildingLayout
   std::vector<bool> done(map.layout.rooms.size(), false);
 
   SnapOptions snap = options.snap;
-  snap.progress = [&](std::string_view, double f) { ReportProgress(options.progress, "snap+encode", (rooms ? 0 : 0.3) + (rooms ? 1.0 : 0.7) * f); };
+  snap.progress = [&](std::string_view, double f) {
+    ReportProgress(options.progress, "snap+encode", (rooms ? 0 : 0.3) + (rooms ? 1.0 : 0.7) * f);
+  };
   SnapRooms(cloud, map.layout, snap, [&](RoomSnapshots&& snaps) {
     const size_t i = slot.at(snaps.room_id);
     MapRoom& room = map.rooms[i];
@@ -290,8 +297,9 @@ BuildingMap BuildMap(const PointCloud& cloud, const std::optional<BuildingLayout
     room.goal = goal.position;
     room.goal_clearance_m = goal.clearance_m;
     if (goal.clearance_m < options.goal_clearance_m) {
-      map.notes.push_back("room " + std::to_string(info.id) + ": no free spot " + std::to_string(options.goal_clearance_m) +
-                          " m from walls and furniture; its goal keeps " + std::to_string(Mm(goal.clearance_m)) + " m");
+      map.notes.push_back("room " + std::to_string(info.id) + ": no free spot " +
+                          std::to_string(options.goal_clearance_m) + " m from walls and furniture; its goal keeps " +
+                          std::to_string(Mm(goal.clearance_m)) + " m");
     }
     if (!room.embedding.informative() && (!encoder.NeedsLabels() || cloud.has_labels())) {
       map.notes.push_back("room " + std::to_string(info.id) + ": its views show nothing the encoder can read" +
@@ -362,7 +370,8 @@ BuildingMap BuildIntoDirectory(const std::filesystem::path& dir,
     for (const RoomInfo& room : map.layout.rooms) types[room.id] = room.type;
     for (const FloorSegmentation& floor : map.segmented_floors) {
       const std::string name = "floor" + std::to_string(floor.maps.floor_index);
-      WritePng(temp / (name + "_overlay.png"), FloorOverlay(floor, RoomLabels(map.layout, floor.maps.floor_index, types)));
+      WritePng(temp / (name + "_overlay.png"),
+               FloorOverlay(floor, RoomLabels(map.layout, floor.maps.floor_index, types)));
       // The room ids map.json's floor grid names, and the occupancy a robot
       // navigates by (openplace export --format ros): ROS's trinary values,
       // free 254 / occupied 0 / unknown 205, first row = highest y.
@@ -377,13 +386,12 @@ BuildingMap BuildIntoDirectory(const std::filesystem::path& dir,
 
 BuildingMap BuildMapDirectory(const PointCloud& cloud, const std::optional<BuildingLayout>& rooms,
                               const Encoder& encoder, const BuildOptions& options, const std::filesystem::path& dir) {
-  return BuildIntoDirectory(dir, [&](const std::filesystem::path& snapshots) {
-    return BuildMap(cloud, rooms, encoder, options, snapshots);
-  });
+  return BuildIntoDirectory(
+      dir, [&](const std::filesystem::path& snapshots) { return BuildMap(cloud, rooms, encoder, options, snapshots); });
 }
 
-BuildingMap BuildMapDirectoryWithoutViews(const BuildingLayout& rooms, const Encoder& encoder, const BuildOptions& options,
-                                          const std::filesystem::path& dir,
+BuildingMap BuildMapDirectoryWithoutViews(const BuildingLayout& rooms, const Encoder& encoder,
+                                          const BuildOptions& options, const std::filesystem::path& dir,
                                           std::vector<FloorSegmentation> segmented_floors) {
   return BuildIntoDirectory(dir, [&](const std::filesystem::path&) {
     BuildingMap map = BuildMapWithoutViews(rooms, encoder, options);
@@ -406,8 +414,9 @@ void WriteMapFiles(const std::filesystem::path& dir, const BuildingMap& map) {
   for (size_t i = 0; i < map.rooms.size(); ++i) {
     const MapRoom& room = map.rooms[i];
     const EmbeddingMatrix& reps = room.embedding.representatives;
-    Require(reps.cols() == dim, "map: room " + std::to_string(map.layout.rooms[i].id) + " has embeddings of dimension " +
-                                    std::to_string(reps.cols()) + ", the encoder's is " + std::to_string(dim));
+    Require(reps.cols() == dim, "map: room " + std::to_string(map.layout.rooms[i].id) +
+                                    " has embeddings of dimension " + std::to_string(reps.cols()) +
+                                    ", the encoder's is " + std::to_string(dim));
     static_assert(sizeof(float) == 4);
     const size_t begin = bytes.size();
     bytes.resize(begin + size_t(reps.size()) * 4);
@@ -436,40 +445,45 @@ void WriteMapFiles(const std::filesystem::path& dir, const BuildingMap& map) {
     r["snapshots"] = room.snapshots;
     row += size_t(reps.rows());
   }
-  json doc = {{"format", kMapFormat},
-              {"format_version", kMapFormatVersion},
-              {"openplace_version", map.openplace_version},
-              {"source", map.source},
-              {"encoder",
-               {{"name", map.encoder.name},
-                {"identity", map.encoder.identity},
-                {"dimension", dim},
-                {"logit_scale", map.encoder.logit_scale},
-                {"options", map.encoder.options}}},
-              {"lookup",
-               {{"views_per_room", map.views_per_room},
-                {"k", map.kmeans.k},
-                {"kmeans_seed", map.kmeans.seed},
-                {"representatives", "k-means centroids, renormalised"},
-                {"aggregation", AggregationName(map.aggregation)},
-                {"center_types", map.center_types},
-                {"center_rooms", map.center_rooms}}},
-              {"vocabulary", {{"types", map.vocabulary.types}, {"templates", map.vocabulary.templates}}},
-              {"typing",
-               {{"evidence", map.Typing()},
-                {"types", map.posterior_types},
-                {"shape_prior", map.shape_prior},
-                {"fusion", {{"shape_weight", map.fusion.shape_weight}, {"view_weight", map.fusion.view_weight},
-                            {"view_weights", map.fusion.view_weights},
-                            {"zero_shot_weights", map.fusion.zero_shot_weights},
-                            {"distinct_weights", map.fusion.distinct_weights},
-                            {"centered_views", map.fusion.centered_views},
-                            {"bias", map.fusion.bias}, {"view_prototypes", map.fusion.view_prototypes.rows() > 0},
-                            {"view_scale", map.fusion.view_scale}}}}},
-              {"embeddings", {{"file", "embeddings.bin"}, {"dtype", "float32"}, {"byte_order", "little"}, {"rows", row}, {"dimension", dim}}},
-              {"floors", layout["floors"]},
-              {"rooms", layout["rooms"]},
-              {"notes", map.notes}};
+  json doc = {
+      {"format", kMapFormat},
+      {"format_version", kMapFormatVersion},
+      {"openplace_version", map.openplace_version},
+      {"source", map.source},
+      {"encoder",
+       {{"name", map.encoder.name},
+        {"identity", map.encoder.identity},
+        {"dimension", dim},
+        {"logit_scale", map.encoder.logit_scale},
+        {"options", map.encoder.options}}},
+      {"lookup",
+       {{"views_per_room", map.views_per_room},
+        {"k", map.kmeans.k},
+        {"kmeans_seed", map.kmeans.seed},
+        {"representatives", "k-means centroids, renormalised"},
+        {"aggregation", AggregationName(map.aggregation)},
+        {"center_types", map.center_types},
+        {"center_rooms", map.center_rooms}}},
+      {"vocabulary", {{"types", map.vocabulary.types}, {"templates", map.vocabulary.templates}}},
+      {"typing",
+       {{"evidence", map.Typing()},
+        {"types", map.posterior_types},
+        {"shape_prior", map.shape_prior},
+        {"fusion",
+         {{"shape_weight", map.fusion.shape_weight},
+          {"view_weight", map.fusion.view_weight},
+          {"view_weights", map.fusion.view_weights},
+          {"zero_shot_weights", map.fusion.zero_shot_weights},
+          {"distinct_weights", map.fusion.distinct_weights},
+          {"centered_views", map.fusion.centered_views},
+          {"bias", map.fusion.bias},
+          {"view_prototypes", map.fusion.view_prototypes.rows() > 0},
+          {"view_scale", map.fusion.view_scale}}}}},
+      {"embeddings",
+       {{"file", "embeddings.bin"}, {"dtype", "float32"}, {"byte_order", "little"}, {"rows", row}, {"dimension", dim}}},
+      {"floors", layout["floors"]},
+      {"rooms", layout["rooms"]},
+      {"notes", map.notes}};
   if (layout.contains("metadata")) doc["metadata"] = layout["metadata"];
   AtomicFile file(dir / "embeddings.bin");
   file.Write(bytes.data(), bytes.size());
@@ -511,7 +525,7 @@ void ReadRoomFields(const json& r, const BuildingMap& map, size_t i, MapRoom& ro
   };
   room.type_probabilities = read("type_probabilities", map.posterior_types);
   room.view_probabilities = r.contains("view_probabilities") ? read("view_probabilities", map.vocabulary.types)
-                                                              : read("type_probabilities", map.vocabulary.types);
+                                                             : read("type_probabilities", map.vocabulary.types);
   room.shape_probabilities = read("shape_probabilities", map.posterior_types);
   const auto goal = r.value("goal", std::vector<double>{});
   room.goal = goal.size() == 2 ? Vec2(goal[0], goal[1]) : Centroid(map.layout.rooms[i].polygon);
@@ -525,7 +539,8 @@ void ReadRoomFields(const json& r, const BuildingMap& map, size_t i, MapRoom& ro
 
 BuildingMap ReadMap(const std::filesystem::path& dir) {
   const auto json_path = dir / "map.json";
-  if (!std::filesystem::is_directory(dir)) throw FileError(dir.string(), "not a map directory (make one with openplace build)");
+  if (!std::filesystem::is_directory(dir))
+    throw FileError(dir.string(), "not a map directory (make one with openplace build)");
   json doc;
   try {
     doc = json::parse(ReadFileToString(json_path, size_t(1) << 28));
@@ -534,8 +549,11 @@ BuildingMap ReadMap(const std::filesystem::path& dir) {
   }
   BuildingMap map;
   try {
-    if (doc.value("format", "") != kMapFormat) throw Error("not an openplace map (format is not '" + std::string(kMapFormat) + "')");
-    if (JsonIntegerOr<int>(doc, "format_version", 0) > kMapFormatVersion) throw Error("made by a newer openplace (format_version " + std::to_string(JsonIntegerOr<int>(doc, "format_version", 0)) + ")");
+    if (doc.value("format", "") != kMapFormat)
+      throw Error("not an openplace map (format is not '" + std::string(kMapFormat) + "')");
+    if (JsonIntegerOr<int>(doc, "format_version", 0) > kMapFormatVersion)
+      throw Error("made by a newer openplace (format_version " +
+                  std::to_string(JsonIntegerOr<int>(doc, "format_version", 0)) + ")");
     map.openplace_version = doc.value("openplace_version", "");
     map.source = doc.value("source", "");
     const json& enc = doc.at("encoder");
@@ -665,7 +683,7 @@ namespace {
 // cannot load), runs it about twice as fast on the machines that have it.
 // Inlined into both copies below, so each is compiled for its own target.
 __attribute__((always_inline)) inline void ProductColumns(const float* m, Eigen::Index rows, Eigen::Index cols,
-                                                           const float* x, float* y) {
+                                                          const float* x, float* y) {
   for (Eigen::Index r = 0; r < rows; ++r) y[r] = 0;
   for (Eigen::Index c = 0; c < cols; ++c) {
     const float xc = x[c];
@@ -677,7 +695,7 @@ __attribute__((always_inline)) inline void ProductColumns(const float* m, Eigen:
 
 #if defined(__x86_64__) && defined(__GNUC__)
 __attribute__((target("avx2,fma"))) void ProductColumnsAvx2(const float* m, Eigen::Index rows, Eigen::Index cols,
-                                                             const float* x, float* y) {
+                                                            const float* x, float* y) {
   ProductColumns(m, rows, cols, x, y);
 }
 #endif

@@ -9,8 +9,8 @@
 #include <string>
 #include <vector>
 
-#include "openplace/encode/encoder.h"
 #include "openplace/detect/room_shape.h"
+#include "openplace/encode/encoder.h"
 #include "openplace/encode/lookup.h"
 #include "openplace/io/layout.h"
 #include "openplace/io/point_cloud.h"
@@ -41,16 +41,16 @@ namespace openplace {
 struct TypeFusion {
   double shape_weight = 1.0;
   double view_weight = 1.0;
-  std::vector<double> view_weights; // per posterior type, replacing view_weight when given: how far the
-                                    // views are trusted for each type (a corridor's views show walls)
+  std::vector<double> view_weights;       // per posterior type, replacing view_weight when given: how far the
+                                          // views are trusted for each type (a corridor's views show walls)
   std::vector<double> distinct_weights;   // per posterior type, with prototypes: extra view weight per unit of
                                           // the views' distinctness d; empty: none
   std::vector<double> zero_shot_weights;  // per posterior type, with prototypes: weight of the zero-shot
                                           // typing beside them; empty: not used
-  std::vector<double> bias;         // per posterior type; empty = no bias
-  EmbeddingMatrix view_prototypes;  // unit rows (zero: no example); empty: P_view is the zero-shot typing
+  std::vector<double> bias;               // per posterior type; empty = no bias
+  EmbeddingMatrix view_prototypes;        // unit rows (zero: no example); empty: P_view is the zero-shot typing
   std::vector<int> view_prototype_types;  // vocabulary type of each prototype row; empty: row t is type t
-  double view_scale = 10.0;         // temperature over the prototype cosines
+  double view_scale = 10.0;               // temperature over the prototype cosines
   // Each view term enters as log P(t) minus its mean over the types (the
   // centred log-probabilities, s * (cos_t - mean cos) for the prototypes):
   // views that look alike for every type (walls and floor only) then add
@@ -68,34 +68,34 @@ struct MapRoom {
   std::vector<double> view_probabilities;   // from the views, per map vocabulary type (uniform without views)
   std::vector<double> shape_probabilities;  // from the shape prior, per posterior type (empty without a prior)
   bool has_shape() const { return !shape_probabilities.empty(); }
-  Vec2 goal{0, 0};                         // navigation goal inside the room
-  double goal_clearance_m = 0;             // its distance to the nearest obstacle or outline
-  size_t points = 0;                       // points rendered into its views
+  Vec2 goal{0, 0};              // navigation goal inside the room
+  double goal_clearance_m = 0;  // its distance to the nearest obstacle or outline
+  size_t points = 0;            // points rendered into its views
   int cameras_moved = 0;
-  std::vector<std::string> snapshots;      // paths relative to the map directory
+  std::vector<std::string> snapshots;  // paths relative to the map directory
   // Derived, not stored: the representatives minus the building's mean
   // representative, renormalised (see BuildingMap::center_rooms).
   EmbeddingMatrix centered;
 };
 
 struct EncoderRecord {
-  std::string name;        // "lexical"
-  std::string identity;    // Encoder::Identity()
+  std::string name;      // "lexical"
+  std::string identity;  // Encoder::Identity()
   int dimension = 0;
   double logit_scale = 1;  // default temperature of room scores
   nlohmann::json options = nlohmann::json::object();
 };
 
 struct BuildingMap {
-  BuildingLayout layout;        // floors and rooms; room.type is the predicted label ("" when uninformative)
-  std::vector<MapRoom> rooms;   // parallel to layout.rooms
+  BuildingLayout layout;       // floors and rooms; room.type is the predicted label ("" when uninformative)
+  std::vector<MapRoom> rooms;  // parallel to layout.rooms
   EncoderRecord encoder;
   RoomTypeVocabulary vocabulary;
   // The types of P(type | room): the shape prior's (the vocabulary plus
   // "other") when a prior was used, else the vocabulary.
   std::vector<std::string> posterior_types;
-  std::string shape_prior;      // identity of the prior used; empty: none
-  TypeFusion fusion;            // what type_probabilities were fused with
+  std::string shape_prior;  // identity of the prior used; empty: none
+  TypeFusion fusion;        // what type_probabilities were fused with
   KMeansOptions kmeans;
   Aggregation aggregation = Aggregation::kMax;
   bool center_types = true;
@@ -105,7 +105,7 @@ struct BuildingMap {
   bool center_rooms = false;
   int views_per_room = 0;
   std::string openplace_version;
-  std::string source;           // the input it was built from
+  std::string source;  // the input it was built from
   std::vector<std::string> notes;
   std::vector<std::string> warnings;  // of this build, also in notes; not stored
   // The segmentation's floors when the build segmented (its maps and room
@@ -128,18 +128,19 @@ struct BuildingMap {
 };
 
 struct BuildOptions {
-  SegmentOptions segment;      // used when no rooms are given
+  SegmentOptions segment;  // used when no rooms are given
   SnapOptions snap;
-  KMeansOptions kmeans;        // K representative views per room (default 3)
+  KMeansOptions kmeans;                         // K representative views per room (default 3)
   Aggregation aggregation = Aggregation::kMax;  // room-to-text similarity over the representatives
-  RoomTypeVocabulary vocabulary;  // empty types: DefaultRoomTypes()
-  bool center_types = true;       // type similarities relative to the building's mean (see TypeRooms)
-  bool center_rooms = false;      // instruction similarities on centred representatives (BuildingMap::center_rooms); measured no gain
-  double goal_clearance_m = 0.4;  // wanted distance of a goal from walls and furniture
-  bool write_snapshots = true;    // keep the views as PNGs in snapshots/
+  RoomTypeVocabulary vocabulary;                // empty types: DefaultRoomTypes()
+  bool center_types = true;                     // type similarities relative to the building's mean (see TypeRooms)
+  bool center_rooms =
+      false;  // instruction similarities on centred representatives (BuildingMap::center_rooms); measured no gain
+  double goal_clearance_m = 0.4;                // wanted distance of a goal from walls and furniture
+  bool write_snapshots = true;                  // keep the views as PNGs in snapshots/
   const RoomShapePrior* shape_prior = nullptr;  // room-shape evidence; null: views only
-  TypeFusion fusion;              // how shape and view evidence are fused (from the calibration)
-  std::string source;             // what the map is built from (recorded in map.json)
+  TypeFusion fusion;                            // how shape and view evidence are fused (from the calibration)
+  std::string source;                           // what the map is built from (recorded in map.json)
   ProgressCallback progress;
   void Check() const;
 };
@@ -163,8 +164,8 @@ void ApplyFusion(BuildingMap& map, const TypeFusion& fusion);
 std::vector<double> ViewPrototypeCosines(const MapRoom& room, const EmbeddingMatrix& prototypes);
 // Per vocabulary type, the largest of `row_cosines` over the type's
 // prototype rows (0, a zero prototype's cosine, for a type without rows).
-std::vector<double> TypePrototypeCosines(const std::vector<double>& row_cosines, const std::vector<int>& prototype_types,
-                                         size_t types);
+std::vector<double> TypePrototypeCosines(const std::vector<double>& row_cosines,
+                                         const std::vector<int>& prototype_types, size_t types);
 // The distinctness d of a room's views: max - min of its per-type prototype cosines.
 double ViewDistinctness(const std::vector<double>& type_cosines);
 // `view` (over the vocabulary) at posterior type `posterior_type`: a type
@@ -183,8 +184,8 @@ BuildingMap BuildMapDirectory(const PointCloud& cloud, const std::optional<Build
                               const Encoder& encoder, const BuildOptions& options, const std::filesystem::path& dir);
 // BuildMapWithoutViews into `dir` atomically.
 // `segmented_floors` (from SegmentOccupancyMap) give the map's overlays.
-BuildingMap BuildMapDirectoryWithoutViews(const BuildingLayout& rooms, const Encoder& encoder, const BuildOptions& options,
-                                          const std::filesystem::path& dir,
+BuildingMap BuildMapDirectoryWithoutViews(const BuildingLayout& rooms, const Encoder& encoder,
+                                          const BuildOptions& options, const std::filesystem::path& dir,
                                           std::vector<FloorSegmentation> segmented_floors = {});
 
 // map.json + embeddings.bin in an existing directory (each file atomic).

@@ -10,9 +10,9 @@
 #include "openplace/detect/instructions.h"
 #include "openplace/encode/lexical_encoder.h"
 #include "openplace/synth/synth.h"
+#include "openplace/testing/test_util.h"
 #include "openplace/util/atomic_file.h"
 #include "openplace/util/error.h"
-#include "openplace/testing/test_util.h"
 
 namespace openplace {
 namespace {
@@ -173,7 +173,8 @@ TEST(Instructions, TheBankCoversEightTypesWithTwentyEach) {
   for (const auto& i : bank) {
     ASSERT_FALSE(i.room_types.empty()) << i.source;
     for (const auto& t : i.room_types) {
-      EXPECT_NE(std::find(DefaultRoomTypes().begin(), DefaultRoomTypes().end(), t), DefaultRoomTypes().end()) << i.source;
+      EXPECT_NE(std::find(DefaultRoomTypes().begin(), DefaultRoomTypes().end(), t), DefaultRoomTypes().end())
+          << i.source;
     }
     ++per_type[i.room_types.front()];
     multi += i.room_types.size() > 1;
@@ -186,7 +187,8 @@ TEST(Instructions, TheBankCoversEightTypesWithTwentyEach) {
 
 TEST(Instructions, BadLinesNameTheFileAndLine) {
   const fs::path dir = testing_util::ScratchDir();
-  testing_util::WriteBytes(dir / "a.jsonl", "{\"instruction\": \"eat\", \"room_types\": [\"kitchen\"]}\n\n# note\n{\"room\": 1}\n");
+  testing_util::WriteBytes(dir / "a.jsonl",
+                           "{\"instruction\": \"eat\", \"room_types\": [\"kitchen\"]}\n\n# note\n{\"room\": 1}\n");
   testing_util::ExpectFileError([&] { ReadInstructions(dir / "a.jsonl"); }, "a.jsonl:4");
   testing_util::WriteBytes(dir / "b.jsonl", "{\"instruction\": \"  \"}\n");
   testing_util::ExpectFileError([&] { ReadInstructions(dir / "b.jsonl"); }, "empty instruction");

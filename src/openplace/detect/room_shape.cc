@@ -5,9 +5,9 @@
 #include <map>
 #include <nlohmann/json.hpp>
 
+#include "openplace/io/room_types.h"
 #include "openplace/segment/grid.h"
 #include "openplace/segment/region_detector.h"
-#include "openplace/io/room_types.h"
 #include "openplace/util/atomic_file.h"
 #include "openplace/util/data_dir.h"
 #include "openplace/util/error.h"
@@ -26,23 +26,23 @@ void RoomShapeOptions::Check() const {
 
 const std::vector<std::string>& RoomShapeFeatureNames() {
   static const std::vector<std::string> names = {
-      "area_m2",               // polygon area
-      "perimeter_m",           // polygon perimeter
-      "short_side_m",          // short side of the minimum-area enclosing rectangle
-      "long_side_m",           // its long side
-      "elongation",            // long side / short side
-      "compactness",           // 4 pi A / P^2 (1 for a disc)
-      "rectangularity",        // A / area of the enclosing rectangle
-      "inscribed_radius_m",    // largest distance from inside to the outline
-      "mean_half_width_m",     // mean distance from inside to the outline
-      "neighbours",            // rooms sharing >= min_contact_m of boundary
-      "shared_fraction",       // share of the perimeter within contact_m of another room
-      "area_rank",             // 0 = smallest room of the floor, 1 = largest
-      "area_share",            // A / total room area of the floor
-      "rooms_on_floor",        // rooms of the floor
+      "area_m2",                  // polygon area
+      "perimeter_m",              // polygon perimeter
+      "short_side_m",             // short side of the minimum-area enclosing rectangle
+      "long_side_m",              // its long side
+      "elongation",               // long side / short side
+      "compactness",              // 4 pi A / P^2 (1 for a disc)
+      "rectangularity",           // A / area of the enclosing rectangle
+      "inscribed_radius_m",       // largest distance from inside to the outline
+      "mean_half_width_m",        // mean distance from inside to the outline
+      "neighbours",               // rooms sharing >= min_contact_m of boundary
+      "shared_fraction",          // share of the perimeter within contact_m of another room
+      "area_rank",                // 0 = smallest room of the floor, 1 = largest
+      "area_share",               // A / total room area of the floor
+      "rooms_on_floor",           // rooms of the floor
       "largest_neighbour_ratio",  // area of the largest neighbour / A (0 without neighbours)
-      "centrality",            // distance of the centroid from the floor's centroid / sqrt(floor area)
-      "hub",                   // neighbours / the most neighbours of a room on the floor
+      "centrality",               // distance of the centroid from the floor's centroid / sqrt(floor area)
+      "hub",                      // neighbours / the most neighbours of a room on the floor
   };
   return names;
 }
@@ -262,8 +262,8 @@ RoomShapePrior RoomShapePrior::Load(const std::filesystem::path& path) {
         tree.threshold = t.at("threshold").get<std::vector<double>>();
         tree.value = t.at("value").get<std::vector<double>>();
         const size_t nodes = tree.feature.size();
-        Require(nodes > 0 && tree.left.size() == nodes && tree.right.size() == nodes && tree.threshold.size() == nodes &&
-                    tree.value.size() == nodes,
+        Require(nodes > 0 && tree.left.size() == nodes && tree.right.size() == nodes &&
+                    tree.threshold.size() == nodes && tree.value.size() == nodes,
                 "a tree's node arrays differ in length");
         Require(tree.cls >= 0 && size_t(tree.cls) < classes, "a tree's class is out of range");
         for (size_t k = 0; k < nodes; ++k) {

@@ -63,10 +63,10 @@ class RoomShapePrior {
   std::vector<bool> log1p_;         // per model input
   bool trees_ = true;
   double learning_rate_ = 1;
-  std::vector<double> init_;        // trees: initial raw score per class
+  std::vector<double> init_;  // trees: initial raw score per class
   std::vector<Tree> forest_;
   std::vector<double> mean_, scale_, intercept_;  // logistic
-  std::vector<std::vector<double>> coef_;          // logistic: class x input
+  std::vector<std::vector<double>> coef_;         // logistic: class x input
   std::string identity_;
 };
 

@@ -6,9 +6,9 @@
 #include <nlohmann/json.hpp>
 
 #include "openplace/detect/map.h"
+#include "openplace/testing/test_util.h"
 #include "openplace/util/atomic_file.h"
 #include "openplace/util/error.h"
-#include "openplace/testing/test_util.h"
 
 namespace openplace {
 namespace {
@@ -60,7 +60,8 @@ TEST(RoomShape, TheShippedPriorGivesTheTrainingScriptsProbabilities) {
   const auto want = known.at("probabilities").get<std::vector<std::vector<double>>>();
   ASSERT_EQ(want.size(), features.size());
   for (size_t r = 0; r < features.size(); ++r) {
-    for (size_t j = 0; j < features[r].size(); ++j) EXPECT_NEAR(features[r][j], want_features[r][j], 1e-9) << r << " " << j;
+    for (size_t j = 0; j < features[r].size(); ++j)
+      EXPECT_NEAR(features[r][j], want_features[r][j], 1e-9) << r << " " << j;
     const auto p = prior.Probabilities(features[r]);
     ASSERT_EQ(p.size(), want[r].size());
     double total = 0;
@@ -84,16 +85,23 @@ TEST(RoomShape, BadPriorFilesAreFileErrors) {
     return dir / "prior.json";
   };
   testing_util::ExpectFileError([&] { RoomShapePrior::Load(write("{")); }, "bad room-shape prior");
-  testing_util::ExpectFileError([&] { RoomShapePrior::Load(write(R"({"format": "x"})")); }, "not an openplace room-shape prior");
+  testing_util::ExpectFileError([&] { RoomShapePrior::Load(write(R"({"format": "x"})")); },
+                                "not an openplace room-shape prior");
   const std::string head = R"({"format": "openplace-room-shape-prior", "types": ["a", "b"], "features": ["area_m2"], )";
-  testing_util::ExpectFileError([&] {
-    RoomShapePrior::Load(write(head + R"("model": {"kind": "gradient_boosted_trees", "learning_rate": 1, "init": [0, 0],
+  testing_util::ExpectFileError(
+      [&] {
+        RoomShapePrior::Load(
+            write(head + R"("model": {"kind": "gradient_boosted_trees", "learning_rate": 1, "init": [0, 0],
       "trees": [{"class": 0, "feature": [0, 0], "threshold": [1, 0], "left": [0, -1], "right": [1, -1], "value": [0, 1]}]}})"));
-  }, "child index");
-  testing_util::ExpectFileError([&] {
-    RoomShapePrior::Load(write(R"({"format": "openplace-room-shape-prior", "types": ["a", "b"], "features": ["colour"],
+      },
+      "child index");
+  testing_util::ExpectFileError(
+      [&] {
+        RoomShapePrior::Load(
+            write(R"({"format": "openplace-room-shape-prior", "types": ["a", "b"], "features": ["colour"],
       "model": {"kind": "logistic"}})"));
-  }, "unknown feature");
+      },
+      "unknown feature");
   // A valid two-class stump: area <= 5 m2 favours "a".
   const RoomShapePrior stump = RoomShapePrior::Load(write(head + R"("model": {"kind": "gradient_boosted_trees",
       "learning_rate": 0.5, "init": [0, 0], "trees": [{"class": 0, "feature": [0, -2, -2], "threshold": [5, 0, 0],

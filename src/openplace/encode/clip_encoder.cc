@@ -60,9 +60,9 @@ ClipEncoder::ClipEncoder(const std::filesystem::path& model_dir) : model_(ClipMo
 
 nlohmann::json ClipEncoder::Options() const {
   const ClipConfig& c = model_.config();
-  return {{"model", dir_.string()}, {"layout", c.layout}, {"image_size", c.image_size}, {"patch", c.patch},
-          {"context", c.context}, {"vision_width", c.vision.width}, {"text_width", c.text.width},
-          {"projection", c.projection}, {"long_clip", c.long_clip}};
+  return {{"model", dir_.string()},     {"layout", c.layout},         {"image_size", c.image_size},
+          {"patch", c.patch},           {"context", c.context},       {"vision_width", c.vision.width},
+          {"text_width", c.text.width}, {"projection", c.projection}, {"long_clip", c.long_clip}};
 }
 
 // Views and texts go through the towers in batches: a batch shares each
@@ -75,7 +75,8 @@ EmbeddingMatrix ClipEncoder::EncodeViews(const std::vector<const View*>& views) 
   for (size_t first = 0; first < views.size(); first += kBatch) {
     const size_t count = std::min(kBatch, views.size() - first);
     std::vector<std::vector<float>> pixels(count);
-    ParallelFor(count, 0, [&](size_t i) { pixels[i] = ClipPreprocess(views[first + i]->rgb, model_.config().image_size); });
+    ParallelFor(count, 0,
+                [&](size_t i) { pixels[i] = ClipPreprocess(views[first + i]->rgb, model_.config().image_size); });
     const Eigen::MatrixXf e = model_.EncodeImages(pixels);
     for (size_t i = 0; i < count; ++i) {
       Eigen::VectorXf row = e.row(Eigen::Index(i)).transpose();

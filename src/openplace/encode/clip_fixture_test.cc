@@ -10,11 +10,11 @@
 
 #include "openplace/encode/clip_model.h"
 #include "openplace/encode/clip_preprocess.h"
-#include "openplace/io/png.h"
 #include "openplace/encode/clip_tokenizer.h"
 #include "openplace/encode/safetensors.h"
-#include "openplace/util/atomic_file.h"
+#include "openplace/io/png.h"
 #include "openplace/testing/test_util.h"
+#include "openplace/util/atomic_file.h"
 
 namespace openplace {
 namespace {
@@ -63,7 +63,8 @@ TEST(ClipFixtures, ModelsLoadWithTheirLayoutsNamesAndShapes) {
     const auto config = nlohmann::json::parse(ReadFileToString(kFixtures / model / "config.json"));
     const int64_t vw = config["vision_config"]["hidden_size"], tw = config["text_config"]["hidden_size"];
     const int64_t patch = config["vision_config"]["patch_size"], proj = config["projection_dim"];
-    EXPECT_EQ(st.Get("vision_model.embeddings.patch_embedding.weight", {vw, 3, patch, patch}).numel(), vw * 3 * patch * patch);
+    EXPECT_EQ(st.Get("vision_model.embeddings.patch_embedding.weight", {vw, 3, patch, patch}).numel(),
+              vw * 3 * patch * patch);
     st.Get("visual_projection.weight", {proj, vw});
     st.Get("text_projection.weight", {proj, tw});
     st.Get("text_model.encoder.layers.1.self_attn.q_proj.weight", {tw, tw});
@@ -163,17 +164,18 @@ TEST(ClipFixtures, LoadingNamesTheFirstMismatch) {
     tensors.push_back(std::move(d));
   }
   WriteSafeTensors(dir / "bad.safetensors", tensors);
-  testing_util::ExpectFileError([&] { ClipModel::Load(dir / "bad.safetensors"); }, "ln_final.weight has shape [3], expected [64]");
+  testing_util::ExpectFileError([&] { ClipModel::Load(dir / "bad.safetensors"); },
+                                "ln_final.weight has shape [3], expected [64]");
 }
 
 TEST(ClipFixtures, DamagedConfigsAreFileErrorsNotCrashes) {
   // patch_size 0 divided by zero; huge image sizes overflowed the grid; 1e-320 reads as 0.
   const std::string config = ReadFileToString(kFixtures / "hf_quickgelu" / "config.json");
-  for (const auto& [key, value, needle] : std::vector<std::tuple<std::string, nlohmann::json, std::string>>{
-           {"patch_size", 0, "patch size"},
-           {"patch_size", 1e-320, "patch"},
-           {"image_size", 524288, "image size"},
-           {"hidden_size", -1, "width"}}) {
+  for (const auto& [key, value, needle] :
+       std::vector<std::tuple<std::string, nlohmann::json, std::string>>{{"patch_size", 0, "patch size"},
+                                                                         {"patch_size", 1e-320, "patch"},
+                                                                         {"image_size", 524288, "image size"},
+                                                                         {"hidden_size", -1, "width"}}) {
     const auto dir = testing_util::ScratchDir();
     std::filesystem::copy(kFixtures / "hf_quickgelu" / "model.safetensors", dir / "model.safetensors");
     auto j = nlohmann::json::parse(config);

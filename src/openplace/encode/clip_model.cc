@@ -6,8 +6,8 @@
 #include <bit>
 #include <cmath>
 #include <cstring>
-#include <functional>
 #include <fstream>
+#include <functional>
 #include <nlohmann/json.hpp>
 
 #include "openplace/encode/safetensors.h"
@@ -172,7 +172,7 @@ OPENPLACE_MULTIVERSION void LayerNorm(const Norm& norm, const float* x, int n, i
 // Taylor polynomial for e^r (relative error < 2e-7 on that interval), and 2^k
 // built in the exponent bits. Inputs below -87 flush to 0, above 88 saturate.
 __attribute__((always_inline)) inline float FastExp(float x) {  // inlined into each clone
-  x = x < -87.0f ? -87.0f : (x > 88.0f ? 88.0f : x);  // not std::min/max: their references block vectorising
+  x = x < -87.0f ? -87.0f : (x > 88.0f ? 88.0f : x);            // not std::min/max: their references block vectorising
   // Round to nearest by adding and removing 1.5 * 2^23 (vectorises, unlike nearbyint).
   const float k = (x * 1.44269504f + 12582912.0f) - 12582912.0f;
   const float r = x - k * 0.693145751953125f - k * 1.428606765330187e-06f;  // ln2 split in two for accuracy
@@ -240,7 +240,8 @@ void NormRows(const Norm& norm, const float* x, int rows, int d, double eps, flo
   });
 }
 void AddRows(const float* y, int rows, int d, float* x, WorkerTeam& team) {
-  team.Split(size_t(rows), [&](size_t begin, size_t end) { AddInPlace(y + begin * d, (end - begin) * d, x + begin * d); });
+  team.Split(size_t(rows),
+             [&](size_t begin, size_t end) { AddInPlace(y + begin * d, (end - begin) * d, x + begin * d); });
 }
 
 // One pre-norm residual block on `batch` sequences of n tokens, x[batch * n][d],
@@ -304,8 +305,8 @@ namespace {
 void CheckArchitecture(const ClipConfig& c, const std::string& where) {
   const auto in = [&](long long v, long long lo, long long hi, const char* what) {
     if (v < lo || v > hi) {
-      throw FileError(where, std::string(what) + " is " + std::to_string(v) + ", outside [" + std::to_string(lo) + ", " +
-                                 std::to_string(hi) + "]");
+      throw FileError(where, std::string(what) + " is " + std::to_string(v) + ", outside [" + std::to_string(lo) +
+                                 ", " + std::to_string(hi) + "]");
     }
   };
   in(c.patch, 1, 1024, "the patch size");
@@ -315,7 +316,9 @@ void CheckArchitecture(const ClipConfig& c, const std::string& where) {
     in(t->width, 1, 1 << 16, "a tower width");
     in(t->layers, 0, 1024, "a tower depth");
     in(t->heads, 1, t->width, "a head count");
-    if (t->width % t->heads != 0) throw FileError(where, "the width " + std::to_string(t->width) + " is not divisible by " + std::to_string(t->heads) + " heads");
+    if (t->width % t->heads != 0)
+      throw FileError(where, "the width " + std::to_string(t->width) + " is not divisible by " +
+                                 std::to_string(t->heads) + " heads");
     in(t->mlp, 1, 1 << 20, "an MLP width");
   }
   in(c.context, 1, 1 << 16, "the text context");
@@ -339,17 +342,24 @@ void ClipModel::LoadHuggingFace(const SafeTensors& st, const std::filesystem::pa
   const fs::path config_path = fs::is_directory(path) ? path / "config.json" : fs::path();
   const std::string where = path.string();
   c.layout = "hf";
-  if (config_path.empty() || !fs::exists(config_path)) throw FileError(where, "a Hugging Face CLIP model needs its config.json");
+  if (config_path.empty() || !fs::exists(config_path))
+    throw FileError(where, "a Hugging Face CLIP model needs its config.json");
   nlohmann::json j;
   try {
     j = nlohmann::json::parse(ReadFileToString(config_path));
     const auto& v = j.at("vision_config");
     const auto& t = j.at("text_config");
-    c.vision = {JsonIntegerAt<int>(v, "hidden_size"), JsonIntegerAt<int>(v, "num_hidden_layers"), JsonIntegerAt<int>(v, "num_attention_heads"),
-                JsonIntegerAt<int>(v, "intermediate_size"), v.value("hidden_act", "quick_gelu") == "quick_gelu",
+    c.vision = {JsonIntegerAt<int>(v, "hidden_size"),
+                JsonIntegerAt<int>(v, "num_hidden_layers"),
+                JsonIntegerAt<int>(v, "num_attention_heads"),
+                JsonIntegerAt<int>(v, "intermediate_size"),
+                v.value("hidden_act", "quick_gelu") == "quick_gelu",
                 v.value("layer_norm_eps", 1e-5)};
-    c.text = {JsonIntegerAt<int>(t, "hidden_size"), JsonIntegerAt<int>(t, "num_hidden_layers"), JsonIntegerAt<int>(t, "num_attention_heads"),
-              JsonIntegerAt<int>(t, "intermediate_size"), t.value("hidden_act", "quick_gelu") == "quick_gelu",
+    c.text = {JsonIntegerAt<int>(t, "hidden_size"),
+              JsonIntegerAt<int>(t, "num_hidden_layers"),
+              JsonIntegerAt<int>(t, "num_attention_heads"),
+              JsonIntegerAt<int>(t, "intermediate_size"),
+              t.value("hidden_act", "quick_gelu") == "quick_gelu",
               t.value("layer_norm_eps", 1e-5)};
     for (const auto* tower : {&v, &t}) {
       const std::string act = tower->value("hidden_act", "quick_gelu");
@@ -375,8 +385,8 @@ void ClipModel::LoadHuggingFace(const SafeTensors& st, const std::filesystem::pa
   m.text_positions_ = Tensor(st, "text_model.embeddings.position_embedding.weight", {c.context, tw});
   m.final_norm_ = NormFrom(st, "text_model.final_layer_norm", tw);
   m.text_projection_ = LinearFrom(st, "text_projection.weight", "", c.projection, tw);
-  for (const auto& [tower, cfg, blocks] : {std::tuple{"vision_model", &c.vision, &m.vision_blocks_},
-                                           std::tuple{"text_model", &c.text, &m.text_blocks_}}) {
+  for (const auto& [tower, cfg, blocks] :
+       {std::tuple{"vision_model", &c.vision, &m.vision_blocks_}, std::tuple{"text_model", &c.text, &m.text_blocks_}}) {
     for (int i = 0; i < cfg->layers; ++i) {
       const std::string p = std::string(tower) + ".encoder.layers." + std::to_string(i) + ".";
       const int d = cfg->width;
@@ -399,7 +409,8 @@ void ClipModel::LoadOpenAi(const SafeTensors& st, const std::string& where, Clip
   c.layout = "openai";
   // Shapes give the architecture (as CLIP's build_model does).
   const TensorView& conv = st.Get("visual.conv1.weight");
-  if (conv.shape.size() != 4 || conv.shape[1] != 3) throw FileError(where, "visual.conv1.weight is not [width, 3, p, p]");
+  if (conv.shape.size() != 4 || conv.shape[1] != 3)
+    throw FileError(where, "visual.conv1.weight is not [width, 3, p, p]");
   const int vw = ShapeDim(conv, 0, "visual.conv1.weight", where);
   c.patch = ShapeDim(conv, 2, "visual.conv1.weight", where);
   const TensorView& vpos = st.Get("visual.positional_embedding");
@@ -411,10 +422,13 @@ void ClipModel::LoadOpenAi(const SafeTensors& st, const std::string& where, Clip
   c.context = ShapeDim(st.Get("positional_embedding"), 0, "positional_embedding", where);
   c.projection = ShapeDim(st.Get("text_projection"), 1, "text_projection", where);
   c.long_clip = st.Find("positional_embedding_res") != nullptr;
-  c.vision = {vw, CountBlocks(st, "visual.transformer.resblocks.", ".ln_1.weight"), std::max(1, vw / 64), 4 * vw, true, 1e-5};
+  c.vision = {vw,  CountBlocks(st, "visual.transformer.resblocks.", ".ln_1.weight"), std::max(1, vw / 64), 4 * vw, true,
+              1e-5};
   c.text = {tw, CountBlocks(st, "transformer.resblocks.", ".ln_1.weight"), std::max(1, tw / 64), 4 * tw, true, 1e-5};
-  if (const TensorView* fc = st.Find("visual.transformer.resblocks.0.mlp.c_fc.weight")) c.vision.mlp = ShapeDim(*fc, 0, "visual mlp.c_fc.weight", where);
-  if (const TensorView* fc = st.Find("transformer.resblocks.0.mlp.c_fc.weight")) c.text.mlp = ShapeDim(*fc, 0, "text mlp.c_fc.weight", where);
+  if (const TensorView* fc = st.Find("visual.transformer.resblocks.0.mlp.c_fc.weight"))
+    c.vision.mlp = ShapeDim(*fc, 0, "visual mlp.c_fc.weight", where);
+  if (const TensorView* fc = st.Find("transformer.resblocks.0.mlp.c_fc.weight"))
+    c.text.mlp = ShapeDim(*fc, 0, "text mlp.c_fc.weight", where);
   CheckArchitecture(c, where);
   m.patch_w_ = Tensor(st, "visual.conv1.weight", {vw, 3, c.patch, c.patch});
   m.class_embedding_ = Tensor(st, "visual.class_embedding", {vw});

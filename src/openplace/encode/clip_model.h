@@ -30,8 +30,8 @@ struct ClipTowerConfig {
 struct ClipConfig {
   ClipTowerConfig vision, text;
   int image_size = 224, patch = 16, context = 77, vocab = 49408, projection = 512;
-  bool long_clip = false;         // positional_embedding_res for positions from 20 on
-  std::string layout;             // "hf" or "openai"
+  bool long_clip = false;  // positional_embedding_res for positions from 20 on
+  std::string layout;      // "hf" or "openai"
 };
 
 class ClipModel {

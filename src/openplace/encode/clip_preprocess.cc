@@ -52,7 +52,8 @@ Coefficients Precompute(int in_size, int out_size) {
     }
     for (int x = 0; x < xmax; ++x) {
       const double w = ww != 0 ? k[size_t(x)] / ww : 0;
-      c.weights[size_t(xx) * c.count_max + x] = int32_t(w < 0 ? w * (1 << kPrecisionBits) - 0.5 : w * (1 << kPrecisionBits) + 0.5);
+      c.weights[size_t(xx) * c.count_max + x] =
+          int32_t(w < 0 ? w * (1 << kPrecisionBits) - 0.5 : w * (1 << kPrecisionBits) + 0.5);
     }
     c.start[size_t(xx)] = xmin;
     c.count[size_t(xx)] = xmax;
@@ -93,7 +94,8 @@ Image8 ResizeBicubicLikePillow(const Image8& in, int width, int height) {
     for (int x = 0; x < width; ++x) {
       for (int b = 0; b < ch; ++b) {
         int64_t ss = int64_t(1) << (kPrecisionBits - 1);
-        for (int y = 0; y < c.count[size_t(yy)]; ++y) ss += int64_t(horizontal.at(x, y + c.start[size_t(yy)], b)) * k[y];
+        for (int y = 0; y < c.count[size_t(yy)]; ++y)
+          ss += int64_t(horizontal.at(x, y + c.start[size_t(yy)], b)) * k[y];
         out.at(x, yy, b) = Clip8(ss);
       }
     }

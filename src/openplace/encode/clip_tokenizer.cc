@@ -3,9 +3,9 @@
 #define PCRE2_CODE_UNIT_WIDTH 8
 #include <pcre2.h>
 
+#include <locale.h>
 #include <clocale>
 #include <cwctype>
-#include <locale.h>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
@@ -63,8 +63,8 @@ std::vector<uint32_t> CodePoints(const std::string& s) {
 
 // html.unescape for the entities that occur in captions and instructions.
 std::string Unescape(const std::string& s) {
-  static const std::map<std::string, uint32_t> named = {{"amp", '&'}, {"lt", '<'}, {"gt", '>'}, {"quot", '"'},
-                                                        {"apos", '\''}, {"nbsp", 0xA0}};
+  static const std::map<std::string, uint32_t> named = {{"amp", '&'},  {"lt", '<'},    {"gt", '>'},
+                                                        {"quot", '"'}, {"apos", '\''}, {"nbsp", 0xA0}};
   std::string out;
   for (size_t i = 0; i < s.size(); ++i) {
     if (s[i] == '&') {
@@ -142,9 +142,11 @@ ClipTokenizer::ClipTokenizer(const std::filesystem::path& vocab_json, const std:
   PCRE2_SIZE offset = 0;
   const char* pattern =
       R"(<\|startoftext\|>|<\|endoftext\|>|'s|'t|'re|'ve|'m|'ll|'d|[\p{L}]+|[\p{N}]|[^\s\p{L}\p{N}]+)";
-  regex_->code = pcre2_compile(reinterpret_cast<PCRE2_SPTR>(pattern), PCRE2_ZERO_TERMINATED,
-                               PCRE2_UTF | PCRE2_UCP | PCRE2_CASELESS | PCRE2_MATCH_INVALID_UTF, &error, &offset, nullptr);
-  if (regex_->code == nullptr) throw Error("CLIP tokenizer: the pattern did not compile (PCRE2 error " + std::to_string(error) + ")");
+  regex_->code =
+      pcre2_compile(reinterpret_cast<PCRE2_SPTR>(pattern), PCRE2_ZERO_TERMINATED,
+                    PCRE2_UTF | PCRE2_UCP | PCRE2_CASELESS | PCRE2_MATCH_INVALID_UTF, &error, &offset, nullptr);
+  if (regex_->code == nullptr)
+    throw Error("CLIP tokenizer: the pattern did not compile (PCRE2 error " + std::to_string(error) + ")");
 }
 
 ClipTokenizer::~ClipTokenizer() = default;
@@ -163,7 +165,8 @@ std::string ClipTokenizer::Clean(const std::string& text) {
     }
     if (space) out += ' ';
     space = false;
-    const uint32_t lower = utf8 ? uint32_t(towlower_l(wint_t(cp), utf8)) : (cp < 0x80 ? uint32_t(std::tolower(int(cp))) : cp);
+    const uint32_t lower =
+        utf8 ? uint32_t(towlower_l(wint_t(cp), utf8)) : (cp < 0x80 ? uint32_t(std::tolower(int(cp))) : cp);
     out += Utf8(lower);
   }
   return out;

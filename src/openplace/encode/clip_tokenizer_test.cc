@@ -2,8 +2,8 @@
 
 #include <gtest/gtest.h>
 
-#include "openplace/util/error.h"
 #include "openplace/testing/test_util.h"
+#include "openplace/util/error.h"
 
 namespace openplace {
 namespace {
@@ -16,7 +16,8 @@ std::unique_ptr<ClipTokenizer> Tiny(const std::filesystem::path& dir) {
                                "i</w>": 9, "!</w>": 10, "<|startoftext|>": 11, "<|endoftext|>": 12,
                                "'s</w>": 13, "2</w>": 14, "3</w>": 15, "\u00c3": 16, "\u00a9</w>": 17,
                                "\u00c3\u00a9</w>": 18, "t</w>": 19, "i": 20})");
-  testing_util::WriteBytes(dir / "merges.txt", "#version: 0.2\nh e\nl l\nl o</w>\nhe ll\nhell o</w>\n\u00c3 \u00a9</w>\n' s</w>\n");
+  testing_util::WriteBytes(dir / "merges.txt",
+                           "#version: 0.2\nh e\nl l\nl o</w>\nhe ll\nhell o</w>\n\u00c3 \u00a9</w>\n' s</w>\n");
   return std::make_unique<ClipTokenizer>(dir / "vocab.json", dir / "merges.txt");
 }
 
@@ -51,7 +52,8 @@ TEST(ClipTokenizer, BadFilesNameTheFile) {
   const auto dir = testing_util::ScratchDir();
   testing_util::WriteBytes(dir / "vocab.json", R"({"a": 1})");
   testing_util::WriteBytes(dir / "merges.txt", "#version: 0.2\n");
-  testing_util::ExpectFileError([&] { ClipTokenizer(dir / "vocab.json", dir / "merges.txt"); }, "no <|startoftext|> token");
+  testing_util::ExpectFileError([&] { ClipTokenizer(dir / "vocab.json", dir / "merges.txt"); },
+                                "no <|startoftext|> token");
   testing_util::WriteBytes(dir / "vocab.json", R"({"<|startoftext|>": 1, "<|endoftext|>": 2})");
   testing_util::WriteBytes(dir / "merges.txt", "#version: 0.2\nab\n");
   testing_util::ExpectFileError([&] { ClipTokenizer(dir / "vocab.json", dir / "merges.txt"); }, "merges.txt:2");

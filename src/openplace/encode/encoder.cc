@@ -16,7 +16,8 @@ std::unique_ptr<Encoder> MakeEncoder(const EncoderSpec& spec) {
     return std::make_unique<LexicalEncoder>(options);
   }
   if (spec.name == "clip") {
-    Require(!spec.model.empty(), "the clip encoder needs a model (a CLIP model directory or a fetched repository id; see README)");
+    Require(!spec.model.empty(),
+            "the clip encoder needs a model (a CLIP model directory or a fetched repository id; see README)");
     return std::make_unique<ClipEncoder>(spec.model);
   }
   std::string known;

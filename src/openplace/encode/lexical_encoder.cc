@@ -18,19 +18,26 @@ namespace {
 // americium, "can" = a container), which is why they are dropped before lookup.
 const std::unordered_set<std::string_view>& StopWords() {
   static const std::unordered_set<std::string_view> words = {
-      "a", "about", "above", "after", "again", "against", "all", "am", "an", "and", "any", "are", "as", "at", "be",
-      "because", "been", "before", "being", "below", "between", "both", "but", "by", "can", "could", "d", "did",
-      "do", "does", "doing", "don", "down", "during", "each", "few", "for", "from", "further", "had", "has", "have",
-      "having", "he", "her", "here", "hers", "herself", "him", "himself", "his", "how", "i", "if", "in", "into",
-      "is", "it", "its", "itself", "just", "ll", "m", "me", "might", "more", "most", "must", "my", "myself", "no",
-      "nor", "not", "now", "o", "of", "off", "on", "once", "only", "or", "other", "our", "ours", "ourselves", "out",
-      "over", "own", "re", "s", "same", "shall", "she", "should", "so", "some", "such", "t", "than", "that", "the",
-      "their", "theirs", "them", "themselves", "then", "there", "these", "they", "this", "those", "through", "to",
-      "too", "under", "until", "up", "us", "ve", "very", "was", "we", "were", "what", "when", "where", "which",
-      "while", "who", "whom", "why", "will", "with", "would", "y", "you", "your", "yours", "yourself",
-      "yourselves", "let", "lets", "please", "somewhere", "something", "anything", "someone", "anyone", "everything",
-      "also", "yet", "be", "ll", "gonna", "wanna", "gotta", "ok", "okay", "oh", "hey", "hi", "bit", "lot", "really",
-      "maybe", "quite", "rather", "even", "still", "ever", "never", "always", "often", "one", "thing", "things"};
+      "a",         "about",    "above",   "after",     "again",      "against",    "all",     "am",     "an",
+      "and",       "any",      "are",     "as",        "at",         "be",         "because", "been",   "before",
+      "being",     "below",    "between", "both",      "but",        "by",         "can",     "could",  "d",
+      "did",       "do",       "does",    "doing",     "don",        "down",       "during",  "each",   "few",
+      "for",       "from",     "further", "had",       "has",        "have",       "having",  "he",     "her",
+      "here",      "hers",     "herself", "him",       "himself",    "his",        "how",     "i",      "if",
+      "in",        "into",     "is",      "it",        "its",        "itself",     "just",    "ll",     "m",
+      "me",        "might",    "more",    "most",      "must",       "my",         "myself",  "no",     "nor",
+      "not",       "now",      "o",       "of",        "off",        "on",         "once",    "only",   "or",
+      "other",     "our",      "ours",    "ourselves", "out",        "over",       "own",     "re",     "s",
+      "same",      "shall",    "she",     "should",    "so",         "some",       "such",    "t",      "than",
+      "that",      "the",      "their",   "theirs",    "them",       "themselves", "then",    "there",  "these",
+      "they",      "this",     "those",   "through",   "to",         "too",        "under",   "until",  "up",
+      "us",        "ve",       "very",    "was",       "we",         "were",       "what",    "when",   "where",
+      "which",     "while",    "who",     "whom",      "why",        "will",       "with",    "would",  "y",
+      "you",       "your",     "yours",   "yourself",  "yourselves", "let",        "lets",    "please", "somewhere",
+      "something", "anything", "someone", "anyone",    "everything", "also",       "yet",     "be",     "ll",
+      "gonna",     "wanna",    "gotta",   "ok",        "okay",       "oh",         "hey",     "hi",     "bit",
+      "lot",       "really",   "maybe",   "quite",     "rather",     "even",       "still",   "ever",   "never",
+      "always",    "often",    "one",     "thing",     "things"};
   return words;
 }
 
@@ -85,9 +92,11 @@ void LexicalEncoderOptions::Check() const {
   Require(mention_hypernym_depth >= 0 && mention_hypernym_depth <= 12,
           "lexical encoder: mention_hypernym_depth must be in [0, 12]");
   Require(sense_rank_decay > 0 && sense_rank_decay <= 1, "lexical encoder: sense_rank_decay must be in (0, 1]");
-  Require(view_share_exponent > 0 && view_share_exponent <= 4, "lexical encoder: view_share_exponent must be in (0, 4]");
+  Require(view_share_exponent > 0 && view_share_exponent <= 4,
+          "lexical encoder: view_share_exponent must be in (0, 4]");
   Require(logit_scale > 0 && logit_scale <= 1000, "lexical encoder: logit_scale must be in (0, 1000]");
-  for (const auto& [name, value] : {std::pair{"representation", representation}, {"view_representation", view_representation}}) {
+  for (const auto& [name, value] :
+       {std::pair{"representation", representation}, {"view_representation", view_representation}}) {
     Require(value == "pagerank" || value == "concepts",
             std::string("lexical encoder: ") + name + " must be 'pagerank' or 'concepts', not '" + value + "'");
   }
@@ -149,7 +158,8 @@ nlohmann::json LexicalEncoder::Options() const {
 }
 
 const WordNetGraph& LexicalEncoder::Graph() const {
-  std::call_once(graph_once_, [this] { graph_ = WordNetGraph::Cached(*wordnet_, options_.graph, options_.graph_cache_dir); });
+  std::call_once(graph_once_,
+                 [this] { graph_ = WordNetGraph::Cached(*wordnet_, options_.graph, options_.graph_cache_dir); });
   return *graph_;
 }
 
@@ -196,8 +206,9 @@ LexicalEncoder::ConceptMap LexicalEncoder::PageRankConcepts(const std::string& t
     if (rank[i] > 0 && global[i] > 0) lifted.emplace_back(std::log1p(rank[i] / global[i]), i);
   }
   const size_t keep = std::min(lifted.size(), size_t(options_.pagerank_top));
-  std::nth_element(lifted.begin(), lifted.begin() + ptrdiff_t(keep), lifted.end(),
-                   [](const auto& a, const auto& b) { return a.first != b.first ? a.first > b.first : a.second < b.second; });
+  std::nth_element(lifted.begin(), lifted.begin() + ptrdiff_t(keep), lifted.end(), [](const auto& a, const auto& b) {
+    return a.first != b.first ? a.first > b.first : a.second < b.second;
+  });
   lifted.resize(keep);
   double norm = 0;
   for (const auto& [value, node] : lifted) norm += double(value) * value;
@@ -216,8 +227,7 @@ void LexicalEncoder::AddSynset(SynsetId id, double weight, int hypernym_depth, b
   // taken from WordNet's own hierarchy.
   int hyponyms = 0;
   for (const auto& ptr : synset.pointers) hyponyms += (ptr.symbol == "~" || ptr.symbol == "~i") ? 1 : 0;
-  const double specificity =
-      options_.specificity_weighting ? 1.0 / (1.0 + std::log(1.0 + double(hyponyms))) : 1.0;
+  const double specificity = options_.specificity_weighting ? 1.0 / (1.0 + std::log(1.0 + double(hyponyms))) : 1.0;
   concepts[id.Key()] += weight * specificity;
   if (hypernym_depth == 0 && !expand) return;
   int relations = 0;
@@ -271,7 +281,8 @@ bool LexicalEncoder::AddWord(const std::string& word, double weight, int hyperny
     std::vector<double> prior(entry.senses.size());
     double prior_total = 0;
     for (size_t i = 0; i < entry.senses.size(); ++i) {
-      prior[i] = (entry.senses[i].tag_count + 1) * std::pow(options_.sense_rank_decay, double(entry.senses[i].sense_number - 1));
+      prior[i] = (entry.senses[i].tag_count + 1) *
+                 std::pow(options_.sense_rank_decay, double(entry.senses[i].sense_number - 1));
       prior_total += prior[i];
     }
     for (size_t i = 0; i < entry.senses.size(); ++i) {
@@ -322,7 +333,7 @@ std::vector<std::string> LexicalEncoder::ContentWords(const std::string& text) c
 }
 
 LexicalEncoder::ConceptMap LexicalEncoder::PhraseConcepts(const std::string& text,
-                                                         const std::string& representation) const {
+                                                          const std::string& representation) const {
   if (representation == "pagerank") return PageRankConcepts(text);
   ConceptMap concepts;
   for (const auto& word : ContentWords(text)) {
@@ -355,8 +366,8 @@ LexicalEncoder::ConceptMap LexicalEncoder::PhraseConcepts(const std::string& tex
   return concepts;
 }
 
-std::shared_ptr<const LexicalEncoder::SparseVector> LexicalEncoder::CachedPhrase(const std::string& text,
-                                                                                  const std::string& representation) const {
+std::shared_ptr<const LexicalEncoder::SparseVector> LexicalEncoder::CachedPhrase(
+    const std::string& text, const std::string& representation) const {
   const std::string key = representation.substr(0, 1) + ":" + text;
   {
     std::lock_guard<std::mutex> lock(cache_mutex_);
@@ -443,8 +454,8 @@ EmbeddingMatrix LexicalEncoder::EncodeViews(const std::vector<const View*>& view
       const auto name = view.class_names->find(label);
       if (name == view.class_names->end()) continue;
       const double share = double(count) / double(total);
-      Accumulate(*CachedPhrase(name->second, options_.view_representation), std::pow(share, options_.view_share_exponent),
-                 out.row(Eigen::Index(i)).data());
+      Accumulate(*CachedPhrase(name->second, options_.view_representation),
+                 std::pow(share, options_.view_share_exponent), out.row(Eigen::Index(i)).data());
     }
   });
   NormalizeRows(out);
@@ -472,7 +483,7 @@ std::vector<std::pair<std::string, double>> LexicalEncoder::TopConcepts(const st
 }
 
 std::vector<std::pair<std::string, double>> LexicalEncoder::SharedConcepts(const std::string& a, const std::string& b,
-                                                                            int count) const {
+                                                                           int count) const {
   const ConceptMap ca = PhraseConcepts(a, options_.representation),
                    cb = PhraseConcepts(b, options_.view_representation);
   std::vector<std::pair<uint64_t, double>> shared;

@@ -37,20 +37,21 @@ struct LexicalEncoderOptions {
   // related synsets and definition words (the options below). On the
   // instruction bank, typing by prototypes: 0.778 against 0.650 (4 folds).
   std::string representation = "pagerank";
-  WordNetGraphOptions graph;          // the graph and the walk ("pagerank")
+  WordNetGraphOptions graph;              // the graph and the walk ("pagerank")
   std::filesystem::path graph_cache_dir;  // where the graph is cached between processes; empty: rebuilt each time
-  int pagerank_top = 8000;            // strongest concepts kept per text ("pagerank"; 2000 measured 0.06 worse)
+  int pagerank_top = 8000;                // strongest concepts kept per text ("pagerank"; 2000 measured 0.06 worse)
   // How a view's class names become concepts: "pagerank" or "concepts"
   // (both in the same hashed space of synsets, so a text's walk can be
   // compared with a view's bag of concepts).
   std::string view_representation = "concepts";
   // The options below shape the "concepts" representation.
-  int hypernym_depth = 1;             // hypernym levels added above each sense (3 measured worse for typing)
-  double hypernym_decay = 0.5;        // weight factor per hypernym level
-  double relation_weight = 0.5;       // related synsets, split over their number (1/sqrt n)
-  double gloss_weight = 0.5;          // definition words, split over their number (1/sqrt n)
-  int gloss_hypernym_depth = 2;       // hypernym levels added above a definition word's senses
-  double mention_weight = 0;          // synsets whose definition uses the word, split over their number (1/sqrt n); off: measured no gain
+  int hypernym_depth = 1;        // hypernym levels added above each sense (3 measured worse for typing)
+  double hypernym_decay = 0.5;   // weight factor per hypernym level
+  double relation_weight = 0.5;  // related synsets, split over their number (1/sqrt n)
+  double gloss_weight = 0.5;     // definition words, split over their number (1/sqrt n)
+  int gloss_hypernym_depth = 2;  // hypernym levels added above a definition word's senses
+  double mention_weight =
+      0;  // synsets whose definition uses the word, split over their number (1/sqrt n); off: measured no gain
   int mention_hypernym_depth = 1;     // hypernym levels added above those synsets
   double sense_rank_decay = 0.7;      // sense i's prior is (tag_count + 1) * decay^i
   bool frequency_weighting = true;    // weight a word by 1 / log2(2 + its tag count): "need" < "toilet"
@@ -86,12 +87,12 @@ class LexicalEncoder final : public Encoder {
   // (each in its representation), by the product of their weights, best
   // first: why a view's classes match an instruction.
   std::vector<std::pair<std::string, double>> SharedConcepts(const std::string& a, const std::string& b,
-                                                              int count) const;
+                                                             int count) const;
   const WordNet& wordnet() const { return *wordnet_; }
 
  private:
   using SparseVector = std::vector<std::pair<uint32_t, float>>;  // (hashed dimension, value)
-  using ConceptMap = std::unordered_map<uint64_t, double>;        // synset key -> weight
+  using ConceptMap = std::unordered_map<uint64_t, double>;       // synset key -> weight
 
   void AddSynset(SynsetId id, double weight, int hypernym_depth, bool expand, ConceptMap& concepts) const;
   // Returns false when no part of speech knows the word.

@@ -93,8 +93,8 @@ TEST(LexicalEncoder, InstructionsMeetTheObjectsTheyNeed) {
   // Views of three rooms: the same walls and floor, different furniture.
   const View bath = LabelledView({{"wall", 40}, {"floor", 20}, {"toilet", 15}, {"washbasin", 10}, {"bathtub", 15}});
   const View bed = LabelledView({{"wall", 40}, {"floor", 20}, {"bed", 25}, {"nightstand", 5}, {"wardrobe", 10}});
-  const View kitchen = LabelledView({{"wall", 40}, {"floor", 20}, {"stove", 10}, {"refrigerator", 15}, {"sink", 5},
-                                     {"counter", 10}});
+  const View kitchen =
+      LabelledView({{"wall", 40}, {"floor", 20}, {"stove", 10}, {"refrigerator", 15}, {"sink", 5}, {"counter", 10}});
   const EmbeddingMatrix views = Encoder().EncodeViews({&bath, &bed, &kitchen});
   const EmbeddingMatrix texts =
       Encoder().EncodeTexts({"I need to use the toilet", "time to sleep", "I want to cook dinner"});
@@ -120,8 +120,8 @@ TEST(LexicalEncoder, InstructionsReachTheirRoomTypeThroughTheWordNetWalk) {
   // The type names alone, no calibration: the walk from "cook dinner" meets
   // the one from "kitchen" (a room equipped for preparing meals) more than
   // any other room's; likewise for sleeping, washing clothes and the toilet.
-  const std::vector<std::string> types = {"kitchen", "bathroom", "bedroom", "corridor", "closet",
-                                          "office", "living room", "dining room", "laundry room"};
+  const std::vector<std::string> types = {"kitchen", "bathroom",    "bedroom",     "corridor",    "closet",
+                                          "office",  "living room", "dining room", "laundry room"};
   const std::vector<std::pair<std::string, int>> asks = {{"I want to cook dinner", 0},
                                                          {"I need to use the toilet", 1},
                                                          {"time to sleep", 2},

@@ -157,18 +157,21 @@ EmbeddingMatrix EncodeTypes(const Encoder& encoder, const RoomTypeVocabulary& vo
       prompts.push_back(prompt);
     }
   }
-  const EmbeddingMatrix all = use == TypeEmbeddingUse::kViews ? encoder.EncodeViewTexts(prompts) : encoder.EncodeTexts(prompts);
+  const EmbeddingMatrix all =
+      use == TypeEmbeddingUse::kViews ? encoder.EncodeViewTexts(prompts) : encoder.EncodeTexts(prompts);
   EmbeddingMatrix types = EmbeddingMatrix::Zero(Eigen::Index(vocabulary.types.size()), all.cols());
   for (size_t t = 0; t < vocabulary.types.size(); ++t) {
-    for (size_t p = 0; p < templates.size(); ++p) types.row(Eigen::Index(t)) += all.row(Eigen::Index(t * templates.size() + p));
+    for (size_t p = 0; p < templates.size(); ++p)
+      types.row(Eigen::Index(t)) += all.row(Eigen::Index(t * templates.size() + p));
     const float norm = types.row(Eigen::Index(t)).norm();
     if (norm > 0) types.row(Eigen::Index(t)) /= norm;
   }
   return types;
 }
 
-std::vector<RoomTyping> TypeRooms(const std::vector<const RoomEmbedding*>& rooms, const EmbeddingMatrix& type_embeddings,
-                                  double logit_scale, Aggregation aggregation, bool center) {
+std::vector<RoomTyping> TypeRooms(const std::vector<const RoomEmbedding*>& rooms,
+                                  const EmbeddingMatrix& type_embeddings, double logit_scale, Aggregation aggregation,
+                                  bool center) {
   const size_t n = size_t(type_embeddings.rows());
   std::vector<std::vector<double>> similarity(rooms.size(), std::vector<double>(n, 0));
   std::vector<double> mean(n, 0);
@@ -208,8 +211,8 @@ std::vector<RoomTyping> TypeRooms(const std::vector<const RoomEmbedding*>& rooms
       for (size_t t = 0; t < n; ++t) similarity[r][t] = (similarity[r][t] - mean[t]) / spread[t];
     }
     out[r].probabilities = RoomScores(similarity[r], centered ? standardized_scale : logit_scale);
-    out[r].label = int(std::max_element(out[r].probabilities.begin(), out[r].probabilities.end()) -
-                       out[r].probabilities.begin());
+    out[r].label =
+        int(std::max_element(out[r].probabilities.begin(), out[r].probabilities.end()) - out[r].probabilities.begin());
   }
   return out;
 }

@@ -10,16 +10,16 @@
 namespace openplace {
 
 struct KMeansOptions {
-  int k = 3;            // clusters; capped by the number of (non-zero) views
+  int k = 3;  // clusters; capped by the number of (non-zero) views
   int max_iterations = 50;
-  uint64_t seed = 1;    // k-means++ seeding is random; a fixed seed makes it repeatable
+  uint64_t seed = 1;  // k-means++ seeding is random; a fixed seed makes it repeatable
   void Check() const;
 };
 
 struct KMeansResult {
-  EmbeddingMatrix centroids;       // k rows, each renormalised to unit length
-  std::vector<int> assignment;     // cluster of each input row (-1 for all-zero rows)
-  std::vector<int> nearest;        // per cluster, the input row closest to its centroid
+  EmbeddingMatrix centroids;    // k rows, each renormalised to unit length
+  std::vector<int> assignment;  // cluster of each input row (-1 for all-zero rows)
+  std::vector<int> nearest;     // per cluster, the input row closest to its centroid
   int iterations = 0;
 };
 
@@ -73,8 +73,9 @@ EmbeddingMatrix EncodeTypes(const Encoder& encoder, const RoomTypeVocabulary& vo
 // (when there are at least 3): what every room shares (walls, floor, ceiling)
 // then favours no type, and a room is a kitchen when it is more kitchen-like
 // than the building's other rooms.
-std::vector<RoomTyping> TypeRooms(const std::vector<const RoomEmbedding*>& rooms, const EmbeddingMatrix& type_embeddings,
-                                  double logit_scale, Aggregation aggregation, bool center);
+std::vector<RoomTyping> TypeRooms(const std::vector<const RoomEmbedding*>& rooms,
+                                  const EmbeddingMatrix& type_embeddings, double logit_scale, Aggregation aggregation,
+                                  bool center);
 
 Aggregation ParseAggregation(const std::string& name);  // "max" | "mean"; throws Error
 std::string AggregationName(Aggregation aggregation);

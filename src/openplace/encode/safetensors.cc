@@ -15,9 +15,12 @@ using json = nlohmann::json;
 
 const char* TensorDTypeName(TensorDType dtype) {
   switch (dtype) {
-    case TensorDType::kF32: return "F32";
-    case TensorDType::kF16: return "F16";
-    case TensorDType::kBF16: return "BF16";
+    case TensorDType::kF32:
+      return "F32";
+    case TensorDType::kF16:
+      return "F16";
+    case TensorDType::kBF16:
+      return "BF16";
   }
   return "?";
 }
@@ -64,8 +67,8 @@ uint16_t FloatToHalf(float value) {
   const int32_t exponent = int32_t((bits >> 23) & 0xFF) - 127 + 15;
   uint32_t mantissa = bits & 0x7FFFFF;
   if (((bits >> 23) & 0xFF) == 0xFF) return uint16_t(sign | 0x7C00 | (mantissa ? 0x200 : 0));  // inf, nan
-  if (exponent >= 31) return uint16_t(sign | 0x7C00);                                           // overflow
-  if (exponent <= 0) {                                                                          // subnormal or zero
+  if (exponent >= 31) return uint16_t(sign | 0x7C00);                                          // overflow
+  if (exponent <= 0) {                                                                         // subnormal or zero
     if (exponent < -10) return uint16_t(sign);
     mantissa |= 0x800000;
     const int shift = 14 - exponent;
@@ -112,7 +115,9 @@ void TensorView::ToFloat(float* out) const {
   const size_t n = size_t(numel());
   if (n == 0) return;  // `out` may be the null data() of an empty vector
   switch (dtype) {
-    case TensorDType::kF32: std::memcpy(out, data, n * 4); break;
+    case TensorDType::kF32:
+      std::memcpy(out, data, n * 4);
+      break;
     case TensorDType::kF16:
       if (reinterpret_cast<uintptr_t>(data) % 2 == 0) {
         HalfToFloatArray(reinterpret_cast<const uint16_t*>(data), n, out);
@@ -143,10 +148,14 @@ std::vector<float> TensorView::ToFloat() const {
 namespace {
 
 bool ParseDType(const std::string& name, TensorDType& dtype) {
-  if (name == "F32") dtype = TensorDType::kF32;
-  else if (name == "F16") dtype = TensorDType::kF16;
-  else if (name == "BF16") dtype = TensorDType::kBF16;
-  else return false;
+  if (name == "F32")
+    dtype = TensorDType::kF32;
+  else if (name == "F16")
+    dtype = TensorDType::kF16;
+  else if (name == "BF16")
+    dtype = TensorDType::kBF16;
+  else
+    return false;
   return true;
 }
 
@@ -243,7 +252,8 @@ SafeTensors SafeTensors::Open(const std::filesystem::path& path) {
     if (!doc.contains("weight_map") || !doc["weight_map"].is_object()) throw FileError(index.string(), "no weight_map");
     std::vector<std::string> shards;
     for (const auto& [tensor, file] : doc["weight_map"].items()) {
-      if (!file.is_string()) throw FileError(index.string(), "weight_map: the shard of " + tensor + " is not a file name");
+      if (!file.is_string())
+        throw FileError(index.string(), "weight_map: the shard of " + tensor + " is not a file name");
       const std::string f = file.get<std::string>();
       if (f.empty() || f.find('/') != std::string::npos || f == "." || f == "..") {
         throw FileError(index.string(), "weight_map: shard '" + f + "' is not a file name in the model directory");
@@ -277,7 +287,8 @@ const TensorView& SafeTensors::Get(const std::string& name, const std::vector<in
   const std::string where = files_.empty() ? std::string("safetensors") : files_.front()->path().string();
   if (t == nullptr) throw FileError(where, "missing tensor " + name);
   if (!shape.empty() && t->shape != shape) {
-    throw FileError(t->file, "tensor " + name + " has shape " + ShapeString(t->shape) + ", expected " + ShapeString(shape));
+    throw FileError(t->file,
+                    "tensor " + name + " has shape " + ShapeString(t->shape) + ", expected " + ShapeString(shape));
   }
   return *t;
 }
@@ -294,8 +305,10 @@ void WriteSafeTensors(const std::filesystem::path& path, const std::vector<Tenso
   uint64_t offset = 0;
   for (const TensorData& t : tensors) {
     const int64_t n = std::accumulate(t.shape.begin(), t.shape.end(), int64_t(1), std::multiplies<int64_t>());
-    Require(uint64_t(n) * TensorDTypeSize(t.dtype) == t.bytes.size(), "safetensors: " + t.name + " has the wrong byte count");
-    header[t.name] = {{"dtype", TensorDTypeName(t.dtype)}, {"shape", t.shape}, {"data_offsets", {offset, offset + t.bytes.size()}}};
+    Require(uint64_t(n) * TensorDTypeSize(t.dtype) == t.bytes.size(),
+            "safetensors: " + t.name + " has the wrong byte count");
+    header[t.name] = {
+        {"dtype", TensorDTypeName(t.dtype)}, {"shape", t.shape}, {"data_offsets", {offset, offset + t.bytes.size()}}};
     offset += t.bytes.size();
   }
   if (!metadata.empty()) header["__metadata__"] = metadata;

@@ -27,7 +27,7 @@ struct TensorView {
   std::vector<int64_t> shape;
   const uint8_t* data = nullptr;  // into the mapped file
   size_t bytes = 0;
-  std::string file;               // which file it lives in
+  std::string file;  // which file it lives in
   int64_t numel() const;
   // The values as float32 (float16 and bfloat16 converted exactly).
   void ToFloat(float* out) const;

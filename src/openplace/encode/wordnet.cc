@@ -49,11 +49,21 @@ bool ParseInt(std::string_view field, int base, long& value) {
 
 bool PosFromChar(char c, WordPos& pos) {
   switch (c) {
-    case 'n': pos = WordPos::kNoun; return true;
-    case 'v': pos = WordPos::kVerb; return true;
-    case 'a': case 's': pos = WordPos::kAdj; return true;
-    case 'r': pos = WordPos::kAdv; return true;
-    default: return false;
+    case 'n':
+      pos = WordPos::kNoun;
+      return true;
+    case 'v':
+      pos = WordPos::kVerb;
+      return true;
+    case 'a':
+    case 's':
+      pos = WordPos::kAdj;
+      return true;
+    case 'r':
+      pos = WordPos::kAdv;
+      return true;
+    default:
+      return false;
   }
 }
 
@@ -106,7 +116,8 @@ std::shared_ptr<const WordNet> WordNet::Open(const std::filesystem::path& dir) {
   wn->directory_ = dir;
   Tables& t = *wn->tables_;
   if (!std::filesystem::is_directory(dir)) {
-    throw FileError(dir.string(), "not a WordNet directory (install Debian's wordnet-base, or set OPENPLACE_WORDNET_DIR)");
+    throw FileError(dir.string(),
+                    "not a WordNet directory (install Debian's wordnet-base, or set OPENPLACE_WORDNET_DIR)");
   }
   uint64_t hash = 0x243F6A8885A308D3ull;
   for (int p = 0; p < kWordPosCount; ++p) {
@@ -205,7 +216,8 @@ std::vector<WordSense> WordNet::Senses(std::string_view lemma, WordPos pos) cons
     WordSense sense;
     sense.synset = {pos, uint32_t(offset)};
     sense.sense_number = int(i + 1);
-    if (counts != tables_->counts.end() && size_t(i) < counts->second.size()) sense.tag_count = counts->second[size_t(i)];
+    if (counts != tables_->counts.end() && size_t(i) < counts->second.size())
+      sense.tag_count = counts->second[size_t(i)];
     senses.push_back(sense);
   }
   return senses;
@@ -218,7 +230,14 @@ std::vector<std::string> WordNet::BaseForms(std::string_view word, WordPos pos) 
     const char* ending;
   };
   static const std::vector<Rule> kRules[kWordPosCount] = {
-      {{"s", ""}, {"ses", "s"}, {"xes", "x"}, {"zes", "z"}, {"ches", "ch"}, {"shes", "sh"}, {"men", "man"}, {"ies", "y"}},
+      {{"s", ""},
+       {"ses", "s"},
+       {"xes", "x"},
+       {"zes", "z"},
+       {"ches", "ch"},
+       {"shes", "sh"},
+       {"men", "man"},
+       {"ies", "y"}},
       {{"s", ""}, {"ies", "y"}, {"es", "e"}, {"es", ""}, {"ed", "e"}, {"ed", ""}, {"ing", "e"}, {"ing", ""}},
       {{"er", ""}, {"est", ""}, {"er", "e"}, {"est", "e"}},
       {}};
@@ -236,8 +255,8 @@ std::vector<std::string> WordNet::BaseForms(std::string_view word, WordPos pos) 
   add(std::string(word));
   // A word that is a lemma (or an exception) is taken as it is: "bed" is not
   // "be" + "d". A noun ending in "ss" is not a plural ("glass", "dress").
-  const bool skip_rules = !forms.empty() ||
-                          (pos == WordPos::kNoun && word.size() > 2 && word.substr(word.size() - 2) == "ss");
+  const bool skip_rules =
+      !forms.empty() || (pos == WordPos::kNoun && word.size() > 2 && word.substr(word.size() - 2) == "ss");
   if (!skip_rules) {
     for (const Rule& rule : kRules[int(pos)]) {
       const std::string_view suffix = rule.suffix;
@@ -339,7 +358,8 @@ Synset WordNet::ReadSynset(SynsetId id) const {
   }
   for (long i = 0; i < w_cnt; ++i) {
     std::string_view word = fields[4 + 2 * size_t(i)];
-    if (const size_t paren = word.find('('); paren != std::string_view::npos) word = word.substr(0, paren);  // "(a)", "(ip)" markers
+    if (const size_t paren = word.find('('); paren != std::string_view::npos)
+      word = word.substr(0, paren);  // "(a)", "(ip)" markers
     std::string lower(word);
     for (char& c : lower) c = char(std::tolower(static_cast<unsigned char>(c)));
     synset.words.push_back(std::move(lower));

@@ -21,10 +21,11 @@
 namespace openplace {
 
 struct WordNetGraphOptions {
-  double gloss_edge_weight = 0.3;  // weight of a definition-word edge against 1 for a pointer (0.1 and 1 measured worse)
-  int gloss_senses = 2;            // senses of each definition word linked, most frequent first
-  double damping = 0.85;           // probability of following an edge rather than jumping back to the text
-  int iterations = 25;             // power iterations (the change per iteration is below 1e-3 by then)
+  double gloss_edge_weight =
+      0.3;                // weight of a definition-word edge against 1 for a pointer (0.1 and 1 measured worse)
+  int gloss_senses = 2;   // senses of each definition word linked, most frequent first
+  double damping = 0.85;  // probability of following an edge rather than jumping back to the text
+  int iterations = 25;    // power iterations (the change per iteration is below 1e-3 by then)
   void Check() const;
 };
 

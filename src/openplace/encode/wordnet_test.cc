@@ -8,9 +8,9 @@
 #include <string>
 
 #include "openplace/encode/wordnet_graph.h"
+#include "openplace/testing/test_util.h"
 #include "openplace/util/atomic_file.h"
 #include "openplace/util/error.h"
-#include "openplace/testing/test_util.h"
 
 namespace openplace {
 namespace {
@@ -28,7 +28,12 @@ fs::path WriteTinyWordNet(const fs::path& dir) {
   const std::vector<TinySynset> synsets = {
       {"room", "n", "06", "room 0", "an area within a building enclosed by walls", {}},
       {"kitchen", "n", "06", "kitchen 0", "a room equipped for preparing meals", {{"@", "room"}}},
-      {"stove", "n", "06", "stove 0 kitchen_stove 0", "a kitchen appliance used for cooking food; \"he lit the stove\"", {}},
+      {"stove",
+       "n",
+       "06",
+       "stove 0 kitchen_stove 0",
+       "a kitchen appliance used for cooking food; \"he lit the stove\"",
+       {}},
       {"mouse", "n", "05", "mouse 0", "a small rodent", {}},
       {"eat", "v", "34", "eat 0", "take in solid food", {}},
       {"cook", "v", "36", "cook 0", "prepare a hot meal", {{"+", "stove"}}},
@@ -45,12 +50,14 @@ fs::path WriteTinyWordNet(const fs::path& dir) {
       char buf[16];
       std::snprintf(buf, sizeof buf, "%08u", offset[s.key]);
       const int words = s.words.find("kitchen_stove") != std::string::npos ? 2 : 1;
-      std::string line = std::string(buf) + " " + s.lex + " " + s.pos + " 0" + std::to_string(words) + " " + s.words + " ";
+      std::string line =
+          std::string(buf) + " " + s.lex + " " + s.pos + " 0" + std::to_string(words) + " " + s.words + " ";
       std::snprintf(buf, sizeof buf, "%03zu", s.pointers.size());
       line += buf;
       for (const auto& [symbol, target] : s.pointers) {
         std::string tpos;
-        for (const auto& t : synsets) if (t.key == target) tpos = t.pos;
+        for (const auto& t : synsets)
+          if (t.key == target) tpos = t.pos;
         std::snprintf(buf, sizeof buf, "%08u", offset.count(target) ? offset[target] : 0u);
         line += " " + symbol + " " + buf + " " + tpos + " 0000";
       }
@@ -71,11 +78,10 @@ fs::path WriteTinyWordNet(const fs::path& dir) {
   };
   testing_util::WriteBytes(dir / "index.noun", header + "kitchen n 1 1 @ 1 1 " + off("kitchen") + "  \n" +
                                                    "kitchen_stove n 1 0 1 0 " + off("stove") + "  \n" +
-                                                   "mouse n 1 0 1 0 " + off("mouse") + "  \n" +
-                                                   "room n 1 0 1 1 " + off("room") + "  \n" +
-                                                   "stove n 1 0 1 1 " + off("stove") + "  \n");
-  testing_util::WriteBytes(dir / "index.verb", header + "cook v 1 1 + 1 1 " + off("cook") + "  \n" +
-                                                   "eat v 1 0 1 1 " + off("eat") + "  \n");
+                                                   "mouse n 1 0 1 0 " + off("mouse") + "  \n" + "room n 1 0 1 1 " +
+                                                   off("room") + "  \n" + "stove n 1 0 1 1 " + off("stove") + "  \n");
+  testing_util::WriteBytes(
+      dir / "index.verb", header + "cook v 1 1 + 1 1 " + off("cook") + "  \n" + "eat v 1 0 1 1 " + off("eat") + "  \n");
   testing_util::WriteBytes(dir / "index.adj", header + "tiny a 1 0 1 0 00000000  \n");
   testing_util::WriteBytes(dir / "index.adv", header + "fast r 1 0 1 0 00000000  \n");
   testing_util::WriteBytes(dir / "noun.exc", "mice mouse\n");
@@ -101,8 +107,7 @@ TEST(WordNet, ReadsSensesSynsetsAndPointersOfTheFileFormat) {
   const Synset cook = wn->ReadSynset(wn->Senses("cook", WordPos::kVerb)[0].synset);
   ASSERT_EQ(cook.pointers.size(), 1u);
   EXPECT_EQ(cook.pointers[0].target.pos, WordPos::kNoun);
-  EXPECT_EQ(wn->ReadSynset(cook.pointers[0].target).words,
-            (std::vector<std::string>{"stove", "kitchen_stove"}));
+  EXPECT_EQ(wn->ReadSynset(cook.pointers[0].target).words, (std::vector<std::string>{"stove", "kitchen_stove"}));
   EXPECT_TRUE(wn->Senses("kitchen", WordPos::kVerb).empty());
   EXPECT_TRUE(wn->Senses("spaceship", WordPos::kNoun).empty());
 }
@@ -176,9 +181,9 @@ TEST(WordNetGraph, PageRankIsTheFixedPointOfTheWalkOverPointersAndDefinitions) {
   EXPECT_GT(v[stove], v[cook]);  // one step from the kitchen against two
   EXPECT_EQ(v[eat], 0.0f);       // unreachable
   // The global PageRank is the same walk from a uniform teleport.
-  const Eigen::VectorXd global = (1 - d) * (Eigen::MatrixXd::Identity(6, 6) - d * p.transpose())
-                                               .partialPivLu()
-                                               .solve(Eigen::VectorXd::Constant(6, 1.0 / 6));
+  const Eigen::VectorXd global =
+      (1 - d) *
+      (Eigen::MatrixXd::Identity(6, 6) - d * p.transpose()).partialPivLu().solve(Eigen::VectorXd::Constant(6, 1.0 / 6));
   for (int i = 0; i < 6; ++i) EXPECT_NEAR(graph.GlobalPageRank()[i], global(i), 1e-6);
   EXPECT_EQ(graph.PageRank({}), std::vector<float>(6, 0.0f));
   EXPECT_THROW(graph.PageRank({{6u, 1.0f}}), Error);

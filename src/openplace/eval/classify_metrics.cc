@@ -41,7 +41,8 @@ std::vector<RoomMatch> MatchRooms(const BuildingLayout& pred, const BuildingLayo
     spec.origin_y = box.min.y() - cell_m;
     spec.width = int(std::ceil(box.Width() / cell_m)) + 3;
     spec.height = int(std::ceil(box.Height() / cell_m)) + 3;
-    Require(spec.size() < (size_t(1) << 30), "match: the floor is too large for a raster of " + std::to_string(cell_m) + " m");
+    Require(spec.size() < (size_t(1) << 30),
+            "match: the floor is too large for a raster of " + std::to_string(cell_m) + " m");
     const LabelGrid p_grid = RasterizeRooms(pred, pf->index, spec), t_grid = RasterizeRooms(truth, tf.index, spec);
     std::map<int, size_t> p_index, t_index;
     for (size_t i = 0; i < p_rooms.size(); ++i) p_index[p_rooms[i]->id] = i;
@@ -95,8 +96,8 @@ ClassifyMetrics EvaluateClassification(const std::vector<std::string>& types, co
   for (const ClassifyItem& item : items) {
     Require(item.probabilities.size() == n_types, "classify: a room's probabilities do not match the vocabulary");
     Require(!item.truth_types.empty(), "classify: a matched room has no truth type");
-    const size_t pred = size_t(std::max_element(item.probabilities.begin(), item.probabilities.end()) -
-                               item.probabilities.begin());
+    const size_t pred =
+        size_t(std::max_element(item.probabilities.begin(), item.probabilities.end()) - item.probabilities.begin());
     bool hit = false;
     for (const auto& t : item.truth_types) hit = hit || t == types[pred];
     // The truth label of the room for P/R: the predicted type when it is one
@@ -170,7 +171,8 @@ std::vector<ClassifyItem> MapClassificationItems(const BuildingMap& map, const B
     Require(encoder != nullptr, "classify: another vocabulary needs the map's encoder");
     Require(encoder->Identity() == map.encoder.identity,
             "classify: the map was built with encoder " + map.encoder.identity + ", not " + encoder->Identity());
-    const EmbeddingMatrix type_embeddings = EncodeTypes(*encoder, {types, map.vocabulary.templates}, TypeEmbeddingUse::kViews);
+    const EmbeddingMatrix type_embeddings =
+        EncodeTypes(*encoder, {types, map.vocabulary.templates}, TypeEmbeddingUse::kViews);
     std::vector<const RoomEmbedding*> rooms;
     for (const MapRoom& room : map.rooms) rooms.push_back(&room.embedding);
     const auto typing = TypeRooms(rooms, type_embeddings, map.encoder.logit_scale, map.aggregation, map.center_types);
@@ -196,8 +198,8 @@ std::vector<ClassifyItem> MapClassificationItems(const BuildingMap& map, const B
 }
 
 ClassifyMetrics EvaluateMapClassification(const BuildingMap& map, const BuildingLayout& truth,
-                                          const std::vector<std::string>& types, const Encoder* encoder,
-                                          double min_iou, int* matched) {
+                                          const std::vector<std::string>& types, const Encoder* encoder, double min_iou,
+                                          int* matched) {
   const std::vector<ClassifyItem> items = MapClassificationItems(map, truth, types, encoder, min_iou);
   if (matched) *matched = int(items.size());
   return EvaluateClassification(types, items);

@@ -30,7 +30,7 @@ struct TypeMetrics {
   std::string type;
   int support = 0;  // rooms whose truth includes the type
   double precision = 0, recall = 0, f1 = 0;
-  double ap = 0;    // average precision of the type's probability as a ranking (0 without positives)
+  double ap = 0;  // average precision of the type's probability as a ranking (0 without positives)
 };
 
 struct ClassifyMetrics {

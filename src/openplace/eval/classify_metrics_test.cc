@@ -10,11 +10,8 @@ TEST(Classify, KnownAnswerMetrics) {
   // Four rooms: two kitchens (one right), a bedroom (right), a bathroom
   // predicted kitchen; one room of an out-of-vocabulary type.
   const std::vector<ClassifyItem> items = {
-      {{"kitchen"}, {0.7, 0.2, 0.1}},
-      {{"kitchen"}, {0.2, 0.5, 0.3}},
-      {{"bedroom"}, {0.1, 0.8, 0.1}},
-      {{"bathroom"}, {0.6, 0.1, 0.3}},
-      {{"garage"}, {0.3, 0.3, 0.4}},
+      {{"kitchen"}, {0.7, 0.2, 0.1}},  {{"kitchen"}, {0.2, 0.5, 0.3}}, {{"bedroom"}, {0.1, 0.8, 0.1}},
+      {{"bathroom"}, {0.6, 0.1, 0.3}}, {{"garage"}, {0.3, 0.3, 0.4}},
   };
   const ClassifyMetrics m = EvaluateClassification(types, items);
   EXPECT_EQ(m.rooms, 5);
@@ -58,8 +55,8 @@ TEST(Classify, MatchRoomsPairsByIoU) {
   pred.floors.push_back({0, 0.05, 2.7, {}});
   truth.rooms.push_back({1, 0, "kitchen", {}, RectPolygon(0, 0, 4, 4), {}});
   truth.rooms.push_back({2, 0, "bedroom", {}, RectPolygon(4, 0, 8, 4), {}});
-  pred.rooms.push_back({7, 0, "", {}, RectPolygon(4.2, 0, 8, 4), {}});   // IoU 0.95 with room 2
-  pred.rooms.push_back({8, 0, "", {}, RectPolygon(0, 0, 1.5, 4), {}});   // IoU 0.375 with room 1: dropped
+  pred.rooms.push_back({7, 0, "", {}, RectPolygon(4.2, 0, 8, 4), {}});  // IoU 0.95 with room 2
+  pred.rooms.push_back({8, 0, "", {}, RectPolygon(0, 0, 1.5, 4), {}});  // IoU 0.375 with room 1: dropped
   const auto matches = MatchRooms(pred, truth, 0.5, 0.05);
   ASSERT_EQ(matches.size(), 1u);
   EXPECT_EQ(matches[0].pred_id, 7);

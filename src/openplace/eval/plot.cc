@@ -53,7 +53,8 @@ void Line(Image8& image, double x0, double y0, double x1, double y1, Rgb8 c, int
     const double x = x0 + t * (x1 - x0), y = y0 + t * (y1 - y0);
     if (dashed && (int(x) / 8) % 2 == 1) continue;  // dashes by image column, across segments
     for (int dy = -thickness / 2; dy <= thickness / 2; ++dy) {
-      for (int dx = -thickness / 2; dx <= thickness / 2; ++dx) Put(image, int(std::lround(x)) + dx, int(std::lround(y)) + dy, c);
+      for (int dx = -thickness / 2; dx <= thickness / 2; ++dx)
+        Put(image, int(std::lround(x)) + dx, int(std::lround(y)) + dy, c);
     }
   }
 }

@@ -17,8 +17,8 @@ namespace {
 // Areas, IoUs and best overlaps of every predicted and truth region (ids in ascending order).
 struct Overlaps {
   std::vector<int> pids, tids;
-  std::vector<double> pred_area, truth_area;        // cells
-  std::vector<std::vector<double>> iou;             // [pred][truth]
+  std::vector<double> pred_area, truth_area;                  // cells
+  std::vector<std::vector<double>> iou;                       // [pred][truth]
   std::vector<double> best_overlap_pred, best_overlap_truth;  // cells
 };
 

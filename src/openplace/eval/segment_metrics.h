@@ -12,9 +12,9 @@ namespace openplace {
 
 struct SegmentMetrics {
   int predicted = 0, truth = 0;
-  double ap50 = 0;          // COCO-style 101-point interpolated AP at IoU >= 0.5, by score
+  double ap50 = 0;                                  // COCO-style 101-point interpolated AP at IoU >= 0.5, by score
   double precision50 = 0, recall50 = 0, f1_50 = 0;  // one-to-one matches at IoU >= 0.5
-  double miou = 0;          // Hungarian matching on IoU, mean over truth rooms (0 when unmatched)
+  double miou = 0;                             // Hungarian matching on IoU, mean over truth rooms (0 when unmatched)
   double area_precision = 0, area_recall = 0;  // Bormann et al. 2016, averaged per segment / per room
   int matched50 = 0;
 };
@@ -35,7 +35,7 @@ LabelGrid TruthFromSegmentationImage(const std::string& path, const GridSpec& sp
 
 struct LayoutEvaluation {
   std::vector<std::pair<int, SegmentMetrics>> floors;  // truth floor index -> metrics
-  SegmentMetrics overall;  // mean over floors
+  SegmentMetrics overall;                              // mean over floors
 };
 // Each predicted floor (which carries its grid) is matched to the truth floor
 // with the nearest z_floor; truth floors without a prediction score zero.

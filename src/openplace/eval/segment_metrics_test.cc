@@ -90,7 +90,13 @@ TEST(SegmentMetrics, RasterizedPolygonsCoverTheirArea) {
   s.cell_m = 0.05;
   BuildingLayout layout;
   layout.rooms.push_back({1, 0, "a", {}, RectPolygon(0.5, 0.5, 2.5, 3.0), {}});
-  layout.rooms.push_back({2, 0, "b", {}, {Vec2(2.5, 0.5), Vec2(4.5, 0.5), Vec2(4.5, 3.0), Vec2(3.5, 3.0), Vec2(3.5, 2.0), Vec2(2.5, 2.0)}, {}});
+  layout.rooms.push_back(
+      {2,
+       0,
+       "b",
+       {},
+       {Vec2(2.5, 0.5), Vec2(4.5, 0.5), Vec2(4.5, 3.0), Vec2(3.5, 3.0), Vec2(3.5, 2.0), Vec2(2.5, 2.0)},
+       {}});
   const LabelGrid g = RasterizeRooms(layout, 0, s);
   size_t a = 0, b = 0;
   for (int v : g.data) (v == 1 ? a : (v == 2 ? b : a)) += v != 0;

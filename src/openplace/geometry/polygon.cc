@@ -83,8 +83,8 @@ Polygon2 Simplified(const Polygon2& polygon, double tolerance) {
       const Vec2& next = out[(i + 1) % out.size()];
       const double len = (next - prev).norm();
       const bool duplicate = (cur - prev).norm() <= tolerance;
-      const bool collinear = len > 0 && std::abs(Cross(prev, cur, next)) / len <= tolerance &&
-                             (cur - prev).dot(next - cur) >= 0;
+      const bool collinear =
+          len > 0 && std::abs(Cross(prev, cur, next)) / len <= tolerance && (cur - prev).dot(next - cur) >= 0;
       if (duplicate || collinear) {
         out.erase(out.begin() + static_cast<std::ptrdiff_t>(i));
         changed = true;
@@ -129,8 +129,7 @@ bool SegmentsCrossProperly(const Vec2& a, const Vec2& b, const Vec2& c, const Ve
   const double d1 = Cross(c, d, a), d2 = Cross(c, d, b);
   const double d3 = Cross(a, b, c), d4 = Cross(a, b, d);
   const double eps = 1e-12 * std::max({1.0, (b - a).squaredNorm(), (d - c).squaredNorm()});
-  return ((d1 > eps && d2 < -eps) || (d1 < -eps && d2 > eps)) &&
-         ((d3 > eps && d4 < -eps) || (d3 < -eps && d4 > eps));
+  return ((d1 > eps && d2 < -eps) || (d1 < -eps && d2 > eps)) && ((d3 > eps && d4 < -eps) || (d3 < -eps && d4 > eps));
 }
 
 bool IsSimple(const Polygon2& polygon) {
@@ -150,16 +149,15 @@ bool IsSimple(const Polygon2& polygon) {
         const Vec2& shared = (j == i + 1) ? b : a;
         const Vec2& other_i = (j == i + 1) ? a : b;
         const Vec2& other_j = (j == i + 1) ? d : c;
-        if (std::abs(Cross(shared, other_i, other_j)) < 1e-12 &&
-            (other_i - shared).dot(other_j - shared) > 0) {
+        if (std::abs(Cross(shared, other_i, other_j)) < 1e-12 && (other_i - shared).dot(other_j - shared) > 0) {
           return false;
         }
         continue;
       }
       if (SegmentsCrossProperly(a, b, c, d)) return false;
       // Touching: a vertex of one edge lies on the other edge.
-      if (DistanceToSegment(c, d, a) < 1e-9 || DistanceToSegment(c, d, b) < 1e-9 ||
-          DistanceToSegment(a, b, c) < 1e-9 || DistanceToSegment(a, b, d) < 1e-9) {
+      if (DistanceToSegment(c, d, a) < 1e-9 || DistanceToSegment(c, d, b) < 1e-9 || DistanceToSegment(a, b, c) < 1e-9 ||
+          DistanceToSegment(a, b, d) < 1e-9) {
         return false;
       }
     }
@@ -228,9 +226,8 @@ Polygon2 RectPolygon(double x0, double y0, double x1, double y1) {
 namespace openplace {
 
 Polygon2 ConvexHull(std::vector<Vec2> points) {
-  std::sort(points.begin(), points.end(), [](const Vec2& a, const Vec2& b) {
-    return a.x() != b.x() ? a.x() < b.x() : a.y() < b.y();
-  });
+  std::sort(points.begin(), points.end(),
+            [](const Vec2& a, const Vec2& b) { return a.x() != b.x() ? a.x() < b.x() : a.y() < b.y(); });
   points.erase(std::unique(points.begin(), points.end()), points.end());
   if (points.size() < 3) return points;
   const auto cross = [](const Vec2& o, const Vec2& a, const Vec2& b) {

@@ -20,7 +20,8 @@
 
 namespace openplace::testing_util {
 
-inline const std::filesystem::path kFixture = std::filesystem::path(OPENPLACE_SOURCE_DIR) / "tests/data/clip/hf_quickgelu";
+inline const std::filesystem::path kFixture =
+    std::filesystem::path(OPENPLACE_SOURCE_DIR) / "tests/data/clip/hf_quickgelu";
 inline const std::string kRepo = "tiny-org/tiny-clip";
 inline const std::string kCommit = "0123456789abcdef0123456789abcdef01234567";
 
@@ -38,7 +39,8 @@ class FakeHub {
       if (name.ends_with(".png") || name == "reference.json") continue;  // not part of a model repository
       files_[name] = ReadFileToString(entry.path());
     }
-    server_.Get(R"(/api/models/([^/]+/[^/]+)/revision/([^/]+))", [this](const httplib::Request& req, httplib::Response& res) {
+    server_.Get(R"(/api/models/([^/]+/[^/]+)/revision/([^/]+))", [this](const httplib::Request& req,
+                                                                        httplib::Response& res) {
       Record(req);
       if (!Authorised(req, res)) return;
       if (req.matches[1] != kRepo) {
@@ -52,12 +54,14 @@ class FakeHub {
         const std::filesystem::path on_disk = kFixture / name;
         nlohmann::json entry = {{"rfilename", name}, {"blobId", GitBlobSha1OfFile(on_disk)}, {"size", bytes.size()}};
         if (name.ends_with(".safetensors")) {
-          entry["lfs"] = {{"sha256", Sha256OfFile(on_disk)}, {"size", bytes.size() - listed_size_shortfall}, {"pointerSize", 134}};
+          entry["lfs"] = {
+              {"sha256", Sha256OfFile(on_disk)}, {"size", bytes.size() - listed_size_shortfall}, {"pointerSize", 134}};
         }
         siblings.push_back(entry);
       }
       for (const std::string& extra : extra_names) siblings.push_back({{"rfilename", extra}, {"size", 2}});
-      res.set_content(nlohmann::json{{"id", kRepo}, {"sha", kCommit}, {"siblings", siblings}}.dump(), "application/json");
+      res.set_content(nlohmann::json{{"id", kRepo}, {"sha", kCommit}, {"siblings", siblings}}.dump(),
+                      "application/json");
     });
     // Weights are redirected to a content-addressed "CDN" path, as the hub does.
     server_.Get(R"(/([^/]+/[^/]+)/resolve/([^/]+)/(.+))", [this](const httplib::Request& req, httplib::Response& res) {
@@ -95,12 +99,12 @@ class FakeHub {
   }
 
   // Faults, set before a fetch.
-  std::atomic<int> cut_transfers{0};        // that many weight transfers stop half way
-  std::atomic<bool> corrupt{false};         // flip one byte of the weights
-  std::atomic<bool> ignore_range{false};    // answer 200 with the whole file to Range requests
-  size_t listed_size_shortfall = 0;         // list the weights this many bytes short
-  std::string required_token;               // demand "Authorization: Bearer <token>"
-  std::vector<std::string> extra_names;     // further (unsafe) names in the listing
+  std::atomic<int> cut_transfers{0};      // that many weight transfers stop half way
+  std::atomic<bool> corrupt{false};       // flip one byte of the weights
+  std::atomic<bool> ignore_range{false};  // answer 200 with the whole file to Range requests
+  size_t listed_size_shortfall = 0;       // list the weights this many bytes short
+  std::string required_token;             // demand "Authorization: Bearer <token>"
+  std::vector<std::string> extra_names;   // further (unsafe) names in the listing
 
  private:
   void Record(const httplib::Request& req) {
@@ -126,7 +130,8 @@ class FakeHub {
     // httplib applies a Range header to a content provider itself (206, Content-Range, offset).
     res.set_content_provider(content->size(), "application/octet-stream",
                              [content, cut](size_t offset, size_t length, httplib::DataSink& sink) {
-                               const size_t end = cut ? std::min(offset + length, content->size() / 2) : offset + length;
+                               const size_t end =
+                                   cut ? std::min(offset + length, content->size() / 2) : offset + length;
                                if (offset < end) sink.write(content->data() + offset, end - offset);
                                return !cut || end == offset + length;  // false drops the connection
                              });

@@ -77,7 +77,8 @@ std::string EscapePath(const std::string& path) {
 void CheckRepoId(const std::string& repo_id) {
   static const std::regex kRepo(R"([A-Za-z0-9][A-Za-z0-9._-]*(/[A-Za-z0-9][A-Za-z0-9._-]*)?)");
   Require(std::regex_match(repo_id, kRepo) && repo_id.find("..") == std::string::npos,
-          "model fetch: '" + repo_id + "' is not a hub repository id (expected ORG/NAME, e.g. openai/clip-vit-base-patch16)");
+          "model fetch: '" + repo_id +
+              "' is not a hub repository id (expected ORG/NAME, e.g. openai/clip-vit-base-patch16)");
 }
 
 // A listed path must stay inside the target directory.
@@ -104,8 +105,8 @@ std::string CacheName(const std::string& repo_id) {
 }
 
 bool IsCommitHash(const std::string& revision) {
-  return revision.size() == 40 &&
-         std::all_of(revision.begin(), revision.end(), [](char c) { return std::isxdigit(static_cast<unsigned char>(c)); });
+  return revision.size() == 40 && std::all_of(revision.begin(), revision.end(),
+                                              [](char c) { return std::isxdigit(static_cast<unsigned char>(c)); });
 }
 
 std::string HexOf(const unsigned char* digest, unsigned length) {
@@ -241,7 +242,8 @@ std::vector<HubFile> ParseListing(const nlohmann::json& info, const std::string&
         }
       }
     }
-    if (entry.contains("blobId") && entry["blobId"].is_string()) file.git_sha1 = Lower(entry["blobId"].get<std::string>());
+    if (entry.contains("blobId") && entry["blobId"].is_string())
+      file.git_sha1 = Lower(entry["blobId"].get<std::string>());
     files.push_back(std::move(file));
   }
   return files;
@@ -405,7 +407,8 @@ void DownloadFile(const std::string& url, const fs::path& target, const HubFile&
       problem = HttpProblem(status, url, t.error_body);
       retry = status == 429 || status >= 500;
     } else if (FileSizeOr0(part) < file.size) {
-      problem = "the transfer ended after " + std::to_string(FileSizeOr0(part)) + " of " + std::to_string(file.size) + " bytes";
+      problem = "the transfer ended after " + std::to_string(FileSizeOr0(part)) + " of " + std::to_string(file.size) +
+                " bytes";
       retry = true;
     } else {
       break;
@@ -448,7 +451,8 @@ FetchOptions FetchOptions::FromEnvironment() {
 void FetchOptions::Check() const {
   Require(endpoint.rfind("http://", 0) == 0 || endpoint.rfind("https://", 0) == 0,
           "model fetch: the endpoint must be an http:// or https:// URL, got '" + endpoint + "'");
-  Require(!revision.empty() && revision.find("..") == std::string::npos, "model fetch: bad revision '" + revision + "'");
+  Require(!revision.empty() && revision.find("..") == std::string::npos,
+          "model fetch: bad revision '" + revision + "'");
   Require(retries >= 0 && retries <= 100, "model fetch: retries must be in [0, 100]");
   Require(retry_delay_s >= 0 && retry_delay_s <= 600, "model fetch: retry delay must be in [0, 600] s");
   Require(connect_timeout_s > 0 && stall_timeout_s > 0, "model fetch: timeouts must be positive");
@@ -507,8 +511,8 @@ FetchResult FetchModel(const std::string& repo_id, const FetchOptions& options) 
   std::string endpoint = options.endpoint;
   while (!endpoint.empty() && endpoint.back() == '/') endpoint.pop_back();
 
-  const std::string info_url = endpoint + "/api/models/" + repo_id + "/revision/" + EscapeSegment(options.revision) +
-                               "?blobs=true";
+  const std::string info_url =
+      endpoint + "/api/models/" + repo_id + "/revision/" + EscapeSegment(options.revision) + "?blobs=true";
   const nlohmann::json info = GetJson(info_url, options);
   FetchResult result;
   result.commit = info.contains("sha") && info["sha"].is_string() ? info["sha"].get<std::string>() : "";
@@ -566,7 +570,8 @@ FetchResult FetchModel(const std::string& repo_id, const FetchOptions& options) 
   manifest["endpoint"] = endpoint;
   manifest["files"] = nlohmann::json::array();
   for (const HubFile& file : result.files) {
-    manifest["files"].push_back({{"path", file.path}, {"size", file.size}, {"sha256", file.sha256}, {"git_sha1", file.git_sha1}});
+    manifest["files"].push_back(
+        {{"path", file.path}, {"size", file.size}, {"sha256", file.sha256}, {"git_sha1", file.git_sha1}});
   }
   WriteFileAtomically(result.dir / kManifestName, manifest.dump(2) + "\n");
   if (options.dir.empty()) {

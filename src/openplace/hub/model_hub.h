@@ -63,11 +63,11 @@ struct FetchOptions {
 };
 
 struct FetchResult {
-  std::filesystem::path dir;       // the snapshot directory, ready for --model
-  std::string commit;              // the commit the revision resolved to
-  std::vector<HubFile> files;      // what was fetched or found in place
-  uint64_t bytes_downloaded = 0;   // over the network in this run
-  int files_reused = 0;            // already present and verified
+  std::filesystem::path dir;      // the snapshot directory, ready for --model
+  std::string commit;             // the commit the revision resolved to
+  std::vector<HubFile> files;     // what was fetched or found in place
+  uint64_t bytes_downloaded = 0;  // over the network in this run
+  int files_reused = 0;           // already present and verified
 };
 
 // Fetches the selected files of `repo_id` ("org/name"). Throws Error with the
@@ -79,8 +79,7 @@ FetchResult FetchModel(const std::string& repo_id, const FetchOptions& options);
 std::filesystem::path ModelCacheDir();
 
 // The complete cached snapshot of repo_id at `revision`, if one was fetched.
-std::optional<std::filesystem::path> FindCachedModel(const std::string& repo_id,
-                                                     const std::string& revision = "main",
+std::optional<std::filesystem::path> FindCachedModel(const std::string& repo_id, const std::string& revision = "main",
                                                      const std::filesystem::path& cache_dir = {});
 
 // Which of `listing` FetchModel takes with `include` (empty = the default selection).

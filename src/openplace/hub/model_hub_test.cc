@@ -6,17 +6,17 @@
 
 #include "openplace/hub/fake_hub.h"
 
+#include "openplace/testing/test_util.h"
 #include "openplace/util/atomic_file.h"
 #include "openplace/util/error.h"
-#include "openplace/testing/test_util.h"
 
 namespace openplace {
 namespace {
 namespace fs = std::filesystem;
 using testing_util::FakeHub;
+using testing_util::HubRequest;
 using testing_util::kCommit;
 using testing_util::kRepo;
-using testing_util::HubRequest;
 
 FetchOptions LocalOptions(const FakeHub& hub, const fs::path& dir) {
   FetchOptions options;
@@ -63,18 +63,21 @@ TEST(SelectFiles, DefaultTakesConfigTokenizerAndOneWeightSet) {
     for (const HubFile& f : files) out.push_back(f.path);
     return out;
   };
-  const std::vector<HubFile> single = {{"config.json"}, {"vocab.json"}, {"merges.txt"}, {"model.safetensors"},
-                                       {"pytorch_model.bin"}, {"open_clip_model.safetensors"}, {"README.md"},
-                                       {"onnx/model.json"}};
+  const std::vector<HubFile> single = {{"config.json"},       {"vocab.json"},        {"merges.txt"},
+                                       {"model.safetensors"}, {"pytorch_model.bin"}, {"open_clip_model.safetensors"},
+                                       {"README.md"},         {"onnx/model.json"}};
   EXPECT_EQ(names(SelectFiles(single, {})),
             (std::vector<std::string>{"config.json", "vocab.json", "merges.txt", "model.safetensors"}));
-  const std::vector<HubFile> sharded = {{"config.json"}, {"model.safetensors.index.json"},
-                                        {"model-00001-of-00002.safetensors"}, {"model-00002-of-00002.safetensors"},
+  const std::vector<HubFile> sharded = {{"config.json"},
+                                        {"model.safetensors.index.json"},
+                                        {"model-00001-of-00002.safetensors"},
+                                        {"model-00002-of-00002.safetensors"},
                                         {"other.safetensors"}};
   EXPECT_EQ(names(SelectFiles(sharded, {})),
             (std::vector<std::string>{"config.json", "model.safetensors.index.json", "model-00001-of-00002.safetensors",
                                       "model-00002-of-00002.safetensors"}));
-  EXPECT_EQ(names(SelectFiles(single, {"*.bin", "README.*"})), (std::vector<std::string>{"pytorch_model.bin", "README.md"}));
+  EXPECT_EQ(names(SelectFiles(single, {"*.bin", "README.*"})),
+            (std::vector<std::string>{"pytorch_model.bin", "README.md"}));
 }
 
 TEST(FetchModel, DownloadsVerifiesAndReuses) {
@@ -121,7 +124,8 @@ TEST(FetchModel, ResumesAnInterruptedDownloadInTheNextRun) {
   EXPECT_FALSE(fs::exists(dir / ".openplace-fetch.json"));
 
   uint64_t missing = 0;  // files the first run did not reach, after the cut
-  for (const auto& [name, bytes] : hub.files()) missing += fs::exists(dir / name) || name == "model.safetensors" ? 0 : bytes.size();
+  for (const auto& [name, bytes] : hub.files())
+    missing += fs::exists(dir / name) || name == "model.safetensors" ? 0 : bytes.size();
   const FetchResult result = FetchModel(kRepo, LocalOptions(hub, dir));
   ExpectSameFiles(hub, dir);
   const std::vector<HubRequest> requests = hub.requests();

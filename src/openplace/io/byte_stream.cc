@@ -13,8 +13,7 @@
 
 namespace openplace {
 
-ByteStream::ByteStream(const std::string& path, size_t chunk_bytes)
-    : path_(path), chunk_bytes_(chunk_bytes) {
+ByteStream::ByteStream(const std::string& path, size_t chunk_bytes) : path_(path), chunk_bytes_(chunk_bytes) {
   fd_ = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
   if (fd_ < 0) throw FileError(path, std::string("cannot open: ") + std::strerror(errno));
   struct stat st {};

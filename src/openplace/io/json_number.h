@@ -23,8 +23,10 @@ T JsonInteger(const Json& j, const std::string& what = "") {
   constexpr T kMax = std::numeric_limits<T>::max();
   const std::string name = what.empty() ? "integer" : "'" + what + "'";
   const auto out_of_range = [&] {
-    return Json::out_of_range::create(406, name + " must be an integer in [" + std::to_string(kMin) + ", " +
-                                               std::to_string(kMax) + "], not " + j.dump(), &j);
+    return Json::out_of_range::create(
+        406,
+        name + " must be an integer in [" + std::to_string(kMin) + ", " + std::to_string(kMax) + "], not " + j.dump(),
+        &j);
   };
   if (j.is_number_unsigned()) {
     const auto v = j.template get<uint64_t>();
@@ -33,13 +35,15 @@ T JsonInteger(const Json& j, const std::string& what = "") {
   }
   if (j.is_number_integer()) {
     const auto v = j.template get<int64_t>();
-    if ((kMin < 0 && v < int64_t(kMin)) || (kMin == 0 && v < 0) || (v > 0 && uint64_t(v) > uint64_t(kMax))) throw out_of_range();
+    if ((kMin < 0 && v < int64_t(kMin)) || (kMin == 0 && v < 0) || (v > 0 && uint64_t(v) > uint64_t(kMax)))
+      throw out_of_range();
     return T(v);
   }
   if (j.is_number_float()) {
     const double v = j.template get<double>();
     // 2.0 is an integer written as a float; 2.5, 1e300 and -1 for an unsigned type are not.
-    if (v != std::floor(v) || v < double(kMin) || v >= std::ldexp(1.0, std::numeric_limits<T>::digits)) throw out_of_range();
+    if (v != std::floor(v) || v < double(kMin) || v >= std::ldexp(1.0, std::numeric_limits<T>::digits))
+      throw out_of_range();
     return T(v);
   }
   throw Json::type_error::create(302, name + " must be an integer, not " + std::string(j.type_name()), &j);
@@ -63,8 +67,10 @@ T JsonIntegerOr(const Json& object, const char* key, T fallback) {
 template <typename T, typename Json>
 std::vector<T> JsonIntegers(const Json& array, const std::string& what = "") {
   if (!array.is_array()) {
-    throw Json::type_error::create(302, (what.empty() ? std::string("value") : "'" + what + "'") + " must be an array, not " +
-                                            std::string(array.type_name()), &array);
+    throw Json::type_error::create(302,
+                                   (what.empty() ? std::string("value") : "'" + what + "'") +
+                                       " must be an array, not " + std::string(array.type_name()),
+                                   &array);
   }
   std::vector<T> out;
   out.reserve(array.size());

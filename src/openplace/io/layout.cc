@@ -138,10 +138,11 @@ json LayoutToJson(const BuildingLayout& layout) {
   out["windows"] = windows;
   json objects = json::array();
   for (const ObjectInfo& o : layout.objects) {
-    objects.push_back({{"id", o.id},
-                       {"room", o.room},
-                       {"category", o.category},
-                       {"box", {{"center", Point3(o.center)}, {"size", Point3(o.size)}, {"yaw", std::round(o.yaw * 1e6) / 1e6}}}});
+    objects.push_back(
+        {{"id", o.id},
+         {"room", o.room},
+         {"category", o.category},
+         {"box", {{"center", Point3(o.center)}, {"size", Point3(o.size)}, {"yaw", std::round(o.yaw * 1e6) / 1e6}}}});
   }
   out["objects"] = objects;
   return out;
@@ -194,7 +195,8 @@ RoomInfo RoomFromJson(const json& rj, const std::string& w) {
   }
   const json& poly = Field(rj, "polygon", w);
   if (!poly.is_array() || poly.size() < 3) throw Error(w + ".polygon: expected at least 3 [x, y] points");
-  for (size_t k = 0; k < poly.size(); ++k) r.polygon.push_back(ParsePoint2(poly[k], w + ".polygon[" + std::to_string(k) + "]"));
+  for (size_t k = 0; k < poly.size(); ++k)
+    r.polygon.push_back(ParsePoint2(poly[k], w + ".polygon[" + std::to_string(k) + "]"));
   if (Area(r.polygon) <= 0) throw Error(w + ".polygon: zero area");
   MakeCounterClockwise(r.polygon);
   if (rj.contains("score")) r.score = Number(rj.at("score"), w + ".score");
@@ -210,7 +212,8 @@ DoorInfo DoorFromJson(const json& dj, const std::string& w, const BuildingLayout
   d.room_b = Integer(pair[1], w + ".rooms");
   const RoomInfo* a = layout.FindRoom(d.room_a);
   if (a == nullptr) throw Error(w + ": unknown room " + std::to_string(d.room_a));
-  if (d.room_b != 0 && layout.FindRoom(d.room_b) == nullptr) throw Error(w + ": unknown room " + std::to_string(d.room_b));
+  if (d.room_b != 0 && layout.FindRoom(d.room_b) == nullptr)
+    throw Error(w + ": unknown room " + std::to_string(d.room_b));
   d.floor = dj.contains("floor") ? Integer(dj.at("floor"), w + ".floor") : a->floor;
   d.position = ParsePoint2(Field(dj, "position", w), w + ".position");
   d.width = NumberOr(dj, "width", 0.9, w);
@@ -267,9 +270,8 @@ BuildingLayout LayoutFromJson(const json& j) {
   if (j.contains("units") && j.at("units") != "m") throw Error("layout: units must be \"m\"");
   BuildingLayout layout;
   if (j.contains("metadata")) layout.metadata = j.at("metadata");
-  ForEachListed(j, "floors", false, [&](const json& e, const std::string& w, size_t) {
-    layout.floors.push_back(FloorFromJson(e, w));
-  });
+  ForEachListed(j, "floors", false,
+                [&](const json& e, const std::string& w, size_t) { layout.floors.push_back(FloorFromJson(e, w)); });
   ForEachListed(j, "rooms", true, [&](const json& e, const std::string& w, size_t) {
     RoomInfo r = RoomFromJson(e, w);
     if (layout.FindRoom(r.id) != nullptr) throw Error(w + ": duplicate room id " + std::to_string(r.id));
@@ -278,9 +280,8 @@ BuildingLayout LayoutFromJson(const json& j) {
   ForEachListed(j, "doors", false, [&](const json& e, const std::string& w, size_t) {
     layout.doors.push_back(DoorFromJson(e, w, layout));
   });
-  ForEachListed(j, "windows", false, [&](const json& e, const std::string& w, size_t) {
-    layout.windows.push_back(WindowFromJson(e, w));
-  });
+  ForEachListed(j, "windows", false,
+                [&](const json& e, const std::string& w, size_t) { layout.windows.push_back(WindowFromJson(e, w)); });
   if (j.contains("objects")) layout.objects_given = true;
   ForEachListed(j, "objects", false, [&](const json& e, const std::string& w, size_t i) {
     layout.objects.push_back(ObjectFromJson(e, w, i));

@@ -23,7 +23,7 @@ struct FloorGrid {
 
 struct FloorInfo {
   int index = 0;
-  double z_floor = 0;    // top of the floor slab
+  double z_floor = 0;      // top of the floor slab
   double z_ceiling = 2.7;  // underside of the ceiling
   std::optional<FloorGrid> grid;
 };
@@ -43,7 +43,7 @@ struct DoorInfo {
   Vec2 position{0, 0};         // centre of the opening on the wall centre line
   double width = 0.9;
   double height = 2.05;
-  bool open = false;           // an open-plan connection (no wall), not a door
+  bool open = false;  // an open-plan connection (no wall), not a door
 };
 
 struct ObjectInfo {
@@ -60,8 +60,8 @@ struct WindowInfo {
   int room = 0;
   Vec2 position{0, 0};  // centre on the wall centre line
   double width = 1.2;
-  double sill = 0.9;    // height of the bottom above the floor
-  double top = 2.1;     // height of the top above the floor
+  double sill = 0.9;  // height of the bottom above the floor
+  double top = 2.1;   // height of the top above the floor
 };
 
 struct BuildingLayout {
@@ -70,7 +70,7 @@ struct BuildingLayout {
   std::vector<DoorInfo> doors;
   std::vector<WindowInfo> windows;
   std::vector<ObjectInfo> objects;
-  bool objects_given = false;  // a layout file had an "objects" list
+  bool objects_given = false;                          // a layout file had an "objects" list
   nlohmann::json metadata = nlohmann::json::object();  // free-form provenance
 
   const RoomInfo* FindRoom(int id) const;

@@ -43,9 +43,11 @@ PointCloud SampleMeshSurface(const TriangleMesh& mesh, const MeshSamplingOptions
     }
   }
   {
-    const uint64_t per_point = 12 + (v.has_colors() ? 3 : 0) + ((!mesh.triangle_labels.empty() || v.has_labels()) ? 4 : 0) +
+    const uint64_t per_point = 12 + (v.has_colors() ? 3 : 0) +
+                               ((!mesh.triangle_labels.empty() || v.has_labels()) ? 4 : 0) +
                                ((!mesh.triangle_instances.empty() || v.has_instances()) ? 4 : 0);
-    CheckMemoryBudget(total * per_point, "sampling the mesh at " + std::to_string(static_cast<long long>(options.density_per_m2)) +
+    CheckMemoryBudget(total * per_point, "sampling the mesh at " +
+                                             std::to_string(static_cast<long long>(options.density_per_m2)) +
                                              " points per m^2 (" + std::to_string(total) + " points)");
   }
   PointCloud out;
@@ -80,8 +82,7 @@ PointCloud SampleMeshSurface(const TriangleMesh& mesh, const MeshSamplingOptions
         out.colors.push_back({mix(ca.r, cb.r, cc.r), mix(ca.g, cb.g, cc.g), mix(ca.b, cb.b, cc.b)});
       }
       if (labels) {
-        out.labels.push_back(!mesh.triangle_labels.empty() ? mesh.triangle_labels[t]
-                                                           : v.labels[tri[nearest]]);
+        out.labels.push_back(!mesh.triangle_labels.empty() ? mesh.triangle_labels[t] : v.labels[tri[nearest]]);
       }
       if (instances) {
         out.instances.push_back(!mesh.triangle_instances.empty() ? mesh.triangle_instances[t]

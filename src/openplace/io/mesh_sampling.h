@@ -11,15 +11,15 @@
 namespace openplace {
 
 struct TriangleMesh {
-  PointCloud vertices;                        // positions and optional attributes
+  PointCloud vertices;  // positions and optional attributes
   std::vector<std::array<uint32_t, 3>> triangles;
-  std::vector<int32_t> triangle_labels;       // empty or one per triangle
-  std::vector<int32_t> triangle_instances;    // empty or one per triangle
+  std::vector<int32_t> triangle_labels;     // empty or one per triangle
+  std::vector<int32_t> triangle_instances;  // empty or one per triangle
 };
 
 struct MeshSamplingOptions {
-  double density_per_m2 = 400.0;  // expected points per square metre of surface
-  uint64_t seed = 1;              // same seed, same points
+  double density_per_m2 = 400.0;      // expected points per square metre of surface
+  uint64_t seed = 1;                  // same seed, same points
   uint64_t max_points = 500'000'000;  // more expected points than this is an error
   void Check() const;
 };

@@ -41,12 +41,14 @@ Image8 ReadPgm(const fs::path& path, uint64_t max_pixels) {
   if (magic != "P5" && magic != "P2") throw FileError(path.string(), "not a PGM file (expected P5 or P2)");
   auto number = [&](const char* what) {
     const auto v = io_internal::ParseNumber(token());
-    if (!v || *v < 1 || *v != std::floor(*v) || *v > 1e6) throw FileError(path.string(), std::string("invalid PGM ") + what);
+    if (!v || *v < 1 || *v != std::floor(*v) || *v > 1e6)
+      throw FileError(path.string(), std::string("invalid PGM ") + what);
     return static_cast<int64_t>(*v);
   };
   const int64_t w = number("width"), h = number("height"), maxval = number("maximum value");
   if (maxval > 65535) throw FileError(path.string(), "invalid PGM maximum value");
-  if (static_cast<uint64_t>(w) * static_cast<uint64_t>(h) > max_pixels) throw FileError(path.string(), "image larger than the limit");
+  if (static_cast<uint64_t>(w) * static_cast<uint64_t>(h) > max_pixels)
+    throw FileError(path.string(), "image larger than the limit");
   Image8 image(static_cast<int>(w), static_cast<int>(h), 1);
   const size_t n = image.pixels.size();
   if (magic == "P5") {
@@ -54,7 +56,8 @@ Image8 ReadPgm(const fs::path& path, uint64_t max_pixels) {
     const size_t bytes = maxval > 255 ? 2 : 1;
     if (data.size() < pos + n * bytes) throw FileError(path.string(), "truncated PGM data");
     for (size_t i = 0; i < n; ++i) {
-      const unsigned v = bytes == 2 ? (static_cast<unsigned char>(data[pos + 2 * i]) << 8) | static_cast<unsigned char>(data[pos + 2 * i + 1])
+      const unsigned v = bytes == 2 ? (static_cast<unsigned char>(data[pos + 2 * i]) << 8) |
+                                          static_cast<unsigned char>(data[pos + 2 * i + 1])
                                     : static_cast<unsigned char>(data[pos + i]);
       image.pixels[i] = static_cast<uint8_t>(std::lround(255.0 * v / maxval));
     }
@@ -108,11 +111,16 @@ OccupancyMap ReadOccupancyMap(const fs::path& path, std::optional<double> resolu
         if (!v || !std::isfinite(*v)) throw FileError(path.string(), "'" + key + "' is not a number: " + value);
         return *v;
       };
-      if (key == "image") image = value;
-      else if (key == "resolution") resolution = number();
-      else if (key == "negate") map.negate = value == "1" || value == "true";
-      else if (key == "occupied_thresh") map.occupied_thresh = number();
-      else if (key == "free_thresh") map.free_thresh = number();
+      if (key == "image")
+        image = value;
+      else if (key == "resolution")
+        resolution = number();
+      else if (key == "negate")
+        map.negate = value == "1" || value == "true";
+      else if (key == "occupied_thresh")
+        map.occupied_thresh = number();
+      else if (key == "free_thresh")
+        map.free_thresh = number();
       else if (key == "origin") {
         std::string list = value;
         list.erase(std::remove(list.begin(), list.end(), '['), list.end());
@@ -139,11 +147,13 @@ OccupancyMap ReadOccupancyMap(const fs::path& path, std::optional<double> resolu
     map.image_path = fs::path(image).is_absolute() ? fs::path(image) : path.parent_path() / image;
     std::error_code ec;  // a name from the file may be too long or otherwise unusable: not an exception of its own
     if (!fs::exists(map.image_path, ec)) {
-      throw FileError(path.string(), "its image " + map.image_path.string() + (ec ? " cannot be opened: " + ec.message() : " does not exist"));
+      throw FileError(path.string(), "its image " + map.image_path.string() +
+                                         (ec ? " cannot be opened: " + ec.message() : " does not exist"));
     }
     map.image = ReadGreyImage(map.image_path);
   } else {
-    if (!resolution_m) throw FileError(path.string(), "an image map needs its resolution (resolution_m: metres per pixel)");
+    if (!resolution_m)
+      throw FileError(path.string(), "an image map needs its resolution (resolution_m: metres per pixel)");
     map.resolution_m = *resolution_m;
     map.image_path = path;
     if (!fs::exists(path)) throw FileError(path.string(), "no such file");

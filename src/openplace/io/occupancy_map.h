@@ -11,7 +11,7 @@
 namespace openplace {
 
 struct OccupancyMap {
-  Image8 image;             // grey values as stored, row 0 at the top
+  Image8 image;  // grey values as stored, row 0 at the top
   double resolution_m = 0.05;
   double origin_x = 0, origin_y = 0, origin_yaw = 0;  // world pose of the lower-left pixel's corner
   bool negate = false;

@@ -30,7 +30,6 @@ struct PcdField {
   size_t offset = 0;  // within a binary record
 };
 
-
 uint64_t ParseCount(ByteStream& in, std::string_view word, const char* what) {
   const auto v = io_internal::ParseNumber(word);
   if (!v || *v < 0 || *v != std::floor(*v) || *v > 1e15) {
@@ -222,7 +221,8 @@ void ReadAscii(ByteStream& in, const PcdHeader& h, io_internal::AxisRecenter& re
     size_t pos = 0;
     do {
       if (!in.ReadLine(line)) {
-        in.Fail("truncated: ascii data ends after " + std::to_string(i) + " of " + std::to_string(h.points) + " points");
+        in.Fail("truncated: ascii data ends after " + std::to_string(i) + " of " + std::to_string(h.points) +
+                " points");
       }
       pos = line.find_first_not_of(" \t");
     } while (pos == std::string_view::npos);  // blank lines between points are tolerated
@@ -321,7 +321,8 @@ PointCloud ReadPcd(const std::filesystem::path& path, const ReadOptions& options
   cloud.offset = Eigen::Vector3d(recenter.offset[0], recenter.offset[1], recenter.offset[2]);
   if (recenter.Any() && h.data_kind != "ascii" && h.fields[h.ix].scalar == io_internal::ScalarType::kFloat32) {
     Log(LogLevel::kWarning, path.string(), ": coordinates lie far from the origin in float32, whose step there is ",
-        io_internal::Float32StepAt(recenter), " units; store them as double (or re-centred) to keep the scan's precision");
+        io_internal::Float32StepAt(recenter),
+        " units; store them as double (or re-centred) to keep the scan's precision");
   }
   DropNonFiniteAndWarn(cloud, path.string(), report);
   return cloud;

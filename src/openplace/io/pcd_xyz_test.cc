@@ -24,7 +24,8 @@ float PackedRgb(uint8_t r, uint8_t g, uint8_t b) {
 std::string PcdHeader(const std::string& data, int n) {
   return "# .PCD v0.7 - Point Cloud Data file format\nVERSION 0.7\nFIELDS x y z rgb label\n"
          "SIZE 4 4 4 4 4\nTYPE F F F F U\nCOUNT 1 1 1 1 1\nWIDTH " +
-         std::to_string(n) + "\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS " + std::to_string(n) + "\nDATA " + data + "\n";
+         std::to_string(n) + "\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS " + std::to_string(n) + "\nDATA " + data +
+         "\n";
 }
 
 struct P {
@@ -108,7 +109,8 @@ TEST(Pcd, BadHeadersAreRejected) {
   ExpectFileError([&] { ReadPointCloud(dir / "count.pcd"); }, "header declares 1000000 points");
   WriteBytes(dir / "kind.pcd", PcdHeader("binary_zstd", 0));
   ExpectFileError([&] { ReadPointCloud(dir / "kind.pcd"); }, "unknown PCD DATA kind");
-  WriteBytes(dir / "noxyz.pcd", "VERSION 0.7\nFIELDS a b\nSIZE 4 4\nTYPE F F\nCOUNT 1 1\nWIDTH 0\nHEIGHT 1\nPOINTS 0\nDATA ascii\n");
+  WriteBytes(dir / "noxyz.pcd",
+             "VERSION 0.7\nFIELDS a b\nSIZE 4 4\nTYPE F F\nCOUNT 1 1\nWIDTH 0\nHEIGHT 1\nPOINTS 0\nDATA ascii\n");
   ExpectFileError([&] { ReadPointCloud(dir / "noxyz.pcd"); }, "lacks an x, y or z");
   WriteBytes(dir / "mismatch.pcd", "VERSION 0.7\nFIELDS x y z\nSIZE 4 4\nTYPE F F F\nWIDTH 0\nPOINTS 0\nDATA ascii\n");
   ExpectFileError([&] { ReadPointCloud(dir / "mismatch.pcd"); }, "different lengths");

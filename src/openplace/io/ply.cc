@@ -2,8 +2,8 @@
 
 #include <algorithm>
 #include <array>
-#include <cstring>
 #include <cmath>
+#include <cstring>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -62,7 +62,6 @@ struct PlyHeader {
   std::vector<PlyElement> elements;
 };
 
-
 PlyHeader ParseHeader(ByteStream& in) {
   constexpr size_t kMaxHeaderBytes = 1 << 20;
   std::string_view line;
@@ -79,17 +78,20 @@ PlyHeader ParseHeader(ByteStream& in) {
     if (key == "comment" || key == "obj_info") continue;
     if (key == "format") {
       if (words.size() < 2) in.Fail("PLY format line is incomplete");
-      if (words[1] == "ascii") header.format = PlyFormat::kAscii;
-      else if (words[1] == "binary_little_endian") header.format = PlyFormat::kBinaryLittle;
-      else if (words[1] == "binary_big_endian") header.format = PlyFormat::kBinaryBig;
-      else in.Fail("unknown PLY format '" + std::string(words[1]) + "'");
+      if (words[1] == "ascii")
+        header.format = PlyFormat::kAscii;
+      else if (words[1] == "binary_little_endian")
+        header.format = PlyFormat::kBinaryLittle;
+      else if (words[1] == "binary_big_endian")
+        header.format = PlyFormat::kBinaryBig;
+      else
+        in.Fail("unknown PLY format '" + std::string(words[1]) + "'");
       have_format = true;
     } else if (key == "element") {
       if (words.size() != 3) in.Fail("malformed element line '" + std::string(line) + "'");
       const auto count = io_internal::ParseNumber(words[2]);
       if (!count || *count < 0 || *count != std::floor(*count) || *count > 1e15) {
-        in.Fail("element '" + std::string(words[1]) + "' has an invalid count '" +
-                std::string(words[2]) + "'");
+        in.Fail("element '" + std::string(words[1]) + "' has an invalid count '" + std::string(words[2]) + "'");
       }
       header.elements.push_back({std::string(words[1]), static_cast<uint64_t>(*count), {}});
     } else if (key == "property") {
@@ -165,8 +167,8 @@ void Allocate(PointCloud& cloud, size_t n, const Attributes& a) {
 
 // Binary vertices with fixed-size records: decoded block by block, one column
 // at a time.
-void ReadBinaryVerticesFixed(ByteStream& in, const PlyElement& el, const VertexLayout& layout,
-                             bool swap, io_internal::AxisRecenter& recenter, PointCloud& cloud) {
+void ReadBinaryVerticesFixed(ByteStream& in, const PlyElement& el, const VertexLayout& layout, bool swap,
+                             io_internal::AxisRecenter& recenter, PointCloud& cloud) {
   const size_t stride = el.FixedSize();
   std::vector<size_t> offsets(el.properties.size());
   for (size_t i = 0, off = 0; i < el.properties.size(); ++i) {
@@ -180,15 +182,16 @@ void ReadBinaryVerticesFixed(ByteStream& in, const PlyElement& el, const VertexL
   auto off_of = [&](Field f) { return layout[f] < 0 ? size_t{0} : offsets[layout[f]]; };
   // The layout nearly every writer uses (little-endian float x y z, uchar
   // colours) gets one fused pass per record instead of one pass per column.
-  const bool fused = !swap && type_of(Field::kX) == ScalarType::kFloat32 && type_of(Field::kY) == ScalarType::kFloat32 &&
-                     type_of(Field::kZ) == ScalarType::kFloat32 &&
-                     (!a.colors || (type_of(Field::kRed) == ScalarType::kUint8 && type_of(Field::kGreen) == ScalarType::kUint8 &&
-                                    type_of(Field::kBlue) == ScalarType::kUint8));
+  const bool fused =
+      !swap && type_of(Field::kX) == ScalarType::kFloat32 && type_of(Field::kY) == ScalarType::kFloat32 &&
+      type_of(Field::kZ) == ScalarType::kFloat32 &&
+      (!a.colors || (type_of(Field::kRed) == ScalarType::kUint8 && type_of(Field::kGreen) == ScalarType::kUint8 &&
+                     type_of(Field::kBlue) == ScalarType::kUint8));
   for (size_t first = 0; first < el.count; first += block) {
     const size_t n = std::min<size_t>(block, el.count - first);
     if (in.Fill(n * stride) < n * stride) {
-      in.Fail("truncated: vertex data ends after " + std::to_string(first + in.available() / stride) +
-              " of " + std::to_string(el.count) + " vertices");
+      in.Fail("truncated: vertex data ends after " + std::to_string(first + in.available() / stride) + " of " +
+              std::to_string(el.count) + " vertices");
     }
     const char* base = in.data();
     if (first == 0 && n > 0) {
@@ -316,8 +319,8 @@ class ValueReader {
 };
 
 // Vertices in ascii files, or binary records that contain lists.
-void ReadVerticesGeneric(ByteStream& in, PlyFormat format, const PlyElement& el,
-                         const VertexLayout& layout, io_internal::AxisRecenter& recenter, PointCloud& cloud) {
+void ReadVerticesGeneric(ByteStream& in, PlyFormat format, const PlyElement& el, const VertexLayout& layout,
+                         io_internal::AxisRecenter& recenter, PointCloud& cloud) {
   ValueReader reader(in, format);
   const Attributes a = AttributesOf(layout);
   std::vector<double> values(el.properties.size());
@@ -333,9 +336,9 @@ void ReadVerticesGeneric(ByteStream& in, PlyFormat format, const PlyElement& el,
       }
     }
     reader.EndRecord("vertex", i);
-    cloud.positions[i] = Eigen::Vector3f(recenter.Apply(0, values[layout[Field::kX]]),
-                                         recenter.Apply(1, values[layout[Field::kY]]),
-                                         recenter.Apply(2, values[layout[Field::kZ]]));
+    cloud.positions[i] =
+        Eigen::Vector3f(recenter.Apply(0, values[layout[Field::kX]]), recenter.Apply(1, values[layout[Field::kY]]),
+                        recenter.Apply(2, values[layout[Field::kZ]]));
     auto color = [&](Field f) {
       const PlyProperty& prop = el.properties[layout[f]];
       const double v = values[layout[f]];
@@ -348,8 +351,7 @@ void ReadVerticesGeneric(ByteStream& in, PlyFormat format, const PlyElement& el,
   }
 }
 
-void ReadFaces(ByteStream& in, PlyFormat format, const PlyElement& el, uint64_t vertex_count,
-               TriangleMesh& mesh) {
+void ReadFaces(ByteStream& in, PlyFormat format, const PlyElement& el, uint64_t vertex_count, TriangleMesh& mesh) {
   int list = -1, label = -1, instance = -1;
   for (size_t p = 0; p < el.properties.size(); ++p) {
     const PlyProperty& prop = el.properties[p];
@@ -458,10 +460,10 @@ PointCloud ReadPly(const std::filesystem::path& path, const ReadOptions& options
     report->format = std::string("ply ") + format_names[static_cast<int>(header.format)];
     for (const PlyElement& el : header.elements) {
       for (const PlyProperty& p : el.properties) {
-        report->properties.push_back(el.name + "." + p.name + " " +
-                                     (p.is_list ? std::string("list ") + io_internal::ScalarName(p.count_type) + " "
-                                                : std::string()) +
-                                     io_internal::ScalarName(p.type));
+        report->properties.push_back(
+            el.name + "." + p.name + " " +
+            (p.is_list ? std::string("list ") + io_internal::ScalarName(p.count_type) + " " : std::string()) +
+            io_internal::ScalarName(p.type));
       }
     }
   }
@@ -487,7 +489,8 @@ PointCloud ReadPly(const std::filesystem::path& path, const ReadOptions& options
       mesh.vertices.offset = Eigen::Vector3d(recenter.offset[0], recenter.offset[1], recenter.offset[2]);
       if (recenter.Any() && el.properties[layout[Field::kX]].type == ScalarType::kFloat32) {
         Log(LogLevel::kWarning, path.string(), ": coordinates lie far from the origin in float32, whose step there is ",
-            io_internal::Float32StepAt(recenter), " units; store them as double (or re-centred) to keep the scan's precision");
+            io_internal::Float32StepAt(recenter),
+            " units; store them as double (or re-centred) to keep the scan's precision");
       }
       have_vertices = true;
       if (report) report->vertex_count = el.count;
@@ -557,8 +560,8 @@ void WritePly(const std::filesystem::path& path, const PointCloud& cloud, const 
   file.Write(header);
   // Records are packed into a buffer in blocks and written with one call each
   // (little-endian host: the in-memory bytes are the file's bytes).
-  const size_t stride = 12 + (cloud.has_colors() ? 3 : 0) + (cloud.has_labels() ? 4 : 0) +
-                        (cloud.has_instances() ? 4 : 0);
+  const size_t stride =
+      12 + (cloud.has_colors() ? 3 : 0) + (cloud.has_labels() ? 4 : 0) + (cloud.has_instances() ? 4 : 0);
   const size_t block = 65536;
   std::string buffer;
   for (size_t first = 0; first < cloud.size(); first += block) {
@@ -590,8 +593,7 @@ void WritePly(const std::filesystem::path& path, const PointCloud& cloud, const 
         int len = std::snprintf(line, sizeof(line), "%.9g %.9g %.9g", p.x(), p.y(), p.z());
         buffer.append(line, static_cast<size_t>(len));
         if (cloud.has_colors()) {
-          len = std::snprintf(line, sizeof(line), " %u %u %u", cloud.colors[i].r, cloud.colors[i].g,
-                              cloud.colors[i].b);
+          len = std::snprintf(line, sizeof(line), " %u %u %u", cloud.colors[i].r, cloud.colors[i].g, cloud.colors[i].b);
           buffer.append(line, static_cast<size_t>(len));
         }
         if (cloud.has_labels()) buffer += " " + std::to_string(cloud.labels[i]);

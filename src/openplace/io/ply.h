@@ -17,8 +17,7 @@ struct TriangleMesh;
 
 // Reads vertices and, when present, faces. Throws FileError naming the file
 // and the problem; NaN/Inf vertices of a point cloud are dropped and counted.
-PointCloud ReadPly(const std::filesystem::path& path, const ReadOptions& options = {},
-                   ReadReport* report = nullptr);
+PointCloud ReadPly(const std::filesystem::path& path, const ReadOptions& options = {}, ReadReport* report = nullptr);
 
 struct PlyWriteOptions {
   bool binary = true;  // binary_little_endian, else ascii
@@ -26,7 +25,6 @@ struct PlyWriteOptions {
 
 // Writes x y z (float32), then red green blue (uchar), label and instance
 // (int32) when the cloud has them. Atomic: temporary file, then rename.
-void WritePly(const std::filesystem::path& path, const PointCloud& cloud,
-              const PlyWriteOptions& options = {});
+void WritePly(const std::filesystem::path& path, const PointCloud& cloud, const PlyWriteOptions& options = {});
 
 }  // namespace openplace

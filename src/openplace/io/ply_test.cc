@@ -8,8 +8,8 @@
 #include "openplace/io/read.h"
 #include "openplace/testing/test_util.h"
 #include "openplace/util/error.h"
-#include "openplace/util/memory.h"
 #include "openplace/util/logging.h"
+#include "openplace/util/memory.h"
 #include "openplace/util/random.h"
 
 namespace openplace {
@@ -61,9 +61,12 @@ TEST(Ply, SurveyCoordinatesFarFromTheOriginKeepTheirPrecision) {
   for (int i = 0; i < 500; ++i) {
     points.emplace_back(1e6 + 0.4 + rng.Uniform(0, 20), 2e6 - 0.3 + rng.Uniform(0, 20), 300 + rng.Uniform(0, 3));
   }
-  std::string binary = "ply\nformat binary_little_endian 1.0\nelement vertex 500\nproperty double x\nproperty double y\n"
-                       "property double z\nend_header\n";
-  std::string ascii = "ply\nformat ascii 1.0\nelement vertex 500\nproperty double x\nproperty double y\nproperty double z\nend_header\n";
+  std::string binary =
+      "ply\nformat binary_little_endian 1.0\nelement vertex 500\nproperty double x\nproperty double y\n"
+      "property double z\nend_header\n";
+  std::string ascii =
+      "ply\nformat ascii 1.0\nelement vertex 500\nproperty double x\nproperty double y\nproperty double "
+      "z\nend_header\n";
   std::string xyz;
   for (const Eigen::Vector3d& p : points) {
     binary.append(reinterpret_cast<const char*>(p.data()), 24);
@@ -116,16 +119,19 @@ TEST(Ply, AHugeTriangleOrAHugeVertexCountIsRefusedByTheMemoryBudget) {
   // points (5.8 GB); a binary header may declare more vertices than memory
   // holds. Both are errors naming the work before anything is allocated.
   const std::filesystem::path dir = testing_util::ScratchDir();
-  testing_util::WriteBytes(dir / "mesh.ply",
-                           "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
-                           "element face 1\nproperty list uchar int vertex_indices\nend_header\n"
-                           "0 0 0\n1549 0 0\n0 1549 0\n3 0 1 2\n");
-  std::string header = "ply\nformat binary_little_endian 1.0\nelement vertex 4000000\nproperty float x\nproperty float y\n"
-                       "property float z\nend_header\n";
+  testing_util::WriteBytes(
+      dir / "mesh.ply",
+      "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+      "element face 1\nproperty list uchar int vertex_indices\nend_header\n"
+      "0 0 0\n1549 0 0\n0 1549 0\n3 0 1 2\n");
+  std::string header =
+      "ply\nformat binary_little_endian 1.0\nelement vertex 4000000\nproperty float x\nproperty float y\n"
+      "property float z\nend_header\n";
   testing_util::WriteBytes(dir / "many.ply", header + std::string(4000000 * 12, '\0'));
   SetMemoryBudgetBytes(20'000'000);
   testing_util::ExpectFileError([&] { ReadPointCloud(dir / "mesh.ply"); }, "sampling the mesh");
-  testing_util::ExpectFileError([&] { ReadPointCloud(dir / "many.ply"); }, "reading 4000000 vertices would need 0.05 GB");
+  testing_util::ExpectFileError([&] { ReadPointCloud(dir / "many.ply"); },
+                                "reading 4000000 vertices would need 0.05 GB");
   SetMemoryBudgetBytes(0);
   EXPECT_EQ(ReadPointCloud(dir / "many.ply").size(), 4000000u);
 }
@@ -196,21 +202,29 @@ TEST(Ply, AnElementWithoutPropertiesAndAHugeCountIsSkippedAtOnce) {
 
 TEST(Ply, EveryScalarTypeSpellingDecodes) {
   const auto dir = ScratchDir();
-  const char* names[] = {"char", "uchar", "short", "ushort", "int", "uint", "float", "double",
+  const char* names[] = {"char", "uchar", "short", "ushort", "int",   "uint",   "float",   "double",
                          "int8", "uint8", "int16", "uint16", "int32", "uint32", "float32", "float64"};
   for (const char* name : names) {
     const std::string t = name;
-    std::string f = "ply\nformat binary_little_endian 1.0\nelement vertex 1\nproperty " + t + " x\nproperty " +
-                    t + " y\nproperty " + t + " z\nproperty " + t + " semantic\nend_header\n";
+    std::string f = "ply\nformat binary_little_endian 1.0\nelement vertex 1\nproperty " + t + " x\nproperty " + t +
+                    " y\nproperty " + t + " z\nproperty " + t + " semantic\nend_header\n";
     for (int v : {3, 100, 7, 12}) {
-      if (t == "char" || t == "int8") AppendRaw<int8_t>(f, int8_t(v));
-      else if (t == "uchar" || t == "uint8") AppendRaw<uint8_t>(f, uint8_t(v));
-      else if (t == "short" || t == "int16") AppendRaw<int16_t>(f, int16_t(v));
-      else if (t == "ushort" || t == "uint16") AppendRaw<uint16_t>(f, uint16_t(v));
-      else if (t == "int" || t == "int32") AppendRaw<int32_t>(f, v);
-      else if (t == "uint" || t == "uint32") AppendRaw<uint32_t>(f, uint32_t(v));
-      else if (t == "float" || t == "float32") AppendRaw<float>(f, float(v));
-      else AppendRaw<double>(f, double(v));
+      if (t == "char" || t == "int8")
+        AppendRaw<int8_t>(f, int8_t(v));
+      else if (t == "uchar" || t == "uint8")
+        AppendRaw<uint8_t>(f, uint8_t(v));
+      else if (t == "short" || t == "int16")
+        AppendRaw<int16_t>(f, int16_t(v));
+      else if (t == "ushort" || t == "uint16")
+        AppendRaw<uint16_t>(f, uint16_t(v));
+      else if (t == "int" || t == "int32")
+        AppendRaw<int32_t>(f, v);
+      else if (t == "uint" || t == "uint32")
+        AppendRaw<uint32_t>(f, uint32_t(v));
+      else if (t == "float" || t == "float32")
+        AppendRaw<float>(f, float(v));
+      else
+        AppendRaw<double>(f, double(v));
     }
     WriteBytes(dir / (t + ".ply"), f);
     const PointCloud c = ReadPly(dir / (t + ".ply"));
@@ -299,7 +313,8 @@ TEST(Ply, MeshIsSampledByAreaWithFaceLabels) {
   }
 }
 
-std::string BinaryHeader(const std::string& count, const std::string& props = "property float x\nproperty float y\nproperty float z\n") {
+std::string BinaryHeader(const std::string& count,
+                         const std::string& props = "property float x\nproperty float y\nproperty float z\n") {
   return "ply\nformat binary_little_endian 1.0\nelement vertex " + count + "\n" + props + "end_header\n";
 }
 
@@ -317,7 +332,8 @@ TEST(Ply, DataPastTheDeclaredElementsIsReported) {
   EXPECT_EQ(ReadPointCloud(dir / "blank.ply").size(), 2u);
   SetLogSink(nullptr);
   ASSERT_EQ(warnings.size(), 1u);  // trailing blank lines are no data
-  EXPECT_NE(warnings[0].find("extra.ply: 6 bytes after the elements the header declares are ignored"), std::string::npos)
+  EXPECT_NE(warnings[0].find("extra.ply: 6 bytes after the elements the header declares are ignored"),
+            std::string::npos)
       << warnings[0];
 }
 

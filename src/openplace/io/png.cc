@@ -127,7 +127,8 @@ Decoded Decode(const std::filesystem::path& path, bool keep16, uint64_t max_pixe
     }
     if (!indices && png_get_valid(png, info, PNG_INFO_tRNS)) png_set_tRNS_to_alpha(png);
     if (!indices && (color & PNG_COLOR_MASK_ALPHA || png_get_valid(png, info, PNG_INFO_tRNS))) png_set_strip_alpha(png);
-    if (!indices && !rgb && (color == PNG_COLOR_TYPE_RGB || color == PNG_COLOR_TYPE_RGB_ALPHA || color == PNG_COLOR_TYPE_PALETTE)) {
+    if (!indices && !rgb &&
+        (color == PNG_COLOR_TYPE_RGB || color == PNG_COLOR_TYPE_RGB_ALPHA || color == PNG_COLOR_TYPE_PALETTE)) {
       png_set_rgb_to_gray_fixed(png, 1, -1, -1);
     }
     if (depth == 16 && !keep16) png_set_strip_16(png);
@@ -144,8 +145,8 @@ Decoded Decode(const std::filesystem::path& path, bool keep16, uint64_t max_pixe
   }
   png_destroy_read_struct(&png, &info, nullptr);
   if (too_large) {
-    throw FileError(path.string(), "image of " + std::to_string(w) + " x " + std::to_string(h) +
-                                       " pixels is larger than the limit");
+    throw FileError(path.string(),
+                    "image of " + std::to_string(w) + " x " + std::to_string(h) + " pixels is larger than the limit");
   }
   return out;
 }
@@ -197,8 +198,8 @@ Image16 ReadPngGray16(const std::filesystem::path& path, uint64_t max_pixels) {
   Decoded d = Decode(path, true, max_pixels);
   Image16 image(d.width, d.height, 1);
   for (size_t i = 0; i < image.pixels.size(); ++i) {
-    image.pixels[i] = d.bit_depth == 16 ? static_cast<uint16_t>((d.bytes[2 * i] << 8) | d.bytes[2 * i + 1])
-                                        : d.bytes[i];
+    image.pixels[i] =
+        d.bit_depth == 16 ? static_cast<uint16_t>((d.bytes[2 * i] << 8) | d.bytes[2 * i + 1]) : d.bytes[i];
   }
   return image;
 }

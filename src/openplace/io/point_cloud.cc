@@ -8,8 +8,7 @@ void PointCloud::CheckConsistent() const {
   const size_t n = positions.size();
   Require(colors.empty() || colors.size() == n, "point cloud: colour count differs from point count");
   Require(labels.empty() || labels.size() == n, "point cloud: label count differs from point count");
-  Require(instances.empty() || instances.size() == n,
-          "point cloud: instance count differs from point count");
+  Require(instances.empty() || instances.size() == n, "point cloud: instance count differs from point count");
 }
 
 namespace {
@@ -26,8 +25,7 @@ void FilterVector(std::vector<T>& values, const std::vector<bool>& keep) {
 template <typename T>
 void AppendVector(std::vector<T>& to, const std::vector<T>& from, size_t old_size, size_t added) {
   if (to.empty() && from.empty()) return;
-  Require(to.size() == old_size && from.size() == added,
-          "point cloud: cannot append clouds with different attributes");
+  Require(to.size() == old_size && from.size() == added, "point cloud: cannot append clouds with different attributes");
   to.insert(to.end(), from.begin(), from.end());
 }
 }  // namespace
@@ -61,8 +59,8 @@ void PointCloud::Append(const PointCloud& other) {
 }
 
 size_t PointCloud::MemoryBytes() const {
-  return positions.size() * sizeof(Eigen::Vector3f) + colors.size() * sizeof(Rgb8) +
-         labels.size() * sizeof(int32_t) + instances.size() * sizeof(int32_t);
+  return positions.size() * sizeof(Eigen::Vector3f) + colors.size() * sizeof(Rgb8) + labels.size() * sizeof(int32_t) +
+         instances.size() * sizeof(int32_t);
 }
 
 Bounds3 ComputeBounds(const PointCloud& cloud) {

@@ -17,9 +17,9 @@ struct Rgb8 {
 
 struct PointCloud {
   std::vector<Eigen::Vector3f> positions;
-  std::vector<Rgb8> colors;         // empty or one per point
-  std::vector<int32_t> labels;      // semantic class id per point, empty or one per point
-  std::vector<int32_t> instances;   // instance id per point, empty or one per point
+  std::vector<Rgb8> colors;                    // empty or one per point
+  std::vector<int32_t> labels;                 // semantic class id per point, empty or one per point
+  std::vector<int32_t> instances;              // instance id per point, empty or one per point
   std::map<int32_t, std::string> class_names;  // label id -> class name
   // The file's coordinates are positions + offset (input units and frame):
   // a scan far from the origin is re-centred while it is read, in double,

@@ -87,10 +87,14 @@ PointCloud ReadPointCloud(const fs::path& path, const ReadOptions& options, Read
   std::string kind = SniffMagic(path);
   const std::string ext = Lower(path.extension().string());
   if (kind.empty()) {
-    if (ext == ".ply") kind = "ply";
-    else if (ext == ".pcd") kind = "pcd";
-    else if (ext == ".xyz" || ext == ".txt" || ext == ".csv" || ext == ".pts" || ext == ".xyzrgb") kind = "xyz";
-    else throw FileError(path.string(), "unknown point-cloud format (expected .ply, .pcd or .xyz)");
+    if (ext == ".ply")
+      kind = "ply";
+    else if (ext == ".pcd")
+      kind = "pcd";
+    else if (ext == ".xyz" || ext == ".txt" || ext == ".csv" || ext == ".pts" || ext == ".xyzrgb")
+      kind = "xyz";
+    else
+      throw FileError(path.string(), "unknown point-cloud format (expected .ply, .pcd or .xyz)");
   }
   PointCloud cloud = kind == "ply"   ? ReadPly(path, options, report)
                      : kind == "pcd" ? ReadPcd(path, options, report)

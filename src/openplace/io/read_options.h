@@ -27,14 +27,14 @@ struct ReadOptions {
 
 // What a read found, for `openplace info` and for warnings.
 struct ReadReport {
-  std::string format;                    // e.g. "ply binary_little_endian"
-  std::vector<std::string> properties;   // e.g. "vertex.x float32"
-  uint64_t vertex_count = 0;             // as declared by the file
-  uint64_t face_count = 0;               // triangles after fan triangulation
-  uint64_t dropped_nonfinite = 0;        // points with NaN/Inf coordinates dropped
+  std::string format;                   // e.g. "ply binary_little_endian"
+  std::vector<std::string> properties;  // e.g. "vertex.x float32"
+  uint64_t vertex_count = 0;            // as declared by the file
+  uint64_t face_count = 0;              // triangles after fan triangulation
+  uint64_t dropped_nonfinite = 0;       // points with NaN/Inf coordinates dropped
   bool sampled_from_mesh = false;
-  std::string label_property;            // name of the property read as label
-  std::string label_sidecar;             // path of the class-name sidecar used
+  std::string label_property;  // name of the property read as label
+  std::string label_sidecar;   // path of the class-name sidecar used
 };
 
 }  // namespace openplace

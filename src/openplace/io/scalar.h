@@ -17,13 +17,17 @@ enum class ScalarType : uint8_t { kInt8, kUint8, kInt16, kUint16, kInt32, kUint3
 inline size_t ScalarSize(ScalarType t) {
   switch (t) {
     case ScalarType::kInt8:
-    case ScalarType::kUint8: return 1;
+    case ScalarType::kUint8:
+      return 1;
     case ScalarType::kInt16:
-    case ScalarType::kUint16: return 2;
+    case ScalarType::kUint16:
+      return 2;
     case ScalarType::kInt32:
     case ScalarType::kUint32:
-    case ScalarType::kFloat32: return 4;
-    case ScalarType::kFloat64: return 8;
+    case ScalarType::kFloat32:
+      return 4;
+    case ScalarType::kFloat64:
+      return 8;
   }
   return 0;
 }
@@ -57,14 +61,22 @@ inline T LoadScalar(const char* p, bool swap) {
 
 inline double LoadAsDouble(const char* p, ScalarType t, bool swap) {
   switch (t) {
-    case ScalarType::kInt8: return LoadScalar<int8_t>(p, swap);
-    case ScalarType::kUint8: return LoadScalar<uint8_t>(p, swap);
-    case ScalarType::kInt16: return LoadScalar<int16_t>(p, swap);
-    case ScalarType::kUint16: return LoadScalar<uint16_t>(p, swap);
-    case ScalarType::kInt32: return LoadScalar<int32_t>(p, swap);
-    case ScalarType::kUint32: return LoadScalar<uint32_t>(p, swap);
-    case ScalarType::kFloat32: return LoadScalar<float>(p, swap);
-    case ScalarType::kFloat64: return LoadScalar<double>(p, swap);
+    case ScalarType::kInt8:
+      return LoadScalar<int8_t>(p, swap);
+    case ScalarType::kUint8:
+      return LoadScalar<uint8_t>(p, swap);
+    case ScalarType::kInt16:
+      return LoadScalar<int16_t>(p, swap);
+    case ScalarType::kUint16:
+      return LoadScalar<uint16_t>(p, swap);
+    case ScalarType::kInt32:
+      return LoadScalar<int32_t>(p, swap);
+    case ScalarType::kUint32:
+      return LoadScalar<uint32_t>(p, swap);
+    case ScalarType::kFloat32:
+      return LoadScalar<float>(p, swap);
+    case ScalarType::kFloat64:
+      return LoadScalar<double>(p, swap);
   }
   return 0;
 }
@@ -99,13 +111,17 @@ inline double Float32StepAt(const AxisRecenter& r) {
 struct ShiftToFloat {
   double offset = 0;
   template <typename T>
-  float operator()(T v) const { return static_cast<float>(static_cast<double>(v) - offset); }
+  float operator()(T v) const {
+    return static_cast<float>(static_cast<double>(v) - offset);
+  }
 };
 
 // Converters from a decoded source value to the stored attribute.
 struct ToFloat {
   template <typename T>
-  float operator()(T v) const { return static_cast<float>(v); }
+  float operator()(T v) const {
+    return static_cast<float>(v);
+  }
 };
 // Colour channel: integers are 0..255 (wider ints clamp), floats are 0..1.
 struct ToColor {
@@ -140,22 +156,38 @@ struct ToInt32 {
 // field at `offset` of type `type`, converting with `convert` and writing to
 // out[i * out_stride] (out_stride in units of Out).
 template <typename Out, typename Convert>
-void DecodeColumn(const char* base, size_t count, size_t stride, size_t offset, ScalarType type,
-                  bool swap, Out* out, size_t out_stride, Convert convert) {
+void DecodeColumn(const char* base, size_t count, size_t stride, size_t offset, ScalarType type, bool swap, Out* out,
+                  size_t out_stride, Convert convert) {
   auto run = [&](auto tag) {
     using T = decltype(tag);
     const char* p = base + offset;
     for (size_t i = 0; i < count; ++i, p += stride) out[i * out_stride] = convert(LoadScalar<T>(p, swap));
   };
   switch (type) {
-    case ScalarType::kInt8: run(int8_t{}); break;
-    case ScalarType::kUint8: run(uint8_t{}); break;
-    case ScalarType::kInt16: run(int16_t{}); break;
-    case ScalarType::kUint16: run(uint16_t{}); break;
-    case ScalarType::kInt32: run(int32_t{}); break;
-    case ScalarType::kUint32: run(uint32_t{}); break;
-    case ScalarType::kFloat32: run(float{}); break;
-    case ScalarType::kFloat64: run(double{}); break;
+    case ScalarType::kInt8:
+      run(int8_t{});
+      break;
+    case ScalarType::kUint8:
+      run(uint8_t{});
+      break;
+    case ScalarType::kInt16:
+      run(int16_t{});
+      break;
+    case ScalarType::kUint16:
+      run(uint16_t{});
+      break;
+    case ScalarType::kInt32:
+      run(int32_t{});
+      break;
+    case ScalarType::kUint32:
+      run(uint32_t{});
+      break;
+    case ScalarType::kFloat32:
+      run(float{});
+      break;
+    case ScalarType::kFloat64:
+      run(double{});
+      break;
   }
 }
 

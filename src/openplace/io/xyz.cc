@@ -54,10 +54,13 @@ PointCloud ReadXyz(const std::filesystem::path& path, const ReadOptions& options
       in.Fail("line " + std::to_string(line_no) + " has " + std::to_string(n) + " values, the first point had " +
               std::to_string(columns));
     }
-    if (cloud.size() >= options.max_points) in.Fail("more points than the limit of " + std::to_string(options.max_points));
-    cloud.positions.emplace_back(recenter.Apply(0, values[0]), recenter.Apply(1, values[1]), recenter.Apply(2, values[2]));
+    if (cloud.size() >= options.max_points)
+      in.Fail("more points than the limit of " + std::to_string(options.max_points));
+    cloud.positions.emplace_back(recenter.Apply(0, values[0]), recenter.Apply(1, values[1]),
+                                 recenter.Apply(2, values[2]));
     if (columns >= 6) {
-      raw_colors.push_back({static_cast<float>(values[3]), static_cast<float>(values[4]), static_cast<float>(values[5])});
+      raw_colors.push_back(
+          {static_cast<float>(values[3]), static_cast<float>(values[4]), static_cast<float>(values[5])});
       for (int c = 3; c < 6; ++c) max_color = std::max(max_color, static_cast<float>(values[c]));
     }
     if (columns >= 7) cloud.labels.push_back(io_internal::ToInt32{}(values[6]));

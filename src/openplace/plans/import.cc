@@ -22,9 +22,12 @@ PlanSource ParsePlanSource(const std::string& name) {
 
 std::string PlanSourceName(PlanSource source) {
   switch (source) {
-    case PlanSource::kR2V: return "r2v";
-    case PlanSource::kCubiCasa: return "cubicasa";
-    case PlanSource::kIpa: return "ipa";
+    case PlanSource::kR2V:
+      return "r2v";
+    case PlanSource::kCubiCasa:
+      return "cubicasa";
+    case PlanSource::kIpa:
+      return "ipa";
   }
   return "?";
 }
@@ -98,9 +101,12 @@ void RegionsFromFree(const Grid<uint8_t>& wall, RasterPlan& plan) {
   LabelGrid components = ComponentsByKey(key, &count);
   std::vector<bool> outside(size_t(count) + 1, false);
   const GridSpec& s = wall.spec;
-  for (int x = 0; x < s.width; ++x) outside[size_t(components.at(x, 0))] = outside[size_t(components.at(x, s.height - 1))] = true;
-  for (int y = 0; y < s.height; ++y) outside[size_t(components.at(0, y))] = outside[size_t(components.at(s.width - 1, y))] = true;
-  for (int32_t& v : components.data) if (v && outside[size_t(v)]) v = 0;
+  for (int x = 0; x < s.width; ++x)
+    outside[size_t(components.at(x, 0))] = outside[size_t(components.at(x, s.height - 1))] = true;
+  for (int y = 0; y < s.height; ++y)
+    outside[size_t(components.at(0, y))] = outside[size_t(components.at(s.width - 1, y))] = true;
+  for (int32_t& v : components.data)
+    if (v && outside[size_t(v)]) v = 0;
   plan.regions = std::move(components);
   plan.wall = wall;
 }
@@ -127,7 +133,8 @@ std::vector<R2VItem> ReadR2VItems(const fs::path& path) {
     std::istringstream fields(line);
     R2VItem it;
     if (!(fields >> it.x0 >> it.y0 >> it.x1 >> it.y1 >> it.category)) {
-      throw FileError(path.string() + ":" + std::to_string(number), "not an R2V line (x_min y_min x_max y_max category ...)");
+      throw FileError(path.string() + ":" + std::to_string(number),
+                      "not an R2V line (x_min y_min x_max y_max category ...)");
     }
     if (!std::isfinite(it.x0 + it.y0 + it.x1 + it.y1) || std::abs(it.x0) > 1e6 || std::abs(it.y0) > 1e6 ||
         std::abs(it.x1) > 1e6 || std::abs(it.y1) > 1e6) {
@@ -153,7 +160,8 @@ struct R2VFrame {
 // ~1.4 m long and a toilet's box ~0.85 m (sizes checked against each other
 // over 374 plans that have all three: tub / door-quartile 1.74, toilet /
 // door-quartile 1.08). Without any, 0.02 m per pixel, with a note.
-R2VFrame R2VScale(const std::vector<R2VItem>& items, const fs::path& path, const ImportOptions& options, ImportedPlan& out) {
+R2VFrame R2VScale(const std::vector<R2VItem>& items, const fs::path& path, const ImportOptions& options,
+                  ImportedPlan& out) {
   R2VFrame frame;
   std::vector<double> doors, tubs, toilets;
   for (const R2VItem& it : items) {
@@ -190,7 +198,8 @@ R2VFrame R2VScale(const std::vector<R2VItem>& items, const fs::path& path, const
   }
   if (!estimates.empty()) {
     frame.m_per_px = Median(estimates);
-    method = "median of " + std::to_string(estimates.size()) + " estimates (" + method.substr(0, method.size() - 2) + ")";
+    method =
+        "median of " + std::to_string(estimates.size()) + " estimates (" + method.substr(0, method.size() - 2) + ")";
   } else {
     frame.m_per_px = 0.02;
     method = "assumed 0.02 m per pixel (no doors, bathtubs or toilets to measure)";
@@ -216,7 +225,8 @@ void LabelR2VRegions(const std::vector<R2VItem>& items, const R2VFrame& world, R
         }
       }
       int best = 0;
-      for (const auto& [rid, n] : votes) if (n > best) best = n, id = rid;
+      for (const auto& [rid, n] : votes)
+        if (n > best) best = n, id = rid;
     }
     if (id == 0) continue;
     auto& list = plan.types[id];
@@ -225,7 +235,8 @@ void LabelR2VRegions(const std::vector<R2VItem>& items, const R2VFrame& world, R
 }
 
 // Doors: the rooms on either side of each door segment.
-void AddR2VDoors(const std::vector<R2VItem>& items, const R2VFrame& world, const LabelGrid& rooms, BuildingLayout& layout) {
+void AddR2VDoors(const std::vector<R2VItem>& items, const R2VFrame& world, const LabelGrid& rooms,
+                 BuildingLayout& layout) {
   for (const R2VItem& it : items) {
     if (it.category != "door") continue;
     const Vec2 a = world(it.x0, it.y0), b = world(it.x1, it.y1);
@@ -245,7 +256,8 @@ void AddR2VDoors(const std::vector<R2VItem>& items, const R2VFrame& world, const
 }
 
 // Fixtures as objects, in the room that holds their centre; returns how many.
-int AddR2VFixtures(const std::vector<R2VItem>& items, const R2VFrame& world, const LabelGrid& rooms, BuildingLayout& layout) {
+int AddR2VFixtures(const std::vector<R2VItem>& items, const R2VFrame& world, const LabelGrid& rooms,
+                   BuildingLayout& layout) {
   int next_object = 1, fixtures = 0;
   for (const R2VItem& it : items) {
     const Fixture* f = R2VFixture(it.category);
@@ -280,7 +292,8 @@ ImportedPlan ImportR2V(const fs::path& path, const ImportOptions& options) {
   spec.width = int(std::ceil(((world.max_x - world.min_x) * world.m_per_px + 2 * margin) / spec.cell_m));
   spec.height = int(std::ceil(((world.max_y - world.min_y) * world.m_per_px + 2 * margin) / spec.cell_m));
   if (size_t(spec.width) * spec.height > (size_t(1) << 26)) {
-    throw FileError(path.string(), "plan of " + std::to_string((world.max_x - world.min_x) * world.m_per_px) + " m is too large to rasterise");
+    throw FileError(path.string(), "plan of " + std::to_string((world.max_x - world.min_x) * world.m_per_px) +
+                                       " m is too large to rasterise");
   }
   Grid<uint8_t> wall(spec, 0);
   for (const R2VItem& it : items) {
@@ -332,7 +345,8 @@ int TypicalWallRun(const Image8& image) {
   count_runs(image.height, image.width, true);
   count_runs(image.width, image.height, false);
   int mode = 0, best = 0;
-  for (const auto& [len, n] : runs) if (n > best) best = n, mode = len;
+  for (const auto& [len, n] : runs)
+    if (n > best) best = n, mode = len;
   return mode;
 }
 
@@ -353,7 +367,8 @@ void RoomAreasPx(const Image8& image, std::vector<double>& rooms, std::vector<do
   std::vector<double> size(size_t(components) + 1, 0);
   std::vector<int> klass(size_t(components) + 1, 0);
   for (size_t c = 0; c < coarse.size(); ++c) {
-    if (coarse.data[c]) size[size_t(coarse.data[c])] += double(k) * k, klass[size_t(coarse.data[c])] = coarse_key.data[c];
+    if (coarse.data[c])
+      size[size_t(coarse.data[c])] += double(k) * k, klass[size_t(coarse.data[c])] = coarse_key.data[c];
   }
   for (int id = 1; id <= components; ++id) {
     if (size[size_t(id)] < 2000) continue;  // specks and slivers of colour
@@ -373,8 +388,10 @@ RasterPlan CubiCasaRasterPlan(const Image8& image, double m_per_px, const GridSp
       const int px = std::clamp(int(c.x() / m_per_px), 0, image.width - 1);
       const int py = std::clamp(image.height - 1 - int(c.y() / m_per_px), 0, image.height - 1);
       const int v = int(image.at(px, py));
-      if (v == 2 || v == 8) wall.at(x, y) = 1;  // wall, railing
-      else if (v >= 3 && v <= 11) key.at(x, y) = v;  // room classes (1 outdoor and 0 background stay outside)
+      if (v == 2 || v == 8)
+        wall.at(x, y) = 1;  // wall, railing
+      else if (v >= 3 && v <= 11)
+        key.at(x, y) = v;  // room classes (1 outdoor and 0 background stay outside)
     }
   }
   static const std::map<int, std::string> kTypes = {{3, "kitchen"},  {4, "living room"}, {5, "bedroom"},
@@ -418,10 +435,12 @@ ImportedPlan ImportCubiCasa(const fs::path& path, const ImportOptions& options) 
     return v[v.size() / 2];
   };
   double m_per_px = wall_m_per_px;
-  std::string method = "typical wall thickness (" + std::to_string(mode) + " px) = " + std::to_string(options.wall_thickness_m) + " m";
+  std::string method =
+      "typical wall thickness (" + std::to_string(mode) + " px) = " + std::to_string(options.wall_thickness_m) + " m";
   if (!bedrooms.empty()) {
     m_per_px = std::sqrt(options.median_bedroom_m2 / median(bedrooms));
-    method = "median bedroom (" + std::to_string(bedrooms.size()) + ") = " + std::to_string(options.median_bedroom_m2) + " m2";
+    method = "median bedroom (" + std::to_string(bedrooms.size()) + ") = " + std::to_string(options.median_bedroom_m2) +
+             " m2";
   } else if (!rooms.empty()) {
     m_per_px = std::sqrt(options.median_room_m2 / median(rooms));
     method = "median room (" + std::to_string(rooms.size()) + ") = " + std::to_string(options.median_room_m2) + " m2";
@@ -432,7 +451,8 @@ ImportedPlan ImportCubiCasa(const fs::path& path, const ImportOptions& options) 
   spec.origin_y = 0;
   spec.width = int(std::ceil(image.width * m_per_px / spec.cell_m));
   spec.height = int(std::ceil(image.height * m_per_px / spec.cell_m));
-  if (size_t(spec.width) * spec.height > (size_t(1) << 26)) throw FileError(path.string(), "plan too large to rasterise");
+  if (size_t(spec.width) * spec.height > (size_t(1) << 26))
+    throw FileError(path.string(), "plan too large to rasterise");
   RasterPlanResult raster = LayoutFromRaster(CubiCasaRasterPlan(image, m_per_px, spec), options.raster);
   out.layout = std::move(raster.layout);
   out.layout.metadata = {{"source", "cubicasa"},
@@ -460,7 +480,8 @@ ImportedPlan ImportIpa(const fs::path& path, const ImportOptions& options) {
   const fs::path empty = dir / (stem + ".png"), gt = dir / (stem + "_gt_segmentation.png"),
                  furnished = dir / (stem + "_furnitures.png");
   for (const auto& p : {empty, gt}) {
-    if (!fs::exists(p)) throw FileError(p.string(), "missing: an ipa building needs <name>.png and <name>_gt_segmentation.png");
+    if (!fs::exists(p))
+      throw FileError(p.string(), "missing: an ipa building needs <name>.png and <name>_gt_segmentation.png");
   }
   const Image8 map = ReadPngGray8(empty), truth = ReadPngGray8(gt);
   if (map.width != truth.width || map.height != truth.height) {
@@ -476,8 +497,10 @@ ImportedPlan ImportIpa(const fs::path& path, const ImportOptions& options) {
   Grid<uint8_t> wall(spec, 0);
   for (int y = 0; y < spec.height; ++y) {
     for (int x = 0; x < spec.width; ++x) {
-      if (at(truth, x, y) > 250) key.at(x, y) = 1;
-      else if (at(map, x, y) < 128) wall.at(x, y) = 1;
+      if (at(truth, x, y) > 250)
+        key.at(x, y) = 1;
+      else if (at(map, x, y) < 128)
+        wall.at(x, y) = 1;
     }
   }
   RasterPlan plan;
@@ -545,9 +568,12 @@ ImportedPlan ImportIpa(const fs::path& path, const ImportOptions& options) {
 
 ImportedPlan ImportPlan(PlanSource source, const fs::path& path, const ImportOptions& options) {
   switch (source) {
-    case PlanSource::kR2V: return ImportR2V(path, options);
-    case PlanSource::kCubiCasa: return ImportCubiCasa(path, options);
-    case PlanSource::kIpa: return ImportIpa(path, options);
+    case PlanSource::kR2V:
+      return ImportR2V(path, options);
+    case PlanSource::kCubiCasa:
+      return ImportCubiCasa(path, options);
+    case PlanSource::kIpa:
+      return ImportIpa(path, options);
   }
   throw Error("import: unknown source");
 }
@@ -565,7 +591,8 @@ std::vector<fs::path> PlanFiles(PlanSource source, const fs::path& folder) {
     if (source == PlanSource::kR2V && p.extension() == ".txt") files.push_back(p);
     if (source == PlanSource::kCubiCasa && p.extension() == ".png") files.push_back(p);
     if (source == PlanSource::kIpa && p.extension() == ".png" && name.find("_gt_segmentation") == std::string::npos &&
-        name.find("_furniture") == std::string::npos && fs::exists(p.parent_path() / (p.stem().string() + "_gt_segmentation.png"))) {
+        name.find("_furniture") == std::string::npos &&
+        fs::exists(p.parent_path() / (p.stem().string() + "_gt_segmentation.png"))) {
       files.push_back(p);
     }
   }

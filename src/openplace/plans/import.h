@@ -18,8 +18,8 @@ std::string PlanSourceName(PlanSource source);
 
 struct ImportOptions {
   RasterPlanOptions raster;
-  double cell_m = 0.05;          // raster cell for R2V and CubiCasa (ipa keeps its 0.05 m pixels)
-  double door_width_m = 0.8;     // R2V scale: the lower-quartile door is this wide (with bathtub and toilet sizes)
+  double cell_m = 0.05;            // raster cell for R2V and CubiCasa (ipa keeps its 0.05 m pixels)
+  double door_width_m = 0.8;       // R2V scale: the lower-quartile door is this wide (with bathtub and toilet sizes)
   double wall_thickness_m = 0.15;  // CubiCasa scale, fallback: the typical wall is this thick
   // CubiCasa scale: the median bedroom has this area (the median room when
   // the plan has no bedroom: median_room_m2).
@@ -29,8 +29,8 @@ struct ImportOptions {
 };
 
 struct ImportedPlan {
-  std::string name;        // file stem
-  BuildingLayout layout;   // metadata: source, scale_m_per_px, scale_method, counts
+  std::string name;       // file stem
+  BuildingLayout layout;  // metadata: source, scale_m_per_px, scale_method, counts
   std::vector<std::string> notes;
 };
 

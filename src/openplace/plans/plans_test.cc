@@ -8,8 +8,8 @@
 #include "openplace/io/png.h"
 #include "openplace/segment/polygonize.h"
 #include "openplace/synth/synth.h"
-#include "openplace/util/error.h"
 #include "openplace/testing/test_util.h"
+#include "openplace/util/error.h"
 
 namespace openplace {
 namespace {
@@ -53,8 +53,10 @@ TEST(RasterPlan, RoomsGrowIntoTheWallBetweenThemAndKeepTheirTypes) {
     for (int x = 5; x < 55; ++x) {
       const bool ring = x < 7 || x >= 53 || y < 7 || y >= 23;
       const bool inner = x == 29 || x == 30;
-      if (ring || inner) plan.wall.at(x, y) = 1;
-      else plan.regions.at(x, y) = x < 29 ? 1 : 2;
+      if (ring || inner)
+        plan.wall.at(x, y) = 1;
+      else
+        plan.regions.at(x, y) = x < 29 ? 1 : 2;
     }
   }
   plan.regions.at(40, 15) = 3;  // a one-cell speck: dropped
@@ -85,8 +87,10 @@ TEST(RasterPlan, ARingAroundRoomsIsSplitNotMerged) {
     for (int x = 10; x < 110; ++x) {
       const bool ring = x < 20 || x >= 100 || y < 20 || y >= 80;
       const bool office_wall = !ring && (x == 20 || x == 99 || y == 20 || y == 79 || x == 60);
-      if (ring) plan.regions.at(x, y) = 1, plan.wall.at(x, y) = 0;
-      else if (!office_wall) plan.regions.at(x, y) = x < 60 ? 2 : 3, plan.wall.at(x, y) = 0;
+      if (ring)
+        plan.regions.at(x, y) = 1, plan.wall.at(x, y) = 0;
+      else if (!office_wall)
+        plan.regions.at(x, y) = x < 60 ? 2 : 3, plan.wall.at(x, y) = 0;
     }
   }
   plan.types = {{1, {"corridor"}}, {2, {"office"}}, {3, {"office"}}};
@@ -151,7 +155,8 @@ TEST(RasterPlan, EnclosedRoomsMergeAndPinchesAreCut) {
   RasterPlan pinch = BlankPlan(spec, 0);
   for (int y = 0; y < 40; ++y) {
     for (int x = 0; x < 40; ++x) {
-      if ((x >= 5 && x < 20 && y >= 5 && y < 20) || (x >= 20 && x < 35 && y >= 20 && y < 35)) pinch.regions.at(x, y) = 1;
+      if ((x >= 5 && x < 20 && y >= 5 && y < 20) || (x >= 20 && x < 35 && y >= 20 && y < 35))
+        pinch.regions.at(x, y) = 1;
     }
   }
   const RasterPlanResult p = LayoutFromRaster(pinch, options);
@@ -241,7 +246,8 @@ TEST(ImportCubiCasa, ClassesBecomeTypedRoomsAtTheRoomSizeScale) {
     for (int x = 153; x < 284; ++x) image.at(x, y) = 6;
   }
   WritePng(dir / "8.png", image);
-  EXPECT_NEAR(ImportCubiCasa(dir / "8.png").layout.metadata["scale_m_per_px"].get<double>(), std::sqrt(7.0 / 16768.0), 1e-9);
+  EXPECT_NEAR(ImportCubiCasa(dir / "8.png").layout.metadata["scale_m_per_px"].get<double>(), std::sqrt(7.0 / 16768.0),
+              1e-9);
   Image8 rgb(4, 4, 3, 0);
   WritePng(dir / "rgb.png", rgb);
   testing_util::ExpectFileError([&] { ImportCubiCasa(dir / "rgb.png"); }, "palette");
@@ -253,8 +259,10 @@ TEST(ImportIpa, RoomsFromTheTruthFurnitureFromTheDifference) {
   for (int y = 0; y < 100; ++y) {
     for (int x = 0; x < 200; ++x) {
       const bool wall = x < 4 || x >= 196 || y < 4 || y >= 96 || (x >= 98 && x < 102 && (y < 40 || y >= 60));
-      if (wall) map.at(x, y) = 0;
-      else if (!(x >= 98 && x < 102)) gt.at(x, y) = 255;
+      if (wall)
+        map.at(x, y) = 0;
+      else if (!(x >= 98 && x < 102))
+        gt.at(x, y) = 255;
     }
   }
   Image8 furnished = map;

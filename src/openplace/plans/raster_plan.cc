@@ -30,7 +30,8 @@ namespace {
 // Small regions become wall (slivers, pillars' insides, drawing noise); returns how many.
 int DropSmallRegions(LabelGrid& rooms, Grid<uint8_t>& wall, double min_room_area_m2) {
   std::map<int, size_t> cells;
-  for (const int32_t id : rooms.data) if (id) ++cells[id];
+  for (const int32_t id : rooms.data)
+    if (id) ++cells[id];
   const size_t min_cells = size_t(std::ceil(min_room_area_m2 / rooms.spec.CellArea()));
   for (size_t c = 0; c < rooms.size(); ++c) {
     const int32_t id = rooms.data[c];
@@ -77,7 +78,8 @@ void SplitWallsBetweenRooms(LabelGrid& rooms, const Grid<uint8_t>& wall, double 
       queue.push_back(n);
     }
   }
-  for (int32_t& v : rooms.data) if (v == kOutside) v = 0;
+  for (int32_t& v : rooms.data)
+    if (v == kOutside) v = 0;
 }
 
 // Breaks diagonal pinches (two cells of a room that touch only at a corner),
@@ -92,8 +94,10 @@ void BreakDiagonalPinches(LabelGrid& rooms) {
       for (int x = 0; x + 1 < spec.width; ++x) {
         const int32_t a = rooms.at(x, y), b = rooms.at(x + 1, y), c = rooms.at(x, y + 1), d = rooms.at(x + 1, y + 1);
         int px = -1, py = -1, qx = -1, qy = -1;
-        if (a && a == d && b != a && c != a) px = x, py = y, qx = x + 1, qy = y + 1;
-        else if (b && b == c && a != b && d != b) px = x + 1, py = y, qx = x, qy = y + 1;
+        if (a && a == d && b != a && c != a)
+          px = x, py = y, qx = x + 1, qy = y + 1;
+        else if (b && b == c && a != b && d != b)
+          px = x + 1, py = y, qx = x, qy = y + 1;
         if (px < 0) continue;
         const int32_t id = rooms.at(px, py);
         const auto degree = [&](int cx, int cy) {
@@ -184,10 +188,12 @@ std::map<int, Polygon2> ResolveEnclosures(PlanRooms& plan, const RasterPlanOptio
   for (bool changed = true; changed;) {
     changed = false;
     polygons.clear();
-    const std::vector<Polygon2> traced = TraceRegions(rooms, plan.ids.empty() ? 0 : *plan.ids.rbegin(), options.polygon_tolerance_m);
+    const std::vector<Polygon2> traced =
+        TraceRegions(rooms, plan.ids.empty() ? 0 : *plan.ids.rbegin(), options.polygon_tolerance_m);
     for (const int id : plan.ids) polygons[id] = traced[static_cast<size_t>(id - 1)];
     std::map<int, size_t> total;
-    for (const int32_t id : rooms.data) if (id) ++total[id];
+    for (const int32_t id : rooms.data)
+      if (id) ++total[id];
     for (const int outer : plan.ids) {
       LabelGrid fill(spec, 0);
       RasterizePolygon(polygons[outer], 1, fill);
@@ -195,7 +201,8 @@ std::map<int, Polygon2> ResolveEnclosures(PlanRooms& plan, const RasterPlanOptio
       std::map<int, size_t> inside;
       if (polygons[outer].size() >= 3) {
         const Box2 box = Bounds(polygons[outer]);
-        const int y0 = std::max(0, spec.CellY(box.min.y()) - 1), y1 = std::min(spec.height - 1, spec.CellY(box.max.y()) + 1);
+        const int y0 = std::max(0, spec.CellY(box.min.y()) - 1),
+                  y1 = std::min(spec.height - 1, spec.CellY(box.max.y()) + 1);
         for (size_t c = static_cast<size_t>(y0) * spec.width; c < static_cast<size_t>(y1 + 1) * spec.width; ++c) {
           if (fill.data[c] && rooms.data[c] && rooms.data[c] != outer) ++inside[rooms.data[c]];
         }
@@ -207,7 +214,8 @@ std::map<int, Polygon2> ResolveEnclosures(PlanRooms& plan, const RasterPlanOptio
           changed = true;
           break;
         }
-        for (int32_t& v : rooms.data) if (v == inner) v = outer;
+        for (int32_t& v : rooms.data)
+          if (v == inner) v = outer;
         for (const auto& t : plan.types[inner]) {
           auto& list = plan.types[outer];
           if (std::find(list.begin(), list.end(), t) == list.end()) list.push_back(t);
@@ -303,7 +311,8 @@ RasterPlanResult LayoutFromRaster(const RasterPlan& plan, const RasterPlanOption
   for (int32_t& v : rooms.rooms.data) v = v ? (renumber.count(v) ? renumber[v] : 0) : 0;
   // Open connections between the pieces of split rooms, centred on their shared cell edges.
   for (const auto& [a, b] : rooms.open_pairs) {
-    if (renumber.count(a) && renumber.count(b)) AddOpenConnections(rooms.rooms, renumber[a], renumber[b], result.layout.doors);
+    if (renumber.count(a) && renumber.count(b))
+      AddOpenConnections(rooms.rooms, renumber[a], renumber[b], result.layout.doors);
   }
   result.rooms = std::move(rooms.rooms);
   return result;

@@ -14,26 +14,28 @@
 namespace openplace {
 
 struct RasterPlan {
-  GridSpec spec;                 // cell size in metres; row 0 is the lowest y
-  LabelGrid regions;             // room region id per cell, 0 = not a room
-  Grid<uint8_t> wall;            // 1 = wall cell (rooms may grow into it)
+  GridSpec spec;                                  // cell size in metres; row 0 is the lowest y
+  LabelGrid regions;                              // room region id per cell, 0 = not a room
+  Grid<uint8_t> wall;                             // 1 = wall cell (rooms may grow into it)
   std::map<int, std::vector<std::string>> types;  // region id -> room types (may be empty)
 };
 
 struct RasterPlanOptions {
-  double min_room_area_m2 = 1.0;   // smaller regions become wall
-  double wall_growth_m = 0.4;      // how far a room may grow into wall cells (half the thickest wall)
-  double split_around_min_m2 = 4.0;  // a room around enclosed rooms of at least this area is split; smaller ones (a walled-in closet) merge into it
-  double polygon_tolerance_m = 0;  // exact cell outlines (collinear vertices dropped): simplifying could make neighbours overlap
+  double min_room_area_m2 = 1.0;     // smaller regions become wall
+  double wall_growth_m = 0.4;        // how far a room may grow into wall cells (half the thickest wall)
+  double split_around_min_m2 = 4.0;  // a room around enclosed rooms of at least this area is split; smaller ones (a
+                                     // walled-in closet) merge into it
+  double polygon_tolerance_m =
+      0;  // exact cell outlines (collinear vertices dropped): simplifying could make neighbours overlap
   void Check() const;
 };
 
 struct RasterPlanResult {
-  BuildingLayout layout;  // one floor (index 0), rooms with polygons and types
-  LabelGrid rooms;        // final room ids per cell (after growth)
-  int dropped_small = 0;      // regions under the minimum area
-  int merged_enclosed = 0;    // regions inside another room's outline, merged into it (when it cannot be split)
-  int split_around = 0;       // rooms that surrounded others (a corridor ring), split in pieces joined by open connections
+  BuildingLayout layout;    // one floor (index 0), rooms with polygons and types
+  LabelGrid rooms;          // final room ids per cell (after growth)
+  int dropped_small = 0;    // regions under the minimum area
+  int merged_enclosed = 0;  // regions inside another room's outline, merged into it (when it cannot be split)
+  int split_around = 0;  // rooms that surrounded others (a corridor ring), split in pieces joined by open connections
 };
 
 RasterPlanResult LayoutFromRaster(const RasterPlan& plan, const RasterPlanOptions& options = {});

@@ -53,7 +53,8 @@ LabelGrid LabelComponents(const GridSpec& spec, Connectivity connectivity, In in
 // The components of the cells for which `in` holds, any two neighbours joined.
 template <typename In>
 LabelGrid LabelComponents(const GridSpec& spec, Connectivity connectivity, In in, int* count = nullptr) {
-  return LabelComponents(spec, connectivity, in, [](int, int, int, int) { return true; }, count);
+  return LabelComponents(
+      spec, connectivity, in, [](int, int, int, int) { return true; }, count);
 }
 
 }  // namespace openplace

@@ -23,9 +23,7 @@ Grid<uint8_t> FromRows(const std::vector<std::string>& rows) {
 }
 
 TEST(Components, FourAndEightConnectivityDifferAtCornersAndNumberInRasterOrder) {
-  const Grid<uint8_t> g = FromRows({"#..#",
-                                    ".#.#",
-                                    "...."});
+  const Grid<uint8_t> g = FromRows({"#..#", ".#.#", "...."});
   const auto in = [&](int x, int y) { return g.at(x, y) != 0; };
   int four = 0, eight = 0;
   const LabelGrid l4 = LabelComponents(g.spec, Connectivity::kFour, in, &four);
@@ -56,10 +54,7 @@ TEST(Components, JoinedSplitsNeighboursWithDifferentKeys) {
 }
 
 TEST(Components, FillHolesFillsEnclosedBackgroundUpToTheLimitButNotWhatTouchesTheEdge) {
-  const Grid<uint8_t> g = FromRows({"#######.",
-                                    "#..#.#..",
-                                    "#..###..",
-                                    "#######."});
+  const Grid<uint8_t> g = FromRows({"#######.", "#..#.#..", "#..###..", "#######."});
   const Grid<uint8_t> all = FillHoles(g);
   const Grid<uint8_t> small = FillHoles(g, 1);
   // The 4-cell hole and the 1-cell hole are filled; the background at the right edge is not.

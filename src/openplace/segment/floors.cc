@@ -128,11 +128,14 @@ std::vector<double> AreaProfile(const PointCloud& work, const Bounds3& b, int bi
   for (size_t i = 0; i < work.size(); i += stride) {
     const Eigen::Vector3f& p = work.positions[i];
     const int bin = std::clamp(static_cast<int>((p.z() - z0) / options.bin_m), 0, bins - 1);
-    const uint64_t cx = static_cast<uint32_t>(static_cast<int32_t>(std::floor((p.x() - b.min.x()) / options.area_cell_m)));
-    const uint64_t cy = static_cast<uint32_t>(static_cast<int32_t>(std::floor((p.y() - b.min.y()) / options.area_cell_m)));
+    const uint64_t cx =
+        static_cast<uint32_t>(static_cast<int32_t>(std::floor((p.x() - b.min.x()) / options.area_cell_m)));
+    const uint64_t cy =
+        static_cast<uint32_t>(static_cast<int32_t>(std::floor((p.y() - b.min.y()) / options.area_cell_m)));
     cells[bin].insert((cx << 32) | cy);
   }
-  for (int i = 0; i < bins; ++i) area[i] = static_cast<double>(cells[i].size()) * options.area_cell_m * options.area_cell_m;
+  for (int i = 0; i < bins; ++i)
+    area[i] = static_cast<double>(cells[i].size()) * options.area_cell_m * options.area_cell_m;
   return area;
 }
 
@@ -169,7 +172,8 @@ std::vector<Peak> SurfacePeaks(const std::vector<double>& area, double z0, const
 // Walks up the surfaces: a floor, its ceiling within a storey height, the
 // next floor just above; the last floor (or a cloud without storeys) runs to
 // the top, z1.
-void WalkUpFloors(const std::vector<Peak>& peaks, double z0, double z1, const FloorSplitOptions& options, FloorSplit& split) {
+void WalkUpFloors(const std::vector<Peak>& peaks, double z0, double z1, const FloorSplitOptions& options,
+                  FloorSplit& split) {
   size_t i = 0;
   while (i < peaks.size()) {
     FloorBand band;
@@ -203,7 +207,8 @@ void WalkUpFloors(const std::vector<Peak>& peaks, double z0, double z1, const Fl
     size_t next = peaks.size();
     for (size_t k = ceiling + 1; k < peaks.size(); ++k) {
       if (peaks[k].z - band.z_ceiling > options.max_slab_m) break;
-      if (peaks[k].area >= 0.4 * peaks[ceiling].area && (next == peaks.size() || peaks[k].area > peaks[next].area)) next = k;
+      if (peaks[k].area >= 0.4 * peaks[ceiling].area && (next == peaks.size() || peaks[k].area > peaks[next].area))
+        next = k;
     }
     if (next == peaks.size()) {
       i = peaks.size();
@@ -221,8 +226,10 @@ void WalkUpFloors(const std::vector<Peak>& peaks, double z0, double z1, const Fl
     if (band.z_ceiling - band.z_floor < 0.5 && !split.floors.empty()) {
       // Only a roof or a few stray points above the last ceiling.
     } else {
-      if (split.floors.empty() && peaks.empty()) split.notes.push_back("no horizontal surfaces found: the cloud is treated as one floor");
-      else if (split.floors.empty()) split.notes.push_back("no ceiling found: the cloud is treated as one floor");
+      if (split.floors.empty() && peaks.empty())
+        split.notes.push_back("no horizontal surfaces found: the cloud is treated as one floor");
+      else if (split.floors.empty())
+        split.notes.push_back("no ceiling found: the cloud is treated as one floor");
       split.floors.push_back(band);
     }
   }
@@ -249,7 +256,8 @@ FloorSplit SplitFloors(const PointCloud& cloud, const FloorSplitOptions& options
     const Eigen::Vector3d normal = DominantHorizontalNormal(cloud, options);
     const double tilt = std::acos(std::clamp(normal.z(), -1.0, 1.0)) * 180.0 / M_PI;
     if (tilt > 0.2) {
-      split.leveled_from_input = Eigen::Quaterniond::FromTwoVectors(normal, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+      split.leveled_from_input =
+          Eigen::Quaterniond::FromTwoVectors(normal, Eigen::Vector3d::UnitZ()).toRotationMatrix();
       split.tilt_deg = tilt;
       leveled.positions = cloud.positions;
       ApplyRotation(leveled, split.leveled_from_input);

@@ -30,7 +30,8 @@ Grid<uint8_t> FillHoles(const Grid<uint8_t>& mask, size_t max_hole_cells) {
   // outside, the others are holes, filled unless larger than the limit.
   const GridSpec& spec = mask.spec;
   int count = 0;
-  const LabelGrid pieces = LabelComponents(spec, Connectivity::kFour, [&](int x, int y) { return mask.at(x, y) == 0; }, &count);
+  const LabelGrid pieces = LabelComponents(
+      spec, Connectivity::kFour, [&](int x, int y) { return mask.at(x, y) == 0; }, &count);
   std::vector<size_t> cells(size_t(count) + 1, 0);
   std::vector<uint8_t> outside(size_t(count) + 1, 0);
   for (int y = 0; y < spec.height; ++y) {
@@ -136,9 +137,10 @@ GridSpec FloorGridSpec(const PointCloud& cloud, const FloorBand& floor, const Ma
   const double w = std::ceil((max_x + options.margin_m - spec.origin_x) / options.cell_m);
   const double h = std::ceil((max_y + options.margin_m - spec.origin_y) / options.cell_m);
   if (w > static_cast<double>(options.max_cells_per_side) || h > static_cast<double>(options.max_cells_per_side)) {
-    throw Error("floor " + std::to_string(floor.index) + " needs a grid of " + std::to_string(static_cast<long long>(w)) + " x " +
-                std::to_string(static_cast<long long>(h)) + " cells at " + std::to_string(options.cell_m) +
-                " m, more than " + std::to_string(options.max_cells_per_side) + " per side; use a larger cell size (maps.cell_m)");
+    throw Error("floor " + std::to_string(floor.index) + " needs a grid of " +
+                std::to_string(static_cast<long long>(w)) + " x " + std::to_string(static_cast<long long>(h)) +
+                " cells at " + std::to_string(options.cell_m) + " m, more than " +
+                std::to_string(options.max_cells_per_side) + " per side; use a larger cell size (maps.cell_m)");
   }
   spec.width = std::max(1, static_cast<int>(w));
   spec.height = std::max(1, static_cast<int>(h));
@@ -164,7 +166,8 @@ Grid<float> NormalisedDensity(const Grid<uint32_t>& counts, double percentile) {
     scale = std::max<uint32_t>(1, nonzero[k]);
   }
   Grid<float> density(counts.spec, 0.0f);
-  for (size_t c = 0; c < counts.size(); ++c) density.data[c] = std::min(1.0f, static_cast<float>(counts.data[c] / scale));
+  for (size_t c = 0; c < counts.size(); ++c)
+    density.data[c] = std::min(1.0f, static_cast<float>(counts.data[c] / scale));
   return density;
 }
 
@@ -316,8 +319,8 @@ FloorMaps ComputeFloorMaps(const PointCloud& cloud, const FloorBand& floor, cons
   }
   // A point is kept when a hash of its index falls below the share: the same
   // file gives the same maps, whatever the thread count.
-  const uint64_t keep_below = maps.occupancy_keep >= 1.0 ? UINT64_MAX
-                                                         : static_cast<uint64_t>(std::ldexp(maps.occupancy_keep, 64));
+  const uint64_t keep_below =
+      maps.occupancy_keep >= 1.0 ? UINT64_MAX : static_cast<uint64_t>(std::ldexp(maps.occupancy_keep, 64));
   Grid<uint8_t> any(spec, 0);
   maps.floor_seen = Grid<uint8_t>(spec, 0);
   // One bit per slice per cell (up to 64 slices packed, more in chunks).
@@ -378,7 +381,8 @@ FloorMaps ComputeFloorMaps(const PointCloud& cloud, const FloorBand& floor, cons
   // Eq. (3): G_combine = gamma * G_den + (1 - gamma) * G_border.
   maps.combined = Grid<float>(spec, 0.0f);
   for (size_t c = 0; c < spec.size(); ++c) {
-    maps.combined.data[c] = static_cast<float>(options.gamma * maps.density.data[c] + (1 - options.gamma) * maps.border.data[c]);
+    maps.combined.data[c] =
+        static_cast<float>(options.gamma * maps.density.data[c] + (1 - options.gamma) * maps.border.data[c]);
   }
   return maps;
 }

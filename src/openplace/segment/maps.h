@@ -13,25 +13,25 @@
 namespace openplace {
 
 struct MapOptions {
-  double cell_m = 0.05;               // grid cell size
-  double margin_m = 0.5;              // grid border around the floor's points
+  double cell_m = 0.05;                // grid cell size
+  double margin_m = 0.5;               // grid border around the floor's points
   int64_t max_cells_per_side = 20000;  // a larger grid is an error, not an allocation
-  double band_clearance_m = 0.1;      // density and slices skip this much above the floor and below the ceiling
-  double density_percentile = 0.98;   // G_den = min(1, count / this percentile of non-empty cells)
-  int slices = 24;                    // N horizontal slices between floor and ceiling
-  double delta_b = 15.0;              // keep slices with S / delta_b < S_k ...
-  double delta_t = 5.0;               // ... < S / delta_t
-  double border_vote = 0.75;          // a border cell is occupied in at least this share of kept slices
+  double band_clearance_m = 0.1;       // density and slices skip this much above the floor and below the ceiling
+  double density_percentile = 0.98;    // G_den = min(1, count / this percentile of non-empty cells)
+  int slices = 24;                     // N horizontal slices between floor and ceiling
+  double delta_b = 15.0;               // keep slices with S / delta_b < S_k ...
+  double delta_t = 5.0;                // ... < S / delta_t
+  double border_vote = 0.75;           // a border cell is occupied in at least this share of kept slices
   // Footprint, floor and slice occupancy come from the points thinned to
   // about this many points per m^2 of wall (estimated per floor, see
   // WallPointDensity), so that they do not depend on the scan's density;
   // sparser scans are used whole. 0 uses every point.
   double occupancy_points_per_m2 = 1000.0;
-  int slice_dilation_cells = 1;       // occupancy of a slice counts this many cells around (sparse scans)
-  double gamma = 0.9;                 // Eq. (3): G_combine = gamma * G_den + (1 - gamma) * G_border
-  double door_top_m = 2.1;            // lintel map: occupied above this height over the floor ...
+  int slice_dilation_cells = 1;                // occupancy of a slice counts this many cells around (sparse scans)
+  double gamma = 0.9;                          // Eq. (3): G_combine = gamma * G_den + (1 - gamma) * G_border
+  double door_top_m = 2.1;                     // lintel map: occupied above this height over the floor ...
   double body_low_m = 0.3, body_high_m = 1.9;  // ... and free between these
-  double ceiling_band_m = 0.35;       // near_ceiling map: slices this close below the ceiling
+  double ceiling_band_m = 0.35;                // near_ceiling map: slices this close below the ceiling
   // Gaps in the footprint with no point at all (not even ceiling) are filled
   // up to this area; larger ones are not building (a courtyard, a light well).
   double footprint_max_hole_m2 = 4.0;
@@ -41,11 +41,11 @@ struct MapOptions {
 struct FloorMaps {
   int floor_index = 0;
   GridSpec spec;
-  Grid<float> density;        // G_den in [0, 1]
-  Grid<uint8_t> border;       // G_border in {0, 1}
-  Grid<float> combined;       // G_combine in [0, 1]
-  Grid<uint8_t> footprint;    // 1 inside the floor (any point of the floor above it, holes filled)
-  Grid<uint8_t> floor_seen;   // 1 where floor points were observed
+  Grid<float> density;       // G_den in [0, 1]
+  Grid<uint8_t> border;      // G_border in {0, 1}
+  Grid<float> combined;      // G_combine in [0, 1]
+  Grid<uint8_t> footprint;   // 1 inside the floor (any point of the floor above it, holes filled)
+  Grid<uint8_t> floor_seen;  // 1 where floor points were observed
   // 1 where there is structure above door height but nothing at body
   // height: the lintel over a door opening. Empty for 2D maps.
   Grid<uint8_t> lintel;

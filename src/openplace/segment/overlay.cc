@@ -139,7 +139,8 @@ int DrawText(Image8& image, int x, int y, const std::string& text, int scale, Rg
   return TextWidth(text, scale);
 }
 
-std::map<int, std::string> RoomLabels(const BuildingLayout& layout, int floor, const std::map<int, std::string>& types) {
+std::map<int, std::string> RoomLabels(const BuildingLayout& layout, int floor,
+                                      const std::map<int, std::string>& types) {
   std::map<int, std::string> labels;
   for (const RoomInfo& room : layout.rooms) {
     if (room.floor != floor) continue;
@@ -198,7 +199,6 @@ void DrawRoomLabels(Image8& image, const LabelGrid& rooms, const std::map<int, s
       y += line_h;
     }
   }
-
 }
 
 // Scale bar: the longest round length up to a quarter of the width.
@@ -233,7 +233,9 @@ Image8 RenderOverlay(const OverlayInput& input, const OverlayOptions& options) {
   const int w = spec.width, h = spec.height, long_cells = std::max(w, h);
   // Whole pixels per cell (up) or whole cells per pixel (down).
   const int up = long_cells < options.min_long_side_px ? (options.min_long_side_px + long_cells - 1) / long_cells : 1;
-  const int down = long_cells > options.max_long_side_px ? (long_cells + options.max_long_side_px - 1) / options.max_long_side_px : 1;
+  const int down = long_cells > options.max_long_side_px
+                       ? (long_cells + options.max_long_side_px - 1) / options.max_long_side_px
+                       : 1;
   const int out_w = up > 1 ? w * up : (w + down - 1) / down, out_h = up > 1 ? h * up : (h + down - 1) / down;
   const bool has_density = maps.density.size() == spec.size(), has_border = maps.border.size() == spec.size();
   const bool has_unknown = maps.unknown.size() == spec.size();

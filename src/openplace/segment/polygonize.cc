@@ -75,17 +75,19 @@ Polygon2 TraceInBox(const LabelGrid& labels, int32_t id, double tolerance_m, con
   for (int y = box.y0; y <= box.y1; ++y) {
     for (int x = box.x0; x <= box.x1; ++x) {
       if (!in(x, y)) continue;
-      if (!in(x, y - 1)) next[key(x, y)].push_back(key(x + 1, y)), ++edges;            // bottom, left to right
-      if (!in(x + 1, y)) next[key(x + 1, y)].push_back(key(x + 1, y + 1)), ++edges;    // right, upwards
-      if (!in(x, y + 1)) next[key(x + 1, y + 1)].push_back(key(x, y + 1)), ++edges;    // top, right to left
-      if (!in(x - 1, y)) next[key(x, y + 1)].push_back(key(x, y)), ++edges;            // left, downwards
+      if (!in(x, y - 1)) next[key(x, y)].push_back(key(x + 1, y)), ++edges;          // bottom, left to right
+      if (!in(x + 1, y)) next[key(x + 1, y)].push_back(key(x + 1, y + 1)), ++edges;  // right, upwards
+      if (!in(x, y + 1)) next[key(x + 1, y + 1)].push_back(key(x, y + 1)), ++edges;  // top, right to left
+      if (!in(x - 1, y)) next[key(x, y + 1)].push_back(key(x, y)), ++edges;          // left, downwards
     }
   }
   if (edges == 0) return {};
   // Chain into loops; at a vertex with two ways out, turn left (keeps the
   // region 4-connected and the loops simple).
   std::vector<Polygon2> loops;
-  auto coords = [&](int64_t v) { return std::pair<int, int>(static_cast<int>(v % (w + 1)), static_cast<int>(v / (w + 1))); };
+  auto coords = [&](int64_t v) {
+    return std::pair<int, int>(static_cast<int>(v % (w + 1)), static_cast<int>(v / (w + 1)));
+  };
   while (!next.empty()) {
     auto it = next.begin();
     const int64_t start = it->first;
@@ -165,7 +167,8 @@ Polygon2 TraceRegion(const LabelGrid& labels, int32_t id, double tolerance_m) {
 std::vector<Polygon2> TraceRegions(const LabelGrid& labels, int32_t max_id, double tolerance_m) {
   const std::vector<CellBox> boxes = RegionBoxes(labels, max_id);
   std::vector<Polygon2> out;
-  for (int32_t id = 1; id <= max_id; ++id) out.push_back(TraceInBox(labels, id, tolerance_m, boxes[static_cast<size_t>(id)]));
+  for (int32_t id = 1; id <= max_id; ++id)
+    out.push_back(TraceInBox(labels, id, tolerance_m, boxes[static_cast<size_t>(id)]));
   return out;
 }
 
@@ -188,7 +191,8 @@ void RasterizePolygon(const Polygon2& polygon, int32_t value, LabelGrid& grid) {
     for (size_t k = 0; k + 1 < xs.size(); k += 2) {
       // Cells whose centre x lies in [xs[k], xs[k+1]).
       const int xa = std::max(0, static_cast<int>(std::ceil((xs[k] - spec.origin_x) / spec.cell_m - 0.5)));
-      const int xb = std::min(spec.width - 1, static_cast<int>(std::ceil((xs[k + 1] - spec.origin_x) / spec.cell_m - 0.5)) - 1);
+      const int xb =
+          std::min(spec.width - 1, static_cast<int>(std::ceil((xs[k + 1] - spec.origin_x) / spec.cell_m - 0.5)) - 1);
       for (int x = xa; x <= xb; ++x) grid.at(x, y) = value;
     }
   }

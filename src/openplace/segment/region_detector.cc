@@ -21,7 +21,8 @@ void GeometricDetectorOptions::Check() const {
   Require(min_room_area_m2 >= 0, "minimum room area must be non-negative");
   Require(min_floor_seen_share >= 0 && min_floor_seen_share <= 1, "floor-seen share must be in [0, 1]");
   Require(wall_gap_max_m >= 0 && wall_gap_max_m <= 5, "wall gap width must be in [0, 5] m");
-  Require(wall_gap_min_stub_m > 0 && wall_gap_max_thickness_m > 0, "wall gap stub length and thickness must be positive");
+  Require(wall_gap_min_stub_m > 0 && wall_gap_max_thickness_m > 0,
+          "wall gap stub length and thickness must be positive");
   Require(wall_gap_min_side_m >= 0, "wall gap side depth must be non-negative");
   Require(wall_growth_m >= 0 && wall_growth_m <= 10, "wall growth must be in [0, 10] m");
   Require(clutter_max_area_m2 >= 0, "clutter area must be non-negative");
@@ -43,7 +44,8 @@ Grid<float> DistanceTransform(const Grid<uint8_t>& mask) {
     z[0] = -inf;
     z[1] = inf;
     auto meet = [&](int q, int p) {
-      return ((f[q] + static_cast<float>(q) * q) - (f[p] + static_cast<float>(p) * p)) / (2.0f * static_cast<float>(q - p));
+      return ((f[q] + static_cast<float>(q) * q) - (f[p] + static_cast<float>(p) * p)) /
+             (2.0f * static_cast<float>(q - p));
     };
     for (int q = 1; q < n; ++q) {
       float s = meet(q, v[k]);
@@ -79,7 +81,8 @@ Grid<float> DistanceTransform(const Grid<uint8_t>& mask) {
 
 int ConnectedComponents(const Grid<uint8_t>& mask, LabelGrid& components) {
   int count = 0;
-  components = LabelComponents(mask.spec, Connectivity::kEight, [&](int x, int y) { return mask.at(x, y) != 0; }, &count);
+  components = LabelComponents(
+      mask.spec, Connectivity::kEight, [&](int x, int y) { return mask.at(x, y) != 0; }, &count);
   return count;
 }
 
@@ -109,7 +112,9 @@ class GapGeometry {
       to_hi_[axis].assign(spec.size(), kEdge);
       const int lines = axis == 0 ? h : w, len = axis == 0 ? w : h;
       for (int line = 0; line < lines; ++line) {
-        auto cell = [&](int i) { return axis == 0 ? static_cast<size_t>(line) * w + i : static_cast<size_t>(i) * w + line; };
+        auto cell = [&](int i) {
+          return axis == 0 ? static_cast<size_t>(line) * w + i : static_cast<size_t>(i) * w + line;
+        };
         for (int i = 0; i < len;) {
           const bool is_free = free.data[cell(i)] != 0;
           int j = i;
@@ -148,8 +153,9 @@ class GapGeometry {
   // The obstacle run through (x, y) along `axis` is at most max_thickness long, with free space at both ends.
   bool Thin(int axis, int x, int y) const {
     const size_t c = Index(x, y);
-    return to_lo_[axis][c] != kEdge && to_hi_[axis][c] != kEdge && to_lo_[axis][c] + to_hi_[axis][c] + 1 <= max_thickness_ &&
-           DeepBeyond(axis, x, y, -1) && DeepBeyond(axis, x, y, +1);
+    return to_lo_[axis][c] != kEdge && to_hi_[axis][c] != kEdge &&
+           to_lo_[axis][c] + to_hi_[axis][c] + 1 <= max_thickness_ && DeepBeyond(axis, x, y, -1) &&
+           DeepBeyond(axis, x, y, +1);
   }
   // A stub along `axis` ending at (x, y) and running in direction `dir` (-1 or
   // +1) away from the gap: min_stub obstacle cells, each thin across the line
@@ -304,7 +310,9 @@ void GrowIntoWalls(LabelGrid& labels, const Grid<uint8_t>& footprint, int steps)
 
 }  // namespace
 
-GeometricRegionDetector::GeometricRegionDetector(GeometricDetectorOptions options) : options_(options) { options_.Check(); }
+GeometricRegionDetector::GeometricRegionDetector(GeometricDetectorOptions options) : options_(options) {
+  options_.Check();
+}
 
 namespace {
 
@@ -329,8 +337,8 @@ Grid<uint8_t> WallEvidence(const FloorMaps& maps, const GeometricDetectorOptions
     }
   }
   // Slice votes are the border map's evidence (Eq. 2) at a lower threshold: off with the border map.
-  if (options.use_border && options.partial_wall_vote > 0 && maps.slices_kept > 0 && maps.kept_votes.size() == spec.size() &&
-      maps.near_ceiling.size() == spec.size()) {
+  if (options.use_border && options.partial_wall_vote > 0 && maps.slices_kept > 0 &&
+      maps.kept_votes.size() == spec.size() && maps.near_ceiling.size() == spec.size()) {
     const int need = std::max(1, static_cast<int>(std::ceil(options.partial_wall_vote * maps.slices_kept - 1e-9)));
     for (size_t c = 0; c < spec.size(); ++c) {
       if (maps.footprint.data[c] && maps.near_ceiling.data[c] && maps.kept_votes.data[c] >= need) wall.data[c] = 1;
@@ -401,7 +409,8 @@ WallComponents MeasureWallComponents(const Grid<uint8_t>& wall, const Grid<uint8
 // outline has a modest interior that fills most of its box.
 bool EnclosesFreeSpace(const WallComponents& wc, int id, double max_clutter_cells) {
   const GridSpec& spec = wc.comp.spec;
-  const int x0 = wc.bx0[id] - 1, y0 = wc.by0[id] - 1, bw = wc.bx1[id] - wc.bx0[id] + 3, bh = wc.by1[id] - wc.by0[id] + 3;
+  const int x0 = wc.bx0[id] - 1, y0 = wc.by0[id] - 1, bw = wc.bx1[id] - wc.bx0[id] + 3,
+            bh = wc.by1[id] - wc.by0[id] + 3;
   if (static_cast<double>(bw) * bh > 2.0 * max_clutter_cells) return false;
   std::vector<uint8_t> reached(static_cast<size_t>(bw) * bh, 0);
   std::vector<int> stack;
@@ -455,7 +464,8 @@ Grid<uint8_t> GeometricRegionDetector::FreeSpace(const FloorMaps& maps) const {
     const bool small = id && !wc.touches_outside[id] && static_cast<double>(wc.area[id]) <= max_clutter_cells;
     // Compact: wide (half-width) or short for its width (length = area / width).
     const double width = 2.0 * std::max(0.5f, wc.half_width[id]);
-    const bool compact = wc.half_width[id] >= min_half || static_cast<double>(wc.area[id]) / width <= options_.clutter_max_elongation * width;
+    const bool compact = wc.half_width[id] >= min_half ||
+                         static_cast<double>(wc.area[id]) / width <= options_.clutter_max_elongation * width;
     const bool clutter = small && (compact || encloses[id] || static_cast<double>(wc.area[id]) <= speck_cells);
     free.data[c] = !id || clutter;
   }
@@ -489,7 +499,7 @@ Grid<uint8_t> FreeWithGapsClosed(const Grid<uint8_t>& free_space, const Geometri
 
 // The basins of the watershed on -D and where they meet.
 struct Basins {
-  LabelGrid basin;                 // 1..n per free cell
+  LabelGrid basin;                   // 1..n per free cell
   std::vector<float> peak = {0.0f};  // per basin: its largest distance to a wall (cells)
   std::vector<size_t> area = {0};    // per basin: cells
   // (a, b) with a < b, packed as a << 32 | b -> the highest distance where they meet, and that cell.
@@ -566,7 +576,7 @@ Basins Watershed(const Grid<uint8_t>& free, const Grid<float>& dist) {
 // Basins merged through passages that are not doors, widest passage first.
 struct MergedBasins {
   UnionFind uf{0};
-  std::vector<double> area_m2;                     // per root: area, walls included where rooms take them
+  std::vector<double> area_m2;                    // per root: area, walls included where rooms take them
   std::vector<std::pair<float, uint64_t>> doors;  // the separations kept: (width, basin pair)
 };
 
@@ -577,7 +587,8 @@ MergedBasins MergeBasins(const Basins& basins, const FloorMaps& maps, const Geom
   std::vector<std::pair<float, uint64_t>> pairs;
   pairs.reserve(basins.saddle.size());
   for (const auto& [key, s] : basins.saddle) pairs.emplace_back(s.first, key);
-  std::sort(pairs.begin(), pairs.end(), [](const auto& a, const auto& b) { return a.first != b.first ? a.first > b.first : a.second < b.second; });
+  std::sort(pairs.begin(), pairs.end(),
+            [](const auto& a, const auto& b) { return a.first != b.first ? a.first > b.first : a.second < b.second; });
   // Lintel evidence around a neck (3D only).
   const bool lintels = options.door_needs_lintel && maps.lintel.size() == spec.size() &&
                        std::any_of(maps.lintel.data.begin(), maps.lintel.data.end(), [](uint8_t v) { return v != 0; });
@@ -655,7 +666,9 @@ LabelGrid LabelRegions(const Basins& basins, MergedBasins& merged, const FloorMa
     if (!b) continue;
     const int root = merged.uf.Find(b);
     if (merged.area_m2[root] < options.min_room_area_m2) continue;
-    if (check_seen && static_cast<double>(seen_cells[root]) < options.min_floor_seen_share * static_cast<double>(free_cells[root])) continue;
+    if (check_seen &&
+        static_cast<double>(seen_cells[root]) < options.min_floor_seen_share * static_cast<double>(free_cells[root]))
+      continue;
     if (!region_of[root]) region_of[root] = ++regions;
     labels.data[c] = region_of[root];
   }

@@ -15,7 +15,7 @@ struct DetectedRegions {
   LabelGrid labels;            // 0 = no room, 1..n = region
   std::vector<double> scores;  // confidence in [0, 1] of region i + 1
   std::vector<std::string> notes;
-  Grid<uint8_t> free_space;    // what was segmented (1 = free), for pictures; empty if the detector has none
+  Grid<uint8_t> free_space;  // what was segmented (1 = free), for pictures; empty if the detector has none
 };
 
 class RegionDetector {
@@ -26,38 +26,38 @@ class RegionDetector {
 };
 
 struct GeometricDetectorOptions {
-  bool use_border = true;               // border cells (Eq. 2) are walls
-  bool use_density = true;              // dense cells of G_den are walls
-  double wall_density = 0.2;            // G_den at or above this is a wall
-  bool wall_reaches_ceiling = true;     // 3D: a wall cell has structure just below the ceiling
+  bool use_border = true;            // border cells (Eq. 2) are walls
+  bool use_density = true;           // dense cells of G_den are walls
+  double wall_density = 0.2;         // G_den at or above this is a wall
+  bool wall_reaches_ceiling = true;  // 3D: a wall cell has structure just below the ceiling
   // 3D: a cell with structure just below the ceiling that is occupied in at
   // least this fraction of the kept slices is a wall too, where the border
   // map (3/4 of the slices) misses it because furniture hides its lower part
   // from the scanner; a door opening is empty at body height and stays open.
   // 0 turns this off.
   double partial_wall_vote = 0.25;
-  bool lintels_close_doors = true;      // 3D: lintel cells count as walls, so every door with one closes
-  double wall_closing_m = 0.15;         // morphological closing of the wall mask (2D maps: 0)
-  double clutter_max_area_m2 = 1.5;     // free-standing compact obstacles up to this size are furniture,
+  bool lintels_close_doors = true;        // 3D: lintel cells count as walls, so every door with one closes
+  double wall_closing_m = 0.15;           // morphological closing of the wall mask (2D maps: 0)
+  double clutter_max_area_m2 = 1.5;       // free-standing compact obstacles up to this size are furniture,
   double clutter_min_half_width_m = 0.2;  // ... compact meaning at least this half-width (walls are thinner)
   double clutter_max_elongation = 2.5;    // ... or no longer than this many times its width (wall stubs are longer)
-  double door_max_width_m = 2.4;        // a passage narrower than this can be a door ...
-  double door_contrast_m = 0.1;         // ... when both sides are this much wider (half-widths)
-  bool door_needs_lintel = false;       // 3D: ... and a lintel spans it (off: measured worse, see docs/SEGMENTATION.md)
-  int lintel_min_cells = 6;             // lintel cells near the neck that confirm a door
+  double door_max_width_m = 2.4;          // a passage narrower than this can be a door ...
+  double door_contrast_m = 0.1;           // ... when both sides are this much wider (half-widths)
+  bool door_needs_lintel = false;  // 3D: ... and a lintel spans it (off: measured worse, see docs/SEGMENTATION.md)
+  int lintel_min_cells = 6;        // lintel cells near the neck that confirm a door
   // A gap in a wall line is a door or an opening even where the space behind
   // is no wider than the gap (cubicles and rooms open onto a narrow corridor):
   // gaps up to this width are closed along the line of the wall (see
   // CloseWallGaps). 0 turns this off; 2D maps turn it on (SegmentOptions).
   double wall_gap_max_m = 0.0;
-  double wall_gap_min_stub_m = 0.3;      // ... a wall stub beside the gap runs along its line this far
+  double wall_gap_min_stub_m = 0.3;        // ... a wall stub beside the gap runs along its line this far
   double wall_gap_max_thickness_m = 0.35;  // ... and is no thicker than this (thicker: not a thin wall)
-  double wall_gap_min_side_m = 0.3;      // ... with free space at least this deep beside it (not scan rays, noise)
-  double wall_gap_open_m = 0.05;         // ... reading free structures thinner than 2x this + 1 cell as obstacle
-  double min_room_area_m2 = 1.0;        // smaller regions are merged into a neighbour or dropped
-  double min_floor_seen_share = 0.05;   // regions with floor points in fewer of their cells are dropped (wall hollows)
-  bool grow_into_walls = true;          // rooms take the wall cells up to wall_growth_m away
-  double wall_growth_m = 3.0;           // (the outside competes, so exterior walls split at their middle)
+  double wall_gap_min_side_m = 0.3;        // ... with free space at least this deep beside it (not scan rays, noise)
+  double wall_gap_open_m = 0.05;           // ... reading free structures thinner than 2x this + 1 cell as obstacle
+  double min_room_area_m2 = 1.0;           // smaller regions are merged into a neighbour or dropped
+  double min_floor_seen_share = 0.05;  // regions with floor points in fewer of their cells are dropped (wall hollows)
+  bool grow_into_walls = true;         // rooms take the wall cells up to wall_growth_m away
+  double wall_growth_m = 3.0;          // (the outside competes, so exterior walls split at their middle)
   void Check() const;
 };
 
@@ -82,11 +82,11 @@ Grid<float> DistanceTransform(const Grid<uint8_t>& mask);
 
 // Limits of CloseWallGaps, in cells.
 struct WallGapCells {
-  int max_gap = 48;        // longest run of free cells that is closed
-  int min_stub = 6;        // a stub runs along the line for this many cells ...
-  int max_thickness = 7;   // ... each at most this thick across (also: how near free space must be)
-  int min_side = 6;        // free space beside a stub or a tip is at least this deep
-  int open_radius = 1;     // free structures narrower than 2 r + 1 cells are read as obstacle
+  int max_gap = 48;       // longest run of free cells that is closed
+  int min_stub = 6;       // a stub runs along the line for this many cells ...
+  int max_thickness = 7;  // ... each at most this thick across (also: how near free space must be)
+  int min_side = 6;       // free space beside a stub or a tip is at least this deep
+  int open_radius = 1;    // free structures narrower than 2 r + 1 cells are read as obstacle
 };
 
 // Closes the gaps of wall lines in `free` (1 = free space): a run of free

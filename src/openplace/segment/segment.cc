@@ -97,13 +97,14 @@ Segmentation SegmentPointCloud(const PointCloud& input, const SegmentOptions& op
     FloorSegmentation floor;
     floor.maps = ComputeFloorMaps(*cloud, band, options.maps);
     if (floor.maps.slices_kept == 0) {
-      seg.warnings.push_back("floor " + std::to_string(band.index) + ": no slice has any occupied cell; the border map is empty");
+      seg.warnings.push_back("floor " + std::to_string(band.index) +
+                             ": no slice has any occupied cell; the border map is empty");
     } else if (floor.maps.slices_nearest_kept > 0) {
       // A note, not a warning: uniform samplings of thick walls (both faces)
       // land here on every floor and segment as well as scanner scans.
-      seg.notes.push_back("floor " + std::to_string(band.index) + ": no slice has a wall-like occupied area (between 1/" +
-                          ShortNumber(options.maps.delta_b) + " and 1/" +
-                          ShortNumber(options.maps.delta_t) + " of the floor's); the border map uses the " +
+      seg.notes.push_back("floor " + std::to_string(band.index) +
+                          ": no slice has a wall-like occupied area (between 1/" + ShortNumber(options.maps.delta_b) +
+                          " and 1/" + ShortNumber(options.maps.delta_t) + " of the floor's); the border map uses the " +
                           std::to_string(floor.maps.slices_nearest_kept) + " slices nearest to that range");
     }
     DetectedRegions regions = detector->Detect(floor.maps);
@@ -171,16 +172,17 @@ FloorMaps OccupancyFloorMaps(const OccupancyMap& map) {
   return maps;
 }
 
-Segmentation SegmentOccupancyMap(const OccupancyMap& map, const SegmentOptions& options, const RegionDetector* detector) {
+Segmentation SegmentOccupancyMap(const OccupancyMap& map, const SegmentOptions& options,
+                                 const RegionDetector* detector) {
   options.Check();
   Require(map.image.width > 0 && map.image.height > 0, "the map image is empty");
   Require(static_cast<int64_t>(map.image.width) <= options.maps.max_cells_per_side &&
               static_cast<int64_t>(map.image.height) <= options.maps.max_cells_per_side,
           "the map is larger than " + std::to_string(options.maps.max_cells_per_side) + " pixels per side");
   // The floor's maps and the detector's grids: about 24 bytes per pixel.
-  CheckMemoryBudget(static_cast<uint64_t>(map.image.width) * map.image.height * 24,
-                    "segmenting the " + std::to_string(map.image.width) + " x " + std::to_string(map.image.height) +
-                        " pixel map");
+  CheckMemoryBudget(
+      static_cast<uint64_t>(map.image.width) * map.image.height * 24,
+      "segmenting the " + std::to_string(map.image.width) + " x " + std::to_string(map.image.height) + " pixel map");
   GeometricDetectorOptions detector_options = options.detector;
   detector_options.grow_into_walls = false;  // rooms of a 2D map are its free space
   detector_options.wall_closing_m = 0;       // map walls are solid already
@@ -256,7 +258,6 @@ Image8 GreyImage(const GridSpec& spec, const std::function<double(size_t)>& valu
     }
   return image;
 }
-
 
 }  // namespace
 

@@ -40,7 +40,7 @@ struct SegmentOptions {
 
 struct FloorSegmentation {
   FloorMaps maps;
-  LabelGrid rooms;          // global room ids, 0 = none
+  LabelGrid rooms;           // global room ids, 0 = none
   Grid<uint8_t> free_space;  // what the detector segmented
 };
 

@@ -55,9 +55,9 @@ TEST(Maps, FillHolesFillsSmallHolesOnlyUnderTheLimit) {
   const Grid<uint8_t> all = FillHoles(mask), limited = FillHoles(mask, 10);
   EXPECT_EQ(all.at(8, 8), 1);
   EXPECT_EQ(all.at(20, 15), 1);
-  EXPECT_EQ(limited.at(8, 8), 1);   // 4 cells: filled
-  EXPECT_EQ(limited.at(20, 15), 0); // 60 cells: stays open
-  EXPECT_EQ(limited.at(2, 2), 0);   // the outside never fills
+  EXPECT_EQ(limited.at(8, 8), 1);    // 4 cells: filled
+  EXPECT_EQ(limited.at(20, 15), 0);  // 60 cells: stays open
+  EXPECT_EQ(limited.at(2, 2), 0);    // the outside never fills
   size_t filled = 0;
   for (uint8_t v : limited.data) filled += v;
   EXPECT_EQ(filled, size_t(30 * 20 - 60));
@@ -110,10 +110,10 @@ TEST(Maps, BorderMapDoesNotDependOnTheScansDensity) {
   EXPECT_EQ(c.occupancy_keep, 1.0);
   size_t in_c = 0, in_b = 0;
   for (size_t i = 0; i < c.footprint.size(); ++i) in_c += c.footprint.data[i], in_b += b.footprint.data[i];
-  EXPECT_GE(in_c, in_b);  // thinning never adds occupancy
+  EXPECT_GE(in_c, in_b);                // thinning never adds occupancy
   EXPECT_GT(c.slices_nearest_kept, 0);  // every point: no slice is wall-like any more
-  std::printf("slices kept: sparse %d, dense %d, dense with every point %d (nearest %d)\n", a.slices_kept, b.slices_kept,
-              c.slices_kept, c.slices_nearest_kept);
+  std::printf("slices kept: sparse %d, dense %d, dense with every point %d (nearest %d)\n", a.slices_kept,
+              b.slices_kept, c.slices_kept, c.slices_nearest_kept);
 }
 
 TEST(Maps, WithNoWallLikeSliceTheNearestSlicesMakeTheBorderMap) {
@@ -157,9 +157,9 @@ TEST(Overlay, SizeWallsRoomsAndLabels) {
   EXPECT_EQ(image.width, 800);  // 8 px per cell: the long side reaches 800
   EXPECT_EQ(image.height, 400);
   auto pixel = [&](int x, int y) { return Rgb8{image.at(x, y, 0), image.at(x, y, 1), image.at(x, y, 2)}; };
-  EXPECT_EQ(pixel(50 * 8 + 4, 200), (Rgb8{80, 80, 80}));        // the wall column is grey
-  EXPECT_NE(pixel(20 * 8, 100), pixel(80 * 8, 100));              // the two rooms differ in colour
-  int black = 0;                                                   // text drawn in room 1 (its id and type)
+  EXPECT_EQ(pixel(50 * 8 + 4, 200), (Rgb8{80, 80, 80}));  // the wall column is grey
+  EXPECT_NE(pixel(20 * 8, 100), pixel(80 * 8, 100));      // the two rooms differ in colour
+  int black = 0;                                          // text drawn in room 1 (its id and type)
   for (int y = 100; y < 300; ++y)
     for (int x = 0; x < 400; ++x) black += pixel(x, y) == Rgb8{0, 0, 0};
   EXPECT_GT(black, 200);
@@ -243,12 +243,16 @@ TEST(Floors, WardrobeTopsAtTwoMetresAreNotTheCeiling) {
     const float x = float(rng.Uniform(0, 10)), y = float(rng.Uniform(0, 6));
     const double u = rng.Uniform(0, 1);
     float z;
-    if (u < 0.4) z = 0.0f;
-    else if (u < 0.7) z = 2.7f;
-    else if (u < 0.95 && x < 3.5) z = 2.0f;
+    if (u < 0.4)
+      z = 0.0f;
+    else if (u < 0.7)
+      z = 2.7f;
+    else if (u < 0.95 && x < 3.5)
+      z = 2.0f;
     else {  // the four walls, every height
       z = float(rng.Uniform(0, 2.7));
-      cloud.positions.emplace_back(rng.Uniform(0, 1) < 0.5 ? x : (x < 5 ? 0.0f : 10.0f), rng.Uniform(0, 1) < 0.5 ? (y < 3 ? 0.0f : 6.0f) : y, z);
+      cloud.positions.emplace_back(rng.Uniform(0, 1) < 0.5 ? x : (x < 5 ? 0.0f : 10.0f),
+                                   rng.Uniform(0, 1) < 0.5 ? (y < 3 ? 0.0f : 6.0f) : y, z);
       continue;
     }
     cloud.positions.emplace_back(x, y, z);
@@ -260,12 +264,14 @@ TEST(Floors, WardrobeTopsAtTwoMetresAreNotTheCeiling) {
 
 TEST(Floors, ATiltOfAFewDegreesIsLeveled) {
   synth::SynthResult b = Building(22, 1, 6, 200000);
-  const Eigen::Matrix3d tilt = Eigen::AngleAxisd(3.0 * M_PI / 180, Eigen::Vector3d(1, 0.3, 0).normalized()).toRotationMatrix();
+  const Eigen::Matrix3d tilt =
+      Eigen::AngleAxisd(3.0 * M_PI / 180, Eigen::Vector3d(1, 0.3, 0).normalized()).toRotationMatrix();
   ApplyRotation(b.cloud, tilt);
   const FloorSplit split = SplitFloors(b.cloud, FloorSplitOptions{});
   EXPECT_NEAR(split.tilt_deg, 3.0, 0.3);
   ASSERT_EQ(split.floors.size(), 1u);
-  EXPECT_NEAR(split.floors[0].z_ceiling - split.floors[0].z_floor, b.truth.floors[0].z_ceiling - b.truth.floors[0].z_floor, 0.08);
+  EXPECT_NEAR(split.floors[0].z_ceiling - split.floors[0].z_floor,
+              b.truth.floors[0].z_ceiling - b.truth.floors[0].z_floor, 0.08);
 }
 
 TEST(Segment, HarderBuildingsKeepTheirFloors) {
@@ -360,7 +366,8 @@ TEST(Segment, HollowsOfThickWallsAreNotRooms) {
   Rng rng(7);
   const float step = 0.03f;
   auto add = [&](float x, float y, float z) {
-    cloud.positions.emplace_back(x + rng.Uniform(-0.003, 0.003), y + rng.Uniform(-0.003, 0.003), z + rng.Uniform(-0.003, 0.003));
+    cloud.positions.emplace_back(x + rng.Uniform(-0.003, 0.003), y + rng.Uniform(-0.003, 0.003),
+                                 z + rng.Uniform(-0.003, 0.003));
   };
   for (float x0 : {0.0f, 4.8f}) {
     for (float x = x0; x <= x0 + 4.0f; x += step)
@@ -407,7 +414,8 @@ TEST(Segment, OutputFilesAndLabelImageAgreeWithRoomsJson) {
     EXPECT_TRUE(fs::exists(dir / ("floor0" + std::string(f)))) << f;
   }
   const FloorGrid& g = *back.floors[0].grid;
-  const LabelGrid labels = ImageToLabels(ReadPngGray16(dir / g.label_image), GridSpec{g.origin_x, g.origin_y, g.cell_m, g.width, g.height});
+  const LabelGrid labels =
+      ImageToLabels(ReadPngGray16(dir / g.label_image), GridSpec{g.origin_x, g.origin_y, g.cell_m, g.width, g.height});
   EXPECT_EQ(labels.data, seg.floors[0].rooms.data);
 }
 
@@ -433,7 +441,8 @@ Image8 ThreeRoomMap() {
 TEST(Segment, OccupancyMapRoomsAreAlignedWithTheMap) {
   const fs::path dir = Scratch();
   WritePng(dir / "map.png", ThreeRoomMap());
-  std::ofstream(dir / "map.yaml") << "image: map.png\nresolution: 0.05\norigin: [-1.0, 2.0, 0.0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n";
+  std::ofstream(dir / "map.yaml") << "image: map.png\nresolution: 0.05\norigin: [-1.0, 2.0, 0.0]\nnegate: "
+                                     "0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n";
   const OccupancyMap map = ReadOccupancyMap(dir / "map.yaml");
   EXPECT_DOUBLE_EQ(map.origin_x, -1.0);
   EXPECT_DOUBLE_EQ(map.origin_y, 2.0);
@@ -488,7 +497,8 @@ TEST(CloseWallGaps, ClosesGapsInWallLinesOnly) {
       "##################################",  // 13
   };
   const Grid<uint8_t> free = GridFromText(rows);
-  const Grid<uint8_t> closed = CloseWallGaps(free, WallGapCells{/*max_gap=*/10, /*min_stub=*/3, /*max_thickness=*/3, /*min_side=*/2, /*open_radius=*/0});
+  const Grid<uint8_t> closed = CloseWallGaps(
+      free, WallGapCells{/*max_gap=*/10, /*min_stub=*/3, /*max_thickness=*/3, /*min_side=*/2, /*open_radius=*/0});
   auto at = [&](const Grid<uint8_t>& g, int x, int row) { return g.at(x, free.height() - 1 - row); };
   for (int x = 5; x <= 12; ++x) EXPECT_EQ(at(closed, x, 5), 0) << "stub to tip, x " << x;
   for (int x = 15; x <= 21; ++x) EXPECT_EQ(at(closed, x, 5), 0) << "tip to stub, x " << x;
@@ -498,25 +508,15 @@ TEST(CloseWallGaps, ClosesGapsInWallLinesOnly) {
   EXPECT_EQ(changed, 8 + 7);
   // A junction: the same stub facing the side of a long wall 4 cells away.
   const std::vector<std::string> junction = {
-      "##############",
-      "#.......#....#",
-      "#.......#....#",
-      "#.####..#....#",
-      "#.......#....#",
-      "#.......#....#",
-      "##############",
+      "##############", "#.......#....#", "#.......#....#", "#.####..#....#",
+      "#.......#....#", "#.......#....#", "##############",
   };
   const Grid<uint8_t> j = GridFromText(junction);
   EXPECT_EQ(CloseWallGaps(j, WallGapCells{10, 3, 3, 2, 0}).data, j.data);
   // The same stub facing the tip of a partition is closed.
   const std::vector<std::string> tip = {
-      "##############",
-      "#.......#....#",
-      "#.......#....#",
-      "#.####..#....#",
-      "#............#",
-      "#............#",
-      "##############",
+      "##############", "#.......#....#", "#.......#....#", "#.####..#....#",
+      "#............#", "#............#", "##############",
   };
   const Grid<uint8_t> t = GridFromText(tip);
   const Grid<uint8_t> tc = CloseWallGaps(t, WallGapCells{10, 3, 3, 2, 0});
@@ -560,8 +560,8 @@ Image8 CubicleMap() {
   fill(2, 2, 160, 26, 254);  // corridor, 24 px
   for (int k = 0; k < 3; ++k) {
     const int x0 = 2 + 54 * k;
-    fill(x0, 28, x0 + 52, 78, 254);                         // cubicle, 2 px walls between
-    fill(x0 + 10, 26, x0 + (k == 2 ? 40 : 52), 28, 254);    // opening (the last between two stubs)
+    fill(x0, 28, x0 + 52, 78, 254);                       // cubicle, 2 px walls between
+    fill(x0 + 10, 26, x0 + (k == 2 ? 40 : 52), 28, 254);  // opening (the last between two stubs)
   }
   return img;
 }

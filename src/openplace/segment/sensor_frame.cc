@@ -27,11 +27,20 @@ Eigen::Matrix3d SensorFrame::WorldFromInput() const {
   Eigen::Matrix3d r = Eigen::Matrix3d::Zero();
   // Right-handed rotations that take the input's up axis to +z.
   switch (up_axis * up_sign) {
-    case 2: r << 1, 0, 0, 0, 1, 0, 0, 0, 1; break;     // z
-    case -2: r << 1, 0, 0, 0, -1, 0, 0, 0, -1; break;  // -z: half a turn about x
-    case 1: r << 1, 0, 0, 0, 0, -1, 0, 1, 0; break;    // y: a quarter turn about x
-    case -1: r << 1, 0, 0, 0, 0, 1, 0, -1, 0; break;   // -y
-    case 0: break;
+    case 2:
+      r << 1, 0, 0, 0, 1, 0, 0, 0, 1;
+      break;  // z
+    case -2:
+      r << 1, 0, 0, 0, -1, 0, 0, 0, -1;
+      break;  // -z: half a turn about x
+    case 1:
+      r << 1, 0, 0, 0, 0, -1, 0, 1, 0;
+      break;  // y: a quarter turn about x
+    case -1:
+      r << 1, 0, 0, 0, 0, 1, 0, -1, 0;
+      break;  // -y
+    case 0:
+      break;
   }
   if (up_axis == 0) {
     if (up_sign > 0) {
@@ -50,7 +59,9 @@ std::string SensorFrame::UnitsName() const {
 }
 
 std::string SensorFrame::Describe() const {
-  const std::string unit_words = metres_per_unit == 0.001 ? "millimetres" : metres_per_unit == 0.01 ? "centimetres" : "metres";
+  const std::string unit_words = metres_per_unit == 0.001  ? "millimetres"
+                                 : metres_per_unit == 0.01 ? "centimetres"
+                                                           : "metres";
   std::string text = "input frame: " + UpName() + " up (" + (up_detected ? "detected" : "given") + ")";
   if (up_uncertain) text += ", another axis was nearly as likely: give the up axis to be sure";
   text += ", " + unit_words + " (";
@@ -196,7 +207,7 @@ std::array<double, 3> NormalVotes(const std::array<AxisSample, 3>& axes, double 
     const Eigen::Matrix3d cov = outer / double(n) - mean * mean.transpose();
     Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig;
     eig.computeDirect(cov);
-    const Eigen::Vector3d values = eig.eigenvalues();  // ascending
+    const Eigen::Vector3d values = eig.eigenvalues();              // ascending
     if (values[1] <= 0 || values[0] > 0.05 * values[1]) continue;  // not a plane
     const Eigen::Vector3d normal = eig.eigenvectors().col(0);
     for (int a = 0; a < 3; ++a) {

@@ -28,13 +28,13 @@ struct SensorFrameOptions {
 };
 
 struct SensorFrame {
-  int up_axis = 2;              // 0 = x, 1 = y, 2 = z of the input
-  int up_sign = 1;              // +1: larger values are higher
-  double metres_per_unit = 1;   // 1 (m), 0.01 (cm) or 0.001 (mm)
-  bool up_detected = false;     // chosen by DetectSensorFrame (false: forced)
+  int up_axis = 2;             // 0 = x, 1 = y, 2 = z of the input
+  int up_sign = 1;             // +1: larger values are higher
+  double metres_per_unit = 1;  // 1 (m), 0.01 (cm) or 0.001 (mm)
+  bool up_detected = false;    // chosen by DetectSensorFrame (false: forced)
   bool units_detected = false;
-  double storey_units = 0;      // the floor-to-ceiling distance found, in input units (0: none found)
-  bool up_uncertain = false;    // another axis was nearly as plane-like: --up makes sure
+  double storey_units = 0;    // the floor-to-ceiling distance found, in input units (0: none found)
+  bool up_uncertain = false;  // another axis was nearly as plane-like: --up makes sure
   // world (metres, z up) = world_from_input * input; a rotation times the scale.
   Eigen::Matrix3d WorldFromInput() const;
   bool IsIdentity() const { return up_axis == 2 && up_sign == 1 && metres_per_unit == 1; }

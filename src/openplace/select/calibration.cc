@@ -4,9 +4,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <nlohmann/json.hpp>
-#include <limits>
 #include <sstream>
 
 #include "openplace/encode/lookup.h"
@@ -100,7 +100,8 @@ TypeTexts MakeTypeExamples(const Encoder& encoder, const RoomTypeVocabulary& voc
     if (embedded.row(Eigen::Index(q)).squaredNorm() == 0) continue;
     for (size_t v = 0; v < vocabulary.types.size(); ++v) {
       const auto& wanted = instructions[q].room_types;
-      if (std::find(wanted.begin(), wanted.end(), vocabulary.types[v]) != wanted.end()) extra.emplace_back(int(q), int(v));
+      if (std::find(wanted.begin(), wanted.end(), vocabulary.types[v]) != wanted.end())
+        extra.emplace_back(int(q), int(v));
     }
   }
   const Eigen::Index base = t.rows.rows();
@@ -124,14 +125,15 @@ SampleSet BuildSamples(const std::vector<const BuildingMap*>& maps, const std::v
   // Per instruction, the type embeddings it is compared with.
   std::vector<TypeTexts> without;
   if (!given_type_texts && prototypes) {
-    for (size_t q = 0; q < instructions.size(); ++q) without.push_back(TypeTexts::PerType(prototypes->Without(q, embedded)));
+    for (size_t q = 0; q < instructions.size(); ++q)
+      without.push_back(TypeTexts::PerType(prototypes->Without(q, embedded)));
   }
   SampleSet set;
   set.skipped_per_instruction.assign(instructions.size(), 0);
   for (size_t b = 0; b < maps.size(); ++b) {
     const BuildingMap& map = *maps[b];
-    Require(map.encoder.identity == encoder.Identity(),
-            "calibrate: map " + map.source + " was built with encoder " + map.encoder.identity + ", not " + encoder.Identity());
+    Require(map.encoder.identity == encoder.Identity(), "calibrate: map " + map.source + " was built with encoder " +
+                                                            map.encoder.identity + ", not " + encoder.Identity());
     const TypeTexts names =
         given_type_texts || prototypes ? TypeTexts() : TypeTexts::PerType(EncodeTypes(encoder, map.vocabulary));
     const auto types = RoomTruthTypes(map, truths[b]);
@@ -206,9 +208,7 @@ std::vector<bool> ValidationBuildings(int buildings, double val_fraction, uint64
 namespace {
 
 // u of randomised APS for a sample: fixed by the seed and the sample's place.
-double SampleU(uint64_t seed, size_t index) {
-  return UniformFromSeed(seed, index + 0x5A17);
-}
+double SampleU(uint64_t seed, size_t index) { return UniformFromSeed(seed, index + 0x5A17); }
 
 struct Split {
   std::vector<const SelectionSample*> cal, val;
@@ -265,7 +265,8 @@ RapsParams ChooseRaps(const std::vector<const SelectionSample*>& val, Coverage c
       const RapsParams p{lambda, k_reg};
       std::vector<double> scores;
       for (size_t i = 0; i < half; ++i) {
-        scores.push_back(RapsNonconformity(val[i]->scores, val[i]->truth, coverage, p, o.randomized, SampleU(o.seed, i)));
+        scores.push_back(
+            RapsNonconformity(val[i]->scores, val[i]->truth, coverage, p, o.randomized, SampleU(o.seed, i)));
       }
       const double q = ConformalQuantile(scores, 0.1);
       double size = 0;
@@ -299,7 +300,8 @@ MethodCalibration CalibrateMethod(ConformalMethod method, Coverage coverage, con
     row.q_hat = m.QHat(row.alpha);
     for (size_t i = 0; i < split.val.size(); ++i) {
       const SelectionSample& v = *split.val[i];
-      const auto set = PredictionSet(method, v.scores, row.q_hat, o.randomized, SampleU(o.seed ^ 0xFACE, split.val_index[i]), m.raps);
+      const auto set = PredictionSet(method, v.scores, row.q_hat, o.randomized,
+                                     SampleU(o.seed ^ 0xFACE, split.val_index[i]), m.raps);
       row.coverage += Covers(set, v.truth, coverage) ? 1 : 0;
       row.set_size += double(set.size());
       row.iou += SetIoU(set, v.truth);
@@ -329,13 +331,19 @@ double FromNumber(const json& j) { return j.is_null() ? kInfiniteQuantile : j.ge
 json MethodJson(const MethodCalibration& m, bool raps) {
   json table = json::array();
   for (const auto& r : m.table) {
-    table.push_back({{"alpha", r.alpha}, {"q_hat", Number(r.q_hat)}, {"val_coverage", Number(r.coverage)},
-                     {"val_set_size", Number(r.set_size)}, {"val_iou", Number(r.iou)}});
+    table.push_back({{"alpha", r.alpha},
+                     {"q_hat", Number(r.q_hat)},
+                     {"val_coverage", Number(r.coverage)},
+                     {"val_set_size", Number(r.set_size)},
+                     {"val_iou", Number(r.iou)}});
   }
   json scores = json::array();
   for (const double s : m.scores) scores.push_back(Number(s));
-  json j = {{"alpha_star", m.alpha_star}, {"q_hat_at_alpha_star", Number(m.QHat(m.alpha_star))},
-            {"alpha_best", m.alpha_best}, {"table", table}, {"calibration_scores", scores}};
+  json j = {{"alpha_star", m.alpha_star},
+            {"q_hat_at_alpha_star", Number(m.QHat(m.alpha_star))},
+            {"alpha_best", m.alpha_best},
+            {"table", table},
+            {"calibration_scores", scores}};
   if (raps) j["raps"] = {{"lambda", m.raps.lambda}, {"k_reg", m.raps.k_reg}};
   return j;
 }
@@ -392,7 +400,10 @@ json FusionJson(const TypeFusion& f, const std::vector<std::string>& types) {
   // Arrays in the posterior types' order (a JSON object would sort the names).
   json bias = json::array();
   for (size_t t = 0; t < f.bias.size(); ++t) bias.push_back(Number(f.bias[t]));
-  json j = {{"shape_weight", Number(f.shape_weight)}, {"view_weight", Number(f.view_weight)}, {"types", types}, {"bias", bias}};
+  json j = {{"shape_weight", Number(f.shape_weight)},
+            {"view_weight", Number(f.view_weight)},
+            {"types", types},
+            {"bias", bias}};
   if (!f.view_weights.empty()) {
     json w = json::array();
     for (const double v : f.view_weights) w.push_back(Number(v));
@@ -493,7 +504,9 @@ Calibration CalibrateMaps(std::vector<BuildingMap>& maps, const std::vector<Buil
     SampleSet candidate = typing_kind == "prototypes"
                               ? BuildSamples(pointers, truths, instructions, encoder, nullptr, &prototypes)
                               : BuildSamples(pointers, truths, instructions, encoder, &examples, nullptr, true);
-    Require(!candidate.samples.empty(), "calibrate: no instruction has a right room in any map (check the truth files and the instructions' room_types)");
+    Require(!candidate.samples.empty(),
+            "calibrate: no instruction has a right room in any map (check the truth files and the instructions' "
+            "room_types)");
     std::vector<ScoringSample> fit;
     for (const auto& s : candidate.samples) {
       if (maps.size() < 2 || validation[size_t(s.building)]) fit.push_back({s.building, s.evidence, s.truth});
@@ -503,7 +516,9 @@ Calibration CalibrateMaps(std::vector<BuildingMap>& maps, const std::vector<Buil
       const ScoringParams p = FitScoring(pointers, fit, mode, fusion);
       const double value = ScoringNll(pointers, fit, p);
       nll[mode == ScoringMode::kDirect ? "direct" : ScoringModeName(mode) + "/" + typing_kind] = {
-          {"nll", Number(value)}, {"direct_scale", p.direct_scale}, {"type_scale", p.type_scale},
+          {"nll", Number(value)},
+          {"direct_scale", p.direct_scale},
+          {"type_scale", p.type_scale},
           {"instruction_scale", p.instruction_scale}};
       if (mode == options.scoring && value < chosen_nll) {
         chosen_nll = value;
@@ -524,10 +539,11 @@ Calibration CalibrateMaps(std::vector<BuildingMap>& maps, const std::vector<Buil
   c.fusion_types = maps.front().posterior_types;
   c.type_texts = chosen_texts;
   c.fit = {{"validation_nll", nll}, {"fusion_rooms", [&] {
-             size_t n = 0;
-             for (const auto& b : fit_types) for (const auto& r : b) n += r.empty() ? 0 : 1;
-             return n;
-           }()}};
+                                       size_t n = 0;
+                                       for (const auto& b : fit_types)
+                                         for (const auto& r : b) n += r.empty() ? 0 : 1;
+                                       return n;
+                                     }()}};
   return c;
 }
 
@@ -572,31 +588,42 @@ void DumpReadable(const json& j, int depth, std::string& out) {
 
 void WriteCalibration(const std::filesystem::path& path, const Calibration& c) {
   const auto coverage_json = [](const CoverageCalibration& cc) {
-    return json{{"acp", MethodJson(cc.acp, false)}, {"raps", MethodJson(cc.raps, true)}, {"cp", MethodJson(cc.cp, false)}};
+    return json{
+        {"acp", MethodJson(cc.acp, false)}, {"raps", MethodJson(cc.raps, true)}, {"cp", MethodJson(cc.cp, false)}};
   };
   const json doc = {{"format", "openplace-calibration"},
                     {"format_version", 2},
-                    {"encoder", {{"name", c.encoder.name}, {"identity", c.encoder.identity}, {"dimension", c.encoder.dimension},
-                                 {"logit_scale", c.encoder.logit_scale}, {"options", c.encoder.options}}},
+                    {"encoder",
+                     {{"name", c.encoder.name},
+                      {"identity", c.encoder.identity},
+                      {"dimension", c.encoder.dimension},
+                      {"logit_scale", c.encoder.logit_scale},
+                      {"options", c.encoder.options}}},
                     {"typing", c.typing},
                     {"shape_prior", c.shape_prior},
-                    {"scoring", {{"mode", ScoringModeName(c.scoring.mode)},
-                                 {"direct_scale", Number(c.scoring.direct_scale)},
-                                 {"type_scale", Number(c.scoring.type_scale)},
-                                 {"instruction_scale", Number(c.scoring.instruction_scale)},
-                                 {"fusion", FusionJson(c.scoring.fusion, c.fusion_types)}}},
+                    {"scoring",
+                     {{"mode", ScoringModeName(c.scoring.mode)},
+                      {"direct_scale", Number(c.scoring.direct_scale)},
+                      {"type_scale", Number(c.scoring.type_scale)},
+                      {"instruction_scale", Number(c.scoring.instruction_scale)},
+                      {"fusion", FusionJson(c.scoring.fusion, c.fusion_types)}}},
                     {"method", ConformalMethodName(c.options.method)},
                     {"coverage", CoverageName(c.options.coverage)},
                     {"alpha_range", {c.options.alpha_lo, c.options.alpha_hi}},
                     {"randomized", c.options.randomized},
                     {"seed", c.options.seed},
                     {"val_fraction", c.options.val_fraction},
-                    {"samples", {{"calibration", c.calibration_samples}, {"validation", c.validation_samples},
-                                 {"skipped_no_true_room", c.skipped_samples}, {"buildings", c.buildings},
-                                 {"validation_buildings", c.validation_buildings}, {"instructions", c.instructions}}},
+                    {"samples",
+                     {{"calibration", c.calibration_samples},
+                      {"validation", c.validation_samples},
+                      {"skipped_no_true_room", c.skipped_samples},
+                      {"buildings", c.buildings},
+                      {"validation_buildings", c.validation_buildings},
+                      {"instructions", c.instructions}}},
                     {"alpha_star", c.For(c.options.method).alpha_star},
                     {"fit", c.fit},
-                    {"type_texts", [&] {
+                    {"type_texts",
+                     [&] {
                        json j = TypeTextsJson(c.type_texts.rows);
                        j["types"] = c.type_texts.type;
                        return j;
@@ -645,7 +672,8 @@ Calibration ReadCalibration(const std::filesystem::path& path) {
     }
     if (fusion.contains("view_prototypes")) {
       c.scoring.fusion.view_scale = FromNumber(fusion.at("view_scale"));
-      Require(std::isfinite(c.scoring.fusion.view_scale) && c.scoring.fusion.view_scale > 0, "view_scale must be positive");
+      Require(std::isfinite(c.scoring.fusion.view_scale) && c.scoring.fusion.view_scale > 0,
+              "view_scale must be positive");
       c.scoring.fusion.view_prototypes = TypeTextsFromJson(fusion.at("view_prototypes"));
       c.scoring.fusion.view_prototype_types = fusion.at("view_prototypes").value("types", std::vector<int>{});
       Require(c.scoring.fusion.view_prototype_types.empty() ||
@@ -664,9 +692,9 @@ Calibration ReadCalibration(const std::filesystem::path& path) {
     Require(c.scoring.fusion.zero_shot_weights.empty() ||
                 c.scoring.fusion.zero_shot_weights.size() == c.fusion_types.size(),
             "one zero-shot weight per type");
-    Require(c.scoring.fusion.distinct_weights.empty() ||
-                c.scoring.fusion.distinct_weights.size() == c.fusion_types.size(),
-            "one distinctness weight per type");
+    Require(
+        c.scoring.fusion.distinct_weights.empty() || c.scoring.fusion.distinct_weights.size() == c.fusion_types.size(),
+        "one distinctness weight per type");
     c.options.method = ParseConformalMethod(doc.at("method").get<std::string>());
     c.options.coverage = ParseCoverage(doc.at("coverage").get<std::string>());
     const auto range = doc.value("alpha_range", std::vector<double>{0.05, 0.3});
@@ -697,7 +725,8 @@ Calibration ReadCalibration(const std::filesystem::path& path) {
       cc.raps = MethodFromJson(j.at("raps"));
       cc.cp = MethodFromJson(j.at("cp"));
       for (const MethodCalibration* m : {&cc.acp, &cc.raps, &cc.cp}) {
-        if (int(m->scores.size()) != c.calibration_samples) throw Error("the calibration scores do not match the sample count");
+        if (int(m->scores.size()) != c.calibration_samples)
+          throw Error("the calibration scores do not match the sample count");
       }
     }
     c.sources = doc.value("sources", std::vector<std::string>{});
@@ -726,7 +755,8 @@ void CheckCalibrationFits(const Calibration& c, const BuildingMap& map, const st
     throw FileError(path, "made for maps whose rooms are typed from " + c.typing + ", but this map's are typed from " +
                               map.Typing() + " (" +
                               (map.Typing() == "shape" ? "an unlabelled scan or a 2D map" : "a labelled scan") +
-                              "); use the calibration for " + CalibrationName(map) + " or make one with openplace calibrate");
+                              "); use the calibration for " + CalibrationName(map) +
+                              " or make one with openplace calibrate");
   }
   if (!c.fusion_types.empty() && c.fusion_types != map.posterior_types) {
     throw FileError(path, "its type fusion is over other room types than the map's; recalibrate");
@@ -749,7 +779,9 @@ namespace {
 // over them.
 bool SameFusion(const TypeFusion& a, const TypeFusion& b) {
   return a.shape_weight == b.shape_weight && a.view_weight == b.view_weight && a.view_weights == b.view_weights &&
-         a.zero_shot_weights == b.zero_shot_weights && a.distinct_weights == b.distinct_weights && a.centered_views == b.centered_views && a.view_prototype_types == b.view_prototype_types && a.bias == b.bias && a.view_scale == b.view_scale && a.view_prototypes.rows() == b.view_prototypes.rows() &&
+         a.zero_shot_weights == b.zero_shot_weights && a.distinct_weights == b.distinct_weights &&
+         a.centered_views == b.centered_views && a.view_prototype_types == b.view_prototype_types && a.bias == b.bias &&
+         a.view_scale == b.view_scale && a.view_prototypes.rows() == b.view_prototypes.rows() &&
          a.view_prototypes.cols() == b.view_prototypes.cols();
 }
 
@@ -806,7 +838,8 @@ QueryResult QueryEmbedded(const BuildingMap& map_in, const Calibration* calibrat
     result.alpha = options.alpha.value_or(0);
     result.q_hat = 0;
   } else {
-    Require(calibration != nullptr, "query: method " + ConformalMethodName(options.method) + " needs a calibration file");
+    Require(calibration != nullptr,
+            "query: method " + ConformalMethodName(options.method) + " needs a calibration file");
     const MethodCalibration& m = calibration->For(options.method, options.coverage);
     result.alpha = options.alpha.value_or(options.alpha_best ? m.alpha_best : m.alpha_star);
     result.q_hat = m.QHat(result.alpha);
@@ -833,7 +866,8 @@ QueryResult QueryEmbedded(const BuildingMap& map_in, const Calibration* calibrat
       << (options.coverage == Coverage::kAny ? "a room" : "every room") << " that fits (calibrated on "
       << Thousands(result.calibration_samples) << " instruction-building pairs).";
   }
-  if (!result.informative) g << " The encoder could read nothing in the instruction or the map, so the scores are uniform.";
+  if (!result.informative)
+    g << " The encoder could read nothing in the instruction or the map, so the scores are uniform.";
   result.guarantee = g.str();
   return result;
 }

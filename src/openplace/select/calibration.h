@@ -56,9 +56,9 @@ std::vector<double> RoomScoresForText(const BuildingMap& map, const Eigen::Vecto
 // alone says little about "I'm feeling hungry", the instructions that ask
 // for a kitchen say more.
 struct TypePrototypes {
-  EmbeddingMatrix sums;                         // vocabulary types x dimension, not normalised
-  std::vector<std::vector<double>> weights;     // per instruction, its weight in each type's sum
-  EmbeddingMatrix Normalized() const;           // rows of unit length (zero rows stay zero)
+  EmbeddingMatrix sums;                      // vocabulary types x dimension, not normalised
+  std::vector<std::vector<double>> weights;  // per instruction, its weight in each type's sum
+  EmbeddingMatrix Normalized() const;        // rows of unit length (zero rows stay zero)
   // The prototypes without instruction `index` (leave-one-out), normalised.
   EmbeddingMatrix Without(size_t index, const EmbeddingMatrix& instruction_embeddings) const;
 };
@@ -86,10 +86,10 @@ struct CalibrationOptions {
   ConformalMethod method = ConformalMethod::kAcp;  // what `query` uses by default (all are calibrated)
   Coverage coverage = Coverage::kAny;              // what `query` uses by default (both are calibrated)
   ScoringMode scoring = ScoringMode::kMixed;       // how room scores are made (CalibrateMaps)
-  bool fusion_bias = true;    // fit a per-type bias in the fusion of type evidence (CalibrateMaps)
-  double val_fraction = 0.3;  // share of the buildings held out to fit scores and choose alpha* (Eq. 9)
-  uint64_t seed = 1;          // the split, and u of randomised APS
-  bool randomized = false;    // randomised APS scores and sets
+  bool fusion_bias = true;                         // fit a per-type bias in the fusion of type evidence (CalibrateMaps)
+  double val_fraction = 0.3;               // share of the buildings held out to fit scores and choose alpha* (Eq. 9)
+  uint64_t seed = 1;                       // the split, and u of randomised APS
+  bool randomized = false;                 // randomised APS scores and sets
   double alpha_lo = 0.05, alpha_hi = 0.3;  // the range alpha* is searched in: a guarantee of at least 70 %
   double alpha_min = 0.01, alpha_max = 0.99, alpha_step = 0.01;  // the alpha grid of the tables
   void Check() const;
@@ -97,18 +97,18 @@ struct CalibrationOptions {
 
 struct AlphaRow {
   double alpha = 0;
-  double q_hat = 0;        // +infinity: the full set
-  double coverage = 0;     // validation: fraction of samples covered
-  double set_size = 0;     // validation: mean set size
-  double iou = 0;          // validation: mean IoU of set and true set
+  double q_hat = 0;     // +infinity: the full set
+  double coverage = 0;  // validation: fraction of samples covered
+  double set_size = 0;  // validation: mean set size
+  double iou = 0;       // validation: mean IoU of set and true set
 };
 
 struct MethodCalibration {
   std::vector<double> scores;  // calibration non-conformity scores, sorted
   std::vector<AlphaRow> table;
-  double alpha_star = 0;       // Eq. (9) within [alpha_lo, alpha_hi]: the grid alpha with the largest validation IoU
-  double alpha_best = 0;       // the same over the whole grid (query --alpha best)
-  RapsParams raps;             // RAPS only: the penalty chosen on validation
+  double alpha_star = 0;  // Eq. (9) within [alpha_lo, alpha_hi]: the grid alpha with the largest validation IoU
+  double alpha_best = 0;  // the same over the whole grid (query --alpha best)
+  RapsParams raps;        // RAPS only: the penalty chosen on validation
   double QHat(double alpha) const { return ConformalQuantile(scores, alpha); }
   const AlphaRow* Row(double alpha) const;  // the grid row nearest alpha
 };
@@ -126,9 +126,9 @@ struct Calibration {
   int calibration_samples = 0, validation_samples = 0, skipped_samples = 0;
   int buildings = 0, validation_buildings = 0, instructions = 0;
   CoverageCalibration any, all;
-  std::vector<std::string> fusion_types;  // the types the fusion bias is over
-  TypeTexts type_texts;                    // what instructions are typed against; empty: the encoded type names
-  std::vector<std::string> sources;  // the maps it was made from
+  std::vector<std::string> fusion_types;          // the types the fusion bias is over
+  TypeTexts type_texts;                           // what instructions are typed against; empty: the encoded type names
+  std::vector<std::string> sources;               // the maps it was made from
   nlohmann::json fit = nlohmann::json::object();  // what the fits measured (NLL per scoring mode, ...)
   const MethodCalibration& For(ConformalMethod method, Coverage coverage) const;
   const MethodCalibration& For(ConformalMethod method) const { return For(method, options.coverage); }
@@ -191,8 +191,8 @@ struct QueryResult {
   std::vector<SelectedRoom> rooms;  // the set, in score order
   std::vector<SelectedRoom> all;    // every room, in map order, with its score
   int calibration_samples = 0;
-  bool informative = true;          // false when the instruction or the map told the encoder nothing
-  std::string guarantee;            // one line a person can read
+  bool informative = true;  // false when the instruction or the map told the encoder nothing
+  std::string guarantee;    // one line a person can read
   // How the instruction was read: P(type | instruction) over the map's
   // posterior types, most likely first (empty when the scores do not go
   // through types, e.g. `--scoring direct` or no calibration).

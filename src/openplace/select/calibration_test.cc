@@ -4,10 +4,10 @@
 
 #include <gtest/gtest.h>
 
-#include "openplace/util/error.h"
-#include "openplace/util/random.h"
 #include "openplace/testing/samples.h"
 #include "openplace/testing/test_util.h"
+#include "openplace/util/error.h"
+#include "openplace/util/random.h"
 
 namespace openplace {
 namespace {
@@ -144,7 +144,8 @@ TEST(Calibration, TheShippedLexicalCalibrationIsFound) {
   // It was made with today's lexical encoder: a change of its options or data needs
   // tools/make_lexical_calibration.sh, or `query` would refuse the default calibration.
   if (std::filesystem::exists(WordNet::DefaultDirectory() / "data.noun")) {
-    EXPECT_EQ(c.encoder.identity, LexicalEncoder().Identity()) << "regenerate with sh tools/make_lexical_calibration.sh";
+    EXPECT_EQ(c.encoder.identity, LexicalEncoder().Identity())
+        << "regenerate with sh tools/make_lexical_calibration.sh";
   }
 }
 

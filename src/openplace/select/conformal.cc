@@ -18,10 +18,14 @@ ConformalMethod ParseConformalMethod(const std::string& name) {
 
 std::string ConformalMethodName(ConformalMethod method) {
   switch (method) {
-    case ConformalMethod::kAcp: return "acp";
-    case ConformalMethod::kRaps: return "raps";
-    case ConformalMethod::kCp: return "cp";
-    case ConformalMethod::kTop1: return "top1";
+    case ConformalMethod::kAcp:
+      return "acp";
+    case ConformalMethod::kRaps:
+      return "raps";
+    case ConformalMethod::kCp:
+      return "cp";
+    case ConformalMethod::kTop1:
+      return "top1";
   }
   return "?";
 }
@@ -57,8 +61,8 @@ void CheckTruth(const std::vector<double>& scores, const std::vector<int>& truth
   Require(!scores.empty(), "conformal: a sample has no rooms");
   Require(!truth.empty(), "conformal: a calibration sample has no true room");
   for (const int t : truth) {
-    Require(t >= 0 && size_t(t) < scores.size(),
-            "conformal: true room index " + std::to_string(t) + " is outside the " + std::to_string(scores.size()) + " scores");
+    Require(t >= 0 && size_t(t) < scores.size(), "conformal: true room index " + std::to_string(t) +
+                                                     " is outside the " + std::to_string(scores.size()) + " scores");
   }
 }
 
@@ -68,7 +72,8 @@ size_t TrueRank(const std::vector<int>& order, const std::vector<int>& truth, Co
   std::vector<size_t> rank(order.size());
   for (size_t k = 0; k < order.size(); ++k) rank[size_t(order[k])] = k;
   size_t k = coverage == Coverage::kAll ? 0 : order.size() - 1;
-  for (const int t : truth) k = coverage == Coverage::kAll ? std::max(k, rank[size_t(t)]) : std::min(k, rank[size_t(t)]);
+  for (const int t : truth)
+    k = coverage == Coverage::kAll ? std::max(k, rank[size_t(t)]) : std::min(k, rank[size_t(t)]);
   return k;
 }
 
@@ -186,13 +191,17 @@ std::vector<int> Top1Set(const std::vector<double>& scores) {
   return {RankOrder(scores).front()};
 }
 
-std::vector<int> PredictionSet(ConformalMethod method, const std::vector<double>& scores, double q_hat,
-                               bool randomized, double u, const RapsParams& raps) {
+std::vector<int> PredictionSet(ConformalMethod method, const std::vector<double>& scores, double q_hat, bool randomized,
+                               double u, const RapsParams& raps) {
   switch (method) {
-    case ConformalMethod::kAcp: return AcpSet(scores, q_hat, randomized, u);
-    case ConformalMethod::kRaps: return RapsSet(scores, q_hat, raps, randomized, u);
-    case ConformalMethod::kCp: return CpSet(scores, q_hat);
-    case ConformalMethod::kTop1: return Top1Set(scores);
+    case ConformalMethod::kAcp:
+      return AcpSet(scores, q_hat, randomized, u);
+    case ConformalMethod::kRaps:
+      return RapsSet(scores, q_hat, raps, randomized, u);
+    case ConformalMethod::kCp:
+      return CpSet(scores, q_hat);
+    case ConformalMethod::kTop1:
+      return Top1Set(scores);
   }
   return {};
 }
@@ -200,10 +209,14 @@ std::vector<int> PredictionSet(ConformalMethod method, const std::vector<double>
 double Nonconformity(ConformalMethod method, const std::vector<double>& scores, const std::vector<int>& truth,
                      Coverage coverage, bool randomized, double u, const RapsParams& raps) {
   switch (method) {
-    case ConformalMethod::kAcp: return AcpNonconformity(scores, truth, coverage, randomized, u);
-    case ConformalMethod::kRaps: return RapsNonconformity(scores, truth, coverage, raps, randomized, u);
-    case ConformalMethod::kCp: return CpNonconformity(scores, truth, coverage);
-    case ConformalMethod::kTop1: break;
+    case ConformalMethod::kAcp:
+      return AcpNonconformity(scores, truth, coverage, randomized, u);
+    case ConformalMethod::kRaps:
+      return RapsNonconformity(scores, truth, coverage, raps, randomized, u);
+    case ConformalMethod::kCp:
+      return CpNonconformity(scores, truth, coverage);
+    case ConformalMethod::kTop1:
+      break;
   }
   throw Error("conformal: top-1 has no non-conformity score");
 }

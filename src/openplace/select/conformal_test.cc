@@ -37,9 +37,9 @@ TEST(Conformal, KnownAnswers) {
 TEST(Conformal, QuantileRankAndTheInfiniteCase) {
   std::vector<double> s;
   for (int i = 10; i >= 1; --i) s.push_back(i);
-  EXPECT_DOUBLE_EQ(ConformalQuantile(s, 0.1), 10);  // ceil(11 * 0.9) = 10
-  EXPECT_DOUBLE_EQ(ConformalQuantile(s, 0.2), 9);   // ceil(11 * 0.8) = 9
-  EXPECT_DOUBLE_EQ(ConformalQuantile(s, 0.5), 6);   // ceil(5.5) = 6
+  EXPECT_DOUBLE_EQ(ConformalQuantile(s, 0.1), 10);                        // ceil(11 * 0.9) = 10
+  EXPECT_DOUBLE_EQ(ConformalQuantile(s, 0.2), 9);                         // ceil(11 * 0.8) = 9
+  EXPECT_DOUBLE_EQ(ConformalQuantile(s, 0.5), 6);                         // ceil(5.5) = 6
   EXPECT_EQ(ConformalQuantile({1, 2, 3, 4, 5}, 0.1), kInfiniteQuantile);  // rank 6 > 5
   EXPECT_EQ(ConformalQuantile({}, 0.5), kInfiniteQuantile);
   EXPECT_EQ(MinimumCalibrationSize(0.1), 9);
@@ -157,10 +157,11 @@ TEST(ConformalCoverage, HoldsOnExchangeableDataForEveryRoomCountAndAlpha) {
         EXPECT_LE(racp.coverage, hi) << rooms << " rooms, alpha " << alpha;
         // Eq. (12) keeps the room that crosses q_hat: conservative.
         EXPECT_GE(acp.coverage, lo) << rooms << " rooms, alpha " << alpha;
-        std::printf("rooms %2d, true %d, alpha %.2f: coverage CP %.3f, rACP %.3f, ACP %.3f (+%.3f over 1-alpha); "
-                    "set size CP %.2f, rACP %.2f, ACP %.2f\n",
-                    rooms, true_rooms, alpha, cp.coverage, racp.coverage, acp.coverage, acp.coverage - (1 - alpha),
-                    cp.set_size, racp.set_size, acp.set_size);
+        std::printf(
+            "rooms %2d, true %d, alpha %.2f: coverage CP %.3f, rACP %.3f, ACP %.3f (+%.3f over 1-alpha); "
+            "set size CP %.2f, rACP %.2f, ACP %.2f\n",
+            rooms, true_rooms, alpha, cp.coverage, racp.coverage, acp.coverage, acp.coverage - (1 - alpha), cp.set_size,
+            racp.set_size, acp.set_size);
         acp_sizes.push_back(acp.set_size);
       }
       // Sets shrink as alpha grows.
@@ -214,7 +215,7 @@ TEST(Raps, KnownAnswers) {
   EXPECT_NEAR(RapsNonconformity(f, {2}, Coverage::kAll, p2), 0.8, 1e-12);
   EXPECT_NEAR(RapsNonconformity(f, {0}, Coverage::kAll, p2), 2.0, 1e-12);
   EXPECT_EQ(RapsSet(f, 0.7, p2), (std::vector<int>{1, 2}));
-  EXPECT_EQ(RapsSet(f, 1.5, p2), (std::vector<int>{1, 2, 0}));  // capped at n
+  EXPECT_EQ(RapsSet(f, 1.5, p2), (std::vector<int>{1, 2, 0}));          // capped at n
   EXPECT_EQ(RapsSet(f, 1.5, p2, true, 0.5), (std::vector<int>{1, 2}));  // 0.8 + 0.1 + 1 > 1.5
   // The dispatchers pass the parameters through.
   EXPECT_EQ(PredictionSet(ConformalMethod::kRaps, f, 0.85, false, 1.0, p1), RapsSet(f, 0.85, p1));
@@ -294,8 +295,8 @@ void ExpectCoverage(ConformalMethod method, const std::vector<Coverage>& coverag
           EXPECT_GE(randomized.coverage, lo) << what;
           EXPECT_LE(randomized.coverage, hi) << what;
           EXPECT_GE(plain.coverage, lo) << what;  // conservative: the crossing room is kept
-          std::printf("%s: coverage randomised %.3f, plain %.3f; set size %.2f, %.2f\n", what,
-                      randomized.coverage, plain.coverage, randomized.set_size, plain.set_size);
+          std::printf("%s: coverage randomised %.3f, plain %.3f; set size %.2f, %.2f\n", what, randomized.coverage,
+                      plain.coverage, randomized.set_size, plain.set_size);
         }
       }
     }

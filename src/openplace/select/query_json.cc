@@ -17,8 +17,12 @@ nlohmann::ordered_json QueryResultJson(const QueryResult& r, const std::string& 
   j["q_hat"] = std::isfinite(r.q_hat) ? nlohmann::ordered_json(r.q_hat) : nlohmann::ordered_json(nullptr);
   nlohmann::ordered_json rooms = nlohmann::ordered_json::array();
   for (const auto& room : r.rooms) {
-    rooms.push_back({{"id", room.id}, {"floor", room.floor}, {"type", room.type}, {"score", room.score},
-                     {"centroid", point(room.centroid)}, {"goal", point(room.goal)}});
+    rooms.push_back({{"id", room.id},
+                     {"floor", room.floor},
+                     {"type", room.type},
+                     {"score", room.score},
+                     {"centroid", point(room.centroid)},
+                     {"goal", point(room.goal)}});
   }
   j["rooms"] = rooms;
   nlohmann::ordered_json all = nlohmann::ordered_json::array();

@@ -18,7 +18,8 @@ void CheckScoreLine(const ScoreLine& s, bool need_truth) {
     if (!(v >= 0) || !std::isfinite(v)) throw Error("scores must be finite and non-negative");
     total += v;
   }
-  if (std::abs(total - 1) > 1e-3) throw Error("scores sum to " + std::to_string(total) + ", not 1 (give softmax scores)");
+  if (std::abs(total - 1) > 1e-3)
+    throw Error("scores sum to " + std::to_string(total) + ", not 1 (give softmax scores)");
   for (const int t : s.truth) {
     if (t < 0 || size_t(t) >= s.scores.size()) throw Error("truth index " + std::to_string(t) + " out of range");
   }

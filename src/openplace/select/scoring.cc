@@ -33,9 +33,12 @@ ScoringMode ParseScoringMode(const std::string& name) {
 
 std::string ScoringModeName(ScoringMode mode) {
   switch (mode) {
-    case ScoringMode::kMixed: return "mixed";
-    case ScoringMode::kDirect: return "direct";
-    case ScoringMode::kTypes: return "types";
+    case ScoringMode::kMixed:
+      return "mixed";
+    case ScoringMode::kDirect:
+      return "direct";
+    case ScoringMode::kTypes:
+      return "types";
   }
   return "?";
 }
@@ -53,7 +56,8 @@ TypeTexts TypeTexts::PerType(const EmbeddingMatrix& rows) {
 std::vector<double> TypeCosines(const TypeTexts& texts, const Eigen::VectorXf& text, size_t types, int exclude) {
   Require(texts.type.size() == size_t(texts.rows.rows()) && texts.instruction.size() == texts.type.size(),
           "scoring: one type and instruction per type text");
-  Require(texts.rows.rows() == 0 || texts.rows.cols() == text.size(), "scoring: text and type embeddings differ in dimension");
+  Require(texts.rows.rows() == 0 || texts.rows.cols() == text.size(),
+          "scoring: text and type embeddings differ in dimension");
   std::vector<double> cosines(types, -1.0);
   for (Eigen::Index r = 0; r < texts.rows.rows(); ++r) {
     const int t = texts.type[size_t(r)];
@@ -80,17 +84,20 @@ std::vector<double> InstructionTypeProbabilities(const BuildingMap& map, const s
   const auto& vocab = map.vocabulary.types;
   for (size_t t = 0; t < out.size(); ++t) {
     const auto it = std::find(vocab.begin(), vocab.end(), map.posterior_types[t]);
-    if (it != vocab.end() && size_t(it - vocab.begin()) < over_vocab.size()) out[t] = over_vocab[size_t(it - vocab.begin())];
+    if (it != vocab.end() && size_t(it - vocab.begin()) < over_vocab.size())
+      out[t] = over_vocab[size_t(it - vocab.begin())];
   }
   return out;
 }
 
-std::vector<double> ScoreRooms(const BuildingMap& map, const InstructionEvidence& evidence, const ScoringParams& params) {
+std::vector<double> ScoreRooms(const BuildingMap& map, const InstructionEvidence& evidence,
+                               const ScoringParams& params) {
   const size_t n = map.rooms.size();
   Require(evidence.similarities.size() == n, "scoring: one similarity per room");
   std::vector<double> logit(n, 0.0);
   std::vector<double> p_instruction;
-  if (params.type_scale != 0) p_instruction = InstructionTypeProbabilities(map, evidence.type_cosines, params.instruction_scale);
+  if (params.type_scale != 0)
+    p_instruction = InstructionTypeProbabilities(map, evidence.type_cosines, params.instruction_scale);
   for (size_t r = 0; r < n; ++r) {
     logit[r] = params.direct_scale * evidence.similarities[r];
     if (params.type_scale != 0) {
@@ -205,14 +212,16 @@ std::vector<FusionRow> FusionRows(const std::vector<const BuildingMap*>& maps,
   std::vector<FusionRow> rows;
   for (size_t b = 0; b < maps.size(); ++b) {
     const BuildingMap& map = *maps[b];
-    Require(map.posterior_types == types && map.vocabulary.types == vocab, "fusion: the maps type rooms over different types");
+    Require(map.posterior_types == types && map.vocabulary.types == vocab,
+            "fusion: the maps type rooms over different types");
     for (size_t r = 0; r < map.rooms.size() && r < truth_types[b].size(); ++r) {
       FusionRow row;
       row.target.assign(k, false);
       bool any = false;
       for (const auto& t : truth_types[b][r]) {
         const auto it = std::find(types.begin(), types.end(), t);
-        const size_t idx = it != types.end() ? size_t(it - types.begin()) : (other != types.end() ? size_t(other - types.begin()) : k);
+        const size_t idx =
+            it != types.end() ? size_t(it - types.begin()) : (other != types.end() ? size_t(other - types.begin()) : k);
         if (idx < k) row.target[idx] = any = true;
       }
       if (!any) continue;
@@ -307,7 +316,10 @@ ViewPrototypes MakeViewPrototypes(const std::vector<FusionRow>& rows, const Buil
       if (member[i][v] < 0) continue;
       Eigen::RowVectorXf without = sums[size_t(member[i][v])] - float(weight[i][v]) * means[i];
       const float norm = without.norm();
-      if (norm > 1e-6f) without /= norm; else without.setZero();
+      if (norm > 1e-6f)
+        without /= norm;
+      else
+        without.setZero();
       double best = -1;
       for (Eigen::Index k = 0; k < rows[i].room->embedding.representatives.rows(); ++k) {
         best = std::max(best, double(rows[i].room->embedding.representatives.row(k).dot(without)));
@@ -400,7 +412,8 @@ double NllWith(const std::vector<const BuildingMap*>& maps, const std::vector<Sc
     const size_t n = maps[size_t(sample.building)]->rooms.size();
     logit.resize(n);
     for (size_t r = 0; r < n; ++r) {
-      logit[r] = direct_scale * sample.evidence.similarities[r] + (type_scale != 0 ? type_scale * log_match[s][r] : 0.0);
+      logit[r] =
+          direct_scale * sample.evidence.similarities[r] + (type_scale != 0 ? type_scale * log_match[s][r] : 0.0);
     }
     const double all = LogSumExp(logit);
     double right = -std::numeric_limits<double>::infinity();

@@ -62,7 +62,8 @@ std::vector<double> InstructionTypeProbabilities(const BuildingMap& map, const s
 
 // f(X, room) for every room, summing to 1. Uses the map's fused
 // type_probabilities (ApplyFusion with params.fusion first).
-std::vector<double> ScoreRooms(const BuildingMap& map, const InstructionEvidence& evidence, const ScoringParams& params);
+std::vector<double> ScoreRooms(const BuildingMap& map, const InstructionEvidence& evidence,
+                               const ScoringParams& params);
 
 // Fits the fusion weights (shape, views, a bias per type) by the negative
 // log-likelihood of the rooms' true types (several true types: their summed

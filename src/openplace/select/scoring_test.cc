@@ -69,7 +69,8 @@ TEST(TypeFusion, ViewPrototypesFollowATypeThatLooksSeveralWays) {
   const TypeFusion fusion = FitTypeFusion(buildings.pointers(), buildings.truth, /*fit_bias=*/false);
   ASSERT_TRUE(fusion.PrototypesFit(2, kDim));
   int kitchen_rows = 0;
-  for (size_t row = 0; row < size_t(fusion.view_prototypes.rows()); ++row) kitchen_rows += fusion.PrototypeType(row) == 0;
+  for (size_t row = 0; row < size_t(fusion.view_prototypes.rows()); ++row)
+    kitchen_rows += fusion.PrototypeType(row) == 0;
   EXPECT_GE(kitchen_rows, 2);
   // New buildings drawn the same way are typed right, with confidence.
   for (int trial = 0; trial < 3; ++trial) {
@@ -94,8 +95,8 @@ TEST(TypeFusion, ZeroShotTypingIsUsedWhenItIsRight) {
     maps[b] = MakeMap(rng, truth[b]);
     for (size_t r = 0; r < maps[b].rooms.size(); ++r) {
       maps[b].rooms[r].embedding.representatives = RoomVector(0, rng);
-      maps[b].rooms[r].view_probabilities = truth[b][r].front() == "kitchen" ? std::vector<double>{0.8, 0.2}
-                                                                             : std::vector<double>{0.2, 0.8};
+      maps[b].rooms[r].view_probabilities =
+          truth[b][r].front() == "kitchen" ? std::vector<double>{0.8, 0.2} : std::vector<double>{0.2, 0.8};
     }
   }
   std::vector<const BuildingMap*> pointers;

@@ -20,9 +20,9 @@ void CheckInput(const std::vector<std::vector<double>>& similarities, const std:
     Require(!truth[i].empty(), where + " has no right entry");
     for (const double s : similarities[i]) Require(std::isfinite(s), where + " has a non-finite similarity");
     for (const int t : truth[i]) {
-      Require(t >= 0 && size_t(t) < similarities[i].size(),
-              where + ": right entry " + std::to_string(t) + " is outside its " +
-                  std::to_string(similarities[i].size()) + " entries");
+      Require(t >= 0 && size_t(t) < similarities[i].size(), where + ": right entry " + std::to_string(t) +
+                                                                " is outside its " +
+                                                                std::to_string(similarities[i].size()) + " entries");
     }
   }
 }

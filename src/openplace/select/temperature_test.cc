@@ -57,7 +57,7 @@ TEST(Temperature, MeanNllKnownAnswers) {
   const std::vector<std::vector<double>> s = {{0, std::log(3.0)}};
   EXPECT_NEAR(MeanNll(s, {{1}}, 1.0), -std::log(0.75), 1e-12);
   EXPECT_NEAR(MeanNll(s, {{0}}, 1.0), -std::log(0.25), 1e-12);
-  EXPECT_NEAR(MeanNll(s, {{0, 1}}, 1.0), 0.0, 1e-12);     // one of them is certain
+  EXPECT_NEAR(MeanNll(s, {{0, 1}}, 1.0), 0.0, 1e-12);              // one of them is certain
   EXPECT_NEAR(MeanNll(s, {{1, 1}}, 1.0), -std::log(0.75), 1e-12);  // a repeated index counts once
   // softmax(2 * (0, log 3)) = (1/10, 9/10); the mean over two samples.
   EXPECT_NEAR(MeanNll({s[0], s[0]}, {{0}, {1}}, 2.0), -(std::log(0.1) + std::log(0.9)) / 2, 1e-12);
@@ -118,9 +118,9 @@ TEST(Temperature, BadInputsThrow) {
   const std::vector<std::vector<double>> s = {{0.1, 0.2}, {0.3, 0.4}};
   EXPECT_THROW(FitLogitScale({}, {}), Error);
   EXPECT_THROW(MeanNll({}, {}, 1.0), Error);
-  EXPECT_THROW(FitLogitScale(s, {{0}}), Error);            // sizes differ
-  EXPECT_THROW(FitLogitScale(s, {{0}, {}}), Error);        // no right entry
-  EXPECT_THROW(FitLogitScale(s, {{0}, {2}}), Error);       // outside the sample
+  EXPECT_THROW(FitLogitScale(s, {{0}}), Error);       // sizes differ
+  EXPECT_THROW(FitLogitScale(s, {{0}, {}}), Error);   // no right entry
+  EXPECT_THROW(FitLogitScale(s, {{0}, {2}}), Error);  // outside the sample
   EXPECT_THROW(FitLogitScale(s, {{-1}, {1}}), Error);
   EXPECT_THROW(MeanNll(s, {{0}, {2}}, 1.0), Error);
   EXPECT_THROW(FitLogitScale({{}, {0.3}}, {{0}, {0}}), Error);  // an empty sample

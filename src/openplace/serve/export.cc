@@ -16,7 +16,8 @@ namespace {
 
 std::string Name(int floor) { return "floor" + std::to_string(floor); }
 
-void WriteText(const std::filesystem::path& path, const std::string& text, std::vector<std::filesystem::path>& written) {
+void WriteText(const std::filesystem::path& path, const std::string& text,
+               std::vector<std::filesystem::path>& written) {
   AtomicFile file(path);
   file.Write(text);
   file.Commit();
@@ -26,8 +27,8 @@ void WriteText(const std::filesystem::path& path, const std::string& text, std::
 // Binary PGM (P5): 8-bit, or 16-bit big-endian when maxval > 255, as map_server and OpenCV read it.
 template <typename T>
 std::string Pgm(const Image<T>& image, int maxval) {
-  std::string out = "P5\n" + std::to_string(image.width) + " " + std::to_string(image.height) + "\n" +
-                    std::to_string(maxval) + "\n";
+  std::string out =
+      "P5\n" + std::to_string(image.width) + " " + std::to_string(image.height) + "\n" + std::to_string(maxval) + "\n";
   for (const T v : image.pixels) {
     if (maxval > 255) out += char((v >> 8) & 0xFF);
     out += char(v & 0xFF);
@@ -43,20 +44,25 @@ std::string Number(double v) {
 
 const std::map<std::string, std::string>& Palette() {
   static const std::map<std::string, std::string> palette = {
-      {"bedroom", "#8ecae6"}, {"bathroom", "#90be6d"}, {"kitchen", "#f9c74f"}, {"dining room", "#f8961e"},
-      {"living room", "#f9844a"}, {"office", "#b5838d"}, {"corridor", "#dddddd"}, {"laundry room", "#43aa8b"},
-      {"closet", "#a68a64"}, {"other", "#bbbbbb"}};
+      {"bedroom", "#8ecae6"},     {"bathroom", "#90be6d"}, {"kitchen", "#f9c74f"},  {"dining room", "#f8961e"},
+      {"living room", "#f9844a"}, {"office", "#b5838d"},   {"corridor", "#dddddd"}, {"laundry room", "#43aa8b"},
+      {"closet", "#a68a64"},      {"other", "#bbbbbb"}};
   return palette;
 }
 
 std::string XmlEscape(const std::string& s) {
   std::string out;
   for (const char c : s) {
-    if (c == '&') out += "&amp;";
-    else if (c == '<') out += "&lt;";
-    else if (c == '>') out += "&gt;";
-    else if (c == '"') out += "&quot;";
-    else out += c;
+    if (c == '&')
+      out += "&amp;";
+    else if (c == '<')
+      out += "&lt;";
+    else if (c == '>')
+      out += "&gt;";
+    else if (c == '"')
+      out += "&quot;";
+    else
+      out += c;
   }
   return out;
 }
@@ -101,8 +107,9 @@ std::vector<std::filesystem::path> ExportRos(const ServedMap& served, const std:
     const RoomInfo& info = map.layout.rooms[i];
     const Vec2 goal = map.rooms[i].goal, centroid = Centroid(info.polygon);
     rooms << "  - id: " << info.id << "\n    floor: " << info.floor << "\n    type: \"" << info.type << "\"\n"
-          << "    area_m2: " << Number(std::round(Area(info.polygon) * 100) / 100) << "\n    goal: {x: " << Number(goal.x())
-          << ", y: " << Number(goal.y()) << ", yaw: " << Number(GoalYaw(goal, centroid)) << "}\n    polygon: [";
+          << "    area_m2: " << Number(std::round(Area(info.polygon) * 100) / 100)
+          << "\n    goal: {x: " << Number(goal.x()) << ", y: " << Number(goal.y())
+          << ", yaw: " << Number(GoalYaw(goal, centroid)) << "}\n    polygon: [";
     for (size_t k = 0; k < info.polygon.size(); ++k) {
       rooms << (k ? ", " : "") << "[" << Number(info.polygon[k].x()) << ", " << Number(info.polygon[k].y()) << "]";
     }
@@ -142,7 +149,7 @@ std::vector<std::filesystem::path> ExportSvg(const ServedMap& served, const std:
         x0 = std::min(x0, p.x()), y0 = std::min(y0, p.y()), x1 = std::max(x1, p.x()), y1 = std::max(y1, p.y());
       }
     }
-    if (x0 > x1) continue;  // a floor without rooms
+    if (x0 > x1) continue;                                                          // a floor without rooms
     const double pad = 0.5, w = x1 - x0 + 2 * pad, h = y1 - y0 + 2 * pad, px = 60;  // 60 px per metre
     std::ostringstream svg;
     svg << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << Number(std::round(w * px)) << "\" height=\""
@@ -171,7 +178,8 @@ std::vector<std::filesystem::path> ExportSvg(const ServedMap& served, const std:
       const RoomInfo& room = map.layout.rooms[i];
       if (room.floor != floor.index) continue;
       const Vec2 c = Centroid(room.polygon), g = map.rooms[i].goal;
-      svg << "<text x=\"" << Number(c.x()) << "\" y=\"" << Number(-c.y()) << "\" font-size=\"0.42\" text-anchor=\"middle\""
+      svg << "<text x=\"" << Number(c.x()) << "\" y=\"" << Number(-c.y())
+          << "\" font-size=\"0.42\" text-anchor=\"middle\""
           << " font-family=\"sans-serif\">" << room.id << " " << XmlEscape(room.type) << "</text>\n"
           << "<circle cx=\"" << Number(g.x()) << "\" cy=\"" << Number(-g.y()) << "\" r=\"0.12\" fill=\"#d00\"/>\n";
     }

@@ -80,7 +80,8 @@ QueryOptions ParseQueryBody(const json& body, size_t max_chars, std::string& ins
   if (*length > max_chars) {
     throw BadRequest{"'instruction' is longer than " + std::to_string(max_chars) + " characters", "instruction"};
   }
-  if (instruction.find_first_not_of(" \t\r\n") == std::string::npos) throw BadRequest{"'instruction' is empty", "instruction"};
+  if (instruction.find_first_not_of(" \t\r\n") == std::string::npos)
+    throw BadRequest{"'instruction' is empty", "instruction"};
   QueryOptions q;
   // A string field read by the library's own parser, whose error names the choices.
   const auto choice = [&](const char* field, const char* choices, auto parse, auto& into) {

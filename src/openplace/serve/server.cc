@@ -2,11 +2,11 @@
 
 #include <httplib.h>
 
+#include <sys/socket.h>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <limits>
-#include <sys/socket.h>
 #include <thread>
 
 #include "openplace/encode/lookup.h"
@@ -54,7 +54,8 @@ std::shared_ptr<const ServedMap> LoadServedMap(const std::filesystem::path& dir,
   auto served = std::make_shared<ServedMap>();
   served->dir = dir;
   served->name = std::filesystem::absolute(dir).lexically_normal().filename().string();
-  if (served->name.empty()) served->name = std::filesystem::absolute(dir).lexically_normal().parent_path().filename().string();
+  if (served->name.empty())
+    served->name = std::filesystem::absolute(dir).lexically_normal().parent_path().filename().string();
   served->map = ReadMap(dir);
   served->encoder = loader.encoder(served->map);
   if (auto c = loader.calibration(served->map)) {
@@ -80,7 +81,9 @@ ojson RoomsJson(const ServedMap& served) {
   const BuildingMap& map = served.map;
   ojson floors = ojson::array();
   for (const FloorInfo& f : map.layout.floors) {
-    floors.push_back({{"floor", f.index}, {"z_floor", f.z_floor}, {"z_ceiling", f.z_ceiling},
+    floors.push_back({{"floor", f.index},
+                      {"z_floor", f.z_floor},
+                      {"z_ceiling", f.z_ceiling},
                       {"overlay", served.overlays.count(f.index) > 0}});
   }
   ojson rooms = ojson::array();
@@ -96,14 +99,22 @@ ojson RoomsJson(const ServedMap& served) {
     ojson evidence = ojson::array();
     if (room.has_shape()) evidence.push_back("shape");
     if (room.embedding.informative()) evidence.push_back("views");
-    rooms.push_back({{"id", info.id}, {"floor", info.floor}, {"type", info.type},
-                     {"type_probabilities", probabilities}, {"evidence", evidence},
-                     {"area_m2", std::round(Area(info.polygon) * 100) / 100}, {"centroid", Point(Centroid(info.polygon))},
-                     {"goal", Point(room.goal)}, {"views", room.snapshots.size()}, {"polygon", polygon}});
+    rooms.push_back({{"id", info.id},
+                     {"floor", info.floor},
+                     {"type", info.type},
+                     {"type_probabilities", probabilities},
+                     {"evidence", evidence},
+                     {"area_m2", std::round(Area(info.polygon) * 100) / 100},
+                     {"centroid", Point(Centroid(info.polygon))},
+                     {"goal", Point(room.goal)},
+                     {"views", room.snapshots.size()},
+                     {"polygon", polygon}});
   }
   ojson doors = ojson::array();
   for (const DoorInfo& d : map.layout.doors) {
-    doors.push_back({{"floor", d.floor}, {"rooms", ojson::array({d.room_a, d.room_b})}, {"position", Point(d.position)},
+    doors.push_back({{"floor", d.floor},
+                     {"rooms", ojson::array({d.room_a, d.room_b})},
+                     {"position", Point(d.position)},
                      {"width", d.width}});
   }
   return {{"map", served.name}, {"typing", map.Typing()}, {"floors", floors}, {"doors", doors}, {"rooms", rooms}};
@@ -122,8 +133,11 @@ ojson RoomsGeoJson(const ServedMap& served, std::optional<int> floor) {
                         {"id", info.id},
                         {"geometry", {{"type", "Polygon"}, {"coordinates", ojson::array({ring})}}},
                         {"properties",
-                         {{"id", info.id}, {"floor", info.floor}, {"type", info.type},
-                          {"area_m2", std::round(Area(info.polygon) * 100) / 100}, {"goal", Point(map.rooms[i].goal)}}}});
+                         {{"id", info.id},
+                          {"floor", info.floor},
+                          {"type", info.type},
+                          {"area_m2", std::round(Area(info.polygon) * 100) / 100},
+                          {"goal", Point(map.rooms[i].goal)}}}});
   }
   ojson out = {{"type", "FeatureCollection"}, {"features", features}};
   if (floor) out["floor"] = *floor;
@@ -157,8 +171,8 @@ std::string Base64(const std::string& bytes) {
 }
 }  // namespace
 
-ojson ReportJson(const std::vector<std::shared_ptr<const ServedMap>>& maps, const std::vector<std::string>& instructions,
-                 int thumbnails) {
+ojson ReportJson(const std::vector<std::shared_ptr<const ServedMap>>& maps,
+                 const std::vector<std::string>& instructions, int thumbnails) {
   ojson out_maps = ojson::array();
   for (const auto& served : maps) {
     ojson rooms = RoomsJson(*served);
@@ -285,8 +299,8 @@ QueryServer::QueryServer(const std::vector<std::filesystem::path>& map_dirs, Map
   for (const auto& dir : map_dirs) {
     std::shared_ptr<const ServedMap> served = LoadServedMap(dir, loader_);
     if (maps_.count(served->name)) {
-      throw Error("serve: two maps are named '" + served->name + "' (" + maps_.at(served->name)->dir.string() + " and " +
-                  dir.string() + "); maps are named by their directory");
+      throw Error("serve: two maps are named '" + served->name + "' (" + maps_.at(served->name)->dir.string() +
+                  " and " + dir.string() + "); maps are named by their directory");
     }
     order_.push_back(served->name);
     maps_[served->name] = std::move(served);
@@ -465,7 +479,8 @@ void QueryServer::InstallGuards() {
   httplib::Server& s = *http_;
   s.set_pre_routing_handler([this](const httplib::Request& req, httplib::Response& res) {
     request_start = std::chrono::steady_clock::now();
-    if (options_.token.empty() || req.path == "/" || req.path == "/health") return httplib::Server::HandlerResponse::Unhandled;
+    if (options_.token.empty() || req.path == "/" || req.path == "/health")
+      return httplib::Server::HandlerResponse::Unhandled;
     const std::string header = req.get_header_value("Authorization");
     const std::string prefix = "Bearer ";
     const bool ok = header.size() > prefix.size() && header.compare(0, prefix.size(), prefix) == 0 &&
@@ -476,14 +491,18 @@ void QueryServer::InstallGuards() {
     return httplib::Server::HandlerResponse::Handled;
   });
   s.set_logger([](const httplib::Request& req, const httplib::Response& res) {
-    const auto us = std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::steady_clock::now() - request_start);
+    const auto us =
+        std::chrono::duration_cast<std::chrono::microseconds>(std::chrono::steady_clock::now() - request_start);
     Log(LogLevel::kInfo, req.method, " ", req.path, " ", res.status, " ", us.count(), " us");
   });
   s.set_error_handler([](const httplib::Request& req, httplib::Response& res) {
     if (!res.body.empty()) return;
-    if (res.status == 404) SendError(res, 404, "no route " + req.method + " " + req.path);
-    else if (res.status == 413) SendError(res, 413, "the request body is larger than the server accepts");
-    else SendError(res, res.status, "HTTP error " + std::to_string(res.status));
+    if (res.status == 404)
+      SendError(res, 404, "no route " + req.method + " " + req.path);
+    else if (res.status == 413)
+      SendError(res, 413, "the request body is larger than the server accepts");
+    else
+      SendError(res, res.status, "HTTP error " + std::to_string(res.status));
   });
 }
 
@@ -521,16 +540,21 @@ void QueryServer::InstallRoutes() {
   const MapHandler query = [this](const ServedMap& served, const httplib::Request& req, httplib::Response& res) {
     SendJson(res, 200, Query(served, ParseRequestBody(req.body)));
   };
-  s.Get("/", [](const httplib::Request&, httplib::Response& res) { res.set_content(MapPageHtml(), "text/html; charset=utf-8"); });
+  s.Get("/", [](const httplib::Request&, httplib::Response& res) {
+    res.set_content(MapPageHtml(), "text/html; charset=utf-8");
+  });
   s.Get("/health", [this](const httplib::Request&, httplib::Response& res) {
     SendJson(res, 200, {{"status", "ok"}, {"version", kVersion}, {"maps", All().size()}});
   });
   s.Get("/maps", [this](const httplib::Request&, httplib::Response& res) {
     ojson maps = ojson::array();
     for (const auto& served : All()) {
-      maps.push_back({{"name", served->name}, {"rooms", served->map.rooms.size()},
-                      {"floors", served->map.layout.floors.size()}, {"typing", served->map.Typing()},
-                      {"encoder", served->map.encoder.identity}, {"calibration", served->calibration_path},
+      maps.push_back({{"name", served->name},
+                      {"rooms", served->map.rooms.size()},
+                      {"floors", served->map.layout.floors.size()},
+                      {"typing", served->map.Typing()},
+                      {"encoder", served->map.encoder.identity},
+                      {"calibration", served->calibration_path},
                       {"source", served->map.source}});
     }
     SendJson(res, 200, {{"maps", maps}});

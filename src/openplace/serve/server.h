@@ -29,20 +29,20 @@ namespace httplib {
 class Server;
 struct Request;
 struct Response;
-}
+}  // namespace httplib
 
 namespace openplace {
 
 // One map as the server holds it: fused with its calibration and ready for
 // queries, with what its endpoints answer precomputed.
 struct ServedMap {
-  std::string name;               // the directory's name: /maps/<name>/...
+  std::string name;  // the directory's name: /maps/<name>/...
   std::filesystem::path dir;
   BuildingMap map;
   std::shared_ptr<const Encoder> encoder;
   std::optional<Calibration> calibration;  // none: only method top1 answers
   std::string calibration_path;
-  TypeTexts type_texts;           // what instructions are typed against
+  TypeTexts type_texts;                 // what instructions are typed against
   std::map<int, std::string> overlays;  // floor -> floor<K>_overlay.png bytes
 };
 
@@ -111,16 +111,16 @@ class FifoGate {
 };
 
 struct ServeOptions {
-  std::string host = "127.0.0.1";  // loopback by default
-  int port = 8080;                 // 0: any free port (BindToPort says which)
-  std::string token;               // required as "Authorization: Bearer TOKEN" when set
-  bool insecure = false;           // allow a non-loopback host without a token
-  int threads = 0;                 // connections served at once (a kept-alive one holds its thread); 0: 64
-  int compute_slots = 0;           // queries computed at once, in arrival order (FifoGate); 0: hardware threads
+  std::string host = "127.0.0.1";       // loopback by default
+  int port = 8080;                      // 0: any free port (BindToPort says which)
+  std::string token;                    // required as "Authorization: Bearer TOKEN" when set
+  bool insecure = false;                // allow a non-loopback host without a token
+  int threads = 0;                      // connections served at once (a kept-alive one holds its thread); 0: 64
+  int compute_slots = 0;                // queries computed at once, in arrival order (FifoGate); 0: hardware threads
   size_t text_cache_entries = 4096;     // embedded instructions kept
   size_t max_body_bytes = 16 * 1024;    // larger request bodies get 413
   size_t max_instruction_chars = 1000;  // longer instructions get 400
-  int read_timeout_s = 5;          // a client that sends nothing for this long is dropped
+  int read_timeout_s = 5;               // a client that sends nothing for this long is dropped
   int write_timeout_s = 5;
   int keep_alive_timeout_s = 5;
   // Throws Error: a host other than loopback without a token or `insecure`,
@@ -134,8 +134,8 @@ bool IsLoopbackHost(const std::string& host);
 bool ConstantTimeEquals(const std::string& a, const std::string& b);
 
 struct Route {
-  std::string method;   // "GET", "POST"
-  std::string path;     // OpenAPI style: /maps/{name}/query
+  std::string method;  // "GET", "POST"
+  std::string path;    // OpenAPI style: /maps/{name}/query
 };
 
 class QueryServer {

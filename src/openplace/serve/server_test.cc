@@ -52,7 +52,8 @@ void WriteTestMap(const fs::path& dir, int rooms) {
   map.posterior_types = map.vocabulary.types;
   map.layout.floors.push_back({0, 0.0, 2.7, {}});
   for (int r = 0; r < rooms; ++r) {
-    map.layout.rooms.push_back({r + 1, 0, r % 2 ? "bedroom" : "kitchen", {}, RectPolygon(4.0 * r, 0, 4.0 * r + 4, 4), {}});
+    map.layout.rooms.push_back(
+        {r + 1, 0, r % 2 ? "bedroom" : "kitchen", {}, RectPolygon(4.0 * r, 0, 4.0 * r + 4, 4), {}});
     MapRoom room;
     room.embedding.room_id = r + 1;
     room.embedding.representatives = EmbeddingMatrix::Zero(1, kDim);
@@ -82,7 +83,9 @@ struct Fixture {
     auto e = encoder;
     loader.encoder = [e](const BuildingMap&) { return e; };
     auto c = calibration;
-    loader.calibration = [c](const BuildingMap&) { return std::make_optional(std::make_pair(c, std::string("test.json"))); };
+    loader.calibration = [c](const BuildingMap&) {
+      return std::make_optional(std::make_pair(c, std::string("test.json")));
+    };
     return loader;
   }
 };
@@ -90,7 +93,8 @@ struct Fixture {
 // Starts `server` on a free loopback port; stops and joins on destruction.
 class Running {
  public:
-  explicit Running(QueryServer& server) : server_(server), port_(server.BindToPort()), thread_([&] { server_.Listen(); }) {
+  explicit Running(QueryServer& server)
+      : server_(server), port_(server.BindToPort()), thread_([&] { server_.Listen(); }) {
     for (int i = 0; i < 200 && !server_.IsRunning(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }
   ~Running() {
@@ -176,7 +180,8 @@ TEST(Serve, AnswersQueriesAsTheLibraryDoesAndListsRooms) {
   // Every listed route is one the server answers (whatever the answer).
   for (const Route& route : QueryServer::Routes()) {
     std::string path = route.path;
-    for (const auto& [param, value] : {std::pair<std::string, std::string>{"{name}", "home"}, {"{floor}", "0"}, {"{id}", "1"}, {"{view}", "0"}}) {
+    for (const auto& [param, value] :
+         {std::pair<std::string, std::string>{"{name}", "home"}, {"{floor}", "0"}, {"{id}", "1"}, {"{view}", "0"}}) {
       if (const size_t at = path.find(param); at != std::string::npos) path.replace(at, param.size(), value);
     }
     const auto r = route.method == "GET" ? c.Get(path.c_str())
@@ -229,7 +234,8 @@ TEST(Serve, BadRequestsGetAStatusAndNameTheField) {
   const auto ok = c.Post("/maps/flat/query", R"({"instruction": ")" + accented + R"("})", "application/json");
   EXPECT_EQ(ok->status, 200) << ok->body;
   // A body over 16 KiB is refused before it is parsed.
-  const auto big = c.Post("/maps/flat/query", R"({"instruction": ")" + std::string(20000, 'a') + R"("})", "application/json");
+  const auto big =
+      c.Post("/maps/flat/query", R"({"instruction": ")" + std::string(20000, 'a') + R"("})", "application/json");
   ASSERT_TRUE(big);
   EXPECT_EQ(big->status, 413);
   EXPECT_EQ(c.Post("/maps/other/query", R"({"instruction": "sleep"})", "application/json")->status, 404);
@@ -259,10 +265,12 @@ TEST(Serve, ATokenIsRequiredWhenSetAndOffLoopbackHosts) {
   httplib::Client c = running.Client();
   const std::string body = R"({"instruction": "sleep"})";
   EXPECT_EQ(c.Post("/query", body, "application/json")->status, 401);
-  EXPECT_EQ(c.Post("/query", httplib::Headers{{"Authorization", "Bearer wrong"}}, body, "application/json")->status, 401);
+  EXPECT_EQ(c.Post("/query", httplib::Headers{{"Authorization", "Bearer wrong"}}, body, "application/json")->status,
+            401);
   EXPECT_EQ(c.Post("/query", httplib::Headers{{"Authorization", "s3cret"}}, body, "application/json")->status, 401);
   EXPECT_EQ(c.Get("/maps")->status, 401);
-  EXPECT_EQ(c.Post("/query", httplib::Headers{{"Authorization", "Bearer s3cret"}}, body, "application/json")->status, 200);
+  EXPECT_EQ(c.Post("/query", httplib::Headers{{"Authorization", "Bearer s3cret"}}, body, "application/json")->status,
+            200);
   EXPECT_EQ(c.Get("/health")->status, 200);  // says nothing about the maps' contents
   EXPECT_EQ(c.Get("/")->status, 200);        // the page asks for the token
 }
@@ -342,7 +350,8 @@ TEST(Serve, ASecondServerOnAPortInUseIsRefusedAndABurstOfConnectionsIsAccepted) 
       c.set_connection_timeout(5, 0);
       const auto r = c.Get("/health");
       if (r && r->status == 200) ++ok;
-      const long ms = long(std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::steady_clock::now() - start).count());
+      const long ms =
+          long(std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::steady_clock::now() - start).count());
       long seen = slowest_ms.load();
       while (ms > seen && !slowest_ms.compare_exchange_weak(seen, ms)) {
       }

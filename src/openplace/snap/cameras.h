@@ -9,21 +9,21 @@
 namespace openplace {
 
 struct CameraPlacementOptions {
-  int views = 12;               // M cameras per room, evenly spaced in angle on the ellipse
-  double fov_deg = 90;          // horizontal field of view
+  int views = 12;                 // M cameras per room, evenly spaced in angle on the ellipse
+  double fov_deg = 90;            // horizontal field of view
   int width = 336, height = 336;  // image size in pixels
-  double clearance_m = 0.3;     // a camera keeps this far from the room outline and from any point
-  double shrink_step = 0.05;    // a blocked camera moves this fraction of its ray toward the centre per try
+  double clearance_m = 0.3;       // a camera keeps this far from the room outline and from any point
+  double shrink_step = 0.05;      // a blocked camera moves this fraction of its ray toward the centre per try
   void Check() const;
 };
 
 struct RoomCameras {
   std::vector<CameraPose> cameras;
-  OrientedRect box;         // minimum-area bounding box of the room polygon
-  Vec2 center{0, 0};        // what every camera looks at
-  double camera_z = 0;      // mid height between floor and ceiling
-  int moved = 0;            // cameras moved inward from the ellipse
-  int at_center = 0;        // cameras that found no free place and sit at the centre
+  OrientedRect box;     // minimum-area bounding box of the room polygon
+  Vec2 center{0, 0};    // what every camera looks at
+  double camera_z = 0;  // mid height between floor and ceiling
+  int moved = 0;        // cameras moved inward from the ellipse
+  int at_center = 0;    // cameras that found no free place and sit at the centre
 };
 
 // `blocked(p)` says whether a camera at p (at camera_z) would sit inside

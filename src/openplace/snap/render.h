@@ -19,10 +19,11 @@ struct RenderPoints {
 };
 
 struct RenderOptions {
-  double point_spacing_m = 0;   // typical distance between neighbouring points; 0 = estimate from the points
-  double splat_scale = 2.2;     // a splat covers splat_scale * spacing on the surface (random samples need > 1 to close holes)
-  int max_splat_px = 15;        // cap on the splat side near the camera
-  double near_m = 0.05;         // points closer than this along the view axis are dropped
+  double point_spacing_m = 0;  // typical distance between neighbouring points; 0 = estimate from the points
+  double splat_scale =
+      2.2;  // a splat covers splat_scale * spacing on the surface (random samples need > 1 to close holes)
+  int max_splat_px = 15;           // cap on the splat side near the camera
+  double near_m = 0.05;            // points closer than this along the view axis are dropped
   Rgb8 background{128, 128, 128};  // neutral grey where no point lands
   void Check() const;
 };

@@ -15,10 +15,10 @@ namespace openplace {
 struct SnapOptions {
   CameraPlacementOptions cameras;
   RenderOptions render;
-  double room_margin_m = 0.3;  // the room polygon grown by this (a wall's thickness) selects its points
-  double z_margin_m = 0.15;    // points this far below the floor or above the ceiling still count
-  bool remove_outliers = true; // drop isolated points before rendering (RemoveSparsePoints)
-  int threads = 0;             // 0 = all cores
+  double room_margin_m = 0.3;   // the room polygon grown by this (a wall's thickness) selects its points
+  double z_margin_m = 0.15;     // points this far below the floor or above the ceiling still count
+  bool remove_outliers = true;  // drop isolated points before rendering (RemoveSparsePoints)
+  int threads = 0;              // 0 = all cores
   ProgressCallback progress;
   void Check() const;
 };
@@ -27,8 +27,8 @@ struct RoomSnapshots {
   int room_id = 0;
   int floor = 0;
   RoomCameras cameras;
-  std::vector<View> views;   // one per camera, same order
-  size_t points = 0;         // points rendered
+  std::vector<View> views;  // one per camera, same order
+  size_t points = 0;        // points rendered
   double point_spacing_m = 0;
   std::vector<Eigen::Vector3f> positions;  // those points (for obstacle tests such as navigation goals)
 };
@@ -48,7 +48,7 @@ class RoomPointIndex {
   struct FloorBuckets {
     double origin_x = 0, origin_y = 0, cell_m = 0.1;
     int width = 0, height = 0;
-    std::vector<uint32_t> start;   // width * height + 1
+    std::vector<uint32_t> start;  // width * height + 1
     std::vector<uint32_t> points;
   };
   std::vector<FloorBuckets> floors_;  // parallel to layout.floors

@@ -6,8 +6,8 @@
 #include <set>
 
 #include "openplace/synth/synth.h"
-#include "openplace/util/error.h"
 #include "openplace/testing/test_util.h"
+#include "openplace/util/error.h"
 
 namespace openplace {
 namespace {
@@ -46,7 +46,8 @@ TEST(Cameras, BlockedCamerasMoveInwardUntilFree) {
   CameraPlacementOptions options;
   options.clearance_m = 0.3;
   // Furniture: everything with x > 4.5 is blocked.
-  const RoomCameras cams = PlaceCameras(room, 0.0, 2.6, [](const Vec2& p) { return p.x() > 4.5; }, options);
+  const RoomCameras cams = PlaceCameras(
+      room, 0.0, 2.6, [](const Vec2& p) { return p.x() > 4.5; }, options);
   int moved = 0;
   for (const CameraPose& c : cams.cameras) {
     const Vec2 p(c.position.x(), c.position.y());
@@ -58,7 +59,8 @@ TEST(Cameras, BlockedCamerasMoveInwardUntilFree) {
   EXPECT_GT(moved, 0);
   EXPECT_EQ(cams.moved, moved);
   // Nowhere free: every camera ends at the centre, said in the result.
-  const RoomCameras stuck = PlaceCameras(room, 0, 2.6, [](const Vec2&) { return true; }, options);
+  const RoomCameras stuck = PlaceCameras(
+      room, 0, 2.6, [](const Vec2&) { return true; }, options);
   EXPECT_EQ(stuck.at_center, 12);
 }
 
@@ -157,7 +159,8 @@ TEST(Snap, EveryRoomOfASyntheticBuildingGetsItsViews) {
   options.cameras.width = options.cameras.height = 64;
   std::set<int> seen;
   const auto wall = [&] {
-    for (const auto& [id, name] : scene.cloud.class_names) if (name == "wall") return id;
+    for (const auto& [id, name] : scene.cloud.class_names)
+      if (name == "wall") return id;
     return -1;
   }();
   RoomPointIndex index(scene.cloud, scene.truth, options.room_margin_m, options.z_margin_m);
@@ -168,7 +171,8 @@ TEST(Snap, EveryRoomOfASyntheticBuildingGetsItsViews) {
     // Its points lie within the grown polygon (grid cells are 0.1 m).
     for (const auto& p : index.Gather(*info).positions) {
       const Vec2 q(p.x(), p.y());
-      ASSERT_TRUE(PointInPolygon(info->polygon, q) || DistanceToBoundary(info->polygon, q) < options.room_margin_m + 0.15);
+      ASSERT_TRUE(PointInPolygon(info->polygon, q) ||
+                  DistanceToBoundary(info->polygon, q) < options.room_margin_m + 0.15);
     }
     size_t wall_pixels = 0, labelled = 0;
     for (const View& v : room.views) {

@@ -19,7 +19,7 @@ struct CameraPose {
   Eigen::Vector3d forward{1, 0, 0};  // unit
   double fov_deg = 90;               // horizontal field of view
   int width = 336, height = 336;
-  bool moved = false;                // moved inward from its place on the ellipse
+  bool moved = false;  // moved inward from its place on the ellipse
 };
 
 struct View {

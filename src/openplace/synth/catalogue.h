@@ -63,7 +63,7 @@ std::map<int32_t, std::string> ClassNames();
 // What a room of a type is furnished with, in placement order.
 struct FurnitureRule {
   std::string category;
-  float probability;   // chance of placing the first one
+  float probability;  // chance of placing the first one
   int min_count, max_count;
   std::string group_with;  // placed next to the last object of this category
 };

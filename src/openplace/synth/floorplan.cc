@@ -47,8 +47,9 @@ std::vector<std::string> DrawRoomTypes(int count, bool ground_floor, Rng& rng) {
   if (ground_floor && static_cast<int>(types.size()) < count) types.push_back("living room");
   if (static_cast<int>(types.size()) < count) types.push_back("bathroom");
   if (dwelling && count >= 7 && rng.Bernoulli(0.7)) types.push_back("dining room");
-  static const std::vector<std::pair<std::string, double>> weights = {
-      {"bedroom", 3.0}, {"office", 1.5}, {"bathroom", 1.0}, {"closet", 1.0}, {"laundry room", 0.5}, {"dining room", 0.2}};
+  static const std::vector<std::pair<std::string, double>> weights = {{"bedroom", 3.0},      {"office", 1.5},
+                                                                      {"bathroom", 1.0},     {"closet", 1.0},
+                                                                      {"laundry room", 0.5}, {"dining room", 0.2}};
   double total = 0;
   for (const auto& [t, w] : weights) total += w;
   while (static_cast<int>(types.size()) < count) {
@@ -126,8 +127,10 @@ void LayOutFloor(BuildingLayout& layout, int floor, const std::vector<std::strin
   std::vector<Column> columns;
   std::vector<std::string> smalls;
   for (size_t i = has_corridor ? 1 : 0; i < types.size(); ++i) {
-    if (IsSmall(types[i])) smalls.push_back(types[i]);
-    else columns.push_back({types[i], DrawArea(types[i], rng)});
+    if (IsSmall(types[i]))
+      smalls.push_back(types[i]);
+    else
+      columns.push_back({types[i], DrawArea(types[i], rng)});
   }
   for (const std::string& small : smalls) {
     // Attach to a big room with a free front or back corner, else stand alone.
@@ -298,7 +301,8 @@ void AddConnectingDoors(BuildingLayout& layout, const FloorPlanOptions& options,
           const auto wall = shared_wall.find({key.first, key.second});
           const double len = wall == shared_wall.end() ? 0.0 : wall->second.Length();
           if (!has_link && len < min_shared_m) continue;
-          const double score = (has_link ? 1000.0 : 0.0) + (from->type == "corridor" ? 100.0 : 0.0) + std::min(len, 4.0);
+          const double score =
+              (has_link ? 1000.0 : 0.0) + (from->type == "corridor" ? 100.0 : 0.0) + std::min(len, 4.0);
           if (score > best_score) {
             best_score = score;
             best_from = from;

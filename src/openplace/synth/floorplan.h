@@ -10,9 +10,9 @@
 namespace openplace::synth {
 
 struct FloorPlanOptions {
-  int floors = 1;                      // 1 to 4
-  int rooms_per_floor = 8;             // 4 to 30 (a corridor counts as a room)
-  double min_wall_height_m = 2.4;      // storey wall height drawn in this range
+  int floors = 1;                  // 1 to 4
+  int rooms_per_floor = 8;         // 4 to 30 (a corridor counts as a room)
+  double min_wall_height_m = 2.4;  // storey wall height drawn in this range
   double max_wall_height_m = 3.2;
   double slab_thickness_m = 0.3;       // between the ceiling of one floor and the next floor
   double open_plan_probability = 0.5;  // kitchen and dining room without a wall between them
@@ -30,8 +30,7 @@ BuildingLayout GenerateFloorPlan(const FloorPlanOptions& options, Rng& rng);
 // over rooms that share at least min_shared_m of wall, rooted at the corridor
 // (else the largest room); open-plan connections count as links. Throws
 // Error when some room cannot be reached.
-void AddConnectingDoors(BuildingLayout& layout, const FloorPlanOptions& options, Rng& rng,
-                        double min_shared_m = 1.3);
+void AddConnectingDoors(BuildingLayout& layout, const FloorPlanOptions& options, Rng& rng, double min_shared_m = 1.3);
 
 // Windows on exterior walls of rooms with an outside wall (not corridors or
 // closets); bathrooms get small high windows.

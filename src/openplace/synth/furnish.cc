@@ -21,9 +21,9 @@ namespace {
 struct Placed {
   ObjectInfo info;
   OrientedRect footprint;
-  bool flat = false;   // rugs: others may stand on them
-  Vec2 wall_u{0, 0};   // for wall objects: direction along the wall
-  Vec2 inward{0, 0};   // and the normal pointing into the room
+  bool flat = false;  // rugs: others may stand on them
+  Vec2 wall_u{0, 0};  // for wall objects: direction along the wall
+  Vec2 inward{0, 0};  // and the normal pointing into the room
 };
 
 OrientedRect Footprint(const ObjectInfo& o) {
@@ -106,8 +106,9 @@ class RoomFurnisher {
     ObjectInfo o;
     o.category = spec.name;
     o.room = room_.id;
-    o.size = Eigen::Vector3d(rng_.Uniform(spec.width_m.lo, spec.width_m.hi), rng_.Uniform(spec.depth_m.lo, spec.depth_m.hi),
-                             rng_.Uniform(spec.height_m.lo, spec.height_m.hi));
+    o.size =
+        Eigen::Vector3d(rng_.Uniform(spec.width_m.lo, spec.width_m.hi), rng_.Uniform(spec.depth_m.lo, spec.depth_m.hi),
+                        rng_.Uniform(spec.height_m.lo, spec.height_m.hi));
     o.center.z() = z_floor_ + o.size.z() / 2;
     return o;
   }

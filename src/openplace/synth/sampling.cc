@@ -105,7 +105,8 @@ void SampleSolid(const FloorScene& fs, int index, double density, double noise, 
         const uint64_t n = CountFor(f.area, density, rng);
         const Eigen::Vector3f nw = s.ToWorldDirection(f.normal);
         for (uint64_t k = 0; k < n; ++k) {
-          const Eigen::Vector3f l = f.origin + static_cast<float>(rng.Uniform()) * f.e1 + static_cast<float>(rng.Uniform()) * f.e2;
+          const Eigen::Vector3f l =
+              f.origin + static_cast<float>(rng.Uniform()) * f.e1 + static_cast<float>(rng.Uniform()) * f.e2;
           emit(s.center + s.ToWorldDirection(l), nw);
         }
       }
@@ -124,7 +125,8 @@ void SampleSolid(const FloorScene& fs, int index, double density, double noise, 
         const uint64_t cap = CountFor(M_PI * r * r, density, rng);
         for (uint64_t k = 0; k < cap; ++k) {
           const double rr = r * std::sqrt(rng.Uniform()), a = rng.Uniform(0, 2 * M_PI);
-          const Eigen::Vector3f l(static_cast<float>(rr * std::cos(a)), static_cast<float>(rr * std::sin(a)), sign * hz);
+          const Eigen::Vector3f l(static_cast<float>(rr * std::cos(a)), static_cast<float>(rr * std::sin(a)),
+                                  sign * hz);
           emit(s.center + s.ToWorldDirection(l), Eigen::Vector3f(0, 0, static_cast<float>(sign)));
         }
       }
@@ -141,7 +143,8 @@ void SampleSolid(const FloorScene& fs, int index, double density, double noise, 
           const Vec2 q(rng.Uniform(b.min.x(), b.max.x()), rng.Uniform(b.min.y(), b.max.y()));
           if (!PointInPolygon(poly, q)) continue;
           ++k;
-          emit(Eigen::Vector3f(static_cast<float>(q.x()), static_cast<float>(q.y()), z), Eigen::Vector3f(0, 0, static_cast<float>(sign)));
+          emit(Eigen::Vector3f(static_cast<float>(q.x()), static_cast<float>(q.y()), z),
+               Eigen::Vector3f(0, 0, static_cast<float>(sign)));
         }
       }
       break;
@@ -154,7 +157,8 @@ struct Station {
   Eigen::Vector3f position;
 };
 
-std::vector<Station> PlaceStations(const Scene& scene, const BuildingLayout& layout, const SamplingOptions& options, uint64_t seed) {
+std::vector<Station> PlaceStations(const Scene& scene, const BuildingLayout& layout, const SamplingOptions& options,
+                                   uint64_t seed) {
   std::vector<Station> stations;
   for (size_t fi = 0; fi < scene.floors.size(); ++fi) {
     const FloorScene& fs = scene.floors[fi];
@@ -162,7 +166,8 @@ std::vector<Station> PlaceStations(const Scene& scene, const BuildingLayout& lay
       if (room.floor != fs.floor_index) continue;
       Rng rng(DeriveSeed(seed, 0x57A7u + static_cast<uint64_t>(room.id)));
       const double area = Area(room.polygon);
-      const int count = std::clamp(static_cast<int>(std::lround(area / options.station_area_m2)), 1, options.max_stations_per_room);
+      const int count =
+          std::clamp(static_cast<int>(std::lround(area / options.station_area_m2)), 1, options.max_stations_per_room);
       const Box2 box = Bounds(room.polygon);
       int placed = 0;
       // Relax the clearances step by step so that tiny rooms still get a station.
@@ -170,8 +175,10 @@ std::vector<Station> PlaceStations(const Scene& scene, const BuildingLayout& lay
         for (int attempt = 0; attempt < 300 && placed < count; ++attempt) {
           const Vec2 q(rng.Uniform(box.min.x(), box.max.x()), rng.Uniform(box.min.y(), box.max.y()));
           if (!PointInPolygon(room.polygon, q) || DistanceToBoundary(room.polygon, q) < wall_margin) continue;
-          const float z = static_cast<float>(fs.z_floor + rng.Uniform(options.scanner_min_height_m, options.scanner_max_height_m));
-          const Eigen::Vector3f p(static_cast<float>(q.x()), static_cast<float>(q.y()), std::min(z, static_cast<float>(fs.z_ceiling - 0.2)));
+          const float z =
+              static_cast<float>(fs.z_floor + rng.Uniform(options.scanner_min_height_m, options.scanner_max_height_m));
+          const Eigen::Vector3f p(static_cast<float>(q.x()), static_cast<float>(q.y()),
+                                  std::min(z, static_cast<float>(fs.z_ceiling - 0.2)));
           // Not inside or right above furniture: clear vertical line to the floor.
           bool blocked = false;
           for (float dz = 0.05f; p.z() - dz > fs.z_floor + 0.3f && !blocked; dz += 0.1f) {
@@ -202,8 +209,8 @@ void ScanStation(const FloorScene& fs, const Station& st, uint64_t rays, const S
     for (uint64_t c = 0; c < cols; ++c) {
       const double el = el_min + (r + rng.Uniform()) * d_el;
       const double az = az0 + (c + rng.Uniform()) * d_az;
-      const Eigen::Vector3f dir(static_cast<float>(std::cos(el) * std::cos(az)), static_cast<float>(std::cos(el) * std::sin(az)),
-                                static_cast<float>(std::sin(el)));
+      const Eigen::Vector3f dir(static_cast<float>(std::cos(el) * std::cos(az)),
+                                static_cast<float>(std::cos(el) * std::sin(az)), static_cast<float>(std::sin(el)));
       const auto hit = fs.Cast(st.position, dir, static_cast<float>(options.max_range_m), stamp, ray_id);
       if (!hit) continue;
       const Solid& s = fs.solids[hit->solid];
@@ -259,7 +266,8 @@ PointCloud Concatenate(std::vector<PointCloud>& parts) {
 PointCloud SampleUniform(const Scene& scene, double density, const SamplingOptions& options, uint64_t seed) {
   std::vector<std::pair<int, int>> items;  // (floor, solid)
   for (size_t f = 0; f < scene.floors.size(); ++f)
-    for (size_t s = 0; s < scene.floors[f].solids.size(); ++s) items.emplace_back(static_cast<int>(f), static_cast<int>(s));
+    for (size_t s = 0; s < scene.floors[f].solids.size(); ++s)
+      items.emplace_back(static_cast<int>(f), static_cast<int>(s));
   std::vector<PointCloud> parts(items.size());
   std::atomic<size_t> done{0};
   ParallelFor(items.size(), options.threads, [&](size_t i) {
@@ -284,8 +292,8 @@ PointCloud SampleUniform(const Scene& scene, double density, const SamplingOptio
   return cloud;
 }
 
-PointCloud SampleScanner(const Scene& scene, const BuildingLayout& layout, uint64_t target, const SamplingOptions& options,
-                         uint64_t seed) {
+PointCloud SampleScanner(const Scene& scene, const BuildingLayout& layout, uint64_t target,
+                         const SamplingOptions& options, uint64_t seed) {
   const std::vector<Station> stations = PlaceStations(scene, layout, options, seed);
   Require(!stations.empty(), "no room has space for a scanner station");
   auto scan = [&](uint64_t rays_per_station, uint64_t stream) {
@@ -326,11 +334,13 @@ double SampleableArea(const Scene& scene) {
   return area;
 }
 
-PointCloud SampleScene(const Scene& scene, const BuildingLayout& layout, const SamplingOptions& options, uint64_t seed) {
+PointCloud SampleScene(const Scene& scene, const BuildingLayout& layout, const SamplingOptions& options,
+                       uint64_t seed) {
   options.Check();
   const double area = SampleableArea(scene);
-  const uint64_t target = options.target_points > 0 ? options.target_points
-                                                    : static_cast<uint64_t>(std::max(1.0, area * options.density_per_m2 * 0.5));
+  const uint64_t target = options.target_points > 0
+                              ? options.target_points
+                              : static_cast<uint64_t>(std::max(1.0, area * options.density_per_m2 * 0.5));
   PointCloud cloud;
   Rng rng(DeriveSeed(seed, 0x5ABu));
   if (options.mode == SamplingMode::kUniform) {

@@ -21,14 +21,14 @@ struct SamplingOptions {
   double density_per_m2 = 400.0;
   // When > 0, the cloud is scaled to exactly this many points.
   uint64_t target_points = 0;
-  double noise_m = 0.005;            // Gaussian noise, per axis
-  double outlier_fraction = 0.001;   // scanner: mixed-pixel ghosts; uniform: stray points
-  double station_area_m2 = 18.0;     // one scanner station per this much room area
+  double noise_m = 0.005;           // Gaussian noise, per axis
+  double outlier_fraction = 0.001;  // scanner: mixed-pixel ghosts; uniform: stray points
+  double station_area_m2 = 18.0;    // one scanner station per this much room area
   int max_stations_per_room = 4;
   double scanner_min_height_m = 1.1;
   double scanner_max_height_m = 1.7;
   double max_range_m = 30.0;
-  int threads = 0;                   // 0: all cores
+  int threads = 0;  // 0: all cores
   ProgressCallback progress;
   void Check() const;
 };

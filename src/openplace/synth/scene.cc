@@ -13,8 +13,10 @@
 namespace openplace::synth {
 
 void SceneOptions::Check() const {
-  Require(interior_wall_thickness_m >= 0.05 && interior_wall_thickness_m <= 0.5, "interior wall thickness must be in [0.05, 0.5] m");
-  Require(exterior_wall_thickness_m >= 0.05 && exterior_wall_thickness_m <= 0.6, "exterior wall thickness must be in [0.05, 0.6] m");
+  Require(interior_wall_thickness_m >= 0.05 && interior_wall_thickness_m <= 0.5,
+          "interior wall thickness must be in [0.05, 0.5] m");
+  Require(exterior_wall_thickness_m >= 0.05 && exterior_wall_thickness_m <= 0.6,
+          "exterior wall thickness must be in [0.05, 0.6] m");
   Require(grid_cell_m >= 0.1 && grid_cell_m <= 5, "grid cell must be in [0.1, 5] m");
 }
 
@@ -97,9 +99,12 @@ bool Intersect(const Solid& s, const std::vector<Polygon2>& polys, const Eigen::
     case Solid::Shape::kSlab: {
       const float zlo = s.center.z() - s.half.z(), zhi = s.center.z() + s.half.z();
       float zc;
-      if (o.z() > zhi && d.z() < 0) zc = zhi;
-      else if (o.z() < zlo && d.z() > 0) zc = zlo;
-      else return false;
+      if (o.z() > zhi && d.z() < 0)
+        zc = zhi;
+      else if (o.z() < zlo && d.z() > 0)
+        zc = zlo;
+      else
+        return false;
       const float t = (zc - o.z()) / d.z();
       if (t <= kEps) return false;
       const Vec2 p(o.x() + t * d.x(), o.y() + t * d.y());
@@ -242,7 +247,8 @@ bool FloorScene::InsideAnySolid(const Eigen::Vector3f& p, float depth, int excep
     if (si == except) continue;
     const Solid& s = solids[si];
     if (s.shape == Solid::Shape::kSlab) {
-      if (std::abs(p.z() - s.center.z()) < s.half.z() - depth && PointInPolygon(slab_polygons[s.slab_polygon], Vec2(p.x(), p.y()))) {
+      if (std::abs(p.z() - s.center.z()) < s.half.z() - depth &&
+          PointInPolygon(slab_polygons[s.slab_polygon], Vec2(p.x(), p.y()))) {
         return true;
       }
       continue;
@@ -260,7 +266,8 @@ bool FloorScene::InsideAnySolid(const Eigen::Vector3f& p, float depth, int excep
 
 float DistanceToSurface(const Solid& s, const std::vector<Polygon2>& polys, const Eigen::Vector3f& p) {
   if (s.shape == Solid::Shape::kSlab) {
-    const float dz = std::min(std::abs(p.z() - (s.center.z() + s.half.z())), std::abs(p.z() - (s.center.z() - s.half.z())));
+    const float dz =
+        std::min(std::abs(p.z() - (s.center.z() + s.half.z())), std::abs(p.z() - (s.center.z() - s.half.z())));
     const Vec2 q(p.x(), p.y());
     if (PointInPolygon(polys[s.slab_polygon], q)) return dz;
     const double b = DistanceToBoundary(polys[s.slab_polygon], q);
@@ -283,7 +290,9 @@ float DistanceToSurface(const Solid& s, const std::vector<Polygon2>& polys, cons
 namespace {
 
 Rgb8 Vary(Rgb8 base, Rng& rng, int amount) {
-  auto ch = [&](uint8_t v) { return static_cast<uint8_t>(std::clamp(static_cast<int>(v) + rng.Int(-amount, amount), 0, 255)); };
+  auto ch = [&](uint8_t v) {
+    return static_cast<uint8_t>(std::clamp(static_cast<int>(v) + rng.Int(-amount, amount), 0, 255));
+  };
   return {ch(base.r), ch(base.g), ch(base.b)};
 }
 
@@ -297,8 +306,10 @@ Solid MakeBox(const Vec2& center_xy, double z0, double z1, double half_len, doub
               int instance, Rgb8 color) {
   Solid s;
   s.shape = Solid::Shape::kBox;
-  s.center = Eigen::Vector3f(static_cast<float>(center_xy.x()), static_cast<float>(center_xy.y()), static_cast<float>(0.5 * (z0 + z1)));
-  s.half = Eigen::Vector3f(static_cast<float>(half_len), static_cast<float>(half_depth), static_cast<float>(0.5 * (z1 - z0)));
+  s.center = Eigen::Vector3f(static_cast<float>(center_xy.x()), static_cast<float>(center_xy.y()),
+                             static_cast<float>(0.5 * (z0 + z1)));
+  s.half = Eigen::Vector3f(static_cast<float>(half_len), static_cast<float>(half_depth),
+                           static_cast<float>(0.5 * (z1 - z0)));
   s.cos_yaw = static_cast<float>(std::cos(yaw));
   s.sin_yaw = static_cast<float>(std::sin(yaw));
   s.label = label;
@@ -333,8 +344,8 @@ std::vector<std::pair<double, double>> SolidSpans(const std::vector<Opening>& op
 namespace {
 
 // The openings (closed doors, windows) cut into one wall piece, and their frames.
-void PieceOpenings(const WallPiece& piece, const BuildingLayout& layout, const FloorInfo& floor, double t, int32_t instance,
-                   Rng& color_rng, std::vector<Opening>& openings, std::vector<Solid>& frames) {
+void PieceOpenings(const WallPiece& piece, const BuildingLayout& layout, const FloorInfo& floor, double t,
+                   int32_t instance, Rng& color_rng, std::vector<Opening>& openings, std::vector<Solid>& frames) {
   const double height = floor.z_ceiling - floor.z_floor;
   const double len = piece.Length();
   const Vec2 u = (piece.b - piece.a) / len;
@@ -342,8 +353,8 @@ void PieceOpenings(const WallPiece& piece, const BuildingLayout& layout, const F
   const Rgb8 frame_color = Vary({235, 232, 225}, color_rng, 8);
   auto add_frame = [&](double u0, double u1, double z0, double z1, double depth, int label) {
     const Vec2 c = piece.a + u * (0.5 * (u0 + u1));
-    frames.push_back(MakeBox(c, floor.z_floor + z0, floor.z_floor + z1, 0.5 * (u1 - u0), 0.5 * depth, yaw, label, instance,
-                             frame_color));
+    frames.push_back(MakeBox(c, floor.z_floor + z0, floor.z_floor + z1, 0.5 * (u1 - u0), 0.5 * depth, yaw, label,
+                             instance, frame_color));
   };
   for (const DoorInfo& d : layout.doors) {
     if (d.floor != floor.index || d.open) continue;
@@ -407,8 +418,8 @@ void AddWalls(const BuildingLayout& layout, const FloorInfo& floor, const SceneO
       const double a = cuts[k], b = cuts[k + 1];
       if (b - a < 1e-4) continue;
       for (const auto& [z0, z1] : SolidSpans(openings, 0.5 * (a + b), height)) {
-        Solid s = MakeBox(piece.a + u * (0.5 * (a + b)), floor.z_floor + z0, floor.z_floor + z1, 0.5 * (b - a), t / 2, yaw,
-                          kClassWall, wall_instance, paint);
+        Solid s = MakeBox(piece.a + u * (0.5 * (a + b)), floor.z_floor + z0, floor.z_floor + z1, 0.5 * (b - a), t / 2,
+                          yaw, kClassWall, wall_instance, paint);
         s.sample_bottom = z0 > 1e-6;  // the underside of a lintel is visible
         s.sample_top = z1 < height - 1e-6 || !options.ceiling;
         fs.solids.push_back(s);

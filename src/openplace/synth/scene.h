@@ -6,8 +6,8 @@
 #include <Eigen/Core>
 #include <cstdint>
 #include <map>
-#include <string>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "openplace/io/layout.h"
@@ -21,8 +21,8 @@ struct Solid {
   Eigen::Vector3f center{0, 0, 0};
   Eigen::Vector3f half{0, 0, 0};  // box: half extents in its frame; cylinder: (r, r, half height)
   float cos_yaw = 1, sin_yaw = 0;
-  int slab_polygon = -1;          // slab: index into FloorScene::slab_polygons; z range from center/half
-  bool sample_top = true;         // faces that can be seen (uniform sampling)
+  int slab_polygon = -1;   // slab: index into FloorScene::slab_polygons; z range from center/half
+  bool sample_top = true;  // faces that can be seen (uniform sampling)
   bool sample_bottom = true;
   int32_t label = 0;
   int32_t instance = 0;

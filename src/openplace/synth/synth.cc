@@ -34,8 +34,9 @@ void CompleteLayout(BuildingLayout& layout, const FloorPlanOptions& plan, Rng& r
   for (const RoomInfo& r : layout.rooms) {
     for (const Vec2& v : r.polygon) {
       Require(std::abs(v.x()) <= 1e5 && std::abs(v.y()) <= 1e5,
-              "layout room " + std::to_string(r.id) + " lies more than 100 km from the origin; synth needs the layout "
-              "re-centred near (0, 0)");
+              "layout room " + std::to_string(r.id) +
+                  " lies more than 100 km from the origin; synth needs the layout "
+                  "re-centred near (0, 0)");
     }
     Require(Area(r.polygon) <= 1e6, "layout room " + std::to_string(r.id) + " is larger than 1 km^2");
   }
@@ -49,7 +50,8 @@ void CompleteLayout(BuildingLayout& layout, const FloorPlanOptions& plan, Rng& r
       Log(LogLevel::kInfo, "layout gives no heights for floor ", f, "; using z ", z, " to ", z + 2.7, " m");
     }
   }
-  std::sort(layout.floors.begin(), layout.floors.end(), [](const FloorInfo& a, const FloorInfo& b) { return a.index < b.index; });
+  std::sort(layout.floors.begin(), layout.floors.end(),
+            [](const FloorInfo& a, const FloorInfo& b) { return a.index < b.index; });
   for (RoomInfo& r : layout.rooms) {
     if (r.type.empty()) r.type = "room";
     MakeCounterClockwise(r.polygon);
@@ -138,7 +140,8 @@ void AddStairs(BuildingLayout& layout) {
   for (const RoomInfo& r : layout.rooms) {
     if (r.floor != ground.index) continue;
     const bool corridor = r.type == "corridor", best_corridor = room && room->type == "corridor";
-    if (!room || corridor > best_corridor || (corridor == best_corridor && Area(r.polygon) > Area(room->polygon))) room = &r;
+    if (!room || corridor > best_corridor || (corridor == best_corridor && Area(r.polygon) > Area(room->polygon)))
+      room = &r;
   }
   if (!room) return;
   const Box2 box = Bounds(room->polygon);
@@ -147,7 +150,8 @@ void AddStairs(BuildingLayout& layout) {
   const double run = along_x ? size.x() : size.y(), across = along_x ? size.y() : size.x();
   const double rise = 0.18, going = 0.28, width = std::min(1.0, 0.45 * across);
   const double storey = ground.z_ceiling - ground.z_floor;
-  const int steps = std::min(static_cast<int>(std::floor((storey - 0.3) / rise)), static_cast<int>((run - 0.6) / going));
+  const int steps =
+      std::min(static_cast<int>(std::floor((storey - 0.3) / rise)), static_cast<int>((run - 0.6) / going));
   int next_id = 1;
   for (const ObjectInfo& o : layout.objects) next_id = std::max(next_id, o.id + 1);
   for (int i = 0; i < steps; ++i) {
@@ -178,10 +182,12 @@ void AddKitchenCounters(BuildingLayout& layout) {
     // The opening lies on a shared wall; its direction is the one along which
     // the opening's centre sits on the kitchen's bounding box edge.
     const Box2 box = Bounds(kitchen->polygon);
-    const bool vertical_wall = std::min(std::abs(d.position.x() - box.min.x()), std::abs(d.position.x() - box.max.x())) <
-                               std::min(std::abs(d.position.y() - box.min.y()), std::abs(d.position.y() - box.max.y()));
+    const bool vertical_wall =
+        std::min(std::abs(d.position.x() - box.min.x()), std::abs(d.position.x() - box.max.x())) <
+        std::min(std::abs(d.position.y() - box.min.y()), std::abs(d.position.y() - box.max.y()));
     const Vec2 centre = Centroid(kitchen->polygon);
-    const Vec2 inward = vertical_wall ? Vec2(centre.x() > d.position.x() ? 1 : -1, 0) : Vec2(0, centre.y() > d.position.y() ? 1 : -1);
+    const Vec2 inward =
+        vertical_wall ? Vec2(centre.x() > d.position.x() ? 1 : -1, 0) : Vec2(0, centre.y() > d.position.y() ? 1 : -1);
     ObjectInfo counter;
     counter.id = next_id++;
     counter.room = kitchen->id;
@@ -239,8 +245,10 @@ SynthResult Synthesize(const SynthOptions& options, const BuildingLayout* layout
   result.truth.metadata["seed"] = options.seed;
   result.truth.metadata["sampling"] = options.sampling.mode == SamplingMode::kScanner ? "scanner" : "uniform";
   result.truth.metadata["points"] = result.cloud.size();
-  result.truth.metadata["interior_wall_thickness_m"] = std::round(scene_options.interior_wall_thickness_m * 1000) / 1000;
-  result.truth.metadata["exterior_wall_thickness_m"] = std::round(scene_options.exterior_wall_thickness_m * 1000) / 1000;
+  result.truth.metadata["interior_wall_thickness_m"] =
+      std::round(scene_options.interior_wall_thickness_m * 1000) / 1000;
+  result.truth.metadata["exterior_wall_thickness_m"] =
+      std::round(scene_options.exterior_wall_thickness_m * 1000) / 1000;
   result.truth.metadata["ceiling"] = options.ceiling;
   if (options.upper_floor_share < 1.0) result.truth.metadata["upper_floor_share"] = options.upper_floor_share;
   if (options.stairs) result.truth.metadata["stairs"] = true;

@@ -16,7 +16,7 @@ namespace openplace::synth {
 
 struct SynthOptions {
   uint64_t seed = 1;
-  FloorPlanOptions plan;          // used when no layout is given
+  FloorPlanOptions plan;  // used when no layout is given
   SamplingOptions sampling;
   bool ceiling = true;
   // Wall thicknesses; negative: drawn from the seed (interior 0.1-0.18 m,

@@ -119,7 +119,8 @@ TEST(FloorPlan, ManySeedsTileReachAndUseTheRoomVocabulary) {
         l_shaped += r.polygon.size() > 4;
         if (r.type == "bathroom" || r.type == "closet") {
           const Box2 b = Bounds(r.polygon);
-          EXPECT_LT(Area(r.polygon), 12.0) << "seed " << seed << " " << r.type << " " << b.Width() << " x " << b.Height();
+          EXPECT_LT(Area(r.polygon), 12.0)
+              << "seed " << seed << " " << r.type << " " << b.Width() << " x " << b.Height();
         }
       }
       EXPECT_EQ(rooms, options.rooms_per_floor) << "seed " << seed;
@@ -188,7 +189,8 @@ void ExpectPointsOnLabelledSurfaces(SamplingMode mode) {
     bool found = false;
     for (const FloorScene& fs : scene.floors) {
       for (const Solid& s : fs.solids) {
-        if (s.label == label && s.instance == result.cloud.instances[i] && DistanceToSurface(s, fs.slab_polygons, p) < 2e-3f) {
+        if (s.label == label && s.instance == result.cloud.instances[i] &&
+            DistanceToSurface(s, fs.slab_polygons, p) < 2e-3f) {
           found = true;
           break;
         }
@@ -272,7 +274,7 @@ TEST(Synth, LayoutRoundTripRebuildsTheSameRooms) {
     EXPECT_EQ(second.truth.rooms[i].type, first.truth.rooms[i].type);
     EXPECT_NEAR(Area(second.truth.rooms[i].polygon), Area(first.truth.rooms[i].polygon), 1e-2);
   }
-  EXPECT_EQ(second.truth.doors.size(), first.truth.doors.size());   // no door had to be added
+  EXPECT_EQ(second.truth.doors.size(), first.truth.doors.size());      // no door had to be added
   EXPECT_EQ(second.truth.objects.size(), first.truth.objects.size());  // objects kept, not re-drawn
   EXPECT_EQ(second.cloud.size(), 20000u);
 }
@@ -324,7 +326,7 @@ TEST(Walls, InteriorPiecesAreSharedExteriorPiecesAreNot) {
   const auto pieces = WallPieces(layout, 0);
   double interior = 0, exterior = 0;
   for (const WallPiece& p : pieces) (p.exterior() ? exterior : interior) += p.Length();
-  EXPECT_NEAR(interior, 3 + 4 + 2, 1e-9);   // a|b, a|c, b|c
+  EXPECT_NEAR(interior, 3 + 4 + 2, 1e-9);    // a|b, a|c, b|c
   EXPECT_NEAR(exterior, 2 * (6 + 5), 1e-9);  // the outline
   EXPECT_NEAR(SharedBoundary(layout.rooms[0].polygon, layout.rooms[2].polygon).front().Length(), 4.0, 1e-9);
 }

@@ -11,13 +11,20 @@ namespace openplace::synth {
 
 Rgb8 ClassColor(int32_t label) {
   switch (label) {
-    case kClassUnknown: return {220, 30, 30};
-    case kClassWall: return {20, 20, 20};
-    case kClassFloor: return {215, 215, 210};
-    case kClassCeiling: return {250, 250, 250};
-    case kClassDoorFrame: return {140, 90, 40};
-    case kClassWindow: return {60, 170, 230};
-    default: break;
+    case kClassUnknown:
+      return {220, 30, 30};
+    case kClassWall:
+      return {20, 20, 20};
+    case kClassFloor:
+      return {215, 215, 210};
+    case kClassCeiling:
+      return {250, 250, 250};
+    case kClassDoorFrame:
+      return {140, 90, 40};
+    case kClassWindow:
+      return {60, 170, 230};
+    default:
+      break;
   }
   return DistinctColor(label, 40, 180);  // objects
 }
@@ -36,7 +43,8 @@ Image8 RenderTopDown(const PointCloud& cloud, const BuildingLayout& truth, int f
   Require(box.max.x() > box.min.x(), "floor has no rooms");
   box.min.array() -= 0.5;
   box.max.array() += 0.5;
-  const int w = static_cast<int>(std::ceil(box.Width() / cell_m)), h = static_cast<int>(std::ceil(box.Height() / cell_m));
+  const int w = static_cast<int>(std::ceil(box.Width() / cell_m)),
+            h = static_cast<int>(std::ceil(box.Height() / cell_m));
   Require(int64_t(w) * h < 100'000'000, "top-down image too large");
   Image8 image(w, h, 3, 255);
   std::vector<float> top(size_t(w) * h, -std::numeric_limits<float>::infinity());

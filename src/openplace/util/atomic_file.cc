@@ -87,7 +87,6 @@ void WriteFileAtomically(const std::filesystem::path& path, std::string_view con
   file.Commit();
 }
 
-
 void RemoveStaleTemporaries(const std::filesystem::path& parent, const std::string& name) {
   for (const char* kind : {".tmp-", ".old-"}) RemoveEntriesOfDeadProcesses(parent, "." + name + kind);
 }

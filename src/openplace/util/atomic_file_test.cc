@@ -9,8 +9,8 @@
 #include <string>
 #include <vector>
 
-#include "openplace/util/error.h"
 #include "openplace/testing/test_util.h"
+#include "openplace/util/error.h"
 
 namespace openplace {
 namespace {
@@ -48,16 +48,17 @@ long DeadPid() {
 TEST(AtomicFile, TemporariesOfKilledRunsAreRemovedByTheNextWrite) {
   const fs::path dir = TempDir();
   const std::string dead = std::to_string(DeadPid()), alive = std::to_string(long(::getppid()));
-  for (const std::string& name : {"a.txt.tmp-" + dead + "-0", "a.txt.tmp-" + alive + "-3", "b.txt.tmp-" + dead + "-1"}) {
+  for (const std::string& name :
+       {"a.txt.tmp-" + dead + "-0", "a.txt.tmp-" + alive + "-3", "b.txt.tmp-" + dead + "-1"}) {
     testing_util::WriteBytes(dir / name, "left by a run");
   }
   fs::create_directories(dir / (".map.tmp-" + dead + "-2"));
   fs::create_directories(dir / (".map.old-" + dead + "-0"));
   fs::create_directories(dir / (".map.tmp-" + alive + "-0"));
   WriteFileAtomically(dir / "a.txt", "new");
-  EXPECT_FALSE(fs::exists(dir / ("a.txt.tmp-" + dead + "-0")));   // its process is gone
-  EXPECT_TRUE(fs::exists(dir / ("a.txt.tmp-" + alive + "-3")));   // still running: maybe writing now
-  EXPECT_TRUE(fs::exists(dir / ("b.txt.tmp-" + dead + "-1")));    // another file's: its own write removes it
+  EXPECT_FALSE(fs::exists(dir / ("a.txt.tmp-" + dead + "-0")));  // its process is gone
+  EXPECT_TRUE(fs::exists(dir / ("a.txt.tmp-" + alive + "-3")));  // still running: maybe writing now
+  EXPECT_TRUE(fs::exists(dir / ("b.txt.tmp-" + dead + "-1")));   // another file's: its own write removes it
   RemoveStaleTemporaries(dir, "map");
   EXPECT_FALSE(fs::exists(dir / (".map.tmp-" + dead + "-2")));
   EXPECT_FALSE(fs::exists(dir / (".map.old-" + dead + "-0")));
@@ -109,7 +110,8 @@ TEST(ReplaceDirectory, NewOutputReplacesTheOldWholeAndFailuresLeaveItAsItWas) {
   const fs::path home = root / "home";
   fs::create_directories(home);
   WriteFileAtomically(home / "thesis.tex", "years of work");
-  testing_util::ExpectFileError([&] { ReplaceDirectory(home, "rooms.json", write({"rooms.json"})); }, "not an earlier output");
+  testing_util::ExpectFileError([&] { ReplaceDirectory(home, "rooms.json", write({"rooms.json"})); },
+                                "not an earlier output");
   EXPECT_EQ(Names(home), (std::vector<std::string>{"thesis.tex"}));
   // An empty folder and a new one are fine.
   fs::create_directories(root / "empty");
@@ -118,7 +120,8 @@ TEST(ReplaceDirectory, NewOutputReplacesTheOldWholeAndFailuresLeaveItAsItWas) {
   EXPECT_EQ(Names(root / "new" / "deeper"), (std::vector<std::string>{"rooms.json"}));
   // Debris of a killed run (a process id that no longer exists) is removed by
   // the next run; a live process's temporary folder is left alone.
-  const fs::path debris = root / ".out.tmp-2147480000-0", live = root / (".out.tmp-" + std::to_string(::getppid()) + "-0");
+  const fs::path debris = root / ".out.tmp-2147480000-0",
+                 live = root / (".out.tmp-" + std::to_string(::getppid()) + "-0");
   fs::create_directories(debris / "snapshots");
   fs::create_directories(live);
   ReplaceDirectory(out, "rooms.json", write({"rooms.json"}));
@@ -127,7 +130,8 @@ TEST(ReplaceDirectory, NewOutputReplacesTheOldWholeAndFailuresLeaveItAsItWas) {
   fs::remove_all(live);
   // A file in the way is refused.
   WriteFileAtomically(root / "file", "x");
-  testing_util::ExpectFileError([&] { ReplaceDirectory(root / "file", "rooms.json", write({"rooms.json"})); }, "not a folder");
+  testing_util::ExpectFileError([&] { ReplaceDirectory(root / "file", "rooms.json", write({"rooms.json"})); },
+                                "not a folder");
 }
 
 }  // namespace

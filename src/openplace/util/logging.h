@@ -28,8 +28,7 @@ void Log(LogLevel level, const Args&... args) {
 // Progress of a long job: fraction in [0, 1] of the stage named `stage`.
 using ProgressCallback = std::function<void(std::string_view stage, double fraction)>;
 
-inline void ReportProgress(const ProgressCallback& progress, std::string_view stage,
-                           double fraction) {
+inline void ReportProgress(const ProgressCallback& progress, std::string_view stage, double fraction) {
   if (progress) progress(stage, fraction);
 }
 

@@ -18,7 +18,8 @@ std::atomic<uint64_t> g_budget{0};
 // The default budget, and whether the address-space limit set it.
 uint64_t DefaultBudget(bool* from_rlimit = nullptr) {
   const long pages = ::sysconf(_SC_PHYS_PAGES), page = ::sysconf(_SC_PAGE_SIZE);
-  uint64_t budget = pages > 0 && page > 0 ? static_cast<uint64_t>(pages) * static_cast<uint64_t>(page) / 2 : uint64_t{8} << 30;
+  uint64_t budget =
+      pages > 0 && page > 0 ? static_cast<uint64_t>(pages) * static_cast<uint64_t>(page) / 2 : uint64_t{8} << 30;
   if (from_rlimit) *from_rlimit = false;
   rlimit limit{};
   if (::getrlimit(RLIMIT_AS, &limit) == 0 && limit.rlim_cur != RLIM_INFINITY) {
@@ -56,8 +57,8 @@ void SetMemoryBudgetBytes(uint64_t bytes) { g_budget.store(bytes); }
 
 namespace {
 std::string OverBudget(uint64_t bytes, uint64_t budget, const std::string& what) {
-  return what + " would need " + Gigabytes(bytes) + ", over the memory budget of " + Gigabytes(budget) +
-         " (" + BudgetSource() + ")";
+  return what + " would need " + Gigabytes(bytes) + ", over the memory budget of " + Gigabytes(budget) + " (" +
+         BudgetSource() + ")";
 }
 }  // namespace
 
@@ -76,15 +77,29 @@ uint64_t ParseByteSize(const std::string& text) {
   char unit = 0;
   char extra = 0;
   const int n = std::sscanf(text.c_str(), "%lf%c%c", &value, &unit, &extra);
-  Require(n >= 1 && n <= 2 && std::isfinite(value) && value > 0, "memory size must be a number with K, M or G (got \"" + text + "\")");
+  Require(n >= 1 && n <= 2 && std::isfinite(value) && value > 0,
+          "memory size must be a number with K, M or G (got \"" + text + "\")");
   double scale = 1;
   if (n == 2) {
     switch (unit) {
-      case 'k': case 'K': scale = 1e3; break;
-      case 'm': case 'M': scale = 1e6; break;
-      case 'g': case 'G': scale = 1e9; break;
-      case 't': case 'T': scale = 1e12; break;
-      default: throw Error("memory size must be a number with K, M or G (got \"" + text + "\")");
+      case 'k':
+      case 'K':
+        scale = 1e3;
+        break;
+      case 'm':
+      case 'M':
+        scale = 1e6;
+        break;
+      case 'g':
+      case 'G':
+        scale = 1e9;
+        break;
+      case 't':
+      case 'T':
+        scale = 1e12;
+        break;
+      default:
+        throw Error("memory size must be a number with K, M or G (got \"" + text + "\")");
     }
   }
   const double bytes = value * scale;

@@ -16,8 +16,7 @@ int DefaultThreadCount() {
 
 void ParallelFor(size_t n, int threads, const std::function<void(size_t)>& fn) {
   if (n == 0) return;
-  const size_t workers =
-      std::min<size_t>(n, static_cast<size_t>(threads <= 0 ? DefaultThreadCount() : threads));
+  const size_t workers = std::min<size_t>(n, static_cast<size_t>(threads <= 0 ? DefaultThreadCount() : threads));
   std::atomic<size_t> next{0};
   std::atomic<bool> failed{false};
   std::exception_ptr error;
