@@ -108,10 +108,8 @@ py::object GridOrNone(const Grid<T>& grid, py::handle owner) {
   return GridView(grid.data, grid.width(), grid.height(), owner);
 }
 
-}  // namespace
-
-void BindSegment(py::module_& m) {
-  BindSegmentOptions(m);
+// The result class: rooms, floors with their maps as views, notes, saving.
+void BindSegmentation(py::module_& m) {
   py::class_<Segmentation, std::shared_ptr<Segmentation>>(m, "Segmentation", "Floors and rooms of a scan or 2D map.")
       .def_property_readonly(
           "rooms",
@@ -177,7 +175,13 @@ void BindSegment(py::module_& m) {
         return "<openplace.Segmentation " + std::to_string(s.layout.floors.size()) + " floors, " +
                std::to_string(s.layout.rooms.size()) + " rooms>";
       });
+}
 
+}  // namespace
+
+void BindSegment(py::module_& m) {
+  BindSegmentOptions(m);
+  BindSegmentation(m);
   m.def(
       "_segment",
       [](py::object input, const SegmentOptions& options, const SensorFrameOptions& frame,
