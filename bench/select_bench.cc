@@ -12,7 +12,8 @@
 #include <string>
 
 #include "openplace/encode/lexical_encoder.h"
-#include "openplace/select/calibration.h"
+#include "openplace/select/calibration_file.h"
+#include "openplace/select/query.h"
 #include "openplace/util/random.h"
 
 using namespace openplace;

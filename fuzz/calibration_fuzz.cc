@@ -1,6 +1,6 @@
 // Fuzz target: calibration files (openplace calibrate's output).
 #include "fuzz_input.h"
-#include "openplace/select/calibration.h"
+#include "openplace/select/calibration_file.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   using namespace openplace;

@@ -1,4 +1,5 @@
-#include "openplace/select/calibration.h"
+#include "openplace/select/calibration_file.h"
+#include "openplace/select/query.h"
 
 #include "openplace/encode/lexical_encoder.h"
 

@@ -5,7 +5,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
-#include "openplace/select/calibration.h"
+#include "openplace/select/query.h"
 
 namespace openplace {
 

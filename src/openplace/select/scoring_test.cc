@@ -2,7 +2,7 @@
 
 #include <gtest/gtest.h>
 
-#include "openplace/select/calibration.h"
+#include "openplace/select/calibration_file.h"
 #include "openplace/testing/samples.h"
 #include "openplace/testing/test_util.h"
 #include "openplace/util/random.h"

@@ -7,7 +7,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "openplace/select/calibration.h"
+#include "openplace/select/query.h"
 
 namespace openplace {
 

@@ -23,7 +23,8 @@
 
 #include "openplace/detect/map.h"
 #include "openplace/encode/encoder.h"
-#include "openplace/select/calibration.h"
+#include "openplace/select/calibration_file.h"
+#include "openplace/select/query.h"
 
 namespace httplib {
 class Server;
