@@ -215,6 +215,45 @@ void WriteCalibration(const std::filesystem::path& path, const Calibration& c) {
   WriteFileAtomically(path, text + "\n");
 }
 
+namespace {
+
+// The scoring's fusion block; `types` gets the types its per-type vectors are over.
+TypeFusion FusionFromJson(const json& fusion, std::vector<std::string>& types) {
+  TypeFusion f;
+  types = fusion.at("types").get<std::vector<std::string>>();
+  // An optional per-type vector: absent is empty, present must have one entry per type.
+  const auto per_type = [&](const char* key, const char* what) {
+    std::vector<double> values;
+    if (fusion.contains(key)) {
+      for (const auto& v : fusion.at(key)) values.push_back(FromNumber(v));
+    }
+    Require(values.empty() || values.size() == types.size(), std::string("one ") + what + " per type");
+    return values;
+  };
+  f.shape_weight = FromNumber(fusion.at("shape_weight"));
+  f.view_weight = FromNumber(fusion.at("view_weight"));
+  f.view_weights = per_type("view_weights", "view weight");
+  f.zero_shot_weights = per_type("zero_shot_weights", "zero-shot weight");
+  f.distinct_weights = per_type("distinct_weights", "distinctness weight");
+  f.centered_views = fusion.value("centered_views", false);
+  if (fusion.contains("view_prototypes")) {
+    f.view_scale = FromNumber(fusion.at("view_scale"));
+    Require(std::isfinite(f.view_scale) && f.view_scale > 0, "view_scale must be positive");
+    f.view_prototypes = TypeTextsFromJson(fusion.at("view_prototypes"));
+    f.view_prototype_types = fusion.at("view_prototypes").value("types", std::vector<int>{});
+    Require(f.view_prototype_types.empty() || f.view_prototype_types.size() == size_t(f.view_prototypes.rows()),
+            "one type per view prototype");
+    for (const int t : f.view_prototype_types) {
+      Require(t >= 0 && size_t(t) < types.size(), "a view prototype's type is out of range");
+    }
+  }
+  for (const auto& value : fusion.at("bias")) f.bias.push_back(FromNumber(value));
+  Require(f.bias.empty() || f.bias.size() == types.size(), "one fusion bias per type");
+  return f;
+}
+
+}  // namespace
+
 Calibration ReadCalibration(const std::filesystem::path& path) {
   Calibration c;
   try {
@@ -236,44 +275,7 @@ Calibration ReadCalibration(const std::filesystem::path& path) {
     Require(std::isfinite(c.scoring.direct_scale) && std::isfinite(c.scoring.type_scale) &&
                 std::isfinite(c.scoring.instruction_scale),
             "the scoring scales must be finite");
-    const json& fusion = sc.at("fusion");
-    c.scoring.fusion.shape_weight = FromNumber(fusion.at("shape_weight"));
-    c.scoring.fusion.view_weight = FromNumber(fusion.at("view_weight"));
-    if (fusion.contains("view_weights")) {
-      for (const auto& v : fusion.at("view_weights")) c.scoring.fusion.view_weights.push_back(FromNumber(v));
-    }
-    if (fusion.contains("zero_shot_weights")) {
-      for (const auto& v : fusion.at("zero_shot_weights")) c.scoring.fusion.zero_shot_weights.push_back(FromNumber(v));
-    }
-    c.scoring.fusion.centered_views = fusion.value("centered_views", false);
-    if (fusion.contains("distinct_weights")) {
-      for (const auto& v : fusion.at("distinct_weights")) c.scoring.fusion.distinct_weights.push_back(FromNumber(v));
-    }
-    if (fusion.contains("view_prototypes")) {
-      c.scoring.fusion.view_scale = FromNumber(fusion.at("view_scale"));
-      Require(std::isfinite(c.scoring.fusion.view_scale) && c.scoring.fusion.view_scale > 0,
-              "view_scale must be positive");
-      c.scoring.fusion.view_prototypes = TypeTextsFromJson(fusion.at("view_prototypes"));
-      c.scoring.fusion.view_prototype_types = fusion.at("view_prototypes").value("types", std::vector<int>{});
-      Require(c.scoring.fusion.view_prototype_types.empty() ||
-                  c.scoring.fusion.view_prototype_types.size() == size_t(c.scoring.fusion.view_prototypes.rows()),
-              "one type per view prototype");
-      for (const int t : c.scoring.fusion.view_prototype_types) {
-        Require(t >= 0 && size_t(t) < fusion.at("types").size(), "a view prototype's type is out of range");
-      }
-    }
-    c.fusion_types = fusion.at("types").get<std::vector<std::string>>();
-    for (const auto& value : fusion.at("bias")) c.scoring.fusion.bias.push_back(FromNumber(value));
-    Require(c.scoring.fusion.bias.empty() || c.scoring.fusion.bias.size() == c.fusion_types.size(),
-            "one fusion bias per type");
-    Require(c.scoring.fusion.view_weights.empty() || c.scoring.fusion.view_weights.size() == c.fusion_types.size(),
-            "one view weight per type");
-    Require(c.scoring.fusion.zero_shot_weights.empty() ||
-                c.scoring.fusion.zero_shot_weights.size() == c.fusion_types.size(),
-            "one zero-shot weight per type");
-    Require(
-        c.scoring.fusion.distinct_weights.empty() || c.scoring.fusion.distinct_weights.size() == c.fusion_types.size(),
-        "one distinctness weight per type");
+    c.scoring.fusion = FusionFromJson(sc.at("fusion"), c.fusion_types);
     c.options.method = ParseConformalMethod(doc.at("method").get<std::string>());
     c.options.coverage = ParseCoverage(doc.at("coverage").get<std::string>());
     const auto range = doc.value("alpha_range", std::vector<double>{0.05, 0.3});

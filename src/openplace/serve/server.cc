@@ -66,10 +66,6 @@ std::shared_ptr<const ServedMap> LoadServedMap(const std::filesystem::path& dir,
   served->type_texts = served->calibration && served->calibration->type_texts.rows.rows() > 0
                            ? served->calibration->type_texts
                            : TypeTexts::PerType(EncodeTypes(*served->encoder, served->map.vocabulary));
-  // One text embedded before the first request: what the encoder sets up on
-  // first use (the lexical encoder's graph pages, its walk buffers) is then
-  // not paid by the first clients, who would all wait for it.
-  served->encoder->EncodeTexts({"room"});
   for (const FloorInfo& floor : served->map.layout.floors) {
     const auto png = dir / ("floor" + std::to_string(floor.index) + "_overlay.png");
     if (std::filesystem::exists(png)) served->overlays[floor.index] = ReadFileToString(png, kMaxOverlayBytes);
