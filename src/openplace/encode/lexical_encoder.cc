@@ -3,9 +3,13 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <cstring>
+#include <functional>
+#include <limits>
 #include <sstream>
 #include <unordered_set>
 
+#include "openplace/encode/walk_sum.h"
 #include "openplace/util/error.h"
 #include "openplace/util/parallel.h"
 #include "openplace/util/random.h"
@@ -48,6 +52,12 @@ bool IsRelation(const std::string& symbol) {
   // holonym, = attribute, & similar to, \ pertainym.
   return symbol == "+" || symbol == "#p" || symbol == "#m" || symbol == "=" || symbol == "&" || symbol == "\\";
 }
+
+// Per-thread buffers of LexicalEncoder::WalkConcepts.
+struct WalkScratch {
+  std::vector<float> ratio, sample, values;
+  std::vector<uint32_t> nodes, select;
+};
 
 }  // namespace
 
@@ -158,17 +168,27 @@ nlohmann::json LexicalEncoder::Options() const {
 }
 
 const WordNetGraph& LexicalEncoder::Graph() const {
-  std::call_once(graph_once_,
-                 [this] { graph_ = WordNetGraph::Cached(*wordnet_, options_.graph, options_.graph_cache_dir); });
+  std::call_once(graph_once_, [this] {
+    graph_ = WordNetGraph::Cached(*wordnet_, options_.graph, options_.graph_cache_dir);
+    const std::vector<float>& global = graph_->GlobalPageRank();
+    inverse_global_.resize(global.size());
+    node_hash_.resize(global.size());
+    for (size_t i = 0; i < global.size(); ++i) {
+      inverse_global_[i] = global[i] > 0 ? 1.0f / global[i] : 0.0f;
+      uint64_t state = graph_->SynsetOf(uint32_t(i)).Key();
+      const uint64_t h = SplitMix64(state);
+      node_hash_[i] = uint32_t(h % uint64_t(options_.dimension)) | (uint32_t(h >> 63) << 31);
+    }
+  });
   return *graph_;
 }
 
-LexicalEncoder::ConceptMap LexicalEncoder::PageRankConcepts(const std::string& text) const {
+std::vector<LexicalEncoder::LemmaTeleport> LexicalEncoder::TextLemmas(const std::string& text) const {
   const WordNetGraph& graph = Graph();
-  // Teleport: every lemma of every content word weighs 1 / log2(2 + its
-  // SemCor tag count), spread over its senses (all parts of speech) by rank,
-  // sense i getting decay^(i - 1).
-  std::vector<std::pair<uint32_t, float>> teleport;
+  // Every lemma of every content word weighs 1 / log2(2 + its SemCor tag
+  // count), spread over its senses (all parts of speech) by rank, sense i
+  // getting decay^(i - 1). A lemma used twice counts twice.
+  std::vector<LemmaTeleport> out;
   for (const auto& word : ContentWords(text)) {
     std::vector<std::string> lemmas;
     for (const WordPos pos : kAllPos) {
@@ -176,8 +196,13 @@ LexicalEncoder::ConceptMap LexicalEncoder::PageRankConcepts(const std::string& t
         if (std::find(lemmas.begin(), lemmas.end(), form) == lemmas.end()) lemmas.push_back(std::move(form));
       }
     }
-    for (const auto& lemma : lemmas) {
-      std::vector<std::pair<uint32_t, double>> senses;
+    for (auto& lemma : lemmas) {
+      if (const auto seen = std::find_if(out.begin(), out.end(), [&](const auto& l) { return l.lemma == lemma; });
+          seen != out.end()) {
+        ++seen->uses;
+        continue;
+      }
+      LemmaTeleport entry;
       double total = 0, tags = 0;
       for (const WordPos pos : kAllPos) {
         for (const auto& sense : wordnet_->Senses(lemma, pos)) {
@@ -185,36 +210,180 @@ LexicalEncoder::ConceptMap LexicalEncoder::PageRankConcepts(const std::string& t
           const int64_t node = graph.Node(sense.synset);
           if (node < 0) continue;
           const double prior = std::pow(options_.sense_rank_decay, double(sense.sense_number - 1));
-          senses.emplace_back(uint32_t(node), prior);
+          entry.senses.emplace_back(uint32_t(node), float(prior));
           total += prior;
         }
       }
+      if (entry.senses.empty()) continue;
+      for (auto& [node, prior] : entry.senses) prior = float(prior / total);
       // A frequent lemma ("need", "want", "go") says less than a rare one.
-      const double weight = options_.frequency_weighting ? 1.0 / std::log2(2.0 + tags) : 1.0;
-      for (const auto& [node, prior] : senses) teleport.emplace_back(node, float(weight * prior / total));
+      entry.weight = options_.frequency_weighting ? 1.0 / std::log2(2.0 + tags) : 1.0;
+      entry.lemma = std::move(lemma);
+      out.push_back(std::move(entry));
     }
   }
-  ConceptMap concepts;
-  if (teleport.empty()) return concepts;
-  const std::vector<float> rank = graph.PageRank(teleport);
-  const std::vector<float>& global = graph.GlobalPageRank();
-  // A concept counts by how much more the walk from the text visits it than
-  // a walk from anywhere: central concepts ("entity", "act") say nothing.
-  std::vector<std::pair<float, uint32_t>> lifted;
-  lifted.reserve(rank.size());
-  for (uint32_t i = 0; i < rank.size(); ++i) {
-    if (rank[i] > 0 && global[i] > 0) lifted.emplace_back(std::log1p(rank[i] / global[i]), i);
+  return out;
+}
+
+std::vector<std::shared_ptr<const std::vector<float>>> LexicalEncoder::LemmaWalks(
+    const std::vector<LemmaTeleport>& lemmas) const {
+  std::vector<std::shared_ptr<const std::vector<float>>> walks(lemmas.size());
+  std::vector<size_t> missing;
+  {
+    std::lock_guard<std::mutex> lock(walk_mutex_);
+    for (size_t i = 0; i < lemmas.size(); ++i) {
+      const auto it = walk_of_.find(lemmas[i].lemma);
+      if (it == walk_of_.end()) {
+        missing.push_back(i);
+        continue;
+      }
+      walk_lru_.splice(walk_lru_.begin(), walk_lru_, it->second);
+      walks[i] = it->second->second;
+    }
   }
-  const size_t keep = std::min(lifted.size(), size_t(options_.pagerank_top));
-  std::nth_element(lifted.begin(), lifted.begin() + ptrdiff_t(keep), lifted.end(), [](const auto& a, const auto& b) {
-    return a.first != b.first ? a.first > b.first : a.second < b.second;
-  });
-  lifted.resize(keep);
-  double norm = 0;
-  for (const auto& [value, node] : lifted) norm += double(value) * value;
-  norm = std::sqrt(norm);
-  if (norm <= 0) return concepts;
-  for (const auto& [value, node] : lifted) concepts[graph.SynsetOf(node).Key()] = value / norm;
+  if (missing.empty()) return walks;
+  // The new lemmas of a text in one pass (two threads may walk the same new
+  // lemma at once; both get the same vector, one is kept).
+  std::vector<std::vector<std::pair<uint32_t, float>>> teleports;
+  for (const size_t i : missing) teleports.push_back(lemmas[i].senses);
+  std::vector<std::vector<float>> ranks = Graph().PageRanks(teleports);
+  for (auto& rank : ranks) ToRatio(rank);
+  const size_t walk_bytes = Graph().NodeCount() * sizeof(float);
+  const size_t budget = options_.walk_cache_mb << 20;
+  std::lock_guard<std::mutex> lock(walk_mutex_);
+  for (size_t m = 0; m < missing.size(); ++m) {
+    const size_t i = missing[m];
+    walks[i] = std::make_shared<const std::vector<float>>(std::move(ranks[m]));
+    if (walk_of_.count(lemmas[i].lemma) > 0) continue;
+    walk_lru_.emplace_front(lemmas[i].lemma, walks[i]);
+    walk_of_[lemmas[i].lemma] = walk_lru_.begin();
+  }
+  while (!walk_lru_.empty() && walk_lru_.size() * walk_bytes > budget) {
+    walk_of_.erase(walk_lru_.back().first);
+    walk_lru_.pop_back();
+  }
+  return walks;
+}
+
+void LexicalEncoder::ToRatio(std::vector<float>& rank) const {
+  const float* inverse = inverse_global_.data();  // set by Graph()
+  for (size_t j = 0; j < rank.size(); ++j) rank[j] *= inverse[j];
+}
+
+void LexicalEncoder::WalkConcepts(const std::string& text, std::vector<uint32_t>& kept_nodes,
+                                  std::vector<float>& kept_weights) const {
+  kept_nodes.clear();
+  kept_weights.clear();
+  const std::vector<LemmaTeleport> lemmas = TextLemmas(text);
+  if (lemmas.empty()) return;
+  const WordNetGraph& graph = Graph();
+  const size_t n = graph.NodeCount();
+  double total = 0;
+  for (const auto& lemma : lemmas) total += lemma.weight * lemma.uses;
+  // A concept counts by log(1 + PR / PR_global): how much more the walk from
+  // the text visits it than a walk from anywhere, so that central concepts
+  // ("entity", "act") say nothing. q holds PR / PR_global (0 where PR_global
+  // is 0).
+  std::vector<std::shared_ptr<const std::vector<float>>> parts;  // one ratio vector per lemma
+  std::vector<float> coefficients;
+  if (options_.walk_cache_mb == 0) {
+    // One walk from the whole teleport distribution.
+    std::vector<std::pair<uint32_t, float>> teleport;
+    for (const auto& lemma : lemmas) {
+      for (const auto& [node, prior] : lemma.senses) {
+        teleport.emplace_back(node, float(lemma.weight * lemma.uses * prior));
+      }
+    }
+    std::vector<float> rank = graph.PageRank(teleport);
+    ToRatio(rank);
+    parts.push_back(std::make_shared<const std::vector<float>>(std::move(rank)));
+    coefficients.push_back(1.0f);
+  } else {
+    // PageRank is linear in its teleport distribution:
+    // PR(sum_l c_l t_l) = sum_l c_l PR(t_l), with c_l = w_l / sum w.
+    parts = LemmaWalks(lemmas);
+    for (const auto& lemma : lemmas) coefficients.push_back(float(lemma.weight * lemma.uses / total));
+  }
+  // The strongest pagerank_top concepts are kept (ties: the lowest nodes).
+  // Rather than ordering 118k values, a bound is guessed from a sample
+  // (16 blocks of 512 nodes spread over the graph, about twice as many
+  // candidates expected as are kept), every node at or above it is gathered
+  // in the same pass as the sum (SumAndGather), and the kept ones are chosen
+  // among those. The choice is exact whenever at least pagerank_top nodes
+  // were gathered (the kept threshold is then at or above the bound);
+  // otherwise every positive node is gathered (rare: a sample far off the
+  // text's tail). The buffers are kept per thread.
+  thread_local WalkScratch scratch;
+  scratch.ratio.resize(n);
+  scratch.nodes.resize(n + 8);
+  scratch.values.resize(n + 8);
+  float* q = scratch.ratio.data();
+  std::vector<const float*> walks;
+  for (const auto& part : parts) walks.push_back(part->data());
+  const auto sum_and_gather = [&](size_t first, size_t count, float bound, size_t gathered) {
+    return SumAndGather(walks, coefficients, first, count, bound, q, scratch.nodes.data(), scratch.values.data(),
+                        gathered);
+  };
+  const size_t top = size_t(options_.pagerank_top);
+  constexpr size_t kSampleBlocks = 16, kSampleBlock = 512;
+  const float smallest = std::numeric_limits<float>::min();  // normal: 0 and subnormal ratios are never kept
+  float bound = smallest;
+  if (n >= 4 * kSampleBlocks * kSampleBlock) {
+    std::vector<float>& sample = scratch.sample;
+    sample.clear();
+    for (size_t k = 0; k < kSampleBlocks; ++k) {
+      const size_t first = k * (n / kSampleBlocks);
+      sum_and_gather(first, kSampleBlock, std::numeric_limits<float>::infinity(), 0);
+      sample.insert(sample.end(), q + first, q + first + kSampleBlock);
+    }
+    const size_t rank = std::min(sample.size(), size_t(2.0 * double(top) / double(n) * double(sample.size())) + 17);
+    bound = std::max(bound, KthLargestNonNegative(sample, rank, scratch.select));
+  }
+  size_t gathered = sum_and_gather(0, n, bound, 0);
+  if (gathered < top && bound > smallest) gathered = sum_and_gather(0, n, smallest, 0);
+  const std::vector<uint32_t>& nodes = scratch.nodes;
+  const std::vector<float>& values = scratch.values;
+  const size_t keep = std::min(gathered, top);
+  if (keep == 0) return;
+  const float threshold = KthLargestNonNegative(std::span<const float>(values.data(), gathered), keep, scratch.select);
+  size_t above = 0;
+  for (size_t k = 0; k < gathered; ++k) above += values[k] > threshold ? 1 : 0;
+  // Kept: every value above the threshold, and the first `ties` equal to it
+  // (the lowest nodes), chosen without branches: about half the gathered
+  // values are above, in no order a branch predictor could follow.
+  size_t ties = keep - above;
+  kept_nodes.resize(gathered + 1);
+  kept_weights.resize(gathered + 1);
+  size_t m = 0;
+  for (size_t k = 0; k < gathered; ++k) {
+    const float r = values[k];
+    const bool tie = r == threshold && ties > 0;
+    ties -= tie ? 1 : 0;
+    kept_nodes[m] = nodes[k];
+    kept_weights[m] = r;
+    m += (r > threshold || tie) ? 1 : 0;
+  }
+  kept_nodes.resize(m);
+  kept_weights.resize(m);
+  // log(1 + x), four at a time (Eigen's packet log1p), then unit L2 norm.
+  Eigen::Map<Eigen::ArrayXf> lifted(kept_weights.data(), Eigen::Index(m));
+  lifted = lifted.log1p();
+  const double norm = std::sqrt(lifted.cast<double>().square().sum());
+  if (norm <= 0) {
+    kept_nodes.clear();
+    kept_weights.clear();
+    return;
+  }
+  lifted = (lifted.cast<double>() / norm).cast<float>();
+}
+
+LexicalEncoder::ConceptMap LexicalEncoder::PageRankConcepts(const std::string& text) const {
+  ConceptMap concepts;
+  std::vector<uint32_t> nodes;
+  std::vector<float> weights;
+  WalkConcepts(text, nodes, weights);
+  const WordNetGraph& graph = Graph();
+  for (size_t k = 0; k < nodes.size(); ++k) concepts[graph.SynsetOf(nodes[k]).Key()] = weights[k];
   return concepts;
 }
 
@@ -373,16 +542,33 @@ std::shared_ptr<const LexicalEncoder::SparseVector> LexicalEncoder::CachedPhrase
     std::lock_guard<std::mutex> lock(cache_mutex_);
     if (const auto it = phrase_cache_.find(key); it != phrase_cache_.end()) return it->second;
   }
-  const ConceptMap concepts = PhraseConcepts(text, representation);
-  std::unordered_map<uint32_t, float> hashed;
-  for (const auto& [key, weight] : concepts) {
-    uint64_t state = key;
-    const uint64_t h = SplitMix64(state);
-    const uint32_t index = uint32_t(h % uint64_t(options_.dimension));
-    hashed[index] += (h >> 63) ? -float(weight) : float(weight);
+  std::shared_ptr<SparseVector> sparse;
+  if (representation == "pagerank") {
+    // A walk keeps thousands of concepts: hashed through a dense row.
+    thread_local std::vector<uint32_t> nodes;
+    thread_local std::vector<float> weights;
+    WalkConcepts(text, nodes, weights);
+    std::vector<float> dense(size_t(options_.dimension), 0.0f);
+    for (size_t k = 0; k < nodes.size(); ++k) {
+      const uint32_t h = node_hash_[nodes[k]];  // set with the graph, before any walk
+      dense[h & 0x7FFFFFFFu] += (h >> 31) ? -weights[k] : weights[k];
+    }
+    sparse = std::make_shared<SparseVector>();
+    sparse->reserve(size_t(std::count_if(dense.begin(), dense.end(), [](float v) { return v != 0; })));
+    for (uint32_t i = 0; i < dense.size(); ++i) {
+      if (dense[i] != 0) sparse->emplace_back(i, dense[i]);
+    }
+  } else {
+    std::unordered_map<uint32_t, float> hashed;
+    for (const auto& [key, weight] : PhraseConcepts(text, representation)) {
+      uint64_t state = key;
+      const uint64_t h = SplitMix64(state);
+      const uint32_t index = uint32_t(h % uint64_t(options_.dimension));
+      hashed[index] += (h >> 63) ? -float(weight) : float(weight);
+    }
+    sparse = std::make_shared<SparseVector>(hashed.begin(), hashed.end());
+    std::sort(sparse->begin(), sparse->end());
   }
-  auto sparse = std::make_shared<SparseVector>(hashed.begin(), hashed.end());
-  std::sort(sparse->begin(), sparse->end());
   std::lock_guard<std::mutex> lock(cache_mutex_);
   // Bound memory for endless streams of new texts: at most 16M cached
   // entries (128 MB; a "pagerank" text holds up to 4096, a word ~100).

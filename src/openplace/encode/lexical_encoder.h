@@ -14,6 +14,7 @@
 // of dimensions (feature hashing keeps inner products unbiased), then
 // L2-normalised.
 #include <filesystem>
+#include <list>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -40,6 +41,14 @@ struct LexicalEncoderOptions {
   WordNetGraphOptions graph;              // the graph and the walk ("pagerank")
   std::filesystem::path graph_cache_dir;  // where the graph is cached between processes; empty: rebuilt each time
   int pagerank_top = 8000;                // strongest concepts kept per text ("pagerank"; 2000 measured 0.06 worse)
+  // A text's walk is the weighted sum of its lemmas' walks (PageRank is
+  // linear in the teleport distribution), and each lemma's walk (one float
+  // per synset, 0.47 MB) is kept for the next text that uses the lemma, up
+  // to this many MB in all (least recently used dropped first): a new text of
+  // known words then costs a sum instead of a walk. 0: every text is walked
+  // as one teleport (the same vectors to float rounding). Not part of the
+  // identity: it does not change the vectors.
+  size_t walk_cache_mb = 256;
   // How a view's class names become concepts: "pagerank" or "concepts"
   // (both in the same hashed space of synsets, so a text's walk can be
   // compared with a view's bag of concepts).
@@ -100,6 +109,22 @@ class LexicalEncoder final : public Encoder {
                bool nouns_and_verbs_only = false) const;
   ConceptMap PhraseConcepts(const std::string& text, const std::string& representation) const;
   ConceptMap PageRankConcepts(const std::string& text) const;
+  // The kept concepts of a text's walk: graph nodes in increasing order and
+  // their weights (unit L2 norm); both empty when the text has no lemma.
+  void WalkConcepts(const std::string& text, std::vector<uint32_t>& kept_nodes, std::vector<float>& kept_weights) const;
+  // A lemma's senses as a teleport distribution (rank-decayed priors) and
+  // the lemma's weight in a text (1 / log2(2 + its tag count)).
+  struct LemmaTeleport {
+    std::string lemma;
+    double weight = 0;                               // per use
+    int uses = 1;                                    // how often the text uses the lemma
+    std::vector<std::pair<uint32_t, float>> senses;  // summing to 1
+  };
+  std::vector<LemmaTeleport> TextLemmas(const std::string& text) const;
+  // PR / PR_global in place, 0 where PR_global is 0.
+  void ToRatio(std::vector<float>& rank) const;
+  // Each lemma's walk as PR / PR_global, from the walk cache or walked now.
+  std::vector<std::shared_ptr<const std::vector<float>>> LemmaWalks(const std::vector<LemmaTeleport>& lemmas) const;
   const WordNetGraph& Graph() const;  // read from the cache or built on first use (about 1.5 s)
   std::shared_ptr<const SparseVector> CachedPhrase(const std::string& text, const std::string& representation) const;
   void Accumulate(const SparseVector& sparse, double weight, float* dense) const;
@@ -111,9 +136,18 @@ class LexicalEncoder final : public Encoder {
   LexicalEncoderOptions options_;
   mutable std::once_flag graph_once_;
   mutable std::unique_ptr<const WordNetGraph> graph_;
+  // Set with the graph: 1 / global PageRank (0 where it is 0), and each
+  // node's hashed dimension with its sign in the top bit.
+  mutable std::vector<float> inverse_global_;
+  mutable std::vector<uint32_t> node_hash_;
   mutable std::mutex cache_mutex_;
   mutable std::unordered_map<std::string, std::shared_ptr<const SparseVector>> phrase_cache_;
   mutable size_t cached_entries_ = 0;
+  // Per-lemma walks, most recently used first.
+  using WalkList = std::list<std::pair<std::string, std::shared_ptr<const std::vector<float>>>>;
+  mutable std::mutex walk_mutex_;
+  mutable WalkList walk_lru_;
+  mutable std::unordered_map<std::string, WalkList::iterator> walk_of_;
 };
 
 // Lower-cased alphabetic tokens of a text ("I'm" -> "i", "m").

@@ -4,8 +4,14 @@
 
 #include "openplace/testing/wordnet.h"
 
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+
 #include "openplace/encode/encoder.h"
+#include "openplace/encode/wordnet_graph.h"
 #include "openplace/util/error.h"
+#include "openplace/util/random.h"
 
 namespace openplace {
 namespace {
@@ -44,6 +50,93 @@ TEST(LexicalEncoder, FindsCollocationsAndDropsFunctionWords) {
   EXPECT_EQ(Encoder().ContentWords("a door frame"), std::vector<std::string>{"doorframe"});
   EXPECT_EQ(Encoder().ContentWords("I need to use the toilet"), (std::vector<std::string>{"need", "use", "toilet"}));
   EXPECT_TRUE(Encoder().ContentWords("  ... ").empty());
+}
+
+// The text side of the default representation computed as written in
+// docs/DETECTION.md, with none of the encoder's shortcuts: one walk from the
+// whole teleport distribution, the ratio to the global walk, a full sort for
+// the strongest concepts, log(1 + ratio), unit norm, signed feature hashing.
+Eigen::VectorXf ReferenceWalkEmbedding(const std::string& text, const WordNet& wordnet, const WordNetGraph& graph,
+                                       const LexicalEncoder& encoder, const LexicalEncoderOptions& options) {
+  std::vector<std::pair<uint32_t, float>> teleport;
+  for (const auto& word : encoder.ContentWords(text)) {
+    std::vector<std::string> lemmas;
+    for (const WordPos pos : {WordPos::kNoun, WordPos::kVerb, WordPos::kAdj, WordPos::kAdv}) {
+      for (auto& form : wordnet.BaseForms(word, pos)) {
+        if (std::find(lemmas.begin(), lemmas.end(), form) == lemmas.end()) lemmas.push_back(form);
+      }
+    }
+    for (const auto& lemma : lemmas) {
+      std::vector<std::pair<uint32_t, double>> senses;
+      double total = 0, tags = 0;
+      for (const WordPos pos : {WordPos::kNoun, WordPos::kVerb, WordPos::kAdj, WordPos::kAdv}) {
+        for (const auto& sense : wordnet.Senses(lemma, pos)) {
+          tags += sense.tag_count;
+          const int64_t node = graph.Node(sense.synset);
+          if (node < 0) continue;
+          senses.emplace_back(uint32_t(node), std::pow(options.sense_rank_decay, sense.sense_number - 1));
+          total += senses.back().second;
+        }
+      }
+      const double weight = 1.0 / std::log2(2.0 + tags);
+      for (const auto& [node, prior] : senses) teleport.emplace_back(node, float(weight * prior / total));
+    }
+  }
+  Eigen::VectorXf out = Eigen::VectorXf::Zero(options.dimension);
+  if (teleport.empty()) return out;
+  const std::vector<float> rank = graph.PageRank(teleport);
+  const std::vector<float>& global = graph.GlobalPageRank();
+  std::vector<std::pair<double, uint32_t>> ratios;
+  for (uint32_t i = 0; i < rank.size(); ++i) {
+    if (rank[i] > 0 && global[i] > 0) ratios.emplace_back(double(rank[i]) / global[i], i);
+  }
+  std::sort(ratios.begin(), ratios.end(),
+            [](const auto& a, const auto& b) { return a.first != b.first ? a.first > b.first : a.second < b.second; });
+  ratios.resize(std::min(ratios.size(), size_t(options.pagerank_top)));
+  double norm = 0;
+  for (const auto& [ratio, node] : ratios) norm += std::log1p(ratio) * std::log1p(ratio);
+  for (const auto& [ratio, node] : ratios) {
+    uint64_t state = graph.SynsetOf(node).Key();
+    const uint64_t h = SplitMix64(state);
+    const float value = float(std::log1p(ratio) / std::sqrt(norm));
+    out[Eigen::Index(h % uint64_t(options.dimension))] += (h >> 63) ? -value : value;
+  }
+  out.normalize();
+  return out;
+}
+
+TEST(LexicalEncoder, ATextsWalkIsTheSumOfItsLemmasWalksAndKeepsItsStrongestConcepts) {
+  if (!HaveWordNet()) GTEST_SKIP() << "no WordNet";
+  const auto wordnet = WordNet::Open(WordNet::DefaultDirectory());
+  LexicalEncoderOptions cached;
+  cached.graph_cache_dir = std::filesystem::path(::testing::TempDir()) / "openplace-walk-sum-test";
+  LexicalEncoderOptions whole = cached;
+  whole.walk_cache_mb = 0;  // one walk per text
+  const LexicalEncoder by_lemmas(wordnet, cached), by_text(wordnet, whole);
+  EXPECT_EQ(by_lemmas.Identity(), by_text.Identity());  // the cache does not change what the vectors are
+  const auto graph = WordNetGraph::Cached(*wordnet, cached.graph, cached.graph_cache_dir);
+  const std::vector<std::string> texts = {"I'm feeling hungry", "where can I wash my clothes",
+                                          "a room, a room and a toilet",  // lemmas used twice count twice
+                                          "the of and"};
+  const EmbeddingMatrix a = by_lemmas.EncodeTexts(texts), b = by_text.EncodeTexts(texts);
+  // Again, now from walks kept by the first texts: the same vectors.
+  const EmbeddingMatrix again = by_lemmas.EncodeTexts({"hungry, I'm feeling", "my clothes: where can I wash them"});
+  for (size_t t = 0; t < texts.size(); ++t) {
+    SCOPED_TRACE(texts[t]);
+    const Eigen::VectorXf reference = ReferenceWalkEmbedding(texts[t], *wordnet, *graph, by_lemmas, cached);
+    if (reference.norm() == 0) {
+      EXPECT_EQ(a.row(Eigen::Index(t)).norm(), 0);
+      EXPECT_EQ(b.row(Eigen::Index(t)).norm(), 0);
+      continue;
+    }
+    // Float sums in another order can swap a concept or two at the 8,000th
+    // place (each about 1e-4 of the vector's weight): equal to 1e-6 in cosine.
+    EXPECT_GT(a.row(Eigen::Index(t)).dot(reference), 1 - 1e-6);
+    EXPECT_GT(b.row(Eigen::Index(t)).dot(reference), 1 - 1e-6);
+    EXPECT_LT((a.row(Eigen::Index(t)).transpose() - reference).cwiseAbs().maxCoeff(), 1e-3);
+  }
+  EXPECT_LT((again.row(0) - a.row(0)).norm(), 1e-6);
+  EXPECT_LT((again.row(1) - a.row(1)).norm(), 1e-6);
 }
 
 TEST(LexicalEncoder, EmbeddingsAreUnitLengthDeterministicAndBatchIndependent) {

@@ -110,7 +110,7 @@ std::vector<float> WordNetGraph::Iterate(const std::vector<float>& teleport, int
   return v;
 }
 
-std::vector<float> WordNetGraph::PageRank(const std::vector<std::pair<uint32_t, float>>& teleport) const {
+std::vector<float> WordNetGraph::NormalizedTeleport(const std::vector<std::pair<uint32_t, float>>& teleport) const {
   std::vector<float> t(synsets_.size(), 0.0f);
   double total = 0;
   for (const auto& [node, weight] : teleport) {
@@ -119,9 +119,64 @@ std::vector<float> WordNetGraph::PageRank(const std::vector<std::pair<uint32_t, 
     t[node] += weight;
     total += weight;
   }
-  if (total <= 0) return std::vector<float>(synsets_.size(), 0.0f);
+  if (total <= 0) return {};
   for (float& x : t) x = float(x / total);
+  return t;
+}
+
+std::vector<float> WordNetGraph::PageRank(const std::vector<std::pair<uint32_t, float>>& teleport) const {
+  const std::vector<float> t = NormalizedTeleport(teleport);
+  if (t.empty()) return std::vector<float>(synsets_.size(), 0.0f);
   return Iterate(t, options_.iterations);
+}
+
+std::vector<float> WordNetGraph::IterateInterleaved(const std::vector<float>& teleport, int width,
+                                                    int iterations) const {
+  const size_t n = synsets_.size();
+  const float d = float(options_.damping);
+  std::vector<float> v = teleport, next(teleport.size());
+  float sum[8];
+  for (int it = 0; it < iterations; ++it) {
+    for (size_t j = 0; j < n; ++j) {
+      std::fill(sum, sum + width, 0.0f);
+      for (uint32_t e = offsets_[j]; e < offsets_[j + 1]; ++e) {
+        const float w = weights_[e];
+        const float* source = &v[size_t(sources_[e]) * size_t(width)];
+        for (int b = 0; b < width; ++b) sum[b] += w * source[b];
+      }
+      for (int b = 0; b < width; ++b) {
+        next[j * size_t(width) + size_t(b)] = (1 - d) * teleport[j * size_t(width) + size_t(b)] + d * sum[b];
+      }
+    }
+    v.swap(next);
+  }
+  return v;
+}
+
+std::vector<std::vector<float>> WordNetGraph::PageRanks(
+    const std::vector<std::vector<std::pair<uint32_t, float>>>& teleports) const {
+  const size_t n = synsets_.size();
+  std::vector<std::vector<float>> ranks(teleports.size());
+  constexpr size_t kWidth = 8;
+  for (size_t first = 0; first < teleports.size(); first += kWidth) {
+    const size_t width = std::min(kWidth, teleports.size() - first);
+    if (width == 1) {
+      ranks[first] = PageRank(teleports[first]);
+      continue;
+    }
+    std::vector<float> interleaved(n * width, 0.0f);
+    for (size_t b = 0; b < width; ++b) {
+      const std::vector<float> t = NormalizedTeleport(teleports[first + b]);
+      for (size_t j = 0; j < t.size(); ++j) interleaved[j * width + b] = t[j];
+    }
+    const std::vector<float> v = IterateInterleaved(interleaved, int(width), options_.iterations);
+    for (size_t b = 0; b < width; ++b) {
+      std::vector<float>& rank = ranks[first + b];
+      rank.resize(n);
+      for (size_t j = 0; j < n; ++j) rank[j] = v[j * width + b];
+    }
+  }
+  return ranks;
 }
 
 namespace {

@@ -57,6 +57,12 @@ class WordNetGraph {
   // Returns one value per node, summing to at most 1 (mass that reaches a
   // node without edges is dropped, as in the plain power method).
   std::vector<float> PageRank(const std::vector<std::pair<uint32_t, float>>& teleport) const;
+  // PageRank of several teleport distributions in one pass over the edges:
+  // the same values as PageRank for each (to float rounding). The walk reads
+  // one source value per edge at a random place, so carrying up to eight
+  // vectors side by side costs little more than one.
+  std::vector<std::vector<float>> PageRanks(
+      const std::vector<std::vector<std::pair<uint32_t, float>>>& teleports) const;
   // PageRank with a uniform teleport: how central each concept is on its own,
   // the reference a personalized vector is divided by.
   const std::vector<float>& GlobalPageRank() const { return global_; }
@@ -68,6 +74,9 @@ class WordNetGraph {
   // nullptr when the file is missing, of another version, or inconsistent.
   static std::unique_ptr<WordNetGraph> Load(const std::filesystem::path& path, const WordNetGraphOptions& options);
   std::vector<float> Iterate(const std::vector<float>& teleport, int iterations) const;
+  // Iterate for `width` interleaved vectors (node-major: teleport[j * width + b]).
+  std::vector<float> IterateInterleaved(const std::vector<float>& teleport, int width, int iterations) const;
+  std::vector<float> NormalizedTeleport(const std::vector<std::pair<uint32_t, float>>& teleport) const;
 
   WordNetGraphOptions options_;
   std::vector<SynsetId> synsets_;
