@@ -5,7 +5,7 @@
 // or all distinct. The peer is what a robot had before: one `openplace query`
 // process per question, measured in the same run.
 //   openplace_serve_bench MAPDIR [--connections 64] [--seconds 30] [--cli-runs 5] [--max-requests N] [--compute-slots
-//   K]
+//   K] [--only repeated|distinct]
 // Eigen (through commands.h) before httplib.h: glibc's <resolv.h>, which
 // httplib includes, defines the macro _res, a parameter name in Eigen.
 #include "openplace/cli/commands.h"
@@ -90,7 +90,8 @@ int main(int argc, char** argv) {
   if (argc < 2) {
     std::fprintf(
         stderr,
-        "usage: %s MAPDIR [--connections 64] [--seconds 30] [--cli-runs 5] [--max-requests N] [--compute-slots K]\n",
+        "usage: %s MAPDIR [--connections 64] [--seconds 30] [--cli-runs 5] [--max-requests N] [--compute-slots K] "
+        "[--only repeated|distinct]\n",
         argv[0]);
     return 2;
   }
@@ -99,6 +100,7 @@ int main(int argc, char** argv) {
   double seconds = 30;
   size_t max_requests = 10'000'000;
   int compute_slots = 0;  // the server's default (hardware threads); 64: every connection computes at once
+  std::string only;       // "repeated" or "distinct": one row
   for (int i = 2; i + 1 < argc; i += 2) {
     const std::string flag = argv[i];
     if (flag == "--connections")
@@ -111,6 +113,8 @@ int main(int argc, char** argv) {
       max_requests = size_t(std::atoll(argv[i + 1]));
     else if (flag == "--compute-slots")
       compute_slots = std::atoi(argv[i + 1]);
+    else if (flag == "--only")
+      only = argv[i + 1];
   }
   cli::InstallInterruptHandler();
   cli::InstallLogSink({true, false});  // quiet: no access log lines
@@ -142,6 +146,7 @@ int main(int argc, char** argv) {
               std::thread::hardware_concurrency(), connections, seconds);
   std::printf("| instructions | queries | errors | queries/s | p50 ms | p99 ms |\n|---|---|---|---|---|---|\n");
   for (const bool distinct : {false, true}) {
+    if (!only.empty() && only != (distinct ? "distinct" : "repeated")) continue;
     const LoadResult r = Load(port, connections, seconds, max_requests, distinct);
     std::printf("| %s | %zu | %zu | %.0f | %.2f | %.2f |\n", distinct ? "all distinct" : "repeated (8)", r.ok, r.errors,
                 double(r.ok) / r.seconds, Percentile(r.latency_us, 0.5) / 1000, Percentile(r.latency_us, 0.99) / 1000);

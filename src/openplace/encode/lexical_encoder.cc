@@ -126,12 +126,16 @@ LexicalEncoder::LexicalEncoder(std::shared_ptr<const WordNet> wordnet, LexicalEn
 
 std::string LexicalEncoder::Identity() const {
   // The options change the embeddings, so they are part of the identity.
-  uint64_t h = wordnet_->ContentHash();
-  const std::string options = Options().dump();
-  for (const char c : options) h = (h ^ uint8_t(c)) * 0x100000001B3ull;
-  std::ostringstream out;
-  out << "lexical/wordnet-3.0/" << std::hex << h;
-  return out.str();
+  // Computed once: a server asks for it on every query.
+  std::call_once(identity_once_, [this] {
+    uint64_t h = wordnet_->ContentHash();
+    const std::string options = Options().dump();
+    for (const char c : options) h = (h ^ uint8_t(c)) * 0x100000001B3ull;
+    std::ostringstream out;
+    out << "lexical/wordnet-3.0/" << std::hex << h;
+    identity_ = out.str();
+  });
+  return identity_;
 }
 
 nlohmann::json LexicalEncoder::Options() const {
@@ -183,43 +187,59 @@ const WordNetGraph& LexicalEncoder::Graph() const {
   return *graph_;
 }
 
-std::vector<LexicalEncoder::LemmaTeleport> LexicalEncoder::TextLemmas(const std::string& text) const {
+std::shared_ptr<const std::vector<LexicalEncoder::LemmaTeleport>> LexicalEncoder::WordLemmas(
+    const std::string& word) const {
+  {
+    std::lock_guard<std::mutex> lock(walk_mutex_);
+    if (const auto it = word_lemmas_.find(word); it != word_lemmas_.end()) return it->second;
+  }
   const WordNetGraph& graph = Graph();
-  // Every lemma of every content word weighs 1 / log2(2 + its SemCor tag
-  // count), spread over its senses (all parts of speech) by rank, sense i
-  // getting decay^(i - 1). A lemma used twice counts twice.
-  std::vector<LemmaTeleport> out;
-  for (const auto& word : ContentWords(text)) {
-    std::vector<std::string> lemmas;
+  // Every lemma of the word weighs 1 / log2(2 + its SemCor tag count),
+  // spread over its senses (all parts of speech) by rank, sense i getting
+  // decay^(i - 1).
+  std::vector<std::string> lemmas;
+  for (const WordPos pos : kAllPos) {
+    for (auto& form : wordnet_->BaseForms(word, pos)) {
+      if (std::find(lemmas.begin(), lemmas.end(), form) == lemmas.end()) lemmas.push_back(std::move(form));
+    }
+  }
+  auto out = std::make_shared<std::vector<LemmaTeleport>>();
+  for (auto& lemma : lemmas) {
+    LemmaTeleport entry;
+    double total = 0, tags = 0;
     for (const WordPos pos : kAllPos) {
-      for (auto& form : wordnet_->BaseForms(word, pos)) {
-        if (std::find(lemmas.begin(), lemmas.end(), form) == lemmas.end()) lemmas.push_back(std::move(form));
+      for (const auto& sense : wordnet_->Senses(lemma, pos)) {
+        tags += sense.tag_count;
+        const int64_t node = graph.Node(sense.synset);
+        if (node < 0) continue;
+        const double prior = std::pow(options_.sense_rank_decay, double(sense.sense_number - 1));
+        entry.senses.emplace_back(uint32_t(node), float(prior));
+        total += prior;
       }
     }
-    for (auto& lemma : lemmas) {
-      if (const auto seen = std::find_if(out.begin(), out.end(), [&](const auto& l) { return l.lemma == lemma; });
+    if (entry.senses.empty()) continue;
+    for (auto& [node, prior] : entry.senses) prior = float(prior / total);
+    // A frequent lemma ("need", "want", "go") says less than a rare one.
+    entry.weight = options_.frequency_weighting ? 1.0 / std::log2(2.0 + tags) : 1.0;
+    entry.lemma = std::move(lemma);
+    out->push_back(std::move(entry));
+  }
+  std::lock_guard<std::mutex> lock(walk_mutex_);
+  if (word_lemmas_.size() >= 100000) word_lemmas_.clear();  // a bound for endless streams of new words
+  return word_lemmas_.emplace(word, std::move(out)).first->second;
+}
+
+std::vector<LexicalEncoder::LemmaTeleport> LexicalEncoder::TextLemmas(const std::string& text) const {
+  // The lemmas of every content word; a lemma used twice counts twice.
+  std::vector<LemmaTeleport> out;
+  for (const auto& word : ContentWords(text)) {
+    for (const LemmaTeleport& lemma : *WordLemmas(word)) {
+      if (const auto seen = std::find_if(out.begin(), out.end(), [&](const auto& l) { return l.lemma == lemma.lemma; });
           seen != out.end()) {
         ++seen->uses;
-        continue;
+      } else {
+        out.push_back(lemma);
       }
-      LemmaTeleport entry;
-      double total = 0, tags = 0;
-      for (const WordPos pos : kAllPos) {
-        for (const auto& sense : wordnet_->Senses(lemma, pos)) {
-          tags += sense.tag_count;
-          const int64_t node = graph.Node(sense.synset);
-          if (node < 0) continue;
-          const double prior = std::pow(options_.sense_rank_decay, double(sense.sense_number - 1));
-          entry.senses.emplace_back(uint32_t(node), float(prior));
-          total += prior;
-        }
-      }
-      if (entry.senses.empty()) continue;
-      for (auto& [node, prior] : entry.senses) prior = float(prior / total);
-      // A frequent lemma ("need", "want", "go") says less than a rare one.
-      entry.weight = options_.frequency_weighting ? 1.0 / std::log2(2.0 + tags) : 1.0;
-      entry.lemma = std::move(lemma);
-      out.push_back(std::move(entry));
     }
   }
   return out;
@@ -537,8 +557,12 @@ LexicalEncoder::ConceptMap LexicalEncoder::PhraseConcepts(const std::string& tex
 
 std::shared_ptr<const LexicalEncoder::SparseVector> LexicalEncoder::CachedPhrase(
     const std::string& text, const std::string& representation) const {
+  // Walks are not kept per text: a new text of known lemmas costs a sum of
+  // their kept walks (a fraction of a millisecond), and a server keeps its
+  // own cache of whole embeddings. Class names and bags of concepts are.
+  const bool keep = representation != "pagerank";
   const std::string key = representation.substr(0, 1) + ":" + text;
-  {
+  if (keep) {
     std::lock_guard<std::mutex> lock(cache_mutex_);
     if (const auto it = phrase_cache_.find(key); it != phrase_cache_.end()) return it->second;
   }
@@ -548,7 +572,8 @@ std::shared_ptr<const LexicalEncoder::SparseVector> LexicalEncoder::CachedPhrase
     thread_local std::vector<uint32_t> nodes;
     thread_local std::vector<float> weights;
     WalkConcepts(text, nodes, weights);
-    std::vector<float> dense(size_t(options_.dimension), 0.0f);
+    thread_local std::vector<float> dense;
+    dense.assign(size_t(options_.dimension), 0.0f);
     for (size_t k = 0; k < nodes.size(); ++k) {
       const uint32_t h = node_hash_[nodes[k]];  // set with the graph, before any walk
       dense[h & 0x7FFFFFFFu] += (h >> 31) ? -weights[k] : weights[k];
@@ -569,9 +594,11 @@ std::shared_ptr<const LexicalEncoder::SparseVector> LexicalEncoder::CachedPhrase
     sparse = std::make_shared<SparseVector>(hashed.begin(), hashed.end());
     std::sort(sparse->begin(), sparse->end());
   }
+  if (!keep) return sparse;
   std::lock_guard<std::mutex> lock(cache_mutex_);
   // Bound memory for endless streams of new texts: at most 16M cached
-  // entries (128 MB; a "pagerank" text holds up to 4096, a word ~100).
+  // entries (128 MB; a class name or a bag-of-concepts word holds ~100).
+
   if (phrase_cache_.size() > 200000 || cached_entries_ + sparse->size() > (size_t(1) << 24)) {
     phrase_cache_.clear();
     cached_entries_ = 0;

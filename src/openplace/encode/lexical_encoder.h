@@ -121,6 +121,8 @@ class LexicalEncoder final : public Encoder {
     std::vector<std::pair<uint32_t, float>> senses;  // summing to 1
   };
   std::vector<LemmaTeleport> TextLemmas(const std::string& text) const;
+  // A content word's lemmas (each used once), kept for the next text.
+  std::shared_ptr<const std::vector<LemmaTeleport>> WordLemmas(const std::string& word) const;
   // PR / PR_global in place, 0 where PR_global is 0.
   void ToRatio(std::vector<float>& rank) const;
   // Each lemma's walk as PR / PR_global, from the walk cache or walked now.
@@ -134,7 +136,8 @@ class LexicalEncoder final : public Encoder {
 
   std::shared_ptr<const WordNet> wordnet_;
   LexicalEncoderOptions options_;
-  mutable std::once_flag graph_once_;
+  mutable std::once_flag identity_once_, graph_once_;
+  mutable std::string identity_;
   mutable std::unique_ptr<const WordNetGraph> graph_;
   // Set with the graph: 1 / global PageRank (0 where it is 0), and each
   // node's hashed dimension with its sign in the top bit.
@@ -143,11 +146,12 @@ class LexicalEncoder final : public Encoder {
   mutable std::mutex cache_mutex_;
   mutable std::unordered_map<std::string, std::shared_ptr<const SparseVector>> phrase_cache_;
   mutable size_t cached_entries_ = 0;
-  // Per-lemma walks, most recently used first.
+  // Per-lemma walks, most recently used first, and each word's lemmas.
   using WalkList = std::list<std::pair<std::string, std::shared_ptr<const std::vector<float>>>>;
   mutable std::mutex walk_mutex_;
   mutable WalkList walk_lru_;
   mutable std::unordered_map<std::string, WalkList::iterator> walk_of_;
+  mutable std::unordered_map<std::string, std::shared_ptr<const std::vector<LemmaTeleport>>> word_lemmas_;
 };
 
 // Lower-cased alphabetic tokens of a text ("I'm" -> "i", "m").
