@@ -377,11 +377,12 @@ void LexicalEncoder::WalkConcepts(const std::string& text, std::vector<uint32_t>
   size_t m = 0;
   for (size_t k = 0; k < gathered; ++k) {
     const float r = values[k];
-    const bool tie = r == threshold && ties > 0;
-    ties -= tie ? 1 : 0;
+    // Bitwise, not logical: a short circuit compiles to the branch this avoids.
+    const size_t tie = size_t(r == threshold) & size_t(ties > 0);
+    ties -= tie;
     kept_nodes[m] = nodes[k];
     kept_weights[m] = r;
-    m += (r > threshold || tie) ? 1 : 0;
+    m += size_t(r > threshold) | tie;
   }
   kept_nodes.resize(m);
   kept_weights.resize(m);
