@@ -17,5 +17,6 @@ target_link_libraries(openplace_clip_bench PRIVATE openplace_encode)
 set_target_properties(openplace_clip_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
 add_executable(openplace_serve_bench serve_bench.cc)
 target_link_libraries(openplace_serve_bench PRIVATE openplace_cli_lib PkgConfig::HTTPLIB)
-target_compile_definitions(openplace_serve_bench PRIVATE OPENPLACE_BINARY="$<TARGET_FILE:openplace>")
+target_compile_definitions(openplace_serve_bench PRIVATE OPENPLACE_BINARY="$<TARGET_FILE:openplace>"
+  OPENPLACE_BANK_DIR="${PROJECT_SOURCE_DIR}/data/instructions")
 set_target_properties(openplace_serve_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)

@@ -1,14 +1,19 @@
 // Load on `openplace serve` (issue 16), printed as a markdown table: the
 // server runs in this process exactly as the CLI runs it (RunServe), on
 // 127.0.0.1; C connections (one client thread each, keep-alive) POST
-// /query for S seconds, with instructions drawn from a small repeated pool
-// or all distinct. The peer is what a robot had before: one `openplace query`
-// process per question, measured in the same run.
+// /query for S seconds, with instructions drawn from a small repeated pool,
+// all distinct texts over the pool's words, or all new sentences of 3 to 5
+// words drawn from the whole instruction bank's vocabulary (words the server
+// has not seen yet cost a walk over WordNet each). The peer is what a robot
+// had before: one `openplace query` process per question, measured in the
+// same run.
 //   openplace_serve_bench MAPDIR [--connections 64] [--seconds 30] [--cli-runs 5] [--max-requests N] [--compute-slots
-//   K] [--only repeated|distinct]
+//   K] [--only repeated|distinct|new]
 // Eigen (through commands.h) before httplib.h: glibc's <resolv.h>, which
 // httplib includes, defines the macro _res, a parameter name in Eigen.
 #include "openplace/cli/commands.h"
+#include "openplace/detect/instructions.h"
+#include "openplace/encode/lexical_encoder.h"
 
 #include <httplib.h>
 #include <signal.h>
@@ -20,8 +25,10 @@
 #include <cstdio>
 #include <cstdlib>
 #include <mutex>
+#include <random>
 #include <string>
 #include <thread>
+#include <tuple>
 #include <vector>
 
 using namespace openplace;
@@ -41,7 +48,33 @@ double Percentile(std::vector<double> v, double p) {
   return v[std::min(v.size() - 1, size_t(p * double(v.size())))];
 }
 
-LoadResult Load(int port, int connections, double seconds, size_t max_requests, bool distinct) {
+enum class Workload { kRepeated, kDistinct, kNewSentences };
+
+const char* WorkloadName(Workload w) {
+  switch (w) {
+    case Workload::kRepeated:
+      return "repeated (8)";
+    case Workload::kDistinct:
+      return "all distinct";
+    case Workload::kNewSentences:
+      return "new sentences (bank words)";
+  }
+  return "";
+}
+
+// Every word of the bank's instructions, once.
+std::vector<std::string> BankWords() {
+  std::vector<std::string> words;
+  for (const auto& instruction : ReadInstructions(OPENPLACE_BANK_DIR)) {
+    for (const auto& token : Tokenize(instruction.text)) {
+      if (std::find(words.begin(), words.end(), token) == words.end()) words.push_back(token);
+    }
+  }
+  return words;
+}
+
+LoadResult Load(int port, int connections, double seconds, size_t max_requests, Workload workload, int pass) {
+  static const std::vector<std::string> words = BankWords();
   static const std::vector<std::string> pool = {
       "I need to use the toilet", "time to sleep",    "I'm feeling hungry", "where can I wash my clothes",
       "I want to watch a movie",  "where is my desk", "I need a shower",    "where do we eat our meals"};
@@ -58,10 +91,19 @@ LoadResult Load(int port, int connections, double seconds, size_t max_requests, 
       client.set_tcp_nodelay(true);
       client.set_read_timeout(30, 0);
       std::vector<double> mine;
+      std::mt19937 rng(unsigned(c + 1000 * pass) + 1);
       for (size_t i = 0; Clock::now() < deadline && sent.fetch_add(1) < max_requests; ++i) {
-        const std::string instruction =
-            distinct ? "where is room " + std::to_string(serial.fetch_add(1)) + " for " + pool[(c + i) % pool.size()]
-                     : pool[(c + i) % pool.size()];
+        std::string instruction = pool[(c + i) % pool.size()];
+        if (workload == Workload::kDistinct) {
+          instruction = "where is room " + std::to_string(serial.fetch_add(1)) + " for " + instruction;
+        } else if (workload == Workload::kNewSentences) {
+          // A serial number keeps every text new; the encoder reads only words.
+          instruction = std::to_string(serial.fetch_add(1));
+          const int length = std::uniform_int_distribution<int>(3, 5)(rng);
+          for (int w = 0; w < length; ++w) {
+            instruction += ' ' + words[std::uniform_int_distribution<size_t>(0, words.size() - 1)(rng)];
+          }
+        }
         const std::string body = "{\"instruction\": \"" + instruction + "\"}";
         const auto t0 = Clock::now();
         const auto r = client.Post("/query", body, "application/json");
@@ -91,7 +133,7 @@ int main(int argc, char** argv) {
     std::fprintf(
         stderr,
         "usage: %s MAPDIR [--connections 64] [--seconds 30] [--cli-runs 5] [--max-requests N] [--compute-slots K] "
-        "[--only repeated|distinct]\n",
+        "[--only repeated|distinct|new]\n",
         argv[0]);
     return 2;
   }
@@ -100,7 +142,7 @@ int main(int argc, char** argv) {
   double seconds = 30;
   size_t max_requests = 10'000'000;
   int compute_slots = 0;  // the server's default (hardware threads); 64: every connection computes at once
-  std::string only;       // "repeated" or "distinct": one row
+  std::string only;       // "repeated", "distinct" or "new": one row
   for (int i = 2; i + 1 < argc; i += 2) {
     const std::string flag = argv[i];
     if (flag == "--connections")
@@ -145,11 +187,23 @@ int main(int argc, char** argv) {
   std::printf("server: %s on 127.0.0.1:%d, %u hardware threads; %d connections, %.0f s per row\n\n", map.c_str(), port,
               std::thread::hardware_concurrency(), connections, seconds);
   std::printf("| instructions | queries | errors | queries/s | p50 ms | p99 ms |\n|---|---|---|---|---|---|\n");
-  for (const bool distinct : {false, true}) {
-    if (!only.empty() && only != (distinct ? "distinct" : "repeated")) continue;
-    const LoadResult r = Load(port, connections, seconds, max_requests, distinct);
-    std::printf("| %s | %zu | %zu | %.0f | %.2f | %.2f |\n", distinct ? "all distinct" : "repeated (8)", r.ok, r.errors,
-                double(r.ok) / r.seconds, Percentile(r.latency_us, 0.5) / 1000, Percentile(r.latency_us, 0.99) / 1000);
+  std::printf("(new sentences: %zu words in the bank)\n\n", BankWords().size());
+  // The new sentences run twice: first with the bank's words new to the
+  // server (each lemma is walked once), then again with other sentences of
+  // the same words.
+  const std::vector<std::tuple<Workload, const char*, int>> rows = {{Workload::kRepeated, "repeated", 0},
+                                                                    {Workload::kDistinct, "distinct", 0},
+                                                                    {Workload::kNewSentences, "new", 0},
+                                                                    {Workload::kNewSentences, "new", 1}};
+  for (const auto& [workload, name, pass] : rows) {
+    if (!only.empty() && only != name) continue;
+    const LoadResult r = Load(port, connections, seconds, max_requests, workload, pass);
+    std::printf("| %s%s | %zu | %zu | %.0f | %.2f | %.2f |\n", WorkloadName(workload),
+                workload != Workload::kNewSentences ? ""
+                : pass == 0                         ? ", words new to the server"
+                                                    : ", words seen",
+                r.ok, r.errors, double(r.ok) / r.seconds, Percentile(r.latency_us, 0.5) / 1000,
+                Percentile(r.latency_us, 0.99) / 1000);
     std::fflush(stdout);
   }
   ::raise(SIGINT);  // RunServe's watcher stops the server

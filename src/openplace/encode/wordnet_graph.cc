@@ -130,47 +130,69 @@ std::vector<float> WordNetGraph::PageRank(const std::vector<std::pair<uint32_t, 
   return Iterate(t, options_.iterations);
 }
 
-std::vector<float> WordNetGraph::IterateInterleaved(const std::vector<float>& teleport, int width,
-                                                    int iterations) const {
-  const size_t n = synsets_.size();
-  const float d = float(options_.damping);
+namespace {
+
+// The walk for W interleaved vectors (node-major: v[j * W + b]). W is a
+// compile-time constant so that the per-edge update of the W values
+// vectorises; with a run-time width the loop over them did not, and eight
+// vectors cost 4.7 single walks.
+template <int W>
+std::vector<float> IterateBlock(const std::vector<float>& teleport, const std::vector<uint32_t>& offsets,
+                                const std::vector<uint32_t>& sources, const std::vector<float>& weights, float d,
+                                int iterations) {
+  const size_t n = offsets.size() - 1;
   std::vector<float> v = teleport, next(teleport.size());
-  float sum[8];
   for (int it = 0; it < iterations; ++it) {
     for (size_t j = 0; j < n; ++j) {
-      std::fill(sum, sum + width, 0.0f);
-      for (uint32_t e = offsets_[j]; e < offsets_[j + 1]; ++e) {
-        const float w = weights_[e];
-        const float* source = &v[size_t(sources_[e]) * size_t(width)];
-        for (int b = 0; b < width; ++b) sum[b] += w * source[b];
+      float sum[W] = {};
+      for (uint32_t e = offsets[j]; e < offsets[j + 1]; ++e) {
+        const float w = weights[e];
+        const float* source = &v[size_t(sources[e]) * W];
+        for (int b = 0; b < W; ++b) sum[b] += w * source[b];
       }
-      for (int b = 0; b < width; ++b) {
-        next[j * size_t(width) + size_t(b)] = (1 - d) * teleport[j * size_t(width) + size_t(b)] + d * sum[b];
-      }
+      for (int b = 0; b < W; ++b) next[j * W + size_t(b)] = (1 - d) * teleport[j * W + size_t(b)] + d * sum[b];
     }
     v.swap(next);
   }
   return v;
 }
 
+}  // namespace
+
+std::vector<float> WordNetGraph::IterateInterleaved(const std::vector<float>& teleport, int width,
+                                                    int iterations) const {
+  const float d = float(options_.damping);
+  switch (width) {
+    case 2:
+      return IterateBlock<2>(teleport, offsets_, sources_, weights_, d, iterations);
+    case 4:
+      return IterateBlock<4>(teleport, offsets_, sources_, weights_, d, iterations);
+    case 8:
+      return IterateBlock<8>(teleport, offsets_, sources_, weights_, d, iterations);
+  }
+  throw Error("WordNet graph: interleaved walks come 2, 4 or 8 at a time");
+}
+
 std::vector<std::vector<float>> WordNetGraph::PageRanks(
     const std::vector<std::vector<std::pair<uint32_t, float>>>& teleports) const {
   const size_t n = synsets_.size();
   std::vector<std::vector<float>> ranks(teleports.size());
-  constexpr size_t kWidth = 8;
-  for (size_t first = 0; first < teleports.size(); first += kWidth) {
-    const size_t width = std::min(kWidth, teleports.size() - first);
-    if (width == 1) {
+  constexpr size_t kMaxWidth = 8;
+  for (size_t first = 0; first < teleports.size(); first += kMaxWidth) {
+    const size_t count = std::min(kMaxWidth, teleports.size() - first);
+    if (count == 1) {
       ranks[first] = PageRank(teleports[first]);
       continue;
     }
+    // 2, 4 or 8 columns; a column without a teleport stays zero.
+    const size_t width = count <= 2 ? 2 : count <= 4 ? 4 : 8;
     std::vector<float> interleaved(n * width, 0.0f);
-    for (size_t b = 0; b < width; ++b) {
+    for (size_t b = 0; b < count; ++b) {
       const std::vector<float> t = NormalizedTeleport(teleports[first + b]);
       for (size_t j = 0; j < t.size(); ++j) interleaved[j * width + b] = t[j];
     }
     const std::vector<float> v = IterateInterleaved(interleaved, int(width), options_.iterations);
-    for (size_t b = 0; b < width; ++b) {
+    for (size_t b = 0; b < count; ++b) {
       std::vector<float>& rank = ranks[first + b];
       rank.resize(n);
       for (size_t j = 0; j < n; ++j) rank[j] = v[j * width + b];

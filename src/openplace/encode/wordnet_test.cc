@@ -194,6 +194,27 @@ TEST(WordNetGraph, PageRankIsTheFixedPointOfTheWalkOverPointersAndDefinitions) {
   EXPECT_THROW(WordNetGraph(*wn, options), Error);
 }
 
+TEST(WordNetGraph, WalksInOnePassEqualSingleWalksForAnyNumberOfTeleports) {
+  const auto wn = WordNet::Open(WriteTinyWordNet(testing_util::ScratchDir() / "wn"));
+  const WordNetGraph graph(*wn, WordNetGraphOptions{});
+  // 1, 2, 3 (padded to 4), 8 and 11 (8 + 3) teleports, one of them empty.
+  std::vector<std::vector<std::pair<uint32_t, float>>> teleports;
+  for (uint32_t i = 0; i < 11; ++i) teleports.push_back({{i % 6, 1.0f}, {(i * 5 + 1) % 6, 0.5f + float(i)}});
+  teleports[6].clear();
+  for (const size_t count : {size_t(1), size_t(2), size_t(3), size_t(8), size_t(11)}) {
+    const std::vector<std::vector<std::pair<uint32_t, float>>> some(teleports.begin(),
+                                                                    teleports.begin() + ptrdiff_t(count));
+    const auto ranks = graph.PageRanks(some);
+    ASSERT_EQ(ranks.size(), count);
+    for (size_t k = 0; k < count; ++k) {
+      const std::vector<float> single = graph.PageRank(some[k]);
+      ASSERT_EQ(ranks[k].size(), single.size());
+      for (size_t j = 0; j < single.size(); ++j) EXPECT_NEAR(ranks[k][j], single[j], 1e-7) << count << " " << k;
+    }
+  }
+  EXPECT_TRUE(graph.PageRanks({}).empty());
+}
+
 TEST(WordNetGraph, ACacheFileGivesTheSameWalkAndABadOneIsReplaced) {
   const auto wn = WordNet::Open(WriteTinyWordNet(testing_util::ScratchDir() / "wn"));
   const fs::path cache = testing_util::ScratchDir() / "cache";
