@@ -186,8 +186,8 @@ int main(int argc, char** argv) {
   std::this_thread::sleep_for(std::chrono::milliseconds(200));
   std::printf("server: %s on 127.0.0.1:%d, %u hardware threads; %d connections, %.0f s per row\n\n", map.c_str(), port,
               std::thread::hardware_concurrency(), connections, seconds);
+  std::printf("new sentences: 3 to 5 of the instruction bank's %zu words\n\n", BankWords().size());
   std::printf("| instructions | queries | errors | queries/s | p50 ms | p99 ms |\n|---|---|---|---|---|---|\n");
-  std::printf("(new sentences: %zu words in the bank)\n\n", BankWords().size());
   // The new sentences run twice: first with the bank's words new to the
   // server (each lemma is walked once), then again with other sentences of
   // the same words.
