@@ -52,6 +52,7 @@ void BindSynth(py::module_& m) {
       .field("stairs", &SynthOptions::stairs, "a flight of steps along the ground floor's corridor")
       .field("kitchen_counter", &SynthOptions::kitchen_counter, "a counter between open-plan kitchen and dining room")
       .field("corner_chamfer_m", &SynthOptions::corner_chamfer_m, "outer corners cut at 45 degrees")
+      .field("corner_arc_m", &SynthOptions::corner_arc_m, "outer corners rounded into quarter circles of this radius")
       .done();
 
   m.def(

@@ -116,6 +116,9 @@ Runner RegisterSynth(CLI::App& app, const GlobalFlags& flags) {
   app.add_option("--corner-chamfer", options->synth.corner_chamfer_m,
                  "Cut the building's outer corners at 45 degrees by this many metres (diagonal walls)")
       ->capture_default_str();
+  app.add_option("--corner-arc", options->synth.corner_arc_m,
+                 "Round the building's outer corners into quarter circles of this radius in metres (curved walls)")
+      ->capture_default_str();
   app.add_flag("--stairs", options->synth.stairs, "A flight of stairs in the ground floor's corridor");
   app.add_flag("--kitchen-counter", options->synth.kitchen_counter,
                "Open-plan kitchens get a counter along the open side");

@@ -17,6 +17,8 @@ void SynthOptions::Check() const {
   Require(interior_wall_thickness_m < 0 || (interior_wall_thickness_m >= 0.05 && interior_wall_thickness_m <= 0.5),
           "interior wall thickness must be in [0.05, 0.5] m");
   Require(corner_chamfer_m >= 0 && corner_chamfer_m <= 3, "corner chamfer must be in [0, 3] m");
+  Require(corner_arc_m >= 0 && corner_arc_m <= 4, "corner arc radius must be in [0, 4] m");
+  Require(corner_chamfer_m == 0 || corner_arc_m == 0, "corners are either chamfered or rounded, not both");
   Require(upper_floor_share > 0.2 && upper_floor_share <= 1.0, "upper floor share must be in (0.2, 1]");
   Require(exterior_wall_thickness_m < 0 || (exterior_wall_thickness_m >= 0.05 && exterior_wall_thickness_m <= 0.6),
           "exterior wall thickness must be in [0.05, 0.6] m");
@@ -103,8 +105,10 @@ void ShrinkUpperFloors(BuildingLayout& layout, double share) {
 }
 
 // Each floor's four bounding-box corners: the room vertex there is replaced
-// by two, `d` along its edges, when both edges are long enough.
-void ChamferCorners(BuildingLayout& layout, double d) {
+// by a cut, `d` along its edges, when both edges are long enough: a straight
+// one (chamfer, `arc_pieces` 1) or a quarter circle of radius d in
+// `arc_pieces` straight pieces, tangent to both edges.
+void CutCorners(BuildingLayout& layout, double d, int arc_pieces) {
   if (d <= 0) return;
   for (const FloorInfo& floor : layout.floors) {
     Vec2 lo(1e300, 1e300), hi(-1e300, -1e300);
@@ -125,8 +129,16 @@ void ChamferCorners(BuildingLayout& layout, double d) {
           out.push_back(v);
           continue;
         }
-        out.push_back(v + (prev - v).normalized() * d);
-        out.push_back(v + (next - v).normalized() * d);
+        // a, b: unit vectors along the two edges (at right angles: a box
+        // corner); the arc's centre is d along both, and it runs from the
+        // point on the edge towards prev to the one towards next.
+        const Vec2 a = (prev - v).normalized(), b = (next - v).normalized();
+        const Vec2 centre = v + d * (a + b);
+        for (int k = 0; k <= arc_pieces; ++k) {
+          const double t = 0.5 * 3.14159265358979323846 * k / arc_pieces;
+          out.push_back(arc_pieces == 1 ? (k == 0 ? Vec2(v + a * d) : Vec2(v + b * d))
+                                        : Vec2(centre - d * (std::cos(t) * b + std::sin(t) * a)));
+        }
       }
       r.polygon = std::move(out);
     }
@@ -211,7 +223,8 @@ SynthResult Synthesize(const SynthOptions& options, const BuildingLayout* layout
   if (layout_in == nullptr) {
     result.truth = GenerateFloorPlan(options.plan, plan_rng);
     ShrinkUpperFloors(result.truth, options.upper_floor_share);
-    ChamferCorners(result.truth, options.corner_chamfer_m);
+    CutCorners(result.truth, options.corner_chamfer_m, 1);
+    CutCorners(result.truth, options.corner_arc_m, 16);
   } else {
     result.truth = *layout_in;
     CompleteLayout(result.truth, options.plan, plan_rng);
@@ -254,6 +267,7 @@ SynthResult Synthesize(const SynthOptions& options, const BuildingLayout* layout
   if (options.stairs) result.truth.metadata["stairs"] = true;
   if (options.kitchen_counter) result.truth.metadata["kitchen_counter"] = true;
   if (options.corner_chamfer_m > 0) result.truth.metadata["corner_chamfer_m"] = options.corner_chamfer_m;
+  if (options.corner_arc_m > 0) result.truth.metadata["corner_arc_m"] = options.corner_arc_m;
   return result;
 }
 

@@ -38,6 +38,10 @@ struct SynthOptions {
   // The building's four outer corners cut off at 45 degrees, this many
   // metres along each side: diagonal exterior walls. 0: none.
   double corner_chamfer_m = 0.0;
+  // The building's four outer corners rounded into quarter circles of this
+  // radius in metres (16 straight pieces each): curved exterior walls. 0:
+  // none; not with corner_chamfer_m.
+  double corner_arc_m = 0.0;
   void Check() const;
 };
 

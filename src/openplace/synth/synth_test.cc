@@ -6,11 +6,13 @@
 #include "openplace/testing/test_util.h"
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <map>
 #include <queue>
 #include <set>
 
+#include "openplace/geometry/polygon.h"
 #include "openplace/io/ply.h"
 #include "openplace/io/read.h"
 #include "openplace/synth/catalogue.h"
@@ -329,6 +331,59 @@ TEST(Walls, InteriorPiecesAreSharedExteriorPiecesAreNot) {
   EXPECT_NEAR(interior, 3 + 4 + 2, 1e-9);    // a|b, a|c, b|c
   EXPECT_NEAR(exterior, 2 * (6 + 5), 1e-9);  // the outline
   EXPECT_NEAR(SharedBoundary(layout.rooms[0].polygon, layout.rooms[2].polygon).front().Length(), 4.0, 1e-9);
+}
+
+// Rounded and chamfered corners cut the building's four outer corners out
+// of its corner rooms: the cut areas are known, and only corner rooms change.
+TEST(Synth, CornerCutsTakeTheirKnownAreasFromTheCornerRoomsOnly) {
+  SynthOptions plain = SmallOptions(21);
+  plain.sampling.target_points = 20000;
+  const SynthResult base = Synthesize(plain);
+  const double r = 1.2;
+  // A quarter circle in 16 chords leaves r^2 - 8 r^2 sin(pi / 32) outside
+  // it (its corner); a 45-degree cut r^2 / 2.
+  for (const auto& [arc, cut_per_corner] :
+       {std::pair{true, r * r - 8 * r * r * std::sin(3.14159265358979323846 / 32)}, std::pair{false, 0.5 * r * r}}) {
+    SynthOptions options = plain;
+    (arc ? options.corner_arc_m : options.corner_chamfer_m) = r;
+    const SynthResult cut = Synthesize(options);
+    ASSERT_EQ(cut.truth.rooms.size(), base.truth.rooms.size());
+    for (const FloorInfo& floor : base.truth.floors) {
+      // The corners to cut: room vertices at the floor's box corners whose
+      // two edges are at least r + 0.5 m long (shorter ones stay square).
+      Vec2 lo(1e300, 1e300), hi(-1e300, -1e300);
+      for (const RoomInfo& room : base.truth.rooms) {
+        if (room.floor != floor.index) continue;
+        for (const Vec2& v : room.polygon) lo = lo.cwiseMin(v), hi = hi.cwiseMax(v);
+      }
+      const Vec2 corners[4] = {lo, {hi.x(), lo.y()}, hi, {lo.x(), hi.y()}};
+      double before = 0, after = 0;
+      int qualifying = 0, changed = 0;
+      for (size_t i = 0; i < base.truth.rooms.size(); ++i) {
+        const Polygon2& polygon = base.truth.rooms[i].polygon;
+        if (base.truth.rooms[i].floor != floor.index) continue;
+        before += Area(polygon);
+        after += Area(cut.truth.rooms[i].polygon);
+        changed += polygon.size() != cut.truth.rooms[i].polygon.size() ? 1 : 0;
+        EXPECT_TRUE(IsSimple(cut.truth.rooms[i].polygon)) << "room " << cut.truth.rooms[i].id;
+        for (size_t k = 0; k < polygon.size(); ++k) {
+          const Vec2 v = polygon[k], prev = polygon[(k + polygon.size() - 1) % polygon.size()],
+                     next = polygon[(k + 1) % polygon.size()];
+          bool at_corner = false;
+          for (const Vec2& c : corners) at_corner |= (v - c).norm() < 1e-6;
+          qualifying += at_corner && (prev - v).norm() >= r + 0.5 && (next - v).norm() >= r + 0.5 ? 1 : 0;
+        }
+      }
+      EXPECT_GE(qualifying, 1) << "floor " << floor.index;
+      EXPECT_NEAR(before - after, qualifying * cut_per_corner, 1e-9)
+          << (arc ? "arc" : "chamfer") << ", floor " << floor.index;
+      EXPECT_GE(changed, 1);
+      EXPECT_LE(changed, qualifying);
+    }
+  }
+  SynthOptions both = plain;
+  both.corner_arc_m = both.corner_chamfer_m = 1;
+  EXPECT_THROW(Synthesize(both), Error);
 }
 
 TEST(Synth, OptionsAreChecked) {
