@@ -290,22 +290,11 @@ void LexicalEncoder::ToRatio(std::vector<float>& rank) const {
   for (size_t j = 0; j < rank.size(); ++j) rank[j] *= inverse[j];
 }
 
-void LexicalEncoder::WalkConcepts(const std::string& text, std::vector<uint32_t>& kept_nodes,
-                                  std::vector<float>& kept_weights) const {
-  kept_nodes.clear();
-  kept_weights.clear();
-  const std::vector<LemmaTeleport> lemmas = TextLemmas(text);
-  if (lemmas.empty()) return;
-  const WordNetGraph& graph = Graph();
-  const size_t n = graph.NodeCount();
+void LexicalEncoder::TextWalkParts(const std::vector<LemmaTeleport>& lemmas,
+                                   std::vector<std::shared_ptr<const std::vector<float>>>& parts,
+                                   std::vector<float>& coefficients) const {
   double total = 0;
   for (const auto& lemma : lemmas) total += lemma.weight * lemma.uses;
-  // A concept counts by log(1 + PR / PR_global): how much more the walk from
-  // the text visits it than a walk from anywhere, so that central concepts
-  // ("entity", "act") say nothing. q holds PR / PR_global (0 where PR_global
-  // is 0).
-  std::vector<std::shared_ptr<const std::vector<float>>> parts;  // one ratio vector per lemma
-  std::vector<float> coefficients;
   if (options_.walk_cache_mb == 0) {
     // One walk from the whole teleport distribution.
     std::vector<std::pair<uint32_t, float>> teleport;
@@ -314,37 +303,40 @@ void LexicalEncoder::WalkConcepts(const std::string& text, std::vector<uint32_t>
         teleport.emplace_back(node, float(lemma.weight * lemma.uses * prior));
       }
     }
-    std::vector<float> rank = graph.PageRank(teleport);
+    std::vector<float> rank = Graph().PageRank(teleport);
     ToRatio(rank);
-    parts.push_back(std::make_shared<const std::vector<float>>(std::move(rank)));
-    coefficients.push_back(1.0f);
-  } else {
-    // PageRank is linear in its teleport distribution:
-    // PR(sum_l c_l t_l) = sum_l c_l PR(t_l), with c_l = w_l / sum w.
-    parts = LemmaWalks(lemmas);
-    for (const auto& lemma : lemmas) coefficients.push_back(float(lemma.weight * lemma.uses / total));
+    parts = {std::make_shared<const std::vector<float>>(std::move(rank))};
+    coefficients = {1.0f};
+    return;
   }
-  // The strongest pagerank_top concepts are kept (ties: the lowest nodes).
-  // Rather than ordering 118k values, a bound is guessed from a sample
-  // (16 blocks of 512 nodes spread over the graph, about twice as many
-  // candidates expected as are kept), every node at or above it is gathered
-  // in the same pass as the sum (SumAndGather), and the kept ones are chosen
-  // among those. The choice is exact whenever at least pagerank_top nodes
-  // were gathered (the kept threshold is then at or above the bound);
-  // otherwise every positive node is gathered (rare: a sample far off the
-  // text's tail). The buffers are kept per thread.
-  thread_local WalkScratch scratch;
+  // PageRank is linear in its teleport distribution:
+  // PR(sum_l c_l t_l) = sum_l c_l PR(t_l), with c_l = w_l / sum w.
+  parts = LemmaWalks(lemmas);
+  coefficients.clear();
+  for (const auto& lemma : lemmas) coefficients.push_back(float(lemma.weight * lemma.uses / total));
+}
+
+namespace {
+
+// Sums the parts into scratch.ratio and gathers into scratch.nodes/values,
+// in node order, at least the `top` nodes of largest sums (all nodes when
+// fewer are positive); returns how many were gathered. Rather than ordering
+// 118k values, a bound is guessed from a sample (16 blocks of 512 nodes
+// spread over the graph, about twice as many candidates expected as are
+// kept), and every node at or above it is gathered in the same pass as the
+// sum (SumAndGather). The top ones are among those whenever at least `top`
+// were gathered (the top's threshold is then at or above the bound);
+// otherwise every positive node is gathered (rare: a sample far off the
+// text's tail).
+size_t GatherStrongest(std::span<const float* const> walks, std::span<const float> coefficients, size_t n, size_t top,
+                       WalkScratch& scratch) {
   scratch.ratio.resize(n);
   scratch.nodes.resize(n + 8);
   scratch.values.resize(n + 8);
   float* q = scratch.ratio.data();
-  std::vector<const float*> walks;
-  for (const auto& part : parts) walks.push_back(part->data());
-  const auto sum_and_gather = [&](size_t first, size_t count, float bound, size_t gathered) {
-    return SumAndGather(walks, coefficients, first, count, bound, q, scratch.nodes.data(), scratch.values.data(),
-                        gathered);
+  const auto sum_and_gather = [&](size_t first, size_t count, float bound) {
+    return SumAndGather(walks, coefficients, first, count, bound, q, scratch.nodes.data(), scratch.values.data(), 0);
   };
-  const size_t top = size_t(options_.pagerank_top);
   constexpr size_t kSampleBlocks = 16, kSampleBlock = 512;
   const float smallest = std::numeric_limits<float>::min();  // normal: 0 and subnormal ratios are never kept
   float bound = smallest;
@@ -353,41 +345,41 @@ void LexicalEncoder::WalkConcepts(const std::string& text, std::vector<uint32_t>
     sample.clear();
     for (size_t k = 0; k < kSampleBlocks; ++k) {
       const size_t first = k * (n / kSampleBlocks);
-      sum_and_gather(first, kSampleBlock, std::numeric_limits<float>::infinity(), 0);
+      sum_and_gather(first, kSampleBlock, std::numeric_limits<float>::infinity());
       sample.insert(sample.end(), q + first, q + first + kSampleBlock);
     }
     const size_t rank = std::min(sample.size(), size_t(2.0 * double(top) / double(n) * double(sample.size())) + 17);
     bound = std::max(bound, KthLargestNonNegative(sample, rank, scratch.select));
   }
-  size_t gathered = sum_and_gather(0, n, bound, 0);
-  if (gathered < top && bound > smallest) gathered = sum_and_gather(0, n, smallest, 0);
-  const std::vector<uint32_t>& nodes = scratch.nodes;
-  const std::vector<float>& values = scratch.values;
-  const size_t keep = std::min(gathered, top);
-  if (keep == 0) return;
-  const float threshold = KthLargestNonNegative(std::span<const float>(values.data(), gathered), keep, scratch.select);
-  size_t above = 0;
-  for (size_t k = 0; k < gathered; ++k) above += values[k] > threshold ? 1 : 0;
-  // Kept: every value above the threshold, and the first `ties` equal to it
-  // (the lowest nodes), chosen without branches: about half the gathered
-  // values are above, in no order a branch predictor could follow.
-  size_t ties = keep - above;
-  kept_nodes.resize(gathered + 1);
-  kept_weights.resize(gathered + 1);
-  size_t m = 0;
-  for (size_t k = 0; k < gathered; ++k) {
-    const float r = values[k];
-    // Bitwise, not logical: a short circuit compiles to the branch this avoids.
-    const size_t tie = size_t(r == threshold) & size_t(ties > 0);
-    ties -= tie;
-    kept_nodes[m] = nodes[k];
-    kept_weights[m] = r;
-    m += size_t(r > threshold) | tie;
-  }
-  kept_nodes.resize(m);
-  kept_weights.resize(m);
+  const size_t gathered = sum_and_gather(0, n, bound);
+  return gathered < top && bound > smallest ? sum_and_gather(0, n, smallest) : gathered;
+}
+
+}  // namespace
+
+void LexicalEncoder::WalkConcepts(const std::string& text, std::vector<uint32_t>& kept_nodes,
+                                  std::vector<float>& kept_weights) const {
+  kept_nodes.clear();
+  kept_weights.clear();
+  const std::vector<LemmaTeleport> lemmas = TextLemmas(text);
+  if (lemmas.empty()) return;
+  // A concept counts by log(1 + PR / PR_global): how much more the walk from
+  // the text visits it than a walk from anywhere, so that central concepts
+  // ("entity", "act") say nothing. The strongest pagerank_top are kept
+  // (ties: the lowest nodes). The buffers are kept per thread.
+  std::vector<std::shared_ptr<const std::vector<float>>> parts;  // PR / PR_global, one per lemma (or the text)
+  std::vector<float> coefficients;
+  TextWalkParts(lemmas, parts, coefficients);
+  std::vector<const float*> walks;
+  for (const auto& part : parts) walks.push_back(part->data());
+  thread_local WalkScratch scratch;
+  const size_t gathered =
+      GatherStrongest(walks, coefficients, Graph().NodeCount(), size_t(options_.pagerank_top), scratch);
+  KeepLargest(std::span<const uint32_t>(scratch.nodes.data(), gathered),
+              std::span<const float>(scratch.values.data(), gathered), size_t(options_.pagerank_top), kept_nodes,
+              kept_weights, scratch.select);
   // log(1 + x), four at a time (Eigen's packet log1p), then unit L2 norm.
-  Eigen::Map<Eigen::ArrayXf> lifted(kept_weights.data(), Eigen::Index(m));
+  Eigen::Map<Eigen::ArrayXf> lifted(kept_weights.data(), Eigen::Index(kept_weights.size()));
   lifted = lifted.log1p();
   const double norm = std::sqrt(lifted.cast<double>().square().sum());
   if (norm <= 0) {

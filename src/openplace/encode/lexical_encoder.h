@@ -123,6 +123,11 @@ class LexicalEncoder final : public Encoder {
   std::vector<LemmaTeleport> TextLemmas(const std::string& text) const;
   // A content word's lemmas (each used once), kept for the next text.
   std::shared_ptr<const std::vector<LemmaTeleport>> WordLemmas(const std::string& word) const;
+  // The vectors whose weighted sum is the text's PR / PR_global: its lemmas'
+  // kept walks, or (walk_cache_mb 0) one walk from the whole text.
+  void TextWalkParts(const std::vector<LemmaTeleport>& lemmas,
+                     std::vector<std::shared_ptr<const std::vector<float>>>& parts,
+                     std::vector<float>& coefficients) const;
   // PR / PR_global in place, 0 where PR_global is 0.
   void ToRatio(std::vector<float>& rank) const;
   // Each lemma's walk as PR / PR_global, from the walk cache or walked now.

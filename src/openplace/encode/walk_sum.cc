@@ -151,4 +151,31 @@ float KthLargestNonNegative(std::span<const float> values, size_t k, std::vector
   return result;
 }
 
+void KeepLargest(std::span<const uint32_t> nodes, std::span<const float> values, size_t keep,
+                 std::vector<uint32_t>& kept_nodes, std::vector<float>& kept_values, std::vector<uint32_t>& scratch) {
+  Require(nodes.size() == values.size(), "walk select: one node per value");
+  kept_nodes.clear();
+  kept_values.clear();
+  keep = std::min(keep, values.size());
+  if (keep == 0) return;
+  const float threshold = KthLargestNonNegative(values, keep, scratch);
+  size_t above = 0;
+  for (const float v : values) above += v > threshold ? 1 : 0;
+  size_t ties = keep - above;  // equal to the threshold and kept
+  kept_nodes.resize(values.size() + 1);
+  kept_values.resize(values.size() + 1);
+  size_t m = 0;
+  for (size_t k = 0; k < values.size(); ++k) {
+    const float v = values[k];
+    // Bitwise, not logical: a short circuit compiles to the branch this avoids.
+    const size_t tie = size_t(v == threshold) & size_t(ties > 0);
+    ties -= tie;
+    kept_nodes[m] = nodes[k];
+    kept_values[m] = v;
+    m += size_t(v > threshold) | tie;
+  }
+  kept_nodes.resize(m);
+  kept_values.resize(m);
+}
+
 }  // namespace openplace

@@ -32,4 +32,13 @@ size_t SumAndGather(std::span<const float* const> parts, std::span<const float> 
 // times as much here. `scratch` is reused between calls.
 float KthLargestNonNegative(std::span<const float> values, size_t k, std::vector<uint32_t>& scratch);
 
+// The `keep` largest values (all when there are fewer) with their nodes,
+// in the given order: every value above the keep-th largest, and of those
+// equal to it the first ones (the lowest nodes when `nodes` is increasing).
+// Values must be non-negative and not NaN. Chosen without branches: about
+// half of a walk's gathered values are above, in no order a branch
+// predictor could follow.
+void KeepLargest(std::span<const uint32_t> nodes, std::span<const float> values, size_t keep,
+                 std::vector<uint32_t>& kept_nodes, std::vector<float>& kept_values, std::vector<uint32_t>& scratch);
+
 }  // namespace openplace

@@ -92,5 +92,34 @@ TEST(WalkSum, KthLargestIsStdNthElementsOnTiesZerosAndSpreadOutValues) {
   EXPECT_THROW(KthLargestNonNegative(std::vector<float>{1.0f}, 2, scratch), Error);
 }
 
+TEST(WalkSum, KeepLargestKeepsTheTopValuesAndTheFirstOfThoseTiedAtTheThreshold) {
+  std::mt19937 rng(3);
+  std::vector<uint32_t> scratch, kept_nodes;
+  std::vector<float> kept_values;
+  for (const size_t n : {size_t(0), size_t(1), size_t(10), size_t(3000)}) {
+    std::vector<uint32_t> nodes(n);
+    std::vector<float> values(n);
+    for (size_t i = 0; i < n; ++i) {
+      nodes[i] = uint32_t(3 * i + 1);
+      values[i] = float(std::uniform_int_distribution<int>(0, 40)(rng)) / 8;  // many ties
+    }
+    for (const size_t keep : {size_t(0), size_t(1), n / 2, n, n + 5}) {
+      // Reference: order by value (descending), then position; the first
+      // `keep`, back in position order.
+      std::vector<size_t> order(n);
+      for (size_t i = 0; i < n; ++i) order[i] = i;
+      std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return values[a] > values[b]; });
+      order.resize(std::min(keep, n));
+      std::sort(order.begin(), order.end());
+      KeepLargest(nodes, values, keep, kept_nodes, kept_values, scratch);
+      ASSERT_EQ(kept_nodes.size(), order.size()) << "n " << n << " keep " << keep;
+      for (size_t k = 0; k < order.size(); ++k) {
+        EXPECT_EQ(kept_nodes[k], nodes[order[k]]);
+        EXPECT_EQ(kept_values[k], values[order[k]]);
+      }
+    }
+  }
+}
+
 }  // namespace
 }  // namespace openplace
