@@ -1,5 +1,6 @@
 #include "openplace/serve/export.h"
 
+#include <algorithm>
 #include <cmath>
 #include <iomanip>
 #include <map>
@@ -174,14 +175,23 @@ std::vector<std::filesystem::path> ExportSvg(const ServedMap& served, const std:
       svg << "<circle cx=\"" << Number(d.position.x()) << "\" cy=\"" << Number(-d.position.y()) << "\" r=\""
           << Number(std::max(0.1, d.width / 2)) << "\" fill=\"none\" stroke=\"#06c\" stroke-width=\"0.12\"/>\n";
     }
+    // Goals first, labels over them, each as large as fits its room's box
+    // (0.42 m at most), as on the map page.
     for (size_t i = 0; i < map.layout.rooms.size(); ++i) {
-      const RoomInfo& room = map.layout.rooms[i];
+      if (map.layout.rooms[i].floor != floor.index) continue;
+      const Vec2 g = map.rooms[i].goal;
+      svg << "<circle cx=\"" << Number(g.x()) << "\" cy=\"" << Number(-g.y()) << "\" r=\"0.12\" fill=\"#d00\"/>\n";
+    }
+    for (const RoomInfo& room : map.layout.rooms) {
       if (room.floor != floor.index) continue;
-      const Vec2 c = Centroid(room.polygon), g = map.rooms[i].goal;
-      svg << "<text x=\"" << Number(c.x()) << "\" y=\"" << Number(-c.y())
-          << "\" font-size=\"0.42\" text-anchor=\"middle\""
-          << " font-family=\"sans-serif\">" << room.id << " " << XmlEscape(room.type) << "</text>\n"
-          << "<circle cx=\"" << Number(g.x()) << "\" cy=\"" << Number(-g.y()) << "\" r=\"0.12\" fill=\"#d00\"/>\n";
+      const Vec2 c = Centroid(room.polygon);
+      const Box2 box = Bounds(room.polygon);
+      const std::string name = std::to_string(room.id) + " " + room.type;
+      const double size = std::clamp(
+          std::min(0.9 * (box.max.x() - box.min.x()) / (0.6 * double(name.size())), 0.8 * (box.max.y() - box.min.y())),
+          0.1, 0.42);
+      svg << "<text x=\"" << Number(c.x()) << "\" y=\"" << Number(-c.y()) << "\" font-size=\"" << Number(size)
+          << "\" text-anchor=\"middle\" font-family=\"sans-serif\">" << XmlEscape(name) << "</text>\n";
     }
     svg << "</svg>\n";
     WriteText(out_dir / (Name(floor.index) + ".svg"), svg.str(), written);

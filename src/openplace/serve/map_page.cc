@@ -116,10 +116,20 @@ function draw() {
     for (const d of (rooms.doors || []).filter((d) => d.floor === floor)) {
       svg += `<circle class="door" cx="${d.position[0]}" cy="${-d.position[1]}" r="${Math.max(0.1, d.width / 2)}" fill="none"/>`;
     }
+    // Goals first, labels over them; each label as large as fits its room's
+    // box (0.42 m at most), so that small rooms' labels do not run into their
+    // neighbours'.
     for (const r of list) {
-      svg += `<text class="label" x="${r.centroid[0]}" y="${-r.centroid[1]}">${r.id} ${esc(r.type || "")}</text>`;
-      svg += `<text class="label" x="${r.centroid[0]}" y="${-r.centroid[1] + 0.5}">${r.area_m2} m²</text>`;
       if (chosen.has(r.id)) svg += `<circle class="goal" cx="${r.goal[0]}" cy="${-r.goal[1]}" r="0.18"/>`;
+    }
+    for (const r of list) {
+      const name = `${r.id} ${r.type || ""}`, area = `${r.area_m2} m²`;
+      const xs = r.polygon.map((p) => p[0]), ys = r.polygon.map((p) => p[1]);
+      const bw = Math.max(...xs) - Math.min(...xs), bh = Math.max(...ys) - Math.min(...ys);
+      const size = Math.max(0.1, Math.min(0.42, 0.9 * bw / (0.6 * Math.max(name.length, area.length)), 0.8 * bh / 2.2));
+      const style = `style="font-size:${size.toFixed(3)}px"`;
+      svg += `<text class="label" ${style} x="${r.centroid[0]}" y="${-r.centroid[1]}">${esc(name)}</text>`;
+      svg += `<text class="label" ${style} x="${r.centroid[0]}" y="${-r.centroid[1] + 1.2 * size}">${area}</text>`;
     }
     html += `<figure>${svg}</svg><figcaption>floor ${floor}</figcaption></figure>`;
   }
