@@ -62,19 +62,22 @@ const char* WorkloadName(Workload w) {
   return "";
 }
 
-// Every word of the bank's instructions, once.
-std::vector<std::string> BankWords() {
-  std::vector<std::string> words;
-  for (const auto& instruction : ReadInstructions(OPENPLACE_BANK_DIR)) {
-    for (const auto& token : Tokenize(instruction.text)) {
-      if (std::find(words.begin(), words.end(), token) == words.end()) words.push_back(token);
+// Every word of the bank's instructions, once (read on first use).
+const std::vector<std::string>& BankWords() {
+  static const std::vector<std::string> words = [] {
+    std::vector<std::string> words;
+    for (const auto& instruction : ReadInstructions(OPENPLACE_BANK_DIR)) {
+      for (const auto& token : Tokenize(instruction.text)) {
+        if (std::find(words.begin(), words.end(), token) == words.end()) words.push_back(token);
+      }
     }
-  }
+    return words;
+  }();
   return words;
 }
 
 LoadResult Load(int port, int connections, double seconds, size_t max_requests, Workload workload, int pass) {
-  static const std::vector<std::string> words = BankWords();
+  const std::vector<std::string>& words = BankWords();
   static const std::vector<std::string> pool = {
       "I need to use the toilet", "time to sleep",    "I'm feeling hungry", "where can I wash my clothes",
       "I want to watch a movie",  "where is my desk", "I need a shower",    "where do we eat our meals"};

@@ -591,7 +591,6 @@ std::shared_ptr<const LexicalEncoder::SparseVector> LexicalEncoder::CachedPhrase
   std::lock_guard<std::mutex> lock(cache_mutex_);
   // Bound memory for endless streams of new texts: at most 16M cached
   // entries (128 MB; a class name or a bag-of-concepts word holds ~100).
-
   if (phrase_cache_.size() > 200000 || cached_entries_ + sparse->size() > (size_t(1) << 24)) {
     phrase_cache_.clear();
     cached_entries_ = 0;

@@ -95,21 +95,6 @@ int64_t WordNetGraph::Node(SynsetId id) const {
   return it == node_of_.end() ? -1 : int64_t(it->second);
 }
 
-std::vector<float> WordNetGraph::Iterate(const std::vector<float>& teleport, int iterations) const {
-  const size_t n = synsets_.size();
-  const float d = float(options_.damping);
-  std::vector<float> v = teleport, next(n);
-  for (int it = 0; it < iterations; ++it) {
-    for (size_t j = 0; j < n; ++j) {
-      float sum = 0;
-      for (uint32_t e = offsets_[j]; e < offsets_[j + 1]; ++e) sum += weights_[e] * v[sources_[e]];
-      next[j] = (1 - d) * teleport[j] + d * sum;
-    }
-    v.swap(next);
-  }
-  return v;
-}
-
 std::vector<float> WordNetGraph::NormalizedTeleport(const std::vector<std::pair<uint32_t, float>>& teleport) const {
   std::vector<float> t(synsets_.size(), 0.0f);
   double total = 0;
@@ -163,6 +148,8 @@ std::vector<float> WordNetGraph::IterateInterleaved(const std::vector<float>& te
                                                     int iterations) const {
   const float d = float(options_.damping);
   switch (width) {
+    case 1:
+      return IterateBlock<1>(teleport, offsets_, sources_, weights_, d, iterations);
     case 2:
       return IterateBlock<2>(teleport, offsets_, sources_, weights_, d, iterations);
     case 4:
@@ -170,7 +157,11 @@ std::vector<float> WordNetGraph::IterateInterleaved(const std::vector<float>& te
     case 8:
       return IterateBlock<8>(teleport, offsets_, sources_, weights_, d, iterations);
   }
-  throw Error("WordNet graph: interleaved walks come 2, 4 or 8 at a time");
+  throw Error("WordNet graph: interleaved walks come 1, 2, 4 or 8 at a time");
+}
+
+std::vector<float> WordNetGraph::Iterate(const std::vector<float>& teleport, int iterations) const {
+  return IterateInterleaved(teleport, 1, iterations);
 }
 
 std::vector<std::vector<float>> WordNetGraph::PageRanks(

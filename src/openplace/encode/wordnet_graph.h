@@ -74,7 +74,7 @@ class WordNetGraph {
   // nullptr when the file is missing, of another version, or inconsistent.
   static std::unique_ptr<WordNetGraph> Load(const std::filesystem::path& path, const WordNetGraphOptions& options);
   std::vector<float> Iterate(const std::vector<float>& teleport, int iterations) const;
-  // Iterate for 2, 4 or 8 interleaved vectors (node-major: teleport[j * width + b]).
+  // Iterate for 1, 2, 4 or 8 interleaved vectors (node-major: teleport[j * width + b]).
   std::vector<float> IterateInterleaved(const std::vector<float>& teleport, int width, int iterations) const;
   std::vector<float> NormalizedTeleport(const std::vector<std::pair<uint32_t, float>>& teleport) const;
 
