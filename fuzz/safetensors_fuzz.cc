@@ -1,6 +1,6 @@
 // Fuzz target: a .safetensors file: header, tensors, and their conversion to float.
 #include "fuzz_input.h"
-#include "openplace/encode/safetensors.h"
+#include "openplace/io/safetensors.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   using namespace openplace;

@@ -2,7 +2,7 @@
 #include <filesystem>
 #include "fuzz_input.h"
 
-#include "openplace/encode/safetensors.h"
+#include "openplace/io/safetensors.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   using namespace openplace;

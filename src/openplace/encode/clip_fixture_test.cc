@@ -11,7 +11,7 @@
 #include "openplace/encode/clip_model.h"
 #include "openplace/encode/clip_preprocess.h"
 #include "openplace/encode/clip_tokenizer.h"
-#include "openplace/encode/safetensors.h"
+#include "openplace/io/safetensors.h"
 #include "openplace/io/png.h"
 #include "openplace/testing/test_util.h"
 #include "openplace/util/atomic_file.h"

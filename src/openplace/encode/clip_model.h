@@ -15,7 +15,7 @@
 #include <string>
 #include <vector>
 
-#include "openplace/encode/safetensors.h"
+#include "openplace/io/safetensors.h"
 
 #include <Eigen/Core>
 

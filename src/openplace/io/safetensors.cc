@@ -1,4 +1,4 @@
-#include "openplace/encode/safetensors.h"
+#include "openplace/io/safetensors.h"
 
 #include <bit>
 #include <cmath>
