@@ -125,7 +125,7 @@ def make_floor_samples(openplace, op, layout, work, variant, seed):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--out", required=True)
-    ap.add_argument("--build", default="build")
+    ap.add_argument("--build", default="build", help="build directory (its openplace and python/; may be absolute)")
     ap.add_argument("--per-source", type=int, default=0, help="plans per source (0: all)")
     ap.add_argument("--variants", type=int, default=2, help="scans per plan (1-%d)" % len(VARIANTS))
     ap.add_argument("--work", default=None, help="where imported layouts are kept (default: OUT/layouts)")
@@ -156,6 +156,16 @@ def main():
             split = "val" if held_out(source, plan) else "train"
             for v in range(args.variants):
                 seed = 1 + v + 7 * i
+                done = sorted(f for f in os.listdir(os.path.join(args.out, split))
+                              if f.startswith("%s_%s_v%d_f" % (source, plan, v)))
+                if done:  # kept from an interrupted run
+                    for name in done:
+                        with np.load(os.path.join(args.out, split, name)) as z:
+                            h, w = z["y"].shape
+                        index["files"].append({"file": split + "/" + name, "source": source, "plan": plan,
+                                               "variant": v, "floor": int(name.rsplit("_f", 1)[1][:-4]),
+                                               "split": split, "height": int(h), "width": int(w)})
+                    continue
                 with tempfile.TemporaryDirectory() as tmp:
                     try:
                         samples = make_floor_samples(openplace, op, os.path.join(layouts, plan + ".json"), tmp,

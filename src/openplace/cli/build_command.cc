@@ -164,6 +164,7 @@ Runner RegisterBuild(CLI::App& app, const GlobalFlags& flags) {
   app.add_flag("--ignore-labels", options->ignore_labels, "Build as from an unlabelled scan (rooms typed by shape)");
   app.add_option("--resolution", *resolution, "2D maps without YAML: metres per pixel");
   AddSensorFrameOptions(app, options->frame);
+  AddDetectorOptions(app, options->build.segment);
   app.add_option("--free-thresh", *free_thresh,
                  "2D maps: free when (255 - v) / 255 < this (default: the YAML's or 0.196)");
   return [options, aggregation, no_snapshots, rooms, prior, resolution, free_thresh, &flags]() {

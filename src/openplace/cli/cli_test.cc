@@ -298,6 +298,50 @@ TEST(Cli, SegmentThenEvalOnASyntheticBuilding) {
   }
 }
 
+TEST(Cli, EachDetectorSegmentsAndRecordsItsName) {
+  const fs::path dir = Scratch();
+  ASSERT_EQ(Openplace("synth --quiet --seed 5 --points 300000 --rooms-per-floor 6 --out " + (dir / "b").string()).code,
+            0);
+  const std::string scan = (dir / "b" / "scan.ply").string();
+  const std::string fixture =
+      (fs::path(OPENPLACE_SOURCE_DIR) / "tests" / "data" / "region_net" / "fixture.safetensors").string();
+  auto segment = [&](const std::string& name, const std::string& args) {
+    const ProcessResult run = Openplace("segment --quiet " + scan + " --out " + (dir / name).string() + " " + args);
+    EXPECT_EQ(run.code, 0) << args << ": " << run.err;
+    return ReadLayout(dir / name / "rooms.json");
+  };
+  const BuildingLayout geometric = segment("g", "");
+  EXPECT_EQ(geometric.metadata.at("detector"), "geometric");
+  EXPECT_EQ(segment("g2", "--detector geometric").rooms.size(), geometric.rooms.size());
+  // The fixture network is random: what it finds says nothing, but the
+  // command goes through, records the detector, and fused with a boundary
+  // threshold no cell reaches (P(boundary) + P(door) <= 1) is geometric.
+  EXPECT_EQ(segment("l", "--detector learned --region-model " + fixture).metadata.at("detector"), "learned");
+  const BuildingLayout fused = segment("f", "--detector fused --fused-boundary 1 --region-model " + fixture);
+  EXPECT_EQ(fused.metadata.at("detector"), "fused");
+  ASSERT_EQ(fused.rooms.size(), geometric.rooms.size());
+  for (size_t i = 0; i < fused.rooms.size(); ++i) EXPECT_EQ(fused.rooms[i].polygon, geometric.rooms[i].polygon) << i;
+  // A missing network and an unknown detector are one-line errors.
+  const ProcessResult missing =
+      Openplace("segment " + scan + " --detector learned --region-model " + (dir / "none.safetensors").string() +
+                " --out " + (dir / "x").string());
+  EXPECT_EQ(missing.code, 1);
+  EXPECT_NE(missing.err.find("none.safetensors"), std::string::npos) << missing.err;
+  EXPECT_FALSE(fs::exists(dir / "x" / "rooms.json"));
+  EXPECT_EQ(Openplace("segment " + scan + " --detector neural --out " + (dir / "y").string()).code, 2);
+  // The shipped network, where it is installed, finds the rooms of a
+  // building it was not trained on (synthetic plans are never in its data).
+  if (ShippedRegionNet()) {
+    for (const char* kind : {"learned", "fused"}) {
+      segment(kind, std::string("--detector ") + kind);
+      const ProcessResult eval = Openplace("eval segment --json --pred " + (dir / kind / "rooms.json").string() +
+                                           " --truth " + (dir / "b" / "truth.json").string());
+      ASSERT_EQ(eval.code, 0) << eval.err;
+      EXPECT_GE(nlohmann::json::parse(eval.out)["overall"]["miou"].get<double>(), 0.5) << kind;
+    }
+  }
+}
+
 TEST(Cli, AYUpMillimetreScanIsConvertedAndSaysSoEvenWhenQuiet) {
   const fs::path dir = Scratch();
   ASSERT_EQ(Openplace("synth --quiet --seed 5 --points 300000 --rooms-per-floor 6 --out " + (dir / "b").string()).code,

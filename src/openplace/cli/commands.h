@@ -68,6 +68,8 @@ PointCloud ReadCloudInWorldFrame(const std::filesystem::path& path, const Sensor
 void LogSensorFrame(const std::string& name, const PointCloud& cloud, const SensorFrame& frame);
 // --up and --units on a command.
 void AddSensorFrameOptions(CLI::App& app, SensorFrameOptions& options);
+// --detector, --region-model, --fused-boundary (segment and build).
+void AddDetectorOptions(CLI::App& app, SegmentOptions& options);
 
 struct SegmentCommandOptions {
   std::filesystem::path input;

@@ -45,6 +45,21 @@ void AddSensorFrameOptions(CLI::App& app, SensorFrameOptions& options) {
       ->capture_default_str();
 }
 
+void AddDetectorOptions(CLI::App& app, SegmentOptions& options) {
+  app.add_option_function<std::string>(
+         "--detector", [&options](const std::string& kind) { options.detector_kind = ParseDetectorKind(kind); },
+         "Room detector: geometric, learned (the region network, seeded watershed) or fused (the network's "
+         "boundaries added to the border map, then geometric); docs/SEGMENTATION.md compares them")
+      ->check(CLI::IsMember({"geometric", "learned", "fused"}))
+      ->default_str(DetectorKindName(options.detector_kind));
+  app.add_option("--region-model", options.region_model,
+                 "learned/fused: the region network (.safetensors or its directory; default: the shipped "
+                 "data/models/region_net)");
+  app.add_option("--fused-boundary", options.learned.fused_boundary,
+                 "fused: cells the network gives P(boundary) + P(door) at least this become walls")
+      ->capture_default_str();
+}
+
 int RunSegment(const SegmentCommandOptions& options, const GlobalFlags& flags, std::ostream& out) {
   const auto start = std::chrono::steady_clock::now();
   SegmentOptions seg_options = options.segment;
@@ -131,6 +146,7 @@ Runner RegisterSegment(CLI::App& app, const GlobalFlags& flags) {
                  "2D maps: close gaps up to this wide in drawn wall lines (doors, cubicle openings), m; 0 = off")
       ->capture_default_str();
   app.add_flag("--no-border", *no_border, "Ablation: ignore the border map (density only)");
+  AddDetectorOptions(app, options->segment);
   return [options, resolution, no_border, free_thresh, occupied_thresh, &flags]() {
     SegmentCommandOptions o = *options;
     if (*resolution > 0) o.resolution_m = *resolution;

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
+#include <memory>
 
 #include "openplace/io/png.h"
 #include "openplace/segment/overlay.h"
@@ -14,16 +16,55 @@
 
 namespace openplace {
 
+DetectorKind ParseDetectorKind(const std::string& name) {
+  if (name == "geometric") return DetectorKind::kGeometric;
+  if (name == "learned") return DetectorKind::kLearned;
+  if (name == "fused") return DetectorKind::kFused;
+  throw Error("unknown detector '" + name + "' (geometric, learned or fused)");
+}
+
+const char* DetectorKindName(DetectorKind kind) {
+  switch (kind) {
+    case DetectorKind::kLearned:
+      return "learned";
+    case DetectorKind::kFused:
+      return "fused";
+    default:
+      return "geometric";
+  }
+}
+
 void SegmentOptions::Check() const {
   maps.Check();
   floors.Check();
   detector.Check();
+  learned.Check();
   Require(polygon_tolerance_m >= 0 && polygon_tolerance_m < 1, "polygon tolerance must be in [0, 1) m");
   Require(map_door_contrast_m >= 0, "map door contrast must be non-negative");
   Require(map_wall_gap_m >= 0 && map_wall_gap_m <= 5, "map wall gap must be in [0, 5] m");
 }
 
 namespace {
+
+// The detector options.detector_kind names, with `geometric` as its
+// geometric options.
+std::unique_ptr<RegionDetector> MakeDetector(const SegmentOptions& options, const GeometricDetectorOptions& geometric) {
+  if (options.detector_kind == DetectorKind::kGeometric) return std::make_unique<GeometricRegionDetector>(geometric);
+  std::filesystem::path model = options.region_model;
+  if (model.empty()) {
+    const auto shipped = ShippedRegionNet();
+    if (!shipped)
+      throw FileError("data/models/region_net/model.safetensors",
+                      std::string("the ") + DetectorKindName(options.detector_kind) +
+                          " detector needs the region network: it is not installed beside the executable or in the "
+                          "source tree; give --region-model FILE");
+    model = *shipped;
+  }
+  auto net = std::make_shared<const RegionNet>(RegionNet::Load(model));
+  if (options.detector_kind == DetectorKind::kLearned)
+    return std::make_unique<LearnedRegionDetector>(std::move(net), options.learned);
+  return std::make_unique<FusedRegionDetector>(std::move(net), geometric, options.learned);
+}
 
 std::string ShortNumber(double v) {
   char text[32];
@@ -75,8 +116,8 @@ FloorInfo FloorWithGrid(int index, double z_floor, double z_ceiling, const GridS
 Segmentation SegmentPointCloud(const PointCloud& input, const SegmentOptions& options, const RegionDetector* detector) {
   options.Check();
   if (input.empty()) throw Error("the point cloud is empty: nothing to segment");
-  GeometricRegionDetector fallback(options.detector);
-  if (detector == nullptr) detector = &fallback;
+  std::unique_ptr<RegionDetector> fallback;
+  if (detector == nullptr) detector = (fallback = MakeDetector(options, options.detector)).get();
   Segmentation seg;
   seg.offset_m = input.offset;
   ReportProgress(options.progress, "finding floors", 0.0);
@@ -188,8 +229,8 @@ Segmentation SegmentOccupancyMap(const OccupancyMap& map, const SegmentOptions& 
   detector_options.wall_closing_m = 0;       // map walls are solid already
   detector_options.door_contrast_m = options.map_door_contrast_m;
   detector_options.wall_gap_max_m = options.map_wall_gap_m;
-  GeometricRegionDetector fallback(detector_options);
-  if (detector == nullptr) detector = &fallback;
+  std::unique_ptr<RegionDetector> fallback;
+  if (detector == nullptr) detector = (fallback = MakeDetector(options, detector_options)).get();
   Segmentation seg;
   seg.from_2d_map = true;
   FloorSegmentation floor;

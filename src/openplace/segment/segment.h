@@ -11,6 +11,7 @@
 #include "openplace/io/occupancy_map.h"
 #include "openplace/io/point_cloud.h"
 #include "openplace/segment/floors.h"
+#include "openplace/segment/learned_detector.h"
 #include "openplace/segment/maps.h"
 #include "openplace/segment/region_detector.h"
 #include "openplace/segment/sensor_frame.h"
@@ -18,10 +19,20 @@
 
 namespace openplace {
 
+// Which detector finds the rooms (docs/SEGMENTATION.md, "Learned detector", measured).
+enum class DetectorKind { kGeometric, kLearned, kFused };
+DetectorKind ParseDetectorKind(const std::string& name);  // "geometric" | "learned" | "fused"; throws Error
+const char* DetectorKindName(DetectorKind kind);
+
 struct SegmentOptions {
   MapOptions maps;
   FloorSplitOptions floors;
   GeometricDetectorOptions detector;
+  DetectorKind detector_kind = DetectorKind::kGeometric;
+  // learned and fused: the region network (a .safetensors file or its
+  // directory); empty: the shipped data/models/region_net.
+  std::string region_model;
+  LearnedDetectorOptions learned;
   double polygon_tolerance_m = 0.05;  // Douglas-Peucker tolerance of room outlines
   // 2D maps replace detector.door_contrast_m with this: their walls are exact
   // (no closing, no scan noise), so a smaller widening beside a neck already
@@ -58,7 +69,9 @@ struct Segmentation {
   std::vector<std::string> warnings;
 };
 
-// The detector defaults to GeometricRegionDetector(options.detector).
+// The detector defaults to the one options.detector_kind names (the
+// geometric one with options.detector; for 2D maps adjusted as the options
+// above say). Throws FileError when a learned kind's network is missing.
 Segmentation SegmentPointCloud(const PointCloud& cloud, const SegmentOptions& options,
                                const RegionDetector* detector = nullptr);
 Segmentation SegmentOccupancyMap(const OccupancyMap& map, const SegmentOptions& options,
