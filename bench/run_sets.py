@@ -12,6 +12,7 @@ shipped calibration over all plans of the set). Sets read from ../shared/data
 are skipped with a message when it is absent. Uses only the standard library.
 """
 import argparse
+import hashlib
 import json
 import os
 import statistics
@@ -35,11 +36,13 @@ def mean(values):
 
 
 class Runner:
-    def __init__(self, build, workdir, limit, segment_args=()):
+    def __init__(self, build, workdir, limit, segment_args=(), held_out=False):
         self.op = os.path.join(ROOT, build, "openplace")
         self.workdir = workdir
         self.limit = limit
         self.segment_args = list(segment_args)
+        self.held_out = held_out
+        self.segment_only = False
 
     def plans(self, name):
         """(plan id, truth.json, scan.ply or None, 2D map or None) per plan of a set."""
@@ -84,6 +87,8 @@ class Runner:
         print(f"{name}: {report['imported']} of {report['plans']} plans imported, {report['non_simple_polygons']} "
               f"non-simple polygons; failures: {report['reasons']}")
         files = sorted(f for f in os.listdir(layouts) if f.endswith(".json") and f != "import_report.json")
+        if self.held_out:  # the plans no learned part of openplace was trained on (tools/train_room_shape.py)
+            files = [f for f in files if int(hashlib.sha1((name + "/" + f[:-5]).encode()).hexdigest(), 16) % 5 == 0]
         for f in files[: self.limit]:
             plan = f[:-5]
             d = os.path.join(work, plan)
@@ -109,7 +114,9 @@ class Runner:
         seg, cls, seg_layout = [], [], []
         maps, truths = [], []
         for plan, truth, scan, map2d in plans:
-            out = os.path.join(self.workdir, name, plan + "_seg")
+            # One folder per set of segment arguments, so that runs with different ones can share the scans.
+            tag = hashlib.sha1(" ".join(self.segment_args).encode()).hexdigest()[:8] if self.segment_args else ""
+            out = os.path.join(self.workdir, name, plan + "_seg" + ("-" + tag if tag else ""))
             if map2d:
                 run([self.op, "segment", map2d, "--resolution", "0.05", "--free-thresh", "0.02", "--out", out, "--quiet"] +
                     self.segment_args,
@@ -127,7 +134,7 @@ class Runner:
                 seg_layout.append(k["overall"])
             vocabulary = {"bedroom", "bathroom", "kitchen", "dining room", "living room", "office", "corridor",
                           "laundry room", "closet"}
-            typed_truth = scan and any(r.get("type") in vocabulary for r in json.load(open(truth))["rooms"])
+            typed_truth = scan and not self.segment_only and any(r.get("type") in vocabulary for r in json.load(open(truth))["rooms"])
             if typed_truth:
                 mdir = os.path.join(self.workdir, name, plan + "_map")
                 run([self.op, "build", scan, "--rooms", truth, "--no-snapshots", "--quiet", "--out", mdir], timings,
@@ -181,8 +188,13 @@ def main():
     parser.add_argument("--build", default="build")
     parser.add_argument("--segment-arg", action="append", default=[], metavar="ARG",
                         help="extra argument for every `openplace segment` run (repeat; e.g. --segment-arg=--wall-gap=2.4)")
+    parser.add_argument("--held-out", action="store_true",
+                        help="r2v, cubicasa: only the held-out plans of the learned parts (sha1 split of "
+                             "tools/train_room_shape.py and tools/make_region_dataset.py)")
+    parser.add_argument("--segment-only", action="store_true", help="only the segmentation rows (no build, no select)")
     args = parser.parse_args()
-    runner = Runner(args.build, args.workdir, args.limit, args.segment_arg)
+    runner = Runner(args.build, args.workdir, args.limit, args.segment_arg, args.held_out)
+    runner.segment_only = args.segment_only
     for name in args.sets:
         runner.run_set(name)
     return 0

@@ -173,8 +173,9 @@ def segment(cloud_or_path: Union[Cloud, PathLike], up: str = "auto", units: str 
     """Floors and rooms of a cloud, a scan file (.ply, .pcd, .xyz) or a 2D map (.yaml, .png, .pgm).
 
     A cloud is converted to metres with z up as a file is (`up`, `units`: "auto" detects them); the
-    given cloud is not changed. Options: SegmentOptions, MapOptions (`cell_m`, `gamma`, ...),
-    FloorSplitOptions, GeometricDetectorOptions (`min_room_area_m2`, ...).
+    given cloud is not changed. Options: SegmentOptions (`detector_kind="learned"`, `region_model`),
+    MapOptions (`cell_m`, `gamma`, ...), FloorSplitOptions, GeometricDetectorOptions (`min_room_area_m2`,
+    ...), LearnedDetectorOptions (`fused_boundary`, ...).
     """
     o = configure(SegmentOptions(), "segment", **options)
     return _core._segment(_input(cloud_or_path), o, _frame(up, units), resolution_m, _progress(progress))

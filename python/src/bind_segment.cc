@@ -74,10 +74,24 @@ void BindSegmentOptions(py::module_& m) {
       .field("sample_points", &SensorFrameOptions::sample_points, "")
       .field("axis_advantage", &SensorFrameOptions::axis_advantage, "")
       .done();
+  using L = LearnedDetectorOptions;
+  OptionsBinder<L>(m, "LearnedDetectorOptions", "The learned and fused room detectors (the region network).")
+      .field("seed_interior", &L::seed_interior, "learned: watershed seeds have P(interior) at least this ...")
+      .field("seed_min_area_m2", &L::seed_min_area_m2, "... in components of at least this area")
+      .field("room_max_outside", &L::room_max_outside, "learned: room cells have P(outside) below this")
+      .field("min_region_area_m2", &L::min_region_area_m2, "learned: smaller regions are dropped")
+      .field("fused_boundary", &L::fused_boundary, "fused: P(boundary) + P(door) at least this become walls")
+      .done();
   OptionsBinder<SegmentOptions>(m, "SegmentOptions", "openplace segment.")
       .field("maps", &SegmentOptions::maps, "MapOptions")
       .field("floors", &SegmentOptions::floors, "FloorSplitOptions")
       .field("detector", &SegmentOptions::detector, "GeometricDetectorOptions")
+      .property(
+          "detector_kind", [](const SegmentOptions& o) { return std::string(DetectorKindName(o.detector_kind)); },
+          [](SegmentOptions& o, const std::string& kind) { o.detector_kind = ParseDetectorKind(kind); },
+          "geometric, learned or fused (`openplace segment --detector`)")
+      .field("region_model", &SegmentOptions::region_model, "learned/fused: the network; empty: the shipped one")
+      .field("learned", &SegmentOptions::learned, "LearnedDetectorOptions")
       .field("polygon_tolerance_m", &SegmentOptions::polygon_tolerance_m, "Douglas-Peucker tolerance of outlines")
       .field("map_door_contrast_m", &SegmentOptions::map_door_contrast_m, "2D maps: door_contrast_m")
       .field("map_wall_gap_m", &SegmentOptions::map_wall_gap_m, "2D maps: wall_gap_max_m")

@@ -57,7 +57,7 @@ void LearnedDetectorOptions::Check() const {
   Require(seed_interior > 0 && seed_interior <= 1, "learned detector: seed_interior must be in (0, 1]");
   Require(seed_min_area_m2 >= 0, "learned detector: seed_min_area_m2 must be >= 0");
   Require(room_max_outside > 0 && room_max_outside <= 1, "learned detector: room_max_outside must be in (0, 1]");
-  Require(min_room_area_m2 >= 0, "learned detector: min_room_area_m2 must be >= 0");
+  Require(min_region_area_m2 >= 0, "learned detector: min_region_area_m2 must be >= 0");
   Require(fused_boundary > 0 && fused_boundary <= 1, "learned detector: fused_boundary must be in (0, 1]");
 }
 
@@ -154,7 +154,7 @@ DetectedRegions RoomsFromProbabilities(const CellProbabilities& p, const Learned
     ++area[size_t(labels.data[n])];
     interior[size_t(labels.data[n])] += p.interior.data[n];
   }
-  const int min_cells = int(std::ceil(o.min_room_area_m2 / spec.CellArea()));
+  const int min_cells = int(std::ceil(o.min_region_area_m2 / spec.CellArea()));
   int regions = 0;
   for (int l = 1; l <= seeds; ++l) {
     if (area[size_t(l)] < std::max(1, min_cells)) continue;

@@ -22,7 +22,7 @@ struct LearnedDetectorOptions {
   double seed_interior = 0.6;     // learned: watershed seeds are cells with P(interior) at least this ...
   double seed_min_area_m2 = 0.3;  // ... in 4-connected components of at least this area
   double room_max_outside = 0.5;  // learned: cells with P(outside) below this belong to some room
-  double min_room_area_m2 = 1.0;  // learned: smaller regions are dropped
+  double min_region_area_m2 = 1.0;  // learned: smaller regions are dropped
   double fused_boundary = 0.5;    // fused: cells with P(boundary) + P(door) at least this become border cells
   void Check() const;
 };
