@@ -3,7 +3,8 @@
 
     python3 bench/run_sets.py SET [SET...] [--limit N] [--workdir DIR] [--build build] [--segment-arg=ARG ...]
 
-SET is one of: synthetic, ipa2d, ipa3d, r2v, cubicasa. Scans are built once
+SET is one of: synthetic, ipa2d (the 13 empty maps), ipa2d-furnished (their _furnitures versions), ipa3d,
+r2v, cubicasa. Scans are built once
 into the work directory and reused. For every plan the runner times and runs
 the stages that exist: segmentation (`segment` + `eval segment`) and, where the
 truth carries room types in the instruction bank's vocabulary, detection
@@ -59,7 +60,7 @@ class Runner:
                          "--points", str(rooms * 60000), "--out", d], timings, "synth")
                 out.append((f"b{seed}", os.path.join(d, "truth.json"), os.path.join(d, "scan.ply"), None))
             return out, timings
-        if name in ("ipa2d", "ipa3d"):
+        if name in ("ipa2d", "ipa2d-furnished", "ipa3d"):
             src = os.path.join(SHARED, "ipa_room_segmentation")
             layouts = os.path.join(work, "layouts")
             if not os.path.exists(os.path.join(layouts, "import_report.json")):
@@ -68,10 +69,10 @@ class Runner:
                 if not f.endswith(".json") or f == "import_report.json":
                     continue
                 plan = f[:-5]
-                if name == "ipa2d":
+                if name.startswith("ipa2d"):
                     png = self.find_ipa_map(src, plan)
                     gt = png[:-4] + "_gt_segmentation.png"
-                    out.append((plan, gt, None, png))
+                    out.append((plan, gt, None, png[:-4] + "_furnitures.png" if name == "ipa2d-furnished" else png))
                     continue
                 d = os.path.join(work, plan)
                 if not os.path.exists(os.path.join(d, "truth.json")):
@@ -182,7 +183,7 @@ class Runner:
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("sets", nargs="+", choices=["synthetic", "ipa2d", "ipa3d", "r2v", "cubicasa"])
+    parser.add_argument("sets", nargs="+", choices=["synthetic", "ipa2d", "ipa2d-furnished", "ipa3d", "r2v", "cubicasa"])
     parser.add_argument("--limit", type=int, default=30, help="plans per set (ipa2d always uses all 13)")
     parser.add_argument("--workdir", default=os.path.join(os.environ.get("TMPDIR", "/tmp"), "openplace-sets"))
     parser.add_argument("--build", default="build")

@@ -227,6 +227,8 @@ def main():
     opt = torch.optim.Adam(net.parameters(), lr=args.lr)
     sched = torch.optim.lr_scheduler.LambdaLR(opt, lambda s: 0.5 * (1 + math.cos(math.pi * min(s, args.steps) / args.steps)))
     multiple = 2 ** (len(widths) - 1)
+    cell_m = json.load(open(os.path.join(args.data, "index.json")))["cell_m"]
+    metadata = {"widths": ",".join(map(str, widths)), "format": "openplace-region-net", "cell_m": str(cell_m)}
     curve = []
     os.makedirs(args.out, exist_ok=True)
     running, t_train = 0.0, time.time()
@@ -245,6 +247,8 @@ def main():
             curve.append(entry)
             running = 0.0
             print(json.dumps(entry), flush=True)
+            # The network so far, so that a long run can be looked at (and used) before it ends.
+            write_safetensors(os.path.join(args.out, "model.safetensors"), folded_tensors(net), metadata)
     net.eval()
     index = json.load(open(os.path.join(args.data, "index.json")))
     manifest = {
@@ -258,9 +262,7 @@ def main():
         "training_minutes": round((time.time() - t_train) / 60, 1), "threads": args.threads,
         "validation": curve[-1] if curve else {},
     }
-    write_safetensors(os.path.join(args.out, "model.safetensors"), folded_tensors(net),
-                      {"widths": ",".join(map(str, widths)), "format": "openplace-region-net",
-                       "cell_m": str(index["cell_m"])})
+    write_safetensors(os.path.join(args.out, "model.safetensors"), folded_tensors(net), metadata)
     with open(os.path.join(args.out, "curve.json"), "w") as f:
         json.dump(curve, f, indent=1)
     with open(os.path.join(args.out, "manifest.json"), "w") as f:

@@ -81,6 +81,7 @@ void BindSegmentOptions(py::module_& m) {
       .field("room_max_outside", &L::room_max_outside, "learned: room cells have P(outside) below this")
       .field("min_region_area_m2", &L::min_region_area_m2, "learned: smaller regions are dropped")
       .field("fused_boundary", &L::fused_boundary, "fused: P(boundary) + P(door) at least this become walls")
+      .field("fused_extent", &L::fused_extent, "fused: rooms grow into the cells with P(outside) low")
       .done();
   OptionsBinder<SegmentOptions>(m, "SegmentOptions", "openplace segment.")
       .field("maps", &SegmentOptions::maps, "MapOptions")

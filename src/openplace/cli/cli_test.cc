@@ -315,9 +315,10 @@ TEST(Cli, EachDetectorSegmentsAndRecordsItsName) {
   EXPECT_EQ(segment("g2", "--detector geometric").rooms.size(), geometric.rooms.size());
   // The fixture network is random: what it finds says nothing, but the
   // command goes through, records the detector, and fused with a boundary
-  // threshold no cell reaches (P(boundary) + P(door) <= 1) is geometric.
+  // threshold no cell reaches (P(boundary) + P(door) <= 1) and without the
+  // extents is geometric.
   EXPECT_EQ(segment("l", "--detector learned --region-model " + fixture).metadata.at("detector"), "learned");
-  const BuildingLayout fused = segment("f", "--detector fused --fused-boundary 1 --region-model " + fixture);
+  const BuildingLayout fused = segment("f", "--detector fused --fused-boundary 1 --no-fused-extent --region-model " + fixture);
   EXPECT_EQ(fused.metadata.at("detector"), "fused");
   ASSERT_EQ(fused.rooms.size(), geometric.rooms.size());
   for (size_t i = 0; i < fused.rooms.size(); ++i) EXPECT_EQ(fused.rooms[i].polygon, geometric.rooms[i].polygon) << i;

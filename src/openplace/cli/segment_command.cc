@@ -58,6 +58,9 @@ void AddDetectorOptions(CLI::App& app, SegmentOptions& options) {
   app.add_option("--fused-boundary", options.learned.fused_boundary,
                  "fused: cells the network gives P(boundary) + P(door) at least this become walls")
       ->capture_default_str();
+  app.add_flag_function(
+      "--no-fused-extent", [&options](int64_t) { options.learned.fused_extent = false; },
+      "fused: keep the geometric detector's room extents (do not grow rooms into what the network reads as inside)");
 }
 
 int RunSegment(const SegmentCommandOptions& options, const GlobalFlags& flags, std::ostream& out) {

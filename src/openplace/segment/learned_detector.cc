@@ -53,6 +53,41 @@ LabelGrid Seeds(const CellProbabilities& p, const LearnedDetectorOptions& o, int
 
 }  // namespace
 
+void FloodByInterior(LabelGrid& labels, const Grid<float>& interior, const Grid<uint8_t>& allowed) {
+  // A bucket queue over 256 levels of 1 - P(interior): each allowed cell
+  // goes to the label that reaches it over the lowest ridge.
+  const GridSpec& spec = labels.spec;
+  std::vector<std::vector<int>> buckets(256);
+  int current = 0;  // the lowest level that may hold cells
+  auto level = [&](size_t n) { return std::clamp(int((1.0f - interior.data[n]) * 255.0f), 0, 255); };
+  const auto offsets = NeighbourOffsets(Connectivity::kFour);
+  auto push_neighbours = [&](int x, int y) {
+    for (const auto& [dx, dy] : offsets) {
+      const int nx = x + dx, ny = y + dy;
+      if (!spec.Contains(nx, ny) || labels.at(nx, ny) != 0 || !allowed.at(nx, ny)) continue;
+      const int l = level(size_t(ny) * size_t(spec.width) + size_t(nx));
+      buckets[size_t(l)].push_back(ny * spec.width + nx);
+      current = std::min(current, l);
+    }
+  };
+  for (int y = 0; y < spec.height; ++y)
+    for (int x = 0; x < spec.width; ++x)
+      if (labels.at(x, y) != 0) push_neighbours(x, y);
+  while (true) {
+    while (current < 256 && buckets[size_t(current)].empty()) ++current;
+    if (current == 256) break;
+    const int c = buckets[size_t(current)].back();
+    buckets[size_t(current)].pop_back();
+    const int x = c % spec.width, y = c / spec.width;
+    if (labels.at(x, y) != 0) continue;
+    for (const auto& [dx, dy] : offsets) {
+      const int nx = x + dx, ny = y + dy;
+      if (spec.Contains(nx, ny) && labels.at(nx, ny) != 0) labels.at(x, y) = labels.at(nx, ny);
+    }
+    push_neighbours(x, y);
+  }
+}
+
 void LearnedDetectorOptions::Check() const {
   Require(seed_interior > 0 && seed_interior <= 1, "learned detector: seed_interior must be in (0, 1]");
   Require(seed_min_area_m2 >= 0, "learned detector: seed_min_area_m2 must be >= 0");
@@ -116,37 +151,7 @@ DetectedRegions RoomsFromProbabilities(const CellProbabilities& p, const Learned
   for (size_t n = 0; n < spec.size(); ++n) result.free_space.data[n] = p.outside.data[n] < float(o.room_max_outside);
   int seeds = 0;
   LabelGrid labels = Seeds(p, o, seeds);
-  // Watershed by a bucket queue over 256 levels of 1 - P(interior): each
-  // room cell goes to the seed that reaches it over the lowest ridge.
-  std::vector<std::vector<int>> buckets(256);
-  int current = 0;  // the lowest level that may hold cells
-  auto level = [&](size_t n) { return std::clamp(int((1.0f - p.interior.data[n]) * 255.0f), 0, 255); };
-  const auto offsets = NeighbourOffsets(Connectivity::kFour);
-  auto push_neighbours = [&](int x, int y) {
-    for (const auto& [dx, dy] : offsets) {
-      const int nx = x + dx, ny = y + dy;
-      if (!spec.Contains(nx, ny) || labels.at(nx, ny) != 0 || !result.free_space.at(nx, ny)) continue;
-      const int l = level(size_t(ny) * size_t(spec.width) + size_t(nx));
-      buckets[size_t(l)].push_back(ny * spec.width + nx);
-      current = std::min(current, l);
-    }
-  };
-  for (int y = 0; y < spec.height; ++y)
-    for (int x = 0; x < spec.width; ++x)
-      if (labels.at(x, y) != 0) push_neighbours(x, y);
-  while (true) {
-    while (current < 256 && buckets[size_t(current)].empty()) ++current;
-    if (current == 256) break;
-    const int c = buckets[size_t(current)].back();
-    buckets[size_t(current)].pop_back();
-    const int x = c % spec.width, y = c / spec.width;
-    if (labels.at(x, y) != 0) continue;
-    for (const auto& [dx, dy] : offsets) {
-      const int nx = x + dx, ny = y + dy;
-      if (spec.Contains(nx, ny) && labels.at(nx, ny) != 0) labels.at(x, y) = labels.at(nx, ny);
-    }
-    push_neighbours(x, y);
-  }
+  FloodByInterior(labels, p.interior, result.free_space);
   // Regions too small to be rooms are dropped; the rest are renumbered 1..n.
   std::vector<int> area(size_t(seeds) + 1, 0), renumber(size_t(seeds) + 1, 0);
   std::vector<double> interior(size_t(seeds) + 1, 0.0);
@@ -192,7 +197,15 @@ DetectedRegions FusedRegionDetector::Detect(const FloorMaps& maps) const {
   for (size_t n = 0; n < maps.spec.size(); ++n) {
     if (p.boundary.data[n] + p.door.data[n] >= float(options_.fused_boundary)) fused.border.data[n] = 1;
   }
-  return geometric_.Detect(fused);
+  DetectedRegions result = geometric_.Detect(fused);
+  if (options_.fused_extent) {
+    // The rooms also take the cells the network reads as inside some room
+    // (it learned that rooms reach the middle of their walls).
+    Grid<uint8_t> inside(maps.spec, 0);
+    for (size_t n = 0; n < maps.spec.size(); ++n) inside.data[n] = p.outside.data[n] < float(options_.room_max_outside);
+    FloodByInterior(result.labels, p.interior, inside);
+  }
+  return result;
 }
 
 std::optional<std::filesystem::path> ShippedRegionNet() {

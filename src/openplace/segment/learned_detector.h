@@ -8,7 +8,8 @@
 //   the flood stays where P(outside) is low), then the usual polygon tracing;
 // - `fused`: the cells the network reads as a boundary or a door opening are
 //   added to the border map (Eq. 2) before the geometric detector runs, so it
-//   also splits rooms that meet without a wall stub or a neck.
+//   also splits rooms that meet without a wall stub or a neck; its rooms then
+//   grow into the cells the network reads as inside a room.
 #include <memory>
 #include <optional>
 #include <string>
@@ -19,11 +20,12 @@
 namespace openplace {
 
 struct LearnedDetectorOptions {
-  double seed_interior = 0.6;     // learned: watershed seeds are cells with P(interior) at least this ...
-  double seed_min_area_m2 = 0.3;  // ... in 4-connected components of at least this area
-  double room_max_outside = 0.5;  // learned: cells with P(outside) below this belong to some room
+  double seed_interior = 0.6;       // learned: watershed seeds are cells with P(interior) at least this ...
+  double seed_min_area_m2 = 0.3;    // ... in 4-connected components of at least this area
+  double room_max_outside = 0.5;    // learned (and fused extents): cells with P(outside) below this belong to a room
   double min_region_area_m2 = 1.0;  // learned: smaller regions are dropped
-  double fused_boundary = 0.5;    // fused: cells with P(boundary) + P(door) at least this become border cells
+  double fused_boundary = 0.5;      // fused: cells with P(boundary) + P(door) at least this become border cells
+  bool fused_extent = true;         // fused: rooms then grow into the cells with P(outside) below room_max_outside
   void Check() const;
 };
 
@@ -38,6 +40,10 @@ struct CellProbabilities {
 // data is (tools/make_region_dataset.py).
 FeatureMap RegionNetInput(const FloorMaps& maps, double net_cell_m, int* pool = nullptr);
 CellProbabilities PredictCells(const RegionNet& net, const FloorMaps& maps);
+
+// Grows `labels` (0: none) into the cells where `allowed` is 1, by a
+// watershed over 1 - P(interior) from the labelled cells.
+void FloodByInterior(LabelGrid& labels, const Grid<float>& interior, const Grid<uint8_t>& allowed);
 
 // Seeded watershed on the probabilities (see above): labels 1..n and each
 // region's mean P(interior) as its score.
