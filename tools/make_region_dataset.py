@@ -142,7 +142,9 @@ def main():
     index = {"cell_m": NET_CELL_M, "channels": ["density", "border", "combined", "footprint"],
              "classes": ["outside", "interior", "boundary", "door"],
              "split_rule": 'val when int(sha1(source + "/" + plan).hexdigest(), 16) % 5 == 0',
-             "variants": [{"density": d, "noise_m": n} for d, n in VARIANTS[:args.variants]], "files": []}
+             "variants": [{"density": d, "noise_m": n} for d, n in VARIANTS[:args.variants]], "files": [],
+             "command": "tools/make_region_dataset.py --out DATA --variants %d%s" % (
+                 args.variants, " --per-source %d" % args.per_source if args.per_source else "")}
     for split in ("train", "val"):
         os.makedirs(os.path.join(args.out, split), exist_ok=True)
     for source, folder in SOURCES.items():

@@ -256,7 +256,9 @@ def main():
         "classes": CLASSES, "cell_m": index["cell_m"], "parameters": params,
         "training_data": {"made_by": "tools/make_region_dataset.py", "sources": ["r2v", "cubicasa"],
                           "variants": index["variants"], "split_rule": index["split_rule"],
-                          "train_floors": len(train), "val_floors": len(val)},
+                          "train_floors": len(train), "val_floors": len(val),
+                          "command": index.get("command"), "seconds": index.get("seconds"),
+                          "cells": index.get("cells")},
         "command": "tools/train_region_net.py --data DATA --out OUT --widths %s --steps %d --batch %d --crop %d "
                    "--lr %g --seed %d" % (args.widths, args.steps, args.batch, args.crop, args.lr, args.seed),
         "training_minutes": round((time.time() - t_train) / 60, 1), "threads": args.threads,

@@ -66,9 +66,10 @@ def test_a_map_built_in_memory_saves_and_loads(building, built, tmp_path):
     again = openplace.Map.load(tmp_path / "saved")
     for instruction in INSTRUCTIONS[:2]:
         a, b = mem.query(instruction), again.query(instruction)
-        # map.json stores rounded numbers: the scores of the saved map differ in the 7th digit at most
+        # map.json stores rounded numbers (polygon vertices among them, which the shape features read): the
+        # scores of the saved map differ in the 5th digit at most
         assert [r["id"] for r in a["rooms"]] == [r["id"] for r in b["rooms"]]
-        assert [s["score"] for s in a["all_scores"]] == pytest.approx([s["score"] for s in b["all_scores"]], abs=1e-5)
+        assert [s["score"] for s in a["all_scores"]] == pytest.approx([s["score"] for s in b["all_scores"]], abs=1e-4)
         assert [r["id"] for r in a["rooms"]] == [r["id"] for r in m.query(instruction)["rooms"]]
 
 

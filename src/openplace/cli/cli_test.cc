@@ -310,9 +310,10 @@ TEST(Cli, EachDetectorSegmentsAndRecordsItsName) {
     EXPECT_EQ(run.code, 0) << args << ": " << run.err;
     return ReadLayout(dir / name / "rooms.json");
   };
-  const BuildingLayout geometric = segment("g", "");
+  const BuildingLayout geometric = segment("g", "--detector geometric");
   EXPECT_EQ(geometric.metadata.at("detector"), "geometric");
-  EXPECT_EQ(segment("g2", "--detector geometric").rooms.size(), geometric.rooms.size());
+  // auto: fused on a scan where the network is installed (it is in the source tree).
+  EXPECT_EQ(segment("a", "").metadata.at("detector"), ShippedRegionNet() ? "fused" : "geometric");
   // The fixture network is random: what it finds says nothing, but the
   // command goes through, records the detector, and fused with a boundary
   // threshold no cell reaches (P(boundary) + P(door) <= 1) and without the

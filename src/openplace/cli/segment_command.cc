@@ -48,9 +48,10 @@ void AddSensorFrameOptions(CLI::App& app, SensorFrameOptions& options) {
 void AddDetectorOptions(CLI::App& app, SegmentOptions& options) {
   app.add_option_function<std::string>(
          "--detector", [&options](const std::string& kind) { options.detector_kind = ParseDetectorKind(kind); },
-         "Room detector: geometric, learned (the region network, seeded watershed) or fused (the network's "
-         "boundaries added to the border map, then geometric); docs/SEGMENTATION.md compares them")
-      ->check(CLI::IsMember({"geometric", "learned", "fused"}))
+         "Room detector: auto (fused on point clouds, geometric on 2D maps), geometric, learned (the region "
+         "network, seeded watershed) or fused (the network's boundaries and extents with the geometric detector); "
+         "docs/SEGMENTATION.md compares them")
+      ->check(CLI::IsMember({"auto", "geometric", "learned", "fused"}))
       ->default_str(DetectorKindName(options.detector_kind));
   app.add_option("--region-model", options.region_model,
                  "learned/fused: the region network (.safetensors or its directory; default: the shipped "

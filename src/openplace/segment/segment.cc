@@ -17,10 +17,11 @@
 namespace openplace {
 
 DetectorKind ParseDetectorKind(const std::string& name) {
+  if (name == "auto") return DetectorKind::kAuto;
   if (name == "geometric") return DetectorKind::kGeometric;
   if (name == "learned") return DetectorKind::kLearned;
   if (name == "fused") return DetectorKind::kFused;
-  throw Error("unknown detector '" + name + "' (geometric, learned or fused)");
+  throw Error("unknown detector '" + name + "' (auto, geometric, learned or fused)");
 }
 
 const char* DetectorKindName(DetectorKind kind) {
@@ -48,21 +49,31 @@ namespace {
 
 // The detector options.detector_kind names, with `geometric` as its
 // geometric options.
-std::unique_ptr<RegionDetector> MakeDetector(const SegmentOptions& options, const GeometricDetectorOptions& geometric) {
-  if (options.detector_kind == DetectorKind::kGeometric) return std::make_unique<GeometricRegionDetector>(geometric);
+std::unique_ptr<RegionDetector> MakeDetector(const SegmentOptions& options, const GeometricDetectorOptions& geometric,
+                                             bool two_d_map, std::vector<std::string>& warnings) {
+  DetectorKind kind = options.detector_kind;
   std::filesystem::path model = options.region_model;
+  if (kind == DetectorKind::kAuto) {
+    kind = two_d_map ? DetectorKind::kGeometric : DetectorKind::kFused;
+    if (kind == DetectorKind::kFused && model.empty() && !ShippedRegionNet()) {
+      warnings.push_back(
+          "the region network (data/models/region_net) is not installed: rooms come from the geometric detector "
+          "alone, which is less exact on scans (docs/SEGMENTATION.md)");
+      kind = DetectorKind::kGeometric;
+    }
+  }
+  if (kind == DetectorKind::kGeometric) return std::make_unique<GeometricRegionDetector>(geometric);
   if (model.empty()) {
     const auto shipped = ShippedRegionNet();
     if (!shipped)
       throw FileError("data/models/region_net/model.safetensors",
-                      std::string("the ") + DetectorKindName(options.detector_kind) +
+                      std::string("the ") + DetectorKindName(kind) +
                           " detector needs the region network: it is not installed beside the executable or in the "
                           "source tree; give --region-model FILE");
     model = *shipped;
   }
   auto net = std::make_shared<const RegionNet>(RegionNet::Load(model));
-  if (options.detector_kind == DetectorKind::kLearned)
-    return std::make_unique<LearnedRegionDetector>(std::move(net), options.learned);
+  if (kind == DetectorKind::kLearned) return std::make_unique<LearnedRegionDetector>(std::move(net), options.learned);
   return std::make_unique<FusedRegionDetector>(std::move(net), geometric, options.learned);
 }
 
@@ -116,9 +127,9 @@ FloorInfo FloorWithGrid(int index, double z_floor, double z_ceiling, const GridS
 Segmentation SegmentPointCloud(const PointCloud& input, const SegmentOptions& options, const RegionDetector* detector) {
   options.Check();
   if (input.empty()) throw Error("the point cloud is empty: nothing to segment");
-  std::unique_ptr<RegionDetector> fallback;
-  if (detector == nullptr) detector = (fallback = MakeDetector(options, options.detector)).get();
   Segmentation seg;
+  std::unique_ptr<RegionDetector> fallback;
+  if (detector == nullptr) detector = (fallback = MakeDetector(options, options.detector, false, seg.warnings)).get();
   seg.offset_m = input.offset;
   ReportProgress(options.progress, "finding floors", 0.0);
   seg.split = SplitFloors(input, options.floors);
@@ -229,9 +240,9 @@ Segmentation SegmentOccupancyMap(const OccupancyMap& map, const SegmentOptions& 
   detector_options.wall_closing_m = 0;       // map walls are solid already
   detector_options.door_contrast_m = options.map_door_contrast_m;
   detector_options.wall_gap_max_m = options.map_wall_gap_m;
-  std::unique_ptr<RegionDetector> fallback;
-  if (detector == nullptr) detector = (fallback = MakeDetector(options, detector_options)).get();
   Segmentation seg;
+  std::unique_ptr<RegionDetector> fallback;
+  if (detector == nullptr) detector = (fallback = MakeDetector(options, detector_options, true, seg.warnings)).get();
   seg.from_2d_map = true;
   FloorSegmentation floor;
   floor.maps = OccupancyFloorMaps(map);

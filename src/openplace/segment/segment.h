@@ -19,16 +19,19 @@
 
 namespace openplace {
 
-// Which detector finds the rooms (docs/SEGMENTATION.md, "Learned detector", measured).
-enum class DetectorKind { kGeometric, kLearned, kFused };
-DetectorKind ParseDetectorKind(const std::string& name);  // "geometric" | "learned" | "fused"; throws Error
+// Which detector finds the rooms (docs/SEGMENTATION.md, "3b. Learned
+// detectors", measured): kAuto is fused on point clouds (better on every
+// scan set) and geometric on 2D maps (the learned ones lose there), and
+// geometric with a warning when the region network is not installed.
+enum class DetectorKind { kAuto, kGeometric, kLearned, kFused };
+DetectorKind ParseDetectorKind(const std::string& name);  // "auto" | "geometric" | "learned" | "fused"; throws Error
 const char* DetectorKindName(DetectorKind kind);
 
 struct SegmentOptions {
   MapOptions maps;
   FloorSplitOptions floors;
   GeometricDetectorOptions detector;
-  DetectorKind detector_kind = DetectorKind::kGeometric;
+  DetectorKind detector_kind = DetectorKind::kAuto;
   // learned and fused: the region network (a .safetensors file or its
   // directory); empty: the shipped data/models/region_net.
   std::string region_model;

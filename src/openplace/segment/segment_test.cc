@@ -392,8 +392,12 @@ TEST(Segment, HollowsOfThickWallsAreNotRooms) {
       add(x, 4.0f, z);
     }
   }
-  const Segmentation seg = SegmentPointCloud(cloud, SegmentOptions{});
-  SegmentOptions keep;
+  // The geometric detector's rule (the fused one's rooms also grow into what
+  // the network reads as inside a room).
+  SegmentOptions geometric;
+  geometric.detector_kind = DetectorKind::kGeometric;
+  const Segmentation seg = SegmentPointCloud(cloud, geometric);
+  SegmentOptions keep = geometric;
   keep.detector.min_floor_seen_share = 0;
   const Segmentation kept = SegmentPointCloud(cloud, keep);
   EXPECT_EQ(seg.layout.rooms.size(), 2u);
