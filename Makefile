@@ -82,6 +82,7 @@ bench: bench-deps build
 	/usr/bin/python3 bench/segment_speed.py --build $(BUILD_DIR)
 	./$(BUILD_DIR)/bench/openplace_segment_bench synthetic
 	./$(BUILD_DIR)/bench/openplace_segment_bench ipa
+	OPENBLAS_NUM_THREADS=1 ./$(BUILD_DIR)/bench/openplace_region_net_bench
 
 clean:
 	rm -rf $(BUILD_DIR)
