@@ -63,13 +63,15 @@ test-sanitize: deps
 	cmake -S . -B $(SANITIZE_DIR) -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_FLAGS_RELEASE="-O1 -g1 -DNDEBUG" \
 	  -DOPENPLACE_SANITIZE=$(SANITIZE) -DOPENPLACE_BUILD_BENCH=OFF
 	cmake --build $(SANITIZE_DIR) -j$(JOBS)
-	ASAN_OPTIONS=detect_leaks=1:abort_on_error=0 UBSAN_OPTIONS=print_stacktrace=1 TSAN_OPTIONS="halt_on_error=1 suppressions=$(CURDIR)/tests/tsan.supp" \
+	$(SANITIZE_ENV) ASAN_OPTIONS=detect_leaks=1:abort_on_error=0 UBSAN_OPTIONS=print_stacktrace=1 TSAN_OPTIONS="halt_on_error=1 suppressions=$(CURDIR)/tests/tsan.supp" \
 	  ctest --test-dir $(SANITIZE_DIR) --output-on-failure -j$(JOBS) $(if $(SANITIZE_TESTS),-R '$(SANITIZE_TESTS)')
 
 # ThreadSanitizer on the tests that run threads (the parallel-for, synth, segment, snap, CLIP, the server).
+# OpenBLAS runs in the calling thread: Debian's library and its thread pool are not instrumented, so TSan
+# cannot see the pool's synchronisation and reports every sgemm the region network runs as a race.
 TSAN_TESTS := ParallelFor|WorkerTeam|Synth|Segment|Floors|Maps|Snap|Render|Cameras|ClipFixtures|Serve
 test-tsan:
-	$(MAKE) test-sanitize SANITIZE=thread SANITIZE_TESTS='$(TSAN_TESTS)'
+	$(MAKE) test-sanitize SANITIZE=thread SANITIZE_TESTS='$(TSAN_TESTS)' SANITIZE_ENV=OPENBLAS_NUM_THREADS=1
 
 # Every fuzz target under libFuzzer for FUZZ_SECONDS each (bench/fuzz.sh).
 FUZZ_SECONDS ?= 600

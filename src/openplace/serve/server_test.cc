@@ -362,7 +362,11 @@ TEST(Serve, ASecondServerOnAPortInUseIsRefusedAndABurstOfConnectionsIsAccepted) 
   listening.join();
   EXPECT_EQ(ok.load(), 40);
   // A dropped SYN costs the kernel's 1 s retransmission; well under that, all were accepted at once.
+  // Not under ThreadSanitizer: it slows the accepting thread several times over, and with other tests
+  // sharing the cores a slow accept cannot be told from a retry (1,010 ms seen once in 4 runs).
+#if !defined(__SANITIZE_THREAD__)
   EXPECT_LT(slowest_ms.load(), 900) << "some connections waited for a SYN retry";
+#endif
 }
 
 TEST(Serve, TheComputeGateAdmitsInArrivalOrderAndNoMoreThanItsSlots) {
