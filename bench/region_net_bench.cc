@@ -1,4 +1,4 @@
-// Speed and memory of the learned room detector (issue 19), printed as a markdown table.
+// Speed and memory of the learned room detectors, printed as a markdown table.
 //   openplace_region_net_bench [--model FILE] [--cells N] [--repeats R]
 // Builds the maps of a synthetic floor, rescaled so that its grid is N x N
 // cells (default 500: the issue's size), and times, on the same maps in the

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Side-by-side overlays of the room detectors on the same scans (issue 19), to look at.
+"""Side-by-side overlays of the room detectors on the same scans, to look at.
 
     /usr/bin/python3 tools/detector_overlays.py SCAN_OR_MAP [...] --out DIR [--build build] [--truth T ...]
         [--detectors geometric,learned,fused] [--segment-arg=ARG ...]

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Training data for the learned room detector (issue 19), made by openplace itself.
+"""Training data for the learned room detector, made by openplace itself.
 
     PYTHONPATH=build/python /usr/bin/python3 tools/make_region_dataset.py --out DIR [--build build]
         [--per-source N] [--variants K]

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Trains the learned room detector's network (issue 19) on the CPU with Debian's python3-torch.
+"""Trains the learned room detector's network on the CPU with Debian's python3-torch.
 
     /usr/bin/python3 tools/train_region_net.py --data DIR --out data/models/region_net [--steps 6000]
 

@@ -133,9 +133,9 @@ CellProbabilities PredictCells(const RegionNet& net, const FloorMaps& maps) {
   FeatureMap probs = net.Forward(RegionNetInput(maps, net.CellSize(), &pool));
   Softmax(probs);
   CellProbabilities p;
-  for (Grid<float>* g : {&p.outside, &p.interior, &p.boundary, &p.door}) *g = Grid<float>(maps.spec, 0.0f);
   Grid<float>* planes[4] = {&p.outside, &p.interior, &p.boundary, &p.door};
   for (int c = 0; c < 4; ++c) {
+    *planes[c] = Grid<float>(maps.spec, 0.0f);
     for (int y = 0; y < maps.spec.height; ++y) {
       for (int x = 0; x < maps.spec.width; ++x) planes[c]->at(x, y) = Bilinear(probs, c, x, y, pool);
     }

@@ -1,6 +1,6 @@
 #pragma once
-// The learned room detectors (issue 19; docs/SEGMENTATION.md, "Learned
-// detector"). Both run RegionNet on a floor's maps (density, border, combined
+// The learned room detectors (docs/SEGMENTATION.md, section 3b). Both run
+// RegionNet on a floor's maps (density, border, combined
 // and footprint, max-pooled to the network's cell size) and read its four
 // per-cell class probabilities (outside, interior, boundary, door opening):
 // - `learned`: rooms come from a seeded watershed on those probabilities

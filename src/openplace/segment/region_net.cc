@@ -139,6 +139,10 @@ RegionNet RegionNet::Load(const std::filesystem::path& path) {
   }
   net.head_ = conv("head", channels);
   if (net.head_.kernel != 1) throw FileError(file.string(), "the head must be a 1 x 1 convolution");
+  for (const char* key : {"cell_m", "widths"}) {
+    if (st.Metadata().contains(key) && !st.Metadata().at(key).is_string())
+      throw FileError(file.string(), std::string("metadata ") + key + " is not a string");
+  }
   if (st.Metadata().contains("cell_m")) {
     try {
       net.cell_m_ = std::stod(st.Metadata().at("cell_m").get<std::string>());

@@ -1,6 +1,6 @@
 #pragma once
-// The network of the learned room detector (docs/SEGMENTATION.md, "Learned
-// detector"): a small U-Net over a floor's maps that gives, per cell, logits
+// The network of the learned room detector (docs/SEGMENTATION.md, section 3b,
+// "Learned detectors"): a small U-Net over a floor's maps that gives, per cell, logits
 // of four classes (outside, interior, boundary, door opening). It is trained
 // by tools/train_region_net.py and read from a safetensors file with batch
 // norm already folded into the convolutions:
