@@ -119,6 +119,16 @@ Runner RegisterSynth(CLI::App& app, const GlobalFlags& flags) {
   app.add_option("--corner-arc", options->synth.corner_arc_m,
                  "Round the building's outer corners into quarter circles of this radius in metres (curved walls)")
       ->capture_default_str();
+  app.add_option("--interior-wall-m", options->synth.interior_wall_thickness_m,
+                 "Interior wall thickness in metres (default: drawn from the seed, 0.1-0.18)")
+      ->check(CLI::Range(0.05, 0.5));
+  app.add_option("--exterior-wall-m", options->synth.exterior_wall_thickness_m,
+                 "Exterior wall thickness in metres (default: drawn from the seed, 0.2-0.3)")
+      ->check(CLI::Range(0.05, 0.6));
+  app.add_option("--wall-cavity", options->synth.wall_cavity_m,
+                 "Build walls at least this plus 0.1 m thick as two leaves with a hollow of this width between them")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 0.4));
   app.add_flag("--stairs", options->synth.stairs, "A flight of stairs in the ground floor's corridor");
   app.add_flag("--kitchen-counter", options->synth.kitchen_counter,
                "Open-plan kitchens get a counter along the open side");

@@ -17,6 +17,7 @@ void SceneOptions::Check() const {
           "interior wall thickness must be in [0.05, 0.5] m");
   Require(exterior_wall_thickness_m >= 0.05 && exterior_wall_thickness_m <= 0.6,
           "exterior wall thickness must be in [0.05, 0.6] m");
+  Require(wall_cavity_m >= 0 && wall_cavity_m <= 0.4, "wall cavity must be in [0, 0.4] m");
   Require(grid_cell_m >= 0.1 && grid_cell_m <= 5, "grid cell must be in [0.1, 5] m");
 }
 
@@ -413,16 +414,27 @@ void AddWalls(const BuildingLayout& layout, const FloorInfo& floor, const SceneO
       cuts.push_back(o.u1);
     }
     std::sort(cuts.begin(), cuts.end());
+    const Vec2 normal(-u.y(), u.x());
+    std::vector<std::pair<double, double>> leaves = {{0.0, t / 2}};  // (offset from the centre line, half depth)
+    const double cavity = options.wall_cavity_m;
+    if (cavity > 0 && t >= cavity + 2 * kMinCavityLeafM) {
+      const double leaf = 0.5 * (t - cavity);
+      leaves = {{-0.5 * (cavity + leaf), 0.5 * leaf}, {0.5 * (cavity + leaf), 0.5 * leaf}};
+    }
     const int wall_instance = instance++;
     for (size_t k = 0; k + 1 < cuts.size(); ++k) {
       const double a = cuts[k], b = cuts[k + 1];
       if (b - a < 1e-4) continue;
       for (const auto& [z0, z1] : SolidSpans(openings, 0.5 * (a + b), height)) {
-        Solid s = MakeBox(piece.a + u * (0.5 * (a + b)), floor.z_floor + z0, floor.z_floor + z1, 0.5 * (b - a), t / 2,
-                          yaw, kClassWall, wall_instance, paint);
-        s.sample_bottom = z0 > 1e-6;  // the underside of a lintel is visible
-        s.sample_top = z1 < height - 1e-6 || !options.ceiling;
-        fs.solids.push_back(s);
+        // A solid wall is one box on the centre line; a cavity wall two
+        // leaves, one each side of the hollow.
+        for (const auto& [offset, half_depth] : leaves) {
+          Solid s = MakeBox(piece.a + u * (0.5 * (a + b)) + normal * offset, floor.z_floor + z0, floor.z_floor + z1,
+                            0.5 * (b - a), half_depth, yaw, kClassWall, wall_instance, paint);
+          s.sample_bottom = z0 > 1e-6;  // the underside of a lintel is visible
+          s.sample_top = z1 < height - 1e-6 || !options.ceiling;
+          fs.solids.push_back(s);
+        }
       }
     }
     for (Solid& f : frames) {

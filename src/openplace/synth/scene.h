@@ -39,10 +39,16 @@ struct Hit {
   Eigen::Vector3f normal{0, 0, 1};  // world frame, towards the ray origin
 };
 
+// The thinnest leaf of a cavity wall; thinner walls stay solid.
+inline constexpr double kMinCavityLeafM = 0.05;
+
 struct SceneOptions {
   double interior_wall_thickness_m = 0.12;
   double exterior_wall_thickness_m = 0.25;
   bool ceiling = true;
+  // Walls at least kMinCavityLeafM * 2 + this thick are two leaves with a
+  // hollow of this width between them (open at the openings). 0: solid.
+  double wall_cavity_m = 0.0;
   double grid_cell_m = 0.5;  // acceleration grid
   void Check() const;
 };

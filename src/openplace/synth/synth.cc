@@ -19,6 +19,7 @@ void SynthOptions::Check() const {
   Require(corner_chamfer_m >= 0 && corner_chamfer_m <= 3, "corner chamfer must be in [0, 3] m");
   Require(corner_arc_m >= 0 && corner_arc_m <= 4, "corner arc radius must be in [0, 4] m");
   Require(corner_chamfer_m == 0 || corner_arc_m == 0, "corners are either chamfered or rounded, not both");
+  Require(wall_cavity_m >= 0 && wall_cavity_m <= 0.4, "wall cavity must be in [0, 0.4] m");
   Require(upper_floor_share > 0.2 && upper_floor_share <= 1.0, "upper floor share must be in (0.2, 1]");
   Require(exterior_wall_thickness_m < 0 || (exterior_wall_thickness_m >= 0.05 && exterior_wall_thickness_m <= 0.6),
           "exterior wall thickness must be in [0.05, 0.6] m");
@@ -237,6 +238,7 @@ SynthResult Synthesize(const SynthOptions& options, const BuildingLayout* layout
   scene_options.exterior_wall_thickness_m =
       options.exterior_wall_thickness_m > 0 ? options.exterior_wall_thickness_m : wall_rng.Uniform(0.2, 0.3);
   scene_options.ceiling = options.ceiling;
+  scene_options.wall_cavity_m = options.wall_cavity_m;
   // Layouts without objects are furnished by room type; imported plans that
   // list some fixtures ask for the rooms without any to be furnished too.
   const bool furnish_missing = result.truth.metadata.is_object() &&
@@ -268,6 +270,7 @@ SynthResult Synthesize(const SynthOptions& options, const BuildingLayout* layout
   if (options.kitchen_counter) result.truth.metadata["kitchen_counter"] = true;
   if (options.corner_chamfer_m > 0) result.truth.metadata["corner_chamfer_m"] = options.corner_chamfer_m;
   if (options.corner_arc_m > 0) result.truth.metadata["corner_arc_m"] = options.corner_arc_m;
+  if (options.wall_cavity_m > 0) result.truth.metadata["wall_cavity_m"] = options.wall_cavity_m;
   return result;
 }
 

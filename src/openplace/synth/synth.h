@@ -42,6 +42,11 @@ struct SynthOptions {
   // radius in metres (16 straight pieces each): curved exterior walls. 0:
   // none; not with corner_chamfer_m.
   double corner_arc_m = 0.0;
+  // Cavity walls: every wall at least this plus 0.1 m thick is built as two
+  // leaves with a hollow of this width between them, not closed at the door
+  // and window reveals (a scanner sees into the hollow there, and reads floor
+  // and ceiling inside it). 0: solid walls.
+  double wall_cavity_m = 0.0;
   void Check() const;
 };
 

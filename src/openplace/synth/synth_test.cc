@@ -333,6 +333,45 @@ TEST(Walls, InteriorPiecesAreSharedExteriorPiecesAreNot) {
   EXPECT_NEAR(SharedBoundary(layout.rooms[0].polygon, layout.rooms[2].polygon).front().Length(), 4.0, 1e-9);
 }
 
+// A cavity wall is two leaves with a hollow between them: where the solid
+// wall of the same thickness fills its centre line, the cavity wall leaves it
+// empty and fills both leaves; walls too thin for two leaves stay solid.
+TEST(Synth, CavityWallsAreTwoLeavesAroundAHollow) {
+  Rng rng(31);
+  const BuildingLayout layout = GenerateFloorPlan(FloorPlanOptions{}, rng);
+  SceneOptions solid;
+  solid.interior_wall_thickness_m = 0.12;  // thinner than 0.15 + 2 leaves: stays solid
+  solid.exterior_wall_thickness_m = 0.45;
+  SceneOptions cavity = solid;
+  cavity.wall_cavity_m = 0.15;
+  const Scene a = BuildScene(layout, solid, 1), b = BuildScene(layout, cavity, 1);
+  const FloorInfo& floor = layout.floors[0];
+  const double leaf_offset = 0.5 * (0.15 + 0.5 * (0.45 - 0.15));  // centre of a leaf from the centre line
+  int exterior_checked = 0, interior_checked = 0;
+  for (const WallPiece& piece : WallPieces(layout, 0)) {
+    const Vec2 u = (piece.b - piece.a) / piece.Length(), normal(-u.y(), u.x());
+    for (double share : {0.3, 0.5, 0.7}) {
+      const Vec2 c = piece.a + (piece.b - piece.a) * share;
+      const auto at = [&](const Vec2& q) {
+        return Eigen::Vector3f(float(q.x()), float(q.y()), float(floor.z_floor + 0.4));
+      };
+      if (!a.floors[0].InsideAnySolid(at(c), 0.01f, -1)) continue;  // a door here
+      if (piece.exterior()) {
+        EXPECT_FALSE(b.floors[0].InsideAnySolid(at(c), 0.01f, -1)) << "hollow at " << c.transpose();
+        EXPECT_TRUE(b.floors[0].InsideAnySolid(at(c + normal * leaf_offset), 0.01f, -1));
+        EXPECT_TRUE(b.floors[0].InsideAnySolid(at(c - normal * leaf_offset), 0.01f, -1));
+        ++exterior_checked;
+      } else {
+        EXPECT_TRUE(b.floors[0].InsideAnySolid(at(c), 0.01f, -1)) << "a thin wall stays solid";
+        ++interior_checked;
+      }
+    }
+  }
+  EXPECT_GT(exterior_checked, 10);
+  EXPECT_GT(interior_checked, 10);
+  EXPECT_GT(b.floors[0].solids.size(), a.floors[0].solids.size());
+}
+
 // Rounded and chamfered corners cut the building's four outer corners out
 // of its corner rooms: the cut areas are known, and only corner rooms change.
 TEST(Synth, CornerCutsTakeTheirKnownAreasFromTheCornerRoomsOnly) {
@@ -392,6 +431,9 @@ TEST(Synth, OptionsAreChecked) {
   EXPECT_THROW(Synthesize(options), Error);
   options = SynthOptions();
   options.sampling.noise_m = -1;
+  EXPECT_THROW(Synthesize(options), Error);
+  options = SynthOptions();
+  options.wall_cavity_m = 0.5;
   EXPECT_THROW(Synthesize(options), Error);
 }
 
