@@ -53,6 +53,8 @@ void BindSynth(py::module_& m) {
       .field("kitchen_counter", &SynthOptions::kitchen_counter, "a counter between open-plan kitchen and dining room")
       .field("corner_chamfer_m", &SynthOptions::corner_chamfer_m, "outer corners cut at 45 degrees")
       .field("corner_arc_m", &SynthOptions::corner_arc_m, "outer corners rounded into quarter circles of this radius")
+      .field("double_height_room", &SynthOptions::double_height_room,
+             "a ground-floor room rising through the storey above")
       .field("wall_cavity_m", &SynthOptions::wall_cavity_m, "walls this plus 0.1 m thick get a hollow this wide")
       .done();
 

@@ -129,6 +129,8 @@ Runner RegisterSynth(CLI::App& app, const GlobalFlags& flags) {
                  "Build walls at least this plus 0.1 m thick as two leaves with a hollow of this width between them")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 0.4));
+  app.add_flag("--double-height-room", options->synth.double_height_room,
+               "The ground floor's living room rises through the storey above (2 or more floors)");
   app.add_flag("--stairs", options->synth.stairs, "A flight of stairs in the ground floor's corridor");
   app.add_flag("--kitchen-counter", options->synth.kitchen_counter,
                "Open-plan kitchens get a counter along the open side");

@@ -221,6 +221,21 @@ Polygon2 RectPolygon(double x0, double y0, double x1, double y1) {
   return {Vec2(x0, y0), Vec2(x1, y0), Vec2(x1, y1), Vec2(x0, y1)};
 }
 
+Polygon2 ClipToHalfPlane(const Polygon2& polygon, const Vec2& point, const Vec2& inward) {
+  Polygon2 out;
+  const size_t n = polygon.size();
+  const auto side = [&](const Vec2& v) { return (v - point).dot(inward); };
+  for (size_t i = 0; i < n; ++i) {
+    const Vec2& a = polygon[i];
+    const Vec2& b = polygon[(i + 1) % n];
+    const double da = side(a), db = side(b);
+    if (da >= 0) out.push_back(a);
+    if ((da >= 0) != (db >= 0)) out.push_back(a + (b - a) * (da / (da - db)));
+  }
+  if (out.size() < 3 || Area(out) <= 0) return {};
+  return Simplified(out);
+}
+
 }  // namespace openplace
 
 namespace openplace {

@@ -67,4 +67,11 @@ OrientedRect MinAreaRect(const std::vector<Vec2>& points);
 // Axis-aligned rectangle polygon, counter-clockwise.
 Polygon2 RectPolygon(double x0, double y0, double x1, double y1);
 
+// The part of `polygon` on the side of the line through `point` that
+// `inward` points to (Sutherland-Hodgman against one half-plane), orientation
+// kept; empty when nothing is left. A polygon that the line cuts into several
+// pieces comes back joined along the line (zero-width bridges): use it where
+// every line parallel to the cut meets the polygon in one interval.
+Polygon2 ClipToHalfPlane(const Polygon2& polygon, const Vec2& point, const Vec2& inward);
+
 }  // namespace openplace

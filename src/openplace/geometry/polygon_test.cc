@@ -44,6 +44,21 @@ TEST(Polygon, PointInPolygonRespectsTheNotch) {
   EXPECT_NEAR(DistanceToBoundary(l, Vec2(1, 1)), 1.0, 1e-12);
 }
 
+TEST(Polygon, ClipToHalfPlaneKeepsTheKnownPartOfAnLShape) {
+  // 4 x 3 with the 2 x 1 top-right corner notched out: area 10.
+  const Polygon2 l = {{0, 0}, {4, 0}, {4, 2}, {2, 2}, {2, 3}, {0, 3}};
+  const Polygon2 left = ClipToHalfPlane(l, Vec2(3, 0), Vec2(-1, 0));  // x <= 3
+  EXPECT_NEAR(SignedArea(left), 10.0 - 1.0 * 2.0, 1e-12);
+  EXPECT_EQ(left.size(), 6u);
+  const Polygon2 right = ClipToHalfPlane(l, Vec2(1, 0), Vec2(1, 0));  // x >= 1
+  EXPECT_NEAR(SignedArea(right), 10.0 - 1.0 * 3.0, 1e-12);
+  const Polygon2 top = ClipToHalfPlane(l, Vec2(0, 2.5), Vec2(0, 1));  // y >= 2.5: the stem only
+  EXPECT_NEAR(Area(top), 2.0 * 0.5, 1e-12);
+  EXPECT_EQ(top.size(), 4u);
+  EXPECT_TRUE(ClipToHalfPlane(l, Vec2(5, 0), Vec2(1, 0)).empty());
+  EXPECT_NEAR(Area(ClipToHalfPlane(l, Vec2(-1, 0), Vec2(1, 0))), 10.0, 1e-12);
+}
+
 TEST(Polygon, SimplicityDetectsBowTieAndTouchingEdges) {
   EXPECT_TRUE(IsSimple(LShape()));
   const Polygon2 bow_tie = {Vec2(0, 0), Vec2(2, 2), Vec2(2, 0), Vec2(0, 2)};

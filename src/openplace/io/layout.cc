@@ -77,6 +77,7 @@ void TranslateLayout(BuildingLayout& layout, const Eigen::Vector3d& offset) {
   }
   for (RoomInfo& r : layout.rooms) {
     for (Vec2& v : r.polygon) v += xy;
+    if (r.z_ceiling) *r.z_ceiling += offset.z();
   }
   for (DoorInfo& d : layout.doors) d.position += xy;
   for (WindowInfo& w : layout.windows) w.position += xy;
@@ -108,6 +109,7 @@ json LayoutToJson(const BuildingLayout& layout) {
     json polygon = json::array();
     for (const Vec2& p : r.polygon) polygon.push_back(Point2(p));
     room["polygon"] = polygon;
+    if (r.z_ceiling) room["z_ceiling"] = Mm(*r.z_ceiling);
     if (r.score) {
       room["area_m2"] = Mm(Area(r.polygon));
       room["centroid"] = Point2(Centroid(r.polygon));
@@ -200,6 +202,7 @@ RoomInfo RoomFromJson(const json& rj, const std::string& w) {
   if (Area(r.polygon) <= 0) throw Error(w + ".polygon: zero area");
   MakeCounterClockwise(r.polygon);
   if (rj.contains("score")) r.score = Number(rj.at("score"), w + ".score");
+  if (rj.contains("z_ceiling")) r.z_ceiling = Number(rj.at("z_ceiling"), w + ".z_ceiling");
   return r;
 }
 
@@ -275,6 +278,11 @@ BuildingLayout LayoutFromJson(const json& j) {
   ForEachListed(j, "rooms", true, [&](const json& e, const std::string& w, size_t) {
     RoomInfo r = RoomFromJson(e, w);
     if (layout.FindRoom(r.id) != nullptr) throw Error(w + ": duplicate room id " + std::to_string(r.id));
+    const FloorInfo* floor = layout.FindFloor(r.floor);
+    if (r.z_ceiling && floor != nullptr && *r.z_ceiling <= floor->z_ceiling) {
+      throw Error(w + ".z_ceiling: a room's own ceiling must be above its floor's (" +
+                  std::to_string(floor->z_ceiling) + " m)");
+    }
     layout.rooms.push_back(std::move(r));
   });
   ForEachListed(j, "doors", false, [&](const json& e, const std::string& w, size_t) {

@@ -35,6 +35,10 @@ struct RoomInfo {
   std::vector<std::string> types;  // all types of an open-plan region (optional)
   Polygon2 polygon;                // counter-clockwise, wall centre lines
   std::optional<double> score;     // detection confidence in [0, 1] (rooms.json only)
+  // Underside of this room's ceiling when it is not its floor's: a
+  // double-height room standing on `floor` and rising through the storey
+  // above (its ceiling that storey's).
+  std::optional<double> z_ceiling;
 };
 
 struct DoorInfo {

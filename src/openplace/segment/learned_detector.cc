@@ -203,6 +203,18 @@ DetectedRegions FusedRegionDetector::Detect(const FloorMaps& maps) const {
     // (it learned that rooms reach the middle of their walls).
     Grid<uint8_t> inside(maps.spec, 0);
     for (size_t n = 0; n < maps.spec.size(); ++n) inside.data[n] = p.outside.data[n] < float(options_.room_max_outside);
+    if (!result.voids.data.empty()) {
+      // A void is outside to this floor's rooms: the walls around it (which
+      // the network reads as inside, with rooms on both sides) go only as far
+      // as they are nearer a floor point than the void.
+      Grid<uint8_t> not_void(maps.spec, 0), not_floor(maps.spec, 0);
+      for (size_t n = 0; n < maps.spec.size(); ++n) {
+        not_void.data[n] = !result.voids.data[n];
+        not_floor.data[n] = !maps.floor_seen.data[n];
+      }
+      const Grid<float> to_void = DistanceTransform(not_void), to_floor = DistanceTransform(not_floor);
+      for (size_t n = 0; n < maps.spec.size(); ++n) inside.data[n] &= to_void.data[n] > to_floor.data[n];
+    }
     FloodByInterior(result.labels, p.interior, inside);
   }
   return result;

@@ -323,11 +323,18 @@ FloorMaps ComputeFloorMaps(const PointCloud& cloud, const FloorBand& floor, cons
       maps.occupancy_keep >= 1.0 ? UINT64_MAX : static_cast<uint64_t>(std::ldexp(maps.occupancy_keep, 64));
   Grid<uint8_t> any(spec, 0);
   maps.floor_seen = Grid<uint8_t>(spec, 0);
+  const bool underside = floor.index > 0;
+  if (underside) maps.underside_seen = Grid<uint8_t>(spec, 0);
+  const double underside_lo = floor.z_floor - kUndersideDepthM, underside_hi = floor.z_floor - options.band_clearance_m;
   // One bit per slice per cell (up to 64 slices packed, more in chunks).
   const int words = (slices + 63) / 64;
   std::vector<uint64_t> slice_bits(spec.size() * words, 0);
   for (size_t i = 0; i < cloud.positions.size(); ++i) {
     const Eigen::Vector3f& p = cloud.positions[i];
+    if (underside && p.z() >= underside_lo && p.z() < underside_hi) {
+      const int x = spec.CellX(p.x()), y = spec.CellY(p.y());
+      if (spec.Contains(x, y)) maps.underside_seen.at(x, y) = 1;
+    }
     if (p.z() < floor.z_min || p.z() >= floor.z_max) continue;
     if (keep_below != UINT64_MAX) {
       uint64_t state = i;

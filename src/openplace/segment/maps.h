@@ -38,6 +38,10 @@ struct MapOptions {
   void Check() const;
 };
 
+// How far below a floor's surface its underside is looked for: the slab and
+// the ceiling of the storey below.
+inline constexpr double kUndersideDepthM = 1.0;
+
 struct FloorMaps {
   int floor_index = 0;
   GridSpec spec;
@@ -46,6 +50,11 @@ struct FloorMaps {
   Grid<float> combined;      // G_combine in [0, 1]
   Grid<uint8_t> footprint;   // 1 inside the floor (any point of the floor above it, holes filled)
   Grid<uint8_t> floor_seen;  // 1 where floor points were observed
+  // 1 where points lie up to kUndersideDepthM below this floor's surface (the
+  // ceiling of the storey below, seen from under it). Empty on the lowest
+  // floor and for 2D maps. Where neither this nor the floor was seen, the
+  // storeys are open to each other: a void (region_detector.h, FloorVoids).
+  Grid<uint8_t> underside_seen;
   // 1 where there is structure above door height but nothing at body
   // height: the lintel over a door opening. Empty for 2D maps.
   Grid<uint8_t> lintel;

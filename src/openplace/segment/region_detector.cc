@@ -5,6 +5,7 @@
 #include <deque>
 #include <limits>
 #include <numeric>
+#include <optional>
 #include <unordered_map>
 
 #include "openplace/segment/components.h"
@@ -26,6 +27,7 @@ void GeometricDetectorOptions::Check() const {
   Require(wall_gap_min_side_m >= 0, "wall gap side depth must be non-negative");
   Require(wall_growth_m >= 0 && wall_growth_m <= 10, "wall growth must be in [0, 10] m");
   Require(clutter_max_area_m2 >= 0, "clutter area must be non-negative");
+  Require(void_min_core_m2 >= 0 && void_clearance_m >= 0, "void core and clearance must be non-negative");
 }
 
 Grid<float> DistanceTransform(const Grid<uint8_t>& mask) {
@@ -730,8 +732,67 @@ std::vector<double> RegionScores(const LabelGrid& labels, int regions) {
 
 }  // namespace
 
-DetectedRegions GeometricRegionDetector::Detect(const FloorMaps& maps) const {
+Grid<uint8_t> FloorVoids(const Grid<uint8_t>& free_space, const FloorMaps& maps, double min_core_m2,
+                         double clearance_m) {
+  const GridSpec& spec = free_space.spec;
+  if (min_core_m2 <= 0 || maps.floor_seen.size() != spec.size() || maps.density.size() != spec.size() ||
+      maps.underside_seen.size() != spec.size()) {
+    return {};
+  }
+  // Under furniture the floor is hidden too, but the furniture itself is
+  // seen; far from a scanner the floor points thin out, but do not stop; in a
+  // room no scanner entered the floor is missing, but the ceiling of the room
+  // below is there.
+  Grid<uint8_t> unseen(spec, 0), not_floor(spec, 0);
+  for (size_t c = 0; c < spec.size(); ++c) {
+    not_floor.data[c] = !maps.floor_seen.data[c];
+    unseen.data[c] =
+        free_space.data[c] && not_floor.data[c] && maps.density.data[c] <= 0.0f && !maps.underside_seen.data[c];
+  }
+  int n = 0;
+  const LabelGrid pieces = LabelComponents(
+      spec, Connectivity::kFour, [&](int x, int y) { return unseen.at(x, y) != 0; }, &n);
+  if (n == 0) return {};
+  const Grid<float> to_floor = DistanceTransform(not_floor);  // cells to the nearest floor point
+  const float clearance = static_cast<float>(clearance_m / spec.cell_m);
+  std::vector<size_t> core(size_t(n) + 1, 0);
+  for (size_t c = 0; c < spec.size(); ++c) {
+    if (pieces.data[c] && to_floor.data[c] >= clearance) ++core[size_t(pieces.data[c])];
+  }
+  const double min_cells = min_core_m2 / spec.CellArea();
+  std::vector<uint8_t> is_void(size_t(n) + 1, 0);
+  bool any = false;
+  for (int id = 1; id <= n; ++id) {
+    is_void[size_t(id)] = static_cast<double>(core[size_t(id)]) >= min_cells;
+    any |= is_void[size_t(id)] != 0;
+  }
+  if (!any) return {};
+  Grid<uint8_t> voids(spec, 0);
+  for (size_t c = 0; c < spec.size(); ++c) voids.data[c] = is_void[size_t(pieces.data[c])];
+  return voids;
+}
+
+DetectedRegions GeometricRegionDetector::Detect(const FloorMaps& maps_in) const {
+  // A void leaves the footprint first: rooms end at its walls, and the
+  // growth into walls splits those at their middle, as at the outline.
+  Grid<uint8_t> voids = FloorVoids(FreeSpace(maps_in), maps_in, options_.void_min_core_m2, options_.void_clearance_m);
+  std::optional<FloorMaps> without_voids;
+  if (!voids.data.empty()) {
+    without_voids = maps_in;
+    for (size_t c = 0; c < voids.size(); ++c) {
+      if (voids.data[c]) without_voids->footprint.data[c] = 0;
+    }
+  }
+  const FloorMaps& maps = without_voids ? *without_voids : maps_in;
   DetectedRegions result;
+  if (without_voids) {
+    const size_t cells = size_t(std::count(voids.data.begin(), voids.data.end(), uint8_t{1}));
+    result.notes.push_back("floor " + std::to_string(maps.floor_index) + ": " +
+                           std::to_string(std::lround(double(cells) * maps.spec.CellArea())) +
+                           " m2 of open space where no floor was seen (a void over a double-height room, a "
+                           "stairwell) is part of no room");
+  }
+  result.voids = std::move(voids);
   Grid<uint8_t> free_space = FreeSpace(maps);
   const Grid<uint8_t> free = FreeWithGapsClosed(free_space, options_);
   const Grid<float> dist = DistanceTransform(free);  // in cells

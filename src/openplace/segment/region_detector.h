@@ -16,6 +16,7 @@ struct DetectedRegions {
   std::vector<double> scores;  // confidence in [0, 1] of region i + 1
   std::vector<std::string> notes;
   Grid<uint8_t> free_space;  // what was segmented (1 = free), for pictures; empty if the detector has none
+  Grid<uint8_t> voids;       // cells read as a void (FloorVoids); empty when there is none
 };
 
 class RegionDetector {
@@ -56,8 +57,18 @@ struct GeometricDetectorOptions {
   double wall_gap_open_m = 0.05;           // ... reading free structures thinner than 2x this + 1 cell as obstacle
   double min_room_area_m2 = 1.0;           // smaller regions are merged into a neighbour or dropped
   double min_floor_seen_share = 0.05;  // regions with floor points in fewer of their cells are dropped (wall hollows)
-  bool grow_into_walls = true;         // rooms take the wall cells up to wall_growth_m away
-  double wall_growth_m = 3.0;          // (the outside competes, so exterior walls split at their middle)
+  // Free space in which nothing was seen (no floor point, nothing above it,
+  // nothing under it: the storeys are open to each other there) belongs to
+  // no room of this floor when it holds at least void_min_core_m2
+  // of cells void_clearance_m or more from the nearest floor point: the void
+  // over a double-height room, a stairwell, a light well. It leaves the
+  // footprint before the rooms are found, so that rooms end at its walls as
+  // at the building's outline. Far from a scanner the floor points thin out
+  // but stay closer together than that. 0 turns this off.
+  double void_min_core_m2 = 2.5;
+  double void_clearance_m = 1.0;
+  bool grow_into_walls = true;  // rooms take the wall cells up to wall_growth_m away
+  double wall_growth_m = 3.0;   // (the outside competes, so exterior walls split at their middle)
   void Check() const;
 };
 
@@ -75,6 +86,14 @@ class GeometricRegionDetector : public RegionDetector {
  private:
   GeometricDetectorOptions options_;
 };
+
+// The voids of a floor: 4-connected pieces of `free_space` where nothing was
+// seen (no floor point, G_den 0, nothing under the floor: underside_seen),
+// with at least min_core_m2 of cells clearance_m or more from the nearest
+// floor point. An empty grid when there is none, on the lowest floor and for
+// 2D maps (no underside_seen).
+Grid<uint8_t> FloorVoids(const Grid<uint8_t>& free_space, const FloorMaps& maps, double min_core_m2,
+                         double clearance_m);
 
 // Exact Euclidean distance (in cells) from every cell to the nearest cell
 // where mask is 0 (Felzenszwalb & Huttenlocher 2012, two 1D passes).

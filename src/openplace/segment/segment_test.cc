@@ -329,6 +329,50 @@ TEST(Segment, HarderBuildingsKeepTheirFloors) {
   }
 }
 
+// A double-height room belongs to the floor it stands on: the ground floor
+// finds it, and the storey above reads the space over it as a void, part of
+// none of its rooms, while a building without one has no void.
+TEST(Segment, ADoubleHeightRoomBelongsToTheFloorItStandsOn) {
+  for (const bool double_height : {true, false}) {
+    synth::SynthOptions o;
+    o.seed = 505;
+    o.plan.floors = 2;
+    o.sampling.threads = 2;
+    o.double_height_room = double_height;
+    const synth::SynthResult b = synth::Synthesize(o);
+    const Segmentation seg = SegmentPointCloud(b.cloud, SegmentOptions{});
+    ASSERT_EQ(seg.layout.floors.size(), 2u);
+    bool said = false;
+    for (const std::string& note : seg.notes) said |= note.find("where no floor was seen") != std::string::npos;
+    EXPECT_EQ(said, double_height);
+    if (!double_height) continue;
+    const RoomInfo* tall = nullptr;
+    for (const RoomInfo& r : b.truth.rooms) {
+      if (r.z_ceiling) tall = &r;
+    }
+    ASSERT_NE(tall, nullptr);
+    ASSERT_EQ(tall->floor, 0);
+    // Overlap with the tall room, counted on a 0.05 m lattice over its box.
+    const Box2 box = Bounds(tall->polygon);
+    const auto overlap_m2 = [&](const Polygon2& polygon) {
+      int inside = 0;
+      for (double y = box.min.y() + 0.025; y < box.max.y(); y += 0.05)
+        for (double x = box.min.x() + 0.025; x < box.max.x(); x += 0.05)
+          inside += PointInPolygon(tall->polygon, Vec2(x, y)) && PointInPolygon(polygon, Vec2(x, y));
+      return inside * 0.0025;
+    };
+    double best_iou = 0, above_overlap = 0;
+    for (const RoomInfo& r : seg.layout.rooms) {
+      const double common = overlap_m2(r.polygon);
+      if (r.floor == 0) best_iou = std::max(best_iou, common / (Area(r.polygon) + Area(tall->polygon) - common));
+      if (r.floor == 1) above_overlap += common;
+    }
+    EXPECT_GE(best_iou, 0.8) << "the double-height room is a room of the ground floor";
+    EXPECT_LT(above_overlap, 0.1 * Area(tall->polygon)) << "the space over it is no room of the floor above";
+    EXPECT_GE(EvaluateLayouts(seg.layout, b.truth).overall.f1_50, 0.9);
+  }
+}
+
 TEST(Segment, SyntheticBuildingRoomsAreFound) {
   // Three small buildings; the means sit below what bench/segment_bench
   // measures on 30 (AP50 0.85, F1 0.83, mIoU 0.78) so that the test guards

@@ -437,6 +437,22 @@ void AddWalls(const BuildingLayout& layout, const FloorInfo& floor, const SceneO
         }
       }
     }
+    // Above a double-height room the wall goes on, without openings, to its
+    // ceiling.
+    double top = floor.z_ceiling;
+    for (int id : piece.rooms) {
+      const RoomInfo* room = layout.FindRoom(id);
+      if (room != nullptr && room->z_ceiling) top = std::max(top, *room->z_ceiling);
+    }
+    if (top > floor.z_ceiling + 1e-6) {
+      for (const auto& [offset, half_depth] : leaves) {
+        Solid s = MakeBox(piece.a + u * (0.5 * len) + normal * offset, floor.z_ceiling, top, 0.5 * len + t / 2,
+                          half_depth, yaw, kClassWall, wall_instance, paint);
+        s.sample_bottom = false;
+        s.sample_top = !options.ceiling;
+        fs.solids.push_back(s);
+      }
+    }
     for (Solid& f : frames) {
       f.instance = instance;
       fs.solids.push_back(f);
@@ -462,7 +478,7 @@ void AddSlabs(const BuildingLayout& layout, const FloorInfo& floor, const SceneO
     slab.sample_bottom = false;
     fs.solids.push_back(slab);
     if (options.ceiling) {
-      slab.center.z() = static_cast<float>(floor.z_ceiling + 0.075);
+      slab.center.z() = static_cast<float>(room.z_ceiling.value_or(floor.z_ceiling) + 0.075);
       slab.label = kClassCeiling;
       slab.instance = instance++;
       slab.color = Vary({245, 245, 242}, color_rng, 4);
@@ -541,6 +557,9 @@ Scene BuildScene(const BuildingLayout& layout, const SceneOptions& options, uint
     fs.floor_index = floor.index;
     fs.z_floor = floor.z_floor;
     fs.z_ceiling = floor.z_ceiling;
+    for (const RoomInfo& r : layout.rooms) {
+      if (r.floor == floor.index && r.z_ceiling) fs.z_ceiling = std::max(fs.z_ceiling, *r.z_ceiling);
+    }
     AddWalls(layout, floor, options, paint, color_rng, instance, fs);
     AddSlabs(layout, floor, options, color_rng, instance, fs);
     AddFurniture(layout, floor, color_seed, instance, extra_classes, next_class, scene, fs);

@@ -6,6 +6,7 @@
 #include "openplace/io/ply.h"
 #include "openplace/io/read.h"
 #include "openplace/synth/catalogue.h"
+#include "openplace/synth/double_height.h"
 #include "openplace/util/error.h"
 #include "openplace/util/logging.h"
 #include "openplace/util/version.h"
@@ -223,6 +224,13 @@ SynthResult Synthesize(const SynthOptions& options, const BuildingLayout* layout
   Rng plan_rng(DeriveSeed(options.seed, 1));
   if (layout_in == nullptr) {
     result.truth = GenerateFloorPlan(options.plan, plan_rng);
+    if (options.double_height_room) {
+      Require(options.plan.floors >= 2, "a double-height room needs at least 2 floors");
+      Rng room_rng(DeriveSeed(options.seed, 6));
+      const int id = AddDoubleHeightRoom(result.truth, options.plan, room_rng);
+      if (id == 0) Log(LogLevel::kWarning, "no ground-floor room can rise through the storey above; none is made");
+      result.truth.metadata["double_height_room"] = id;
+    }
     ShrinkUpperFloors(result.truth, options.upper_floor_share);
     CutCorners(result.truth, options.corner_chamfer_m, 1);
     CutCorners(result.truth, options.corner_arc_m, 16);

@@ -47,6 +47,10 @@ struct SynthOptions {
   // and window reveals (a scanner sees into the hollow there, and reads floor
   // and ceiling inside it). 0: solid walls.
   double wall_cavity_m = 0.0;
+  // The ground floor's living room (else its largest room beside the
+  // corridor) rises through the storey above, which has a void over it
+  // (synth/double_height.h). Procedural plans of two or more floors only.
+  bool double_height_room = false;
   void Check() const;
 };
 

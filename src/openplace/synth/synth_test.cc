@@ -16,6 +16,7 @@
 #include "openplace/io/ply.h"
 #include "openplace/io/read.h"
 #include "openplace/synth/catalogue.h"
+#include "openplace/synth/double_height.h"
 #include "openplace/synth/walls.h"
 #include "openplace/util/atomic_file.h"
 #include "openplace/util/error.h"
@@ -331,6 +332,84 @@ TEST(Walls, InteriorPiecesAreSharedExteriorPiecesAreNot) {
   EXPECT_NEAR(interior, 3 + 4 + 2, 1e-9);    // a|b, a|c, b|c
   EXPECT_NEAR(exterior, 2 * (6 + 5), 1e-9);  // the outline
   EXPECT_NEAR(SharedBoundary(layout.rooms[0].polygon, layout.rooms[2].polygon).front().Length(), 4.0, 1e-9);
+}
+
+// The double-height room rises to the ceiling of the storey above, which
+// keeps rooms only beside it, all still reachable; the layout file keeps it.
+TEST(Synth, ADoubleHeightRoomLeavesAVoidAboveIt) {
+  int made = 0;
+  for (uint64_t seed = 501; seed <= 506; ++seed) {
+    Rng rng(seed);
+    BuildingLayout layout = GenerateFloorPlan(
+        [] {
+          FloorPlanOptions o;
+          o.floors = 2;
+          return o;
+        }(),
+        rng);
+    const BuildingLayout before = layout;
+    Rng room_rng(seed + 100);
+    const int id = AddDoubleHeightRoom(layout, FloorPlanOptions{}, room_rng);
+    if (id == 0) {
+      EXPECT_EQ(layout.rooms.size(), before.rooms.size());
+      continue;
+    }
+    ++made;
+    const RoomInfo* tall = layout.FindRoom(id);
+    ASSERT_NE(tall, nullptr);
+    EXPECT_EQ(tall->floor, 0);
+    ASSERT_TRUE(tall->z_ceiling.has_value());
+    EXPECT_DOUBLE_EQ(*tall->z_ceiling, layout.floors[1].z_ceiling);
+    // No room of the floor above covers a point of the tall room; together
+    // they cover the rest of the upper floor's footprint but for the slivers
+    // too small to be rooms.
+    const Box2 box = Bounds(tall->polygon);
+    double upper_area = 0, upper_before = 0;
+    for (const RoomInfo& r : layout.rooms) {
+      if (r.floor != 1) continue;
+      upper_area += Area(r.polygon);
+      for (double y = box.min.y() + 0.05; y < box.max.y(); y += 0.1)
+        for (double x = box.min.x() + 0.05; x < box.max.x(); x += 0.1)
+          EXPECT_FALSE(PointInPolygon(tall->polygon, Vec2(x, y)) && PointInPolygon(r.polygon, Vec2(x, y)))
+              << "room " << r.id << " over the void at " << x << ", " << y;
+    }
+    for (const RoomInfo& r : before.rooms) upper_before += r.floor == 1 ? Area(r.polygon) : 0.0;
+    EXPECT_LE(upper_area, upper_before - Area(tall->polygon) + 1e-6);
+    // At most two slivers dropped, one each side: under 1.5 m^2, or under
+    // 1 m wide across the strip.
+    const double box_area = box.Width() * box.Height();
+    EXPECT_GE(upper_area, upper_before - box_area - 2 * std::max(1.5, 1.0 * box.Height()) - 1e-6);
+    // Every upper room is reached by doors from the corridor.
+    std::map<int, std::vector<int>> links;
+    for (const DoorInfo& d : layout.doors) {
+      if (d.floor != 1 || d.room_b == 0) continue;
+      links[d.room_a].push_back(d.room_b);
+      links[d.room_b].push_back(d.room_a);
+    }
+    int corridor = 0, upper = 0;
+    for (const RoomInfo& r : layout.rooms) {
+      if (r.floor != 1) continue;
+      ++upper;
+      if (r.type == "corridor") corridor = r.id;
+    }
+    std::set<int> reached = {corridor};
+    std::queue<int> queue;
+    queue.push(corridor);
+    while (!queue.empty()) {
+      const int r = queue.front();
+      queue.pop();
+      for (int n : links[r])
+        if (reached.insert(n).second) queue.push(n);
+    }
+    EXPECT_EQ(static_cast<int>(reached.size()), upper);
+    // The layout file keeps the tall room's ceiling.
+    const fs::path path = Scratch() / "double_height.json";
+    WriteLayout(path, layout);
+    const BuildingLayout read = ReadLayout(path);
+    ASSERT_TRUE(read.FindRoom(id)->z_ceiling.has_value());
+    EXPECT_NEAR(*read.FindRoom(id)->z_ceiling, *tall->z_ceiling, 1e-3);
+  }
+  EXPECT_GE(made, 4);
 }
 
 // A cavity wall is two leaves with a hollow between them: where the solid
