@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <deque>
 #include <set>
 
 #include "openplace/segment/components.h"
@@ -51,33 +50,12 @@ int DropSmallRegions(LabelGrid& rooms, Grid<uint8_t>& wall, double min_room_area
 // competes too, so an exterior wall splits at its middle like an interior
 // one: rooms end at wall centre lines.
 void SplitWallsBetweenRooms(LabelGrid& rooms, const Grid<uint8_t>& wall, double wall_growth_m) {
-  const GridSpec& spec = rooms.spec;
-  const int max_steps = int(std::ceil(wall_growth_m / spec.cell_m));
   constexpr int32_t kOutside = -1;
-  std::vector<int> dist(rooms.size(), -1);
-  std::deque<size_t> queue;
   for (size_t c = 0; c < rooms.size(); ++c) {
-    if (rooms.data[c] || !wall.data[c]) {
-      if (!rooms.data[c]) rooms.data[c] = kOutside;
-      dist[c] = 0;
-      queue.push_back(c);
-    }
+    if (!rooms.data[c] && !wall.data[c]) rooms.data[c] = kOutside;
   }
-  while (!queue.empty()) {
-    const size_t c = queue.front();
-    queue.pop_front();
-    if (dist[c] >= max_steps) continue;
-    const int x = int(c % size_t(spec.width)), y = int(c / size_t(spec.width));
-    for (const auto& [dx, dy] : NeighbourOffsets(Connectivity::kFour)) {
-      const int nx = x + dx, ny = y + dy;
-      if (!spec.Contains(nx, ny)) continue;
-      const size_t n = size_t(ny) * spec.width + nx;
-      if (dist[n] >= 0 || !wall.data[n]) continue;
-      dist[n] = dist[c] + 1;
-      rooms.data[n] = rooms.data[c];
-      queue.push_back(n);
-    }
-  }
+  GrowLabels(rooms, NeighbourOffsets(Connectivity::kFour), int(std::ceil(wall_growth_m / rooms.spec.cell_m)),
+             [&](size_t n) { return wall.data[n] != 0; });
   for (int32_t& v : rooms.data)
     if (v == kOutside) v = 0;
 }

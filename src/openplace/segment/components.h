@@ -1,7 +1,8 @@
 #pragma once
 // Connected components on grids: the one flood fill behind wall pieces and
 // clutter (region_detector), hole filling (maps), plan pieces (plans) and
-// the evaluation's region counts.
+// the evaluation's region counts; and the one breadth-first growth of labels
+// behind rooms taking their walls (region_detector, plans) and regrowth.
 #include <array>
 #include <cstdint>
 #include <span>
@@ -55,6 +56,37 @@ template <typename In>
 LabelGrid LabelComponents(const GridSpec& spec, Connectivity connectivity, In in, int* count = nullptr) {
   return LabelComponents(
       spec, connectivity, in, [](int, int, int, int) { return true; }, count);
+}
+
+// Multi-source breadth-first growth: every cell with a non-zero label is a
+// source, and labels spread through `offsets` into the cells whose label is
+// 0 and where grow(cell index) holds, for at most `max_steps` steps (< 0: no
+// limit). A cell takes the label of the first cell that reaches it, sources
+// and each step's frontier taken in raster order and the offsets in their
+// order, so the result is the same on every run.
+template <typename Grow>
+void GrowLabels(LabelGrid& labels, std::span<const std::array<int, 2>> offsets, int max_steps, Grow grow) {
+  const GridSpec& spec = labels.spec;
+  const size_t width = static_cast<size_t>(spec.width);
+  std::vector<size_t> frontier, next;
+  for (size_t c = 0; c < labels.size(); ++c) {
+    if (labels.data[c] != 0) frontier.push_back(c);
+  }
+  for (int step = 0; (max_steps < 0 || step < max_steps) && !frontier.empty(); ++step) {
+    next.clear();
+    for (const size_t c : frontier) {
+      const int x = static_cast<int>(c % width), y = static_cast<int>(c / width);
+      for (const auto& [dx, dy] : offsets) {
+        const int nx = x + dx, ny = y + dy;
+        if (!spec.Contains(nx, ny)) continue;
+        const size_t n = static_cast<size_t>(ny) * width + static_cast<size_t>(nx);
+        if (labels.data[n] != 0 || !grow(n)) continue;
+        labels.data[n] = labels.data[c];
+        next.push_back(n);
+      }
+    }
+    frontier.swap(next);
+  }
 }
 
 }  // namespace openplace

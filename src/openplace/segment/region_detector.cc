@@ -1,8 +1,8 @@
 #include "openplace/segment/region_detector.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
-#include <deque>
 #include <limits>
 #include <numeric>
 #include <optional>
@@ -234,34 +234,20 @@ Grid<uint8_t> CloseWallGaps(const Grid<uint8_t>& free_in, const WallGapCells& ce
 
 namespace {
 
-// Breadth-first growth of the labels (> 0) into the unlabelled cells where
-// open(cell index) holds; a cell takes the label of the first neighbour (in
-// scan order of the frontier) that reaches it.
+// The eight neighbours in raster order (the row above first), and the four
+// of them that share an edge: the order in which FloodLabels breaks ties.
+constexpr std::array<std::array<int, 2>, 8> kRasterEight = {
+    {{-1, -1}, {0, -1}, {1, -1}, {-1, 0}, {1, 0}, {-1, 1}, {0, 1}, {1, 1}}};
+constexpr std::array<std::array<int, 2>, 4> kRasterFour = {{{0, -1}, {-1, 0}, {1, 0}, {0, 1}}};
+
+// Breadth-first growth of the labels into the unlabelled cells where
+// open(cell index) holds, without limit.
 template <class Open>
 void FloodLabels(LabelGrid& labels, bool eight_connected, Open open) {
-  const GridSpec& spec = labels.spec;
-  const int w = spec.width;
-  std::vector<int> frontier;
-  for (size_t c = 0; c < spec.size(); ++c) {
-    if (labels.data[c] > 0) frontier.push_back(static_cast<int>(c));
-  }
-  while (!frontier.empty()) {
-    std::vector<int> next;
-    for (int c : frontier) {
-      const int x = c % w, y = c / w;
-      for (int dy = -1; dy <= 1; ++dy) {
-        for (int dx = -1; dx <= 1; ++dx) {
-          if ((!dx && !dy) || (!eight_connected && dx && dy)) continue;
-          const int nx = x + dx, ny = y + dy;
-          if (!spec.Contains(nx, ny)) continue;
-          const int n = ny * w + nx;
-          if (labels.data[n] || !open(static_cast<size_t>(n))) continue;
-          labels.data[n] = labels.data[c];
-          next.push_back(n);
-        }
-      }
-    }
-    frontier = std::move(next);
+  if (eight_connected) {
+    GrowLabels(labels, kRasterEight, -1, open);
+  } else {
+    GrowLabels(labels, kRasterFour, -1, open);
   }
 }
 
@@ -271,42 +257,19 @@ void FloodLabels(LabelGrid& labels, bool eight_connected, Open open) {
 // at their middle, like interior walls between two rooms.
 void GrowIntoWalls(LabelGrid& labels, const Grid<uint8_t>& footprint, int steps) {
   const GridSpec& spec = labels.spec;
-  const int w = spec.width;
-  std::vector<int> frontier;
-  for (size_t c = 0; c < spec.size(); ++c) {
-    if (labels.data[c]) {
-      frontier.push_back(static_cast<int>(c));
-    } else if (!footprint.data[c]) {
-      const int x = static_cast<int>(c % w), y = static_cast<int>(c / w);
-      bool edge = false;
-      for (int d = 0; d < 4 && !edge; ++d) {
-        const int nx = x + (d == 0) - (d == 1), ny = y + (d == 2) - (d == 3);
-        edge = spec.Contains(nx, ny) && footprint.at(nx, ny);
-      }
-      if (edge) {
-        labels.data[c] = -1;
-        frontier.push_back(static_cast<int>(c));
+  const auto four = NeighbourOffsets(Connectivity::kFour);
+  for (int y = 0; y < spec.height; ++y) {
+    for (int x = 0; x < spec.width; ++x) {
+      if (labels.at(x, y) || footprint.at(x, y)) continue;
+      for (const auto& [dx, dy] : four) {
+        if (spec.Contains(x + dx, y + dy) && footprint.at(x + dx, y + dy)) {
+          labels.at(x, y) = -1;
+          break;
+        }
       }
     }
   }
-  for (int s = 0; s < steps && !frontier.empty(); ++s) {
-    std::vector<int> next;
-    std::vector<std::pair<int, int>> claims;
-    for (int c : frontier) {
-      const int x = c % w, y = c / w;
-      for (int d = 0; d < 4; ++d) {
-        const int nx = x + (d == 0) - (d == 1), ny = y + (d == 2) - (d == 3);
-        if (!spec.Contains(nx, ny) || labels.at(nx, ny) || !footprint.at(nx, ny)) continue;
-        claims.emplace_back(ny * w + nx, labels.data[c]);
-      }
-    }
-    for (const auto& [cell_index, label] : claims) {
-      if (labels.data[cell_index]) continue;  // first claim wins: stable and symmetric enough
-      labels.data[cell_index] = label;
-      next.push_back(cell_index);
-    }
-    frontier = std::move(next);
-  }
+  GrowLabels(labels, four, steps, [&](size_t n) { return footprint.data[n] != 0; });
   for (int& v : labels.data) v = std::max(v, 0);
 }
 
