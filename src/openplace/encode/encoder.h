@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "openplace/snap/view.h"
+#include "openplace/io/view.h"
 
 namespace openplace {
 

@@ -4,7 +4,7 @@
 #include <vector>
 
 #include "openplace/geometry/polygon.h"
-#include "openplace/snap/view.h"
+#include "openplace/io/view.h"
 
 namespace openplace {
 

@@ -5,7 +5,7 @@
 #include <vector>
 
 #include "openplace/io/point_cloud.h"
-#include "openplace/snap/view.h"
+#include "openplace/io/view.h"
 
 namespace openplace {
 
