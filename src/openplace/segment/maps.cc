@@ -287,6 +287,37 @@ void KeepWallLikeSlices(FloorMaps& maps, const std::vector<uint64_t>& near_bits,
   maps.slices_nearest_kept = static_cast<int>(n);
 }
 
+// Eq. (2): a cell is border when occupied in at least border_vote of the
+// kept slices (maps.slice_kept); also counts the kept slices and the votes.
+void BorderMap(FloorMaps& maps, const std::vector<uint64_t>& near_bits, int words, const MapOptions& options) {
+  const GridSpec& spec = maps.spec;
+  uint64_t kept_mask[16] = {};
+  for (int k = 0; k < options.slices; ++k) {
+    if (!maps.slice_kept[k]) continue;
+    ++maps.slices_kept;
+    kept_mask[k / 64] |= uint64_t{1} << (k % 64);
+  }
+  maps.border = Grid<uint8_t>(spec, 0);
+  maps.kept_votes = Grid<uint8_t>(spec, 0);
+  if (maps.slices_kept == 0) return;
+  const int need = std::max(1, static_cast<int>(std::ceil(options.border_vote * maps.slices_kept - 1e-9)));
+  for (size_t c = 0; c < spec.size(); ++c) {
+    int votes = 0;
+    for (int wd = 0; wd < words; ++wd) votes += __builtin_popcountll(near_bits[c * words + wd] & kept_mask[wd]);
+    maps.border.data[c] = votes >= need;
+    maps.kept_votes.data[c] = static_cast<uint8_t>(std::min(votes, 255));
+  }
+}
+
+// Eq. (3): G_combine = gamma * G_den + (1 - gamma) * G_border.
+Grid<float> CombinedMap(const Grid<float>& density, const Grid<uint8_t>& border, double gamma) {
+  Grid<float> combined(density.spec, 0.0f);
+  for (size_t c = 0; c < combined.size(); ++c) {
+    combined.data[c] = static_cast<float>(gamma * density.data[c] + (1 - gamma) * border.data[c]);
+  }
+  return combined;
+}
+
 }  // namespace
 
 FloorMaps ComputeFloorMaps(const PointCloud& cloud, const FloorBand& floor, const MapOptions& options) {
@@ -367,30 +398,8 @@ FloorMaps ComputeFloorMaps(const PointCloud& cloud, const FloorBand& floor, cons
   slice_bits.clear();
   slice_bits.shrink_to_fit();
   KeepWallLikeSlices(maps, near_bits, sl, options);
-  uint64_t kept_mask[16] = {};
-  for (int k = 0; k < slices; ++k) {
-    if (!maps.slice_kept[k]) continue;
-    ++maps.slices_kept;
-    kept_mask[k / 64] |= uint64_t{1} << (k % 64);
-  }
-  // Eq. (2): a cell is border when occupied in at least border_vote of the kept slices.
-  maps.border = Grid<uint8_t>(spec, 0);
-  maps.kept_votes = Grid<uint8_t>(spec, 0);
-  if (maps.slices_kept > 0) {
-    const int need = std::max(1, static_cast<int>(std::ceil(options.border_vote * maps.slices_kept - 1e-9)));
-    for (size_t c = 0; c < spec.size(); ++c) {
-      int votes = 0;
-      for (int wd = 0; wd < words; ++wd) votes += __builtin_popcountll(near_bits[c * words + wd] & kept_mask[wd]);
-      maps.border.data[c] = votes >= need;
-      maps.kept_votes.data[c] = static_cast<uint8_t>(std::min(votes, 255));
-    }
-  }
-  // Eq. (3): G_combine = gamma * G_den + (1 - gamma) * G_border.
-  maps.combined = Grid<float>(spec, 0.0f);
-  for (size_t c = 0; c < spec.size(); ++c) {
-    maps.combined.data[c] =
-        static_cast<float>(options.gamma * maps.density.data[c] + (1 - options.gamma) * maps.border.data[c]);
-  }
+  BorderMap(maps, near_bits, words, options);
+  maps.combined = CombinedMap(maps.density, maps.border, options.gamma);
   return maps;
 }
 

@@ -30,8 +30,11 @@ std::vector<PartSpec> Cabinet(M body, M front) {
 }
 }  // namespace
 
-const std::vector<CategorySpec>& Catalogue() {
-  static const std::vector<CategorySpec> catalogue = {
+namespace {
+
+// Furniture: beds and what stands beside them.
+std::vector<CategorySpec> SleepingCategories() {
+  return {
       {"bed",
        {1.4f, 1.8f},
        {1.95f, 2.1f},
@@ -60,6 +63,12 @@ const std::vector<CategorySpec>& Catalogue() {
        {Box(0, 1, 0.03f, 1, 0, 1, M::kWoodDark), Box(0.02f, 0.98f, 0, 0.03f, 0.05f, 0.32f, M::kWoodLight),
         Box(0.02f, 0.98f, 0, 0.03f, 0.35f, 0.63f, M::kWoodLight),
         Box(0.02f, 0.98f, 0, 0.03f, 0.66f, 0.95f, M::kWoodLight)}},
+  };
+}
+
+// Furniture: desks and books.
+std::vector<CategorySpec> WorkCategories() {
+  return {
       {"desk",
        {1.2f, 1.6f},
        {0.6f, 0.8f},
@@ -85,6 +94,12 @@ const std::vector<CategorySpec>& Catalogue() {
         Box(0.04f, 0.96f, 0, 0.95f, 0.65f, 0.68f, M::kWoodDark), Box(0.04f, 0.96f, 0, 0.95f, 0.97f, 1, M::kWoodDark),
         Box(0.06f, 0.9f, 0.2f, 0.95f, 0.35f, 0.6f, M::kFabric),
         Box(0.1f, 0.8f, 0.25f, 0.95f, 0.68f, 0.9f, M::kPlastic)}},
+  };
+}
+
+// Furniture: seating and television.
+std::vector<CategorySpec> LivingCategories() {
+  return {
       {"sofa",
        {1.8f, 2.4f},
        {0.85f, 0.95f},
@@ -112,6 +127,12 @@ const std::vector<CategorySpec>& Catalogue() {
        {0.55f, 0.8f},
        Placement::kOnTop,
        {Box(0.35f, 0.65f, 0.2f, 0.8f, 0, 0.08f, M::kBlack), Box(0, 1, 0, 1, 0.08f, 1, M::kBlack)}},
+  };
+}
+
+// Furniture: dining and cooking.
+std::vector<CategorySpec> KitchenCategories() {
+  return {
       {"dining table",
        {1.4f, 2.0f},
        {0.8f, 1.0f},
@@ -153,6 +174,12 @@ const std::vector<CategorySpec>& Catalogue() {
        {0.85f, 0.9f},
        Placement::kWall,
        {Box(0, 1, 0.02f, 1, 0, 1, M::kMetal), Box(0.02f, 0.98f, 0, 0.02f, 0.05f, 0.95f, M::kWhite)}},
+  };
+}
+
+// Furniture: bathrooms and laundry machines.
+std::vector<CategorySpec> WetRoomCategories() {
+  return {
       {"toilet",
        {0.38f, 0.42f},
        {0.65f, 0.72f},
@@ -192,6 +219,12 @@ const std::vector<CategorySpec>& Catalogue() {
        {0.85f, 0.85f},
        Placement::kWall,
        {Box(0, 1, 0.02f, 1, 0, 1, M::kWhite), Box(0.15f, 0.85f, 0, 0.02f, 0.3f, 0.7f, M::kPlastic)}},
+  };
+}
+
+// Furniture: shelves, cabinets, boards.
+std::vector<CategorySpec> StorageCategories() {
+  return {
       {"shelf",
        {0.6f, 1.2f},
        {0.3f, 0.45f},
@@ -216,6 +249,12 @@ const std::vector<CategorySpec>& Catalogue() {
        {2.0f, 2.1f},
        Placement::kWall,
        {Box(0, 1, 0, 1, 0.45f, 1, M::kWhite)}},
+  };
+}
+
+// Furniture: plants, lamps, rugs and the entrance's racks.
+std::vector<CategorySpec> DecorCategories() {
+  return {
       {"plant",
        {0.35f, 0.5f},
        {0.35f, 0.5f},
@@ -245,6 +284,12 @@ const std::vector<CategorySpec>& Catalogue() {
        Placement::kFree,
        {Cyl(0.1f, 0.9f, 0.1f, 0.9f, 0, 0.03f, M::kWoodDark), Cyl(0.44f, 0.56f, 0.44f, 0.56f, 0, 1, M::kWoodDark),
         Cyl(0.2f, 0.8f, 0.2f, 0.8f, 0.6f, 0.9f, M::kFabric)}},
+  };
+}
+
+// Furniture: added after the others (kept last, so that the earlier class ids stay).
+std::vector<CategorySpec> LaterCategories() {
+  return {
       {"laundry basket",
        {0.4f, 0.5f},
        {0.35f, 0.45f},
@@ -272,6 +317,21 @@ const std::vector<CategorySpec>& Catalogue() {
        Placement::kFree,
        {Cyl(0, 1, 0, 1, 0.92f, 1, M::kWoodDark), Cyl(0.4f, 0.6f, 0.4f, 0.6f, 0, 0.92f, M::kMetal)}},
   };
+}
+
+}  // namespace
+
+// Class ids follow this order (kFirstObjectClass + index): new categories go last.
+const std::vector<CategorySpec>& Catalogue() {
+  static const std::vector<CategorySpec> catalogue = [] {
+    std::vector<CategorySpec> all;
+    for (const std::vector<CategorySpec>& group :
+         {SleepingCategories(), WorkCategories(), LivingCategories(), KitchenCategories(), WetRoomCategories(),
+          StorageCategories(), DecorCategories(), LaterCategories()}) {
+      all.insert(all.end(), group.begin(), group.end());
+    }
+    return all;
+  }();
   return catalogue;
 }
 

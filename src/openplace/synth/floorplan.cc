@@ -119,11 +119,11 @@ struct FloorGeometry {
   double depth_low = 4.5, depth_high = 4.5, corridor = 1.5;
 };
 
-// Lays out one floor's rooms; `width` is the footprint width (0: choose it).
-void LayOutFloor(BuildingLayout& layout, int floor, const std::vector<std::string>& types,
-                 const FloorPlanOptions& options, const FloorGeometry& geo, double& width, int& next_id,
-                 std::vector<std::pair<int, int>>& open_pairs, Rng& rng) {
-  const bool has_corridor = types.front() == "corridor";
+// The floor's columns: one per big room (and per small room that stands
+// alone), with small rooms attached to a free corner of a big room's column
+// where there is one.
+std::vector<Column> MakeColumns(const std::vector<std::string>& types, bool has_corridor,
+                                const FloorPlanOptions& options, Rng& rng) {
   std::vector<Column> columns;
   std::vector<std::string> smalls;
   for (size_t i = has_corridor ? 1 : 0; i < types.size(); ++i) {
@@ -154,25 +154,33 @@ void LayOutFloor(BuildingLayout& layout, int floor, const std::vector<std::strin
       columns.push_back({small, DrawArea(small, rng)});
     }
   }
-  // Order: shuffled, with an open kitchen-dining pair kept side by side.
-  for (size_t i = columns.size(); i > 1; --i) std::swap(columns[i - 1], columns[rng.Index(i)]);
-  bool open_plan = false;
-  auto find = [&](const char* t) {
-    for (size_t i = 0; i < columns.size(); ++i) {
-      if (columns[i].type == t) return static_cast<int>(i);
-    }
-    return -1;
-  };
-  const int k = find("kitchen"), d = find("dining room");
-  if (k >= 0 && d >= 0 && rng.Bernoulli(options.open_plan_probability)) {
-    Column dining = columns[d];
-    columns.erase(columns.begin() + d);
-    const int k2 = find("kitchen");
-    columns.insert(columns.begin() + k2 + 1, dining);
-    open_plan = true;
+  return columns;
+}
+
+int FindColumn(const std::vector<Column>& columns, const char* type) {
+  for (size_t i = 0; i < columns.size(); ++i) {
+    if (columns[i].type == type) return static_cast<int>(i);
   }
-  // Split the sequence into the low (y small) and high strips at the point
-  // that balances their widths.
+  return -1;
+}
+
+// Shuffles the columns, keeping an open kitchen-dining pair side by side;
+// returns whether the floor has that open pair.
+bool OrderColumns(std::vector<Column>& columns, const FloorPlanOptions& options, Rng& rng) {
+  for (size_t i = columns.size(); i > 1; --i) std::swap(columns[i - 1], columns[rng.Index(i)]);
+  const int k = FindColumn(columns, "kitchen"), d = FindColumn(columns, "dining room");
+  if (k < 0 || d < 0 || !rng.Bernoulli(options.open_plan_probability)) return false;
+  Column dining = columns[d];
+  columns.erase(columns.begin() + d);
+  columns.insert(columns.begin() + FindColumn(columns, "kitchen") + 1, dining);
+  return true;
+}
+
+// Gives each column its width and splits the sequence into the low (y
+// small) and high strips at the point that balances their widths (never
+// between an open pair); `width` (0: choose it) becomes the footprint's.
+// Returns the index of the first column of the high strip.
+size_t SplitStrips(std::vector<Column>& columns, const FloorGeometry& geo, bool open_plan, double& width) {
   const double mean_depth = 0.5 * (geo.depth_low + geo.depth_high);
   for (Column& c : columns) {
     double area = c.area;
@@ -189,7 +197,7 @@ void LayOutFloor(BuildingLayout& layout, int floor, const std::vector<std::strin
   }
   if (open_plan) {
     // Do not split the open pair across the corridor.
-    const int kk = find("kitchen");
+    const int kk = FindColumn(columns, "kitchen");
     if (static_cast<size_t>(kk + 1) == split) split = (split + 1 < columns.size()) ? split + 1 : split - 1;
     if (split == 0) split = 1;
   }
@@ -197,7 +205,65 @@ void LayOutFloor(BuildingLayout& layout, int floor, const std::vector<std::strin
   for (size_t i = 0; i < columns.size(); ++i) (i < split ? low_w : high_w) += columns[i].width;
   // The footprint splits the difference: one side stretches, the other shrinks.
   if (width <= 0) width = 0.5 * (low_w + high_w);
+  return split;
+}
 
+// One strip of columns [begin, end) between y_front (on the corridor) and
+// y_back, across the footprint's width: each column's room, its attached
+// small room cut out of a corner (or across its back or front). `add_room`
+// adds a room and returns its id; the kitchen and dining room ids are kept.
+template <typename AddRoom>
+void PlaceStrip(const std::vector<Column>& columns, size_t begin, size_t end, double y_front, double y_back,
+                double width, AddRoom add_room, int& kitchen_id, int& dining_id, Rng& rng) {
+  // Only big rooms stretch to fill the footprint: small rooms stay small.
+  double small_w = 0, big_w = 0;
+  for (size_t i = begin; i < end; ++i) (IsSmall(columns[i].type) ? small_w : big_w) += columns[i].width;
+  const bool stretch_all = big_w <= 0 || width - small_w < 0.5 * big_w;
+  const double scale = stretch_all ? width / std::max(small_w + big_w, 1e-9) : (width - small_w) / big_w;
+  const double depth = std::abs(y_back - y_front);
+  const double dir = y_back > y_front ? 1.0 : -1.0;
+  double x = 0;
+  for (size_t i = begin; i < end; ++i) {
+    const Column& c = columns[i];
+    const double w = (stretch_all || !IsSmall(c.type)) ? c.width * scale : c.width;
+    const double x0 = x, x1 = (i + 1 == end) ? width : x + w;
+    x = x1;
+    const double cw = x1 - x0;
+    const double ylo = std::min(y_front, y_back), yhi = std::max(y_front, y_back);
+    Polygon2 host = RectPolygon(x0, ylo, x1, yhi);
+    for (const Attached& a : c.attached) {
+      const double bw = std::clamp(std::sqrt(a.area) * rng.Uniform(0.8, 1.2), 1.4, std::max(1.4, cw - 2.0));
+      const double bd = std::clamp(a.area / bw, 1.4, depth - 2.2);
+      const double y_edge = a.front ? y_front : y_back;
+      const double inward = a.front ? dir : -dir;  // from that edge into the column
+      if ((!a.full_width || cw > 4.5) && cw >= bw + 2.0) {
+        host = Notch(host, a.at_high_x ? x1 : x0, y_edge, bw, bd);
+        const double bx0 = a.at_high_x ? x1 - bw : x0;
+        add_room(a.type, RectPolygon(bx0, std::min(y_edge, y_edge + inward * bd), bx0 + bw,
+                                     std::max(y_edge, y_edge + inward * bd)));
+      } else {
+        // A strip across the column.
+        const double sd = std::clamp(a.area / cw, 1.2, depth - 2.2);
+        const double y_cut = y_edge + inward * sd;
+        add_room(a.type, RectPolygon(x0, std::min(y_edge, y_cut), x1, std::max(y_edge, y_cut)));
+        const double other = a.front ? y_back : y_front;
+        host = RectPolygon(x0, std::min(y_cut, other), x1, std::max(y_cut, other));
+      }
+    }
+    const int id = add_room(c.type, host);
+    if (c.type == "kitchen") kitchen_id = id;
+    if (c.type == "dining room") dining_id = id;
+  }
+}
+
+// Lays out one floor's rooms; `width` is the footprint width (0: choose it).
+void LayOutFloor(BuildingLayout& layout, int floor, const std::vector<std::string>& types,
+                 const FloorPlanOptions& options, const FloorGeometry& geo, double& width, int& next_id,
+                 std::vector<std::pair<int, int>>& open_pairs, Rng& rng) {
+  const bool has_corridor = types.front() == "corridor";
+  std::vector<Column> columns = MakeColumns(types, has_corridor, options, rng);
+  const bool open_plan = OrderColumns(columns, options, rng);
+  const size_t split = SplitStrips(columns, geo, open_plan, width);
   const double y_low_front = geo.depth_low;
   const double y_high_front = geo.depth_low + (has_corridor ? geo.corridor : 0.0);
   const double y_high_back = y_high_front + geo.depth_high;
@@ -207,50 +273,8 @@ void LayOutFloor(BuildingLayout& layout, int floor, const std::vector<std::strin
     return layout.rooms.back().id;
   };
   int kitchen_id = 0, dining_id = 0;
-  for (int strip = 0; strip < 2; ++strip) {
-    const size_t begin = strip == 0 ? 0 : split, end = strip == 0 ? split : columns.size();
-    // Only big rooms stretch to fill the footprint: small rooms stay small.
-    double small_w = 0, big_w = 0;
-    for (size_t i = begin; i < end; ++i) (IsSmall(columns[i].type) ? small_w : big_w) += columns[i].width;
-    const bool stretch_all = big_w <= 0 || width - small_w < 0.5 * big_w;
-    const double scale = stretch_all ? width / std::max(small_w + big_w, 1e-9) : (width - small_w) / big_w;
-    const double y_front = strip == 0 ? y_low_front : y_high_front;
-    const double y_back = strip == 0 ? 0.0 : y_high_back;
-    const double depth = std::abs(y_back - y_front);
-    const double dir = y_back > y_front ? 1.0 : -1.0;
-    double x = 0;
-    for (size_t i = begin; i < end; ++i) {
-      const Column& c = columns[i];
-      const double w = (stretch_all || !IsSmall(c.type)) ? c.width * scale : c.width;
-      const double x0 = x, x1 = (i + 1 == end) ? width : x + w;
-      x = x1;
-      const double cw = x1 - x0;
-      const double ylo = std::min(y_front, y_back), yhi = std::max(y_front, y_back);
-      Polygon2 host = RectPolygon(x0, ylo, x1, yhi);
-      for (const Attached& a : c.attached) {
-        const double bw = std::clamp(std::sqrt(a.area) * rng.Uniform(0.8, 1.2), 1.4, std::max(1.4, cw - 2.0));
-        const double bd = std::clamp(a.area / bw, 1.4, depth - 2.2);
-        const double y_edge = a.front ? y_front : y_back;
-        const double inward = a.front ? dir : -dir;  // from that edge into the column
-        if ((!a.full_width || cw > 4.5) && cw >= bw + 2.0) {
-          host = Notch(host, a.at_high_x ? x1 : x0, y_edge, bw, bd);
-          const double bx0 = a.at_high_x ? x1 - bw : x0;
-          add_room(a.type, RectPolygon(bx0, std::min(y_edge, y_edge + inward * bd), bx0 + bw,
-                                       std::max(y_edge, y_edge + inward * bd)));
-        } else {
-          // A strip across the column.
-          const double sd = std::clamp(a.area / cw, 1.2, depth - 2.2);
-          const double y_cut = y_edge + inward * sd;
-          add_room(a.type, RectPolygon(x0, std::min(y_edge, y_cut), x1, std::max(y_edge, y_cut)));
-          const double other = a.front ? y_back : y_front;
-          host = RectPolygon(x0, std::min(y_cut, other), x1, std::max(y_cut, other));
-        }
-      }
-      const int id = add_room(c.type, host);
-      if (c.type == "kitchen") kitchen_id = id;
-      if (c.type == "dining room") dining_id = id;
-    }
-  }
+  PlaceStrip(columns, 0, split, y_low_front, 0.0, width, add_room, kitchen_id, dining_id, rng);
+  PlaceStrip(columns, split, columns.size(), y_high_front, y_high_back, width, add_room, kitchen_id, dining_id, rng);
   if (has_corridor) add_room("corridor", RectPolygon(0, y_low_front, width, y_high_front));
   if (open_plan && kitchen_id && dining_id) open_pairs.emplace_back(kitchen_id, dining_id);
 }
