@@ -15,86 +15,39 @@ using namespace openplace;
 
 using Runners = std::map<CLI::App*, cli::Runner>;
 
-// Every subcommand, with the function that runs it once parsed.
+// Every subcommand, in the order --help lists them, with the function that
+// registers its options and returns what runs it once parsed.
+struct Subcommand {
+  const char* name;
+  const char* description;
+  cli::Runner (*reg)(CLI::App&, const cli::GlobalFlags&);
+};
+
 Runners RegisterSubcommands(CLI::App& app, const cli::GlobalFlags& flags) {
-  Runners runners;
-  auto add = [&](CLI::App* sub, cli::Runner runner) {
-    sub->fallthrough();  // --quiet and --verbose work after the subcommand too
-    runners[sub] = std::move(runner);
+  static const Subcommand kSubcommands[] = {
+      {"synth", "Generate a synthetic building scan with ground truth", cli::RegisterSynth},
+      {"info", "Describe a point-cloud file: points, bounds, properties, labels", cli::RegisterInfo},
+      {"import", "Real floor plans (ipa, R2V, CubiCasa5K) as layouts for synth --layout", cli::RegisterImport},
+      {"features", "Room-shape features of layouts as CSV (training data of the shape prior)", cli::RegisterFeatures},
+      {"segment", "Split a scan or a 2D map into floors and room polygons", cli::RegisterSegment},
+      {"snap", "Render snapshots of every room from cameras inside it", cli::RegisterSnap},
+      {"build", "Segment, snap and encode a building into a map directory", cli::RegisterBuild},
+      {"embed", "Embed texts or images with an encoder (JSON: identity, dimension, vectors)", cli::RegisterEmbed},
+      {"model", "Get model weights: model fetch REPO_ID from the Hugging Face hub", cli::RegisterModel},
+      {"calibrate", "Calibrate conformal room selection on maps with ground truth", cli::RegisterCalibrate},
+      {"query", "The set of rooms that fit an instruction, with a coverage guarantee", cli::RegisterQuery},
+      {"serve", "Answer queries over HTTP for maps loaded once (JSON API and a map page)", cli::RegisterServe},
+      {"report", "The map page as one HTML file, with the answers to a few instructions", cli::RegisterReport},
+      {"export", "A map for robot stacks: ROS map_server maps and goals, GeoJSON or SVG", cli::RegisterExport},
+      {"conformal", "ACP / CP / top-1 sets on plain score files (JSONL)", cli::RegisterConformal},
+      {"eval", "Evaluate a stage against ground truth", cli::RegisterEval},
+      {"demo", "Run the pipeline on a built-in synthetic building", cli::RegisterDemo},
   };
-  {
-    CLI::App* sub = app.add_subcommand("synth", "Generate a synthetic building scan with ground truth");
-    add(sub, cli::RegisterSynth(*sub, flags));
-  }
-  {
-    CLI::App* sub = app.add_subcommand("info", "Describe a point-cloud file: points, bounds, properties, labels");
-    add(sub, cli::RegisterInfo(*sub, flags));
-  }
-  {
-    CLI::App* sub =
-        app.add_subcommand("import", "Real floor plans (ipa, R2V, CubiCasa5K) as layouts for synth --layout");
-    add(sub, cli::RegisterImport(*sub, flags));
-  }
-  {
-    CLI::App* sub =
-        app.add_subcommand("features", "Room-shape features of layouts as CSV (training data of the shape prior)");
-    add(sub, cli::RegisterFeatures(*sub, flags));
-  }
-  {
-    CLI::App* sub = app.add_subcommand("segment", "Split a scan or a 2D map into floors and room polygons");
-    add(sub, cli::RegisterSegment(*sub, flags));
-  }
-  {
-    CLI::App* sub = app.add_subcommand("snap", "Render snapshots of every room from cameras inside it");
-    add(sub, cli::RegisterSnap(*sub, flags));
-  }
-  {
-    CLI::App* sub = app.add_subcommand("build", "Segment, snap and encode a building into a map directory");
-    add(sub, cli::RegisterBuild(*sub, flags));
-  }
-  {
-    CLI::App* sub =
-        app.add_subcommand("embed", "Embed texts or images with an encoder (JSON: identity, dimension, vectors)");
-    add(sub, cli::RegisterEmbed(*sub, flags));
-  }
-  {
-    CLI::App* sub = app.add_subcommand("model", "Get model weights: model fetch REPO_ID from the Hugging Face hub");
-    add(sub, cli::RegisterModel(*sub, flags));
-  }
-  {
-    CLI::App* sub = app.add_subcommand("calibrate", "Calibrate conformal room selection on maps with ground truth");
-    add(sub, cli::RegisterCalibrate(*sub, flags));
-  }
-  {
-    CLI::App* sub = app.add_subcommand("query", "The set of rooms that fit an instruction, with a coverage guarantee");
-    add(sub, cli::RegisterQuery(*sub, flags));
-  }
-  {
-    CLI::App* sub =
-        app.add_subcommand("serve", "Answer queries over HTTP for maps loaded once (JSON API and a map page)");
-    add(sub, cli::RegisterServe(*sub, flags));
-  }
-  {
-    CLI::App* sub =
-        app.add_subcommand("report", "The map page as one HTML file, with the answers to a few instructions");
-    add(sub, cli::RegisterReport(*sub, flags));
-  }
-  {
-    CLI::App* sub =
-        app.add_subcommand("export", "A map for robot stacks: ROS map_server maps and goals, GeoJSON or SVG");
-    add(sub, cli::RegisterExport(*sub, flags));
-  }
-  {
-    CLI::App* sub = app.add_subcommand("conformal", "ACP / CP / top-1 sets on plain score files (JSONL)");
-    add(sub, cli::RegisterConformal(*sub, flags));
-  }
-  {
-    CLI::App* sub = app.add_subcommand("eval", "Evaluate a stage against ground truth");
-    add(sub, cli::RegisterEval(*sub, flags));
-  }
-  {
-    CLI::App* sub = app.add_subcommand("demo", "Run the pipeline on a built-in synthetic building");
-    add(sub, cli::RegisterDemo(*sub, flags));
+  Runners runners;
+  for (const Subcommand& s : kSubcommands) {
+    CLI::App* sub = app.add_subcommand(s.name, s.description);
+    sub->fallthrough();  // --quiet and --verbose work after the subcommand too
+    runners[sub] = s.reg(*sub, flags);
   }
   return runners;
 }
