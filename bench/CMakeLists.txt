@@ -21,5 +21,5 @@ target_compile_definitions(openplace_serve_bench PRIVATE OPENPLACE_BINARY="$<TAR
   OPENPLACE_BANK_DIR="${PROJECT_SOURCE_DIR}/data/instructions")
 set_target_properties(openplace_serve_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
 add_executable(openplace_region_net_bench region_net_bench.cc)
-target_link_libraries(openplace_region_net_bench PRIVATE openplace_segment openplace_synth)
+target_link_libraries(openplace_region_net_bench PRIVATE openplace_cli_lib openplace_segment openplace_synth)
 set_target_properties(openplace_region_net_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)

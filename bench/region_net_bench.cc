@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "openplace/cli/shipped_data.h"
 #include "openplace/segment/learned_detector.h"
 #include "openplace/segment/segment.h"
 #include "openplace/synth/synth.h"
@@ -78,7 +79,7 @@ int main(int argc, char** argv) {
       repeats = std::max(1, std::atoi(argv[i + 1]));
   }
   if (model.empty()) {
-    const auto shipped = ShippedRegionNet();
+    const auto shipped = cli::ShippedRegionNet();
     if (!shipped) {
       std::fprintf(stderr, "no region network: give --model FILE\n");
       return 1;

@@ -2,6 +2,7 @@
 // a scan file or a 2D map.
 #include "common.h"
 #include "openplace/cli/commands.h"
+#include "openplace/cli/shipped_data.h"
 #include "openplace/geometry/polygon.h"
 #include "openplace/io/occupancy_map.h"
 #include "openplace/segment/segment.h"
@@ -91,7 +92,8 @@ void BindSegmentOptions(py::module_& m) {
           "detector_kind", [](const SegmentOptions& o) { return std::string(DetectorKindName(o.detector_kind)); },
           [](SegmentOptions& o, const std::string& kind) { o.detector_kind = ParseDetectorKind(kind); },
           "geometric, learned or fused (`openplace segment --detector`)")
-      .field("region_model", &SegmentOptions::region_model, "learned/fused: the network; empty: the shipped one")
+      .field("region_model", &SegmentOptions::region_model,
+             "learned/fused: the network; empty: the shipped one (segment() fills it in)")
       .field("learned", &SegmentOptions::learned, "LearnedDetectorOptions")
       .field("polygon_tolerance_m", &SegmentOptions::polygon_tolerance_m, "Douglas-Peucker tolerance of outlines")
       .field("map_door_contrast_m", &SegmentOptions::map_door_contrast_m, "2D maps: door_contrast_m")
@@ -203,6 +205,7 @@ void BindSegment(py::module_& m) {
          std::optional<double> resolution_m, py::object progress) {
         PythonProgress reporter(std::move(progress));
         SegmentOptions o = options;
+        cli::UseShippedRegionNet(o);
         o.progress = reporter.Callback();
         std::shared_ptr<const PointCloud> given;
         std::filesystem::path path;

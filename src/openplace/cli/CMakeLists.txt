@@ -1,6 +1,7 @@
 openplace_add_library(openplace_cli_lib
-  SOURCES terminal.cc synth_command.cc info_command.cc demo_command.cc segment_command.cc eval_command.cc snap_command.cc build_command.cc select_command.cc import_command.cc embed_command.cc model_command.cc features_command.cc serve_command.cc
+  SOURCES terminal.cc shipped_data.cc synth_command.cc info_command.cc demo_command.cc segment_command.cc eval_command.cc snap_command.cc build_command.cc select_command.cc import_command.cc embed_command.cc model_command.cc features_command.cc serve_command.cc
   DEPS openplace_serve openplace_hub openplace_plans openplace_select openplace_detect openplace_eval openplace_encode openplace_segment openplace_synth openplace_io openplace_geometry openplace_util CLI11::CLI11)
+target_compile_definitions(openplace_cli_lib PRIVATE OPENPLACE_SOURCE_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
 add_executable(openplace main.cc)
 target_link_libraries(openplace PRIVATE openplace_cli_lib)
 set_target_properties(openplace PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

@@ -3,6 +3,7 @@
 #include <iostream>
 
 #include "openplace/cli/commands.h"
+#include "openplace/cli/shipped_data.h"
 #include "openplace/io/occupancy_map.h"
 #include "openplace/io/read.h"
 #include "openplace/util/error.h"
@@ -36,7 +37,7 @@ BuildingMap BuildFromInput(const BuildCommandOptions& options, std::optional<Poi
   if (options.rooms) rooms = ReadLayout(*options.rooms);
   std::optional<RoomShapePrior> prior;
   if (!options.no_shape_prior) {
-    const auto path = options.shape_prior ? options.shape_prior : RoomShapePrior::Shipped();
+    const auto path = options.shape_prior ? options.shape_prior : ShippedShapePrior();
     if (path) {
       prior = RoomShapePrior::Load(*path);
     } else {
@@ -45,6 +46,7 @@ BuildingMap BuildFromInput(const BuildCommandOptions& options, std::optional<Poi
     }
   }
   BuildOptions build = options.build;
+  UseShippedRegionNet(build.segment);
   const bool map_input = !cloud && IsMapInput(options.input);
   const std::string input_name = cloud ? std::string("the given cloud") : options.input.string();
   OccupancyMap occupancy;

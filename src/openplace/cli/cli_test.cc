@@ -18,6 +18,7 @@
 #include <thread>
 
 #include "openplace/cli/commands.h"
+#include "openplace/cli/shipped_data.h"
 #include "openplace/eval/classify_metrics.h"
 #include "openplace/geometry/polygon.h"
 #include "openplace/io/layout.h"
@@ -298,6 +299,27 @@ TEST(Cli, SegmentThenEvalOnASyntheticBuilding) {
   }
 }
 
+// The front ends find the shipped data (here: the source tree the binary was
+// built from) and pass it to the library, which reads only given paths.
+TEST(Cli, ShippedDataIsFoundAndGivenToTheLibrary) {
+  ASSERT_TRUE(cli::ShippedCalibration("lexical").has_value());
+  EXPECT_TRUE(cli::ShippedCalibration("lexical-shape").has_value());
+  EXPECT_FALSE(cli::ShippedCalibration("no-such-encoder").has_value());
+  ASSERT_TRUE(cli::ShippedShapePrior().has_value());
+  EXPECT_EQ(cli::ShippedShapePrior()->filename(), "room_shape.json");
+  SegmentOptions o;
+  cli::UseShippedRegionNet(o);
+  EXPECT_EQ(o.region_model.empty(), !cli::ShippedRegionNet().has_value());
+  SegmentOptions given;
+  given.region_model = "mine.safetensors";
+  cli::UseShippedRegionNet(given);
+  EXPECT_EQ(given.region_model, "mine.safetensors");
+  SegmentOptions geometric;
+  geometric.detector_kind = DetectorKind::kGeometric;
+  cli::UseShippedRegionNet(geometric);
+  EXPECT_TRUE(geometric.region_model.empty());
+}
+
 TEST(Cli, EachDetectorSegmentsAndRecordsItsName) {
   const fs::path dir = Scratch();
   ASSERT_EQ(Openplace("synth --quiet --seed 5 --points 300000 --rooms-per-floor 6 --out " + (dir / "b").string()).code,
@@ -313,27 +335,27 @@ TEST(Cli, EachDetectorSegmentsAndRecordsItsName) {
   const BuildingLayout geometric = segment("g", "--detector geometric");
   EXPECT_EQ(geometric.metadata.at("detector"), "geometric");
   // auto: fused on a scan where the network is installed (it is in the source tree).
-  EXPECT_EQ(segment("a", "").metadata.at("detector"), ShippedRegionNet() ? "fused" : "geometric");
+  EXPECT_EQ(segment("a", "").metadata.at("detector"), cli::ShippedRegionNet() ? "fused" : "geometric");
   // The fixture network is random: what it finds says nothing, but the
   // command goes through, records the detector, and fused with a boundary
   // threshold no cell reaches (P(boundary) + P(door) <= 1) and without the
   // extents is geometric.
   EXPECT_EQ(segment("l", "--detector learned --region-model " + fixture).metadata.at("detector"), "learned");
-  const BuildingLayout fused = segment("f", "--detector fused --fused-boundary 1 --no-fused-extent --region-model " + fixture);
+  const BuildingLayout fused =
+      segment("f", "--detector fused --fused-boundary 1 --no-fused-extent --region-model " + fixture);
   EXPECT_EQ(fused.metadata.at("detector"), "fused");
   ASSERT_EQ(fused.rooms.size(), geometric.rooms.size());
   for (size_t i = 0; i < fused.rooms.size(); ++i) EXPECT_EQ(fused.rooms[i].polygon, geometric.rooms[i].polygon) << i;
   // A missing network and an unknown detector are one-line errors.
-  const ProcessResult missing =
-      Openplace("segment " + scan + " --detector learned --region-model " + (dir / "none.safetensors").string() +
-                " --out " + (dir / "x").string());
+  const ProcessResult missing = Openplace("segment " + scan + " --detector learned --region-model " +
+                                          (dir / "none.safetensors").string() + " --out " + (dir / "x").string());
   EXPECT_EQ(missing.code, 1);
   EXPECT_NE(missing.err.find("none.safetensors"), std::string::npos) << missing.err;
   EXPECT_FALSE(fs::exists(dir / "x" / "rooms.json"));
   EXPECT_EQ(Openplace("segment " + scan + " --detector neural --out " + (dir / "y").string()).code, 2);
   // The shipped network, where it is installed, finds the rooms of a
   // building it was not trained on (synthetic plans are never in its data).
-  if (ShippedRegionNet()) {
+  if (cli::ShippedRegionNet()) {
     for (const char* kind : {"learned", "fused"}) {
       segment(kind, std::string("--detector ") + kind);
       const ProcessResult eval = Openplace("eval segment --json --pred " + (dir / kind / "rooms.json").string() +

@@ -6,6 +6,7 @@
 #include <ostream>
 
 #include "openplace/cli/commands.h"
+#include "openplace/cli/shipped_data.h"
 #include "openplace/io/read.h"
 #include "openplace/util/error.h"
 
@@ -67,6 +68,7 @@ void AddDetectorOptions(CLI::App& app, SegmentOptions& options) {
 int RunSegment(const SegmentCommandOptions& options, const GlobalFlags& flags, std::ostream& out) {
   const auto start = std::chrono::steady_clock::now();
   SegmentOptions seg_options = options.segment;
+  UseShippedRegionNet(seg_options);
   ProgressPrinter progress(flags);
   seg_options.progress = progress.Callback();
   Segmentation seg;

@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "openplace/cli/commands.h"
+#include "openplace/cli/shipped_data.h"
 #include "openplace/select/query_json.h"
 #include "openplace/select/score_lines.h"
 #include "openplace/util/atomic_file.h"

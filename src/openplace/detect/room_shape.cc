@@ -9,7 +9,6 @@
 #include "openplace/segment/grid.h"
 #include "openplace/segment/region_detector.h"
 #include "openplace/util/atomic_file.h"
-#include "openplace/util/data_dir.h"
 #include "openplace/util/error.h"
 #include "openplace/util/softmax.h"
 
@@ -298,9 +297,6 @@ RoomShapePrior RoomShapePrior::Load(const std::filesystem::path& path) {
   return prior;
 }
 
-std::optional<std::filesystem::path> RoomShapePrior::Shipped() {
-  return FindDataFile(std::filesystem::path("priors") / "room_shape.json");
-}
 
 std::vector<double> RoomShapePrior::Probabilities(const std::vector<double>& features) const {
   Require(features.size() == RoomShapeFeatureNames().size(), "room shape: wrong number of features");

@@ -42,9 +42,6 @@ class RoomShapePrior {
  public:
   // Throws FileError naming the file and the problem.
   static RoomShapePrior Load(const std::filesystem::path& path);
-  // data/priors/room_shape.json beside the executable or in the source tree
-  // (the same roots as the shipped calibrations); nullopt when absent.
-  static std::optional<std::filesystem::path> Shipped();
 
   const std::vector<std::string>& types() const { return types_; }
   // "room_shape/<hash of the file>": maps and calibrations record it.

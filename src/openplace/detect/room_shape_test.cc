@@ -50,9 +50,10 @@ TEST(RoomShape, FeaturesOfAHandMadePlanHaveKnownValues) {
 }
 
 TEST(RoomShape, TheShippedPriorGivesTheTrainingScriptsProbabilities) {
-  const auto shipped = RoomShapePrior::Shipped();
-  ASSERT_TRUE(shipped.has_value()) << "data/priors/room_shape.json is missing";
-  const RoomShapePrior prior = RoomShapePrior::Load(*shipped);
+  const std::filesystem::path shipped =
+      std::filesystem::path(OPENPLACE_SOURCE_DIR) / "data" / "priors" / "room_shape.json";
+  ASSERT_TRUE(std::filesystem::exists(shipped)) << "data/priors/room_shape.json is missing";
+  const RoomShapePrior prior = RoomShapePrior::Load(shipped);
   const auto known = nlohmann::json::parse(ReadFileToString(kData / "known_answers.json"));
   const BuildingLayout layout = ReadLayout(kData / "layout.json");
   const auto features = RoomShapeFeatures(layout);

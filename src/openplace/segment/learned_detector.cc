@@ -5,7 +5,6 @@
 #include <queue>
 
 #include "openplace/segment/components.h"
-#include "openplace/util/data_dir.h"
 #include "openplace/util/error.h"
 
 namespace openplace {
@@ -220,8 +219,5 @@ DetectedRegions FusedRegionDetector::Detect(const FloorMaps& maps) const {
   return result;
 }
 
-std::optional<std::filesystem::path> ShippedRegionNet() {
-  return FindDataFile(std::filesystem::path("models") / "region_net" / "model.safetensors");
-}
 
 }  // namespace openplace

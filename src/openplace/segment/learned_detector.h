@@ -73,8 +73,5 @@ class FusedRegionDetector : public RegionDetector {
   LearnedDetectorOptions options_;
 };
 
-// data/models/region_net/model.safetensors beside the executable or in the
-// source tree (util/data_dir.h); nullopt when it is not shipped.
-std::optional<std::filesystem::path> ShippedRegionNet();
 
 }  // namespace openplace

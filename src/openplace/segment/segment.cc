@@ -55,22 +55,18 @@ std::unique_ptr<RegionDetector> MakeDetector(const SegmentOptions& options, cons
   std::filesystem::path model = options.region_model;
   if (kind == DetectorKind::kAuto) {
     kind = two_d_map ? DetectorKind::kGeometric : DetectorKind::kFused;
-    if (kind == DetectorKind::kFused && model.empty() && !ShippedRegionNet()) {
+    if (kind == DetectorKind::kFused && model.empty()) {
       warnings.push_back(
-          "the region network (data/models/region_net) is not installed: rooms come from the geometric detector "
-          "alone, which is less exact on scans (docs/SEGMENTATION.md)");
+          "no region network (data/models/region_net) is installed or given (region_model): rooms come from the "
+          "geometric detector alone, which is less exact on scans (docs/SEGMENTATION.md)");
       kind = DetectorKind::kGeometric;
     }
   }
   if (kind == DetectorKind::kGeometric) return std::make_unique<GeometricRegionDetector>(geometric);
   if (model.empty()) {
-    const auto shipped = ShippedRegionNet();
-    if (!shipped)
-      throw FileError("data/models/region_net/model.safetensors",
-                      std::string("the ") + DetectorKindName(kind) +
-                          " detector needs the region network: it is not installed beside the executable or in the "
-                          "source tree; give --region-model FILE");
-    model = *shipped;
+    throw Error(std::string("the ") + DetectorKindName(kind) +
+                " detector needs a region network (region_model): data/models/region_net/model.safetensors is not "
+                "installed");
   }
   auto net = std::make_shared<const RegionNet>(RegionNet::Load(model));
   if (kind == DetectorKind::kLearned) return std::make_unique<LearnedRegionDetector>(std::move(net), options.learned);

@@ -33,7 +33,9 @@ struct SegmentOptions {
   GeometricDetectorOptions detector;
   DetectorKind detector_kind = DetectorKind::kAuto;
   // learned and fused: the region network (a .safetensors file or its
-  // directory); empty: the shipped data/models/region_net.
+  // directory; the front ends fill in the shipped data/models/region_net).
+  // Empty: kAuto falls back to the geometric detector, with a warning, and
+  // learned or fused is an Error.
   std::string region_model;
   LearnedDetectorOptions learned;
   double polygon_tolerance_m = 0.05;  // Douglas-Peucker tolerance of room outlines

@@ -28,6 +28,15 @@ namespace fs = std::filesystem;
 
 fs::path Scratch() { return testing_util::ScratchDir(); }
 
+// The defaults as the front ends give them: with the shipped region network
+// of the source tree (the library reads only the paths it is given).
+SegmentOptions ShippedDefaults() {
+  SegmentOptions o;
+  const fs::path net = fs::path(OPENPLACE_SOURCE_DIR) / "data" / "models" / "region_net" / "model.safetensors";
+  if (fs::exists(net)) o.region_model = net.string();
+  return o;
+}
+
 synth::SynthResult Building(uint64_t seed, int floors, int rooms, uint64_t points) {
   synth::SynthOptions o;
   o.seed = seed;
@@ -323,7 +332,7 @@ TEST(Segment, HarderBuildingsKeepTheirFloors) {
       }
       EXPECT_GE(diagonal, 4);  // up to four corners on each of two floors (where both sides are long enough)
     }
-    const Segmentation seg = SegmentPointCloud(b.cloud, SegmentOptions{});
+    const Segmentation seg = SegmentPointCloud(b.cloud, ShippedDefaults());
     EXPECT_EQ(seg.layout.floors.size(), 2u) << variant;
     EXPECT_GE(EvaluateLayouts(seg.layout, b.truth).overall.miou, 0.7) << variant;
   }
@@ -340,7 +349,7 @@ TEST(Segment, ADoubleHeightRoomBelongsToTheFloorItStandsOn) {
     o.sampling.threads = 2;
     o.double_height_room = double_height;
     const synth::SynthResult b = synth::Synthesize(o);
-    const Segmentation seg = SegmentPointCloud(b.cloud, SegmentOptions{});
+    const Segmentation seg = SegmentPointCloud(b.cloud, ShippedDefaults());
     ASSERT_EQ(seg.layout.floors.size(), 2u);
     bool said = false;
     for (const std::string& note : seg.notes) said |= note.find("where no floor was seen") != std::string::npos;

@@ -11,7 +11,6 @@
 
 #include "openplace/io/json_number.h"
 #include "openplace/util/atomic_file.h"
-#include "openplace/util/data_dir.h"
 #include "openplace/util/error.h"
 
 namespace openplace {
@@ -323,9 +322,6 @@ std::string CalibrationName(const BuildingMap& map) {
   return map.encoder.name + (map.Typing() == "shape" ? "-shape" : "");
 }
 
-std::optional<std::filesystem::path> ShippedCalibration(const std::string& name) {
-  return FindDataFile(std::filesystem::path("calibration") / (name + ".json"));
-}
 
 void CheckCalibrationFits(const Calibration& c, const BuildingMap& map, const std::string& path) {
   if (c.encoder.identity != map.encoder.identity) {

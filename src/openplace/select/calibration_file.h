@@ -21,9 +21,6 @@ Calibration ReadCalibration(const std::filesystem::path& path);  // throws FileE
 // The name of the shipped calibration for a map: the encoder's name, with
 // "-shape" when its rooms are typed by shape alone ("lexical", "lexical-shape").
 std::string CalibrationName(const BuildingMap& map);
-// $OPENPLACE_DATA_DIR/calibration/<name>.json, else data/calibration/<name>.json
-// beside the executable's parent directory, else in the source tree.
-std::optional<std::filesystem::path> ShippedCalibration(const std::string& name);
 // Throws FileError (naming `path`) when the calibration was made for maps
 // typed another way, with another shape prior or another encoder.
 void CheckCalibrationFits(const Calibration& calibration, const BuildingMap& map, const std::string& path);

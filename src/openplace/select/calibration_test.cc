@@ -135,13 +135,12 @@ TEST(Calibration, QueriesSayWhenTheCalibrationIsTooSmall) {
   EXPECT_THROW(QueryEmbedded(f.map, nullptr, "cook", text, TypeTexts(), options), Error);
 }
 
-TEST(Calibration, TheShippedLexicalCalibrationIsFound) {
-  const auto path = ShippedCalibration("lexical");
-  ASSERT_TRUE(path.has_value());
-  const Calibration c = ReadCalibration(*path);
+TEST(Calibration, TheShippedLexicalCalibrationFitsTodaysEncoder) {
+  const std::filesystem::path path =
+      std::filesystem::path(OPENPLACE_SOURCE_DIR) / "data" / "calibration" / "lexical.json";
+  const Calibration c = ReadCalibration(path);
   EXPECT_EQ(c.encoder.name, "lexical");
   EXPECT_GT(c.calibration_samples, 1000);
-  EXPECT_FALSE(ShippedCalibration("no-such-encoder").has_value());
   // It was made with today's lexical encoder: a change of its options or data needs
   // tools/make_lexical_calibration.sh, or `query` would refuse the default calibration.
   if (std::filesystem::exists(WordNet::DefaultDirectory() / "data.noun")) {

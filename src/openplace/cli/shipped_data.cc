@@ -1,8 +1,8 @@
-#include "openplace/util/data_dir.h"
+#include "openplace/cli/shipped_data.h"
 
 #include <cstdlib>
 
-namespace openplace {
+namespace openplace::cli {
 
 std::vector<std::filesystem::path> DataRoots() {
   namespace fs = std::filesystem;
@@ -30,4 +30,21 @@ std::optional<std::filesystem::path> FindDataFile(const std::filesystem::path& r
   return std::nullopt;
 }
 
-}  // namespace openplace
+std::optional<std::filesystem::path> ShippedCalibration(const std::string& name) {
+  return FindDataFile(std::filesystem::path("calibration") / (name + ".json"));
+}
+
+std::optional<std::filesystem::path> ShippedShapePrior() {
+  return FindDataFile(std::filesystem::path("priors") / "room_shape.json");
+}
+
+std::optional<std::filesystem::path> ShippedRegionNet() {
+  return FindDataFile(std::filesystem::path("models") / "region_net" / "model.safetensors");
+}
+
+void UseShippedRegionNet(SegmentOptions& options) {
+  if (!options.region_model.empty() || options.detector_kind == DetectorKind::kGeometric) return;
+  if (const auto path = ShippedRegionNet()) options.region_model = path->string();
+}
+
+}  // namespace openplace::cli
