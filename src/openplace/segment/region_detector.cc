@@ -738,7 +738,8 @@ Grid<uint8_t> FloorVoids(const Grid<uint8_t>& free_space, const FloorMaps& maps,
 DetectedRegions GeometricRegionDetector::Detect(const FloorMaps& maps_in) const {
   // A void leaves the footprint first: rooms end at its walls, and the
   // growth into walls splits those at their middle, as at the outline.
-  Grid<uint8_t> voids = FloorVoids(FreeSpace(maps_in), maps_in, options_.void_min_core_m2, options_.void_clearance_m);
+  Grid<uint8_t> free_space = FreeSpace(maps_in);
+  Grid<uint8_t> voids = FloorVoids(free_space, maps_in, options_.void_min_core_m2, options_.void_clearance_m);
   std::optional<FloorMaps> without_voids;
   if (!voids.data.empty()) {
     without_voids = maps_in;
@@ -756,7 +757,7 @@ DetectedRegions GeometricRegionDetector::Detect(const FloorMaps& maps_in) const 
                            "stairwell) is part of no room");
   }
   result.voids = std::move(voids);
-  Grid<uint8_t> free_space = FreeSpace(maps);
+  if (without_voids) free_space = FreeSpace(maps);  // the walls around a void now touch the outside
   const Grid<uint8_t> free = FreeWithGapsClosed(free_space, options_);
   const Grid<float> dist = DistanceTransform(free);  // in cells
   const Basins basins = Watershed(free, dist);
