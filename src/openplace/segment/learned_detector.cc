@@ -219,5 +219,4 @@ DetectedRegions FusedRegionDetector::Detect(const FloorMaps& maps) const {
   return result;
 }
 
-
 }  // namespace openplace
