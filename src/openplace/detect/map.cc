@@ -176,12 +176,7 @@ Goal FindGoal(const Polygon2& room, const std::vector<Eigen::Vector3f>& obstacle
   goal.position = Centroid(room);
   if (room.size() < 3) return goal;
   const Box2 box = Bounds(room);
-  GridSpec spec;
-  spec.cell_m = 0.05;
-  spec.origin_x = box.min.x() - spec.cell_m;
-  spec.origin_y = box.min.y() - spec.cell_m;
-  spec.width = int(std::ceil(box.Width() / spec.cell_m)) + 3;
-  spec.height = int(std::ceil(box.Height() / spec.cell_m)) + 3;
+  const GridSpec spec = GridSpec::Around(box, 0.05);
   if (spec.size() > (size_t(1) << 26)) return goal;  // absurdly large room: keep the centroid
   Grid<uint8_t> free(spec, 0);
   for (int y = 0; y < spec.height; ++y) {

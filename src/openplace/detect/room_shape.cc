@@ -71,12 +71,7 @@ std::pair<double, double> InsideDistances(const Polygon2& polygon, double cell_m
   // larger ones get coarser cells.
   double cell = cell_m;
   while ((box.Width() / cell + 3) * (box.Height() / cell + 3) > 4e6) cell *= 2;
-  GridSpec spec;
-  spec.cell_m = cell;
-  spec.origin_x = box.min.x() - cell;
-  spec.origin_y = box.min.y() - cell;
-  spec.width = int(std::ceil(box.Width() / cell)) + 3;
-  spec.height = int(std::ceil(box.Height() / cell)) + 3;
+  const GridSpec spec = GridSpec::Around(box, cell);
   Grid<uint8_t> inside(spec, 0);
   // Scanline fill: per row, the crossings of the polygon's edges.
   std::vector<double> xs;
@@ -296,7 +291,6 @@ RoomShapePrior RoomShapePrior::Load(const std::filesystem::path& path) {
   }
   return prior;
 }
-
 
 std::vector<double> RoomShapePrior::Probabilities(const std::vector<double>& features) const {
   Require(features.size() == RoomShapeFeatureNames().size(), "room shape: wrong number of features");

@@ -10,8 +10,8 @@
 #include <functional>
 #include <nlohmann/json.hpp>
 
-#include "openplace/io/safetensors.h"
 #include "openplace/io/json_number.h"
+#include "openplace/io/safetensors.h"
 #include "openplace/util/atomic_file.h"
 #include "openplace/util/error.h"
 #include "openplace/util/parallel.h"
@@ -334,6 +334,16 @@ int ShapeDim(const TensorView& t, size_t axis, const std::string& name, const st
   return int(v);
 }
 
+// One tower's sizes from a Hugging Face vision_config or text_config.
+ClipTowerConfig TowerConfigFromJson(const nlohmann::json& tower) {
+  return {JsonIntegerAt<int>(tower, "hidden_size"),
+          JsonIntegerAt<int>(tower, "num_hidden_layers"),
+          JsonIntegerAt<int>(tower, "num_attention_heads"),
+          JsonIntegerAt<int>(tower, "intermediate_size"),
+          tower.value("hidden_act", "quick_gelu") == "quick_gelu",
+          tower.value("layer_norm_eps", 1e-5)};
+}
+
 }  // namespace
 
 void ClipModel::LoadHuggingFace(const SafeTensors& st, const std::filesystem::path& path, ClipModel& m) {
@@ -349,18 +359,8 @@ void ClipModel::LoadHuggingFace(const SafeTensors& st, const std::filesystem::pa
     j = nlohmann::json::parse(ReadFileToString(config_path));
     const auto& v = j.at("vision_config");
     const auto& t = j.at("text_config");
-    c.vision = {JsonIntegerAt<int>(v, "hidden_size"),
-                JsonIntegerAt<int>(v, "num_hidden_layers"),
-                JsonIntegerAt<int>(v, "num_attention_heads"),
-                JsonIntegerAt<int>(v, "intermediate_size"),
-                v.value("hidden_act", "quick_gelu") == "quick_gelu",
-                v.value("layer_norm_eps", 1e-5)};
-    c.text = {JsonIntegerAt<int>(t, "hidden_size"),
-              JsonIntegerAt<int>(t, "num_hidden_layers"),
-              JsonIntegerAt<int>(t, "num_attention_heads"),
-              JsonIntegerAt<int>(t, "intermediate_size"),
-              t.value("hidden_act", "quick_gelu") == "quick_gelu",
-              t.value("layer_norm_eps", 1e-5)};
+    c.vision = TowerConfigFromJson(v);
+    c.text = TowerConfigFromJson(t);
     for (const auto* tower : {&v, &t}) {
       const std::string act = tower->value("hidden_act", "quick_gelu");
       if (act != "quick_gelu" && act != "gelu") throw FileError(config_path.string(), "unsupported hidden_act " + act);

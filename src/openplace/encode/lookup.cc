@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 
+#include "openplace/util/enum_names.h"
 #include "openplace/util/error.h"
 #include "openplace/util/random.h"
 
@@ -217,12 +218,16 @@ std::vector<RoomTyping> TypeRooms(const std::vector<const RoomEmbedding*>& rooms
   return out;
 }
 
+namespace {
+constexpr EnumName<Aggregation> kAggregationNames[] = {{Aggregation::kMax, "max"}, {Aggregation::kMean, "mean"}};
+}  // namespace
+
 Aggregation ParseAggregation(const std::string& name) {
-  if (name == "max") return Aggregation::kMax;
-  if (name == "mean") return Aggregation::kMean;
-  throw Error("unknown aggregation '" + name + "' (max or mean)");
+  return ParseEnumName<Aggregation>(kAggregationNames, name, "aggregation");
 }
 
-std::string AggregationName(Aggregation aggregation) { return aggregation == Aggregation::kMax ? "max" : "mean"; }
+std::string AggregationName(Aggregation aggregation) {
+  return std::string(NameOfEnum<Aggregation>(kAggregationNames, aggregation));
+}
 
 }  // namespace openplace

@@ -35,12 +35,7 @@ std::vector<RoomMatch> MatchRooms(const BuildingLayout& pred, const BuildingLayo
       for (const auto& v : r.polygon) box.min = box.min.cwiseMin(v), box.max = box.max.cwiseMax(v);
     }
     if (p_rooms.empty() || t_rooms.empty()) continue;
-    GridSpec spec;
-    spec.cell_m = cell_m;
-    spec.origin_x = box.min.x() - cell_m;
-    spec.origin_y = box.min.y() - cell_m;
-    spec.width = int(std::ceil(box.Width() / cell_m)) + 3;
-    spec.height = int(std::ceil(box.Height() / cell_m)) + 3;
+    const GridSpec spec = GridSpec::Around(box, cell_m);
     Require(spec.size() < (size_t(1) << 30),
             "match: the floor is too large for a raster of " + std::to_string(cell_m) + " m");
     const LabelGrid p_grid = RasterizeRooms(pred, pf->index, spec), t_grid = RasterizeRooms(truth, tf.index, spec);

@@ -7,22 +7,20 @@
 
 #include "openplace/io/json_number.h"
 #include "openplace/util/atomic_file.h"
+#include "openplace/util/enum_names.h"
 #include "openplace/util/error.h"
 
 namespace openplace {
 
 using json = nlohmann::json;
 
-const char* TensorDTypeName(TensorDType dtype) {
-  switch (dtype) {
-    case TensorDType::kF32:
-      return "F32";
-    case TensorDType::kF16:
-      return "F16";
-    case TensorDType::kBF16:
-      return "BF16";
-  }
-  return "?";
+namespace {
+constexpr EnumName<TensorDType> kTensorDTypeNames[] = {
+    {TensorDType::kF32, "F32"}, {TensorDType::kF16, "F16"}, {TensorDType::kBF16, "BF16"}};
+}  // namespace
+
+std::string TensorDTypeName(TensorDType dtype) {
+  return std::string(NameOfEnum<TensorDType>(kTensorDTypeNames, dtype));
 }
 
 size_t TensorDTypeSize(TensorDType dtype) { return dtype == TensorDType::kF32 ? 4 : 2; }
@@ -148,15 +146,9 @@ std::vector<float> TensorView::ToFloat() const {
 namespace {
 
 bool ParseDType(const std::string& name, TensorDType& dtype) {
-  if (name == "F32")
-    dtype = TensorDType::kF32;
-  else if (name == "F16")
-    dtype = TensorDType::kF16;
-  else if (name == "BF16")
-    dtype = TensorDType::kBF16;
-  else
-    return false;
-  return true;
+  const auto found = FindEnumName<TensorDType>(kTensorDTypeNames, name);
+  if (found) dtype = *found;
+  return found.has_value();
 }
 
 std::string ShapeString(const std::vector<int64_t>& shape) {

@@ -18,7 +18,7 @@
 namespace openplace {
 
 enum class TensorDType { kF32, kF16, kBF16 };
-const char* TensorDTypeName(TensorDType dtype);  // "F32", "F16", "BF16"
+std::string TensorDTypeName(TensorDType dtype);  // "F32", "F16", "BF16"
 size_t TensorDTypeSize(TensorDType dtype);
 
 struct TensorView {

@@ -3,41 +3,24 @@
 #include <charconv>
 #include <string>
 
+#include "openplace/util/enum_names.h"
+
 namespace openplace::io_internal {
 
-const char* ScalarName(ScalarType t) {
-  switch (t) {
-    case ScalarType::kInt8:
-      return "int8";
-    case ScalarType::kUint8:
-      return "uint8";
-    case ScalarType::kInt16:
-      return "int16";
-    case ScalarType::kUint16:
-      return "uint16";
-    case ScalarType::kInt32:
-      return "int32";
-    case ScalarType::kUint32:
-      return "uint32";
-    case ScalarType::kFloat32:
-      return "float32";
-    case ScalarType::kFloat64:
-      return "float64";
-  }
-  return "?";
-}
+namespace {
+// The sized spellings come first: they are the names ScalarName gives.
+constexpr EnumName<ScalarType> kScalarNames[] = {
+    {ScalarType::kInt8, "int8"},       {ScalarType::kUint8, "uint8"},     {ScalarType::kInt16, "int16"},
+    {ScalarType::kUint16, "uint16"},   {ScalarType::kInt32, "int32"},     {ScalarType::kUint32, "uint32"},
+    {ScalarType::kFloat32, "float32"}, {ScalarType::kFloat64, "float64"}, {ScalarType::kInt8, "char"},
+    {ScalarType::kUint8, "uchar"},     {ScalarType::kInt16, "short"},     {ScalarType::kUint16, "ushort"},
+    {ScalarType::kInt32, "int"},       {ScalarType::kUint32, "uint"},     {ScalarType::kFloat32, "float"},
+    {ScalarType::kFloat64, "double"}};
+}  // namespace
 
-std::optional<ScalarType> ParsePlyScalar(std::string_view n) {
-  if (n == "char" || n == "int8") return ScalarType::kInt8;
-  if (n == "uchar" || n == "uint8") return ScalarType::kUint8;
-  if (n == "short" || n == "int16") return ScalarType::kInt16;
-  if (n == "ushort" || n == "uint16") return ScalarType::kUint16;
-  if (n == "int" || n == "int32") return ScalarType::kInt32;
-  if (n == "uint" || n == "uint32") return ScalarType::kUint32;
-  if (n == "float" || n == "float32") return ScalarType::kFloat32;
-  if (n == "double" || n == "float64") return ScalarType::kFloat64;
-  return std::nullopt;
-}
+std::string ScalarName(ScalarType t) { return std::string(NameOfEnum<ScalarType>(kScalarNames, t)); }
+
+std::optional<ScalarType> ParsePlyScalar(std::string_view n) { return FindEnumName<ScalarType>(kScalarNames, n); }
 
 std::vector<std::string_view> SplitWords(std::string_view line) {
   std::vector<std::string_view> words;

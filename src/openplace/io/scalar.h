@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <cstring>
 #include <optional>
+#include <string>
 #include <string_view>
 #include <vector>
 
@@ -14,27 +15,40 @@ namespace openplace::io_internal {
 
 enum class ScalarType : uint8_t { kInt8, kUint8, kInt16, kUint16, kInt32, kUint32, kFloat32, kFloat64 };
 
-inline size_t ScalarSize(ScalarType t) {
+// Calls visit(T{}) with the C++ type T that `t` stands for and returns what
+// it returns: the one switch over the scalar types, so that a decoder written
+// as a generic lambda is instantiated once per type with the switch outside
+// its loop.
+template <typename Visit>
+decltype(auto) VisitScalarType(ScalarType t, Visit&& visit) {
   switch (t) {
     case ScalarType::kInt8:
+      return visit(int8_t{});
     case ScalarType::kUint8:
-      return 1;
+      return visit(uint8_t{});
     case ScalarType::kInt16:
+      return visit(int16_t{});
     case ScalarType::kUint16:
-      return 2;
+      return visit(uint16_t{});
     case ScalarType::kInt32:
+      return visit(int32_t{});
     case ScalarType::kUint32:
+      return visit(uint32_t{});
     case ScalarType::kFloat32:
-      return 4;
+      return visit(float{});
     case ScalarType::kFloat64:
-      return 8;
+      break;
   }
-  return 0;
+  return visit(double{});
+}
+
+inline size_t ScalarSize(ScalarType t) {
+  return VisitScalarType(t, [](auto tag) { return sizeof(tag); });
 }
 
 inline bool IsFloat(ScalarType t) { return t == ScalarType::kFloat32 || t == ScalarType::kFloat64; }
 
-const char* ScalarName(ScalarType t);
+std::string ScalarName(ScalarType t);
 
 // PLY spellings: char uchar short ushort int uint float double and
 // int8 uint8 int16 uint16 int32 uint32 float32 float64.
@@ -60,25 +74,7 @@ inline T LoadScalar(const char* p, bool swap) {
 }
 
 inline double LoadAsDouble(const char* p, ScalarType t, bool swap) {
-  switch (t) {
-    case ScalarType::kInt8:
-      return LoadScalar<int8_t>(p, swap);
-    case ScalarType::kUint8:
-      return LoadScalar<uint8_t>(p, swap);
-    case ScalarType::kInt16:
-      return LoadScalar<int16_t>(p, swap);
-    case ScalarType::kUint16:
-      return LoadScalar<uint16_t>(p, swap);
-    case ScalarType::kInt32:
-      return LoadScalar<int32_t>(p, swap);
-    case ScalarType::kUint32:
-      return LoadScalar<uint32_t>(p, swap);
-    case ScalarType::kFloat32:
-      return LoadScalar<float>(p, swap);
-    case ScalarType::kFloat64:
-      return LoadScalar<double>(p, swap);
-  }
-  return 0;
+  return VisitScalarType(t, [&](auto tag) { return static_cast<double>(LoadScalar<decltype(tag)>(p, swap)); });
 }
 
 // Re-centring of coordinates far from the origin (survey scans at 10^6 m):
@@ -163,32 +159,7 @@ void DecodeColumn(const char* base, size_t count, size_t stride, size_t offset, 
     const char* p = base + offset;
     for (size_t i = 0; i < count; ++i, p += stride) out[i * out_stride] = convert(LoadScalar<T>(p, swap));
   };
-  switch (type) {
-    case ScalarType::kInt8:
-      run(int8_t{});
-      break;
-    case ScalarType::kUint8:
-      run(uint8_t{});
-      break;
-    case ScalarType::kInt16:
-      run(int16_t{});
-      break;
-    case ScalarType::kUint16:
-      run(uint16_t{});
-      break;
-    case ScalarType::kInt32:
-      run(int32_t{});
-      break;
-    case ScalarType::kUint32:
-      run(uint32_t{});
-      break;
-    case ScalarType::kFloat32:
-      run(float{});
-      break;
-    case ScalarType::kFloat64:
-      run(double{});
-      break;
-  }
+  VisitScalarType(type, run);
 }
 
 // Splits a header line at spaces and tabs.

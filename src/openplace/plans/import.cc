@@ -8,29 +8,22 @@
 
 #include "openplace/io/png.h"
 #include "openplace/util/atomic_file.h"
+#include "openplace/util/enum_names.h"
 #include "openplace/util/error.h"
 
 namespace openplace {
 namespace fs = std::filesystem;
 
+namespace {
+constexpr EnumName<PlanSource> kPlanSourceNames[] = {
+    {PlanSource::kR2V, "r2v"}, {PlanSource::kCubiCasa, "cubicasa"}, {PlanSource::kIpa, "ipa"}};
+}  // namespace
+
 PlanSource ParsePlanSource(const std::string& name) {
-  if (name == "r2v") return PlanSource::kR2V;
-  if (name == "cubicasa") return PlanSource::kCubiCasa;
-  if (name == "ipa") return PlanSource::kIpa;
-  throw Error("unknown plan source '" + name + "' (r2v, cubicasa or ipa)");
+  return ParseEnumName<PlanSource>(kPlanSourceNames, name, "plan source");
 }
 
-std::string PlanSourceName(PlanSource source) {
-  switch (source) {
-    case PlanSource::kR2V:
-      return "r2v";
-    case PlanSource::kCubiCasa:
-      return "cubicasa";
-    case PlanSource::kIpa:
-      return "ipa";
-  }
-  return "?";
-}
+std::string PlanSourceName(PlanSource source) { return std::string(NameOfEnum<PlanSource>(kPlanSourceNames, source)); }
 
 void ImportOptions::Check() const {
   raster.Check();

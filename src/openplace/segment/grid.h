@@ -22,6 +22,19 @@ struct GridSpec {
   int CellY(double wy) const { return static_cast<int>(std::floor((wy - origin_y) / cell_m)); }
   Vec2 CellCenter(int x, int y) const { return {origin_x + (x + 0.5) * cell_m, origin_y + (y + 0.5) * cell_m}; }
   double CellArea() const { return cell_m * cell_m; }
+
+  // A grid of `cell` metres over `box` with a border of at least one empty
+  // cell on every side, so that a fill from the border goes round any shape
+  // drawn inside.
+  static GridSpec Around(const Box2& box, double cell) {
+    GridSpec spec;
+    spec.cell_m = cell;
+    spec.origin_x = box.min.x() - cell;
+    spec.origin_y = box.min.y() - cell;
+    spec.width = static_cast<int>(std::ceil(box.Width() / cell)) + 3;
+    spec.height = static_cast<int>(std::ceil(box.Height() / cell)) + 3;
+    return spec;
+  }
 };
 
 template <typename T>

@@ -50,37 +50,37 @@ Grid<uint8_t> FillHoles(const Grid<uint8_t>& mask, size_t max_hole_cells) {
 }
 
 namespace {
+// One pass of the separable filter along `lines` lines of `length` cells:
+// out(i) is whether any (dilate) or no (erode) cell within r of i is `hit`,
+// with running counts. Outside the grid counts as background.
+template <typename In, typename Out>
+void SquareFilterPass(int lines, int length, int r, bool dilate, In in, Out out) {
+  const uint8_t hit = dilate ? 1 : 0;
+  for (int line = 0; line < lines; ++line) {
+    int count = 0;  // cells equal to `hit` in the window
+    for (int i = -r; i < length; ++i) {
+      const int add = i + r, drop = i - r - 1;
+      if (add < length && in(line, add) == hit) ++count;
+      if (drop >= 0 && in(line, drop) == hit) --count;
+      if (i >= 0) {
+        const bool edge = !dilate && (i - r < 0 || i + r >= length);
+        out(line, i) = dilate ? (count > 0) : (count == 0 && !edge);
+      }
+    }
+  }
+}
+
 // Separable square (Chebyshev) max filter with running counts: O(cells).
 Grid<uint8_t> SquareFilter(const Grid<uint8_t>& mask, int r, bool dilate) {
   if (r <= 0) return mask;
   const int w = mask.width(), h = mask.height();
   Grid<uint8_t> tmp(mask.spec, 0), out(mask.spec, 0);
-  const uint8_t hit = dilate ? 1 : 0;
-  for (int y = 0; y < h; ++y) {
-    int count = 0;  // cells equal to `hit` in the window
-    for (int x = -r; x < w; ++x) {
-      const int add = x + r, drop = x - r - 1;
-      if (add < w && mask.at(add, y) == hit) ++count;
-      if (drop >= 0 && mask.at(drop, y) == hit) --count;
-      // Outside the grid counts as background.
-      if (x >= 0) {
-        const bool edge = !dilate && (x - r < 0 || x + r >= w);
-        tmp.at(x, y) = dilate ? (count > 0) : (count == 0 && !edge);
-      }
-    }
-  }
-  for (int x = 0; x < w; ++x) {
-    int count = 0;
-    for (int y = -r; y < h; ++y) {
-      const int add = y + r, drop = y - r - 1;
-      if (add < h && tmp.at(x, add) == hit) ++count;
-      if (drop >= 0 && tmp.at(x, drop) == hit) --count;
-      if (y >= 0) {
-        const bool edge = !dilate && (y - r < 0 || y + r >= h);
-        out.at(x, y) = dilate ? (count > 0) : (count == 0 && !edge);
-      }
-    }
-  }
+  SquareFilterPass(
+      h, w, r, dilate, [&](int y, int x) { return mask.at(x, y); },
+      [&](int y, int x) -> uint8_t& { return tmp.at(x, y); });
+  SquareFilterPass(
+      w, h, r, dilate, [&](int x, int y) { return tmp.at(x, y); },
+      [&](int x, int y) -> uint8_t& { return out.at(x, y); });
   return out;
 }
 }  // namespace

@@ -10,29 +10,26 @@
 #include "openplace/segment/overlay.h"
 #include "openplace/segment/polygonize.h"
 #include "openplace/util/atomic_file.h"
+#include "openplace/util/enum_names.h"
 #include "openplace/util/error.h"
 #include "openplace/util/memory.h"
 #include "openplace/util/version.h"
 
 namespace openplace {
 
+namespace {
+constexpr EnumName<DetectorKind> kDetectorKindNames[] = {{DetectorKind::kAuto, "auto"},
+                                                         {DetectorKind::kGeometric, "geometric"},
+                                                         {DetectorKind::kLearned, "learned"},
+                                                         {DetectorKind::kFused, "fused"}};
+}  // namespace
+
 DetectorKind ParseDetectorKind(const std::string& name) {
-  if (name == "auto") return DetectorKind::kAuto;
-  if (name == "geometric") return DetectorKind::kGeometric;
-  if (name == "learned") return DetectorKind::kLearned;
-  if (name == "fused") return DetectorKind::kFused;
-  throw Error("unknown detector '" + name + "' (auto, geometric, learned or fused)");
+  return ParseEnumName<DetectorKind>(kDetectorKindNames, name, "detector");
 }
 
-const char* DetectorKindName(DetectorKind kind) {
-  switch (kind) {
-    case DetectorKind::kLearned:
-      return "learned";
-    case DetectorKind::kFused:
-      return "fused";
-    default:
-      return "geometric";
-  }
+std::string DetectorKindName(DetectorKind kind) {
+  return std::string(NameOfEnum<DetectorKind>(kDetectorKindNames, kind));
 }
 
 void SegmentOptions::Check() const {

@@ -25,7 +25,7 @@ namespace openplace {
 // geometric with a warning when the region network is not installed.
 enum class DetectorKind { kAuto, kGeometric, kLearned, kFused };
 DetectorKind ParseDetectorKind(const std::string& name);  // "auto" | "geometric" | "learned" | "fused"; throws Error
-const char* DetectorKindName(DetectorKind kind);
+std::string DetectorKindName(DetectorKind kind);
 
 struct SegmentOptions {
   MapOptions maps;

@@ -4,30 +4,24 @@
 #include <cmath>
 #include <numeric>
 
+#include "openplace/util/enum_names.h"
 #include "openplace/util/error.h"
 
 namespace openplace {
 
+namespace {
+constexpr EnumName<ConformalMethod> kConformalMethodNames[] = {{ConformalMethod::kAcp, "acp"},
+                                                               {ConformalMethod::kRaps, "raps"},
+                                                               {ConformalMethod::kCp, "cp"},
+                                                               {ConformalMethod::kTop1, "top1"}};
+}  // namespace
+
 ConformalMethod ParseConformalMethod(const std::string& name) {
-  if (name == "acp") return ConformalMethod::kAcp;
-  if (name == "raps") return ConformalMethod::kRaps;
-  if (name == "cp") return ConformalMethod::kCp;
-  if (name == "top1") return ConformalMethod::kTop1;
-  throw Error("unknown method '" + name + "' (acp, raps, cp or top1)");
+  return ParseEnumName<ConformalMethod>(kConformalMethodNames, name, "method");
 }
 
 std::string ConformalMethodName(ConformalMethod method) {
-  switch (method) {
-    case ConformalMethod::kAcp:
-      return "acp";
-    case ConformalMethod::kRaps:
-      return "raps";
-    case ConformalMethod::kCp:
-      return "cp";
-    case ConformalMethod::kTop1:
-      return "top1";
-  }
-  return "?";
+  return std::string(NameOfEnum<ConformalMethod>(kConformalMethodNames, method));
 }
 
 Coverage ParseCoverage(const std::string& name) {

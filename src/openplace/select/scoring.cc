@@ -6,6 +6,7 @@
 
 #include "openplace/encode/lookup.h"
 #include "openplace/select/temperature.h"
+#include "openplace/util/enum_names.h"
 #include "openplace/util/error.h"
 #include "openplace/util/softmax.h"
 
@@ -24,24 +25,16 @@ double LogSumExp(const std::vector<double>& v) {
 }
 }  // namespace
 
+namespace {
+constexpr EnumName<ScoringMode> kScoringModeNames[] = {
+    {ScoringMode::kMixed, "mixed"}, {ScoringMode::kDirect, "direct"}, {ScoringMode::kTypes, "types"}};
+}  // namespace
+
 ScoringMode ParseScoringMode(const std::string& name) {
-  if (name == "mixed") return ScoringMode::kMixed;
-  if (name == "direct") return ScoringMode::kDirect;
-  if (name == "types") return ScoringMode::kTypes;
-  throw Error("unknown scoring '" + name + "' (mixed, direct or types)");
+  return ParseEnumName<ScoringMode>(kScoringModeNames, name, "scoring");
 }
 
-std::string ScoringModeName(ScoringMode mode) {
-  switch (mode) {
-    case ScoringMode::kMixed:
-      return "mixed";
-    case ScoringMode::kDirect:
-      return "direct";
-    case ScoringMode::kTypes:
-      return "types";
-  }
-  return "?";
-}
+std::string ScoringModeName(ScoringMode mode) { return std::string(NameOfEnum<ScoringMode>(kScoringModeNames, mode)); }
 
 TypeTexts TypeTexts::PerType(const EmbeddingMatrix& rows) {
   TypeTexts t;

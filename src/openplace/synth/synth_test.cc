@@ -97,6 +97,53 @@ void ExpectReachable(const BuildingLayout& layout, int floor) {
   EXPECT_EQ(seen.size(), ids.size()) << "floor " << floor << ": some rooms cannot be reached through doors";
 }
 
+// The catalogue is compiled in from catalogue.json: it parses, its class ids
+// are stable, and every furniture rule names categories that exist and places
+// a grouped object after the one it stands beside.
+TEST(Catalogue, TheBuiltInCatalogueIsConsistent) {
+  const auto& catalogue = Catalogue();
+  ASSERT_GE(catalogue.size(), 30u);
+  // Known answers from the file: the first category and its first part, and
+  // a part that stands proud of its object's box.
+  EXPECT_EQ(catalogue[0].name, "bed");
+  EXPECT_EQ(ClassOfCategory("bed"), kFirstObjectClass);
+  EXPECT_EQ(catalogue[0].placement, Placement::kWall);
+  EXPECT_FLOAT_EQ(catalogue[0].width_m.lo, 1.4f);
+  EXPECT_FLOAT_EQ(catalogue[0].parts[0].y1, 0.97f);
+  EXPECT_EQ(catalogue[0].parts[0].material, Material::kWoodLight);
+  EXPECT_EQ(MaterialColor(Material::kWoodLight), (Rgb8{196, 160, 112}));
+  EXPECT_EQ(MaterialColor(Material::kGreen), (Rgb8{60, 130, 55}));
+  const CategorySpec* stove = FindCategory("stove");
+  ASSERT_NE(stove, nullptr);
+  EXPECT_TRUE(std::any_of(stove->parts.begin(), stove->parts.end(), [](const PartSpec& p) { return p.z1 > 1; }));
+  std::set<std::string> names;
+  for (const auto& c : catalogue) EXPECT_TRUE(names.insert(c.name).second) << "two categories named " << c.name;
+  const auto classes = ClassNames();
+  EXPECT_EQ(classes.size(), catalogue.size() + kFirstObjectClass);
+  EXPECT_EQ(classes.at(kFirstObjectClass + int(catalogue.size()) - 1), catalogue.back().name);
+
+  int furnished = 0;
+  for (const std::string& type : RoomTypes()) {
+    const auto& rules = FurnitureRules(type);
+    if (!rules.empty()) ++furnished;
+    std::set<std::string> placed;
+    for (const auto& rule : rules) {
+      EXPECT_NE(FindCategory(rule.category), nullptr) << type << ": " << rule.category;
+      EXPECT_GT(rule.probability, 0.f);
+      EXPECT_LE(rule.min_count, rule.max_count);
+      if (!rule.group_with.empty()) {
+        EXPECT_TRUE(placed.count(rule.group_with)) << type << ": " << rule.category << " is placed beside "
+                                                   << rule.group_with << ", which comes later or never";
+      }
+      placed.insert(rule.category);
+    }
+  }
+  EXPECT_GE(furnished, 8);
+  EXPECT_TRUE(FurnitureRules("no such room").empty());
+  ASSERT_FALSE(FurnitureRules("kitchen").empty());
+  EXPECT_EQ(FurnitureRules("kitchen")[0].category, "refrigerator");
+}
+
 TEST(FloorPlan, ManySeedsTileReachAndUseTheRoomVocabulary) {
   const std::set<std::string> vocabulary(RoomTypes().begin(), RoomTypes().end());
   int l_shaped = 0, open_plans = 0;

@@ -4,5 +4,5 @@ openplace_add_library(openplace_util
   DEPS Threads::Threads)
 target_include_directories(openplace_util PUBLIC ${CMAKE_CURRENT_BINARY_DIR}/generated)
 openplace_add_test(util_test
-  SOURCES logging_test.cc atomic_file_test.cc random_test.cc parallel_test.cc memory_test.cc
+  SOURCES logging_test.cc atomic_file_test.cc random_test.cc parallel_test.cc memory_test.cc enum_names_test.cc
   DEPS openplace_util)
