@@ -168,6 +168,16 @@ TEST(Cli, UsageErrorsExitTwoOnOneLineAndInputBytesAreEscaped) {
   EXPECT_EQ(std::count(json.err.begin(), json.err.end(), '\n'), 1) << json.err;
 }
 
+// The library refuses an open server without a token in its own terms; the
+// command says it in its flags, before loading any map.
+TEST(Cli, ServingOffLoopbackWithoutATokenNamesTheFlags) {
+  const ProcessResult open = Openplace("serve " + Scratch().string() + " --host 0.0.0.0 --port 0");
+  EXPECT_EQ(open.code, 1) << open.err;
+  EXPECT_NE(open.err.find("--token TOKEN"), std::string::npos) << open.err;
+  EXPECT_NE(open.err.find("--insecure"), std::string::npos) << open.err;
+  EXPECT_EQ(std::count(open.err.begin(), open.err.end(), '\n'), 1) << open.err;
+}
+
 TEST(Cli, AnInterruptedBuildRemovesItsTemporaryMapAndExits130) {
   if (!testing_util::HaveWordNet()) GTEST_SKIP() << "no WordNet";
   const fs::path dir = Scratch();

@@ -105,6 +105,7 @@ int main(int argc, char** argv) {
     return UsageError(app, e);
   }
   cli::InstallLogSink(flags);
+  SetMemoryBudgetSettingName("--max-memory");
   if (!max_memory.empty()) {
     try {
       SetMemoryBudgetBytes(ParseByteSize(max_memory));

@@ -264,8 +264,8 @@ void ServeOptions::Check() const {
   Require(max_body_bytes > 0 && max_instruction_chars > 0, "serve: size limits must be positive");
   if (!IsLoopbackHost(host) && token.empty() && !insecure) {
     throw Error("serve: binding " + host +
-                " exposes the maps to the network; give --token TOKEN (clients send \"Authorization: Bearer TOKEN\") "
-                "or --insecure to do it without one");
+                " exposes the maps to the network; set a token (clients then send \"Authorization: Bearer TOKEN\"), "
+                "or insecure to do it without one");
   }
 }
 

@@ -8,12 +8,19 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <string>
+#include <utility>
 
 #include "openplace/util/error.h"
 
 namespace openplace {
 namespace {
 std::atomic<uint64_t> g_budget{0};
+// The name under which users set the budget (SetMemoryBudgetSettingName).
+std::string& SettingName() {
+  static std::string name = "SetMemoryBudgetBytes";
+  return name;
+}
 
 // The default budget, and whether the address-space limit set it.
 uint64_t DefaultBudget(bool* from_rlimit = nullptr) {
@@ -34,11 +41,12 @@ uint64_t DefaultBudget(bool* from_rlimit = nullptr) {
 
 // Where the budget comes from, and how to raise it.
 std::string BudgetSource() {
-  if (g_budget.load()) return "set by --max-memory";
+  const std::string& setting = SettingName();
+  if (g_budget.load()) return "set by " + setting;
   bool from_rlimit = false;
   DefaultBudget(&from_rlimit);
-  return from_rlimit ? "80 % of the address-space limit, ulimit -v: raise that, or set --max-memory"
-                     : "by default half of the physical memory: raise it with --max-memory";
+  return from_rlimit ? "80 % of the address-space limit, ulimit -v: raise that, or set " + setting
+                     : "by default half of the physical memory: raise it with " + setting;
 }
 
 std::string Gigabytes(uint64_t bytes) {
@@ -54,6 +62,8 @@ uint64_t MemoryBudgetBytes() {
 }
 
 void SetMemoryBudgetBytes(uint64_t bytes) { g_budget.store(bytes); }
+
+void SetMemoryBudgetSettingName(std::string name) { SettingName() = std::move(name); }
 
 namespace {
 std::string OverBudget(uint64_t bytes, uint64_t budget, const std::string& what) {

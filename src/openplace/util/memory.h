@@ -17,9 +17,14 @@ void AdviseHugePages(void* data, size_t bytes);
 // The memory budget: the most that one large allocation (the points of a
 // scan, a sampled mesh, a floor's grids) may take. Default: half of the
 // physical memory, or 80 % of the address-space limit (ulimit -v) when that
-// is lower. Set by the user (the CLI's --max-memory).
+// is lower. A front end sets it from its user's choice.
 uint64_t MemoryBudgetBytes();
 void SetMemoryBudgetBytes(uint64_t bytes);  // 0 restores the default
+// The name of the setting through which a front end's users choose the
+// budget ("--max-memory"), for the over-budget messages: "set by NAME",
+// "raise it with NAME". Default: SetMemoryBudgetBytes. Set once at start-up,
+// before any thread checks the budget.
+void SetMemoryBudgetSettingName(std::string name);
 
 // Throws Error before an allocation of `bytes` for `what` that exceeds the
 // budget, naming what needed how much and the budget.

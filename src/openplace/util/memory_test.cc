@@ -28,8 +28,17 @@ TEST(Memory, TheBudgetRefusesWhatExceedsItAndNamesTheWork) {
   } catch (const Error& e) {
     const std::string m = e.what();
     EXPECT_NE(m.find("reading 5000000 points would need 0.06 GB"), std::string::npos) << m;
-    EXPECT_NE(m.find("memory budget of 0.05 GB"), std::string::npos) << m;
+    EXPECT_NE(m.find("memory budget of 0.05 GB (set by SetMemoryBudgetBytes)"), std::string::npos) << m;
   }
+  // A front end names its own setting.
+  SetMemoryBudgetSettingName("--budget");
+  try {
+    CheckMemoryBudget(60'000'000, "a grid");
+    ADD_FAILURE() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("(set by --budget)"), std::string::npos) << e.what();
+  }
+  SetMemoryBudgetSettingName("SetMemoryBudgetBytes");
   SetMemoryBudgetBytes(0);  // back to the default
   EXPECT_GT(MemoryBudgetBytes(), 50'000'000u);
 }
