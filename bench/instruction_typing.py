@@ -6,7 +6,8 @@
 Embeds the instruction bank and the type names with `openplace embed`, then, over 4 folds of the bank
 (every fourth instruction of each file in turn) and on the fixed `test` split, the share of instructions
 whose best-scored type is one of their room types, for: the type names alone, type prototypes (the names
-plus the other fold's instructions of each type: what `openplace calibrate` uses) and, when scikit-learn
+plus the other folds' instructions of each type), the same plus what rooms of each type hold (the furniture
+catalogue's objects, weighted: what `openplace calibrate` uses at weight 1) and, when scikit-learn
 is importable, multinomial logistic regression on the same embeddings. Prints a markdown table.
 """
 import argparse
@@ -36,11 +37,23 @@ def main():
             k += 1
             bank.append(json.loads(line))
             fold.append(k % 4)  # 0 is the `test` split of SelectInstructions
-    texts = [b["instruction"] for b in bank] + TYPES
+    # What rooms of each type hold (the furniture catalogue), weighted by how likely a room holds it:
+    # what `openplace calibrate --type-object-weight` adds to the prototypes.
+    catalogue = json.load(open(os.path.join(ROOT, "src", "openplace", "synth", "catalogue.json")))
+    rules = {f["room_type"]: f["rules"] for f in catalogue["furniture"]}
+    objects = sorted({r[0] for rs in rules.values() for r in rs})
+    texts = [b["instruction"] for b in bank] + TYPES + objects
     out = subprocess.run([os.path.join(ROOT, args.build, "openplace"), "embed", "--text", *texts], check=True,
                          capture_output=True, text=True).stdout
     e = np.array(json.loads(out)["vectors"], dtype=np.float64)
-    x, names = e[: len(bank)], e[len(bank):]
+    x, names, object_rows = e[: len(bank)], e[len(bank): len(bank) + len(TYPES)], e[len(bank) + len(TYPES):]
+    held = np.zeros_like(names)
+    for t, room_type in enumerate(TYPES):
+        for rule in rules.get(room_type, []):
+            held[t] += rule[1] * object_rows[objects.index(rule[0])]
+        norm = np.linalg.norm(held[t])
+        if norm > 0:
+            held[t] /= norm
     y = np.zeros((len(bank), len(TYPES)))
     for i, b in enumerate(bank):
         for t in b["room_types"]:
@@ -52,12 +65,15 @@ def main():
     def right(scores, mask):
         return float(np.mean(y[mask][np.arange(mask.sum()), scores.argmax(1)] > 0))
 
-    def prototypes(fit):
-        s = names + w[fit].T @ x[fit]
+    def prototypes(fit, object_weight=0.0):
+        s = names + w[fit].T @ x[fit] + object_weight * held
         return s / np.linalg.norm(s, axis=1, keepdims=True)
 
     methods = {"type names": lambda fit, test: x[test] @ names.T,
-               "prototypes (calibrate's)": lambda fit, test: x[test] @ prototypes(fit).T}
+               "prototypes without room objects": lambda fit, test: x[test] @ prototypes(fit).T}
+    for weight in (0.5, 1.0, 2.0, 3.0, 5.0):
+        label = f"prototypes with room objects, weight {weight:g}" + (" (calibrate's)" if weight == 1.0 else "")
+        methods[label] = lambda fit, test, weight=weight: x[test] @ prototypes(fit, weight).T
     try:
         from sklearn.linear_model import LogisticRegression
 

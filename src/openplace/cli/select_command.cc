@@ -7,8 +7,10 @@
 
 #include "openplace/cli/commands.h"
 #include "openplace/cli/shipped_data.h"
+#include "openplace/io/room_types.h"
 #include "openplace/select/query_json.h"
 #include "openplace/select/score_lines.h"
+#include "openplace/synth/catalogue.h"
 #include "openplace/util/atomic_file.h"
 #include "openplace/util/error.h"
 #include "openplace/util/random.h"
@@ -49,6 +51,21 @@ Calibration CalibrationForMap(const BuildingMap& map, const std::optional<std::f
   if (path_out) *path_out = path->string();
   return calibration;
 }
+
+namespace {
+// What the synthetic generator furnishes each room type with, weighted by
+// how likely a room of the type is to hold it: the world knowledge that
+// calibrate adds to the type prototypes.
+TypeObjects CatalogueTypeObjects() {
+  TypeObjects objects;
+  for (const std::string& type : RoomTypes()) {
+    for (const synth::FurnitureRule& rule : synth::FurnitureRules(type)) {
+      objects[type].emplace_back(rule.category, rule.probability);
+    }
+  }
+  return objects;
+}
+}  // namespace
 
 int RunCalibrate(const CalibrateCommandOptions& options, const GlobalFlags& flags, std::ostream& out) {
   options.calibration.Check();
@@ -136,9 +153,15 @@ Runner RegisterCalibrate(CLI::App& app, const GlobalFlags& flags) {
   app.add_flag("--no-fusion-bias", *no_bias,
                "Fuse shape and view evidence without a per-type bias (the calibration "
                "buildings' type frequencies do not enter room types)");
+  app.add_option("--type-object-weight", options->calibration.type_object_weight,
+                 "Weight of what rooms of each type hold (the furniture catalogue: \"stove\" for a kitchen) in the "
+                 "type prototypes that instructions are typed against; 0: type names and instructions only")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 100.0));
   app.add_option("--wordnet", options->wordnet_dir, "WordNet directory (lexical encoder)");
   return [options, method, coverage, scoring, range, no_bias, &flags]() {
     CalibrateCommandOptions o = *options;
+    if (o.calibration.type_object_weight > 0) o.calibration.type_objects = CatalogueTypeObjects();
     o.calibration.method = ParseConformalMethod(*method);
     o.calibration.coverage = ParseCoverage(*coverage);
     o.calibration.scoring = ParseScoringMode(*scoring);

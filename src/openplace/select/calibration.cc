@@ -22,6 +22,14 @@ void CalibrationOptions::Check() const {
   Require(alpha_lo >= alpha_min - 1e-9 && alpha_hi <= alpha_max + 1e-9 && alpha_lo <= alpha_hi,
           "calibrate: the alpha range must lie within the alpha grid (0.01 to 0.99) with LO <= HI");
   Require(method != ConformalMethod::kTop1, "calibrate: top-1 needs no calibration (use acp, raps or cp)");
+  Require(std::isfinite(type_object_weight) && type_object_weight >= 0,
+          "calibrate: the type-object weight must be finite and not negative");
+  for (const auto& [type, objects] : type_objects) {
+    for (const auto& [phrase, weight] : objects) {
+      Require(!phrase.empty() && std::isfinite(weight) && weight >= 0,
+              "calibrate: the objects of '" + type + "' need names and weights of at least 0");
+    }
+  }
 }
 
 const AlphaRow* MethodCalibration::Row(double alpha) const {
@@ -225,7 +233,8 @@ Calibration CalibrateMaps(std::vector<BuildingMap>& maps, const std::vector<Buil
   // Instructions are typed against the type prototypes (mean of the bank's
   // examples) or against the examples themselves (nearest); each is scored
   // leaving the instruction out, and the better by validation NLL is kept.
-  const TypePrototypes prototypes = MakeTypePrototypes(encoder, maps.front().vocabulary, instructions, embedded);
+  const TypePrototypes prototypes = MakeTypePrototypes(encoder, maps.front().vocabulary, instructions, embedded,
+                                                       options.type_objects, options.type_object_weight);
   const TypeTexts examples = MakeTypeExamples(encoder, maps.front().vocabulary, instructions, embedded);
   json nll = json::object();
   ScoringParams chosen;
@@ -276,6 +285,11 @@ Calibration CalibrateMaps(std::vector<BuildingMap>& maps, const std::vector<Buil
                                          for (const auto& r : b) n += r.empty() ? 0 : 1;
                                        return n;
                                      }()}};
+  if (!options.type_objects.empty()) {
+    size_t phrases = 0;
+    for (const auto& [type, objects] : options.type_objects) phrases += objects.size();
+    c.fit["type_objects"] = {{"weight", options.type_object_weight}, {"phrases", phrases}};
+  }
   return c;
 }
 

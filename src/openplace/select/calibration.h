@@ -24,6 +24,12 @@ struct CalibrationOptions {
   bool randomized = false;                 // randomised APS scores and sets
   double alpha_lo = 0.05, alpha_hi = 0.3;  // the range alpha* is searched in: a guarantee of at least 70 %
   double alpha_min = 0.01, alpha_max = 0.99, alpha_step = 0.01;  // the alpha grid of the tables
+  // What rooms of each type typically hold, added to the type prototypes
+  // (MakeTypePrototypes; CalibrateMaps); empty: names and instructions only.
+  TypeObjects type_objects;
+  // Their weight against the type name's unit vector (1: on the bank's
+  // instructions, 4 folds, 0.5-3 all type better than none; bench/instruction_typing.py).
+  double type_object_weight = 1.0;
   void Check() const;
 };
 

@@ -1,9 +1,14 @@
 #include "openplace/select/calibration_file.h"
 #include "openplace/select/query.h"
+#include "openplace/select/samples.h"
 
 #include "openplace/encode/lexical_encoder.h"
 
 #include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
 
 #include "openplace/testing/samples.h"
 #include "openplace/testing/test_util.h"
@@ -39,6 +44,66 @@ Fixture MakeFixture(int rooms, const std::vector<std::string>& types) {
   }
   PrepareForQueries(f.map);
   return f;
+}
+
+// Embeds a text as the unit vector of its word counts over a fixed word list:
+// a stand-in encoder whose prototypes can be worked out by hand.
+class WordCountEncoder final : public Encoder {
+ public:
+  std::string Name() const override { return "words"; }
+  std::string Identity() const override { return "words/test"; }
+  int Dimension() const override { return int(kWords.size()); }
+  double DefaultLogitScale() const override { return 10; }
+  EmbeddingMatrix EncodeViews(const std::vector<const View*>& views) const override {
+    return EmbeddingMatrix::Zero(Eigen::Index(views.size()), Dimension());
+  }
+  EmbeddingMatrix EncodeTexts(const std::vector<std::string>& texts) const override {
+    EmbeddingMatrix out = EmbeddingMatrix::Zero(Eigen::Index(texts.size()), Dimension());
+    for (size_t i = 0; i < texts.size(); ++i) {
+      std::istringstream words(texts[i]);
+      for (std::string w; words >> w;) {
+        const auto it = std::find(kWords.begin(), kWords.end(), w);
+        if (it != kWords.end()) out(Eigen::Index(i), Eigen::Index(it - kWords.begin())) += 1;
+      }
+    }
+    NormalizeRows(out);
+    return out;
+  }
+  inline static const std::vector<std::string> kWords = {"kitchen", "office", "stove", "sink", "desk", "eat"};
+};
+
+TEST(Calibration, TypePrototypesAddWhatRoomsOfTheTypeHold) {
+  const WordCountEncoder encoder;
+  const RoomTypeVocabulary vocabulary{{"kitchen", "office"}, {"{}"}};
+  const std::vector<Instruction> bank = {{"eat", {"kitchen"}}};
+  const EmbeddingMatrix embedded = encoder.EncodeTexts({"eat"});
+  // Without objects: kitchen = unit(kitchen) + eat, office = unit(office).
+  const TypePrototypes plain = MakeTypePrototypes(encoder, vocabulary, bank, embedded);
+  EXPECT_FLOAT_EQ(plain.sums(0, 0), 1);
+  EXPECT_FLOAT_EQ(plain.sums(0, 5), 1);
+  EXPECT_FLOAT_EQ(plain.sums(0, 2), 0);
+  // With objects at weight 2: the kitchen's stove (1) and sink (1) add
+  // 2 * (1, 1) / sqrt(2); the office's desk adds 2; a type the vocabulary
+  // does not hold is ignored.
+  const TypeObjects objects = {
+      {"kitchen", {{"stove", 1.0}, {"sink", 1.0}}}, {"office", {{"desk", 0.5}}}, {"garage", {{"sink", 1.0}}}};
+  const TypePrototypes with = MakeTypePrototypes(encoder, vocabulary, bank, embedded, objects, 2.0);
+  EXPECT_FLOAT_EQ(with.sums(0, 0), 1);
+  EXPECT_FLOAT_EQ(with.sums(0, 2), float(2 / std::sqrt(2.0)));
+  EXPECT_FLOAT_EQ(with.sums(0, 3), float(2 / std::sqrt(2.0)));
+  EXPECT_FLOAT_EQ(with.sums(1, 1), 1);
+  EXPECT_FLOAT_EQ(with.sums(1, 4), 2);
+  EXPECT_FLOAT_EQ(with.sums(1, 3), 0);
+  // An instruction that names only an object is now typed by it.
+  const EmbeddingMatrix desk = encoder.EncodeTexts({"desk"});
+  const EmbeddingMatrix p = with.Normalized();
+  EXPECT_GT((p.row(1) * desk.row(0).transpose())(0), (p.row(0) * desk.row(0).transpose())(0));
+  EXPECT_FLOAT_EQ((plain.Normalized().row(1) * desk.row(0).transpose())(0), 0);
+  // Weight 0 leaves the prototypes as they were.
+  EXPECT_EQ(MakeTypePrototypes(encoder, vocabulary, bank, embedded, objects, 0.0).sums, plain.sums);
+  CalibrationOptions bad;
+  bad.type_object_weight = -1;
+  EXPECT_THROW(bad.Check(), Error);
 }
 
 TEST(Calibration, SamplesSkipBuildingsWithoutARightRoom) {

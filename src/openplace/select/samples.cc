@@ -66,10 +66,37 @@ EmbeddingMatrix TypePrototypes::Without(size_t index, const EmbeddingMatrix& emb
   return out;
 }
 
+namespace {
+// Adds weight * unit(sum of w_k * embedding(phrase_k)) to each type's row.
+void AddTypeObjects(const Encoder& encoder, const RoomTypeVocabulary& vocabulary, const TypeObjects& objects,
+                    double weight, EmbeddingMatrix& sums) {
+  std::vector<std::string> phrases;
+  std::vector<std::pair<size_t, double>> owner;  // (type row, weight) per phrase
+  for (size_t t = 0; t < vocabulary.types.size(); ++t) {
+    const auto it = objects.find(vocabulary.types[t]);
+    if (it == objects.end()) continue;
+    for (const auto& [phrase, w] : it->second) {
+      phrases.push_back(phrase);
+      owner.emplace_back(t, w);
+    }
+  }
+  if (phrases.empty() || weight == 0) return;
+  const EmbeddingMatrix embedded = encoder.EncodeTexts(phrases);
+  EmbeddingMatrix per_type = EmbeddingMatrix::Zero(sums.rows(), sums.cols());
+  for (size_t k = 0; k < phrases.size(); ++k) {
+    per_type.row(Eigen::Index(owner[k].first)) += float(owner[k].second) * embedded.row(Eigen::Index(k));
+  }
+  NormalizeRows(per_type);
+  sums += float(weight) * per_type;
+}
+}  // namespace
+
 TypePrototypes MakeTypePrototypes(const Encoder& encoder, const RoomTypeVocabulary& vocabulary,
-                                  const std::vector<Instruction>& instructions, const EmbeddingMatrix& embedded) {
+                                  const std::vector<Instruction>& instructions, const EmbeddingMatrix& embedded,
+                                  const TypeObjects& objects, double object_weight) {
   TypePrototypes p;
   p.sums = EncodeTypes(encoder, vocabulary);
+  AddTypeObjects(encoder, vocabulary, objects, object_weight, p.sums);
   p.weights.assign(instructions.size(), std::vector<double>(vocabulary.types.size(), 0.0));
   for (size_t q = 0; q < instructions.size(); ++q) {
     std::vector<size_t> named;

@@ -4,7 +4,9 @@
 // each, type prototypes, and the split of buildings (docs/SELECTION.md).
 #include <cstdint>
 #include <filesystem>
+#include <map>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "openplace/detect/instructions.h"
@@ -61,8 +63,16 @@ struct TypePrototypes {
   // The prototypes without instruction `index` (leave-one-out), normalised.
   EmbeddingMatrix Without(size_t index, const EmbeddingMatrix& instruction_embeddings) const;
 };
+// What rooms of each type typically hold, as weighted phrases (type name ->
+// {"stove", 1.0}, ...): world knowledge beside the type's name and its
+// instructions, so that "where is my desk" finds the office although no bank
+// instruction of the office says "desk".
+using TypeObjects = std::map<std::string, std::vector<std::pair<std::string, double>>>;
+// With `objects`, each type's sum also gets object_weight times the unit
+// vector of its objects' weighted embeddings.
 TypePrototypes MakeTypePrototypes(const Encoder& encoder, const RoomTypeVocabulary& vocabulary,
-                                  const std::vector<Instruction>& instructions, const EmbeddingMatrix& embedded);
+                                  const std::vector<Instruction>& instructions, const EmbeddingMatrix& embedded,
+                                  const TypeObjects& objects = {}, double object_weight = 1.0);
 // The type names' embeddings and every bank instruction, each a row of each
 // type it names: typing an instruction by its nearest example.
 TypeTexts MakeTypeExamples(const Encoder& encoder, const RoomTypeVocabulary& vocabulary,
