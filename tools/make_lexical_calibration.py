@@ -5,11 +5,11 @@
 
 Calibration buildings (maps built with segmentation and default options):
   - 30 synthetic one-floor buildings, seeds 101-130 (6-18 rooms, scanner sampling, 60 k points per room);
-  - when ../shared/data is present, 20 R2V and 20 CubiCasa plans from the shape prior's *training* split
+  - when ../shared/data is present, 40 R2V and 40 CubiCasa plans (--real-plans) from the shape prior's *training* split
     (the first by name; `synth --layout` makes their scans), so the fitted fusion and scores know real
     room mixes (balconies and other rooms, real type frequencies), not only the generator's.
 Instructions: the "fit" split of data/instructions/ (every fourth instruction of each file is kept for
-evaluation). Writes
+evaluation). Both calibrations fuse type evidence without a per-type bias (--no-fusion-bias). Writes
   data/calibration/lexical.json        labelled scans: rooms typed from views and shape
   data/calibration/lexical-shape.json  the same scans built with --ignore-labels: unlabelled scans, 2D maps
 Held-out evaluation: tools/eval_select.sh (other seeds, the "test" instructions) and bench/type_accuracy.py.
@@ -65,9 +65,11 @@ def main():
                 scans.append((f"{source}-{plan}", os.path.join(d, "scan.ply"), os.path.join(d, "truth.json")))
     else:
         print("note: ../shared/data is absent: calibrating on synthetic buildings only", file=sys.stderr)
-    # Shape-only maps are fused without a per-type bias: the calibration buildings' type frequencies
-    # (the generator's offices and dining rooms) cost real plans more than they gain (docs/DETECTION.md).
-    for kind, extra, suffix, fit in (("labelled", [], "", []), ("shape", ["--ignore-labels"], "-shape", ["--no-fusion-bias"])):
+    # Both are fused without a per-type bias: the calibration buildings' type frequencies (dining rooms and
+    # offices only in the generator's buildings, few `other` rooms there) would act as a prior that the
+    # user's building does not share; without it room types are right more often on synthetic scans and
+    # on real plans alike (docs/DETECTION.md).
+    for extra, suffix in (([], ""), (["--ignore-labels"], "-shape")):  # labelled, then shape only
         maps = []
         for name, scan, _ in scans:
             m = os.path.join(args.work, f"m-{name}{suffix}")
@@ -76,7 +78,7 @@ def main():
         out = os.path.join(ROOT, "data", "calibration", f"lexical{suffix}.json")
         subprocess.run([op, "calibrate", "--maps", *maps, "--truth", *[t for _, _, t in scans], "--instructions",
                         os.path.join(ROOT, "data", "instructions"), "--instruction-split", "fit", "--seed", "1",
-                        *fit, "--out", out], check=True)
+                        "--no-fusion-bias", "--out", out], check=True)
     return 0
 
 
