@@ -47,7 +47,7 @@ int RunServe(const ServeCommandOptions& options, const GlobalFlags& flags, std::
   (void)flags;
   (void)out;
   // The library's ServeOptions::Check refuses this too; here it is said in the command's flags.
-  if (!IsLoopbackHost(options.serve.host) && options.serve.token.empty() && !options.serve.insecure) {
+  if (options.serve.OpenWithoutToken()) {
     throw Error("serve: --host " + options.serve.host +
                 " exposes the maps to the network; give --token TOKEN (or set OPENPLACE_SERVE_TOKEN; clients send "
                 "\"Authorization: Bearer TOKEN\") or --insecure to do it without one");

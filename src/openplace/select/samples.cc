@@ -70,6 +70,7 @@ namespace {
 // Adds weight * unit(sum of w_k * embedding(phrase_k)) to each type's row.
 void AddTypeObjects(const Encoder& encoder, const RoomTypeVocabulary& vocabulary, const TypeObjects& objects,
                     double weight, EmbeddingMatrix& sums) {
+  if (weight == 0) return;
   std::vector<std::string> phrases;
   std::vector<std::pair<size_t, double>> owner;  // (type row, weight) per phrase
   for (size_t t = 0; t < vocabulary.types.size(); ++t) {
@@ -80,7 +81,7 @@ void AddTypeObjects(const Encoder& encoder, const RoomTypeVocabulary& vocabulary
       owner.emplace_back(t, w);
     }
   }
-  if (phrases.empty() || weight == 0) return;
+  if (phrases.empty()) return;
   const EmbeddingMatrix embedded = encoder.EncodeTexts(phrases);
   EmbeddingMatrix per_type = EmbeddingMatrix::Zero(sums.rows(), sums.cols());
   for (size_t k = 0; k < phrases.size(); ++k) {

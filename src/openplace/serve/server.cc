@@ -255,6 +255,8 @@ bool ConstantTimeEquals(const std::string& a, const std::string& b) {
   return diff == 0;
 }
 
+bool ServeOptions::OpenWithoutToken() const { return !IsLoopbackHost(host) && token.empty() && !insecure; }
+
 void ServeOptions::Check() const {
   Require(!host.empty(), "serve: the host is empty");
   Require(port >= 0 && port <= 65535, "serve: the port must be in [0, 65535]");
@@ -262,7 +264,7 @@ void ServeOptions::Check() const {
   Require(compute_slots >= 0, "serve: the compute slot count must not be negative");
   Require(read_timeout_s > 0 && write_timeout_s > 0 && keep_alive_timeout_s > 0, "serve: timeouts must be positive");
   Require(max_body_bytes > 0 && max_instruction_chars > 0, "serve: size limits must be positive");
-  if (!IsLoopbackHost(host) && token.empty() && !insecure) {
+  if (OpenWithoutToken()) {
     throw Error("serve: binding " + host +
                 " exposes the maps to the network; set a token (clients then send \"Authorization: Bearer TOKEN\"), "
                 "or insecure to do it without one");

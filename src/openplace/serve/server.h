@@ -124,8 +124,11 @@ struct ServeOptions {
   int read_timeout_s = 5;               // a client that sends nothing for this long is dropped
   int write_timeout_s = 5;
   int keep_alive_timeout_s = 5;
-  // Throws Error: a host other than loopback without a token or `insecure`,
-  // a port outside [0, 65535], a negative thread count or timeout.
+  // A host other than loopback with neither a token nor `insecure`: what
+  // Check refuses, and what a front end may refuse first in its own words.
+  bool OpenWithoutToken() const;
+  // Throws Error: OpenWithoutToken(), a port outside [0, 65535], a negative
+  // thread count or timeout.
   void Check() const;
 };
 
