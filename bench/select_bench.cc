@@ -81,7 +81,8 @@ int main(int argc, char** argv) {
   calibration.scoring = {ScoringMode::kMixed, 20, 1, 10, {}};
   std::vector<double> scores;
   for (int i = 0; i < 1000; ++i) scores.push_back(rng.Uniform());
-  for (CoverageCalibration* c : {&calibration.any, &calibration.all}) {
+  for (CoverageCalibration* c : {&calibration.conservative.any, &calibration.conservative.all,
+                                 &calibration.randomized.any, &calibration.randomized.all}) {
     for (MethodCalibration* m : {&c->acp, &c->raps, &c->cp}) {
       m->scores = scores;
       m->alpha_star = 0.1;

@@ -7,7 +7,8 @@ Buildings not used by the shipped calibrations: 15 synthetic ones (seeds 201-215
 is present, the first held-out R2V and CubiCasa plans of the shape prior's split; the "test" instructions
 (every fourth of each bank file), which calibration leaves out. Maps are built with segmentation, labelled
 (views + shape) and with --ignore-labels (shape alone), each evaluated with its shipped calibration for
-both coverages. Prints one markdown table; writes the eval-select outputs under the work directory.
+both coverages and both kinds of ACP and RAPS set (conservative, the default, and randomised APS; CP and
+top-1 are the same in both). Prints one markdown table; writes the eval-select outputs under the work directory.
 Standard library only.
 """
 import argparse
@@ -60,15 +61,17 @@ def main():
     parser.add_argument("--work", default=os.path.join(os.environ.get("TMPDIR", "/tmp"), "openplace-eval-select"))
     parser.add_argument("--sets", nargs="+", default=["synthetic", "r2v", "cubicasa"])
     parser.add_argument("--plans", type=int, default=20)
+    parser.add_argument("--kinds", nargs="+", default=["conservative", "randomized"],
+                        help="kinds of ACP and RAPS set to evaluate")
     args = parser.parse_args()
     op = os.path.join(ROOT, args.build, "openplace")
     os.makedirs(args.work, exist_ok=True)
-    print("| set | rooms typed from | coverage | top-1 right | ACP a* / cov / size (% rooms) | RAPS a* / cov / size | "
+    print("| set | rooms typed from | coverage | sets | top-1 right | ACP a* / cov / size (% rooms) | RAPS a* / cov / size | "
           "CP a* / cov / size | ACP 0.1 cov / size | RAPS 0.1 | CP 0.1 | RmIoU ACP / RAPS / CP / top-1 |")
-    print("|" + "---|" * 11)
+    print("|" + "---|" * 12)
     for name in args.sets:
         if name != "synthetic" and not os.path.isdir(SHARED):
-            print(f"| {name} | skipped: {SHARED} is absent |" + " |" * 9)
+            print(f"| {name} | skipped: {SHARED} is absent |" + " |" * 10)
             continue
         scans = scans_of(op, args.work, name, args.plans)
         for kind, extra, suffix in (("views+shape", [], ""), ("shape", ["--ignore-labels"], "-shape")):
@@ -78,12 +81,12 @@ def main():
                 run([op, "build", "--quiet", os.path.join(d, "scan.ply"), "--no-snapshots", *extra, "--out", m])
                 maps.append(m)
             cal = os.path.join(ROOT, "data", "calibration", f"lexical{suffix}.json")
-            for coverage in ("any", "all"):
+            for coverage, sets in [(c, k) for c in ("any", "all") for k in args.kinds]:
                 j = json.loads(run([op, "eval", "select", "--json", "--maps", *maps, "--truth",
                                     *[os.path.join(d, "truth.json") for _, d in scans], "--instructions",
                                     os.path.join(ROOT, "data", "instructions"), "--instruction-split", "test",
-                                    "--coverage", coverage, "--calibration", cal, "--out",
-                                    os.path.join(args.work, f"sel-{name}{suffix}-{coverage}")], capture=True))
+                                    "--coverage", coverage, "--" + sets, "--calibration", cal, "--out",
+                                    os.path.join(args.work, f"sel-{name}{suffix}-{coverage}-{sets}")], capture=True))
                 m, t = j["mean"], j["mean_at_alpha_0.1"]
 
                 def star(k):
@@ -93,7 +96,8 @@ def main():
                 def ten(k):
                     return f"{t[k]['pooled_coverage']:.3f} / {t[k]['set_size']:.2f} ({100 * t[k]['set_fraction']:.0f} %)"
 
-                print(f"| {name} ({len(scans)}, {j['samples']} pairs) | {kind} | {coverage} | {j['top1_right_type']:.3f} | "
+                print(f"| {name} ({len(scans)}, {j['samples']} pairs) | {kind} | {coverage} | {sets} | "
+                      f"{j['top1_right_type']:.3f} | "
                       f"{star('acp')} | {star('raps')} | {star('cp')} | {ten('acp')} | {ten('raps')} | {ten('cp')} | "
                       f"{m['acp']['rmiou']:.3f} / {m['raps']['rmiou']:.3f} / {m['cp']['rmiou']:.3f} / "
                       f"{m['top1']['rmiou']:.3f} |", flush=True)

@@ -701,6 +701,16 @@ TEST(Cli, CalibrateQueryAndEvalSelect) {
   const auto best = nlohmann::json::parse(
       Openplace("query " + map + " \"time to sleep\" --json --alpha best --calibration " + cal.string()).out);
   EXPECT_DOUBLE_EQ(best["alpha"].get<double>(), cj["any"]["acp"]["alpha_best"].get<double>());
+  // Randomised sets take their own tables: the file's randomised alpha* and a q_hat of its randomised scores.
+  EXPECT_EQ(qj["randomized"], false);
+  const auto rq = nlohmann::json::parse(
+      Openplace("query " + map + " \"time to sleep\" --json --randomized --calibration " + cal.string()).out);
+  const auto& rtables = cj["randomized_sets"]["any"]["acp"];
+  EXPECT_EQ(rq["randomized"], true);
+  EXPECT_DOUBLE_EQ(rq["alpha"].get<double>(), rtables["alpha_star"].get<double>());
+  EXPECT_DOUBLE_EQ(rq["q_hat"].get<double>(), rtables["q_hat_at_alpha_star"].get<double>());
+  EXPECT_LT(rq["q_hat"].get<double>(), cj["any"]["acp"]["calibration_scores"].back().get<double>());
+  EXPECT_EQ(Openplace("query " + map + " x --randomized --conservative --calibration " + cal.string()).code, 2);
   // Refusals: an empty instruction, a calibration of another encoder.
   const ProcessResult empty = Openplace("query " + map + " \"  \" --calibration " + cal.string());
   EXPECT_EQ(empty.code, 1);

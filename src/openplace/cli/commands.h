@@ -212,6 +212,7 @@ struct EvalSelectOptions {
   std::filesystem::path wordnet_dir;
   std::optional<double> alpha;       // default: the calibration's alpha*
   std::optional<Coverage> coverage;  // default: the calibration's
+  std::optional<bool> randomized;    // randomised ACP and RAPS sets; default: the calibration's kind
   std::string instruction_split = "all";
   std::filesystem::path out;  // CSV and PNG of the alpha sweep (default: beside the calibration)
   bool json_only = false;

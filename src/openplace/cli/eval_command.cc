@@ -199,10 +199,10 @@ struct SelectRun {
 };
 
 SelectRun EvaluateMethods(const SampleSet& set, size_t instructions, const Calibration& calibration, Coverage coverage,
-                          const std::optional<double>& alpha) {
-  SelectRun run{&set, instructions, coverage, calibration.options.randomized, {}, {}, {}};
+                          bool randomized, const std::optional<double>& alpha) {
+  SelectRun run{&set, instructions, coverage, randomized, {}, {}, {}};
   for (const ConformalMethod method : {ConformalMethod::kAcp, ConformalMethod::kRaps, ConformalMethod::kCp}) {
-    MethodResult r{method, &calibration.For(method, coverage)};
+    MethodResult r{method, &calibration.For(method, coverage, randomized)};
     r.alpha_star = alpha.value_or(r.calibration->alpha_star);
     r.at_star = EvaluateSets(set, instructions, method, r.calibration->QHat(r.alpha_star), r.calibration->raps,
                              coverage, run.randomized, 11);
@@ -332,7 +332,8 @@ int RunEvalSelect(const EvalSelectOptions& options, const GlobalFlags& flags, st
                                calibration.type_texts.rows.rows() > 0 ? &calibration.type_texts : nullptr);
   ScoreSamples(set, data.Pointers(), calibration.scoring);
   const Coverage coverage = options.coverage.value_or(calibration.options.coverage);
-  const SelectRun run = EvaluateMethods(set, instructions.size(), calibration, coverage, options.alpha);
+  const bool randomized = options.randomized.value_or(calibration.options.randomized);
+  const SelectRun run = EvaluateMethods(set, instructions.size(), calibration, coverage, randomized, options.alpha);
   const std::filesystem::path dir = options.out.empty() ? std::filesystem::path("eval-select") : options.out;
   WriteAlphaSweep(run, dir);
 
@@ -342,6 +343,7 @@ int RunEvalSelect(const EvalSelectOptions& options, const GlobalFlags& flags, st
   j["samples"] = set.samples.size();
   j["skipped_no_true_room"] = set.skipped;
   j["coverage_mode"] = CoverageName(coverage);
+  j["randomized"] = randomized;
   j["scoring"] = ScoringModeName(calibration.scoring.mode);
   j["top1_right_type"] = run.top1_any.mean.coverage;
   j.update(SelectJson(run, instructions));
@@ -403,9 +405,15 @@ Runner RegisterEval(CLI::App& app, const GlobalFlags& flags) {
       ->capture_default_str();
   sel->add_option("--out", select->out, "Directory for alpha_sweep.csv and alpha_sweep.png (default eval-select)");
   sel->add_option("--wordnet", select->wordnet_dir, "WordNet directory (lexical encoder)");
+  auto select_randomized = std::make_shared<bool>(false), select_conservative = std::make_shared<bool>(false);
+  sel->add_flag("--randomized", *select_randomized, "Randomised ACP and RAPS sets (default: the calibration's kind)");
+  sel->add_flag("--conservative", *select_conservative,
+                "Conservative ACP and RAPS sets (default: the calibration's kind)")
+      ->excludes("--randomized");
   sel->add_flag("--json", select->json_only, "Print only the JSON object");
   sel->fallthrough();
-  return [options, classify, classify_calibration, cls, select, select_alpha, select_coverage, sel, &flags]() {
+  return [options, classify, classify_calibration, cls, select, select_alpha, select_coverage, select_randomized,
+          select_conservative, sel, &flags]() {
     if (cls->parsed()) {
       EvalClassifyOptions o = *classify;
       if (!classify_calibration->empty()) o.calibration = *classify_calibration;
@@ -415,6 +423,7 @@ Runner RegisterEval(CLI::App& app, const GlobalFlags& flags) {
       EvalSelectOptions o = *select;
       if (*select_alpha != 0) o.alpha = *select_alpha;
       if (!select_coverage->empty()) o.coverage = ParseCoverage(*select_coverage);
+      if (*select_randomized || *select_conservative) o.randomized = *select_randomized;
       return RunEvalSelect(o, flags, std::cout);
     }
     return RunEvalSegment(*options, flags, std::cout);

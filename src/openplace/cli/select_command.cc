@@ -83,16 +83,20 @@ int RunCalibrate(const CalibrateCommandOptions& options, const GlobalFlags& flag
     out << "rooms typed from " << calibration.typing << "; scores " << ScoringModeName(calibration.scoring.mode)
         << ": direct scale " << calibration.scoring.direct_scale << ", type scale " << calibration.scoring.type_scale
         << ", instruction scale " << calibration.scoring.instruction_scale << "\n";
-    for (const Coverage coverage : {Coverage::kAny, Coverage::kAll}) {
-      for (const ConformalMethod method : {ConformalMethod::kAcp, ConformalMethod::kRaps, ConformalMethod::kCp}) {
-        const MethodCalibration& m = calibration.For(method, coverage);
-        const AlphaRow* star = m.Row(m.alpha_star);
-        const AlphaRow* ten = m.Row(0.1);
-        out << std::fixed << std::setprecision(3) << std::left << std::setw(5) << ConformalMethodName(method)
-            << std::setw(4) << CoverageName(coverage) << std::right << " alpha* " << m.alpha_star
-            << ": validation coverage " << star->coverage << ", set size " << star->set_size << ", IoU " << star->iou
-            << " | alpha 0.10: coverage " << ten->coverage << ", set size " << ten->set_size << "\n";
-        out.unsetf(std::ios::floatfield);
+    for (const bool randomized : {false, true}) {
+      for (const Coverage coverage : {Coverage::kAny, Coverage::kAll}) {
+        for (const ConformalMethod method : {ConformalMethod::kAcp, ConformalMethod::kRaps, ConformalMethod::kCp}) {
+          if (randomized && method == ConformalMethod::kCp) continue;  // no u: the same as above
+          const MethodCalibration& m = calibration.For(method, coverage, randomized);
+          const AlphaRow* star = m.Row(m.alpha_star);
+          const AlphaRow* ten = m.Row(0.1);
+          out << std::fixed << std::setprecision(3) << std::left << std::setw(5) << ConformalMethodName(method)
+              << std::setw(4) << CoverageName(coverage) << std::setw(11) << (randomized ? "randomised" : "")
+              << std::right << " alpha* " << m.alpha_star << ": validation coverage " << star->coverage << ", set size "
+              << star->set_size << ", IoU " << star->iou << " | alpha 0.10: coverage " << ten->coverage << ", set size "
+              << ten->set_size << "\n";
+          out.unsetf(std::ios::floatfield);
+        }
       }
     }
     out << "wrote " << options.out.string() << "\n";
@@ -148,7 +152,8 @@ Runner RegisterCalibrate(CLI::App& app, const GlobalFlags& flags) {
       ->capture_default_str();
   app.add_option("--seed", options->calibration.seed, "Seed of the split (and of randomised APS)")
       ->capture_default_str();
-  app.add_flag("--randomized", options->calibration.randomized, "Randomised APS scores");
+  app.add_flag("--randomized", options->calibration.randomized,
+               "Queries default to randomised ACP and RAPS sets (both kinds are calibrated)");
   auto no_bias = std::make_shared<bool>(false);
   app.add_flag("--no-fusion-bias", *no_bias,
                "Fuse shape and view evidence without a per-type bias (the calibration "
@@ -236,13 +241,20 @@ Runner RegisterQuery(CLI::App& app, const GlobalFlags& flags) {
                  "calibration.json (default: the one shipped for how the map was built)");
   app.add_option("--model", options->model,
                  "CLIP model directory or fetched repo id, instead of the one stored in the map");
-  app.add_flag("--randomized", options->query.randomized,
-               "Randomised ACP set (exact rather than conservative coverage)");
+  auto randomized = std::make_shared<bool>(false), conservative = std::make_shared<bool>(false);
+  app.add_flag("--randomized", *randomized,
+               "Randomised ACP or RAPS set: smaller, with coverage exact rather than at least, and possibly empty "
+               "(default: the calibration's kind of set)");
+  app.add_flag("--conservative", *conservative,
+               "Conservative ACP or RAPS set: it keeps the room that crosses the threshold and is never empty (the "
+               "shipped calibrations' default)")
+      ->excludes("--randomized");
   app.add_option("--seed", options->query.seed, "Seed of the randomised set")->capture_default_str();
   app.add_option("--wordnet", options->wordnet_dir, "WordNet directory (lexical encoder)");
   app.add_flag("--json", options->json, "Print one JSON object");
-  return [options, method, coverage, alpha, calibration, &flags]() {
+  return [options, method, coverage, alpha, calibration, randomized, conservative, &flags]() {
     QueryCommandOptions o = *options;
+    if (*randomized || *conservative) o.query.randomized = *randomized;
     o.query.method = ParseConformalMethod(*method);
     o.query.coverage = ParseCoverage(*coverage);
     if (*alpha == "best") {

@@ -40,12 +40,16 @@ const AlphaRow* MethodCalibration::Row(double alpha) const {
   return best;
 }
 
-const MethodCalibration& Calibration::For(ConformalMethod method, Coverage coverage) const {
+const MethodCalibration& Calibration::For(ConformalMethod method, Coverage coverage, bool randomized_sets) const {
   Require(method != ConformalMethod::kTop1, "calibration: top-1 is not calibrated");
-  const CoverageCalibration& c = coverage == Coverage::kAny ? any : all;
-  if (method == ConformalMethod::kAcp) return c.acp;
-  if (method == ConformalMethod::kRaps) return c.raps;
-  return c.cp;
+  // CP's score and set do not use u: the conservative tables hold it for both kinds of set.
+  if (method == ConformalMethod::kCp) return (coverage == Coverage::kAny ? conservative.any : conservative.all).cp;
+  const SetCalibration& kind = randomized_sets ? randomized : conservative;
+  Require(kind.present, std::string("calibration: the file has no tables for ") +
+                            (randomized_sets ? "randomised" : "conservative (not randomised)") +
+                            " sets; make one with openplace calibrate");
+  const CoverageCalibration& c = coverage == Coverage::kAny ? kind.any : kind.all;
+  return method == ConformalMethod::kAcp ? c.acp : c.raps;
 }
 
 namespace {
@@ -97,7 +101,8 @@ Split SplitSamples(const SampleSet& samples, const CalibrationOptions& o) {
 // RAPS: the penalty (lambda, k_reg) with the smallest mean set size at
 // alpha = 0.1, with q_hat from one half of the validation samples and sizes
 // measured on the other (the paper chooses both on held-out data).
-RapsParams ChooseRaps(const std::vector<const SelectionSample*>& val, Coverage coverage, const CalibrationOptions& o) {
+RapsParams ChooseRaps(const std::vector<const SelectionSample*>& val, Coverage coverage, bool randomized,
+                      const CalibrationOptions& o) {
   RapsParams best;
   if (val.size() < 20) return best;
   const size_t half = val.size() / 2;
@@ -108,13 +113,12 @@ RapsParams ChooseRaps(const std::vector<const SelectionSample*>& val, Coverage c
       const RapsParams p{lambda, k_reg};
       std::vector<double> scores;
       for (size_t i = 0; i < half; ++i) {
-        scores.push_back(
-            RapsNonconformity(val[i]->scores, val[i]->truth, coverage, p, o.randomized, SampleU(o.seed, i)));
+        scores.push_back(RapsNonconformity(val[i]->scores, val[i]->truth, coverage, p, randomized, SampleU(o.seed, i)));
       }
       const double q = ConformalQuantile(scores, 0.1);
       double size = 0;
       for (size_t i = half; i < val.size(); ++i) {
-        size += double(RapsSet(val[i]->scores, q, p, o.randomized, SampleU(o.seed ^ 0xFACE, i)).size());
+        size += double(RapsSet(val[i]->scores, q, p, randomized, SampleU(o.seed ^ 0xFACE, i)).size());
       }
       size /= double(val.size() - half);
       if (size < best_size - 1e-9) {
@@ -126,12 +130,12 @@ RapsParams ChooseRaps(const std::vector<const SelectionSample*>& val, Coverage c
   return best;
 }
 
-MethodCalibration CalibrateMethod(ConformalMethod method, Coverage coverage, const Split& split,
+MethodCalibration CalibrateMethod(ConformalMethod method, Coverage coverage, bool randomized, const Split& split,
                                   const CalibrationOptions& o) {
   MethodCalibration m;
-  if (method == ConformalMethod::kRaps) m.raps = ChooseRaps(split.val, coverage, o);
+  if (method == ConformalMethod::kRaps) m.raps = ChooseRaps(split.val, coverage, randomized, o);
   for (size_t i = 0; i < split.cal.size(); ++i) {
-    m.scores.push_back(Nonconformity(method, split.cal[i]->scores, split.cal[i]->truth, coverage, o.randomized,
+    m.scores.push_back(Nonconformity(method, split.cal[i]->scores, split.cal[i]->truth, coverage, randomized,
                                      SampleU(o.seed, i), m.raps));
   }
   std::sort(m.scores.begin(), m.scores.end());
@@ -143,8 +147,8 @@ MethodCalibration CalibrateMethod(ConformalMethod method, Coverage coverage, con
     row.q_hat = m.QHat(row.alpha);
     for (size_t i = 0; i < split.val.size(); ++i) {
       const SelectionSample& v = *split.val[i];
-      const auto set = PredictionSet(method, v.scores, row.q_hat, o.randomized,
-                                     SampleU(o.seed ^ 0xFACE, split.val_index[i]), m.raps);
+      const auto set =
+          PredictionSet(method, v.scores, row.q_hat, randomized, SampleU(o.seed ^ 0xFACE, split.val_index[i]), m.raps);
       row.coverage += Covers(set, v.truth, coverage) ? 1 : 0;
       row.set_size += double(set.size());
       row.iou += SetIoU(set, v.truth);
@@ -188,10 +192,13 @@ Calibration Calibrate(const SampleSet& samples, const EncoderRecord& encoder, co
   c.validation_samples = int(split.val.size());
   c.validation_buildings = split.validation_buildings;
   for (const Coverage coverage : {Coverage::kAny, Coverage::kAll}) {
-    CoverageCalibration& cc = coverage == Coverage::kAny ? c.any : c.all;
-    cc.acp = CalibrateMethod(ConformalMethod::kAcp, coverage, split, options);
-    cc.raps = CalibrateMethod(ConformalMethod::kRaps, coverage, split, options);
-    cc.cp = CalibrateMethod(ConformalMethod::kCp, coverage, split, options);
+    CoverageCalibration& cc = coverage == Coverage::kAny ? c.conservative.any : c.conservative.all;
+    cc.acp = CalibrateMethod(ConformalMethod::kAcp, coverage, false, split, options);
+    cc.raps = CalibrateMethod(ConformalMethod::kRaps, coverage, false, split, options);
+    cc.cp = CalibrateMethod(ConformalMethod::kCp, coverage, false, split, options);
+    CoverageCalibration& rc = coverage == Coverage::kAny ? c.randomized.any : c.randomized.all;
+    rc.acp = CalibrateMethod(ConformalMethod::kAcp, coverage, true, split, options);
+    rc.raps = CalibrateMethod(ConformalMethod::kRaps, coverage, true, split, options);
   }
   return c;
 }

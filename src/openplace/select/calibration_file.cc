@@ -169,46 +169,54 @@ void WriteCalibration(const std::filesystem::path& path, const Calibration& c) {
     return json{
         {"acp", MethodJson(cc.acp, false)}, {"raps", MethodJson(cc.raps, true)}, {"cp", MethodJson(cc.cp, false)}};
   };
-  const json doc = {{"format", "openplace-calibration"},
-                    {"format_version", 2},
-                    {"encoder",
-                     {{"name", c.encoder.name},
-                      {"identity", c.encoder.identity},
-                      {"dimension", c.encoder.dimension},
-                      {"logit_scale", c.encoder.logit_scale},
-                      {"options", c.encoder.options}}},
-                    {"typing", c.typing},
-                    {"shape_prior", c.shape_prior},
-                    {"scoring",
-                     {{"mode", ScoringModeName(c.scoring.mode)},
-                      {"direct_scale", CalibrationNumber(c.scoring.direct_scale)},
-                      {"type_scale", CalibrationNumber(c.scoring.type_scale)},
-                      {"instruction_scale", CalibrationNumber(c.scoring.instruction_scale)},
-                      {"fusion", FusionJson(c.scoring.fusion, c.fusion_types)}}},
-                    {"method", ConformalMethodName(c.options.method)},
-                    {"coverage", CoverageName(c.options.coverage)},
-                    {"alpha_range", {c.options.alpha_lo, c.options.alpha_hi}},
-                    {"randomized", c.options.randomized},
-                    {"seed", c.options.seed},
-                    {"val_fraction", c.options.val_fraction},
-                    {"samples",
-                     {{"calibration", c.calibration_samples},
-                      {"validation", c.validation_samples},
-                      {"skipped_no_true_room", c.skipped_samples},
-                      {"buildings", c.buildings},
-                      {"validation_buildings", c.validation_buildings},
-                      {"instructions", c.instructions}}},
-                    {"alpha_star", c.For(c.options.method).alpha_star},
-                    {"fit", c.fit},
-                    {"type_texts",
-                     [&] {
-                       json j = TypeTextsJson(c.type_texts.rows);
-                       j["types"] = c.type_texts.type;
-                       return j;
-                     }()},
-                    {"any", coverage_json(c.any)},
-                    {"all", coverage_json(c.all)},
-                    {"sources", c.sources}};
+  // Randomised sets: ACP and RAPS only (CP's tables are the conservative ones).
+  const auto randomized_json = [](const CoverageCalibration& cc) {
+    return json{{"acp", MethodJson(cc.acp, false)}, {"raps", MethodJson(cc.raps, true)}};
+  };
+  Require(c.conservative.present && c.randomized.present,
+          "calibration: only a calibration with both kinds of set can be written");
+  const json doc = {
+      {"format", "openplace-calibration"},
+      {"format_version", 3},
+      {"encoder",
+       {{"name", c.encoder.name},
+        {"identity", c.encoder.identity},
+        {"dimension", c.encoder.dimension},
+        {"logit_scale", c.encoder.logit_scale},
+        {"options", c.encoder.options}}},
+      {"typing", c.typing},
+      {"shape_prior", c.shape_prior},
+      {"scoring",
+       {{"mode", ScoringModeName(c.scoring.mode)},
+        {"direct_scale", CalibrationNumber(c.scoring.direct_scale)},
+        {"type_scale", CalibrationNumber(c.scoring.type_scale)},
+        {"instruction_scale", CalibrationNumber(c.scoring.instruction_scale)},
+        {"fusion", FusionJson(c.scoring.fusion, c.fusion_types)}}},
+      {"method", ConformalMethodName(c.options.method)},
+      {"coverage", CoverageName(c.options.coverage)},
+      {"alpha_range", {c.options.alpha_lo, c.options.alpha_hi}},
+      {"randomized", c.options.randomized},
+      {"seed", c.options.seed},
+      {"val_fraction", c.options.val_fraction},
+      {"samples",
+       {{"calibration", c.calibration_samples},
+        {"validation", c.validation_samples},
+        {"skipped_no_true_room", c.skipped_samples},
+        {"buildings", c.buildings},
+        {"validation_buildings", c.validation_buildings},
+        {"instructions", c.instructions}}},
+      {"alpha_star", c.For(c.options.method).alpha_star},
+      {"fit", c.fit},
+      {"type_texts",
+       [&] {
+         json j = TypeTextsJson(c.type_texts.rows);
+         j["types"] = c.type_texts.type;
+         return j;
+       }()},
+      {"any", coverage_json(c.conservative.any)},
+      {"all", coverage_json(c.conservative.all)},
+      {"randomized_sets", {{"any", randomized_json(c.randomized.any)}, {"all", randomized_json(c.randomized.all)}}},
+      {"sources", c.sources}};
   std::string text;
   DumpReadable(doc, 0, text);
   WriteFileAtomically(path, text + "\n");
@@ -260,7 +268,7 @@ Calibration ReadCalibration(const std::filesystem::path& path) {
     if (doc.value("format", "") != "openplace-calibration") throw Error("not an openplace calibration file");
     const int version = JsonIntegerOr<int>(doc, "format_version", 1);
     if (version < 2) throw Error("made by an older openplace (format_version 1); recalibrate with openplace calibrate");
-    if (version > 2) throw Error("made by a newer openplace (format_version " + std::to_string(version) + ")");
+    if (version > 3) throw Error("made by a newer openplace (format_version " + std::to_string(version) + ")");
     const json& enc = doc.at("encoder");
     c.encoder = {enc.value("name", ""), enc.at("identity").get<std::string>(), JsonIntegerOr<int>(enc, "dimension", 0),
                  enc.value("logit_scale", 1.0), enc.value("options", json::object())};
@@ -298,17 +306,30 @@ Calibration ReadCalibration(const std::filesystem::path& path) {
       Require(c.type_texts.type.size() == size_t(c.type_texts.rows.rows()), "one type per type text");
       c.type_texts.instruction.assign(c.type_texts.type.size(), -1);
     }
+    // Format 2 holds one kind of set, the file's `randomized` one; its CP tables serve both.
+    SetCalibration& main = version >= 3 || !c.options.randomized ? c.conservative : c.randomized;
     for (const Coverage coverage : {Coverage::kAny, Coverage::kAll}) {
       const json& j = doc.at(CoverageName(coverage));
-      CoverageCalibration& cc = coverage == Coverage::kAny ? c.any : c.all;
+      CoverageCalibration& cc = coverage == Coverage::kAny ? main.any : main.all;
       cc.acp = MethodFromJson(j.at("acp"));
       cc.raps = MethodFromJson(j.at("raps"));
-      cc.cp = MethodFromJson(j.at("cp"));
-      for (const MethodCalibration* m : {&cc.acp, &cc.raps, &cc.cp}) {
+      CoverageCalibration& cp = coverage == Coverage::kAny ? c.conservative.any : c.conservative.all;
+      cp.cp = MethodFromJson(j.at("cp"));
+      std::vector<const MethodCalibration*> read = {&cc.acp, &cc.raps, &cp.cp};
+      if (version >= 3) {
+        const json& r = doc.at("randomized_sets").at(CoverageName(coverage));
+        CoverageCalibration& rc = coverage == Coverage::kAny ? c.randomized.any : c.randomized.all;
+        rc.acp = MethodFromJson(r.at("acp"));
+        rc.raps = MethodFromJson(r.at("raps"));
+        read.push_back(&rc.acp);
+        read.push_back(&rc.raps);
+      }
+      for (const MethodCalibration* m : read) {
         if (int(m->scores.size()) != c.calibration_samples)
           throw Error("the calibration scores do not match the sample count");
       }
     }
+    if (version < 3) (c.options.randomized ? c.conservative : c.randomized).present = false;
     c.sources = doc.value("sources", std::vector<std::string>{});
   } catch (const FileError&) {
     throw;
@@ -321,7 +342,6 @@ Calibration ReadCalibration(const std::filesystem::path& path) {
 std::string CalibrationName(const BuildingMap& map) {
   return map.encoder.name + (map.Typing() == "shape" ? "-shape" : "");
 }
-
 
 void CheckCalibrationFits(const Calibration& c, const BuildingMap& map, const std::string& path) {
   if (c.encoder.identity != map.encoder.identity) {

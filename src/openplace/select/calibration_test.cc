@@ -10,8 +10,11 @@
 #include <cmath>
 #include <sstream>
 
+#include <nlohmann/json.hpp>
+
 #include "openplace/testing/samples.h"
 #include "openplace/testing/test_util.h"
+#include "openplace/util/atomic_file.h"
 #include "openplace/util/error.h"
 #include "openplace/util/random.h"
 
@@ -147,13 +150,14 @@ TEST(Calibration, SplitsDisjointlyAndRoundTripsThroughJson) {
       EXPECT_LE(m.alpha_star, 0.3 + 1e-9);
     }
   }
-  EXPECT_GE(c.all.cp.table.front().set_size, c.all.cp.table.back().set_size);
+  EXPECT_GE(c.conservative.all.cp.table.front().set_size, c.conservative.all.cp.table.back().set_size);
   // The validation and calibration buildings are disjoint.
   const std::vector<bool> validation = ValidationBuildings(8, 0.3, 1);
   EXPECT_EQ(std::count(validation.begin(), validation.end(), true), 2);
   // Another seed, another split.
   options.seed = 2;
-  EXPECT_NE(Calibrate(set, {"test", "test/identity", 16, 20.0, {}}, options).any.acp.scores, c.any.acp.scores);
+  EXPECT_NE(Calibrate(set, {"test", "test/identity", 16, 20.0, {}}, options).conservative.any.acp.scores,
+            c.conservative.any.acp.scores);
 
   const auto path = testing_util::ScratchDir() / "calibration.json";
   WriteCalibration(path, c);
@@ -161,12 +165,12 @@ TEST(Calibration, SplitsDisjointlyAndRoundTripsThroughJson) {
   EXPECT_EQ(back.encoder.identity, "test/identity");
   EXPECT_EQ(back.calibration_samples, c.calibration_samples);
   for (const double alpha : {0.05, 0.1, 0.37}) {
-    EXPECT_NEAR(back.any.acp.QHat(alpha), c.any.acp.QHat(alpha), 1e-9);
-    EXPECT_NEAR(back.all.raps.QHat(alpha), c.all.raps.QHat(alpha), 1e-9);
+    EXPECT_NEAR(back.conservative.any.acp.QHat(alpha), c.conservative.any.acp.QHat(alpha), 1e-9);
+    EXPECT_NEAR(back.conservative.all.raps.QHat(alpha), c.conservative.all.raps.QHat(alpha), 1e-9);
   }
-  EXPECT_NEAR(back.all.cp.alpha_star, c.all.cp.alpha_star, 1e-12);
-  EXPECT_EQ(back.any.raps.raps.k_reg, c.any.raps.raps.k_reg);
-  EXPECT_DOUBLE_EQ(back.any.raps.raps.lambda, c.any.raps.raps.lambda);
+  EXPECT_NEAR(back.conservative.all.cp.alpha_star, c.conservative.all.cp.alpha_star, 1e-12);
+  EXPECT_EQ(back.conservative.any.raps.raps.k_reg, c.conservative.any.raps.raps.k_reg);
+  EXPECT_DOUBLE_EQ(back.conservative.any.raps.raps.lambda, c.conservative.any.raps.raps.lambda);
   testing_util::WriteBytes(path, "{\"format\": \"openplace-calibration\"}");
   testing_util::ExpectFileError([&] { ReadCalibration(path); }, "bad calibration file");
 }
@@ -176,8 +180,8 @@ TEST(Calibration, QueriesSayWhenTheCalibrationIsTooSmall) {
   Calibration small;
   small.encoder = f.map.encoder;
   small.calibration_samples = 5;
-  small.any.acp.scores = {0.5, 0.6, 0.7, 0.8, 0.9};
-  small.any.acp.alpha_star = 0.5;
+  small.conservative.any.acp.scores = {0.5, 0.6, 0.7, 0.8, 0.9};
+  small.conservative.any.acp.alpha_star = 0.5;
   small.scoring.direct_scale = 20;
   Eigen::VectorXf text = Eigen::VectorXf::Zero(16);
   text[3] = 1;
@@ -198,6 +202,86 @@ TEST(Calibration, QueriesSayWhenTheCalibrationIsTooSmall) {
   EXPECT_NE(blank.guarantee.find("uniform"), std::string::npos);
   options.method = ConformalMethod::kCp;
   EXPECT_THROW(QueryEmbedded(f.map, nullptr, "cook", text, TypeTexts(), options), Error);
+}
+
+TEST(Calibration, RandomisedSetsHaveTheirOwnTables) {
+  const SampleSet set = testing_util::KnownModelSamples(400, 50, 6, 3);
+  const Calibration c = Calibrate(set, {"test", "test/identity", 16, 20.0, {}}, CalibrationOptions{});
+  ASSERT_TRUE(c.conservative.present && c.randomized.present);
+  for (const Coverage coverage : {Coverage::kAny, Coverage::kAll}) {
+    for (const ConformalMethod method : {ConformalMethod::kAcp, ConformalMethod::kRaps}) {
+      const MethodCalibration& kept = c.For(method, coverage, false);
+      const MethodCalibration& randomized = c.For(method, coverage, true);
+      ASSERT_EQ(randomized.scores.size(), kept.scores.size());
+      // s_{k-1} + u f(k) <= s_k sample by sample, so with the same penalty every
+      // order statistic is at most the conservative one; u < 1 makes most smaller.
+      if (method == ConformalMethod::kAcp) {
+        int smaller = 0;
+        for (size_t i = 0; i < kept.scores.size(); ++i) {
+          EXPECT_LE(randomized.scores[i], kept.scores[i] + 1e-12);
+          smaller += randomized.scores[i] < kept.scores[i] - 1e-9 ? 1 : 0;
+        }
+        EXPECT_GT(smaller, int(kept.scores.size()) / 2);
+      }
+      // Each kind's validation coverage is about 1 - alpha at alpha = 0.1 (100 validation samples).
+      EXPECT_GE(randomized.Row(0.1)->coverage, 0.8);
+      EXPECT_GE(kept.Row(0.1)->coverage, randomized.Row(0.1)->coverage - 1e-12);
+    }
+    // CP has no u: one table for both kinds.
+    EXPECT_EQ(&c.For(ConformalMethod::kCp, coverage, true), &c.For(ConformalMethod::kCp, coverage, false));
+  }
+
+  // A query takes the table of the set it makes: the calibration's kind by default.
+  const Fixture f = MakeFixture(5, {"kitchen"});
+  Calibration small;
+  small.encoder = f.map.encoder;
+  small.calibration_samples = 5;
+  small.scoring.direct_scale = 20;
+  small.conservative.any.acp.scores = {0.5, 0.6, 0.7, 0.8, 0.9};
+  small.randomized.any.acp.scores = {0.1, 0.2, 0.3, 0.4, 0.5};
+  Eigen::VectorXf text = Eigen::VectorXf::Zero(16);
+  text[3] = 1;
+  QueryOptions options;
+  options.alpha = 0.5;  // the third of five
+  EXPECT_DOUBLE_EQ(QueryEmbedded(f.map, &small, "cook", text, TypeTexts(), options).q_hat, 0.7);
+  options.randomized = true;
+  const QueryResult r = QueryEmbedded(f.map, &small, "cook", text, TypeTexts(), options);
+  EXPECT_TRUE(r.randomized);
+  EXPECT_DOUBLE_EQ(r.q_hat, 0.3);
+  small.options.randomized = true;
+  options.randomized.reset();
+  EXPECT_DOUBLE_EQ(QueryEmbedded(f.map, &small, "cook", text, TypeTexts(), options).q_hat, 0.3);
+  options.randomized = false;
+  EXPECT_DOUBLE_EQ(QueryEmbedded(f.map, &small, "cook", text, TypeTexts(), options).q_hat, 0.7);
+}
+
+TEST(Calibration, AnOlderFileServesOnlyTheKindOfSetItWasMadeFor) {
+  const SampleSet set = testing_util::KnownModelSamples(400, 50, 6, 3);
+  CalibrationOptions options;
+  options.randomized = true;
+  const Calibration c = Calibrate(set, {"test", "test/identity", 16, 20.0, {}}, options);
+  const auto path = testing_util::ScratchDir() / "calibration-v2.json";
+  WriteCalibration(path, c);
+  const Calibration v3 = ReadCalibration(path);  // the numbers as the file holds them
+  // Format 2 held one kind of set, the file's "randomized" one, in "any" and "all".
+  nlohmann::json doc = nlohmann::json::parse(ReadFileToString(path));
+  doc["format_version"] = 2;
+  doc["any"]["acp"] = doc["randomized_sets"]["any"]["acp"];
+  doc["any"]["raps"] = doc["randomized_sets"]["any"]["raps"];
+  doc["all"]["acp"] = doc["randomized_sets"]["all"]["acp"];
+  doc["all"]["raps"] = doc["randomized_sets"]["all"]["raps"];
+  doc.erase("randomized_sets");
+  testing_util::WriteBytes(path, doc.dump());
+  const Calibration back = ReadCalibration(path);
+  EXPECT_FALSE(back.conservative.present);
+  ASSERT_TRUE(back.randomized.present);
+  EXPECT_EQ(back.For(ConformalMethod::kAcp, Coverage::kAny, true).scores,
+            v3.For(ConformalMethod::kAcp, Coverage::kAny, true).scores);
+  EXPECT_EQ(back.For(ConformalMethod::kCp, Coverage::kAll, false).scores,
+            v3.For(ConformalMethod::kCp, Coverage::kAll, false).scores);
+  EXPECT_THROW(back.For(ConformalMethod::kRaps, Coverage::kAny, false), Error);
+  // Writing it again would claim tables it does not have.
+  EXPECT_THROW(WriteCalibration(path, back), Error);
 }
 
 TEST(Calibration, TheShippedLexicalCalibrationFitsTodaysEncoder) {
