@@ -67,11 +67,12 @@ def main():
     op = os.path.join(ROOT, args.build, "openplace")
     os.makedirs(args.work, exist_ok=True)
     print("| set | rooms typed from | coverage | sets | top-1 right | ACP a* / cov / size (% rooms) | RAPS a* / cov / size | "
-          "CP a* / cov / size | ACP 0.1 cov / size | RAPS 0.1 | CP 0.1 | RmIoU ACP / RAPS / CP / top-1 |")
-    print("|" + "---|" * 12)
+          "CP a* / cov / size | ACP 0.1 cov / size | RAPS 0.1 | CP 0.1 | RmIoU ACP / RAPS / CP / top-1 | "
+          "empty sets ACP / RAPS at a* |")
+    print("|" + "---|" * 13)
     for name in args.sets:
         if name != "synthetic" and not os.path.isdir(SHARED):
-            print(f"| {name} | skipped: {SHARED} is absent |" + " |" * 10)
+            print(f"| {name} | skipped: {SHARED} is absent |" + " |" * 11)
             continue
         scans = scans_of(op, args.work, name, args.plans)
         for kind, extra, suffix in (("views+shape", [], ""), ("shape", ["--ignore-labels"], "-shape")):
@@ -100,7 +101,8 @@ def main():
                       f"{j['top1_right_type']:.3f} | "
                       f"{star('acp')} | {star('raps')} | {star('cp')} | {ten('acp')} | {ten('raps')} | {ten('cp')} | "
                       f"{m['acp']['rmiou']:.3f} / {m['raps']['rmiou']:.3f} / {m['cp']['rmiou']:.3f} / "
-                      f"{m['top1']['rmiou']:.3f} |", flush=True)
+                      f"{m['top1']['rmiou']:.3f} | {100 * m['acp']['empty_share']:.0f} % / "
+                      f"{100 * m['raps']['empty_share']:.0f} % |", flush=True)
     return 0
 
 

@@ -173,6 +173,7 @@ nlohmann::ordered_json StatsJson(const SetStats& m) {
   return {{"rmiou", m.rmiou},
           {"coverage", m.coverage},
           {"pooled_coverage", m.pooled_coverage},
+          {"empty_share", m.empty_share},
           {"set_size", m.set_size},
           {"set_fraction", m.set_fraction}};
 }

@@ -24,8 +24,12 @@ SetEvaluation EvaluateSets(const SampleSet& set, size_t instructions, ConformalM
     m.set_fraction += double(chosen.size()) / double(std::max<size_t>(1, s.scores.size()));
     ++e.samples[size_t(s.instruction)];
     e.mean.pooled_coverage += covered ? 1 : 0;
+    e.mean.empty_share += chosen.empty() ? 1 : 0;
   }
-  if (!set.samples.empty()) e.mean.pooled_coverage /= double(set.samples.size());
+  if (!set.samples.empty()) {
+    e.mean.pooled_coverage /= double(set.samples.size());
+    e.mean.empty_share /= double(set.samples.size());
+  }
   int counted = 0;
   for (size_t q = 0; q < instructions; ++q) {
     if (e.samples[q] == 0) continue;

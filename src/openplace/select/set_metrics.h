@@ -16,6 +16,7 @@ struct SetStats {
   double set_size = 0;         // mean |C|
   double set_fraction = 0;     // mean |C| / rooms of the building
   double pooled_coverage = 0;  // over all pairs at once (only in SetEvaluation::mean): what the guarantee is about
+  double empty_share = 0;      // share of all pairs whose set is empty (only in SetEvaluation::mean; randomised sets)
 };
 
 struct SetEvaluation {

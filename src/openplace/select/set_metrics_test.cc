@@ -47,6 +47,10 @@ TEST(SetMetrics, ConformalSetsByHand) {
   EXPECT_DOUBLE_EQ(cp.per_instruction[0].set_size, 2);
   EXPECT_DOUBLE_EQ(cp.per_instruction[1].set_size, 1);
   EXPECT_DOUBLE_EQ(cp.mean.pooled_coverage, 2.0 / 3);
+  EXPECT_DOUBLE_EQ(cp.mean.empty_share, 0);
+  // CP at q_hat 0.35 keeps f >= 0.65: {}, {}, {1}: two of three sets are empty.
+  EXPECT_DOUBLE_EQ(
+      EvaluateSets(Samples(), 3, ConformalMethod::kCp, 0.35, {}, Coverage::kAny, false, 1).mean.empty_share, 2.0 / 3);
   // ACP at q_hat 0.85: the prefix up to and including the first room whose
   // cumulative score passes it: {0, 1} (0.6, 0.9), {0, 1} (0.5, 1.0), {1, 0} (0.7, 0.9).
   const SetEvaluation acp = EvaluateSets(Samples(), 3, ConformalMethod::kAcp, 0.85, {}, Coverage::kAny, false, 1);
