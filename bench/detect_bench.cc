@@ -81,6 +81,8 @@ void SetOption(const std::string& kv) {
     o.specificity_weighting = v != 0;
   else if (k == "view_share_exponent")
     o.view_share_exponent = v;
+  else if (k == "structural_weight")
+    o.structural_weight = v;
   else if (k == "logit_scale")
     o.logit_scale = v;
   else if (k == "center_rooms")

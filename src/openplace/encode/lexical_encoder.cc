@@ -105,6 +105,7 @@ void LexicalEncoderOptions::Check() const {
   Require(view_share_exponent > 0 && view_share_exponent <= 4,
           "lexical encoder: view_share_exponent must be in (0, 4]");
   Require(logit_scale > 0 && logit_scale <= 1000, "lexical encoder: logit_scale must be in (0, 1000]");
+  Require(structural_weight >= 0 && structural_weight <= 1, "lexical encoder: structural_weight must be in [0, 1]");
   for (const auto& [name, value] :
        {std::pair{"representation", representation}, {"view_representation", view_representation}}) {
     Require(value == "pagerank" || value == "concepts",
@@ -148,6 +149,11 @@ nlohmann::json LexicalEncoder::Options() const {
                             {"frequency_weighting", options_.frequency_weighting},
                             {"view_share_exponent", options_.view_share_exponent},
                             {"logit_scale", options_.logit_scale}};
+  // Named only when it changes the vectors, so the default identity stays that of earlier maps.
+  if (options_.structural_weight != 1.0) {
+    options["structural_weight"] = options_.structural_weight;
+    options["structural_classes"] = options_.structural_classes;
+  }
   const auto uses = [&](const char* representation) {
     return options_.representation == representation || options_.view_representation == representation;
   };
@@ -642,6 +648,16 @@ EmbeddingMatrix LexicalEncoder::EncodeViewTexts(const std::vector<std::string>& 
   return out;
 }
 
+bool LexicalEncoder::IsStructural(const std::string& class_name) const {
+  if (options_.structural_weight == 1.0) return false;
+  std::string lower = class_name;
+  std::transform(lower.begin(), lower.end(), lower.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+  for (const auto& s : options_.structural_classes) {
+    if (lower == s) return true;
+  }
+  return false;
+}
+
 EmbeddingMatrix LexicalEncoder::EncodeViews(const std::vector<const View*>& views) const {
   EmbeddingMatrix out = EmbeddingMatrix::Zero(Eigen::Index(views.size()), options_.dimension);
   ParallelFor(views.size(), DefaultThreadCount(), [&](size_t i) {
@@ -659,8 +675,10 @@ EmbeddingMatrix LexicalEncoder::EncodeViews(const std::vector<const View*>& view
       const auto name = view.class_names->find(label);
       if (name == view.class_names->end()) continue;
       const double share = double(count) / double(total);
+      const double weight = IsStructural(name->second) ? options_.structural_weight : 1.0;
+      if (weight == 0) continue;
       Accumulate(*CachedPhrase(name->second, options_.view_representation),
-                 std::pow(share, options_.view_share_exponent), out.row(Eigen::Index(i)).data());
+                 weight * std::pow(share, options_.view_share_exponent), out.row(Eigen::Index(i)).data());
     }
   });
   NormalizeRows(out);

@@ -66,7 +66,17 @@ struct LexicalEncoderOptions {
   bool frequency_weighting = true;    // weight a word by 1 / log2(2 + its tag count): "need" < "toilet"
   bool specificity_weighting = true;  // weight a concept by 1 / (1 + ln(1 + its hyponym count)): "room" < "kitchen"
   double view_share_exponent = 1.0;   // a class's weight in a view is (pixel share)^exponent
-  double logit_scale = 40;            // default softmax temperature over rooms
+  // The weight of the building's own surfaces in a view against its contents:
+  // every room shows walls, floor and ceiling (three quarters of a view's
+  // pixels), which say nothing about its type. Classes named in
+  // `structural_classes` (any case) count `structural_weight` times their share.
+  // 0.3 (against 1, 0.1 and 0): zero-shot room types on 12 synthetic
+  // buildings 0.567 -> 0.593; held out, with the calibration refitted, room
+  // types 0.807 -> 0.871 (synthetic) and instruction top-1 0.719 -> 0.729,
+  // 0.707 -> 0.747 (R2V), 0.682 -> 0.746 (CubiCasa), docs/DETECTION.md.
+  double structural_weight = 0.3;
+  std::vector<std::string> structural_classes = {"wall", "floor", "ceiling", "door", "door frame", "window", "unknown"};
+  double logit_scale = 40;  // default softmax temperature over rooms
   void Check() const;
 };
 
@@ -132,7 +142,8 @@ class LexicalEncoder final : public Encoder {
   void ToRatio(std::vector<float>& rank) const;
   // Each lemma's walk as PR / PR_global, from the walk cache or walked now.
   std::vector<std::shared_ptr<const std::vector<float>>> LemmaWalks(const std::vector<LemmaTeleport>& lemmas) const;
-  const WordNetGraph& Graph() const;  // read from the cache or built on first use (about 1.5 s)
+  bool IsStructural(const std::string& class_name) const;  // one of structural_classes (any case)
+  const WordNetGraph& Graph() const;                       // read from the cache or built on first use (about 1.5 s)
   std::shared_ptr<const SparseVector> CachedPhrase(const std::string& text, const std::string& representation) const;
   void Accumulate(const SparseVector& sparse, double weight, float* dense) const;
   // "lemma.pos" names of the first `count` (synset key, weight) pairs.

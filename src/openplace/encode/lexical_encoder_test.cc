@@ -238,6 +238,35 @@ TEST(LexicalEncoder, InstructionsReachTheirRoomTypeThroughTheWordNetWalk) {
   EXPECT_LT(a.row(0).dot(b.row(0)), 0.99);
 }
 
+TEST(LexicalEncoder, TheBuildingsOwnSurfacesCountLessThanWhatARoomHolds) {
+  if (!HaveWordNet()) GTEST_SKIP() << "no WordNet";
+  LexicalEncoderOptions plain;
+  plain.structural_weight = 1;
+  LexicalEncoderOptions none;
+  none.structural_weight = 0;
+  const LexicalEncoder full(plain), without(none);
+  const LexicalEncoder& shipped = Encoder();
+  EXPECT_DOUBLE_EQ(LexicalEncoderOptions{}.structural_weight, 0.3);
+  const View bedroom = LabelledView({{"Wall", 50}, {"floor", 20}, {"ceiling", 10}, {"bed", 20}});
+  const View bed = LabelledView({{"bed", 100}});
+  const View bare = LabelledView({{"wall", 70}, {"floor", 30}});
+  const auto cosine = [](const LexicalEncoder& e, const View& a, const View& b) {
+    const EmbeddingMatrix m = e.EncodeViews({&a, &b});
+    return double(m.row(0).dot(m.row(1)));
+  };
+  // The bed weighs more against the walls, floor and ceiling (any case) at 0.3 than at 1; at 0 it is all there is.
+  EXPECT_GT(cosine(shipped, bedroom, bed), cosine(full, bedroom, bed) + 0.05);
+  EXPECT_NEAR(cosine(without, bedroom, bed), 1.0, 1e-5);
+  // A view of surfaces alone points the same way at any weight above 0 (rows are unit length).
+  const EmbeddingMatrix a = shipped.EncodeViews({&bare}), b = full.EncodeViews({&bare});
+  EXPECT_NEAR(a.row(0).dot(b.row(0)), 1.0, 1e-5);
+  EXPECT_EQ(without.EncodeViews({&bare}).row(0).squaredNorm(), 0.0f);
+  // The weight is part of the identity only when it changes the vectors.
+  EXPECT_NE(full.Identity(), shipped.Identity());
+  EXPECT_FALSE(full.Options().contains("structural_weight"));
+  EXPECT_EQ(shipped.Options().at("structural_weight"), 0.3);
+}
+
 TEST(LexicalEncoder, AViewWithoutLabelsIsAZeroVector) {
   if (!HaveWordNet()) GTEST_SKIP() << "no WordNet";
   View unlabelled;
