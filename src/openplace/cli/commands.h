@@ -157,6 +157,10 @@ struct QueryCommandOptions {
   QueryOptions query;
   bool json = false;
 };
+// --randomized / --conservative (one or the other): the kind of ACP and RAPS
+// set. The function gives std::nullopt when neither was given (the
+// calibration's kind).
+std::function<std::optional<bool>()> AddSetKindFlags(CLI::App& app);
 int RunQuery(const QueryCommandOptions& options, const GlobalFlags& flags, std::ostream& out);
 Runner RegisterQuery(CLI::App& app, const GlobalFlags& flags);
 

@@ -406,15 +406,11 @@ Runner RegisterEval(CLI::App& app, const GlobalFlags& flags) {
       ->capture_default_str();
   sel->add_option("--out", select->out, "Directory for alpha_sweep.csv and alpha_sweep.png (default eval-select)");
   sel->add_option("--wordnet", select->wordnet_dir, "WordNet directory (lexical encoder)");
-  auto select_randomized = std::make_shared<bool>(false), select_conservative = std::make_shared<bool>(false);
-  sel->add_flag("--randomized", *select_randomized, "Randomised ACP and RAPS sets (default: the calibration's kind)");
-  sel->add_flag("--conservative", *select_conservative,
-                "Conservative ACP and RAPS sets (default: the calibration's kind)")
-      ->excludes("--randomized");
+  const auto select_set_kind = AddSetKindFlags(*sel);
   sel->add_flag("--json", select->json_only, "Print only the JSON object");
   sel->fallthrough();
-  return [options, classify, classify_calibration, cls, select, select_alpha, select_coverage, select_randomized,
-          select_conservative, sel, &flags]() {
+  return [options, classify, classify_calibration, cls, select, select_alpha, select_coverage, select_set_kind, sel,
+          &flags]() {
     if (cls->parsed()) {
       EvalClassifyOptions o = *classify;
       if (!classify_calibration->empty()) o.calibration = *classify_calibration;
@@ -424,7 +420,7 @@ Runner RegisterEval(CLI::App& app, const GlobalFlags& flags) {
       EvalSelectOptions o = *select;
       if (*select_alpha != 0) o.alpha = *select_alpha;
       if (!select_coverage->empty()) o.coverage = ParseCoverage(*select_coverage);
-      if (*select_randomized || *select_conservative) o.randomized = *select_randomized;
+      o.randomized = select_set_kind();
       return RunEvalSelect(o, flags, std::cout);
     }
     return RunEvalSegment(*options, flags, std::cout);

@@ -221,6 +221,21 @@ int RunQuery(const QueryCommandOptions& options, const GlobalFlags& flags, std::
   return 0;
 }
 
+std::function<std::optional<bool>()> AddSetKindFlags(CLI::App& app) {
+  auto randomized = std::make_shared<bool>(false), conservative = std::make_shared<bool>(false);
+  app.add_flag("--randomized", *randomized,
+               "Randomised ACP and RAPS sets: smaller, with coverage exact rather than at least, and possibly empty "
+               "(default: the calibration's kind of set)");
+  app.add_flag("--conservative", *conservative,
+               "Conservative ACP and RAPS sets: they keep the room that crosses the threshold and are never empty (the "
+               "shipped calibrations' default)")
+      ->excludes("--randomized");
+  return [randomized, conservative]() -> std::optional<bool> {
+    if (!*randomized && !*conservative) return std::nullopt;
+    return *randomized;
+  };
+}
+
 Runner RegisterQuery(CLI::App& app, const GlobalFlags& flags) {
   auto options = std::make_shared<QueryCommandOptions>();
   auto method = std::make_shared<std::string>("acp");
@@ -241,20 +256,13 @@ Runner RegisterQuery(CLI::App& app, const GlobalFlags& flags) {
                  "calibration.json (default: the one shipped for how the map was built)");
   app.add_option("--model", options->model,
                  "CLIP model directory or fetched repo id, instead of the one stored in the map");
-  auto randomized = std::make_shared<bool>(false), conservative = std::make_shared<bool>(false);
-  app.add_flag("--randomized", *randomized,
-               "Randomised ACP or RAPS set: smaller, with coverage exact rather than at least, and possibly empty "
-               "(default: the calibration's kind of set)");
-  app.add_flag("--conservative", *conservative,
-               "Conservative ACP or RAPS set: it keeps the room that crosses the threshold and is never empty (the "
-               "shipped calibrations' default)")
-      ->excludes("--randomized");
+  const auto set_kind = AddSetKindFlags(app);
   app.add_option("--seed", options->query.seed, "Seed of the randomised set")->capture_default_str();
   app.add_option("--wordnet", options->wordnet_dir, "WordNet directory (lexical encoder)");
   app.add_flag("--json", options->json, "Print one JSON object");
-  return [options, method, coverage, alpha, calibration, randomized, conservative, &flags]() {
+  return [options, method, coverage, alpha, calibration, set_kind, &flags]() {
     QueryCommandOptions o = *options;
-    if (*randomized || *conservative) o.query.randomized = *randomized;
+    o.query.randomized = set_kind();
     o.query.method = ParseConformalMethod(*method);
     o.query.coverage = ParseCoverage(*coverage);
     if (*alpha == "best") {
