@@ -47,6 +47,7 @@ BuildingMap BuildFromInput(const BuildCommandOptions& options, std::optional<Poi
   }
   BuildOptions build = options.build;
   UseShippedRegionNet(build.segment);
+  UseCatalogueRoomContents(build.segment);
   const bool map_input = !cloud && IsMapInput(options.input);
   const std::string input_name = cloud ? std::string("the given cloud") : options.input.string();
   OccupancyMap occupancy;

@@ -234,6 +234,7 @@ struct EmbedCommandOptions {
   EncoderSpec encoder;
   std::vector<std::string> texts;
   std::vector<std::filesystem::path> images;
+  bool as_view_classes = false;  // texts as class names a view shows (Encoder::EncodeViewTexts)
 };
 int RunEmbed(const EmbedCommandOptions& options, const GlobalFlags& flags, std::ostream& out);
 Runner RegisterEmbed(CLI::App& app, const GlobalFlags& flags);

@@ -10,10 +10,11 @@ namespace openplace::cli {
 int RunEmbed(const EmbedCommandOptions& options, const GlobalFlags& flags, std::ostream& out) {
   Require(!options.texts.empty() || !options.images.empty(), "embed: give --text or --image inputs");
   Require(options.texts.empty() || options.images.empty(), "embed: give either texts or images, not both");
+  Require(!options.as_view_classes || !options.texts.empty(), "embed: --as-view-classes needs --text inputs");
   const std::unique_ptr<Encoder> encoder = MakeEncoder(ResolveModel(options.encoder));
   EmbeddingMatrix vectors;
   if (!options.texts.empty()) {
-    vectors = encoder->EncodeTexts(options.texts);
+    vectors = options.as_view_classes ? encoder->EncodeViewTexts(options.texts) : encoder->EncodeTexts(options.texts);
   } else {
     // An image is a view with pixels and no labels: encoders that read labels (lexical) give zero vectors.
     std::vector<View> views(options.images.size());
@@ -46,6 +47,9 @@ Runner RegisterEmbed(CLI::App& app, const GlobalFlags& flags) {
   app.add_option("--model", options->encoder.model, "Model directory (clip)");
   app.add_option("--wordnet", options->encoder.wordnet_dir, "WordNet directory (lexical)");
   app.add_option("--text", options->texts, "Texts to embed")->expected(1, -1);
+  app.add_flag("--as-view-classes", options->as_view_classes,
+               "Embed each text as the class name of what a view shows, the way views are embedded (lexical: a bag "
+               "of concepts), rather than as an instruction");
   app.add_option("--image", options->images, "PNG images to embed")->expected(1, -1)->check(CLI::ExistingFile);
   return [options, &flags]() { return RunEmbed(*options, flags, std::cout); };
 }

@@ -63,12 +63,20 @@ void AddDetectorOptions(CLI::App& app, SegmentOptions& options) {
   app.add_flag_function(
       "--no-fused-extent", [&options](int64_t) { options.learned.fused_extent = false; },
       "fused: keep the geometric detector's room extents (do not grow rooms into what the network reads as inside)");
+  app.add_flag_function(
+      "--no-open-plan-split", [&options](int64_t) { options.open_plan.enabled = false; },
+      "Labelled clouds: keep open-plan regions whole (by default a region whose labelled objects look like a "
+      "kitchen on one side and a dining or living room on the other is split between them)");
+  app.add_option("--open-plan-gain", options.open_plan.min_gain_nats,
+                 "Labelled clouds: the log-likelihood gain (nats) an open-plan split must bring")
+      ->capture_default_str();
 }
 
 int RunSegment(const SegmentCommandOptions& options, const GlobalFlags& flags, std::ostream& out) {
   const auto start = std::chrono::steady_clock::now();
   SegmentOptions seg_options = options.segment;
   UseShippedRegionNet(seg_options);
+  UseCatalogueRoomContents(seg_options);
   ProgressPrinter progress(flags);
   seg_options.progress = progress.Callback();
   Segmentation seg;

@@ -2,6 +2,9 @@
 
 #include <cstdlib>
 
+#include "openplace/io/room_types.h"
+#include "openplace/synth/catalogue.h"
+
 namespace openplace::cli {
 
 std::vector<std::filesystem::path> DataRoots() {
@@ -45,6 +48,31 @@ std::optional<std::filesystem::path> ShippedRegionNet() {
 void UseShippedRegionNet(SegmentOptions& options) {
   if (!options.region_model.empty() || options.detector_kind == DetectorKind::kGeometric) return;
   if (const auto path = ShippedRegionNet()) options.region_model = path->string();
+}
+
+RoomContents CatalogueRoomContents() {
+  RoomContents contents;
+  for (const std::string& type : RoomTypes()) {
+    const auto& rules = synth::FurnitureRules(type);
+    auto& counts = contents.expected_count[type];
+    for (const synth::FurnitureRule& rule : rules) {
+      double expected = rule.probability * 0.5 * (rule.min_count + rule.max_count);
+      if (!rule.group_with.empty()) {
+        for (const synth::FurnitureRule& other : rules) {
+          if (other.category == rule.group_with) {
+            expected *= other.probability;
+            break;
+          }
+        }
+      }
+      counts[rule.category] += expected;
+    }
+  }
+  return contents;
+}
+
+void UseCatalogueRoomContents(SegmentOptions& options) {
+  if (options.open_plan.enabled && options.room_contents.empty()) options.room_contents = CatalogueRoomContents();
 }
 
 }  // namespace openplace::cli

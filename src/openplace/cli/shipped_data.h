@@ -28,5 +28,12 @@ std::optional<std::filesystem::path> ShippedRegionNet();
 // Gives options that may use the region network (detector kinds other than
 // geometric) the shipped one when none is given.
 void UseShippedRegionNet(SegmentOptions& options);
+// What rooms of each type hold in the furniture catalogue (synth/catalogue.json):
+// per type, the expected count of each object class (the chance of the first
+// one times the mean count, times the chance of the object it is grouped with).
+RoomContents CatalogueRoomContents();
+// Gives options that split open-plan regions (open_plan.enabled) the
+// catalogue's room contents when none are given.
+void UseCatalogueRoomContents(SegmentOptions& options);
 
 }  // namespace openplace::cli

@@ -37,6 +37,7 @@ void SegmentOptions::Check() const {
   floors.Check();
   detector.Check();
   learned.Check();
+  open_plan.Check();
   Require(polygon_tolerance_m >= 0 && polygon_tolerance_m < 1, "polygon tolerance must be in [0, 1) m");
   Require(map_door_contrast_m >= 0, "map door contrast must be non-negative");
   Require(map_wall_gap_m >= 0 && map_wall_gap_m <= 5, "map wall gap must be in [0, 5] m");
@@ -166,6 +167,13 @@ Segmentation SegmentPointCloud(const PointCloud& input, const SegmentOptions& op
                           {"slices_nearest_kept", floor.maps.slices_nearest_kept},
                           {"wall_points_per_m2", std::round(floor.maps.wall_points_per_m2)},
                           {"occupancy_keep", round3(floor.maps.occupancy_keep)}});
+    for (const OpenPlanSplit& split :
+         SplitOpenPlanRegions(cloud->positions, input, band, options.room_contents, options.open_plan, regions)) {
+      seg.notes.push_back("floor " + std::to_string(band.index) + ": an open-plan region split along " +
+                          (split.axis == 0 ? "x = " : "y = ") + ShortNumber(std::round(split.line_m * 100) / 100) +
+                          " m into a " + split.type_a + " part and a " + split.type_b + " part (what its " +
+                          std::to_string(split.objects_a + split.objects_b) + " labelled objects look like)");
+    }
     AddFloorRooms(seg, floor, regions, band.index, options, next_id);
     seg.floors.push_back(std::move(floor));
   }

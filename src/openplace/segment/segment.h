@@ -13,6 +13,7 @@
 #include "openplace/segment/floors.h"
 #include "openplace/segment/learned_detector.h"
 #include "openplace/segment/maps.h"
+#include "openplace/segment/open_plan.h"
 #include "openplace/segment/region_detector.h"
 #include "openplace/segment/sensor_frame.h"
 #include "openplace/util/logging.h"
@@ -38,6 +39,11 @@ struct SegmentOptions {
   // learned or fused is an Error.
   std::string region_model;
   LearnedDetectorOptions learned;
+  // Labelled clouds: open-plan regions split by what they hold (open_plan.h).
+  // Empty contents (the default) leave every region whole; the front ends
+  // fill in the furniture catalogue's.
+  RoomContents room_contents;
+  OpenPlanOptions open_plan;
   double polygon_tolerance_m = 0.05;  // Douglas-Peucker tolerance of room outlines
   // 2D maps replace detector.door_contrast_m with this: their walls are exact
   // (no closing, no scan noise), so a smaller widening beside a neck already
