@@ -84,6 +84,19 @@ void BindSegmentOptions(py::module_& m) {
       .field("fused_boundary", &L::fused_boundary, "fused: P(boundary) + P(door) at least this become walls")
       .field("fused_extent", &L::fused_extent, "fused: rooms grow into the cells with P(outside) low")
       .done();
+  OptionsBinder<OpenPlanOptions>(m, "OpenPlanOptions",
+                                 "Open-plan regions of labelled clouds split by what they hold (docs/SEGMENTATION.md, 3c).")
+      .field("enabled", &OpenPlanOptions::enabled, "False: regions stay whole (`--no-open-plan-split`)")
+      .field("types", &OpenPlanOptions::types, "types that share open-plan spaces; each side gets one")
+      .field("min_gain_nats", &OpenPlanOptions::min_gain_nats, "log-likelihood gain a split must bring")
+      .field("smoothing", &OpenPlanOptions::smoothing, "")
+      .field("min_part_area_m2", &OpenPlanOptions::min_part_area_m2, "")
+      .field("min_part_width_m", &OpenPlanOptions::min_part_width_m, "")
+      .field("min_height_m", &OpenPlanOptions::min_height_m, "")
+      .field("max_height_m", &OpenPlanOptions::max_height_m, "")
+      .field("min_object_points", &OpenPlanOptions::min_object_points, "")
+      .field("object_cell_m", &OpenPlanOptions::object_cell_m, "")
+      .done();
   OptionsBinder<SegmentOptions>(m, "SegmentOptions", "openplace segment.")
       .field("maps", &SegmentOptions::maps, "MapOptions")
       .field("floors", &SegmentOptions::floors, "FloorSplitOptions")
@@ -95,6 +108,7 @@ void BindSegmentOptions(py::module_& m) {
       .field("region_model", &SegmentOptions::region_model,
              "learned/fused: the network; empty: the shipped one (segment() fills it in)")
       .field("learned", &SegmentOptions::learned, "LearnedDetectorOptions")
+      .field("open_plan", &SegmentOptions::open_plan, "OpenPlanOptions (room contents: the furniture catalogue's)")
       .field("polygon_tolerance_m", &SegmentOptions::polygon_tolerance_m, "Douglas-Peucker tolerance of outlines")
       .field("map_door_contrast_m", &SegmentOptions::map_door_contrast_m, "2D maps: door_contrast_m")
       .field("map_wall_gap_m", &SegmentOptions::map_wall_gap_m, "2D maps: wall_gap_max_m")
@@ -206,6 +220,7 @@ void BindSegment(py::module_& m) {
         PythonProgress reporter(std::move(progress));
         SegmentOptions o = options;
         cli::UseShippedRegionNet(o);
+        cli::UseCatalogueRoomContents(o);
         o.progress = reporter.Callback();
         std::shared_ptr<const PointCloud> given;
         std::filesystem::path path;

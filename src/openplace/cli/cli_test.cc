@@ -284,8 +284,11 @@ TEST(Cli, SegmentThenEvalOnASyntheticBuilding) {
   const auto j = nlohmann::json::parse(eval.out);
   EXPECT_GE(j["overall"]["miou"].get<double>(), 0.5);
   EXPECT_EQ(j["overall"]["truth"].get<int>(), 6);
-  // The command uses the library's defaults: same rooms as SegmentPointCloud with SegmentOptions{}.
-  const Segmentation direct = SegmentPointCloud(ReadPointCloud(dir / "b" / "scan.ply"), SegmentOptions{});
+  // The command uses the library's defaults with the shipped data: same rooms as SegmentPointCloud.
+  SegmentOptions defaults;
+  cli::UseShippedRegionNet(defaults);
+  cli::UseCatalogueRoomContents(defaults);
+  const Segmentation direct = SegmentPointCloud(ReadPointCloud(dir / "b" / "scan.ply"), defaults);
   EXPECT_EQ(ReadLayout(dir / "s" / "rooms.json").rooms.size(), direct.layout.rooms.size());
   EXPECT_EQ(j["overall"]["predicted"].get<int>(), static_cast<int>(direct.layout.rooms.size()));
   // Bad input: a missing file and an absurd cell size are one-line errors.
@@ -328,6 +331,31 @@ TEST(Cli, ShippedDataIsFoundAndGivenToTheLibrary) {
   geometric.detector_kind = DetectorKind::kGeometric;
   cli::UseShippedRegionNet(geometric);
   EXPECT_TRUE(geometric.region_model.empty());
+  // The room contents of open-plan splits: the catalogue's expected counts.
+  cli::UseCatalogueRoomContents(o);
+  ASSERT_EQ(o.room_contents.expected_count.count("kitchen"), 1u);
+  EXPECT_DOUBLE_EQ(o.room_contents.expected_count.at("kitchen").at("stove"), 1.0);
+  EXPECT_GT(o.room_contents.expected_count.at("dining room").at("chair"), 4.0);
+  SegmentOptions off;
+  off.open_plan.enabled = false;
+  cli::UseCatalogueRoomContents(off);
+  EXPECT_TRUE(off.room_contents.empty());
+}
+
+TEST(Cli, AnOpenPlanKitchenBecomesTwoRoomsUnlessAskedNotTo) {
+  const fs::path dir = Scratch();
+  // Seed 603: an open-plan kitchen and dining room on the ground floor.
+  ASSERT_EQ(Openplace("synth --quiet --seed 603 --floors 2 --out " + (dir / "b").string()).code, 0);
+  const std::string scan = (dir / "b" / "scan.ply").string();
+  ASSERT_EQ(Openplace("segment --quiet " + scan + " --out " + (dir / "split").string()).code, 0);
+  ASSERT_EQ(Openplace("segment --quiet " + scan + " --no-open-plan-split --out " + (dir / "whole").string()).code, 0);
+  const BuildingLayout split = ReadLayout(dir / "split" / "rooms.json");
+  const BuildingLayout whole = ReadLayout(dir / "whole" / "rooms.json");
+  EXPECT_EQ(split.rooms.size(), whole.rooms.size() + 1);
+  const std::string notes = split.metadata.at("notes").dump();
+  EXPECT_NE(notes.find("open-plan region split along"), std::string::npos) << notes;
+  EXPECT_NE(notes.find("kitchen part"), std::string::npos) << notes;
+  EXPECT_EQ(whole.metadata.at("notes").dump().find("open-plan"), std::string::npos);
 }
 
 TEST(Cli, EachDetectorSegmentsAndRecordsItsName) {
