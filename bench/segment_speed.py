@@ -43,6 +43,8 @@ def main():
     parser.add_argument("--build", default="build")
     parser.add_argument("--sizes", default="1,3,10,30", help="millions of points")
     parser.add_argument("--workdir", default=None)
+    parser.add_argument("--segment-arg", action="append", default=[], metavar="ARG",
+                        help="extra argument of every `openplace segment` run (e.g. --segment-arg=--no-open-plan-split)")
     args = parser.parse_args()
     openplace = os.path.join(args.build, "openplace")
     work = args.workdir or tempfile.mkdtemp(prefix="openplace_segspeed_")
@@ -55,8 +57,8 @@ def main():
         if not os.path.exists(scan):
             subprocess.run([openplace, "synth", "--quiet", "--seed", "4", "--floors", "2", "--rooms-per-floor", "12",
                             "--points", str(n), "--out", scan_dir], check=True)
-        runs = [run_measured([openplace, "segment", "--quiet", scan, "--out", os.path.join(work, f"seg_{m}M")])
-                for _ in range(3)]
+        runs = [run_measured([openplace, "segment", "--quiet", scan, "--out", os.path.join(work, f"seg_{m}M"),
+                              *args.segment_arg]) for _ in range(3)]
         runs.sort()
         seconds, rss = runs[1]
         rows.append((n, seconds, rss))

@@ -99,8 +99,9 @@ std::vector<RegionCells> CountRegionCells(const LabelGrid& labels, int count) {
 // The objects of every region: points of a known class on the floor, grouped
 // by instance id, or without ids into connected cells of one class.
 std::vector<Object> FindObjects(const std::vector<Eigen::Vector3f>& positions, const PointCloud& labelled,
-                                const FloorBand& band, const std::vector<int>& class_of_label,
-                                const OpenPlanOptions& options, const LabelGrid& labels) {
+                                const std::vector<uint32_t>& candidates, const FloorBand& band,
+                                const std::vector<int>& class_of_label, const OpenPlanOptions& options,
+                                const LabelGrid& labels) {
   const GridSpec& spec = labels.spec;
   const double z_lo = band.z_floor + options.min_height_m, z_hi = band.z_floor + options.max_height_m;
   const bool instances = labelled.has_instances();
@@ -113,11 +114,12 @@ std::vector<Object> FindObjects(const std::vector<Eigen::Vector3f>& positions, c
     int64_t cx = 0, cy = 0;  // coarse cell (no instance ids)
   };
   std::unordered_map<uint64_t, Part> parts;
-  for (size_t i = 0; i < positions.size(); ++i) {
-    const int32_t label = labelled.labels[i];
-    if (label < 0 || size_t(label) >= class_of_label.size() || class_of_label[size_t(label)] < 0) continue;
+  parts.reserve(1024);
+  for (const uint32_t i : candidates) {
     const Eigen::Vector3f& p = positions[i];
     if (p.z() < z_lo || p.z() > z_hi) continue;
+    const int32_t label = labelled.labels[i];
+    if (label < 0 || size_t(label) >= class_of_label.size() || class_of_label[size_t(label)] < 0) continue;
     const int x = spec.CellX(p.x()), y = spec.CellY(p.y());
     if (!spec.Contains(x, y)) continue;
     const int region = labels.at(x, y);
@@ -217,12 +219,48 @@ bool SidesAreWhole(const LabelGrid& labels, int region, const RegionCells& cells
   return true;
 }
 
+// Label id -> class index of the contents (-1: a class the contents do not know).
+std::vector<int> ClassOfLabel(const PointCloud& labelled, const std::map<std::string, int>& class_index) {
+  int max_label = 0;
+  for (const auto& [label, name] : labelled.class_names) max_label = std::max(max_label, label);
+  std::vector<int> class_of_label(size_t(max_label) + 1, -1);
+  for (const auto& [label, name] : labelled.class_names) {
+    const auto it = class_index.find(Lower(name));
+    if (label >= 0 && it != class_index.end()) class_of_label[size_t(label)] = it->second;
+  }
+  return class_of_label;
+}
+
+std::map<std::string, int> ContentClasses(const RoomContents& contents) {
+  std::map<std::string, int> class_index;
+  for (const auto& [type, counts] : contents.expected_count) {
+    for (const auto& [cls, n] : counts) class_index.emplace(Lower(cls), 0);
+  }
+  int next = 0;
+  for (auto& [name, index] : class_index) index = next++;
+  return class_index;
+}
+
 }  // namespace
+
+std::vector<uint32_t> OpenPlanCandidates(const PointCloud& labelled, const RoomContents& contents,
+                                         const OpenPlanOptions& options) {
+  std::vector<uint32_t> out;
+  if (!options.enabled || contents.empty() || !labelled.has_labels()) return out;
+  Require(labelled.labels.size() < size_t(std::numeric_limits<uint32_t>::max()), "open plan: too many points");
+  const std::vector<int> class_of_label = ClassOfLabel(labelled, ContentClasses(contents));
+  for (size_t i = 0; i < labelled.labels.size(); ++i) {
+    const int32_t label = labelled.labels[i];
+    if (label >= 0 && size_t(label) < class_of_label.size() && class_of_label[size_t(label)] >= 0)
+      out.push_back(uint32_t(i));
+  }
+  return out;
+}
 
 std::vector<OpenPlanSplit> SplitOpenPlanRegions(const std::vector<Eigen::Vector3f>& positions,
                                                 const PointCloud& labelled, const FloorBand& band,
                                                 const RoomContents& contents, const OpenPlanOptions& options,
-                                                DetectedRegions& regions) {
+                                                DetectedRegions& regions, const std::vector<uint32_t>* candidates) {
   options.Check();
   std::vector<OpenPlanSplit> splits;
   if (!options.enabled || contents.empty() || !labelled.has_labels() || regions.scores.empty()) return splits;
@@ -232,13 +270,8 @@ std::vector<OpenPlanSplit> SplitOpenPlanRegions(const std::vector<Eigen::Vector3
 
   // The classes and types of the contents, and log P(class | type).
   std::vector<std::string> type_names;
-  std::map<std::string, int> class_index;
-  for (const auto& [type, counts] : contents.expected_count) {
-    type_names.push_back(type);
-    for (const auto& [cls, n] : counts) class_index.emplace(Lower(cls), 0);
-  }
-  int next_class = 0;
-  for (auto& [name, index] : class_index) index = next_class++;
+  for (const auto& [type, counts] : contents.expected_count) type_names.push_back(type);
+  const std::map<std::string, int> class_index = ContentClasses(contents);
   const size_t classes = class_index.size(), types = type_names.size();
   std::vector<std::vector<double>> log_p(types, std::vector<double>(classes, 0));
   for (size_t t = 0; t < types; ++t) {
@@ -255,16 +288,16 @@ std::vector<OpenPlanSplit> SplitOpenPlanRegions(const std::vector<Eigen::Vector3
     if (it != type_names.end()) open_types.push_back(size_t(it - type_names.begin()));
   }
   if (open_types.size() < 2) return splits;
-  int max_label = 0;
-  for (const auto& [label, name] : labelled.class_names) max_label = std::max(max_label, label);
-  std::vector<int> class_of_label(size_t(max_label) + 1, -1);
-  for (const auto& [label, name] : labelled.class_names) {
-    const auto it = class_index.find(Lower(name));
-    if (label >= 0 && it != class_index.end()) class_of_label[size_t(label)] = it->second;
-  }
+  const std::vector<int> class_of_label = ClassOfLabel(labelled, class_index);
 
   const int count = int(regions.scores.size());
-  const std::vector<Object> objects = FindObjects(positions, labelled, band, class_of_label, options, regions.labels);
+  std::vector<uint32_t> own;
+  if (candidates == nullptr) {
+    own = OpenPlanCandidates(labelled, contents, options);
+    candidates = &own;
+  }
+  const std::vector<Object> objects =
+      FindObjects(positions, labelled, *candidates, band, class_of_label, options, regions.labels);
   const std::vector<RegionCells> cells = CountRegionCells(regions.labels, count);
   const GridSpec& spec = regions.labels.spec;
   const double cell_area = spec.CellArea();

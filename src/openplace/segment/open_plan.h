@@ -16,6 +16,7 @@
 // where a and b must be types that share open-plan spaces (kitchen, dining
 // room, living room): bedrooms, bathrooms and offices have doors, so a desk
 // beside a bed is a bedroom's desk, not a second room.
+#include <cstdint>
 #include <map>
 #include <string>
 #include <vector>
@@ -62,14 +63,22 @@ struct OpenPlanSplit {
   int objects_a = 0, objects_b = 0;
 };
 
+// The points of `labelled` whose class the contents know, in order: what
+// SplitOpenPlanRegions reads. Gathered once per cloud, they spare every floor
+// a pass over all its points. Empty when the split is off or cannot run.
+std::vector<uint32_t> OpenPlanCandidates(const PointCloud& labelled, const RoomContents& contents,
+                                         const OpenPlanOptions& options);
+
 // Splits the regions of one floor in place (labels; a split region's second
 // side gets a new label, at the end, with the region's score). `positions`
 // are the points in the frame of `regions.labels` (the leveled cloud);
 // `labelled` gives their labels, instances and class names (the same points,
-// in the same order). Does nothing without labels or contents.
+// in the same order); `candidates`, when given, are OpenPlanCandidates of the
+// same cloud, contents and options. Does nothing without labels or contents.
 std::vector<OpenPlanSplit> SplitOpenPlanRegions(const std::vector<Eigen::Vector3f>& positions,
                                                 const PointCloud& labelled, const FloorBand& band,
                                                 const RoomContents& contents, const OpenPlanOptions& options,
-                                                DetectedRegions& regions);
+                                                DetectedRegions& regions,
+                                                const std::vector<uint32_t>* candidates = nullptr);
 
 }  // namespace openplace

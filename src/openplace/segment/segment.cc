@@ -136,6 +136,7 @@ Segmentation SegmentPointCloud(const PointCloud& input, const SegmentOptions& op
     cloud = &leveled;
   }
   int next_id = 1;
+  const std::vector<uint32_t> open_plan_points = OpenPlanCandidates(input, options.room_contents, options.open_plan);
   nlohmann::json floor_maps = nlohmann::json::array();
   for (size_t f = 0; f < seg.split.floors.size(); ++f) {
     const FloorBand& band = seg.split.floors[f];
@@ -167,8 +168,8 @@ Segmentation SegmentPointCloud(const PointCloud& input, const SegmentOptions& op
                           {"slices_nearest_kept", floor.maps.slices_nearest_kept},
                           {"wall_points_per_m2", std::round(floor.maps.wall_points_per_m2)},
                           {"occupancy_keep", round3(floor.maps.occupancy_keep)}});
-    for (const OpenPlanSplit& split :
-         SplitOpenPlanRegions(cloud->positions, input, band, options.room_contents, options.open_plan, regions)) {
+    for (const OpenPlanSplit& split : SplitOpenPlanRegions(cloud->positions, input, band, options.room_contents,
+                                                           options.open_plan, regions, &open_plan_points)) {
       seg.notes.push_back("floor " + std::to_string(band.index) + ": an open-plan region split along " +
                           (split.axis == 0 ? "x = " : "y = ") + ShortNumber(std::round(split.line_m * 100) / 100) +
                           " m into a " + split.type_a + " part and a " + split.type_b + " part (what its " +
