@@ -97,7 +97,7 @@ std::vector<RegionCells> CountRegionCells(const LabelGrid& labels, int count) {
 }
 
 // The objects of every region: points of a known class on the floor, grouped
-// by instance id, or without ids into connected cells of one class.
+// by instance id, or without one into connected cells of one class.
 std::vector<Object> FindObjects(const std::vector<Eigen::Vector3f>& positions, const PointCloud& labelled,
                                 const std::vector<uint32_t>& candidates, const FloorBand& band,
                                 const std::vector<int>& class_of_label, const OpenPlanOptions& options,
@@ -106,15 +106,18 @@ std::vector<Object> FindObjects(const std::vector<Eigen::Vector3f>& positions, c
   const double z_lo = band.z_floor + options.min_height_m, z_hi = band.z_floor + options.max_height_m;
   const bool instances = labelled.has_instances();
   const double coarse = std::max(options.object_cell_m, spec.cell_m);
+  const int64_t row = int64_t(spec.width * spec.cell_m / coarse) + 2;
   const auto key_of = [](int region, int cls, int64_t part) {
     return (uint64_t(uint32_t(region)) << 44) ^ (uint64_t(uint32_t(cls) & 0xfff) << 32) ^ uint64_t(uint32_t(part));
   };
   struct Part {
     Object object;
-    int64_t cx = 0, cy = 0;  // coarse cell (no instance ids)
+    int64_t cx = 0, cy = 0;  // coarse cell (points without an instance id)
   };
-  std::unordered_map<uint64_t, Part> parts;
-  parts.reserve(1024);
+  // Points with an instance id (>= 0) are grouped by it; the others (no ids,
+  // or a negative id: "not annotated") by coarse cell, joined below.
+  std::unordered_map<uint64_t, Part> by_instance, by_cell;
+  by_instance.reserve(1024);
   for (const uint32_t i : candidates) {
     const Eigen::Vector3f& p = positions[i];
     if (p.z() < z_lo || p.z() > z_hi) continue;
@@ -125,58 +128,53 @@ std::vector<Object> FindObjects(const std::vector<Eigen::Vector3f>& positions, c
     const int region = labels.at(x, y);
     if (region <= 0) continue;
     const int cls = class_of_label[size_t(label)];
-    int64_t cx = 0, cy = 0, part = 0;
-    if (instances) {
-      part = labelled.instances[i];
+    Part* entry = nullptr;
+    if (instances && labelled.instances[i] >= 0) {
+      entry = &by_instance[key_of(region, cls, labelled.instances[i])];
     } else {
-      cx = int64_t(std::floor((p.x() - spec.origin_x) / coarse));
-      cy = int64_t(std::floor((p.y() - spec.origin_y) / coarse));
-      part = cy * (int64_t(spec.width * spec.cell_m / coarse) + 2) + cx;
+      const int64_t cx = int64_t(std::floor((p.x() - spec.origin_x) / coarse));
+      const int64_t cy = int64_t(std::floor((p.y() - spec.origin_y) / coarse));
+      entry = &by_cell[key_of(region, cls, cy * row + cx)];
+      entry->cx = cx;
+      entry->cy = cy;
     }
-    Part& entry = parts[key_of(region, cls, part)];
-    entry.object.region = region;
-    entry.object.cls = cls;
-    entry.cx = cx;
-    entry.cy = cy;
-    entry.object.Add(p.x(), p.y());
+    entry->object.region = region;
+    entry->object.cls = cls;
+    entry->object.Add(p.x(), p.y());
   }
   std::vector<Object> objects;
-  if (instances) {
-    for (auto& [key, part] : parts) objects.push_back(part.object);
-  } else {
-    // Coarse cells of one class and region that touch (8-neighbours) are one object.
-    std::unordered_map<uint64_t, size_t> index;
-    std::vector<const Part*> list;
-    for (auto& [key, part] : parts) {
-      index[key] = list.size();
-      list.push_back(&part);
-    }
-    std::vector<size_t> parent(list.size());
-    for (size_t i = 0; i < parent.size(); ++i) parent[i] = i;
-    const auto find = [&](size_t i) {
-      while (parent[i] != i) i = parent[i] = parent[parent[i]];
-      return i;
-    };
-    const int64_t row = int64_t(spec.width * spec.cell_m / coarse) + 2;
-    for (size_t i = 0; i < list.size(); ++i) {
-      const Part& p = *list[i];
-      for (int dy = -1; dy <= 1; ++dy) {
-        for (int dx = -1; dx <= 1; ++dx) {
-          if (dx == 0 && dy == 0) continue;
-          const auto it = index.find(key_of(p.object.region, p.object.cls, (p.cy + dy) * row + (p.cx + dx)));
-          if (it != index.end()) parent[find(i)] = find(it->second);
-        }
+  for (auto& [key, part] : by_instance) objects.push_back(part.object);
+  // Coarse cells of one class and region that touch (8-neighbours) are one object.
+  std::unordered_map<uint64_t, size_t> index;
+  std::vector<const Part*> list;
+  for (auto& [key, part] : by_cell) {
+    index[key] = list.size();
+    list.push_back(&part);
+  }
+  std::vector<size_t> parent(list.size());
+  for (size_t i = 0; i < parent.size(); ++i) parent[i] = i;
+  const auto find = [&](size_t i) {
+    while (parent[i] != i) i = parent[i] = parent[parent[i]];
+    return i;
+  };
+  for (size_t i = 0; i < list.size(); ++i) {
+    const Part& p = *list[i];
+    for (int dy = -1; dy <= 1; ++dy) {
+      for (int dx = -1; dx <= 1; ++dx) {
+        if (dx == 0 && dy == 0) continue;
+        const auto it = index.find(key_of(p.object.region, p.object.cls, (p.cy + dy) * row + (p.cx + dx)));
+        if (it != index.end()) parent[find(i)] = find(it->second);
       }
     }
-    std::unordered_map<size_t, size_t> root_object;
-    for (size_t i = 0; i < list.size(); ++i) {
-      const size_t root = find(i);
-      const auto [it, added] = root_object.emplace(root, objects.size());
-      if (added) {
-        objects.push_back(list[i]->object);
-      } else {
-        objects[it->second].Merge(list[i]->object);
-      }
+  }
+  std::unordered_map<size_t, size_t> root_object;
+  for (size_t i = 0; i < list.size(); ++i) {
+    const size_t root = find(i);
+    const auto [it, added] = root_object.emplace(root, objects.size());
+    if (added) {
+      objects.push_back(list[i]->object);
+    } else {
+      objects[it->second].Merge(list[i]->object);
     }
   }
   std::erase_if(objects, [&](const Object& o) { return o.points < size_t(options.min_object_points); });

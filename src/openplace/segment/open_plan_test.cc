@@ -121,6 +121,14 @@ TEST(OpenPlan, WithoutInstanceIdsObjectsAreTheConnectedCellsOfOneClass) {
   EXPECT_EQ(splits[0].type_b, "dining room");
   // The chairs stand 0.4 m apart (four cells of 0.1 m): each is its own object.
   EXPECT_EQ(splits[0].objects_b, 8);
+  // A negative instance id means "not annotated": those points are grouped by cells too.
+  Scene unannotated = OpenPlanKitchen();
+  unannotated.labelled.instances.assign(unannotated.positions.size(), -1);
+  const auto again = SplitOpenPlanRegions(unannotated.positions, unannotated.labelled, unannotated.band,
+                                          SmallContents(), {}, unannotated.regions);
+  ASSERT_EQ(again.size(), 1u);
+  EXPECT_NEAR(again[0].line_m, splits[0].line_m, 1e-9);
+  EXPECT_EQ(again[0].objects_b, 8);
 }
 
 TEST(OpenPlan, ABedroomWithADeskStaysOneRoom) {
