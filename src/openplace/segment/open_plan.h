@@ -49,8 +49,9 @@ struct OpenPlanOptions {
   double min_height_m = 0.05;     // object points: above the floor by this ...
   double max_height_m = 2.0;      // ... up to this (no ceiling, no lamps hanging from it)
   int min_object_points = 20;     // fewer points than this are no object
-  double object_cell_m =
-      0.1;  // points without an instance id (or a negative one) join into connected cells of one class
+  // Points without an instance id (or with a negative one) join into
+  // objects as connected cells of this size and one class.
+  double object_cell_m = 0.1;
   void Check() const;
 };
 
