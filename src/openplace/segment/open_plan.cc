@@ -255,6 +255,117 @@ std::vector<uint32_t> OpenPlanCandidates(const PointCloud& labelled, const RoomC
   return out;
 }
 
+namespace {
+
+// log P(class | type) of the contents (smoothed) and the types a split may give its sides.
+struct ContentsModel {
+  std::vector<std::string> types;
+  std::map<std::string, int> class_index;
+  std::vector<std::vector<double>> log_p;  // type x class
+  std::vector<size_t> open_types;          // indices into types
+};
+
+ContentsModel MakeContentsModel(const RoomContents& contents, const OpenPlanOptions& options) {
+  ContentsModel m;
+  for (const auto& [type, counts] : contents.expected_count) m.types.push_back(type);
+  m.class_index = ContentClasses(contents);
+  const size_t classes = m.class_index.size();
+  for (const std::string& type : m.types) {
+    std::vector<double> count(classes, options.smoothing);
+    for (const auto& [cls, n] : contents.expected_count.at(type)) count[size_t(m.class_index.at(Lower(cls)))] += n;
+    double total = 0;
+    for (const double c : count) total += c;
+    std::vector<double>& row = m.log_p.emplace_back(classes);
+    for (size_t c = 0; c < classes; ++c) row[c] = std::log(count[c] / total);
+  }
+  for (const auto& name : options.types) {
+    const auto it = std::find(m.types.begin(), m.types.end(), name);
+    if (it != m.types.end()) m.open_types.push_back(size_t(it - m.types.begin()));
+  }
+  return m;
+}
+
+// The best line along `axis` through a gap between the region's objects
+// (kept in `best` when its gain beats best.gain_nats): sides of at least the
+// options' depth and area, one open-plan type each. `total[t]` is
+// log P(all objects | t), `one` its maximum.
+void BestSplitAlong(int axis, const std::vector<const Object*>& held, const RegionCells& rc, const GridSpec& spec,
+                    const ContentsModel& model, const std::vector<double>& total, double one,
+                    const OpenPlanOptions& options, OpenPlanSplit& best) {
+  std::vector<const Object*> order = held;
+  std::stable_sort(order.begin(), order.end(),
+                   [axis](const Object* a, const Object* b) { return a->Centre(axis) < b->Centre(axis); });
+  const size_t n = order.size();
+  std::vector<double> suffix_low(n + 1, std::numeric_limits<double>::infinity());
+  for (size_t i = n; i-- > 0;) suffix_low[i] = std::min(suffix_low[i + 1], order[i]->Low(axis));
+  std::vector<double> below(model.types.size(), 0);
+  double prefix_high = -std::numeric_limits<double>::infinity();
+  const std::vector<size_t>& hist = axis == 0 ? rc.per_column : rc.per_row;
+  const double region_low =
+      (axis == 0 ? spec.origin_x : spec.origin_y) + (axis == 0 ? rc.min_x : rc.min_y) * spec.cell_m;
+  const double region_high = region_low + double(hist.size()) * spec.cell_m;
+  for (size_t k = 1; k < n; ++k) {
+    for (size_t t = 0; t < model.types.size(); ++t) below[t] += model.log_p[t][size_t(order[k - 1]->cls)];
+    prefix_high = std::max(prefix_high, order[k - 1]->High(axis));
+    // The line runs through the gap between the two sides' objects.
+    if (suffix_low[k] <= prefix_high) continue;
+    const double line = 0.5 * (prefix_high + suffix_low[k]);
+    if (line - region_low < options.min_part_width_m || region_high - line < options.min_part_width_m) continue;
+    size_t cells_below = 0;
+    for (size_t i = 0; i < hist.size(); ++i) {
+      if (region_low + (double(i) + 0.5) * spec.cell_m < line) cells_below += hist[i];
+    }
+    if (double(cells_below) * spec.CellArea() < options.min_part_area_m2 ||
+        double(rc.cells - cells_below) * spec.CellArea() < options.min_part_area_m2)
+      continue;
+    for (const size_t a : model.open_types) {
+      for (const size_t b : model.open_types) {
+        if (a == b) continue;
+        const double gain = below[a] + (total[b] - below[b]) - one;
+        if (gain <= best.gain_nats) continue;
+        best.gain_nats = gain;
+        best.axis = axis;
+        best.line_m = line;
+        best.type_a = model.types[a];
+        best.type_b = model.types[b];
+        best.objects_a = int(k);
+        best.objects_b = int(n - k);
+      }
+    }
+  }
+}
+
+// The best split of one region's objects over both axes (gain -inf: none).
+OpenPlanSplit BestSplit(const std::vector<const Object*>& held, const RegionCells& rc, const GridSpec& spec,
+                        const ContentsModel& model, const OpenPlanOptions& options) {
+  // The best single type for all the region's objects.
+  std::vector<double> total(model.types.size(), 0);
+  for (const Object* o : held)
+    for (size_t t = 0; t < model.types.size(); ++t) total[t] += model.log_p[t][size_t(o->cls)];
+  const double one = *std::max_element(total.begin(), total.end());
+  OpenPlanSplit best;
+  best.gain_nats = -std::numeric_limits<double>::infinity();
+  for (int axis = 0; axis < 2; ++axis) BestSplitAlong(axis, held, rc, spec, model, total, one, options, best);
+  return best;
+}
+
+// Gives the cells of split.region on the far side of the line a new region
+// with the region's score (split.new_region).
+void ApplySplit(const RegionCells& rc, OpenPlanSplit& split, DetectedRegions& regions) {
+  split.new_region = int(regions.scores.size()) + 1;
+  regions.scores.push_back(regions.scores[size_t(split.region - 1)]);
+  const GridSpec& spec = regions.labels.spec;
+  for (int y = rc.min_y; y <= rc.max_y; ++y) {
+    for (int x = rc.min_x; x <= rc.max_x; ++x) {
+      if (regions.labels.at(x, y) != split.region) continue;
+      const Vec2 c = spec.CellCenter(x, y);
+      if ((split.axis == 0 ? c.x() : c.y()) >= split.line_m) regions.labels.at(x, y) = split.new_region;
+    }
+  }
+}
+
+}  // namespace
+
 std::vector<OpenPlanSplit> SplitOpenPlanRegions(const std::vector<Eigen::Vector3f>& positions,
                                                 const PointCloud& labelled, const FloorBand& band,
                                                 const RoomContents& contents, const OpenPlanOptions& options,
@@ -265,115 +376,28 @@ std::vector<OpenPlanSplit> SplitOpenPlanRegions(const std::vector<Eigen::Vector3
   Require(labelled.labels.size() == positions.size(), "open plan: one label per point");
   Require(!labelled.has_instances() || labelled.instances.size() == positions.size(),
           "open plan: one instance id per point");
-
-  // The classes and types of the contents, and log P(class | type).
-  std::vector<std::string> type_names;
-  for (const auto& [type, counts] : contents.expected_count) type_names.push_back(type);
-  const std::map<std::string, int> class_index = ContentClasses(contents);
-  const size_t classes = class_index.size(), types = type_names.size();
-  std::vector<std::vector<double>> log_p(types, std::vector<double>(classes, 0));
-  for (size_t t = 0; t < types; ++t) {
-    std::vector<double> count(classes, options.smoothing);
-    for (const auto& [cls, n] : contents.expected_count.at(type_names[t]))
-      count[size_t(class_index.at(Lower(cls)))] += n;
-    double total = 0;
-    for (const double c : count) total += c;
-    for (size_t c = 0; c < classes; ++c) log_p[t][c] = std::log(count[c] / total);
-  }
-  std::vector<size_t> open_types;
-  for (const auto& name : options.types) {
-    const auto it = std::find(type_names.begin(), type_names.end(), name);
-    if (it != type_names.end()) open_types.push_back(size_t(it - type_names.begin()));
-  }
-  if (open_types.size() < 2) return splits;
-  const std::vector<int> class_of_label = ClassOfLabel(labelled, class_index);
-
-  const int count = int(regions.scores.size());
+  const ContentsModel model = MakeContentsModel(contents, options);
+  if (model.open_types.size() < 2) return splits;
   std::vector<uint32_t> own;
   if (candidates == nullptr) {
     own = OpenPlanCandidates(labelled, contents, options);
     candidates = &own;
   }
-  const std::vector<Object> objects =
-      FindObjects(positions, labelled, *candidates, band, class_of_label, options, regions.labels);
-  const std::vector<RegionCells> cells = CountRegionCells(regions.labels, count);
-  const GridSpec& spec = regions.labels.spec;
-  const double cell_area = spec.CellArea();
-
-  size_t begin = 0;
-  while (begin < objects.size()) {
+  const std::vector<Object> objects = FindObjects(positions, labelled, *candidates, band,
+                                                  ClassOfLabel(labelled, model.class_index), options, regions.labels);
+  const std::vector<RegionCells> cells = CountRegionCells(regions.labels, int(regions.scores.size()));
+  // Objects are sorted by region: one run of them per region.
+  for (size_t begin = 0, end = 0; begin < objects.size(); begin = end) {
     const int region = objects[begin].region;
-    size_t end = begin;
-    while (end < objects.size() && objects[end].region == region) ++end;
     std::vector<const Object*> held;
-    for (size_t i = begin; i < end; ++i) held.push_back(&objects[i]);
-    begin = end;
+    for (end = begin; end < objects.size() && objects[end].region == region; ++end) held.push_back(&objects[end]);
     if (held.size() < 2) continue;
     const RegionCells& rc = cells[size_t(region)];
-    // The best single type for all the region's objects.
-    std::vector<double> total(types, 0);
-    for (const Object* o : held)
-      for (size_t t = 0; t < types; ++t) total[t] += log_p[t][size_t(o->cls)];
-    const double one = *std::max_element(total.begin(), total.end());
-    OpenPlanSplit best;
-    best.gain_nats = -std::numeric_limits<double>::infinity();
-    for (int axis = 0; axis < 2; ++axis) {
-      std::vector<const Object*> order = held;
-      std::stable_sort(order.begin(), order.end(),
-                       [axis](const Object* a, const Object* b) { return a->Centre(axis) < b->Centre(axis); });
-      const size_t n = order.size();
-      std::vector<double> suffix_low(n + 1, std::numeric_limits<double>::infinity());
-      for (size_t i = n; i-- > 0;) suffix_low[i] = std::min(suffix_low[i + 1], order[i]->Low(axis));
-      std::vector<double> below(types, 0);
-      double prefix_high = -std::numeric_limits<double>::infinity();
-      const std::vector<size_t>& hist = axis == 0 ? rc.per_column : rc.per_row;
-      const int first_cell = axis == 0 ? rc.min_x : rc.min_y;
-      const double origin = axis == 0 ? spec.origin_x : spec.origin_y;
-      const double region_low = origin + first_cell * spec.cell_m;
-      const double region_high = region_low + double(hist.size()) * spec.cell_m;
-      for (size_t k = 1; k < n; ++k) {
-        for (size_t t = 0; t < types; ++t) below[t] += log_p[t][size_t(order[k - 1]->cls)];
-        prefix_high = std::max(prefix_high, order[k - 1]->High(axis));
-        // The line runs through the gap between the two sides' objects.
-        if (suffix_low[k] <= prefix_high) continue;
-        const double line = 0.5 * (prefix_high + suffix_low[k]);
-        if (line - region_low < options.min_part_width_m || region_high - line < options.min_part_width_m) continue;
-        size_t cells_below = 0;
-        for (size_t i = 0; i < hist.size(); ++i) {
-          if (region_low + (double(i) + 0.5) * spec.cell_m < line) cells_below += hist[i];
-        }
-        if (double(cells_below) * cell_area < options.min_part_area_m2 ||
-            double(rc.cells - cells_below) * cell_area < options.min_part_area_m2)
-          continue;
-        for (const size_t a : open_types) {
-          for (const size_t b : open_types) {
-            if (a == b) continue;
-            const double gain = below[a] + (total[b] - below[b]) - one;
-            if (gain > best.gain_nats) {
-              best.gain_nats = gain;
-              best.axis = axis;
-              best.line_m = line;
-              best.type_a = type_names[a];
-              best.type_b = type_names[b];
-              best.objects_a = int(k);
-              best.objects_b = int(n - k);
-            }
-          }
-        }
-      }
-    }
+    OpenPlanSplit best = BestSplit(held, rc, regions.labels.spec, model, options);
     if (best.gain_nats < options.min_gain_nats) continue;
     if (!SidesAreWhole(regions.labels, region, rc, best.axis, best.line_m)) continue;
     best.region = region;
-    best.new_region = int(regions.scores.size()) + 1;
-    regions.scores.push_back(regions.scores[size_t(region - 1)]);
-    for (int y = rc.min_y; y <= rc.max_y; ++y) {
-      for (int x = rc.min_x; x <= rc.max_x; ++x) {
-        if (regions.labels.at(x, y) != region) continue;
-        const Vec2 c = spec.CellCenter(x, y);
-        if ((best.axis == 0 ? c.x() : c.y()) >= best.line_m) regions.labels.at(x, y) = best.new_region;
-      }
-    }
+    ApplySplit(rc, best, regions);
     splits.push_back(best);
   }
   return splits;
