@@ -23,3 +23,6 @@ set_target_properties(openplace_serve_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY 
 add_executable(openplace_region_net_bench region_net_bench.cc)
 target_link_libraries(openplace_region_net_bench PRIVATE openplace_cli_lib openplace_segment openplace_synth)
 set_target_properties(openplace_region_net_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
+add_executable(openplace_segment_stages segment_stages.cc)
+target_link_libraries(openplace_segment_stages PRIVATE openplace_cli_lib openplace_segment openplace_io)
+set_target_properties(openplace_segment_stages PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)

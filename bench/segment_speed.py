@@ -43,12 +43,15 @@ def main():
     parser.add_argument("--build", default="build")
     parser.add_argument("--sizes", default="1,3,10,30", help="millions of points")
     parser.add_argument("--workdir", default=None)
+    parser.add_argument("--repeats", type=int, default=5,
+                        help="runs of each measurement; the median is printed (this VM spreads by 0.3 s run to run)")
     parser.add_argument("--segment-arg", action="append", default=[], metavar="ARG",
                         help="extra argument of every `openplace segment` run (e.g. --segment-arg=--no-open-plan-split)")
     args = parser.parse_args()
     openplace = os.path.join(args.build, "openplace")
     work = args.workdir or tempfile.mkdtemp(prefix="openplace_segspeed_")
     rows = []
+    spread = {}
     ten = None
     for m in [int(s) for s in args.sizes.split(",")]:
         n = m * 1_000_000
@@ -58,26 +61,32 @@ def main():
             subprocess.run([openplace, "synth", "--quiet", "--seed", "4", "--floors", "2", "--rooms-per-floor", "12",
                             "--points", str(n), "--out", scan_dir], check=True)
         runs = [run_measured([openplace, "segment", "--quiet", scan, "--out", os.path.join(work, f"seg_{m}M"),
-                              *args.segment_arg]) for _ in range(3)]
+                              *args.segment_arg]) for _ in range(args.repeats)]
         runs.sort()
-        seconds, rss = runs[1]
+        seconds, rss = runs[len(runs) // 2]
         rows.append((n, seconds, rss))
+        spread[n] = (runs[0][0], runs[-1][0])
         if m == 10:
             ten = scan
-    print("\n## openplace segment on 2-floor synthetic scans (median of 3 runs, read to rooms.json)")
-    print("| points | seconds | Mpoints/s | peak RSS MB | RSS / points in memory |")
-    print("|---|---|---|---|---|")
+    print(f"\n## openplace segment on 2-floor synthetic scans (median of {args.repeats} runs, read to rooms.json)")
+    print("| points | seconds | runs | Mpoints/s | peak RSS MB | RSS / points in memory |")
+    print("|---|---|---|---|---|---|")
     for n, s, rss in rows:
-        print(f"| {n:,} | {s:.2f} | {n / s / 1e6:.1f} | {rss / 1e6:.0f} | {rss / (n * BYTES_PER_POINT):.2f} |")
+        lo, hi = spread[n]
+        print(f"| {n:,} | {s:.2f} | {lo:.2f}-{hi:.2f} | {n / s / 1e6:.1f} | {rss / 1e6:.0f} | "
+              f"{rss / (n * BYTES_PER_POINT):.2f} |")
     if len(rows) >= 2:
         (n0, s0, _), (n1, s1, _) = rows[0], rows[-1]
         print(f"\ntime per million points: {s0 / (n0 / 1e6):.3f} s at {n0:,}, {s1 / (n1 / 1e6):.3f} s at {n1:,}")
     if ten:
         try:
-            peer = json.loads(subprocess.run([sys.executable, "-c", OPEN3D_READ, ten], check=True, capture_output=True,
-                                             text=True).stdout)
+            reads = sorted(json.loads(subprocess.run([sys.executable, "-c", OPEN3D_READ, ten], check=True,
+                                                     capture_output=True, text=True).stdout)["seconds"]
+                           for _ in range(args.repeats))
+            peer = {"seconds": reads[len(reads) // 2]}
             s10 = [s for n, s, _ in rows if n == 10_000_000][0]
-            print(f"\nOpen3D read_point_cloud of the same 10M-point file: {peer['seconds']:.2f} s; "
+            print(f"\nOpen3D read_point_cloud of the same 10M-point file (median of {args.repeats}): "
+                  f"{peer['seconds']:.2f} s (runs {reads[0]:.2f}-{reads[-1]:.2f}); "
                   f"openplace segment (read + segment + write) / Open3D read = {s10 / peer['seconds']:.2f} (target <= 0.25)")
         except (subprocess.CalledProcessError, json.JSONDecodeError, IndexError) as e:
             print(f"note: Open3D not measured ({e}); install python3-open3d", file=sys.stderr)

@@ -1,4 +1,6 @@
 // openplace: understand a building from a scan and go where a person asks.
+#include <malloc.h>
+
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <iostream>
@@ -85,9 +87,22 @@ int RunSubcommand(CLI::App& app, const Runners& runners) {
   return 1;
 }
 
+// glibc serves blocks over 128 KB from fresh mappings and gives them back to
+// the kernel when freed, so the next grid, sample or feature map of that size
+// takes fresh pages. Where first touch is slow (2-3 ms per MB on this
+// project's VMs) that was a fifth of `segment` on 10M points. Blocks up to
+// 32 MB (glibc's largest threshold) now come from the heap, and up to 1 GB
+// of freed heap is kept for reuse; larger blocks (a scan's points) are still
+// mapped and returned. Peak memory does not change (docs/SEGMENTATION.md).
+void KeepFreedMemoryForReuse() {
+  mallopt(M_MMAP_THRESHOLD, 32 << 20);
+  mallopt(M_TRIM_THRESHOLD, 1 << 30);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
+  KeepFreedMemoryForReuse();
   CLI::App app{"openplace: rooms from building scans, and the rooms that fit what a person asks for"};
   app.set_version_flag("--version", std::string("openplace ") + kVersion);
   app.require_subcommand(1);

@@ -168,20 +168,56 @@ double PlaneScore(const AxisSample& axis, double bin) {
 // for the axis it is within 25 degrees of. Floors, ceilings and table tops
 // vote for up; walls split their votes between the two other axes. Tilts
 // of a few degrees do not move the votes.
-std::array<double, 3> NormalVotes(const std::array<AxisSample, 3>& axes, double voxel, double* used_share) {
+// Sorts (key, payload) pairs by key, keys below 2^key_bits: a least
+// significant digit radix sort in 11-bit digits. Written by hand because
+// std::sort of the pairs was three quarters of the frame detection on
+// large scans (the voxel search sorts the whole sample several times).
+// `buffer` is scratch space, resized to the pairs.
+void RadixSortByKey(std::vector<std::pair<uint64_t, uint32_t>>& pairs, int key_bits,
+                    std::vector<std::pair<uint64_t, uint32_t>>& buffer) {
+  constexpr int kDigitBits = 11;
+  constexpr size_t kBuckets = size_t{1} << kDigitBits;
+  buffer.resize(pairs.size());
+  for (int shift = 0; shift < key_bits; shift += kDigitBits) {
+    std::vector<size_t> start(kBuckets + 1, 0);
+    for (const auto& p : pairs) ++start[((p.first >> shift) & (kBuckets - 1)) + 1];
+    for (size_t b = 0; b < kBuckets; ++b) start[b + 1] += start[b];
+    for (const auto& p : pairs) buffer[start[(p.first >> shift) & (kBuckets - 1)]++] = p;
+    pairs.swap(buffer);
+  }
+}
+
+// Memory that the voxel search's calls of NormalVotes share: fresh pages
+// cost more than the sort on large samples.
+struct VoxelScratch {
+  std::vector<std::pair<uint64_t, uint32_t>> keyed, buffer;
+};
+
+std::array<double, 3> NormalVotes(const std::array<AxisSample, 3>& axes, double voxel, double* used_share,
+                                  VoxelScratch& scratch) {
   // Points grouped by voxel through a sort of their keys (faster than a
   // hash map of moments at this size); each group is used as it is found.
+  // Keys count voxels from the robust minimum (lower values share the
+  // first voxel) to the largest value, so that they need few bits.
   const size_t count = axes[0].values.size();
-  std::vector<std::pair<uint64_t, uint32_t>> keyed(count);
+  std::array<uint64_t, 3> cells{};
+  for (int a = 0; a < 3; ++a) {
+    const float top = *std::max_element(axes[a].values.begin(), axes[a].values.end());
+    cells[a] = static_cast<uint64_t>(std::clamp(std::floor((top - axes[a].lo) / voxel), 0.0, 2097151.0)) + 1;
+  }
+  std::vector<std::pair<uint64_t, uint32_t>>& keyed = scratch.keyed;
+  keyed.resize(count);
   for (size_t i = 0; i < count; ++i) {
     uint64_t key = 0;
     for (int a = 0; a < 3; ++a) {
       const double cell = std::floor((axes[a].values[i] - axes[a].lo) / voxel);
-      key = key * 2097152 + static_cast<uint64_t>(std::clamp(cell, 0.0, 2097151.0));
+      key = key * cells[a] + static_cast<uint64_t>(std::clamp(cell, 0.0, static_cast<double>(cells[a] - 1)));
     }
     keyed[i] = {key, static_cast<uint32_t>(i)};
   }
-  std::sort(keyed.begin(), keyed.end());
+  int key_bits = 1;
+  while (key_bits < 64 && (cells[0] * cells[1] * cells[2] - 1) >> key_bits) ++key_bits;
+  RadixSortByKey(keyed, key_bits, scratch.buffer);
   std::array<double, 3> votes{0, 0, 0};
   size_t used = 0;
   for (size_t i = 0; i < count;) {
@@ -255,10 +291,11 @@ SensorFrame DetectSensorFrame(const PointCloud& cloud, const SensorFrameOptions&
     // A sparse scan needs larger voxels: grown until most points are in
     // voxels with enough points for a normal.
     double voxel = scale / 20, used = 0;
-    std::array<double, 3> votes = NormalVotes(axes, voxel, &used);
+    VoxelScratch scratch;
+    std::array<double, 3> votes = NormalVotes(axes, voxel, &used, scratch);
     while (used < 0.6 && voxel < smallest / 8) {
       voxel *= 1.5;
-      votes = NormalVotes(axes, voxel, &used);
+      votes = NormalVotes(axes, voxel, &used, scratch);
     }
     std::array<double, 3> planes;
     for (int a = 0; a < 3; ++a) planes[a] = PlaneScore(axes[a], smallest / 100);
