@@ -4,8 +4,10 @@
 //   openplace_segment_stages SCAN [--repeats R] [--detector auto|geometric|fused] [--out DIR]
 // Stages: read, sensor-frame detection (and applying it), floors, the
 // open-plan candidates, per floor the maps, the detector and the open-plan
-// split, then WriteSegmentation (pictures included) into DIR (default: a
-// temporary folder). The last row is the whole SegmentPointCloud call.
+// split (summed over the floors, one after the other), the whole
+// SegmentPointCloud call (floors concurrently, SegmentOptions::threads), then
+// WriteSegmentation (pictures included) into DIR (default: a temporary
+// folder). Unlike the CLI it does not tune malloc (main.cc).
 #include <algorithm>
 #include <chrono>
 #include <cstdio>

@@ -112,6 +112,7 @@ void BindSegmentOptions(py::module_& m) {
       .field("polygon_tolerance_m", &SegmentOptions::polygon_tolerance_m, "Douglas-Peucker tolerance of outlines")
       .field("map_door_contrast_m", &SegmentOptions::map_door_contrast_m, "2D maps: door_contrast_m")
       .field("map_wall_gap_m", &SegmentOptions::map_wall_gap_m, "2D maps: wall_gap_max_m")
+      .field("threads", &SegmentOptions::threads, "floors segmented at once (0: one per core)")
       .done();
 }
 

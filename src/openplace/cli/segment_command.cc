@@ -134,6 +134,8 @@ Runner RegisterSegment(CLI::App& app, const GlobalFlags& flags) {
   app.add_option("--occupied-thresh", *occupied_thresh, "2D maps: occupied above this (default the YAML's or 0.65)");
   app.add_flag("--negate", options->negate, "2D maps: white is occupied (map_server's negate)");
   AddSensorFrameOptions(app, options->frame);
+  app.add_option("--threads", options->segment.threads, "Point clouds: floors segmented at once (0: one per core)")
+      ->capture_default_str();
   app.add_option("--slices", options->segment.maps.slices, "Horizontal slices for the border map")
       ->capture_default_str();
   app.add_option("--occupancy-density", options->segment.maps.occupancy_points_per_m2,

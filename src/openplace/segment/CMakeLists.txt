@@ -4,4 +4,4 @@ openplace_add_library(openplace_segment
   PRIVATE_DEPS PkgConfig::OPENBLAS)
 openplace_add_test(segment_test
   SOURCES segment_test.cc open_plan_test.cc sensor_frame_test.cc components_test.cc region_net_test.cc
-  DEPS openplace_segment openplace_synth openplace_eval)
+  DEPS openplace_segment openplace_synth openplace_eval PkgConfig::OPENBLAS)

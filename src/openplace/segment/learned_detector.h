@@ -73,5 +73,4 @@ class FusedRegionDetector : public RegionDetector {
   LearnedDetectorOptions options_;
 };
 
-
 }  // namespace openplace

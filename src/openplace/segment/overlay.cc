@@ -247,6 +247,15 @@ Image8 RenderOverlay(const OverlayInput& input, const OverlayOptions& options) {
     return (has_unknown && maps.unknown.data[c]) || (has_density && maps.density.data[c] > 0);
   };
 
+  // Room colours by id, computed once (per pixel they were a third of the
+  // picture's time).
+  int max_id = 0;
+  for (const int32_t id : rooms.data) max_id = std::max(max_id, id);
+  std::vector<Rgb8> fill(static_cast<size_t>(max_id) + 1), outline(static_cast<size_t>(max_id) + 1);
+  for (int id = 1; id <= max_id; ++id) {
+    fill[id] = RoomFill(id);
+    outline[id] = Mix(fill[id], kBlack, 0.55);
+  }
   Image8 image(out_w, out_h, 3, 255);
   for (int oy = 0; oy < out_h; ++oy) {
     for (int ox = 0; ox < out_w; ++ox) {
@@ -261,7 +270,7 @@ Image8 RenderOverlay(const OverlayInput& input, const OverlayOptions& options) {
           const size_t c = static_cast<size_t>(y) * w + x;
           any_wall |= wall(c);
           any_occupied |= occupied(c);
-          if (!id) id = rooms.data[c];
+          if (!id) id = std::max(0, rooms.data[c]);
         }
       }
       if (id && up > 1) {
@@ -272,9 +281,9 @@ Image8 RenderOverlay(const OverlayInput& input, const OverlayOptions& options) {
                (py >= up - t && other(x0, y - 1));
       }
       Rgb8 c = kWhite;
-      if (id) c = RoomFill(id);
+      if (id) c = fill[id];
       if (any_occupied && !any_wall) c = id ? Mix(c, kObstacle, 0.45) : kObstacle;
-      if (edge) c = Mix(RoomFill(id), kBlack, 0.55);
+      if (edge) c = outline[id];
       if (any_wall) c = kWall;
       image.at(ox, oy, 0) = c.r;
       image.at(ox, oy, 1) = c.g;

@@ -68,4 +68,17 @@ class RegionNet {
   std::string source_;
 };
 
+// While one is alive, sgemm (and so RegionNet::Forward) runs in the calling
+// thread: for callers that already run one forward pass per core. OpenBLAS's
+// own workers otherwise spin beside them for cores they do not get (the two
+// floors of a 10M-point scan: 0.24 s with them, 0.21 s without). The thread
+// count is the process's: it is restored when the last one is destroyed.
+class SingleThreadedBlas {
+ public:
+  SingleThreadedBlas();
+  ~SingleThreadedBlas();
+  SingleThreadedBlas(const SingleThreadedBlas&) = delete;
+  SingleThreadedBlas& operator=(const SingleThreadedBlas&) = delete;
+};
+
 }  // namespace openplace

@@ -1,5 +1,6 @@
 #include "openplace/segment/region_net.h"
 
+#include <cblas.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -78,6 +79,27 @@ TEST(RegionNet, MissingTensorsAndWrongInputsAreClearErrors) {
   const RegionNet net = RegionNet::Load(kFixture);
   EXPECT_THROW(net.Forward(FeatureMap(3, 8, 8)), Error);
   fs::remove_all(dir);
+}
+
+TEST(RegionNet, SingleThreadedBlasGivesTheSameLogitsAndRestoresTheThreadCount) {
+  const RegionNet net = RegionNet::Load(kFixture);
+  FeatureMap input(net.Inputs(), 40, 56);
+  for (size_t i = 0; i < input.data.size(); ++i) input.data[i] = static_cast<float>((i * 7919) % 101) / 100.0f;
+  const FeatureMap threaded = net.Forward(input);
+  const int before = openblas_get_num_threads();
+  {
+    const SingleThreadedBlas outer;
+    EXPECT_EQ(openblas_get_num_threads(), 1);
+    {
+      const SingleThreadedBlas inner;
+      EXPECT_EQ(openblas_get_num_threads(), 1);
+    }
+    EXPECT_EQ(openblas_get_num_threads(), 1);  // the outer one still holds
+    const FeatureMap single = net.Forward(input);
+    ASSERT_EQ(single.data.size(), threaded.data.size());
+    for (size_t i = 0; i < single.data.size(); ++i) ASSERT_NEAR(single.data[i], threaded.data[i], 1e-4) << i;
+  }
+  EXPECT_EQ(openblas_get_num_threads(), before);
 }
 
 }  // namespace

@@ -56,6 +56,10 @@ struct SegmentOptions {
   // The frame the cloud was converted from (ApplySensorFrame), recorded in
   // rooms.json's metadata as "input_frame".
   SensorFrame input_frame;
+  // Floors segmented at once, each on its own thread (0: one per core). The
+  // detector's Detect is then called concurrently: a caller's own detector
+  // must allow that, or pass 1.
+  int threads = 0;
   ProgressCallback progress;
   void Check() const;
 };

@@ -338,6 +338,36 @@ TEST(Segment, HarderBuildingsKeepTheirFloors) {
   }
 }
 
+// Floors run on their own threads: the rooms, notes and pictures' grids are
+// the same as one floor after the other, and in floor order.
+TEST(Segment, FloorsOnThreadsGiveTheSameRoomsAsOneAfterTheOther) {
+  const synth::SynthResult b = Building(31, 3, 6, 300000);
+  SegmentOptions serial = ShippedDefaults();
+  serial.threads = 1;
+  SegmentOptions parallel = ShippedDefaults();
+  parallel.threads = 3;
+  const Segmentation one = SegmentPointCloud(b.cloud, serial);
+  const Segmentation many = SegmentPointCloud(b.cloud, parallel);
+  ASSERT_EQ(one.layout.floors.size(), 3u);
+  ASSERT_EQ(many.layout.floors.size(), 3u);
+  for (size_t f = 0; f < 3; ++f) {
+    EXPECT_EQ(many.layout.floors[f].index, static_cast<int>(f));
+    EXPECT_EQ(one.floors[f].rooms.data, many.floors[f].rooms.data) << f;
+  }
+  ASSERT_EQ(one.layout.rooms.size(), many.layout.rooms.size());
+  for (size_t r = 0; r < one.layout.rooms.size(); ++r) {
+    EXPECT_EQ(one.layout.rooms[r].id, many.layout.rooms[r].id);
+    EXPECT_EQ(one.layout.rooms[r].floor, many.layout.rooms[r].floor);
+    EXPECT_EQ(one.layout.rooms[r].polygon, many.layout.rooms[r].polygon);
+  }
+  EXPECT_EQ(one.notes, many.notes);
+  EXPECT_EQ(one.layout.metadata.dump(), many.layout.metadata.dump());
+  // Room ids grow with the floor.
+  for (size_t r = 1; r < many.layout.rooms.size(); ++r) {
+    EXPECT_LE(many.layout.rooms[r - 1].floor, many.layout.rooms[r].floor);
+  }
+}
+
 // A double-height room belongs to the floor it stands on: the ground floor
 // finds it, and the storey above reads the space over it as a void, part of
 // none of its rooms, while a building without one has no void.

@@ -4,12 +4,15 @@
 #include <sys/resource.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <string>
+#include <thread>
 #include <utility>
+#include <vector>
 
 #include "openplace/util/error.h"
 
@@ -123,6 +126,32 @@ void AdviseHugePages(void* data, size_t bytes) {
   const uintptr_t begin = (reinterpret_cast<uintptr_t>(data) + kHuge - 1) & ~(kHuge - 1);
   const uintptr_t end = (reinterpret_cast<uintptr_t>(data) + bytes) & ~(kHuge - 1);
   if (end > begin) ::madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
+#else
+  (void)data;
+  (void)bytes;
+#endif
+}
+
+void PrefaultInParallel(void* data, size_t bytes) {
+#ifdef MADV_POPULATE_WRITE
+  // Below this the threads cost more than they save.
+  constexpr size_t kMinBytes = size_t{32} << 20;
+  if (bytes < kMinBytes) return;
+  const uintptr_t page = static_cast<uintptr_t>(::sysconf(_SC_PAGESIZE));
+  const uintptr_t begin = (reinterpret_cast<uintptr_t>(data) + page - 1) & ~(page - 1);
+  const uintptr_t end = (reinterpret_cast<uintptr_t>(data) + bytes) & ~(page - 1);
+  if (end <= begin) return;
+  const unsigned threads = std::clamp(std::thread::hardware_concurrency(), 1u, 4u);
+  if (threads < 2) return;
+  const uintptr_t chunk = ((end - begin) / threads + page - 1) & ~(page - 1);
+  std::vector<std::thread> workers;
+  for (unsigned t = 0; t < threads; ++t) {
+    const uintptr_t lo = begin + t * chunk, hi = std::min(end, lo + chunk);
+    if (lo >= hi) break;
+    // Failure (an older kernel) only means that the pages fault later.
+    workers.emplace_back([lo, hi] { ::madvise(reinterpret_cast<void*>(lo), hi - lo, MADV_POPULATE_WRITE); });
+  }
+  for (std::thread& w : workers) w.join();
 #else
   (void)data;
   (void)bytes;

@@ -14,6 +14,13 @@ namespace openplace {
 // on small ranges or where unsupported.
 void AdviseHugePages(void* data, size_t bytes);
 
+// Makes the kernel back [data, data + bytes) now, from several threads:
+// zeroing fresh pages is most of the cost of filling a large new array on
+// VMs (2-3 ms per MB on this project's), and it then runs on every core
+// instead of inside one thread's first writes. Only for ranges of 32 MB and
+// more; no effect where MADV_POPULATE_WRITE is unsupported.
+void PrefaultInParallel(void* data, size_t bytes);
+
 // The memory budget: the most that one large allocation (the points of a
 // scan, a sampled mesh, a floor's grids) may take. Default: half of the
 // physical memory, or 80 % of the address-space limit (ulimit -v) when that
@@ -40,7 +47,10 @@ uint64_t ParseByteSize(const std::string& text);
 template <typename T>
 void ResizeForBulkFill(std::vector<T>& v, size_t n) {
   v.reserve(n);
-  if (n > 0) AdviseHugePages(v.data(), n * sizeof(T));
+  if (n > 0) {
+    AdviseHugePages(v.data(), n * sizeof(T));
+    PrefaultInParallel(v.data(), n * sizeof(T));
+  }
   v.resize(n);
 }
 

@@ -2,6 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <vector>
+
 #include "openplace/util/error.h"
 
 namespace openplace {
@@ -41,6 +44,18 @@ TEST(Memory, TheBudgetRefusesWhatExceedsItAndNamesTheWork) {
   SetMemoryBudgetSettingName("SetMemoryBudgetBytes");
   SetMemoryBudgetBytes(0);  // back to the default
   EXPECT_GT(MemoryBudgetBytes(), 50'000'000u);
+}
+
+TEST(Memory, PrefaultingKeepsWhatTheMemoryHolds) {
+  // 40 MB: above the size where the threads start.
+  std::vector<uint32_t> data(10u << 20);
+  for (size_t i = 0; i < data.size(); i += 997) data[i] = static_cast<uint32_t>(i);
+  PrefaultInParallel(data.data(), data.size() * sizeof(uint32_t));
+  for (size_t i = 0; i < data.size(); i += 997) ASSERT_EQ(data[i], i);
+  std::vector<float> filled;
+  ResizeForBulkFill(filled, 12u << 20);
+  ASSERT_EQ(filled.size(), 12u << 20);
+  EXPECT_EQ(std::count(filled.begin(), filled.end(), 0.0f), static_cast<std::ptrdiff_t>(filled.size()));
 }
 
 }  // namespace
