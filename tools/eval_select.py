@@ -63,6 +63,10 @@ def main():
     parser.add_argument("--plans", type=int, default=20)
     parser.add_argument("--kinds", nargs="+", default=["conservative", "randomized"],
                         help="kinds of ACP and RAPS set to evaluate")
+    parser.add_argument("--reuse-maps", action="store_true",
+                        help="keep maps already built in --work (when only the calibration changed)")
+    parser.add_argument("--calibration-dir", default=os.path.join(ROOT, "data", "calibration"))
+    parser.add_argument("--typing", nargs="+", default=["views+shape", "shape"], choices=["views+shape", "shape"])
     args = parser.parse_args()
     op = os.path.join(ROOT, args.build, "openplace")
     os.makedirs(args.work, exist_ok=True)
@@ -76,12 +80,15 @@ def main():
             continue
         scans = scans_of(op, args.work, name, args.plans)
         for kind, extra, suffix in (("views+shape", [], ""), ("shape", ["--ignore-labels"], "-shape")):
+            if kind not in args.typing:
+                continue
             maps = []
             for plan, d in scans:
                 m = os.path.join(args.work, f"m-{plan}{suffix}")
-                run([op, "build", "--quiet", os.path.join(d, "scan.ply"), "--no-snapshots", *extra, "--out", m])
+                if not (args.reuse_maps and os.path.exists(os.path.join(m, "map.json"))):
+                    run([op, "build", "--quiet", os.path.join(d, "scan.ply"), "--no-snapshots", *extra, "--out", m])
                 maps.append(m)
-            cal = os.path.join(ROOT, "data", "calibration", f"lexical{suffix}.json")
+            cal = os.path.join(args.calibration_dir, f"lexical{suffix}.json")
             for coverage, sets in [(c, k) for c in ("any", "all") for k in args.kinds]:
                 j = json.loads(run([op, "eval", "select", "--json", "--maps", *maps, "--truth",
                                     *[os.path.join(d, "truth.json") for _, d in scans], "--instructions",

@@ -40,6 +40,10 @@ def main():
     parser.add_argument("--build", default="build")
     parser.add_argument("--work", default=os.path.join(os.environ.get("TMPDIR", "/tmp"), "openplace-calibration"))
     parser.add_argument("--real-plans", type=int, default=40, help="training-split plans per real source")
+    parser.add_argument("--reuse-maps", action="store_true",
+                        help="keep maps already built in --work (when only the calibration step changed)")
+    parser.add_argument("--out-dir", default=os.path.join(ROOT, "data", "calibration"))
+    parser.add_argument("--only", choices=["labelled", "shape"], help="write one of the two calibrations")
     args = parser.parse_args()
     op = os.path.join(ROOT, args.build, "openplace")
     os.makedirs(args.work, exist_ok=True)
@@ -70,12 +74,15 @@ def main():
     # user's building does not share; without it room types are right more often on synthetic scans and
     # on real plans alike (docs/DETECTION.md).
     for extra, suffix in (([], ""), (["--ignore-labels"], "-shape")):  # labelled, then shape only
+        if args.only and args.only != ("shape" if suffix else "labelled"):
+            continue
         maps = []
         for name, scan, _ in scans:
             m = os.path.join(args.work, f"m-{name}{suffix}")
-            run([op, "build", "--quiet", scan, "--no-snapshots", *extra, "--out", m])
+            if not (args.reuse_maps and os.path.exists(os.path.join(m, "map.json"))):
+                run([op, "build", "--quiet", scan, "--no-snapshots", *extra, "--out", m])
             maps.append(m)
-        out = os.path.join(ROOT, "data", "calibration", f"lexical{suffix}.json")
+        out = os.path.join(args.out_dir, f"lexical{suffix}.json")
         subprocess.run([op, "calibrate", "--maps", *maps, "--truth", *[t for _, _, t in scans], "--instructions",
                         os.path.join(ROOT, "data", "instructions"), "--instruction-split", "fit", "--seed", "1",
                         "--no-fusion-bias", "--out", out], check=True)

@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "openplace/select/calibration_file.h"
+#include "openplace/select/type_classifier.h"
 #include "openplace/util/error.h"
 #include "openplace/util/random.h"
 
@@ -243,15 +244,23 @@ Calibration CalibrateMaps(std::vector<BuildingMap>& maps, const std::vector<Buil
   const TypePrototypes prototypes = MakeTypePrototypes(encoder, maps.front().vocabulary, instructions, embedded,
                                                        options.type_objects, options.type_object_weight);
   const TypeTexts examples = MakeTypeExamples(encoder, maps.front().vocabulary, instructions, embedded);
+  // Or by a logistic regression on the bank (type_classifier.h), each
+  // instruction typed by the one of ten cross-fits that did not see it.
+  const std::vector<std::string>& vocabulary = maps.front().vocabulary.types;
+  const std::vector<TypeTexts> logistic_folds =
+      CrossFitTypeClassifiers(instructions, embedded, vocabulary, prototypes.base, 10);
   json nll = json::object();
   ScoringParams chosen;
   SampleSet samples;
   TypeTexts chosen_texts;
   double chosen_nll = std::numeric_limits<double>::infinity();
-  for (const std::string typing_kind : {"prototypes", "nearest"}) {
-    SampleSet candidate = typing_kind == "prototypes"
-                              ? BuildSamples(pointers, truths, instructions, encoder, nullptr, &prototypes)
-                              : BuildSamples(pointers, truths, instructions, encoder, &examples, nullptr, true);
+  std::string chosen_typing;
+  for (const std::string typing_kind : {"prototypes", "nearest", "logistic"}) {
+    SampleSet candidate =
+        typing_kind == "prototypes" ? BuildSamples(pointers, truths, instructions, encoder, nullptr, &prototypes)
+        : typing_kind == "nearest"
+            ? BuildSamples(pointers, truths, instructions, encoder, &examples, nullptr, true)
+            : BuildSamples(pointers, truths, instructions, encoder, nullptr, nullptr, false, &logistic_folds);
     Require(!candidate.samples.empty(),
             "calibrate: no instruction has a right room in any map (check the truth files and the instructions' "
             "room_types)");
@@ -271,7 +280,11 @@ Calibration CalibrateMaps(std::vector<BuildingMap>& maps, const std::vector<Buil
       if (mode == options.scoring && value < chosen_nll) {
         chosen_nll = value;
         chosen = p;
-        chosen_texts = typing_kind == "prototypes" ? TypeTexts::PerType(prototypes.Normalized()) : examples;
+        chosen_typing = typing_kind;
+        chosen_texts = typing_kind == "prototypes" ? TypeTexts::PerType(prototypes.Normalized())
+                       : typing_kind == "nearest"
+                           ? examples
+                           : FitTypeClassifier(instructions, embedded, vocabulary, prototypes.base);
         samples = std::move(candidate);
         candidate = SampleSet();
         break;
@@ -286,12 +299,13 @@ Calibration CalibrateMaps(std::vector<BuildingMap>& maps, const std::vector<Buil
   c.scoring = chosen;
   c.fusion_types = maps.front().posterior_types;
   c.type_texts = chosen_texts;
-  c.fit = {{"validation_nll", nll}, {"fusion_rooms", [&] {
-                                       size_t n = 0;
-                                       for (const auto& b : fit_types)
-                                         for (const auto& r : b) n += r.empty() ? 0 : 1;
-                                       return n;
-                                     }()}};
+  c.fit = {{"validation_nll", nll}, {"instruction_typing", chosen_typing}, {"fusion_rooms", [&] {
+                                                                              size_t n = 0;
+                                                                              for (const auto& b : fit_types)
+                                                                                for (const auto& r : b)
+                                                                                  n += r.empty() ? 0 : 1;
+                                                                              return n;
+                                                                            }()}};
   if (!options.type_objects.empty()) {
     size_t phrases = 0;
     for (const auto& [type, objects] : options.type_objects) phrases += objects.size();

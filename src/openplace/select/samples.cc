@@ -98,6 +98,7 @@ TypePrototypes MakeTypePrototypes(const Encoder& encoder, const RoomTypeVocabula
   TypePrototypes p;
   p.sums = EncodeTypes(encoder, vocabulary);
   AddTypeObjects(encoder, vocabulary, objects, object_weight, p.sums);
+  p.base = p.sums;
   p.weights.assign(instructions.size(), std::vector<double>(vocabulary.types.size(), 0.0));
   for (size_t q = 0; q < instructions.size(); ++q) {
     std::vector<size_t> named;
@@ -137,7 +138,9 @@ TypeTexts MakeTypeExamples(const Encoder& encoder, const RoomTypeVocabulary& voc
 
 SampleSet BuildSamples(const std::vector<const BuildingMap*>& maps, const std::vector<BuildingLayout>& truths,
                        const std::vector<Instruction>& instructions, const Encoder& encoder,
-                       const TypeTexts* given_type_texts, const TypePrototypes* prototypes, bool leave_one_out) {
+                       const TypeTexts* given_type_texts, const TypePrototypes* prototypes, bool leave_one_out,
+                       const std::vector<TypeTexts>* fold_texts) {
+  Require(fold_texts == nullptr || !fold_texts->empty(), "calibrate: no fold classifiers");
   Require(maps.size() == truths.size(), "calibrate: give one truth file per map (" + std::to_string(maps.size()) +
                                             " maps, " + std::to_string(truths.size()) + " truth files)");
   std::vector<std::string> texts;
@@ -155,8 +158,9 @@ SampleSet BuildSamples(const std::vector<const BuildingMap*>& maps, const std::v
     const BuildingMap& map = *maps[b];
     Require(map.encoder.identity == encoder.Identity(), "calibrate: map " + map.source + " was built with encoder " +
                                                             map.encoder.identity + ", not " + encoder.Identity());
-    const TypeTexts names =
-        given_type_texts || prototypes ? TypeTexts() : TypeTexts::PerType(EncodeTypes(encoder, map.vocabulary));
+    const TypeTexts names = given_type_texts || prototypes || fold_texts
+                                ? TypeTexts()
+                                : TypeTexts::PerType(EncodeTypes(encoder, map.vocabulary));
     const auto types = RoomTruthTypes(map, truths[b]);
     for (size_t q = 0; q < instructions.size(); ++q) {
       SelectionSample sample;
@@ -176,7 +180,10 @@ SampleSet BuildSamples(const std::vector<const BuildingMap*>& maps, const std::v
         ++set.skipped_per_instruction[q];
         continue;
       }
-      const TypeTexts& type_texts = given_type_texts ? *given_type_texts : prototypes ? without[q] : names;
+      const TypeTexts& type_texts = fold_texts         ? (*fold_texts)[q % fold_texts->size()]
+                                    : given_type_texts ? *given_type_texts
+                                    : prototypes       ? without[q]
+                                                       : names;
       sample.evidence = EvidenceFor(map, embedded.row(Eigen::Index(q)).transpose(), type_texts,
                                     given_type_texts && leave_one_out ? int(q) : -1);
       set.samples.push_back(std::move(sample));

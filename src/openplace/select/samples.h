@@ -58,6 +58,7 @@ std::vector<double> RoomScoresForText(const BuildingMap& map, const Eigen::Vecto
 // for a kitchen say more.
 struct TypePrototypes {
   EmbeddingMatrix sums;                      // vocabulary types x dimension, not normalised
+  EmbeddingMatrix base;                      // the same before the instructions: names (and objects)
   std::vector<std::vector<double>> weights;  // per instruction, its weight in each type's sum
   EmbeddingMatrix Normalized() const;        // rows of unit length (zero rows stay zero)
   // The prototypes without instruction `index` (leave-one-out), normalised.
@@ -83,11 +84,12 @@ TypeTexts MakeTypeExamples(const Encoder& encoder, const RoomTypeVocabulary& voc
 // with `type_texts` when given (rows per vocabulary type), else with the
 // prototypes without the instruction itself when `prototypes` is given, else
 // with the encoded type names. `leave_one_out` skips the rows of `type_texts`
-// that are the instruction itself.
+// that are the instruction itself. With `fold_texts`, instruction q is typed
+// by (*fold_texts)[q mod its size] instead (CrossFitTypeClassifiers).
 SampleSet BuildSamples(const std::vector<const BuildingMap*>& maps, const std::vector<BuildingLayout>& truths,
                        const std::vector<Instruction>& instructions, const Encoder& encoder,
                        const TypeTexts* type_texts = nullptr, const TypePrototypes* prototypes = nullptr,
-                       bool leave_one_out = false);
+                       bool leave_one_out = false, const std::vector<TypeTexts>* fold_texts = nullptr);
 // Fills every sample's scores with ScoreRooms(params).
 void ScoreSamples(SampleSet& set, const std::vector<const BuildingMap*>& maps, const ScoringParams& params);
 

@@ -457,7 +457,8 @@ ScoringParams FitScoring(const std::vector<const BuildingMap*>& maps, const std:
   best.fusion = fusion;
   const std::vector<double> direct_grid = {0, 1, 2, 3, 5, 7, 10, 14, 20, 28, 40, 56, 80, 110, 150, 200};
   const std::vector<double> type_grid = {0, 0.25, 0.5, 0.75, 1, 1.25, 1.5, 2, 2.5, 3, 4, 5};
-  const std::vector<double> instruction_grid = {1, 2, 3, 5, 7, 10, 14, 20, 28, 40, 60, 100};
+  // Below 1 for the logistic typing, whose logits are already scaled.
+  const std::vector<double> instruction_grid = {0.25, 0.35, 0.5, 0.7, 1, 1.4, 2, 3, 5, 7, 10, 14, 20, 28, 40, 60, 100};
   double best_nll = std::numeric_limits<double>::infinity();
   const auto consider = [&](double d, double t, double tau, double nll) {
     if (nll < best_nll - 1e-12) {
