@@ -8,7 +8,8 @@ Embeds the instruction bank and the type names with `openplace embed`, then, ove
 whose best-scored type is one of their room types, for: the type names alone, type prototypes (the names
 plus the other folds' instructions of each type), the same plus what rooms of each type hold (the furniture
 catalogue's objects, weighted: what `openplace calibrate` uses at weight 1) and, when scikit-learn
-is importable, multinomial logistic regression on the same embeddings. Prints a markdown table.
+is importable, multinomial logistic regression on the same embeddings (plain, and as `calibrate` fits it).
+Prints a markdown table.
 """
 import argparse
 import glob
@@ -84,6 +85,29 @@ def main():
             return p
 
         methods["logistic regression (C = 3)"] = logistic
+
+        def calibrates_logistic(fit, test):
+            # As select/type_classifier.cc fits it: no intercept, C = 30, an instruction naming k types
+            # is k samples of weight 1/k, and each type's name-and-objects row is a sample of weight 2.
+            rows, labels, weights = [], [], []
+            for i in np.where(fit)[0]:
+                if np.linalg.norm(x[i]) == 0:
+                    continue
+                for t in np.where(y[i] > 0)[0]:
+                    rows.append(x[i] / np.linalg.norm(x[i]))
+                    labels.append(t)
+                    weights.append(1 / y[i].sum())
+            for t in range(len(TYPES)):
+                base = names[t] + held[t]
+                rows.append(base / np.linalg.norm(base))
+                labels.append(t)
+                weights.append(2.0)
+            model = LogisticRegression(C=30, max_iter=5000, fit_intercept=False)
+            model.fit(np.array(rows), np.array(labels), sample_weight=np.array(weights))
+            return model.decision_function(x[test])
+
+        methods["logistic regression as calibrate fits it (C = 30, names and objects as samples)"] = \
+            calibrates_logistic
     except ImportError:
         pass
     print("| instruction typing | test split | 4-fold mean |\n|---|---|---|")
