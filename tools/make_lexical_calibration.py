@@ -47,6 +47,7 @@ def main():
     args = parser.parse_args()
     op = os.path.join(ROOT, args.build, "openplace")
     os.makedirs(args.work, exist_ok=True)
+    os.makedirs(args.out_dir, exist_ok=True)
     scans = []  # (name, scan.ply, truth.json)
     for seed in range(101, 131):
         d = os.path.join(args.work, f"b{seed}")

@@ -204,6 +204,78 @@ Calibration Calibrate(const SampleSet& samples, const EncoderRecord& encoder, co
   return c;
 }
 
+// The instruction typing and score scales that CalibrateMaps keeps, with the
+// samples they were fitted on.
+struct ScoreFit {
+  ScoringParams params;
+  SampleSet samples;
+  TypeTexts type_texts;
+  std::string typing;  // "prototypes", "nearest" or "logistic"
+  json nll;            // validation NLL and scales per scoring mode and typing
+};
+
+// Instructions are typed three ways, each scored so that no instruction is
+// typed by what saw it, and each scoring mode's scales are fitted by the
+// validation buildings' NLL; the typing with the lowest NLL in
+// options.scoring is kept.
+ScoreFit FitScores(const std::vector<const BuildingMap*>& pointers, const std::vector<BuildingLayout>& truths,
+                   const std::vector<Instruction>& instructions, const Encoder& encoder,
+                   const CalibrationOptions& options, const std::vector<bool>& validation, const TypeFusion& fusion) {
+  std::vector<std::string> texts;
+  for (const auto& i : instructions) texts.push_back(i.text);
+  const EmbeddingMatrix embedded = encoder.EncodeTexts(texts);
+  // Typed against the type prototypes (mean of the bank's examples) or the
+  // examples themselves (nearest), each leaving the instruction out.
+  const TypePrototypes prototypes = MakeTypePrototypes(encoder, pointers.front()->vocabulary, instructions, embedded,
+                                                       options.type_objects, options.type_object_weight);
+  const TypeTexts examples = MakeTypeExamples(encoder, pointers.front()->vocabulary, instructions, embedded);
+  // Or by a logistic regression on the bank (type_classifier.h), each
+  // instruction typed by the one of ten cross-fits that did not see it.
+  const std::vector<std::string>& vocabulary = pointers.front()->vocabulary.types;
+  const std::vector<TypeTexts> logistic_folds =
+      CrossFitTypeClassifiers(instructions, embedded, vocabulary, prototypes.base, 10);
+  ScoreFit out;
+  out.nll = json::object();
+  double chosen_nll = std::numeric_limits<double>::infinity();
+  for (const std::string typing_kind : {"prototypes", "nearest", "logistic"}) {
+    SampleSet candidate =
+        typing_kind == "prototypes" ? BuildSamples(pointers, truths, instructions, encoder, nullptr, &prototypes)
+        : typing_kind == "nearest"
+            ? BuildSamples(pointers, truths, instructions, encoder, &examples, nullptr, true)
+            : BuildSamples(pointers, truths, instructions, encoder, nullptr, nullptr, false, &logistic_folds);
+    Require(!candidate.samples.empty(),
+            "calibrate: no instruction has a right room in any map (check the truth files and the instructions' "
+            "room_types)");
+    std::vector<ScoringSample> fit;
+    for (const auto& s : candidate.samples) {
+      if (pointers.size() < 2 || validation[size_t(s.building)]) fit.push_back({s.building, s.evidence, s.truth});
+    }
+    for (const ScoringMode mode : {ScoringMode::kDirect, ScoringMode::kTypes, ScoringMode::kMixed}) {
+      if (mode == ScoringMode::kDirect && typing_kind != "prototypes") continue;  // the same either way
+      const ScoringParams p = FitScoring(pointers, fit, mode, fusion);
+      const double value = ScoringNll(pointers, fit, p);
+      out.nll[mode == ScoringMode::kDirect ? "direct" : ScoringModeName(mode) + "/" + typing_kind] = {
+          {"nll", CalibrationNumber(value)},
+          {"direct_scale", p.direct_scale},
+          {"type_scale", p.type_scale},
+          {"instruction_scale", p.instruction_scale}};
+      if (mode == options.scoring && value < chosen_nll) {
+        chosen_nll = value;
+        out.params = p;
+        out.typing = typing_kind;
+        out.type_texts = typing_kind == "prototypes" ? TypeTexts::PerType(prototypes.Normalized())
+                         : typing_kind == "nearest"
+                             ? examples
+                             : FitTypeClassifier(instructions, embedded, vocabulary, prototypes.base);
+        out.samples = std::move(candidate);
+        candidate = SampleSet();
+        break;
+      }
+    }
+  }
+  return out;
+}
+
 Calibration CalibrateMaps(std::vector<BuildingMap>& maps, const std::vector<BuildingLayout>& truths,
                           const std::vector<Instruction>& instructions, const Encoder& encoder,
                           const CalibrationOptions& options) {
@@ -232,65 +304,12 @@ Calibration CalibrateMaps(std::vector<BuildingMap>& maps, const std::vector<Buil
   }
   const TypeFusion fusion = FitTypeFusion(fit_maps, fit_types, options.fusion_bias);
   for (auto& m : maps) ApplyFusion(m, fusion);
-  // 2. Score temperatures, on the validation buildings' samples.
+  // 2. Instruction typing and score temperatures, on the validation buildings' samples.
   std::vector<const BuildingMap*> pointers;
   for (const auto& m : maps) pointers.push_back(&m);
-  std::vector<std::string> texts;
-  for (const auto& i : instructions) texts.push_back(i.text);
-  const EmbeddingMatrix embedded = encoder.EncodeTexts(texts);
-  // Instructions are typed against the type prototypes (mean of the bank's
-  // examples) or against the examples themselves (nearest); each is scored
-  // leaving the instruction out, and the better by validation NLL is kept.
-  const TypePrototypes prototypes = MakeTypePrototypes(encoder, maps.front().vocabulary, instructions, embedded,
-                                                       options.type_objects, options.type_object_weight);
-  const TypeTexts examples = MakeTypeExamples(encoder, maps.front().vocabulary, instructions, embedded);
-  // Or by a logistic regression on the bank (type_classifier.h), each
-  // instruction typed by the one of ten cross-fits that did not see it.
-  const std::vector<std::string>& vocabulary = maps.front().vocabulary.types;
-  const std::vector<TypeTexts> logistic_folds =
-      CrossFitTypeClassifiers(instructions, embedded, vocabulary, prototypes.base, 10);
-  json nll = json::object();
-  ScoringParams chosen;
-  SampleSet samples;
-  TypeTexts chosen_texts;
-  double chosen_nll = std::numeric_limits<double>::infinity();
-  std::string chosen_typing;
-  for (const std::string typing_kind : {"prototypes", "nearest", "logistic"}) {
-    SampleSet candidate =
-        typing_kind == "prototypes" ? BuildSamples(pointers, truths, instructions, encoder, nullptr, &prototypes)
-        : typing_kind == "nearest"
-            ? BuildSamples(pointers, truths, instructions, encoder, &examples, nullptr, true)
-            : BuildSamples(pointers, truths, instructions, encoder, nullptr, nullptr, false, &logistic_folds);
-    Require(!candidate.samples.empty(),
-            "calibrate: no instruction has a right room in any map (check the truth files and the instructions' "
-            "room_types)");
-    std::vector<ScoringSample> fit;
-    for (const auto& s : candidate.samples) {
-      if (maps.size() < 2 || validation[size_t(s.building)]) fit.push_back({s.building, s.evidence, s.truth});
-    }
-    for (const ScoringMode mode : {ScoringMode::kDirect, ScoringMode::kTypes, ScoringMode::kMixed}) {
-      if (mode == ScoringMode::kDirect && typing_kind != "prototypes") continue;  // the same either way
-      const ScoringParams p = FitScoring(pointers, fit, mode, fusion);
-      const double value = ScoringNll(pointers, fit, p);
-      nll[mode == ScoringMode::kDirect ? "direct" : ScoringModeName(mode) + "/" + typing_kind] = {
-          {"nll", CalibrationNumber(value)},
-          {"direct_scale", p.direct_scale},
-          {"type_scale", p.type_scale},
-          {"instruction_scale", p.instruction_scale}};
-      if (mode == options.scoring && value < chosen_nll) {
-        chosen_nll = value;
-        chosen = p;
-        chosen_typing = typing_kind;
-        chosen_texts = typing_kind == "prototypes" ? TypeTexts::PerType(prototypes.Normalized())
-                       : typing_kind == "nearest"
-                           ? examples
-                           : FitTypeClassifier(instructions, embedded, vocabulary, prototypes.base);
-        samples = std::move(candidate);
-        candidate = SampleSet();
-        break;
-      }
-    }
-  }
+  ScoreFit score_fit = FitScores(pointers, truths, instructions, encoder, options, validation, fusion);
+  SampleSet& samples = score_fit.samples;
+  const ScoringParams& chosen = score_fit.params;
   ScoreSamples(samples, pointers, chosen);
   // 3. The conformal part.
   Calibration c = Calibrate(samples, maps.front().encoder, options);
@@ -298,14 +317,15 @@ Calibration CalibrateMaps(std::vector<BuildingMap>& maps, const std::vector<Buil
   c.shape_prior = maps.front().shape_prior;
   c.scoring = chosen;
   c.fusion_types = maps.front().posterior_types;
-  c.type_texts = chosen_texts;
-  c.fit = {{"validation_nll", nll}, {"instruction_typing", chosen_typing}, {"fusion_rooms", [&] {
-                                                                              size_t n = 0;
-                                                                              for (const auto& b : fit_types)
-                                                                                for (const auto& r : b)
-                                                                                  n += r.empty() ? 0 : 1;
-                                                                              return n;
-                                                                            }()}};
+  c.type_texts = score_fit.type_texts;
+  c.fit = {
+      {"validation_nll", score_fit.nll}, {"instruction_typing", score_fit.typing}, {"fusion_rooms", [&] {
+                                                                                      size_t n = 0;
+                                                                                      for (const auto& b : fit_types)
+                                                                                        for (const auto& r : b)
+                                                                                          n += r.empty() ? 0 : 1;
+                                                                                      return n;
+                                                                                    }()}};
   if (!options.type_objects.empty()) {
     size_t phrases = 0;
     for (const auto& [type, objects] : options.type_objects) phrases += objects.size();
