@@ -230,14 +230,19 @@ ScoreFit FitScores(const std::vector<const BuildingMap*>& pointers, const std::v
                                                        options.type_objects, options.type_object_weight);
   const TypeTexts examples = MakeTypeExamples(encoder, pointers.front()->vocabulary, instructions, embedded);
   // Or by a logistic regression on the bank (type_classifier.h), each
-  // instruction typed by the one of ten cross-fits that did not see it.
+  // instruction typed by the one of ten cross-fits that did not see it; a
+  // bank too small for ten folds of a few instructions each is not.
+  constexpr int kFolds = 10;
   const std::vector<std::string>& vocabulary = pointers.front()->vocabulary.types;
+  const bool logistic = instructions.size() >= size_t(3 * kFolds);
   const std::vector<TypeTexts> logistic_folds =
-      CrossFitTypeClassifiers(instructions, embedded, vocabulary, prototypes.base, 10);
+      logistic ? CrossFitTypeClassifiers(instructions, embedded, vocabulary, prototypes.base, kFolds)
+               : std::vector<TypeTexts>();
   ScoreFit out;
   out.nll = json::object();
   double chosen_nll = std::numeric_limits<double>::infinity();
   for (const std::string typing_kind : {"prototypes", "nearest", "logistic"}) {
+    if (typing_kind == "logistic" && !logistic) continue;
     SampleSet candidate =
         typing_kind == "prototypes" ? BuildSamples(pointers, truths, instructions, encoder, nullptr, &prototypes)
         : typing_kind == "nearest"
