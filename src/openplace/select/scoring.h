@@ -5,7 +5,7 @@
 //   logit_r = direct_scale * cos(text, room_r)
 //           + type_scale * log(sum_t P(t | instruction) P(t | room_r) + eps)
 //   f(X, room_r) = softmax_r(logit_r)
-//   P(t | instruction) = softmax_t(instruction_scale * cos(text, type_t))
+//   P(t | instruction) = softmax_t(instruction_scale * max_rows_of_t(row . text))
 //
 // The first term is the paper's direct similarity (its softmax temperature
 // is fitted, not a constant); the second routes the instruction through room
@@ -40,9 +40,11 @@ struct InstructionEvidence {
   std::vector<double> type_cosines;  // per map vocabulary type
 };
 // What an instruction is compared with to say which room types it asks for:
-// rows of unit length, each standing for one vocabulary type (a type name's
-// embedding, a type prototype, or one example instruction). The cosine of an
-// instruction with a type is its largest cosine with that type's rows.
+// rows, each standing for one vocabulary type: unit-length type names, type
+// prototypes or example instructions (then dot products are cosines), or
+// the weights of a type classifier (type_classifier.h; then they are
+// logits). An instruction's value for a type is its largest dot product
+// with that type's rows (TypeCosines keeps the name).
 struct TypeTexts {
   EmbeddingMatrix rows;
   std::vector<int> type;         // vocabulary index per row
