@@ -93,7 +93,8 @@ int RunSubcommand(CLI::App& app, const Runners& runners) {
 // project's VMs) that was a fifth of `segment` on 10M points. Blocks up to
 // 32 MB (glibc's largest threshold) now come from the heap, and up to 1 GB
 // of freed heap is kept for reuse; larger blocks (a scan's points) are still
-// mapped and returned. Peak memory does not change (docs/SEGMENTATION.md).
+// mapped and returned. Peak memory can rise by what is kept (together with
+// concurrent floors, 287 -> 351 MB on 10M points; docs/SEGMENTATION.md).
 void KeepFreedMemoryForReuse() {
   mallopt(M_MMAP_THRESHOLD, 32 << 20);
   mallopt(M_TRIM_THRESHOLD, 1 << 30);

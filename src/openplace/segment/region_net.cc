@@ -3,7 +3,6 @@
 #include <cblas.h>
 
 #include <algorithm>
-#include <memory>
 #include <mutex>
 #include <sstream>
 
@@ -23,26 +22,8 @@ std::string ShapeText(const std::vector<int64_t>& shape) {
   return s.str();
 }
 
-// The im2col buffer that a forward pass's layers share, grown as needed and
-// never zeroed: every float that sgemm reads is written first.
-class ColumnScratch {
- public:
-  float* Get(size_t floats) {
-    if (floats > size_) {
-      data_.reset(new float[floats]);
-      size_ = floats;
-    }
-    return data_.get();
-  }
-
- private:
-  std::unique_ptr<float[]> data_;
-  size_t size_ = 0;
-};
-
 // out = relu?(conv_kxk(in) + bias), "same" zero padding (k = 1 or 3).
-FeatureMap Convolve(const FeatureMap& in, int cout, int kernel, const float* weight, const float* bias, bool relu,
-                    ColumnScratch& scratch) {
+FeatureMap Convolve(const FeatureMap& in, int cout, int kernel, const float* weight, const float* bias, bool relu) {
   const int h = in.height, w = in.width, cin = in.channels;
   FeatureMap out(cout, h, w);
   const size_t plane = size_t(h) * size_t(w);
@@ -52,14 +33,14 @@ FeatureMap Convolve(const FeatureMap& in, int cout, int kernel, const float* wei
   } else {
     const int k = cin * kernel * kernel, r = kernel / 2;
     const int band = int(std::clamp<size_t>(kColumnBudget / (size_t(k) * size_t(w)), 1, size_t(h)));
-    float* col = scratch.Get(size_t(k) * size_t(band) * size_t(w));
+    std::vector<float> col(size_t(k) * size_t(band) * size_t(w));
     for (int y0 = 0; y0 < h; y0 += band) {
       const int rows = std::min(band, h - y0), n = rows * w;
       for (int ci = 0; ci < cin; ++ci) {
         const float* src = in.Plane(ci);
         for (int ky = 0; ky < kernel; ++ky) {
           for (int kx = 0; kx < kernel; ++kx) {
-            float* dst = col + size_t((ci * kernel + ky) * kernel + kx) * size_t(n);
+            float* dst = col.data() + size_t((ci * kernel + ky) * kernel + kx) * size_t(n);
             for (int yy = 0; yy < rows; ++yy) {
               const int sy = y0 + yy + ky - r;
               float* row = dst + size_t(yy) * size_t(w);
@@ -76,7 +57,7 @@ FeatureMap Convolve(const FeatureMap& in, int cout, int kernel, const float* wei
           }
         }
       }
-      cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, cout, n, k, 1.0f, weight, k, col, n, 0.0f,
+      cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, cout, n, k, 1.0f, weight, k, col.data(), n, 0.0f,
                   out.data.data() + size_t(y0) * size_t(w), int(plane));
     }
   }
@@ -227,13 +208,9 @@ FeatureMap RegionNet::Forward(const FeatureMap& input) const {
                 x.Plane(c) + size_t(y) * size_t(w));
     }
   }
-  // One im2col buffer for every layer, left uninitialised: zeroing a fresh
-  // one per layer was most of the forward pass's time.
-  ColumnScratch col;
-  auto block = [&col](const FeatureMap& in, const Block& b) {
-    const FeatureMap mid =
-        Convolve(in, b.first.cout, b.first.kernel, b.first.weight.data(), b.first.bias.data(), true, col);
-    return Convolve(mid, b.second.cout, b.second.kernel, b.second.weight.data(), b.second.bias.data(), true, col);
+  auto block = [](const FeatureMap& in, const Block& b) {
+    const FeatureMap mid = Convolve(in, b.first.cout, b.first.kernel, b.first.weight.data(), b.first.bias.data(), true);
+    return Convolve(mid, b.second.cout, b.second.kernel, b.second.weight.data(), b.second.bias.data(), true);
   };
   std::vector<FeatureMap> skips;
   for (size_t l = 0; l < down_.size(); ++l) {
@@ -245,7 +222,7 @@ FeatureMap RegionNet::Forward(const FeatureMap& input) const {
     x = block(UpsampleAndAppend(x, skips.back()), up_[j]);
     skips.pop_back();
   }
-  const FeatureMap logits = Convolve(x, head_.cout, 1, head_.weight.data(), head_.bias.data(), false, col);
+  const FeatureMap logits = Convolve(x, head_.cout, 1, head_.weight.data(), head_.bias.data(), false);
   FeatureMap out(logits.channels, input.height, input.width);
   for (int c = 0; c < out.channels; ++c) {
     for (int y = 0; y < out.height; ++y) {

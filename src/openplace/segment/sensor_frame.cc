@@ -163,11 +163,6 @@ double PlaneScore(const AxisSample& axis, double bin) {
   return std::sqrt(top2 * dense);
 }
 
-// Surface normals by axis: the sample in voxels of `voxel` units; in each
-// voxel with enough points that lie on a plane, the plane's normal votes
-// for the axis it is within 25 degrees of. Floors, ceilings and table tops
-// vote for up; walls split their votes between the two other axes. Tilts
-// of a few degrees do not move the votes.
 // Sorts (key, payload) pairs by key, keys below 2^key_bits: a least
 // significant digit radix sort in 11-bit digits. Written by hand because
 // std::sort of the pairs was three quarters of the frame detection on
@@ -193,6 +188,11 @@ struct VoxelScratch {
   std::vector<std::pair<uint64_t, uint32_t>> keyed, buffer;
 };
 
+// Surface normals by axis: the sample in voxels of `voxel` units; in each
+// voxel with enough points that lie on a plane, the plane's normal votes
+// for the axis it is within 25 degrees of. Floors, ceilings and table tops
+// vote for up; walls split their votes between the two other axes. Tilts
+// of a few degrees do not move the votes.
 std::array<double, 3> NormalVotes(const std::array<AxisSample, 3>& axes, double voxel, double* used_share,
                                   VoxelScratch& scratch) {
   // Points grouped by voxel through a sort of their keys (faster than a

@@ -323,14 +323,11 @@ Calibration CalibrateMaps(std::vector<BuildingMap>& maps, const std::vector<Buil
   c.scoring = chosen;
   c.fusion_types = maps.front().posterior_types;
   c.type_texts = score_fit.type_texts;
-  c.fit = {
-      {"validation_nll", score_fit.nll}, {"instruction_typing", score_fit.typing}, {"fusion_rooms", [&] {
-                                                                                      size_t n = 0;
-                                                                                      for (const auto& b : fit_types)
-                                                                                        for (const auto& r : b)
-                                                                                          n += r.empty() ? 0 : 1;
-                                                                                      return n;
-                                                                                    }()}};
+  size_t fusion_rooms = 0;
+  for (const auto& b : fit_types) {
+    for (const auto& r : b) fusion_rooms += r.empty() ? 0 : 1;
+  }
+  c.fit = {{"validation_nll", score_fit.nll}, {"instruction_typing", score_fit.typing}, {"fusion_rooms", fusion_rooms}};
   if (!options.type_objects.empty()) {
     size_t phrases = 0;
     for (const auto& [type, objects] : options.type_objects) phrases += objects.size();

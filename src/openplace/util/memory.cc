@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "openplace/util/error.h"
+#include "openplace/util/parallel.h"
 
 namespace openplace {
 namespace {
@@ -141,7 +142,7 @@ void PrefaultInParallel(void* data, size_t bytes) {
   const uintptr_t begin = (reinterpret_cast<uintptr_t>(data) + page - 1) & ~(page - 1);
   const uintptr_t end = (reinterpret_cast<uintptr_t>(data) + bytes) & ~(page - 1);
   if (end <= begin) return;
-  const unsigned threads = std::clamp(std::thread::hardware_concurrency(), 1u, 4u);
+  const unsigned threads = static_cast<unsigned>(std::min(DefaultThreadCount(), 4));
   if (threads < 2) return;
   const uintptr_t chunk = ((end - begin) / threads + page - 1) & ~(page - 1);
   std::vector<std::thread> workers;
