@@ -91,13 +91,12 @@ TEST(TypeClassifier, ReachesTheMinimumOfItsObjective) {
 TEST(TypeClassifier, TypesNewInstructionsAndLeavesExcludedOnesOut) {
   const Bank b = MakeBank(10, 0.4f, 7);
   const TypeTexts texts = FitTypeClassifier(b.instructions, b.embedded, kTypes, b.base);
-  const Bank fresh = MakeBank(10, 0.4f, 7);  // the same centres ...
   std::mt19937 rng(11);
   std::normal_distribution<float> gauss;
   int right = 0, total = 0;
   for (int t = 0; t < 3; ++t) {
-    for (int i = 0; i < 20; ++i) {  // ... new instructions around them
-      Eigen::VectorXf v = fresh.centres.row(t).transpose();
+    for (int i = 0; i < 20; ++i) {  // new instructions around the centres
+      Eigen::VectorXf v = b.centres.row(t).transpose();
       for (Eigen::Index d = 0; d < v.size(); ++d) v[d] += 0.15f * gauss(rng);
       const std::vector<double> logits = TypeCosines(texts, v.normalized(), 3);
       right += std::max_element(logits.begin(), logits.end()) - logits.begin() == t;
