@@ -8,16 +8,35 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <system_error>
 #include <typeinfo>
+
+#include <unistd.h>
 
 #include "openplace/util/error.h"
 
 namespace openplace::testing_util {
 
+// The scratch directories of this process: one root per process, so two test
+// runs at once (two build trees, a sanitizer build beside a release one) never
+// write into each other's files. Removed when the process exits.
+inline const std::filesystem::path& ScratchRoot() {
+  struct Root {
+    std::filesystem::path dir =
+        std::filesystem::temp_directory_path() / "openplace_tests" / ("pid" + std::to_string(::getpid()));
+    ~Root() {
+      std::error_code ignored;
+      std::filesystem::remove_all(dir, ignored);
+    }
+  };
+  static const Root root;
+  return root.dir;
+}
+
+// An empty directory for the current test, under ScratchRoot().
 inline std::filesystem::path ScratchDir() {
   const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-  std::filesystem::path dir = std::filesystem::temp_directory_path() / "openplace_tests" /
-                              (std::string(info->test_suite_name()) + "." + info->name());
+  std::filesystem::path dir = ScratchRoot() / (std::string(info->test_suite_name()) + "." + info->name());
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   return dir;
