@@ -6,7 +6,7 @@ Run by developers, not by CI (needs NumPy and scikit-learn: Debian's python3-skl
     /usr/bin/python3 tools/train_room_shape.py [--build build] [--work /tmp/op-plans]
         [--out data/priors/room_shape.json] [--answers tests/data/room_shape/known_answers.json] [--folds 3] [--jobs 2]
 
-(about 5-8 minutes on 2 cores; the result does not depend on --jobs).
+(about 6 minutes on 2 cores, 10 with --context; the result does not depend on --jobs).
 
 1. Imports the shared real plans once (`openplace import r2v|cubicasa`, into WORK/r2v and WORK/cubicasa; skipped
    when WORK/<source>/import_report.json exists) from ../shared/data/r2v_lifull_floorplan_vectors and
@@ -22,9 +22,14 @@ Run by developers, not by CI (needs NumPy and scikit-learn: Debian's python3-skl
    never sees the source), refits the CV-best on all training plans and writes OUT in the format
    RoomShapePrior::Load (src/openplace/detect/room_shape.cc) reads. Types without training examples get a
    small constant raw score (log 1e-3), never probability 0.
-5. Checks that a NumPy re-implementation of the C++ evaluation reproduces scikit-learn's raw scores and
-   probabilities on every held-out room (to 1e-9), and writes ANSWERS: the features of the rooms of
-   tests/data/room_shape/layout.json and the model's probabilities for them, for the C++ test.
+5. With --context, fits a context stage (stacking): the same model family over a room's features and the
+   mean, largest and sum of its neighbours' first-stage probabilities (out of fold for training rooms, from the
+   final first stage for held-out ones), cross-validated on the same folds; it is written to OUT only when
+   its criterion beats the first stage's. The shipped prior has none (docs/DETECTION.md says why).
+6. Checks that a NumPy re-implementation of the C++ evaluation reproduces scikit-learn's raw scores and
+   probabilities of each stage on every held-out room (to 1e-9), and writes ANSWERS: the features and
+   neighbours of the rooms of tests/data/room_shape/layout.json and the prior's probabilities for them, for
+   the C++ test.
 
 The output is deterministic: running the script twice gives the same bytes.
 """
@@ -113,7 +118,7 @@ def compute_features(binary, layouts, tmp):
     """Runs `openplace features` in batches; returns (header, rows)."""
     header, rows = None, []
     for i in range(0, len(layouts), BATCH):
-        run([binary, "features", *layouts[i:i + BATCH], "--out", tmp, "--quiet"])
+        run([binary, "features", *layouts[i:i + BATCH], "--neighbours", "--out", tmp, "--quiet"])
         with open(tmp) as f:
             h, r = read_features_csv(f.read())
         if header is None:
@@ -130,7 +135,7 @@ def held_out(source, plan):
 
 
 def load_data(binary, work):
-    data = {"source": [], "plan": [], "room": [], "type": [], "types": [], "X": []}
+    data = {"source": [], "plan": [], "room": [], "type": [], "types": [], "X": [], "neighbour_ids": []}
     header = None
     plans = {}
     for source in SOURCES:
@@ -152,10 +157,11 @@ def load_data(binary, work):
             data["room"].append(int(r[1]))
             data["type"].append(r[3])
             data["types"].append(r[4])
-            data["X"].append([float(v) for v in r[5:]])
-    if header[:5] != ["plan", "room_id", "floor", "type", "types"]:
-        sys.exit("features: unexpected header " + ",".join(header[:5]))
-    names = header[5:]
+            data["X"].append([float(v) for v in r[5:-1]])
+            data["neighbour_ids"].append([int(v) for v in r[-1].split()])
+    if header[:5] != ["plan", "room_id", "floor", "type", "types"] or header[-1] != "neighbour_ids":
+        sys.exit("features: unexpected header " + ",".join(header[:5] + header[-1:]))
+    names = header[5:-1]
     for k in ("source", "plan", "type", "types"):
         data[k] = np.array(data[k], dtype=object)
     data["room"] = np.array(data["room"])
@@ -166,7 +172,35 @@ def load_data(binary, work):
     data["y"] = np.array([TYPES.index(t) for t in data["type"]])
     data["group"] = np.array([s + "/" + p for s, p in zip(data["source"], data["plan"])], dtype=object)
     data["test"] = np.array([held_out(s, p) for s, p in zip(data["source"], data["plan"])])
+    data["neighbours"] = neighbour_rows(data["group"], data["room"], data["neighbour_ids"])
     return names, data, plans
+
+
+def neighbour_rows(groups, rooms, neighbour_ids):
+    """Per row, the rows of its neighbours (the same plan's rooms with those ids), in the order listed."""
+    row_of = {(g, int(r)): i for i, (g, r) in enumerate(zip(groups, rooms))}
+    return [[row_of[(g, j)] for j in ids] for g, ids in zip(groups, neighbour_ids)]
+
+
+def context_inputs(p1, neighbours):
+    """The context stage's inputs after a room's own features (RoomContextFeatureNames in room_shape.cc): per type,
+    the mean, largest and sum of its neighbours' first-stage probabilities, summed in the listed order as the C++
+    code sums them; zeros without neighbours."""
+    c = np.zeros((len(neighbours), 3 * p1.shape[1]))
+    for i, rows in enumerate(neighbours):
+        if not rows:
+            continue
+        total = np.zeros(p1.shape[1])
+        for j in rows:
+            total = total + p1[j]
+        c[i, 0::3] = total / len(rows)
+        c[i, 1::3] = p1[rows].max(axis=0)
+        c[i, 2::3] = total
+    return c
+
+
+def context_names():
+    return [stat + t for t in TYPES for stat in ("neighbours_mean:", "neighbours_max:", "neighbours_sum:")]
 
 
 # ---------------------------------------------------------------------------------------------- models
@@ -347,18 +381,18 @@ def export_logistic(model, names):
             "coef": coef, "intercept": intercept}
 
 
-def evaluate_file(doc, all_names, F):
-    """NumPy version of RoomShapePrior::Probabilities: F holds all features (RoomShapeFeatureNames order)."""
-    idx = [all_names.index(n) for n in doc["features"]]
+def evaluate_model(features, transform, model, known, F):
+    """NumPy version of one stage of RoomShapePrior (src/openplace/detect/room_shape.cc): F holds the inputs named
+    `known`, the stage reads those named `features`."""
+    idx = [known.index(n) for n in features]
     X = F[:, idx].astype(np.float64)
-    for j, t in enumerate(doc["transform"]):
+    for j, t in enumerate(transform):
         if t == "log1p":
             X[:, j] = np.log1p(np.maximum(0.0, X[:, j]))
-    model = doc["model"]
-    n, K = len(X), len(doc["types"])
+    n = len(X)
     if model["kind"] == "gradient_boosted_trees":
         X32 = X.astype(np.float32).astype(np.float64)
-        s = np.zeros((n, K))
+        s = np.zeros((n, len(model["init"])))
         rows = np.arange(n)
         for tree in model["trees"]:
             feature, thr = np.array(tree["feature"]), np.array(tree["threshold"], dtype=np.float64)
@@ -380,10 +414,22 @@ def evaluate_file(doc, all_names, F):
     return raw, softmax(raw)
 
 
-def check_file(doc, all_names, F, model, present):
-    """The file's evaluation must reproduce scikit-learn's raw scores and probabilities (1e-9)."""
-    idx = [all_names.index(n) for n in doc["features"]]
-    raw_file, p_file = evaluate_file(doc, all_names, F)
+def evaluate_file(doc, all_names, F, neighbours):
+    """Both stages, as RoomShapePrior::RoomProbabilities: F holds all features (RoomShapeFeatureNames order),
+    neighbours the rows of each row's neighbours. Returns (first-stage p, final raw, final p)."""
+    raw, p1 = evaluate_model(doc["features"], doc["transform"], doc["model"], all_names, F)
+    if "context" not in doc:
+        return p1, raw, p1
+    c = doc["context"]
+    F2 = np.hstack([F, context_inputs(p1, neighbours)])
+    raw2, p2 = evaluate_model(c["features"], c["transform"], c["model"], all_names + context_names(), F2)
+    return p1, raw2, p2
+
+
+def check_stage(features, transform, model_doc, known, F, model):
+    """One stage of the file must reproduce scikit-learn's raw scores and probabilities (1e-9)."""
+    idx = [known.index(n) for n in features]
+    raw_file, p_file = evaluate_model(features, transform, model_doc, known, F)
     classes = model.clf.classes_
     raw_sk = model.raw(F[:, idx])
     p_sk = model.clf.predict_proba(model.transform(F[:, idx]) if model.kind != "logistic"
@@ -401,6 +447,50 @@ def check_file(doc, all_names, F, model, present):
     return err_raw, err_p, err_full
 
 
+def check_file(doc, all_names, F, neighbours, model, context_model):
+    errs = check_stage(doc["features"], doc["transform"], doc["model"], all_names, F, model)
+    if "context" in doc:
+        p1, _, _ = evaluate_file(doc, all_names, F, neighbours)
+        c = doc["context"]
+        F2 = np.hstack([F, context_inputs(p1, neighbours)])
+        errs = tuple(max(a, b) for a, b in zip(errs, check_stage(c["features"], c["transform"], c["model"],
+                                                                 all_names + context_names(), F2, context_model)))
+    return errs
+
+
+def out_of_fold(key, X, y, w, groups, folds, jobs):
+    """First-stage probabilities (all TYPES) of every row from the models of a GroupKFold that did not see it."""
+    splits = list(GroupKFold(n_splits=folds).split(X, y, groups))
+    models = Parallel(n_jobs=jobs)(delayed(make_model(key).fit)(X[a], y[a], w[a]) for a, _ in splits)
+    p = np.zeros((len(y), len(TYPES)))
+    for (_, b), m in zip(splits, models):
+        p[b] = softmax(full_raw(m.clf.classes_, m.raw(X[b]), len(b)))
+    return p
+
+
+def fit_context(key, X, y, w, src, groups, neighbours, tr, test, first, folds, jobs):
+    """The context stage (stacking): the first stage's model family over the room's own features and
+    context_inputs of its neighbours' first-stage probabilities. Training rows read their neighbours' out-of-fold
+    probabilities (their in-sample ones would be overconfident); held-out rows the final first stage's, as at
+    run time. Returns the cross-validated candidate, the model refitted on all training rows and the held-out
+    probabilities."""
+    p1 = np.zeros((len(y), len(TYPES)))
+    itr = np.where(tr)[0]
+    p1[itr] = out_of_fold(key, X[tr], y[tr], w[tr], groups[tr], folds, jobs)
+    p1[test] = softmax(full_raw(first.clf.classes_, first.raw(X[test]), int(test.sum())))
+    # Neighbours are rooms of the same plan, so a row's neighbours are on its side of the split.
+    X2 = np.hstack([X, context_inputs(p1, neighbours)])
+    splits = list(GroupKFold(n_splits=folds).split(X2[tr], y[tr], groups[tr]))
+    models = Parallel(n_jobs=jobs)(delayed(make_model(key).fit)(X2[tr][a], y[tr][a], w[tr][a]) for a, _ in splits)
+    p_cv = np.zeros((int(tr.sum()), len(TYPES)))
+    for (_, b), m in zip(splits, models):
+        p_cv[b] = softmax(full_raw(m.clf.classes_, m.raw(X2[tr][b]), len(b)))
+    cand = candidate("context stage over " + ("%s %s" % (key[0], key[1])), p_cv, y[tr], src[tr], key)
+    model = make_model(key).fit(X2[tr], y[tr], w[tr])
+    p_test = softmax(full_raw(model.clf.classes_, model.raw(X2[test]), int(test.sum())))
+    return cand, model, X2, p_test
+
+
 # ---------------------------------------------------------------------------------------------- main
 
 def main():
@@ -411,6 +501,9 @@ def main():
     ap.add_argument("--answers", default="tests/data/room_shape/known_answers.json")
     ap.add_argument("--folds", type=int, default=3, help="GroupKFold folds for model selection")
     ap.add_argument("--jobs", type=int, default=2, help="parallel tree fits (the result does not depend on it)")
+    ap.add_argument("--context", action="store_true",
+                    help="also fit the context stage and keep it when it cross-validates better (off for the "
+                         "shipped prior: docs/DETECTION.md)")
     args = ap.parse_args()
     t0 = time.time()
     binary = os.path.join(repo_path(args.build), "openplace")
@@ -486,6 +579,30 @@ def main():
     r, model, mdl, p, m = chosen
     log("shipping:", r["name"])
 
+    # With --context: the context stage, kept when its cross-validated criterion beats the first stage's.
+    nb = data["neighbours"]
+    context, ctx_model, context_report = None, None, None
+    if args.context:
+        t = time.time()
+        w_all = np.ones(len(y))
+        w_all[tr] = w_tr[r["key"][2]]
+        ctx_cand, ctx_model, _, p_ctx = fit_context(r["key"], X, y, w_all, src, grp, nb, tr, test, model,
+                                                    args.folds, args.jobs)
+        m_ctx = metrics(p_ctx, y[test], src[test])
+        log("context stage: %.0f s; cv loss %.4f (first stage %.4f); held out acc r2v %.3f cubicasa %.3f loss %.4f"
+            % (time.time() - t, ctx_cand["criterion"], r["criterion"], m_ctx["accuracy"]["r2v"],
+               m_ctx["accuracy"]["cubicasa"], m_ctx["log_loss"]["all"]))
+        context_report = {"cv_criterion": ctx_cand["criterion"], "first_stage_cv_criterion": r["criterion"],
+                          "held_out": m_ctx, "kept": ctx_cand["criterion"] < r["criterion"]}
+    names2 = names + context_names()
+    if context_report and context_report["kept"]:
+        context = {"features": names2, "transform": ["none"] * len(names2),
+                   "model": export_trees(ctx_model, names2, present) if ctx_model.kind != "logistic"
+                   else export_logistic(ctx_model, names2)}
+        report.append({"model": ctx_cand["name"], "cv": ctx_cand["metrics"], "cv_criterion": ctx_cand["criterion"],
+                       "held_out": m_ctx})
+        p, m = p_ctx, m_ctx
+
     pred = p.argmax(axis=1)
     yt = y[test]
     recall = {t: (float(np.mean(pred[yt == k] == k)) if (yt == k).any() else None) for k, t in enumerate(TYPES)}
@@ -502,7 +619,7 @@ def main():
 
     doc = {
         "format": "openplace-room-shape-prior",
-        "format_version": 1,
+        "format_version": 2 if context else 1,
         "types": TYPES,
         "features": names,
         "transform": ["log1p" if model.kind == "logistic" else "none"] * len(names),
@@ -529,7 +646,7 @@ def main():
             },
             "features": {"computed_by": "openplace features (RoomShapeFeatures)", "all": all_names,
                          "dropped_constant": dropped, "nonfinite_values": 0},
-            "model": r["name"],
+            "model": r["name"] + (", then a context stage over its neighbours' probabilities" if context else ""),
             "held_out": {"accuracy": m["accuracy"], "log_loss": m["log_loss"]["all"],
                          "log_loss_per_source": {s: m["log_loss"][s] for s in SOURCES},
                          "accuracy_any_of_types": any_type,
@@ -543,9 +660,20 @@ def main():
             "numpy_version": np.__version__,
         },
     }
+    if context_report:
+        doc["training"]["context_stage"] = context_report
+    if context:
+        doc["context"] = context
     text = json.dumps(doc, sort_keys=True, separators=(",", ":")) + "\n"
     doc = json.loads(text)  # check what is written, as read back
-    errs = check_file(doc, all_names, F[test], model, present)
+    # Held-out rows and their neighbours (same plans), renumbered.
+    rows_test = np.where(test)[0]
+    new_row = {int(i): k for k, i in enumerate(rows_test)}
+    nb_test = [[new_row[j] for j in nb[i]] for i in rows_test]
+    errs = check_file(doc, all_names, F[test], nb_test, model, ctx_model)
+    _, _, p_file = evaluate_file(doc, all_names, F[test], nb_test)
+    if float(np.max(np.abs(p_file - p))) > 1e-9:
+        sys.exit("the file's two-stage evaluation differs from the held-out probabilities reported")
     log("evaluation check on %d held-out rooms: max |raw| %.2g, |p| %.2g, |p over 10 types| %.2g"
         % (test.sum(), *errs))
     out = repo_path(args.out)
@@ -557,15 +685,16 @@ def main():
     # Known answers for the C++ test.
     layout = os.path.join(ROOT, TEST_LAYOUT)
     if os.path.exists(layout):
-        header, rows = read_features_csv(run([binary, "features", layout, "--quiet"]))
-        if header[5:] != all_names:
+        header, rows = read_features_csv(run([binary, "features", layout, "--neighbours", "--quiet"]))
+        if header[5:-1] != all_names:
             sys.exit("features of the test layout: different columns")
-        Fk = np.array([[float(v) for v in row[5:]] for row in rows])
-        check_file(doc, all_names, Fk, model, present)
-        idx = [all_names.index(n) for n in names]
-        pk = softmax(full_raw(model.clf.classes_, model.raw(Fk[:, idx]), len(Fk)))
+        Fk = np.array([[float(v) for v in row[5:-1]] for row in rows])
+        ids = [int(row[1]) for row in rows]
+        nbk = [[ids.index(int(j)) for j in row[-1].split()] for row in rows]
+        check_file(doc, all_names, Fk, nbk, model, ctx_model)
+        _, _, pk = evaluate_file(doc, all_names, Fk, nbk)
         answers = {"layout": TEST_LAYOUT, "model": MODEL_PATH, "types": TYPES, "feature_names": all_names,
-                   "room_ids": [int(row[1]) for row in rows], "room_types": [row[3] for row in rows],
+                   "room_ids": ids, "room_types": [row[3] for row in rows], "neighbours": nbk,
                    "features": Fk.tolist(), "probabilities": pk.tolist()}
         atext = json.dumps(answers, sort_keys=True, indent=1) + "\n"
         aout = repo_path(args.answers)

@@ -46,6 +46,7 @@ Runner RegisterInfo(CLI::App& app, const GlobalFlags& flags);
 struct FeaturesCommandOptions {
   std::vector<std::filesystem::path> layouts;
   std::filesystem::path out;  // empty: stdout
+  bool neighbours = false;    // add the neighbour_ids column (the shape prior's context stage)
 };
 int RunFeatures(const FeaturesCommandOptions& options, const GlobalFlags& flags, std::ostream& out);
 Runner RegisterFeatures(CLI::App& app, const GlobalFlags& flags);

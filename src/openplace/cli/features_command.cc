@@ -16,11 +16,13 @@ int RunFeatures(const FeaturesCommandOptions& options, const GlobalFlags& flags,
   csv << std::setprecision(17);
   csv << "plan,room_id,floor,type,types";
   for (const auto& name : RoomShapeFeatureNames()) csv << "," << name;
+  if (options.neighbours) csv << ",neighbour_ids";
   csv << "\n";
   size_t rooms = 0;
   for (const auto& path : options.layouts) {
     const BuildingLayout layout = ReadLayout(path);
     const auto features = RoomShapeFeatures(layout);
+    const auto neighbours = options.neighbours ? RoomNeighbours(layout) : std::vector<std::vector<size_t>>();
     const std::string plan = path.stem().string();
     for (size_t i = 0; i < layout.rooms.size(); ++i) {
       const RoomInfo& room = layout.rooms[i];
@@ -31,6 +33,10 @@ int RunFeatures(const FeaturesCommandOptions& options, const GlobalFlags& flags,
       }
       csv << plan << "," << room.id << "," << room.floor << "," << ShapePriorType(room.type) << "," << types;
       for (const double v : features[i]) csv << "," << v;
+      if (options.neighbours) {
+        csv << ",";
+        for (size_t k = 0; k < neighbours[i].size(); ++k) csv << (k ? " " : "") << layout.rooms[neighbours[i][k]].id;
+      }
       csv << "\n";
       ++rooms;
     }
@@ -51,6 +57,8 @@ Runner RegisterFeatures(CLI::App& app, const GlobalFlags& flags) {
       ->expected(1, -1)
       ->check(CLI::ExistingFile);
   app.add_option("--out", options->out, "CSV to write (default: stdout)");
+  app.add_flag("--neighbours", options->neighbours,
+               "Add a last column, neighbour_ids: the ids of each room's neighbours, space-separated");
   return [options, &flags]() { return RunFeatures(*options, flags, std::cout); };
 }
 

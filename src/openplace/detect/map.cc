@@ -229,13 +229,12 @@ BuildingMap EmptyMap(const Encoder& encoder, const BuildOptions& options) {
   return map;
 }
 
-// P_shape(type | room) for every room, from its polygon and its floor.
+// P_shape(type | room) for every room, from its polygon, its floor and (with
+// a context stage) what its neighbours look like.
 void AddShapeEvidence(BuildingMap& map, const BuildOptions& options) {
   if (!options.shape_prior) return;
-  const auto features = RoomShapeFeatures(map.layout);
-  for (size_t i = 0; i < map.rooms.size(); ++i) {
-    map.rooms[i].shape_probabilities = options.shape_prior->Probabilities(features[i]);
-  }
+  const auto probabilities = options.shape_prior->RoomProbabilities(map.layout);
+  for (size_t i = 0; i < map.rooms.size(); ++i) map.rooms[i].shape_probabilities = probabilities[i];
 }
 
 }  // namespace

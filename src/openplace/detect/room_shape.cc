@@ -106,22 +106,99 @@ std::pair<double, double> InsideDistances(const Polygon2& polygon, double cell_m
 
 }  // namespace
 
+namespace {
+
+// Boundary contact within one floor: for each room i of `rooms`, how much of
+// its outline (in m) lies within contact_m of room j's outline, per j, and how
+// much lies within contact_m of any other room.
+struct FloorContact {
+  std::vector<std::map<size_t, double>> length;  // [i][j], indexed by layout room
+  std::vector<double> shared;                    // [i]
+};
+
+FloorContact ContactOnFloor(const BuildingLayout& layout, const std::vector<size_t>& rooms,
+                            const std::vector<Box2>& bounds, const RoomShapeOptions& options) {
+  const size_t n = layout.rooms.size();
+  FloorContact contact{std::vector<std::map<size_t, double>>(n), std::vector<double>(n, 0.0)};
+  for (const size_t i : rooms) {
+    const Polygon2& p = layout.rooms[i].polygon;
+    for (size_t e = 0; e < p.size(); ++e) {
+      const Vec2& a = p[e];
+      const Vec2& b = p[(e + 1) % p.size()];
+      const double length = (b - a).norm();
+      const int steps = std::max(1, int(std::ceil(length / options.sample_step_m)));
+      const double piece = length / steps;
+      for (int s = 0; s < steps; ++s) {
+        const Vec2 q = a + (b - a) * ((s + 0.5) / steps);
+        bool shared = false;
+        for (const size_t j : rooms) {
+          if (j == i) continue;
+          const Box2& bj = bounds[j];
+          if (q.x() < bj.min.x() - options.contact_m || q.x() > bj.max.x() + options.contact_m ||
+              q.y() < bj.min.y() - options.contact_m || q.y() > bj.max.y() + options.contact_m) {
+            continue;
+          }
+          if (DistanceToBoundary(layout.rooms[j].polygon, q) <= options.contact_m) {
+            contact.length[i][j] += piece;
+            shared = true;
+          }
+        }
+        if (shared) contact.shared[i] += piece;
+      }
+    }
+  }
+  return contact;
+}
+
+std::map<int, std::vector<size_t>> RoomsByFloor(const BuildingLayout& layout) {
+  std::map<int, std::vector<size_t>> by_floor;
+  for (size_t i = 0; i < layout.rooms.size(); ++i) by_floor[layout.rooms[i].floor].push_back(i);
+  return by_floor;
+}
+
+std::vector<Box2> RoomBounds(const BuildingLayout& layout) {
+  std::vector<Box2> bounds;
+  for (const RoomInfo& room : layout.rooms) bounds.push_back(Bounds(room.polygon));
+  return bounds;
+}
+
+}  // namespace
+
+std::vector<std::vector<size_t>> RoomNeighbours(const BuildingLayout& layout, const RoomShapeOptions& options) {
+  options.Check();
+  std::vector<std::vector<size_t>> neighbours(layout.rooms.size());
+  const std::vector<Box2> bounds = RoomBounds(layout);
+  for (const auto& [floor, rooms] : RoomsByFloor(layout)) {
+    const FloorContact contact = ContactOnFloor(layout, rooms, bounds, options);
+    for (const size_t i : rooms) {
+      for (const auto& [j, length] : contact.length[i]) {
+        if (length >= options.min_contact_m) neighbours[i].push_back(j);
+      }
+    }
+  }
+  return neighbours;
+}
+
+std::vector<std::string> RoomContextFeatureNames(const std::vector<std::string>& types) {
+  std::vector<std::string> names;
+  for (const auto& t : types) {
+    for (const char* stat : {"neighbours_mean:", "neighbours_max:", "neighbours_sum:"}) names.push_back(stat + t);
+  }
+  return names;
+}
+
 std::vector<std::vector<double>> RoomShapeFeatures(const BuildingLayout& layout, const RoomShapeOptions& options) {
   options.Check();
   const size_t n = layout.rooms.size();
   std::vector<std::vector<double>> features(n, std::vector<double>(RoomShapeFeatureNames().size(), 0.0));
-  std::map<int, std::vector<size_t>> by_floor;
-  for (size_t i = 0; i < n; ++i) by_floor[layout.rooms[i].floor].push_back(i);
-
   std::vector<double> area(n), perimeter(n);
-  std::vector<Box2> bounds(n);
+  const std::vector<Box2> bounds = RoomBounds(layout);
   for (size_t i = 0; i < n; ++i) {
     const Polygon2& p = layout.rooms[i].polygon;
     area[i] = Area(p);
     perimeter[i] = Perimeter(p);
-    bounds[i] = Bounds(p);
   }
-  for (const auto& [floor, rooms] : by_floor) {
+  for (const auto& [floor, rooms] : RoomsByFloor(layout)) {
     double floor_area = 0;
     Vec2 floor_centroid(0, 0);
     for (const size_t i : rooms) {
@@ -129,36 +206,9 @@ std::vector<std::vector<double>> RoomShapeFeatures(const BuildingLayout& layout,
       floor_centroid += area[i] * Centroid(layout.rooms[i].polygon);
     }
     if (floor_area > 0) floor_centroid /= floor_area;
-    // Boundary contact: samples along each room's outline near another room's outline.
-    std::vector<std::map<size_t, double>> contact(n);
-    std::vector<double> shared_length(n, 0.0);
-    for (const size_t i : rooms) {
-      const Polygon2& p = layout.rooms[i].polygon;
-      for (size_t e = 0; e < p.size(); ++e) {
-        const Vec2& a = p[e];
-        const Vec2& b = p[(e + 1) % p.size()];
-        const double length = (b - a).norm();
-        const int steps = std::max(1, int(std::ceil(length / options.sample_step_m)));
-        const double piece = length / steps;
-        for (int s = 0; s < steps; ++s) {
-          const Vec2 q = a + (b - a) * ((s + 0.5) / steps);
-          bool shared = false;
-          for (const size_t j : rooms) {
-            if (j == i) continue;
-            const Box2& bj = bounds[j];
-            if (q.x() < bj.min.x() - options.contact_m || q.x() > bj.max.x() + options.contact_m ||
-                q.y() < bj.min.y() - options.contact_m || q.y() > bj.max.y() + options.contact_m) {
-              continue;
-            }
-            if (DistanceToBoundary(layout.rooms[j].polygon, q) <= options.contact_m) {
-              contact[i][j] += piece;
-              shared = true;
-            }
-          }
-          if (shared) shared_length[i] += piece;
-        }
-      }
-    }
+    const FloorContact floor_contact = ContactOnFloor(layout, rooms, bounds, options);
+    const auto& contact = floor_contact.length;
+    const auto& shared_length = floor_contact.shared;
     std::vector<int> neighbours(n, 0);
     int most_neighbours = 0;
     for (const size_t i : rooms) {
@@ -218,6 +268,68 @@ std::string HashHex(const std::string& bytes) {
 
 }  // namespace
 
+RoomShapePrior::Model RoomShapePrior::ParseModel(const json& features, const json& transform_doc, const json& model,
+                                                 const std::vector<std::string>& known, size_t classes) {
+  Model m;
+  const auto names = features.get<std::vector<std::string>>();
+  for (const auto& name : names) {
+    const auto it = std::find(known.begin(), known.end(), name);
+    Require(it != known.end(), "unknown feature '" + name + "'");
+    m.feature_index.push_back(int(it - known.begin()));
+  }
+  const auto transform = transform_doc.is_null() ? std::vector<std::string>(names.size(), "none")
+                                                 : transform_doc.get<std::vector<std::string>>();
+  Require(transform.size() == names.size(), "one transform per feature");
+  for (const auto& t : transform) {
+    Require(t == "none" || t == "log1p", "unknown transform '" + t + "'");
+    m.log1p.push_back(t == "log1p");
+  }
+  const size_t inputs = names.size();
+  const std::string kind = model.at("kind").get<std::string>();
+  if (kind == "gradient_boosted_trees") {
+    m.trees = true;
+    m.learning_rate = model.at("learning_rate").get<double>();
+    m.init = model.at("init").get<std::vector<double>>();
+    Require(m.init.size() == classes, "one initial score per type");
+    for (const json& t : model.at("trees")) {
+      Tree tree;
+      tree.cls = t.at("class").get<int>();
+      tree.feature = t.at("feature").get<std::vector<int>>();
+      tree.left = t.at("left").get<std::vector<int>>();
+      tree.right = t.at("right").get<std::vector<int>>();
+      tree.threshold = t.at("threshold").get<std::vector<double>>();
+      tree.value = t.at("value").get<std::vector<double>>();
+      const size_t nodes = tree.feature.size();
+      Require(nodes > 0 && tree.left.size() == nodes && tree.right.size() == nodes && tree.threshold.size() == nodes &&
+                  tree.value.size() == nodes,
+              "a tree's node arrays differ in length");
+      Require(tree.cls >= 0 && size_t(tree.cls) < classes, "a tree's class is out of range");
+      for (size_t k = 0; k < nodes; ++k) {
+        if (tree.left[k] < 0) continue;  // leaf
+        // Children come after their parent, so evaluation cannot loop.
+        Require(size_t(tree.left[k]) < nodes && size_t(tree.right[k]) < nodes && tree.left[k] > int(k) &&
+                    tree.right[k] > int(k),
+                "a tree's child index is out of range");
+        Require(tree.feature[k] >= 0 && size_t(tree.feature[k]) < inputs, "a tree's feature is out of range");
+      }
+      m.forest.push_back(std::move(tree));
+    }
+  } else if (kind == "logistic") {
+    m.trees = false;
+    m.mean = model.at("mean").get<std::vector<double>>();
+    m.scale = model.at("scale").get<std::vector<double>>();
+    m.intercept = model.at("intercept").get<std::vector<double>>();
+    m.coef = model.at("coef").get<std::vector<std::vector<double>>>();
+    Require(m.mean.size() == inputs && m.scale.size() == inputs, "one mean and scale per feature");
+    Require(m.intercept.size() == classes && m.coef.size() == classes, "one intercept and row per type");
+    for (const auto& row : m.coef) Require(row.size() == inputs, "one coefficient per feature");
+    for (const double v : m.scale) Require(v > 0, "scales must be positive");
+  } else {
+    throw Error("unknown model kind '" + kind + "'");
+  }
+  return m;
+}
+
 RoomShapePrior RoomShapePrior::Load(const std::filesystem::path& path) {
   RoomShapePrior prior;
   try {
@@ -226,62 +338,16 @@ RoomShapePrior RoomShapePrior::Load(const std::filesystem::path& path) {
     if (doc.value("format", "") != "openplace-room-shape-prior") throw Error("not an openplace room-shape prior");
     prior.types_ = doc.at("types").get<std::vector<std::string>>();
     Require(prior.types_.size() >= 2, "a prior needs at least two types");
-    const auto names = doc.at("features").get<std::vector<std::string>>();
-    const auto& known = RoomShapeFeatureNames();
-    for (const auto& name : names) {
-      const auto it = std::find(known.begin(), known.end(), name);
-      Require(it != known.end(), "unknown feature '" + name + "'");
-      prior.feature_index_.push_back(int(it - known.begin()));
-    }
-    const auto transform = doc.value("transform", std::vector<std::string>(names.size(), "none"));
-    Require(transform.size() == names.size(), "one transform per feature");
-    for (const auto& t : transform) {
-      Require(t == "none" || t == "log1p", "unknown transform '" + t + "'");
-      prior.log1p_.push_back(t == "log1p");
-    }
-    const size_t inputs = names.size(), classes = prior.types_.size();
-    const json& model = doc.at("model");
-    const std::string kind = model.at("kind").get<std::string>();
-    if (kind == "gradient_boosted_trees") {
-      prior.trees_ = true;
-      prior.learning_rate_ = model.at("learning_rate").get<double>();
-      prior.init_ = model.at("init").get<std::vector<double>>();
-      Require(prior.init_.size() == classes, "one initial score per type");
-      for (const json& t : model.at("trees")) {
-        Tree tree;
-        tree.cls = t.at("class").get<int>();
-        tree.feature = t.at("feature").get<std::vector<int>>();
-        tree.left = t.at("left").get<std::vector<int>>();
-        tree.right = t.at("right").get<std::vector<int>>();
-        tree.threshold = t.at("threshold").get<std::vector<double>>();
-        tree.value = t.at("value").get<std::vector<double>>();
-        const size_t nodes = tree.feature.size();
-        Require(nodes > 0 && tree.left.size() == nodes && tree.right.size() == nodes &&
-                    tree.threshold.size() == nodes && tree.value.size() == nodes,
-                "a tree's node arrays differ in length");
-        Require(tree.cls >= 0 && size_t(tree.cls) < classes, "a tree's class is out of range");
-        for (size_t k = 0; k < nodes; ++k) {
-          if (tree.left[k] < 0) continue;  // leaf
-          // Children come after their parent, so evaluation cannot loop.
-          Require(size_t(tree.left[k]) < nodes && size_t(tree.right[k]) < nodes && tree.left[k] > int(k) &&
-                      tree.right[k] > int(k),
-                  "a tree's child index is out of range");
-          Require(tree.feature[k] >= 0 && size_t(tree.feature[k]) < inputs, "a tree's feature is out of range");
-        }
-        prior.forest_.push_back(std::move(tree));
-      }
-    } else if (kind == "logistic") {
-      prior.trees_ = false;
-      prior.mean_ = model.at("mean").get<std::vector<double>>();
-      prior.scale_ = model.at("scale").get<std::vector<double>>();
-      prior.intercept_ = model.at("intercept").get<std::vector<double>>();
-      prior.coef_ = model.at("coef").get<std::vector<std::vector<double>>>();
-      Require(prior.mean_.size() == inputs && prior.scale_.size() == inputs, "one mean and scale per feature");
-      Require(prior.intercept_.size() == classes && prior.coef_.size() == classes, "one intercept and row per type");
-      for (const auto& row : prior.coef_) Require(row.size() == inputs, "one coefficient per feature");
-      for (const double s : prior.scale_) Require(s > 0, "scales must be positive");
-    } else {
-      throw Error("unknown model kind '" + kind + "'");
+    const size_t classes = prior.types_.size();
+    const json none;
+    prior.stage_ = ParseModel(doc.at("features"), doc.contains("transform") ? doc.at("transform") : none,
+                              doc.at("model"), RoomShapeFeatureNames(), classes);
+    if (doc.contains("context")) {
+      const json& c = doc.at("context");
+      std::vector<std::string> known = RoomShapeFeatureNames();
+      for (auto& name : RoomContextFeatureNames(prior.types_)) known.push_back(std::move(name));
+      prior.context_ = ParseModel(c.at("features"), c.contains("transform") ? c.at("transform") : none, c.at("model"),
+                                  known, classes);
     }
     prior.identity_ = "room_shape/" + HashHex(bytes);
   } catch (const FileError&) {
@@ -292,18 +358,17 @@ RoomShapePrior RoomShapePrior::Load(const std::filesystem::path& path) {
   return prior;
 }
 
-std::vector<double> RoomShapePrior::Probabilities(const std::vector<double>& features) const {
-  Require(features.size() == RoomShapeFeatureNames().size(), "room shape: wrong number of features");
-  std::vector<double> x(feature_index_.size());
+std::vector<double> RoomShapePrior::Model::Probabilities(const std::vector<double>& inputs) const {
+  std::vector<double> x(feature_index.size());
   for (size_t j = 0; j < x.size(); ++j) {
-    const double v = features[size_t(feature_index_[j])];
-    x[j] = log1p_[j] ? std::log1p(std::max(0.0, v)) : v;
+    const double v = inputs[size_t(feature_index[j])];
+    x[j] = log1p[j] ? std::log1p(std::max(0.0, v)) : v;
   }
-  const size_t classes = types_.size();
+  const size_t classes = trees ? init.size() : intercept.size();
   std::vector<double> raw(classes, 0.0);
-  if (trees_) {
+  if (trees) {
     std::vector<double> sum(classes, 0.0);
-    for (const Tree& tree : forest_) {
+    for (const Tree& tree : forest) {
       int node = 0;
       // scikit-learn compares float32 features with float64 thresholds.
       while (tree.left[size_t(node)] >= 0) {
@@ -312,15 +377,54 @@ std::vector<double> RoomShapePrior::Probabilities(const std::vector<double>& fea
       }
       sum[size_t(tree.cls)] += tree.value[size_t(node)];
     }
-    for (size_t k = 0; k < classes; ++k) raw[k] = init_[k] + learning_rate_ * sum[k];
+    for (size_t k = 0; k < classes; ++k) raw[k] = init[k] + learning_rate * sum[k];
   } else {
     for (size_t k = 0; k < classes; ++k) {
-      raw[k] = intercept_[k];
-      for (size_t j = 0; j < x.size(); ++j) raw[k] += coef_[k][j] * (x[j] - mean_[j]) / scale_[j];
+      raw[k] = intercept[k];
+      for (size_t j = 0; j < x.size(); ++j) raw[k] += coef[k][j] * (x[j] - mean[j]) / scale[j];
     }
   }
   SoftmaxInPlace(raw);
   return raw;
+}
+
+std::vector<double> RoomShapePrior::Probabilities(const std::vector<double>& features) const {
+  Require(features.size() == RoomShapeFeatureNames().size(), "room shape: wrong number of features");
+  return stage_.Probabilities(features);
+}
+
+std::vector<std::vector<double>> RoomShapePrior::RoomProbabilities(
+    const std::vector<std::vector<double>>& features, const std::vector<std::vector<size_t>>& neighbours) const {
+  Require(neighbours.size() == features.size(), "room shape: one neighbour list per room");
+  std::vector<std::vector<double>> first;
+  for (const auto& f : features) first.push_back(Probabilities(f));
+  if (!context_) return first;
+  const size_t classes = types_.size();
+  std::vector<std::vector<double>> out;
+  for (size_t i = 0; i < features.size(); ++i) {
+    // Inputs: the room's features, then per type the mean, largest and sum
+    // of its neighbours' first-stage probabilities (RoomContextFeatureNames).
+    std::vector<double> inputs = features[i];
+    std::vector<double> mean(classes, 0.0), largest(classes, 0.0), sum(classes, 0.0);
+    for (const size_t j : neighbours[i]) {
+      Require(j < features.size() && j != i, "room shape: a neighbour index is out of range");
+      for (size_t k = 0; k < classes; ++k) {
+        sum[k] += first[j][k];
+        largest[k] = std::max(largest[k], first[j][k]);
+      }
+    }
+    for (size_t k = 0; k < classes; ++k) {
+      mean[k] = neighbours[i].empty() ? 0.0 : sum[k] / double(neighbours[i].size());
+      inputs.insert(inputs.end(), {mean[k], largest[k], sum[k]});
+    }
+    out.push_back(context_->Probabilities(inputs));
+  }
+  return out;
+}
+
+std::vector<std::vector<double>> RoomShapePrior::RoomProbabilities(const BuildingLayout& layout,
+                                                                   const RoomShapeOptions& options) const {
+  return RoomProbabilities(RoomShapeFeatures(layout, options), RoomNeighbours(layout, options));
 }
 
 }  // namespace openplace

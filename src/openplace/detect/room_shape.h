@@ -8,6 +8,7 @@
 // over imported plans) and at run time (rooms of a segmented scan or map),
 // so the model sees one definition of every feature.
 #include <filesystem>
+#include <nlohmann/json_fwd.hpp>
 #include <optional>
 #include <string>
 #include <vector>
@@ -31,6 +32,17 @@ const std::vector<std::string>& RoomShapeFeatureNames();
 // compared with the other rooms of their floor only.
 std::vector<std::vector<double>> RoomShapeFeatures(const BuildingLayout& layout, const RoomShapeOptions& options = {});
 
+// Per room of `layout` (layout order), the indices of its neighbours: the
+// rooms of its floor along whose outline at least min_contact_m of its own
+// outline runs within contact_m (the `neighbours` feature counts them).
+std::vector<std::vector<size_t>> RoomNeighbours(const BuildingLayout& layout, const RoomShapeOptions& options = {});
+
+// Names of a prior's context inputs for the types `types`: per type t, in
+// this order, the mean, the largest and the sum over a room's neighbours of
+// their first-stage P(t | shape) ("neighbours_mean:t", "neighbours_max:t",
+// "neighbours_sum:t"); 0 for a room without neighbours.
+std::vector<std::string> RoomContextFeatureNames(const std::vector<std::string>& types);
+
 // The prior's vocabulary: the nine room types of the instruction bank plus
 // "other" (balconies, stairs, garages, ...). Maps any type name into it.
 std::string ShapePriorType(const std::string& type);
@@ -38,6 +50,10 @@ std::string ShapePriorType(const std::string& type);
 // A trained model: gradient-boosted regression trees (one per class and
 // round, as scikit-learn's GradientBoostingClassifier) or multinomial
 // logistic regression, over a subset of the features named in the file.
+// A prior may have a second, context stage (stacking): a model over the
+// room's features followed by RoomContextFeatureNames(types()), which reads
+// what the first stage says about the room's neighbours (a small room beside
+// bedrooms is more likely a closet than one beside a kitchen).
 class RoomShapePrior {
  public:
   // Throws FileError naming the file and the problem.
@@ -46,8 +62,18 @@ class RoomShapePrior {
   const std::vector<std::string>& types() const { return types_; }
   // "room_shape/<hash of the file>": maps and calibrations record it.
   const std::string& identity() const { return identity_; }
-  // P(type | features), in types() order; sums to 1.
+  bool has_context() const { return context_.has_value(); }
+
+  // P(type | features) of the first stage, in types() order; sums to 1.
   std::vector<double> Probabilities(const std::vector<double>& features) const;
+  // P(type | shape and neighbours) of every room of a layout, in types()
+  // order: `features` from RoomShapeFeatures, `neighbours` from
+  // RoomNeighbours. Without a context stage, the first stage's.
+  std::vector<std::vector<double>> RoomProbabilities(const std::vector<std::vector<double>>& features,
+                                                     const std::vector<std::vector<size_t>>& neighbours) const;
+  // The same from the layout itself.
+  std::vector<std::vector<double>> RoomProbabilities(const BuildingLayout& layout,
+                                                     const RoomShapeOptions& options = {}) const;
 
  private:
   struct Tree {
@@ -55,15 +81,24 @@ class RoomShapePrior {
     std::vector<int> feature, left, right;
     std::vector<double> threshold, value;
   };
+  // One stage: its inputs are inputs[feature_index[j]] of the vector it is given.
+  struct Model {
+    std::vector<int> feature_index;
+    std::vector<bool> log1p;  // per model input
+    bool trees = true;
+    double learning_rate = 1;
+    std::vector<double> init;  // trees: initial raw score per class
+    std::vector<Tree> forest;
+    std::vector<double> mean, scale, intercept;  // logistic
+    std::vector<std::vector<double>> coef;       // logistic: class x input
+    std::vector<double> Probabilities(const std::vector<double>& inputs) const;
+  };
+  static Model ParseModel(const nlohmann::json& features, const nlohmann::json& transform, const nlohmann::json& model,
+                          const std::vector<std::string>& known, size_t classes);
+
   std::vector<std::string> types_;
-  std::vector<int> feature_index_;  // model input j = RoomShapeFeatures()[feature_index_[j]]
-  std::vector<bool> log1p_;         // per model input
-  bool trees_ = true;
-  double learning_rate_ = 1;
-  std::vector<double> init_;  // trees: initial raw score per class
-  std::vector<Tree> forest_;
-  std::vector<double> mean_, scale_, intercept_;  // logistic
-  std::vector<std::vector<double>> coef_;         // logistic: class x input
+  Model stage_;
+  std::optional<Model> context_;
   std::string identity_;
 };
 

@@ -60,10 +60,16 @@ TEST(RoomShape, TheShippedPriorGivesTheTrainingScriptsProbabilities) {
   const auto want_features = known.at("features").get<std::vector<std::vector<double>>>();
   const auto want = known.at("probabilities").get<std::vector<std::vector<double>>>();
   ASSERT_EQ(want.size(), features.size());
+  // The neighbours, as the script read them from `openplace features --neighbours`.
+  const auto neighbours = RoomNeighbours(layout);
+  const auto want_neighbours = known.at("neighbours").get<std::vector<std::vector<size_t>>>();
+  EXPECT_EQ(neighbours, want_neighbours);
+  const auto probabilities = prior.RoomProbabilities(features, neighbours);
+  ASSERT_EQ(probabilities, prior.RoomProbabilities(layout));
   for (size_t r = 0; r < features.size(); ++r) {
     for (size_t j = 0; j < features[r].size(); ++j)
       EXPECT_NEAR(features[r][j], want_features[r][j], 1e-9) << r << " " << j;
-    const auto p = prior.Probabilities(features[r]);
+    const auto& p = probabilities[r];
     ASSERT_EQ(p.size(), want[r].size());
     double total = 0;
     for (size_t t = 0; t < p.size(); ++t) {
@@ -74,7 +80,7 @@ TEST(RoomShape, TheShippedPriorGivesTheTrainingScriptsProbabilities) {
   }
   EXPECT_EQ(prior.types().size(), 10u);
   EXPECT_EQ(prior.types().back(), "other");
-  // Real plans make the corridor and the closet recognisable from shape alone.
+  // Real plans make the corridor recognisable from its own shape.
   const auto corridor = prior.Probabilities(features[0]);
   EXPECT_EQ(prior.types()[size_t(std::max_element(corridor.begin(), corridor.end()) - corridor.begin())], "corridor");
 }
@@ -112,6 +118,68 @@ TEST(RoomShape, BadPriorFilesAreFileErrors) {
   EXPECT_NEAR(stump.Probabilities(f)[0], 1 / (1 + std::exp(-1.0)), 1e-12);
   f[0] = 6;
   EXPECT_NEAR(stump.Probabilities(f)[0], 1 / (1 + std::exp(1.0)), 1e-12);
+}
+
+// A context stage reads the first stage's probabilities of the neighbours:
+// here a stump on "neighbours_max:a" (the largest P(a) among them).
+TEST(RoomShape, TheContextStageReadsTheNeighboursFirstStageProbabilities) {
+  const fs::path dir = testing_util::ScratchDir();
+  EXPECT_EQ(RoomContextFeatureNames({"a", "b"}),
+            (std::vector<std::string>{"neighbours_mean:a", "neighbours_max:a", "neighbours_sum:a", "neighbours_mean:b",
+                                      "neighbours_max:b", "neighbours_sum:b"}));
+  // First stage: area <= 5 m2 gives P(a) = 1 / (1 + e^-2), larger rooms 1 / (1 + e^2).
+  const std::string stump = R"({"kind": "gradient_boosted_trees", "learning_rate": 1, "init": [0, 0],
+      "trees": [{"class": 0, "feature": [0, -2, -2], "threshold": [5, 0, 0], "left": [1, -1, -1],
+      "right": [2, -1, -1], "value": [0, 2, -2]}]})";
+  // Context: P(a) rises by e^3 in odds when some neighbour has P(a) > 0.5, on top of nothing else.
+  const std::string context = R"({"kind": "gradient_boosted_trees", "learning_rate": 1, "init": [0, 0],
+      "trees": [{"class": 0, "feature": [0, -2, -2], "threshold": [0.5, 0, 0], "left": [1, -1, -1],
+      "right": [2, -1, -1], "value": [0, 0, 3]}]})";
+  testing_util::WriteBytes(dir / "prior.json", R"({"format": "openplace-room-shape-prior", "types": ["a", "b"],
+      "features": ["area_m2"], "model": )" + stump +
+                                                   R"(, "context": {"features": ["neighbours_max:a"],
+      "model": )" + context + "}}");
+  const RoomShapePrior prior = RoomShapePrior::Load(dir / "prior.json");
+  ASSERT_TRUE(prior.has_context());
+  std::vector<std::vector<double>> features(3, std::vector<double>(RoomShapeFeatureNames().size(), 0.0));
+  features[0][0] = 4;  // small: a
+  features[1][0] = 9;  // large, beside the small one
+  features[2][0] = 9;  // large, beside the other large one only
+  const auto p = prior.RoomProbabilities(features, {{1}, {0, 2}, {1}});
+  const auto sigmoid = [](double x) { return 1 / (1 + std::exp(-x)); };
+  EXPECT_NEAR(p[0][0], 0.5, 1e-12);           // its neighbour's P(a) is low: no tree fires
+  EXPECT_NEAR(p[1][0], sigmoid(3.0), 1e-12);  // the small room next door
+  EXPECT_NEAR(p[2][0], 0.5, 1e-12);
+  // The first stage alone is what Probabilities gives.
+  EXPECT_NEAR(prior.Probabilities(features[0])[0], sigmoid(2.0), 1e-12);
+  testing_util::ExpectErrorOfType<Error>([&] { prior.RoomProbabilities(features, {{1}, {7}, {}}); }, "out of range");
+  // A context input that names no known feature is a file error.
+  testing_util::WriteBytes(dir / "bad.json", R"({"format": "openplace-room-shape-prior", "types": ["a", "b"],
+      "features": ["area_m2"], "model": )" + stump +
+                                                 R"(, "context": {"features": ["neighbours_max:c"],
+      "model": )" + context + "}}");
+  testing_util::ExpectFileError([&] { RoomShapePrior::Load(dir / "bad.json"); }, "unknown feature");
+}
+
+// A layout of three rooms in a row: the middle one touches both, the ends
+// only it (a metre apart, more than the contact distance).
+TEST(RoomShape, NeighboursShareEnoughBoundary) {
+  BuildingLayout layout;
+  for (int k = 0; k < 3; ++k) {
+    RoomInfo room;
+    room.id = k + 1;
+    room.floor = 0;
+    const double x0 = 3.0 * k + 0.1 * k;  // 0.1 m walls between them
+    room.polygon = {Vec2(x0, 0), Vec2(x0 + 3, 0), Vec2(x0 + 3, 3), Vec2(x0, 3)};
+    layout.rooms.push_back(room);
+  }
+  const auto neighbours = RoomNeighbours(layout);
+  EXPECT_EQ(neighbours, (std::vector<std::vector<size_t>>{{1}, {0, 2}, {1}}));
+  const auto features = RoomShapeFeatures(layout);
+  for (size_t i = 0; i < 3; ++i) EXPECT_EQ(features[i][9], double(neighbours[i].size()));
+  // Another floor's room at the same place is no neighbour.
+  layout.rooms[2].floor = 1;
+  EXPECT_EQ(RoomNeighbours(layout), (std::vector<std::vector<size_t>>{{1}, {0}, {}}));
 }
 
 TEST(RoomShape, TypesMapIntoTheVocabularyPlusOther) {
