@@ -475,20 +475,15 @@ def fit_context(key, X, y, w, src, groups, neighbours, tr, test, first, folds, j
     run time. Returns the cross-validated candidate, the model refitted on all training rows and the held-out
     probabilities."""
     p1 = np.zeros((len(y), len(TYPES)))
-    itr = np.where(tr)[0]
-    p1[itr] = out_of_fold(key, X[tr], y[tr], w[tr], groups[tr], folds, jobs)
+    p1[tr] = out_of_fold(key, X[tr], y[tr], w[tr], groups[tr], folds, jobs)
     p1[test] = softmax(full_raw(first.clf.classes_, first.raw(X[test]), int(test.sum())))
     # Neighbours are rooms of the same plan, so a row's neighbours are on its side of the split.
     X2 = np.hstack([X, context_inputs(p1, neighbours)])
-    splits = list(GroupKFold(n_splits=folds).split(X2[tr], y[tr], groups[tr]))
-    models = Parallel(n_jobs=jobs)(delayed(make_model(key).fit)(X2[tr][a], y[tr][a], w[tr][a]) for a, _ in splits)
-    p_cv = np.zeros((int(tr.sum()), len(TYPES)))
-    for (_, b), m in zip(splits, models):
-        p_cv[b] = softmax(full_raw(m.clf.classes_, m.raw(X2[tr][b]), len(b)))
+    p_cv = out_of_fold(key, X2[tr], y[tr], w[tr], groups[tr], folds, jobs)
     cand = candidate("context stage over " + ("%s %s" % (key[0], key[1])), p_cv, y[tr], src[tr], key)
     model = make_model(key).fit(X2[tr], y[tr], w[tr])
     p_test = softmax(full_raw(model.clf.classes_, model.raw(X2[test]), int(test.sum())))
-    return cand, model, X2, p_test
+    return cand, model, p_test
 
 
 # ---------------------------------------------------------------------------------------------- main
@@ -586,7 +581,7 @@ def main():
         t = time.time()
         w_all = np.ones(len(y))
         w_all[tr] = w_tr[r["key"][2]]
-        ctx_cand, ctx_model, _, p_ctx = fit_context(r["key"], X, y, w_all, src, grp, nb, tr, test, model,
+        ctx_cand, ctx_model, p_ctx = fit_context(r["key"], X, y, w_all, src, grp, nb, tr, test, model,
                                                     args.folds, args.jobs)
         m_ctx = metrics(p_ctx, y[test], src[test])
         log("context stage: %.0f s; cv loss %.4f (first stage %.4f); held out acc r2v %.3f cubicasa %.3f loss %.4f"
@@ -594,8 +589,8 @@ def main():
                m_ctx["accuracy"]["cubicasa"], m_ctx["log_loss"]["all"]))
         context_report = {"cv_criterion": ctx_cand["criterion"], "first_stage_cv_criterion": r["criterion"],
                           "held_out": m_ctx, "kept": ctx_cand["criterion"] < r["criterion"]}
-    names2 = names + context_names()
     if context_report and context_report["kept"]:
+        names2 = names + context_names()
         context = {"features": names2, "transform": ["none"] * len(names2),
                    "model": export_trees(ctx_model, names2, present) if ctx_model.kind != "logistic"
                    else export_logistic(ctx_model, names2)}

@@ -104,10 +104,6 @@ std::pair<double, double> InsideDistances(const Polygon2& polygon, double cell_m
   return {std::max(0.0, max_d), n ? std::max(0.0, sum / double(n)) : 0.0};
 }
 
-}  // namespace
-
-namespace {
-
 // Boundary contact within one floor: for each room i of `rooms`, how much of
 // its outline (in m) lies within contact_m of room j's outline, per j, and how
 // much lies within contact_m of any other room.
@@ -268,23 +264,23 @@ std::string HashHex(const std::string& bytes) {
 
 }  // namespace
 
-RoomShapePrior::Model RoomShapePrior::ParseModel(const json& features, const json& transform_doc, const json& model,
-                                                 const std::vector<std::string>& known, size_t classes) {
+RoomShapePrior::Model RoomShapePrior::ParseModel(const json& stage, const std::vector<std::string>& known,
+                                                 size_t classes) {
   Model m;
-  const auto names = features.get<std::vector<std::string>>();
+  const auto names = stage.at("features").get<std::vector<std::string>>();
   for (const auto& name : names) {
     const auto it = std::find(known.begin(), known.end(), name);
     Require(it != known.end(), "unknown feature '" + name + "'");
     m.feature_index.push_back(int(it - known.begin()));
   }
-  const auto transform = transform_doc.is_null() ? std::vector<std::string>(names.size(), "none")
-                                                 : transform_doc.get<std::vector<std::string>>();
+  const auto transform = stage.value("transform", std::vector<std::string>(names.size(), "none"));
   Require(transform.size() == names.size(), "one transform per feature");
   for (const auto& t : transform) {
     Require(t == "none" || t == "log1p", "unknown transform '" + t + "'");
     m.log1p.push_back(t == "log1p");
   }
   const size_t inputs = names.size();
+  const json& model = stage.at("model");
   const std::string kind = model.at("kind").get<std::string>();
   if (kind == "gradient_boosted_trees") {
     m.trees = true;
@@ -339,15 +335,12 @@ RoomShapePrior RoomShapePrior::Load(const std::filesystem::path& path) {
     prior.types_ = doc.at("types").get<std::vector<std::string>>();
     Require(prior.types_.size() >= 2, "a prior needs at least two types");
     const size_t classes = prior.types_.size();
-    const json none;
-    prior.stage_ = ParseModel(doc.at("features"), doc.contains("transform") ? doc.at("transform") : none,
-                              doc.at("model"), RoomShapeFeatureNames(), classes);
+    // The file's top level is the first stage; "context" has the same keys.
+    prior.stage_ = ParseModel(doc, RoomShapeFeatureNames(), classes);
     if (doc.contains("context")) {
-      const json& c = doc.at("context");
       std::vector<std::string> known = RoomShapeFeatureNames();
       for (auto& name : RoomContextFeatureNames(prior.types_)) known.push_back(std::move(name));
-      prior.context_ = ParseModel(c.at("features"), c.contains("transform") ? c.at("transform") : none, c.at("model"),
-                                  known, classes);
+      prior.context_ = ParseModel(doc.at("context"), known, classes);
     }
     prior.identity_ = "room_shape/" + HashHex(bytes);
   } catch (const FileError&) {
@@ -424,7 +417,10 @@ std::vector<std::vector<double>> RoomShapePrior::RoomProbabilities(
 
 std::vector<std::vector<double>> RoomShapePrior::RoomProbabilities(const BuildingLayout& layout,
                                                                    const RoomShapeOptions& options) const {
-  return RoomProbabilities(RoomShapeFeatures(layout, options), RoomNeighbours(layout, options));
+  // Only a context stage reads the neighbours.
+  return RoomProbabilities(
+      RoomShapeFeatures(layout, options),
+      has_context() ? RoomNeighbours(layout, options) : std::vector<std::vector<size_t>>(layout.rooms.size()));
 }
 
 }  // namespace openplace

@@ -93,8 +93,8 @@ class RoomShapePrior {
     std::vector<std::vector<double>> coef;       // logistic: class x input
     std::vector<double> Probabilities(const std::vector<double>& inputs) const;
   };
-  static Model ParseModel(const nlohmann::json& features, const nlohmann::json& transform, const nlohmann::json& model,
-                          const std::vector<std::string>& known, size_t classes);
+  // A stage's "features", "transform" and "model", its features named in `known`.
+  static Model ParseModel(const nlohmann::json& stage, const std::vector<std::string>& known, size_t classes);
 
   std::vector<std::string> types_;
   Model stage_;
