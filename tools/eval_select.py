@@ -7,8 +7,8 @@ Buildings not used by the shipped calibrations: 15 synthetic ones (seeds 201-215
 is present, the first held-out R2V and CubiCasa plans of the shape prior's split; the "test" instructions
 (every fourth of each bank file), which calibration leaves out. Maps are built with segmentation, labelled
 (views + shape) and with --ignore-labels (shape alone), each evaluated with its shipped calibration for
-both coverages and both kinds of ACP and RAPS set (conservative, the default, and randomised APS; CP and
-top-1 are the same in both). Prints one markdown table; writes the eval-select outputs under the work directory.
+both coverages and every kind of ACP and RAPS set (conservative, the default; randomised APS; tight: the
+conservative rule calibrated with the mass ranked above the right room; CP and top-1 are the same in all). Prints one markdown table; writes the eval-select outputs under the work directory.
 Standard library only.
 """
 import argparse
@@ -61,8 +61,8 @@ def main():
     parser.add_argument("--work", default=os.path.join(os.environ.get("TMPDIR", "/tmp"), "openplace-eval-select"))
     parser.add_argument("--sets", nargs="+", default=["synthetic", "r2v", "cubicasa"])
     parser.add_argument("--plans", type=int, default=20)
-    parser.add_argument("--kinds", nargs="+", default=["conservative", "randomized"],
-                        help="kinds of ACP and RAPS set to evaluate")
+    parser.add_argument("--kinds", nargs="+", default=["conservative", "randomized", "tight"],
+                        choices=["conservative", "randomized", "tight"], help="kinds of ACP and RAPS set to evaluate")
     parser.add_argument("--reuse-maps", action="store_true",
                         help="keep maps already built in --work (when only the calibration changed)")
     parser.add_argument("--calibration-dir", default=os.path.join(ROOT, "data", "calibration"))

@@ -181,20 +181,30 @@ def segment(cloud_or_path: Union[Cloud, PathLike], up: str = "auto", units: str 
     return _core._segment(_input(cloud_or_path), o, _frame(up, units), resolution_m, _progress(progress))
 
 
+def _set_kind(randomized: bool, sets: Optional[str]) -> str:
+    """The kind of set for the core: "" leaves the choice to the calibration (conformal(): conservative)."""
+    if sets is None:
+        return "randomized" if randomized else ""
+    if randomized and sets != "randomized":
+        raise ValueError("randomized=True and sets=%r disagree; give one of them" % sets)
+    return str(sets)
+
+
 def conformal(cal_scores: Any, cal_truth: Any, test_scores: Any, alpha: float, method: str = "acp",
               coverage: str = "all", randomized: bool = False, seed: int = 1, lam: float = 0.0, k_reg: int = 0,
-              test_truth: Any = None) -> dict:
+              test_truth: Any = None, sets: Optional[str] = None) -> dict:
     """Conformal prediction sets on given softmax scores, as `openplace conformal` computes them.
 
     cal_scores, test_scores: 2D arrays or lists of score lists (each a distribution over candidates;
     samples may differ in length); cal_truth (and test_truth): per sample the right indices, a 1D int
     array (one each) or a list of lists. method: "acp" (Eq. 5-12), "raps" (lam, k_reg), "cp" or "top1";
-    coverage: "all" (every right index) or "any" (one). Returns a dict: sets (per test sample, in rank
+    coverage: "all" (every right index) or "any" (one); sets: the kind of ACP and RAPS set,
+    "conservative" (default), "randomized" (the same as randomized=True) or "tight". Returns a dict: sets (per test sample, in rank
     order), q_hat (None: too few calibration samples for alpha, full sets), mean_set_size, and coverage
     when test_truth is given.
     """
-    return _core._conformal(cal_scores, cal_truth, test_scores, float(alpha), method, coverage, bool(randomized),
-                            int(seed), float(lam), int(k_reg), test_truth)
+    return _core._conformal(cal_scores, cal_truth, test_scores, float(alpha), method, coverage,
+                            _set_kind(randomized, sets), int(seed), float(lam), int(k_reg), test_truth)
 
 
 class Map:
@@ -269,16 +279,18 @@ class Map:
         return self._core.notes
 
     def query(self, instruction: str, method: str = "acp", alpha: Union[None, float, str] = None,
-              coverage: str = "any", randomized: bool = False, seed: int = 1) -> dict:
+              coverage: str = "any", randomized: bool = False, seed: int = 1, sets: Optional[str] = None) -> dict:
         """The set of rooms that fits `instruction`: the dict `openplace query --json` prints.
 
         method: "acp", "raps", "cp" or "top1"; alpha: the error rate (default: the calibration's
         alpha*, at most 0.3; "best": its unrestricted alpha*); coverage: "any" (a right room) or
-        "all" (every right room). Keys: instruction, method, coverage, alpha, q_hat, rooms (the set),
+        "all" (every right room); sets: the calibration's kind by default (tight in the shipped ones:
+        never empty, calibrated with the score their rule tests), "conservative" (the paper's ACP),
+        "randomized" (the same as randomized=True) or "tight". Keys: instruction, method, coverage, alpha, q_hat, rooms (the set),
         all_scores, set_size, calibration, calibration_samples, informative, guarantee,
         instruction_types.
         """
-        return self._core.query(instruction, method, alpha, coverage, bool(randomized), int(seed))
+        return self._core.query(instruction, method, alpha, coverage, _set_kind(randomized, sets), int(seed))
 
     def __repr__(self) -> str:
         return "<openplace.Map %d rooms, %s, typed from %s>" % (len(self.rooms), self.encoder, self.typing)

@@ -107,11 +107,11 @@ class Map {
   }
 
   py::object Query(const std::string& instruction, const std::string& method, py::object alpha,
-                   const std::string& coverage, bool randomized, uint64_t seed) {
+                   const std::string& coverage, const std::string& sets, uint64_t seed) {
     QueryOptions options;
     options.method = ParseConformalMethod(method);
     options.coverage = ParseCoverage(coverage);
-    options.randomized = randomized;
+    if (!sets.empty()) options.sets = ParseSetKind(sets);
     options.seed = seed;
     if (py::isinstance<py::str>(alpha)) {
       Require(alpha.cast<std::string>() == "best", "query: alpha wants a number in (0, 1), 'best' or None");
@@ -247,7 +247,7 @@ void BindDetect(py::module_& m) {
       .def("configure", &Map::Configure, py::arg("calibration"), py::arg("model"), py::arg("wordnet"))
       .def("rooms", &Map::Rooms)
       .def("query", &Map::Query, py::arg("instruction"), py::arg("method"), py::arg("alpha"), py::arg("coverage"),
-           py::arg("randomized"), py::arg("seed"))
+           py::arg("sets"), py::arg("seed"))
       .def("save", &Map::Save, py::arg("dir"))
       .def_property_readonly("dir", [](const Map& m) { return m.dir().string(); })
       .def_property_readonly("typing", [](const Map& m) { return m.map().Typing(); })

@@ -51,10 +51,11 @@ void BindSelect(py::module_& m) {
   m.def(
       "_conformal",
       [](py::object cal_scores, py::object cal_truth, py::object test_scores, double alpha,
-         const std::string& method_name, const std::string& coverage_name, bool randomized, uint64_t seed,
+         const std::string& method_name, const std::string& coverage_name, const std::string& sets_name, uint64_t seed,
          double lambda, int k_reg, py::object test_truth) {
         const ConformalMethod method = ParseConformalMethod(method_name);
         const Coverage coverage = ParseCoverage(coverage_name);
+        const SetKind kind = sets_name.empty() ? SetKind::kConservative : ParseSetKind(sets_name);
         Require(alpha > 0 && alpha < 1, "conformal: alpha must be in (0, 1)");
         Require(lambda >= 0 && k_reg >= 0, "conformal: lambda and k_reg must be >= 0");
         const RapsParams raps{lambda, k_reg};
@@ -91,15 +92,14 @@ void BindSelect(py::module_& m) {
         std::vector<double> nonconformity;
         for (size_t i = 0; i < cal.size(); ++i) {
           nonconformity.push_back(
-              Nonconformity(method, cal[i].scores, cal[i].truth, coverage, randomized, UniformFromSeed(seed, i), raps));
+              Nonconformity(method, cal[i].scores, cal[i].truth, coverage, kind, UniformFromSeed(seed, i), raps));
         }
         const double q_hat = method == ConformalMethod::kTop1 ? 0 : ConformalQuantile(nonconformity, alpha);
         py::list sets;
         size_t covered = 0;
         double total = 0;
         for (size_t i = 0; i < test.size(); ++i) {
-          const auto set =
-              PredictionSet(method, test[i].scores, q_hat, randomized, UniformFromSeed(seed ^ 0x7E57, i), raps);
+          const auto set = PredictionSet(method, test[i].scores, q_hat, kind, UniformFromSeed(seed ^ 0x7E57, i), raps);
           if (test[i].has_truth) covered += Covers(set, test[i].truth, coverage);
           total += double(set.size());
           sets.append(py::cast(set));
@@ -116,8 +116,7 @@ void BindSelect(py::module_& m) {
         return out;
       },
       py::arg("cal_scores"), py::arg("cal_truth"), py::arg("test_scores"), py::arg("alpha"), py::arg("method"),
-      py::arg("coverage"), py::arg("randomized"), py::arg("seed"), py::arg("lam"), py::arg("k_reg"),
-      py::arg("test_truth"));
+      py::arg("coverage"), py::arg("sets"), py::arg("seed"), py::arg("lam"), py::arg("k_reg"), py::arg("test_truth"));
 }
 
 }  // namespace openplace::python

@@ -29,6 +29,8 @@ def write_lines(path, scores, truth=None):
 @pytest.mark.parametrize("method,extra,cli_extra", [
     ("acp", {}, []),
     ("acp", {"randomized": True, "seed": 4}, ["--randomized", "--seed", "4"]),
+    ("acp", {"sets": "tight"}, ["--tight"]),
+    ("raps", {"sets": "tight", "lam": 0.05, "k_reg": 2}, ["--tight", "--lambda", "0.05", "--k-reg", "2"]),
     ("raps", {"lam": 0.05, "k_reg": 2}, ["--lambda", "0.05", "--k-reg", "2"]),
     ("cp", {}, []),
     ("top1", {}, []),
@@ -54,7 +56,8 @@ def test_coverage_holds_on_exchangeable_samples():
     for seed in range(5):
         scores, truth = draw(4000, 8, seed=10 + seed)
         cal, test = slice(0, 2000), slice(2000, 4000)
-        for method, kwargs, exact in [("cp", {}, True), ("acp", {"randomized": True}, True), ("acp", {}, False)]:
+        for method, kwargs, exact in [("cp", {}, True), ("acp", {"randomized": True}, True), ("acp", {}, False),
+                                      ("acp", {"sets": "tight"}, True)]:
             r = openplace.conformal(scores[cal], truth[cal], scores[test], 0.1, method=method,
                                     test_truth=truth[test], seed=seed, **kwargs)
             assert r["coverage"] >= 0.9 - 0.025, (method, kwargs, r["coverage"])

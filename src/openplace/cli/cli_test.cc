@@ -657,6 +657,7 @@ TEST(Cli, CalibrateQueryAndEvalSelect) {
   const auto cj = nlohmann::json::parse(ReadFileToString(cal));
   EXPECT_EQ(cj["method"], "acp");
   EXPECT_EQ(cj["coverage"], "any");
+  EXPECT_EQ(cj["sets"], "tight");
   for (const char* coverage : {"any", "all"}) {
     for (const char* method : {"acp", "raps", "cp"})
       EXPECT_EQ(cj[coverage][method]["table"].size(), 99u) << coverage << method;
@@ -725,12 +726,22 @@ TEST(Cli, CalibrateQueryAndEvalSelect) {
   const auto raps = nlohmann::json::parse(
       Openplace("query " + map + " \"time to sleep\" --json --method raps --calibration " + cal.string()).out);
   EXPECT_EQ(raps["method"], "raps");
-  EXPECT_DOUBLE_EQ(raps["alpha"].get<double>(), cj["any"]["raps"]["alpha_star"].get<double>());
+  EXPECT_DOUBLE_EQ(raps["alpha"].get<double>(), cj["tight_sets"]["any"]["raps"]["alpha_star"].get<double>());
   const auto best = nlohmann::json::parse(
       Openplace("query " + map + " \"time to sleep\" --json --alpha best --calibration " + cal.string()).out);
-  EXPECT_DOUBLE_EQ(best["alpha"].get<double>(), cj["any"]["acp"]["alpha_best"].get<double>());
-  // Randomised sets take their own tables: the file's randomised alpha* and a q_hat of its randomised scores.
+  EXPECT_DOUBLE_EQ(best["alpha"].get<double>(), cj["tight_sets"]["any"]["acp"]["alpha_best"].get<double>());
+  // Each kind of set takes its own tables: by default the file's (tight), the
+  // conservative ones on request; at one alpha the tight q_hat is the smaller.
   EXPECT_EQ(qj["randomized"], false);
+  EXPECT_EQ(qj["sets"], "tight");
+  const auto cq = nlohmann::json::parse(
+      Openplace("query " + map + " \"I need to use the toilet\" --json --alpha 0.2 --conservative --calibration " +
+                cal.string())
+          .out);
+  EXPECT_EQ(cq["sets"], "conservative");
+  EXPECT_LE(qj["q_hat"].get<double>(), cq["q_hat"].get<double>());
+  EXPECT_LE(qj["rooms"].size(), cq["rooms"].size());
+  EXPECT_EQ(Openplace("query " + map + " x --tight --conservative --calibration " + cal.string()).code, 2);
   const auto rq = nlohmann::json::parse(
       Openplace("query " + map + " \"time to sleep\" --json --randomized --calibration " + cal.string()).out);
   const auto& rtables = cj["randomized_sets"]["any"]["acp"];

@@ -158,10 +158,10 @@ struct QueryCommandOptions {
   QueryOptions query;
   bool json = false;
 };
-// --randomized / --conservative (one or the other): the kind of ACP and RAPS
-// set. The function gives std::nullopt when neither was given (the
+// --randomized / --conservative / --tight (one of them): the kind of ACP and
+// RAPS set. The function gives std::nullopt when none was given (the
 // calibration's kind).
-std::function<std::optional<bool>()> AddSetKindFlags(CLI::App& app);
+std::function<std::optional<SetKind>()> AddSetKindFlags(CLI::App& app);
 int RunQuery(const QueryCommandOptions& options, const GlobalFlags& flags, std::ostream& out);
 Runner RegisterQuery(CLI::App& app, const GlobalFlags& flags);
 
@@ -205,7 +205,7 @@ struct ConformalCommandOptions {
   ConformalMethod method = ConformalMethod::kAcp;
   Coverage coverage = Coverage::kAll;
   RapsParams raps;
-  bool randomized = false;
+  SetKind sets = SetKind::kConservative;
   uint64_t seed = 1;
 };
 int RunConformal(const ConformalCommandOptions& options, const GlobalFlags& flags, std::ostream& out);
@@ -217,7 +217,7 @@ struct EvalSelectOptions {
   std::filesystem::path wordnet_dir;
   std::optional<double> alpha;       // default: the calibration's alpha*
   std::optional<Coverage> coverage;  // default: the calibration's
-  std::optional<bool> randomized;    // randomised ACP and RAPS sets; default: the calibration's kind
+  std::optional<SetKind> sets;       // the kind of ACP and RAPS set; default: the calibration's
   std::string instruction_split = "all";
   std::filesystem::path out;  // CSV and PNG of the alpha sweep (default: beside the calibration)
   bool json_only = false;

@@ -194,25 +194,25 @@ struct SelectRun {
   const SampleSet* set = nullptr;
   size_t instructions = 0;
   Coverage coverage = Coverage::kAny;
-  bool randomized = false;
+  SetKind sets = SetKind::kConservative;
   std::vector<MethodResult> methods;  // acp, raps, cp
   SetEvaluation top1, top1_any;
 };
 
 SelectRun EvaluateMethods(const SampleSet& set, size_t instructions, const Calibration& calibration, Coverage coverage,
-                          bool randomized, const std::optional<double>& alpha) {
-  SelectRun run{&set, instructions, coverage, randomized, {}, {}, {}};
+                          SetKind sets, const std::optional<double>& alpha) {
+  SelectRun run{&set, instructions, coverage, sets, {}, {}, {}};
   for (const ConformalMethod method : {ConformalMethod::kAcp, ConformalMethod::kRaps, ConformalMethod::kCp}) {
-    MethodResult r{method, &calibration.For(method, coverage, randomized)};
+    MethodResult r{method, &calibration.For(method, coverage, sets)};
     r.alpha_star = alpha.value_or(r.calibration->alpha_star);
     r.at_star = EvaluateSets(set, instructions, method, r.calibration->QHat(r.alpha_star), r.calibration->raps,
-                             coverage, run.randomized, 11);
-    r.at_ten = EvaluateSets(set, instructions, method, r.calibration->QHat(0.1), r.calibration->raps, coverage,
-                            run.randomized, 11);
+                             coverage, run.sets, 11);
+    r.at_ten =
+        EvaluateSets(set, instructions, method, r.calibration->QHat(0.1), r.calibration->raps, coverage, run.sets, 11);
     run.methods.push_back(std::move(r));
   }
-  run.top1 = EvaluateSets(set, instructions, ConformalMethod::kTop1, 0, {}, coverage, run.randomized, 11);
-  run.top1_any = EvaluateSets(set, instructions, ConformalMethod::kTop1, 0, {}, Coverage::kAny, run.randomized, 11);
+  run.top1 = EvaluateSets(set, instructions, ConformalMethod::kTop1, 0, {}, coverage, run.sets, 11);
+  run.top1_any = EvaluateSets(set, instructions, ConformalMethod::kTop1, 0, {}, Coverage::kAny, run.sets, 11);
   return run;
 }
 
@@ -236,7 +236,7 @@ void WriteAlphaSweep(const SelectRun& run, const std::filesystem::path& dir) {
     csv << a;
     for (const MethodResult& r : run.methods) {
       const SetEvaluation e = EvaluateSets(*run.set, run.instructions, r.method, r.calibration->QHat(a),
-                                           r.calibration->raps, run.coverage, run.randomized, 11);
+                                           r.calibration->raps, run.coverage, run.sets, 11);
       csv << "," << e.mean.coverage << "," << e.mean.set_size << "," << e.mean.set_fraction << "," << e.mean.rmiou;
       if (r.method == ConformalMethod::kAcp) {
         acp_cov.points.emplace_back(a, e.mean.coverage);
@@ -333,8 +333,8 @@ int RunEvalSelect(const EvalSelectOptions& options, const GlobalFlags& flags, st
                                calibration.type_texts.rows.rows() > 0 ? &calibration.type_texts : nullptr);
   ScoreSamples(set, data.Pointers(), calibration.scoring);
   const Coverage coverage = options.coverage.value_or(calibration.options.coverage);
-  const bool randomized = options.randomized.value_or(calibration.options.randomized);
-  const SelectRun run = EvaluateMethods(set, instructions.size(), calibration, coverage, randomized, options.alpha);
+  const SetKind sets = options.sets.value_or(calibration.options.sets);
+  const SelectRun run = EvaluateMethods(set, instructions.size(), calibration, coverage, sets, options.alpha);
   const std::filesystem::path dir = options.out.empty() ? std::filesystem::path("eval-select") : options.out;
   WriteAlphaSweep(run, dir);
 
@@ -344,7 +344,8 @@ int RunEvalSelect(const EvalSelectOptions& options, const GlobalFlags& flags, st
   j["samples"] = set.samples.size();
   j["skipped_no_true_room"] = set.skipped;
   j["coverage_mode"] = CoverageName(coverage);
-  j["randomized"] = randomized;
+  j["randomized"] = sets == SetKind::kRandomized;
+  j["sets"] = SetKindName(sets);
   j["scoring"] = ScoringModeName(calibration.scoring.mode);
   j["top1_right_type"] = run.top1_any.mean.coverage;
   j.update(SelectJson(run, instructions));
@@ -420,7 +421,7 @@ Runner RegisterEval(CLI::App& app, const GlobalFlags& flags) {
       EvalSelectOptions o = *select;
       if (*select_alpha != 0) o.alpha = *select_alpha;
       if (!select_coverage->empty()) o.coverage = ParseCoverage(*select_coverage);
-      o.randomized = select_set_kind();
+      o.sets = select_set_kind();
       return RunEvalSelect(o, flags, std::cout);
     }
     return RunEvalSegment(*options, flags, std::cout);

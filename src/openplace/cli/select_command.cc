@@ -83,18 +83,18 @@ int RunCalibrate(const CalibrateCommandOptions& options, const GlobalFlags& flag
     out << "rooms typed from " << calibration.typing << "; scores " << ScoringModeName(calibration.scoring.mode)
         << ": direct scale " << calibration.scoring.direct_scale << ", type scale " << calibration.scoring.type_scale
         << ", instruction scale " << calibration.scoring.instruction_scale << "\n";
-    for (const bool randomized : {false, true}) {
+    for (const SetKind kind : {SetKind::kConservative, SetKind::kRandomized, SetKind::kTight}) {
       for (const Coverage coverage : {Coverage::kAny, Coverage::kAll}) {
         for (const ConformalMethod method : {ConformalMethod::kAcp, ConformalMethod::kRaps, ConformalMethod::kCp}) {
-          if (randomized && method == ConformalMethod::kCp) continue;  // no u: the same as above
-          const MethodCalibration& m = calibration.For(method, coverage, randomized);
+          if (kind != SetKind::kConservative && method == ConformalMethod::kCp) continue;  // the same as above
+          const MethodCalibration& m = calibration.For(method, coverage, kind);
           const AlphaRow* star = m.Row(m.alpha_star);
           const AlphaRow* ten = m.Row(0.1);
           out << std::fixed << std::setprecision(3) << std::left << std::setw(5) << ConformalMethodName(method)
-              << std::setw(4) << CoverageName(coverage) << std::setw(11) << (randomized ? "randomised" : "")
-              << std::right << " alpha* " << m.alpha_star << ": validation coverage " << star->coverage << ", set size "
-              << star->set_size << ", IoU " << star->iou << " | alpha 0.10: coverage " << ten->coverage << ", set size "
-              << ten->set_size << "\n";
+              << std::setw(4) << CoverageName(coverage) << std::setw(13)
+              << (kind == SetKind::kConservative ? "" : SetKindName(kind)) << std::right << " alpha* " << m.alpha_star
+              << ": validation coverage " << star->coverage << ", set size " << star->set_size << ", IoU " << star->iou
+              << " | alpha 0.10: coverage " << ten->coverage << ", set size " << ten->set_size << "\n";
           out.unsetf(std::ios::floatfield);
         }
       }
@@ -152,8 +152,12 @@ Runner RegisterCalibrate(CLI::App& app, const GlobalFlags& flags) {
       ->capture_default_str();
   app.add_option("--seed", options->calibration.seed, "Seed of the split (and of randomised APS)")
       ->capture_default_str();
-  app.add_flag("--randomized", options->calibration.randomized,
-               "Queries default to randomised ACP and RAPS sets (both kinds are calibrated)");
+  auto default_sets = std::make_shared<std::string>("tight");
+  app.add_option("--sets", *default_sets,
+                 "Default kind of ACP and RAPS set for queries: conservative, randomized or tight (all are calibrated)")
+      ->capture_default_str();
+  app.add_flag_callback(
+      "--randomized", [default_sets]() { *default_sets = "randomized"; }, "The same as --sets randomized");
   auto no_bias = std::make_shared<bool>(false);
   app.add_flag("--no-fusion-bias", *no_bias,
                "Fuse shape and view evidence without a per-type bias (the calibration "
@@ -164,8 +168,9 @@ Runner RegisterCalibrate(CLI::App& app, const GlobalFlags& flags) {
       ->capture_default_str()
       ->check(CLI::Range(0.0, 100.0));
   app.add_option("--wordnet", options->wordnet_dir, "WordNet directory (lexical encoder)");
-  return [options, method, coverage, scoring, range, no_bias, &flags]() {
+  return [options, method, coverage, scoring, range, no_bias, default_sets, &flags]() {
     CalibrateCommandOptions o = *options;
+    o.calibration.sets = ParseSetKind(*default_sets);
     if (o.calibration.type_object_weight > 0) o.calibration.type_objects = CatalogueTypeObjects();
     o.calibration.method = ParseConformalMethod(*method);
     o.calibration.coverage = ParseCoverage(*coverage);
@@ -221,19 +226,23 @@ int RunQuery(const QueryCommandOptions& options, const GlobalFlags& flags, std::
   return 0;
 }
 
-std::function<std::optional<bool>()> AddSetKindFlags(CLI::App& app) {
-  auto randomized = std::make_shared<bool>(false), conservative = std::make_shared<bool>(false);
-  app.add_flag("--randomized", *randomized,
-               "Randomised ACP and RAPS sets: smaller, with coverage exact rather than at least, and possibly empty "
-               "(default: the calibration's kind of set)");
-  app.add_flag("--conservative", *conservative,
-               "Conservative ACP and RAPS sets: they keep the room that crosses the threshold and are never empty (the "
-               "shipped calibrations' default)")
-      ->excludes("--randomized");
-  return [randomized, conservative]() -> std::optional<bool> {
-    if (!*randomized && !*conservative) return std::nullopt;
-    return *randomized;
-  };
+std::function<std::optional<SetKind>()> AddSetKindFlags(CLI::App& app) {
+  auto kind = std::make_shared<std::optional<SetKind>>();
+  CLI::Option* randomized = app.add_flag_callback(
+      "--randomized", [kind]() { *kind = SetKind::kRandomized; },
+      "Randomised ACP and RAPS sets: smaller, with coverage exact rather than at least, and possibly empty "
+      "(default: the calibration's kind of set)");
+  CLI::Option* conservative = app.add_flag_callback(
+      "--conservative", [kind]() { *kind = SetKind::kConservative; },
+      "Conservative ACP and RAPS sets: they keep the room that crosses the threshold and are never empty (the "
+      "shipped calibrations' default)");
+  CLI::Option* tight = app.add_flag_callback(
+      "--tight", [kind]() { *kind = SetKind::kTight; },
+      "Tight ACP and RAPS sets: the conservative sets' rule, calibrated with the score that rule tests, so they "
+      "are smaller and never empty and still keep the promise");
+  randomized->excludes(conservative)->excludes(tight);
+  conservative->excludes(tight);
+  return [kind]() { return *kind; };
 }
 
 Runner RegisterQuery(CLI::App& app, const GlobalFlags& flags) {
@@ -262,7 +271,7 @@ Runner RegisterQuery(CLI::App& app, const GlobalFlags& flags) {
   app.add_flag("--json", options->json, "Print one JSON object");
   return [options, method, coverage, alpha, calibration, set_kind, &flags]() {
     QueryCommandOptions o = *options;
-    o.query.randomized = set_kind();
+    o.query.sets = set_kind();
     o.query.method = ParseConformalMethod(*method);
     o.query.coverage = ParseCoverage(*coverage);
     if (*alpha == "best") {
@@ -292,8 +301,8 @@ int RunConformal(const ConformalCommandOptions& options, const GlobalFlags& flag
     cal_n = cal.size();
     for (size_t i = 0; i < cal.size(); ++i) {
       const double u = UniformFromSeed(options.seed, i);
-      cal_scores.push_back(Nonconformity(options.method, cal[i].scores, cal[i].truth, options.coverage,
-                                         options.randomized, u, options.raps));
+      cal_scores.push_back(
+          Nonconformity(options.method, cal[i].scores, cal[i].truth, options.coverage, options.sets, u, options.raps));
     }
   }
   const double q_hat = options.method == ConformalMethod::kTop1 ? 0 : ConformalQuantile(cal_scores, options.alpha);
@@ -302,7 +311,7 @@ int RunConformal(const ConformalCommandOptions& options, const GlobalFlags& flag
   double total_size = 0;
   for (size_t i = 0; i < test.size(); ++i) {
     const double u = UniformFromSeed(options.seed ^ 0x7E57, i);
-    const auto set = PredictionSet(options.method, test[i].scores, q_hat, options.randomized, u, options.raps);
+    const auto set = PredictionSet(options.method, test[i].scores, q_hat, options.sets, u, options.raps);
     nlohmann::ordered_json j = {{"index", i}, {"set", set}, {"set_size", set.size()}};
     if (test[i].has_truth) {
       const bool c = Covers(set, test[i].truth, options.coverage);
@@ -343,10 +352,11 @@ Runner RegisterConformal(CLI::App& app, const GlobalFlags& flags) {
   app.add_option("--lambda", options->raps.lambda, "RAPS: penalty per rank beyond --k-reg")->capture_default_str();
   app.add_option("--k-reg", options->raps.k_reg, "RAPS: ranks without penalty")->capture_default_str();
   app.add_option("--coverage", *coverage, "all or any")->capture_default_str();
-  app.add_flag("--randomized", options->randomized, "Randomised APS");
+  const auto set_kind = AddSetKindFlags(app);
   app.add_option("--seed", options->seed, "Seed of u in randomised APS")->capture_default_str();
-  return [options, method, coverage, &flags]() {
+  return [options, method, coverage, set_kind, &flags]() {
     ConformalCommandOptions o = *options;
+    o.sets = set_kind().value_or(SetKind::kConservative);
     o.method = ParseConformalMethod(*method);
     o.coverage = ParseCoverage(*coverage);
     if (o.method != ConformalMethod::kTop1)

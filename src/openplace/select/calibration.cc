@@ -41,15 +41,22 @@ const AlphaRow* MethodCalibration::Row(double alpha) const {
   return best;
 }
 
-const MethodCalibration& Calibration::For(ConformalMethod method, Coverage coverage, bool randomized_sets) const {
+const SetCalibration& Calibration::Tables(SetKind kind) const {
+  return kind == SetKind::kRandomized ? randomized : kind == SetKind::kTight ? tight : conservative;
+}
+
+SetCalibration& Calibration::Tables(SetKind kind) {
+  return kind == SetKind::kRandomized ? randomized : kind == SetKind::kTight ? tight : conservative;
+}
+
+const MethodCalibration& Calibration::For(ConformalMethod method, Coverage coverage, SetKind kind) const {
   Require(method != ConformalMethod::kTop1, "calibration: top-1 is not calibrated");
-  // CP's score and set do not use u: the conservative tables hold it for both kinds of set.
+  // CP's score and set do not use u: the conservative tables hold it for every kind of set.
   if (method == ConformalMethod::kCp) return (coverage == Coverage::kAny ? conservative.any : conservative.all).cp;
-  const SetCalibration& kind = randomized_sets ? randomized : conservative;
-  Require(kind.present, std::string("calibration: the file has no tables for ") +
-                            (randomized_sets ? "randomised" : "conservative (not randomised)") +
-                            " sets; make one with openplace calibrate");
-  const CoverageCalibration& c = coverage == Coverage::kAny ? kind.any : kind.all;
+  const SetCalibration& tables = Tables(kind);
+  Require(tables.present,
+          "calibration: the file has no tables for " + SetKindName(kind) + " sets; make one with openplace calibrate");
+  const CoverageCalibration& c = coverage == Coverage::kAny ? tables.any : tables.all;
   return method == ConformalMethod::kAcp ? c.acp : c.raps;
 }
 
@@ -102,7 +109,7 @@ Split SplitSamples(const SampleSet& samples, const CalibrationOptions& o) {
 // RAPS: the penalty (lambda, k_reg) with the smallest mean set size at
 // alpha = 0.1, with q_hat from one half of the validation samples and sizes
 // measured on the other (the paper chooses both on held-out data).
-RapsParams ChooseRaps(const std::vector<const SelectionSample*>& val, Coverage coverage, bool randomized,
+RapsParams ChooseRaps(const std::vector<const SelectionSample*>& val, Coverage coverage, SetKind kind,
                       const CalibrationOptions& o) {
   RapsParams best;
   if (val.size() < 20) return best;
@@ -114,12 +121,14 @@ RapsParams ChooseRaps(const std::vector<const SelectionSample*>& val, Coverage c
       const RapsParams p{lambda, k_reg};
       std::vector<double> scores;
       for (size_t i = 0; i < half; ++i) {
-        scores.push_back(RapsNonconformity(val[i]->scores, val[i]->truth, coverage, p, randomized, SampleU(o.seed, i)));
+        scores.push_back(Nonconformity(ConformalMethod::kRaps, val[i]->scores, val[i]->truth, coverage, kind,
+                                       SampleU(o.seed, i), p));
       }
       const double q = ConformalQuantile(scores, 0.1);
       double size = 0;
       for (size_t i = half; i < val.size(); ++i) {
-        size += double(RapsSet(val[i]->scores, q, p, randomized, SampleU(o.seed ^ 0xFACE, i)).size());
+        size += double(
+            PredictionSet(ConformalMethod::kRaps, val[i]->scores, q, kind, SampleU(o.seed ^ 0xFACE, i), p).size());
       }
       size /= double(val.size() - half);
       if (size < best_size - 1e-9) {
@@ -131,13 +140,13 @@ RapsParams ChooseRaps(const std::vector<const SelectionSample*>& val, Coverage c
   return best;
 }
 
-MethodCalibration CalibrateMethod(ConformalMethod method, Coverage coverage, bool randomized, const Split& split,
+MethodCalibration CalibrateMethod(ConformalMethod method, Coverage coverage, SetKind kind, const Split& split,
                                   const CalibrationOptions& o) {
   MethodCalibration m;
-  if (method == ConformalMethod::kRaps) m.raps = ChooseRaps(split.val, coverage, randomized, o);
+  if (method == ConformalMethod::kRaps) m.raps = ChooseRaps(split.val, coverage, kind, o);
   for (size_t i = 0; i < split.cal.size(); ++i) {
-    m.scores.push_back(Nonconformity(method, split.cal[i]->scores, split.cal[i]->truth, coverage, randomized,
-                                     SampleU(o.seed, i), m.raps));
+    m.scores.push_back(
+        Nonconformity(method, split.cal[i]->scores, split.cal[i]->truth, coverage, kind, SampleU(o.seed, i), m.raps));
   }
   std::sort(m.scores.begin(), m.scores.end());
   double best_iou = -1, best_in_range = -1;
@@ -149,7 +158,7 @@ MethodCalibration CalibrateMethod(ConformalMethod method, Coverage coverage, boo
     for (size_t i = 0; i < split.val.size(); ++i) {
       const SelectionSample& v = *split.val[i];
       const auto set =
-          PredictionSet(method, v.scores, row.q_hat, randomized, SampleU(o.seed ^ 0xFACE, split.val_index[i]), m.raps);
+          PredictionSet(method, v.scores, row.q_hat, kind, SampleU(o.seed ^ 0xFACE, split.val_index[i]), m.raps);
       row.coverage += Covers(set, v.truth, coverage) ? 1 : 0;
       row.set_size += double(set.size());
       row.iou += SetIoU(set, v.truth);
@@ -193,13 +202,13 @@ Calibration Calibrate(const SampleSet& samples, const EncoderRecord& encoder, co
   c.validation_samples = int(split.val.size());
   c.validation_buildings = split.validation_buildings;
   for (const Coverage coverage : {Coverage::kAny, Coverage::kAll}) {
-    CoverageCalibration& cc = coverage == Coverage::kAny ? c.conservative.any : c.conservative.all;
-    cc.acp = CalibrateMethod(ConformalMethod::kAcp, coverage, false, split, options);
-    cc.raps = CalibrateMethod(ConformalMethod::kRaps, coverage, false, split, options);
-    cc.cp = CalibrateMethod(ConformalMethod::kCp, coverage, false, split, options);
-    CoverageCalibration& rc = coverage == Coverage::kAny ? c.randomized.any : c.randomized.all;
-    rc.acp = CalibrateMethod(ConformalMethod::kAcp, coverage, true, split, options);
-    rc.raps = CalibrateMethod(ConformalMethod::kRaps, coverage, true, split, options);
+    for (const SetKind kind : {SetKind::kConservative, SetKind::kRandomized, SetKind::kTight}) {
+      SetCalibration& tables = c.Tables(kind);
+      CoverageCalibration& cc = coverage == Coverage::kAny ? tables.any : tables.all;
+      cc.acp = CalibrateMethod(ConformalMethod::kAcp, coverage, kind, split, options);
+      cc.raps = CalibrateMethod(ConformalMethod::kRaps, coverage, kind, split, options);
+      if (kind == SetKind::kConservative) cc.cp = CalibrateMethod(ConformalMethod::kCp, coverage, kind, split, options);
+    }
   }
   return c;
 }

@@ -19,9 +19,11 @@ struct CalibrationOptions {
   Coverage coverage = Coverage::kAny;              // what `query` uses by default (both are calibrated)
   ScoringMode scoring = ScoringMode::kMixed;       // how room scores are made (CalibrateMaps)
   bool fusion_bias = true;                         // fit a per-type bias in the fusion of type evidence (CalibrateMaps)
-  double val_fraction = 0.3;               // share of the buildings held out to fit scores and choose alpha* (Eq. 9)
-  uint64_t seed = 1;                       // the split, and u of randomised APS
-  bool randomized = false;                 // what `query` uses by default: randomised sets (both are calibrated)
+  double val_fraction = 0.3;  // share of the buildings held out to fit scores and choose alpha* (Eq. 9)
+  uint64_t seed = 1;          // the split, and u of randomised APS
+  // What `query` uses by default (every kind is calibrated): tight, the sets
+  // of Eq. (12) calibrated with the score they test (docs/SELECTION.md).
+  SetKind sets = SetKind::kTight;
   double alpha_lo = 0.05, alpha_hi = 0.3;  // the range alpha* is searched in: a guarantee of at least 70 %
   double alpha_min = 0.01, alpha_max = 0.99, alpha_step = 0.01;  // the alpha grid of the tables
   // What rooms of each type typically hold, added to the type prototypes
@@ -55,9 +57,8 @@ struct CoverageCalibration {
   MethodCalibration acp, raps, cp;
 };
 
-// The tables of one kind of set: the conservative sets of Eq. (12) or
-// randomised APS sets. CP has no randomisation: its tables are the same in
-// both, and only the conservative ones hold them.
+// The tables of one kind of set (SetKind). CP has no randomisation: its
+// tables are the same in every kind, and only the conservative ones hold them.
 struct SetCalibration {
   CoverageCalibration any, all;
   bool present = true;  // false: the file has no tables of this kind (an older file)
@@ -73,23 +74,26 @@ struct Calibration {
   int buildings = 0, validation_buildings = 0, instructions = 0;
   SetCalibration conservative;                    // Eq. (12): the room that crosses q_hat is kept
   SetCalibration randomized;                      // randomised APS (ACP and RAPS): coverage exact rather than at least
+  SetCalibration tight;                           // Eq. (12)'s sets calibrated with the mass above the true room
   std::vector<std::string> fusion_types;          // the types the fusion bias is over
   TypeTexts type_texts;                           // what instructions are typed against; empty: the encoded type names
   std::vector<std::string> sources;               // the maps it was made from
   nlohmann::json fit = nlohmann::json::object();  // what the fits measured (NLL per scoring mode, ...)
-  // The tables of a method, coverage and kind of set (CP: the same for both
-  // kinds). Throws Error when the file has no tables of that kind.
-  const MethodCalibration& For(ConformalMethod method, Coverage coverage, bool randomized_sets) const;
+  // The tables of a method, coverage and kind of set (CP: the same for every
+  // kind). Throws Error when the file has no tables of that kind.
+  const MethodCalibration& For(ConformalMethod method, Coverage coverage, SetKind kind) const;
   const MethodCalibration& For(ConformalMethod method, Coverage coverage) const {
-    return For(method, coverage, options.randomized);
+    return For(method, coverage, options.sets);
   }
+  const SetCalibration& Tables(SetKind kind) const;
+  SetCalibration& Tables(SetKind kind);
   const MethodCalibration& For(ConformalMethod method) const { return For(method, options.coverage); }
 };
 
 // The conformal part on samples with scores: validation and calibration
 // samples come from disjoint buildings (from disjoint samples when there is
 // a single building). Every method is calibrated for both coverages and, ACP
-// and RAPS, for both kinds of set (conservative and randomised).
+// and RAPS, for every kind of set (conservative, randomised, tight).
 Calibration Calibrate(const SampleSet& samples, const EncoderRecord& encoder, const CalibrationOptions& options);
 
 // The whole calibration from maps with truth: the fusion of type evidence

@@ -169,13 +169,13 @@ void WriteCalibration(const std::filesystem::path& path, const Calibration& c) {
     return json{
         {"acp", MethodJson(cc.acp, false)}, {"raps", MethodJson(cc.raps, true)}, {"cp", MethodJson(cc.cp, false)}};
   };
-  // Randomised sets: ACP and RAPS only (CP's tables are the conservative ones).
+  // Randomised and tight sets: ACP and RAPS only (CP's tables are the conservative ones).
   const auto randomized_json = [](const CoverageCalibration& cc) {
     return json{{"acp", MethodJson(cc.acp, false)}, {"raps", MethodJson(cc.raps, true)}};
   };
   Require(c.conservative.present && c.randomized.present,
           "calibration: only a calibration with both kinds of set can be written");
-  const json doc = {
+  json doc = {
       {"format", "openplace-calibration"},
       {"format_version", 3},
       {"encoder",
@@ -195,7 +195,8 @@ void WriteCalibration(const std::filesystem::path& path, const Calibration& c) {
       {"method", ConformalMethodName(c.options.method)},
       {"coverage", CoverageName(c.options.coverage)},
       {"alpha_range", {c.options.alpha_lo, c.options.alpha_hi}},
-      {"randomized", c.options.randomized},
+      {"randomized", c.options.sets == SetKind::kRandomized},
+      {"sets", SetKindName(c.options.sets)},
       {"seed", c.options.seed},
       {"val_fraction", c.options.val_fraction},
       {"samples",
@@ -217,6 +218,9 @@ void WriteCalibration(const std::filesystem::path& path, const Calibration& c) {
       {"all", coverage_json(c.conservative.all)},
       {"randomized_sets", {{"any", randomized_json(c.randomized.any)}, {"all", randomized_json(c.randomized.all)}}},
       {"sources", c.sources}};
+  if (c.tight.present) {
+    doc["tight_sets"] = {{"any", randomized_json(c.tight.any)}, {"all", randomized_json(c.tight.all)}};
+  }
   std::string text;
   DumpReadable(doc, 0, text);
   WriteFileAtomically(path, text + "\n");
@@ -289,7 +293,9 @@ Calibration ReadCalibration(const std::filesystem::path& path) {
     Require(range.size() == 2, "alpha_range must be [LO, HI]");
     c.options.alpha_lo = range[0];
     c.options.alpha_hi = range[1];
-    c.options.randomized = doc.value("randomized", false);
+    c.options.sets = doc.contains("sets")             ? ParseSetKind(doc.at("sets").get<std::string>())
+                     : doc.value("randomized", false) ? SetKind::kRandomized
+                                                      : SetKind::kConservative;
     c.options.seed = JsonIntegerOr<uint64_t>(doc, "seed", uint64_t(1));
     c.options.val_fraction = doc.value("val_fraction", 0.3);
     const json& s = doc.at("samples");
@@ -307,7 +313,8 @@ Calibration ReadCalibration(const std::filesystem::path& path) {
       c.type_texts.instruction.assign(c.type_texts.type.size(), -1);
     }
     // Format 2 holds one kind of set, the file's `randomized` one; its CP tables serve both.
-    SetCalibration& main = version >= 3 || !c.options.randomized ? c.conservative : c.randomized;
+    const bool randomized_main = c.options.sets == SetKind::kRandomized;
+    SetCalibration& main = version >= 3 || !randomized_main ? c.conservative : c.randomized;
     for (const Coverage coverage : {Coverage::kAny, Coverage::kAll}) {
       const json& j = doc.at(CoverageName(coverage));
       CoverageCalibration& cc = coverage == Coverage::kAny ? main.any : main.all;
@@ -316,20 +323,26 @@ Calibration ReadCalibration(const std::filesystem::path& path) {
       CoverageCalibration& cp = coverage == Coverage::kAny ? c.conservative.any : c.conservative.all;
       cp.cp = MethodFromJson(j.at("cp"));
       std::vector<const MethodCalibration*> read = {&cc.acp, &cc.raps, &cp.cp};
-      if (version >= 3) {
-        const json& r = doc.at("randomized_sets").at(CoverageName(coverage));
-        CoverageCalibration& rc = coverage == Coverage::kAny ? c.randomized.any : c.randomized.all;
-        rc.acp = MethodFromJson(r.at("acp"));
-        rc.raps = MethodFromJson(r.at("raps"));
-        read.push_back(&rc.acp);
-        read.push_back(&rc.raps);
-      }
+      // The ACP and RAPS tables of another kind of set, under `key`.
+      const auto read_kind = [&](const char* key, SetCalibration& kind) {
+        const json& k = doc.at(key).at(CoverageName(coverage));
+        CoverageCalibration& kc = coverage == Coverage::kAny ? kind.any : kind.all;
+        kc.acp = MethodFromJson(k.at("acp"));
+        kc.raps = MethodFromJson(k.at("raps"));
+        read.push_back(&kc.acp);
+        read.push_back(&kc.raps);
+      };
+      if (version >= 3) read_kind("randomized_sets", c.randomized);
+      if (doc.contains("tight_sets")) read_kind("tight_sets", c.tight);
       for (const MethodCalibration* m : read) {
         if (int(m->scores.size()) != c.calibration_samples)
           throw Error("the calibration scores do not match the sample count");
       }
     }
-    if (version < 3) (c.options.randomized ? c.conservative : c.randomized).present = false;
+    if (version < 3) (randomized_main ? c.conservative : c.randomized).present = false;
+    c.tight.present = doc.contains("tight_sets");
+    Require(c.tight.present || c.options.sets != SetKind::kTight,
+            "its default sets are tight but it has no tight_sets");
     c.sources = doc.value("sources", std::vector<std::string>{});
   } catch (const FileError&) {
     throw;

@@ -186,7 +186,8 @@ TEST(Calibration, QueriesSayWhenTheCalibrationIsTooSmall) {
   Eigen::VectorXf text = Eigen::VectorXf::Zero(16);
   text[3] = 1;
   QueryOptions options;
-  options.alpha = 0.1;  // needs 9 samples
+  options.sets = SetKind::kConservative;  // the tables this calibration holds
+  options.alpha = 0.1;                    // needs 9 samples
   const QueryResult r = QueryEmbedded(f.map, &small, "cook", text, TypeTexts(), options);
   EXPECT_EQ(r.q_hat, kInfiniteQuantile);
   EXPECT_EQ(r.rooms.size(), 5u);
@@ -210,9 +211,11 @@ TEST(Calibration, RandomisedSetsHaveTheirOwnTables) {
   ASSERT_TRUE(c.conservative.present && c.randomized.present);
   for (const Coverage coverage : {Coverage::kAny, Coverage::kAll}) {
     for (const ConformalMethod method : {ConformalMethod::kAcp, ConformalMethod::kRaps}) {
-      const MethodCalibration& kept = c.For(method, coverage, false);
-      const MethodCalibration& randomized = c.For(method, coverage, true);
+      const MethodCalibration& kept = c.For(method, coverage, SetKind::kConservative);
+      const MethodCalibration& randomized = c.For(method, coverage, SetKind::kRandomized);
+      const MethodCalibration& tight = c.For(method, coverage, SetKind::kTight);
       ASSERT_EQ(randomized.scores.size(), kept.scores.size());
+      ASSERT_EQ(tight.scores.size(), kept.scores.size());
       // s_{k-1} + u f(k) <= s_k sample by sample, so with the same penalty every
       // order statistic is at most the conservative one; u < 1 makes most smaller.
       if (method == ConformalMethod::kAcp) {
@@ -222,13 +225,21 @@ TEST(Calibration, RandomisedSetsHaveTheirOwnTables) {
           smaller += randomized.scores[i] < kept.scores[i] - 1e-9 ? 1 : 0;
         }
         EXPECT_GT(smaller, int(kept.scores.size()) / 2);
+        // Tight: s_{k-1} <= s_{k-1} + u f(k), so below the randomised ones too.
+        for (size_t i = 0; i < kept.scores.size(); ++i) EXPECT_LE(tight.scores[i], randomized.scores[i] + 1e-12);
       }
+      // Tight sets use the conservative rule (never empty) and keep about 1 - alpha.
+      EXPECT_GE(tight.Row(0.1)->coverage, 0.8);
+      EXPECT_LE(tight.Row(0.1)->set_size, kept.Row(0.1)->set_size + 1e-12);
       // Each kind's validation coverage is about 1 - alpha at alpha = 0.1 (100 validation samples).
       EXPECT_GE(randomized.Row(0.1)->coverage, 0.8);
       EXPECT_GE(kept.Row(0.1)->coverage, randomized.Row(0.1)->coverage - 1e-12);
     }
     // CP has no u: one table for both kinds.
-    EXPECT_EQ(&c.For(ConformalMethod::kCp, coverage, true), &c.For(ConformalMethod::kCp, coverage, false));
+    EXPECT_EQ(&c.For(ConformalMethod::kCp, coverage, SetKind::kRandomized),
+              &c.For(ConformalMethod::kCp, coverage, SetKind::kConservative));
+    EXPECT_EQ(&c.For(ConformalMethod::kCp, coverage, SetKind::kTight),
+              &c.For(ConformalMethod::kCp, coverage, SetKind::kConservative));
   }
 
   // A query takes the table of the set it makes: the calibration's kind by default.
@@ -239,26 +250,34 @@ TEST(Calibration, RandomisedSetsHaveTheirOwnTables) {
   small.scoring.direct_scale = 20;
   small.conservative.any.acp.scores = {0.5, 0.6, 0.7, 0.8, 0.9};
   small.randomized.any.acp.scores = {0.1, 0.2, 0.3, 0.4, 0.5};
+  small.tight.any.acp.scores = {0.0, 0.0, 0.2, 0.3, 0.4};
   Eigen::VectorXf text = Eigen::VectorXf::Zero(16);
   text[3] = 1;
+  small.options.sets = SetKind::kConservative;
   QueryOptions options;
   options.alpha = 0.5;  // the third of five
   EXPECT_DOUBLE_EQ(QueryEmbedded(f.map, &small, "cook", text, TypeTexts(), options).q_hat, 0.7);
-  options.randomized = true;
+  options.sets = SetKind::kRandomized;
   const QueryResult r = QueryEmbedded(f.map, &small, "cook", text, TypeTexts(), options);
   EXPECT_TRUE(r.randomized);
+  EXPECT_EQ(r.sets, SetKind::kRandomized);
   EXPECT_DOUBLE_EQ(r.q_hat, 0.3);
-  small.options.randomized = true;
-  options.randomized.reset();
+  options.sets = SetKind::kTight;
+  const QueryResult t = QueryEmbedded(f.map, &small, "cook", text, TypeTexts(), options);
+  EXPECT_FALSE(t.randomized);
+  EXPECT_DOUBLE_EQ(t.q_hat, 0.2);
+  EXPECT_FALSE(t.rooms.empty());  // the conservative rule: never empty
+  small.options.sets = SetKind::kRandomized;
+  options.sets.reset();
   EXPECT_DOUBLE_EQ(QueryEmbedded(f.map, &small, "cook", text, TypeTexts(), options).q_hat, 0.3);
-  options.randomized = false;
+  options.sets = SetKind::kConservative;
   EXPECT_DOUBLE_EQ(QueryEmbedded(f.map, &small, "cook", text, TypeTexts(), options).q_hat, 0.7);
 }
 
 TEST(Calibration, AnOlderFileServesOnlyTheKindOfSetItWasMadeFor) {
   const SampleSet set = testing_util::KnownModelSamples(400, 50, 6, 3);
   CalibrationOptions options;
-  options.randomized = true;
+  options.sets = SetKind::kRandomized;
   const Calibration c = Calibrate(set, {"test", "test/identity", 16, 20.0, {}}, options);
   const auto path = testing_util::ScratchDir() / "calibration-v2.json";
   WriteCalibration(path, c);
@@ -271,15 +290,31 @@ TEST(Calibration, AnOlderFileServesOnlyTheKindOfSetItWasMadeFor) {
   doc["all"]["acp"] = doc["randomized_sets"]["all"]["acp"];
   doc["all"]["raps"] = doc["randomized_sets"]["all"]["raps"];
   doc.erase("randomized_sets");
+  doc.erase("tight_sets");
+  doc.erase("sets");
   testing_util::WriteBytes(path, doc.dump());
   const Calibration back = ReadCalibration(path);
   EXPECT_FALSE(back.conservative.present);
+  EXPECT_FALSE(back.tight.present);
   ASSERT_TRUE(back.randomized.present);
-  EXPECT_EQ(back.For(ConformalMethod::kAcp, Coverage::kAny, true).scores,
-            v3.For(ConformalMethod::kAcp, Coverage::kAny, true).scores);
-  EXPECT_EQ(back.For(ConformalMethod::kCp, Coverage::kAll, false).scores,
-            v3.For(ConformalMethod::kCp, Coverage::kAll, false).scores);
-  EXPECT_THROW(back.For(ConformalMethod::kRaps, Coverage::kAny, false), Error);
+  EXPECT_EQ(back.options.sets, SetKind::kRandomized);
+  EXPECT_EQ(back.For(ConformalMethod::kAcp, Coverage::kAny, SetKind::kRandomized).scores,
+            v3.For(ConformalMethod::kAcp, Coverage::kAny, SetKind::kRandomized).scores);
+  EXPECT_EQ(back.For(ConformalMethod::kCp, Coverage::kAll, SetKind::kConservative).scores,
+            v3.For(ConformalMethod::kCp, Coverage::kAll, SetKind::kConservative).scores);
+  EXPECT_THROW(back.For(ConformalMethod::kRaps, Coverage::kAny, SetKind::kConservative), Error);
+  EXPECT_THROW(back.For(ConformalMethod::kAcp, Coverage::kAny, SetKind::kTight), Error);
+  // The written file round-trips every kind, the tight tables included.
+  ASSERT_TRUE(v3.tight.present);
+  EXPECT_EQ(v3.options.sets, SetKind::kRandomized);
+  for (const Coverage coverage : {Coverage::kAny, Coverage::kAll}) {
+    const MethodCalibration& read = v3.For(ConformalMethod::kRaps, coverage, SetKind::kTight);
+    const MethodCalibration& made = c.For(ConformalMethod::kRaps, coverage, SetKind::kTight);
+    ASSERT_EQ(read.scores.size(), made.scores.size());
+    for (size_t i = 0; i < made.scores.size(); ++i) EXPECT_NEAR(read.scores[i], made.scores[i], 1e-8);
+    EXPECT_EQ(read.raps.k_reg, made.raps.k_reg);
+    EXPECT_DOUBLE_EQ(read.alpha_star, made.alpha_star);
+  }
   // Writing it again would claim tables it does not have.
   EXPECT_THROW(WriteCalibration(path, back), Error);
 }

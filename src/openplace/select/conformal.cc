@@ -14,7 +14,13 @@ constexpr EnumName<ConformalMethod> kConformalMethodNames[] = {{ConformalMethod:
                                                                {ConformalMethod::kRaps, "raps"},
                                                                {ConformalMethod::kCp, "cp"},
                                                                {ConformalMethod::kTop1, "top1"}};
+constexpr EnumName<SetKind> kSetKindNames[] = {
+    {SetKind::kConservative, "conservative"}, {SetKind::kRandomized, "randomized"}, {SetKind::kTight, "tight"}};
 }  // namespace
+
+SetKind ParseSetKind(const std::string& name) { return ParseEnumName<SetKind>(kSetKindNames, name, "kind of set"); }
+
+std::string SetKindName(SetKind kind) { return std::string(NameOfEnum<SetKind>(kSetKindNames, kind)); }
 
 ConformalMethod ParseConformalMethod(const std::string& name) {
   return ParseEnumName<ConformalMethod>(kConformalMethodNames, name, "method");
@@ -213,6 +219,17 @@ double Nonconformity(ConformalMethod method, const std::vector<double>& scores, 
       break;
   }
   throw Error("conformal: top-1 has no non-conformity score");
+}
+
+std::vector<int> PredictionSet(ConformalMethod method, const std::vector<double>& scores, double q_hat, SetKind kind,
+                               double u, const RapsParams& raps) {
+  return PredictionSet(method, scores, q_hat, kind != SetKind::kConservative, kind == SetKind::kTight ? 0.0 : u, raps);
+}
+
+double Nonconformity(ConformalMethod method, const std::vector<double>& scores, const std::vector<int>& truth,
+                     Coverage coverage, SetKind kind, double u, const RapsParams& raps) {
+  return Nonconformity(method, scores, truth, coverage, kind != SetKind::kConservative,
+                       kind == SetKind::kTight ? 0.0 : u, raps);
 }
 
 bool Covers(const std::vector<int>& set, const std::vector<int>& truth, Coverage coverage) {

@@ -17,10 +17,24 @@ enum class Coverage {
   kAny,  // the set must hold at least one true room
 };
 
+// The kind of ACP and RAPS set (CP and top-1 are the same in every kind):
+// - kConservative: Eq. (12), calibrated with Eq. (6)'s score, the mass up to
+//   and including the true room. The set also keeps the room that crosses
+//   q_hat, so it holds a right room more often than promised (never empty).
+// - kRandomized: randomised APS, u drawn per instruction: coverage exact, the
+//   set possibly empty.
+// - kTight: the same sets as kConservative (never empty), calibrated with the
+//   score those sets test: the mass ranked above the true room (APS's
+//   E(x, y, u) at u = 0). Exchangeability gives coverage >= 1 - alpha for
+//   this score as for any other, without the conservative slack.
+enum class SetKind { kConservative, kRandomized, kTight };
+
 ConformalMethod ParseConformalMethod(const std::string& name);  // "acp" | "raps" | "cp" | "top1"; throws Error
 std::string ConformalMethodName(ConformalMethod method);
 Coverage ParseCoverage(const std::string& name);  // "all" | "any"; throws Error
 std::string CoverageName(Coverage coverage);
+SetKind ParseSetKind(const std::string& name);  // "conservative" | "randomized" | "tight"; throws Error
+std::string SetKindName(SetKind kind);
 
 inline constexpr double kInfiniteQuantile = std::numeric_limits<double>::infinity();
 
@@ -86,6 +100,12 @@ std::vector<int> PredictionSet(ConformalMethod method, const std::vector<double>
 // Non-conformity of `method` (kAcp, kRaps or kCp).
 double Nonconformity(ConformalMethod method, const std::vector<double>& scores, const std::vector<int>& truth,
                      Coverage coverage, bool randomized = false, double u = 1.0, const RapsParams& raps = {});
+// The same for a kind of set: `u` is used by kRandomized only (kTight is the
+// randomised rule at u = 0, kConservative the non-randomised one).
+std::vector<int> PredictionSet(ConformalMethod method, const std::vector<double>& scores, double q_hat, SetKind kind,
+                               double u, const RapsParams& raps = {});
+double Nonconformity(ConformalMethod method, const std::vector<double>& scores, const std::vector<int>& truth,
+                     Coverage coverage, SetKind kind, double u, const RapsParams& raps = {});
 
 // Whether `set` covers `truth` in the sense of `coverage`.
 bool Covers(const std::vector<int>& set, const std::vector<int>& truth, Coverage coverage);

@@ -34,6 +34,37 @@ TEST(Conformal, KnownAnswers) {
   EXPECT_THROW(AcpNonconformity(f, {3}, Coverage::kAll), Error);
 }
 
+TEST(Conformal, TightSetsScoreTheMassRankedAboveTheTrueRoom) {
+  const std::vector<double> f = {0.2, 0.5, 0.3};  // pi = (1, 2, 0), cumulative 0.5, 0.8, 1.0
+  const auto tight = [&](const std::vector<int>& truth, Coverage coverage,
+                         ConformalMethod method = ConformalMethod::kAcp, const RapsParams& raps = {}) {
+    return Nonconformity(method, f, truth, coverage, SetKind::kTight, 0.7, raps);  // u is not used
+  };
+  EXPECT_DOUBLE_EQ(tight({1}, Coverage::kAll), 0.0);
+  EXPECT_DOUBLE_EQ(tight({0}, Coverage::kAll), 0.8);
+  EXPECT_DOUBLE_EQ(tight({0, 2}, Coverage::kAny), 0.5);
+  EXPECT_DOUBLE_EQ(tight({0, 2}, Coverage::kAll), 0.8);
+  EXPECT_DOUBLE_EQ(tight({0}, Coverage::kAll, ConformalMethod::kRaps, {0.1, 1}), 0.8 + 0.1 * 2);
+  EXPECT_DOUBLE_EQ(Nonconformity(ConformalMethod::kCp, f, {0}, Coverage::kAll, SetKind::kTight, 0.7), 0.8);
+  // The sets are Eq. (12)'s: the crossing room is kept, and the first room always.
+  for (const double q : {0.0, 0.4, 0.5, 0.75, 0.8, 1.0}) {
+    EXPECT_EQ(PredictionSet(ConformalMethod::kAcp, f, q, SetKind::kTight, 0.3), AcpSet(f, q)) << q;
+    EXPECT_EQ(PredictionSet(ConformalMethod::kAcp, f, q, SetKind::kConservative, 0.3), AcpSet(f, q)) << q;
+  }
+  EXPECT_EQ(PredictionSet(ConformalMethod::kAcp, f, 0.75, SetKind::kRandomized, 1.0), AcpSet(f, 0.75, true, 1.0));
+  // A set holds a true room exactly when its tight score is at most q_hat.
+  for (const double q : {0.0, 0.3, 0.5, 0.79, 0.8}) {
+    for (const std::vector<int>& truth : {std::vector<int>{0}, {1}, {2}, {0, 2}}) {
+      const auto set = PredictionSet(ConformalMethod::kAcp, f, q, SetKind::kTight, 0.0);
+      EXPECT_EQ(Covers(set, truth, Coverage::kAny), tight(truth, Coverage::kAny) <= q);
+      EXPECT_EQ(Covers(set, truth, Coverage::kAll), tight(truth, Coverage::kAll) <= q);
+    }
+  }
+  EXPECT_EQ(ParseSetKind("tight"), SetKind::kTight);
+  EXPECT_EQ(SetKindName(SetKind::kRandomized), "randomized");
+  EXPECT_THROW(ParseSetKind("loose"), Error);
+}
+
 TEST(Conformal, QuantileRankAndTheInfiniteCase) {
   std::vector<double> s;
   for (int i = 10; i >= 1; --i) s.push_back(i);
@@ -247,7 +278,7 @@ TEST(Raps, LambdaZeroOrARegularisationPastTheLastRankIsAcp) {
 }
 
 // As Evaluate, for any coverage and RAPS parameters.
-SplitStats EvaluateCoverage(const std::vector<Sample>& pool, ConformalMethod method, Coverage coverage, bool randomized,
+SplitStats EvaluateCoverage(const std::vector<Sample>& pool, ConformalMethod method, Coverage coverage, SetKind kind,
                             double alpha, int splits, uint64_t seed, const RapsParams& raps = {}) {
   Rng rng(seed);
   SplitStats stats;
@@ -259,13 +290,16 @@ SplitStats EvaluateCoverage(const std::vector<Sample>& pool, ConformalMethod met
     std::vector<double> cal;
     for (size_t k = 0; k < n_cal; ++k) {
       const Sample& s = pool[order[k]];
-      cal.push_back(Nonconformity(method, s.scores, s.truth, coverage, randomized, rng.Uniform(), raps));
+      cal.push_back(Nonconformity(method, s.scores, s.truth, coverage, kind, rng.Uniform(), raps));
     }
     const double q_hat = ConformalQuantile(cal, alpha);
     double covered = 0, size = 0;
     for (size_t k = n_cal; k < pool.size(); ++k) {
       const Sample& s = pool[order[k]];
-      const auto set = PredictionSet(method, s.scores, q_hat, randomized, rng.Uniform(), raps);
+      const auto set = PredictionSet(method, s.scores, q_hat, kind, rng.Uniform(), raps);
+      if (kind != SetKind::kRandomized) {
+        EXPECT_FALSE(set.empty());
+      }
       covered += Covers(set, s.truth, coverage);
       size += double(set.size());
     }
@@ -287,16 +321,25 @@ void ExpectCoverage(ConformalMethod method, const std::vector<Coverage>& coverag
       for (const Coverage coverage : coverages) {
         for (const double alpha : {0.05, 0.1, 0.3}) {
           const double lo = 1 - alpha - 0.01, hi = 1 - alpha + 1 / (n_cal + 1) + 0.01;
-          const SplitStats randomized = EvaluateCoverage(pool, method, coverage, true, alpha, kSplits, 2, raps);
-          const SplitStats plain = EvaluateCoverage(pool, method, coverage, false, alpha, kSplits, 3, raps);
+          const SplitStats randomized =
+              EvaluateCoverage(pool, method, coverage, SetKind::kRandomized, alpha, kSplits, 2, raps);
+          const SplitStats plain =
+              EvaluateCoverage(pool, method, coverage, SetKind::kConservative, alpha, kSplits, 3, raps);
+          // The same splits as `plain`: the tight sets are the conservative rule at a q_hat that is never larger.
+          const SplitStats tight = EvaluateCoverage(pool, method, coverage, SetKind::kTight, alpha, kSplits, 3, raps);
           char what[96];
           std::snprintf(what, sizeof what, "%s, %d rooms, %d true, %s, alpha %.2f", ConformalMethodName(method).c_str(),
                         rooms, true_rooms, CoverageName(coverage).c_str(), alpha);
           EXPECT_GE(randomized.coverage, lo) << what;
           EXPECT_LE(randomized.coverage, hi) << what;
           EXPECT_GE(plain.coverage, lo) << what;  // conservative: the crossing room is kept
-          std::printf("%s: coverage randomised %.3f, plain %.3f; set size %.2f, %.2f\n", what, randomized.coverage,
-                      plain.coverage, randomized.set_size, plain.set_size);
+          // Tight: valid for its own score; ties at 0 (a true room ranked first) can lift it above 1 - alpha.
+          EXPECT_GE(tight.coverage, lo) << what;
+          EXPECT_LE(tight.coverage, plain.coverage + 1e-12) << what;
+          EXPECT_LE(tight.set_size, plain.set_size + 1e-12) << what;
+          std::printf("%s: coverage randomised %.3f, plain %.3f, tight %.3f; set size %.2f, %.2f, %.2f\n", what,
+                      randomized.coverage, plain.coverage, tight.coverage, randomized.set_size, plain.set_size,
+                      tight.set_size);
         }
       }
     }
@@ -337,8 +380,10 @@ TEST(Raps, ALargePenaltyGivesSmallerSetsThanAcpOnNoisyScores) {
   }
   const RapsParams raps{1.0, 1};
   for (const double alpha : {0.1, 0.2}) {
-    const SplitStats acp = EvaluateCoverage(pool, ConformalMethod::kAcp, Coverage::kAll, false, alpha, 50, 8);
-    const SplitStats rp = EvaluateCoverage(pool, ConformalMethod::kRaps, Coverage::kAll, false, alpha, 50, 8, raps);
+    const SplitStats acp =
+        EvaluateCoverage(pool, ConformalMethod::kAcp, Coverage::kAll, SetKind::kConservative, alpha, 50, 8);
+    const SplitStats rp =
+        EvaluateCoverage(pool, ConformalMethod::kRaps, Coverage::kAll, SetKind::kConservative, alpha, 50, 8, raps);
     std::printf("alpha %.2f: set size ACP %.2f, RAPS %.2f; coverage ACP %.3f, RAPS %.3f\n", alpha, acp.set_size,
                 rp.set_size, acp.coverage, rp.coverage);
     EXPECT_LT(rp.set_size, 0.8 * acp.set_size) << alpha;

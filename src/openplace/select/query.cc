@@ -85,16 +85,16 @@ QueryResult QueryEmbedded(const BuildingMap& map_in, const Calibration* calibrat
   } else {
     Require(calibration != nullptr,
             "query: method " + ConformalMethodName(options.method) + " needs a calibration file");
-    result.randomized =
-        options.randomized.value_or(calibration->options.randomized) && options.method != ConformalMethod::kCp;
-    const MethodCalibration& m = calibration->For(options.method, options.coverage, result.randomized);
+    if (options.method != ConformalMethod::kCp) result.sets = options.sets.value_or(calibration->options.sets);
+    result.randomized = result.sets == SetKind::kRandomized;
+    const MethodCalibration& m = calibration->For(options.method, options.coverage, result.sets);
     result.alpha = options.alpha.value_or(options.alpha_best ? m.alpha_best : m.alpha_star);
     result.q_hat = m.QHat(result.alpha);
     raps = m.raps;
     result.calibration_samples = calibration->calibration_samples;
   }
   const double u = UniformFromSeed(options.seed, StableHash(instruction));  // the same draw on every toolchain
-  const std::vector<int> set = PredictionSet(options.method, scores, result.q_hat, result.randomized, u, raps);
+  const std::vector<int> set = PredictionSet(options.method, scores, result.q_hat, result.sets, u, raps);
   const auto room = [&](size_t i) {
     const RoomInfo& info = map.layout.rooms[i];
     return SelectedRoom{info.id, info.floor, info.type, scores[i], Centroid(info.polygon), map.rooms[i].goal};

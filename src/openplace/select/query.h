@@ -14,10 +14,10 @@ namespace openplace {
 struct QueryOptions {
   ConformalMethod method = ConformalMethod::kAcp;
   Coverage coverage = Coverage::kAny;
-  std::optional<double> alpha;     // default: the calibration's alpha* for the method and coverage
-  bool alpha_best = false;         // the unrestricted alpha* instead
-  std::optional<bool> randomized;  // randomised ACP or RAPS set; unset: the calibration's default (conservative)
-  uint64_t seed = 1;               // u of the randomised set
+  std::optional<double> alpha;  // default: the calibration's alpha* for the method and coverage
+  bool alpha_best = false;      // the unrestricted alpha* instead
+  std::optional<SetKind> sets;  // the kind of ACP or RAPS set; unset: the calibration's default
+  uint64_t seed = 1;            // u of the randomised set
   void Check() const;
 };
 
@@ -33,10 +33,11 @@ struct QueryResult {
   ConformalMethod method = ConformalMethod::kAcp;
   Coverage coverage = Coverage::kAny;
   double alpha = 0;
-  bool randomized = false;          // whether the set is randomised APS's (ACP, RAPS)
-  double q_hat = 0;                 // +infinity: calibration too small for alpha, full set
-  std::vector<SelectedRoom> rooms;  // the set, in score order
-  std::vector<SelectedRoom> all;    // every room, in map order, with its score
+  SetKind sets = SetKind::kConservative;  // the kind of set (CP and top-1: conservative)
+  bool randomized = false;                // whether the set is randomised APS's (ACP, RAPS)
+  double q_hat = 0;                       // +infinity: calibration too small for alpha, full set
+  std::vector<SelectedRoom> rooms;        // the set, in score order
+  std::vector<SelectedRoom> all;          // every room, in map order, with its score
   int calibration_samples = 0;
   bool informative = true;  // false when the instruction or the map told the encoder nothing
   std::string guarantee;    // one line a person can read

@@ -14,6 +14,7 @@ nlohmann::ordered_json QueryResultJson(const QueryResult& r, const std::string& 
   j["method"] = ConformalMethodName(r.method);
   j["coverage"] = CoverageName(r.coverage);
   j["randomized"] = r.randomized;
+  j["sets"] = SetKindName(r.sets);
   j["alpha"] = r.alpha;
   j["q_hat"] = std::isfinite(r.q_hat) ? nlohmann::ordered_json(r.q_hat) : nlohmann::ordered_json(nullptr);
   nlohmann::ordered_json rooms = nlohmann::ordered_json::array();

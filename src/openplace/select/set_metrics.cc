@@ -8,14 +8,14 @@
 namespace openplace {
 
 SetEvaluation EvaluateSets(const SampleSet& set, size_t instructions, ConformalMethod method, double q_hat,
-                           const RapsParams& raps, Coverage coverage, bool randomized, uint64_t seed) {
+                           const RapsParams& raps, Coverage coverage, SetKind sets, uint64_t seed) {
   SetEvaluation e;
   e.per_instruction.assign(instructions, {});
   e.samples.assign(instructions, 0);
   for (size_t i = 0; i < set.samples.size(); ++i) {
     const SelectionSample& s = set.samples[i];
     Require(s.instruction >= 0 && size_t(s.instruction) < instructions, "set metrics: sample instruction out of range");
-    const auto chosen = PredictionSet(method, s.scores, q_hat, randomized, UniformFromSeed(seed, i), raps);
+    const auto chosen = PredictionSet(method, s.scores, q_hat, sets, UniformFromSeed(seed, i), raps);
     const bool covered = Covers(chosen, s.truth, coverage);
     SetStats& m = e.per_instruction[size_t(s.instruction)];
     m.rmiou += SetIoU(chosen, s.truth);

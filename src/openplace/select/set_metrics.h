@@ -26,9 +26,9 @@ struct SetEvaluation {
 };
 
 // The sets of `method` at `q_hat` (RAPS with `raps`) for every sample of
-// `set`; a randomised set draws u from (seed, sample index). `instructions`
+// `set`, of the kind `sets`; a randomised set draws u from (seed, sample index). `instructions`
 // is the number of instructions the samples index.
 SetEvaluation EvaluateSets(const SampleSet& set, size_t instructions, ConformalMethod method, double q_hat,
-                           const RapsParams& raps, Coverage coverage, bool randomized, uint64_t seed);
+                           const RapsParams& raps, Coverage coverage, SetKind sets, uint64_t seed);
 
 }  // namespace openplace

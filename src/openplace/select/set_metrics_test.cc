@@ -24,7 +24,8 @@ SampleSet Samples() {
 
 TEST(SetMetrics, TopOneByHand) {
   // Sets {0}, {0} (equal scores keep room order) and {1}: only the second is right.
-  const SetEvaluation e = EvaluateSets(Samples(), 3, ConformalMethod::kTop1, 0, {}, Coverage::kAny, false, 1);
+  const SetEvaluation e =
+      EvaluateSets(Samples(), 3, ConformalMethod::kTop1, 0, {}, Coverage::kAny, SetKind::kConservative, 1);
   ASSERT_EQ(e.per_instruction.size(), 3u);
   EXPECT_EQ(e.samples, (std::vector<int>{2, 1, 0}));
   EXPECT_DOUBLE_EQ(e.per_instruction[0].rmiou, 0.5);
@@ -41,7 +42,8 @@ TEST(SetMetrics, TopOneByHand) {
 
 TEST(SetMetrics, ConformalSetsByHand) {
   // CP at q_hat 0.75 keeps the rooms with f >= 0.25: {0, 1}, {0, 1}, {1}.
-  const SetEvaluation cp = EvaluateSets(Samples(), 3, ConformalMethod::kCp, 0.75, {}, Coverage::kAny, false, 1);
+  const SetEvaluation cp =
+      EvaluateSets(Samples(), 3, ConformalMethod::kCp, 0.75, {}, Coverage::kAny, SetKind::kConservative, 1);
   EXPECT_DOUBLE_EQ(cp.per_instruction[0].rmiou, 0.5);
   EXPECT_DOUBLE_EQ(cp.per_instruction[0].coverage, 1);
   EXPECT_DOUBLE_EQ(cp.per_instruction[0].set_size, 2);
@@ -49,25 +51,31 @@ TEST(SetMetrics, ConformalSetsByHand) {
   EXPECT_DOUBLE_EQ(cp.mean.pooled_coverage, 2.0 / 3);
   EXPECT_DOUBLE_EQ(cp.mean.empty_share, 0);
   // CP at q_hat 0.35 keeps f >= 0.65: {}, {}, {1}: two of three sets are empty.
-  EXPECT_DOUBLE_EQ(
-      EvaluateSets(Samples(), 3, ConformalMethod::kCp, 0.35, {}, Coverage::kAny, false, 1).mean.empty_share, 2.0 / 3);
+  EXPECT_DOUBLE_EQ(EvaluateSets(Samples(), 3, ConformalMethod::kCp, 0.35, {}, Coverage::kAny, SetKind::kConservative, 1)
+                       .mean.empty_share,
+                   2.0 / 3);
   // ACP at q_hat 0.85: the prefix up to and including the first room whose
   // cumulative score passes it: {0, 1} (0.6, 0.9), {0, 1} (0.5, 1.0), {1, 0} (0.7, 0.9).
-  const SetEvaluation acp = EvaluateSets(Samples(), 3, ConformalMethod::kAcp, 0.85, {}, Coverage::kAny, false, 1);
+  const SetEvaluation acp =
+      EvaluateSets(Samples(), 3, ConformalMethod::kAcp, 0.85, {}, Coverage::kAny, SetKind::kConservative, 1);
   EXPECT_DOUBLE_EQ(acp.per_instruction[0].set_size, 2);
   EXPECT_DOUBLE_EQ(acp.per_instruction[0].rmiou, 0.5);
   EXPECT_DOUBLE_EQ(acp.per_instruction[0].coverage, 1);
   EXPECT_DOUBLE_EQ(acp.per_instruction[1].set_size, 2);
   EXPECT_DOUBLE_EQ(acp.per_instruction[1].coverage, 0);
   // A larger threshold never covers less.
-  const SetEvaluation wider = EvaluateSets(Samples(), 3, ConformalMethod::kAcp, 0.99, {}, Coverage::kAny, false, 1);
+  const SetEvaluation wider =
+      EvaluateSets(Samples(), 3, ConformalMethod::kAcp, 0.99, {}, Coverage::kAny, SetKind::kConservative, 1);
   EXPECT_GE(wider.mean.pooled_coverage, acp.mean.pooled_coverage);
   EXPECT_DOUBLE_EQ(wider.mean.pooled_coverage, 1);
   // Randomised sets are fixed by the seed.
-  const SetEvaluation a = EvaluateSets(Samples(), 3, ConformalMethod::kAcp, 0.85, {}, Coverage::kAny, true, 7);
-  const SetEvaluation b = EvaluateSets(Samples(), 3, ConformalMethod::kAcp, 0.85, {}, Coverage::kAny, true, 7);
+  const SetEvaluation a =
+      EvaluateSets(Samples(), 3, ConformalMethod::kAcp, 0.85, {}, Coverage::kAny, SetKind::kRandomized, 7);
+  const SetEvaluation b =
+      EvaluateSets(Samples(), 3, ConformalMethod::kAcp, 0.85, {}, Coverage::kAny, SetKind::kRandomized, 7);
   EXPECT_DOUBLE_EQ(a.mean.set_size, b.mean.set_size);
-  EXPECT_THROW(EvaluateSets(Samples(), 1, ConformalMethod::kTop1, 0, {}, Coverage::kAny, false, 1), Error);
+  EXPECT_THROW(EvaluateSets(Samples(), 1, ConformalMethod::kTop1, 0, {}, Coverage::kAny, SetKind::kConservative, 1),
+               Error);
 }
 
 }  // namespace

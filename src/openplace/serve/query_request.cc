@@ -68,7 +68,8 @@ nlohmann::json ParseRequestBody(const std::string& text) {
 
 QueryOptions ParseQueryBody(const json& body, size_t max_chars, std::string& instruction) {
   if (!body.is_object()) throw BadRequest{"the request body must be a JSON object", ""};
-  static const std::set<std::string> known = {"instruction", "method", "alpha", "coverage", "randomized", "seed"};
+  static const std::set<std::string> known = {"instruction", "method", "alpha", "coverage",
+                                              "randomized",  "sets",   "seed"};
   for (const auto& [key, value] : body.items()) {
     if (!known.count(key)) throw BadRequest{"unknown field '" + key + "'", key};
   }
@@ -109,7 +110,15 @@ QueryOptions ParseQueryBody(const json& body, size_t max_chars, std::string& ins
   }
   if (body.contains("randomized")) {
     if (!body["randomized"].is_boolean()) throw BadRequest{"'randomized' must be true or false", "randomized"};
-    q.randomized = body["randomized"].get<bool>();
+    q.sets = body["randomized"].get<bool>() ? SetKind::kRandomized : SetKind::kConservative;
+  }
+  if (body.contains("sets")) {
+    const std::optional<SetKind> from_randomized = q.sets;
+    SetKind sets = SetKind::kConservative;
+    choice("sets", "conservative, randomized or tight", ParseSetKind, sets);
+    if (from_randomized && *from_randomized != sets)
+      throw BadRequest{"'randomized' and 'sets' disagree; give one of them", "sets"};
+    q.sets = sets;
   }
   if (body.contains("seed")) {
     if (!body["seed"].is_number_unsigned()) throw BadRequest{"'seed' must be a non-negative integer", "seed"};

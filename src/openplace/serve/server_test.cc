@@ -224,6 +224,9 @@ TEST(Serve, BadRequestsGetAStatusAndNameTheField) {
   expect(R"({"instruction": "sleep", "method": "magic"})", 400, "method");
   expect(R"({"instruction": "sleep", "coverage": "some"})", 400, "coverage");
   expect(R"({"instruction": "sleep", "seed": -1})", 400, "seed");
+  expect(R"({"instruction": "sleep", "sets": "loose"})", 400, "sets");
+  expect(R"({"instruction": "sleep", "sets": 1})", 400, "sets");
+  expect(R"({"instruction": "sleep", "randomized": true, "sets": "tight"})", 400, "sets");
   expect(R"([1, 2])", 400, "");
   expect(R"({"instruction": "sleep")", 400, "");
   expect("{\"instruction\": \"caf\xC3\x28\"}", 400, "instruction");  // not UTF-8 (an invalid continuation byte)
