@@ -51,7 +51,8 @@ def main():
     for scoring in ("direct", "types"):
         out = os.path.join(args.calibration_work, f"ablation-{scoring}.json")
         run([op, "calibrate", "--quiet", "--maps", *[m for m, _ in fit], "--truth", *[t for _, t in fit],
-             "--instructions", bank, "--instruction-split", "fit", "--seed", "1", "--scoring", scoring, "--out", out])
+             "--instructions", bank, "--instruction-split", "fit", "--seed", "1", "--no-fusion-bias", "--scoring", scoring,
+             "--out", out])
         calibrations[scoring] = out
     print("| scoring | set | pairs | top-1 right | ACP at alpha*: coverage / size | ACP at 0.1: coverage / size | "
           "CP at 0.1: coverage / size | RmIoU ACP / CP / top-1 |")

@@ -742,6 +742,11 @@ TEST(Cli, CalibrateQueryAndEvalSelect) {
   EXPECT_LE(qj["q_hat"].get<double>(), cq["q_hat"].get<double>());
   EXPECT_LE(qj["rooms"].size(), cq["rooms"].size());
   EXPECT_EQ(Openplace("query " + map + " x --tight --conservative --calibration " + cal.string()).code, 2);
+  EXPECT_EQ(Openplace("calibrate --maps" + maps + " --truth" + truths + " --instructions " + bank + " --out " +
+                      (dir / "x.json").string() + " --sets loose")
+                .code,
+            2);
+  EXPECT_FALSE(fs::exists(dir / "x.json"));
   const auto rq = nlohmann::json::parse(
       Openplace("query " + map + " \"time to sleep\" --json --randomized --calibration " + cal.string()).out);
   const auto& rtables = cj["randomized_sets"]["any"]["acp"];

@@ -153,11 +153,15 @@ Runner RegisterCalibrate(CLI::App& app, const GlobalFlags& flags) {
   app.add_option("--seed", options->calibration.seed, "Seed of the split (and of randomised APS)")
       ->capture_default_str();
   auto default_sets = std::make_shared<std::string>("tight");
-  app.add_option("--sets", *default_sets,
-                 "Default kind of ACP and RAPS set for queries: conservative, randomized or tight (all are calibrated)")
-      ->capture_default_str();
+  CLI::Option* sets =
+      app.add_option(
+             "--sets", *default_sets,
+             "Default kind of ACP and RAPS set for queries: conservative, randomized or tight (all are calibrated)")
+          ->capture_default_str()
+          ->check(CLI::IsMember({"conservative", "randomized", "tight"}));
   app.add_flag_callback(
-      "--randomized", [default_sets]() { *default_sets = "randomized"; }, "The same as --sets randomized");
+         "--randomized", [default_sets]() { *default_sets = "randomized"; }, "The same as --sets randomized")
+      ->excludes(sets);
   auto no_bias = std::make_shared<bool>(false);
   app.add_flag("--no-fusion-bias", *no_bias,
                "Fuse shape and view evidence without a per-type bias (the calibration "
