@@ -81,8 +81,10 @@ int main(int argc, char** argv) {
   calibration.scoring = {ScoringMode::kMixed, 20, 1, 10, {}};
   std::vector<double> scores;
   for (int i = 0; i < 1000; ++i) scores.push_back(rng.Uniform());
-  for (CoverageCalibration* c : {&calibration.conservative.any, &calibration.conservative.all,
-                                 &calibration.randomized.any, &calibration.randomized.all}) {
+  // Every kind of set gets tables (tight, the default kind, included).
+  for (CoverageCalibration* c :
+       {&calibration.conservative.any, &calibration.conservative.all, &calibration.randomized.any,
+        &calibration.randomized.all, &calibration.tight.any, &calibration.tight.all}) {
     for (MethodCalibration* m : {&c->acp, &c->raps, &c->cp}) {
       m->scores = scores;
       m->alpha_star = 0.1;
