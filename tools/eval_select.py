@@ -72,8 +72,8 @@ def main():
     os.makedirs(args.work, exist_ok=True)
     print("| set | rooms typed from | coverage | sets | top-1 right | ACP a* / cov / size (% rooms) | RAPS a* / cov / size | "
           "CP a* / cov / size | ACP 0.1 cov / size | RAPS 0.1 | CP 0.1 | RmIoU ACP / RAPS / CP / top-1 | "
-          "empty sets ACP / RAPS at a* |")
-    print("|" + "---|" * 13)
+          "empty sets ACP / RAPS at a* | ACP coverage, 95 % over instructions: a* / 0.1 |")
+    print("|" + "---|" * 14)
     for name in args.sets:
         if name != "synthetic" and not os.path.isdir(SHARED):
             print(f"| {name} | skipped: {SHARED} is absent |" + " |" * 11)
@@ -101,6 +101,10 @@ def main():
                     return (f"{j['alpha_' + k]:.2f} / {m[k]['pooled_coverage']:.3f} / {m[k]['set_size']:.2f} "
                             f"({100 * m[k]['set_fraction']:.0f} %)")
 
+                def interval(d):
+                    lo, hi = d["acp"]["pooled_coverage_interval"]
+                    return f"{lo:.2f}–{hi:.2f}"
+
                 def ten(k):
                     return f"{t[k]['pooled_coverage']:.3f} / {t[k]['set_size']:.2f} ({100 * t[k]['set_fraction']:.0f} %)"
 
@@ -109,7 +113,7 @@ def main():
                       f"{star('acp')} | {star('raps')} | {star('cp')} | {ten('acp')} | {ten('raps')} | {ten('cp')} | "
                       f"{m['acp']['rmiou']:.3f} / {m['raps']['rmiou']:.3f} / {m['cp']['rmiou']:.3f} / "
                       f"{m['top1']['rmiou']:.3f} | {100 * m['acp']['empty_share']:.0f} % / "
-                      f"{100 * m['raps']['empty_share']:.0f} % |", flush=True)
+                      f"{100 * m['raps']['empty_share']:.0f} % | {interval(m)} / {interval(t)} |", flush=True)
     return 0
 
 

@@ -774,6 +774,13 @@ TEST(Cli, CalibrateQueryAndEvalSelect) {
   EXPECT_TRUE(fs::exists(dir / "sel" / "alpha_sweep.csv"));
   EXPECT_TRUE(fs::exists(dir / "sel" / "alpha_sweep.png"));
   EXPECT_DOUBLE_EQ(ej["mean"]["top1"]["set_size"].get<double>(), 1.0);
+  // The pooled coverage with its spread over instructions.
+  for (const char* at : {"mean", "mean_at_alpha_0.1"}) {
+    const auto& acp = ej[at]["acp"];
+    ASSERT_EQ(acp["pooled_coverage_interval"].size(), 2u) << at;
+    EXPECT_LE(acp["pooled_coverage_interval"][0].get<double>(), acp["pooled_coverage"].get<double>() + 1e-12) << at;
+    EXPECT_GE(acp["pooled_coverage_interval"][1].get<double>(), acp["pooled_coverage"].get<double>() - 1e-12) << at;
+  }
   EXPECT_GE(ej["mean_at_alpha_0.1"]["acp"]["set_size"].get<double>(), ej["mean"]["top1"]["set_size"].get<double>());
   EXPECT_TRUE(ej["mean"].contains("raps"));
   EXPECT_EQ(ej["per_instruction"].size(), 191u);

@@ -267,6 +267,11 @@ nlohmann::ordered_json SelectJson(const SelectRun& run, const std::vector<Instru
     j["alpha_" + n] = r.alpha_star;
     mean[n] = StatsJson(r.at_star.mean);
     ten[n] = StatsJson(r.at_ten.mean);
+    // Over instructions: the pairs of one instruction are not independent draws.
+    for (auto [stats, e] : {std::pair{&mean, &r.at_star}, std::pair{&ten, &r.at_ten}}) {
+      const CoverageInterval ci = PooledCoverageInterval(*e);
+      (*stats)[n]["pooled_coverage_interval"] = {ci.lo, ci.hi};
+    }
   }
   mean["top1"] = StatsJson(run.top1.mean);
   j["mean"] = mean;
@@ -301,18 +306,20 @@ void PrintSelectTable(const SelectRun& run, const std::vector<Instruction>& inst
         << cp.per_instruction[q].coverage << std::setw(6) << cp.per_instruction[q].set_size << " |" << std::setw(10)
         << run.top1.per_instruction[q].rmiou << std::setw(6) << run.top1.per_instruction[q].coverage << "\n";
   }
-  const auto row = [&](const std::string& name, double alpha, const SetStats& m) {
+  const auto row = [&](const std::string& name, double alpha, const SetEvaluation& e) {
+    const SetStats& m = e.mean;
+    const CoverageInterval ci = PooledCoverageInterval(e);
     out << std::left << std::setw(22) << name << std::right << "alpha " << std::setw(5) << alpha << "  RmIoU "
-        << m.rmiou << "  coverage " << m.coverage << " (pooled " << m.pooled_coverage << ")  set size " << m.set_size
-        << " (" << 100 * m.set_fraction << " % of the rooms)\n";
+        << m.rmiou << "  coverage " << m.coverage << " (pooled " << m.pooled_coverage << ", 95 % over instructions "
+        << ci.lo << "-" << ci.hi << ")  set size " << m.set_size << " (" << 100 * m.set_fraction
+        << " % of the rooms)\n";
   };
   out << "\nmean over " << std::count_if(acp.samples.begin(), acp.samples.end(), [](int n) { return n > 0; })
       << " instructions (" << run.set->samples.size() << " instruction-building pairs, " << run.set->skipped
       << " without a right room skipped), coverage " << CoverageName(run.coverage) << ", scores " << scoring << "\n";
-  for (const MethodResult& r : run.methods)
-    row(ConformalMethodName(r.method) + " at alpha*", r.alpha_star, r.at_star.mean);
-  row("top-1", 0, run.top1.mean);
-  for (const MethodResult& r : run.methods) row(ConformalMethodName(r.method) + " at 0.1", 0.1, r.at_ten.mean);
+  for (const MethodResult& r : run.methods) row(ConformalMethodName(r.method) + " at alpha*", r.alpha_star, r.at_star);
+  row("top-1", 0, run.top1);
+  for (const MethodResult& r : run.methods) row(ConformalMethodName(r.method) + " at 0.1", 0.1, r.at_ten);
   out << "top-1 is a right room: " << run.top1_any.mean.coverage << "\n";
   out.unsetf(std::ios::floatfield);
 }

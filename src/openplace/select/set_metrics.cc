@@ -1,6 +1,7 @@
 #include "openplace/select/set_metrics.h"
 
 #include <algorithm>
+#include <cmath>
 
 #include "openplace/util/error.h"
 #include "openplace/util/random.h"
@@ -51,6 +52,39 @@ SetEvaluation EvaluateSets(const SampleSet& set, size_t instructions, ConformalM
     e.mean.set_fraction /= counted;
   }
   return e;
+}
+
+CoverageInterval PooledCoverageInterval(const SetEvaluation& e, double level, int resamples, uint64_t seed) {
+  Require(level > 0 && level < 1 && resamples > 0, "set metrics: the interval needs a level in (0, 1) and draws");
+  // Per instruction with samples: pairs and covered pairs.
+  std::vector<std::pair<double, double>> counts;
+  for (size_t q = 0; q < e.per_instruction.size(); ++q) {
+    if (e.samples[q] == 0) continue;
+    counts.emplace_back(double(e.samples[q]), e.per_instruction[q].coverage * double(e.samples[q]));
+  }
+  double pairs = 0, covered = 0;
+  for (const auto& [n, c] : counts) {
+    pairs += n;
+    covered += c;
+  }
+  const double pooled = pairs > 0 ? covered / pairs : 0;
+  if (counts.size() < 2) return {pooled, pooled};
+  Rng rng(seed);
+  std::vector<double> draws(static_cast<size_t>(resamples));
+  for (double& d : draws) {
+    double n = 0, c = 0;
+    for (size_t k = 0; k < counts.size(); ++k) {
+      const auto& [nk, ck] = counts[rng.Index(counts.size())];
+      n += nk;
+      c += ck;
+    }
+    d = c / n;
+  }
+  std::sort(draws.begin(), draws.end());
+  const auto at = [&](double p) {
+    return draws[std::min(draws.size() - 1, size_t(std::floor(p * double(draws.size() - 1) + 0.5)))];
+  };
+  return {at((1 - level) / 2), at(1 - (1 - level) / 2)};
 }
 
 }  // namespace openplace

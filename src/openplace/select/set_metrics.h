@@ -28,6 +28,19 @@ struct SetEvaluation {
 // The sets of `method` at `q_hat` (RAPS with `raps`) for every sample of
 // `set`, of the kind `sets`; a randomised set draws u from (seed, sample index). `instructions`
 // is the number of instructions the samples index.
+// How far the pooled coverage could move with other instructions: the
+// percentile interval (`level`, e.g. 0.95) of the pooled coverage over
+// `resamples` bootstrap draws of the instructions with samples (with
+// replacement, seeded). Pairs of one instruction fail or hold together (a
+// misread instruction fails in every building), so the instructions, not the
+// pairs, are the independent draws. {pooled, pooled} with fewer than two
+// instructions with samples.
+struct CoverageInterval {
+  double lo = 0, hi = 0;
+};
+CoverageInterval PooledCoverageInterval(const SetEvaluation& e, double level = 0.95, int resamples = 2000,
+                                        uint64_t seed = 1);
+
 SetEvaluation EvaluateSets(const SampleSet& set, size_t instructions, ConformalMethod method, double q_hat,
                            const RapsParams& raps, Coverage coverage, SetKind sets, uint64_t seed);
 

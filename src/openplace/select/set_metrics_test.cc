@@ -78,5 +78,42 @@ TEST(SetMetrics, ConformalSetsByHand) {
                Error);
 }
 
+TEST(SetMetrics, ThePooledCoverageIntervalResamplesInstructions) {
+  // Instruction q has q + 1 buildings; the even ones are always covered, the odd ones never.
+  SetEvaluation e;
+  const int instructions = 20;
+  e.per_instruction.assign(instructions + 1, {});
+  e.samples.assign(instructions + 1, 0);  // the last has no samples and is left out
+  double pairs = 0, covered = 0;
+  for (int q = 0; q < instructions; ++q) {
+    e.samples[size_t(q)] = q + 1;
+    e.per_instruction[size_t(q)].coverage = q % 2 == 0 ? 1.0 : 0.0;
+    pairs += q + 1;
+    covered += q % 2 == 0 ? q + 1 : 0;
+  }
+  const double pooled = covered / pairs;
+  const CoverageInterval ci = PooledCoverageInterval(e);
+  EXPECT_LT(ci.lo, pooled);
+  EXPECT_GT(ci.hi, pooled);
+  EXPECT_GE(ci.lo, 0.0);
+  EXPECT_LE(ci.hi, 1.0);
+  // Half the instructions fail outright: the interval is wide (about +-0.23 for 20 instructions).
+  EXPECT_GT(ci.hi - ci.lo, 0.25);
+  EXPECT_LT(ci.hi - ci.lo, 0.7);
+  // The same seed, the same interval; a lower level, a narrower one.
+  const CoverageInterval again = PooledCoverageInterval(e);
+  EXPECT_EQ(again.lo, ci.lo);
+  EXPECT_EQ(again.hi, ci.hi);
+  const CoverageInterval half = PooledCoverageInterval(e, 0.5);
+  EXPECT_GE(half.lo, ci.lo);
+  EXPECT_LE(half.hi, ci.hi);
+  // Every instruction covered alike: no spread at all.
+  for (auto& m : e.per_instruction) m.coverage = 0.9;
+  const CoverageInterval flat = PooledCoverageInterval(e);
+  EXPECT_NEAR(flat.lo, 0.9, 1e-12);
+  EXPECT_NEAR(flat.hi, 0.9, 1e-12);
+  EXPECT_THROW(PooledCoverageInterval(e, 1.5), Error);
+}
+
 }  // namespace
 }  // namespace openplace
