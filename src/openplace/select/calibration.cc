@@ -57,7 +57,12 @@ const MethodCalibration& Calibration::For(ConformalMethod method, Coverage cover
   Require(tables.present,
           "calibration: the file has no tables for " + SetKindName(kind) + " sets; make one with openplace calibrate");
   const CoverageCalibration& c = coverage == Coverage::kAny ? tables.any : tables.all;
-  return method == ConformalMethod::kAcp ? c.acp : c.raps;
+  const MethodCalibration& m = method == ConformalMethod::kAcp ? c.acp : c.raps;
+  // Tables left empty in a calibration that has samples would give the full set as if it were too small.
+  Require(!m.scores.empty() || calibration_samples == 0, "calibration: the " + SetKindName(kind) + " " +
+                                                             ConformalMethodName(method) +
+                                                             " tables are empty; make one with openplace calibrate");
+  return m;
 }
 
 namespace {

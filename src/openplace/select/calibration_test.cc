@@ -272,6 +272,9 @@ TEST(Calibration, RandomisedSetsHaveTheirOwnTables) {
   EXPECT_DOUBLE_EQ(QueryEmbedded(f.map, &small, "cook", text, TypeTexts(), options).q_hat, 0.3);
   options.sets = SetKind::kConservative;
   EXPECT_DOUBLE_EQ(QueryEmbedded(f.map, &small, "cook", text, TypeTexts(), options).q_hat, 0.7);
+  // Tables of a kind left empty are refused, not read as a calibration too small for any alpha.
+  options.method = ConformalMethod::kRaps;
+  EXPECT_THROW(QueryEmbedded(f.map, &small, "cook", text, TypeTexts(), options), Error);
 }
 
 TEST(Calibration, AnOlderFileServesOnlyTheKindOfSetItWasMadeFor) {
