@@ -174,7 +174,7 @@ void WriteCalibration(const std::filesystem::path& path, const Calibration& c) {
     return json{{"acp", MethodJson(cc.acp, false)}, {"raps", MethodJson(cc.raps, true)}};
   };
   Require(c.conservative.present && c.randomized.present,
-          "calibration: only a calibration with both kinds of set can be written");
+          "calibration: only a calibration with conservative and randomised tables can be written");
   json doc = {
       {"format", "openplace-calibration"},
       {"format_version", 3},

@@ -235,7 +235,7 @@ TEST(Calibration, RandomisedSetsHaveTheirOwnTables) {
       EXPECT_GE(randomized.Row(0.1)->coverage, 0.8);
       EXPECT_GE(kept.Row(0.1)->coverage, randomized.Row(0.1)->coverage - 1e-12);
     }
-    // CP has no u: one table for both kinds.
+    // CP has no u: one table for every kind.
     EXPECT_EQ(&c.For(ConformalMethod::kCp, coverage, SetKind::kRandomized),
               &c.For(ConformalMethod::kCp, coverage, SetKind::kConservative));
     EXPECT_EQ(&c.For(ConformalMethod::kCp, coverage, SetKind::kTight),
