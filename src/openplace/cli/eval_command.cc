@@ -188,6 +188,7 @@ struct MethodResult {
   const MethodCalibration* calibration;
   double alpha_star = 0;
   SetEvaluation at_star, at_ten;
+  CoverageInterval star_interval, ten_interval;  // of the pooled coverage, over instructions
 };
 
 struct SelectRun {
@@ -197,6 +198,7 @@ struct SelectRun {
   SetKind sets = SetKind::kConservative;
   std::vector<MethodResult> methods;  // acp, raps, cp
   SetEvaluation top1, top1_any;
+  CoverageInterval top1_interval;
 };
 
 SelectRun EvaluateMethods(const SampleSet& set, size_t instructions, const Calibration& calibration, Coverage coverage,
@@ -209,10 +211,14 @@ SelectRun EvaluateMethods(const SampleSet& set, size_t instructions, const Calib
                              coverage, run.sets, 11);
     r.at_ten =
         EvaluateSets(set, instructions, method, r.calibration->QHat(0.1), r.calibration->raps, coverage, run.sets, 11);
+    // Over instructions: the pairs of one instruction are not independent draws.
+    r.star_interval = PooledCoverageInterval(r.at_star);
+    r.ten_interval = PooledCoverageInterval(r.at_ten);
     run.methods.push_back(std::move(r));
   }
   run.top1 = EvaluateSets(set, instructions, ConformalMethod::kTop1, 0, {}, coverage, run.sets, 11);
   run.top1_any = EvaluateSets(set, instructions, ConformalMethod::kTop1, 0, {}, Coverage::kAny, run.sets, 11);
+  run.top1_interval = PooledCoverageInterval(run.top1);
   return run;
 }
 
@@ -267,11 +273,8 @@ nlohmann::ordered_json SelectJson(const SelectRun& run, const std::vector<Instru
     j["alpha_" + n] = r.alpha_star;
     mean[n] = StatsJson(r.at_star.mean);
     ten[n] = StatsJson(r.at_ten.mean);
-    // Over instructions: the pairs of one instruction are not independent draws.
-    for (auto [stats, e] : {std::pair{&mean, &r.at_star}, std::pair{&ten, &r.at_ten}}) {
-      const CoverageInterval ci = PooledCoverageInterval(*e);
-      (*stats)[n]["pooled_coverage_interval"] = {ci.lo, ci.hi};
-    }
+    mean[n]["pooled_coverage_interval"] = {r.star_interval.lo, r.star_interval.hi};
+    ten[n]["pooled_coverage_interval"] = {r.ten_interval.lo, r.ten_interval.hi};
   }
   mean["top1"] = StatsJson(run.top1.mean);
   j["mean"] = mean;
@@ -306,9 +309,7 @@ void PrintSelectTable(const SelectRun& run, const std::vector<Instruction>& inst
         << cp.per_instruction[q].coverage << std::setw(6) << cp.per_instruction[q].set_size << " |" << std::setw(10)
         << run.top1.per_instruction[q].rmiou << std::setw(6) << run.top1.per_instruction[q].coverage << "\n";
   }
-  const auto row = [&](const std::string& name, double alpha, const SetEvaluation& e) {
-    const SetStats& m = e.mean;
-    const CoverageInterval ci = PooledCoverageInterval(e);
+  const auto row = [&](const std::string& name, double alpha, const SetStats& m, const CoverageInterval& ci) {
     out << std::left << std::setw(22) << name << std::right << "alpha " << std::setw(5) << alpha << "  RmIoU "
         << m.rmiou << "  coverage " << m.coverage << " (pooled " << m.pooled_coverage << ", 95 % over instructions "
         << ci.lo << "-" << ci.hi << ")  set size " << m.set_size << " (" << 100 * m.set_fraction
@@ -317,9 +318,11 @@ void PrintSelectTable(const SelectRun& run, const std::vector<Instruction>& inst
   out << "\nmean over " << std::count_if(acp.samples.begin(), acp.samples.end(), [](int n) { return n > 0; })
       << " instructions (" << run.set->samples.size() << " instruction-building pairs, " << run.set->skipped
       << " without a right room skipped), coverage " << CoverageName(run.coverage) << ", scores " << scoring << "\n";
-  for (const MethodResult& r : run.methods) row(ConformalMethodName(r.method) + " at alpha*", r.alpha_star, r.at_star);
-  row("top-1", 0, run.top1);
-  for (const MethodResult& r : run.methods) row(ConformalMethodName(r.method) + " at 0.1", 0.1, r.at_ten);
+  for (const MethodResult& r : run.methods)
+    row(ConformalMethodName(r.method) + " at alpha*", r.alpha_star, r.at_star.mean, r.star_interval);
+  row("top-1", 0, run.top1.mean, run.top1_interval);
+  for (const MethodResult& r : run.methods)
+    row(ConformalMethodName(r.method) + " at 0.1", 0.1, r.at_ten.mean, r.ten_interval);
   out << "top-1 is a right room: " << run.top1_any.mean.coverage << "\n";
   out.unsetf(std::ios::floatfield);
 }

@@ -238,12 +238,12 @@ std::function<std::optional<SetKind>()> AddSetKindFlags(CLI::App& app) {
       "(default: the calibration's kind of set)");
   CLI::Option* conservative = app.add_flag_callback(
       "--conservative", [kind]() { *kind = SetKind::kConservative; },
-      "Conservative ACP and RAPS sets: they keep the room that crosses the threshold and are never empty (the "
-      "shipped calibrations' default)");
+      "Conservative ACP and RAPS sets (the paper's ACP): they keep the room that crosses the threshold, are never "
+      "empty and hold a right room more often than promised");
   CLI::Option* tight = app.add_flag_callback(
       "--tight", [kind]() { *kind = SetKind::kTight; },
-      "Tight ACP and RAPS sets: the conservative sets' rule, calibrated with the score that rule tests, so they "
-      "are smaller and never empty and still keep the promise");
+      "Tight ACP and RAPS sets (the shipped calibrations' default): the conservative sets' rule, calibrated with "
+      "the score that rule tests, so they are smaller and never empty and still keep the promise");
   randomized->excludes(conservative)->excludes(tight);
   conservative->excludes(tight);
   return [kind]() { return *kind; };

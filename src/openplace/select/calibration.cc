@@ -6,6 +6,7 @@
 #include <map>
 #include <nlohmann/json.hpp>
 #include <sstream>
+#include <utility>
 
 #include "openplace/select/calibration_file.h"
 #include "openplace/select/type_classifier.h"
@@ -46,7 +47,7 @@ const SetCalibration& Calibration::Tables(SetKind kind) const {
 }
 
 SetCalibration& Calibration::Tables(SetKind kind) {
-  return kind == SetKind::kRandomized ? randomized : kind == SetKind::kTight ? tight : conservative;
+  return const_cast<SetCalibration&>(std::as_const(*this).Tables(kind));
 }
 
 const MethodCalibration& Calibration::For(ConformalMethod method, Coverage coverage, SetKind kind) const {

@@ -259,12 +259,12 @@ TEST(Calibration, RandomisedSetsHaveTheirOwnTables) {
   EXPECT_DOUBLE_EQ(QueryEmbedded(f.map, &small, "cook", text, TypeTexts(), options).q_hat, 0.7);
   options.sets = SetKind::kRandomized;
   const QueryResult r = QueryEmbedded(f.map, &small, "cook", text, TypeTexts(), options);
-  EXPECT_TRUE(r.randomized);
+  EXPECT_TRUE(r.randomized());
   EXPECT_EQ(r.sets, SetKind::kRandomized);
   EXPECT_DOUBLE_EQ(r.q_hat, 0.3);
   options.sets = SetKind::kTight;
   const QueryResult t = QueryEmbedded(f.map, &small, "cook", text, TypeTexts(), options);
-  EXPECT_FALSE(t.randomized);
+  EXPECT_FALSE(t.randomized());
   EXPECT_DOUBLE_EQ(t.q_hat, 0.2);
   EXPECT_FALSE(t.rooms.empty());  // the conservative rule: never empty
   small.options.sets = SetKind::kRandomized;

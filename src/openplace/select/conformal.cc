@@ -221,15 +221,20 @@ double Nonconformity(ConformalMethod method, const std::vector<double>& scores, 
   throw Error("conformal: top-1 has no non-conformity score");
 }
 
+namespace {
+// A kind of set as the (randomized, u) of the functions above: tight is the randomised rule at u = 0.
+bool UsesRandomisedRule(SetKind kind) { return kind != SetKind::kConservative; }
+double RuleU(SetKind kind, double u) { return kind == SetKind::kTight ? 0.0 : u; }
+}  // namespace
+
 std::vector<int> PredictionSet(ConformalMethod method, const std::vector<double>& scores, double q_hat, SetKind kind,
                                double u, const RapsParams& raps) {
-  return PredictionSet(method, scores, q_hat, kind != SetKind::kConservative, kind == SetKind::kTight ? 0.0 : u, raps);
+  return PredictionSet(method, scores, q_hat, UsesRandomisedRule(kind), RuleU(kind, u), raps);
 }
 
 double Nonconformity(ConformalMethod method, const std::vector<double>& scores, const std::vector<int>& truth,
                      Coverage coverage, SetKind kind, double u, const RapsParams& raps) {
-  return Nonconformity(method, scores, truth, coverage, kind != SetKind::kConservative,
-                       kind == SetKind::kTight ? 0.0 : u, raps);
+  return Nonconformity(method, scores, truth, coverage, UsesRandomisedRule(kind), RuleU(kind, u), raps);
 }
 
 bool Covers(const std::vector<int>& set, const std::vector<int>& truth, Coverage coverage) {

@@ -86,7 +86,6 @@ QueryResult QueryEmbedded(const BuildingMap& map_in, const Calibration* calibrat
     Require(calibration != nullptr,
             "query: method " + ConformalMethodName(options.method) + " needs a calibration file");
     if (options.method != ConformalMethod::kCp) result.sets = options.sets.value_or(calibration->options.sets);
-    result.randomized = result.sets == SetKind::kRandomized;
     const MethodCalibration& m = calibration->For(options.method, options.coverage, result.sets);
     result.alpha = options.alpha.value_or(options.alpha_best ? m.alpha_best : m.alpha_star);
     result.q_hat = m.QHat(result.alpha);

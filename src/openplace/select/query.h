@@ -33,11 +33,11 @@ struct QueryResult {
   ConformalMethod method = ConformalMethod::kAcp;
   Coverage coverage = Coverage::kAny;
   double alpha = 0;
-  SetKind sets = SetKind::kConservative;  // the kind of set (CP and top-1: conservative)
-  bool randomized = false;                // whether the set is randomised APS's (ACP, RAPS)
-  double q_hat = 0;                       // +infinity: calibration too small for alpha, full set
-  std::vector<SelectedRoom> rooms;        // the set, in score order
-  std::vector<SelectedRoom> all;          // every room, in map order, with its score
+  SetKind sets = SetKind::kConservative;                            // the kind of set (CP and top-1: conservative)
+  bool randomized() const { return sets == SetKind::kRandomized; }  // a randomised APS set (ACP, RAPS)
+  double q_hat = 0;                 // +infinity: calibration too small for alpha, full set
+  std::vector<SelectedRoom> rooms;  // the set, in score order
+  std::vector<SelectedRoom> all;    // every room, in map order, with its score
   int calibration_samples = 0;
   bool informative = true;  // false when the instruction or the map told the encoder nothing
   std::string guarantee;    // one line a person can read

@@ -13,7 +13,7 @@ nlohmann::ordered_json QueryResultJson(const QueryResult& r, const std::string& 
   j["instruction"] = r.instruction;
   j["method"] = ConformalMethodName(r.method);
   j["coverage"] = CoverageName(r.coverage);
-  j["randomized"] = r.randomized;
+  j["randomized"] = r.randomized();
   j["sets"] = SetKindName(r.sets);
   j["alpha"] = r.alpha;
   j["q_hat"] = std::isfinite(r.q_hat) ? nlohmann::ordered_json(r.q_hat) : nlohmann::ordered_json(nullptr);
