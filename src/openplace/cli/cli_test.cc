@@ -774,6 +774,30 @@ TEST(Cli, CalibrateQueryAndEvalSelect) {
   EXPECT_TRUE(fs::exists(dir / "sel" / "alpha_sweep.csv"));
   EXPECT_TRUE(fs::exists(dir / "sel" / "alpha_sweep.png"));
   EXPECT_DOUBLE_EQ(ej["mean"]["top1"]["set_size"].get<double>(), 1.0);
+  // pairs.jsonl: one line per pair, the scores the sets were made from; as a
+  // score file of `conformal`, top-1 there covers as often as here.
+  const fs::path pairs = dir / "sel" / "pairs.jsonl";
+  ASSERT_EQ(ej["pairs_jsonl"], pairs.string());
+  std::ifstream in(pairs);
+  int lines = 0;
+  for (std::string line; std::getline(in, line); ++lines) {
+    const auto p = nlohmann::json::parse(line);
+    const auto& scores = p["scores"];
+    ASSERT_EQ(scores.size(), p["room_ids"].size());
+    double total = 0;
+    for (const auto& s : scores) total += s.get<double>();
+    EXPECT_NEAR(total, 1, 1e-9);
+    ASSERT_EQ(p["truth"].size(), p["truth_ids"].size());
+    ASSERT_FALSE(p["truth"].empty());
+    for (size_t k = 0; k < p["truth"].size(); ++k)
+      EXPECT_EQ(p["room_ids"][p["truth"][k].get<size_t>()], p["truth_ids"][k]);
+  }
+  EXPECT_EQ(lines, ej["samples"].get<int>());
+  const ProcessResult top1 = Openplace("conformal --method top1 --coverage any --test-scores " + pairs.string());
+  ASSERT_EQ(top1.code, 0) << top1.err;
+  const std::string summary = top1.out.substr(top1.out.rfind("{\"summary\""));
+  EXPECT_NEAR(nlohmann::json::parse(summary)["summary"]["coverage"].get<double>(),
+              ej["mean"]["top1"]["pooled_coverage"].get<double>(), 1e-12);
   // The pooled coverage with its spread over instructions.
   for (const char* at : {"mean", "mean_at_alpha_0.1"}) {
     const auto& acp = ej[at]["acp"];

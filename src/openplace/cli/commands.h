@@ -159,9 +159,9 @@ struct QueryCommandOptions {
   bool json = false;
 };
 // --randomized / --conservative / --tight (one of them): the kind of ACP and
-// RAPS set. The function gives std::nullopt when none was given (the
-// calibration's kind).
-std::function<std::optional<SetKind>()> AddSetKindFlags(CLI::App& app);
+// RAPS set. The function gives std::nullopt when none was given; the help
+// names `default_kind`, what the command then uses.
+std::function<std::optional<SetKind>()> AddSetKindFlags(CLI::App& app, const std::string& default_kind);
 int RunQuery(const QueryCommandOptions& options, const GlobalFlags& flags, std::ostream& out);
 Runner RegisterQuery(CLI::App& app, const GlobalFlags& flags);
 

@@ -2,6 +2,7 @@
 #include <iostream>
 #include <nlohmann/json.hpp>
 #include <ostream>
+#include <sstream>
 
 #include <cmath>
 #include <fstream>
@@ -266,6 +267,28 @@ void WriteAlphaSweep(const SelectRun& run, const std::filesystem::path& dir) {
   WritePng(dir / "alpha_sweep.png", RenderLinePlot(plot));
 }
 
+// One JSON line per (instruction, building) pair: the room scores every set
+// method works on and the rooms that fit, for analysing the sets offline. A
+// score file of `openplace conformal` (docs/FORMATS.md, pairs.jsonl).
+void WritePairs(const SampleSet& set, const std::vector<Instruction>& instructions, const MapsWithTruth& data,
+                const std::vector<std::filesystem::path>& map_dirs, const std::filesystem::path& path) {
+  std::ostringstream lines;
+  for (const SelectionSample& s : set.samples) {
+    const BuildingLayout& layout = data.maps[s.building].layout;
+    nlohmann::ordered_json ids = nlohmann::ordered_json::array(), truth_ids = nlohmann::ordered_json::array();
+    for (const RoomInfo& room : layout.rooms) ids.push_back(room.id);
+    for (int r : s.truth) truth_ids.push_back(layout.rooms[size_t(r)].id);
+    const nlohmann::ordered_json line = {{"scores", s.scores},
+                                         {"truth", s.truth},
+                                         {"instruction", instructions[size_t(s.instruction)].text},
+                                         {"map", map_dirs[size_t(s.building)].string()},
+                                         {"room_ids", ids},
+                                         {"truth_ids", truth_ids}};
+    lines << line.dump() << "\n";
+  }
+  WriteFileAtomically(path, lines.str());
+}
+
 nlohmann::ordered_json SelectJson(const SelectRun& run, const std::vector<Instruction>& instructions) {
   nlohmann::ordered_json j, mean, ten;
   for (const MethodResult& r : run.methods) {
@@ -347,6 +370,7 @@ int RunEvalSelect(const EvalSelectOptions& options, const GlobalFlags& flags, st
   const SelectRun run = EvaluateMethods(set, instructions.size(), calibration, coverage, sets, options.alpha);
   const std::filesystem::path dir = options.out.empty() ? std::filesystem::path("eval-select") : options.out;
   WriteAlphaSweep(run, dir);
+  WritePairs(set, instructions, data, options.maps, dir / "pairs.jsonl");
 
   nlohmann::ordered_json j;
   j["maps"] = data.maps.size();
@@ -361,12 +385,14 @@ int RunEvalSelect(const EvalSelectOptions& options, const GlobalFlags& flags, st
   j.update(SelectJson(run, instructions));
   j["sweep_csv"] = (dir / "alpha_sweep.csv").string();
   j["sweep_png"] = (dir / "alpha_sweep.png").string();
+  j["pairs_jsonl"] = (dir / "pairs.jsonl").string();
   if (options.json_only || flags.quiet) {
     out << j.dump() << "\n";
     return 0;
   }
   PrintSelectTable(run, instructions, ScoringModeName(calibration.scoring.mode), out);
-  out << "wrote " << (dir / "alpha_sweep.csv").string() << " and " << (dir / "alpha_sweep.png").string() << "\n";
+  out << "wrote " << (dir / "alpha_sweep.csv").string() << ", " << (dir / "alpha_sweep.png").string() << " and "
+      << (dir / "pairs.jsonl").string() << "\n";
   return 0;
 }
 
@@ -415,9 +441,10 @@ Runner RegisterEval(CLI::App& app, const GlobalFlags& flags) {
   sel->add_option("--instruction-split", select->instruction_split,
                   "all, fit or test (every fourth instruction of each file)")
       ->capture_default_str();
-  sel->add_option("--out", select->out, "Directory for alpha_sweep.csv and alpha_sweep.png (default eval-select)");
+  sel->add_option("--out", select->out,
+                  "Directory for alpha_sweep.csv, alpha_sweep.png and pairs.jsonl (default eval-select)");
   sel->add_option("--wordnet", select->wordnet_dir, "WordNet directory (lexical encoder)");
-  const auto select_set_kind = AddSetKindFlags(*sel);
+  const auto select_set_kind = AddSetKindFlags(*sel, "the calibration's kind of set");
   sel->add_flag("--json", select->json_only, "Print only the JSON object");
   sel->fallthrough();
   return [options, classify, classify_calibration, cls, select, select_alpha, select_coverage, select_set_kind, sel,

@@ -230,12 +230,13 @@ int RunQuery(const QueryCommandOptions& options, const GlobalFlags& flags, std::
   return 0;
 }
 
-std::function<std::optional<SetKind>()> AddSetKindFlags(CLI::App& app) {
+std::function<std::optional<SetKind>()> AddSetKindFlags(CLI::App& app, const std::string& default_kind) {
   auto kind = std::make_shared<std::optional<SetKind>>();
   CLI::Option* randomized = app.add_flag_callback(
       "--randomized", [kind]() { *kind = SetKind::kRandomized; },
       "Randomised ACP and RAPS sets: smaller, with coverage exact rather than at least, and possibly empty "
-      "(default: the calibration's kind of set)");
+      "(default: " +
+          default_kind + ")");
   CLI::Option* conservative = app.add_flag_callback(
       "--conservative", [kind]() { *kind = SetKind::kConservative; },
       "Conservative ACP and RAPS sets (the paper's ACP): they keep the room that crosses the threshold, are never "
@@ -269,7 +270,7 @@ Runner RegisterQuery(CLI::App& app, const GlobalFlags& flags) {
                  "calibration.json (default: the one shipped for how the map was built)");
   app.add_option("--model", options->model,
                  "CLIP model directory or fetched repo id, instead of the one stored in the map");
-  const auto set_kind = AddSetKindFlags(app);
+  const auto set_kind = AddSetKindFlags(app, "conservative");
   app.add_option("--seed", options->query.seed, "Seed of the randomised set")->capture_default_str();
   app.add_option("--wordnet", options->wordnet_dir, "WordNet directory (lexical encoder)");
   app.add_flag("--json", options->json, "Print one JSON object");
@@ -356,7 +357,7 @@ Runner RegisterConformal(CLI::App& app, const GlobalFlags& flags) {
   app.add_option("--lambda", options->raps.lambda, "RAPS: penalty per rank beyond --k-reg")->capture_default_str();
   app.add_option("--k-reg", options->raps.k_reg, "RAPS: ranks without penalty")->capture_default_str();
   app.add_option("--coverage", *coverage, "all or any")->capture_default_str();
-  const auto set_kind = AddSetKindFlags(app);
+  const auto set_kind = AddSetKindFlags(app, "conservative");
   app.add_option("--seed", options->seed, "Seed of u in randomised APS")->capture_default_str();
   return [options, method, coverage, set_kind, &flags]() {
     ConformalCommandOptions o = *options;
