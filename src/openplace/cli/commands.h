@@ -227,6 +227,7 @@ int RunEvalSelect(const EvalSelectOptions& options, const GlobalFlags& flags, st
 struct ImportCommandOptions {
   std::string source;  // ipa | r2v | cubicasa
   std::filesystem::path input, out;
+  bool openings = false;  // cubicasa: doors and windows from img_partition/
 };
 int RunImport(const ImportCommandOptions& options, const GlobalFlags& flags, std::ostream& out);
 Runner RegisterImport(CLI::App& app, const GlobalFlags& flags);

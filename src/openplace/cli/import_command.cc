@@ -16,6 +16,7 @@ int RunImport(const ImportCommandOptions& options, const GlobalFlags& flags, std
   const auto start = std::chrono::steady_clock::now();
   const PlanSource source = ParsePlanSource(options.source);
   ImportOptions import;
+  import.partition_openings = options.openings;
   if (!std::filesystem::is_directory(options.input)) {
     const ImportedPlan plan = ImportPlan(source, options.input, import);
     WriteLayout(options.out, plan.layout);
@@ -35,13 +36,16 @@ int RunImport(const ImportCommandOptions& options, const GlobalFlags& flags, std
   const ProgressCallback report = progress.Callback();
   nlohmann::ordered_json failures = nlohmann::ordered_json::array();
   std::map<std::string, int> reasons;
-  int ok = 0, rooms = 0, non_simple = 0;
+  int ok = 0, rooms = 0, non_simple = 0, doors = 0, windows = 0, with_openings = 0;
   for (size_t i = 0; i < files.size(); ++i) {
     try {
       const ImportedPlan plan = ImportPlan(source, files[i], import);
       for (const auto& r : plan.layout.rooms) non_simple += IsSimple(r.polygon) ? 0 : 1;
       WriteLayout(options.out / (plan.name + ".json"), plan.layout);
       rooms += int(plan.layout.rooms.size());
+      for (const auto& d : plan.layout.doors) doors += d.open ? 0 : 1;
+      windows += int(plan.layout.windows.size());
+      with_openings += plan.layout.metadata.value("openings", "") == "img_partition" ? 1 : 0;
       ++ok;
     } catch (const std::exception& e) {
       std::string what = e.what();
@@ -59,6 +63,9 @@ int RunImport(const ImportCommandOptions& options, const GlobalFlags& flags, std
                                 {"imported", ok},
                                 {"rooms", rooms},
                                 {"non_simple_polygons", non_simple},
+                                {"doors", doors},
+                                {"windows", windows},
+                                {"plans_with_drawn_openings", with_openings},
                                 {"failed", failures.size()},
                                 {"reasons", reasons},
                                 {"failures", failures},
@@ -83,6 +90,9 @@ Runner RegisterImport(CLI::App& app, const GlobalFlags& flags) {
       ->required()
       ->check(CLI::ExistingPath);
   app.add_option("--out", options->out, "layout.json for one plan; a directory for a folder")->required();
+  app.add_flag("--openings", options->openings,
+               "cubicasa: doors and windows from the plan's drawing, img_partition/<id>.png beside annotation/ "
+               "(used when its walls agree with the raster's)");
   return [options, &flags]() { return RunImport(*options, flags, std::cout); };
 }
 

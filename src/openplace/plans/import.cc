@@ -31,6 +31,8 @@ void ImportOptions::Check() const {
   Require(door_width_m > 0.2 && door_width_m < 3, "import: door width must be in (0.2, 3) m");
   Require(wall_thickness_m > 0.02 && wall_thickness_m < 1, "import: wall thickness must be in (0.02, 1) m");
   Require(median_bedroom_m2 > 1 && median_room_m2 > 1, "import: median room areas must exceed 1 m^2");
+  Require(min_wall_agreement >= 0 && min_wall_agreement <= 1, "import: the wall agreement must be in [0, 1]");
+  openings.Check();
 }
 
 namespace {
@@ -406,6 +408,38 @@ RasterPlan CubiCasaRasterPlan(const Image8& image, double m_per_px, const GridSp
   return plan;
 }
 
+// The drawing of a CubiCasa plan: img_partition/<id>.png beside the
+// annotation/ folder that holds the raster.
+fs::path PartitionDrawingOf(const fs::path& raster) {
+  return raster.parent_path().parent_path() / "img_partition" / raster.filename();
+}
+
+// Doors and windows from the plan's drawing when there is one and its walls
+// agree with the raster's; a note says why not otherwise.
+void AddPartitionOpenings(const fs::path& path, const Image8& classes, double m_per_px, const LabelGrid& rooms,
+                          const ImportOptions& options, ImportedPlan& out) {
+  const fs::path drawing_path = PartitionDrawingOf(path);
+  out.layout.metadata["openings"] = "none";
+  if (!fs::exists(drawing_path)) {
+    out.notes.push_back(path.filename().string() + ": no drawing " + drawing_path.string() +
+                        ", so no doors or windows");
+    return;
+  }
+  const PartitionOpenings openings =
+      ReadPartitionOpenings(ReadPngRgb8(drawing_path, 4'000'000), classes, m_per_px, rooms, options.openings);
+  out.layout.metadata["partition_wall_agreement"] = openings.wall_agreement;
+  if (openings.wall_agreement < options.min_wall_agreement) {
+    out.notes.push_back(path.filename().string() + ": the walls of " + drawing_path.filename().string() +
+                        " agree with the raster's on " + std::to_string(int(100 * openings.wall_agreement)) +
+                        " % of their pixels, so its doors and windows are not used");
+    return;
+  }
+  out.layout.metadata["openings"] = "img_partition";
+  out.layout.metadata["unmatched_doors"] = openings.unmatched_doors;
+  out.layout.doors.insert(out.layout.doors.end(), openings.doors.begin(), openings.doors.end());
+  out.layout.windows = openings.windows;
+}
+
 }  // namespace
 
 ImportedPlan ImportCubiCasa(const fs::path& path, const ImportOptions& options) {
@@ -458,6 +492,7 @@ ImportedPlan ImportCubiCasa(const fs::path& path, const ImportOptions& options) 
                          {"split_around_regions", raster.split_around},
                          {"furnish", "rooms without objects"}};
   if (out.layout.rooms.empty()) throw FileError(path.string(), "no room regions found");
+  if (options.partition_openings) AddPartitionOpenings(path, image, m_per_px, raster.rooms, options, out);
   return out;
 }
 

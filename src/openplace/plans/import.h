@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "openplace/io/layout.h"
+#include "openplace/plans/partition_openings.h"
 #include "openplace/plans/raster_plan.h"
 
 namespace openplace {
@@ -25,6 +26,14 @@ struct ImportOptions {
   // the plan has no bedroom: median_room_m2).
   double median_bedroom_m2 = 10.5;
   double median_room_m2 = 7.0;
+  // CubiCasa: doors and windows from the plan's line drawing
+  // (img_partition/<id>.png beside annotation/, partition_openings.h), used
+  // when its walls agree with the raster's on at least min_wall_agreement of
+  // their pixels. Off by default: the shipped shape prior and calibrations
+  // were made from plans without them (docs/PLANS.md).
+  bool partition_openings = false;
+  double min_wall_agreement = 0.5;
+  PartitionOpeningsOptions openings;
   void Check() const;
 };
 

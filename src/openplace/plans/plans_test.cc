@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <map>
 
 #include "openplace/geometry/polygon.h"
 #include "openplace/io/png.h"
@@ -253,6 +254,87 @@ TEST(ImportCubiCasa, ClassesBecomeTypedRoomsAtTheRoomSizeScale) {
   testing_util::ExpectFileError([&] { ImportCubiCasa(dir / "rgb.png"); }, "palette");
 }
 
+// The plan of the test above (kitchen left, bedroom right) drawn as
+// img_partition draws it: fitted to 512 x 512 and centred, walls red, door
+// rectangles blue, window rectangles black. `shift_px` moves the drawing off
+// the raster (right and down).
+Image8 PartitionDrawing(const Image8& classes, int shift_px) {
+  const PartitionFrame f = FitPartitionFrame(classes.width, classes.height, 512, 512);
+  Image8 d(512, 512, 3, 255);
+  const auto paint = [&](int x0, int y0, int x1, int y1, Rgb8 c, bool outline) {
+    const int dx0 = int(f.offset_x + f.scale * x0) + shift_px, dx1 = int(f.offset_x + f.scale * x1) + shift_px;
+    const int dy0 = int(f.offset_y + f.scale * y0) + shift_px, dy1 = int(f.offset_y + f.scale * y1) + shift_px;
+    for (int y = std::max(0, dy0); y < std::min(512, dy1); ++y) {
+      for (int x = dx0; x < dx1; ++x) {
+        if (x < 0 || x >= 512 || (outline && x > dx0 && x < dx1 - 1 && y > dy0 && y < dy1 - 1)) continue;
+        d.at(x, y, 0) = c.r, d.at(x, y, 1) = c.g, d.at(x, y, 2) = c.b;
+      }
+    }
+  };
+  for (int y = 0; y < classes.height; ++y)
+    for (int x = 0; x < classes.width; ++x)
+      if (classes.at(x, y) == 2) paint(x, y, x + 1, y + 1, Rgb8{255, 0, 0}, false);
+  paint(147, 60, 153, 90, Rgb8{0, 0, 255}, true);  // kitchen - bedroom, 30 px
+  paint(50, 10, 80, 16, Rgb8{0, 0, 255}, true);    // kitchen - outside, in the top wall
+  paint(60, 80, 90, 86, Rgb8{0, 0, 255}, true);    // inside the kitchen: no door
+  paint(190, 144, 250, 150, Rgb8{0, 0, 0}, true);  // the bedroom's window, in the bottom wall
+  paint(284, 10, 286, 12, Rgb8{0, 0, 0}, false);   // a junction dot: not a window
+  return d;
+}
+
+TEST(ImportCubiCasa, DoorsAndWindowsFromTheDrawingBesideTheRaster) {
+  Image8 classes(300, 160, 1, 0);
+  for (int y = 10; y < 150; ++y) {
+    for (int x = 10; x < 290; ++x) {
+      const bool wall = x < 16 || x >= 284 || y < 16 || y >= 144 || (x >= 147 && x < 153);
+      classes.at(x, y) = wall ? 2 : (x < 150 ? 3 : 5);
+    }
+  }
+  const fs::path dir = testing_util::ScratchDir();
+  fs::create_directories(dir / "annotation");
+  fs::create_directories(dir / "img_partition");
+  WritePng(dir / "annotation" / "7.png", classes);
+  WritePng(dir / "img_partition" / "7.png", PartitionDrawing(classes, 0));
+  ImportOptions options;
+  options.partition_openings = true;
+  const ImportedPlan plan = ImportCubiCasa(dir / "annotation" / "7.png", options);
+  const double m = plan.layout.metadata["scale_m_per_px"].get<double>();
+  EXPECT_EQ(plan.layout.metadata["openings"], "img_partition");
+  EXPECT_GT(plan.layout.metadata["partition_wall_agreement"].get<double>(), 0.95);
+  EXPECT_EQ(plan.layout.metadata["unmatched_doors"], 1);  // the mark inside the kitchen
+  std::map<std::string, int> id;
+  for (const auto& r : plan.layout.rooms) id[r.type] = r.id;
+  ASSERT_EQ(plan.layout.doors.size(), 2u);
+  const DoorInfo& inner = plan.layout.doors[0].room_b ? plan.layout.doors[0] : plan.layout.doors[1];
+  const DoorInfo& outer = plan.layout.doors[0].room_b ? plan.layout.doors[1] : plan.layout.doors[0];
+  EXPECT_EQ(std::minmax(inner.room_a, inner.room_b), std::minmax(id["kitchen"], id["bedroom"]));
+  EXPECT_NEAR(inner.position.x(), 150 * m, 0.05);
+  EXPECT_NEAR(inner.position.y(), (160 - 75) * m, 0.05);
+  EXPECT_NEAR(inner.width, 30 * m, 0.05);
+  EXPECT_FALSE(inner.open);
+  EXPECT_EQ(outer.room_a, id["kitchen"]);
+  EXPECT_EQ(outer.room_b, 0);
+  EXPECT_NEAR(outer.position.x(), 65 * m, 0.05);
+  ASSERT_EQ(plan.layout.windows.size(), 1u);
+  EXPECT_EQ(plan.layout.windows[0].room, id["bedroom"]);
+  EXPECT_NEAR(plan.layout.windows[0].width, 60 * m, 0.05);
+  EXPECT_NEAR(plan.layout.windows[0].position.y(), (160 - 147) * m, 0.05);
+  // Off by default; a drawing that does not fit its raster is not used, and says so.
+  EXPECT_TRUE(ImportCubiCasa(dir / "annotation" / "7.png").layout.doors.empty());
+  WritePng(dir / "img_partition" / "7.png", PartitionDrawing(classes, 40));
+  const ImportedPlan shifted = ImportCubiCasa(dir / "annotation" / "7.png", options);
+  EXPECT_LT(shifted.layout.metadata["partition_wall_agreement"].get<double>(), 0.5);
+  EXPECT_EQ(shifted.layout.metadata["openings"], "none");
+  EXPECT_TRUE(shifted.layout.doors.empty());
+  ASSERT_EQ(shifted.notes.size(), 1u);
+  EXPECT_NE(shifted.notes[0].find("not used"), std::string::npos) << shifted.notes[0];
+  fs::remove(dir / "img_partition" / "7.png");
+  const ImportedPlan alone = ImportCubiCasa(dir / "annotation" / "7.png", options);
+  EXPECT_TRUE(alone.layout.doors.empty());
+  ASSERT_EQ(alone.notes.size(), 1u);
+  EXPECT_NE(alone.notes[0].find("no drawing"), std::string::npos) << alone.notes[0];
+}
+
 TEST(ImportIpa, RoomsFromTheTruthFurnitureFromTheDifference) {
   const fs::path dir = testing_util::ScratchDir();
   Image8 map(200, 100, 1, 255), gt(200, 100, 1, 0);
@@ -289,7 +371,7 @@ TEST(ImportIpa, RoomsFromTheTruthFurnitureFromTheDifference) {
 
 TEST(ImportShared, RealPlansImportSimpleAndDisjoint) {
   const fs::path shared = fs::path(OPENPLACE_SHARED_DIR) / "data";
-  int checked = 0;
+  int checked = 0, with_doors = 0;
   for (const auto& [source, folder] : {std::pair{PlanSource::kR2V, "r2v_lifull_floorplan_vectors"},
                                        std::pair{PlanSource::kCubiCasa, "cubicasa5k_roomtype_rasters"}}) {
     if (!fs::is_directory(shared / folder)) continue;
@@ -303,12 +385,24 @@ TEST(ImportShared, RealPlansImportSimpleAndDisjoint) {
         EXPECT_GE(plan.layout.rooms.size(), 1u) << files[i];
         ExpectSimpleAndDisjoint(plan.layout);
         ++checked;
+        if (source == PlanSource::kCubiCasa) {
+          ImportOptions options;
+          options.partition_openings = true;
+          const BuildingLayout opened = ImportPlan(source, files[i], options).layout;
+          EXPECT_EQ(opened.rooms.size(), plan.layout.rooms.size()) << files[i];
+          const bool drawn = opened.metadata.value("openings", "") == "img_partition";
+          with_doors += drawn && opened.doors.size() > plan.layout.doors.size() ? 1 : 0;
+        }
       } catch (const FileError& e) {
         ++failed;  // the issue allows up to 5 % (reported by `openplace import`)
         std::printf("import failed: %s\n", e.what());
       }
     }
     EXPECT_LE(failed, tried / 20 + 1);
+    // Nearly every drawing fits its raster (596 of the 598 shared plans import with openings).
+    if (source == PlanSource::kCubiCasa) {
+      EXPECT_GE(with_doors, tried - failed - 1);
+    }
   }
   if (checked == 0) GTEST_SKIP() << "no shared data at " << shared;
 }
