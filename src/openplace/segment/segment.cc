@@ -1,5 +1,7 @@
 #include "openplace/segment/segment.h"
 
+#include "openplace/segment/doors.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -41,6 +43,7 @@ void SegmentOptions::Check() const {
   detector.Check();
   learned.Check();
   open_plan.Check();
+  doors.Check();
   Require(polygon_tolerance_m >= 0 && polygon_tolerance_m < 1, "polygon tolerance must be in [0, 1) m");
   Require(map_door_contrast_m >= 0, "map door contrast must be non-negative");
   Require(map_wall_gap_m >= 0 && map_wall_gap_m <= 5, "map wall gap must be in [0, 5] m");
@@ -236,8 +239,13 @@ Segmentation SegmentPointCloud(const PointCloud& input, const SegmentOptions& op
     seg.layout.floors.push_back(FloorWithGrid(band.index, band.z_floor, band.z_ceiling, result.floor.maps.spec));
     floor_maps.push_back(std::move(result.maps_json));
     AddFloorRooms(seg, result.floor, result.regions, band.index, options, next_id);
+    const FloorSegmentation& done = result.floor;
+    for (DoorInfo& door :
+         DetectDoors(done.maps.lintel, done.maps.border, done.rooms, done.maps.footprint, band.index, options.doors))
+      seg.layout.doors.push_back(door);
     seg.floors.push_back(std::move(result.floor));
   }
+  seg.layout.metadata["openings"] = "lintels";
   ReportProgress(options.progress, "segmenting floors", 1.0);
   seg.notes.insert(seg.notes.end(), seg.warnings.begin(), seg.warnings.end());
   seg.layout.metadata["generator"] = std::string("openplace segment ") + kVersion;

@@ -10,8 +10,10 @@
 #include "openplace/io/layout.h"
 #include "openplace/io/occupancy_map.h"
 #include "openplace/io/point_cloud.h"
+#include "openplace/segment/doors.h"
 #include "openplace/segment/floors.h"
 #include "openplace/segment/learned_detector.h"
+#include "openplace/segment/doors.h"
 #include "openplace/segment/maps.h"
 #include "openplace/segment/open_plan.h"
 #include "openplace/segment/region_detector.h"
@@ -44,6 +46,7 @@ struct SegmentOptions {
   // fill in the furniture catalogue's.
   RoomContents room_contents;
   OpenPlanOptions open_plan;
+  DoorDetectionOptions doors;  // 3D: doors where lintels cross walls (doors.h)
   double polygon_tolerance_m = 0.05;  // Douglas-Peucker tolerance of room outlines
   // 2D maps replace detector.door_contrast_m with this: their walls are exact
   // (no closing, no scan noise), so a smaller widening beside a neck already

@@ -1,4 +1,5 @@
 #include "openplace/segment/segment.h"
+#include "openplace/segment/doors.h"
 
 #include <gtest/gtest.h>
 
@@ -417,10 +418,30 @@ TEST(Segment, SyntheticBuildingRoomsAreFound) {
   // measures on 30 (AP50 0.85, F1 0.83, mIoU 0.78) so that the test guards
   // against breakage, not against tuning noise.
   std::vector<SegmentMetrics> with_border, density_only;
+  int truth_doors = 0, found = 0, detected = 0, right = 0;
   for (uint64_t seed : {23, 24, 25}) {
     const synth::SynthResult b = Building(seed, 1, 8, 600000);
     const Segmentation seg = SegmentPointCloud(b.cloud, SegmentOptions{});
     with_border.push_back(EvaluateLayouts(seg.layout, b.truth).overall);
+    // Doors between rooms, where the lintels cross the walls (within 0.5 m).
+    const Vec2 offset = seg.offset_m.head<2>();
+    const auto near = [](const std::vector<DoorInfo>& doors, const Vec2& p) {
+      return std::any_of(doors.begin(), doors.end(), [&](const DoorInfo& d) { return (d.position - p).norm() < 0.5; });
+    };
+    std::vector<DoorInfo> inner;
+    for (const DoorInfo& d : seg.layout.doors) {
+      if (d.room_b == 0) continue;
+      inner.push_back(d);
+      inner.back().position += offset;
+      ++detected;
+      right += near(b.truth.doors, inner.back().position) ? 1 : 0;
+    }
+    for (const DoorInfo& d : b.truth.doors) {
+      if (d.open || d.room_b == 0) continue;
+      ++truth_doors;
+      found += near(inner, d.position) ? 1 : 0;
+    }
+    EXPECT_EQ(seg.layout.metadata["openings"], "lintels");
     SegmentOptions ablation;
     ablation.detector.use_border = false;
     density_only.push_back(EvaluateLayouts(SegmentPointCloud(b.cloud, ablation).layout, b.truth).overall);
@@ -439,6 +460,52 @@ TEST(Segment, SyntheticBuildingRoomsAreFound) {
   // Without the border map (density only) it does worse: Eq. 1-3 matter.
   EXPECT_LT(a.miou, m.miou);
   std::printf("3 buildings: AP50 %.3f F1 %.3f mIoU %.3f (density only: mIoU %.3f)\n", m.ap50, m.f1_50, m.miou, a.miou);
+  ASSERT_GT(truth_doors, 10);
+  EXPECT_GE(double(found) / truth_doors, 0.8) << found << " of " << truth_doors;
+  EXPECT_GE(double(right) / std::max(1, detected), 0.8) << right << " of " << detected;
+  std::printf("interior doors: %d of %d found, %d of %d detected right\n", found, truth_doors, right, detected);
+}
+
+// Hand-made floor: two rooms side by side with a wall at x = 2 m; a lintel
+// line in the wall is a door, a second line on the wall's other face is the
+// same door, a lintel with wall cells right beside it (a wall face behind a
+// tall shelf) and a filled block (a wardrobe's top) are not doors, and a
+// lintel in the outer wall is a door to the outside.
+TEST(DetectDoors, OneDoorPerOpeningAndNoneBesideFurniture) {
+  const GridSpec spec{0, 0, 0.05, 100, 60};  // 5 m x 3 m
+  LabelGrid rooms(spec, 0);
+  Grid<uint8_t> lintel(spec, 0), wall(spec, 0), footprint(spec, 0);
+  for (int y = 2; y < 58; ++y) {
+    for (int x = 2; x < 98; ++x) {
+      footprint.at(x, y) = 1;
+      const bool is_wall = x < 4 || x >= 96 || y < 4 || y >= 56 || (x >= 39 && x < 42);
+      wall.at(x, y) = is_wall;
+      if (!is_wall) rooms.at(x, y) = x < 40 ? 1 : 2;
+    }
+  }
+  for (int y = 20; y < 38; ++y) {  // a 0.9 m door in the middle wall: both faces
+    wall.at(39, y) = wall.at(40, y) = wall.at(41, y) = 0;
+    lintel.at(39, y) = lintel.at(41, y) = 1;
+  }
+  const std::vector<DoorInfo> one = DetectDoors(lintel, wall, rooms, footprint, 0);
+  ASSERT_EQ(one.size(), 1u);
+  EXPECT_EQ(std::minmax(one[0].room_a, one[0].room_b), std::minmax(1, 2));
+  EXPECT_NEAR(one[0].position.x(), 2.0, 0.06);
+  EXPECT_NEAR(one[0].position.y(), 1.45, 0.06);
+  EXPECT_NEAR(one[0].width, 0.9, 0.06);
+  Grid<uint8_t> more = lintel;
+  for (int y = 44; y < 54; ++y) more.at(42, y) = 1;  // against the wall: a shelf hides its lower part
+  for (int y = 8; y < 18; ++y)
+    for (int x = 60; x < 72; ++x) more.at(x, y) = 1;  // a wardrobe's top, 0.6 m deep
+  for (int x = 70; x < 88; ++x) more.at(x, 2) = more.at(x, 3) = 1, wall.at(x, 2) = wall.at(x, 3) = 0;  // outer wall
+  const std::vector<DoorInfo> doors = DetectDoors(more, wall, rooms, footprint, 0);
+  ASSERT_EQ(doors.size(), 2u);
+  const DoorInfo& out = doors[0].room_b == 0 ? doors[0] : doors[1];
+  EXPECT_EQ(out.room_a, 2);
+  EXPECT_EQ(out.room_b, 0);
+  EXPECT_NEAR(out.width, 0.9, 0.06);
+  // 2D maps have no lintel map: no doors.
+  EXPECT_TRUE(DetectDoors(Grid<uint8_t>(), wall, rooms, footprint, 0).empty());
 }
 
 TEST(Segment, HollowsOfThickWallsAreNotRooms) {

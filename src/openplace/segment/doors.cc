@@ -1,0 +1,150 @@
+#include "openplace/segment/doors.h"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+
+#include "openplace/segment/components.h"
+#include "openplace/util/error.h"
+
+namespace openplace {
+
+void DoorDetectionOptions::Check() const {
+  Require(search_m > 0 && search_m <= 2, "doors: the search distance must be in (0, 2] m");
+  Require(min_width_m > 0 && max_width_m > min_width_m, "doors: the width limits must satisfy 0 < min < max");
+  Require(min_side_cells >= 1, "doors: a side needs at least one cell");
+  Require(merge_m >= 0, "doors: the merge distance must not be negative");
+  Require(max_thickness_m > 0, "doors: the largest lintel thickness must be positive");
+  Require(clear_m > 0, "doors: the clear depth must be positive");
+}
+
+namespace {
+
+struct Lintel {
+  std::vector<std::array<int, 2>> cells;
+  int x0 = 1 << 30, y0 = 1 << 30, x1 = -1, y1 = -1;
+};
+
+std::vector<Lintel> Lintels(const Grid<uint8_t>& lintel) {
+  int count = 0;
+  const LabelGrid labels = LabelComponents(
+      lintel.spec, Connectivity::kEight, [&](int x, int y) { return lintel.at(x, y) != 0; }, &count);
+  std::vector<Lintel> out(static_cast<size_t>(count));
+  for (int y = 0; y < labels.height(); ++y) {
+    for (int x = 0; x < labels.width(); ++x) {
+      const int id = labels.at(x, y);
+      if (id == 0) continue;
+      Lintel& l = out[size_t(id - 1)];
+      l.cells.push_back({x, y});
+      l.x0 = std::min(l.x0, x), l.y0 = std::min(l.y0, y), l.x1 = std::max(l.x1, x), l.y1 = std::max(l.y1, y);
+    }
+  }
+  return out;
+}
+
+// What lies within `radius` cells (Chebyshev) of the lintel: cells per room
+// id, and under key 0 the cells outside the footprint.
+std::map<int, int> Beside(const Lintel& l, const LabelGrid& rooms, const Grid<uint8_t>& footprint, int radius) {
+  const GridSpec& spec = rooms.spec;
+  Grid<uint8_t> near(GridSpec{0, 0, 1, l.x1 - l.x0 + 1 + 2 * radius, l.y1 - l.y0 + 1 + 2 * radius}, 0);
+  for (const auto& [x, y] : l.cells) {
+    for (int dy = -radius; dy <= radius; ++dy)
+      for (int dx = -radius; dx <= radius; ++dx) near.at(x - l.x0 + radius + dx, y - l.y0 + radius + dy) = 1;
+  }
+  std::map<int, int> seen;
+  for (int v = 0; v < near.height(); ++v) {
+    for (int u = 0; u < near.width(); ++u) {
+      if (!near.at(u, v)) continue;
+      const int x = l.x0 - radius + u, y = l.y0 - radius + v;
+      if (!spec.Contains(x, y)) {
+        ++seen[0];
+        continue;
+      }
+      if (rooms.at(x, y) > 0)
+        ++seen[rooms.at(x, y)];
+      else if (!footprint.at(x, y))
+        ++seen[0];
+    }
+  }
+  return seen;
+}
+
+// A door is open at body height on both sides of its lintel: walk from the
+// lintel's centre line (and a quarter of its width to either side) along its
+// normal for `depth` cells each way. A wall face whose lower part tall
+// furniture hides looks like a lintel too, but the furniture's front stands
+// right beside it.
+bool OpenOnBothSides(const Lintel& l, const Grid<uint8_t>& wall, int depth) {
+  const bool along_x = (l.x1 - l.x0) >= (l.y1 - l.y0);
+  const int blocked_needed = 2;  // of three probe lines
+  for (const int side : {-1, 1}) {
+    int blocked = 0;
+    for (const double t : {0.25, 0.5, 0.75}) {
+      const int u = along_x ? int(std::lround(l.x0 + t * (l.x1 - l.x0))) : int(std::lround(l.y0 + t * (l.y1 - l.y0)));
+      const int start = side > 0 ? (along_x ? l.y1 : l.x1) : (along_x ? l.y0 : l.x0);
+      for (int k = 1; k <= depth; ++k) {
+        const int v = start + side * k;
+        const int x = along_x ? u : v, y = along_x ? v : u;
+        if (!wall.spec.Contains(x, y)) break;
+        if (wall.at(x, y)) {
+          ++blocked;
+          break;
+        }
+      }
+    }
+    if (blocked >= blocked_needed) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+std::vector<DoorInfo> DetectDoors(const Grid<uint8_t>& lintel, const Grid<uint8_t>& wall, const LabelGrid& rooms,
+                                  const Grid<uint8_t>& footprint, int floor, const DoorDetectionOptions& options) {
+  options.Check();
+  std::vector<DoorInfo> doors;
+  if (lintel.size() == 0) return doors;
+  Require(lintel.width() == rooms.width() && lintel.height() == rooms.height() && footprint.width() == rooms.width() &&
+              footprint.height() == rooms.height() && wall.width() == rooms.width() && wall.height() == rooms.height(),
+          "doors: the lintel, wall, room and footprint grids differ in size");
+  const double cell = rooms.spec.cell_m;
+  const int radius = std::max(1, int(std::lround(options.search_m / cell)));
+  const int depth = std::max(1, int(std::lround(options.clear_m / cell)));
+  for (const Lintel& l : Lintels(lintel)) {
+    const double extent = (std::max(l.x1 - l.x0, l.y1 - l.y0) + 1) * cell;
+    const double thickness = (std::min(l.x1 - l.x0, l.y1 - l.y0) + 1) * cell;
+    if (extent < options.min_width_m || extent > options.max_width_m || thickness > options.max_thickness_m) continue;
+    if (!OpenOnBothSides(l, wall, depth)) continue;
+    const std::map<int, int> seen = Beside(l, rooms, footprint, radius);
+    std::vector<std::pair<int, int>> sides;  // (cells, room id), rooms only
+    for (const auto& [id, n] : seen)
+      if (id > 0 && n >= options.min_side_cells) sides.emplace_back(n, id);
+    std::sort(sides.rbegin(), sides.rend());
+    const auto outside = seen.find(0);
+    const bool to_outside = outside != seen.end() && outside->second >= options.min_side_cells;
+    if (sides.empty() || (sides.size() == 1 && !to_outside)) continue;
+    DoorInfo door;
+    door.floor = floor;
+    door.room_a = sides[0].second;
+    door.room_b = sides.size() >= 2 ? sides[1].second : 0;
+    Vec2 centre(0, 0);
+    for (const auto& [x, y] : l.cells) centre += rooms.spec.CellCenter(x, y);
+    door.position = centre / double(l.cells.size());
+    door.width = extent;
+    // The two faces of a wall each carry a lintel line (the wall's core is
+    // not seen): one door.
+    const auto same = std::find_if(doors.begin(), doors.end(), [&](const DoorInfo& d) {
+      return std::minmax(d.room_a, d.room_b) == std::minmax(door.room_a, door.room_b) &&
+             (d.position - door.position).norm() < options.merge_m;
+    });
+    if (same == doors.end()) {
+      doors.push_back(door);
+    } else {
+      same->position = 0.5 * (same->position + door.position);
+      same->width = std::max(same->width, door.width);
+    }
+  }
+  return doors;
+}
+
+}  // namespace openplace

@@ -1,0 +1,37 @@
+#pragma once
+// Doors of a scanned floor: where its lintel map (maps.h: structure above
+// door height, nothing at body height) runs across a wall between two rooms,
+// or between a room and the outside. A robot needs them to plan a way between
+// rooms, and they say much of what a room is (a corridor opens onto many
+// rooms, a bathroom onto one; docs/DETECTION.md).
+#include <vector>
+
+#include "openplace/io/layout.h"
+#include "openplace/segment/grid.h"
+
+namespace openplace {
+
+struct DoorDetectionOptions {
+  double search_m = 0.4;     // how far from a lintel to look for the rooms it joins
+  double min_width_m = 0.5;  // narrower lintels are not doors (a stray beam, a shelf top)
+  double max_width_m = 3.0;  // wider ones are not doors either (a bulkhead along a room)
+  // A lintel is a wall face seen from below, a line of cells; the top of a
+  // wardrobe or a shelf taller than a door is a filled rectangle as deep as
+  // the furniture.
+  double max_thickness_m = 0.35;
+  double clear_m = 0.3;    // a door's opening is free of wall cells this far to either side of its lintel
+  int min_side_cells = 4;  // a room or the outside counts beside a lintel with this many cells near it
+  double merge_m = 0.6;    // lintels of one pair of rooms nearer than this are one door (a wall's two faces)
+  void Check() const;
+};
+
+// One door per lintel (8-connected cells of `lintel`), open at body height on
+// both sides (no cell of `wall`, the border map, within clear_m), that has two rooms of
+// `rooms` beside it (room ids, 0 = none), or one room and the outside of
+// `footprint` (room_b = 0). `position` is the lintel's centre, `width` its
+// extent along its longer side; lintels of the same rooms within merge_m are
+// one door. Empty when `lintel` is (2D maps).
+std::vector<DoorInfo> DetectDoors(const Grid<uint8_t>& lintel, const Grid<uint8_t>& wall, const LabelGrid& rooms,
+                                  const Grid<uint8_t>& footprint, int floor, const DoorDetectionOptions& options = {});
+
+}  // namespace openplace
