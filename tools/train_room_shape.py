@@ -8,7 +8,8 @@ Run by developers, not by CI (needs NumPy and scikit-learn: Debian's python3-skl
 
 (about 6 minutes on 2 cores, 10 with --context; the result does not depend on --jobs).
 
-1. Imports the shared real plans once (`openplace import r2v|cubicasa`, into WORK/r2v and WORK/cubicasa; skipped
+1. Imports the shared real plans once (`openplace import r2v|cubicasa`, into WORK/r2v and WORK/cubicasa, or
+   with --openings WORK/cubicasa-openings from `import cubicasa --openings`; skipped
    when WORK/<source>/import_report.json exists) from ../shared/data/r2v_lifull_floorplan_vectors and
    ../shared/data/cubicasa5k_roomtype_rasters.
 2. Computes the features of every room with `openplace features` (WORK/features_<source>.csv, rebuilt each run,
@@ -22,6 +23,11 @@ Run by developers, not by CI (needs NumPy and scikit-learn: Debian's python3-skl
    never sees the source), refits the CV-best on all training plans and writes OUT in the format
    RoomShapePrior::Load (src/openplace/detect/room_shape.cc) reads. Types without training examples get a
    small constant raw score (log 1e-3), never probability 0.
+4b. With --openings, fits the openings stage: the chosen family and settings over the same features plus the room's doors to
+   other rooms and to the outside, on the training rooms whose layouts know their doors (R2V's drawn doors,
+   CubiCasa's from its drawings: `import cubicasa --openings`); RoomShapePrior uses it for rooms whose layout
+   knows its openings (segmented scans: the doors found at lintels) and the first stage for the others (2D
+   maps). Not fitted with --context; off for the shipped prior (docs/DETECTION.md says why).
 5. With --context, fits a context stage (stacking): the same model family over a room's features and the
    mean, largest and sum of its neighbours' first-stage probabilities (out of fold for training rooms, from the
    final first stage for held-out ones), cross-validated on the same folds; it is written to OUT only when
@@ -58,11 +64,19 @@ except ImportError:
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SHARED = os.path.join(os.path.dirname(ROOT), "shared", "data")
 SOURCES = {"r2v": "r2v_lifull_floorplan_vectors", "cubicasa": "cubicasa5k_roomtype_rasters"}
+# With --openings: R2V plans draw their doors; CubiCasa's come from its drawings (import --openings).
+IMPORT_ARGS = {"r2v": [], "cubicasa": []}
+IMPORT_DIRS = {"r2v": "r2v", "cubicasa": "cubicasa"}
+# The openings stage's extra inputs, and the feature saying whether a layout knows its doors (the C++ side
+# uses that stage exactly when it is 1).
+OPENING_FEATURES = ["doors", "doors_outside"]
+OPENINGS_KNOWN = "openings_known"
 TYPES = ["bedroom", "bathroom", "kitchen", "dining room", "living room", "office", "corridor", "laundry room",
          "closet", "other"]
 MISSING_PRIOR = 1e-3          # probability-like floor for types without training examples (raw score log of it)
 BATCH = 100                   # layouts per `openplace features` call
 TEST_LAYOUT = "tests/data/room_shape/layout.json"
+TEST_LAYOUT_DOORS = "tests/data/room_shape/layout_doors.json"  # the same rooms with doors: the openings stage
 MODEL_PATH = "data/priors/room_shape.json"
 
 # Hyperparameter grids (kept small: the whole script should take a few minutes on 2 cores).
@@ -92,7 +106,7 @@ def run(cmd):
 
 def ensure_imports(binary, work):
     for source, folder in SOURCES.items():
-        out = os.path.join(work, source)
+        out = os.path.join(work, IMPORT_DIRS[source])
         if os.path.exists(os.path.join(out, "import_report.json")):
             continue
         src = os.path.join(SHARED, folder)
@@ -100,12 +114,12 @@ def ensure_imports(binary, work):
             sys.exit("missing shared data: " + src)
         log("importing", source, "->", out)
         t = time.time()
-        run([binary, "import", source, src, "--out", out, "--quiet"])
+        run([binary, "import", source, src, "--out", out, "--quiet", *IMPORT_ARGS[source]])
         log("  %.0f s" % (time.time() - t))
 
 
 def layouts_of(work, source):
-    d = os.path.join(work, source)
+    d = os.path.join(work, IMPORT_DIRS[source])
     return sorted(os.path.join(d, f) for f in os.listdir(d) if f.endswith(".json") and f != "import_report.json")
 
 
@@ -418,6 +432,13 @@ def evaluate_file(doc, all_names, F, neighbours):
     """Both stages, as RoomShapePrior::RoomProbabilities: F holds all features (RoomShapeFeatureNames order),
     neighbours the rows of each row's neighbours. Returns (first-stage p, final raw, final p)."""
     raw, p1 = evaluate_model(doc["features"], doc["transform"], doc["model"], all_names, F)
+    if "openings" in doc:
+        o = doc["openings"]
+        k = F[:, all_names.index(OPENINGS_KNOWN)] > 0.5
+        if k.any():  # as RoomShapePrior::Probabilities: the openings stage where the layout knows its doors
+            raw_o, p_o = evaluate_model(o["features"], o["transform"], o["model"], all_names, F[k])
+            raw, p1 = raw.copy(), p1.copy()
+            raw[k], p1[k] = raw_o, p_o
     if "context" not in doc:
         return p1, raw, p1
     c = doc["context"]
@@ -447,8 +468,13 @@ def check_stage(features, transform, model_doc, known, F, model):
     return err_raw, err_p, err_full
 
 
-def check_file(doc, all_names, F, neighbours, model, context_model):
+def check_file(doc, all_names, F, neighbours, model, context_model, open_model=None):
     errs = check_stage(doc["features"], doc["transform"], doc["model"], all_names, F, model)
+    k = F[:, all_names.index(OPENINGS_KNOWN)] > 0.5 if OPENINGS_KNOWN in all_names else np.zeros(len(F), bool)
+    if "openings" in doc and k.any():
+        o = doc["openings"]
+        errs = tuple(max(a, b) for a, b in zip(errs, check_stage(o["features"], o["transform"], o["model"],
+                                                                 all_names, F[k], open_model)))
     if "context" in doc:
         p1, _, _ = evaluate_file(doc, all_names, F, neighbours)
         c = doc["context"]
@@ -496,6 +522,9 @@ def main():
     ap.add_argument("--answers", default="tests/data/room_shape/known_answers.json")
     ap.add_argument("--folds", type=int, default=3, help="GroupKFold folds for model selection")
     ap.add_argument("--jobs", type=int, default=2, help="parallel tree fits (the result does not depend on it)")
+    ap.add_argument("--openings", action="store_true",
+                    help="also fit the openings stage, on CubiCasa plans imported with their doors (off for the "
+                         "shipped prior: docs/DETECTION.md)")
     ap.add_argument("--context", action="store_true",
                     help="also fit the context stage and keep it when it cross-validates better (off for the "
                          "shipped prior: docs/DETECTION.md)")
@@ -505,8 +534,14 @@ def main():
     if not os.path.exists(binary):
         sys.exit("no binary at " + binary)
     os.makedirs(args.work, exist_ok=True)
+    if args.openings:
+        IMPORT_ARGS["cubicasa"], IMPORT_DIRS["cubicasa"] = ["--openings"], "cubicasa-openings"
     ensure_imports(binary, args.work)
     all_names, data, plans = load_data(binary, args.work)
+    if not args.openings:  # the columns the openings stage alone reads are left out altogether
+        keep = [j for j, n in enumerate(all_names) if n not in OPENING_FEATURES and n != OPENINGS_KNOWN]
+        all_names = [all_names[j] for j in keep]
+        data["X"] = data["X"][:, keep]
     F, y, src, grp, test = data["X"], data["y"], data["source"], data["group"], data["test"]
 
     bad = ~np.isfinite(F)
@@ -514,9 +549,15 @@ def main():
     if nonfinite:
         sys.exit("features: NaN or inf in %s" % nonfinite)
     # Features without any spread in the training rooms carry nothing.
-    names = [n for j, n in enumerate(all_names) if np.ptp(F[~test, j]) > 0]
-    dropped = [n for n in all_names if n not in names]
+    spread = [n for j, n in enumerate(all_names) if np.ptp(F[~test, j]) > 0]
+    dropped = [n for n in all_names if n not in spread]
+    # The first stage reads no doors (2D maps have none); the openings stage reads them too, on the rooms of
+    # layouts that know their doors.
+    names = [n for n in spread if n not in OPENING_FEATURES and n != OPENINGS_KNOWN]
+    open_names = names + [n for n in OPENING_FEATURES if n in spread]
     X = F[:, [all_names.index(n) for n in names]]
+    Xo = F[:, [all_names.index(n) for n in open_names]] if args.openings else None
+    knows = F[:, all_names.index(OPENINGS_KNOWN)] > 0.5 if args.openings else np.zeros(len(F), bool)
 
     counts = {}
     for s in SOURCES:
@@ -573,6 +614,29 @@ def main():
                 log("  (%d bytes: too big to ship)" % size)
     r, model, mdl, p, m = chosen
     log("shipping:", r["name"])
+
+    # The openings stage: the chosen family and settings over the features and the doors, fitted on the
+    # training rooms whose layouts know their doors; it replaces the first stage on such rooms.
+    openings, open_model, openings_report = None, None, None
+    if args.openings and not args.context:
+        ko = tr & knows
+        w_o = source_weights(src[ko]) if r["key"][2] else np.ones(int(ko.sum()))
+        open_model = make_model(r["key"]).fit(Xo[ko], y[ko], w_o)
+        kt = knows[test]
+        p_open = p.copy()
+        p_open[kt] = softmax(full_raw(open_model.clf.classes_, open_model.raw(Xo[test][kt]), int(kt.sum())))
+        m_open = metrics(p_open, y[test], src[test])
+        log("openings stage on %d training rooms: held out acc r2v %.3f cubicasa %.3f all %.3f loss %.4f "
+            "(first stage alone: r2v %.3f cubicasa %.3f)" % (
+                ko.sum(), m_open["accuracy"]["r2v"], m_open["accuracy"]["cubicasa"], m_open["accuracy"]["all"],
+                m_open["log_loss"]["all"], m["accuracy"]["r2v"], m["accuracy"]["cubicasa"]))
+        openings = {"features": open_names,
+                    "transform": ["log1p" if open_model.kind == "logistic" else "none"] * len(open_names),
+                    "model": export_trees(open_model, open_names, present) if open_model.kind != "logistic"
+                    else export_logistic(open_model, open_names)}
+        openings_report = {"training_rooms": int(ko.sum()), "held_out_rooms_with_openings": int(kt.sum()),
+                           "held_out_first_stage_alone": m, "held_out": m_open}
+        p, m = p_open, m_open
 
     # With --context: the context stage, kept when its cross-validated criterion beats the first stage's.
     nb = data["neighbours"]
@@ -657,6 +721,9 @@ def main():
     }
     if context_report:
         doc["training"]["context_stage"] = context_report
+    if openings:
+        doc["openings"] = openings
+        doc["training"]["openings_stage"] = openings_report
     if context:
         doc["context"] = context
     text = json.dumps(doc, sort_keys=True, separators=(",", ":")) + "\n"
@@ -665,7 +732,7 @@ def main():
     rows_test = np.where(test)[0]
     new_row = {int(i): k for k, i in enumerate(rows_test)}
     nb_test = [[new_row[j] for j in nb[i]] for i in rows_test]
-    errs = check_file(doc, all_names, F[test], nb_test, model, ctx_model)
+    errs = check_file(doc, all_names, F[test], nb_test, model, ctx_model, open_model)
     _, _, p_file = evaluate_file(doc, all_names, F[test], nb_test)
     if float(np.max(np.abs(p_file - p))) > 1e-9:
         sys.exit("the file's two-stage evaluation differs from the held-out probabilities reported")
@@ -680,17 +747,25 @@ def main():
     # Known answers for the C++ test.
     layout = os.path.join(ROOT, TEST_LAYOUT)
     if os.path.exists(layout):
-        header, rows = read_features_csv(run([binary, "features", layout, "--neighbours", "--quiet"]))
-        if header[5:-1] != all_names:
-            sys.exit("features of the test layout: different columns")
-        Fk = np.array([[float(v) for v in row[5:-1]] for row in rows])
-        ids = [int(row[1]) for row in rows]
-        nbk = [[ids.index(int(j)) for j in row[-1].split()] for row in rows]
-        check_file(doc, all_names, Fk, nbk, model, ctx_model)
-        _, _, pk = evaluate_file(doc, all_names, Fk, nbk)
+        def answers_of(path):
+            header, rows = read_features_csv(run([binary, "features", path, "--neighbours", "--quiet"]))
+            columns = header[5:-1]
+            if any(n not in columns for n in all_names):
+                sys.exit("features of the test layout: different columns")
+            Fk = np.array([[float(row[5 + columns.index(n)]) for n in all_names] for row in rows])
+            ids = [int(row[1]) for row in rows]
+            nbk = [[ids.index(int(j)) for j in row[-1].split()] for row in rows]
+            check_file(doc, all_names, Fk, nbk, model, ctx_model, open_model)
+            _, _, pk = evaluate_file(doc, all_names, Fk, nbk)
+            return rows, ids, nbk, Fk, pk
+        rows, ids, nbk, Fk, pk = answers_of(layout)
         answers = {"layout": TEST_LAYOUT, "model": MODEL_PATH, "types": TYPES, "feature_names": all_names,
                    "room_ids": ids, "room_types": [row[3] for row in rows], "neighbours": nbk,
                    "features": Fk.tolist(), "probabilities": pk.tolist()}
+        if openings:
+            _, _, _, Fd, pd = answers_of(os.path.join(ROOT, TEST_LAYOUT_DOORS))
+            answers.update({"layout_with_doors": TEST_LAYOUT_DOORS, "features_with_doors": Fd.tolist(),
+                            "probabilities_with_doors": pd.tolist()})
         atext = json.dumps(answers, sort_keys=True, indent=1) + "\n"
         aout = repo_path(args.answers)
         os.makedirs(os.path.dirname(aout), exist_ok=True)

@@ -248,6 +248,17 @@ BuildingMap BuildMap(const PointCloud& cloud, const std::optional<BuildingLayout
   if (rooms) {
     map.layout = *rooms;  // in the input's coordinates
     TranslateLayout(map.layout, -cloud.offset);
+    // Rooms without their doors: find the doors in the scan, as a
+    // segmentation would, so that the shape prior reads them (whatever the
+    // file's metadata says about openings it does not list).
+    const bool lists_doors =
+        std::any_of(map.layout.doors.begin(), map.layout.doors.end(), [](const DoorInfo& d) { return !d.open; });
+    if (options.shape_prior && options.shape_prior->has_openings() && !lists_doors) {
+      if (const auto doors = DetectDoorsOfRooms(cloud, map.layout, options.segment)) {
+        map.layout.doors.insert(map.layout.doors.end(), doors->begin(), doors->end());
+        map.layout.metadata["openings"] = "lintels";
+      }
+    }
   } else {
     SegmentOptions seg_options = options.segment;
     seg_options.progress = [&](std::string_view stage, double f) { ReportProgress(options.progress, stage, 0.3 * f); };

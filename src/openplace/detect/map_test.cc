@@ -4,6 +4,7 @@
 
 #include "openplace/testing/wordnet.h"
 
+#include <algorithm>
 #include <cstring>
 #include <limits>
 

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <unordered_map>
 
 #include "openplace/io/room_types.h"
 #include "openplace/segment/grid.h"
@@ -42,6 +43,12 @@ const std::vector<std::string>& RoomShapeFeatureNames() {
       "largest_neighbour_ratio",  // area of the largest neighbour / A (0 without neighbours)
       "centrality",               // distance of the centroid from the floor's centroid / sqrt(floor area)
       "hub",                      // neighbours / the most neighbours of a room on the floor
+      // Openings (LayoutKnowsOpenings): doors of the room to other rooms and
+      // to the outside (open-plan connections are not doors), and 1 when the
+      // layout says where its doors are (0: the door counts mean nothing).
+      "doors",
+      "doors_outside",
+      "openings_known",
   };
   return names;
 }
@@ -183,10 +190,37 @@ std::vector<std::string> RoomContextFeatureNames(const std::vector<std::string>&
   return names;
 }
 
+bool LayoutKnowsOpenings(const BuildingLayout& layout) {
+  const auto said = layout.metadata.find("openings");
+  if (said != layout.metadata.end() && said->is_string()) return said->get<std::string>() != "none";
+  return std::any_of(layout.doors.begin(), layout.doors.end(), [](const DoorInfo& d) { return !d.open; });
+}
+
+namespace {
+
+// Features 17-19: per room, its doors to other rooms and to the outside.
+void AddOpeningFeatures(const BuildingLayout& layout, std::vector<std::vector<double>>& features) {
+  std::unordered_map<int, size_t> slot;
+  for (size_t i = 0; i < layout.rooms.size(); ++i) slot[layout.rooms[i].id] = i;
+  const double known = LayoutKnowsOpenings(layout) ? 1 : 0;
+  for (auto& f : features) f[19] = known;
+  for (const DoorInfo& d : layout.doors) {
+    if (d.open) continue;
+    for (const auto& [room, other] : {std::pair{d.room_a, d.room_b}, std::pair{d.room_b, d.room_a}}) {
+      const auto it = slot.find(room);
+      if (room == 0 || it == slot.end()) continue;
+      features[it->second][other == 0 ? 18 : 17] += 1;
+    }
+  }
+}
+
+}  // namespace
+
 std::vector<std::vector<double>> RoomShapeFeatures(const BuildingLayout& layout, const RoomShapeOptions& options) {
   options.Check();
   const size_t n = layout.rooms.size();
   std::vector<std::vector<double>> features(n, std::vector<double>(RoomShapeFeatureNames().size(), 0.0));
+  AddOpeningFeatures(layout, features);
   std::vector<double> area(n), perimeter(n);
   const std::vector<Box2> bounds = RoomBounds(layout);
   for (size_t i = 0; i < n; ++i) {
@@ -337,6 +371,7 @@ RoomShapePrior RoomShapePrior::Load(const std::filesystem::path& path) {
     const size_t classes = prior.types_.size();
     // The file's top level is the first stage; "context" has the same keys.
     prior.stage_ = ParseModel(doc, RoomShapeFeatureNames(), classes);
+    if (doc.contains("openings")) prior.openings_ = ParseModel(doc.at("openings"), RoomShapeFeatureNames(), classes);
     if (doc.contains("context")) {
       std::vector<std::string> known = RoomShapeFeatureNames();
       for (auto& name : RoomContextFeatureNames(prior.types_)) known.push_back(std::move(name));
@@ -383,6 +418,8 @@ std::vector<double> RoomShapePrior::Model::Probabilities(const std::vector<doubl
 
 std::vector<double> RoomShapePrior::Probabilities(const std::vector<double>& features) const {
   Require(features.size() == RoomShapeFeatureNames().size(), "room shape: wrong number of features");
+  const size_t known = 19;  // openings_known
+  if (openings_ && features[known] > 0.5) return openings_->Probabilities(features);
   return stage_.Probabilities(features);
 }
 

@@ -25,6 +25,12 @@ struct RoomShapeOptions {
   void Check() const;
 };
 
+// Whether a layout says where its doors are: its metadata "openings" names
+// how they were found ("lintels" for segmented scans, "img_partition" for
+// CubiCasa plans; "none" says they were not), or, without it, it lists a door.
+// A 2D map's rooms and a plan without doors do not.
+bool LayoutKnowsOpenings(const BuildingLayout& layout);
+
 // Names of the features, in the order RoomShapeFeatures returns them.
 const std::vector<std::string>& RoomShapeFeatureNames();
 
@@ -63,6 +69,9 @@ class RoomShapePrior {
   // "room_shape/<hash of the file>": maps and calibrations record it.
   const std::string& identity() const { return identity_; }
   bool has_context() const { return context_.has_value(); }
+  // A first stage that also reads the doors ("openings" in the file), used
+  // for rooms whose layout knows its openings (the openings_known feature).
+  bool has_openings() const { return openings_.has_value(); }
 
   // P(type | features) of the first stage, in types() order; sums to 1.
   std::vector<double> Probabilities(const std::vector<double>& features) const;
@@ -98,6 +107,7 @@ class RoomShapePrior {
 
   std::vector<std::string> types_;
   Model stage_;
+  std::optional<Model> openings_;
   std::optional<Model> context_;
   std::string identity_;
 };

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <nlohmann/json.hpp>
 
@@ -66,9 +67,19 @@ TEST(RoomShape, TheShippedPriorGivesTheTrainingScriptsProbabilities) {
   EXPECT_EQ(neighbours, want_neighbours);
   const auto probabilities = prior.RoomProbabilities(features, neighbours);
   ASSERT_EQ(probabilities, prior.RoomProbabilities(layout));
+  // The script's features by name (it leaves out what its prior does not read).
+  const auto want_names = known.at("feature_names").get<std::vector<std::string>>();
+  const std::vector<std::string>& names = RoomShapeFeatureNames();
+  std::vector<size_t> column;
+  for (const auto& n : want_names) {
+    const auto it = std::find(names.begin(), names.end(), n);
+    ASSERT_NE(it, names.end()) << n;
+    column.push_back(size_t(it - names.begin()));
+  }
   for (size_t r = 0; r < features.size(); ++r) {
-    for (size_t j = 0; j < features[r].size(); ++j)
-      EXPECT_NEAR(features[r][j], want_features[r][j], 1e-9) << r << " " << j;
+    ASSERT_EQ(want_features[r].size(), column.size());
+    for (size_t j = 0; j < column.size(); ++j)
+      EXPECT_NEAR(features[r][column[j]], want_features[r][j], 1e-9) << r << " " << want_names[j];
     const auto& p = probabilities[r];
     ASSERT_EQ(p.size(), want[r].size());
     double total = 0;
@@ -83,6 +94,44 @@ TEST(RoomShape, TheShippedPriorGivesTheTrainingScriptsProbabilities) {
   // Real plans make the corridor recognisable from its own shape.
   const auto corridor = prior.Probabilities(features[0]);
   EXPECT_EQ(prior.types()[size_t(std::max_element(corridor.begin(), corridor.end()) - corridor.begin())], "corridor");
+}
+
+// The openings stage types the rooms of a layout that knows its doors, the
+// first stage the others: a two-type prior whose stages are known by hand
+// (first stage: even odds; openings stage: raw scores = the room's doors to
+// other rooms and to the outside).
+TEST(RoomShape, TheOpeningsStageTypesRoomsWhoseDoorsAreKnown) {
+  const fs::path dir = testing_util::ScratchDir();
+  testing_util::WriteBytes(dir / "prior.json", R"({"format": "openplace-room-shape-prior", "types": ["a", "b"],
+    "features": ["area_m2"], "transform": ["none"],
+    "model": {"kind": "logistic", "mean": [0], "scale": [1], "coef": [[0], [0]], "intercept": [0, 0]},
+    "openings": {"features": ["doors", "doors_outside"], "transform": ["none", "none"],
+      "model": {"kind": "logistic", "mean": [0, 0], "scale": [1, 1], "coef": [[1, 0], [0, 1]], "intercept": [0, 0]}}})");
+  const RoomShapePrior prior = RoomShapePrior::Load(dir / "prior.json");
+  ASSERT_TRUE(prior.has_openings());
+  const BuildingLayout plain = ReadLayout(kData / "layout.json");
+  const BuildingLayout with_doors = ReadLayout(kData / "layout_doors.json");
+  EXPECT_FALSE(LayoutKnowsOpenings(plain));
+  EXPECT_TRUE(LayoutKnowsOpenings(with_doors));
+  BuildingLayout said_none = with_doors;
+  said_none.metadata["openings"] = "none";
+  EXPECT_FALSE(LayoutKnowsOpenings(said_none));
+  for (const auto& p : prior.RoomProbabilities(plain)) EXPECT_NEAR(p[0], 0.5, 1e-12);
+  // The corridor (room 1) opens onto five rooms and the outside; the living
+  // room onto two (its open connection to the kitchen is not a door).
+  const std::vector<std::string>& names = RoomShapeFeatureNames();
+  const auto at = [&](const std::string& n) {
+    return size_t(std::find(names.begin(), names.end(), n) - names.begin());
+  };
+  const auto features = RoomShapeFeatures(with_doors);
+  EXPECT_EQ(features[0][at("doors")], 5);
+  EXPECT_EQ(features[0][at("doors_outside")], 1);
+  EXPECT_EQ(features[1][at("doors")], 2);
+  EXPECT_EQ(features[1][at("doors_outside")], 0);
+  EXPECT_EQ(features[0][at("openings_known")], 1);
+  const auto p = prior.RoomProbabilities(with_doors);
+  EXPECT_NEAR(p[0][0], std::exp(5.0) / (std::exp(5.0) + std::exp(1.0)), 1e-12);
+  EXPECT_NEAR(p[1][0], std::exp(2.0) / (std::exp(2.0) + 1), 1e-12);
 }
 
 TEST(RoomShape, BadPriorFilesAreFileErrors) {

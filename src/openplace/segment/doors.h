@@ -13,7 +13,7 @@ namespace openplace {
 
 struct DoorDetectionOptions {
   double search_m = 0.4;     // how far from a lintel to look for the rooms it joins
-  double min_width_m = 0.5;  // narrower lintels are not doors (a stray beam, a shelf top)
+  double min_width_m = 0.3;  // narrower lintels are not doors (a stray beam, a shelf top)
   double max_width_m = 3.0;  // wider ones are not doors either (a bulkhead along a room)
   // A lintel is a wall face seen from below, a line of cells; the top of a
   // wardrobe or a shelf taller than a door is a filled rectangle as deep as

@@ -210,6 +210,23 @@ std::vector<FloorResult> SegmentFloors(const PointCloud& cloud, const PointCloud
 
 }  // namespace
 
+std::optional<std::vector<DoorInfo>> DetectDoorsOfRooms(const PointCloud& cloud, const BuildingLayout& rooms,
+                                                        const SegmentOptions& options) {
+  options.Check();
+  std::vector<DoorInfo> doors;
+  const FloorSplit split = SplitFloors(cloud, options.floors);
+  if (split.tilt_deg > 0) return std::nullopt;
+  for (const FloorBand& band : split.floors) {
+    const FloorMaps maps = ComputeFloorMaps(cloud, band, options.maps);
+    LabelGrid grid(maps.spec, 0);
+    for (const RoomInfo& room : rooms.rooms)
+      if (room.floor == band.index) RasterizePolygon(room.polygon, room.id, grid);
+    for (const DoorInfo& door : DetectDoors(maps.lintel, maps.border, grid, maps.footprint, band.index, options.doors))
+      doors.push_back(door);
+  }
+  return doors;
+}
+
 Segmentation SegmentPointCloud(const PointCloud& input, const SegmentOptions& options, const RegionDetector* detector) {
   options.Check();
   if (input.empty()) throw Error("the point cloud is empty: nothing to segment");

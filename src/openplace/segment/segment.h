@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <map>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -13,7 +14,6 @@
 #include "openplace/segment/doors.h"
 #include "openplace/segment/floors.h"
 #include "openplace/segment/learned_detector.h"
-#include "openplace/segment/doors.h"
 #include "openplace/segment/maps.h"
 #include "openplace/segment/open_plan.h"
 #include "openplace/segment/region_detector.h"
@@ -46,7 +46,7 @@ struct SegmentOptions {
   // fill in the furniture catalogue's.
   RoomContents room_contents;
   OpenPlanOptions open_plan;
-  DoorDetectionOptions doors;  // 3D: doors where lintels cross walls (doors.h)
+  DoorDetectionOptions doors;         // 3D: doors where lintels cross walls (doors.h)
   double polygon_tolerance_m = 0.05;  // Douglas-Peucker tolerance of room outlines
   // 2D maps replace detector.door_contrast_m with this: their walls are exact
   // (no closing, no scan noise), so a smaller widening beside a neck already
@@ -86,6 +86,14 @@ struct Segmentation {
   // quality (also listed in notes and in rooms.json's metadata).
   std::vector<std::string> warnings;
 };
+
+// The doors of rooms given rather than segmented (build --rooms): the
+// cloud's floors and lintel maps as SegmentPointCloud makes them, each room
+// (in the cloud's frame, RoomInfo::floor counted from the lowest floor)
+// drawn on its floor's grid, then DetectDoors. std::nullopt for a tilted
+// cloud (the rooms would not lie on the leveled grid).
+std::optional<std::vector<DoorInfo>> DetectDoorsOfRooms(const PointCloud& cloud, const BuildingLayout& rooms,
+                                                        const SegmentOptions& options);
 
 // The detector defaults to the one options.detector_kind names (the
 // geometric one with options.detector; for 2D maps adjusted as the options

@@ -466,6 +466,27 @@ TEST(Segment, SyntheticBuildingRoomsAreFound) {
   std::printf("interior doors: %d of %d found, %d of %d detected right\n", found, truth_doors, right, detected);
 }
 
+// Rooms given rather than segmented (build --rooms): their doors are found
+// in the scan on the rooms drawn on each floor's grid.
+TEST(DetectDoors, OfGivenRoomsInAScan) {
+  const synth::SynthResult b = Building(31, 1, 7, 400000);
+  BuildingLayout rooms = b.truth;
+  rooms.doors.clear();
+  const auto doors = DetectDoorsOfRooms(b.cloud, rooms, SegmentOptions{});
+  ASSERT_TRUE(doors.has_value());
+  int truth = 0, found = 0;
+  for (const DoorInfo& d : b.truth.doors) {
+    if (d.open || d.room_b == 0) continue;
+    ++truth;
+    found += std::any_of(doors->begin(), doors->end(), [&](const DoorInfo& m) {
+      return std::minmax(m.room_a, m.room_b) == std::minmax(d.room_a, d.room_b) &&
+             (m.position - d.position).norm() < 0.5;
+    });
+  }
+  ASSERT_GT(truth, 3);
+  EXPECT_GE(found, truth - 1) << found << " of " << truth;
+}
+
 // Hand-made floor: two rooms side by side with a wall at x = 2 m; a lintel
 // line in the wall is a door, a second line on the wall's other face is the
 // same door, a lintel with wall cells right beside it (a wall face behind a
