@@ -251,9 +251,7 @@ BuildingMap BuildMap(const PointCloud& cloud, const std::optional<BuildingLayout
     // Rooms without their doors: find the doors in the scan, as a
     // segmentation would, so that the shape prior reads them (whatever the
     // file's metadata says about openings it does not list).
-    const bool lists_doors =
-        std::any_of(map.layout.doors.begin(), map.layout.doors.end(), [](const DoorInfo& d) { return !d.open; });
-    if (options.shape_prior && options.shape_prior->has_openings() && !lists_doors) {
+    if (options.shape_prior && options.shape_prior->has_openings() && !ListsDoors(map.layout)) {
       if (const auto doors = DetectDoorsOfRooms(cloud, map.layout, options.segment)) {
         map.layout.doors.insert(map.layout.doors.end(), doors->begin(), doors->end());
         map.layout.metadata["openings"] = "lintels";

@@ -53,6 +53,9 @@ const std::vector<std::string>& RoomShapeFeatureNames() {
   return names;
 }
 
+// Where the opening features sit in RoomShapeFeatureNames().
+constexpr size_t kDoorsFeature = 17, kDoorsOutsideFeature = 18, kOpeningsKnownFeature = 19;
+
 std::string ShapePriorType(const std::string& type) {
   const auto& types = RoomTypes();
   if (std::find(types.begin(), types.end(), type) != types.end()) return type;
@@ -190,26 +193,31 @@ std::vector<std::string> RoomContextFeatureNames(const std::vector<std::string>&
   return names;
 }
 
+bool ListsDoors(const BuildingLayout& layout) {
+  return std::any_of(layout.doors.begin(), layout.doors.end(), [](const DoorInfo& d) { return !d.open; });
+}
+
 bool LayoutKnowsOpenings(const BuildingLayout& layout) {
   const auto said = layout.metadata.find("openings");
   if (said != layout.metadata.end() && said->is_string()) return said->get<std::string>() != "none";
-  return std::any_of(layout.doors.begin(), layout.doors.end(), [](const DoorInfo& d) { return !d.open; });
+  return ListsDoors(layout);
 }
 
 namespace {
 
-// Features 17-19: per room, its doors to other rooms and to the outside.
+// Per room, its doors to other rooms and to the outside, and whether the
+// layout knows its doors.
 void AddOpeningFeatures(const BuildingLayout& layout, std::vector<std::vector<double>>& features) {
   std::unordered_map<int, size_t> slot;
   for (size_t i = 0; i < layout.rooms.size(); ++i) slot[layout.rooms[i].id] = i;
   const double known = LayoutKnowsOpenings(layout) ? 1 : 0;
-  for (auto& f : features) f[19] = known;
+  for (auto& f : features) f[kOpeningsKnownFeature] = known;
   for (const DoorInfo& d : layout.doors) {
     if (d.open) continue;
     for (const auto& [room, other] : {std::pair{d.room_a, d.room_b}, std::pair{d.room_b, d.room_a}}) {
       const auto it = slot.find(room);
       if (room == 0 || it == slot.end()) continue;
-      features[it->second][other == 0 ? 18 : 17] += 1;
+      features[it->second][other == 0 ? kDoorsOutsideFeature : kDoorsFeature] += 1;
     }
   }
 }
@@ -418,8 +426,7 @@ std::vector<double> RoomShapePrior::Model::Probabilities(const std::vector<doubl
 
 std::vector<double> RoomShapePrior::Probabilities(const std::vector<double>& features) const {
   Require(features.size() == RoomShapeFeatureNames().size(), "room shape: wrong number of features");
-  const size_t known = 19;  // openings_known
-  if (openings_ && features[known] > 0.5) return openings_->Probabilities(features);
+  if (openings_ && features[kOpeningsKnownFeature] > 0.5) return openings_->Probabilities(features);
   return stage_.Probabilities(features);
 }
 

@@ -30,6 +30,8 @@ struct RoomShapeOptions {
 // CubiCasa plans; "none" says they were not), or, without it, it lists a door.
 // A 2D map's rooms and a plan without doors do not.
 bool LayoutKnowsOpenings(const BuildingLayout& layout);
+// Whether a layout lists a door (open-plan connections are not doors).
+bool ListsDoors(const BuildingLayout& layout);
 
 // Names of the features, in the order RoomShapeFeatures returns them.
 const std::vector<std::string>& RoomShapeFeatureNames();

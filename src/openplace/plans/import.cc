@@ -82,12 +82,6 @@ const Fixture* R2VFixture(const std::string& icon) {
   return it == fixtures.end() ? nullptr : &it->second;
 }
 
-// A room id at a world point of the final room grid (0 outside).
-int RoomAt(const LabelGrid& rooms, const Vec2& p) {
-  const int x = rooms.spec.CellX(p.x()), y = rooms.spec.CellY(p.y());
-  return rooms.spec.Contains(x, y) ? rooms.at(x, y) : 0;
-}
-
 // Free space -> outside (components touching the border) and room regions.
 void RegionsFromFree(const Grid<uint8_t>& wall, RasterPlan& plan) {
   Grid<int32_t> key(wall.spec, 0);

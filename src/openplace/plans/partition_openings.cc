@@ -4,6 +4,7 @@
 #include <cmath>
 #include <map>
 
+#include "openplace/plans/raster_plan.h"
 #include "openplace/segment/components.h"
 #include "openplace/util/error.h"
 
@@ -93,11 +94,6 @@ double WallAgreement(const Image8& d, const Image8& classes, const PartitionFram
     }
   }
   return wall ? double(agree) / double(wall) : 0;
-}
-
-int RoomAt(const LabelGrid& rooms, const Vec2& p) {
-  const int x = rooms.spec.CellX(p.x()), y = rooms.spec.CellY(p.y());
-  return rooms.spec.Contains(x, y) ? rooms.at(x, y) : 0;
 }
 
 // A mark in the world frame: its centre on the wall line, along which axis

@@ -221,9 +221,9 @@ TEST(ImportR2V, BadFilesNameTheProblem) {
   testing_util::ExpectFileError([&] { ImportR2V(dir / "none.txt"); }, "none.txt");
 }
 
-TEST(ImportCubiCasa, ClassesBecomeTypedRoomsAtTheRoomSizeScale) {
-  // 300 x 160 px, walls 6 px thick (0.025 m per pixel by the wall estimate). Kitchen left, bedroom right,
-  // each 131 x 128 px: the median bedroom of 10.5 m2 gives sqrt(10.5 / 16768) m per pixel.
+// A CubiCasa class raster of 300 x 160 px, walls 6 px thick (0.025 m per
+// pixel by the wall estimate): kitchen left, bedroom right, each 131 x 128 px.
+Image8 KitchenAndBedroomRaster() {
   Image8 image(300, 160, 1, 0);
   for (int y = 10; y < 150; ++y) {
     for (int x = 10; x < 290; ++x) {
@@ -231,6 +231,12 @@ TEST(ImportCubiCasa, ClassesBecomeTypedRoomsAtTheRoomSizeScale) {
       image.at(x, y) = wall ? 2 : (x < 150 ? 3 : 5);
     }
   }
+  return image;
+}
+
+TEST(ImportCubiCasa, ClassesBecomeTypedRoomsAtTheRoomSizeScale) {
+  // The median bedroom of 10.5 m2 gives sqrt(10.5 / 16768) m per pixel.
+  Image8 image = KitchenAndBedroomRaster();
   const fs::path dir = testing_util::ScratchDir();
   WritePng(dir / "7.png", image);
   const ImportedPlan plan = ImportCubiCasa(dir / "7.png");
@@ -254,7 +260,7 @@ TEST(ImportCubiCasa, ClassesBecomeTypedRoomsAtTheRoomSizeScale) {
   testing_util::ExpectFileError([&] { ImportCubiCasa(dir / "rgb.png"); }, "palette");
 }
 
-// The plan of the test above (kitchen left, bedroom right) drawn as
+// The plan of KitchenAndBedroomRaster drawn as
 // img_partition draws it: fitted to 512 x 512 and centred, walls red, door
 // rectangles blue, window rectangles black. `shift_px` moves the drawing off
 // the raster (right and down).
@@ -283,13 +289,7 @@ Image8 PartitionDrawing(const Image8& classes, int shift_px) {
 }
 
 TEST(ImportCubiCasa, DoorsAndWindowsFromTheDrawingBesideTheRaster) {
-  Image8 classes(300, 160, 1, 0);
-  for (int y = 10; y < 150; ++y) {
-    for (int x = 10; x < 290; ++x) {
-      const bool wall = x < 16 || x >= 284 || y < 16 || y >= 144 || (x >= 147 && x < 153);
-      classes.at(x, y) = wall ? 2 : (x < 150 ? 3 : 5);
-    }
-  }
+  const Image8 classes = KitchenAndBedroomRaster();
   const fs::path dir = testing_util::ScratchDir();
   fs::create_directories(dir / "annotation");
   fs::create_directories(dir / "img_partition");

@@ -24,6 +24,11 @@ LabelGrid ComponentsByKey(const Grid<int32_t>& key, int* count) {
       [&](int x, int y, int nx, int ny) { return key.at(x, y) == key.at(nx, ny); }, count);
 }
 
+int RoomAt(const LabelGrid& rooms, const Vec2& p) {
+  const int x = rooms.spec.CellX(p.x()), y = rooms.spec.CellY(p.y());
+  return rooms.spec.Contains(x, y) ? rooms.at(x, y) : 0;
+}
+
 namespace {
 
 // Small regions become wall (slivers, pillars' insides, drawing noise); returns how many.

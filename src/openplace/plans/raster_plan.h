@@ -44,4 +44,7 @@ RasterPlanResult LayoutFromRaster(const RasterPlan& plan, const RasterPlanOption
 // region per connected run of one class (CubiCasa room classes, R2V free space).
 LabelGrid ComponentsByKey(const Grid<int32_t>& key, int* count = nullptr);
 
+// The room id at a world point of a room grid (0 outside the grid or a room).
+int RoomAt(const LabelGrid& rooms, const Vec2& p);
+
 }  // namespace openplace
