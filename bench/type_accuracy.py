@@ -3,13 +3,19 @@
 
     python3 bench/type_accuracy.py [--sets synthetic r2v cubicasa] [--limit N] [--workdir DIR] [--build build]
 
-Every plan is built with `openplace build SCAN --rooms truth.json` (the true room polygons, so only the typing
-is measured) and scored with `openplace eval classify --json`. Each set is built once per ablation:
+Every plan is built with `openplace build SCAN --rooms ROOMS` (the true room polygons without the truth's doors,
+so only the typing is measured; a prior with an openings stage finds the doors in the scan, as a segmentation
+would) and scored with `openplace eval classify --json`. Each set is built once per ablation:
 
   synthetic  synthetic labelled scans, seeds 301-320 (as bench/run_sets.py makes them);
   r2v        the R2V plans held out from the shape prior (data/priors/room_shape.json, training.split
              .held_out_plans.r2v), synthesised with their fixtures into labelled 3D scans;
-  cubicasa   the held-out CubiCasa plans the same way, built as unlabelled scans (--ignore-labels).
+  cubicasa   the held-out CubiCasa plans the same way, built as unlabelled scans (--ignore-labels); with
+             --openings imported with their drawn doors and windows (`import cubicasa --openings`), so that
+             the scans have them where the plan does.
+
+--shape-prior FILE builds the prior's ablation with another prior (a candidate from tools/train_room_shape.py);
+the held-out plans are always the shipped prior's.
 
 Ablations: "views only" (--no-shape-prior) and "shape + views" (the shipped prior); on the unlabelled
 CubiCasa builds these are "no evidence" and "shape only". Room-weighted accuracy and F1 are
@@ -88,6 +94,18 @@ def mean(values):
     return statistics.mean(values) if values else float("nan")
 
 
+def rooms_without_doors(truth, path):
+    """The truth's rooms without its doors (nor a claim to know them), written to PATH once: what the build is given."""
+    if not os.path.exists(path):
+        doc = json.load(open(truth))
+        doc["doors"] = []
+        doc.get("metadata", {}).pop("openings", None)
+        with open(path + ".part", "w") as f:
+            json.dump(doc, f)
+        os.replace(path + ".part", path)
+    return path
+
+
 def held_out_ids(source):
     """The plan ids of `source` held out from the shape prior's fit."""
     split = json.load(open(PRIOR))["training"]["split"]
@@ -100,28 +118,35 @@ def rule_holds(source, plan):
 
 
 class Runner:
-    def __init__(self, build, workdir, limit):
+    def __init__(self, build, workdir, limit, shape_prior=None, openings=False):
         self.op = os.path.join(ROOT, build, "openplace")
         self.workdir = workdir
         self.limit = limit
+        self.prior_args = ["--shape-prior", shape_prior] if shape_prior else []
+        self.openings = openings
+
+    def dir_of(self, name):
+        """Work and prebuilt directory name of a set: CubiCasa imported with its openings has scans of its own."""
+        return name + "-openings" if name == "cubicasa" and self.openings else name
 
     # ----- scans -----
 
     def layouts(self, name, timings):
         """Directory of imported layouts for a source: the work dir's, else the prebuilt batch, else import."""
-        mine = os.path.join(self.workdir, name, "layouts")
+        mine = os.path.join(self.workdir, self.dir_of(name), "layouts")
         ids, _ = held_out_ids(name)
-        for d in (mine, os.path.join(PREBUILT, name)):
+        for d in (mine, os.path.join(PREBUILT, self.dir_of(name))):
             if os.path.exists(os.path.join(d, "import_report.json")) and \
                     all(os.path.exists(os.path.join(d, i + ".json")) for i in ids[: self.limit]):
                 return d
-        run([self.op, "import", name, os.path.join(SHARED, SOURCES[name]), "--out", mine, "--quiet"], timings,
-            "import")
+        extra = ["--openings"] if name == "cubicasa" and self.openings else []
+        run([self.op, "import", name, os.path.join(SHARED, SOURCES[name]), "--out", mine, "--quiet", *extra],
+            timings, "import")
         return mine
 
     def plans(self, name, timings, failures):
         """(plan id, scan dir) per plan of a set that has a scan; failures get (plan, reason)."""
-        work = os.path.join(self.workdir, name)
+        work = os.path.join(self.workdir, self.dir_of(name))
         os.makedirs(work, exist_ok=True)
         out = []
         if name == "synthetic":
@@ -180,11 +205,13 @@ class Runner:
         results = {key: {} for _, key, _ in ablations}
         for plan, d in plans:
             scan, truth = os.path.join(d, "scan.ply"), os.path.join(d, "truth.json")
+            given = rooms_without_doors(truth, os.path.join(d, "rooms_given.json"))
             for label, key, extra in ablations:
-                mdir = os.path.join(self.workdir, name, f"{plan}_map_{key}")
+                mdir = os.path.join(self.workdir, self.dir_of(name), f"{plan}_map_{key}")
+                prior = [] if "--no-shape-prior" in extra else self.prior_args
                 try:
-                    run([self.op, "build", scan, "--rooms", truth, "--no-snapshots", "--quiet", "--out", mdir] + extra,
-                        timings, f"build ({key})")
+                    run([self.op, "build", scan, "--rooms", given, "--no-snapshots", "--quiet", "--out", mdir] + extra
+                        + prior, timings, f"build ({key})")
                     c = json.loads(run([self.op, "eval", "classify", "--json", "--map", mdir, "--truth", truth],
                                        timings, "eval classify"))
                     results[key][plan] = c
@@ -279,8 +306,11 @@ def main():
     parser.add_argument("--limit", type=int, default=60, help="plans per set (synthetic: at most its 20 seeds)")
     parser.add_argument("--workdir", default=os.path.join(os.environ.get("TMPDIR") or "/tmp", "openplace-types"))
     parser.add_argument("--build", default="build")
+    parser.add_argument("--shape-prior", help="build the shape-prior ablations with this prior instead of the shipped one")
+    parser.add_argument("--openings", action="store_true",
+                        help="CubiCasa plans imported with their drawn doors and windows (import cubicasa --openings)")
     args = parser.parse_args()
-    runner = Runner(args.build, args.workdir, args.limit)
+    runner = Runner(args.build, args.workdir, args.limit, args.shape_prior, args.openings)
     binary = runner.op
     stamp = os.path.getmtime(binary)
     t0 = time.monotonic()

@@ -27,7 +27,10 @@ Run by developers, not by CI (needs NumPy and scikit-learn: Debian's python3-skl
    other rooms and to the outside, on the training rooms whose layouts know their doors (R2V's drawn doors,
    CubiCasa's from its drawings: `import cubicasa --openings`); RoomShapePrior uses it for rooms whose layout
    knows its openings (segmented scans: the doors found at lintels) and the first stage for the others (2D
-   maps). Not fitted with --context; off for the shipped prior (docs/DETECTION.md says why).
+   maps). Not fitted with --context; off for the shipped prior (docs/DETECTION.md says why). With --scan-doors
+   the openings stage reads the doors a scan shows instead of the plans' own: each plan is synthesised into a 3D
+   scan (synth --layout) and its rooms get the doors `segment --rooms` finds at lintels (WORK/<import
+   dir>-scan-doors, kept between runs), which is what the stage sees at run time.
 5. With --context, fits a context stage (stacking): the same model family over a room's features and the
    mean, largest and sum of its neighbours' first-stage probabilities (out of fold for training rooms, from the
    final first stage for held-out ones), cross-validated on the same folds; it is written to OUT only when
@@ -71,6 +74,7 @@ IMPORT_DIRS = {"r2v": "r2v", "cubicasa": "cubicasa"}
 # uses that stage exactly when it is 1).
 OPENING_FEATURES = ["doors", "doors_outside"]
 OPENINGS_KNOWN = "openings_known"
+SCAN_DOORS = "-scan-doors"  # with --scan-doors: the plans' rooms with the doors found in scans of them
 TYPES = ["bedroom", "bathroom", "kitchen", "dining room", "living room", "office", "corridor", "laundry room",
          "closet", "other"]
 MISSING_PRIOR = 1e-3          # probability-like floor for types without training examples (raw score log of it)
@@ -118,8 +122,43 @@ def ensure_imports(binary, work):
         log("  %.0f s" % (time.time() - t))
 
 
-def layouts_of(work, source):
-    d = os.path.join(work, IMPORT_DIRS[source])
+def scan_doors_of_plan(binary, layout, out):
+    """One plan as a 3D scan (synth --layout) and its rooms with the doors segment finds at its lintels
+    (segment --rooms), written to OUT; None, or the reason it failed."""
+    tmp = out + ".work"
+    try:
+        subprocess.run(["rm", "-rf", tmp], check=True)
+        for cmd in ([binary, "synth", "--quiet", "--threads", "1", "--layout", layout, "--out", tmp + "/scan"],
+                    [binary, "segment", "--quiet", "--threads", "1", "--up", "z", "--units", "m",
+                     tmp + "/scan/scan.ply", "--rooms", tmp + "/scan/truth.json", "--out", tmp + "/rooms"]):
+            res = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+            if res.returncode != 0:
+                return "%s: %s" % (cmd[1], res.stderr.strip().splitlines()[-1:] or "failed")
+        os.replace(tmp + "/rooms/rooms.json", out)
+        return None
+    finally:
+        subprocess.run(["rm", "-rf", tmp])
+
+
+def ensure_scan_doors(binary, work, jobs):
+    """--scan-doors: every plan of WORK/<import dir> as WORK/<import dir>-scan-doors/<plan>.json, its rooms with
+    the doors found in a scan of it (scan_doors_of_plan); plans done before are kept."""
+    from concurrent.futures import ThreadPoolExecutor
+    for source in SOURCES:
+        out_dir = os.path.join(work, IMPORT_DIRS[source] + SCAN_DOORS)
+        os.makedirs(out_dir, exist_ok=True)
+        todo = [(p, os.path.join(out_dir, os.path.basename(p))) for p in layouts_of(work, source)
+                if not os.path.exists(os.path.join(out_dir, os.path.basename(p)))]
+        t = time.time()
+        with ThreadPoolExecutor(max_workers=jobs) as pool:
+            failed = [(p, e) for (p, _), e in zip(todo, pool.map(lambda a: scan_doors_of_plan(binary, *a), todo)) if e]
+        for p, e in failed:
+            log("  %s: no scan doors (%s)" % (os.path.basename(p), e))
+        log("scan doors %s: %d plans scanned, %d failed, %.0f s" % (source, len(todo), len(failed), time.time() - t))
+
+
+def layouts_of(work, source, suffix=""):
+    d = os.path.join(work, IMPORT_DIRS[source] + suffix)
     return sorted(os.path.join(d, f) for f in os.listdir(d) if f.endswith(".json") and f != "import_report.json")
 
 
@@ -148,15 +187,15 @@ def held_out(source, plan):
     return int(hashlib.sha1((source + "/" + plan).encode()).hexdigest(), 16) % 5 == 0
 
 
-def load_data(binary, work):
+def load_data(binary, work, suffix=""):
     data = {"source": [], "plan": [], "room": [], "type": [], "types": [], "X": [], "neighbour_ids": []}
     header = None
     plans = {}
     for source in SOURCES:
-        layouts = layouts_of(work, source)
+        layouts = layouts_of(work, source, suffix)
         plans[source] = [os.path.splitext(os.path.basename(p))[0] for p in layouts]
         t = time.time()
-        csv_path = os.path.join(work, "features_%s.csv" % source)
+        csv_path = os.path.join(work, "features_%s%s.csv" % (source, suffix))
         h, rows = compute_features(binary, layouts, csv_path + ".part")
         with open(csv_path, "w") as f:
             csv.writer(f, lineterminator="\n").writerows([h] + rows)
@@ -525,6 +564,9 @@ def main():
     ap.add_argument("--openings", action="store_true",
                     help="also fit the openings stage, on CubiCasa plans imported with their doors (off for the "
                          "shipped prior: docs/DETECTION.md)")
+    ap.add_argument("--scan-doors", action="store_true",
+                    help="with --openings: fit the openings stage on the doors found in 3D scans of the plans (synth "
+                         "--layout, then segment --rooms; about 20 minutes the first time) instead of the plans' own")
     ap.add_argument("--context", action="store_true",
                     help="also fit the context stage and keep it when it cross-validates better (off for the "
                          "shipped prior: docs/DETECTION.md)")
@@ -536,8 +578,27 @@ def main():
     os.makedirs(args.work, exist_ok=True)
     if args.openings:
         IMPORT_ARGS["cubicasa"], IMPORT_DIRS["cubicasa"] = ["--openings"], "cubicasa-openings"
+    if args.scan_doors and not args.openings:
+        sys.exit("--scan-doors goes with --openings")
     ensure_imports(binary, args.work)
     all_names, data, plans = load_data(binary, args.work)
+    if args.scan_doors:
+        ensure_scan_doors(binary, args.work, args.jobs)
+        scan_names, scan_data, _ = load_data(binary, args.work, SCAN_DOORS)
+        if scan_names != all_names:
+            sys.exit("features of the scan-door layouts: different columns")
+        # The openings stage reads a scan's features, door counts included, from the plan's scan-door layout;
+        # rooms whose plan could not be scanned do not know their doors.
+        row_of = {(g, int(r)): i for i, (g, r) in enumerate(zip(scan_data["group"], scan_data["room"]))}
+        known_col = all_names.index(OPENINGS_KNOWN)
+        scanned = np.zeros_like(data["X"])
+        for i, (g, r) in enumerate(zip(data["group"], data["room"])):
+            j = row_of.get((g, int(r)))
+            if j is None or scan_data["type"][j] != data["type"][i]:
+                scanned[i], scanned[i, known_col] = data["X"][i], 0.0
+            else:
+                scanned[i] = scan_data["X"][j]
+        log("scan doors: %d of %d rooms from scans" % (int((scanned[:, known_col] > 0.5).sum()), len(scanned)))
     if not args.openings:  # the columns the openings stage alone reads are left out altogether
         keep = [j for j, n in enumerate(all_names) if n not in OPENING_FEATURES and n != OPENINGS_KNOWN]
         all_names = [all_names[j] for j in keep]
@@ -556,8 +617,9 @@ def main():
     names = [n for n in spread if n not in OPENING_FEATURES and n != OPENINGS_KNOWN]
     open_names = names + [n for n in OPENING_FEATURES if n in spread]
     X = F[:, [all_names.index(n) for n in names]]
-    Xo = F[:, [all_names.index(n) for n in open_names]] if args.openings else None
-    knows = F[:, all_names.index(OPENINGS_KNOWN)] > 0.5 if args.openings else np.zeros(len(F), bool)
+    F_open = scanned if args.scan_doors else F
+    Xo = F_open[:, [all_names.index(n) for n in open_names]] if args.openings else None
+    knows = F_open[:, all_names.index(OPENINGS_KNOWN)] > 0.5 if args.openings else np.zeros(len(F), bool)
 
     counts = {}
     for s in SOURCES:
@@ -732,8 +794,8 @@ def main():
     rows_test = np.where(test)[0]
     new_row = {int(i): k for k, i in enumerate(rows_test)}
     nb_test = [[new_row[j] for j in nb[i]] for i in rows_test]
-    errs = check_file(doc, all_names, F[test], nb_test, model, ctx_model, open_model)
-    _, _, p_file = evaluate_file(doc, all_names, F[test], nb_test)
+    errs = check_file(doc, all_names, F_open[test], nb_test, model, ctx_model, open_model)
+    _, _, p_file = evaluate_file(doc, all_names, F_open[test], nb_test)
     if float(np.max(np.abs(p_file - p))) > 1e-9:
         sys.exit("the file's two-stage evaluation differs from the held-out probabilities reported")
     log("evaluation check on %d held-out rooms: max |raw| %.2g, |p| %.2g, |p over 10 types| %.2g"

@@ -358,6 +358,55 @@ TEST(Cli, AnOpenPlanKitchenBecomesTwoRoomsUnlessAskedNotTo) {
   EXPECT_EQ(whole.metadata.at("notes").dump().find("open-plan"), std::string::npos);
 }
 
+// segment --rooms keeps the rooms it is given and finds their doors: the
+// truth's rooms come back unchanged, with doors where the truth has them
+// (not the ones the file lists, which are dropped first), and a 2D map is
+// refused, with nothing written.
+TEST(Cli, SegmentWithGivenRoomsFindsTheirDoors) {
+  const fs::path dir = Scratch();
+  ASSERT_EQ(Openplace("synth --quiet --seed 31 --points 400000 --rooms-per-floor 7 --out " + (dir / "b").string()).code,
+            0);
+  const BuildingLayout truth = ReadLayout(dir / "b" / "truth.json");
+  BuildingLayout given = truth;  // with a door no scan shows, which must not survive
+  DoorInfo listed;
+  listed.room_a = truth.rooms[0].id;
+  listed.position = {100, 100};
+  given.doors.push_back(listed);
+  WriteLayout(dir / "given.json", given);
+  const ProcessResult seg = Openplace("segment --quiet " + (dir / "b" / "scan.ply").string() + " --rooms " +
+                                      (dir / "given.json").string() + " --out " + (dir / "s").string());
+  ASSERT_EQ(seg.code, 0) << seg.err;
+  const BuildingLayout found = ReadLayout(dir / "s" / "rooms.json");
+  ASSERT_EQ(found.rooms.size(), truth.rooms.size());
+  for (size_t i = 0; i < truth.rooms.size(); ++i) {
+    EXPECT_EQ(found.rooms[i].id, truth.rooms[i].id);
+    ASSERT_EQ(found.rooms[i].polygon.size(), truth.rooms[i].polygon.size());
+    for (size_t k = 0; k < truth.rooms[i].polygon.size(); ++k)
+      EXPECT_LT((found.rooms[i].polygon[k] - truth.rooms[i].polygon[k]).norm(), 1e-6);
+  }
+  EXPECT_EQ(found.metadata.value("openings", ""), "lintels");
+  int between = 0, matched = 0;
+  for (const DoorInfo& d : truth.doors) {
+    if (d.open || d.room_b == 0) continue;
+    ++between;
+    matched += std::any_of(found.doors.begin(), found.doors.end(), [&](const DoorInfo& m) {
+      return std::minmax(m.room_a, m.room_b) == std::minmax(d.room_a, d.room_b) &&
+             (m.position - d.position).norm() < 0.5;
+    });
+  }
+  ASSERT_GT(between, 3);
+  EXPECT_GE(matched, between - 1) << matched << " of " << between;
+  EXPECT_LE(found.doors.size(), truth.doors.size() + 3);
+  for (const DoorInfo& m : found.doors) EXPECT_LT(m.position.norm(), 50) << "a listed door was kept";
+
+  WritePng(dir / "map.png", PlanImage(60, 40, {{2, 2, 58, 38}}));
+  const ProcessResult map = Openplace("segment --resolution 0.05 " + (dir / "map.png").string() + " --rooms " +
+                                      (dir / "s" / "rooms.json").string() + " --out " + (dir / "m").string());
+  EXPECT_EQ(map.code, 1);
+  EXPECT_NE(map.err.find("2D map"), std::string::npos) << map.err;
+  EXPECT_FALSE(fs::exists(dir / "m" / "rooms.json"));
+}
+
 TEST(Cli, EachDetectorSegmentsAndRecordsItsName) {
   const fs::path dir = Scratch();
   ASSERT_EQ(Openplace("synth --quiet --seed 5 --points 300000 --rooms-per-floor 6 --out " + (dir / "b").string()).code,

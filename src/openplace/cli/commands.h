@@ -80,6 +80,9 @@ struct SegmentCommandOptions {
   bool negate = false;
   SensorFrameOptions frame;
   SegmentOptions segment;
+  // Point clouds: keep these rooms (rooms.json or truth.json, in the scan's
+  // frame) and only find their doors (FindDoorsOfRooms).
+  std::optional<std::filesystem::path> rooms;
 };
 int RunSegment(const SegmentCommandOptions& options, const GlobalFlags& flags, std::ostream& out);
 Runner RegisterSegment(CLI::App& app, const GlobalFlags& flags);

@@ -81,6 +81,8 @@ int RunSegment(const SegmentCommandOptions& options, const GlobalFlags& flags, s
   seg_options.progress = progress.Callback();
   Segmentation seg;
   if (IsMapInput(options.input)) {
+    Require(!options.rooms, "segment --rooms: " + options.input.string() +
+                                " is a 2D map, which has no lintels to find doors at; give the point cloud");
     OccupancyMap map = ReadOccupancyMap(options.input, options.resolution_m);
     if (options.free_thresh) map.free_thresh = *options.free_thresh;
     if (options.occupied_thresh) map.occupied_thresh = *options.occupied_thresh;
@@ -90,7 +92,8 @@ int RunSegment(const SegmentCommandOptions& options, const GlobalFlags& flags, s
     seg = SegmentOccupancyMap(map, seg_options);
   } else {
     const PointCloud cloud = ReadCloudInWorldFrame(options.input, options.frame, seg_options.input_frame);
-    seg = SegmentPointCloud(cloud, seg_options);
+    seg = options.rooms ? FindDoorsOfRooms(cloud, ReadLayout(*options.rooms), seg_options)
+                        : SegmentPointCloud(cloud, seg_options);
   }
   progress.Finish();
   WriteSegmentation(options.out, seg);
@@ -162,9 +165,15 @@ Runner RegisterSegment(CLI::App& app, const GlobalFlags& flags) {
                  "2D maps: close gaps up to this wide in drawn wall lines (doors, cubicle openings), m; 0 = off")
       ->capture_default_str();
   app.add_flag("--no-border", *no_border, "Ablation: ignore the border map (density only)");
+  auto rooms = std::make_shared<std::string>();
+  app.add_option("--rooms", *rooms,
+                 "Point clouds: keep these rooms (rooms.json or truth.json) and only find their doors in the scan "
+                 "(replacing the doors the file lists)")
+      ->check(CLI::ExistingFile);
   AddDetectorOptions(app, options->segment);
-  return [options, resolution, no_border, free_thresh, occupied_thresh, &flags]() {
+  return [options, resolution, no_border, free_thresh, occupied_thresh, rooms, &flags]() {
     SegmentCommandOptions o = *options;
+    if (!rooms->empty()) o.rooms = *rooms;
     if (*resolution > 0) o.resolution_m = *resolution;
     if (*free_thresh >= 0) o.free_thresh = *free_thresh;
     if (*occupied_thresh >= 0) o.occupied_thresh = *occupied_thresh;

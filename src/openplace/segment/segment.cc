@@ -227,6 +227,25 @@ std::optional<std::vector<DoorInfo>> DetectDoorsOfRooms(const PointCloud& cloud,
   return doors;
 }
 
+Segmentation FindDoorsOfRooms(const PointCloud& cloud, BuildingLayout rooms, const SegmentOptions& options) {
+  Segmentation seg;
+  seg.offset_m = cloud.offset;
+  TranslateLayout(rooms, -cloud.offset);
+  rooms.doors.clear();
+  rooms.metadata.erase("openings");
+  if (auto doors = DetectDoorsOfRooms(cloud, rooms, options)) {
+    rooms.doors = std::move(*doors);
+    rooms.metadata["openings"] = "lintels";
+    seg.notes.push_back("found " + std::to_string(rooms.doors.size()) + " doors of the " +
+                        std::to_string(rooms.rooms.size()) + " rooms given");
+  } else {
+    seg.warnings.push_back("the scan is tilted: its doors were not looked for, and the rooms are written without any");
+    seg.notes.push_back(seg.warnings.back());
+  }
+  seg.layout = std::move(rooms);
+  return seg;
+}
+
 Segmentation SegmentPointCloud(const PointCloud& input, const SegmentOptions& options, const RegionDetector* detector) {
   options.Check();
   if (input.empty()) throw Error("the point cloud is empty: nothing to segment");

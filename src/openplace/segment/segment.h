@@ -95,6 +95,13 @@ struct Segmentation {
 std::optional<std::vector<DoorInfo>> DetectDoorsOfRooms(const PointCloud& cloud, const BuildingLayout& rooms,
                                                         const SegmentOptions& options);
 
+// Rooms given in the input's coordinates (rooms.json, truth.json) with the
+// doors DetectDoorsOfRooms finds for them in place of any they list
+// (metadata.openings = "lintels"): what a segmentation of the scan would say
+// about those rooms' openings. A tilted cloud keeps the rooms without doors,
+// with a warning.
+Segmentation FindDoorsOfRooms(const PointCloud& cloud, BuildingLayout rooms, const SegmentOptions& options);
+
 // The detector defaults to the one options.detector_kind names (the
 // geometric one with options.detector; for 2D maps adjusted as the options
 // above say). Throws FileError when a learned kind's network is missing.
