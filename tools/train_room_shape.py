@@ -5,11 +5,14 @@ Run by developers, not by CI (needs NumPy and scikit-learn: Debian's python3-skl
 
     /usr/bin/python3 tools/train_room_shape.py [--build build] [--work /tmp/op-plans]
         [--out data/priors/room_shape.json] [--answers tests/data/room_shape/known_answers.json] [--folds 3] [--jobs 2]
+        [--no-openings | --plan-doors] [--context]
 
-(about 6 minutes on 2 cores, 10 with --context; the result does not depend on --jobs).
+(about 8 minutes on 2 cores the first time, 7 after, 10 with --context; the result does not depend on --jobs).
+The default run writes the shipped prior: a first stage and an openings stage fitted on the doors found in
+scans of the plans.
 
-1. Imports the shared real plans once (`openplace import r2v|cubicasa`, into WORK/r2v and WORK/cubicasa, or
-   with --openings WORK/cubicasa-openings from `import cubicasa --openings`; skipped
+1. Imports the shared real plans once (`openplace import r2v` into WORK/r2v, `openplace import cubicasa
+   --openings` into WORK/cubicasa-openings, or with --no-openings `import cubicasa` into WORK/cubicasa; skipped
    when WORK/<source>/import_report.json exists) from ../shared/data/r2v_lifull_floorplan_vectors and
    ../shared/data/cubicasa5k_roomtype_rasters.
 2. Computes the features of every room with `openplace features` (WORK/features_<source>.csv, rebuilt each run,
@@ -23,14 +26,14 @@ Run by developers, not by CI (needs NumPy and scikit-learn: Debian's python3-skl
    never sees the source), refits the CV-best on all training plans and writes OUT in the format
    RoomShapePrior::Load (src/openplace/detect/room_shape.cc) reads. Types without training examples get a
    small constant raw score (log 1e-3), never probability 0.
-4b. With --openings, fits the openings stage: the chosen family and settings over the same features plus the room's doors to
-   other rooms and to the outside, on the training rooms whose layouts know their doors (R2V's drawn doors,
-   CubiCasa's from its drawings: `import cubicasa --openings`); RoomShapePrior uses it for rooms whose layout
-   knows its openings (segmented scans: the doors found at lintels) and the first stage for the others (2D
-   maps). Not fitted with --context; off for the shipped prior (docs/DETECTION.md says why). With --scan-doors
-   the openings stage reads the doors a scan shows instead of the plans' own: each plan is synthesised into a 3D
-   scan (synth --layout) and its rooms get the doors `segment --rooms` finds at lintels (WORK/<import
-   dir>-scan-doors, kept between runs), which is what the stage sees at run time.
+4b. Fits the openings stage (not with --no-openings or --context): the chosen family and settings over the same
+   features plus the room's doors to other rooms and to the outside. RoomShapePrior uses it for rooms whose
+   layout knows its openings (segmented scans: the doors found at lintels) and the first stage for the others
+   (2D maps). Its doors are the ones a scan shows, as at run time: each plan is synthesised into a 3D scan
+   (synth --layout, which keeps the plan's doors and adds one where a room would be unreachable) and its rooms
+   get the doors `segment --rooms` finds at lintels (WORK/<import dir>-scan-doors, kept between runs). With
+   --plan-doors it reads the plans' own doors instead (R2V's drawn doors, CubiCasa's drawings), which measured
+   worse on scans (docs/DETECTION.md).
 5. With --context, fits a context stage (stacking): the same model family over a room's features and the
    mean, largest and sum of its neighbours' first-stage probabilities (out of fold for training rooms, from the
    final first stage for held-out ones), cross-validated on the same folds; it is written to OUT only when
@@ -67,14 +70,14 @@ except ImportError:
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SHARED = os.path.join(os.path.dirname(ROOT), "shared", "data")
 SOURCES = {"r2v": "r2v_lifull_floorplan_vectors", "cubicasa": "cubicasa5k_roomtype_rasters"}
-# With --openings: R2V plans draw their doors; CubiCasa's come from its drawings (import --openings).
-IMPORT_ARGS = {"r2v": [], "cubicasa": []}
-IMPORT_DIRS = {"r2v": "r2v", "cubicasa": "cubicasa"}
+# R2V plans draw their doors; CubiCasa's come from its drawings (import --openings; not with --no-openings).
+IMPORT_ARGS = {"r2v": [], "cubicasa": ["--openings"]}
+IMPORT_DIRS = {"r2v": "r2v", "cubicasa": "cubicasa-openings"}
 # The openings stage's extra inputs, and the feature saying whether a layout knows its doors (the C++ side
 # uses that stage exactly when it is 1).
 OPENING_FEATURES = ["doors", "doors_outside"]
 OPENINGS_KNOWN = "openings_known"
-SCAN_DOORS = "-scan-doors"  # with --scan-doors: the plans' rooms with the doors found in scans of them
+SCAN_DOORS = "-scan-doors"  # the plans' rooms with the doors found in scans of them (not with --plan-doors)
 TYPES = ["bedroom", "bathroom", "kitchen", "dining room", "living room", "office", "corridor", "laundry room",
          "closet", "other"]
 MISSING_PRIOR = 1e-3          # probability-like floor for types without training examples (raw score log of it)
@@ -141,7 +144,7 @@ def scan_doors_of_plan(binary, layout, out):
 
 
 def ensure_scan_doors(binary, work, jobs):
-    """--scan-doors: every plan of WORK/<import dir> as WORK/<import dir>-scan-doors/<plan>.json, its rooms with
+    """Every plan of WORK/<import dir> as WORK/<import dir>-scan-doors/<plan>.json, its rooms with
     the doors found in a scan of it (scan_doors_of_plan); plans done before are kept."""
     from concurrent.futures import ThreadPoolExecutor
     for source in SOURCES:
@@ -561,12 +564,11 @@ def main():
     ap.add_argument("--answers", default="tests/data/room_shape/known_answers.json")
     ap.add_argument("--folds", type=int, default=3, help="GroupKFold folds for model selection")
     ap.add_argument("--jobs", type=int, default=2, help="parallel tree fits (the result does not depend on it)")
-    ap.add_argument("--openings", action="store_true",
-                    help="also fit the openings stage, on CubiCasa plans imported with their doors (off for the "
-                         "shipped prior: docs/DETECTION.md)")
-    ap.add_argument("--scan-doors", action="store_true",
-                    help="with --openings: fit the openings stage on the doors found in 3D scans of the plans (synth "
-                         "--layout, then segment --rooms; about 20 minutes the first time) instead of the plans' own")
+    ap.add_argument("--no-openings", dest="openings", action="store_false",
+                    help="fit the first stage only (no openings stage; CubiCasa imported without its drawn doors)")
+    ap.add_argument("--plan-doors", dest="scan_doors", action="store_false",
+                    help="fit the openings stage on the plans' own doors instead of those found in scans of them "
+                         "(measured worse on scans: docs/DETECTION.md)")
     ap.add_argument("--context", action="store_true",
                     help="also fit the context stage and keep it when it cross-validates better (off for the "
                          "shipped prior: docs/DETECTION.md)")
@@ -576,10 +578,9 @@ def main():
     if not os.path.exists(binary):
         sys.exit("no binary at " + binary)
     os.makedirs(args.work, exist_ok=True)
-    if args.openings:
-        IMPORT_ARGS["cubicasa"], IMPORT_DIRS["cubicasa"] = ["--openings"], "cubicasa-openings"
-    if args.scan_doors and not args.openings:
-        sys.exit("--scan-doors goes with --openings")
+    if not args.openings:
+        IMPORT_ARGS["cubicasa"], IMPORT_DIRS["cubicasa"] = [], "cubicasa"
+    args.scan_doors = args.scan_doors and args.openings
     ensure_imports(binary, args.work)
     all_names, data, plans = load_data(binary, args.work)
     if args.scan_doors:
@@ -696,7 +697,9 @@ def main():
                     "transform": ["log1p" if open_model.kind == "logistic" else "none"] * len(open_names),
                     "model": export_trees(open_model, open_names, present) if open_model.kind != "logistic"
                     else export_logistic(open_model, open_names)}
-        openings_report = {"training_rooms": int(ko.sum()), "held_out_rooms_with_openings": int(kt.sum()),
+        openings_report = {"doors": "found in 3D scans of the plans (synth --layout, then segment --rooms)"
+                           if args.scan_doors else "the plans' own (R2V's drawn doors, CubiCasa's drawings)",
+                           "training_rooms": int(ko.sum()), "held_out_rooms_with_openings": int(kt.sum()),
                            "held_out_first_stage_alone": m, "held_out": m_open}
         p, m = p_open, m_open
 

@@ -91,6 +91,20 @@ TEST(RoomShape, TheShippedPriorGivesTheTrainingScriptsProbabilities) {
   }
   EXPECT_EQ(prior.types().size(), 10u);
   EXPECT_EQ(prior.types().back(), "other");
+  // A prior with an openings stage: the same rooms with their doors get the
+  // script's probabilities of that stage.
+  ASSERT_EQ(prior.has_openings(), known.contains("probabilities_with_doors"));
+  if (prior.has_openings()) {
+    const BuildingLayout with_doors = ReadLayout(kData / "layout_doors.json");
+    const auto want_doors = known.at("probabilities_with_doors").get<std::vector<std::vector<double>>>();
+    const auto p_doors = prior.RoomProbabilities(with_doors);
+    ASSERT_EQ(p_doors.size(), want_doors.size());
+    for (size_t r = 0; r < p_doors.size(); ++r) {
+      ASSERT_EQ(p_doors[r].size(), want_doors[r].size());
+      for (size_t t = 0; t < p_doors[r].size(); ++t)
+        EXPECT_NEAR(p_doors[r][t], want_doors[r][t], 1e-6) << "room " << r + 1 << " with doors, type " << t;
+    }
+  }
   // Real plans make the corridor recognisable from its own shape.
   const auto corridor = prior.Probabilities(features[0]);
   EXPECT_EQ(prior.types()[size_t(std::max_element(corridor.begin(), corridor.end()) - corridor.begin())], "corridor");
