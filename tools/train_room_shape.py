@@ -7,7 +7,7 @@ Run by developers, not by CI (needs NumPy and scikit-learn: Debian's python3-skl
         [--out data/priors/room_shape.json] [--answers tests/data/room_shape/known_answers.json] [--folds 3] [--jobs 2]
         [--no-openings | --plan-doors] [--context]
 
-(about 8 minutes on 2 cores the first time, 7 after, 10 with --context; the result does not depend on --jobs).
+(about 8 minutes on 2 cores, 10 with --context; the result does not depend on --jobs).
 The default run writes the shipped prior: a first stage and an openings stage fitted on the doors found in
 scans of the plans.
 
@@ -31,7 +31,7 @@ scans of the plans.
    layout knows its openings (segmented scans: the doors found at lintels) and the first stage for the others
    (2D maps). Its doors are the ones a scan shows, as at run time: each plan is synthesised into a 3D scan
    (synth --layout, which keeps the plan's doors and adds one where a room would be unreachable) and its rooms
-   get the doors `segment --rooms` finds at lintels (WORK/<import dir>-scan-doors, kept between runs). With
+   get the doors `segment --rooms` finds at lintels (WORK/<import dir>-scan-doors, made again each run). With
    --plan-doors it reads the plans' own doors instead (R2V's drawn doors, CubiCasa's drawings), which measured
    worse on scans (docs/DETECTION.md).
 5. With --context, fits a context stage (stacking): the same model family over a room's features and the
@@ -145,11 +145,13 @@ def scan_doors_of_plan(binary, layout, out):
 
 def ensure_scan_doors(binary, work, jobs):
     """Every plan of WORK/<import dir> as WORK/<import dir>-scan-doors/<plan>.json, its rooms with
-    the doors found in a scan of it (scan_doors_of_plan); plans done before are kept."""
+    the doors found in a scan of it (scan_doors_of_plan); made again each run, like the features, so that they
+    are always the current binary's."""
     from concurrent.futures import ThreadPoolExecutor
     for source in SOURCES:
         out_dir = os.path.join(work, IMPORT_DIRS[source] + SCAN_DOORS)
-        os.makedirs(out_dir, exist_ok=True)
+        subprocess.run(["rm", "-rf", out_dir], check=True)
+        os.makedirs(out_dir)
         todo = [(p, os.path.join(out_dir, os.path.basename(p))) for p in layouts_of(work, source)
                 if not os.path.exists(os.path.join(out_dir, os.path.basename(p)))]
         t = time.time()

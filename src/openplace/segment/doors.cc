@@ -16,6 +16,8 @@ void DoorDetectionOptions::Check() const {
   Require(merge_m >= 0, "doors: the merge distance must not be negative");
   Require(max_thickness_m > 0, "doors: the largest lintel thickness must be positive");
   Require(clear_m > 0, "doors: the clear depth must be positive");
+  Require(min_floor_under_outside >= 0 && min_floor_under_outside <= 1,
+          "doors: the share of floor under a door to the outside must be in [0, 1]");
 }
 
 namespace {
@@ -97,16 +99,32 @@ bool OpenOnBothSides(const Lintel& l, const Grid<uint8_t>& wall, int depth) {
   return true;
 }
 
+// Share of the lintel's cells with floor seen at or next to them.
+double FloorUnder(const Lintel& l, const Grid<uint8_t>& floor_seen) {
+  int with_floor = 0;
+  for (const auto& [x, y] : l.cells) {
+    bool seen = false;
+    for (int dy = -1; dy <= 1 && !seen; ++dy)
+      for (int dx = -1; dx <= 1 && !seen; ++dx)
+        seen = floor_seen.spec.Contains(x + dx, y + dy) && floor_seen.at(x + dx, y + dy);
+    with_floor += seen;
+  }
+  return double(with_floor) / double(l.cells.size());
+}
+
 }  // namespace
 
 std::vector<DoorInfo> DetectDoors(const Grid<uint8_t>& lintel, const Grid<uint8_t>& wall, const LabelGrid& rooms,
-                                  const Grid<uint8_t>& footprint, int floor, const DoorDetectionOptions& options) {
+                                  const Grid<uint8_t>& footprint, const Grid<uint8_t>& floor_seen, int floor,
+                                  const DoorDetectionOptions& options) {
   options.Check();
   std::vector<DoorInfo> doors;
   if (lintel.size() == 0) return doors;
   Require(lintel.width() == rooms.width() && lintel.height() == rooms.height() && footprint.width() == rooms.width() &&
               footprint.height() == rooms.height() && wall.width() == rooms.width() && wall.height() == rooms.height(),
           "doors: the lintel, wall, room and footprint grids differ in size");
+  Require(floor_seen.size() == 0 || (floor_seen.width() == rooms.width() && floor_seen.height() == rooms.height()),
+          "doors: the floor grid differs in size from the rooms'");
   const double cell = rooms.spec.cell_m;
   const int radius = std::max(1, int(std::lround(options.search_m / cell)));
   const int depth = std::max(1, int(std::lround(options.clear_m / cell)));
@@ -123,6 +141,8 @@ std::vector<DoorInfo> DetectDoors(const Grid<uint8_t>& lintel, const Grid<uint8_
     const auto outside = seen.find(0);
     const bool to_outside = outside != seen.end() && outside->second >= options.min_side_cells;
     if (sides.empty() || (sides.size() == 1 && !to_outside)) continue;
+    if (sides.size() == 1 && floor_seen.size() > 0 && FloorUnder(l, floor_seen) < options.min_floor_under_outside)
+      continue;
     DoorInfo door;
     door.floor = floor;
     door.room_a = sides[0].second;

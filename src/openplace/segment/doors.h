@@ -22,16 +22,24 @@ struct DoorDetectionOptions {
   double clear_m = 0.3;    // a door's opening is free of wall cells this far to either side of its lintel
   int min_side_cells = 4;  // a room or the outside counts beside a lintel with this many cells near it
   double merge_m = 0.6;    // lintels of one pair of rooms nearer than this are one door (a wall's two faces)
+  // A door to the outside has floor seen under at least this share of its
+  // lintel's cells (within one cell): one walks through it. A window whose
+  // wall below the sill furniture hides from the scanner is open at body
+  // height too, but the wall stands on the floor there (none of it seen).
+  double min_floor_under_outside = 0.2;
   void Check() const;
 };
 
 // One door per lintel (8-connected cells of `lintel`), open at body height on
 // both sides (no cell of `wall`, the border map, within clear_m), that has two rooms of
 // `rooms` beside it (room ids, 0 = none), or one room and the outside of
-// `footprint` (room_b = 0). `position` is the lintel's centre, `width` its
-// extent along its longer side; lintels of the same rooms within merge_m are
-// one door. Empty when `lintel` is (2D maps).
+// `footprint` (room_b = 0) with floor seen under it (`floor_seen`,
+// min_floor_under_outside; not checked when `floor_seen` is empty).
+// `position` is the lintel's centre, `width` its extent along its longer
+// side; lintels of the same rooms within merge_m are one door. Empty when
+// `lintel` is (2D maps).
 std::vector<DoorInfo> DetectDoors(const Grid<uint8_t>& lintel, const Grid<uint8_t>& wall, const LabelGrid& rooms,
-                                  const Grid<uint8_t>& footprint, int floor, const DoorDetectionOptions& options = {});
+                                  const Grid<uint8_t>& footprint, const Grid<uint8_t>& floor_seen, int floor,
+                                  const DoorDetectionOptions& options = {});
 
 }  // namespace openplace

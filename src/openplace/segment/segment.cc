@@ -221,7 +221,8 @@ std::optional<std::vector<DoorInfo>> DetectDoorsOfRooms(const PointCloud& cloud,
     LabelGrid grid(maps.spec, 0);
     for (const RoomInfo& room : rooms.rooms)
       if (room.floor == band.index) RasterizePolygon(room.polygon, room.id, grid);
-    for (const DoorInfo& door : DetectDoors(maps.lintel, maps.border, grid, maps.footprint, band.index, options.doors))
+    for (const DoorInfo& door :
+         DetectDoors(maps.lintel, maps.border, grid, maps.footprint, maps.floor_seen, band.index, options.doors))
       doors.push_back(door);
   }
   return doors;
@@ -276,8 +277,8 @@ Segmentation SegmentPointCloud(const PointCloud& input, const SegmentOptions& op
     floor_maps.push_back(std::move(result.maps_json));
     AddFloorRooms(seg, result.floor, result.regions, band.index, options, next_id);
     const FloorSegmentation& done = result.floor;
-    for (DoorInfo& door :
-         DetectDoors(done.maps.lintel, done.maps.border, done.rooms, done.maps.footprint, band.index, options.doors))
+    for (DoorInfo& door : DetectDoors(done.maps.lintel, done.maps.border, done.rooms, done.maps.footprint,
+                                      done.maps.floor_seen, band.index, options.doors))
       seg.layout.doors.push_back(door);
     seg.floors.push_back(std::move(result.floor));
   }

@@ -491,16 +491,18 @@ TEST(DetectDoors, OfGivenRoomsInAScan) {
 // line in the wall is a door, a second line on the wall's other face is the
 // same door, a lintel with wall cells right beside it (a wall face behind a
 // tall shelf) and a filled block (a wardrobe's top) are not doors, and a
-// lintel in the outer wall is a door to the outside.
+// lintel in the outer wall is a door to the outside where the floor runs
+// under it, a window (the wall below its sill unseen) where it does not.
 TEST(DetectDoors, OneDoorPerOpeningAndNoneBesideFurniture) {
   const GridSpec spec{0, 0, 0.05, 100, 60};  // 5 m x 3 m
   LabelGrid rooms(spec, 0);
-  Grid<uint8_t> lintel(spec, 0), wall(spec, 0), footprint(spec, 0);
+  Grid<uint8_t> lintel(spec, 0), wall(spec, 0), footprint(spec, 0), floor_seen(spec, 0);
   for (int y = 2; y < 58; ++y) {
     for (int x = 2; x < 98; ++x) {
       footprint.at(x, y) = 1;
       const bool is_wall = x < 4 || x >= 96 || y < 4 || y >= 56 || (x >= 39 && x < 42);
       wall.at(x, y) = is_wall;
+      floor_seen.at(x, y) = !is_wall;
       if (!is_wall) rooms.at(x, y) = x < 40 ? 1 : 2;
     }
   }
@@ -508,7 +510,7 @@ TEST(DetectDoors, OneDoorPerOpeningAndNoneBesideFurniture) {
     wall.at(39, y) = wall.at(40, y) = wall.at(41, y) = 0;
     lintel.at(39, y) = lintel.at(41, y) = 1;
   }
-  const std::vector<DoorInfo> one = DetectDoors(lintel, wall, rooms, footprint, 0);
+  const std::vector<DoorInfo> one = DetectDoors(lintel, wall, rooms, footprint, floor_seen, 0);
   ASSERT_EQ(one.size(), 1u);
   EXPECT_EQ(std::minmax(one[0].room_a, one[0].room_b), std::minmax(1, 2));
   EXPECT_NEAR(one[0].position.x(), 2.0, 0.06);
@@ -518,15 +520,35 @@ TEST(DetectDoors, OneDoorPerOpeningAndNoneBesideFurniture) {
   for (int y = 44; y < 54; ++y) more.at(42, y) = 1;  // against the wall: a shelf hides its lower part
   for (int y = 8; y < 18; ++y)
     for (int x = 60; x < 72; ++x) more.at(x, y) = 1;  // a wardrobe's top, 0.6 m deep
-  for (int x = 70; x < 88; ++x) more.at(x, 2) = more.at(x, 3) = 1, wall.at(x, 2) = wall.at(x, 3) = 0;  // outer wall
-  const std::vector<DoorInfo> doors = DetectDoors(more, wall, rooms, footprint, 0);
+  for (int x = 70; x < 88; ++x) more.at(x, 2) = more.at(x, 3) = 1, wall.at(x, 2) = wall.at(x, 3) = 0;     // outer wall
+  for (int x = 8; x < 26; ++x) more.at(x, 56) = more.at(x, 57) = 1, wall.at(x, 56) = wall.at(x, 57) = 0;  // window
+  // Furniture in front of the window hides the floor there (and the wall
+  // below its sill, which is why it reads as a lintel); the floor runs
+  // through the door.
+  for (int y = 50; y < 56; ++y)
+    for (int x = 6; x < 28; ++x) floor_seen.at(x, y) = 0;
+  Grid<uint8_t> door_floor = floor_seen;
+  for (int x = 70; x < 88; ++x) door_floor.at(x, 2) = door_floor.at(x, 3) = 1;
+  const std::vector<DoorInfo> doors = DetectDoors(more, wall, rooms, footprint, door_floor, 0);
   ASSERT_EQ(doors.size(), 2u);
   const DoorInfo& out = doors[0].room_b == 0 ? doors[0] : doors[1];
   EXPECT_EQ(out.room_a, 2);
   EXPECT_EQ(out.room_b, 0);
   EXPECT_NEAR(out.width, 0.9, 0.06);
+  // Without the floor test the window is a door to the outside too; with the
+  // floor hidden at the outer door as well, neither is one.
+  EXPECT_EQ(DetectDoors(more, wall, rooms, footprint, Grid<uint8_t>(), 0).size(), 3u);
+  DoorDetectionOptions no_floor_needed;
+  no_floor_needed.min_floor_under_outside = 0;
+  EXPECT_EQ(DetectDoors(more, wall, rooms, footprint, door_floor, 0, no_floor_needed).size(), 3u);
+  Grid<uint8_t> hidden = floor_seen;
+  for (int y = 2; y < 8; ++y)
+    for (int x = 68; x < 90; ++x) hidden.at(x, y) = 0;
+  const std::vector<DoorInfo> inside = DetectDoors(more, wall, rooms, footprint, hidden, 0);
+  ASSERT_EQ(inside.size(), 1u);
+  EXPECT_NE(inside[0].room_b, 0);
   // 2D maps have no lintel map: no doors.
-  EXPECT_TRUE(DetectDoors(Grid<uint8_t>(), wall, rooms, footprint, 0).empty());
+  EXPECT_TRUE(DetectDoors(Grid<uint8_t>(), wall, rooms, footprint, floor_seen, 0).empty());
 }
 
 TEST(Segment, HollowsOfThickWallsAreNotRooms) {
