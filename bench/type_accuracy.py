@@ -95,14 +95,14 @@ def mean(values):
 
 
 def rooms_without_doors(truth, path):
-    """The truth's rooms without its doors (nor a claim to know them), written to PATH once: what the build is given."""
-    if not os.path.exists(path):
-        doc = json.load(open(truth))
-        doc["doors"] = []
-        doc.get("metadata", {}).pop("openings", None)
-        with open(path + ".part", "w") as f:
-            json.dump(doc, f)
-        os.replace(path + ".part", path)
+    """The truth's rooms without its doors (its open-plan connections stay) nor a claim to know them, written to
+    PATH: what the build is given."""
+    doc = json.load(open(truth))
+    doc["doors"] = [d for d in doc.get("doors", []) if d.get("kind") == "open"]
+    doc.get("metadata", {}).pop("openings", None)
+    with open(path + ".part", "w") as f:
+        json.dump(doc, f)
+    os.replace(path + ".part", path)
     return path
 
 

@@ -51,6 +51,7 @@ import hashlib
 import json
 import math
 import os
+import shutil
 import subprocess
 import sys
 import time
@@ -130,7 +131,6 @@ def scan_doors_of_plan(binary, layout, out):
     (segment --rooms), written to OUT; None, or the reason it failed."""
     tmp = out + ".work"
     try:
-        subprocess.run(["rm", "-rf", tmp], check=True)
         for cmd in ([binary, "synth", "--quiet", "--threads", "1", "--layout", layout, "--out", tmp + "/scan"],
                     [binary, "segment", "--quiet", "--threads", "1", "--up", "z", "--units", "m",
                      tmp + "/scan/scan.ply", "--rooms", tmp + "/scan/truth.json", "--out", tmp + "/rooms"]):
@@ -140,7 +140,7 @@ def scan_doors_of_plan(binary, layout, out):
         os.replace(tmp + "/rooms/rooms.json", out)
         return None
     finally:
-        subprocess.run(["rm", "-rf", tmp])
+        shutil.rmtree(tmp, ignore_errors=True)
 
 
 def ensure_scan_doors(binary, work, jobs):
@@ -150,10 +150,9 @@ def ensure_scan_doors(binary, work, jobs):
     from concurrent.futures import ThreadPoolExecutor
     for source in SOURCES:
         out_dir = os.path.join(work, IMPORT_DIRS[source] + SCAN_DOORS)
-        subprocess.run(["rm", "-rf", out_dir], check=True)
+        shutil.rmtree(out_dir, ignore_errors=True)
         os.makedirs(out_dir)
-        todo = [(p, os.path.join(out_dir, os.path.basename(p))) for p in layouts_of(work, source)
-                if not os.path.exists(os.path.join(out_dir, os.path.basename(p)))]
+        todo = [(p, os.path.join(out_dir, os.path.basename(p))) for p in layouts_of(work, source)]
         t = time.time()
         with ThreadPoolExecutor(max_workers=jobs) as pool:
             failed = [(p, e) for (p, _), e in zip(todo, pool.map(lambda a: scan_doors_of_plan(binary, *a), todo)) if e]

@@ -360,8 +360,8 @@ TEST(Cli, AnOpenPlanKitchenBecomesTwoRoomsUnlessAskedNotTo) {
 
 // segment --rooms keeps the rooms it is given and finds their doors: the
 // truth's rooms come back unchanged, with doors where the truth has them
-// (not the ones the file lists, which are dropped first), and a 2D map is
-// refused, with nothing written.
+// (not the ones the file lists, which are dropped first; its open-plan
+// connections stay), and a 2D map is refused, with nothing written.
 TEST(Cli, SegmentWithGivenRoomsFindsTheirDoors) {
   const fs::path dir = Scratch();
   ASSERT_EQ(Openplace("synth --quiet --seed 31 --points 400000 --rooms-per-floor 7 --out " + (dir / "b").string()).code,
@@ -372,6 +372,11 @@ TEST(Cli, SegmentWithGivenRoomsFindsTheirDoors) {
   listed.room_a = truth.rooms[0].id;
   listed.position = {100, 100};
   given.doors.push_back(listed);
+  DoorInfo open_plan = listed;
+  open_plan.room_b = truth.rooms[1].id;
+  open_plan.position = {-100, -100};
+  open_plan.open = true;
+  given.doors.push_back(open_plan);
   WriteLayout(dir / "given.json", given);
   const ProcessResult seg = Openplace("segment --quiet " + (dir / "b" / "scan.ply").string() + " --rooms " +
                                       (dir / "given.json").string() + " --out " + (dir / "s").string());
@@ -397,7 +402,15 @@ TEST(Cli, SegmentWithGivenRoomsFindsTheirDoors) {
   ASSERT_GT(between, 3);
   EXPECT_GE(matched, between - 1) << matched << " of " << between;
   EXPECT_LE(found.doors.size(), truth.doors.size() + 3);
-  for (const DoorInfo& m : found.doors) EXPECT_LT(m.position.norm(), 50) << "a listed door was kept";
+  int open_kept = 0;
+  for (const DoorInfo& m : found.doors) {
+    if (m.open) {
+      open_kept += (m.position - open_plan.position).norm() < 1e-6;
+      continue;
+    }
+    EXPECT_LT(m.position.norm(), 50) << "a listed door was kept";
+  }
+  EXPECT_EQ(open_kept, 1);
 
   WritePng(dir / "map.png", PlanImage(60, 40, {{2, 2, 58, 38}}));
   const ProcessResult map = Openplace("segment --resolution 0.05 " + (dir / "map.png").string() + " --rooms " +

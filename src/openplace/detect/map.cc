@@ -251,12 +251,8 @@ BuildingMap BuildMap(const PointCloud& cloud, const std::optional<BuildingLayout
     // Rooms without their doors: find the doors in the scan, as a
     // segmentation would, so that the shape prior reads them (whatever the
     // file's metadata says about openings it does not list).
-    if (options.shape_prior && options.shape_prior->has_openings() && !ListsDoors(map.layout)) {
-      if (const auto doors = DetectDoorsOfRooms(cloud, map.layout, options.segment)) {
-        map.layout.doors.insert(map.layout.doors.end(), doors->begin(), doors->end());
-        map.layout.metadata["openings"] = "lintels";
-      }
-    }
+    if (options.shape_prior && options.shape_prior->has_openings() && !ListsDoors(map.layout))
+      ReplaceDoorsOfRooms(cloud, map.layout, options.segment);
   } else {
     SegmentOptions seg_options = options.segment;
     seg_options.progress = [&](std::string_view stage, double f) { ReportProgress(options.progress, stage, 0.3 * f); };

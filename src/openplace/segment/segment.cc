@@ -228,17 +228,24 @@ std::optional<std::vector<DoorInfo>> DetectDoorsOfRooms(const PointCloud& cloud,
   return doors;
 }
 
+bool ReplaceDoorsOfRooms(const PointCloud& cloud, BuildingLayout& rooms, const SegmentOptions& options) {
+  std::erase_if(rooms.doors, [](const DoorInfo& d) { return !d.open; });
+  rooms.metadata.erase("openings");
+  auto doors = DetectDoorsOfRooms(cloud, rooms, options);
+  if (!doors) return false;
+  rooms.doors.insert(rooms.doors.end(), doors->begin(), doors->end());
+  rooms.metadata["openings"] = "lintels";
+  return true;
+}
+
 Segmentation FindDoorsOfRooms(const PointCloud& cloud, BuildingLayout rooms, const SegmentOptions& options) {
   Segmentation seg;
   seg.offset_m = cloud.offset;
   TranslateLayout(rooms, -cloud.offset);
-  rooms.doors.clear();
-  rooms.metadata.erase("openings");
-  if (auto doors = DetectDoorsOfRooms(cloud, rooms, options)) {
-    rooms.doors = std::move(*doors);
-    rooms.metadata["openings"] = "lintels";
-    seg.notes.push_back("found " + std::to_string(rooms.doors.size()) + " doors of the " +
-                        std::to_string(rooms.rooms.size()) + " rooms given");
+  if (ReplaceDoorsOfRooms(cloud, rooms, options)) {
+    const auto found = std::count_if(rooms.doors.begin(), rooms.doors.end(), [](const DoorInfo& d) { return !d.open; });
+    seg.notes.push_back("found " + std::to_string(found) + " doors of the " + std::to_string(rooms.rooms.size()) +
+                        " rooms given");
   } else {
     seg.warnings.push_back("the scan is tilted: its doors were not looked for, and the rooms are written without any");
     seg.notes.push_back(seg.warnings.back());

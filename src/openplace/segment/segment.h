@@ -95,11 +95,16 @@ struct Segmentation {
 std::optional<std::vector<DoorInfo>> DetectDoorsOfRooms(const PointCloud& cloud, const BuildingLayout& rooms,
                                                         const SegmentOptions& options);
 
-// Rooms given in the input's coordinates (rooms.json, truth.json) with the
-// doors DetectDoorsOfRooms finds for them in place of any they list
-// (metadata.openings = "lintels"): what a segmentation of the scan would say
-// about those rooms' openings. A tilted cloud keeps the rooms without doors,
-// with a warning.
+// Replaces the doors `rooms` (in the cloud's frame) lists with those
+// DetectDoorsOfRooms finds, keeping its open-plan connections, and sets
+// metadata.openings = "lintels". False for a tilted cloud: the rooms are
+// then left without doors and without a claim to know them.
+bool ReplaceDoorsOfRooms(const PointCloud& cloud, BuildingLayout& rooms, const SegmentOptions& options);
+
+// Rooms given in the input's coordinates (rooms.json, truth.json) with their
+// doors found in the scan (ReplaceDoorsOfRooms): what a segmentation of the
+// scan would say about those rooms' openings. A tilted cloud keeps the rooms
+// without doors, with a warning.
 Segmentation FindDoorsOfRooms(const PointCloud& cloud, BuildingLayout rooms, const SegmentOptions& options);
 
 // The detector defaults to the one options.detector_kind names (the
