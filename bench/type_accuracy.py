@@ -3,16 +3,18 @@
 
     python3 bench/type_accuracy.py [--sets synthetic r2v cubicasa] [--limit N] [--workdir DIR] [--build build]
 
-Every plan is built with `openplace build SCAN --rooms ROOMS` (the true room polygons without the truth's doors,
-so only the typing is measured; a prior with an openings stage finds the doors in the scan, as a segmentation
-would) and scored with `openplace eval classify --json`. Each set is built once per ablation:
+Every plan is built with `openplace build SCAN --rooms ROOMS` (the true room polygons without the truth's doors
+and open connections, so only the typing is measured; a prior with an openings stage finds both in the scan, as
+a segmentation would) and scored with `openplace eval classify --json`. Each set is built once per ablation:
 
   synthetic  synthetic labelled scans, seeds 301-320 (as bench/run_sets.py makes them);
   r2v        the R2V plans held out from the shape prior (data/priors/room_shape.json, training.split
              .held_out_plans.r2v), synthesised with their fixtures into labelled 3D scans;
   cubicasa   the held-out CubiCasa plans the same way, built as unlabelled scans (--ignore-labels); with
              --openings imported with their drawn doors and windows (`import cubicasa --openings`), so that
-             the scans have them where the plan does.
+             the scans have them where the plan does; with --open-boundaries (`import cubicasa
+             --open-boundaries`) the scans have no wall where the plan's rooms meet without one (open
+             kitchens and halls).
 
 --shape-prior FILE builds the prior's ablation with another prior (a candidate from tools/train_room_shape.py);
 the held-out plans are always the shipped prior's.
@@ -95,10 +97,10 @@ def mean(values):
 
 
 def rooms_without_doors(truth, path):
-    """The truth's rooms without its doors (its open-plan connections stay) nor a claim to know them, written to
-    PATH: what the build is given."""
+    """The truth's rooms without its doors and open connections nor a claim to know them, written to PATH: what
+    the build is given."""
     doc = json.load(open(truth))
-    doc["doors"] = [d for d in doc.get("doors", []) if d.get("kind") == "open"]
+    doc["doors"] = []
     doc.get("metadata", {}).pop("openings", None)
     with open(path + ".part", "w") as f:
         json.dump(doc, f)
@@ -118,16 +120,20 @@ def rule_holds(source, plan):
 
 
 class Runner:
-    def __init__(self, build, workdir, limit, shape_prior=None, openings=False):
+    def __init__(self, build, workdir, limit, shape_prior=None, openings=False, open_boundaries=False):
         self.op = os.path.join(ROOT, build, "openplace")
         self.workdir = workdir
         self.limit = limit
         self.prior_args = ["--shape-prior", shape_prior] if shape_prior else []
         self.openings = openings
+        self.open_boundaries = open_boundaries
 
     def dir_of(self, name):
-        """Work and prebuilt directory name of a set: CubiCasa imported with its openings has scans of its own."""
-        return name + "-openings" if name == "cubicasa" and self.openings else name
+        """Work and prebuilt directory name of a set: CubiCasa imported with its openings or open boundaries has
+        scans of its own."""
+        if name != "cubicasa":
+            return name
+        return name + ("-openings" if self.openings else "") + ("-open" if self.open_boundaries else "")
 
     # ----- scans -----
 
@@ -139,7 +145,9 @@ class Runner:
             if os.path.exists(os.path.join(d, "import_report.json")) and \
                     all(os.path.exists(os.path.join(d, i + ".json")) for i in ids[: self.limit]):
                 return d
-        extra = ["--openings"] if name == "cubicasa" and self.openings else []
+        extra = []
+        if name == "cubicasa":
+            extra = (["--openings"] if self.openings else []) + (["--open-boundaries"] if self.open_boundaries else [])
         run([self.op, "import", name, os.path.join(SHARED, SOURCES[name]), "--out", mine, "--quiet", *extra],
             timings, "import")
         return mine
@@ -309,8 +317,11 @@ def main():
     parser.add_argument("--shape-prior", help="build the shape-prior ablations with this prior instead of the shipped one")
     parser.add_argument("--openings", action="store_true",
                         help="CubiCasa plans imported with their drawn doors and windows (import cubicasa --openings)")
+    parser.add_argument("--open-boundaries", action="store_true",
+                        help="CubiCasa plans imported with open connections where rooms meet without a wall "
+                             "(import cubicasa --open-boundaries)")
     args = parser.parse_args()
-    runner = Runner(args.build, args.workdir, args.limit, args.shape_prior, args.openings)
+    runner = Runner(args.build, args.workdir, args.limit, args.shape_prior, args.openings, args.open_boundaries)
     binary = runner.op
     stamp = os.path.getmtime(binary)
     t0 = time.monotonic()

@@ -21,6 +21,10 @@ import sys
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SHARED = os.path.join(os.path.dirname(ROOT), "shared", "data")
 SOURCES = {"r2v": "r2v_lifull_floorplan_vectors", "cubicasa": "cubicasa5k_roomtype_rasters"}
+# CubiCasa's rooms that meet without a wall (open kitchens, halls) stay open in its scans, as in the building:
+# import flags, and the tag of the work directories they give.
+IMPORT_ARGS = {"r2v": [], "cubicasa": ["--open-boundaries"]}
+TAG = {"r2v": "r2v", "cubicasa": "cubicasa-open"}
 
 
 def run(args, capture=False):
@@ -43,12 +47,12 @@ def scans_of(op, work, name, plans):
                      str(rooms * 60000), "--out", d])
             out.append((f"b{seed}", d))
         return out
-    layouts = os.path.join(work, name + "-layouts")
+    layouts = os.path.join(work, TAG[name] + "-layouts")
     if not os.path.exists(os.path.join(layouts, "import_report.json")):
-        run([op, "import", name, os.path.join(SHARED, SOURCES[name]), "--out", layouts, "--quiet"])
+        run([op, "import", name, os.path.join(SHARED, SOURCES[name]), "--out", layouts, "--quiet", *IMPORT_ARGS[name]])
     ids = sorted(f[:-5] for f in os.listdir(layouts) if f.endswith(".json") and f != "import_report.json")
     for plan in [p for p in ids if held_out(name, p)][:plans]:
-        d = os.path.join(work, f"{name}-{plan}")
+        d = os.path.join(work, f"{TAG[name]}-{plan}")
         if not os.path.exists(os.path.join(d, "truth.json")):
             run([op, "synth", "--quiet", "--layout", os.path.join(layouts, plan + ".json"), "--out", d])
         out.append((f"{name}-{plan}", d))

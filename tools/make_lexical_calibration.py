@@ -5,9 +5,14 @@
 
 Calibration buildings (maps built with segmentation and default options):
   - 30 synthetic one-floor buildings, seeds 101-130 (6-18 rooms, scanner sampling, 60 k points per room);
-  - when ../shared/data is present, 40 R2V and 40 CubiCasa plans (--real-plans) from the shape prior's *training* split
-    (the first by name; `synth --layout` makes their scans), so the fitted fusion and scores know real
-    room mixes (balconies and other rooms, real type frequencies), not only the generator's.
+  - when ../shared/data is present, 40 R2V and 40 CubiCasa plans (--real-plans) that the shape prior held out
+    from its training (data/priors/room_shape.json, training.split), after the first 60 of each by name, which
+    the held-out benchmarks use (tools/eval_select.py the first 20, bench/type_accuracy.py the first 60);
+    `synth --layout` makes their scans, CubiCasa's with its open boundaries. So the fitted fusion and scores
+    know real room mixes (balconies and other rooms, real type frequencies), not only the generator's, and
+    the conformal scores come from plans the prior never saw, like a user's: on plans it was trained on the
+    prior is surer and right more often than on others, and a calibration on them promises more than
+    held-out buildings get.
 Instructions: the "fit" split of data/instructions/ (every fourth instruction of each file is kept for
 evaluation). Both calibrations fuse type evidence without a per-type bias (--no-fusion-bias). Writes
   data/calibration/lexical.json        labelled scans: rooms typed from views and shape
@@ -25,6 +30,12 @@ import sys
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SHARED = os.path.join(os.path.dirname(ROOT), "shared", "data")
 SOURCES = {"r2v": "r2v_lifull_floorplan_vectors", "cubicasa": "cubicasa5k_roomtype_rasters"}
+# CubiCasa's rooms that meet without a wall (open kitchens, halls) stay open in its scans, as in the building:
+# import flags, and the tag of the work directories they give.
+IMPORT_ARGS = {"r2v": [], "cubicasa": ["--open-boundaries"]}
+# The first held-out plans of each source (by name) are the benchmarks'; calibration takes those after them.
+BENCHMARK_PLANS = 60
+TAG = {"r2v": "r2v", "cubicasa": "cubicasa-open"}
 
 
 def run(args):
@@ -39,7 +50,7 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--build", default="build")
     parser.add_argument("--work", default=os.path.join(os.environ.get("TMPDIR", "/tmp"), "openplace-calibration"))
-    parser.add_argument("--real-plans", type=int, default=40, help="training-split plans per real source")
+    parser.add_argument("--real-plans", type=int, default=40, help="held-out plans per real source")
     parser.add_argument("--reuse-maps", action="store_true",
                         help="keep maps already built in --work (when only the calibration step changed)")
     parser.add_argument("--out-dir", default=os.path.join(ROOT, "data", "calibration"))
@@ -58,13 +69,14 @@ def main():
         scans.append((f"b{seed}", os.path.join(d, "scan.ply"), os.path.join(d, "truth.json")))
     if os.path.isdir(SHARED) and args.real_plans > 0:
         for source, folder in SOURCES.items():
-            layouts = os.path.join(args.work, source + "-layouts")
+            layouts = os.path.join(args.work, TAG[source] + "-layouts")
             if not os.path.exists(os.path.join(layouts, "import_report.json")):
-                run([op, "import", source, os.path.join(SHARED, folder), "--out", layouts, "--quiet"])
+                run([op, "import", source, os.path.join(SHARED, folder), "--out", layouts, "--quiet",
+                     *IMPORT_ARGS[source]])
             plans = sorted(f[:-5] for f in os.listdir(layouts) if f.endswith(".json") and f != "import_report.json")
-            plans = [p for p in plans if not held_out(source, p)][: args.real_plans]
+            plans = [p for p in plans if held_out(source, p)][BENCHMARK_PLANS:BENCHMARK_PLANS + args.real_plans]
             for plan in plans:
-                d = os.path.join(args.work, f"{source}-{plan}")
+                d = os.path.join(args.work, f"{TAG[source]}-{plan}")
                 if not os.path.exists(os.path.join(d, "truth.json")):
                     run([op, "synth", "--quiet", "--layout", os.path.join(layouts, plan + ".json"), "--out", d])
                 scans.append((f"{source}-{plan}", os.path.join(d, "scan.ply"), os.path.join(d, "truth.json")))

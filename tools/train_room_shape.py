@@ -12,7 +12,8 @@ The default run writes the shipped prior: a first stage and an openings stage fi
 scans of the plans.
 
 1. Imports the shared real plans once (`openplace import r2v` into WORK/r2v, `openplace import cubicasa
-   --openings` into WORK/cubicasa-openings, or with --no-openings `import cubicasa` into WORK/cubicasa; skipped
+   --openings --open-boundaries` into WORK/cubicasa-open, or with --no-openings `import cubicasa` into
+   WORK/cubicasa; skipped
    when WORK/<source>/import_report.json exists) from ../shared/data/r2v_lifull_floorplan_vectors and
    ../shared/data/cubicasa5k_roomtype_rasters.
 2. Computes the features of every room with `openplace features` (WORK/features_<source>.csv, rebuilt each run,
@@ -26,12 +27,15 @@ scans of the plans.
    never sees the source), refits the CV-best on all training plans and writes OUT in the format
    RoomShapePrior::Load (src/openplace/detect/room_shape.cc) reads. Types without training examples get a
    small constant raw score (log 1e-3), never probability 0.
-4b. Fits the openings stage (not with --no-openings or --context): the chosen family and settings over the same
-   features plus the room's doors to other rooms and to the outside. RoomShapePrior uses it for rooms whose
-   layout knows its openings (segmented scans: the doors found at lintels) and the first stage for the others
-   (2D maps). Its doors are the ones a scan shows, as at run time: each plan is synthesised into a 3D scan
-   (synth --layout, which keeps the plan's doors and adds one where a room would be unreachable) and its rooms
-   get the doors `segment --rooms` finds at lintels (WORK/<import dir>-scan-doors, made again each run). With
+4b. Fits the openings stage (not with --no-openings or --context): the chosen family and settings, with its
+   smallest leaf (OPEN_MIN_LEAF) chosen by the same cross-validation on its own training rooms, over the same
+   features plus the room's doors to other rooms and to the outside and its open connections (how many, and
+   their width over the perimeter). RoomShapePrior uses it for rooms whose layout knows its openings (segmented
+   scans: the doors found at lintels) and the first stage for the others (2D maps). Its openings are the ones
+   a scan shows, as at run time: each plan is synthesised into a 3D scan (synth --layout, which keeps the
+   plan's doors, leaves out the walls of its open connections and adds a door where a room would be
+   unreachable) and its rooms get the doors and open connections `segment --rooms` finds in it
+   (WORK/<import dir>-scan-doors, made again each run). With
    --plan-doors it reads the plans' own doors instead (R2V's drawn doors, CubiCasa's drawings), which measured
    worse on scans (docs/DETECTION.md).
 5. With --context, fits a context stage (stacking): the same model family over a room's features and the
@@ -71,12 +75,14 @@ except ImportError:
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SHARED = os.path.join(os.path.dirname(ROOT), "shared", "data")
 SOURCES = {"r2v": "r2v_lifull_floorplan_vectors", "cubicasa": "cubicasa5k_roomtype_rasters"}
-# R2V plans draw their doors; CubiCasa's come from its drawings (import --openings; not with --no-openings).
-IMPORT_ARGS = {"r2v": [], "cubicasa": ["--openings"]}
-IMPORT_DIRS = {"r2v": "r2v", "cubicasa": "cubicasa-openings"}
+# R2V plans draw their doors; CubiCasa's come from its drawings (import --openings; not with --no-openings),
+# and its rooms that meet without a wall (open kitchens and halls) get open connections (--open-boundaries),
+# so that scans of those plans have no wall there either.
+IMPORT_ARGS = {"r2v": [], "cubicasa": ["--openings", "--open-boundaries"]}
+IMPORT_DIRS = {"r2v": "r2v", "cubicasa": "cubicasa-open"}
 # The openings stage's extra inputs, and the feature saying whether a layout knows its doors (the C++ side
 # uses that stage exactly when it is 1).
-OPENING_FEATURES = ["doors", "doors_outside"]
+OPENING_FEATURES = ["doors", "doors_outside", "open_connections", "open_width_share"]
 OPENINGS_KNOWN = "openings_known"
 SCAN_DOORS = "-scan-doors"  # the plans' rooms with the doors found in scans of them (not with --plan-doors)
 TYPES = ["bedroom", "bathroom", "kitchen", "dining room", "living room", "office", "corridor", "laundry room",
@@ -92,6 +98,10 @@ GBT_DEPTHS = [2, 3]
 GBT_ROUNDS = [100, 150, 200]  # 250 and 300 were never better in cross-validation
 GBT_LEARNING_RATE = 0.1
 LR_C = [0.01, 0.1, 1.0, 10.0, 100.0]
+# The openings stage's smallest leaf (training rooms), chosen by cross-validation: its extra inputs split the
+# rooms finer, and leaves of a few rooms type whatever falls in them from those few (a corridor longer than
+# any in the plans read as a kitchen from two CubiCasa kitchens).
+OPEN_MIN_LEAF = [1, 20, 50, 100]
 MAX_FILE_BYTES = 1_500_000
 
 
@@ -292,15 +302,16 @@ def log_loss10(p, y):
 class Gbt:
     kind = "gradient_boosted_trees"
 
-    def __init__(self, depth, rounds):
-        self.depth, self.rounds = depth, rounds
+    def __init__(self, depth, rounds, min_leaf=1):
+        self.depth, self.rounds, self.min_leaf = depth, rounds, min_leaf
 
     def transform(self, X):
         return X  # trees are indifferent to monotone transforms
 
     def fit(self, X, y, w):
         self.clf = GradientBoostingClassifier(n_estimators=self.rounds, max_depth=self.depth,
-                                              learning_rate=GBT_LEARNING_RATE, subsample=1.0, random_state=0)
+                                              min_samples_leaf=self.min_leaf, learning_rate=GBT_LEARNING_RATE,
+                                              subsample=1.0, random_state=0)
         self.clf.fit(self.transform(X), y, sample_weight=w)
         return self
 
@@ -381,6 +392,32 @@ def select(Xtr, ytr, str_, gtr, folds, jobs):
                 results.append(candidate("trees depth %d, %d rounds" % (depth, r), ps[r], ytr, str_,
                                          ("trees", (depth, r), weighted)))
     return results
+
+
+def _fit_open_leaf(depth, rounds, leaf, Xa, ya, wa, Xb):
+    m = Gbt(depth, rounds, leaf).fit(Xa, ya, wa)
+    return m.clf.classes_, m.raw(Xb)
+
+
+def select_open_leaf(key, Xo, y, sources, groups, w, folds, jobs):
+    """The openings stage's smallest leaf by the same grouped cross-validation and criterion as select(),
+    best first; a logistic first stage has no leaves (one candidate)."""
+    if key[0] == "logistic":
+        return [{"min_leaf": None, "criterion": float("nan"), "metrics": None}]
+    depth, rounds = key[1]
+    splits = list(GroupKFold(n_splits=folds).split(Xo, y, groups))
+    tasks = [(leaf, a, b) for leaf in OPEN_MIN_LEAF for a, b in splits]
+    out = Parallel(n_jobs=jobs)(delayed(_fit_open_leaf)(depth, rounds, leaf, Xo[a], y[a], w[a], Xo[b])
+                                for leaf, a, b in tasks)
+    found = []
+    for leaf in OPEN_MIN_LEAF:
+        p = np.zeros((len(y), len(TYPES)))
+        for (lf, a, b), (classes, raw) in zip(tasks, out):
+            if lf == leaf:
+                p[b] = softmax(full_raw(classes, raw, len(b)))
+        c = candidate("openings stage, smallest leaf %d" % leaf, p, y, sources, key)
+        found.append({"min_leaf": leaf, "criterion": c["criterion"], "metrics": c["metrics"]})
+    return sorted(found, key=lambda c: (c["criterion"], c["min_leaf"]))
 
 
 def candidate(name, p, y, sources, key):
@@ -685,7 +722,13 @@ def main():
     if args.openings and not args.context:
         ko = tr & knows
         w_o = source_weights(src[ko]) if r["key"][2] else np.ones(int(ko.sum()))
-        open_model = make_model(r["key"]).fit(Xo[ko], y[ko], w_o)
+        leaf_cv = select_open_leaf(r["key"], Xo[ko], y[ko], src[ko], grp[ko], w_o, args.folds, args.jobs)
+        best_leaf = leaf_cv[0]["min_leaf"]
+        for c in leaf_cv:
+            log("  openings stage cv, smallest leaf %3d: loss %.4f  acc r2v %.3f cubicasa %.3f" % (
+                c["min_leaf"], c["criterion"], c["metrics"]["accuracy"]["r2v"], c["metrics"]["accuracy"]["cubicasa"]))
+        open_model = (make_model(r["key"]) if r["key"][0] == "logistic" else
+                      Gbt(*r["key"][1], min_leaf=best_leaf)).fit(Xo[ko], y[ko], w_o)
         kt = knows[test]
         p_open = p.copy()
         p_open[kt] = softmax(full_raw(open_model.clf.classes_, open_model.raw(Xo[test][kt]), int(kt.sum())))
@@ -701,6 +744,9 @@ def main():
         openings_report = {"doors": "found in 3D scans of the plans (synth --layout, then segment --rooms)"
                            if args.scan_doors else "the plans' own (R2V's drawn doors, CubiCasa's drawings)",
                            "training_rooms": int(ko.sum()), "held_out_rooms_with_openings": int(kt.sum()),
+                           "min_samples_leaf": best_leaf if r["key"][0] != "logistic" else None,
+                           "min_samples_leaf_cv": [{"min_samples_leaf": c["min_leaf"], "cv_criterion": c["criterion"],
+                                                    "cv": c["metrics"]} for c in leaf_cv],
                            "held_out_first_stage_alone": m, "held_out": m_open}
         p, m = p_open, m_open
 

@@ -358,16 +358,17 @@ TEST(Cli, AnOpenPlanKitchenBecomesTwoRoomsUnlessAskedNotTo) {
   EXPECT_EQ(whole.metadata.at("notes").dump().find("open-plan"), std::string::npos);
 }
 
-// segment --rooms keeps the rooms it is given and finds their doors: the
-// truth's rooms come back unchanged, with doors where the truth has them
-// (not the ones the file lists, which are dropped first; its open-plan
-// connections stay), and a 2D map is refused, with nothing written.
+// segment --rooms keeps the rooms it is given and finds their doors and open
+// connections: the truth's rooms come back unchanged, with doors and an open
+// connection where the truth has them (not the ones the file lists, which
+// are dropped first), and a 2D map is refused, with nothing written.
 TEST(Cli, SegmentWithGivenRoomsFindsTheirDoors) {
   const fs::path dir = Scratch();
-  ASSERT_EQ(Openplace("synth --quiet --seed 31 --points 400000 --rooms-per-floor 7 --out " + (dir / "b").string()).code,
+  // Seed 32: an open kitchen (rooms 1 and 2 meet without a wall).
+  ASSERT_EQ(Openplace("synth --quiet --seed 32 --points 400000 --rooms-per-floor 7 --out " + (dir / "b").string()).code,
             0);
   const BuildingLayout truth = ReadLayout(dir / "b" / "truth.json");
-  BuildingLayout given = truth;  // with a door no scan shows, which must not survive
+  BuildingLayout given = truth;  // with a door and an open connection no scan shows, which must not survive
   DoorInfo listed;
   listed.room_a = truth.rooms[0].id;
   listed.position = {100, 100};
@@ -402,15 +403,19 @@ TEST(Cli, SegmentWithGivenRoomsFindsTheirDoors) {
   ASSERT_GT(between, 3);
   EXPECT_GE(matched, between - 1) << matched << " of " << between;
   EXPECT_LE(found.doors.size(), truth.doors.size() + 3);
-  int open_kept = 0;
-  for (const DoorInfo& m : found.doors) {
-    if (m.open) {
-      open_kept += (m.position - open_plan.position).norm() < 1e-6;
-      continue;
-    }
-    EXPECT_LT(m.position.norm(), 50) << "a listed door was kept";
+  for (const DoorInfo& m : found.doors) EXPECT_LT(m.position.norm(), 50) << "a listed door or opening was kept";
+  int open_truth = 0, open_found = 0;
+  for (const DoorInfo& d : truth.doors) {
+    if (!d.open) continue;
+    ++open_truth;
+    open_found += std::any_of(found.doors.begin(), found.doors.end(), [&](const DoorInfo& m) {
+      return m.open && std::minmax(m.room_a, m.room_b) == std::minmax(d.room_a, d.room_b) &&
+             (m.position - d.position).norm() < 0.5;
+    });
   }
-  EXPECT_EQ(open_kept, 1);
+  EXPECT_EQ(open_truth, 1);
+  EXPECT_EQ(open_found, open_truth);
+  EXPECT_EQ(std::count_if(found.doors.begin(), found.doors.end(), [](const DoorInfo& m) { return m.open; }), 1);
 
   WritePng(dir / "map.png", PlanImage(60, 40, {{2, 2, 58, 38}}));
   const ProcessResult map = Openplace("segment --resolution 0.05 " + (dir / "map.png").string() + " --rooms " +

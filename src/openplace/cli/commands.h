@@ -230,7 +230,8 @@ int RunEvalSelect(const EvalSelectOptions& options, const GlobalFlags& flags, st
 struct ImportCommandOptions {
   std::string source;  // ipa | r2v | cubicasa
   std::filesystem::path input, out;
-  bool openings = false;  // cubicasa: doors and windows from img_partition/
+  bool openings = false;         // cubicasa: doors and windows from img_partition/
+  bool open_boundaries = false;  // cubicasa: open connections where rooms meet without a wall
 };
 int RunImport(const ImportCommandOptions& options, const GlobalFlags& flags, std::ostream& out);
 Runner RegisterImport(CLI::App& app, const GlobalFlags& flags);

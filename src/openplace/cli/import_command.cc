@@ -17,6 +17,7 @@ int RunImport(const ImportCommandOptions& options, const GlobalFlags& flags, std
   const PlanSource source = ParsePlanSource(options.source);
   ImportOptions import;
   import.partition_openings = options.openings;
+  import.raster.open_boundaries = options.open_boundaries;
   if (!std::filesystem::is_directory(options.input)) {
     const ImportedPlan plan = ImportPlan(source, options.input, import);
     WriteLayout(options.out, plan.layout);
@@ -93,6 +94,9 @@ Runner RegisterImport(CLI::App& app, const GlobalFlags& flags) {
   app.add_flag("--openings", options->openings,
                "cubicasa: doors and windows from the plan's drawing, img_partition/<id>.png beside annotation/ "
                "(used when its walls agree with the raster's)");
+  app.add_flag("--open-boundaries", options->open_boundaries,
+               "cubicasa: rooms that meet with no wall between them (open kitchens, halls) are joined by open "
+               "connections, and scans of the plan (synth --layout) have no wall there");
   return [options, &flags]() { return RunImport(*options, flags, std::cout); };
 }
 

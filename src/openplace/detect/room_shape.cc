@@ -49,12 +49,18 @@ const std::vector<std::string>& RoomShapeFeatureNames() {
       "doors",
       "doors_outside",
       "openings_known",
+      // Open connections (no wall between two rooms: an open kitchen, a hall
+      // that opens onto the living room), also read only where the layout
+      // knows its openings: how many, and their summed width / perimeter.
+      "open_connections",
+      "open_width_share",
   };
   return names;
 }
 
 // Where the opening features sit in RoomShapeFeatureNames().
-constexpr size_t kDoorsFeature = 17, kDoorsOutsideFeature = 18, kOpeningsKnownFeature = 19;
+constexpr size_t kDoorsFeature = 17, kDoorsOutsideFeature = 18, kOpeningsKnownFeature = 19,
+                 kOpenConnectionsFeature = 20, kOpenWidthShareFeature = 21;
 
 std::string ShapePriorType(const std::string& type) {
   const auto& types = RoomTypes();
@@ -213,11 +219,16 @@ void AddOpeningFeatures(const BuildingLayout& layout, std::vector<std::vector<do
   const double known = LayoutKnowsOpenings(layout) ? 1 : 0;
   for (auto& f : features) f[kOpeningsKnownFeature] = known;
   for (const DoorInfo& d : layout.doors) {
-    if (d.open) continue;
     for (const auto& [room, other] : {std::pair{d.room_a, d.room_b}, std::pair{d.room_b, d.room_a}}) {
       const auto it = slot.find(room);
       if (room == 0 || it == slot.end()) continue;
-      features[it->second][other == 0 ? kDoorsOutsideFeature : kDoorsFeature] += 1;
+      std::vector<double>& f = features[it->second];
+      if (!d.open) {
+        f[other == 0 ? kDoorsOutsideFeature : kDoorsFeature] += 1;
+      } else if (other != 0) {
+        f[kOpenConnectionsFeature] += 1;
+        f[kOpenWidthShareFeature] += d.width;  // divided by the perimeter below
+      }
     }
   }
 }
@@ -285,6 +296,7 @@ std::vector<std::vector<double>> RoomShapeFeatures(const BuildingLayout& layout,
       f[14] = area[i] > 0 ? largest_neighbour / area[i] : 0;
       f[15] = floor_area > 0 ? (Centroid(p) - floor_centroid).norm() / std::sqrt(floor_area) : 0;
       f[16] = most_neighbours > 0 ? double(neighbours[i]) / most_neighbours : 0;
+      f[kOpenWidthShareFeature] = perimeter[i] > 0 ? std::min(1.0, f[kOpenWidthShareFeature] / perimeter[i]) : 0;
     }
   }
   return features;

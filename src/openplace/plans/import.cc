@@ -485,6 +485,7 @@ ImportedPlan ImportCubiCasa(const fs::path& path, const ImportOptions& options) 
                          {"merged_enclosed_regions", raster.merged_enclosed},
                          {"split_around_regions", raster.split_around},
                          {"furnish", "rooms without objects"}};
+  if (options.raster.open_boundaries) out.layout.metadata["open_boundaries"] = raster.open_boundaries;
   if (out.layout.rooms.empty()) throw FileError(path.string(), "no room regions found");
   if (options.partition_openings) AddPartitionOpenings(path, image, m_per_px, raster.rooms, options, out);
   return out;

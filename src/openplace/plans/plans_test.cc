@@ -80,6 +80,43 @@ TEST(RasterPlan, RoomsGrowIntoTheWallBetweenThemAndKeepTheirTypes) {
   EXPECT_NEAR(Bounds(a.polygon).min.x(), 0.6, 1e-9);
 }
 
+// Rooms whose only boundary is a change of class (CubiCasa's open kitchen):
+// with open_boundaries, one open connection along the wall-free stretch of
+// their boundary and none along the walled part; without, none.
+TEST(RasterPlan, RoomsMeetingWithoutAWallAreOpenlyConnected) {
+  GridSpec spec{0, 0, 0.1, 60, 30};
+  RasterPlan plan = BlankPlan(spec, 0);
+  for (int y = 5; y < 25; ++y) {
+    for (int x = 5; x < 55; ++x) {
+      const bool ring = x < 7 || x >= 53 || y < 7 || y >= 23;
+      const bool inner = (x == 29 || x == 30) && y < 12;  // walled below y = 1.2 m, open above (1.1 m)
+      if (ring || inner)
+        plan.wall.at(x, y) = 1;
+      else
+        plan.regions.at(x, y) = x < 30 ? 1 : 2;
+    }
+  }
+  plan.types[1] = {"kitchen"};
+  plan.types[2] = {"living room"};
+  RasterPlanOptions options;
+  options.wall_growth_m = 0.3;
+  EXPECT_TRUE(LayoutFromRaster(plan, options).layout.doors.empty());
+  options.open_boundaries = true;
+  const RasterPlanResult r = LayoutFromRaster(plan, options);
+  ASSERT_EQ(r.layout.rooms.size(), 2u);
+  ExpectSimpleAndDisjoint(r.layout, 0.1);
+  ASSERT_EQ(r.layout.doors.size(), 1u);
+  EXPECT_EQ(r.open_boundaries, 1);
+  const DoorInfo& d = r.layout.doors[0];
+  EXPECT_TRUE(d.open);
+  EXPECT_EQ(std::minmax(d.room_a, d.room_b), std::minmax(r.layout.rooms[0].id, r.layout.rooms[1].id));
+  EXPECT_NEAR(d.width, 1.1, 1e-9);  // rows 12-22
+  EXPECT_NEAR(d.position.x(), 3.0, 1e-9);
+  EXPECT_NEAR(d.position.y(), 1.75, 1e-9);
+  options.min_open_boundary_m = 1.2;  // shorter than that: no connection
+  EXPECT_TRUE(LayoutFromRaster(plan, options).layout.doors.empty());
+}
+
 TEST(RasterPlan, ARingAroundRoomsIsSplitNotMerged) {
   // A 1 m wide corridor ring around a block of two 3 m x 6 m offices (0.1 m cells).
   GridSpec spec{0, 0, 0.1, 120, 100};

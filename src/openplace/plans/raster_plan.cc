@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <set>
 
 #include "openplace/segment/components.h"
@@ -15,6 +16,7 @@ void RasterPlanOptions::Check() const {
   Require(wall_growth_m >= 0 && wall_growth_m < 5, "import: wall growth must be in [0, 5) m");
   Require(polygon_tolerance_m >= 0 && polygon_tolerance_m < 1, "import: polygon tolerance must be in [0, 1) m");
   Require(split_around_min_m2 >= 0, "import: split-around area must be >= 0");
+  Require(min_open_boundary_m >= 0, "import: the shortest open boundary must be >= 0 m");
 }
 
 // 4-connected pieces of equal non-zero keys.
@@ -214,6 +216,35 @@ std::map<int, Polygon2> ResolveEnclosures(PlanRooms& plan, const RasterPlanOptio
   return polygons;
 }
 
+// One open connection per contiguous run of the cell edges `edges`
+// (midpoints) between rooms `ra` and `rb`, centred on the run; runs shorter
+// than `min_run_m` are left out.
+void AddOpenRuns(const std::vector<Vec2>& edges, double cell_m, int ra, int rb, double min_run_m,
+                 std::vector<DoorInfo>& doors) {
+  std::vector<bool> seen(edges.size(), false);
+  for (size_t first = 0; first < edges.size(); ++first) {
+    if (seen[first]) continue;
+    std::vector<size_t> run{first};
+    seen[first] = true;
+    for (size_t k = 0; k < run.size(); ++k) {
+      for (size_t j = 0; j < edges.size(); ++j) {
+        if (!seen[j] && (edges[j] - edges[run[k]]).norm() <= 1.5 * cell_m) seen[j] = true, run.push_back(j);
+      }
+    }
+    if (double(run.size()) * cell_m < min_run_m) continue;
+    Vec2 centre(0, 0);
+    for (const size_t k : run) centre += edges[k];
+    DoorInfo open;
+    open.floor = 0;
+    open.room_a = std::min(ra, rb);
+    open.room_b = std::max(ra, rb);
+    open.position = centre / double(run.size());
+    open.width = double(run.size()) * cell_m;
+    open.open = true;
+    doors.push_back(open);
+  }
+}
+
 // One open connection per contiguous run of cell edges that rooms `ra` and
 // `rb` share (a ring cut on one line meets twice), centred on the run.
 void AddOpenConnections(const LabelGrid& rooms, int ra, int rb, std::vector<DoorInfo>& doors) {
@@ -231,26 +262,31 @@ void AddOpenConnections(const LabelGrid& rooms, int ra, int rb, std::vector<Door
       }
     }
   }
-  std::vector<bool> seen(edges.size(), false);
-  for (size_t first = 0; first < edges.size(); ++first) {
-    if (seen[first]) continue;
-    std::vector<size_t> run{first};
-    seen[first] = true;
-    for (size_t k = 0; k < run.size(); ++k) {
-      for (size_t j = 0; j < edges.size(); ++j) {
-        if (!seen[j] && (edges[j] - edges[run[k]]).norm() <= 1.5 * spec.cell_m) seen[j] = true, run.push_back(j);
+  AddOpenRuns(edges, spec.cell_m, ra, rb, 0, doors);
+}
+
+// Open connections where two rooms meet with no wall between them (the
+// plan's cells on both sides of the edge are room cells, not wall grown
+// into): CubiCasa's open kitchens, living rooms and halls, whose only
+// boundary is the change of class. Pairs in `skip` already have theirs.
+void AddWallFreeConnections(const LabelGrid& rooms, const Grid<uint8_t>& wall, double min_run_m,
+                            const std::set<std::pair<int, int>>& skip, std::vector<DoorInfo>& doors) {
+  const GridSpec& spec = rooms.spec;
+  std::map<std::pair<int, int>, std::vector<Vec2>> edges;
+  for (int y = 0; y < spec.height; ++y) {
+    for (int x = 0; x < spec.width; ++x) {
+      const int a = rooms.at(x, y);
+      if (a == 0 || wall.at(x, y)) continue;
+      for (const auto& [nx, ny] : {std::pair{x + 1, y}, std::pair{x, y + 1}}) {
+        if (!spec.Contains(nx, ny)) continue;
+        const int b = rooms.at(nx, ny);
+        if (b == 0 || b == a || wall.at(nx, ny)) continue;
+        edges[std::minmax(a, b)].push_back(0.5 * (spec.CellCenter(x, y) + spec.CellCenter(nx, ny)));
       }
     }
-    Vec2 centre(0, 0);
-    for (const size_t k : run) centre += edges[k];
-    DoorInfo open;
-    open.floor = 0;
-    open.room_a = std::min(ra, rb);
-    open.room_b = std::max(ra, rb);
-    open.position = centre / double(run.size());
-    open.width = double(run.size()) * spec.cell_m;
-    open.open = true;
-    doors.push_back(open);
+  }
+  for (const auto& [pair, along] : edges) {
+    if (!skip.count(pair)) AddOpenRuns(along, spec.cell_m, pair.first, pair.second, min_run_m, doors);
   }
 }
 
@@ -293,9 +329,17 @@ RasterPlanResult LayoutFromRaster(const RasterPlan& plan, const RasterPlanOption
   }
   for (int32_t& v : rooms.rooms.data) v = v ? (renumber.count(v) ? renumber[v] : 0) : 0;
   // Open connections between the pieces of split rooms, centred on their shared cell edges.
+  std::set<std::pair<int, int>> joined;
   for (const auto& [a, b] : rooms.open_pairs) {
-    if (renumber.count(a) && renumber.count(b))
+    if (renumber.count(a) && renumber.count(b)) {
       AddOpenConnections(rooms.rooms, renumber[a], renumber[b], result.layout.doors);
+      joined.insert(std::minmax(renumber[a], renumber[b]));
+    }
+  }
+  if (options.open_boundaries) {
+    const size_t before = result.layout.doors.size();
+    AddWallFreeConnections(rooms.rooms, wall, options.min_open_boundary_m, joined, result.layout.doors);
+    result.open_boundaries = int(result.layout.doors.size() - before);
   }
   result.rooms = std::move(rooms.rooms);
   return result;

@@ -27,6 +27,11 @@ struct RasterPlanOptions {
                                      // walled-in closet) merge into it
   double polygon_tolerance_m =
       0;  // exact cell outlines (collinear vertices dropped): simplifying could make neighbours overlap
+  // Rooms that meet with no wall between them (a change of room class is the
+  // only boundary, as CubiCasa's open kitchens and halls) are joined by open
+  // connections, one per run of at least min_open_boundary_m.
+  bool open_boundaries = false;
+  double min_open_boundary_m = 0.5;
   void Check() const;
 };
 
@@ -36,6 +41,7 @@ struct RasterPlanResult {
   int dropped_small = 0;    // regions under the minimum area
   int merged_enclosed = 0;  // regions inside another room's outline, merged into it (when it cannot be split)
   int split_around = 0;  // rooms that surrounded others (a corridor ring), split in pieces joined by open connections
+  int open_boundaries = 0;  // open connections where rooms meet without a wall (options.open_boundaries)
 };
 
 RasterPlanResult LayoutFromRaster(const RasterPlan& plan, const RasterPlanOptions& options = {});

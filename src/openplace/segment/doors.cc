@@ -18,6 +18,10 @@ void DoorDetectionOptions::Check() const {
   Require(clear_m > 0, "doors: the clear depth must be positive");
   Require(min_floor_under_outside >= 0 && min_floor_under_outside <= 1,
           "doors: the share of floor under a door to the outside must be in [0, 1]");
+  Require(open_gap_m >= 0 && open_gap_m <= 2, "doors: the open-connection gap must be in [0, 2] m");
+  Require(open_clear_m >= 0 && open_min_width_m > 0, "doors: open connections need a clearance >= 0 and a width > 0");
+  Require(open_min_floor_seen >= 0 && open_min_floor_seen <= 1,
+          "doors: the share of floor seen along an open connection must be in [0, 1]");
 }
 
 namespace {
@@ -165,6 +169,93 @@ std::vector<DoorInfo> DetectDoors(const Grid<uint8_t>& lintel, const Grid<uint8_
     }
   }
   return doors;
+}
+
+std::vector<DoorInfo> DetectOpenConnections(const Grid<uint8_t>& wall, const Grid<uint8_t>& lintel,
+                                            const LabelGrid& rooms, const Grid<uint8_t>& floor_seen, int floor,
+                                            const DoorDetectionOptions& options) {
+  options.Check();
+  std::vector<DoorInfo> out;
+  if (wall.size() == 0) return out;
+  Require(
+      wall.width() == rooms.width() && wall.height() == rooms.height() &&
+          (lintel.size() == 0 || (lintel.width() == rooms.width() && lintel.height() == rooms.height())) &&
+          (floor_seen.size() == 0 || (floor_seen.width() == rooms.width() && floor_seen.height() == rooms.height())),
+      "doors: the wall, lintel, floor and room grids differ in size");
+  const GridSpec& spec = rooms.spec;
+  const double cell = spec.cell_m;
+  const int gap = int(std::lround(options.open_gap_m / cell));
+  const int clear = int(std::lround(options.open_clear_m / cell));
+  const auto blocked = [&](int x, int y) {
+    return spec.Contains(x, y) && (wall.at(x, y) || (lintel.size() > 0 && lintel.at(x, y)));
+  };
+  const auto floor_near = [&](int x, int y) {
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dx = -1; dx <= 1; ++dx)
+        if (spec.Contains(x + dx, y + dy) && floor_seen.at(x + dx, y + dy)) return true;
+    return false;
+  };
+  struct Edge {
+    Vec2 mid;
+    bool floor;
+  };
+  std::map<std::pair<int, int>, std::vector<Edge>> edges;
+  // From each room cell, right and up: the first other room within the gap,
+  // across cells of no room; the stretch from `clear` cells before to
+  // `clear` after, one cell to either side, must hold no structure.
+  for (int y = 0; y < spec.height; ++y) {
+    for (int x = 0; x < spec.width; ++x) {
+      const int a = rooms.at(x, y);
+      if (a <= 0) continue;
+      for (const auto& [ux, uy] : {std::pair{1, 0}, std::pair{0, 1}}) {
+        int k = 1, b = 0;
+        for (; k <= gap + 1; ++k) {
+          const int qx = x + k * ux, qy = y + k * uy;
+          if (!spec.Contains(qx, qy)) break;
+          b = rooms.at(qx, qy);
+          if (b != 0) break;
+        }
+        if (b <= 0 || b == a || k > gap + 1) continue;
+        bool free = true;
+        for (int t = -clear; t <= k + clear && free; ++t)
+          for (int s = -1; s <= 1 && free; ++s) free = !blocked(x + t * ux + s * uy, y + t * uy + s * ux);
+        if (!free) continue;
+        bool floor_seen_here = floor_seen.size() == 0;
+        for (int t = 0; t <= k && !floor_seen_here; ++t) floor_seen_here = floor_near(x + t * ux, y + t * uy);
+        const Vec2 mid = 0.5 * (spec.CellCenter(x, y) + spec.CellCenter(x + k * ux, y + k * uy));
+        edges[std::minmax(a, b)].push_back({mid, floor_seen_here});
+      }
+    }
+  }
+  // Runs: edges of a pair within two cells of each other.
+  for (const auto& [pair, along] : edges) {
+    std::vector<bool> seen(along.size(), false);
+    for (size_t first = 0; first < along.size(); ++first) {
+      if (seen[first]) continue;
+      std::vector<size_t> run{first};
+      seen[first] = true;
+      for (size_t i = 0; i < run.size(); ++i) {
+        for (size_t j = 0; j < along.size(); ++j) {
+          if (!seen[j] && (along[j].mid - along[run[i]].mid).norm() <= 2.0 * cell) seen[j] = true, run.push_back(j);
+        }
+      }
+      const double width = double(run.size()) * cell;
+      size_t with_floor = 0;
+      Vec2 centre(0, 0);
+      for (const size_t i : run) centre += along[i].mid, with_floor += along[i].floor;
+      if (width < options.open_min_width_m || double(with_floor) < options.open_min_floor_seen * double(run.size()))
+        continue;
+      DoorInfo open;
+      open.floor = floor;
+      open.room_a = pair.first;
+      open.room_b = pair.second;
+      open.position = centre / double(run.size());
+      open.width = width;
+      open.open = true;
+      out.push_back(open);
+    }
+  }
+  return out;
 }
 
 }  // namespace openplace

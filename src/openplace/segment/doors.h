@@ -27,6 +27,14 @@ struct DoorDetectionOptions {
   // wall below the sill furniture hides from the scanner is open at body
   // height too, but the wall stands on the floor there (none of it seen).
   double min_floor_under_outside = 0.2;
+  // Open connections (DetectOpenConnections): two rooms within open_gap_m of
+  // each other with no wall or lintel cell within open_clear_m of the line
+  // between them, along at least open_min_width_m, floor seen along at least
+  // open_min_floor_seen of it.
+  double open_gap_m = 0.4;
+  double open_clear_m = 0.15;
+  double open_min_width_m = 0.6;
+  double open_min_floor_seen = 0.5;
   void Check() const;
 };
 
@@ -41,5 +49,17 @@ struct DoorDetectionOptions {
 std::vector<DoorInfo> DetectDoors(const Grid<uint8_t>& lintel, const Grid<uint8_t>& wall, const LabelGrid& rooms,
                                   const Grid<uint8_t>& footprint, const Grid<uint8_t>& floor_seen, int floor,
                                   const DoorDetectionOptions& options = {});
+
+// Open connections of a scanned floor: where two rooms of `rooms` meet (at
+// most open_gap_m apart) and nothing stands between them at any height: no
+// cell of `wall` (the border map) or of `lintel` near the line between them,
+// and floor seen along it (`floor_seen`; not checked when empty). An open
+// kitchen, a hall that opens onto the living room: what the lintel search
+// cannot see, since there is no lintel. One per run of such boundary cells
+// of a pair of rooms, `position` its centre, `width` its length. Empty when
+// `wall` is (2D maps).
+std::vector<DoorInfo> DetectOpenConnections(const Grid<uint8_t>& wall, const Grid<uint8_t>& lintel,
+                                            const LabelGrid& rooms, const Grid<uint8_t>& floor_seen, int floor,
+                                            const DoorDetectionOptions& options = {});
 
 }  // namespace openplace

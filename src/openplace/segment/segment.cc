@@ -224,12 +224,15 @@ std::optional<std::vector<DoorInfo>> DetectDoorsOfRooms(const PointCloud& cloud,
     for (const DoorInfo& door :
          DetectDoors(maps.lintel, maps.border, grid, maps.footprint, maps.floor_seen, band.index, options.doors))
       doors.push_back(door);
+    for (const DoorInfo& open :
+         DetectOpenConnections(maps.border, maps.lintel, grid, maps.floor_seen, band.index, options.doors))
+      doors.push_back(open);
   }
   return doors;
 }
 
 bool ReplaceDoorsOfRooms(const PointCloud& cloud, BuildingLayout& rooms, const SegmentOptions& options) {
-  std::erase_if(rooms.doors, [](const DoorInfo& d) { return !d.open; });
+  rooms.doors.clear();
   rooms.metadata.erase("openings");
   auto doors = DetectDoorsOfRooms(cloud, rooms, options);
   if (!doors) return false;
@@ -244,8 +247,9 @@ Segmentation FindDoorsOfRooms(const PointCloud& cloud, BuildingLayout rooms, con
   TranslateLayout(rooms, -cloud.offset);
   if (ReplaceDoorsOfRooms(cloud, rooms, options)) {
     const auto found = std::count_if(rooms.doors.begin(), rooms.doors.end(), [](const DoorInfo& d) { return !d.open; });
-    seg.notes.push_back("found " + std::to_string(found) + " doors of the " + std::to_string(rooms.rooms.size()) +
-                        " rooms given");
+    seg.notes.push_back("found " + std::to_string(found) + " doors and " +
+                        std::to_string(rooms.doors.size() - size_t(found)) + " open connections of the " +
+                        std::to_string(rooms.rooms.size()) + " rooms given");
   } else {
     seg.warnings.push_back("the scan is tilted: its doors were not looked for, and the rooms are written without any");
     seg.notes.push_back(seg.warnings.back());
@@ -287,6 +291,9 @@ Segmentation SegmentPointCloud(const PointCloud& input, const SegmentOptions& op
     for (DoorInfo& door : DetectDoors(done.maps.lintel, done.maps.border, done.rooms, done.maps.footprint,
                                       done.maps.floor_seen, band.index, options.doors))
       seg.layout.doors.push_back(door);
+    for (DoorInfo& open : DetectOpenConnections(done.maps.border, done.maps.lintel, done.rooms, done.maps.floor_seen,
+                                                band.index, options.doors))
+      seg.layout.doors.push_back(open);
     seg.floors.push_back(std::move(result.floor));
   }
   seg.layout.metadata["openings"] = "lintels";

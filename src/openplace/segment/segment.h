@@ -90,13 +90,13 @@ struct Segmentation {
 // The doors of rooms given rather than segmented (build --rooms): the
 // cloud's floors and lintel maps as SegmentPointCloud makes them, each room
 // (in the cloud's frame, RoomInfo::floor counted from the lowest floor)
-// drawn on its floor's grid, then DetectDoors. std::nullopt for a tilted
-// cloud (the rooms would not lie on the leveled grid).
+// drawn on its floor's grid, then DetectDoors and DetectOpenConnections.
+// std::nullopt for a tilted cloud (the rooms would not lie on the leveled grid).
 std::optional<std::vector<DoorInfo>> DetectDoorsOfRooms(const PointCloud& cloud, const BuildingLayout& rooms,
                                                         const SegmentOptions& options);
 
-// Replaces the doors `rooms` (in the cloud's frame) lists with those
-// DetectDoorsOfRooms finds, keeping its open-plan connections, and sets
+// Replaces the doors and open connections `rooms` (in the cloud's frame)
+// lists with those DetectDoorsOfRooms finds in the scan, and sets
 // metadata.openings = "lintels". False for a tilted cloud: the rooms are
 // then left without doors and without a claim to know them.
 bool ReplaceDoorsOfRooms(const PointCloud& cloud, BuildingLayout& rooms, const SegmentOptions& options);

@@ -551,6 +551,59 @@ TEST(DetectDoors, OneDoorPerOpeningAndNoneBesideFurniture) {
   EXPECT_TRUE(DetectDoors(Grid<uint8_t>(), wall, rooms, footprint, floor_seen, 0).empty());
 }
 
+// Two rooms either side of a wall (rooms of a segmentation: the wall's cells
+// belong to neither) in which a 1.5 m stretch is open at every height: one
+// open connection there. The door's gap has a lintel above it and is no open
+// connection; a gap narrower than open_min_width_m or without floor seen
+// across it is none either.
+TEST(DetectOpenConnections, WhereRoomsMeetWithNothingBetween) {
+  const GridSpec spec{0, 0, 0.05, 100, 80};  // 5 m x 4 m
+  LabelGrid rooms(spec, 0);
+  Grid<uint8_t> lintel(spec, 0), wall(spec, 0), floor_seen(spec, 0);
+  for (int y = 2; y < 78; ++y) {
+    for (int x = 2; x < 98; ++x) {
+      const bool is_wall = x < 4 || x >= 96 || y < 4 || y >= 76 || (x >= 39 && x < 42);
+      wall.at(x, y) = is_wall;
+      floor_seen.at(x, y) = !is_wall;
+      if (!is_wall) rooms.at(x, y) = x < 40 ? 1 : 2;
+    }
+  }
+  for (int y = 10; y < 28; ++y) {  // a 0.9 m door: open at body height, a lintel above
+    wall.at(39, y) = wall.at(40, y) = wall.at(41, y) = 0;
+    lintel.at(39, y) = lintel.at(41, y) = 1;
+  }
+  EXPECT_TRUE(DetectOpenConnections(wall, lintel, rooms, floor_seen, 0).empty()) << "a door is no open connection";
+  Grid<uint8_t> open_wall = wall;
+  for (int y = 40; y < 70; ++y) {  // 1.5 m with no wall at any height, floor seen through it
+    open_wall.at(39, y) = open_wall.at(40, y) = open_wall.at(41, y) = 0;
+    floor_seen.at(39, y) = floor_seen.at(40, y) = floor_seen.at(41, y) = 1;
+  }
+  const std::vector<DoorInfo> open = DetectOpenConnections(open_wall, lintel, rooms, floor_seen, 3);
+  ASSERT_EQ(open.size(), 1u);
+  EXPECT_TRUE(open[0].open);
+  EXPECT_EQ(open[0].floor, 3);
+  EXPECT_EQ(std::minmax(open[0].room_a, open[0].room_b), std::minmax(1, 2));
+  EXPECT_NEAR(open[0].position.x(), 2.0, 0.06);
+  EXPECT_NEAR(open[0].position.y(), 2.75, 0.06);
+  // The stretch of wall-free edges, less what lies within the clearance of
+  // the wall's ends.
+  EXPECT_GT(open[0].width, 1.1);
+  EXPECT_LT(open[0].width, 1.55);
+  DoorDetectionOptions wide;
+  wide.open_min_width_m = 1.8;
+  EXPECT_TRUE(DetectOpenConnections(open_wall, lintel, rooms, floor_seen, 0, wide).empty());
+  Grid<uint8_t> unseen = floor_seen;
+  for (int y = 30; y < 76; ++y)
+    for (int x = 30; x < 50; ++x) unseen.at(x, y) = 0;  // nothing seen there: a gap in the scan, not an opening
+  EXPECT_TRUE(DetectOpenConnections(open_wall, lintel, rooms, unseen, 0).empty());
+  // Plan rooms meet on the wall's centre line (no cells between them).
+  LabelGrid touching = rooms;
+  for (int y = 4; y < 76; ++y) touching.at(39, y) = 1, touching.at(40, y) = touching.at(41, y) = 2;
+  EXPECT_EQ(DetectOpenConnections(open_wall, lintel, touching, floor_seen, 0).size(), 1u);
+  EXPECT_TRUE(DetectOpenConnections(wall, lintel, touching, floor_seen, 0).empty());
+  EXPECT_TRUE(DetectOpenConnections(Grid<uint8_t>(), lintel, rooms, floor_seen, 0).empty()) << "2D maps: none";
+}
+
 TEST(Segment, HollowsOfThickWallsAreNotRooms) {
   // Two 4 x 4 m rooms either side of a 0.8 m wall scanned on its two faces
   // only: between them a 0.8 x 4 m strip without a point, which the footprint
