@@ -12,9 +12,9 @@ a segmentation would) and scored with `openplace eval classify --json`. Each set
              .held_out_plans.r2v), synthesised with their fixtures into labelled 3D scans;
   cubicasa   the held-out CubiCasa plans the same way, built as unlabelled scans (--ignore-labels); with
              --openings imported with their drawn doors and windows (`import cubicasa --openings`), so that
-             the scans have them where the plan does; with --open-boundaries (`import cubicasa
-             --open-boundaries`) the scans have no wall where the plan's rooms meet without one (open
-             kitchens and halls).
+             the scans have them where the plan does. Imported with `--open-boundaries` (unless
+             --no-open-boundaries), so that the scans have no wall where the plan's rooms meet without one
+             (open kitchens and halls).
 
 --shape-prior FILE builds the prior's ablation with another prior (a candidate from tools/train_room_shape.py);
 the held-out plans are always the shipped prior's.
@@ -317,9 +317,10 @@ def main():
     parser.add_argument("--shape-prior", help="build the shape-prior ablations with this prior instead of the shipped one")
     parser.add_argument("--openings", action="store_true",
                         help="CubiCasa plans imported with their drawn doors and windows (import cubicasa --openings)")
-    parser.add_argument("--open-boundaries", action="store_true",
+    parser.add_argument("--open-boundaries", action=argparse.BooleanOptionalAction, default=True,
                         help="CubiCasa plans imported with open connections where rooms meet without a wall "
-                             "(import cubicasa --open-boundaries)")
+                             "(import cubicasa --open-boundaries; the default, as the calibrations and "
+                             "tools/eval_select.py do): their scans have no wall there, as the building")
     args = parser.parse_args()
     runner = Runner(args.build, args.workdir, args.limit, args.shape_prior, args.openings, args.open_boundaries)
     binary = runner.op

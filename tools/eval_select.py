@@ -4,7 +4,8 @@
     python3 tools/eval_select.py [--build build] [--work DIR] [--sets synthetic r2v cubicasa] [--plans 20]
 
 Buildings not used by the shipped calibrations: 15 synthetic ones (seeds 201-215) and, when ../shared/data
-is present, the first held-out R2V and CubiCasa plans of the shape prior's split; the "test" instructions
+is present, the first held-out R2V and CubiCasa plans of the shape prior's split (CubiCasa imported with
+--open-boundaries: no wall in its scans where its rooms meet without one); the "test" instructions
 (every fourth of each bank file), which calibration leaves out. Maps are built with segmentation, labelled
 (views + shape) and with --ignore-labels (shape alone), each evaluated with its shipped calibration for
 both coverages and every kind of ACP and RAPS set (conservative, the default; randomised APS; tight: the
