@@ -302,4 +302,21 @@ OrientedRect MinAreaRect(const std::vector<Vec2>& points) {
   return best;
 }
 
+std::vector<std::vector<size_t>> ChainedGroups(const std::vector<Vec2>& points, double max_gap) {
+  std::vector<std::vector<size_t>> groups;
+  std::vector<bool> seen(points.size(), false);
+  for (size_t first = 0; first < points.size(); ++first) {
+    if (seen[first]) continue;
+    std::vector<size_t> group{first};
+    seen[first] = true;
+    for (size_t k = 0; k < group.size(); ++k) {
+      for (size_t j = 0; j < points.size(); ++j) {
+        if (!seen[j] && (points[j] - points[group[k]]).norm() <= max_gap) seen[j] = true, group.push_back(j);
+      }
+    }
+    groups.push_back(std::move(group));
+  }
+  return groups;
+}
+
 }  // namespace openplace

@@ -60,6 +60,13 @@ OrientedRect Grown(const OrientedRect& rect, double margin);
 
 // Convex hull (Andrew's monotone chain), counter-clockwise, collinear points dropped.
 Polygon2 ConvexHull(std::vector<Vec2> points);
+
+// Single-linkage groups of `points`: points within `max_gap` of each other
+// share a group. Groups come in the order of their first point, each with
+// its points in the order a breadth-first walk from that point finds them.
+// Quadratic in the number of points: meant for the cell edges of one
+// boundary (hundreds).
+std::vector<std::vector<size_t>> ChainedGroups(const std::vector<Vec2>& points, double max_gap);
 // Minimum-area rectangle enclosing the points (rotating calipers over the
 // hull's edges). half_size.x() >= half_size.y(): x is the long side.
 OrientedRect MinAreaRect(const std::vector<Vec2>& points);

@@ -125,4 +125,19 @@ TEST(Polygon, MinAreaRectRecoversARotatedRectangle) {
 }
 
 }  // namespace
+// Points chain into one group through neighbours within the gap, even when
+// the group's ends are far apart; groups and their points come in a fixed
+// order (first point, then breadth first).
+TEST(ChainedGroups, SingleLinkageInAFixedOrder) {
+  const std::vector<Vec2> points = {{0, 0}, {5, 0}, {0.1, 0}, {5.1, 0}, {0.2, 0}, {9, 9}, {0.3, 0}};
+  const auto groups = ChainedGroups(points, 0.15);
+  ASSERT_EQ(groups.size(), 3u);
+  EXPECT_EQ(groups[0], (std::vector<size_t>{0, 2, 4, 6}));
+  EXPECT_EQ(groups[1], (std::vector<size_t>{1, 3}));
+  EXPECT_EQ(groups[2], (std::vector<size_t>{5}));
+  EXPECT_EQ(ChainedGroups(points, 0.05).size(), points.size());
+  EXPECT_EQ(ChainedGroups(points, 100).size(), 1u);
+  EXPECT_TRUE(ChainedGroups({}, 1).empty());
+}
+
 }  // namespace openplace

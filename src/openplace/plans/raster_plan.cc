@@ -5,6 +5,7 @@
 #include <map>
 #include <set>
 
+#include "openplace/geometry/polygon.h"
 #include "openplace/segment/components.h"
 #include "openplace/segment/polygonize.h"
 #include "openplace/util/error.h"
@@ -221,16 +222,7 @@ std::map<int, Polygon2> ResolveEnclosures(PlanRooms& plan, const RasterPlanOptio
 // than `min_run_m` are left out.
 void AddOpenRuns(const std::vector<Vec2>& edges, double cell_m, int ra, int rb, double min_run_m,
                  std::vector<DoorInfo>& doors) {
-  std::vector<bool> seen(edges.size(), false);
-  for (size_t first = 0; first < edges.size(); ++first) {
-    if (seen[first]) continue;
-    std::vector<size_t> run{first};
-    seen[first] = true;
-    for (size_t k = 0; k < run.size(); ++k) {
-      for (size_t j = 0; j < edges.size(); ++j) {
-        if (!seen[j] && (edges[j] - edges[run[k]]).norm() <= 1.5 * cell_m) seen[j] = true, run.push_back(j);
-      }
-    }
+  for (const std::vector<size_t>& run : ChainedGroups(edges, 1.5 * cell_m)) {
     if (double(run.size()) * cell_m < min_run_m) continue;
     Vec2 centre(0, 0);
     for (const size_t k : run) centre += edges[k];

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <map>
 
+#include "openplace/geometry/polygon.h"
 #include "openplace/segment/components.h"
 #include "openplace/util/error.h"
 
@@ -229,16 +230,9 @@ std::vector<DoorInfo> DetectOpenConnections(const Grid<uint8_t>& wall, const Gri
   }
   // Runs: edges of a pair within two cells of each other.
   for (const auto& [pair, along] : edges) {
-    std::vector<bool> seen(along.size(), false);
-    for (size_t first = 0; first < along.size(); ++first) {
-      if (seen[first]) continue;
-      std::vector<size_t> run{first};
-      seen[first] = true;
-      for (size_t i = 0; i < run.size(); ++i) {
-        for (size_t j = 0; j < along.size(); ++j) {
-          if (!seen[j] && (along[j].mid - along[run[i]].mid).norm() <= 2.0 * cell) seen[j] = true, run.push_back(j);
-        }
-      }
+    std::vector<Vec2> mids;
+    for (const Edge& e : along) mids.push_back(e.mid);
+    for (const std::vector<size_t>& run : ChainedGroups(mids, 2.0 * cell)) {
       const double width = double(run.size()) * cell;
       size_t with_floor = 0;
       Vec2 centre(0, 0);
