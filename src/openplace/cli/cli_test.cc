@@ -12,6 +12,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <set>
 #include <sstream>
 #include <string>
@@ -82,6 +83,42 @@ TEST(Cli, HelpListsTheSubcommands) {
   for (const char* sub : {"synth", "info", "demo"}) EXPECT_NE(r.out.find(sub), std::string::npos) << sub;
   EXPECT_EQ(Openplace("synth --help").code, 0);
   EXPECT_NE(Openplace("").code, 0);  // a subcommand is required
+}
+
+// What a new user sees first: the demo answers each of its three
+// instructions with 1 to 4 rooms, a guarantee of at least 70 % that one
+// sentence states, and at least one room of a fitting type in the set (its
+// truth line). Segmented once: the open-plan notes are not printed twice.
+TEST(Cli, DemoAnswersWithAFewRoomsAndARightOne) {
+  const fs::path dir = Scratch();
+  const ProcessResult r = Openplace("demo --out " + (dir / "demo").string());
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::vector<std::pair<std::string, std::vector<std::string>>> asked = {
+      {"\"I'm feeling hungry\"", {"kitchen", "dining room"}},
+      {"\"I need to use the toilet\"", {"bathroom"}},
+      {"\"time to sleep\"", {"bedroom"}}};
+  for (const auto& [instruction, fits] : asked) {
+    const size_t at = r.out.find(instruction + ": ");
+    ASSERT_NE(at, std::string::npos) << instruction << "\n" << r.out;
+    const std::string answer = r.out.substr(at, r.out.find("\n\n", at) - at);
+    const int rooms = std::stoi(answer.substr(instruction.size() + 2));
+    EXPECT_GE(rooms, 1) << answer;
+    EXPECT_LE(rooms, 4) << answer;
+    const size_t p = answer.find("With probability at least ");
+    ASSERT_NE(p, std::string::npos) << answer;
+    EXPECT_GE(std::stoi(answer.substr(p + 26)), 70) << answer;
+    const size_t truth = answer.find("(truth: ");
+    ASSERT_NE(truth, std::string::npos) << answer;
+    const std::string truth_line = answer.substr(truth, answer.find(')', truth) - truth);
+    EXPECT_TRUE(std::any_of(fits.begin(), fits.end(), [&](const std::string& t) {
+      return truth_line.find("=" + t) != std::string::npos;
+    })) << answer;
+  }
+  std::map<std::string, int> notes;
+  std::istringstream err(r.err);
+  for (std::string line; std::getline(err, line);)
+    if (line.find("open-plan region split") != std::string::npos) ++notes[line];
+  for (const auto& [line, times] : notes) EXPECT_EQ(times, 1) << line;
 }
 
 TEST(Cli, SynthThenInfoRoundTrip) {

@@ -51,6 +51,9 @@ int RunDemo(const DemoCommandOptions& options, const GlobalFlags& flags, std::os
 
   BuildCommandOptions build;
   build.input = segment.input;
+  build.rooms = segment.out / "rooms.json";  // the rooms (and doors) just found: segmented once
+  build.frame.up = "z";                      // and its frame, which segment has reported
+  build.frame.units = "m";
   build.out = options.out / "map";
   out << "\nbuilding the map " << build.out.string() << " (snapshots, lexical encoder)\n";
   GlobalFlags quiet = flags;
