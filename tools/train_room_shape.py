@@ -401,9 +401,9 @@ def _fit_open_leaf(depth, rounds, leaf, Xa, ya, wa, Xb):
 
 def select_open_leaf(key, Xo, y, sources, groups, w, folds, jobs):
     """The openings stage's smallest leaf by the same grouped cross-validation and criterion as select(),
-    best first; a logistic first stage has no leaves (one candidate)."""
+    best first; none for a logistic first stage, which has no leaves."""
     if key[0] == "logistic":
-        return [{"min_leaf": None, "criterion": float("nan"), "metrics": None}]
+        return []
     depth, rounds = key[1]
     splits = list(GroupKFold(n_splits=folds).split(Xo, y, groups))
     tasks = [(leaf, a, b) for leaf in OPEN_MIN_LEAF for a, b in splits]
@@ -723,12 +723,12 @@ def main():
         ko = tr & knows
         w_o = source_weights(src[ko]) if r["key"][2] else np.ones(int(ko.sum()))
         leaf_cv = select_open_leaf(r["key"], Xo[ko], y[ko], src[ko], grp[ko], w_o, args.folds, args.jobs)
-        best_leaf = leaf_cv[0]["min_leaf"]
+        best_leaf = leaf_cv[0]["min_leaf"] if leaf_cv else None
         for c in leaf_cv:
             log("  openings stage cv, smallest leaf %3d: loss %.4f  acc r2v %.3f cubicasa %.3f" % (
                 c["min_leaf"], c["criterion"], c["metrics"]["accuracy"]["r2v"], c["metrics"]["accuracy"]["cubicasa"]))
-        open_model = (make_model(r["key"]) if r["key"][0] == "logistic" else
-                      Gbt(*r["key"][1], min_leaf=best_leaf)).fit(Xo[ko], y[ko], w_o)
+        open_model = (Gbt(*r["key"][1], min_leaf=best_leaf) if leaf_cv else make_model(r["key"])).fit(
+            Xo[ko], y[ko], w_o)
         kt = knows[test]
         p_open = p.copy()
         p_open[kt] = softmax(full_raw(open_model.clf.classes_, open_model.raw(Xo[test][kt]), int(kt.sum())))
@@ -744,7 +744,7 @@ def main():
         openings_report = {"doors": "found in 3D scans of the plans (synth --layout, then segment --rooms)"
                            if args.scan_doors else "the plans' own (R2V's drawn doors, CubiCasa's drawings)",
                            "training_rooms": int(ko.sum()), "held_out_rooms_with_openings": int(kt.sum()),
-                           "min_samples_leaf": best_leaf if r["key"][0] != "logistic" else None,
+                           "min_samples_leaf": best_leaf,
                            "min_samples_leaf_cv": [{"min_samples_leaf": c["min_leaf"], "cv_criterion": c["criterion"],
                                                     "cv": c["metrics"]} for c in leaf_cv],
                            "held_out_first_stage_alone": m, "held_out": m_open}

@@ -196,11 +196,13 @@ std::vector<DoorInfo> DetectOpenConnections(const Grid<uint8_t>& wall, const Gri
         if (spec.Contains(x + dx, y + dy) && floor_seen.at(x + dx, y + dy)) return true;
     return false;
   };
-  struct Edge {
-    Vec2 mid;
-    bool floor;
+  // Per pair of rooms, the midpoints of the lines joining them and whether
+  // floor was seen along each.
+  struct Edges {
+    std::vector<Vec2> mid;
+    std::vector<uint8_t> floor;
   };
-  std::map<std::pair<int, int>, std::vector<Edge>> edges;
+  std::map<std::pair<int, int>, Edges> edges;
   // From each room cell, right and up: the first other room within the gap,
   // across cells of no room; the stretch from `clear` cells before to
   // `clear` after, one cell to either side, must hold no structure.
@@ -216,7 +218,7 @@ std::vector<DoorInfo> DetectOpenConnections(const Grid<uint8_t>& wall, const Gri
           b = rooms.at(qx, qy);
           if (b != 0) break;
         }
-        if (b <= 0 || b == a || k > gap + 1) continue;
+        if (b <= 0 || b == a) continue;
         bool free = true;
         for (int t = -clear; t <= k + clear && free; ++t)
           for (int s = -1; s <= 1 && free; ++s) free = !blocked(x + t * ux + s * uy, y + t * uy + s * ux);
@@ -224,19 +226,19 @@ std::vector<DoorInfo> DetectOpenConnections(const Grid<uint8_t>& wall, const Gri
         bool floor_seen_here = floor_seen.size() == 0;
         for (int t = 0; t <= k && !floor_seen_here; ++t) floor_seen_here = floor_near(x + t * ux, y + t * uy);
         const Vec2 mid = 0.5 * (spec.CellCenter(x, y) + spec.CellCenter(x + k * ux, y + k * uy));
-        edges[std::minmax(a, b)].push_back({mid, floor_seen_here});
+        Edges& e = edges[std::minmax(a, b)];
+        e.mid.push_back(mid);
+        e.floor.push_back(floor_seen_here);
       }
     }
   }
   // Runs: edges of a pair within two cells of each other.
   for (const auto& [pair, along] : edges) {
-    std::vector<Vec2> mids;
-    for (const Edge& e : along) mids.push_back(e.mid);
-    for (const std::vector<size_t>& run : ChainedGroups(mids, 2.0 * cell)) {
+    for (const std::vector<size_t>& run : ChainedGroups(along.mid, 2.0 * cell)) {
       const double width = double(run.size()) * cell;
       size_t with_floor = 0;
       Vec2 centre(0, 0);
-      for (const size_t i : run) centre += along[i].mid, with_floor += along[i].floor;
+      for (const size_t i : run) centre += along.mid[i], with_floor += along.floor[i];
       if (width < options.open_min_width_m || double(with_floor) < options.open_min_floor_seen * double(run.size()))
         continue;
       DoorInfo open;

@@ -107,6 +107,18 @@ void AddFloorRooms(Segmentation& seg, FloorSegmentation& floor, const DetectedRe
   for (const std::string& note : regions.notes) seg.notes.push_back(note);
 }
 
+// The doors and open connections of one floor's rooms, from its maps: the
+// same for segmented rooms and rooms given, so that the shape prior reads
+// the same openings at training and at run time.
+void AddOpenings(const FloorMaps& maps, const LabelGrid& rooms, int floor, const DoorDetectionOptions& options,
+                 std::vector<DoorInfo>& out) {
+  for (const DoorInfo& door :
+       DetectDoors(maps.lintel, maps.border, rooms, maps.footprint, maps.floor_seen, floor, options))
+    out.push_back(door);
+  for (const DoorInfo& open : DetectOpenConnections(maps.border, maps.lintel, rooms, maps.floor_seen, floor, options))
+    out.push_back(open);
+}
+
 FloorInfo FloorWithGrid(int index, double z_floor, double z_ceiling, const GridSpec& spec) {
   FloorInfo f;
   f.index = index;
@@ -221,12 +233,7 @@ std::optional<std::vector<DoorInfo>> DetectDoorsOfRooms(const PointCloud& cloud,
     LabelGrid grid(maps.spec, 0);
     for (const RoomInfo& room : rooms.rooms)
       if (room.floor == band.index) RasterizePolygon(room.polygon, room.id, grid);
-    for (const DoorInfo& door :
-         DetectDoors(maps.lintel, maps.border, grid, maps.footprint, maps.floor_seen, band.index, options.doors))
-      doors.push_back(door);
-    for (const DoorInfo& open :
-         DetectOpenConnections(maps.border, maps.lintel, grid, maps.floor_seen, band.index, options.doors))
-      doors.push_back(open);
+    AddOpenings(maps, grid, band.index, options.doors, doors);
   }
   return doors;
 }
@@ -288,12 +295,7 @@ Segmentation SegmentPointCloud(const PointCloud& input, const SegmentOptions& op
     floor_maps.push_back(std::move(result.maps_json));
     AddFloorRooms(seg, result.floor, result.regions, band.index, options, next_id);
     const FloorSegmentation& done = result.floor;
-    for (DoorInfo& door : DetectDoors(done.maps.lintel, done.maps.border, done.rooms, done.maps.footprint,
-                                      done.maps.floor_seen, band.index, options.doors))
-      seg.layout.doors.push_back(door);
-    for (DoorInfo& open : DetectOpenConnections(done.maps.border, done.maps.lintel, done.rooms, done.maps.floor_seen,
-                                                band.index, options.doors))
-      seg.layout.doors.push_back(open);
+    AddOpenings(done.maps, done.rooms, band.index, options.doors, seg.layout.doors);
     seg.floors.push_back(std::move(result.floor));
   }
   seg.layout.metadata["openings"] = "lintels";
