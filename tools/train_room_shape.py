@@ -103,6 +103,12 @@ LR_C = [0.01, 0.1, 1.0, 10.0, 100.0]
 # any in the plans read as a kitchen from two CubiCasa kitchens).
 OPEN_MIN_LEAF = [1, 20, 50, 100]
 MAX_FILE_BYTES = 1_500_000
+# Rooms of several types (CubiCasa's living rooms are its living and dining rooms: one class in its rasters) also
+# teach their other types, as soft labels: the primary type keeps the share 1 / (1 + s k) of the room's weight and
+# each of its k other types s / (1 + s k), with s = SECONDARY_SHARE. Without them the real plans have no dining
+# rooms at all and the prior gives every room a dining probability of about 1e-3, so "serve the meal" finds
+# nothing in a home whose meals are served in its living room.
+SECONDARY_SHARE = 0.5
 
 
 def log(*args):
@@ -272,14 +278,32 @@ def context_names():
 
 # ---------------------------------------------------------------------------------------------- models
 
-def source_weights(sources):
-    """Each source gets the same total weight (mean weight 1)."""
-    w = np.ones(len(sources))
+def source_weights(sources, rw):
+    """Row weights rw rescaled so that each source gets the same total weight (mean weight 1 with rw = 1)."""
+    w = rw.astype(np.float64).copy()
     for s in SOURCES:
         m = sources == s
         if m.any():
-            w[m] = len(sources) / (len(SOURCES) * m.sum())
+            w[m] = rw[m] * (rw.sum() / (len(SOURCES) * rw[m].sum()))
     return w
+
+
+def soft_label_rows(types, y, train):
+    """The soft labels of SECONDARY_SHARE: per training row whose `types` (the features CSV's column, "|"-joined)
+    name other vocabulary types than its primary y, one extra row per such type. Returns the rows to repeat, their
+    labels, and the weights of the original rows and of the extra ones."""
+    rw = np.ones(len(y))
+    rows, labels, extra_w = [], [], []
+    for i in np.flatnonzero(train):
+        others = sorted({TYPES.index(t) for t in types[i].split("|") if t in TYPES} - {int(y[i])})
+        if others:
+            z = 1.0 + SECONDARY_SHARE * len(others)
+            rw[i] = 1.0 / z
+            for k in others:
+                rows.append(i)
+                labels.append(k)
+                extra_w.append(SECONDARY_SHARE / z)
+    return np.array(rows, dtype=int), np.array(labels, dtype=int), rw, np.array(extra_w)
 
 
 def softmax(raw):
@@ -347,13 +371,20 @@ class Logistic:
         return self.clf.decision_function(self.scaler.transform(self.transform(X)))
 
 
-def metrics(p, y, sources):
+def metrics(p, y, sources, soft=None):
+    """Accuracy of the primary type and the log loss; with soft = {"primary", "weight"} (soft_label_rows), the
+    accuracy over the rows of primary types only and the weighted log loss (the soft labels' cross-entropy)."""
     out = {"accuracy": {}, "log_loss": {}}
     pred = p.argmax(axis=1)
+    primary = np.ones(len(y), bool) if soft is None else soft["primary"]
     for s in list(SOURCES) + ["all"]:
         m = np.ones(len(y), bool) if s == "all" else sources == s
-        out["accuracy"][s] = float(np.mean(pred[m] == y[m]))
-        out["log_loss"][s] = log_loss10(p[m], y[m])
+        out["accuracy"][s] = float(np.mean(pred[m & primary] == y[m & primary]))
+        if soft is None:
+            out["log_loss"][s] = log_loss10(p[m], y[m])
+        else:
+            nll = -np.log(np.clip(p[np.flatnonzero(m), y[m]], 1e-300, None))
+            out["log_loss"][s] = float(np.sum(soft["weight"][m] * nll) / np.sum(soft["weight"][m]))
     return out
 
 
@@ -362,19 +393,19 @@ def _fit_trees_staged(depth, Xa, ya, wa, Xb):
     return m.clf.classes_, m.staged_raw(Xb)
 
 
-def select(Xtr, ytr, str_, gtr, folds, jobs):
+def select(Xtr, ytr, str_, gtr, soft, folds, jobs):
     """Scores every candidate by GroupKFold cross-validation over the training plans (a plan's rooms stay in one
     fold); criterion: the mean over sources of the per-source log loss (each source counts the same)."""
     splits = list(GroupKFold(n_splits=folds).split(Xtr, ytr, gtr))
     results, tasks = [], []
     for weighted in (False, True):
-        w = source_weights(str_) if weighted else np.ones(len(ytr))
+        w = source_weights(str_, soft["weight"]) if weighted else soft["weight"]
         for C in LR_C:
             p = np.zeros((len(ytr), len(TYPES)))
             for a, b in splits:
                 m = Logistic(C).fit(Xtr[a], ytr[a], w[a])
                 p[b] = softmax(full_raw(m.clf.classes_, m.raw(Xtr[b]), len(b)))
-            results.append(candidate("logistic C=%g" % C, p, ytr, str_, ("logistic", C, weighted)))
+            results.append(candidate("logistic C=%g" % C, p, ytr, str_, ("logistic", C, weighted), soft))
         for depth in GBT_DEPTHS:
             for a, b in splits:
                 tasks.append((depth, weighted, w[a], a, b))
@@ -390,7 +421,7 @@ def select(Xtr, ytr, str_, gtr, folds, jobs):
                         ps[r][b] = softmax(full_raw(classes, staged[r], len(b)))
             for r in GBT_ROUNDS:
                 results.append(candidate("trees depth %d, %d rounds" % (depth, r), ps[r], ytr, str_,
-                                         ("trees", (depth, r), weighted)))
+                                         ("trees", (depth, r), weighted), soft))
     return results
 
 
@@ -399,7 +430,7 @@ def _fit_open_leaf(depth, rounds, leaf, Xa, ya, wa, Xb):
     return m.clf.classes_, m.raw(Xb)
 
 
-def select_open_leaf(key, Xo, y, sources, groups, w, folds, jobs):
+def select_open_leaf(key, Xo, y, sources, groups, w, soft, folds, jobs):
     """The openings stage's smallest leaf by the same grouped cross-validation and criterion as select(),
     best first; none for a logistic first stage, which has no leaves."""
     if key[0] == "logistic":
@@ -415,13 +446,13 @@ def select_open_leaf(key, Xo, y, sources, groups, w, folds, jobs):
         for (lf, a, b), (classes, raw) in zip(tasks, out):
             if lf == leaf:
                 p[b] = softmax(full_raw(classes, raw, len(b)))
-        c = candidate("openings stage, smallest leaf %d" % leaf, p, y, sources, key)
+        c = candidate("openings stage, smallest leaf %d" % leaf, p, y, sources, key, soft)
         found.append({"min_leaf": leaf, "criterion": c["criterion"], "metrics": c["metrics"]})
     return sorted(found, key=lambda c: (c["criterion"], c["min_leaf"]))
 
 
-def candidate(name, p, y, sources, key):
-    m = metrics(p, y, sources)
+def candidate(name, p, y, sources, key, soft):
+    m = metrics(p, y, sources, soft)
     crit = float(np.mean([m["log_loss"][s] for s in SOURCES]))
     name += ", source-balanced weights" if key[2] else ""
     return {"name": name, "key": key, "criterion": crit, "metrics": m}
@@ -574,7 +605,7 @@ def out_of_fold(key, X, y, w, groups, folds, jobs):
     return p
 
 
-def fit_context(key, X, y, w, src, groups, neighbours, tr, test, first, folds, jobs):
+def fit_context(key, X, y, w, soft, src, groups, neighbours, tr, test, first, folds, jobs):
     """The context stage (stacking): the first stage's model family over the room's own features and
     context_inputs of its neighbours' first-stage probabilities. Training rows read their neighbours' out-of-fold
     probabilities (their in-sample ones would be overconfident); held-out rows the final first stage's, as at
@@ -586,7 +617,8 @@ def fit_context(key, X, y, w, src, groups, neighbours, tr, test, first, folds, j
     # Neighbours are rooms of the same plan, so a row's neighbours are on its side of the split.
     X2 = np.hstack([X, context_inputs(p1, neighbours)])
     p_cv = out_of_fold(key, X2[tr], y[tr], w[tr], groups[tr], folds, jobs)
-    cand = candidate("context stage over " + ("%s %s" % (key[0], key[1])), p_cv, y[tr], src[tr], key)
+    cand = candidate("context stage over " + ("%s %s" % (key[0], key[1])), p_cv, y[tr], src[tr], key,
+                     {k: v[tr] for k, v in soft.items()})
     model = make_model(key).fit(X2[tr], y[tr], w[tr])
     p_test = softmax(full_raw(model.clf.classes_, model.raw(X2[test]), int(test.sum())))
     return cand, model, p_test
@@ -672,12 +704,24 @@ def main():
             "types_held_out": {t: int(((y == k) & m & test).sum()) for k, t in enumerate(TYPES)},
         }
     log(json.dumps(counts, indent=1))
+    # Soft labels (SECONDARY_SHARE): training rooms of several types get a row per other type, appended after
+    # the rooms' own rows, so that row i < n_rooms is still room i of `data` (held-out rows are never repeated).
+    n_rooms = len(y)
+    extra, extra_y, rw, extra_w = soft_label_rows(data["types"], y, ~test)
+    idx = np.concatenate([np.arange(n_rooms), extra])
+    X, y, src, grp, test = X[idx], np.concatenate([y, extra_y]), src[idx], grp[idx], test[idx]
+    Xo = Xo[idx] if Xo is not None else None
+    knows, types_of_rows = knows[idx], data["types"][idx]
+    soft = {"primary": np.arange(len(y)) < n_rooms, "weight": np.concatenate([rw, extra_w])}
+    secondary = {t: int((extra_y == k).sum()) for k, t in enumerate(TYPES) if (extra_y == k).any()}
+    log("soft labels: %d training rooms of several types teach also %s" % (int((rw < 1).sum()), secondary))
     present = np.array(sorted(set(y[~test])))
     log("types without training rooms:", [TYPES[k] for k in range(len(TYPES)) if k not in present])
 
     tr = ~test
     t = time.time()
-    results = select(X[tr], y[tr], src[tr], grp[tr], args.folds, args.jobs)
+    soft_tr = {k: v[tr] for k, v in soft.items()}
+    results = select(X[tr], y[tr], src[tr], grp[tr], soft_tr, args.folds, args.jobs)
     log("model selection: %.0f s" % (time.time() - t))
     results.sort(key=lambda r: (r["criterion"], r["name"]))
     for r in results:
@@ -692,7 +736,7 @@ def main():
         if fam not in seen:
             seen.add(fam)
             finalists.append(r)
-    w_tr = {False: np.ones(int(tr.sum())), True: source_weights(src[tr])}
+    w_tr = {False: soft_tr["weight"], True: source_weights(src[tr], soft_tr["weight"])}
     t = time.time()
     models = Parallel(n_jobs=args.jobs)(delayed(make_model(r["key"]).fit)(X[tr], y[tr], w_tr[r["key"][2]])
                                         for r in finalists)
@@ -721,8 +765,9 @@ def main():
     openings, open_model, openings_report = None, None, None
     if args.openings and not args.context:
         ko = tr & knows
-        w_o = source_weights(src[ko]) if r["key"][2] else np.ones(int(ko.sum()))
-        leaf_cv = select_open_leaf(r["key"], Xo[ko], y[ko], src[ko], grp[ko], w_o, args.folds, args.jobs)
+        soft_o = {k: v[ko] for k, v in soft.items()}
+        w_o = source_weights(src[ko], soft_o["weight"]) if r["key"][2] else soft_o["weight"]
+        leaf_cv = select_open_leaf(r["key"], Xo[ko], y[ko], src[ko], grp[ko], w_o, soft_o, args.folds, args.jobs)
         best_leaf = leaf_cv[0]["min_leaf"] if leaf_cv else None
         for c in leaf_cv:
             log("  openings stage cv, smallest leaf %3d: loss %.4f  acc r2v %.3f cubicasa %.3f" % (
@@ -751,13 +796,13 @@ def main():
         p, m = p_open, m_open
 
     # With --context: the context stage, kept when its cross-validated criterion beats the first stage's.
-    nb = data["neighbours"]
+    nb = [data["neighbours"][i] for i in idx]
     context, ctx_model, context_report = None, None, None
     if args.context:
         t = time.time()
-        w_all = np.ones(len(y))
+        w_all = soft["weight"].copy()
         w_all[tr] = w_tr[r["key"][2]]
-        ctx_cand, ctx_model, p_ctx = fit_context(r["key"], X, y, w_all, src, grp, nb, tr, test, model,
+        ctx_cand, ctx_model, p_ctx = fit_context(r["key"], X, y, w_all, soft, src, grp, nb, tr, test, model,
                                                     args.folds, args.jobs)
         m_ctx = metrics(p_ctx, y[test], src[test])
         log("context stage: %.0f s; cv loss %.4f (first stage %.4f); held out acc r2v %.3f cubicasa %.3f loss %.4f"
@@ -779,7 +824,7 @@ def main():
     recall = {t: (float(np.mean(pred[yt == k] == k)) if (yt == k).any() else None) for k, t in enumerate(TYPES)}
     confusion = [[int(((yt == a) & (pred == b)).sum()) for b in range(len(TYPES))] for a in range(len(TYPES))]
     # Open-plan rooms carry several types: a prediction of any of them is also counted, separately.
-    hit_any = np.array([TYPES[k] in ts.split("|") for k, ts in zip(pred, data["types"][test])])
+    hit_any = np.array([TYPES[k] in ts.split("|") for k, ts in zip(pred, types_of_rows[test])])
     any_type = {s: float(np.mean(hit_any[src[test] == s])) for s in SOURCES}
     any_type["all"] = float(np.mean(hit_any))
     if model.kind == "logistic":
@@ -801,6 +846,9 @@ def main():
                          for s, f in SOURCES.items()},
                 "counts": counts,
                 "label": "primary type (the features CSV's type column) in the prior's vocabulary",
+                "soft_labels": {"rule": "a training room of k > 0 other types (the types column) weighs 1 / (1 + s k) "
+                                        "for its primary type and s / (1 + s k) for each other type",
+                                "s": SECONDARY_SHARE, "rooms": int((rw < 1).sum()), "other_types": secondary},
                 "types_without_training_rooms": [TYPES[k] for k in range(len(TYPES)) if k not in present],
                 "missing_type_raw_score": "log(%g)" % MISSING_PRIOR,
                 "notes": "The plans have no metric scale: R2V's import scales by doors, bathtubs and toilets; "
@@ -813,7 +861,7 @@ def main():
                 "rule": 'held out when int(sha1(source + "/" + plan).hexdigest(), 16) % 5 == 0',
                 "selection": "%d-fold GroupKFold by plan over the training plans; criterion: mean over sources of "
                              "the per-source log loss; the best is refitted on all training plans" % args.folds,
-                "held_out_plans": {s: sorted(set(data["plan"][(src == s) & test])) for s in SOURCES},
+                "held_out_plans": {s: sorted(set(data["plan"][idx][(src == s) & test])) for s in SOURCES},
             },
             "features": {"computed_by": "openplace features (RoomShapeFeatures)", "all": all_names,
                          "dropped_constant": dropped, "nonfinite_values": 0},
@@ -844,8 +892,8 @@ def main():
     rows_test = np.where(test)[0]
     new_row = {int(i): k for k, i in enumerate(rows_test)}
     nb_test = [[new_row[j] for j in nb[i]] for i in rows_test]
-    errs = check_file(doc, all_names, F_open[test], nb_test, model, ctx_model, open_model)
-    _, _, p_file = evaluate_file(doc, all_names, F_open[test], nb_test)
+    errs = check_file(doc, all_names, F_open[rows_test], nb_test, model, ctx_model, open_model)
+    _, _, p_file = evaluate_file(doc, all_names, F_open[rows_test], nb_test)
     if float(np.max(np.abs(p_file - p))) > 1e-9:
         sys.exit("the file's two-stage evaluation differs from the held-out probabilities reported")
     log("evaluation check on %d held-out rooms: max |raw| %.2g, |p| %.2g, |p over 10 types| %.2g"
