@@ -102,6 +102,7 @@ BuildingMap BuildFromInput(const BuildCommandOptions& options, std::optional<Poi
 }
 
 int RunBuild(const BuildCommandOptions& options, const GlobalFlags& flags, std::ostream& out) {
+  const QuietInfoLogs hide_information(flags.quiet);
   const auto start = std::chrono::steady_clock::now();
   ProgressPrinter progress(flags);
   const BuildingMap map = BuildFromInput(options, std::nullopt, progress.Callback());

@@ -114,11 +114,16 @@ TEST(Cli, DemoAnswersWithAFewRoomsAndARightOne) {
       return truth_line.find("=" + t) != std::string::npos;
     })) << answer;
   }
+  // What segment has said, the quiet build (told the frame) does not say again.
   std::map<std::string, int> notes;
+  int frame_lines = 0;
   std::istringstream err(r.err);
-  for (std::string line; std::getline(err, line);)
+  for (std::string line; std::getline(err, line);) {
     if (line.find("open-plan region split") != std::string::npos) ++notes[line];
+    frame_lines += line.find("input frame:") != std::string::npos;
+  }
   for (const auto& [line, times] : notes) EXPECT_EQ(times, 1) << line;
+  EXPECT_EQ(frame_lines, 1) << r.err;
 }
 
 TEST(Cli, SynthThenInfoRoundTrip) {

@@ -186,6 +186,7 @@ Runner RegisterCalibrate(CLI::App& app, const GlobalFlags& flags) {
 }
 
 int RunQuery(const QueryCommandOptions& options, const GlobalFlags& flags, std::ostream& out) {
+  const QuietInfoLogs hide_information(flags.quiet);
   Require(options.instruction.find_first_not_of(" \t\r\n") != std::string::npos, "query: the instruction is empty");
   BuildingMap map = ReadMap(options.map);
   const std::unique_ptr<Encoder> encoder = EncoderForMap(map, options.wordnet_dir, options.model);

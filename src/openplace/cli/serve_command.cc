@@ -130,6 +130,7 @@ std::vector<std::string> ReadReportInstructions(const std::filesystem::path& pat
 }
 
 int RunReport(const ReportCommandOptions& options, const GlobalFlags& flags, std::ostream& out) {
+  const QuietInfoLogs hide_information(flags.quiet);
   const MapLoader loader = CliMapLoader(options.wordnet_dir);
   std::vector<std::shared_ptr<const ServedMap>> maps;
   for (const auto& dir : options.maps) maps.push_back(LoadServedMap(dir, loader));

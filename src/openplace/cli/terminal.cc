@@ -77,11 +77,23 @@ std::string PrintableMessage(const std::string& message) {
   return out;
 }
 
+namespace {
+std::atomic<int> g_quiet_scopes{0};  // live QuietInfoLogs(true)
+}  // namespace
+
+QuietInfoLogs::QuietInfoLogs(bool quiet) : quiet_(quiet) {
+  if (quiet_) g_quiet_scopes.fetch_add(1);
+}
+
+QuietInfoLogs::~QuietInfoLogs() {
+  if (quiet_) g_quiet_scopes.fetch_sub(1);
+}
+
 void InstallLogSink(const GlobalFlags& flags) {
   const bool quiet = flags.quiet, verbose = flags.verbose;
   SetLogSink([quiet, verbose](LogLevel level, std::string_view message) {
     if (level == LogLevel::kDebug && !verbose) return;
-    if (level == LogLevel::kInfo && quiet) return;
+    if (level == LogLevel::kInfo && (quiet || g_quiet_scopes.load() > 0)) return;
     const char* prefix = level == LogLevel::kWarning ? "warning: " : level == LogLevel::kError ? "error: " : "";
     const std::string printable = PrintableMessage(std::string(message));
     std::fprintf(stderr, "openplace: %s%s\n", prefix, printable.c_str());

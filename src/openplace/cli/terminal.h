@@ -30,6 +30,21 @@ struct GlobalFlags {
 // Installs the stderr log sink (info hidden when quiet).
 void InstallLogSink(const GlobalFlags& flags);
 
+// While one with quiet = true lives, the sink hides information messages
+// too (warnings still show): a command that another runs quietly (demo's
+// build) keeps its own --quiet, although the sink was installed once for the
+// process with the outer command's flags.
+class QuietInfoLogs {
+ public:
+  explicit QuietInfoLogs(bool quiet);
+  ~QuietInfoLogs();
+  QuietInfoLogs(const QuietInfoLogs&) = delete;
+  QuietInfoLogs& operator=(const QuietInfoLogs&) = delete;
+
+ private:
+  bool quiet_;
+};
+
 // SIGINT and SIGTERM: the first one asks the running command to stop at its
 // next progress report, where it throws InterruptedError; its temporary
 // outputs are then removed as on any error, and nothing half-written is
