@@ -65,29 +65,44 @@ class RoomFurnisher {
   }
 
   std::vector<Placed> Run() {
-    for (const FurnitureRule& rule : FurnitureRules(room_.type)) {
-      const CategorySpec* spec = FindCategory(rule.category);
-      if (spec == nullptr) continue;
-      const Placed* parent = nullptr;
-      if (!rule.group_with.empty()) {
-        for (const Placed& p : placed_) {
-          if (p.info.category == rule.group_with) parent = &p;
-        }
-        if (parent == nullptr) continue;
-      }
-      if (!rng_.Bernoulli(rule.probability)) continue;
-      const int count = rng_.Int(rule.min_count, rule.max_count);
-      if (parent != nullptr) {
-        const Placed parent_copy = *parent;  // placed_ may reallocate
-        PlaceGroup(*spec, parent_copy, count);
-      } else {
-        for (int i = 0; i < count; ++i) PlaceAlone(*spec);
-      }
+    for (const std::string& type : FurnishedTypes()) {
+      for (const FurnitureRule& rule : FurnitureRules(type)) PlaceRule(rule);
     }
     return placed_;
   }
 
  private:
+  // The room's type, then the other types of an open-plan region (a living
+  // and dining room holds a sofa and a dining table; an open kitchen its
+  // counters): what a scan of such a room shows, so its views can say each.
+  std::vector<std::string> FurnishedTypes() const {
+    std::vector<std::string> types = {room_.type};
+    for (const std::string& t : room_.types) {
+      if (std::find(types.begin(), types.end(), t) == types.end()) types.push_back(t);
+    }
+    return types;
+  }
+
+  void PlaceRule(const FurnitureRule& rule) {
+    const CategorySpec* spec = FindCategory(rule.category);
+    if (spec == nullptr) return;
+    const Placed* parent = nullptr;
+    if (!rule.group_with.empty()) {
+      for (const Placed& p : placed_) {
+        if (p.info.category == rule.group_with) parent = &p;
+      }
+      if (parent == nullptr) return;
+    }
+    if (!rng_.Bernoulli(rule.probability)) return;
+    const int count = rng_.Int(rule.min_count, rule.max_count);
+    if (parent != nullptr) {
+      const Placed parent_copy = *parent;  // placed_ may reallocate
+      PlaceGroup(*spec, parent_copy, count);
+    } else {
+      for (int i = 0; i < count; ++i) PlaceAlone(*spec);
+    }
+  }
+
   Vec2 WallDirectionAt(const Vec2& p) const {
     double best = 1e300;
     Vec2 dir(1, 0);

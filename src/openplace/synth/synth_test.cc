@@ -348,6 +348,24 @@ TEST(Synth, LayoutWithoutDoorsOrFurnitureGetsBoth) {
   EXPECT_TRUE(categories.count("refrigerator"));
 }
 
+TEST(Synth, AnOpenPlanRoomHoldsTheFurnitureOfEachOfItsTypes) {
+  // CubiCasa's living rooms are its living and dining rooms: one region, both types.
+  BuildingLayout layout;
+  layout.rooms.push_back({1, 0, "living room", {"living room", "dining room"}, RectPolygon(0, 0, 6, 5)});
+  layout.rooms.push_back({2, 0, "bedroom", {}, RectPolygon(6, 0, 10, 5)});
+  FurnishOptions furnish;
+  std::map<int, std::set<std::string>> in_room;
+  for (uint64_t seed = 1; seed <= 5; ++seed) {
+    BuildingLayout furnished = layout;
+    Rng rng(seed);
+    FurnishRooms(furnished, furnish, rng);
+    for (const ObjectInfo& o : furnished.objects) in_room[o.room].insert(o.category);
+  }
+  for (const char* c : {"sofa", "dining table", "chair"}) EXPECT_TRUE(in_room[1].count(c)) << c;
+  EXPECT_TRUE(in_room[2].count("bed"));
+  for (const char* c : {"sofa", "dining table"}) EXPECT_FALSE(in_room[2].count(c)) << c;
+}
+
 TEST(Synth, LayoutsFarFromTheOriginOrWithAbsurdCornersAreRefused) {
   // A corner at -1e308 is finite but makes areas infinite (it gave "inf m^2"
   // and NaN points): the layout reader refuses coordinates beyond 10^8 m,
