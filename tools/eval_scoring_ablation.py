@@ -4,9 +4,10 @@
     python3 tools/eval_scoring_ablation.py [--build build]
 
 Reuses the labelled maps that tools/make_lexical_calibration.py and tools/eval_select.py leave in their work
-directories (run those first): calibrates every labelled calibration map there with `calibrate --scoring direct` and
-`--scoring types` (the shipped data/calibration/lexical.json is the `mixed` one), then scores the held-out
-maps of each set with the `test` instructions, `any` coverage. Prints one markdown table. Standard library only.
+directories (run those first): calibrates every labelled calibration map there with `calibrate --scoring direct`,
+`--scoring types` and `--no-type-overlap` (the shipped data/calibration/lexical.json is the `mixed` one), then
+scores the held-out maps of each set with the `test` instructions, `any` coverage. Prints one markdown table.
+Standard library only.
 """
 import argparse
 import glob
@@ -29,10 +30,13 @@ def labelled_maps(work, prefix):
     for m in sorted(glob.glob(os.path.join(work, "m-" + prefix + "*"))):
         if m.endswith("-shape"):
             continue
-        scan = os.path.join(work, os.path.basename(m)[2:])
-        truth = os.path.join(scan, "truth.json")
-        if os.path.exists(truth):
-            pairs.append((m, truth))
+        name = os.path.basename(m)[2:]
+        # CubiCasa's scans are imported with --open-boundaries, in directories tagged "cubicasa-open".
+        for scan in (name, name.replace("cubicasa-", "cubicasa-open-", 1)):
+            truth = os.path.join(work, scan, "truth.json")
+            if os.path.exists(truth):
+                pairs.append((m, truth))
+                break
     return pairs
 
 
@@ -48,12 +52,14 @@ def main():
     if not fit:
         sys.exit(f"no maps in {args.calibration_work}: run tools/make_lexical_calibration.py first")
     calibrations = {"mixed": os.path.join(ROOT, "data", "calibration", "lexical.json")}
-    for scoring in ("direct", "types"):
-        out = os.path.join(args.calibration_work, f"ablation-{scoring}.json")
+    variants = {"direct": ["--scoring", "direct"], "types": ["--scoring", "types"],
+                "mixed, no type overlap": ["--scoring", "mixed", "--no-type-overlap"]}
+    for name, flags in variants.items():
+        out = os.path.join(args.calibration_work, "ablation-" + name.replace(", ", "-").replace(" ", "-") + ".json")
         run([op, "calibrate", "--quiet", "--maps", *[m for m, _ in fit], "--truth", *[t for _, t in fit],
-             "--instructions", bank, "--instruction-split", "fit", "--seed", "1", "--no-fusion-bias", "--scoring", scoring,
+             "--instructions", bank, "--instruction-split", "fit", "--seed", "1", "--no-fusion-bias", *flags,
              "--out", out])
-        calibrations[scoring] = out
+        calibrations[name] = out
     print("| scoring | set | pairs | top-1 right | ACP at alpha*: coverage / size | ACP at 0.1: coverage / size | "
           "CP at 0.1: coverage / size | RmIoU ACP / CP / top-1 |")
     print("|" + "---|" * 8)
@@ -66,7 +72,8 @@ def main():
             j = json.loads(run([op, "eval", "select", "--json", "--maps", *[m for m, _ in held_out], "--truth",
                                 *[t for _, t in held_out], "--instructions", bank, "--instruction-split", "test",
                                 "--coverage", "any", "--calibration", cal, "--out",
-                                os.path.join(args.eval_work, f"ablation-{scoring}-{name}")]))
+                                os.path.join(args.eval_work, "ablation-" + scoring.replace(", ", "-").replace(" ", "-")
+                                             + "-" + name)]))
             m, t = j["mean"], j["mean_at_alpha_0.1"]
 
             def cell(d, k):

@@ -166,13 +166,17 @@ Runner RegisterCalibrate(CLI::App& app, const GlobalFlags& flags) {
   app.add_flag("--no-fusion-bias", *no_bias,
                "Fuse shape and view evidence without a per-type bias (the calibration "
                "buildings' type frequencies do not enter room types)");
+  auto no_overlap = std::make_shared<bool>(false);
+  app.add_flag("--no-type-overlap", *no_overlap,
+               "Score each room by its own type only (not also by the other types rooms of that type have in the "
+               "truth, as a living room that is also the dining room)");
   app.add_option("--type-object-weight", options->calibration.type_object_weight,
                  "Weight of what rooms of each type hold (the furniture catalogue: \"stove\" for a kitchen) in the "
                  "type prototypes that instructions are typed against; 0: type names and instructions only")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 100.0));
   app.add_option("--wordnet", options->wordnet_dir, "WordNet directory (lexical encoder)");
-  return [options, method, coverage, scoring, range, no_bias, default_sets, &flags]() {
+  return [options, method, coverage, scoring, range, no_bias, no_overlap, default_sets, &flags]() {
     CalibrateCommandOptions o = *options;
     o.calibration.sets = ParseSetKind(*default_sets);
     if (o.calibration.type_object_weight > 0) o.calibration.type_objects = CatalogueTypeObjects();
@@ -180,6 +184,7 @@ Runner RegisterCalibrate(CLI::App& app, const GlobalFlags& flags) {
     o.calibration.coverage = ParseCoverage(*coverage);
     o.calibration.scoring = ParseScoringMode(*scoring);
     o.calibration.fusion_bias = !*no_bias;
+    o.calibration.type_overlap = !*no_overlap;
     std::tie(o.calibration.alpha_lo, o.calibration.alpha_hi) = ParseRange(*range);
     return RunCalibrate(o, flags, std::cout);
   };

@@ -223,6 +223,7 @@ Calibration Calibrate(const SampleSet& samples, const EncoderRecord& encoder, co
 // samples they were fitted on.
 struct ScoreFit {
   ScoringParams params;
+  double chosen_nll = std::numeric_limits<double>::infinity();  // the validation NLL of `params`
   SampleSet samples;
   TypeTexts type_texts;
   std::string typing;  // "prototypes", "nearest" or "logistic"
@@ -235,7 +236,8 @@ struct ScoreFit {
 // options.scoring is kept.
 ScoreFit FitScores(const std::vector<const BuildingMap*>& pointers, const std::vector<BuildingLayout>& truths,
                    const std::vector<Instruction>& instructions, const Encoder& encoder,
-                   const CalibrationOptions& options, const std::vector<bool>& validation, const TypeFusion& fusion) {
+                   const CalibrationOptions& options, const std::vector<bool>& validation, const TypeFusion& fusion,
+                   const std::vector<std::vector<double>>& type_overlap) {
   std::vector<std::string> texts;
   for (const auto& i : instructions) texts.push_back(i.text);
   const EmbeddingMatrix embedded = encoder.EncodeTexts(texts);
@@ -272,7 +274,7 @@ ScoreFit FitScores(const std::vector<const BuildingMap*>& pointers, const std::v
     }
     for (const ScoringMode mode : {ScoringMode::kDirect, ScoringMode::kTypes, ScoringMode::kMixed}) {
       if (mode == ScoringMode::kDirect && typing_kind != "prototypes") continue;  // the same either way
-      const ScoringParams p = FitScoring(pointers, fit, mode, fusion);
+      const ScoringParams p = FitScoring(pointers, fit, mode, fusion, type_overlap);
       const double value = ScoringNll(pointers, fit, p);
       out.nll[mode == ScoringMode::kDirect ? "direct" : ScoringModeName(mode) + "/" + typing_kind] = {
           {"nll", CalibrationNumber(value)},
@@ -293,6 +295,7 @@ ScoreFit FitScores(const std::vector<const BuildingMap*>& pointers, const std::v
       }
     }
   }
+  out.chosen_nll = chosen_nll;
   return out;
 }
 
@@ -327,7 +330,20 @@ Calibration CalibrateMaps(std::vector<BuildingMap>& maps, const std::vector<Buil
   // 2. Instruction typing and score temperatures, on the validation buildings' samples.
   std::vector<const BuildingMap*> pointers;
   for (const auto& m : maps) pointers.push_back(&m);
-  ScoreFit score_fit = FitScores(pointers, truths, instructions, encoder, options, validation, fusion);
+  ScoreFit score_fit = FitScores(pointers, truths, instructions, encoder, options, validation, fusion, {});
+  // How often a room of one type also serves as another in homes without a
+  // room of that type (CubiCasa's living rooms are its dining rooms), from
+  // the same rooms' true types; kept when it lowers the validation NLL.
+  json overlap_fit = nullptr;
+  if (options.type_overlap) {
+    const auto overlap = FitTypeOverlap(fit_types, maps.front().posterior_types);
+    ScoreFit with = FitScores(pointers, truths, instructions, encoder, options, validation, fusion, overlap);
+    const bool kept = with.chosen_nll < score_fit.chosen_nll - 1e-12;
+    overlap_fit = {{"nll_without", CalibrationNumber(score_fit.chosen_nll)},
+                   {"nll_with", CalibrationNumber(with.chosen_nll)},
+                   {"kept", kept}};
+    if (kept) score_fit = std::move(with);
+  }
   SampleSet& samples = score_fit.samples;
   const ScoringParams& chosen = score_fit.params;
   ScoreSamples(samples, pointers, chosen);
@@ -343,6 +359,7 @@ Calibration CalibrateMaps(std::vector<BuildingMap>& maps, const std::vector<Buil
     for (const auto& r : b) fusion_rooms += r.empty() ? 0 : 1;
   }
   c.fit = {{"validation_nll", score_fit.nll}, {"instruction_typing", score_fit.typing}, {"fusion_rooms", fusion_rooms}};
+  if (!overlap_fit.is_null()) c.fit["type_overlap"] = overlap_fit;
   if (!options.type_objects.empty()) {
     size_t phrases = 0;
     for (const auto& [type, objects] : options.type_objects) phrases += objects.size();

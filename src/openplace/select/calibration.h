@@ -19,6 +19,7 @@ struct CalibrationOptions {
   Coverage coverage = Coverage::kAny;              // what `query` uses by default (both are calibrated)
   ScoringMode scoring = ScoringMode::kMixed;       // how room scores are made (CalibrateMaps)
   bool fusion_bias = true;                         // fit a per-type bias in the fusion of type evidence (CalibrateMaps)
+  bool type_overlap = true;   // also fit the type overlap (FitTypeOverlap), kept when it lowers the validation NLL
   double val_fraction = 0.3;  // share of the buildings held out to fit scores and choose alpha* (Eq. 9)
   uint64_t seed = 1;          // the split, and u of randomised APS
   // What `query` uses by default (every kind is calibrated): tight, the sets

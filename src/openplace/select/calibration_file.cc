@@ -21,6 +21,17 @@ json CalibrationNumber(double v) { return std::isfinite(v) ? json(std::round(v *
 
 namespace {
 
+// O[s][t] over the fusion types (rows, then columns); [] for the identity.
+json OverlapJson(const std::vector<std::vector<double>>& overlap) {
+  json rows = json::array();
+  for (const auto& row : overlap) {
+    json r = json::array();
+    for (const double v : row) r.push_back(CalibrationNumber(v));
+    rows.push_back(r);
+  }
+  return rows;
+}
+
 double FromNumber(const json& j) { return j.is_null() ? kInfiniteQuantile : j.get<double>(); }
 
 json MethodJson(const MethodCalibration& m, bool raps) {
@@ -177,7 +188,7 @@ void WriteCalibration(const std::filesystem::path& path, const Calibration& c) {
           "calibration: only a calibration with conservative and randomised tables can be written");
   json doc = {
       {"format", "openplace-calibration"},
-      {"format_version", 3},
+      {"format_version", 4},
       {"encoder",
        {{"name", c.encoder.name},
         {"identity", c.encoder.identity},
@@ -191,7 +202,8 @@ void WriteCalibration(const std::filesystem::path& path, const Calibration& c) {
         {"direct_scale", CalibrationNumber(c.scoring.direct_scale)},
         {"type_scale", CalibrationNumber(c.scoring.type_scale)},
         {"instruction_scale", CalibrationNumber(c.scoring.instruction_scale)},
-        {"fusion", FusionJson(c.scoring.fusion, c.fusion_types)}}},
+        {"fusion", FusionJson(c.scoring.fusion, c.fusion_types)},
+        {"type_overlap", OverlapJson(c.scoring.type_overlap)}}},
       {"method", ConformalMethodName(c.options.method)},
       {"coverage", CoverageName(c.options.coverage)},
       {"alpha_range", {c.options.alpha_lo, c.options.alpha_hi}},
@@ -272,7 +284,7 @@ Calibration ReadCalibration(const std::filesystem::path& path) {
     if (doc.value("format", "") != "openplace-calibration") throw Error("not an openplace calibration file");
     const int version = JsonIntegerOr<int>(doc, "format_version", 1);
     if (version < 2) throw Error("made by an older openplace (format_version 1); recalibrate with openplace calibrate");
-    if (version > 3) throw Error("made by a newer openplace (format_version " + std::to_string(version) + ")");
+    if (version > 4) throw Error("made by a newer openplace (format_version " + std::to_string(version) + ")");
     const json& enc = doc.at("encoder");
     c.encoder = {enc.value("name", ""), enc.at("identity").get<std::string>(), JsonIntegerOr<int>(enc, "dimension", 0),
                  enc.value("logit_scale", 1.0), enc.value("options", json::object())};
@@ -287,6 +299,19 @@ Calibration ReadCalibration(const std::filesystem::path& path) {
                 std::isfinite(c.scoring.instruction_scale),
             "the scoring scales must be finite");
     c.scoring.fusion = FusionFromJson(sc.at("fusion"), c.fusion_types);
+    // Version 3 files have none: rooms score by their own types.
+    if (sc.contains("type_overlap") && !sc.at("type_overlap").empty()) {
+      for (const auto& row : sc.at("type_overlap")) {
+        std::vector<double> values;
+        for (const auto& v : row) {
+          values.push_back(FromNumber(v));
+          Require(values.back() >= 0 && values.back() <= 1, "scoring.type_overlap: shares must be in [0, 1]");
+        }
+        Require(values.size() == c.fusion_types.size(), "scoring.type_overlap: one column per fusion type");
+        c.scoring.type_overlap.push_back(std::move(values));
+      }
+      Require(c.scoring.type_overlap.size() == c.fusion_types.size(), "scoring.type_overlap: one row per fusion type");
+    }
     c.options.method = ParseConformalMethod(doc.at("method").get<std::string>());
     c.options.coverage = ParseCoverage(doc.at("coverage").get<std::string>());
     const auto range = doc.value("alpha_range", std::vector<double>{0.05, 0.3});

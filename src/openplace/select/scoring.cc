@@ -83,20 +83,78 @@ std::vector<double> InstructionTypeProbabilities(const BuildingMap& map, const s
   return out;
 }
 
+std::vector<std::vector<double>> FitTypeOverlap(const std::vector<std::vector<std::vector<std::string>>>& truth_types,
+                                                const std::vector<std::string>& types, int min_rooms) {
+  const size_t n = types.size();
+  std::vector<std::vector<double>> also(n, std::vector<double>(n, 0.0)), rooms = also;
+  const auto index = [&](const std::string& t) {
+    return size_t(std::find(types.begin(), types.end(), t) - types.begin());
+  };
+  for (const auto& building : truth_types) {
+    std::vector<bool> has(n, false);  // a room of this first type
+    for (const auto& room : building) {
+      if (!room.empty() && index(room.front()) < n) has[index(room.front())] = true;
+    }
+    for (const auto& room : building) {
+      if (room.empty() || index(room.front()) >= n) continue;
+      const size_t s = index(room.front());
+      for (size_t t = 0; t < n; ++t) {
+        if (t == s || has[t]) continue;
+        rooms[s][t] += 1;
+        if (std::find(room.begin(), room.end(), types[t]) != room.end()) also[s][t] += 1;
+      }
+    }
+  }
+  std::vector<std::vector<double>> overlap(n, std::vector<double>(n, 0.0));
+  for (size_t s = 0; s < n; ++s) {
+    for (size_t t = 0; t < n; ++t) {
+      if (rooms[s][t] >= min_rooms) overlap[s][t] = also[s][t] / rooms[s][t];
+    }
+  }
+  return overlap;
+}
+
+std::vector<double> TypeAbsence(const BuildingMap& map) {
+  std::vector<double> absence(map.posterior_types.size(), 1.0);
+  for (const MapRoom& room : map.rooms) {
+    for (size_t t = 0; t < absence.size() && t < room.type_probabilities.size(); ++t)
+      absence[t] *= std::clamp(1.0 - room.type_probabilities[t], 0.0, 1.0);
+  }
+  return absence;
+}
+
+std::vector<double> TypeMatchWeights(const std::vector<double>& p_instruction,
+                                     const std::vector<std::vector<double>>& type_overlap,
+                                     const std::vector<double>& absence) {
+  if (type_overlap.empty()) return p_instruction;
+  const size_t n = p_instruction.size();
+  Require(type_overlap.size() == n && absence.size() == n,
+          "scoring: the type overlap is over other types than the map's");
+  std::vector<double> w = p_instruction;
+  for (size_t s = 0; s < n; ++s) {
+    Require(type_overlap[s].size() == n, "scoring: the type overlap must be square");
+    for (size_t t = 0; t < n; ++t) w[s] += type_overlap[s][t] * absence[t] * p_instruction[t];
+  }
+  return w;
+}
+
 std::vector<double> ScoreRooms(const BuildingMap& map, const InstructionEvidence& evidence,
                                const ScoringParams& params) {
   const size_t n = map.rooms.size();
   Require(evidence.similarities.size() == n, "scoring: one similarity per room");
   std::vector<double> logit(n, 0.0);
-  std::vector<double> p_instruction;
-  if (params.type_scale != 0)
-    p_instruction = InstructionTypeProbabilities(map, evidence.type_cosines, params.instruction_scale);
+  std::vector<double> weights;
+  if (params.type_scale != 0) {
+    weights =
+        TypeMatchWeights(InstructionTypeProbabilities(map, evidence.type_cosines, params.instruction_scale),
+                         params.type_overlap, params.type_overlap.empty() ? std::vector<double>() : TypeAbsence(map));
+  }
   for (size_t r = 0; r < n; ++r) {
     logit[r] = params.direct_scale * evidence.similarities[r];
     if (params.type_scale != 0) {
       const auto& p_room = map.rooms[r].type_probabilities;
       double match = 0;
-      for (size_t t = 0; t < p_instruction.size() && t < p_room.size(); ++t) match += p_instruction[t] * p_room[t];
+      for (size_t t = 0; t < weights.size() && t < p_room.size(); ++t) match += weights[t] * p_room[t];
       logit[r] += params.type_scale * std::log(match + kTypeFloor);
     }
   }
@@ -420,16 +478,19 @@ double NllWith(const std::vector<const BuildingMap*>& maps, const std::vector<Sc
 }
 
 std::vector<std::vector<double>> LogMatch(const std::vector<const BuildingMap*>& maps,
-                                          const std::vector<ScoringSample>& samples, double instruction_scale) {
+                                          const std::vector<ScoringSample>& samples, double instruction_scale,
+                                          const std::vector<std::vector<double>>& type_overlap) {
   std::vector<std::vector<double>> out(samples.size());
   for (size_t s = 0; s < samples.size(); ++s) {
     const BuildingMap& map = *maps[size_t(samples[s].building)];
-    const auto p_instruction = InstructionTypeProbabilities(map, samples[s].evidence.type_cosines, instruction_scale);
+    const auto weights =
+        TypeMatchWeights(InstructionTypeProbabilities(map, samples[s].evidence.type_cosines, instruction_scale),
+                         type_overlap, type_overlap.empty() ? std::vector<double>() : TypeAbsence(map));
     out[s].resize(map.rooms.size());
     for (size_t r = 0; r < map.rooms.size(); ++r) {
       const auto& p_room = map.rooms[r].type_probabilities;
       double match = 0;
-      for (size_t t = 0; t < p_instruction.size() && t < p_room.size(); ++t) match += p_instruction[t] * p_room[t];
+      for (size_t t = 0; t < weights.size() && t < p_room.size(); ++t) match += weights[t] * p_room[t];
       out[s][r] = std::log(match + kTypeFloor);
     }
   }
@@ -440,13 +501,14 @@ std::vector<std::vector<double>> LogMatch(const std::vector<const BuildingMap*>&
 
 double ScoringNll(const std::vector<const BuildingMap*>& maps, const std::vector<ScoringSample>& samples,
                   const ScoringParams& params) {
-  const auto log_match = params.type_scale != 0 ? LogMatch(maps, samples, params.instruction_scale)
+  const auto log_match = params.type_scale != 0 ? LogMatch(maps, samples, params.instruction_scale, params.type_overlap)
                                                 : std::vector<std::vector<double>>(samples.size());
   return NllWith(maps, samples, log_match, params.direct_scale, params.type_scale);
 }
 
 ScoringParams FitScoring(const std::vector<const BuildingMap*>& maps, const std::vector<ScoringSample>& samples,
-                         ScoringMode mode, const TypeFusion& fusion) {
+                         ScoringMode mode, const TypeFusion& fusion,
+                         const std::vector<std::vector<double>>& type_overlap) {
   Require(!samples.empty(), "scoring: no samples to fit on");
   for (const auto& s : samples) {
     Require(s.building >= 0 && size_t(s.building) < maps.size(), "scoring: a sample's building is out of range");
@@ -455,6 +517,7 @@ ScoringParams FitScoring(const std::vector<const BuildingMap*>& maps, const std:
   ScoringParams best;
   best.mode = mode;
   best.fusion = fusion;
+  best.type_overlap = type_overlap;
   const std::vector<double> direct_grid = {0, 1, 2, 3, 5, 7, 10, 14, 20, 28, 40, 56, 80, 110, 150, 200};
   const std::vector<double> type_grid = {0, 0.25, 0.5, 0.75, 1, 1.25, 1.5, 2, 2.5, 3, 4, 5};
   // Below 1 for the logistic typing, whose logits are already scaled.
@@ -481,7 +544,7 @@ ScoringParams FitScoring(const std::vector<const BuildingMap*>& maps, const std:
     return best;
   }
   for (const double tau : instruction_grid) {
-    const auto log_match = LogMatch(maps, samples, tau);
+    const auto log_match = LogMatch(maps, samples, tau, type_overlap);
     for (const double t : type_grid) {
       if (t == 0) continue;
       if (mode == ScoringMode::kTypes) {

@@ -125,5 +125,87 @@ TEST(TypeFusion, SeveralPrototypesPerTypeRoundTripThroughTheCalibrationFile) {
   EXPECT_LT((back.scoring.fusion.view_prototypes - c.scoring.fusion.view_prototypes).cwiseAbs().maxCoeff(), 1e-6);
 }
 
+TEST(TypeOverlap, ALivingRoomServesAsTheDiningRoomOfAHomeWithoutOne) {
+  const std::vector<std::vector<std::vector<std::string>>> truth = {
+      // A home without a dining room: four of its five living rooms are also
+      // the dining room; six kitchens; an unmatched room.
+      {{"living room", "dining room"},
+       {"living room", "dining room"},
+       {"living room", "dining room"},
+       {"living room", "dining room"},
+       {"living room"},
+       {"kitchen"},
+       {"kitchen"},
+       {"kitchen"},
+       {"kitchen"},
+       {"kitchen"},
+       {"kitchen"},
+       {}},
+      // A home with one: its living rooms are living rooms (and count only
+      // for types it has no room of).
+      {{"living room"},
+       {"living room"},
+       {"living room"},
+       {"living room"},
+       {"living room"},
+       {"dining room"},
+       {"kitchen"}}};
+  const std::vector<std::string> types = {"living room", "dining room", "kitchen"};
+  const auto overlap = FitTypeOverlap(truth, types);
+  ASSERT_EQ(overlap.size(), 3u);
+  EXPECT_EQ(overlap[0], (std::vector<double>{0.0, 0.8, 0.0}));
+  EXPECT_EQ(overlap[1], (std::vector<double>{0.0, 0.0, 0.0}));  // one dining room: too few to say
+  EXPECT_EQ(overlap[2], (std::vector<double>{0.0, 0.0, 0.0}));  // kitchens are only kitchens
+
+  // "serve the meal" in a home without a dining room: through the overlap its
+  // living room comes before the kitchen; without it the two tie.
+  BuildingMap map;
+  map.encoder = {"test", "test/identity", kDim, 20.0, {}};
+  map.vocabulary.types = types;
+  map.posterior_types = types;
+  const auto add_room = [&](std::vector<double> p) {
+    MapRoom room;
+    room.embedding.room_id = int(map.rooms.size()) + 1;
+    room.type_probabilities = std::move(p);
+    map.rooms.push_back(room);
+    const double x = 4.0 * double(map.layout.rooms.size());
+    map.layout.rooms.push_back({room.embedding.room_id, 0, "", {}, RectPolygon(x, 0, x + 4, 4), {}});
+  };
+  add_room({1, 0, 0});
+  add_room({0, 0, 1});
+  EXPECT_EQ(TypeAbsence(map), (std::vector<double>{0.0, 1.0, 0.0}));
+  EXPECT_EQ(TypeMatchWeights({0.1, 0.9, 0.0}, overlap, TypeAbsence(map)),
+            (std::vector<double>{0.1 + 0.8 * 0.9, 0.9, 0.0}));
+  EXPECT_EQ(TypeMatchWeights({0.1, 0.9, 0.0}, {}, {}), (std::vector<double>{0.1, 0.9, 0.0}));
+  EXPECT_THROW(TypeMatchWeights({0.5, 0.5}, overlap, {1, 1}), Error);
+  InstructionEvidence meal{{0.0, 0.0}, {0.0, 1.0, 0.0}};
+  ScoringParams params;
+  params.mode = ScoringMode::kTypes;
+  params.direct_scale = 0;
+  params.type_scale = 1;
+  params.instruction_scale = 50;
+  const auto alone = ScoreRooms(map, meal, params);
+  EXPECT_NEAR(alone[0], alone[1], 1e-9);
+  params.type_overlap = overlap;
+  EXPECT_GT(ScoreRooms(map, meal, params)[0], 0.99);
+  // With a dining room of its own, the home's living room is only that.
+  add_room({0, 1, 0});
+  meal.similarities.push_back(0.0);
+  const auto with_dining = ScoreRooms(map, meal, params);
+  EXPECT_GT(with_dining[2], 0.99);
+  EXPECT_NEAR(with_dining[0], with_dining[1], 1e-9);
+
+  // The calibration file keeps it; a file without one scores rooms by their own types.
+  Calibration c = Calibrate(testing_util::KnownModelSamples(200, 20, 3, 7), map.encoder, {});
+  c.scoring = params;
+  c.fusion_types = types;
+  const auto path = testing_util::ScratchDir() / "overlap_calibration.json";
+  WriteCalibration(path, c);
+  EXPECT_EQ(ReadCalibration(path).scoring.type_overlap, overlap);
+  c.scoring.type_overlap.clear();
+  WriteCalibration(path, c);
+  EXPECT_TRUE(ReadCalibration(path).scoring.type_overlap.empty());
+}
+
 }  // namespace
 }  // namespace openplace
