@@ -48,7 +48,8 @@ def main():
     args = parser.parse_args()
     op = os.path.join(ROOT, args.build, "openplace")
     bank = os.path.join(ROOT, "data", "instructions")
-    fit = labelled_maps(args.calibration_work, "")
+    # In make_lexical_calibration.py's order, which sets the calibration's split into validation buildings.
+    fit = [p for prefix in ("b", "r2v-", "cubicasa-") for p in labelled_maps(args.calibration_work, prefix)]
     if not fit:
         sys.exit(f"no maps in {args.calibration_work}: run tools/make_lexical_calibration.py first")
     calibrations = {"mixed": os.path.join(ROOT, "data", "calibration", "lexical.json")}
