@@ -2,7 +2,8 @@
 // a 100-room building (3 representatives per room, the lexical encoder's 4096
 // dimensions), instructions embedded once beforehand, then scoring, the
 // softmax and the ACP / RAPS / CP / top-1 set per query, with mixed scores
-// (direct similarity plus the type match over ten fused type probabilities).
+// (direct similarity plus the type match over ten fused type probabilities,
+// through a dense type overlap).
 //   openplace_select_bench [--rooms N]
 #include <chrono>
 #include <cstdio>
@@ -78,7 +79,11 @@ int main(int argc, char** argv) {
   Calibration calibration;
   calibration.encoder = map.encoder;
   calibration.calibration_samples = 1000;
-  calibration.scoring = {ScoringMode::kMixed, 20, 1, 10, {}};
+  calibration.scoring = {ScoringMode::kMixed, 20, 1, 10, {}, {}};
+  // The type overlap, dense (the shipped one has two non-zero entries), so that its cost is the worst case.
+  const size_t types = map.posterior_types.size();
+  calibration.scoring.type_overlap.assign(types, std::vector<double>(types, 0.1));
+  for (size_t t = 0; t < types; ++t) calibration.scoring.type_overlap[t][t] = 0;
   std::vector<double> scores;
   for (int i = 0; i < 1000; ++i) scores.push_back(rng.Uniform());
   // Every kind of set gets tables (tight, the default kind, included).
