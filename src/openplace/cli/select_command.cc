@@ -168,8 +168,8 @@ Runner RegisterCalibrate(CLI::App& app, const GlobalFlags& flags) {
                "buildings' type frequencies do not enter room types)");
   auto no_overlap = std::make_shared<bool>(false);
   app.add_flag("--no-type-overlap", *no_overlap,
-               "Score each room by its own type only (not also by the other types rooms of that type have in the "
-               "truth, as a living room that is also the dining room)");
+               "Do not fit the type overlap: a room then scores by its own type only, never as a type its home has "
+               "no room of (the living room that is also the dining room)");
   app.add_option("--type-object-weight", options->calibration.type_object_weight,
                  "Weight of what rooms of each type hold (the furniture catalogue: \"stove\" for a kitchen) in the "
                  "type prototypes that instructions are typed against; 0: type names and instructions only")

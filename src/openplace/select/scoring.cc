@@ -138,25 +138,37 @@ std::vector<double> TypeMatchWeights(const std::vector<double>& p_instruction,
   return w;
 }
 
+namespace {
+
+// The type term per room: log(sum_t P(t | instruction) Q(t | room) + eps).
+std::vector<double> LogTypeMatch(const BuildingMap& map, const std::vector<double>& type_cosines,
+                                 double instruction_scale, const std::vector<std::vector<double>>& type_overlap) {
+  const std::vector<double> weights =
+      TypeMatchWeights(InstructionTypeProbabilities(map, type_cosines, instruction_scale), type_overlap,
+                       type_overlap.empty() ? std::vector<double>() : TypeAbsence(map));
+  std::vector<double> out(map.rooms.size());
+  for (size_t r = 0; r < out.size(); ++r) {
+    const auto& p_room = map.rooms[r].type_probabilities;
+    double match = 0;
+    for (size_t t = 0; t < weights.size() && t < p_room.size(); ++t) match += weights[t] * p_room[t];
+    out[r] = std::log(match + kTypeFloor);
+  }
+  return out;
+}
+
+}  // namespace
+
 std::vector<double> ScoreRooms(const BuildingMap& map, const InstructionEvidence& evidence,
                                const ScoringParams& params) {
   const size_t n = map.rooms.size();
   Require(evidence.similarities.size() == n, "scoring: one similarity per room");
   std::vector<double> logit(n, 0.0);
-  std::vector<double> weights;
-  if (params.type_scale != 0) {
-    weights =
-        TypeMatchWeights(InstructionTypeProbabilities(map, evidence.type_cosines, params.instruction_scale),
-                         params.type_overlap, params.type_overlap.empty() ? std::vector<double>() : TypeAbsence(map));
-  }
+  const std::vector<double> log_match =
+      params.type_scale != 0 ? LogTypeMatch(map, evidence.type_cosines, params.instruction_scale, params.type_overlap)
+                             : std::vector<double>();
   for (size_t r = 0; r < n; ++r) {
     logit[r] = params.direct_scale * evidence.similarities[r];
-    if (params.type_scale != 0) {
-      const auto& p_room = map.rooms[r].type_probabilities;
-      double match = 0;
-      for (size_t t = 0; t < weights.size() && t < p_room.size(); ++t) match += weights[t] * p_room[t];
-      logit[r] += params.type_scale * std::log(match + kTypeFloor);
-    }
+    if (params.type_scale != 0) logit[r] += params.type_scale * log_match[r];
   }
   SoftmaxInPlace(logit);
   return logit;
@@ -483,16 +495,7 @@ std::vector<std::vector<double>> LogMatch(const std::vector<const BuildingMap*>&
   std::vector<std::vector<double>> out(samples.size());
   for (size_t s = 0; s < samples.size(); ++s) {
     const BuildingMap& map = *maps[size_t(samples[s].building)];
-    const auto weights =
-        TypeMatchWeights(InstructionTypeProbabilities(map, samples[s].evidence.type_cosines, instruction_scale),
-                         type_overlap, type_overlap.empty() ? std::vector<double>() : TypeAbsence(map));
-    out[s].resize(map.rooms.size());
-    for (size_t r = 0; r < map.rooms.size(); ++r) {
-      const auto& p_room = map.rooms[r].type_probabilities;
-      double match = 0;
-      for (size_t t = 0; t < weights.size() && t < p_room.size(); ++t) match += weights[t] * p_room[t];
-      out[s][r] = std::log(match + kTypeFloor);
-    }
+    out[s] = LogTypeMatch(map, samples[s].evidence.type_cosines, instruction_scale, type_overlap);
   }
   return out;
 }
