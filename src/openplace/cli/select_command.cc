@@ -150,6 +150,11 @@ Runner RegisterCalibrate(CLI::App& app, const GlobalFlags& flags) {
   app.add_option("--val-fraction", options->calibration.val_fraction,
                  "Share of the buildings held out to fit the scores and choose alpha*")
       ->capture_default_str();
+  app.add_option("--confidence", options->calibration.confidence,
+                 "Confidence, 0.5 to 0.99, that each guarantee holds for new instructions and buildings: the "
+                 "threshold's calibration coverage must reach 1 - alpha less its normal quantile times the standard "
+                 "error counted by instruction and by building; 0: the plain conformal quantile")
+      ->capture_default_str();
   app.add_option("--seed", options->calibration.seed, "Seed of the split (and of randomised APS)")
       ->capture_default_str();
   auto default_sets = std::make_shared<std::string>("tight");

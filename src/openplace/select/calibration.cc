@@ -5,6 +5,7 @@
 #include <limits>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <numeric>
 #include <sstream>
 #include <utility>
 
@@ -24,6 +25,8 @@ void CalibrationOptions::Check() const {
   Require(alpha_lo >= alpha_min - 1e-9 && alpha_hi <= alpha_max + 1e-9 && alpha_lo <= alpha_hi,
           "calibrate: the alpha range must lie within the alpha grid (0.01 to 0.99) with LO <= HI");
   Require(method != ConformalMethod::kTop1, "calibrate: top-1 needs no calibration (use acp, raps or cp)");
+  Require(confidence == 0 || (confidence >= 0.5 && confidence < 1),
+          "calibrate: the confidence must be 0 (the plain quantile) or in [0.5, 1)");
   Require(std::isfinite(type_object_weight) && type_object_weight >= 0,
           "calibrate: the type-object weight must be finite and not negative");
   for (const auto& [type, objects] : type_objects) {
@@ -32,6 +35,32 @@ void CalibrationOptions::Check() const {
               "calibrate: the objects of '" + type + "' need names and weights of at least 0");
     }
   }
+}
+
+void MethodCalibration::SetConfidence(double confidence) {
+  lower_bounds.clear();
+  instruction_count = building_count = 0;
+  const bool grouped = !instructions.empty();
+  Require(!grouped || (instructions.size() == scores.size() && buildings.size() == scores.size()),
+          "calibration: one instruction and one building per calibration score");
+  std::vector<size_t> order(scores.size());
+  std::iota(order.begin(), order.end(), size_t(0));
+  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return scores[a] < scores[b]; });
+  const auto permute = [&](auto& v) {
+    auto copy = v;
+    for (size_t i = 0; i < order.size(); ++i) v[i] = copy[order[i]];
+  };
+  permute(scores);
+  if (!grouped) return;
+  permute(instructions);
+  permute(buildings);
+  const auto distinct = [](std::vector<int> v) {
+    std::sort(v.begin(), v.end());
+    return int(std::unique(v.begin(), v.end()) - v.begin());
+  };
+  instruction_count = distinct(instructions);
+  building_count = distinct(buildings);
+  if (confidence > 0) lower_bounds = CoverageLowerBounds(scores, instructions, buildings, NormalQuantile(confidence));
 }
 
 const AlphaRow* MethodCalibration::Row(double alpha) const {
@@ -153,8 +182,10 @@ MethodCalibration CalibrateMethod(ConformalMethod method, Coverage coverage, Set
   for (size_t i = 0; i < split.cal.size(); ++i) {
     m.scores.push_back(
         Nonconformity(method, split.cal[i]->scores, split.cal[i]->truth, coverage, kind, SampleU(o.seed, i), m.raps));
+    m.instructions.push_back(split.cal[i]->instruction);
+    m.buildings.push_back(split.cal[i]->building);
   }
-  std::sort(m.scores.begin(), m.scores.end());
+  m.SetConfidence(o.confidence);
   double best_iou = -1, best_in_range = -1;
   const int steps = int(std::floor((o.alpha_max - o.alpha_min) / o.alpha_step + 1e-9));
   for (int s = 0; s <= steps; ++s) {

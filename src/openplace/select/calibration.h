@@ -26,6 +26,13 @@ struct CalibrationOptions {
   // of Eq. (12) calibrated with the score they test (docs/SELECTION.md).
   SetKind sets = SetKind::kTight;
   double alpha_lo = 0.05, alpha_hi = 0.3;  // the range alpha* is searched in: a guarantee of at least 70 %
+  // How sure the quantile is that the coverage holds on new instructions and
+  // buildings (CoverageLowerBounds): q_hat is the smallest calibration score
+  // whose coverage, less NormalQuantile(confidence) of its standard errors
+  // clustered by instruction and building, reaches 1 - alpha. 0: Eq. (8)'s
+  // plain quantile, which holds on average over calibrations but whose pairs
+  // are far from independent (docs/SELECTION.md, "Confidence").
+  double confidence = 0.9;
   double alpha_min = 0.01, alpha_max = 0.99, alpha_step = 0.01;  // the alpha grid of the tables
   // What rooms of each type typically hold, added to the type prototypes
   // (MakeTypePrototypes; CalibrateMaps); empty: names and instructions only.
@@ -46,11 +53,23 @@ struct AlphaRow {
 
 struct MethodCalibration {
   std::vector<double> scores;  // calibration non-conformity scores, sorted
+  // Per score (same order): the instruction and building of its sample; empty
+  // in files made before they were kept (the plain quantile then).
+  std::vector<int> instructions, buildings;
+  int instruction_count = 0, building_count = 0;  // distinct ones in the above (SetConfidence)
+  // CoverageLowerBounds at the calibration's confidence; empty: the plain
+  // quantile of Eq. (8). Derived from the above by SetConfidence, not stored.
+  std::vector<double> lower_bounds;
   std::vector<AlphaRow> table;
   double alpha_star = 0;  // Eq. (9) within [alpha_lo, alpha_hi]: the grid alpha with the largest validation IoU
   double alpha_best = 0;  // the same over the whole grid (query --alpha best)
   RapsParams raps;        // RAPS only: the penalty chosen on validation
-  double QHat(double alpha) const { return ConformalQuantile(scores, alpha); }
+  double QHat(double alpha) const {
+    return lower_bounds.empty() ? ConformalQuantile(scores, alpha) : ConfidentQuantile(scores, lower_bounds, alpha);
+  }
+  // Sorts the samples by score (keeping each one's groups) and derives the
+  // lower bounds for `confidence` (0, or no groups: none).
+  void SetConfidence(double confidence);
   const AlphaRow* Row(double alpha) const;  // the grid row nearest alpha
 };
 

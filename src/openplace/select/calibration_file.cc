@@ -50,6 +50,10 @@ json MethodJson(const MethodCalibration& m, bool raps) {
             {"alpha_best", m.alpha_best},
             {"table", table},
             {"calibration_scores", scores}};
+  if (!m.instructions.empty()) {
+    j["calibration_instructions"] = m.instructions;
+    j["calibration_buildings"] = m.buildings;
+  }
   if (raps) j["raps"] = {{"lambda", m.raps.lambda}, {"k_reg", m.raps.k_reg}};
   return j;
 }
@@ -63,7 +67,16 @@ MethodCalibration MethodFromJson(const json& j) {
                        FromNumber(r.at("val_set_size")), FromNumber(r.at("val_iou"))});
   }
   for (const auto& s : j.at("calibration_scores")) m.scores.push_back(FromNumber(s));
-  std::sort(m.scores.begin(), m.scores.end());
+  // Version 5: each score's instruction and building (SetConfidence sorts them all).
+  if (j.contains("calibration_instructions")) {
+    m.instructions = JsonIntegersAt<int>(j, "calibration_instructions");
+    m.buildings = JsonIntegersAt<int>(j, "calibration_buildings");
+    Require(m.instructions.size() == m.scores.size() && m.buildings.size() == m.scores.size(),
+            "one instruction and one building per calibration score");
+    for (size_t i = 0; i < m.scores.size(); ++i) {
+      Require(m.instructions[i] >= 0 && m.buildings[i] >= 0, "instruction and building indices must be >= 0");
+    }
+  }
   if (j.contains("raps")) {
     m.raps.lambda = j.at("raps").at("lambda").get<double>();
     m.raps.k_reg = JsonIntegerAt<int>(j.at("raps"), "k_reg");
@@ -188,7 +201,7 @@ void WriteCalibration(const std::filesystem::path& path, const Calibration& c) {
           "calibration: only a calibration with conservative and randomised tables can be written");
   json doc = {
       {"format", "openplace-calibration"},
-      {"format_version", 4},
+      {"format_version", 5},
       {"encoder",
        {{"name", c.encoder.name},
         {"identity", c.encoder.identity},
@@ -211,6 +224,7 @@ void WriteCalibration(const std::filesystem::path& path, const Calibration& c) {
       {"sets", SetKindName(c.options.sets)},
       {"seed", c.options.seed},
       {"val_fraction", c.options.val_fraction},
+      {"confidence", c.options.confidence},
       {"samples",
        {{"calibration", c.calibration_samples},
         {"validation", c.validation_samples},
@@ -284,7 +298,7 @@ Calibration ReadCalibration(const std::filesystem::path& path) {
     if (doc.value("format", "") != "openplace-calibration") throw Error("not an openplace calibration file");
     const int version = JsonIntegerOr<int>(doc, "format_version", 1);
     if (version < 2) throw Error("made by an older openplace (format_version 1); recalibrate with openplace calibrate");
-    if (version > 4) throw Error("made by a newer openplace (format_version " + std::to_string(version) + ")");
+    if (version > 5) throw Error("made by a newer openplace (format_version " + std::to_string(version) + ")");
     const json& enc = doc.at("encoder");
     c.encoder = {enc.value("name", ""), enc.at("identity").get<std::string>(), JsonIntegerOr<int>(enc, "dimension", 0),
                  enc.value("logit_scale", 1.0), enc.value("options", json::object())};
@@ -323,6 +337,10 @@ Calibration ReadCalibration(const std::filesystem::path& path) {
                                                       : SetKind::kConservative;
     c.options.seed = JsonIntegerOr<uint64_t>(doc, "seed", uint64_t(1));
     c.options.val_fraction = doc.value("val_fraction", 0.3);
+    // Older files keep no groups and always had the plain quantile.
+    c.options.confidence = doc.value("confidence", 0.0);
+    Require(c.options.confidence == 0 || (c.options.confidence >= 0.5 && c.options.confidence < 1),
+            "confidence must be 0 or in [0.5, 1)");
     const json& s = doc.at("samples");
     c.calibration_samples = JsonIntegerAt<int>(s, "calibration");
     c.validation_samples = JsonIntegerAt<int>(s, "validation");
@@ -347,7 +365,7 @@ Calibration ReadCalibration(const std::filesystem::path& path) {
       cc.raps = MethodFromJson(j.at("raps"));
       CoverageCalibration& cp = coverage == Coverage::kAny ? c.conservative.any : c.conservative.all;
       cp.cp = MethodFromJson(j.at("cp"));
-      std::vector<const MethodCalibration*> read = {&cc.acp, &cc.raps, &cp.cp};
+      std::vector<MethodCalibration*> read = {&cc.acp, &cc.raps, &cp.cp};
       // The ACP and RAPS tables of another kind of set, under `key`.
       const auto read_kind = [&](const char* key, SetCalibration& kind) {
         const json& k = doc.at(key).at(CoverageName(coverage));
@@ -359,9 +377,10 @@ Calibration ReadCalibration(const std::filesystem::path& path) {
       };
       if (version >= 3) read_kind("randomized_sets", c.randomized);
       if (doc.contains("tight_sets")) read_kind("tight_sets", c.tight);
-      for (const MethodCalibration* m : read) {
+      for (MethodCalibration* m : read) {
         if (int(m->scores.size()) != c.calibration_samples)
           throw Error("the calibration scores do not match the sample count");
+        m->SetConfidence(c.options.confidence);
       }
     }
     if (version < 3) (randomized_main ? c.conservative : c.randomized).present = false;

@@ -168,11 +168,41 @@ TEST(Calibration, SplitsDisjointlyAndRoundTripsThroughJson) {
     EXPECT_NEAR(back.conservative.any.acp.QHat(alpha), c.conservative.any.acp.QHat(alpha), 1e-9);
     EXPECT_NEAR(back.conservative.all.raps.QHat(alpha), c.conservative.all.raps.QHat(alpha), 1e-9);
   }
+  // Each score keeps its instruction and building, so the confidence margin
+  // is the same after the round trip.
+  EXPECT_EQ(back.options.confidence, options.confidence);
+  EXPECT_EQ(back.tight.any.acp.instructions, c.tight.any.acp.instructions);
+  EXPECT_EQ(back.tight.any.acp.buildings, c.tight.any.acp.buildings);
+  EXPECT_EQ(back.tight.any.acp.lower_bounds, c.tight.any.acp.lower_bounds);
+  EXPECT_EQ(c.tight.any.acp.instruction_count, 50);
+  EXPECT_EQ(c.tight.any.acp.building_count, 6);
   EXPECT_NEAR(back.conservative.all.cp.alpha_star, c.conservative.all.cp.alpha_star, 1e-12);
   EXPECT_EQ(back.conservative.any.raps.raps.k_reg, c.conservative.any.raps.raps.k_reg);
   EXPECT_DOUBLE_EQ(back.conservative.any.raps.raps.lambda, c.conservative.any.raps.raps.lambda);
   testing_util::WriteBytes(path, "{\"format\": \"openplace-calibration\"}");
   testing_util::ExpectFileError([&] { ReadCalibration(path); }, "bad calibration file");
+}
+
+TEST(Calibration, TheConfidenceMarginRaisesTheThresholdAndZeroIsThePlainQuantile) {
+  const SampleSet set = testing_util::KnownModelSamples(2000, 40, 6, 5);
+  CalibrationOptions options;
+  const Calibration confident = Calibrate(set, {"test", "test/identity", 16, 20.0, {}}, options);
+  options.confidence = 0;
+  const Calibration plain = Calibrate(set, {"test", "test/identity", 16, 20.0, {}}, options);
+  for (const double alpha : {0.05, 0.1, 0.2, 0.3}) {
+    const MethodCalibration& p = plain.tight.any.acp;
+    const MethodCalibration& c = confident.tight.any.acp;
+    EXPECT_TRUE(p.lower_bounds.empty());
+    EXPECT_EQ(p.QHat(alpha), ConformalQuantile(p.scores, alpha));
+    EXPECT_EQ(p.scores, c.scores);
+    // 1,400 calibration pairs of 40 instructions: the margin lifts the
+    // threshold, at most to where the plain one would give 99 %.
+    EXPECT_GT(c.QHat(alpha), p.QHat(alpha)) << alpha;
+    EXPECT_LE(c.QHat(alpha), p.QHat(0.01)) << alpha;
+  }
+  CalibrationOptions bad;
+  bad.confidence = 0.3;
+  EXPECT_THROW(bad.Check(), Error);
 }
 
 TEST(Calibration, QueriesSayWhenTheCalibrationIsTooSmall) {
@@ -197,6 +227,25 @@ TEST(Calibration, QueriesSayWhenTheCalibrationIsTooSmall) {
   const QueryResult s = QueryEmbedded(f.map, &small, "cook", text, TypeTexts(), options);
   EXPECT_DOUBLE_EQ(s.q_hat, 0.7);
   EXPECT_EQ(s.rooms.size(), 1u);  // room 4 alone holds ~all the mass, which crosses 0.7
+  // Kept with their groups, five pairs of a single instruction promise
+  // nothing about new instructions at any confidence.
+  Calibration one = small;
+  one.options.confidence = 0.9;
+  one.conservative.any.acp.instructions = {0, 0, 0, 0, 0};
+  one.conservative.any.acp.buildings = {0, 1, 2, 3, 4};
+  one.conservative.any.acp.SetConfidence(0.9);
+  const QueryResult single = QueryEmbedded(f.map, &one, "cook", text, TypeTexts(), options);
+  EXPECT_EQ(single.q_hat, kInfiniteQuantile);
+  EXPECT_EQ(single.rooms.size(), 5u);
+  EXPECT_NE(single.guarantee.find("Too few calibration instructions and buildings (1 and 5)"), std::string::npos)
+      << single.guarantee;
+  // Five instructions in one building each: the margin of 5 independent pairs.
+  one.conservative.any.acp.instructions = {0, 1, 2, 3, 4};
+  one.conservative.any.acp.SetConfidence(0.5);  // confidence 0.5: no margin, Eq. (8)
+  const QueryResult five = QueryEmbedded(f.map, &one, "cook", text, TypeTexts(), options);
+  EXPECT_DOUBLE_EQ(five.q_hat, 0.7);
+  EXPECT_NE(five.guarantee.find("(calibrated on 5 instructions in 5 buildings, 5 pairs)"), std::string::npos)
+      << five.guarantee;
   // An instruction the encoder cannot read: uniform scores, said so.
   const QueryResult blank = QueryEmbedded(f.map, &small, "xyzzy", Eigen::VectorXf::Zero(16), TypeTexts(), options);
   EXPECT_FALSE(blank.informative);

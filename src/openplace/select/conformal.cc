@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numeric>
 
 #include "openplace/util/enum_names.h"
@@ -140,6 +141,98 @@ double ConformalQuantile(std::vector<double> calibration_scores, double alpha) {
   const size_t index = size_t(std::max(1.0, rank)) - 1;
   std::nth_element(calibration_scores.begin(), calibration_scores.begin() + index, calibration_scores.end());
   return calibration_scores[index];
+}
+
+namespace {
+// Running sums of one clustering for the variance of a growing prefix:
+// sum_g (c_g - m_g p)^2 = S2 - 2 p S1 + p^2 M2 with S2 = sum c_g^2,
+// S1 = sum c_g m_g and M2 = sum m_g^2.
+struct ClusterSums {
+  std::vector<double> size, count;
+  double s2 = 0, s1 = 0, m2 = 0;
+  explicit ClusterSums(const std::vector<int>& group) {
+    int groups = 0;
+    for (const int g : group) {
+      Require(g >= 0, "conformal: group ids must be >= 0");
+      groups = std::max(groups, g + 1);
+    }
+    size.assign(size_t(groups), 0.0);
+    count.assign(size_t(groups), 0.0);
+    for (const int g : group) size[size_t(g)] += 1;
+    for (const double m : size) m2 += m * m;
+  }
+  void Add(int g) {
+    double& c = count[size_t(g)];
+    s2 += 2 * c + 1;
+    s1 += size[size_t(g)];
+    c += 1;
+  }
+  double SquaredDeviations(double p) const { return std::max(0.0, s2 - 2 * p * s1 + p * p * m2); }
+};
+}  // namespace
+
+std::vector<double> CoverageLowerBounds(const std::vector<double>& sorted_scores, const std::vector<int>& instruction,
+                                        const std::vector<int>& building, double z) {
+  const size_t n = sorted_scores.size();
+  Require(instruction.size() == n && building.size() == n,
+          "conformal: one instruction and one building per calibration score");
+  Require(std::isfinite(z) && z >= 0, "conformal: the confidence margin must be finite and >= 0");
+  Require(std::is_sorted(sorted_scores.begin(), sorted_scores.end()), "conformal: calibration scores must be sorted");
+  ClusterSums by_instruction(instruction), by_building(building);
+  // The small-sample factor G / (G - 1) of each clustering (G clusters): one
+  // instruction or one building says nothing about new ones (no finite bound).
+  const auto factor = [](size_t groups) {
+    return groups > 1 ? double(groups) / double(groups - 1) : std::numeric_limits<double>::infinity();
+  };
+  const auto used = [](const ClusterSums& c) {
+    return size_t(std::count_if(c.size.begin(), c.size.end(), [](double m) { return m > 0; }));
+  };
+  const double f_instruction = factor(used(by_instruction)), f_building = factor(used(by_building)),
+               f_pairs = factor(n);
+  std::vector<double> out(n);
+  const double nn = double(n);
+  for (size_t k = 1; k <= n; ++k) {
+    by_instruction.Add(instruction[k - 1]);
+    by_building.Add(building[k - 1]);
+    double margin = 0;  // z = 0 is Eq. (8) exactly, even for a single group
+    if (z > 0) {
+      const double p = double(k) / nn;
+      const double pairs = f_pairs * p * (1 - p) / nn;
+      const double two_way =
+          (f_instruction * by_instruction.SquaredDeviations(p) + f_building * by_building.SquaredDeviations(p)) /
+              (nn * nn) -
+          pairs;
+      margin = z * std::sqrt(std::max(two_way, pairs));
+      if (std::isnan(margin)) margin = std::numeric_limits<double>::infinity();
+    }
+    const double bound = double(k) / (nn + 1) - margin;
+    // The running maximum: the first k that reaches a level is the same, and
+    // the bounds become sorted, so a query finds it by binary search.
+    out[k - 1] = k == 1 ? bound : std::max(out[k - 2], bound);
+  }
+  return out;
+}
+
+double ConfidentQuantile(const std::vector<double>& sorted_scores, const std::vector<double>& lower_bounds,
+                         double alpha) {
+  Require(alpha > 0 && alpha < 1, "conformal: alpha must be in (0, 1)");
+  Require(lower_bounds.size() == sorted_scores.size(), "conformal: one lower bound per calibration score");
+  // The same epsilon as ConformalQuantile, so that z = 0 gives its rank.
+  const double target = (1.0 - alpha) - 1e-12 / double(sorted_scores.size() + 1);
+  const auto it = std::lower_bound(lower_bounds.begin(), lower_bounds.end(), target);
+  return it == lower_bounds.end() ? kInfiniteQuantile : sorted_scores[size_t(it - lower_bounds.begin())];
+}
+
+double NormalQuantile(double confidence) {
+  Require(confidence >= 0.5 && confidence < 1, "conformal: the confidence must be in [0.5, 1)");
+  // Bisection on the normal CDF 0.5 erfc(-z / sqrt 2): exact to double
+  // rounding, and called once per calibration file.
+  double lo = 0, hi = 40;
+  for (int i = 0; i < 200; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    (0.5 * std::erfc(-mid / std::sqrt(2.0)) < confidence ? lo : hi) = mid;
+  }
+  return 0.5 * (lo + hi);
 }
 
 std::vector<int> AcpSet(const std::vector<double>& scores, double q_hat, bool randomized, double u) {

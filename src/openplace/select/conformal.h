@@ -77,6 +77,35 @@ double ConformalQuantile(std::vector<double> calibration_scores, double alpha);
 // Smallest calibration set for which the quantile is finite at alpha.
 int MinimumCalibrationSize(double alpha);
 
+// Eq. (8) with a confidence margin for dependent calibration samples. The
+// pairs of a calibration are not independent: each instruction is asked in
+// many buildings and each building answers many instructions, so a phrasing
+// the typing misreads fails in every building at once, and the coverage of
+// a threshold on new instructions varies far more than the pair count says.
+// For the threshold at sorted position k (1-based), the lower bound is
+//   L_k = k / (n + 1) - z * SE_k,
+// SE_k the two-way cluster-robust standard error (Cameron, Gelbach and
+// Miller, 2011) of the share of samples at or below it, clustered by
+// instruction and by building: V = V_instruction + V_building - V_pair,
+// V_G = sum_g (c_g - m_g p)^2 / n^2 over the groups g of G (m_g samples,
+// c_g of them at or below the threshold, p = k / n), each term times the
+// small-sample factor G / (G - 1) of its G groups (infinite for a single
+// group: one instruction says nothing about new ones), and never below the
+// independent pairs' p (1 - p) / n. With z = 0, L_k >= 1 - alpha is Eq. (8)'s
+// rank exactly. Ties are counted in sorted order. The result is the running
+// maximum of L_k (non-decreasing: the first k to reach a level is the same).
+// Throws Error when the
+// groups do not match the scores or z < 0.
+std::vector<double> CoverageLowerBounds(const std::vector<double>& sorted_scores, const std::vector<int>& instruction,
+                                        const std::vector<int>& building, double z);
+// The smallest sorted score whose lower bound reaches 1 - alpha; +infinity
+// (the full set) when none does. `lower_bounds` from CoverageLowerBounds.
+double ConfidentQuantile(const std::vector<double>& sorted_scores, const std::vector<double>& lower_bounds,
+                         double alpha);
+// The standard normal quantile: z with P(Z <= z) = confidence, confidence in
+// [0.5, 1) (0.9 -> 1.2816). Throws Error outside that range.
+double NormalQuantile(double confidence);
+
 // Eq. (12): the rooms in order pi up to and including the first one whose
 // cumulative score exceeds q_hat (k = sup{k' : s_k' <= q_hat} + 1, capped at
 // n). Randomised: the rooms y with s_{k(y)-1} + u * f_y <= q_hat (a prefix of

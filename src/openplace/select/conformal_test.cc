@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -389,6 +390,109 @@ TEST(Raps, ALargePenaltyGivesSmallerSetsThanAcpOnNoisyScores) {
     EXPECT_LT(rp.set_size, 0.8 * acp.set_size) << alpha;
     EXPECT_GE(rp.coverage, 1 - alpha - 0.01) << alpha;
   }
+}
+
+TEST(ConfidentQuantile, WithoutAMarginItIsEquationEight) {
+  Rng rng(77);
+  for (int trial = 0; trial < 200; ++trial) {
+    const int n = rng.Int(0, 60);
+    std::vector<double> scores;
+    std::vector<int> instruction, building;
+    for (int i = 0; i < n; ++i) {
+      scores.push_back(double(rng.Int(0, 12)) / 12);  // ties on purpose
+      instruction.push_back(rng.Int(0, 5));
+      building.push_back(rng.Int(0, 3));
+    }
+    std::sort(scores.begin(), scores.end());
+    const std::vector<double> bounds = CoverageLowerBounds(scores, instruction, building, 0);
+    EXPECT_TRUE(std::is_sorted(bounds.begin(), bounds.end()));
+    for (const double alpha : {0.01, 0.05, 0.1, 0.2, 0.3, 0.5, 0.9}) {
+      EXPECT_EQ(ConfidentQuantile(scores, bounds, alpha), ConformalQuantile(scores, alpha)) << n << " " << alpha;
+    }
+  }
+  EXPECT_NEAR(NormalQuantile(0.9), 1.2815516, 1e-6);
+  EXPECT_NEAR(NormalQuantile(0.975), 1.9599640, 1e-6);
+  EXPECT_NEAR(NormalQuantile(0.5), 0, 1e-12);
+  EXPECT_THROW(NormalQuantile(1.0), Error);
+  EXPECT_THROW(CoverageLowerBounds({0.1, 0.2}, {0}, {0, 0}, 1), Error);
+  EXPECT_THROW(CoverageLowerBounds({0.2, 0.1}, {0, 0}, {0, 0}, 1), Error);
+  EXPECT_THROW(CoverageLowerBounds({0.1, 0.2}, {0, 0}, {0, 0}, -1), Error);
+}
+
+// Scores of pairs that share instructions and buildings: s = a_instruction +
+// b_building + e_pair, all normal, so the coverage of a threshold q on new
+// instructions and buildings is exactly Phi(q / sigma).
+struct ClusteredDraw {
+  std::vector<double> scores;
+  std::vector<int> instruction, building;
+};
+ClusteredDraw DrawClustered(Rng& rng, int instructions, int buildings, double sa, double sb, double se) {
+  std::vector<double> a(static_cast<size_t>(instructions)), b(static_cast<size_t>(buildings));
+  for (double& v : a) v = rng.Normal(0, sa);
+  for (double& v : b) v = rng.Normal(0, sb);
+  std::vector<std::pair<double, std::pair<int, int>>> pairs;
+  for (int i = 0; i < instructions; ++i) {
+    for (int j = 0; j < buildings; ++j) pairs.push_back({a[size_t(i)] + b[size_t(j)] + rng.Normal(0, se), {i, j}});
+  }
+  std::sort(pairs.begin(), pairs.end());
+  ClusteredDraw d;
+  for (const auto& [s, g] : pairs) {
+    d.scores.push_back(s);
+    d.instruction.push_back(g.first);
+    d.building.push_back(g.second);
+  }
+  return d;
+}
+
+TEST(ConfidentQuantile, HoldsForNewInstructionsAndBuildingsWhereThePlainQuantileFallsShort) {
+  // 40 instructions in 20 buildings, 800 pairs: most of the spread is the
+  // instructions', as when a phrasing is misread in every building.
+  const double alpha = 0.1, sa = 1.0, sb = 0.5, se = 0.7;
+  const double sigma = std::sqrt(sa * sa + sb * sb + se * se);
+  const auto coverage = [&](double q) { return 0.5 * std::erfc(-q / sigma / std::sqrt(2.0)); };
+  Rng rng(2026);
+  const int kDraws = 200;
+  int plain_short = 0, confident_short = 0;
+  double plain_mean = 0, confident_mean = 0;
+  for (int draw = 0; draw < kDraws; ++draw) {
+    const ClusteredDraw d = DrawClustered(rng, 40, 20, sa, sb, se);
+    const double plain = coverage(ConformalQuantile(d.scores, alpha));
+    const double confident = coverage(ConfidentQuantile(
+        d.scores, CoverageLowerBounds(d.scores, d.instruction, d.building, NormalQuantile(0.9)), alpha));
+    plain_short += plain < 1 - alpha;
+    confident_short += confident < 1 - alpha;
+    plain_mean += plain / kDraws;
+    confident_mean += confident / kDraws;
+  }
+  std::printf("short of 90 %%: plain %d, at 90 %% confidence %d of %d draws; mean coverage %.3f, %.3f\n", plain_short,
+              confident_short, kDraws, plain_mean, confident_mean);
+  // The plain quantile holds on average but falls short in about half the
+  // calibrations; the margin leaves about one in ten (the normal
+  // approximation of 40 clusters, hence the slack).
+  EXPECT_NEAR(plain_mean, 1 - alpha, 0.02);
+  EXPECT_GT(plain_short, kDraws * 3 / 10);
+  EXPECT_LE(confident_short, kDraws * 2 / 10);
+  EXPECT_LT(confident_mean, 1 - alpha / 4);  // a margin, not the full set
+}
+
+TEST(ConfidentQuantile, OnIndependentPairsTheMarginIsTheBinomialOne) {
+  // One pair per instruction and building: the clustered error is the
+  // independent one, sqrt(p (1 - p) / (n - 1)) with the small-sample factor.
+  const int n = 1000;
+  std::vector<double> scores(n);
+  std::vector<int> ids(n);
+  for (int i = 0; i < n; ++i) {
+    scores[size_t(i)] = double(i) / n;
+    ids[size_t(i)] = i;
+  }
+  const std::vector<double> bounds = CoverageLowerBounds(scores, ids, ids, 1.0);
+  const double p = 0.9;
+  EXPECT_NEAR(bounds[size_t(p * n) - 1], p * n / (n + 1) - std::sqrt(p * (1 - p) / (n - 1)), 1e-9);
+  // A single instruction: no bound is finite, whatever the number of pairs.
+  const std::vector<double> one = CoverageLowerBounds(scores, std::vector<int>(n, 0), ids, 1.0);
+  EXPECT_EQ(ConfidentQuantile(scores, one, 0.5), kInfiniteQuantile);
+  EXPECT_EQ(ConfidentQuantile(scores, CoverageLowerBounds(scores, std::vector<int>(n, 0), ids, 0), 0.5),
+            ConformalQuantile(scores, 0.5));
 }
 
 }  // namespace

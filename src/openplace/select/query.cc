@@ -91,6 +91,9 @@ QueryResult QueryEmbedded(const BuildingMap& map_in, const Calibration* calibrat
     result.q_hat = m.QHat(result.alpha);
     raps = m.raps;
     result.calibration_samples = calibration->calibration_samples;
+    result.calibration_instructions = m.instruction_count;
+    result.calibration_buildings = m.building_count;
+    result.confidence = m.lower_bounds.empty() ? 0.0 : calibration->options.confidence;
   }
   const double u = UniformFromSeed(options.seed, StableHash(instruction));  // the same draw on every toolchain
   const std::vector<int> set = PredictionSet(options.method, scores, result.q_hat, result.sets, u, raps);
@@ -103,14 +106,23 @@ QueryResult QueryEmbedded(const BuildingMap& map_in, const Calibration* calibrat
   std::ostringstream g;
   if (options.method == ConformalMethod::kTop1) {
     g << "The single best-scored room, without a guarantee.";
+  } else if (!std::isfinite(result.q_hat) && result.confidence > 0) {
+    g << "Too few calibration instructions and buildings (" << Thousands(result.calibration_instructions) << " and "
+      << Thousands(result.calibration_buildings) << ") for a " << Percent(1 - result.alpha)
+      << " guarantee: every room is returned.";
   } else if (!std::isfinite(result.q_hat)) {
     g << "Too few calibration pairs (" << Thousands(result.calibration_samples) << ", at least "
       << Thousands(MinimumCalibrationSize(result.alpha)) << " needed) for a " << Percent(1 - result.alpha)
       << " guarantee: every room is returned.";
   } else {
     g << "With probability at least " << Percent(1 - result.alpha) << ", this set holds "
-      << (options.coverage == Coverage::kAny ? "a room" : "every room") << " that fits (calibrated on "
-      << Thousands(result.calibration_samples) << " instruction-building pairs).";
+      << (options.coverage == Coverage::kAny ? "a room" : "every room") << " that fits (calibrated on ";
+    if (result.calibration_instructions > 0) {
+      g << Thousands(result.calibration_instructions) << " instructions in " << Thousands(result.calibration_buildings)
+        << " buildings, " << Thousands(result.calibration_samples) << " pairs).";
+    } else {
+      g << Thousands(result.calibration_samples) << " instruction-building pairs).";
+    }
   }
   if (!result.informative)
     g << " The encoder could read nothing in the instruction or the map, so the scores are uniform.";

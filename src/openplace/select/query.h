@@ -39,6 +39,11 @@ struct QueryResult {
   std::vector<SelectedRoom> rooms;  // the set, in score order
   std::vector<SelectedRoom> all;    // every room, in map order, with its score
   int calibration_samples = 0;
+  // The distinct instructions and buildings of those pairs (0: the file keeps
+  // no groups), and the confidence the threshold was chosen at (0: the plain
+  // conformal quantile).
+  int calibration_instructions = 0, calibration_buildings = 0;
+  double confidence = 0;
   bool informative = true;  // false when the instruction or the map told the encoder nothing
   std::string guarantee;    // one line a person can read
   // How the instruction was read: P(type | instruction) over the map's

@@ -33,6 +33,9 @@ nlohmann::ordered_json QueryResultJson(const QueryResult& r, const std::string& 
   j["set_size"] = r.rooms.size();
   j["calibration"] = calibration_path;
   j["calibration_samples"] = r.calibration_samples;
+  j["calibration_instructions"] = r.calibration_instructions;
+  j["calibration_buildings"] = r.calibration_buildings;
+  j["confidence"] = r.confidence;
   j["informative"] = r.informative;
   j["guarantee"] = r.guarantee;
   nlohmann::ordered_json read_as = nlohmann::ordered_json::array();
