@@ -78,20 +78,30 @@ int main(int argc, char** argv) {
   const TypeTexts type_texts = TypeTexts::PerType(EncodeTypes(encoder, map.vocabulary));
   Calibration calibration;
   calibration.encoder = map.encoder;
-  calibration.calibration_samples = 1000;
+  calibration.calibration_samples = 7272;  // the shipped labelled calibration's size
   calibration.scoring = {ScoringMode::kMixed, 20, 1, 10, {}, {}};
   // The type overlap, dense (the shipped one has two non-zero entries), so that its cost is the worst case.
   const size_t types = map.posterior_types.size();
   calibration.scoring.type_overlap.assign(types, std::vector<double>(types, 0.1));
   for (size_t t = 0; t < types; ++t) calibration.scoring.type_overlap[t][t] = 0;
+  // Its pairs: 146 instructions in 74 buildings, thresholds at 90 % confidence (a binary search per query).
   std::vector<double> scores;
-  for (int i = 0; i < 1000; ++i) scores.push_back(rng.Uniform());
+  std::vector<int> instructions, buildings;
+  for (int i = 0; i < calibration.calibration_samples; ++i) {
+    scores.push_back(rng.Uniform());
+    instructions.push_back(i % 146);
+    buildings.push_back((i / 146) % 74);
+  }
+  calibration.options.confidence = 0.9;
   // Every kind of set gets tables (tight, the default kind, included).
   for (CoverageCalibration* c :
        {&calibration.conservative.any, &calibration.conservative.all, &calibration.randomized.any,
         &calibration.randomized.all, &calibration.tight.any, &calibration.tight.all}) {
     for (MethodCalibration* m : {&c->acp, &c->raps, &c->cp}) {
       m->scores = scores;
+      m->instructions = instructions;
+      m->buildings = buildings;
+      m->SetConfidence(calibration.options.confidence);
       m->alpha_star = 0.1;
     }
     c->raps.raps = {0.01, 2};
