@@ -287,7 +287,8 @@ class Map:
         "all" (every right room); sets: the calibration's kind by default (tight in the shipped ones:
         never empty, calibrated with the score their rule tests), "conservative" (the paper's ACP),
         "randomized" (the same as randomized=True) or "tight". Keys: instruction, method, coverage, alpha, q_hat, rooms (the set),
-        all_scores, set_size, calibration, calibration_samples, informative, guarantee,
+        all_scores, set_size, calibration, calibration_samples, calibration_instructions,
+        calibration_buildings, confidence (0: the plain conformal quantile), informative, guarantee,
         instruction_types.
         """
         return self._core.query(instruction, method, alpha, coverage, _set_kind(randomized, sets), int(seed))

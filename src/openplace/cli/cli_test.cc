@@ -777,6 +777,11 @@ TEST(Cli, CalibrateQueryAndEvalSelect) {
   const double alpha_star = cj["alpha_star"].get<double>();
   EXPECT_GE(alpha_star, 0.05);  // the default range: a guarantee of at least 70 %
   EXPECT_LE(alpha_star, 0.3);
+  // Thresholds at the default confidence, each score with its instruction and building.
+  EXPECT_DOUBLE_EQ(cj["confidence"].get<double>(), 0.9);
+  EXPECT_EQ(cj["tight_sets"]["any"]["acp"]["calibration_instructions"].size(),
+            cj["tight_sets"]["any"]["acp"]["calibration_scores"].size());
+  EXPECT_NE(c.out.find("thresholds at 90 % confidence"), std::string::npos) << c.out;
 
   const std::string map = (dir / "m31").string();
   const ProcessResult q =
@@ -787,6 +792,9 @@ TEST(Cli, CalibrateQueryAndEvalSelect) {
     EXPECT_TRUE(qj.contains(key)) << key;
   EXPECT_EQ(qj["coverage"], "any");
   EXPECT_DOUBLE_EQ(qj["alpha"].get<double>(), 0.2);
+  EXPECT_DOUBLE_EQ(qj["confidence"].get<double>(), 0.9);
+  EXPECT_GT(qj["calibration_instructions"].get<int>(), 10);
+  EXPECT_GE(qj["calibration_buildings"].get<int>(), 1);
   ASSERT_FALSE(qj["rooms"].empty());
   double total = 0;
   for (const auto& r : qj["all_scores"]) total += r["score"].get<double>();

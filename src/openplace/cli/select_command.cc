@@ -80,6 +80,14 @@ int RunCalibrate(const CalibrateCommandOptions& options, const GlobalFlags& flag
     out << "samples: " << calibration.calibration_samples << " calibration, " << calibration.validation_samples
         << " validation (" << calibration.validation_buildings << " of " << calibration.buildings << " buildings), "
         << calibration.skipped_samples << " skipped (no right room in the building)\n";
+    const MethodCalibration& main = calibration.For(calibration.options.method);
+    if (!main.lower_bounds.empty()) {
+      out << "thresholds at " << calibration.options.confidence * 100 << " % confidence for new instructions and "
+          << "buildings (" << main.instruction_count << " instructions in " << main.building_count
+          << " buildings calibrate)\n";
+    } else {
+      out << "thresholds: the plain conformal quantile\n";
+    }
     out << "rooms typed from " << calibration.typing << "; scores " << ScoringModeName(calibration.scoring.mode)
         << ": direct scale " << calibration.scoring.direct_scale << ", type scale " << calibration.scoring.type_scale
         << ", instruction scale " << calibration.scoring.instruction_scale << "\n";
