@@ -141,9 +141,11 @@ Split SplitSamples(const SampleSet& samples, const CalibrationOptions& o) {
   return split;
 }
 
-// RAPS: the penalty (lambda, k_reg) with the smallest mean set size at
-// alpha = 0.1, with q_hat from one half of the validation samples and sizes
-// measured on the other (the paper chooses both on held-out data).
+// RAPS: the penalty (lambda, k_reg) with the smallest mean share of the
+// building's rooms in the set at alpha = 0.1, with q_hat from one half of the
+// validation samples and shares measured on the other (the paper chooses both
+// on held-out data; it has one label set, here buildings of 6 to 40 rooms
+// would otherwise let the large ones choose).
 RapsParams ChooseRaps(const std::vector<const SelectionSample*>& val, Coverage coverage, SetKind kind,
                       const CalibrationOptions& o) {
   RapsParams best;
@@ -162,8 +164,10 @@ RapsParams ChooseRaps(const std::vector<const SelectionSample*>& val, Coverage c
       const double q = ConformalQuantile(scores, 0.1);
       double size = 0;
       for (size_t i = half; i < val.size(); ++i) {
-        size += double(
-            PredictionSet(ConformalMethod::kRaps, val[i]->scores, q, kind, SampleU(o.seed ^ 0xFACE, i), p).size());
+        size +=
+            double(
+                PredictionSet(ConformalMethod::kRaps, val[i]->scores, q, kind, SampleU(o.seed ^ 0xFACE, i), p).size()) /
+            double(std::max<size_t>(1, val[i]->scores.size()));
       }
       size /= double(val.size() - half);
       if (size < best_size - 1e-9) {
