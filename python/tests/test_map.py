@@ -103,6 +103,12 @@ def test_query_options_and_errors(built):
     assert m.query("time to sleep", alpha=0.1)["alpha"] == pytest.approx(0.1)
     assert m.query("time to sleep", coverage="all")["coverage"] == "all"
     assert m.query("time to sleep", method="top1")["set_size"] == 1
+    # The shipped calibration's thresholds are at 90 % confidence, and the answer says what they rest on.
+    r = m.query("time to sleep")
+    assert r["confidence"] == pytest.approx(0.9)
+    assert r["calibration_instructions"] > 100 and r["calibration_buildings"] > 10
+    assert "%d instructions in %d buildings" % (r["calibration_instructions"], r["calibration_buildings"]) in \
+        r["guarantee"].replace(",", "")
     assert "alpha" in m.query("time to sleep", alpha="best")
     with pytest.raises(ValueError, match="method"):
         m.query("time to sleep", method="best")
