@@ -147,24 +147,29 @@ namespace {
 // Running sums of one clustering for the variance of a growing prefix:
 // sum_g (c_g - m_g p)^2 = S2 - 2 p S1 + p^2 M2 with S2 = sum c_g^2,
 // S1 = sum c_g m_g and M2 = sum m_g^2.
+// Group ids are renumbered 0..G-1 (a file's ids can be any non-negative
+// integers; their size never decides an allocation).
 struct ClusterSums {
+  std::vector<size_t> dense;  // per sample, its group's number
   std::vector<double> size, count;
   double s2 = 0, s1 = 0, m2 = 0;
   explicit ClusterSums(const std::vector<int>& group) {
-    int groups = 0;
+    for (const int g : group) Require(g >= 0, "conformal: group ids must be >= 0");
+    std::vector<int> ids = group;
+    std::sort(ids.begin(), ids.end());
+    ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
+    size.assign(ids.size(), 0.0);
+    count.assign(ids.size(), 0.0);
     for (const int g : group) {
-      Require(g >= 0, "conformal: group ids must be >= 0");
-      groups = std::max(groups, g + 1);
+      dense.push_back(size_t(std::lower_bound(ids.begin(), ids.end(), g) - ids.begin()));
+      size[dense.back()] += 1;
     }
-    size.assign(size_t(groups), 0.0);
-    count.assign(size_t(groups), 0.0);
-    for (const int g : group) size[size_t(g)] += 1;
     for (const double m : size) m2 += m * m;
   }
-  void Add(int g) {
-    double& c = count[size_t(g)];
+  void Add(size_t sample) {
+    double& c = count[dense[sample]];
     s2 += 2 * c + 1;
-    s1 += size[size_t(g)];
+    s1 += size[dense[sample]];
     c += 1;
   }
   double SquaredDeviations(double p) const { return std::max(0.0, s2 - 2 * p * s1 + p * p * m2); }
@@ -184,16 +189,13 @@ std::vector<double> CoverageLowerBounds(const std::vector<double>& sorted_scores
   const auto factor = [](size_t groups) {
     return groups > 1 ? double(groups) / double(groups - 1) : std::numeric_limits<double>::infinity();
   };
-  const auto used = [](const ClusterSums& c) {
-    return size_t(std::count_if(c.size.begin(), c.size.end(), [](double m) { return m > 0; }));
-  };
-  const double f_instruction = factor(used(by_instruction)), f_building = factor(used(by_building)),
+  const double f_instruction = factor(by_instruction.size.size()), f_building = factor(by_building.size.size()),
                f_pairs = factor(n);
   std::vector<double> out(n);
   const double nn = double(n);
   for (size_t k = 1; k <= n; ++k) {
-    by_instruction.Add(instruction[k - 1]);
-    by_building.Add(building[k - 1]);
+    by_instruction.Add(k - 1);
+    by_building.Add(k - 1);
     double margin = 0;  // z = 0 is Eq. (8) exactly, even for a single group
     if (z > 0) {
       const double p = double(k) / nn;

@@ -488,6 +488,10 @@ TEST(ConfidentQuantile, OnIndependentPairsTheMarginIsTheBinomialOne) {
   const std::vector<double> bounds = CoverageLowerBounds(scores, ids, ids, 1.0);
   const double p = 0.9;
   EXPECT_NEAR(bounds[size_t(p * n) - 1], p * n / (n + 1) - std::sqrt(p * (1 - p) / (n - 1)), 1e-9);
+  // Ids are labels, not sizes: far-apart ids give the same bounds as 0..n-1.
+  std::vector<int> far(n);
+  for (int i = 0; i < n; ++i) far[size_t(i)] = 2000000000 - 1000 * i;
+  EXPECT_EQ(CoverageLowerBounds(scores, far, far, 1.0), bounds);
   // A single instruction: no bound is finite, whatever the number of pairs.
   const std::vector<double> one = CoverageLowerBounds(scores, std::vector<int>(n, 0), ids, 1.0);
   EXPECT_EQ(ConfidentQuantile(scores, one, 0.5), kInfiniteQuantile);
