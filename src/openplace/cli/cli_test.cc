@@ -795,6 +795,22 @@ TEST(Cli, CalibrateQueryAndEvalSelect) {
   EXPECT_DOUBLE_EQ(qj["confidence"].get<double>(), 0.9);
   EXPECT_GT(qj["calibration_instructions"].get<int>(), 10);
   EXPECT_GE(qj["calibration_buildings"].get<int>(), 1);
+  // Another confidence at query time: the plain quantile is lower, a surer one higher.
+  const auto at = [&](const char* confidence) {
+    const ProcessResult r =
+        Openplace("query " + map + " \"I need to use the toilet\" --json --alpha 0.2 --confidence " + confidence +
+                  " --calibration " + cal.string());
+    EXPECT_EQ(r.code, 0) << r.err;
+    return nlohmann::json::parse(r.out);
+  };
+  const auto plain = at("0"), sure = at("0.99");
+  EXPECT_DOUBLE_EQ(plain["confidence"].get<double>(), 0);
+  EXPECT_DOUBLE_EQ(sure["confidence"].get<double>(), 0.99);
+  if (qj["q_hat"].is_number() && sure["q_hat"].is_number()) {
+    EXPECT_LE(plain["q_hat"].get<double>(), qj["q_hat"].get<double>());
+    EXPECT_GE(sure["q_hat"].get<double>(), qj["q_hat"].get<double>());
+  }
+  EXPECT_NE(Openplace("query " + map + " x --confidence 0.3 --calibration " + cal.string()).code, 0);
   ASSERT_FALSE(qj["rooms"].empty());
   double total = 0;
   for (const auto& r : qj["all_scores"]) total += r["score"].get<double>();

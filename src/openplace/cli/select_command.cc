@@ -287,6 +287,9 @@ Runner RegisterQuery(CLI::App& app, const GlobalFlags& flags) {
                  "(default: the calibration's alpha*, at most 0.3; 'best': its unrestricted alpha*)");
   app.add_option("--calibration", *calibration,
                  "calibration.json (default: the one shipped for how the map was built)");
+  app.add_option("--confidence", options->query.confidence,
+                 "How sure the guarantee is to hold for new instructions and buildings, 0.5 to 0.99, or 0 for the "
+                 "plain conformal quantile (default: the calibration's, 0.9 in the shipped ones)");
   app.add_option("--model", options->model,
                  "CLIP model directory or fetched repo id, instead of the one stored in the map");
   const auto set_kind = AddSetKindFlags(app, "conservative");

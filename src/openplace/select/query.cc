@@ -14,6 +14,10 @@ namespace openplace {
 
 void QueryOptions::Check() const {
   if (alpha) Require(*alpha > 0 && *alpha < 1, "query: alpha must be in (0, 1)");
+  if (confidence) {
+    Require(*confidence == 0 || (*confidence >= 0.5 && *confidence < 1),
+            "query: the confidence must be 0 (the plain quantile) or in [0.5, 1)");
+  }
 }
 
 namespace {
@@ -86,14 +90,26 @@ QueryResult QueryEmbedded(const BuildingMap& map_in, const Calibration* calibrat
     Require(calibration != nullptr,
             "query: method " + ConformalMethodName(options.method) + " needs a calibration file");
     if (options.method != ConformalMethod::kCp) result.sets = options.sets.value_or(calibration->options.sets);
-    const MethodCalibration& m = calibration->For(options.method, options.coverage, result.sets);
+    const MethodCalibration& tables = calibration->For(options.method, options.coverage, result.sets);
+    // Another confidence than the file's: the bounds again, from the scores' groups (one pass).
+    MethodCalibration adjusted;
+    const bool other_confidence = options.confidence && *options.confidence != calibration->options.confidence;
+    if (other_confidence) {
+      Require(!tables.instructions.empty(),
+              "query: this calibration keeps no instruction and building per score (made by an older openplace), "
+              "so its confidence cannot be changed; recalibrate with openplace calibrate");
+      adjusted = tables;
+      adjusted.SetConfidence(*options.confidence);
+    }
+    const MethodCalibration& m = other_confidence ? adjusted : tables;
     result.alpha = options.alpha.value_or(options.alpha_best ? m.alpha_best : m.alpha_star);
     result.q_hat = m.QHat(result.alpha);
     raps = m.raps;
     result.calibration_samples = calibration->calibration_samples;
     result.calibration_instructions = m.instruction_count;
     result.calibration_buildings = m.building_count;
-    result.confidence = m.lower_bounds.empty() ? 0.0 : calibration->options.confidence;
+    result.confidence =
+        m.lower_bounds.empty() ? 0.0 : (other_confidence ? *options.confidence : calibration->options.confidence);
   }
   const double u = UniformFromSeed(options.seed, StableHash(instruction));  // the same draw on every toolchain
   const std::vector<int> set = PredictionSet(options.method, scores, result.q_hat, result.sets, u, raps);

@@ -17,7 +17,11 @@ struct QueryOptions {
   std::optional<double> alpha;  // default: the calibration's alpha* for the method and coverage
   bool alpha_best = false;      // the unrestricted alpha* instead
   std::optional<SetKind> sets;  // the kind of ACP or RAPS set; unset: the calibration's default
-  uint64_t seed = 1;            // u of the randomised set
+  // The confidence of the threshold (CalibrationOptions::confidence; 0: the
+  // plain quantile); unset: the calibration's. Needs a file that keeps each
+  // score's instruction and building. alpha* stays the file's.
+  std::optional<double> confidence;
+  uint64_t seed = 1;  // u of the randomised set
   void Check() const;
 };
 
