@@ -68,8 +68,8 @@ nlohmann::json ParseRequestBody(const std::string& text) {
 
 QueryOptions ParseQueryBody(const json& body, size_t max_chars, std::string& instruction) {
   if (!body.is_object()) throw BadRequest{"the request body must be a JSON object", ""};
-  static const std::set<std::string> known = {"instruction", "method", "alpha", "coverage",
-                                              "randomized",  "sets",   "seed"};
+  static const std::set<std::string> known = {"instruction", "method", "alpha",      "coverage",
+                                              "randomized",  "sets",   "confidence", "seed"};
   for (const auto& [key, value] : body.items()) {
     if (!known.count(key)) throw BadRequest{"unknown field '" + key + "'", key};
   }
@@ -119,6 +119,12 @@ QueryOptions ParseQueryBody(const json& body, size_t max_chars, std::string& ins
     if (from_randomized && *from_randomized != sets)
       throw BadRequest{"'randomized' and 'sets' disagree; give one of them", "sets"};
     q.sets = sets;
+  }
+  if (body.contains("confidence")) {
+    const json& c = body["confidence"];
+    if (!c.is_number() || !(c.get<double>() == 0 || (c.get<double>() >= 0.5 && c.get<double>() < 1)))
+      throw BadRequest{"'confidence' must be 0 (the plain conformal quantile) or a number in [0.5, 1)", "confidence"};
+    q.confidence = c.get<double>();
   }
   if (body.contains("seed")) {
     if (!body["seed"].is_number_unsigned()) throw BadRequest{"'seed' must be a non-negative integer", "seed"};

@@ -150,6 +150,15 @@ TEST(Serve, AnswersQueriesAsTheLibraryDoesAndListsRooms) {
   q.alpha = 0.2;
   const QueryResult direct = Query(map, *f.encoder, &f.calibration, "cook something", q);
   EXPECT_EQ(named->body, QueryResultJson(direct, "test.json").dump());
+  // Another confidence, as query --confidence gives it.
+  const auto sure = c.Post("/maps/home/query", R"({"instruction": "cook something", "alpha": 0.2, "confidence": 0.99})",
+                           "application/json");
+  ASSERT_EQ(sure->status, 200) << sure->body;
+  q.confidence = 0.99;
+  EXPECT_EQ(sure->body,
+            QueryResultJson(Query(map, *f.encoder, &f.calibration, "cook something", q), "test.json").dump());
+  EXPECT_DOUBLE_EQ(json::parse(sure->body)["confidence"].get<double>(), 0.99);
+  EXPECT_GE(json::parse(sure->body)["q_hat"].get<double>(), answer["q_hat"].get<double>());
   // With one map the name may be left out.
   const auto unnamed = c.Post("/query", body, "application/json");
   ASSERT_TRUE(unnamed);
@@ -224,6 +233,8 @@ TEST(Serve, BadRequestsGetAStatusAndNameTheField) {
   expect(R"({"instruction": "sleep", "method": "magic"})", 400, "method");
   expect(R"({"instruction": "sleep", "coverage": "some"})", 400, "coverage");
   expect(R"({"instruction": "sleep", "seed": -1})", 400, "seed");
+  expect(R"({"instruction": "sleep", "confidence": 0.3})", 400, "confidence");
+  expect(R"({"instruction": "sleep", "confidence": "high"})", 400, "confidence");
   expect(R"({"instruction": "sleep", "sets": "loose"})", 400, "sets");
   expect(R"({"instruction": "sleep", "sets": 1})", 400, "sets");
   expect(R"({"instruction": "sleep", "randomized": true, "sets": "tight"})", 400, "sets");
