@@ -279,19 +279,23 @@ class Map:
         return self._core.notes
 
     def query(self, instruction: str, method: str = "acp", alpha: Union[None, float, str] = None,
-              coverage: str = "any", randomized: bool = False, seed: int = 1, sets: Optional[str] = None) -> dict:
+              coverage: str = "any", randomized: bool = False, seed: int = 1, sets: Optional[str] = None,
+              confidence: Optional[float] = None) -> dict:
         """The set of rooms that fits `instruction`: the dict `openplace query --json` prints.
 
         method: "acp", "raps", "cp" or "top1"; alpha: the error rate (default: the calibration's
         alpha*, at most 0.3; "best": its unrestricted alpha*); coverage: "any" (a right room) or
         "all" (every right room); sets: the calibration's kind by default (tight in the shipped ones:
         never empty, calibrated with the score their rule tests), "conservative" (the paper's ACP),
-        "randomized" (the same as randomized=True) or "tight". Keys: instruction, method, coverage, alpha, q_hat, rooms (the set),
+        "randomized" (the same as randomized=True) or "tight"; confidence: how sure the guarantee is to hold
+        for new instructions and buildings (default: the calibration's, 0.9 in the shipped ones; 0: the plain
+        conformal quantile). Keys: instruction, method, coverage, alpha, q_hat, rooms (the set),
         all_scores, set_size, calibration, calibration_samples, calibration_instructions,
         calibration_buildings, confidence (0: the plain conformal quantile), informative, guarantee,
         instruction_types.
         """
-        return self._core.query(instruction, method, alpha, coverage, _set_kind(randomized, sets), int(seed))
+        return self._core.query(instruction, method, alpha, coverage, _set_kind(randomized, sets), int(seed),
+                                None if confidence is None else float(confidence))
 
     def __repr__(self) -> str:
         return "<openplace.Map %d rooms, %s, typed from %s>" % (len(self.rooms), self.encoder, self.typing)

@@ -107,8 +107,9 @@ class Map {
   }
 
   py::object Query(const std::string& instruction, const std::string& method, py::object alpha,
-                   const std::string& coverage, const std::string& sets, uint64_t seed) {
+                   const std::string& coverage, const std::string& sets, uint64_t seed, py::object confidence) {
     QueryOptions options;
+    if (!confidence.is_none()) options.confidence = confidence.cast<double>();
     options.method = ParseConformalMethod(method);
     options.coverage = ParseCoverage(coverage);
     if (!sets.empty()) options.sets = ParseSetKind(sets);
@@ -247,7 +248,7 @@ void BindDetect(py::module_& m) {
       .def("configure", &Map::Configure, py::arg("calibration"), py::arg("model"), py::arg("wordnet"))
       .def("rooms", &Map::Rooms)
       .def("query", &Map::Query, py::arg("instruction"), py::arg("method"), py::arg("alpha"), py::arg("coverage"),
-           py::arg("sets"), py::arg("seed"))
+           py::arg("sets"), py::arg("seed"), py::arg("confidence"))
       .def("save", &Map::Save, py::arg("dir"))
       .def_property_readonly("dir", [](const Map& m) { return m.dir().string(); })
       .def_property_readonly("typing", [](const Map& m) { return m.map().Typing(); })

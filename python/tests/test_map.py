@@ -109,6 +109,11 @@ def test_query_options_and_errors(built):
     assert r["calibration_instructions"] > 100 and r["calibration_buildings"] > 10
     assert "%d instructions in %d buildings" % (r["calibration_instructions"], r["calibration_buildings"]) in \
         r["guarantee"].replace(",", "")
+    plain, sure = m.query("time to sleep", confidence=0), m.query("time to sleep", confidence=0.99)
+    assert plain["confidence"] == 0 and sure["confidence"] == pytest.approx(0.99)
+    assert plain["q_hat"] <= r["q_hat"] <= sure["q_hat"]
+    with pytest.raises(ValueError, match="confidence"):
+        m.query("time to sleep", confidence=0.3)
     assert "alpha" in m.query("time to sleep", alpha="best")
     with pytest.raises(ValueError, match="method"):
         m.query("time to sleep", method="best")
