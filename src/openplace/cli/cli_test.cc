@@ -806,10 +806,9 @@ TEST(Cli, CalibrateQueryAndEvalSelect) {
   const auto plain = at("0"), sure = at("0.99");
   EXPECT_DOUBLE_EQ(plain["confidence"].get<double>(), 0);
   EXPECT_DOUBLE_EQ(sure["confidence"].get<double>(), 0.99);
-  if (qj["q_hat"].is_number() && sure["q_hat"].is_number()) {
-    EXPECT_LE(plain["q_hat"].get<double>(), qj["q_hat"].get<double>());
-    EXPECT_GE(sure["q_hat"].get<double>(), qj["q_hat"].get<double>());
-  }
+  ASSERT_TRUE(qj["q_hat"].is_number() && plain["q_hat"].is_number() && sure["q_hat"].is_number());
+  EXPECT_LE(plain["q_hat"].get<double>(), qj["q_hat"].get<double>());
+  EXPECT_GE(sure["q_hat"].get<double>(), qj["q_hat"].get<double>());
   EXPECT_NE(Openplace("query " + map + " x --confidence 0.3 --calibration " + cal.string()).code, 0);
   ASSERT_FALSE(qj["rooms"].empty());
   double total = 0;

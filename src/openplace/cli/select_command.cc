@@ -81,8 +81,8 @@ int RunCalibrate(const CalibrateCommandOptions& options, const GlobalFlags& flag
         << " validation (" << calibration.validation_buildings << " of " << calibration.buildings << " buildings), "
         << calibration.skipped_samples << " skipped (no right room in the building)\n";
     const MethodCalibration& main = calibration.For(calibration.options.method);
-    if (!main.lower_bounds.empty()) {
-      out << "thresholds at " << calibration.options.confidence * 100 << " % confidence for new instructions and "
+    if (main.confidence > 0) {
+      out << "thresholds at " << main.confidence * 100 << " % confidence for new instructions and "
           << "buildings (" << main.instruction_count << " instructions in " << main.building_count
           << " buildings calibrate)\n";
     } else {

@@ -25,8 +25,7 @@ void CalibrationOptions::Check() const {
   Require(alpha_lo >= alpha_min - 1e-9 && alpha_hi <= alpha_max + 1e-9 && alpha_lo <= alpha_hi,
           "calibrate: the alpha range must lie within the alpha grid (0.01 to 0.99) with LO <= HI");
   Require(method != ConformalMethod::kTop1, "calibrate: top-1 needs no calibration (use acp, raps or cp)");
-  Require(confidence == 0 || (confidence >= 0.5 && confidence < 1),
-          "calibrate: the confidence must be 0 (the plain quantile) or in [0.5, 1)");
+  Require(IsConfidence(confidence), "calibrate: the confidence must be 0 (the plain quantile) or in [0.5, 1)");
   Require(std::isfinite(type_object_weight) && type_object_weight >= 0,
           "calibrate: the type-object weight must be finite and not negative");
   for (const auto& [type, objects] : type_objects) {
@@ -37,8 +36,9 @@ void CalibrationOptions::Check() const {
   }
 }
 
-void MethodCalibration::SetConfidence(double confidence) {
+void MethodCalibration::SetConfidence(double level) {
   lower_bounds.clear();
+  confidence = 0;
   instruction_count = building_count = 0;
   const bool grouped = !instructions.empty();
   Require(!grouped || (instructions.size() == scores.size() && buildings.size() == scores.size()),
@@ -60,7 +60,10 @@ void MethodCalibration::SetConfidence(double confidence) {
   };
   instruction_count = distinct(instructions);
   building_count = distinct(buildings);
-  if (confidence > 0) lower_bounds = CoverageLowerBounds(scores, instructions, buildings, NormalQuantile(confidence));
+  if (level > 0) {
+    lower_bounds = CoverageLowerBounds(scores, instructions, buildings, NormalQuantile(level));
+    confidence = level;
+  }
 }
 
 const AlphaRow* MethodCalibration::Row(double alpha) const {

@@ -60,6 +60,7 @@ struct MethodCalibration {
   // CoverageLowerBounds at the calibration's confidence; empty: the plain
   // quantile of Eq. (8). Derived from the above by SetConfidence, not stored.
   std::vector<double> lower_bounds;
+  double confidence = 0;  // what lower_bounds were derived at (0: none, the plain quantile)
   std::vector<AlphaRow> table;
   double alpha_star = 0;  // Eq. (9) within [alpha_lo, alpha_hi]: the grid alpha with the largest validation IoU
   double alpha_best = 0;  // the same over the whole grid (query --alpha best)
@@ -68,8 +69,8 @@ struct MethodCalibration {
     return lower_bounds.empty() ? ConformalQuantile(scores, alpha) : ConfidentQuantile(scores, lower_bounds, alpha);
   }
   // Sorts the samples by score (keeping each one's groups) and derives the
-  // lower bounds for `confidence` (0, or no groups: none).
-  void SetConfidence(double confidence);
+  // lower bounds at confidence `level` (0, or no groups: none).
+  void SetConfidence(double level);
   const AlphaRow* Row(double alpha) const;  // the grid row nearest alpha
 };
 

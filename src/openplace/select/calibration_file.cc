@@ -289,6 +289,85 @@ TypeFusion FusionFromJson(const json& fusion, std::vector<std::string>& types) {
   return f;
 }
 
+// The `scoring` block: mode, scales, fusion and type overlap.
+void ReadScoring(const json& doc, Calibration& c) {
+  const json& sc = doc.at("scoring");
+  c.scoring.mode = ParseScoringMode(sc.value("mode", "direct"));
+  c.scoring.direct_scale = FromNumber(sc.at("direct_scale"));
+  c.scoring.type_scale = FromNumber(sc.at("type_scale"));
+  c.scoring.instruction_scale = FromNumber(sc.at("instruction_scale"));
+  Require(std::isfinite(c.scoring.direct_scale) && std::isfinite(c.scoring.type_scale) &&
+              std::isfinite(c.scoring.instruction_scale),
+          "the scoring scales must be finite");
+  c.scoring.fusion = FusionFromJson(sc.at("fusion"), c.fusion_types);
+  // Version 3 files have none: rooms score by their own types.
+  if (sc.contains("type_overlap") && !sc.at("type_overlap").empty()) {
+    for (const auto& row : sc.at("type_overlap")) {
+      std::vector<double> values;
+      for (const auto& v : row) {
+        values.push_back(FromNumber(v));
+        Require(values.back() >= 0 && values.back() <= 1, "scoring.type_overlap: shares must be in [0, 1]");
+      }
+      Require(values.size() == c.fusion_types.size(), "scoring.type_overlap: one column per fusion type");
+      c.scoring.type_overlap.push_back(std::move(values));
+    }
+    Require(c.scoring.type_overlap.size() == c.fusion_types.size(), "scoring.type_overlap: one row per fusion type");
+  }
+}
+
+// The defaults for queries and the split: method, coverage, alpha range, sets, seed, confidence.
+void ReadOptions(const json& doc, Calibration& c) {
+  c.options.method = ParseConformalMethod(doc.at("method").get<std::string>());
+  c.options.coverage = ParseCoverage(doc.at("coverage").get<std::string>());
+  const auto range = doc.value("alpha_range", std::vector<double>{0.05, 0.3});
+  Require(range.size() == 2, "alpha_range must be [LO, HI]");
+  c.options.alpha_lo = range[0];
+  c.options.alpha_hi = range[1];
+  c.options.sets = doc.contains("sets")             ? ParseSetKind(doc.at("sets").get<std::string>())
+                   : doc.value("randomized", false) ? SetKind::kRandomized
+                                                    : SetKind::kConservative;
+  c.options.seed = JsonIntegerOr<uint64_t>(doc, "seed", uint64_t(1));
+  c.options.val_fraction = doc.value("val_fraction", 0.3);
+  // Older files keep no groups and always had the plain quantile.
+  c.options.confidence = doc.value("confidence", 0.0);
+  Require(IsConfidence(c.options.confidence), "confidence must be 0 or in [0.5, 1)");
+}
+
+// The conformal tables of every kind of set, each method's thresholds at the file's confidence.
+void ReadTables(const json& doc, int version, Calibration& c) {
+  // Format 2 holds one kind of set, the file's `randomized` one; its CP tables serve both.
+  const bool randomized_main = c.options.sets == SetKind::kRandomized;
+  SetCalibration& main = version >= 3 || !randomized_main ? c.conservative : c.randomized;
+  for (const Coverage coverage : {Coverage::kAny, Coverage::kAll}) {
+    const json& j = doc.at(CoverageName(coverage));
+    CoverageCalibration& cc = coverage == Coverage::kAny ? main.any : main.all;
+    cc.acp = MethodFromJson(j.at("acp"));
+    cc.raps = MethodFromJson(j.at("raps"));
+    CoverageCalibration& cp = coverage == Coverage::kAny ? c.conservative.any : c.conservative.all;
+    cp.cp = MethodFromJson(j.at("cp"));
+    std::vector<MethodCalibration*> read = {&cc.acp, &cc.raps, &cp.cp};
+    // The ACP and RAPS tables of another kind of set, under `key`.
+    const auto read_kind = [&](const char* key, SetCalibration& kind) {
+      const json& k = doc.at(key).at(CoverageName(coverage));
+      CoverageCalibration& kc = coverage == Coverage::kAny ? kind.any : kind.all;
+      kc.acp = MethodFromJson(k.at("acp"));
+      kc.raps = MethodFromJson(k.at("raps"));
+      read.push_back(&kc.acp);
+      read.push_back(&kc.raps);
+    };
+    if (version >= 3) read_kind("randomized_sets", c.randomized);
+    if (doc.contains("tight_sets")) read_kind("tight_sets", c.tight);
+    for (MethodCalibration* m : read) {
+      if (int(m->scores.size()) != c.calibration_samples)
+        throw Error("the calibration scores do not match the sample count");
+      m->SetConfidence(c.options.confidence);
+    }
+  }
+  if (version < 3) (randomized_main ? c.conservative : c.randomized).present = false;
+  c.tight.present = doc.contains("tight_sets");
+  Require(c.tight.present || c.options.sets != SetKind::kTight, "its default sets are tight but it has no tight_sets");
+}
+
 }  // namespace
 
 Calibration ReadCalibration(const std::filesystem::path& path) {
@@ -304,43 +383,8 @@ Calibration ReadCalibration(const std::filesystem::path& path) {
                  enc.value("logit_scale", 1.0), enc.value("options", json::object())};
     c.typing = doc.value("typing", "views");
     c.shape_prior = doc.value("shape_prior", "");
-    const json& sc = doc.at("scoring");
-    c.scoring.mode = ParseScoringMode(sc.value("mode", "direct"));
-    c.scoring.direct_scale = FromNumber(sc.at("direct_scale"));
-    c.scoring.type_scale = FromNumber(sc.at("type_scale"));
-    c.scoring.instruction_scale = FromNumber(sc.at("instruction_scale"));
-    Require(std::isfinite(c.scoring.direct_scale) && std::isfinite(c.scoring.type_scale) &&
-                std::isfinite(c.scoring.instruction_scale),
-            "the scoring scales must be finite");
-    c.scoring.fusion = FusionFromJson(sc.at("fusion"), c.fusion_types);
-    // Version 3 files have none: rooms score by their own types.
-    if (sc.contains("type_overlap") && !sc.at("type_overlap").empty()) {
-      for (const auto& row : sc.at("type_overlap")) {
-        std::vector<double> values;
-        for (const auto& v : row) {
-          values.push_back(FromNumber(v));
-          Require(values.back() >= 0 && values.back() <= 1, "scoring.type_overlap: shares must be in [0, 1]");
-        }
-        Require(values.size() == c.fusion_types.size(), "scoring.type_overlap: one column per fusion type");
-        c.scoring.type_overlap.push_back(std::move(values));
-      }
-      Require(c.scoring.type_overlap.size() == c.fusion_types.size(), "scoring.type_overlap: one row per fusion type");
-    }
-    c.options.method = ParseConformalMethod(doc.at("method").get<std::string>());
-    c.options.coverage = ParseCoverage(doc.at("coverage").get<std::string>());
-    const auto range = doc.value("alpha_range", std::vector<double>{0.05, 0.3});
-    Require(range.size() == 2, "alpha_range must be [LO, HI]");
-    c.options.alpha_lo = range[0];
-    c.options.alpha_hi = range[1];
-    c.options.sets = doc.contains("sets")             ? ParseSetKind(doc.at("sets").get<std::string>())
-                     : doc.value("randomized", false) ? SetKind::kRandomized
-                                                      : SetKind::kConservative;
-    c.options.seed = JsonIntegerOr<uint64_t>(doc, "seed", uint64_t(1));
-    c.options.val_fraction = doc.value("val_fraction", 0.3);
-    // Older files keep no groups and always had the plain quantile.
-    c.options.confidence = doc.value("confidence", 0.0);
-    Require(c.options.confidence == 0 || (c.options.confidence >= 0.5 && c.options.confidence < 1),
-            "confidence must be 0 or in [0.5, 1)");
+    ReadScoring(doc, c);
+    ReadOptions(doc, c);
     const json& s = doc.at("samples");
     c.calibration_samples = JsonIntegerAt<int>(s, "calibration");
     c.validation_samples = JsonIntegerAt<int>(s, "validation");
@@ -355,38 +399,7 @@ Calibration ReadCalibration(const std::filesystem::path& path) {
       Require(c.type_texts.type.size() == size_t(c.type_texts.rows.rows()), "one type per type text");
       c.type_texts.instruction.assign(c.type_texts.type.size(), -1);
     }
-    // Format 2 holds one kind of set, the file's `randomized` one; its CP tables serve both.
-    const bool randomized_main = c.options.sets == SetKind::kRandomized;
-    SetCalibration& main = version >= 3 || !randomized_main ? c.conservative : c.randomized;
-    for (const Coverage coverage : {Coverage::kAny, Coverage::kAll}) {
-      const json& j = doc.at(CoverageName(coverage));
-      CoverageCalibration& cc = coverage == Coverage::kAny ? main.any : main.all;
-      cc.acp = MethodFromJson(j.at("acp"));
-      cc.raps = MethodFromJson(j.at("raps"));
-      CoverageCalibration& cp = coverage == Coverage::kAny ? c.conservative.any : c.conservative.all;
-      cp.cp = MethodFromJson(j.at("cp"));
-      std::vector<MethodCalibration*> read = {&cc.acp, &cc.raps, &cp.cp};
-      // The ACP and RAPS tables of another kind of set, under `key`.
-      const auto read_kind = [&](const char* key, SetCalibration& kind) {
-        const json& k = doc.at(key).at(CoverageName(coverage));
-        CoverageCalibration& kc = coverage == Coverage::kAny ? kind.any : kind.all;
-        kc.acp = MethodFromJson(k.at("acp"));
-        kc.raps = MethodFromJson(k.at("raps"));
-        read.push_back(&kc.acp);
-        read.push_back(&kc.raps);
-      };
-      if (version >= 3) read_kind("randomized_sets", c.randomized);
-      if (doc.contains("tight_sets")) read_kind("tight_sets", c.tight);
-      for (MethodCalibration* m : read) {
-        if (int(m->scores.size()) != c.calibration_samples)
-          throw Error("the calibration scores do not match the sample count");
-        m->SetConfidence(c.options.confidence);
-      }
-    }
-    if (version < 3) (randomized_main ? c.conservative : c.randomized).present = false;
-    c.tight.present = doc.contains("tight_sets");
-    Require(c.tight.present || c.options.sets != SetKind::kTight,
-            "its default sets are tight but it has no tight_sets");
+    ReadTables(doc, version, c);
     c.sources = doc.value("sources", std::vector<std::string>{});
   } catch (const FileError&) {
     throw;

@@ -91,17 +91,20 @@ int MinimumCalibrationSize(double alpha);
 // c_g of them at or below the threshold, p = k / n), each term times the
 // small-sample factor G / (G - 1) of its G groups (infinite for a single
 // group: one instruction says nothing about new ones), and never below the
-// independent pairs' p (1 - p) / n. With z = 0, L_k >= 1 - alpha is Eq. (8)'s
-// rank exactly. Ties are counted in sorted order. The result is the running
-// maximum of L_k (non-decreasing: the first k to reach a level is the same).
-// Throws Error when the
-// groups do not match the scores or z < 0.
+// independent pairs' p (1 - p) / (n - 1). With z = 0, L_k >= 1 - alpha is
+// Eq. (8)'s rank exactly. Ties are counted in sorted order. The result is the
+// running maximum of L_k (non-decreasing: the first k to reach a level is the
+// same). Throws Error when the groups do not match the scores, the scores are
+// not sorted or z < 0.
 std::vector<double> CoverageLowerBounds(const std::vector<double>& sorted_scores, const std::vector<int>& instruction,
                                         const std::vector<int>& building, double z);
 // The smallest sorted score whose lower bound reaches 1 - alpha; +infinity
 // (the full set) when none does. `lower_bounds` from CoverageLowerBounds.
 double ConfidentQuantile(const std::vector<double>& sorted_scores, const std::vector<double>& lower_bounds,
                          double alpha);
+// Whether `confidence` is one a threshold can be chosen at: 0 (the plain
+// quantile) or in [0.5, 1).
+inline bool IsConfidence(double confidence) { return confidence == 0 || (confidence >= 0.5 && confidence < 1); }
 // The standard normal quantile: z with P(Z <= z) = confidence, confidence in
 // [0.5, 1) (0.9 -> 1.2816). Throws Error outside that range.
 double NormalQuantile(double confidence);

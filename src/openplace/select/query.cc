@@ -14,10 +14,8 @@ namespace openplace {
 
 void QueryOptions::Check() const {
   if (alpha) Require(*alpha > 0 && *alpha < 1, "query: alpha must be in (0, 1)");
-  if (confidence) {
-    Require(*confidence == 0 || (*confidence >= 0.5 && *confidence < 1),
-            "query: the confidence must be 0 (the plain quantile) or in [0.5, 1)");
-  }
+  if (confidence)
+    Require(IsConfidence(*confidence), "query: the confidence must be 0 (the plain quantile) or in [0.5, 1)");
 }
 
 namespace {
@@ -108,8 +106,7 @@ QueryResult QueryEmbedded(const BuildingMap& map_in, const Calibration* calibrat
     result.calibration_samples = calibration->calibration_samples;
     result.calibration_instructions = m.instruction_count;
     result.calibration_buildings = m.building_count;
-    result.confidence =
-        m.lower_bounds.empty() ? 0.0 : (other_confidence ? *options.confidence : calibration->options.confidence);
+    result.confidence = m.confidence;
   }
   const double u = UniformFromSeed(options.seed, StableHash(instruction));  // the same draw on every toolchain
   const std::vector<int> set = PredictionSet(options.method, scores, result.q_hat, result.sets, u, raps);

@@ -122,7 +122,7 @@ QueryOptions ParseQueryBody(const json& body, size_t max_chars, std::string& ins
   }
   if (body.contains("confidence")) {
     const json& c = body["confidence"];
-    if (!c.is_number() || !(c.get<double>() == 0 || (c.get<double>() >= 0.5 && c.get<double>() < 1)))
+    if (!c.is_number() || !IsConfidence(c.get<double>()))
       throw BadRequest{"'confidence' must be 0 (the plain conformal quantile) or a number in [0.5, 1)", "confidence"};
     q.confidence = c.get<double>();
   }
